@@ -1,0 +1,7 @@
+//! Analysis of rotor runs: Poincaré sections, continuation sweeps, the 0-1 test, spectra and
+//! Lyapunov exponents. Pure functions and structs; no terminal code.
+
+pub mod poincare;
+pub mod spectrum;
+pub mod sweep;
+pub mod zero_one;

@@ -1,0 +1,362 @@
+//! Bifurcation sweeps by quasistatic continuation (the paper's Fig. 2).
+//!
+//! ω is stepped over a grid; at each ω the rotor runs `transient_periods` forcing periods and then
+//! records `record_periods` stroboscopic points. The final state at one ω is the initial state at the
+//! next, so the sweep follows one branch of attractors as a slowly changing speed would. Sweeping up
+//! and down follows possibly different branches: where they differ the system is multistable
+//! (hysteresis). The two directions are independent and run on two threads at once.
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
+use crate::model::{Params, Rotor, State};
+use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
+
+/// The `[sweep]` section of a preset.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SweepSettings {
+    /// Lowest ω of the grid.
+    pub from: f64,
+    /// Highest ω of the grid.
+    pub to: f64,
+    /// Number of grid points (including both ends).
+    pub steps: usize,
+    /// Forcing periods discarded at each ω before recording.
+    pub transient_periods: usize,
+    /// Stroboscopic points recorded at each ω.
+    pub record_periods: usize,
+}
+
+impl Default for SweepSettings {
+    fn default() -> Self {
+        SweepSettings {
+            from: 2.0,
+            to: 6.5,
+            steps: 451,
+            transient_periods: 300,
+            record_periods: 200,
+        }
+    }
+}
+
+/// The direction of a continuation sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// ω increasing.
+    Up,
+    /// ω decreasing.
+    Down,
+}
+
+impl Direction {
+    /// Both directions, up first.
+    pub const BOTH: [Direction; 2] = [Direction::Up, Direction::Down];
+}
+
+impl std::fmt::Display for Direction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+        })
+    }
+}
+
+impl SweepSettings {
+    /// Check the settings; the error names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        for (key, v) in [("from", self.from), ("to", self.to)] {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(format!("sweep.{key} must be a finite number > 0 (got {v})"));
+            }
+        }
+        if self.from >= self.to {
+            return Err(format!(
+                "sweep.from must be below sweep.to (got from = {}, to = {}): the range is empty or reversed",
+                self.from, self.to
+            ));
+        }
+        if self.steps < 2 {
+            return Err(format!(
+                "sweep.steps must be at least 2 (got {})",
+                self.steps
+            ));
+        }
+        if self.record_periods == 0 {
+            return Err("sweep.record_periods must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// The i-th grid point ω_i = from + i (to − from)/(steps − 1).
+    pub fn omega_at(&self, i: usize) -> f64 {
+        if self.steps < 2 {
+            return self.from;
+        }
+        self.from + (self.to - self.from) * i as f64 / (self.steps - 1) as f64
+    }
+
+    /// The grid in the order a sweep in `direction` visits it, as (grid index, ω).
+    pub fn grid(&self, direction: Direction) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let n = self.steps;
+        (0..n).map(move |k| {
+            let i = match direction {
+                Direction::Up => k,
+                Direction::Down => n - 1 - k,
+            };
+            (i, self.omega_at(i))
+        })
+    }
+}
+
+/// The result of one ω of a sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepStep {
+    /// Which sweep this step belongs to.
+    pub direction: Direction,
+    /// Index of ω in the grid (0 = `from`), independent of the direction.
+    pub index: usize,
+    /// How many steps this sweep has done before this one.
+    pub order: usize,
+    /// The rotation speed.
+    pub omega: f64,
+    /// The state this step started from (the previous step's end).
+    pub start: State,
+    /// The state after the recorded periods (the next step's start).
+    pub end: State,
+    /// The recorded stroboscopic points.
+    pub section: PoincareSection,
+    /// The section's classification.
+    pub periodicity: Periodicity,
+}
+
+/// Work done by a sweep.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SweepSummary {
+    /// Steps completed.
+    pub steps: usize,
+    /// Forcing periods integrated.
+    pub periods: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+}
+
+/// A continuation sweep over ω of one parameter set.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// Model parameters (their ω is replaced by the grid's).
+    pub params: Params,
+    /// Integrator settings.
+    pub integrator: IntegratorSettings,
+    /// The grid and periods.
+    pub settings: SweepSettings,
+}
+
+impl Sweep {
+    /// Run the sweep in one direction from the rest state, calling `on_step` as each ω finishes.
+    /// Cancellation is checked every forcing period.
+    pub fn run(
+        &self,
+        direction: Direction,
+        cancel: &CancelToken,
+        mut on_step: impl FnMut(SweepStep),
+    ) -> Result<SweepSummary, SimError> {
+        let s = &self.settings;
+        let mut summary = SweepSummary::default();
+        let mut sim: Option<Simulation> = None;
+        for (order, (index, omega)) in s.grid(direction).enumerate() {
+            let sim = match &mut sim {
+                Some(sim) => {
+                    sim.set_omega(omega);
+                    sim
+                }
+                None => sim.insert(Simulation::new(
+                    &self.params.with_omega(omega),
+                    &self.integrator,
+                    Rotor::initial_state(),
+                )),
+            };
+            let start = *sim.state();
+            let section =
+                PoincareSection::record(sim, s.transient_periods, s.record_periods, cancel)?;
+            summary.steps += 1;
+            summary.periods += (s.transient_periods + s.record_periods) as u64;
+            on_step(SweepStep {
+                direction,
+                index,
+                order,
+                omega,
+                start,
+                end: *sim.state(),
+                periodicity: section.classify(DEFAULT_TOLERANCE),
+                section,
+            });
+        }
+        summary.rhs_evals = sim.map_or(0, |s| s.stats().rhs_evals);
+        Ok(summary)
+    }
+
+    /// The state a sweep in `direction` hands to ω: the final state of the last grid point before ω
+    /// (exactly what the sweep's step at ω starts from, when ω is on the grid). `progress(done,
+    /// total)` is called after each grid point.
+    pub fn state_at(
+        &self,
+        direction: Direction,
+        omega: f64,
+        cancel: &CancelToken,
+        mut progress: impl FnMut(usize, usize),
+    ) -> Result<State, SimError> {
+        let s = &self.settings;
+        let eps = 1e-9 * omega.abs().max(1.0);
+        let before: Vec<f64> = s
+            .grid(direction)
+            .map(|(_, w)| w)
+            .take_while(|&w| match direction {
+                Direction::Up => w < omega - eps,
+                Direction::Down => w > omega + eps,
+            })
+            .collect();
+        let Some(&first) = before.first() else {
+            return Ok(Rotor::initial_state());
+        };
+        let mut sim = Simulation::new(
+            &self.params.with_omega(first),
+            &self.integrator,
+            Rotor::initial_state(),
+        );
+        for (k, &w) in before.iter().enumerate() {
+            if k > 0 {
+                sim.set_omega(w);
+            }
+            sim.run_periods(s.transient_periods + s.record_periods, cancel)?;
+            progress(k + 1, before.len());
+        }
+        Ok(*sim.state())
+    }
+
+    /// Run the given directions concurrently, one thread each; `on_step` is called from those
+    /// threads. Returns each direction's outcome in the order given.
+    pub fn run_concurrently(
+        &self,
+        directions: &[Direction],
+        cancel: &CancelToken,
+        on_step: &(dyn Fn(SweepStep) + Sync),
+    ) -> Vec<Result<SweepSummary, SimError>> {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = directions
+                .iter()
+                .map(|&d| scope.spawn(move || self.run(d, cancel, on_step)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or(Err(SimError::Cancelled)))
+                .collect()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn short_sweep(from: f64, to: f64, steps: usize) -> Sweep {
+        Sweep {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            settings: SweepSettings {
+                from,
+                to,
+                steps,
+                transient_periods: 150,
+                record_periods: 20,
+            },
+        }
+    }
+
+    #[test]
+    fn grid_covers_the_range_in_both_directions() {
+        let s = SweepSettings::default();
+        let up: Vec<_> = s.grid(Direction::Up).collect();
+        let down: Vec<_> = s.grid(Direction::Down).collect();
+        assert_eq!(up.len(), 451);
+        assert_eq!(up[0], (0, 2.0));
+        assert_eq!(up[450], (450, 6.5));
+        assert!((up[160].1 - 3.6).abs() < 1e-12);
+        assert_eq!(down[0], up[450]);
+        assert_eq!(down[450], up[0]);
+    }
+
+    #[test]
+    fn continuation_hands_the_final_state_to_the_next_step() {
+        let sweep = short_sweep(3.6, 3.7, 3);
+        let mut steps = Vec::new();
+        sweep
+            .run(Direction::Up, &CancelToken::new(), |s| steps.push(s))
+            .unwrap();
+        assert_eq!(steps.len(), 3);
+        assert_eq!(steps[0].start, Rotor::initial_state());
+        for w in steps.windows(2) {
+            assert_eq!(w[1].start, w[0].end);
+            assert!(w[1].omega > w[0].omega);
+        }
+    }
+
+    #[test]
+    fn up_and_down_agree_where_there_is_no_hysteresis() {
+        let sweep = short_sweep(3.6, 4.3, 8);
+        let results = std::sync::Mutex::new(Vec::new());
+        let outcome = sweep.run_concurrently(&Direction::BOTH, &CancelToken::new(), &|s| {
+            results.lock().unwrap().push(s)
+        });
+        assert!(outcome.iter().all(|r| r.is_ok()));
+        let results = results.into_inner().unwrap();
+        assert_eq!(results.len(), 16);
+        for i in 0..8 {
+            let find = |d| {
+                results
+                    .iter()
+                    .find(|s| s.index == i && s.direction == d)
+                    .unwrap()
+            };
+            let (up, down) = (find(Direction::Up), find(Direction::Down));
+            assert_eq!(up.periodicity, Periodicity::Period(1), "ω = {}", up.omega);
+            let (a, b) = (up.section.points[0], down.section.points[0]);
+            println!("ω {:.2}: up {:?} down {:?}", up.omega, a, b);
+            assert!((a.0 - b.0).abs() < 1e-6 && (a.1 - b.1).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn state_at_reproduces_the_sweeps_start_state() {
+        let sweep = short_sweep(3.6, 3.7, 3);
+        let mut steps = Vec::new();
+        for d in Direction::BOTH {
+            sweep
+                .run(d, &CancelToken::new(), |s| steps.push(s))
+                .unwrap();
+        }
+        for s in &steps {
+            let state = sweep
+                .state_at(s.direction, s.omega, &CancelToken::new(), |_, _| {})
+                .unwrap();
+            assert_eq!(state, s.start, "{} ω = {}", s.direction, s.omega);
+        }
+    }
+
+    #[test]
+    fn cancelling_stops_a_sweep_inside_a_step() {
+        let sweep = short_sweep(2.0, 6.5, 451);
+        let cancel = CancelToken::new();
+        let mut n = 0;
+        let r = sweep.run(Direction::Up, &cancel, |_| {
+            n += 1;
+            if n == 2 {
+                cancel.cancel();
+            }
+        });
+        assert_eq!(r, Err(SimError::Cancelled));
+        assert_eq!(n, 2);
+    }
+}

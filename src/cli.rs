@@ -1,0 +1,530 @@
+//! The command line: clap definitions and the headless subcommands (the data path for papers and
+//! scripts). Data goes to stdout or `-o FILE`; progress goes to stderr, only when it is a terminal;
+//! errors are one line on stderr with a non-zero exit code.
+
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use serde_json::json;
+
+use rubscope::analysis::poincare::PoincareSection;
+use rubscope::analysis::sweep::{Direction, Sweep, SweepStep};
+use rubscope::model::{Polar, Rotor, State};
+use rubscope::preset::{Preset, Source, list_presets};
+use rubscope::simulate::{CancelToken, SimError, Simulation};
+
+/// Rub-impact dynamics of a Jeffcott rotor with a fractional-power contact force.
+///
+/// Without a subcommand, opens the terminal explorer on the chosen preset.
+#[derive(Debug, Parser)]
+#[command(name = "rubscope", version, about, long_about = None)]
+pub struct Cli {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Which preset, and overrides of its keys.
+#[derive(Debug, Clone, Args)]
+pub struct PresetArgs {
+    /// A built-in preset (paper, omega-3.6, omega-4.5, omega-5.5), a user preset, or a TOML file.
+    #[arg(long, global = true, default_value = "paper", value_name = "NAME|PATH")]
+    pub preset: String,
+
+    /// Override a preset key: section.key=value, or the bare key where unique (mu=0.3).
+    #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// Where and how data is written.
+#[derive(Debug, Clone, Args)]
+pub struct OutputArgs {
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+
+    /// Write to FILE instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Csv,
+    Json,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DirectionArg {
+    Up,
+    Down,
+    Both,
+}
+
+impl DirectionArg {
+    fn directions(self) -> &'static [Direction] {
+        match self {
+            DirectionArg::Up => &[Direction::Up],
+            DirectionArg::Down => &[Direction::Down],
+            DirectionArg::Both => &Direction::BOTH,
+        }
+    }
+}
+
+/// Where a single-ω run starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Branch {
+    /// From the rotor at rest in the stator's centre.
+    Rest,
+    /// From the state the upward continuation sweep reaches at ω (the diagram's up branch).
+    Up,
+    /// From the state the downward continuation sweep reaches at ω.
+    Down,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Bifurcation diagram by quasistatic continuation: CSV direction,omega,r,rdot.
+    Sweep(SweepArgs),
+    /// One orbit after a transient: CSV t,x,y,r,rdot,theta (or only the stroboscopic points).
+    Orbit(OrbitArgs),
+    /// List the built-in and user presets, or print one as TOML.
+    Presets(PresetsArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Lowest ω (default: the preset's sweep.from).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// Highest ω (default: the preset's sweep.to).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Number of ω values (default: the preset's sweep.steps).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Sweep up, down, or both at once (two threads; where they differ there is hysteresis).
+    #[arg(long, value_enum, default_value_t = DirectionArg::Both)]
+    pub direction: DirectionArg,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct OrbitArgs {
+    /// Rotation speed (default: the preset's model.omega).
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Forcing periods discarded first (default: the preset's sweep.transient_periods).
+    #[arg(long)]
+    pub transient: Option<usize>,
+    /// Forcing periods written (default: 20, or sweep.record_periods with --poincare).
+    #[arg(long)]
+    pub periods: Option<usize>,
+    /// Samples per forcing period (from dense output).
+    #[arg(long, default_value_t = 100)]
+    pub samples_per_period: usize,
+    /// Only the stroboscopic points t = t₀ + kT.
+    #[arg(long)]
+    pub poincare: bool,
+    /// Where the run starts: at rest, or on the up/down continuation branch at ω.
+    #[arg(long, value_enum, default_value_t = Branch::Rest)]
+    pub branch: Branch,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct PresetsArgs {
+    #[command(subcommand)]
+    pub action: Option<PresetsAction>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum PresetsAction {
+    /// Print a preset as TOML (every key, defaults filled in).
+    Show {
+        /// Preset name or path.
+        name: String,
+    },
+}
+
+/// A failure of a command: one line for stderr and an exit code.
+#[derive(Debug)]
+pub struct CliError {
+    pub message: String,
+    pub code: u8,
+}
+
+impl<E: std::error::Error> From<E> for CliError {
+    fn from(e: E) -> Self {
+        CliError {
+            message: e.to_string(),
+            code: 1,
+        }
+    }
+}
+
+pub type CliResult<T = ()> = Result<T, CliError>;
+
+pub fn fail<T>(message: impl Into<String>) -> CliResult<T> {
+    Err(CliError {
+        message: message.into(),
+        code: 1,
+    })
+}
+
+/// Load the preset and apply the overrides.
+pub fn load_preset(args: &PresetArgs) -> CliResult<(Preset, Source)> {
+    let (mut preset, source) = Preset::load(&args.preset)?;
+    preset.apply_overrides(&args.sets)?;
+    Ok((preset, source))
+}
+
+/// Run a headless subcommand.
+pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
+    match command {
+        Command::Sweep(a) => sweep(a, &load_preset(preset_args)?.0),
+        Command::Orbit(a) => orbit(a, &load_preset(preset_args)?.0),
+        Command::Presets(a) => presets(a),
+    }
+}
+
+/// The data sink: stdout or a file, buffered.
+pub struct Output {
+    sink: std::io::BufWriter<Box<dyn Write>>,
+    path: Option<PathBuf>,
+}
+
+impl Output {
+    pub fn open(args: &OutputArgs) -> CliResult<Output> {
+        let sink: Box<dyn Write> = match &args.output {
+            Some(path) => Box::new(std::fs::File::create(path).map_err(|e| CliError {
+                message: format!("cannot create {}: {e}", path.display()),
+                code: 1,
+            })?),
+            None => Box::new(std::io::stdout().lock()),
+        };
+        Ok(Output {
+            sink: std::io::BufWriter::with_capacity(1 << 16, sink),
+            path: args.output.clone(),
+        })
+    }
+
+    fn error(&self, e: std::io::Error) -> CliError {
+        let to = self
+            .path
+            .as_ref()
+            .map_or("stdout".to_string(), |p| p.display().to_string());
+        CliError {
+            message: format!("cannot write to {to}: {e}"),
+            code: if e.kind() == std::io::ErrorKind::BrokenPipe {
+                0
+            } else {
+                1
+            },
+        }
+    }
+
+    pub fn write_str(&mut self, s: &str) -> CliResult {
+        self.sink.write_all(s.as_bytes()).map_err(|e| self.error(e))
+    }
+
+    pub fn write_json(&mut self, v: &serde_json::Value) -> CliResult {
+        let text = serde_json::to_string(v).map_err(|e| CliError {
+            message: format!("cannot encode JSON: {e}"),
+            code: 1,
+        })?;
+        self.write_str(&text)?;
+        self.write_str("\n")
+    }
+
+    pub fn finish(mut self) -> CliResult {
+        self.sink.flush().map_err(|e| self.error(e))
+    }
+}
+
+/// Progress lines on stderr, only when stderr is a terminal.
+pub struct Progress {
+    enabled: bool,
+    started: Instant,
+    last: Mutex<Instant>,
+}
+
+impl Progress {
+    pub fn new() -> Self {
+        Progress {
+            enabled: std::io::stderr().is_terminal(),
+            started: Instant::now(),
+            last: Mutex::new(Instant::now()),
+        }
+    }
+
+    /// Show `message` (rate-limited to 10 per second).
+    pub fn update(&self, message: impl FnOnce() -> String) {
+        if !self.enabled {
+            return;
+        }
+        let Ok(mut last) = self.last.lock() else {
+            return;
+        };
+        if last.elapsed().as_millis() < 100 {
+            return;
+        }
+        *last = Instant::now();
+        let mut err = std::io::stderr().lock();
+        let _ = write!(
+            err,
+            "\r\x1b[2K{} ({:.1} s)",
+            message(),
+            self.started.elapsed().as_secs_f64()
+        );
+        let _ = err.flush();
+    }
+
+    pub fn done(&self) {
+        if self.enabled {
+            let _ = write!(std::io::stderr(), "\r\x1b[2K");
+        }
+    }
+}
+
+impl Default for Progress {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn sim_error(e: SimError) -> CliError {
+    CliError {
+        message: e.to_string(),
+        code: 1,
+    }
+}
+
+fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
+    let mut settings = preset.sweep;
+    settings.from = args.from.unwrap_or(settings.from);
+    settings.to = args.to.unwrap_or(settings.to);
+    settings.steps = args.steps.unwrap_or(settings.steps);
+    settings.validate().map_err(|m| CliError {
+        message: m.replace("sweep.", "--"),
+        code: 2,
+    })?;
+    let sweep = Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings,
+    };
+    let directions = args.direction.directions();
+    let steps: Mutex<Vec<SweepStep>> = Mutex::new(Vec::new());
+    let progress = Progress::new();
+    let done = [
+        std::sync::atomic::AtomicUsize::new(0),
+        std::sync::atomic::AtomicUsize::new(0),
+    ];
+    let cancel = CancelToken::new();
+    let outcome = sweep.run_concurrently(directions, &cancel, &|step| {
+        let d = step.direction as usize;
+        done[d].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if let Ok(mut s) = steps.lock() {
+            s.push(step);
+        }
+        progress.update(|| {
+            directions
+                .iter()
+                .map(|&d| {
+                    format!(
+                        "sweep {d}: {}/{}",
+                        done[d as usize].load(std::sync::atomic::Ordering::Relaxed),
+                        settings.steps
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        });
+    });
+    progress.done();
+    for r in outcome {
+        r.map_err(sim_error)?;
+    }
+    let mut steps = steps.into_inner().unwrap_or_default();
+    steps.sort_by_key(|s| (s.direction as u8, s.order));
+    let mut out = Output::open(&args.out)?;
+    match args.out.format {
+        Format::Csv => {
+            let mut buf = String::from("direction,omega,r,rdot\n");
+            for s in &steps {
+                for (r, rdot) in &s.section.points {
+                    let _ = writeln!(buf, "{},{},{},{}", s.direction, s.omega, r, rdot);
+                }
+                if buf.len() > 1 << 16 {
+                    out.write_str(&buf)?;
+                    buf.clear();
+                }
+            }
+            out.write_str(&buf)?;
+        }
+        Format::Json => {
+            let rows: Vec<_> = steps
+                .iter()
+                .map(|s| {
+                    json!({
+                        "direction": s.direction.to_string(),
+                        "omega": s.omega,
+                        "periodicity": s.periodicity.to_string(),
+                        "r": s.section.points.iter().map(|p| p.0).collect::<Vec<_>>(),
+                        "rdot": s.section.points.iter().map(|p| p.1).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            out.write_json(&json!({
+                "preset": preset_json(preset, Some(&settings)),
+                "steps": rows,
+            }))?;
+        }
+    }
+    out.finish()
+}
+
+/// The preset as JSON (for the record in every JSON output).
+pub fn preset_json(
+    preset: &Preset,
+    sweep: Option<&rubscope::analysis::sweep::SweepSettings>,
+) -> serde_json::Value {
+    let mut p = preset.clone();
+    if let Some(s) = sweep {
+        p.sweep = *s;
+    }
+    serde_json::to_value(&p).unwrap_or(serde_json::Value::Null)
+}
+
+/// The state a single-ω run starts from: rest, or the continuation branch at ω.
+pub fn start_state(
+    preset: &Preset,
+    omega: f64,
+    branch: Branch,
+    cancel: &CancelToken,
+) -> CliResult<State> {
+    let direction = match branch {
+        Branch::Rest => return Ok(Rotor::initial_state()),
+        Branch::Up => Direction::Up,
+        Branch::Down => Direction::Down,
+    };
+    let sweep = Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: preset.sweep,
+    };
+    let progress = Progress::new();
+    let state = sweep
+        .state_at(direction, omega, cancel, |done, total| {
+            progress.update(|| {
+                format!("following the {direction} branch to ω = {omega}: {done}/{total}")
+            })
+        })
+        .map_err(sim_error)?;
+    progress.done();
+    Ok(state)
+}
+
+fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
+    let mut params = preset.model;
+    if let Some(w) = args.omega {
+        params.omega = w;
+    }
+    params.validate().map_err(|e| CliError {
+        message: e.to_string().replace("model.omega", "--omega"),
+        code: 2,
+    })?;
+    if args.samples_per_period == 0 {
+        return fail("--samples-per-period must be at least 1");
+    }
+    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let periods = args.periods.unwrap_or(if args.poincare {
+        preset.sweep.record_periods
+    } else {
+        20
+    });
+    let cancel = CancelToken::new();
+    let start = start_state(preset, params.omega, args.branch, &cancel)?;
+    let mut sim = Simulation::new(&params, &preset.integrator, start);
+    sim.run_periods(transient, &cancel).map_err(sim_error)?;
+    let m = if args.poincare {
+        1
+    } else {
+        args.samples_per_period
+    };
+    let rows = sim
+        .sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))
+        .map_err(sim_error)?;
+    let mut out = Output::open(&args.out)?;
+    match args.out.format {
+        Format::Csv => {
+            let mut buf = String::from("t,x,y,r,rdot,theta\n");
+            for (t, s, p) in &rows {
+                let _ = writeln!(buf, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
+            }
+            out.write_str(&buf)?;
+        }
+        Format::Json => {
+            let col =
+                |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
+            out.write_json(&json!({
+                "preset": preset_json(preset, None),
+                "omega": params.omega,
+                "transient_periods": transient,
+                "t": col(&|r| r.0),
+                "x": col(&|r| r.1[0]),
+                "y": col(&|r| r.1[1]),
+                "r": col(&|r| r.2.r),
+                "rdot": col(&|r| r.2.rdot),
+                "theta": col(&|r| r.2.theta),
+                "periodicity": PoincareSection {
+                    points: rows.iter().skip(m - 1).step_by(m).map(|r| (r.2.r, r.2.rdot)).collect()
+                }.classify(rubscope::analysis::poincare::DEFAULT_TOLERANCE).to_string(),
+            }))?;
+        }
+    }
+    out.finish()
+}
+
+fn presets(args: &PresetsArgs) -> CliResult {
+    let mut out = Output::open(&OutputArgs {
+        format: Format::Csv,
+        output: None,
+    })?;
+    match &args.action {
+        Some(PresetsAction::Show { name }) => {
+            let (p, _) = Preset::load(name)?;
+            out.write_str(&p.to_toml())?;
+        }
+        None => {
+            let list = list_presets();
+            let width = list.iter().map(|e| e.name.len()).max().unwrap_or(0);
+            let mut buf = String::new();
+            for e in &list {
+                let kind = match &e.source {
+                    Source::Builtin => "built-in".to_string(),
+                    Source::File(p) => p.display().to_string(),
+                };
+                let text = e
+                    .error
+                    .as_deref()
+                    .map_or(e.description.clone(), |err| format!("INVALID: {err}"));
+                let _ = writeln!(buf, "{:width$}  {text}  [{kind}]", e.name);
+            }
+            if let Some(dir) = rubscope::preset::user_preset_dir() {
+                let _ = writeln!(buf, "\nuser presets: {}", dir.display());
+            }
+            out.write_str(&buf)?;
+        }
+    }
+    out.finish()
+}

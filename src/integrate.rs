@@ -1,0 +1,955 @@
+//! Time steppers for ẏ = f(t, y) with a switching surface s(y) = 0.
+//!
+//! * [`Dopri5`]: the adaptive Dormand–Prince 5(4) pair with PI step-size control and Hairer's
+//!   fourth-order dense output (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4–II.6; `dopri5.f`).
+//! * [`Rk4`]: classical fixed-step Runge–Kutta 4 with cubic Hermite dense output, for comparison.
+//!
+//! The rotor's contact force `(r − 1)^γ` has an unbounded derivative at r = 1, so a step that
+//! straddles the contact surface sees a right-hand side that is only C⁰ there. [`Dopri5`] therefore
+//! locates every sign change of the switching function s(y) (after each accepted step, on the dense
+//! output at the step's end and at three interior points, so brief contacts inside one step are seen
+//! too), then retakes the step so that it ends exactly on the surface. Every step then lies on one
+//! side of the surface; the singular derivative at the step's start or end is handled by the error
+//! control, which grades the steps geometrically towards it.
+//!
+//! The steppers own their scratch buffers: a step allocates nothing.
+
+// Index loops over the components read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+use crate::fastmath::approx_powf;
+use crate::model::System;
+
+/// Counters of work done by a stepper.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps (error too large, or a non-finite stage).
+    pub rejected: u64,
+    /// Steps ended on the switching surface.
+    pub events: u64,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.rhs_evals += o.rhs_evals;
+        self.accepted += o.accepted;
+        self.rejected += o.rejected;
+        self.events += o.events;
+    }
+}
+
+/// Why a step could not be taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IntegrationError {
+    /// The state became NaN or infinite at time t.
+    NonFinite { t: f64 },
+    /// The state grew beyond [`DIVERGENCE_BOUND`] at time t.
+    Diverged { t: f64 },
+    /// The error control asked for a step below the resolution of t.
+    StepSizeUnderflow { t: f64, h: f64 },
+}
+
+impl std::fmt::Display for IntegrationError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IntegrationError::NonFinite { t } => {
+                write!(f, "the state became non-finite at t = {t:.6}")
+            }
+            IntegrationError::Diverged { t } => write!(
+                f,
+                "the state diverged (|y| > {DIVERGENCE_BOUND:e}) at t = {t:.6}"
+            ),
+            IntegrationError::StepSizeUnderflow { t, h } => write!(
+                f,
+                "the step size fell to {h:.3e} at t = {t:.6} (the problem is too stiff or singular)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for IntegrationError {}
+
+/// A state component beyond this magnitude counts as divergence.
+pub const DIVERGENCE_BOUND: f64 = 1e8;
+
+/// Which stepper to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Adaptive Dormand–Prince 5(4) with contact-event location (the default).
+    Dopri5,
+    /// Fixed-step classical Runge–Kutta 4 (for comparison; no event handling).
+    Rk4,
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Dopri5 => "dopri5",
+            Method::Rk4 => "rk4",
+        })
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "dopri5" => Ok(Method::Dopri5),
+            "rk4" => Ok(Method::Rk4),
+            _ => Err(format!("unknown method `{s}` (expected dopri5 or rk4)")),
+        }
+    }
+}
+
+#[inline(always)]
+fn finite_and_bounded<const N: usize>(y: &[f64; N]) -> Result<(), bool> {
+    // Err(true): non-finite, Err(false): too large.
+    let mut m = 0.0f64;
+    for v in y {
+        if !v.is_finite() {
+            return Err(true);
+        }
+        m = m.max(v.abs());
+    }
+    if m > DIVERGENCE_BOUND {
+        Err(false)
+    } else {
+        Ok(())
+    }
+}
+
+// Dormand–Prince 5(4) coefficients.
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Adaptive Dormand–Prince 5(4) with dense output and switching-surface location.
+///
+/// Local error control: a step is accepted when
+/// `sqrt(mean_i (e_i / (atol + rtol·max(|y_i|, |y_i,new|)))²) ≤ 1`, with e the difference of the
+/// embedded 5th- and 4th-order solutions. Step-size update: PI controller
+/// `h_new = h · clamp(0.9 · err^(−0.17) · err_old^(0.04), 0.2, 10)`.
+#[derive(Clone, Debug)]
+pub struct Dopri5<const N: usize> {
+    rtol: f64,
+    atol: f64,
+    h_max: f64,
+    t: f64,
+    y: [f64; N],
+    t_old: f64,
+    h: f64,
+    err_old: f64,
+    last_rejected: bool,
+    /// k[0] = f(t, y) (first same as last), k[1..7] the stages.
+    k: [[f64; N]; 7],
+    y_new: [f64; N],
+    stage: [f64; N],
+    /// Dense-output coefficients of the last accepted step.
+    cont: [[f64; N]; 5],
+    fsal_valid: bool,
+    /// Which side of the switching surface the state is on (true: s > 0), once known.
+    side: Option<bool>,
+    stats: Stats,
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// A stepper starting at (t0, y0) with relative and absolute tolerances.
+    pub fn new(t0: f64, y0: [f64; N], rtol: f64, atol: f64) -> Self {
+        Dopri5 {
+            rtol,
+            atol,
+            h_max: f64::INFINITY,
+            t: t0,
+            y: y0,
+            t_old: t0,
+            h: 0.0,
+            err_old: 1e-4,
+            last_rejected: false,
+            k: [[0.0; N]; 7],
+            y_new: [0.0; N],
+            stage: [0.0; N],
+            cont: [[0.0; N]; 5],
+            fsal_valid: false,
+            side: None,
+            stats: Stats::default(),
+        }
+    }
+
+    /// Limit the step size.
+    pub fn set_max_step(&mut self, h_max: f64) {
+        self.h_max = h_max;
+    }
+
+    /// Restart from (t, y), e.g. after the system changed; the step-size estimate is kept.
+    pub fn reset(&mut self, t: f64, y: [f64; N]) {
+        self.t = t;
+        self.t_old = t;
+        self.y = y;
+        self.fsal_valid = false;
+        self.side = None;
+        self.last_rejected = false;
+        self.err_old = 1e-4;
+        self.cont = [[0.0; N]; 5];
+        self.cont[0] = y;
+    }
+
+    /// Current time.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Current state.
+    pub fn y(&self) -> &[f64; N] {
+        &self.y
+    }
+
+    /// Start of the last accepted step (dense output is valid on [t_prev, t]).
+    pub fn t_prev(&self) -> f64 {
+        self.t_old
+    }
+
+    /// Work counters.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// Shift the time origin: t ↦ t − dt (for periodic forcing integrated period by period).
+    pub fn rebase(&mut self, dt: f64) {
+        self.t -= dt;
+        self.t_old -= dt;
+    }
+
+    fn weighted_rms(&self, e: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let sk = self.atol + self.rtol * y0[i].abs().max(y1[i].abs());
+            let q = e[i] / sk;
+            sum += q * q;
+        }
+        (sum / N as f64).sqrt()
+    }
+
+    /// Initial step size (Hairer's `hinit`).
+    fn initial_step<S: System<N>>(&mut self, sys: &S) -> f64 {
+        let zero = [0.0; N];
+        let d0 = self.weighted_rms(&self.y, &zero, &self.y);
+        let d1 = self.weighted_rms(&self.k[0], &zero, &self.y);
+        let mut h0 = if d0 < 1e-10 || d1 < 1e-10 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        h0 = h0.min(self.h_max);
+        for i in 0..N {
+            self.stage[i] = self.y[i] + h0 * self.k[0][i];
+        }
+        sys.rhs(self.t + h0, &self.stage, &mut self.k[1]);
+        self.stats.rhs_evals += 1;
+        let mut diff = [0.0; N];
+        for i in 0..N {
+            diff[i] = (self.k[1][i] - self.k[0][i]) / h0;
+        }
+        let d2 = self.weighted_rms(&diff, &zero, &self.y);
+        let m = d1.max(d2);
+        let h1 = if m <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / m).powf(0.2)
+        };
+        (100.0 * h0).min(h1).min(self.h_max)
+    }
+
+    /// One trial step of size h from (t, y): fills the stages and `y_new`, returns the error norm.
+    #[inline(always)]
+    fn attempt<S: System<N>>(&mut self, sys: &S, h: f64) -> f64 {
+        let (t, y) = (self.t, &self.y);
+        let k = &mut self.k;
+        let s = &mut self.stage;
+        for i in 0..N {
+            s[i] = y[i] + h * A21 * k[0][i];
+        }
+        sys.rhs(t + C2 * h, s, &mut k[1]);
+        for i in 0..N {
+            s[i] = y[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
+        }
+        sys.rhs(t + C3 * h, s, &mut k[2]);
+        for i in 0..N {
+            s[i] = y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
+        }
+        sys.rhs(t + C4 * h, s, &mut k[3]);
+        for i in 0..N {
+            s[i] = y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
+        }
+        sys.rhs(t + C5 * h, s, &mut k[4]);
+        for i in 0..N {
+            s[i] = y[i]
+                + h * (A61 * k[0][i]
+                    + A62 * k[1][i]
+                    + A63 * k[2][i]
+                    + A64 * k[3][i]
+                    + A65 * k[4][i]);
+        }
+        sys.rhs(t + h, s, &mut k[5]);
+        for i in 0..N {
+            self.y_new[i] = y[i]
+                + h * (A71 * k[0][i]
+                    + A73 * k[2][i]
+                    + A74 * k[3][i]
+                    + A75 * k[4][i]
+                    + A76 * k[5][i]);
+        }
+        sys.rhs(t + h, &self.y_new, &mut k[6]);
+        self.stats.rhs_evals += 6;
+        let mut e = [0.0; N];
+        for i in 0..N {
+            e[i] = h
+                * (E1 * k[0][i]
+                    + E3 * k[2][i]
+                    + E4 * k[3][i]
+                    + E5 * k[4][i]
+                    + E6 * k[5][i]
+                    + E7 * k[6][i]);
+        }
+        self.weighted_rms(&e, &self.y, &self.y_new)
+    }
+
+    /// Dense-output coefficients of the trial step (y → y_new over h).
+    #[inline(always)]
+    fn build_dense(&mut self, h: f64) {
+        let k = &self.k;
+        for i in 0..N {
+            let ydiff = self.y_new[i] - self.y[i];
+            let bspl = h * k[0][i] - ydiff;
+            self.cont[0][i] = self.y[i];
+            self.cont[1][i] = ydiff;
+            self.cont[2][i] = bspl;
+            self.cont[3][i] = ydiff - h * k[6][i] - bspl;
+            self.cont[4][i] = h
+                * (D1 * k[0][i]
+                    + D3 * k[2][i]
+                    + D4 * k[3][i]
+                    + D5 * k[4][i]
+                    + D6 * k[5][i]
+                    + D7 * k[6][i]);
+        }
+    }
+
+    /// The dense interpolant at fraction θ ∈ [0, 1] of the step held in `cont`.
+    #[inline(always)]
+    fn interpolate(&self, theta: f64, out: &mut [f64; N]) {
+        let t1 = 1.0 - theta;
+        let c = &self.cont;
+        for i in 0..N {
+            out[i] =
+                c[0][i] + theta * (c[1][i] + t1 * (c[2][i] + theta * (c[3][i] + t1 * c[4][i])));
+        }
+    }
+
+    /// Dense output at t ∈ [t_prev, t] of the last accepted step.
+    pub fn dense(&self, t: f64, out: &mut [f64; N]) {
+        let h = self.t - self.t_old;
+        let theta = if h > 0.0 { (t - self.t_old) / h } else { 1.0 };
+        self.interpolate(theta, out);
+    }
+
+    /// Find the first crossing of the switching surface inside the trial step of size h,
+    /// as a fraction θ ∈ [0, 1] of the step. `contact` is the side at the step's start.
+    fn find_crossing<S: System<N>>(&self, sys: &S, contact: bool) -> Option<f64> {
+        let mut probe = [0.0; N];
+        let on_other_side = |s: f64| (s > 0.0) != contact;
+        let s_of = |theta: f64, probe: &mut [f64; N]| {
+            if theta >= 1.0 {
+                sys.switching(&self.y_new).unwrap_or(1.0)
+            } else {
+                self.interpolate(theta, probe);
+                sys.switching(probe).unwrap_or(1.0)
+            }
+        };
+        let s_start = sys.switching(&self.y).unwrap_or(1.0);
+        let s_end = s_of(1.0, &mut probe);
+        if !on_other_side(s_end) && !on_other_side(s_start) {
+            // Both ends on the same side. An excursion across the surface inside the step needs
+            // s to move towards the surface at the start and away from it at the end.
+            let toward = |rate: f64| if contact { rate < 0.0 } else { rate > 0.0 };
+            if let (Some(r0), Some(r1)) = (
+                sys.switching_rate(&self.y, &self.k[0]),
+                sys.switching_rate(&self.y_new, &self.k[6]),
+            ) && (!toward(r0) || toward(r1))
+            {
+                return None;
+            }
+        }
+        let mut lo = 0.0;
+        let mut s_lo = s_start;
+        let mut hi = None;
+        for theta in [0.25, 0.5, 0.75, 1.0] {
+            let s = s_of(theta, &mut probe);
+            if on_other_side(s) {
+                hi = Some((theta, s));
+                break;
+            }
+            lo = theta;
+            s_lo = s;
+        }
+        let (mut hi, mut s_hi) = hi?;
+        if on_other_side(s_lo) || s_lo == 0.0 {
+            // The step starts on the surface (just after an event) and leaves it at once to the
+            // other side: a graze. Report the crossing at the start.
+            return Some(0.0);
+        }
+        // Illinois (modified regula falsi) on s(θ).
+        let mut last_side = 0i8;
+        for _ in 0..60 {
+            let mut m = (lo * s_hi - hi * s_lo) / (s_hi - s_lo);
+            if !(m > lo && m < hi) {
+                m = 0.5 * (lo + hi);
+            }
+            let s = s_of(m, &mut probe);
+            if on_other_side(s) {
+                hi = m;
+                s_hi = s;
+                if last_side == -1 {
+                    s_lo *= 0.5;
+                }
+                last_side = -1;
+            } else {
+                lo = m;
+                s_lo = s;
+                if last_side == 1 {
+                    s_hi *= 0.5;
+                }
+                last_side = 1;
+            }
+            if hi - lo <= 1e-15 {
+                break;
+            }
+        }
+        Some(hi)
+    }
+
+    /// Take one accepted step, ending no later than `t_limit` and on the switching surface if the
+    /// solution reaches it. Returns the error if the step cannot be taken.
+    pub fn step<S: System<N>>(&mut self, sys: &S, t_limit: f64) -> Result<(), IntegrationError> {
+        if !self.fsal_valid {
+            sys.rhs(self.t, &self.y, &mut self.k[0]);
+            self.stats.rhs_evals += 1;
+            self.fsal_valid = true;
+            self.side = sys.switching(&self.y).map(|s| s > 0.0);
+            if self.h == 0.0 {
+                self.h = self.initial_step(sys);
+            }
+        }
+        const SAFE: f64 = 0.9;
+        const EXPO1: f64 = 0.2 - 0.04 * 0.75;
+        const BETA: f64 = 0.04;
+        // A located crossing (from an accepted trial: the retry ends on the surface), or an
+        // estimated one (from a trial rejected because it straddled the surface: the retry ends
+        // near it, and the crossing is then located on that retry or the next step).
+        enum Target {
+            Natural,
+            Located(f64),
+            Estimated(f64),
+        }
+        let mut target = Target::Natural;
+        loop {
+            let remaining = t_limit - self.t;
+            let natural = self.h.min(self.h_max);
+            let (h, clipped) = match target {
+                Target::Located(he) | Target::Estimated(he) => (he, false),
+                Target::Natural if self.t + 1.01 * natural >= t_limit => (remaining, true),
+                Target::Natural => (natural, false),
+            };
+            if h <= 1e-14 * self.t.abs().max(1.0) {
+                if remaining <= 1e-14 * self.t.abs().max(1.0) && remaining >= 0.0 {
+                    // Already at t_limit.
+                    self.t_old = self.t;
+                    self.cont = [[0.0; N]; 5];
+                    self.cont[0] = self.y;
+                    return Ok(());
+                }
+                return Err(IntegrationError::StepSizeUnderflow { t: self.t, h });
+            }
+            let err = self.attempt(sys, h);
+            let bounded = finite_and_bounded(&self.y_new);
+            if !err.is_finite() || bounded == Err(true) {
+                // A stage overflowed: retry much smaller, give up when the step is negligible.
+                if h < 1e-10 * self.t.abs().max(1.0) {
+                    return Err(IntegrationError::NonFinite { t: self.t + h });
+                }
+                self.stats.rejected += 1;
+                self.h = 0.1 * h;
+                self.last_rejected = true;
+                target = Target::Natural;
+                continue;
+            }
+            if bounded == Err(false) && err <= 1.0 {
+                return Err(IntegrationError::Diverged { t: self.t + h });
+            }
+            let fac11 = approx_powf(err, EXPO1);
+            if err > 1.0 {
+                self.stats.rejected += 1;
+                self.last_rejected = true;
+                let shrunk = h / (1.0 / 0.2f64).min(fac11 / SAFE);
+                // A step that straddles the surface is rejected because of the kink it contains;
+                // aim the retry at the crossing instead of merely shrinking it.
+                let crossing = match self.side {
+                    Some(contact) if matches!(target, Target::Natural) => {
+                        self.build_dense(h);
+                        self.find_crossing(sys, contact)
+                    }
+                    _ => None,
+                };
+                target = match crossing {
+                    Some(theta) if theta > 1e-3 && theta < 0.95 && theta * h > shrunk => {
+                        Target::Estimated(theta * h)
+                    }
+                    _ => {
+                        self.h = shrunk;
+                        Target::Natural
+                    }
+                };
+                continue;
+            }
+            self.build_dense(h);
+            if let Target::Located(_) = target {
+                self.side = self.side.map(|c| !c);
+                self.stats.events += 1;
+            } else if let Some(contact) = self.side
+                && let Some(theta) = self.find_crossing(sys, contact)
+            {
+                let he = theta * h;
+                // A crossing closer to the start than the resolution of t counts as at the start.
+                if he > 1e-12 * h && he > 1e-13 * self.t.abs().max(1.0) && theta < 1.0 {
+                    target = Target::Located(he);
+                    continue;
+                }
+                // The crossing is at the step's start (a graze) or exactly at its end.
+                self.side = Some(!contact);
+                self.stats.events += 1;
+            }
+            // Accept.
+            let mut fac = fac11 / approx_powf(self.err_old, BETA);
+            fac = (1.0 / 10.0f64).max((1.0 / 0.2f64).min(fac / SAFE));
+            let mut h_new = h / fac;
+            if self.last_rejected {
+                h_new = h_new.min(h);
+            }
+            if clipped {
+                h_new = h_new.max(natural);
+            }
+            self.err_old = err.max(1e-4);
+            self.last_rejected = false;
+            self.h = h_new;
+            self.t_old = self.t;
+            self.t = if clipped { t_limit } else { self.t + h };
+            self.y = self.y_new;
+            self.k[0] = self.k[6];
+            self.stats.accepted += 1;
+            return Ok(());
+        }
+    }
+}
+
+/// Classical Runge–Kutta 4 with a fixed step h (the last step before `t_limit` is shortened), with
+/// cubic Hermite dense output from (y, f) at both ends of the step. No event handling: this is the
+/// method whose erratic convergence on the contact model motivates [`Dopri5`].
+#[derive(Clone, Debug)]
+pub struct Rk4<const N: usize> {
+    h: f64,
+    t: f64,
+    y: [f64; N],
+    f: [f64; N],
+    t_old: f64,
+    y_old: [f64; N],
+    f_old: [f64; N],
+    k: [[f64; N]; 3],
+    stage: [f64; N],
+    fsal_valid: bool,
+    stats: Stats,
+}
+
+impl<const N: usize> Rk4<N> {
+    /// A stepper starting at (t0, y0) with step h.
+    pub fn new(t0: f64, y0: [f64; N], h: f64) -> Self {
+        Rk4 {
+            h,
+            t: t0,
+            y: y0,
+            f: [0.0; N],
+            t_old: t0,
+            y_old: y0,
+            f_old: [0.0; N],
+            k: [[0.0; N]; 3],
+            stage: [0.0; N],
+            fsal_valid: false,
+            stats: Stats::default(),
+        }
+    }
+
+    /// Change the step size.
+    pub fn set_step(&mut self, h: f64) {
+        self.h = h;
+    }
+
+    /// Restart from (t, y).
+    pub fn reset(&mut self, t: f64, y: [f64; N]) {
+        self.t = t;
+        self.t_old = t;
+        self.y = y;
+        self.y_old = y;
+        self.fsal_valid = false;
+    }
+
+    /// One step of size min(h, t_limit − t).
+    pub fn step<S: System<N>>(&mut self, sys: &S, t_limit: f64) -> Result<(), IntegrationError> {
+        if !self.fsal_valid {
+            sys.rhs(self.t, &self.y, &mut self.f);
+            self.stats.rhs_evals += 1;
+            self.fsal_valid = true;
+        }
+        let clipped = self.t + 1.01 * self.h >= t_limit;
+        let h = if clipped { t_limit - self.t } else { self.h };
+        if h <= 0.0 {
+            self.t_old = self.t;
+            self.y_old = self.y;
+            self.f_old = self.f;
+            return Ok(());
+        }
+        let (t, y) = (self.t, self.y);
+        let [k2, k3, k4] = &mut self.k;
+        let s = &mut self.stage;
+        for i in 0..N {
+            s[i] = y[i] + 0.5 * h * self.f[i];
+        }
+        sys.rhs(t + 0.5 * h, s, k2);
+        for i in 0..N {
+            s[i] = y[i] + 0.5 * h * k2[i];
+        }
+        sys.rhs(t + 0.5 * h, s, k3);
+        for i in 0..N {
+            s[i] = y[i] + h * k3[i];
+        }
+        sys.rhs(t + h, s, k4);
+        let mut y_new = [0.0; N];
+        for i in 0..N {
+            y_new[i] = y[i] + h / 6.0 * (self.f[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        if let Err(nonfinite) = finite_and_bounded(&y_new) {
+            let t = t + h;
+            return Err(if nonfinite {
+                IntegrationError::NonFinite { t }
+            } else {
+                IntegrationError::Diverged { t }
+            });
+        }
+        self.t_old = t;
+        self.y_old = y;
+        self.f_old = self.f;
+        self.t = if clipped { t_limit } else { t + h };
+        self.y = y_new;
+        sys.rhs(self.t, &self.y, &mut self.f);
+        self.stats.rhs_evals += 4;
+        self.stats.accepted += 1;
+        Ok(())
+    }
+
+    /// Cubic Hermite interpolation on the last step.
+    pub fn dense(&self, t: f64, out: &mut [f64; N]) {
+        let h = self.t - self.t_old;
+        if h <= 0.0 {
+            *out = self.y;
+            return;
+        }
+        let s = (t - self.t_old) / h;
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        for i in 0..N {
+            out[i] = h00 * self.y_old[i]
+                + h10 * h * self.f_old[i]
+                + h01 * self.y[i]
+                + h11 * h * self.f[i];
+        }
+    }
+}
+
+/// Either stepper behind one interface (the method is a run-time choice of the user).
+#[derive(Clone, Debug)]
+pub enum Integrator<const N: usize> {
+    Dopri5(Box<Dopri5<N>>),
+    Rk4(Box<Rk4<N>>),
+}
+
+impl<const N: usize> Integrator<N> {
+    /// Current time.
+    pub fn t(&self) -> f64 {
+        match self {
+            Integrator::Dopri5(s) => s.t,
+            Integrator::Rk4(s) => s.t,
+        }
+    }
+
+    /// Current state.
+    pub fn y(&self) -> &[f64; N] {
+        match self {
+            Integrator::Dopri5(s) => &s.y,
+            Integrator::Rk4(s) => &s.y,
+        }
+    }
+
+    /// Work counters.
+    pub fn stats(&self) -> Stats {
+        match self {
+            Integrator::Dopri5(s) => s.stats,
+            Integrator::Rk4(s) => s.stats,
+        }
+    }
+
+    /// One step not beyond `t_limit`.
+    #[inline]
+    pub fn step<S: System<N>>(&mut self, sys: &S, t_limit: f64) -> Result<(), IntegrationError> {
+        match self {
+            Integrator::Dopri5(s) => s.step(sys, t_limit),
+            Integrator::Rk4(s) => s.step(sys, t_limit),
+        }
+    }
+
+    /// Dense output on the last step.
+    #[inline]
+    pub fn dense(&self, t: f64, out: &mut [f64; N]) {
+        match self {
+            Integrator::Dopri5(s) => s.dense(t, out),
+            Integrator::Rk4(s) => s.dense(t, out),
+        }
+    }
+
+    /// Shift the time origin by −dt.
+    pub fn rebase(&mut self, dt: f64) {
+        match self {
+            Integrator::Dopri5(s) => s.rebase(dt),
+            Integrator::Rk4(s) => {
+                s.t -= dt;
+                s.t_old -= dt;
+            }
+        }
+    }
+
+    /// Restart from (t, y) (after the system changed).
+    pub fn reset(&mut self, t: f64, y: [f64; N]) {
+        match self {
+            Integrator::Dopri5(s) => s.reset(t, y),
+            Integrator::Rk4(s) => s.reset(t, y),
+        }
+    }
+
+    /// Integrate to `t_end`, calling `on_step` after every accepted step.
+    pub fn advance<S: System<N>>(
+        &mut self,
+        sys: &S,
+        t_end: f64,
+        mut on_step: impl FnMut(&Self),
+    ) -> Result<(), IntegrationError> {
+        while self.t() < t_end {
+            self.step(sys, t_end)?;
+            on_step(self);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Harmonic oscillator ẍ = −x.
+    struct Harmonic;
+    impl System<2> for Harmonic {
+        fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        }
+    }
+
+    #[test]
+    fn dopri5_meets_tolerance_on_harmonic_oscillator() {
+        for tol in [1e-6, 1e-9, 1e-12] {
+            let mut s = Dopri5::new(0.0, [1.0, 0.0], tol, tol);
+            let t_end = 20.0;
+            while s.t() < t_end {
+                s.step(&Harmonic, t_end).unwrap();
+            }
+            let err = (s.y()[0] - t_end.cos()).abs() + (s.y()[1] + t_end.sin()).abs();
+            println!("tol {tol:e}: error {err:.3e}, {:?}", s.stats());
+            assert!(err < 200.0 * tol, "tol {tol}: err {err}");
+            assert_eq!(s.t(), t_end);
+        }
+    }
+
+    #[test]
+    fn dopri5_dense_output_is_accurate_inside_steps() {
+        let mut s = Dopri5::new(0.0, [1.0, 0.0], 1e-10, 1e-10);
+        let mut worst = 0.0f64;
+        let mut out = [0.0; 2];
+        while s.t() < 10.0 {
+            s.step(&Harmonic, 10.0).unwrap();
+            for j in 1..10 {
+                let t = s.t_prev() + (s.t() - s.t_prev()) * j as f64 / 10.0;
+                s.dense(t, &mut out);
+                worst = worst.max((out[0] - t.cos()).abs());
+            }
+        }
+        println!("dense-output max error {worst:.3e}");
+        assert!(worst < 1e-8);
+    }
+
+    #[test]
+    fn rk4_has_fourth_order() {
+        let err = |n: usize| {
+            let mut s = Rk4::new(0.0, [1.0, 0.0], 10.0 / n as f64);
+            while s.t < 10.0 {
+                s.step(&Harmonic, 10.0).unwrap();
+            }
+            (s.y[0] - 10f64.cos()).abs()
+        };
+        let (e1, e2) = (err(200), err(400));
+        let order = (e1 / e2).log2();
+        println!("RK4 errors {e1:.3e} {e2:.3e}, order {order:.3}");
+        assert!((order - 4.0).abs() < 0.1);
+    }
+
+    /// A ball dropped on a soft floor: ẍ = −1 + k·(−x)^γ for x < 0, a 1-D caricature of the contact.
+    /// Its energy E = ẋ²/2 + x + k (−x)^{γ+1}/(γ+1) is conserved.
+    struct SoftFloor {
+        k: f64,
+        gamma: f64,
+        locate_events: bool,
+    }
+    impl System<2> for SoftFloor {
+        fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+            dy[0] = y[1];
+            dy[1] = -1.0
+                + if y[0] < 0.0 {
+                    self.k * (-y[0]).powf(self.gamma)
+                } else {
+                    0.0
+                };
+        }
+        fn switching(&self, y: &[f64; 2]) -> Option<f64> {
+            self.locate_events.then_some(-y[0])
+        }
+    }
+    impl SoftFloor {
+        fn energy(&self, y: &[f64; 2]) -> f64 {
+            let wall = if y[0] < 0.0 {
+                self.k * (-y[0]).powf(self.gamma + 1.0) / (self.gamma + 1.0)
+            } else {
+                0.0
+            };
+            0.5 * y[1] * y[1] + y[0] + wall
+        }
+        /// Energy drift after 30 time units (about ten bounces) from rest at height 1.
+        fn drift(&self, tol: f64) -> (f64, Stats) {
+            let mut s = Dopri5::new(0.0, [1.0, 0.0], tol, 1e-2 * tol);
+            while s.t() < 30.0 {
+                s.step(self, 30.0).unwrap();
+            }
+            ((self.energy(s.y()) - 1.0).abs(), s.stats())
+        }
+    }
+
+    #[test]
+    fn dopri5_ends_steps_on_the_switching_surface() {
+        // Dropped from height 1, the ball reaches the floor at t = √2 exactly.
+        let sys = SoftFloor {
+            k: 100.0,
+            gamma: 0.75,
+            locate_events: true,
+        };
+        let mut s = Dopri5::new(0.0, [1.0, 0.0], 1e-10, 1e-12);
+        while s.stats().events == 0 {
+            s.step(&sys, 10.0).unwrap();
+        }
+        println!("first event at t = {:.15}, x = {:e}", s.t(), s.y()[0]);
+        assert!((s.t() - 2f64.sqrt()).abs() < 1e-10);
+        assert!(s.y()[0].abs() < 1e-10);
+    }
+
+    #[test]
+    fn event_location_beats_plain_error_control_on_a_soft_contact() {
+        for tol in [1e-8, 1e-10, 1e-12] {
+            let with = SoftFloor {
+                k: 100.0,
+                gamma: 0.75,
+                locate_events: true,
+            };
+            let without = SoftFloor {
+                locate_events: false,
+                ..with
+            };
+            let ((dw, sw), (dn, sn)) = (with.drift(tol), without.drift(tol));
+            println!("tol {tol:e}: drift with events {dw:.3e} ({sw:?}), without {dn:.3e} ({sn:?})");
+            // Free flight of 2√2 between contacts: about ten bounces, two crossings each.
+            assert!(sw.events >= 18, "{} events", sw.events);
+            assert!(dw < 500.0 * tol, "drift {dw} at tol {tol}");
+            assert!(dw * 5.0 < dn, "events must pay: {dw} vs {dn}");
+            assert!(
+                sw.rhs_evals < sn.rhs_evals * 6 / 5,
+                "and cost about the same"
+            );
+        }
+    }
+
+    #[test]
+    fn divergence_is_reported_not_drawn() {
+        struct Blowup;
+        impl System<1> for Blowup {
+            fn rhs(&self, _t: f64, y: &[f64; 1], dy: &mut [f64; 1]) {
+                dy[0] = y[0] * y[0];
+            }
+        }
+        let mut s = Dopri5::new(0.0, [1.0], 1e-8, 1e-8);
+        let r = (0..100_000).try_for_each(|_| s.step(&Blowup, 2.0));
+        assert!(r.is_err(), "ẏ = y² from 1 blows up at t = 1");
+        assert!(s.t() < 1.0 + 1e-6);
+    }
+}

@@ -1,0 +1,13 @@
+//! rubscope: rub-impact dynamics of a Jeffcott rotor with a fractional-power contact force.
+//!
+//! The library is the pure simulation and analysis core (no terminal code): [`model`] (the
+//! equations), [`integrate`] (the steppers), [`simulate`] (period-by-period runs of the rotor),
+//! [`analysis`] (Poincaré sections, continuation sweeps, the 0-1 test, spectra, Lyapunov exponents)
+//! and [`preset`] (TOML configuration).
+
+pub mod analysis;
+pub mod fastmath;
+pub mod integrate;
+pub mod model;
+pub mod preset;
+pub mod simulate;

@@ -1,0 +1,432 @@
+//! The rub-impact Jeffcott rotor with a fractional-power contact force.
+//!
+//! Non-dimensional rotor centre in polar coordinates (r, θ), time t, rotation speed ω
+//! (Litak & Sawicki, Eqs. 1–2):
+//!
+//! ```text
+//!     r̈ + 2ζṙ + (1 − θ̇²) r = uω² cos(ωt − θ) − g′ sin θ − f_r
+//!     r θ̈ + 2(ṙ + ζ r) θ̇   = uω² sin(ωt − θ) − g′ cos θ − f_t
+//!     f_r = ω_s (r − 1)^γ,  f_t = μ f_r   when r ≥ 1;   f_r = f_t = 0 otherwise.
+//! ```
+//!
+//! The paper's text prints `(1 − θ̇) r` in the radial equation; the centripetal term is θ̇², as the
+//! Cartesian derivation below gives (and as the polar form of the Cartesian equations must read).
+//!
+//! We integrate in Cartesian coordinates (x, y, ẋ, ẏ), which have no singularity at r = 0:
+//!
+//! ```text
+//!     ẍ + 2ζẋ + x = uω² cos ωt + F_x
+//!     ÿ + 2ζẏ + y = uω² sin ωt − g′ + F_y
+//!     F = −f_r e_r − f_t e_θ,   e_r = (x, y)/r,   e_θ = (−y, x)/r
+//! ```
+//!
+//! Parameters: u — unbalance (mass eccentricity over clearance), ζ — damping ratio, g′ — gravity,
+//! μ — dry-friction coefficient, ω_s — stator stiffness, γ — contact exponent (the paper uses 3/4 and
+//! notes that the real value depends on the materials), ω — rotation speed over the natural frequency.
+//! Because g′ > 1 in the paper, gravity alone presses the rotor into the stator: at low speed contact is
+//! the normal state and r − 1 is of order 1e-4.
+
+use serde::{Deserialize, Serialize};
+
+/// Dimension of the Cartesian state (x, y, ẋ, ẏ).
+pub const DIM: usize = 4;
+
+/// The Cartesian state (x, y, ẋ, ẏ).
+pub type State = [f64; DIM];
+
+/// A first-order system ẏ = f(t, y) with an optional switching surface s(y) = 0 at which f is not
+/// smooth. Integrators place a step boundary where s changes sign.
+pub trait System<const N: usize> {
+    /// Write ẏ = f(t, y) into `dy`.
+    fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+
+    /// The switching function s(y); the right-hand side is smooth where s keeps its sign.
+    /// `None` means the system is smooth everywhere.
+    fn switching(&self, _y: &[f64; N]) -> Option<f64> {
+        None
+    }
+
+    /// The rate ds/dt = ∇s(y)·ẏ, given the state and its derivative, if the system knows it. It
+    /// lets the integrator skip the search for a brief excursion across the surface inside a step
+    /// when s moves away from the surface at both ends of the step.
+    fn switching_rate(&self, _y: &[f64; N], _dy: &[f64; N]) -> Option<f64> {
+        None
+    }
+}
+
+/// The model's physical parameters (the `[model]` section of a preset).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Unbalance u.
+    pub u: f64,
+    /// Damping ratio ζ.
+    pub zeta: f64,
+    /// Gravity g′.
+    pub g: f64,
+    /// Dry-friction coefficient μ.
+    pub mu: f64,
+    /// Stator stiffness ω_s.
+    pub omega_s: f64,
+    /// Contact exponent γ in f_r = ω_s (r − 1)^γ.
+    pub gamma: f64,
+    /// Rotation speed ω.
+    pub omega: f64,
+}
+
+impl Params {
+    /// The paper's parameters: u = 0.125, ζ = 0.6, g′ = 1.962, μ = 0.2, ω_s = 240, γ = 3/4, at ω = 3.6.
+    pub const PAPER: Params = Params {
+        u: 0.125,
+        zeta: 0.6,
+        g: 1.962,
+        mu: 0.2,
+        omega_s: 240.0,
+        gamma: 0.75,
+        omega: 3.6,
+    };
+
+    /// The forcing period T = 2π/ω.
+    pub fn period(&self) -> f64 {
+        std::f64::consts::TAU / self.omega
+    }
+
+    /// The same parameters at another rotation speed.
+    pub fn with_omega(&self, omega: f64) -> Params {
+        Params { omega, ..*self }
+    }
+
+    /// Check the physical admissibility of every parameter; the error names the key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        type Check = (&'static str, f64, fn(f64) -> bool, &'static str);
+        let checks: [Check; 7] = [
+            ("u", self.u, |v| v >= 0.0, "≥ 0"),
+            ("zeta", self.zeta, |v| v >= 0.0, "≥ 0"),
+            ("g", self.g, |_| true, "finite"),
+            ("mu", self.mu, |v| v >= 0.0, "≥ 0"),
+            ("omega_s", self.omega_s, |v| v >= 0.0, "≥ 0"),
+            ("gamma", self.gamma, |v| v > 0.0, "> 0"),
+            ("omega", self.omega, |v| v > 0.0, "> 0"),
+        ];
+        for (key, value, ok, rule) in checks {
+            if !value.is_finite() || !ok(value) {
+                return Err(ParamError {
+                    key,
+                    value,
+                    rule: if value.is_finite() { rule } else { "finite" },
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params::PAPER
+    }
+}
+
+/// A parameter outside its admissible range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// The `[model]` key at fault.
+    pub key: &'static str,
+    /// The offending value.
+    pub value: f64,
+    /// What the value must satisfy, e.g. "> 0".
+    pub rule: &'static str,
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "model.{} must be {} (got {})",
+            self.key, self.rule, self.value
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// The penetration law s ↦ s^γ, with fast paths for the exponents people actually use.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PowerLaw {
+    Linear,
+    Sqrt,
+    ThreeQuarters,
+    ThreeHalves,
+    General(f64),
+}
+
+impl PowerLaw {
+    fn new(gamma: f64) -> Self {
+        match gamma {
+            1.0 => PowerLaw::Linear,
+            0.5 => PowerLaw::Sqrt,
+            0.75 => PowerLaw::ThreeQuarters,
+            1.5 => PowerLaw::ThreeHalves,
+            g => PowerLaw::General(g),
+        }
+    }
+
+    /// s^γ for s ≥ 0.
+    #[inline(always)]
+    fn eval(self, s: f64) -> f64 {
+        match self {
+            PowerLaw::Linear => s,
+            PowerLaw::Sqrt => s.sqrt(),
+            PowerLaw::ThreeQuarters => {
+                let h = s.sqrt();
+                h * h.sqrt()
+            }
+            PowerLaw::ThreeHalves => s * s.sqrt(),
+            PowerLaw::General(g) => s.powf(g),
+        }
+    }
+}
+
+/// The rotor as a [`System`] in Cartesian coordinates (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct Rotor {
+    params: Params,
+    forcing: f64,
+    law: PowerLaw,
+}
+
+impl Rotor {
+    /// Build the system for one parameter set (the parameters are not validated here).
+    pub fn new(params: &Params) -> Self {
+        Rotor {
+            params: *params,
+            forcing: params.u * params.omega * params.omega,
+            law: PowerLaw::new(params.gamma),
+        }
+    }
+
+    /// The parameters this rotor was built from.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Radial contact force f_r = ω_s (r − 1)^γ for r ≥ 1, else 0.
+    #[inline(always)]
+    pub fn radial_force(&self, r: f64) -> f64 {
+        if r > 1.0 {
+            self.params.omega_s * self.law.eval(r - 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// The initial state of every run: the rotor centred in the stator, at rest.
+    pub fn initial_state() -> State {
+        [0.0; DIM]
+    }
+}
+
+impl System<DIM> for Rotor {
+    /// ẍ = −2ζẋ − x + uω² cos ωt + F_x,  ÿ = −2ζẏ − y + uω² sin ωt − g′ + F_y,
+    /// F_x = (−f_r x + f_t y)/r,  F_y = (−f_r y − f_t x)/r.
+    #[inline(always)]
+    fn rhs(&self, t: f64, s: &State, ds: &mut State) {
+        let [x, y, vx, vy] = *s;
+        let p = &self.params;
+        let (sin, cos) = crate::fastmath::sin_cos(p.omega * t);
+        let r2 = x * x + y * y;
+        let (mut fx, mut fy) = (0.0, 0.0);
+        if r2 > 1.0 {
+            let r = r2.sqrt();
+            let fr = self.radial_force(r);
+            let ft = p.mu * fr;
+            fx = (-fr * x + ft * y) / r;
+            fy = (-fr * y - ft * x) / r;
+        }
+        ds[0] = vx;
+        ds[1] = vy;
+        ds[2] = -2.0 * p.zeta * vx - x + self.forcing * cos + fx;
+        ds[3] = -2.0 * p.zeta * vy - y + self.forcing * sin - p.g + fy;
+    }
+
+    /// s = r² − 1: positive in contact.
+    #[inline(always)]
+    fn switching(&self, y: &State) -> Option<f64> {
+        if self.params.omega_s > 0.0 {
+            Some(y[0] * y[0] + y[1] * y[1] - 1.0)
+        } else {
+            None
+        }
+    }
+
+    /// ds/dt = 2(x ẋ + y ẏ).
+    #[inline(always)]
+    fn switching_rate(&self, y: &State, dy: &State) -> Option<f64> {
+        Some(2.0 * (y[0] * dy[0] + y[1] * dy[1]))
+    }
+}
+
+/// The polar description (r, ṙ, θ, θ̇) of a Cartesian state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Polar {
+    pub r: f64,
+    pub rdot: f64,
+    pub theta: f64,
+    pub thetadot: f64,
+}
+
+impl Polar {
+    /// r = |(x, y)|, ṙ = (xẋ + yẏ)/r, θ = atan2(y, x), θ̇ = (xẏ − yẋ)/r² (ṙ = θ̇ = 0 at r = 0).
+    pub fn from_state(s: &State) -> Polar {
+        let [x, y, vx, vy] = *s;
+        let r = x.hypot(y);
+        if r == 0.0 {
+            return Polar {
+                r,
+                rdot: 0.0,
+                theta: 0.0,
+                thetadot: 0.0,
+            };
+        }
+        Polar {
+            r,
+            rdot: (x * vx + y * vy) / r,
+            theta: y.atan2(x),
+            thetadot: (x * vy - y * vx) / (r * r),
+        }
+    }
+}
+
+/// r and ṙ only (cheaper than [`Polar::from_state`]).
+#[inline]
+pub fn radius_and_rate(s: &State) -> (f64, f64) {
+    let r = s[0].hypot(s[1]);
+    let rdot = if r > 0.0 {
+        (s[0] * s[2] + s[1] * s[3]) / r
+    } else {
+        0.0
+    };
+    (r, rdot)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng, rngs::StdRng};
+
+    /// The polar equations of the module doc, solved for (r̈, θ̈).
+    fn polar_accelerations(p: &Params, t: f64, q: &Polar) -> (f64, f64) {
+        let Polar {
+            r,
+            rdot,
+            theta,
+            thetadot,
+        } = *q;
+        let (fr, ft) = if r >= 1.0 {
+            let fr = p.omega_s * (r - 1.0).powf(p.gamma);
+            (fr, p.mu * fr)
+        } else {
+            (0.0, 0.0)
+        };
+        let f = p.u * p.omega * p.omega;
+        let rddot = f * (p.omega * t - theta).cos()
+            - p.g * theta.sin()
+            - fr
+            - 2.0 * p.zeta * rdot
+            - (1.0 - thetadot * thetadot) * r;
+        let thddot = (f * (p.omega * t - theta).sin()
+            - p.g * theta.cos()
+            - ft
+            - 2.0 * (rdot + p.zeta * r) * thetadot)
+            / r;
+        (rddot, thddot)
+    }
+
+    #[test]
+    fn cartesian_rhs_agrees_with_polar_equations() {
+        let mut rng = StdRng::seed_from_u64(7);
+        for gamma in [0.75, 0.6, 1.0, 1.5] {
+            let p = Params {
+                gamma,
+                ..Params::PAPER
+            };
+            let rotor = Rotor::new(&p);
+            for _ in 0..500 {
+                let r = rng.random_range(0.2..1.3);
+                let th = rng.random_range(-3.1..3.1);
+                let (rd, thd) = (rng.random_range(-2.0..2.0), rng.random_range(-5.0..5.0));
+                let t = rng.random_range(0.0..10.0);
+                let (c, s) = (f64::cos(th), f64::sin(th));
+                let state = [r * c, r * s, rd * c - r * thd * s, rd * s + r * thd * c];
+                let mut d = [0.0; 4];
+                rotor.rhs(t, &state, &mut d);
+                // r̈ = e_r·a + r θ̇²,  θ̈ = (e_θ·a − 2ṙθ̇)/r from a = (ẍ, ÿ).
+                let rdd = c * d[2] + s * d[3] + r * thd * thd;
+                let thdd = (-s * d[2] + c * d[3] - 2.0 * rd * thd) / r;
+                let q = Polar::from_state(&state);
+                let (erdd, ethdd) = polar_accelerations(&p, t, &q);
+                assert!(
+                    (rdd - erdd).abs() < 1e-10 * (1.0 + erdd.abs()),
+                    "r̈ {rdd} vs {erdd} at r={r}"
+                );
+                assert!(
+                    (thdd - ethdd).abs() < 1e-10 * (1.0 + ethdd.abs()),
+                    "θ̈ {thdd} vs {ethdd} at r={r}"
+                );
+                assert!((q.r - r).abs() < 1e-12 && (q.rdot - rd).abs() < 1e-12);
+                assert!((q.thetadot - thd).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn power_law_fast_paths_match_powf() {
+        for g in [0.5, 0.75, 1.0, 1.5, 0.6] {
+            let law = PowerLaw::new(g);
+            for s in [0.0, 1e-12, 1e-4, 0.3, 2.0] {
+                let want = f64::powf(s, g);
+                assert!(
+                    (law.eval(s) - want).abs() <= 1e-14 * (1.0 + want),
+                    "{g} {s}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        let bad = [
+            Params {
+                zeta: -0.1,
+                ..Params::PAPER
+            },
+            Params {
+                omega: 0.0,
+                ..Params::PAPER
+            },
+            Params {
+                gamma: 0.0,
+                ..Params::PAPER
+            },
+            Params {
+                omega_s: -1.0,
+                ..Params::PAPER
+            },
+            Params {
+                mu: -0.2,
+                ..Params::PAPER
+            },
+            Params {
+                g: f64::NAN,
+                ..Params::PAPER
+            },
+        ];
+        let keys = ["zeta", "omega", "gamma", "omega_s", "mu", "g"];
+        for (p, key) in bad.iter().zip(keys) {
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.key, key);
+            assert!(e.to_string().contains(&format!("model.{key}")));
+        }
+        assert!(Params::PAPER.validate().is_ok());
+    }
+}

@@ -1,0 +1,315 @@
+//! Period-by-period runs of the rotor.
+//!
+//! The forcing is 2π/ω-periodic, so a [`Simulation`] integrates one forcing period at a time on the
+//! local time t ∈ [0, T] and then shifts the time origin by T. Stroboscopic samples (t = t₀ + kT) are
+//! therefore step ends that land exactly on T; samples in between come from the dense output.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::integrate::{Dopri5, IntegrationError, Integrator, Method, Rk4, Stats};
+use crate::model::{Params, Rotor, State};
+
+/// A cheap, shareable cancellation flag, polled inside long loops.
+#[derive(Clone, Debug, Default)]
+pub struct CancelToken(Arc<AtomicBool>);
+
+impl CancelToken {
+    /// A token that is not cancelled.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Ask every holder to stop.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether cancellation was requested.
+    #[inline]
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// `Err(SimError::Cancelled)` once cancelled.
+    #[inline]
+    pub fn check(&self) -> Result<(), SimError> {
+        if self.is_cancelled() {
+            Err(SimError::Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// Why a simulation stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// The integrator failed (divergence, non-finite state, step-size underflow) at speed ω.
+    Integration { omega: f64, error: IntegrationError },
+    /// The caller cancelled the job.
+    Cancelled,
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimError::Integration { omega, error } => {
+                write!(f, "simulation failed at ω = {omega:.4}: {error}")
+            }
+            SimError::Cancelled => f.write_str("cancelled"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// The `[integrator]` section of a preset.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegratorSettings {
+    /// `dopri5` (adaptive, the default) or `rk4` (fixed step, for comparison).
+    pub method: Method,
+    /// Relative tolerance of the adaptive method.
+    pub rtol: f64,
+    /// Absolute tolerance of the adaptive method.
+    pub atol: f64,
+    /// Steps per forcing period of RK4.
+    pub steps_per_period: usize,
+}
+
+impl Default for IntegratorSettings {
+    fn default() -> Self {
+        IntegratorSettings {
+            method: Method::Dopri5,
+            rtol: 1e-9,
+            atol: 1e-11,
+            steps_per_period: 1600,
+        }
+    }
+}
+
+impl IntegratorSettings {
+    /// Check the settings; the error names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        for (key, v) in [("rtol", self.rtol), ("atol", self.atol)] {
+            if !v.is_finite() || v <= 0.0 || v >= 1.0 {
+                return Err(format!(
+                    "integrator.{key} must be a number in (0, 1) (got {v})"
+                ));
+            }
+        }
+        if self.steps_per_period == 0 {
+            return Err("integrator.steps_per_period must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// One rotor run, integrated forcing period by forcing period.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    rotor: Rotor,
+    settings: IntegratorSettings,
+    integrator: Integrator<4>,
+    /// Completed forcing periods since the start (the absolute time is `periods·T + local t`).
+    periods: u64,
+    /// Time already spent at earlier speeds (continuation changes T along the way).
+    t_offset: f64,
+    scratch: State,
+}
+
+impl Simulation {
+    /// A run of `params` from `state` at t = 0.
+    pub fn new(params: &Params, settings: &IntegratorSettings, state: State) -> Self {
+        let period = params.period();
+        let integrator = match settings.method {
+            Method::Dopri5 => Integrator::Dopri5(Box::new(Dopri5::new(
+                0.0,
+                state,
+                settings.rtol,
+                settings.atol,
+            ))),
+            Method::Rk4 => Integrator::Rk4(Box::new(Rk4::new(
+                0.0,
+                state,
+                period / settings.steps_per_period as f64,
+            ))),
+        };
+        Simulation {
+            rotor: Rotor::new(params),
+            settings: *settings,
+            integrator,
+            periods: 0,
+            t_offset: 0.0,
+            scratch: state,
+        }
+    }
+
+    /// The model parameters.
+    pub fn params(&self) -> &Params {
+        self.rotor.params()
+    }
+
+    /// The forcing period T.
+    pub fn period(&self) -> f64 {
+        self.rotor.params().period()
+    }
+
+    /// The current state (at a period boundary between calls).
+    pub fn state(&self) -> &State {
+        self.integrator.y()
+    }
+
+    /// Absolute time since the start of the run.
+    pub fn time(&self) -> f64 {
+        self.t_offset + self.periods as f64 * self.period() + self.integrator.t()
+    }
+
+    /// Integrator work counters.
+    pub fn stats(&self) -> Stats {
+        self.integrator.stats()
+    }
+
+    /// Continue from the current state at another rotation speed (quasistatic continuation). The
+    /// forcing phase ωt is 0 at every period boundary, so the state carries over unchanged.
+    pub fn set_omega(&mut self, omega: f64) {
+        self.t_offset = self.time();
+        self.periods = 0;
+        let params = self.rotor.params().with_omega(omega);
+        self.rotor = Rotor::new(&params);
+        let y = *self.integrator.y();
+        self.integrator.reset(0.0, y);
+        if let Integrator::Rk4(s) = &mut self.integrator {
+            s.set_step(params.period() / self.settings.steps_per_period as f64);
+        }
+    }
+
+    /// Integrate one forcing period. With `samples_per_period = m > 0`, `on_sample(t, state)` is
+    /// called at the local times t = kT/m, k = 1..=m (the last one is the stroboscopic point);
+    /// `t` is the absolute time.
+    pub fn run_period(
+        &mut self,
+        samples_per_period: usize,
+        mut on_sample: impl FnMut(f64, &State),
+    ) -> Result<(), SimError> {
+        let period = self.period();
+        let base = self.time();
+        let m = samples_per_period;
+        let mut next = 1usize;
+        let mut next_t = if m > 0 {
+            period / m as f64
+        } else {
+            f64::INFINITY
+        };
+        while self.integrator.t() < period {
+            let omega = self.rotor.params().omega;
+            self.integrator
+                .step(&self.rotor, period)
+                .map_err(|error| SimError::Integration { omega, error })?;
+            let t = self.integrator.t();
+            while next < m && next_t <= t {
+                self.integrator.dense(next_t, &mut self.scratch);
+                on_sample(base + next_t, &self.scratch);
+                next += 1;
+                next_t = period * next as f64 / m as f64;
+            }
+        }
+        if m > 0 {
+            on_sample(base + period, self.integrator.y());
+        }
+        self.integrator.rebase(period);
+        self.periods += 1;
+        Ok(())
+    }
+
+    /// Integrate `n` forcing periods, polling `cancel` every period.
+    pub fn run_periods(&mut self, n: usize, cancel: &CancelToken) -> Result<(), SimError> {
+        for _ in 0..n {
+            cancel.check()?;
+            self.run_period(0, |_, _| {})?;
+        }
+        Ok(())
+    }
+
+    /// Integrate `n` periods with `m` samples each, collecting f(state) for every sample.
+    pub fn sample<T>(
+        &mut self,
+        n: usize,
+        m: usize,
+        cancel: &CancelToken,
+        mut f: impl FnMut(f64, &State) -> T,
+    ) -> Result<Vec<T>, SimError> {
+        let mut out = Vec::with_capacity(n * m);
+        for _ in 0..n {
+            cancel.check()?;
+            self.run_period(m, |t, s| out.push(f(t, s)))?;
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::radius_and_rate;
+
+    /// The linear rotor (g′ = 0, orbit inside the clearance) settles on the circular orbit
+    /// r = uω²/√((1−ω²)² + (2ζω)²), whatever the integrator.
+    #[test]
+    fn linear_rotor_steady_state_amplitude() {
+        for method in [Method::Dopri5, Method::Rk4] {
+            for omega in [0.5, 0.9, 1.0, 2.0, 3.6, 6.0] {
+                let p = Params {
+                    g: 0.0,
+                    omega,
+                    ..Params::PAPER
+                };
+                let expected = p.u * omega * omega
+                    / ((1.0 - omega * omega).powi(2) + (2.0 * p.zeta * omega).powi(2)).sqrt();
+                assert!(expected < 1.0, "the orbit must stay inside the clearance");
+                let settings = IntegratorSettings {
+                    method,
+                    ..Default::default()
+                };
+                let mut sim = Simulation::new(&p, &settings, [0.0; 4]);
+                // The transient decays like e^{−ζt}: 60/ζ time units leave e^{−60}.
+                let n = (60.0 / p.zeta / p.period()).ceil() as usize;
+                sim.run_periods(n, &CancelToken::new()).unwrap();
+                let pts = sim
+                    .sample(5, 1, &CancelToken::new(), |_, s| radius_and_rate(s))
+                    .unwrap();
+                for (r, rdot) in pts {
+                    assert!(
+                        (r - expected).abs() < 1e-6 * expected,
+                        "{method} ω={omega}: r={r} expected {expected}"
+                    );
+                    assert!(rdot.abs() < 1e-6, "circular orbit: ṙ = {rdot}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn samples_land_on_the_requested_times() {
+        let mut sim = Simulation::new(&Params::PAPER, &IntegratorSettings::default(), [0.0; 4]);
+        let t = sim.sample(3, 4, &CancelToken::new(), |t, _| t).unwrap();
+        let period = Params::PAPER.period();
+        assert_eq!(t.len(), 12);
+        for (k, tk) in t.iter().enumerate() {
+            let want = (k + 1) as f64 * period / 4.0;
+            assert!((tk - want).abs() < 1e-12, "{tk} vs {want}");
+        }
+        assert!((sim.time() - 3.0 * period).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cancellation_stops_a_run() {
+        let mut sim = Simulation::new(&Params::PAPER, &IntegratorSettings::default(), [0.0; 4]);
+        let cancel = CancelToken::new();
+        cancel.cancel();
+        assert_eq!(sim.run_periods(10, &cancel), Err(SimError::Cancelled));
+    }
+}
