@@ -41,8 +41,9 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
-/// x^a to about 1e-7 relative, for x > 0 (step-size control only needs a few digits):
-/// x^a = 2^(a·log₂x) with polynomial log₂ on the mantissa and polynomial 2^f.
+/// x^a to about 1e-5·|a·log₂x| relative, for x > 0: step-size control needs two digits, and this sits on
+/// the integrator's critical path (the next step cannot start before its size is known).
+/// x^a = 2^(a·log₂x) with log₂ of the mantissa and 2^f by short minimax-like polynomials.
 #[inline(always)]
 pub fn approx_powf(x: f64, a: f64) -> f64 {
     if !(x > 0.0 && x.is_finite()) {
@@ -53,16 +54,12 @@ pub fn approx_powf(x: f64, a: f64) -> f64 {
     if exp == -1023 {
         return x.powf(a); // subnormal
     }
-    // Mantissa m ∈ [1, 2); use u = (m − 1)/(m + 1) and log₂ m = 2/ln2 · atanh(u).
-    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let u = (m - 1.0) / (m + 1.0);
-    let u2 = u * u;
-    let atanh = u
-        * (1.0
-            + u2 * (1.0 / 3.0
-                + u2 * (1.0 / 5.0 + u2 * (1.0 / 7.0 + u2 * (1.0 / 9.0 + u2 / 11.0)))));
-    let log2x = exp as f64 + 2.0 * std::f64::consts::LOG2_E * atanh;
-    let y = a * log2x;
+    // m ∈ [1, 2): log₂ m ≈ t·p(t), t = m − 1, a least-max-error fit (error < 1.5e-5).
+    let t = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000) - 1.0;
+    let log2m = t
+        * (1.441_964_51
+            + t * (-0.709_654_33 + t * (0.417_575_67 + t * (-0.196_251_24 + t * 0.046_379_76))));
+    let y = a * (exp as f64 + log2m);
     if !(-1000.0..1000.0).contains(&y) {
         return x.powf(a);
     }
@@ -70,15 +67,9 @@ pub fn approx_powf(x: f64, a: f64) -> f64 {
     if n > y {
         n -= 1.0;
     }
-    let f = (y - n) * std::f64::consts::LN_2; // 2^(y−n) = e^f, f ∈ [0, ln 2)
-    let e = 1.0
-        + f * (1.0
-            + f * (0.5
-                + f * (1.0 / 6.0
-                    + f * (1.0 / 24.0
-                        + f * (1.0 / 120.0
-                            + f * (1.0 / 720.0
-                                + f * (1.0 / 5040.0 + f * (1.0 / 40320.0 + f / 362880.0))))))));
+    // 2^f for f ∈ [0, 1) (error < 5e-6).
+    let f = y - n;
+    let e = 1.0 + f * (0.693_018_45 + f * (0.241_445_52 + f * (0.051_951_02 + f * 0.013_580_8)));
     e * f64::from_bits(((n as i64 + 1023) as u64) << 52)
 }
 
@@ -116,7 +107,7 @@ mod tests {
             }
         }
         println!("worst relative error {worst:e}");
-        assert!(worst < 1e-7);
+        assert!(worst < 1e-4);
         assert_eq!(approx_powf(0.0, 0.17), 0.0);
     }
 }

@@ -391,8 +391,9 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Find the first crossing of the switching surface inside the trial step of size h,
-    /// as a fraction θ ∈ [0, 1] of the step. `contact` is the side at the step's start.
-    fn find_crossing<S: System<N>>(&self, sys: &S, contact: bool) -> Option<f64> {
+    /// as a fraction θ ∈ [0, 1] of the step, located to within `theta_tol`. `contact` is the side
+    /// at the step's start.
+    fn find_crossing<S: System<N>>(&self, sys: &S, contact: bool, theta_tol: f64) -> Option<f64> {
         let mut probe = [0.0; N];
         let on_other_side = |s: f64| (s > 0.0) != contact;
         let s_of = |theta: f64, probe: &mut [f64; N]| {
@@ -458,7 +459,7 @@ impl<const N: usize> Dopri5<N> {
                 }
                 last_side = 1;
             }
-            if hi - lo <= 1e-15 {
+            if hi - lo <= theta_tol || s == 0.0 {
                 break;
             }
         }
@@ -533,7 +534,7 @@ impl<const N: usize> Dopri5<N> {
                 let crossing = match self.side {
                     Some(contact) if matches!(target, Target::Natural) => {
                         self.build_dense(h);
-                        self.find_crossing(sys, contact)
+                        self.find_crossing(sys, contact, 1e-3)
                     }
                     _ => None,
                 };
@@ -553,7 +554,7 @@ impl<const N: usize> Dopri5<N> {
                 self.side = self.side.map(|c| !c);
                 self.stats.events += 1;
             } else if let Some(contact) = self.side
-                && let Some(theta) = self.find_crossing(sys, contact)
+                && let Some(theta) = self.find_crossing(sys, contact, 1e-15)
             {
                 let he = theta * h;
                 // A crossing closer to the start than the resolution of t counts as at the start.

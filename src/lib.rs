@@ -11,3 +11,4 @@ pub mod integrate;
 pub mod model;
 pub mod preset;
 pub mod simulate;
+pub mod worker;

@@ -238,10 +238,12 @@ impl System<DIM> for Rotor {
         let (mut fx, mut fy) = (0.0, 0.0);
         if r2 > 1.0 {
             let r = r2.sqrt();
-            let fr = self.radial_force(r);
-            let ft = p.mu * fr;
-            fx = (-fr * x + ft * y) / r;
-            fy = (-fr * y - ft * x) / r;
+            // F = (f_r/r)·(−x + μy, −y − μx). The reciprocal is taken apart from the force so the
+            // division runs in parallel with the (r − 1)^γ chain instead of after it.
+            let inv_r = 1.0 / r;
+            let k = self.radial_force(r) * inv_r;
+            fx = k * (-x + p.mu * y);
+            fy = k * (-y - p.mu * x);
         }
         ds[0] = vx;
         ds[1] = vy;

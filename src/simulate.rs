@@ -84,8 +84,8 @@ impl Default for IntegratorSettings {
     fn default() -> Self {
         IntegratorSettings {
             method: Method::Dopri5,
-            rtol: 1e-9,
-            atol: 1e-11,
+            rtol: 1e-8,
+            atol: 1e-8,
             steps_per_period: 1600,
         }
     }
@@ -185,6 +185,12 @@ impl Simulation {
         if let Integrator::Rk4(s) = &mut self.integrator {
             s.set_step(params.period() / self.settings.steps_per_period as f64);
         }
+    }
+
+    /// Replace the state at the current time (the integrator restarts from it).
+    pub fn replace_state(&mut self, y: State) {
+        let t = self.integrator.t();
+        self.integrator.reset(t, y);
     }
 
     /// Integrate one forcing period. With `samples_per_period = m > 0`, `on_sample(t, state)` is

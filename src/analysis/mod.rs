@@ -1,7 +1,10 @@
 //! Analysis of rotor runs: Poincaré sections, continuation sweeps, the 0-1 test, spectra and
 //! Lyapunov exponents. Pure functions and structs; no terminal code.
 
+pub mod k_sweep;
+pub mod lyapunov;
 pub mod poincare;
+pub mod rotor;
 pub mod spectrum;
 pub mod sweep;
 pub mod zero_one;

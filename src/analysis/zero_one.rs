@@ -15,6 +15,8 @@
 //!
 //! M_c(n) for all n ≤ n_cut is computed in O(L log L) with one FFT autocorrelation
 //! ([`MsdWorkspace`]); the O(L·n_cut) direct sum is kept as a test oracle.
+//! [`zero_one_test`] uses the drawn c exactly; [`zero_one_test_fast`] rounds each c to
+//! the FFT grid 2πm/N and is about 2× faster (see there).
 
 use std::fmt;
 use std::str::FromStr;
@@ -1290,10 +1292,14 @@ fn compute_kc(
     let mut kc: Vec<Option<f64>> = vec![None; job.cs.len()];
     let mut first_err: Option<ZeroOneError> = None;
     std::thread::scope(|s| {
+        // A thread that cannot be spawned is simply skipped: the atomic counter hands its
+        // share to the remaining workers (at least the calling thread).
         let handles: Vec<_> = (1..threads)
-            .map(|_| {
+            .filter_map(|_| {
                 let mut ws = proto.clone();
-                s.spawn(move || worker(job, &mut ws, None))
+                std::thread::Builder::new()
+                    .spawn_scoped(s, move || worker(job, &mut ws, None))
+                    .ok()
             })
             .collect();
         let mut ws = proto.clone();
@@ -1350,7 +1356,7 @@ pub fn zero_one_test(
     run_test(series, cfg, cancel, false)
 }
 
-/// Fast variant of [`zero_one_test`] (about 3× faster at L = 50000, n_cut = 4000):
+/// Fast variant of [`zero_one_test`] (about 2× faster at L = 50000, n_cut = 4000):
 /// identical, except that each drawn c is rounded to the nearest grid frequency
 /// c_m = 2πm/N (N = FFT length ≥ L + n_cut, see [`MsdWorkspace::fft_len`]; spacing
 /// 2π/N ≈ 1.2e-4 at N = 54000, kept inside the open c range). Then
