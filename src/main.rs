@@ -1,6 +1,7 @@
 //! rubscope: parse the command line and dispatch; no logic here.
 
 mod cli;
+// mod tui; (wired in with the views)
 
 use std::process::ExitCode;
 

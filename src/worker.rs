@@ -24,7 +24,7 @@ use crate::analysis::rotor::{
 };
 use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
 use crate::analysis::zero_one::{self, ZeroOneError};
-use crate::model::{Polar, State};
+use crate::model::{Polar, Rotor, State};
 use crate::preset::Preset;
 use crate::simulate::{CancelToken, SimError, Simulation};
 
@@ -59,6 +59,8 @@ pub enum Request {
         generation: u64,
         preset: Box<Preset>,
         directions: Vec<Direction>,
+        /// Start states (up, down); `None`: from rest.
+        starts: Option<[State; 2]>,
     },
     /// Everything shown for one ω, from `start` (the branch state, or rest).
     Analysis {
@@ -311,9 +313,17 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
             generation,
             preset,
             directions,
+            starts,
         } => (
             generation,
-            sweep_job(generation, &preset, &directions, cancel, &send_or_cancel),
+            sweep_job(
+                generation,
+                &preset,
+                &directions,
+                starts,
+                cancel,
+                &send_or_cancel,
+            ),
         ),
         Request::Analysis {
             generation,
@@ -357,6 +367,7 @@ fn sweep_job(
     generation: u64,
     preset: &Preset,
     directions: &[Direction],
+    starts: Option<[State; 2]>,
     cancel: &CancelToken,
     send: &(dyn Fn(Update) + Sync),
 ) -> Result<(), AnalysisError> {
@@ -365,7 +376,11 @@ fn sweep_job(
         integrator: preset.integrator,
         settings: preset.sweep,
     };
-    let results = sweep.run_concurrently(directions, cancel, &|step| {
+    let starts: Vec<State> = directions
+        .iter()
+        .map(|&d| starts.map_or(Rotor::initial_state(), |s| s[d as usize]))
+        .collect();
+    let results = sweep.run_concurrently_from(directions, &starts, cancel, &|step| {
         send(Update::SweepStep {
             generation,
             step: Box::new(step),
@@ -601,12 +616,14 @@ mod tests {
             generation: 1,
             preset: Box::new(slow),
             directions: vec![Direction::Up],
+            starts: None,
         }));
         std::thread::sleep(Duration::from_millis(50));
         assert!(worker.send(Request::Sweep {
             generation: 2,
             preset: Box::new(quick_preset()),
             directions: Direction::BOTH.to_vec(),
+            starts: None,
         }));
         let mut steps = 0;
         let mut finished = false;
@@ -696,6 +713,7 @@ mod tests {
             generation: 8,
             preset: Box::new(slow),
             directions: vec![Direction::Up],
+            starts: None,
         });
         std::thread::sleep(Duration::from_millis(20));
         let t0 = std::time::Instant::now();

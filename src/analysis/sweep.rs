@@ -161,6 +161,17 @@ impl Sweep {
         &self,
         direction: Direction,
         cancel: &CancelToken,
+        on_step: impl FnMut(SweepStep),
+    ) -> Result<SweepSummary, SimError> {
+        self.run_from(direction, Rotor::initial_state(), cancel, on_step)
+    }
+
+    /// Run the sweep in one direction from `start` (e.g. a branch state of a coarser sweep).
+    pub fn run_from(
+        &self,
+        direction: Direction,
+        start: State,
+        cancel: &CancelToken,
         mut on_step: impl FnMut(SweepStep),
     ) -> Result<SweepSummary, SimError> {
         let s = &self.settings;
@@ -175,7 +186,7 @@ impl Sweep {
                 None => sim.insert(Simulation::new(
                     &self.params.with_omega(omega),
                     &self.integrator,
-                    Rotor::initial_state(),
+                    start,
                 )),
             };
             let start = *sim.state();
@@ -244,10 +255,23 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: &(dyn Fn(SweepStep) + Sync),
     ) -> Vec<Result<SweepSummary, SimError>> {
+        let starts = vec![Rotor::initial_state(); directions.len()];
+        self.run_concurrently_from(directions, &starts, cancel, on_step)
+    }
+
+    /// [`Sweep::run_concurrently`] with a start state per direction.
+    pub fn run_concurrently_from(
+        &self,
+        directions: &[Direction],
+        starts: &[State],
+        cancel: &CancelToken,
+        on_step: &(dyn Fn(SweepStep) + Sync),
+    ) -> Vec<Result<SweepSummary, SimError>> {
         std::thread::scope(|scope| {
             let handles: Vec<_> = directions
                 .iter()
-                .map(|&d| scope.spawn(move || self.run(d, cancel, on_step)))
+                .zip(starts)
+                .map(|(&d, &start)| scope.spawn(move || self.run_from(d, start, cancel, on_step)))
                 .collect();
             handles
                 .into_iter()

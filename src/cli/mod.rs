@@ -9,6 +9,9 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+
+mod analysis;
+mod bench;
 use serde_json::json;
 
 use rubscope::analysis::poincare::PoincareSection;
@@ -96,6 +99,138 @@ pub enum Command {
     Orbit(OrbitArgs),
     /// List the built-in and user presets, or print one as TOML.
     Presets(PresetsArgs),
+    /// The Gottwald–Melbourne 0-1 test for chaos on r(t) (or on a series from a file).
+    #[command(name = "zero-one")]
+    ZeroOne(ZeroOneArgs),
+    /// K of the 0-1 test against ω along a continuation branch (the paper's Fig. 5).
+    #[command(name = "k-sweep")]
+    KSweep(KSweepArgs),
+    /// Amplitude spectrum of r(t): CSV freq,freq_over_omega,amplitude.
+    Spectrum(SpectrumArgs),
+    /// Largest Lyapunov exponent (two-trajectory method): JSON omega, lambda, history.
+    Lyapunov(LyapunovArgs),
+    /// Measure this machine: RHS rate, periods per second, sweep and 0-1 test times.
+    Bench(BenchArgs),
+}
+
+/// Where a single-ω run starts and at which ω.
+#[derive(Debug, Clone, Args)]
+pub struct PointArgs {
+    /// Rotation speed (default: the preset's model.omega).
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Where the run starts: at rest, or on the up/down continuation branch at ω.
+    #[arg(long, value_enum, default_value_t = Branch::Rest)]
+    pub branch: Branch,
+}
+
+#[derive(Debug, Args)]
+pub struct ZeroOneArgs {
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// Series length L (r sampled every T/4; default zero_one.samples).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Largest lag n_cut of M_c(n) (default zero_one.n_cut).
+    #[arg(long)]
+    pub ncut: Option<usize>,
+    /// Number of random c (default zero_one.c_count).
+    #[arg(long)]
+    pub cs: Option<usize>,
+    /// Seed of the random c (default zero_one.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Range of c: paper (0, π) or gm2009 (π/5, 4π/5).
+    #[arg(long, value_name = "paper|gm2009")]
+    pub c_range: Option<String>,
+    /// Use Gottwald–Melbourne's modified D_c(n) instead of M_c(n).
+    #[arg(long)]
+    pub modified: bool,
+    /// Test a series from a file instead (one number per line, or CSV).
+    #[arg(long, value_name = "FILE")]
+    pub input: Option<PathBuf>,
+    /// Column of the CSV file to use (1-based).
+    #[arg(long, default_value_t = 1, requires = "input")]
+    pub column: usize,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct KSweepArgs {
+    /// Lowest ω (default 2).
+    #[arg(long, default_value_t = 2.0)]
+    pub from: f64,
+    /// Highest ω (default 6.5).
+    #[arg(long, default_value_t = 6.5)]
+    pub to: f64,
+    /// Number of ω values (default 91: Δω = 0.05).
+    #[arg(long, default_value_t = 91)]
+    pub steps: usize,
+    /// Which continuation branch to follow.
+    #[arg(long, value_enum, default_value_t = DirectionArg::Up)]
+    pub direction: DirectionArg,
+    /// Also estimate the largest Lyapunov exponent at each ω (column lambda).
+    #[arg(long)]
+    pub lyapunov: bool,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SpectrumArgs {
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// Forcing periods discarded first (default sweep.transient_periods).
+    #[arg(long)]
+    pub transient: Option<usize>,
+    /// Forcing periods sampled (resolution ω/periods).
+    #[arg(long, default_value_t = 256)]
+    pub periods: usize,
+    /// Samples per forcing period (Nyquist at half of it, in multiples of ω).
+    #[arg(long, default_value_t = 32)]
+    pub samples_per_period: usize,
+    /// Window: hann or rect.
+    #[arg(long, default_value = "hann")]
+    pub window: String,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct LyapunovArgs {
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// Forcing periods discarded first (default sweep.transient_periods).
+    #[arg(long)]
+    pub transient: Option<usize>,
+    /// Renormalisation intervals (one forcing period each) averaged.
+    #[arg(long, default_value_t = 2000)]
+    pub intervals: usize,
+    /// Initial separation δ₀.
+    #[arg(long, default_value_t = 1e-7)]
+    pub separation: f64,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Smaller sizes (seconds instead of tens of seconds), for a smoke test.
+    #[arg(long)]
+    pub quick: bool,
+    /// Also time the paper's K–ω sweep (91 points; tens of seconds).
+    #[arg(long)]
+    pub k_sweep: bool,
+    /// Output format: human-readable text or JSON.
+    #[arg(long, value_enum, default_value_t = BenchFormat::Text)]
+    pub format: BenchFormat,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchFormat {
+    Text,
+    Json,
 }
 
 #[derive(Debug, Args)]
@@ -193,6 +328,11 @@ pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
         Command::Sweep(a) => sweep(a, &load_preset(preset_args)?.0),
         Command::Orbit(a) => orbit(a, &load_preset(preset_args)?.0),
         Command::Presets(a) => presets(a),
+        Command::ZeroOne(a) => analysis::zero_one(a, &load_preset(preset_args)?.0),
+        Command::KSweep(a) => analysis::k_sweep(a, &load_preset(preset_args)?.0),
+        Command::Spectrum(a) => analysis::spectrum(a, &load_preset(preset_args)?.0),
+        Command::Lyapunov(a) => analysis::lyapunov(a, &load_preset(preset_args)?.0),
+        Command::Bench(a) => bench::run(a, &load_preset(preset_args)?.0),
     }
 }
 
@@ -301,7 +441,7 @@ impl Default for Progress {
     }
 }
 
-fn sim_error(e: SimError) -> CliError {
+pub fn sim_error(e: SimError) -> CliError {
     CliError {
         message: e.to_string(),
         code: 1,

@@ -1,0 +1,396 @@
+//! The analysis subcommands: zero-one, k-sweep, spectrum, lyapunov.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde_json::json;
+
+use rubscope::analysis::k_sweep::{KOmega, KPoint};
+use rubscope::analysis::lyapunov::LyapunovSettings;
+use rubscope::analysis::rotor::{
+    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
+};
+use rubscope::analysis::spectrum::Window;
+use rubscope::analysis::sweep::{Direction, Sweep};
+use rubscope::analysis::zero_one::{
+    self, CRange, Statistic, ZeroOneConfig, ZeroOneError, ZeroOneResult,
+};
+use rubscope::model::Params;
+use rubscope::preset::Preset;
+use rubscope::simulate::{CancelToken, Simulation};
+
+use super::{
+    CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, preset_json, sim_error, start_state,
+};
+
+fn analysis_error(e: AnalysisError) -> CliError {
+    CliError {
+        message: e.to_string(),
+        code: 1,
+    }
+}
+
+fn usage(message: impl Into<String>) -> CliError {
+    CliError {
+        message: message.into(),
+        code: 2,
+    }
+}
+
+/// The model parameters at the requested ω, validated.
+fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
+    let mut params = preset.model;
+    if let Some(w) = point.omega {
+        params.omega = w;
+    }
+    params
+        .validate()
+        .map_err(|e| usage(e.to_string().replace("model.omega", "--omega")))?;
+    Ok(params)
+}
+
+/// A simulation at the requested ω, started at rest or on a branch.
+fn point_simulation(
+    preset: &Preset,
+    point: &PointArgs,
+    cancel: &CancelToken,
+) -> CliResult<Simulation> {
+    let params = point_params(preset, point)?;
+    let start = start_state(preset, params.omega, point.branch, cancel)?;
+    Ok(Simulation::new(&params, &preset.integrator, start))
+}
+
+/// Numbers from a file: one per line, or column `column` (1-based) of a CSV/whitespace table.
+/// Leading lines that do not parse (headers) and `#` comments are skipped.
+pub fn read_series(path: &Path, column: usize) -> CliResult<Vec<f64>> {
+    if column == 0 {
+        return Err(usage("--column counts from 1"));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| CliError {
+        message: format!("cannot read {}: {e}", path.display()),
+        code: 1,
+    })?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let field = line
+            .split([',', ';', '\t', ' '])
+            .filter(|f| !f.is_empty())
+            .nth(column - 1);
+        let value = field.and_then(|f| f.trim().trim_matches('"').parse::<f64>().ok());
+        match value {
+            Some(v) if v.is_finite() => out.push(v),
+            Some(_) => {
+                return fail(format!("{}:{}: non-finite value", path.display(), i + 1));
+            }
+            None if out.is_empty() => continue, // a header
+            None => {
+                return fail(format!(
+                    "{}:{}: expected a number in column {column}, found `{}`",
+                    path.display(),
+                    i + 1,
+                    field.unwrap_or("")
+                ));
+            }
+        }
+    }
+    if out.is_empty() {
+        return fail(format!("{}: no numbers found", path.display()));
+    }
+    Ok(out)
+}
+
+pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
+    let mut zo = preset.zero_one;
+    zo.samples = args.samples.unwrap_or(zo.samples);
+    zo.n_cut = args.ncut.unwrap_or(zo.n_cut);
+    zo.c_count = args.cs.unwrap_or(zo.c_count);
+    zo.seed = args.seed.unwrap_or(zo.seed);
+    if let Some(r) = &args.c_range {
+        zo.c_range = r
+            .parse::<CRange>()
+            .map_err(|e| usage(format!("--c-range: {e}")))?;
+    }
+    if args.modified {
+        zo.statistic = Statistic::Dc;
+    }
+    let cancel = CancelToken::new();
+    let progress = Progress::new();
+    let (omega, result) = match &args.input {
+        Some(path) => {
+            let series = read_series(path, args.column)?;
+            let cfg = ZeroOneConfig {
+                n_cut: zo.n_cut,
+                c_count: zo.c_count,
+                c_range: zo.c_range,
+                seed: zo.seed,
+                statistic: zo.statistic,
+                threads: zero_one::default_threads(),
+            };
+            let r = zero_one::zero_one_test(&series, &cfg, &|| false);
+            (None, r.map_err(AnalysisError::ZeroOne))
+        }
+        None => {
+            zo.validate()
+                .map_err(|m| usage(m.replace("zero_one.", "--")))?;
+            let mut sim = point_simulation(preset, &args.point, &cancel)?;
+            progress.update(|| {
+                format!(
+                    "integrating {} periods",
+                    zo.samples / 4 + zo.transient_periods
+                )
+            });
+            let r =
+                zero_one_of_r(&mut sim, &zo, zero_one::default_threads(), &cancel).map(|(r, _)| r);
+            (Some(sim.params().omega), r)
+        }
+    };
+    progress.done();
+    let result = match result {
+        Ok(r) => r,
+        // A constant series has no dynamics: regular by definition.
+        Err(AnalysisError::ZeroOne(ZeroOneError::ConstantSeries { .. })) => ZeroOneResult {
+            k: 0.0,
+            c: Vec::new(),
+            kc: Vec::new(),
+            summary: [0.0; 5],
+            k_loglog: f64::NAN,
+            warnings: vec!["the series is constant: regular motion, K = 0".into()],
+        },
+        Err(e) => return Err(analysis_error(e)),
+    };
+    let mut out = Output::open(&args.out)?;
+    match args.out.format {
+        Format::Csv => {
+            let mut buf = String::from("c,kc\n");
+            for (c, k) in result.c.iter().zip(&result.kc) {
+                let _ = writeln!(buf, "{c},{k}");
+            }
+            out.write_str(&buf)?;
+            for w in &result.warnings {
+                eprintln!("rubscope: warning: {w}");
+            }
+        }
+        Format::Json => {
+            let finite = |v: f64| if v.is_finite() { json!(v) } else { json!(null) };
+            out.write_json(&json!({
+                "omega": omega,
+                "k": result.k,
+                "kc": result.kc,
+                "c": result.c,
+                "summary": {
+                    "min": result.summary[0], "q1": result.summary[1], "median": result.summary[2],
+                    "q3": result.summary[3], "max": result.summary[4],
+                },
+                "k_loglog": finite(result.k_loglog),
+                "warnings": result.warnings,
+                "samples": zo.samples,
+                "n_cut": zo.n_cut,
+                "seed": zo.seed,
+                "c_range": zo.c_range.to_string(),
+                "statistic": zo.statistic.to_string(),
+                "preset": if args.input.is_none() { preset_json(preset, None) } else { json!(null) },
+            }))?;
+        }
+    }
+    out.finish()
+}
+
+pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
+    let direction = match args.direction {
+        DirectionArg::Up => Direction::Up,
+        DirectionArg::Down => Direction::Down,
+        DirectionArg::Both => return Err(usage("--direction must be up or down for k-sweep")),
+    };
+    let mut k_grid = preset.sweep;
+    k_grid.from = args.from;
+    k_grid.to = args.to;
+    k_grid.steps = args.steps;
+    k_grid
+        .validate()
+        .map_err(|m| usage(m.replace("sweep.", "--")))?;
+    preset.zero_one.validate().map_err(usage)?;
+    // The continuation sweep keeps the preset's ω spacing over the K range.
+    let s = &preset.sweep;
+    let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
+    let mut grid = preset.sweep;
+    grid.from = args.from;
+    grid.to = args.to;
+    grid.steps = (((args.to - args.from) / d_omega).round() as usize + 1).max(2);
+    let sweep = Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: grid,
+    };
+    let cancel = CancelToken::new();
+    let progress = Progress::new();
+    let mut states = Vec::with_capacity(grid.steps);
+    sweep
+        .run(direction, &cancel, |step| {
+            progress.update(|| {
+                format!(
+                    "continuation sweep {direction}: {}/{}",
+                    step.order + 1,
+                    grid.steps
+                )
+            });
+            states.push((step.omega, step.start));
+        })
+        .map_err(sim_error)?;
+    let points: Vec<(f64, rubscope::model::State)> = (0..k_grid.steps)
+        .map(|i| {
+            let w = k_grid.omega_at(i);
+            let nearest = states
+                .iter()
+                .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+                .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
+            (w, nearest)
+        })
+        .collect();
+    let job = KOmega {
+        params: preset.model,
+        integrator: preset.integrator,
+        zero_one: preset.zero_one,
+        lyapunov: args.lyapunov.then(LyapunovSettings::default),
+    };
+    let results = std::sync::Mutex::new(Vec::<KPoint>::new());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    job.run(&points, zero_one::default_threads(), &cancel, &|p| {
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress.update(|| format!("K at {n}/{} values of ω", points.len()));
+        if let Ok(mut r) = results.lock() {
+            r.push(p);
+        }
+    })
+    .map_err(analysis_error)?;
+    progress.done();
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|p| p.index);
+    let mut out = Output::open(&args.out)?;
+    match args.out.format {
+        Format::Csv => {
+            let mut buf = String::from(if args.lyapunov {
+                "omega,k,lambda\n"
+            } else {
+                "omega,k\n"
+            });
+            for p in &results {
+                match p.lambda {
+                    Some(l) => writeln!(buf, "{},{},{l}", p.omega, p.k),
+                    None => writeln!(buf, "{},{}", p.omega, p.k),
+                }
+                .ok();
+            }
+            out.write_str(&buf)?;
+        }
+        Format::Json => out.write_json(&json!({
+            "preset": preset_json(preset, Some(&grid)),
+            "direction": direction.to_string(),
+            "points": results,
+        }))?,
+    }
+    out.finish()
+}
+
+pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
+    let window: Window = args
+        .window
+        .parse()
+        .map_err(|e| usage(format!("--window: {e}")))?;
+    if args.samples_per_period < 2 || args.periods < 2 {
+        return Err(usage(
+            "--periods and --samples-per-period must be at least 2",
+        ));
+    }
+    let cancel = CancelToken::new();
+    let mut sim = point_simulation(preset, &args.point, &cancel)?;
+    let settings = SpectrumSettings {
+        samples_per_period: args.samples_per_period,
+        periods: args.periods,
+        window,
+    };
+    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let s = spectrum_of_r(&mut sim, transient, &settings, &cancel).map_err(analysis_error)?;
+    let f_omega = sim.params().omega / std::f64::consts::TAU;
+    let mut out = Output::open(&args.out)?;
+    match args.out.format {
+        Format::Csv => {
+            let mut buf = String::from("freq,freq_over_omega,amplitude\n");
+            for (f, a) in s.freq.iter().zip(&s.amplitude) {
+                let _ = writeln!(buf, "{f},{},{a}", f / f_omega);
+            }
+            out.write_str(&buf)?;
+        }
+        Format::Json => {
+            let peaks: Vec<_> = s
+                .peaks(10)
+                .iter()
+                .map(|p| json!({"freq": p.freq, "freq_over_omega": p.freq / f_omega, "amplitude": p.amplitude}))
+                .collect();
+            out.write_json(&json!({
+                "omega": sim.params().omega,
+                "window": window.to_string(),
+                "freq": s.freq,
+                "freq_over_omega": s.freq.iter().map(|f| f / f_omega).collect::<Vec<_>>(),
+                "amplitude": s.amplitude,
+                "peaks": peaks,
+                "broadband_fraction": s.broadband_fraction(),
+                "preset": preset_json(preset, None),
+            }))?;
+        }
+    }
+    out.finish()
+}
+
+pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
+    if !(args.separation.is_finite() && args.separation > 0.0 && args.separation < 1e-2) {
+        return Err(usage("--separation must be in (0, 0.01)"));
+    }
+    if args.intervals == 0 {
+        return Err(usage("--intervals must be at least 1"));
+    }
+    let cancel = CancelToken::new();
+    let params = point_params(preset, &args.point)?;
+    let start = start_state(preset, params.omega, args.point.branch, &cancel)?;
+    let progress = Progress::new();
+    let settings = LyapunovSettings {
+        transient_intervals: 20,
+        intervals: args.intervals,
+        separation: args.separation,
+    };
+    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let r = lyapunov_of_rotor(
+        &params,
+        &preset.integrator,
+        start,
+        transient,
+        &settings,
+        &cancel,
+        |d, t| progress.update(|| format!("Lyapunov exponent: {d}/{t} periods")),
+    )
+    .map_err(sim_error)?;
+    progress.done();
+    let mut out = Output::open(&args.out)?;
+    match args.out.format {
+        Format::Csv => {
+            let mut buf = String::from("t,lambda\n");
+            for (t, l) in &r.history {
+                let _ = writeln!(buf, "{t},{l}");
+            }
+            out.write_str(&buf)?;
+        }
+        Format::Json => out.write_json(&json!({
+            "omega": params.omega,
+            "lambda": r.lambda,
+            "history": r.history,
+            "separation": args.separation,
+            "intervals": args.intervals,
+            "preset": preset_json(preset, None),
+        }))?,
+    }
+    out.finish()
+}

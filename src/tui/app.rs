@@ -1,0 +1,999 @@
+//! The explorer's state and its only mutation, [`App::update`] (actions from keys) and
+//! [`App::apply`] (results from the worker). Both return [`Command`]s for the runtime to carry
+//! out (worker requests, file writes), so the state logic is testable without a terminal or
+//! threads.
+
+use rubscope::analysis::k_sweep::KPoint;
+use rubscope::analysis::poincare::Periodicity;
+use rubscope::analysis::sweep::{Direction, SweepSettings};
+use rubscope::model::{Rotor, State};
+use rubscope::preset::Preset;
+use rubscope::worker::{JobKind, OrbitData, Request, SpectrumData, Update, ZeroOneData};
+
+use super::keys::{Action, Mode};
+
+/// What the runtime must do after an update.
+#[derive(Clone, Debug)]
+pub enum Command {
+    /// Send to the worker.
+    Worker(Request),
+    /// Write the preset to the user folder under this name.
+    SavePreset(String),
+    /// Write the data as CSV files.
+    Export,
+}
+
+/// The view cycled by Tab in the analysis panel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AnalysisView {
+    /// (r, ṙ) orbit with the stroboscopic points (paper Fig. 3a–c).
+    Phase,
+    /// Amplitude spectrum of r(t) (Fig. 3d–f).
+    Spectrum,
+    /// The 0-1 test: p–q walk and M_c(n) (Fig. 4).
+    ZeroOne,
+    /// The orbit in the (x, y) plane with the clearance circle.
+    Orbit,
+}
+
+impl AnalysisView {
+    pub const ALL: [AnalysisView; 4] = [
+        AnalysisView::Phase,
+        AnalysisView::Spectrum,
+        AnalysisView::ZeroOne,
+        AnalysisView::Orbit,
+    ];
+
+    pub fn title(self) -> &'static str {
+        match self {
+            AnalysisView::Phase => "Phase portrait",
+            AnalysisView::Spectrum => "Spectrum of r",
+            AnalysisView::ZeroOne => "0-1 test",
+            AnalysisView::Orbit => "Orbit x–y",
+        }
+    }
+
+    fn cycle(self, by: isize) -> Self {
+        let i = Self::ALL.iter().position(|v| *v == self).unwrap_or(0) as isize;
+        Self::ALL[(i + by).rem_euclid(Self::ALL.len() as isize) as usize]
+    }
+}
+
+/// How a parameter steps with ←/→.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Step {
+    /// Add ± this amount.
+    Add(f64),
+    /// Add ± this whole number.
+    Int(f64),
+    /// Multiply or divide by 10^(1/this) (one step per 1/this decade).
+    Log(f64),
+}
+
+/// One editable parameter.
+#[derive(Clone, Copy, Debug)]
+pub struct ParamSpec {
+    /// Shown in the panel.
+    pub label: &'static str,
+    /// The preset key (`section.key`).
+    pub key: &'static str,
+    pub step: Step,
+}
+
+/// The parameter panel, top to bottom.
+pub const PARAMS: &[ParamSpec] = &[
+    ParamSpec { label: "ω", key: "model.omega", step: Step::Add(0.01) },
+    ParamSpec { label: "u", key: "model.u", step: Step::Add(0.005) },
+    ParamSpec { label: "ζ", key: "model.zeta", step: Step::Add(0.01) },
+    ParamSpec { label: "g′", key: "model.g", step: Step::Add(0.02) },
+    ParamSpec { label: "μ", key: "model.mu", step: Step::Add(0.01) },
+    ParamSpec { label: "ω_s", key: "model.omega_s", step: Step::Add(5.0) },
+    ParamSpec { label: "γ", key: "model.gamma", step: Step::Add(0.05) },
+    ParamSpec { label: "ω from", key: "sweep.from", step: Step::Add(0.1) },
+    ParamSpec { label: "ω to", key: "sweep.to", step: Step::Add(0.1) },
+    ParamSpec { label: "steps", key: "sweep.steps", step: Step::Int(10.0) },
+    ParamSpec { label: "transient", key: "sweep.transient_periods", step: Step::Int(10.0) },
+    ParamSpec { label: "recorded", key: "sweep.record_periods", step: Step::Int(10.0) },
+    ParamSpec { label: "tolerance", key: "integrator.rtol", step: Step::Log(1.0) },
+];
+
+/// Index of ω in [`PARAMS`].
+pub const OMEGA: usize = 0;
+
+impl ParamSpec {
+    /// The value in `preset`.
+    pub fn get(&self, p: &Preset) -> f64 {
+        match self.key {
+            "model.omega" => p.model.omega,
+            "model.u" => p.model.u,
+            "model.zeta" => p.model.zeta,
+            "model.g" => p.model.g,
+            "model.mu" => p.model.mu,
+            "model.omega_s" => p.model.omega_s,
+            "model.gamma" => p.model.gamma,
+            "sweep.from" => p.sweep.from,
+            "sweep.to" => p.sweep.to,
+            "sweep.steps" => p.sweep.steps as f64,
+            "sweep.transient_periods" => p.sweep.transient_periods as f64,
+            "sweep.record_periods" => p.sweep.record_periods as f64,
+            "integrator.rtol" => p.integrator.rtol,
+            _ => f64::NAN,
+        }
+    }
+
+    /// A copy of `preset` with the value set (whole numbers are rounded; the tolerance sets both
+    /// rtol and atol), or why it is not admissible.
+    pub fn set(&self, p: &Preset, v: f64) -> Result<Preset, String> {
+        if !v.is_finite() {
+            return Err(format!("{} must be a finite number", self.label));
+        }
+        let mut q = p.clone();
+        let whole = || {
+            if v < 0.0 {
+                Err(format!("{} must not be negative", self.label))
+            } else {
+                Ok(v.round() as usize)
+            }
+        };
+        match self.key {
+            "model.omega" => q.model.omega = v,
+            "model.u" => q.model.u = v,
+            "model.zeta" => q.model.zeta = v,
+            "model.g" => q.model.g = v,
+            "model.mu" => q.model.mu = v,
+            "model.omega_s" => q.model.omega_s = v,
+            "model.gamma" => q.model.gamma = v,
+            "sweep.from" => q.sweep.from = v,
+            "sweep.to" => q.sweep.to = v,
+            "sweep.steps" => q.sweep.steps = whole()?,
+            "sweep.transient_periods" => q.sweep.transient_periods = whole()?,
+            "sweep.record_periods" => q.sweep.record_periods = whole()?,
+            "integrator.rtol" => {
+                q.integrator.rtol = v;
+                q.integrator.atol = v;
+            }
+            _ => return Err(format!("unknown parameter {}", self.key)),
+        }
+        q.validate()?;
+        Ok(q)
+    }
+
+    /// The value after `n` steps (negative: down).
+    pub fn stepped(&self, v: f64, n: i32) -> f64 {
+        match self.step {
+            Step::Add(d) => {
+                let x = v + d * n as f64;
+                // Keep decimal steps on the decimal grid (0.1 + 0.2 shows as 0.3).
+                (x / d).round() * d
+            }
+            Step::Int(d) => (v + d * n as f64).max(0.0),
+            Step::Log(per_decade) => v * 10f64.powf(n as f64 / per_decade),
+        }
+    }
+
+    /// The value as shown in the panel.
+    pub fn format(&self, v: f64) -> String {
+        match self.step {
+            Step::Int(_) => format!("{}", v as u64),
+            Step::Log(_) => format!("{v:.0e}"),
+            Step::Add(_) if self.key == "model.omega_s" => format!("{v:.1}"),
+            Step::Add(_) => format!("{v:.3}"),
+        }
+    }
+}
+
+/// A typed value in progress.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Input {
+    pub target: InputTarget,
+    pub text: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputTarget {
+    /// A parameter of [`PARAMS`].
+    Param(usize),
+    /// The name of a preset to save.
+    PresetName,
+}
+
+/// An entry of the preset picker.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PickerEntry {
+    pub name: String,
+    pub description: String,
+    /// Built-in or the file it lives in.
+    pub origin: String,
+    pub preset: Option<Box<Preset>>,
+    pub error: Option<String>,
+}
+
+/// What covers the screen, if anything.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Overlay {
+    None,
+    Help,
+    Picker { entries: Vec<PickerEntry>, selected: usize },
+}
+
+/// One sweep step as the view needs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepInfo {
+    pub omega: f64,
+    pub periodicity: Periodicity,
+    /// The state the step started from (the continuation's state at ω).
+    pub start: State,
+    /// The state the step ended in.
+    pub end: State,
+    /// The recorded (r, ṙ) points, for export.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One direction of a continuation sweep at one zoom level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Branch {
+    pub direction: Direction,
+    /// By grid index.
+    pub steps: Vec<Option<StepInfo>>,
+    /// (ω, r) of every distinct stroboscopic point (duplicates of periodic sections removed),
+    /// ready for plotting.
+    pub points: Vec<(f64, f64)>,
+    pub done: usize,
+}
+
+impl Branch {
+    fn new(direction: Direction, steps: usize) -> Self {
+        Branch {
+            direction,
+            steps: vec![None; steps],
+            points: Vec::new(),
+            done: 0,
+        }
+    }
+
+    pub fn complete(&self) -> bool {
+        self.done == self.steps.len()
+    }
+}
+
+/// The data of one ω range: the sweeps and the K–ω curve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Level {
+    /// The sweep grid of this level (the preset's, with the zoomed range).
+    pub grid: SweepSettings,
+    /// Up, down.
+    pub branches: [Branch; 2],
+    /// K–ω points, by position in the K grid (see [`Level::k_grid`]).
+    pub k_omega: Vec<Option<KPoint>>,
+    /// Whether the sweeps began from the parent level's branch states (else from rest).
+    pub seeded: bool,
+}
+
+/// At most this many K–ω points per level (the paper's Δω = 0.05 over [2, 6.5]).
+pub const K_POINTS: usize = 91;
+
+impl Level {
+    fn new(grid: SweepSettings, seeded: bool) -> Self {
+        let k = Self::k_stride(&grid);
+        Level {
+            grid,
+            branches: [
+                Branch::new(Direction::Up, grid.steps),
+                Branch::new(Direction::Down, grid.steps),
+            ],
+            k_omega: vec![None; grid.steps.div_ceil(k)],
+            seeded,
+        }
+    }
+
+    fn k_stride(grid: &SweepSettings) -> usize {
+        (grid.steps.saturating_sub(1)).div_ceil(K_POINTS - 1).max(1)
+    }
+
+    /// The sweep-grid indices where K is computed.
+    pub fn k_grid(&self) -> Vec<usize> {
+        let s = Self::k_stride(&self.grid);
+        (0..self.grid.steps).step_by(s).collect()
+    }
+
+    pub fn range(&self) -> (f64, f64) {
+        (self.grid.from, self.grid.to)
+    }
+
+    /// The grid index nearest ω.
+    pub fn nearest_index(&self, omega: f64) -> usize {
+        let g = &self.grid;
+        if g.steps < 2 {
+            return 0;
+        }
+        let x = (omega - g.from) / (g.to - g.from) * (g.steps - 1) as f64;
+        x.round().clamp(0.0, (g.steps - 1) as f64) as usize
+    }
+
+    pub fn branch(&self, d: Direction) -> &Branch {
+        &self.branches[d as usize]
+    }
+}
+
+/// State of one job kind, for the status area.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JobState {
+    Idle,
+    Running {
+        label: String,
+        done: usize,
+        total: usize,
+    },
+    Done,
+    Failed(String),
+}
+
+/// Everything shown for the cursor's ω.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Analysis {
+    /// The ω these results are for.
+    pub omega: f64,
+    /// Whether the run started from the sweep's branch state (else from rest).
+    pub from_branch: bool,
+    pub orbit: Option<OrbitData>,
+    pub spectrum: Option<SpectrumData>,
+    pub lambda: Option<f64>,
+    pub zero_one: Option<ZeroOneData>,
+}
+
+/// Drawing options.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Theme {
+    /// False under NO_COLOR.
+    pub color: bool,
+    pub marker: PlotMarker,
+}
+
+/// The plot marker (`--marker`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotMarker {
+    Braille,
+    Dot,
+    Block,
+}
+
+/// A transient message in the status area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Message {
+    pub text: String,
+    pub error: bool,
+}
+
+/// The explorer's state.
+#[derive(Clone, Debug)]
+pub struct App {
+    /// The current parameters; `preset.model.omega` is the cursor.
+    pub preset: Preset,
+    /// Index into [`PARAMS`].
+    pub selected: usize,
+    pub input: Option<Input>,
+    pub view: AnalysisView,
+    pub overlay: Overlay,
+    /// Zoom levels, outermost first; the last is shown.
+    pub levels: Vec<Level>,
+    /// Which branch the analysis and the K–ω curve follow.
+    pub follow: Direction,
+    pub analysis: Analysis,
+    /// Per job kind (sweep, analysis, K–ω).
+    pub jobs: [JobState; 3],
+    /// The current generation per job kind; updates of other generations are dropped.
+    pub generations: [u64; 3],
+    pub message: Option<Message>,
+    pub theme: Theme,
+    pub quit: bool,
+    /// Number of worker threads for the K–ω sweep.
+    pub threads: usize,
+}
+
+fn kind_index(k: JobKind) -> usize {
+    match k {
+        JobKind::Sweep => 0,
+        JobKind::Analysis => 1,
+        JobKind::KOmega => 2,
+    }
+}
+
+impl App {
+    /// A new explorer on `preset`. Call [`App::start`] for the initial jobs.
+    pub fn new(preset: Preset, theme: Theme) -> Self {
+        let grid = preset.sweep;
+        App {
+            analysis: Analysis {
+                omega: preset.model.omega,
+                ..Default::default()
+            },
+            preset,
+            selected: OMEGA,
+            input: None,
+            view: AnalysisView::Phase,
+            overlay: Overlay::None,
+            levels: vec![Level::new(grid, false)],
+            follow: Direction::Up,
+            jobs: [JobState::Idle, JobState::Idle, JobState::Idle],
+            generations: [0; 3],
+            message: None,
+            theme,
+            quit: false,
+            threads: 2,
+        }
+    }
+
+    /// The shown level.
+    pub fn level(&self) -> &Level {
+        self.levels.last().unwrap_or_else(|| unreachable!("there is always a level"))
+    }
+
+    fn level_mut(&mut self) -> &mut Level {
+        let n = self.levels.len();
+        &mut self.levels[n - 1]
+    }
+
+    /// The cursor's ω.
+    pub fn cursor(&self) -> f64 {
+        self.preset.model.omega
+    }
+
+    /// Which key table is active.
+    pub fn mode(&self) -> Mode {
+        match (&self.overlay, &self.input) {
+            (Overlay::Help, _) => Mode::Help,
+            (Overlay::Picker { .. }, _) => Mode::Picker,
+            (Overlay::None, Some(_)) => Mode::Editing,
+            (Overlay::None, None) => Mode::Normal,
+        }
+    }
+
+    /// The sweep step at the cursor on the followed branch, if computed.
+    pub fn step_at_cursor(&self) -> Option<&StepInfo> {
+        let l = self.level();
+        l.branch(self.follow)
+            .steps
+            .get(l.nearest_index(self.cursor()))
+            .and_then(|s| s.as_ref())
+    }
+
+    /// The periodicity at the cursor: from the analysis orbit, else from the sweep.
+    pub fn periodicity_at_cursor(&self) -> Option<Periodicity> {
+        self.analysis
+            .orbit
+            .as_ref()
+            .map(|o| o.periodicity)
+            .or_else(|| self.step_at_cursor().map(|s| s.periodicity))
+    }
+
+    fn next_generation(&mut self, kind: JobKind) -> u64 {
+        let i = kind_index(kind);
+        self.generations[i] += 1;
+        self.jobs[i] = JobState::Running {
+            label: String::new(),
+            done: 0,
+            total: 0,
+        };
+        self.generations[i]
+    }
+
+    /// The jobs for a fresh start: sweeps of the shown level and the analysis at the cursor.
+    pub fn start(&mut self) -> Vec<Command> {
+        let mut cmds = self.restart_sweep();
+        cmds.extend(self.restart_analysis());
+        cmds
+    }
+
+    fn restart_sweep(&mut self) -> Vec<Command> {
+        let generation = self.next_generation(JobKind::Sweep);
+        // The K–ω curve depends on the sweep's states: it restarts when the sweep is done.
+        self.generations[kind_index(JobKind::KOmega)] += 1;
+        self.jobs[kind_index(JobKind::KOmega)] = JobState::Idle;
+        let grid = self.level().grid;
+        let mut preset = self.preset.clone();
+        preset.sweep = grid;
+        let starts = self.seed_states();
+        vec![
+            Command::Worker(Request::Cancel(JobKind::KOmega)),
+            Command::Worker(Request::Sweep {
+                generation,
+                preset: Box::new(preset),
+                directions: Direction::BOTH.to_vec(),
+                starts,
+            }),
+        ]
+    }
+
+    /// For a zoomed level: the parent's branch states at the ends of the range, so the fine sweep
+    /// continues the branches the outer diagram shows.
+    fn seed_states(&self) -> Option<[State; 2]> {
+        let n = self.levels.len();
+        if n < 2 || !self.level().seeded {
+            return None;
+        }
+        let (parent, here) = (&self.levels[n - 2], &self.levels[n - 1]);
+        let up = parent.branch(Direction::Up).steps[parent.nearest_index(here.grid.from)].as_ref()?;
+        let down = parent.branch(Direction::Down).steps[parent.nearest_index(here.grid.to)].as_ref()?;
+        Some([up.start, down.start])
+    }
+
+    fn restart_analysis(&mut self) -> Vec<Command> {
+        let generation = self.next_generation(JobKind::Analysis);
+        let omega = self.cursor();
+        let (start, from_branch) = match self.step_at_cursor() {
+            Some(s) => (s.start, true),
+            None => (Rotor::initial_state(), false),
+        };
+        self.analysis = Analysis {
+            omega,
+            from_branch,
+            ..Default::default()
+        };
+        vec![Command::Worker(Request::Analysis {
+            generation,
+            preset: Box::new(self.preset.clone()),
+            omega,
+            start,
+        })]
+    }
+
+    fn start_k_omega(&mut self) -> Vec<Command> {
+        let level = self.level();
+        let branch = level.branch(self.follow);
+        let grid = level.k_grid();
+        let mut points = Vec::new();
+        for pos in rubscope::analysis::k_sweep::coarse_to_fine(grid.len()) {
+            if level.k_omega[pos].is_some() {
+                continue;
+            }
+            let Some(step) = branch.steps[grid[pos]].as_ref() else {
+                return Vec::new();
+            };
+            points.push((pos, step.omega, step.start));
+        }
+        if points.is_empty() {
+            return Vec::new();
+        }
+        let generation = self.next_generation(JobKind::KOmega);
+        vec![Command::Worker(Request::KOmega {
+            generation,
+            preset: Box::new(self.preset.clone()),
+            points,
+            threads: self.threads,
+        })]
+    }
+
+    fn say(&mut self, text: impl Into<String>, error: bool) {
+        self.message = Some(Message {
+            text: text.into(),
+            error,
+        });
+    }
+
+    /// Apply a parameter set: ω alone moves the cursor (analysis only); anything else restarts
+    /// the sweeps (clearing every zoom level's data but keeping the ranges).
+    fn set_preset(&mut self, new: Preset) -> Vec<Command> {
+        let only_cursor = {
+            let mut a = new.clone();
+            a.model.omega = self.preset.model.omega;
+            a == self.preset
+        };
+        if only_cursor {
+            if new.model.omega == self.preset.model.omega {
+                return Vec::new();
+            }
+            self.preset = new;
+            return self.restart_analysis();
+        }
+        let grid_changed = new.sweep != self.preset.sweep;
+        self.preset = new;
+        if grid_changed {
+            // A new grid invalidates the zoom ranges.
+            self.levels = vec![Level::new(self.preset.sweep, false)];
+        } else {
+            for l in &mut self.levels {
+                *l = Level::new(l.grid, l.seeded);
+            }
+            // The outer levels are recomputed when zoomed back out to; the shown one starts now.
+            let last = self.levels.len() - 1;
+            self.levels[last].seeded = false;
+        }
+        let mut cmds = self.restart_sweep();
+        cmds.extend(self.restart_analysis());
+        cmds
+    }
+
+    /// Move the cursor by `n` grid steps of the shown level, snapping to the grid.
+    fn move_cursor(&mut self, n: i64) -> Vec<Command> {
+        let l = self.level();
+        let i = l.nearest_index(self.cursor()) as i64 + n;
+        let i = i.clamp(0, l.grid.steps as i64 - 1) as usize;
+        let omega = l.grid.omega_at(i);
+        let mut p = self.preset.clone();
+        p.model.omega = omega;
+        self.set_preset(p)
+    }
+
+    fn step_param(&mut self, n: i32) -> Vec<Command> {
+        let spec = PARAMS[self.selected];
+        if self.selected == OMEGA {
+            return self.move_cursor(n as i64);
+        }
+        let v = spec.stepped(spec.get(&self.preset), n);
+        match spec.set(&self.preset, v) {
+            Ok(p) => self.set_preset(p),
+            Err(e) => {
+                self.say(e, true);
+                Vec::new()
+            }
+        }
+    }
+
+    /// Handle one user action.
+    pub fn update(&mut self, action: Action) -> Vec<Command> {
+        if !matches!(action, Action::InputChar(_) | Action::InputBackspace) {
+            self.message = None;
+        }
+        match action {
+            Action::Quit => {
+                self.quit = true;
+                Vec::new()
+            }
+            Action::ToggleHelp => {
+                self.overlay = Overlay::Help;
+                Vec::new()
+            }
+            Action::Close => {
+                self.overlay = Overlay::None;
+                Vec::new()
+            }
+            Action::SelectPrev => {
+                self.selected = (self.selected + PARAMS.len() - 1) % PARAMS.len();
+                Vec::new()
+            }
+            Action::SelectNext => {
+                self.selected = (self.selected + 1) % PARAMS.len();
+                Vec::new()
+            }
+            Action::Decrease => self.step_param(-1),
+            Action::Increase => self.step_param(1),
+            Action::DecreaseMore => self.step_param(-10),
+            Action::IncreaseMore => self.step_param(10),
+            Action::StartEdit => {
+                let spec = PARAMS[self.selected];
+                self.input = Some(Input {
+                    target: InputTarget::Param(self.selected),
+                    text: spec.format(spec.get(&self.preset)),
+                });
+                Vec::new()
+            }
+            Action::InputChar(c) => {
+                if let Some(input) = &mut self.input {
+                    input.text.push(c);
+                }
+                Vec::new()
+            }
+            Action::InputBackspace => {
+                if let Some(input) = &mut self.input {
+                    input.text.pop();
+                }
+                Vec::new()
+            }
+            Action::InputCancel => {
+                self.input = None;
+                Vec::new()
+            }
+            Action::InputConfirm => self.confirm_input(),
+            Action::CursorLeft => self.move_cursor(-1),
+            Action::CursorRight => self.move_cursor(1),
+            Action::NextView => {
+                self.view = self.view.cycle(1);
+                Vec::new()
+            }
+            Action::PrevView => {
+                self.view = self.view.cycle(-1);
+                Vec::new()
+            }
+            Action::ToggleBranch => {
+                self.follow = match self.follow {
+                    Direction::Up => Direction::Down,
+                    Direction::Down => Direction::Up,
+                };
+                for l in &mut self.levels {
+                    l.k_omega.iter_mut().for_each(|k| *k = None);
+                }
+                let mut cmds = self.restart_analysis();
+                cmds.push(Command::Worker(Request::Cancel(JobKind::KOmega)));
+                self.jobs[kind_index(JobKind::KOmega)] = JobState::Idle;
+                cmds.extend(self.start_k_omega());
+                cmds
+            }
+            Action::OpenPresets => {
+                self.overlay = Overlay::Picker {
+                    entries: picker_entries(),
+                    selected: 0,
+                };
+                Vec::new()
+            }
+            Action::ListUp | Action::ListDown => {
+                if let Overlay::Picker { entries, selected } = &mut self.overlay {
+                    let n = entries.len().max(1);
+                    *selected = if action == Action::ListUp {
+                        (*selected + n - 1) % n
+                    } else {
+                        (*selected + 1) % n
+                    };
+                }
+                Vec::new()
+            }
+            Action::ListConfirm => {
+                let Overlay::Picker { entries, selected } = &self.overlay else {
+                    return Vec::new();
+                };
+                let Some(entry) = entries.get(*selected).cloned() else {
+                    return Vec::new();
+                };
+                self.overlay = Overlay::None;
+                match entry.preset {
+                    Some(p) => self.load_preset(*p),
+                    None => {
+                        self.say(
+                            format!(
+                                "cannot load {}: {}",
+                                entry.name,
+                                entry.error.unwrap_or_default()
+                            ),
+                            true,
+                        );
+                        Vec::new()
+                    }
+                }
+            }
+            Action::SavePreset => {
+                let base = if self.preset.name.is_empty() || is_builtin(&self.preset.name) {
+                    format!("{}-custom", self.preset.name)
+                } else {
+                    self.preset.name.clone()
+                };
+                self.input = Some(Input {
+                    target: InputTarget::PresetName,
+                    text: base,
+                });
+                Vec::new()
+            }
+            Action::Export => vec![Command::Export],
+            Action::ZoomIn => self.zoom_in(),
+            Action::ZoomOut => self.zoom_out(),
+            Action::Recompute => {
+                for l in &mut self.levels {
+                    *l = Level::new(l.grid, l.seeded);
+                }
+                self.start()
+            }
+        }
+    }
+
+    /// Replace everything with a preset (the cursor goes to its ω).
+    pub fn load_preset(&mut self, preset: Preset) -> Vec<Command> {
+        let name = preset.name.clone();
+        self.levels = vec![Level::new(preset.sweep, false)];
+        self.preset = preset;
+        let cmds = self.start();
+        self.say(format!("loaded preset {name}"), false);
+        cmds
+    }
+
+    fn confirm_input(&mut self) -> Vec<Command> {
+        let Some(input) = self.input.take() else {
+            return Vec::new();
+        };
+        match input.target {
+            InputTarget::PresetName => {
+                let name = input.text.trim().to_string();
+                if name.is_empty()
+                    || !name
+                        .chars()
+                        .all(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | '.'))
+                {
+                    self.say("a preset name is letters, digits, - _ and . only", true);
+                    return Vec::new();
+                }
+                if is_builtin(&name) {
+                    self.say(format!("{name} is a built-in preset; choose another name"), true);
+                    return Vec::new();
+                }
+                vec![Command::SavePreset(name)]
+            }
+            InputTarget::Param(i) => {
+                let spec = PARAMS[i];
+                let Ok(v) = input.text.trim().parse::<f64>() else {
+                    self.say(format!("{}: `{}` is not a number", spec.label, input.text), true);
+                    return Vec::new();
+                };
+                match spec.set(&self.preset, v) {
+                    Ok(p) => self.set_preset(p),
+                    Err(e) => {
+                        self.say(e, true);
+                        Vec::new()
+                    }
+                }
+            }
+        }
+    }
+
+    fn zoom_in(&mut self) -> Vec<Command> {
+        let l = self.level();
+        let (lo, hi) = l.range();
+        let width = (hi - lo) / 4.0;
+        if width < 1e-3 {
+            self.say("zoomed in as far as is useful", true);
+            return Vec::new();
+        }
+        let c = self.cursor().clamp(lo, hi);
+        let (mut a, mut b) = (c - width / 2.0, c + width / 2.0);
+        if a < lo {
+            (a, b) = (lo, lo + width);
+        }
+        if b > hi {
+            (a, b) = (hi - width, hi);
+        }
+        let mut grid = l.grid;
+        grid.from = a;
+        grid.to = b;
+        self.levels.push(Level::new(grid, true));
+        self.restart_sweep()
+    }
+
+    fn zoom_out(&mut self) -> Vec<Command> {
+        if self.levels.len() < 2 {
+            self.say("not zoomed in", true);
+            return Vec::new();
+        }
+        self.levels.pop();
+        let level = self.level();
+        let complete = level.branches.iter().all(Branch::complete);
+        let mut cmds = Vec::new();
+        if complete {
+            // The cached level is whole: only the K–ω curve may need finishing.
+            let generation = self.next_generation(JobKind::Sweep);
+            self.jobs[kind_index(JobKind::Sweep)] = JobState::Done;
+            let _ = generation;
+            cmds.push(Command::Worker(Request::Cancel(JobKind::Sweep)));
+            cmds.extend(self.start_k_omega());
+        } else {
+            let l = self.level_mut();
+            *l = Level::new(l.grid, l.seeded);
+            cmds = self.restart_sweep();
+        }
+        cmds
+    }
+
+    /// Handle one result from the worker. Results of stale generations are dropped.
+    pub fn apply(&mut self, update: Update) -> Vec<Command> {
+        let (kind, generation) = update.ticket();
+        let k = kind_index(kind);
+        if generation != self.generations[k] {
+            return Vec::new();
+        }
+        match update {
+            Update::SweepStep { step, .. } => {
+                let follow = self.follow;
+                let cursor_index = self.level().nearest_index(self.cursor());
+                let level = self.level_mut();
+                let total = level.grid.steps;
+                let branch = &mut level.branches[step.direction as usize];
+                if step.index < branch.steps.len() && branch.steps[step.index].is_none() {
+                    branch.done += 1;
+                    branch.points.extend(distinct_r(&step.section.points).map(|r| (step.omega, r)));
+                    branch.steps[step.index] = Some(StepInfo {
+                        omega: step.omega,
+                        periodicity: step.periodicity,
+                        start: step.start,
+                        end: step.end,
+                        points: step.section.points.clone(),
+                    });
+                }
+                let done: usize = level.branches.iter().map(|b| b.done).sum();
+                self.jobs[k] = JobState::Running {
+                    label: "sweep".into(),
+                    done,
+                    total: 2 * total,
+                };
+                // The analysis ran from rest because the branch had not reached the cursor yet:
+                // run it again on the branch.
+                if step.direction == follow && step.index == cursor_index && !self.analysis.from_branch {
+                    return self.restart_analysis();
+                }
+                Vec::new()
+            }
+            Update::SweepFinished { direction, .. } => {
+                if direction == self.follow {
+                    return self.start_k_omega();
+                }
+                Vec::new()
+            }
+            Update::Orbit { data, .. } => {
+                self.analysis.orbit = Some(*data);
+                Vec::new()
+            }
+            Update::Spectrum { data, .. } => {
+                self.analysis.spectrum = Some(*data);
+                Vec::new()
+            }
+            Update::Lyapunov { lambda, .. } => {
+                self.analysis.lambda = Some(lambda);
+                Vec::new()
+            }
+            Update::ZeroOne { data, .. } => {
+                self.analysis.zero_one = Some(*data);
+                Vec::new()
+            }
+            Update::KPoint {
+                point, grid_index, ..
+            } => {
+                // `grid_index` is the K-grid position the request listed for this point.
+                if let Some(slot) = self.level_mut().k_omega.get_mut(grid_index) {
+                    *slot = Some(point);
+                }
+                Vec::new()
+            }
+            Update::Progress {
+                label, done, total, ..
+            } => {
+                if kind != JobKind::Sweep {
+                    self.jobs[k] = JobState::Running {
+                        label: label.to_string(),
+                        done,
+                        total,
+                    };
+                }
+                Vec::new()
+            }
+            Update::Finished { .. } => {
+                self.jobs[k] = JobState::Done;
+                Vec::new()
+            }
+            Update::Failed { message, .. } => {
+                self.say(message.clone(), true);
+                self.jobs[k] = JobState::Failed(message);
+                Vec::new()
+            }
+        }
+    }
+}
+
+fn is_builtin(name: &str) -> bool {
+    rubscope::preset::BUILTIN.iter().any(|(n, _)| *n == name)
+}
+
+/// The distinct r values of a section (to the resolution any plot can show).
+fn distinct_r(points: &[(f64, f64)]) -> impl Iterator<Item = f64> {
+    let mut r: Vec<f64> = points.iter().map(|p| p.0).collect();
+    r.sort_by(f64::total_cmp);
+    r.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+    r.into_iter()
+}
+
+/// The preset list, loaded (built-in and user presets; broken files listed with their error).
+pub fn picker_entries() -> Vec<PickerEntry> {
+    rubscope::preset::list_presets()
+        .into_iter()
+        .map(|e| {
+            let (origin, preset) = match &e.source {
+                rubscope::preset::Source::Builtin => {
+                    ("built-in".to_string(), Preset::builtin(&e.name))
+                }
+                rubscope::preset::Source::File(p) => {
+                    (p.display().to_string(), Preset::from_file(p).ok())
+                }
+            };
+            PickerEntry {
+                name: e.name,
+                description: e.description,
+                origin,
+                preset: preset.map(Box::new),
+                error: e.error,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,284 @@
+//! The key table: every binding is data (keys, action, help text). Input handling, the help
+//! overlay and the footer hint all read this one table, so they cannot drift apart.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+/// Everything the user can ask for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    Quit,
+    ToggleHelp,
+    SelectPrev,
+    SelectNext,
+    Decrease,
+    Increase,
+    DecreaseMore,
+    IncreaseMore,
+    StartEdit,
+    CursorLeft,
+    CursorRight,
+    NextView,
+    PrevView,
+    OpenPresets,
+    SavePreset,
+    Export,
+    ZoomIn,
+    ZoomOut,
+    Recompute,
+    ToggleBranch,
+    // Text entry (exact value).
+    InputChar(char),
+    InputBackspace,
+    InputConfirm,
+    InputCancel,
+    // Lists (preset picker) and overlays.
+    ListUp,
+    ListDown,
+    ListConfirm,
+    Close,
+}
+
+/// Which table is active.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Normal,
+    Editing,
+    Picker,
+    Help,
+}
+
+/// A key as written in the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Key {
+    pub code: KeyCode,
+    pub shift: bool,
+    pub ctrl: bool,
+}
+
+const fn k(code: KeyCode) -> Key {
+    Key {
+        code,
+        shift: false,
+        ctrl: false,
+    }
+}
+const fn c(ch: char) -> Key {
+    k(KeyCode::Char(ch))
+}
+const fn shift(code: KeyCode) -> Key {
+    Key {
+        code,
+        shift: true,
+        ctrl: false,
+    }
+}
+const fn ctrl(ch: char) -> Key {
+    Key {
+        code: KeyCode::Char(ch),
+        shift: false,
+        ctrl: true,
+    }
+}
+
+/// One row of the key table.
+#[derive(Clone, Copy, Debug)]
+pub struct Binding {
+    pub keys: &'static [Key],
+    /// How the keys are shown, e.g. "↑ k".
+    pub label: &'static str,
+    pub action: Action,
+    /// What it does (help overlay).
+    pub help: &'static str,
+    /// Short form for the footer, if it appears there.
+    pub hint: Option<&'static str>,
+}
+
+const fn b(
+    keys: &'static [Key],
+    label: &'static str,
+    action: Action,
+    help: &'static str,
+    hint: Option<&'static str>,
+) -> Binding {
+    Binding {
+        keys,
+        label,
+        action,
+        help,
+        hint,
+    }
+}
+
+/// Keys of the main screen.
+pub const NORMAL: &[Binding] = &[
+    b(&[k(KeyCode::Up), c('k')], "↑ k", Action::SelectPrev, "select the previous parameter", Some("select")),
+    b(&[k(KeyCode::Down), c('j')], "↓ j", Action::SelectNext, "select the next parameter", None),
+    b(&[k(KeyCode::Left), c('h')], "← h", Action::Decrease, "decrease the parameter by one step", Some("change")),
+    b(&[k(KeyCode::Right), c('l')], "→ l", Action::Increase, "increase the parameter by one step", None),
+    b(&[shift(KeyCode::Left), c('H')], "⇧← H", Action::DecreaseMore, "decrease by ten steps", None),
+    b(&[shift(KeyCode::Right), c('L')], "⇧→ L", Action::IncreaseMore, "increase by ten steps", None),
+    b(&[k(KeyCode::Enter)], "Enter", Action::StartEdit, "type an exact value (Enter sets, Esc cancels)", Some("edit")),
+    b(&[c('['), c(',')], "[ ,", Action::CursorLeft, "move the ω cursor left along the diagram", Some("ω cursor")),
+    b(&[c(']'), c('.')], "] .", Action::CursorRight, "move the ω cursor right", None),
+    b(&[k(KeyCode::Tab)], "Tab", Action::NextView, "next analysis view: phase, spectrum, 0-1 test, x–y orbit", Some("view")),
+    b(&[k(KeyCode::BackTab)], "⇧Tab", Action::PrevView, "previous analysis view", None),
+    b(&[c('z')], "z", Action::ZoomIn, "zoom the diagrams into ω around the cursor", Some("zoom")),
+    b(&[c('Z'), k(KeyCode::Backspace)], "Z ⌫", Action::ZoomOut, "zoom back out (one level)", None),
+    b(&[c('p')], "p", Action::OpenPresets, "choose a preset", Some("presets")),
+    b(&[c('s')], "s", Action::SavePreset, "save the parameters as a preset in the user folder", Some("save")),
+    b(&[c('e')], "e", Action::Export, "export the current data as CSV files", Some("export")),
+    b(&[c('b')], "b", Action::ToggleBranch, "follow the up or the down branch (analysis and K–ω)", Some("branch")),
+    b(&[c('r')], "r", Action::Recompute, "recompute everything", None),
+    b(&[c('?')], "?", Action::ToggleHelp, "show or hide this help", Some("help")),
+    b(&[c('q'), ctrl('c')], "q ^C", Action::Quit, "quit", Some("quit")),
+];
+
+/// Keys while typing a value.
+pub const EDITING: &[Binding] = &[
+    b(&[k(KeyCode::Enter)], "Enter", Action::InputConfirm, "set the value", Some("set")),
+    b(&[k(KeyCode::Esc)], "Esc", Action::InputCancel, "cancel", Some("cancel")),
+    b(&[k(KeyCode::Backspace)], "⌫", Action::InputBackspace, "delete a character", None),
+    b(&[ctrl('c')], "^C", Action::Quit, "quit", None),
+];
+
+/// Keys in the preset list.
+pub const PICKER: &[Binding] = &[
+    b(&[k(KeyCode::Up), c('k')], "↑ k", Action::ListUp, "previous preset", Some("move")),
+    b(&[k(KeyCode::Down), c('j')], "↓ j", Action::ListDown, "next preset", None),
+    b(&[k(KeyCode::Enter)], "Enter", Action::ListConfirm, "load the preset", Some("load")),
+    b(&[k(KeyCode::Esc), c('p'), c('q')], "Esc", Action::Close, "close the list", Some("close")),
+    b(&[ctrl('c')], "^C", Action::Quit, "quit", None),
+];
+
+/// Keys with the help overlay open.
+pub const HELP: &[Binding] = &[
+    b(&[k(KeyCode::Esc), c('?'), c('q')], "Esc ? q", Action::Close, "close the help", Some("close")),
+    b(&[ctrl('c')], "^C", Action::Quit, "quit", None),
+];
+
+/// The table of a mode.
+pub fn table(mode: Mode) -> &'static [Binding] {
+    match mode {
+        Mode::Normal => NORMAL,
+        Mode::Editing => EDITING,
+        Mode::Picker => PICKER,
+        Mode::Help => HELP,
+    }
+}
+
+/// The action a key press means in `mode`, if any.
+pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
+    let ctrl_down = key.modifiers.contains(KeyModifiers::CONTROL);
+    let shift_down = key.modifiers.contains(KeyModifiers::SHIFT);
+    let matches = |kk: &Key| {
+        kk.code == key.code
+            && kk.ctrl == ctrl_down
+            // Characters carry their case; Shift only matters for non-character keys.
+            && (matches!(kk.code, KeyCode::Char(_)) || kk.shift == shift_down)
+    };
+    if let Some(bind) = table(mode).iter().find(|bind| bind.keys.iter().any(matches)) {
+        return Some(bind.action);
+    }
+    match (mode, key.code) {
+        (Mode::Editing, KeyCode::Char(ch)) if !ctrl_down => Some(Action::InputChar(ch)),
+        _ => None,
+    }
+}
+
+/// The one-line hint for the footer: "key hint · key hint · …".
+pub fn footer(mode: Mode) -> String {
+    table(mode)
+        .iter()
+        .filter_map(|bind| bind.hint.map(|h| format!("{} {h}", short_label(bind, mode))))
+        .collect::<Vec<_>>()
+        .join("  ")
+}
+
+fn short_label(bind: &Binding, mode: Mode) -> String {
+    // Pair up the two directions of a movement so the footer stays short.
+    let paired = |a: Action| {
+        table(mode)
+            .iter()
+            .find(|x| x.action == a)
+            .map(|x| x.label.split(' ').next().unwrap_or(x.label).to_string())
+    };
+    let first = bind.label.split(' ').next().unwrap_or(bind.label).to_string();
+    let partner = match bind.action {
+        Action::SelectPrev => paired(Action::SelectNext),
+        Action::Decrease => paired(Action::Increase),
+        Action::CursorLeft => paired(Action::CursorRight),
+        Action::ListUp => paired(Action::ListDown),
+        _ => None,
+    };
+    match partner {
+        Some(p) => format!("{first}{p}"),
+        None => first,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ratatui::crossterm::event::KeyEventKind;
+
+    fn press(code: KeyCode, modifiers: KeyModifiers) -> KeyEvent {
+        KeyEvent {
+            code,
+            modifiers,
+            kind: KeyEventKind::Press,
+            state: ratatui::crossterm::event::KeyEventState::NONE,
+        }
+    }
+
+    #[test]
+    fn vim_keys_and_arrows_agree() {
+        let n = KeyModifiers::NONE;
+        for (a, b2) in [
+            (KeyCode::Up, KeyCode::Char('k')),
+            (KeyCode::Down, KeyCode::Char('j')),
+            (KeyCode::Left, KeyCode::Char('h')),
+            (KeyCode::Right, KeyCode::Char('l')),
+        ] {
+            assert_eq!(action_for(Mode::Normal, press(a, n)), action_for(Mode::Normal, press(b2, n)));
+        }
+        assert_eq!(
+            action_for(Mode::Normal, press(KeyCode::Left, KeyModifiers::SHIFT)),
+            Some(Action::DecreaseMore)
+        );
+        assert_eq!(
+            action_for(Mode::Normal, press(KeyCode::Char('H'), KeyModifiers::SHIFT)),
+            Some(Action::DecreaseMore)
+        );
+        assert_eq!(
+            action_for(Mode::Normal, press(KeyCode::Char('c'), KeyModifiers::CONTROL)),
+            Some(Action::Quit)
+        );
+        assert_eq!(action_for(Mode::Normal, press(KeyCode::Char('c'), n)), None);
+        assert_eq!(
+            action_for(Mode::Editing, press(KeyCode::Char('4'), n)),
+            Some(Action::InputChar('4'))
+        );
+        assert_eq!(
+            action_for(Mode::Editing, press(KeyCode::Char('q'), n)),
+            Some(Action::InputChar('q')),
+            "q types, it does not quit, while editing"
+        );
+    }
+
+    #[test]
+    fn no_key_is_bound_twice_in_a_mode() {
+        for mode in [Mode::Normal, Mode::Editing, Mode::Picker, Mode::Help] {
+            let keys: Vec<&Key> = table(mode).iter().flat_map(|b| b.keys).collect();
+            for (i, a) in keys.iter().enumerate() {
+                assert!(!keys[i + 1..].contains(a), "{a:?} bound twice in {mode:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn footer_comes_from_the_table() {
+        let f = footer(Mode::Normal);
+        assert!(f.contains("↑↓ select") && f.contains("? help") && f.contains("q quit"), "{f}");
+        assert!(f.chars().count() < 120, "{f}");
+    }
+}
