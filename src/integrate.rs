@@ -73,6 +73,9 @@ impl std::fmt::Display for IntegrationError {
 
 impl std::error::Error for IntegrationError {}
 
+/// The error-estimate bound for steps that start or end on the switching surface (1 elsewhere).
+const SURFACE_ERR: f64 = 0.001;
+
 /// A state component beyond this magnitude counts as divergence.
 pub const DIVERGENCE_BOUND: f64 = 1e8;
 
@@ -187,6 +190,8 @@ pub struct Dopri5<const N: usize> {
     fsal_valid: bool,
     /// Which side of the switching surface the state is on (true: s > 0), once known.
     side: Option<bool>,
+    /// Whether the state lies on the switching surface (the last step ended there).
+    at_surface: bool,
     stats: Stats,
 }
 
@@ -209,6 +214,7 @@ impl<const N: usize> Dopri5<N> {
             cont: [[0.0; N]; 5],
             fsal_valid: false,
             side: None,
+            at_surface: false,
             stats: Stats::default(),
         }
     }
@@ -225,6 +231,7 @@ impl<const N: usize> Dopri5<N> {
         self.y = y;
         self.fsal_valid = false;
         self.side = None;
+        self.at_surface = false;
         self.last_rejected = false;
         self.err_old = 1e-4;
         self.cont = [[0.0; N]; 5];
@@ -524,6 +531,20 @@ impl<const N: usize> Dopri5<N> {
             if bounded == Err(false) && err <= 1.0 {
                 return Err(IntegrationError::Diverged { t: self.t + h });
             }
+            // At the switching surface the solution is not smooth (the contact force behaves like
+            // τ^γ there), both embedded solutions err alike and their difference underestimates
+            // the error of the step: a step that ends on or starts from the surface must meet a
+            // hundred times tighter estimate. Its error then scales like a low power of h, so
+            // the retry shrinks by the square root of the excess rather than its fifth root.
+            let surface_step =
+                self.at_surface || matches!(target, Target::Located(_) | Target::Estimated(_));
+            if surface_step && err > SURFACE_ERR && err <= 1.0 || surface_step && err > 1.0 {
+                self.stats.rejected += 1;
+                self.last_rejected = true;
+                self.h = h * (0.9 * (SURFACE_ERR / err).sqrt()).clamp(0.05, 0.7);
+                target = Target::Natural;
+                continue;
+            }
             let fac11 = approx_powf(err, EXPO1);
             if err > 1.0 {
                 self.stats.rejected += 1;
@@ -554,9 +575,11 @@ impl<const N: usize> Dopri5<N> {
                 continue;
             }
             self.build_dense(h);
+            let mut crossed = false;
             if let Target::Located(_) = target {
                 self.side = self.side.map(|c| !c);
                 self.stats.events += 1;
+                crossed = true;
             } else if let Some(contact) = self.side
                 && let Some(theta) = self.find_crossing(sys, contact, 1e-15)
             {
@@ -569,6 +592,7 @@ impl<const N: usize> Dopri5<N> {
                 // The crossing is at the step's start (a graze) or exactly at its end.
                 self.side = Some(!contact);
                 self.stats.events += 1;
+                crossed = theta >= 1.0;
             }
             // Accept.
             let mut fac = fac11 / approx_powf(self.err_old, BETA);
@@ -582,6 +606,7 @@ impl<const N: usize> Dopri5<N> {
             }
             self.err_old = err.max(1e-4);
             self.last_rejected = false;
+            self.at_surface = crossed;
             self.h = h_new;
             self.t_old = self.t;
             self.t = if clipped { t_limit } else { self.t + h };
@@ -944,12 +969,9 @@ mod tests {
             println!("tol {tol:e}: drift with events {dw:.3e} ({sw:?}), without {dn:.3e} ({sn:?})");
             // Free flight of 2√2 between contacts: about ten bounces, two crossings each.
             assert!(sw.events >= 18, "{} events", sw.events);
-            assert!(dw < 500.0 * tol, "drift {dw} at tol {tol}");
-            assert!(dw * 4.0 < dn, "events must pay: {dw} vs {dn}");
-            assert!(
-                sw.rhs_evals < sn.rhs_evals * 6 / 5,
-                "and cost about the same"
-            );
+            assert!(dw < 50.0 * tol, "drift {dw} at tol {tol}");
+            assert!(dw * 20.0 < dn, "events must pay: {dw} vs {dn}");
+            assert!(sw.rhs_evals < sn.rhs_evals * 3 / 2, "at a modest price");
         }
     }
 
