@@ -1,7 +1,7 @@
 //! rubscope: parse the command line and dispatch; no logic here.
 
 mod cli;
-// mod tui; (wired in with the views)
+mod tui;
 
 use std::process::ExitCode;
 
@@ -31,10 +31,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let result = match &cli.command {
-        Some(command) => cli::run(command, &cli.preset),
-        None => cli::fail("the explorer is not built yet; use a subcommand (see rubscope --help)"),
-    };
+    let result = cli::run_cli(&cli);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.code == 0 => ExitCode::SUCCESS,

@@ -29,8 +29,34 @@ pub struct Cli {
     #[command(flatten)]
     pub preset: PresetArgs,
 
+    /// Plot marker, for fonts without braille: braille, dot or block.
+    #[arg(long, global = true, value_enum, default_value_t = MarkerArg::Braille)]
+    pub marker: MarkerArg,
+
     #[command(subcommand)]
     pub command: Option<Command>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MarkerArg {
+    Braille,
+    Dot,
+    Block,
+}
+
+impl Cli {
+    /// Colours (off under NO_COLOR, https://no-color.org) and the plot marker.
+    pub fn theme(&self) -> crate::tui::app::Theme {
+        use crate::tui::app::{PlotMarker, Theme};
+        Theme {
+            color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+            marker: match self.marker {
+                MarkerArg::Braille => PlotMarker::Braille,
+                MarkerArg::Dot => PlotMarker::Dot,
+                MarkerArg::Block => PlotMarker::Block,
+            },
+        }
+    }
 }
 
 /// Which preset, and overrides of its keys.
@@ -111,6 +137,23 @@ pub enum Command {
     Lyapunov(LyapunovArgs),
     /// Measure this machine: RHS rate, periods per second, sweep and 0-1 test times.
     Bench(BenchArgs),
+    /// Compute one panel and print it as text, exactly as the explorer draws it.
+    Render(RenderArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// bifurcation, phase, spectrum, pq, orbit, k-omega or params.
+    pub view: String,
+    /// Width in terminal columns.
+    #[arg(long, default_value_t = 100)]
+    pub width: u16,
+    /// Height in terminal rows.
+    #[arg(long, default_value_t = 30)]
+    pub height: u16,
+    /// Write to FILE instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
 }
 
 /// Where a single-ω run starts and at which ω.
@@ -322,9 +365,50 @@ pub fn load_preset(args: &PresetArgs) -> CliResult<(Preset, Source)> {
     Ok((preset, source))
 }
 
+/// Open the explorer on the chosen preset.
+pub fn explore(cli: &Cli) -> CliResult {
+    let (preset, _) = load_preset(&cli.preset)?;
+    crate::tui::run(preset, cli.theme()).map_err(|message| CliError { message, code: 2 })
+}
+
+fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
+    let panel: crate::tui::view::Panel = args.view.parse().map_err(|_| CliError {
+        message: format!(
+            "unknown view `{}` (expected bifurcation, phase, spectrum, pq, orbit, k-omega or params)",
+            args.view
+        ),
+        code: 2,
+    })?;
+    if args.width < 20 || args.height < 8 || args.width > 1000 || args.height > 500 {
+        return Err(CliError {
+            message: "--width must be in 20..=1000 and --height in 8..=500".into(),
+            code: 2,
+        });
+    }
+    let (preset, _) = load_preset(&cli.preset)?;
+    let text = crate::tui::render(panel, preset, cli.theme(), args.width, args.height)
+        .map_err(|message| CliError { message, code: 1 })?;
+    let mut out = Output::open(&OutputArgs {
+        format: Format::Csv,
+        output: args.output.clone(),
+    })?;
+    out.write_str(&text)?;
+    out.finish()
+}
+
+/// Run the command line: a headless subcommand, or the explorer.
+pub fn run_cli(cli: &Cli) -> CliResult {
+    match &cli.command {
+        None => explore(cli),
+        Some(Command::Render(a)) => render(a, cli),
+        Some(command) => run(command, &cli.preset),
+    }
+}
+
 /// Run a headless subcommand.
 pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
     match command {
+        Command::Render(_) => fail("render needs the whole command line"),
         Command::Sweep(a) => sweep(a, &load_preset(preset_args)?.0),
         Command::Orbit(a) => orbit(a, &load_preset(preset_args)?.0),
         Command::Presets(a) => presets(a),

@@ -82,19 +82,71 @@ pub struct ParamSpec {
 
 /// The parameter panel, top to bottom.
 pub const PARAMS: &[ParamSpec] = &[
-    ParamSpec { label: "ω", key: "model.omega", step: Step::Add(0.01) },
-    ParamSpec { label: "u", key: "model.u", step: Step::Add(0.005) },
-    ParamSpec { label: "ζ", key: "model.zeta", step: Step::Add(0.01) },
-    ParamSpec { label: "g′", key: "model.g", step: Step::Add(0.02) },
-    ParamSpec { label: "μ", key: "model.mu", step: Step::Add(0.01) },
-    ParamSpec { label: "ω_s", key: "model.omega_s", step: Step::Add(5.0) },
-    ParamSpec { label: "γ", key: "model.gamma", step: Step::Add(0.05) },
-    ParamSpec { label: "ω from", key: "sweep.from", step: Step::Add(0.1) },
-    ParamSpec { label: "ω to", key: "sweep.to", step: Step::Add(0.1) },
-    ParamSpec { label: "steps", key: "sweep.steps", step: Step::Int(10.0) },
-    ParamSpec { label: "transient", key: "sweep.transient_periods", step: Step::Int(10.0) },
-    ParamSpec { label: "recorded", key: "sweep.record_periods", step: Step::Int(10.0) },
-    ParamSpec { label: "tolerance", key: "integrator.rtol", step: Step::Log(1.0) },
+    ParamSpec {
+        label: "ω",
+        key: "model.omega",
+        step: Step::Add(0.01),
+    },
+    ParamSpec {
+        label: "u",
+        key: "model.u",
+        step: Step::Add(0.005),
+    },
+    ParamSpec {
+        label: "ζ",
+        key: "model.zeta",
+        step: Step::Add(0.01),
+    },
+    ParamSpec {
+        label: "g′",
+        key: "model.g",
+        step: Step::Add(0.02),
+    },
+    ParamSpec {
+        label: "μ",
+        key: "model.mu",
+        step: Step::Add(0.01),
+    },
+    ParamSpec {
+        label: "ω_s",
+        key: "model.omega_s",
+        step: Step::Add(5.0),
+    },
+    ParamSpec {
+        label: "γ",
+        key: "model.gamma",
+        step: Step::Add(0.05),
+    },
+    ParamSpec {
+        label: "ω from",
+        key: "sweep.from",
+        step: Step::Add(0.1),
+    },
+    ParamSpec {
+        label: "ω to",
+        key: "sweep.to",
+        step: Step::Add(0.1),
+    },
+    ParamSpec {
+        label: "steps",
+        key: "sweep.steps",
+        step: Step::Int(10.0),
+    },
+    ParamSpec {
+        label: "transient",
+        key: "sweep.transient_periods",
+        step: Step::Int(10.0),
+    },
+    ParamSpec {
+        label: "recorded",
+        key: "sweep.record_periods",
+        step: Step::Int(10.0),
+    },
+    ParamSpec {
+        label: "tolerance",
+        key: "integrator.rtol",
+        step: Step::Log(1.0),
+    },
 ];
 
 /// Index of ω in [`PARAMS`].
@@ -213,7 +265,10 @@ pub struct PickerEntry {
 pub enum Overlay {
     None,
     Help,
-    Picker { entries: Vec<PickerEntry>, selected: usize },
+    Picker {
+        entries: Vec<PickerEntry>,
+        selected: usize,
+    },
 }
 
 /// One sweep step as the view needs it.
@@ -425,7 +480,9 @@ impl App {
 
     /// The shown level.
     pub fn level(&self) -> &Level {
-        self.levels.last().unwrap_or_else(|| unreachable!("there is always a level"))
+        self.levels
+            .last()
+            .unwrap_or_else(|| unreachable!("there is always a level"))
     }
 
     fn level_mut(&mut self) -> &mut Level {
@@ -512,8 +569,10 @@ impl App {
             return None;
         }
         let (parent, here) = (&self.levels[n - 2], &self.levels[n - 1]);
-        let up = parent.branch(Direction::Up).steps[parent.nearest_index(here.grid.from)].as_ref()?;
-        let down = parent.branch(Direction::Down).steps[parent.nearest_index(here.grid.to)].as_ref()?;
+        let up =
+            parent.branch(Direction::Up).steps[parent.nearest_index(here.grid.from)].as_ref()?;
+        let down =
+            parent.branch(Direction::Down).steps[parent.nearest_index(here.grid.to)].as_ref()?;
         Some([up.start, down.start])
     }
 
@@ -799,7 +858,10 @@ impl App {
                     return Vec::new();
                 }
                 if is_builtin(&name) {
-                    self.say(format!("{name} is a built-in preset; choose another name"), true);
+                    self.say(
+                        format!("{name} is a built-in preset; choose another name"),
+                        true,
+                    );
                     return Vec::new();
                 }
                 vec![Command::SavePreset(name)]
@@ -807,7 +869,10 @@ impl App {
             InputTarget::Param(i) => {
                 let spec = PARAMS[i];
                 let Ok(v) = input.text.trim().parse::<f64>() else {
-                    self.say(format!("{}: `{}` is not a number", spec.label, input.text), true);
+                    self.say(
+                        format!("{}: `{}` is not a number", spec.label, input.text),
+                        true,
+                    );
                     return Vec::new();
                 };
                 match spec.set(&self.preset, v) {
@@ -884,7 +949,9 @@ impl App {
                 let branch = &mut level.branches[step.direction as usize];
                 if step.index < branch.steps.len() && branch.steps[step.index].is_none() {
                     branch.done += 1;
-                    branch.points.extend(distinct_r(&step.section.points).map(|r| (step.omega, r)));
+                    branch
+                        .points
+                        .extend(distinct_r(&step.section.points).map(|r| (step.omega, r)));
                     branch.steps[step.index] = Some(StepInfo {
                         omega: step.omega,
                         periodicity: step.periodicity,
@@ -901,7 +968,10 @@ impl App {
                 };
                 // The analysis ran from rest because the branch had not reached the cursor yet:
                 // run it again on the branch.
-                if step.direction == follow && step.index == cursor_index && !self.analysis.from_branch {
+                if step.direction == follow
+                    && step.index == cursor_index
+                    && !self.analysis.from_branch
+                {
                     return self.restart_analysis();
                 }
                 Vec::new()
@@ -996,4 +1066,274 @@ pub fn picker_entries() -> Vec<PickerEntry> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rubscope::analysis::poincare::PoincareSection;
+    use rubscope::analysis::sweep::SweepStep;
+    use rubscope::worker::Request;
+
+    fn app() -> App {
+        let mut a = App::new(
+            Preset::default(),
+            Theme {
+                color: true,
+                marker: PlotMarker::Braille,
+            },
+        );
+        a.start();
+        a
+    }
+
+    fn requests(cmds: &[Command]) -> Vec<&'static str> {
+        cmds.iter()
+            .filter_map(|c| match c {
+                Command::Worker(Request::Sweep { .. }) => Some("sweep"),
+                Command::Worker(Request::Analysis { .. }) => Some("analysis"),
+                Command::Worker(Request::KOmega { .. }) => Some("k-omega"),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn select(a: &mut App, key: &str) {
+        a.selected = PARAMS.iter().position(|p| p.key == key).unwrap();
+    }
+
+    fn step(a: &App, direction: Direction, index: usize) -> Update {
+        let omega = a.level().grid.omega_at(index);
+        Update::SweepStep {
+            generation: a.generations[0],
+            step: Box::new(SweepStep {
+                direction,
+                index,
+                order: index,
+                omega,
+                start: [0.5, -0.5, 0.0, 0.0],
+                end: [0.6, -0.5, 0.0, 0.0],
+                section: PoincareSection {
+                    points: vec![(0.9, 0.1); 10],
+                },
+                periodicity: Periodicity::Period(1),
+            }),
+        }
+    }
+
+    #[test]
+    fn selection_wraps_both_ways() {
+        let mut a = app();
+        assert_eq!(a.selected, OMEGA);
+        a.update(Action::SelectPrev);
+        assert_eq!(a.selected, PARAMS.len() - 1);
+        a.update(Action::SelectNext);
+        a.update(Action::SelectNext);
+        assert_eq!(a.selected, 1);
+    }
+
+    #[test]
+    fn changing_a_model_parameter_restarts_the_sweep_and_drops_stale_results() {
+        let mut a = app();
+        let old = a.generations;
+        let stale = step(&a, Direction::Up, 0);
+        select(&mut a, "model.mu");
+        let cmds = a.update(Action::Increase);
+        assert!((a.preset.model.mu - 0.21).abs() < 1e-12);
+        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        assert!(a.generations[0] > old[0] && a.generations[1] > old[1]);
+        a.apply(stale);
+        assert_eq!(
+            a.level().branches[0].done,
+            0,
+            "a cancelled generation's step is dropped"
+        );
+        a.apply(step(&a, Direction::Up, 0));
+        assert_eq!(a.level().branches[0].done, 1);
+        // Ten steps at once, and back.
+        select(&mut a, "model.zeta");
+        a.update(Action::DecreaseMore);
+        assert!((a.preset.model.zeta - 0.5).abs() < 1e-12);
+        a.update(Action::IncreaseMore);
+        assert!((a.preset.model.zeta - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_cursor_moves_on_the_grid_without_restarting_the_sweep() {
+        let mut a = app();
+        let sweep_gen = a.generations[0];
+        let cmds = a.update(Action::CursorRight);
+        assert!((a.cursor() - 3.61).abs() < 1e-9);
+        assert_eq!(requests(&cmds), vec!["analysis"]);
+        a.update(Action::CursorLeft);
+        a.update(Action::CursorLeft);
+        assert!((a.cursor() - 3.59).abs() < 1e-9);
+        // ω selected: ←/→ move the cursor too.
+        a.selected = OMEGA;
+        a.update(Action::IncreaseMore);
+        assert!((a.cursor() - 3.69).abs() < 1e-9);
+        assert_eq!(a.generations[0], sweep_gen);
+    }
+
+    #[test]
+    fn typing_a_value_sets_it_and_bad_input_is_refused() {
+        let mut a = app();
+        select(&mut a, "model.gamma");
+        a.update(Action::StartEdit);
+        assert_eq!(a.mode(), Mode::Editing);
+        for _ in 0..10 {
+            a.update(Action::InputBackspace);
+        }
+        for c in "0.6".chars() {
+            a.update(Action::InputChar(c));
+        }
+        let cmds = a.update(Action::InputConfirm);
+        assert_eq!(a.preset.model.gamma, 0.6);
+        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        assert_eq!(a.mode(), Mode::Normal);
+        // Not a number; out of range; cancelled.
+        for text in ["abc", "-1"] {
+            a.update(Action::StartEdit);
+            a.input.as_mut().unwrap().text = text.into();
+            assert!(a.update(Action::InputConfirm).is_empty());
+            assert!(a.message.as_ref().unwrap().error, "{text}");
+            assert_eq!(a.preset.model.gamma, 0.6);
+        }
+        a.update(Action::StartEdit);
+        a.update(Action::InputChar('9'));
+        a.update(Action::InputCancel);
+        assert_eq!(a.preset.model.gamma, 0.6);
+        assert!(a.input.is_none());
+    }
+
+    #[test]
+    fn tolerance_steps_by_decades() {
+        let mut a = app();
+        select(&mut a, "integrator.rtol");
+        a.update(Action::Decrease);
+        assert!((a.preset.integrator.rtol / 1e-9 - 1.0).abs() < 1e-9);
+        assert_eq!(a.preset.integrator.atol, a.preset.integrator.rtol);
+    }
+
+    #[test]
+    fn views_cycle_with_tab() {
+        let mut a = app();
+        let mut seen = vec![a.view];
+        for _ in 0..4 {
+            a.update(Action::NextView);
+            seen.push(a.view);
+        }
+        assert_eq!(seen[0], seen[4]);
+        assert_eq!(seen[..4].to_vec(), AnalysisView::ALL.to_vec());
+        a.update(Action::PrevView);
+        assert_eq!(a.view, AnalysisView::Orbit);
+    }
+
+    #[test]
+    fn zoom_in_seeds_the_fine_sweep_from_the_outer_branches_and_zoom_out_restores() {
+        let mut a = app();
+        for i in 0..451 {
+            a.apply(step(&a, Direction::Up, i));
+            a.apply(step(&a, Direction::Down, i));
+        }
+        let cmds = a.update(Action::ZoomIn);
+        assert_eq!(a.levels.len(), 2);
+        let (lo, hi) = a.level().range();
+        assert!((hi - lo - 4.5 / 4.0).abs() < 1e-9 && lo <= 3.6 && 3.6 <= hi);
+        let seeded = cmds.iter().any(|c| {
+            matches!(c, Command::Worker(Request::Sweep { starts: Some(_), preset, .. })
+                if (preset.sweep.from - lo).abs() < 1e-12)
+        });
+        assert!(seeded, "the fine sweep starts from the outer branch states");
+        a.update(Action::ZoomOut);
+        assert_eq!(a.levels.len(), 1);
+        assert_eq!(a.level().branches[0].done, 451, "the outer level was kept");
+        a.update(Action::ZoomOut);
+        assert!(a.message.as_ref().unwrap().error);
+    }
+
+    #[test]
+    fn finished_up_sweep_starts_k_omega_coarse_to_fine_and_points_land_in_place() {
+        let mut a = app();
+        for i in 0..451 {
+            a.apply(step(&a, Direction::Up, i));
+        }
+        let cmds = a.apply(Update::SweepFinished {
+            generation: a.generations[0],
+            direction: Direction::Up,
+            summary: Default::default(),
+        });
+        let Some(Command::Worker(Request::KOmega { points, .. })) = cmds.first() else {
+            panic!("expected a K–ω request, got {cmds:?}");
+        };
+        assert_eq!(points.len(), K_POINTS);
+        assert!(points[..12].iter().all(|p| p.0 % 8 == 0), "coarse first");
+        let (pos, omega, _) = points[3];
+        a.apply(Update::KPoint {
+            generation: a.generations[2],
+            grid_index: pos,
+            point: KPoint {
+                index: 3,
+                omega,
+                k: 0.9,
+                summary: [0.0; 5],
+                lambda: None,
+                warnings: vec![],
+            },
+        });
+        assert_eq!(a.level().k_omega[pos].as_ref().map(|p| p.k), Some(0.9));
+    }
+
+    #[test]
+    fn analysis_reruns_on_the_branch_once_the_sweep_reaches_the_cursor() {
+        let mut a = app();
+        assert!(!a.analysis.from_branch);
+        let i = a.level().nearest_index(a.cursor());
+        assert!(requests(&a.apply(step(&a, Direction::Up, i - 1))).is_empty());
+        let cmds = a.apply(step(&a, Direction::Up, i));
+        assert_eq!(requests(&cmds), vec!["analysis"]);
+        assert!(a.analysis.from_branch);
+    }
+
+    #[test]
+    fn failures_are_reported_not_drawn() {
+        let mut a = app();
+        a.apply(Update::Failed {
+            kind: JobKind::Sweep,
+            generation: a.generations[0],
+            message: "simulation failed at ω = 2.0000: the state diverged".into(),
+        });
+        assert!(matches!(a.jobs[0], JobState::Failed(_)));
+        assert!(a.message.as_ref().unwrap().text.contains("diverged"));
+    }
+
+    #[test]
+    fn presets_help_save_export_quit() {
+        let mut a = app();
+        a.update(Action::ToggleHelp);
+        assert_eq!(a.mode(), Mode::Help);
+        a.update(Action::Close);
+        assert_eq!(a.mode(), Mode::Normal);
+        a.update(Action::OpenPresets);
+        assert_eq!(a.mode(), Mode::Picker);
+        a.update(Action::ListDown); // paper → omega-3.6
+        a.update(Action::ListDown); // → omega-4.5
+        let cmds = a.update(Action::ListConfirm);
+        assert_eq!(a.preset.name, "omega-4.5");
+        assert_eq!(a.cursor(), 4.5);
+        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        a.update(Action::SavePreset);
+        assert_eq!(a.input.as_ref().unwrap().text, "omega-4.5-custom");
+        let cmds = a.update(Action::InputConfirm);
+        assert!(matches!(&cmds[..], [Command::SavePreset(n)] if n == "omega-4.5-custom"));
+        a.update(Action::SavePreset);
+        a.input.as_mut().unwrap().text = "paper".into();
+        assert!(
+            a.update(Action::InputConfirm).is_empty(),
+            "built-in names are reserved"
+        );
+        assert!(matches!(&a.update(Action::Export)[..], [Command::Export]));
+        a.update(Action::Quit);
+        assert!(a.quit);
+    }
 }

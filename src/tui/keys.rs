@@ -111,48 +111,216 @@ const fn b(
 
 /// Keys of the main screen.
 pub const NORMAL: &[Binding] = &[
-    b(&[k(KeyCode::Up), c('k')], "↑ k", Action::SelectPrev, "select the previous parameter", Some("select")),
-    b(&[k(KeyCode::Down), c('j')], "↓ j", Action::SelectNext, "select the next parameter", None),
-    b(&[k(KeyCode::Left), c('h')], "← h", Action::Decrease, "decrease the parameter by one step", Some("change")),
-    b(&[k(KeyCode::Right), c('l')], "→ l", Action::Increase, "increase the parameter by one step", None),
-    b(&[shift(KeyCode::Left), c('H')], "⇧← H", Action::DecreaseMore, "decrease by ten steps", None),
-    b(&[shift(KeyCode::Right), c('L')], "⇧→ L", Action::IncreaseMore, "increase by ten steps", None),
-    b(&[k(KeyCode::Enter)], "Enter", Action::StartEdit, "type an exact value (Enter sets, Esc cancels)", Some("edit")),
-    b(&[c('['), c(',')], "[ ,", Action::CursorLeft, "move the ω cursor left along the diagram", Some("ω cursor")),
-    b(&[c(']'), c('.')], "] .", Action::CursorRight, "move the ω cursor right", None),
-    b(&[k(KeyCode::Tab)], "Tab", Action::NextView, "next analysis view: phase, spectrum, 0-1 test, x–y orbit", Some("view")),
-    b(&[k(KeyCode::BackTab)], "⇧Tab", Action::PrevView, "previous analysis view", None),
-    b(&[c('z')], "z", Action::ZoomIn, "zoom the diagrams into ω around the cursor", Some("zoom")),
-    b(&[c('Z'), k(KeyCode::Backspace)], "Z ⌫", Action::ZoomOut, "zoom back out (one level)", None),
-    b(&[c('p')], "p", Action::OpenPresets, "choose a preset", Some("presets")),
-    b(&[c('s')], "s", Action::SavePreset, "save the parameters as a preset in the user folder", Some("save")),
-    b(&[c('e')], "e", Action::Export, "export the current data as CSV files", Some("export")),
-    b(&[c('b')], "b", Action::ToggleBranch, "follow the up or the down branch (analysis and K–ω)", Some("branch")),
-    b(&[c('r')], "r", Action::Recompute, "recompute everything", None),
-    b(&[c('?')], "?", Action::ToggleHelp, "show or hide this help", Some("help")),
-    b(&[c('q'), ctrl('c')], "q ^C", Action::Quit, "quit", Some("quit")),
+    b(
+        &[k(KeyCode::Up), c('k')],
+        "↑ k",
+        Action::SelectPrev,
+        "select the previous parameter",
+        Some("select"),
+    ),
+    b(
+        &[k(KeyCode::Down), c('j')],
+        "↓ j",
+        Action::SelectNext,
+        "select the next parameter",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Left), c('h')],
+        "← h",
+        Action::Decrease,
+        "decrease the parameter by one step",
+        Some("change"),
+    ),
+    b(
+        &[k(KeyCode::Right), c('l')],
+        "→ l",
+        Action::Increase,
+        "increase the parameter by one step",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Left), c('H')],
+        "⇧← H",
+        Action::DecreaseMore,
+        "decrease by ten steps",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Right), c('L')],
+        "⇧→ L",
+        Action::IncreaseMore,
+        "increase by ten steps",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Enter)],
+        "Enter",
+        Action::StartEdit,
+        "type an exact value (Enter sets, Esc cancels)",
+        Some("edit"),
+    ),
+    b(
+        &[c('['), c(',')],
+        "[ ,",
+        Action::CursorLeft,
+        "move the ω cursor left along the diagram",
+        Some("ω cursor"),
+    ),
+    b(
+        &[c(']'), c('.')],
+        "] .",
+        Action::CursorRight,
+        "move the ω cursor right",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Tab)],
+        "Tab",
+        Action::NextView,
+        "next analysis view: phase, spectrum, 0-1 test, x–y orbit",
+        Some("view"),
+    ),
+    b(
+        &[k(KeyCode::BackTab)],
+        "⇧Tab",
+        Action::PrevView,
+        "previous analysis view",
+        None,
+    ),
+    b(
+        &[c('z')],
+        "z",
+        Action::ZoomIn,
+        "zoom the diagrams into ω around the cursor",
+        Some("zoom"),
+    ),
+    b(
+        &[c('Z'), k(KeyCode::Backspace)],
+        "Z ⌫",
+        Action::ZoomOut,
+        "zoom back out (one level)",
+        None,
+    ),
+    b(
+        &[c('p')],
+        "p",
+        Action::OpenPresets,
+        "choose a preset",
+        Some("presets"),
+    ),
+    b(
+        &[c('s')],
+        "s",
+        Action::SavePreset,
+        "save the parameters as a preset in the user folder",
+        Some("save"),
+    ),
+    b(
+        &[c('e')],
+        "e",
+        Action::Export,
+        "export the current data as CSV files",
+        Some("export"),
+    ),
+    b(
+        &[c('b')],
+        "b",
+        Action::ToggleBranch,
+        "follow the up or the down branch (analysis and K–ω)",
+        Some("branch"),
+    ),
+    b(
+        &[c('r')],
+        "r",
+        Action::Recompute,
+        "recompute everything",
+        None,
+    ),
+    b(
+        &[c('?')],
+        "?",
+        Action::ToggleHelp,
+        "show or hide this help",
+        Some("help"),
+    ),
+    b(
+        &[c('q'), ctrl('c')],
+        "q ^C",
+        Action::Quit,
+        "quit",
+        Some("quit"),
+    ),
 ];
 
 /// Keys while typing a value.
 pub const EDITING: &[Binding] = &[
-    b(&[k(KeyCode::Enter)], "Enter", Action::InputConfirm, "set the value", Some("set")),
-    b(&[k(KeyCode::Esc)], "Esc", Action::InputCancel, "cancel", Some("cancel")),
-    b(&[k(KeyCode::Backspace)], "⌫", Action::InputBackspace, "delete a character", None),
+    b(
+        &[k(KeyCode::Enter)],
+        "Enter",
+        Action::InputConfirm,
+        "set the value",
+        Some("set"),
+    ),
+    b(
+        &[k(KeyCode::Esc)],
+        "Esc",
+        Action::InputCancel,
+        "cancel",
+        Some("cancel"),
+    ),
+    b(
+        &[k(KeyCode::Backspace)],
+        "⌫",
+        Action::InputBackspace,
+        "delete a character",
+        None,
+    ),
     b(&[ctrl('c')], "^C", Action::Quit, "quit", None),
 ];
 
 /// Keys in the preset list.
 pub const PICKER: &[Binding] = &[
-    b(&[k(KeyCode::Up), c('k')], "↑ k", Action::ListUp, "previous preset", Some("move")),
-    b(&[k(KeyCode::Down), c('j')], "↓ j", Action::ListDown, "next preset", None),
-    b(&[k(KeyCode::Enter)], "Enter", Action::ListConfirm, "load the preset", Some("load")),
-    b(&[k(KeyCode::Esc), c('p'), c('q')], "Esc", Action::Close, "close the list", Some("close")),
+    b(
+        &[k(KeyCode::Up), c('k')],
+        "↑ k",
+        Action::ListUp,
+        "previous preset",
+        Some("move"),
+    ),
+    b(
+        &[k(KeyCode::Down), c('j')],
+        "↓ j",
+        Action::ListDown,
+        "next preset",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Enter)],
+        "Enter",
+        Action::ListConfirm,
+        "load the preset",
+        Some("load"),
+    ),
+    b(
+        &[k(KeyCode::Esc), c('p'), c('q')],
+        "Esc",
+        Action::Close,
+        "close the list",
+        Some("close"),
+    ),
     b(&[ctrl('c')], "^C", Action::Quit, "quit", None),
 ];
 
 /// Keys with the help overlay open.
 pub const HELP: &[Binding] = &[
-    b(&[k(KeyCode::Esc), c('?'), c('q')], "Esc ? q", Action::Close, "close the help", Some("close")),
+    b(
+        &[k(KeyCode::Esc), c('?'), c('q')],
+        "Esc ? q",
+        Action::Close,
+        "close the help",
+        Some("close"),
+    ),
     b(&[ctrl('c')], "^C", Action::Quit, "quit", None),
 ];
 
@@ -176,7 +344,10 @@ pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
             // Characters carry their case; Shift only matters for non-character keys.
             && (matches!(kk.code, KeyCode::Char(_)) || kk.shift == shift_down)
     };
-    if let Some(bind) = table(mode).iter().find(|bind| bind.keys.iter().any(matches)) {
+    if let Some(bind) = table(mode)
+        .iter()
+        .find(|bind| bind.keys.iter().any(matches))
+    {
         return Some(bind.action);
     }
     match (mode, key.code) {
@@ -189,7 +360,10 @@ pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
 pub fn footer(mode: Mode) -> String {
     table(mode)
         .iter()
-        .filter_map(|bind| bind.hint.map(|h| format!("{} {h}", short_label(bind, mode))))
+        .filter_map(|bind| {
+            bind.hint
+                .map(|h| format!("{} {h}", short_label(bind, mode)))
+        })
         .collect::<Vec<_>>()
         .join("  ")
 }
@@ -202,7 +376,12 @@ fn short_label(bind: &Binding, mode: Mode) -> String {
             .find(|x| x.action == a)
             .map(|x| x.label.split(' ').next().unwrap_or(x.label).to_string())
     };
-    let first = bind.label.split(' ').next().unwrap_or(bind.label).to_string();
+    let first = bind
+        .label
+        .split(' ')
+        .next()
+        .unwrap_or(bind.label)
+        .to_string();
     let partner = match bind.action {
         Action::SelectPrev => paired(Action::SelectNext),
         Action::Decrease => paired(Action::Increase),
@@ -239,7 +418,10 @@ mod tests {
             (KeyCode::Left, KeyCode::Char('h')),
             (KeyCode::Right, KeyCode::Char('l')),
         ] {
-            assert_eq!(action_for(Mode::Normal, press(a, n)), action_for(Mode::Normal, press(b2, n)));
+            assert_eq!(
+                action_for(Mode::Normal, press(a, n)),
+                action_for(Mode::Normal, press(b2, n))
+            );
         }
         assert_eq!(
             action_for(Mode::Normal, press(KeyCode::Left, KeyModifiers::SHIFT)),
@@ -250,7 +432,10 @@ mod tests {
             Some(Action::DecreaseMore)
         );
         assert_eq!(
-            action_for(Mode::Normal, press(KeyCode::Char('c'), KeyModifiers::CONTROL)),
+            action_for(
+                Mode::Normal,
+                press(KeyCode::Char('c'), KeyModifiers::CONTROL)
+            ),
             Some(Action::Quit)
         );
         assert_eq!(action_for(Mode::Normal, press(KeyCode::Char('c'), n)), None);
@@ -278,7 +463,10 @@ mod tests {
     #[test]
     fn footer_comes_from_the_table() {
         let f = footer(Mode::Normal);
-        assert!(f.contains("↑↓ select") && f.contains("? help") && f.contains("q quit"), "{f}");
+        assert!(
+            f.contains("↑↓ select") && f.contains("? help") && f.contains("q quit"),
+            "{f}"
+        );
         assert!(f.chars().count() < 120, "{f}");
     }
 }

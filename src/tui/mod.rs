@@ -1,5 +1,256 @@
-//! The explorer: state and update ([`app`]), the key table ([`keys`]), the panels ([`view`]) and
-//! the event loop ([`event`]).
+//! The explorer: state and update ([`app`]), the key table ([`keys`]), the panels ([`view`]),
+//! data export ([`export`]) and the event loop (here).
+//!
+//! One channel carries every event into the UI thread: key presses and resizes from an input
+//! thread, results from the worker. The loop blocks on it, so an idle explorer uses no CPU; it
+//! redraws after handling a batch of events, at most ~30 times a second while results stream in
+//! and at once after a key press.
 
 pub mod app;
+pub mod export;
 pub mod keys;
+pub mod view;
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use ratatui::crossterm::event::{self as ct, KeyEventKind};
+
+use rubscope::preset::{Preset, user_preset_dir};
+use rubscope::simulate::CancelToken;
+use rubscope::worker::{Request, Update, Worker, run_job};
+
+use app::{App, Command, Theme};
+
+/// Everything the UI thread reacts to.
+#[derive(Debug)]
+pub enum Event {
+    Input(ct::Event),
+    Sim(Update),
+}
+
+impl From<Update> for Event {
+    fn from(u: Update) -> Self {
+        Event::Sim(u)
+    }
+}
+
+/// Set by the panic hook: a thread panicked (the terminal is already restored).
+static PANICKED: AtomicBool = AtomicBool::new(false);
+
+/// Run the explorer until the user quits. Errors are one line for stderr.
+pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
+    if !std::io::stdin().is_terminal() || !std::io::stdout().is_terminal() {
+        return Err(
+            "the explorer needs a terminal (stdin and stdout are not a TTY); use a subcommand instead, e.g. `rubscope render bifurcation` or `rubscope sweep` (see rubscope --help)"
+                .into(),
+        );
+    }
+    let (tx, rx) = mpsc::channel::<Event>();
+    let mut worker = Worker::spawn(tx.clone());
+    let mut terminal = ratatui::try_init().map_err(|e| {
+        let _ = ratatui::try_restore();
+        format!("cannot set up the terminal: {e}")
+    })?;
+    // After ratatui's hook (which restores the terminal and prints the message): remember it.
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        previous(info);
+        PANICKED.store(true, Ordering::SeqCst);
+    }));
+    // Input thread: blocking reads; it ends when the UI has gone (the send fails).
+    std::thread::Builder::new()
+        .name("rubscope-input".into())
+        .spawn(move || {
+            while let Ok(ev) = ct::read() {
+                if tx.send(Event::Input(ev)).is_err() {
+                    break;
+                }
+            }
+        })
+        .map_err(|e| format!("cannot start the input thread: {e}"))?;
+
+    let mut app = App::new(preset, theme);
+    let cmds = app.start();
+    execute(&mut app, &worker, cmds);
+    let frame_interval = Duration::from_millis(33);
+    let result = loop {
+        if let Err(e) = terminal.draw(|f| view::draw(f, &app)) {
+            break Err(format!("cannot draw: {e}"));
+        }
+        let last_draw = Instant::now();
+        let Ok(first) = rx.recv() else {
+            break Ok(());
+        };
+        let mut urgent = handle(&mut app, &worker, first);
+        // Drain what is queued; while only results stream in, keep collecting until the frame
+        // interval has passed so a fast sweep does not redraw hundreds of times a second.
+        loop {
+            let wait = if urgent {
+                Duration::ZERO
+            } else {
+                frame_interval.saturating_sub(last_draw.elapsed())
+            };
+            match rx.recv_timeout(wait) {
+                Ok(ev) => urgent |= handle(&mut app, &worker, ev),
+                Err(RecvTimeoutError::Timeout) => break,
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            if app.quit {
+                break;
+            }
+        }
+        if PANICKED.load(Ordering::SeqCst) {
+            break Err("internal error (see the message above); the terminal was restored".into());
+        }
+        if app.quit {
+            break Ok(());
+        }
+    };
+    worker.shutdown();
+    let restored = ratatui::try_restore();
+    result?;
+    restored.map_err(|e| format!("cannot restore the terminal: {e}"))
+}
+
+/// Handle one event; true if it came from the user (redraw at once).
+fn handle(app: &mut App, worker: &Worker, ev: Event) -> bool {
+    match ev {
+        Event::Input(ct::Event::Key(key)) if key.kind == KeyEventKind::Press => {
+            if let Some(action) = keys::action_for(app.mode(), key) {
+                let cmds = app.update(action);
+                execute(app, worker, cmds);
+            }
+            true
+        }
+        Event::Input(ct::Event::Resize(_, _)) => true,
+        Event::Input(_) => false,
+        Event::Sim(update) => {
+            let cmds = app.apply(update);
+            execute(app, worker, cmds);
+            false
+        }
+    }
+}
+
+/// Carry out the commands of an update.
+fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
+    for cmd in cmds {
+        match cmd {
+            Command::Worker(request) => {
+                if !worker.send(request) {
+                    app.message = Some(app::Message {
+                        text: "the simulation worker has stopped".into(),
+                        error: true,
+                    });
+                }
+            }
+            Command::SavePreset(name) => {
+                let mut preset = app.preset.clone();
+                preset.name = name.clone();
+                if preset.description.is_empty()
+                    || rubscope::preset::BUILTIN
+                        .iter()
+                        .any(|(n, _)| *n == app.preset.name)
+                {
+                    preset.description =
+                        format!("saved from the explorer (based on {})", app.preset.name);
+                }
+                let outcome = match user_preset_dir() {
+                    Some(dir) => preset.save_to(&dir).map_err(|e| e.0),
+                    None => Err("no preset folder: set XDG_CONFIG_HOME or HOME".into()),
+                };
+                app.message = Some(match outcome {
+                    Ok(path) => {
+                        app.preset.name = name;
+                        app::Message {
+                            text: format!("saved {}", path.display()),
+                            error: false,
+                        }
+                    }
+                    Err(e) => app::Message {
+                        text: e,
+                        error: true,
+                    },
+                });
+            }
+            Command::Export => {
+                let dir = export::default_dir();
+                app.message = Some(match export::export(app, &dir) {
+                    Ok(files) => app::Message {
+                        text: format!("exported {} files to {}", files.len(), dir.display()),
+                        error: false,
+                    },
+                    Err(e) => app::Message {
+                        text: format!("export failed: {e}"),
+                        error: true,
+                    },
+                });
+            }
+        }
+    }
+}
+
+/// Compute what `panel` needs without threads or a terminal and render it as text: the same
+/// view code as the explorer, drawn into a buffer of `width`×`height`.
+pub fn render(
+    panel: view::Panel,
+    preset: Preset,
+    theme: Theme,
+    width: u16,
+    height: u16,
+) -> Result<String, String> {
+    use view::Panel;
+    let mut app = App::new(preset, theme);
+    let needs_sweep = matches!(panel, Panel::Bifurcation | Panel::KOmega | Panel::Params);
+    let needs_analysis = matches!(
+        panel,
+        Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
+    );
+    let needs_k = matches!(panel, Panel::KOmega);
+    app.view = match panel {
+        Panel::Spectrum => app::AnalysisView::Spectrum,
+        Panel::ZeroOne => app::AnalysisView::ZeroOne,
+        Panel::Orbit => app::AnalysisView::Orbit,
+        _ => app::AnalysisView::Phase,
+    };
+    let mut queue: Vec<Command> = app.start();
+    let cancel = CancelToken::new();
+    let mut failure = None;
+    while let Some(cmd) = queue.pop() {
+        let Command::Worker(request) = cmd else {
+            continue;
+        };
+        let wanted = match &request {
+            Request::Sweep { .. } => needs_sweep,
+            Request::Analysis { .. } => needs_analysis,
+            Request::KOmega { .. } => needs_k,
+            Request::Cancel(_) => false,
+        };
+        if !wanted {
+            continue;
+        }
+        let updates = std::sync::Mutex::new(Vec::new());
+        run_job(request, &cancel, &|u| {
+            if let Ok(mut v) = updates.lock() {
+                v.push(u);
+            }
+            true
+        });
+        for u in updates.into_inner().unwrap_or_default() {
+            if let Update::Failed { message, .. } = &u {
+                failure = Some(message.clone());
+            }
+            queue.extend(app.apply(u));
+        }
+    }
+    if let Some(f) = failure {
+        eprintln!("rubscope: {f}");
+    }
+    let area = ratatui::layout::Rect::new(0, 0, width, height);
+    let mut buf = ratatui::buffer::Buffer::empty(area);
+    view::render_panel(panel, &app, area, &mut buf);
+    Ok(view::buffer_to_text(&buf))
+}

@@ -1,0 +1,318 @@
+//! The analysis panel at the cursor's ω, one of four faces (Tab cycles):
+//! the (r, ṙ) phase portrait with the stroboscopic points (Fig. 3a–c), the spectrum of r
+//! (Fig. 3d–f), the 0-1 test's p–q walk and M_c(n) (Fig. 4), and the (x, y) orbit with the
+//! clearance circle.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::Line;
+use ratatui::widgets::canvas::{self, Points};
+use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
+
+use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
+use crate::tui::app::{AnalysisView, App, JobState};
+use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
+
+/// The spectrum's frequency axis, in multiples of the forcing frequency.
+const F_MAX: f64 = 4.0;
+/// Broadband fraction below which a spectrum counts as discrete.
+const DISCRETE: f64 = 0.05;
+
+pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    let a = &app.analysis;
+    let head = format!("{} · ω = {:.3}", view.title(), a.omega);
+    let summary = summary(app, view);
+    let titles = [
+        Line::from(match &summary {
+            Some(s) => format!("{head} · {s}"),
+            None => head.clone(),
+        }),
+        Line::from(match &summary {
+            Some(s) => format!("{} · {s}", view.title()),
+            None => head.clone(),
+        }),
+        Line::from(view.title()),
+    ];
+    let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    if inner.is_empty() {
+        return;
+    }
+    match view {
+        AnalysisView::Phase => match &a.orbit {
+            Some(o) => phase(o, pal, inner, buf),
+            None => missing(app, inner, buf),
+        },
+        AnalysisView::Spectrum => match &a.spectrum {
+            Some(s) => spectrum(s, pal, inner, buf),
+            None => missing(app, inner, buf),
+        },
+        AnalysisView::ZeroOne => match &a.zero_one {
+            Some(z) => zero_one(z, pal, inner, buf),
+            None => missing(app, inner, buf),
+        },
+        AnalysisView::Orbit => match &a.orbit {
+            Some(o) => orbit(o, pal, inner, buf),
+            None => missing(app, inner, buf),
+        },
+    }
+}
+
+/// What the title says after the view's name, when the data is there.
+fn summary(app: &App, view: AnalysisView) -> Option<String> {
+    let a = &app.analysis;
+    match view {
+        AnalysisView::Phase | AnalysisView::Orbit => {
+            a.orbit.as_ref().map(|o| o.periodicity.to_string())
+        }
+        AnalysisView::Spectrum => a.spectrum.as_ref().map(|s| {
+            let kind = if s.broadband < DISCRETE {
+                "discrete"
+            } else {
+                "broadband"
+            };
+            let peaks: Vec<String> = s.peaks.iter().take(3).map(|p| short(p.0)).collect();
+            if peaks.is_empty() {
+                format!("{kind} ({:.2})", s.broadband)
+            } else {
+                format!(
+                    "{kind} ({:.2}) · peaks {} f_ω",
+                    s.broadband,
+                    peaks.join(", ")
+                )
+            }
+        }),
+        AnalysisView::ZeroOne => a.zero_one.as_ref().map(|z| {
+            format!(
+                "K = {:.3} (median of {} c), K′c(c={}) = {}",
+                z.k,
+                app.preset.zero_one.c_count,
+                short(z.c),
+                if z.k_loglog.is_finite() {
+                    format!("{:.2}", z.k_loglog)
+                } else {
+                    "–".into()
+                }
+            )
+        }),
+    }
+}
+
+/// A number with at most two decimals and no trailing zeros: 1, 0.5, 1.33.
+fn short(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// No data yet: "computing…" with the job's progress, or why the job failed.
+fn missing(app: &App, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    match &app.jobs[1] {
+        JobState::Failed(msg) => {
+            let mid = Rect {
+                y: area.y + area.height / 3,
+                height: area.height - area.height / 3,
+                ..area
+            };
+            Paragraph::new(Line::styled(format!("analysis failed: {msg}"), pal.error()))
+                .wrap(Wrap { trim: true })
+                .centered()
+                .render(mid, buf);
+        }
+        JobState::Running { label, done, total } => {
+            let mut text = "computing…".to_string();
+            if !label.is_empty() {
+                text.push(' ');
+                text.push_str(label);
+            }
+            if *total > 0 {
+                text.push_str(&format!(" {}%", done.saturating_mul(100) / total));
+            }
+            plot::centred(buf, area, &text, pal.dim());
+        }
+        JobState::Idle | JobState::Done => plot::centred(buf, area, "computing…", pal.dim()),
+    }
+}
+
+/// (r, ṙ) along the orbit, the stroboscopic points on top.
+fn phase(o: &OrbitData, pal: Palette, area: Rect, buf: &mut Buffer) {
+    let both = || o.phase.iter().chain(&o.poincare);
+    let (x0, x1) = plot::extent(both().map(|p| p.0), 0.05).unwrap_or((0.0, 1.0));
+    let (y0, y1) = plot::extent(both().map(|p| p.1), 0.05).unwrap_or((-1.0, 1.0));
+    let plot = Plot {
+        x: Axis::new("r", x0, x1),
+        y: Axis::new("ṙ", y0, y1),
+        palette: pal,
+        cursor: None,
+    };
+    let (line, dots) = (pal.ink(UP), pal.ink(ACCENT));
+    plot.render(area, buf, |ctx| {
+        ctx.draw(&Polyline {
+            coords: &o.phase,
+            map: same,
+            color: line,
+        });
+        ctx.marker(pal.bold_marker());
+        ctx.draw(&Points::new(&o.poincare, dots));
+    });
+}
+
+/// log10 of the amplitude over f/f_ω ∈ [0, 4].
+fn spectrum(s: &SpectrumData, pal: Palette, area: Rect, buf: &mut Buffer) {
+    let shown = || {
+        s.points
+            .iter()
+            .filter(|p| (0.0..=F_MAX).contains(&p.0) && p.1 > 0.0 && p.1.is_finite())
+            .map(|p| p.1.log10())
+    };
+    let (lo, hi) = shown().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    let (lo, hi) = if lo <= hi {
+        let top = hi.ceil();
+        let bottom = lo.floor().max(top - 9.0);
+        (bottom, if top > bottom { top } else { bottom + 1.0 })
+    } else {
+        (-7.0, 0.0)
+    };
+    let plot = Plot {
+        x: Axis::new("f/fω", 0.0, F_MAX),
+        y: Axis::log("A", lo, hi),
+        palette: pal,
+        cursor: None,
+    };
+    let ink = pal.ink(SERIES);
+    plot.render(area, buf, |ctx| {
+        ctx.draw(&Polyline {
+            coords: &s.points,
+            map: |(f, a): (f64, f64)| (a > 0.0).then(|| (f, a.log10().max(lo))),
+            color: ink,
+        });
+    });
+}
+
+/// The p–q walk beside M_c(n), the first warning underneath.
+fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
+    let mut area = area;
+    if let Some(w) = z.warnings.first() {
+        if z.pq.is_empty() && z.mc.is_empty() {
+            Paragraph::new(Line::styled(w.as_str(), pal.warning()))
+                .wrap(Wrap { trim: true })
+                .centered()
+                .render(
+                    Rect {
+                        y: area.y + area.height / 3,
+                        height: area.height - area.height / 3,
+                        ..area
+                    },
+                    buf,
+                );
+            return;
+        }
+        if area.height > 6 {
+            area.height -= 1;
+            plot::put(
+                buf,
+                area.x,
+                area.bottom(),
+                &format!("⚠ {w}"),
+                area.width,
+                pal.warning(),
+            );
+        }
+    }
+    let [left, right] =
+        Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(area);
+    let (px0, px1) = plot::extent(z.pq.iter().map(|p| p.0), 0.05).unwrap_or((-1.0, 1.0));
+    let (py0, py1) = plot::extent(z.pq.iter().map(|p| p.1), 0.05).unwrap_or((-1.0, 1.0));
+    let walk = Plot {
+        x: Axis::new("p", px0, px1),
+        y: Axis::new("q", py0, py1),
+        palette: pal,
+        cursor: None,
+    };
+    let ink = pal.ink(UP);
+    walk.render(left, buf, |ctx| {
+        ctx.draw(&Polyline {
+            coords: &z.pq,
+            map: same,
+            color: ink,
+        });
+    });
+    let (mx0, mx1) = plot::extent(z.mc.iter().map(|p| p.0), 0.0).unwrap_or((0.0, 1.0));
+    let (my0, my1) = plot::extent(z.mc.iter().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
+    let msd = Plot {
+        x: Axis::new("n", mx0, mx1),
+        y: Axis::new("M", my0.min(0.0), my1),
+        palette: pal,
+        cursor: None,
+    };
+    let ink = pal.ink(DOWN);
+    msd.render(right, buf, |ctx| {
+        ctx.draw(&Polyline {
+            coords: &z.mc,
+            map: same,
+            color: ink,
+        });
+    });
+}
+
+/// (x, y) with the clearance circle r = 1, x and y to the same scale.
+fn orbit(o: &OrbitData, pal: Palette, area: Rect, buf: &mut Buffer) {
+    let reach =
+        o.xy.iter()
+            .map(|p| p.0.abs().max(p.1.abs()))
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
+            .max(1.1);
+    let square = |canvas: Rect| -> ([f64; 2], [f64; 2]) {
+        // A cell is about twice as tall as wide; the grid has (w·dx) × (h·dy) dots over which
+        // the painter spreads the range as (res − 1) steps.
+        let (dx, dy) = match pal.marker {
+            ratatui::symbols::Marker::Braille => (2.0, 4.0),
+            _ => (1.0, 1.0),
+        };
+        let w_units = (f64::from(canvas.width) * dx - 1.0).max(1.0) / dx;
+        let h_units = 2.0 * (f64::from(canvas.height) * dy - 1.0).max(1.0) / dy;
+        if w_units >= h_units {
+            let e = reach * w_units / h_units;
+            ([-e, e], [-reach, reach])
+        } else {
+            let e = reach * h_units / w_units;
+            ([-reach, reach], [-e, e])
+        }
+    };
+    let mut plot = Plot {
+        x: Axis::new("x", -reach, reach),
+        y: Axis::new("y", -reach, reach),
+        palette: pal,
+        cursor: None,
+    };
+    // Twice: the label widths depend on the bounds, the bounds on the canvas size.
+    for _ in 0..2 {
+        let (xb, yb) = square(plot.canvas_area(area));
+        plot.x = Axis::new("x", xb[0], xb[1]);
+        plot.y = Axis::new("y", yb[0], yb[1]);
+    }
+    let (circle, ink) = (pal.ink(ACCENT), pal.ink(UP));
+    plot.render(area, buf, |ctx| {
+        // The clearance circle as 120 chords (a dotted circle has gaps on large canvases).
+        let at = |i: u32| {
+            let t = f64::from(i) * std::f64::consts::TAU / 120.0;
+            (t.cos(), t.sin())
+        };
+        for i in 0..120 {
+            let (a, b) = (at(i), at(i + 1));
+            ctx.draw(&canvas::Line::new(a.0, a.1, b.0, b.1, circle));
+        }
+        ctx.layer();
+        ctx.draw(&Polyline {
+            coords: &o.xy,
+            map: same,
+            color: ink,
+        });
+    });
+}

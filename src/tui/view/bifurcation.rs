@@ -1,0 +1,114 @@
+//! The bifurcation diagram (the paper's Fig. 2): the stroboscopic r of both continuation sweeps
+//! against ω, drawn progressively as the steps arrive, with the ω cursor.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::Points;
+use ratatui::widgets::{Block, Widget};
+
+use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
+use crate::tui::app::{App, JobState};
+
+/// y range of an empty diagram.
+const EMPTY_R: (f64, f64) = (0.0, 1.2);
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    let level = app.level();
+    let (lo, hi) = level.range();
+    let [up, down] = [&level.branches[0].points, &level.branches[1].points];
+
+    let legend = |name: &'static str, color, pts: &Vec<(f64, f64)>| -> [Span<'static>; 2] {
+        let mark = if pts.is_empty() { " …" } else { " ━" };
+        [
+            Span::raw(format!("  {name}")),
+            Span::styled(mark, pal.fg(color)),
+        ]
+    };
+    let zoom = (app.levels.len() > 1).then(|| {
+        let depth = app.levels.len() - 1;
+        Span::styled(
+            format!("  zoom {depth}: ω {lo:.3}–{hi:.3}"),
+            Style::default().add_modifier(Modifier::BOLD),
+        )
+    });
+    let title = |name: &'static str, with_zoom: bool| -> Line<'static> {
+        let mut spans = vec![Span::raw(name)];
+        spans.extend(legend("up", UP, up));
+        spans.extend(legend("down", DOWN, down));
+        if with_zoom && let Some(z) = &zoom {
+            spans.push(z.clone());
+        }
+        Line::from(spans)
+    };
+    let titles = [
+        title("Bifurcation diagram r(ω)", true),
+        title("Bifurcation diagram", true),
+        title("Bifurcation", true),
+        title("Bifurcation", false),
+    ];
+    let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
+    let mut inner = block.inner(area);
+    block.render(area, buf);
+    if inner.is_empty() {
+        return;
+    }
+    if let JobState::Failed(msg) = &app.jobs[0] {
+        plot::put(
+            buf,
+            inner.x,
+            inner.y,
+            &format!("sweep failed: {msg}"),
+            inner.width,
+            pal.error(),
+        );
+        inner.y += 1;
+        inner.height -= 1;
+    }
+
+    let inside = |p: &&(f64, f64)| p.0 >= lo && p.0 <= hi;
+    let (y_lo, y_hi) = plot::extent(
+        up.iter()
+            .filter(inside)
+            .chain(down.iter().filter(inside))
+            .map(|p| p.1),
+        0.05,
+    )
+    .unwrap_or(EMPTY_R);
+    let plot = Plot {
+        x: Axis::new("ω", lo, hi),
+        y: Axis::new("r", y_lo, y_hi),
+        palette: pal,
+        cursor: Some(app.cursor()),
+    };
+    let (c_up, c_down) = (pal.ink(UP), pal.ink(DOWN));
+    let canvas = plot.render(inner, buf, |ctx| {
+        ctx.draw(&Points::new(up, c_up));
+        ctx.draw(&Points::new(down, c_down));
+    });
+
+    if up.is_empty() && down.is_empty() {
+        let progress = match &app.jobs[0] {
+            JobState::Running { done, total, .. } if *total > 0 => {
+                format!("computing… {}%", done.saturating_mul(100) / total)
+            }
+            JobState::Failed(_) => String::new(),
+            _ => "computing…".to_string(),
+        };
+        plot::centred(buf, canvas, &progress, pal.dim());
+    } else if up.is_empty() || down.is_empty() {
+        let which = if up.is_empty() { "up" } else { "down" };
+        let text = format!("{which}: computing…");
+        let w = plot::width(&text);
+        plot::put(
+            buf,
+            canvas.right().saturating_sub(w),
+            canvas.y,
+            &text,
+            w,
+            pal.dim(),
+        );
+    }
+}

@@ -1,0 +1,86 @@
+//! K of the 0-1 test against ω (the paper's Fig. 5) on the followed branch, over the same ω range
+//! as the bifurcation diagram; points appear coarse to fine as they are computed.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::Color;
+use ratatui::text::Line;
+use ratatui::widgets::canvas::{self, Painter, Shape};
+use ratatui::widgets::{Block, Widget};
+
+use super::plot::{self, Axis, FAINT, Palette, Plot, SERIES};
+use crate::tui::app::{App, JobState};
+use rubscope::analysis::k_sweep::KPoint;
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    let level = app.level();
+    let (lo, hi) = level.range();
+    let points = &level.k_omega;
+    let done = points.iter().filter(|p| p.is_some()).count();
+    let total = points.len();
+    let titles = [
+        Line::from(format!("K–ω on the {} branch  {done}/{total}", app.follow)),
+        Line::from(format!("K–ω ({})  {done}/{total}", app.follow)),
+        Line::from(format!("K–ω  {done}/{total}")),
+        Line::from("K–ω"),
+    ];
+    let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
+    let mut inner = block.inner(area);
+    block.render(area, buf);
+    if inner.is_empty() {
+        return;
+    }
+    if let JobState::Failed(msg) = &app.jobs[2] {
+        plot::put(buf, inner.x, inner.y, msg, inner.width, pal.error());
+        inner.y += 1;
+        inner.height -= 1;
+    }
+    let plot = Plot {
+        x: Axis::new("ω", lo, hi),
+        y: Axis::new("K", -0.1, 1.1),
+        palette: pal,
+        cursor: Some(app.cursor()),
+    };
+    let (faint, ink) = (pal.ink(FAINT), pal.ink(SERIES));
+    let canvas = plot.render(inner, buf, |ctx| {
+        ctx.draw(&canvas::Line::new(lo, 0.5, hi, 0.5, faint));
+        ctx.layer();
+        ctx.draw(&KCurve { points, color: ink });
+    });
+    if done == 0 {
+        let text = match &app.jobs[2] {
+            JobState::Running { done, total, .. } if *total > 0 => {
+                format!("computing… {}%", done.saturating_mul(100) / total)
+            }
+            JobState::Running { .. } => "computing…".to_string(),
+            JobState::Failed(_) => String::new(),
+            JobState::Idle | JobState::Done => "after the sweep".to_string(),
+        };
+        plot::centred(buf, canvas, &text, pal.dim());
+    }
+}
+
+/// The computed points of the K–ω curve and a line through them in ω order.
+struct KCurve<'a> {
+    points: &'a [Option<KPoint>],
+    color: Color,
+}
+
+impl Shape for KCurve<'_> {
+    fn draw(&self, painter: &mut Painter) {
+        let mut prev: Option<(f64, f64)> = None;
+        for p in self.points.iter().flatten() {
+            let q = (p.omega, p.k.clamp(-0.1, 1.1));
+            if !(q.0.is_finite() && q.1.is_finite()) {
+                continue;
+            }
+            if let Some(a) = prev {
+                canvas::Line::new(a.0, a.1, q.0, q.1, self.color).draw(painter);
+            } else if let Some((x, y)) = painter.get_point(q.0, q.1) {
+                painter.paint(x, y, self.color);
+            }
+            prev = Some(q);
+        }
+    }
+}

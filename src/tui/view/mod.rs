@@ -1,0 +1,215 @@
+//! The view: draws an [`App`] and nothing else (it never computes dynamics, it never mutates).
+//!
+//! ```text
+//! ┌Parameters┐┌Bifurcation diagram  up ━ down ━─────────────┐
+//! │ω    3.600││ r(ω) stroboscopic, cursor line at ω          │
+//! │…         ││                                              │
+//! │status    │└──────────────────────────────────────────────┘
+//! │          │┌Phase portrait / Spectrum / 0-1 / Orbit┐┌K–ω──┐
+//! │message   ││ (Tab cycles)                          ││     │
+//! └──────────┘└───────────────────────────────────────┘└─────┘
+//!  key hints from keys::footer
+//! ```
+//!
+//! Each panel is one file with a `render(app, area, buf)`; [`render_panel`] draws any one of
+//! them alone exactly as the full screen does (`rubscope render VIEW`, the README pictures).
+
+mod analysis;
+mod bifurcation;
+mod k_omega;
+mod overlay;
+mod params;
+mod plot;
+#[cfg(test)]
+mod tests;
+
+use ratatui::Frame;
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::Span;
+
+use super::app::{AnalysisView, App, Overlay};
+use super::keys;
+
+/// The smallest terminal the explorer draws its panels in.
+pub const MIN_WIDTH: u16 = 80;
+/// See [`MIN_WIDTH`].
+pub const MIN_HEIGHT: u16 = 24;
+
+/// One panel of the screen; Phase, Spectrum, ZeroOne and Orbit are the four faces of the analysis
+/// panel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Panel {
+    Params,
+    Bifurcation,
+    Phase,
+    Spectrum,
+    ZeroOne,
+    Orbit,
+    KOmega,
+}
+
+/// The names [`Panel`] parses, in screen order.
+const PANEL_NAMES: [(&str, Panel); 7] = [
+    ("params", Panel::Params),
+    ("bifurcation", Panel::Bifurcation),
+    ("phase", Panel::Phase),
+    ("spectrum", Panel::Spectrum),
+    ("pq", Panel::ZeroOne),
+    ("orbit", Panel::Orbit),
+    ("k-omega", Panel::KOmega),
+];
+
+impl std::str::FromStr for Panel {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let key = s.trim().to_ascii_lowercase();
+        PANEL_NAMES
+            .iter()
+            .find(|(name, _)| *name == key)
+            .map(|(_, p)| *p)
+            .ok_or_else(|| {
+                let names: Vec<&str> = PANEL_NAMES.iter().map(|(n, _)| *n).collect();
+                format!("unknown view `{s}` (one of {})", names.join(", "))
+            })
+    }
+}
+
+impl Panel {
+    /// The analysis face of this panel, if it is one.
+    fn analysis_view(self) -> Option<AnalysisView> {
+        match self {
+            Panel::Phase => Some(AnalysisView::Phase),
+            Panel::Spectrum => Some(AnalysisView::Spectrum),
+            Panel::ZeroOne => Some(AnalysisView::ZeroOne),
+            Panel::Orbit => Some(AnalysisView::Orbit),
+            Panel::Params | Panel::Bifurcation | Panel::KOmega => None,
+        }
+    }
+
+    fn of_view(view: AnalysisView) -> Self {
+        match view {
+            AnalysisView::Phase => Panel::Phase,
+            AnalysisView::Spectrum => Panel::Spectrum,
+            AnalysisView::ZeroOne => Panel::ZeroOne,
+            AnalysisView::Orbit => Panel::Orbit,
+        }
+    }
+}
+
+/// The whole screen.
+pub fn draw(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    render_screen(app, area, frame.buffer_mut());
+}
+
+/// The whole screen into a buffer (what [`draw`] does, without a terminal).
+fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
+    let area = area.intersection(*buf.area());
+    if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        overlay::too_small(area, buf);
+        return;
+    }
+    let s = Screen::of(area);
+    render_panel(Panel::Params, app, s.params, buf);
+    render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
+    render_panel(Panel::of_view(app.view), app, s.analysis, buf);
+    render_panel(Panel::KOmega, app, s.k_omega, buf);
+    let footer = keys::footer(app.mode());
+    plot::put(
+        buf,
+        s.footer.x,
+        s.footer.y,
+        &footer,
+        s.footer.width,
+        Default::default(),
+    );
+    match &app.overlay {
+        Overlay::None => {}
+        Overlay::Help => overlay::help(app, s.body, buf),
+        Overlay::Picker { entries, selected } => {
+            overlay::picker(app, entries, *selected, s.body, buf);
+        }
+    }
+}
+
+/// One panel, exactly as the full screen draws it.
+pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
+    let area = area.intersection(*buf.area());
+    if area.is_empty() {
+        return;
+    }
+    match panel {
+        Panel::Params => params::render(app, area, buf),
+        Panel::Bifurcation => bifurcation::render(app, area, buf),
+        Panel::KOmega => k_omega::render(app, area, buf),
+        _ => {
+            if let Some(view) = panel.analysis_view() {
+                analysis::render(app, view, area, buf);
+            }
+        }
+    }
+}
+
+/// The buffer as plain text: one line per row, trailing spaces trimmed, no styles.
+pub fn buffer_to_text(buf: &Buffer) -> String {
+    let a = *buf.area();
+    let mut out = String::with_capacity(usize::from(a.width + 1) * usize::from(a.height));
+    for y in a.top()..a.bottom() {
+        let mut line = String::with_capacity(usize::from(a.width));
+        let mut skip = 0usize;
+        for x in a.left()..a.right() {
+            if skip > 0 {
+                // The cell is covered by the wide symbol before it.
+                skip -= 1;
+                continue;
+            }
+            let sym = buf.cell((x, y)).map_or(" ", |c| c.symbol());
+            line.push_str(sym);
+            skip = Span::raw(sym).width().saturating_sub(1);
+        }
+        out.push_str(line.trim_end());
+        if y + 1 < a.bottom() {
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// The panels' rectangles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Screen {
+    /// Everything above the footer (where overlays go).
+    body: Rect,
+    params: Rect,
+    bifurcation: Rect,
+    analysis: Rect,
+    k_omega: Rect,
+    footer: Rect,
+}
+
+impl Screen {
+    /// Parameters on the left (22%, at least 28 columns); on the right the bifurcation diagram
+    /// on top (55% of the height) and the analysis (60%) and K–ω panels below; the footer.
+    fn of(area: Rect) -> Self {
+        let [body, footer] =
+            Layout::vertical([Constraint::Min(0), Constraint::Length(1)]).areas(area);
+        let share = u16::try_from(u32::from(area.width) * 22 / 100).unwrap_or(u16::MAX);
+        let left_w = share.max(28).min(area.width / 2);
+        let [params, right] =
+            Layout::horizontal([Constraint::Length(left_w), Constraint::Min(0)]).areas(body);
+        let [bifurcation, bottom] =
+            Layout::vertical([Constraint::Percentage(55), Constraint::Min(0)]).areas(right);
+        let [analysis, k_omega] =
+            Layout::horizontal([Constraint::Percentage(60), Constraint::Min(0)]).areas(bottom);
+        Screen {
+            body,
+            params,
+            bifurcation,
+            analysis,
+            k_omega,
+            footer,
+        }
+    }
+}

@@ -1,0 +1,347 @@
+//! What covers the panels: the help (from the key table), the preset picker, and the message
+//! shown instead of the panels when the terminal is too small.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Modifier, Style};
+use ratatui::text::{Line, Span, Text};
+use ratatui::widgets::{
+    Block, Clear, List, ListItem, ListState, Paragraph, StatefulWidget, Widget, Wrap,
+};
+
+use super::plot::{self, Palette, put, width};
+use super::{MIN_HEIGHT, MIN_WIDTH};
+use crate::tui::app::{App, PickerEntry};
+use crate::tui::keys::{self, Binding};
+
+/// "Terminal too small: …", centred, wrapped to the width.
+pub(super) fn too_small(area: Rect, buf: &mut Buffer) {
+    if area.is_empty() {
+        return;
+    }
+    let text = format!(
+        "Terminal too small: {}×{} — rubscope needs at least {MIN_WIDTH}×{MIN_HEIGHT}. \
+         Enlarge the window (q quits).",
+        area.width, area.height
+    );
+    let lines = wrap(&text, area.width);
+    let n = u16::try_from(lines.len())
+        .unwrap_or(u16::MAX)
+        .min(area.height);
+    let top = area.y + (area.height - n) / 2;
+    for (i, line) in lines.iter().take(usize::from(n)).enumerate() {
+        let w = width(line).min(area.width);
+        let x = area.x + (area.width - w) / 2;
+        put(buf, x, top + i as u16, line, w, Style::default());
+    }
+}
+
+/// Greedy word wrap to `w` cells (words longer than `w` are cut).
+fn wrap(text: &str, w: u16) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut cur = String::new();
+    for word in text.split_whitespace() {
+        let candidate = if cur.is_empty() {
+            word.to_string()
+        } else {
+            format!("{cur} {word}")
+        };
+        if width(&candidate) <= w || cur.is_empty() {
+            cur = candidate;
+        } else {
+            lines.push(std::mem::take(&mut cur));
+            cur = word.to_string();
+        }
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+/// A centred box of at most `w` × `h` inside `area`, cleared.
+fn boxed(area: Rect, w: u16, h: u16, buf: &mut Buffer) -> Rect {
+    let w = w.min(area.width);
+    let h = h.min(area.height);
+    let r = Rect {
+        x: area.x + (area.width - w) / 2,
+        y: area.y + (area.height - h) / 2,
+        width: w,
+        height: h,
+    };
+    Clear.render(r, buf);
+    r
+}
+
+/// One item of the help flow.
+enum Item<'a> {
+    Header(&'static str),
+    Key(&'a Binding),
+    Blank,
+}
+
+/// The help: every binding of the main screen, then typing a value and the preset list, in
+/// newspaper columns (as many as it takes to fit, up to three).
+pub(super) fn help(app: &App, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    let sections: [(&'static str, &[Binding]); 3] = [
+        ("Main screen", keys::NORMAL),
+        ("Typing a value", keys::EDITING),
+        ("Preset list", keys::PICKER),
+    ];
+    let label_w = sections
+        .iter()
+        .flat_map(|(_, t)| t.iter())
+        .map(|b| width(b.label))
+        .max()
+        .unwrap_or(0)
+        + 1;
+    let items = |blanks: bool| -> Vec<Item> {
+        let mut v = Vec::new();
+        for (i, (name, table)) in sections.iter().enumerate() {
+            if i > 0 && blanks {
+                v.push(Item::Blank);
+            }
+            v.push(Item::Header(name));
+            v.extend(table.iter().map(Item::Key));
+        }
+        v
+    };
+    let height_of = |item: &Item, col_w: u16| -> u16 {
+        match item {
+            Item::Key(b) => {
+                let n = wrap(b.help, col_w.saturating_sub(label_w).max(8)).len();
+                u16::try_from(n.max(1)).unwrap_or(u16::MAX)
+            }
+            _ => 1,
+        }
+    };
+    // Columns: the fewest (each at least 34 wide) that fit in the box, with blank lines between
+    // sections if they fit too.
+    let inner_w = area.width.saturating_sub(2);
+    let inner_h = area.height.saturating_sub(2);
+    let mut choice = None;
+    'search: for blanks in [true, false] {
+        for n in 1..=3u16 {
+            let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
+            if col_w < 34 && n > 1 {
+                break;
+            }
+            let its = items(blanks);
+            let cols = flow(&its, col_w, inner_h, n, &height_of);
+            if let Some(cols) = cols {
+                choice = Some((its, cols, n, col_w));
+                break 'search;
+            }
+        }
+    }
+    let (its, cols, n, col_w) = match choice {
+        Some(c) => c,
+        None => {
+            // Does not fit: as many columns as the width allows, cut at the bottom.
+            let n = (inner_w / 36).clamp(1, 3);
+            let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
+            let its = items(false);
+            let cols = flow(&its, col_w, u16::MAX, n, &height_of).unwrap_or_default();
+            (its, cols, n, col_w)
+        }
+    };
+    let used_h = cols
+        .iter()
+        .map(|c| c.iter().map(|&i| height_of(&its[i], col_w)).sum::<u16>())
+        .max()
+        .unwrap_or(0);
+    let box_w = if n == 1 {
+        // One column: as wide as the longest line needs.
+        its.iter()
+            .map(|it| match it {
+                Item::Key(b) => label_w + width(b.help),
+                Item::Header(h) => width(h),
+                Item::Blank => 0,
+            })
+            .max()
+            .unwrap_or(0)
+            .min(inner_w)
+            + 2
+    } else {
+        area.width
+    };
+    let r = boxed(area, box_w, used_h + 2, buf);
+    let block = Block::bordered()
+        .title(Line::from(" Keys ").style(Style::default().add_modifier(Modifier::BOLD)))
+        .title_bottom(Line::from(format!(" {} ", keys::footer(keys::Mode::Help))).right_aligned());
+    let inner = block.inner(r);
+    block.render(r, buf);
+    let col_w = if n == 1 { inner.width } else { col_w };
+    for (c, col) in cols.iter().enumerate() {
+        let x = inner.x + (col_w + 2) * c as u16;
+        if x >= inner.right() {
+            break;
+        }
+        let w = col_w.min(inner.right() - x);
+        let mut y = inner.y;
+        for &i in col {
+            if y >= inner.bottom() {
+                break;
+            }
+            match &its[i] {
+                Item::Blank => y += 1,
+                Item::Header(h) => {
+                    put(
+                        buf,
+                        x,
+                        y,
+                        h,
+                        w,
+                        Style::default().add_modifier(Modifier::BOLD | Modifier::UNDERLINED),
+                    );
+                    y += 1;
+                }
+                Item::Key(b) => {
+                    put(
+                        buf,
+                        x,
+                        y,
+                        b.label,
+                        w,
+                        pal.fg(plot::UP).add_modifier(Modifier::BOLD),
+                    );
+                    let help_x = x + label_w.min(w);
+                    for line in wrap(b.help, w.saturating_sub(label_w).max(8)) {
+                        if y >= inner.bottom() {
+                            break;
+                        }
+                        put(
+                            buf,
+                            help_x,
+                            y,
+                            &line,
+                            (x + w).saturating_sub(help_x),
+                            Style::default(),
+                        );
+                        y += 1;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Distribute the items over columns of height `h` (a header never ends a column, a blank
+/// never starts one); None if they need more than `max_cols` columns.
+fn flow(
+    items: &[Item],
+    col_w: u16,
+    h: u16,
+    max_cols: u16,
+    height_of: &impl Fn(&Item, u16) -> u16,
+) -> Option<Vec<Vec<usize>>> {
+    let mut cols: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut used = 0u16;
+    for (i, it) in items.iter().enumerate() {
+        let ih = height_of(it, col_w);
+        let start_of_col = used == 0;
+        if start_of_col && matches!(it, Item::Blank) {
+            continue;
+        }
+        // A header needs its first entry below it.
+        let need = match it {
+            Item::Header(_) => ih + items.get(i + 1).map_or(0, |n| height_of(n, col_w)),
+            _ => ih,
+        };
+        if used + need > h && !start_of_col {
+            if matches!(it, Item::Blank) {
+                continue;
+            }
+            cols.push(Vec::new());
+            used = 0;
+            if cols.len() > usize::from(max_cols) {
+                return None;
+            }
+        }
+        if used + ih > h {
+            return None;
+        }
+        if let Some(c) = cols.last_mut() {
+            c.push(i);
+        }
+        used += ih;
+    }
+    Some(cols)
+}
+
+/// The preset list: name and description, where it comes from, errors in red.
+pub(super) fn picker(
+    app: &App,
+    entries: &[PickerEntry],
+    selected: usize,
+    area: Rect,
+    buf: &mut Buffer,
+) {
+    let pal = Palette::new(app.theme);
+    let items: Vec<ListItem> = entries
+        .iter()
+        .map(|e| {
+            let name_style = if e.error.is_some() {
+                pal.error().add_modifier(Modifier::BOLD)
+            } else {
+                Style::default().add_modifier(Modifier::BOLD)
+            };
+            let first = Line::from(vec![
+                Span::styled(e.name.as_str(), name_style),
+                Span::raw("  "),
+                Span::raw(e.description.as_str()),
+            ]);
+            let second = match &e.error {
+                Some(err) => Line::from(vec![
+                    Span::raw("  "),
+                    Span::styled(format!("✗ {err}"), pal.error()),
+                ]),
+                None => Line::from(vec![
+                    Span::raw("  "),
+                    Span::styled(e.origin.as_str(), pal.dim()),
+                ]),
+            };
+            ListItem::new(Text::from(vec![first, second]))
+        })
+        .collect();
+    let longest = entries
+        .iter()
+        .map(|e| {
+            let first = width(&e.name) + 2 + width(&e.description);
+            let second = 2 + e
+                .error
+                .as_deref()
+                .map_or(width(&e.origin), |x| width(x) + 2);
+            first.max(second)
+        })
+        .max()
+        .unwrap_or(20);
+    let want_w = (longest + 2 + 2).clamp(40, area.width.saturating_sub(4).max(40));
+    let n = u16::try_from(entries.len()).unwrap_or(u16::MAX);
+    let r = boxed(
+        area,
+        want_w,
+        n.saturating_mul(2).saturating_add(2).max(4),
+        buf,
+    );
+    let block = Block::bordered()
+        .title(Line::from(" Presets ").style(Style::default().add_modifier(Modifier::BOLD)))
+        .title_bottom(
+            Line::from(format!(" {} ", keys::footer(keys::Mode::Picker))).right_aligned(),
+        );
+    if entries.is_empty() {
+        let inner = block.inner(r);
+        block.render(r, buf);
+        Paragraph::new("no presets found")
+            .wrap(Wrap { trim: true })
+            .render(inner, buf);
+        return;
+    }
+    let list = List::new(items)
+        .block(block)
+        .highlight_style(Style::default().add_modifier(Modifier::REVERSED))
+        .highlight_symbol("▶ ");
+    let mut state = ListState::default().with_selected(Some(selected.min(entries.len() - 1)));
+    StatefulWidget::render(list, r, buf, &mut state);
+}

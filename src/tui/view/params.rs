@@ -1,0 +1,246 @@
+//! The parameter panel: one row per [`PARAMS`] entry, then the jobs, what is known at the cursor
+//! and the last message.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
+
+use super::plot::{self, Palette, put, width};
+use crate::tui::app::{App, Input, InputTarget, JobState, PARAMS};
+
+/// The job kinds in `app.jobs` order, as the status area names them.
+const JOB_NAMES: [&str; 3] = ["sweep", "analysis", "K–ω"];
+/// Width of the job name column.
+const NAME_W: u16 = 9;
+
+pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    let titles = [
+        Line::from(format!("Parameters · {}", app.preset.name)),
+        Line::from(app.preset.name.as_str()),
+    ];
+    let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    if inner.is_empty() {
+        return;
+    }
+    let w = inner.width;
+    let mut y = inner.y;
+    for (i, spec) in PARAMS.iter().enumerate() {
+        if y >= inner.bottom() {
+            return;
+        }
+        let editing = match &app.input {
+            Some(Input {
+                target: InputTarget::Param(j),
+                text,
+            }) if *j == i => Some(text.as_str()),
+            _ => None,
+        };
+        match editing {
+            Some(text) => edit_row(buf, inner.x, y, w, spec.label, text),
+            None => {
+                let value = spec.format(spec.get(&app.preset));
+                let style = if i == app.selected {
+                    Style::default().add_modifier(Modifier::REVERSED)
+                } else {
+                    Style::default()
+                };
+                row(buf, inner.x, y, w, spec.label, &value, style);
+            }
+        }
+        y += 1;
+    }
+    let status = status_lines(app, w, pal);
+    // Leave a blank row before the status when there is room for it and the message.
+    let left = inner.bottom().saturating_sub(y);
+    if usize::from(left) > status.len() + 1 {
+        y += 1;
+    }
+    for line in &status {
+        if y >= inner.bottom() {
+            return;
+        }
+        plot::put_line(buf, inner.x, y, line, w);
+        y += 1;
+    }
+    let rest = Rect {
+        x: inner.x,
+        y,
+        width: w,
+        height: inner.bottom().saturating_sub(y),
+    };
+    if rest.is_empty() {
+        return;
+    }
+    let message = match &app.input {
+        Some(Input {
+            target: InputTarget::PresetName,
+            text,
+        }) => Some(Line::from(vec![
+            Span::styled("save as: ", Style::default().add_modifier(Modifier::BOLD)),
+            Span::raw(text.as_str()),
+            Span::styled(" ", Style::default().add_modifier(Modifier::REVERSED)),
+        ])),
+        _ => app.message.as_ref().map(|m| {
+            let style = if m.error {
+                pal.error()
+            } else {
+                Style::default()
+            };
+            Line::styled(m.text.as_str(), style)
+        }),
+    };
+    if let Some(line) = message {
+        Paragraph::new(line)
+            .wrap(Wrap { trim: true })
+            .render(rest, buf);
+    }
+}
+
+/// "label        value", the value right-aligned (the label is cut first when narrow).
+fn row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, value: &str, style: Style) {
+    // Fill the row so a highlight spans it.
+    for cx in x..x.saturating_add(w) {
+        if let Some(c) = buf.cell_mut((cx, y)) {
+            c.set_symbol(" ").set_style(style);
+        }
+    }
+    let vw = width(value).min(w);
+    put(buf, x, y, label, w.saturating_sub(vw + 1), style);
+    put(buf, x + w - vw, y, value, vw, style);
+}
+
+/// A row being edited: the label, then the typed text with a cursor block.
+fn edit_row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, text: &str) {
+    let bold = Style::default().add_modifier(Modifier::BOLD);
+    let lw = width(label);
+    put(buf, x, y, label, w, bold);
+    // Show the end of the text when it is longer than the room.
+    let room = w.saturating_sub(lw + 2);
+    let shown: &str = {
+        let mut start = 0;
+        while width(&text[start..]) > room && start < text.len() {
+            start += text[start..].chars().next().map_or(1, char::len_utf8);
+        }
+        &text[start..]
+    };
+    let tw = width(shown);
+    let tx = x + w.saturating_sub(tw + 1);
+    put(
+        buf,
+        tx,
+        y,
+        shown,
+        tw,
+        bold.add_modifier(Modifier::UNDERLINED),
+    );
+    put(
+        buf,
+        tx + tw,
+        y,
+        " ",
+        1,
+        Style::default().add_modifier(Modifier::REVERSED),
+    );
+}
+
+/// The job gauges, the cursor's periodicity, K and λ, the branch, where the analysis started.
+fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
+    let mut lines: Vec<Line<'static>> = JOB_NAMES
+        .iter()
+        .zip(&app.jobs)
+        .map(|(name, job)| gauge(name, job, w, pal))
+        .collect();
+    let periodicity = app
+        .periodicity_at_cursor()
+        .map_or_else(|| "…".to_string(), |p| p.to_string());
+    lines.push(Line::from(format!(
+        "ω = {:.3}  {periodicity}",
+        app.cursor()
+    )));
+    let k = app
+        .analysis
+        .zero_one
+        .as_ref()
+        .map_or_else(|| "…".to_string(), |z| format!("{:.3}", z.k));
+    let lambda = app
+        .analysis
+        .lambda
+        .map_or_else(|| "…".to_string(), |l| format!("{l:.3}").replace('-', "−"));
+    lines.push(Line::from(format!("K = {k}  λ = {lambda}")));
+    let start = if app.analysis.from_branch {
+        "from branch"
+    } else {
+        "from rest"
+    };
+    let follow = if w >= 26 { "follow" } else { "on" };
+    lines.push(Line::from(format!("{follow} {} · {start}", app.follow)));
+    lines
+}
+
+/// One job as a one-line gauge: "sweep    label ━━━━──── 45%", "✓ done", "✗ message".
+fn gauge(name: &str, job: &JobState, w: u16, pal: Palette) -> Line<'static> {
+    let name_span = |style: Style| {
+        let pad = usize::from(NAME_W.saturating_sub(width(name)));
+        Span::styled(format!("{name}{:pad$}", ""), style)
+    };
+    let rest = w.saturating_sub(NAME_W);
+    match job {
+        JobState::Idle => Line::from(vec![name_span(pal.dim()), Span::styled("–", pal.dim())]),
+        JobState::Done => Line::from(vec![
+            name_span(Style::default()),
+            Span::styled("✓ done", pal.fg(Color::Green)),
+        ]),
+        JobState::Failed(msg) => Line::from(vec![
+            name_span(pal.error()),
+            Span::styled(format!("✗ {msg}"), pal.error()),
+        ]),
+        JobState::Running { label, done, total } => {
+            let pct = if *total > 0 {
+                (done.saturating_mul(100) / total).min(100)
+            } else {
+                0
+            };
+            let pct_s = format!(" {pct:>3}%");
+            let mut spans = vec![name_span(Style::default().add_modifier(Modifier::BOLD))];
+            let mut room = rest.saturating_sub(width(&pct_s));
+            if !label.is_empty() && label != name && room >= 10 {
+                let lw = (room - 6).min(width(label));
+                let shown = truncate(label, lw);
+                room = room.saturating_sub(width(&shown) + 1);
+                spans.push(Span::raw(format!("{shown} ")));
+            }
+            let filled = if *total > 0 {
+                (usize::from(room) * (*done).min(*total)) / total
+            } else {
+                0
+            };
+            let empty = usize::from(room).saturating_sub(filled);
+            spans.push(Span::styled("━".repeat(filled), pal.fg(Color::Green)));
+            spans.push(Span::styled("─".repeat(empty), pal.dim()));
+            spans.push(Span::raw(pct_s));
+            Line::from(spans)
+        }
+    }
+}
+
+/// At most `w` cells of `s`, with "…" when cut.
+fn truncate(s: &str, w: u16) -> String {
+    if width(s) <= w {
+        return s.to_string();
+    }
+    let mut out = String::new();
+    for ch in s.chars() {
+        out.push(ch);
+        if width(&out) + 1 > w {
+            out.pop();
+            break;
+        }
+    }
+    out.push('…');
+    out
+}

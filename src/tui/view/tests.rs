@@ -1,0 +1,866 @@
+//! Rendering tests on synthetic data at fixed sizes.
+
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier};
+
+use super::*;
+use crate::tui::app::{
+    App, Input, InputTarget, JobState, Message, PARAMS, PickerEntry, PlotMarker, Theme,
+};
+use rubscope::analysis::k_sweep::KPoint;
+use rubscope::analysis::poincare::Periodicity;
+use rubscope::preset::Preset;
+use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
+
+const SIZES: [(u16, u16); 6] = [(1, 1), (20, 5), (79, 23), (80, 24), (120, 40), (200, 60)];
+
+/// The sweep range [2, 6.5]: data on ω ∈ [2, 4], nothing on (4, 6.5], the cursor at 5.5.
+const CURSOR: f64 = 5.5;
+
+fn app_with(color: bool, marker: PlotMarker) -> App {
+    let mut app = App::new(Preset::default(), Theme { color, marker });
+    app.preset.model.omega = CURSOR;
+    app.analysis.omega = CURSOR;
+    let level = &mut app.levels[0];
+    level.branches[0].points = (0..=200)
+        .map(|i| {
+            let w = 2.0 + f64::from(i) * 0.01;
+            (w, 0.3 + 0.1 * (w - 2.0))
+        })
+        .collect();
+    level.branches[1].points = (0..=200)
+        .flat_map(|i| {
+            let w = 2.0 + f64::from(i) * 0.01;
+            if w < 3.0 {
+                vec![(w, 0.9)]
+            } else {
+                vec![(w, 0.8), (w, 1.0)]
+            }
+        })
+        .collect();
+    let n = level.k_omega.len();
+    for (i, slot) in level.k_omega.iter_mut().enumerate().take(n) {
+        let omega = 2.0 + 0.05 * i as f64;
+        if omega <= 4.0 + 1e-9 {
+            *slot = Some(KPoint {
+                index: i,
+                omega,
+                k: if omega < 3.0 { 0.0 } else { 1.0 },
+                summary: [0.0; 5],
+                lambda: None,
+                warnings: Vec::new(),
+            });
+        }
+    }
+    let tau = std::f64::consts::TAU;
+    let loop_ = |k: usize, f: &dyn Fn(f64) -> (f64, f64)| -> Vec<(f64, f64)> {
+        (0..k).map(|i| f(tau * i as f64 / k as f64)).collect()
+    };
+    app.analysis.orbit = Some(OrbitData {
+        omega: CURSOR,
+        phase: loop_(400, &|t| (0.5 + 0.1 * t.cos(), 0.2 * t.sin())),
+        poincare: vec![(0.6, 0.0)],
+        xy: loop_(400, &|t| (0.5 * t.cos(), 0.5 * t.sin())),
+        periodicity: Periodicity::Period(1),
+    });
+    app.analysis.spectrum = Some(SpectrumData {
+        omega: CURSOR,
+        points: (0..=500)
+            .map(|i| {
+                let f = f64::from(i) * 0.01;
+                let a = if (f - 1.0).abs() < 0.015 {
+                    0.3
+                } else if (f - 2.0).abs() < 0.015 {
+                    1e-2
+                } else {
+                    1e-6
+                };
+                (f, a)
+            })
+            .collect(),
+        peaks: vec![(1.0, 0.3), (2.0, 1e-2)],
+        broadband: 0.01,
+    });
+    app.analysis.zero_one = Some(ZeroOneData {
+        omega: CURSOR,
+        k: 0.998,
+        summary: [0.9, 0.95, 0.998, 0.999, 1.0],
+        c: 0.7,
+        pq: (0..400)
+            .map(|i| {
+                let t = f64::from(i) * 0.05;
+                (t * t.cos() / 10.0, t * t.sin() / 10.0)
+            })
+            .collect(),
+        mc: (1..=100)
+            .map(|n| (f64::from(n), 0.5 * f64::from(n)))
+            .collect(),
+        k_loglog: 1.29,
+        warnings: vec!["short series".into()],
+    });
+    app.analysis.lambda = Some(-0.366);
+    app.analysis.from_branch = true;
+    app.jobs = [
+        JobState::Running {
+            label: "sweep".into(),
+            done: 300,
+            total: 902,
+        },
+        JobState::Done,
+        JobState::Running {
+            label: "K–ω".into(),
+            done: 41,
+            total: 91,
+        },
+    ];
+    app.message = Some(Message {
+        text: "loaded preset paper".into(),
+        error: false,
+    });
+    app
+}
+
+fn app() -> App {
+    app_with(true, PlotMarker::Braille)
+}
+
+fn panel(p: Panel, app: &App, w: u16, h: u16) -> Buffer {
+    let mut buf = Buffer::empty(Rect::new(0, 0, w, h));
+    render_panel(p, app, buf.area, &mut buf);
+    buf
+}
+
+fn screen(app: &App, w: u16, h: u16) -> Buffer {
+    let mut term = match Terminal::new(TestBackend::new(w, h)) {
+        Ok(t) => t,
+        Err(e) => panic!("test backend: {e}"),
+    };
+    if let Err(e) = term.draw(|f| draw(f, app)) {
+        panic!("draw: {e}");
+    }
+    term.backend().buffer().clone()
+}
+
+fn is_braille(sym: &str) -> bool {
+    sym.chars()
+        .next()
+        .is_some_and(|c| ('\u{2800}'..='\u{28FF}').contains(&c) && c != '\u{2800}')
+}
+
+fn sym(buf: &Buffer, x: u16, y: u16) -> &str {
+    buf.cell((x, y)).map_or("", |c| c.symbol())
+}
+
+/// The canvas of the (only) plot in a bordered panel: right of the axis corner └, above it,
+/// up to the right border.
+fn canvas(buf: &Buffer) -> Rect {
+    let a = buf.area;
+    for y in a.top()..a.bottom() {
+        for x in a.left()..a.right() {
+            if sym(buf, x, y) == "└" && x > 0 && sym(buf, x, y.saturating_sub(1)) != " " {
+                let mut right = x + 1;
+                while right < a.right() && matches!(sym(buf, right, y), "─" | "┴" | "▲") {
+                    right += 1;
+                }
+                let mut top = y;
+                while top > 0 && matches!(sym(buf, x, top - 1), "│" | "┤") {
+                    top -= 1;
+                }
+                return Rect::new(x + 1, top, right - x - 1, y - top);
+            }
+        }
+    }
+    panic!("no axes in\n{}", buffer_to_text(buf));
+}
+
+/// The column of a braille canvas where x is drawn.
+fn column(c: Rect, x: f64, [lo, hi]: [f64; 2]) -> u16 {
+    let dots = f64::from(c.width) * 2.0;
+    c.x + ((x - lo) * (dots - 1.0) / (hi - lo)).round() as u16 / 2
+}
+
+fn braille_in(buf: &Buffer, cols: std::ops::Range<u16>, rows: std::ops::Range<u16>) -> usize {
+    cols.flat_map(|x| rows.clone().map(move |y| (x, y)))
+        .filter(|&(x, y)| is_braille(sym(buf, x, y)))
+        .count()
+}
+
+fn text(buf: &Buffer) -> String {
+    buffer_to_text(buf)
+}
+
+#[test]
+fn panel_names_parse() {
+    for (s, p) in [
+        ("params", Panel::Params),
+        ("bifurcation", Panel::Bifurcation),
+        ("phase", Panel::Phase),
+        ("spectrum", Panel::Spectrum),
+        ("pq", Panel::ZeroOne),
+        ("orbit", Panel::Orbit),
+        ("k-omega", Panel::KOmega),
+    ] {
+        assert_eq!(s.parse::<Panel>(), Ok(p));
+    }
+    let err = "fig2".parse::<Panel>().err().unwrap_or_default();
+    assert!(err.contains("fig2") && err.contains("k-omega"), "{err}");
+}
+
+#[test]
+fn buffer_to_text_trims_and_joins() {
+    let buf = Buffer::with_lines(["ab  ", " c  "]);
+    assert_eq!(buffer_to_text(&buf), "ab\n c");
+}
+
+#[test]
+fn nothing_panics_at_any_size() {
+    let mut apps = vec![
+        app(),
+        App::new(
+            Preset::default(),
+            Theme {
+                color: true,
+                marker: PlotMarker::Braille,
+            },
+        ),
+    ];
+    let mut help = app();
+    help.overlay = Overlay::Help;
+    let mut picker = app();
+    picker.overlay = Overlay::Picker {
+        entries: entries(),
+        selected: 1,
+    };
+    let mut failed = app();
+    failed.jobs = [
+        JobState::Failed("diverged".into()),
+        JobState::Failed("diverged".into()),
+        JobState::Failed("diverged".into()),
+    ];
+    failed.analysis.orbit = None;
+    apps.extend([
+        help,
+        picker,
+        failed,
+        app_with(false, PlotMarker::Dot),
+        app_with(true, PlotMarker::Block),
+    ]);
+    for a in &apps {
+        for (w, h) in SIZES {
+            let _ = screen(a, w, h);
+            for p in [
+                Panel::Params,
+                Panel::Bifurcation,
+                Panel::Phase,
+                Panel::Spectrum,
+                Panel::ZeroOne,
+                Panel::Orbit,
+                Panel::KOmega,
+            ] {
+                let _ = panel(p, a, w, h);
+            }
+        }
+    }
+}
+
+#[test]
+fn full_screen_shows_every_panel_and_the_footer() {
+    let a = app();
+    for (w, h) in [(80, 24), (120, 40)] {
+        let buf = screen(&a, w, h);
+        let t = text(&buf);
+        for title in ["Parameters", "Bifurcation", "Phase portrait", "K–ω"] {
+            assert!(t.contains(title), "{title} missing at {w}×{h}:\n{t}");
+        }
+        let footer: String = keys::footer(a.mode())
+            .chars()
+            .take(usize::from(w))
+            .collect();
+        let last = t.lines().last().unwrap_or_default();
+        assert_eq!(last, footer.trim_end(), "footer at {w}×{h}");
+        assert!(!t.contains("too small"));
+    }
+}
+
+#[test]
+fn too_small_says_so_and_draws_no_panel() {
+    let a = app();
+    for (w, h) in [(79, 23), (79, 40), (120, 23)] {
+        let t = text(&screen(&a, w, h));
+        assert!(t.contains(&format!("{w}×{h}")), "{t}");
+        let flat = t.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(
+            flat.contains("at least 80×24") && flat.contains("q quits"),
+            "{flat}"
+        );
+        for title in ["Parameters", "Bifurcation", "Phase portrait", "K–ω"] {
+            assert!(!t.contains(title), "{title} drawn at {w}×{h}");
+        }
+    }
+}
+
+#[test]
+fn the_analysis_panel_follows_the_view() {
+    let mut a = app();
+    for (view, title) in [
+        (AnalysisView::Phase, "Phase portrait"),
+        (AnalysisView::Spectrum, "Spectrum of r"),
+        (AnalysisView::ZeroOne, "0-1 test"),
+        (AnalysisView::Orbit, "Orbit x–y"),
+    ] {
+        a.view = view;
+        let t = text(&screen(&a, 120, 40));
+        assert!(t.contains(title), "{title}:\n{t}");
+    }
+}
+
+#[test]
+fn params_lists_every_parameter_and_the_status() {
+    let mut a = app();
+    a.selected = 2;
+    let buf = panel(Panel::Params, &a, 28, 23);
+    let t = text(&buf);
+    assert!(t.contains("Parameters · paper"), "{t}");
+    for spec in PARAMS {
+        assert!(t.contains(spec.label), "{}:\n{t}", spec.label);
+        assert!(
+            t.contains(&spec.format(spec.get(&a.preset))),
+            "{}:\n{t}",
+            spec.label
+        );
+    }
+    for s in [
+        "ω = 5.500  period-1",
+        "K = 0.998  λ = −0.366",
+        "follow up · from branch",
+        "✓ done",
+        " 33%",
+        "loaded preset paper",
+    ] {
+        assert!(t.contains(s), "{s}:\n{t}");
+    }
+    // Row 1 + selected is the ζ row, reversed across the panel; the ω row is not.
+    let row = 1 + 2;
+    assert!(sym(&buf, 1, row) == "ζ");
+    for x in 1..27 {
+        let m = buf.cell((x, row)).map(|c| c.modifier).unwrap_or_default();
+        assert!(m.contains(Modifier::REVERSED), "column {x}");
+    }
+    let m = buf.cell((1, 1)).map(|c| c.modifier).unwrap_or_default();
+    assert!(!m.contains(Modifier::REVERSED));
+}
+
+#[test]
+fn params_fit_at_the_minimum_size() {
+    let t = text(&screen(&app(), 80, 24));
+    for s in [
+        "tolerance",
+        "sweep",
+        "analysis",
+        "K = 0.998",
+        "follow up",
+        "loaded preset",
+    ] {
+        assert!(t.contains(s), "{s}:\n{t}");
+    }
+}
+
+#[test]
+fn a_failed_job_is_red_with_its_message() {
+    let mut a = app();
+    a.jobs[2] = JobState::Failed("diverged".into());
+    a.message = Some(Message {
+        text: "the simulation diverged".into(),
+        error: true,
+    });
+    let buf = panel(Panel::Params, &a, 28, 23);
+    let t = text(&buf);
+    assert!(
+        t.contains("✗ diverged") && t.contains("the simulation diverged"),
+        "{t}"
+    );
+    let red = buf.content().iter().filter(|c| c.fg == Color::Red).count();
+    assert!(red > 10, "{red}");
+}
+
+#[test]
+fn editing_shows_the_typed_text_with_a_cursor() {
+    let mut a = app();
+    a.selected = 1;
+    a.input = Some(Input {
+        target: InputTarget::Param(1),
+        text: "0.04".into(),
+    });
+    let buf = panel(Panel::Params, &a, 28, 23);
+    let t = text(&buf);
+    let row = t.lines().nth(2).unwrap_or_default();
+    assert!(row.starts_with("│u") && row.contains("0.04"), "{row}");
+    let cursor = (1..27).find(|&x| {
+        buf.cell((x, 2))
+            .is_some_and(|c| c.modifier.contains(Modifier::REVERSED) && c.symbol() == " ")
+    });
+    assert!(cursor.is_some(), "no cursor in {row}");
+
+    a.input = Some(Input {
+        target: InputTarget::PresetName,
+        text: "mine".into(),
+    });
+    let t = text(&panel(Panel::Params, &a, 28, 23));
+    assert!(t.contains("save as: mine"), "{t}");
+}
+
+#[test]
+fn bifurcation_draws_both_branches_axes_and_cursor() {
+    let a = app();
+    let buf = panel(Panel::Bifurcation, &a, 60, 16);
+    let t = text(&buf);
+    let first = t.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("Bifurcation") && first.contains("up ━") && first.contains("down ━"),
+        "{first}"
+    );
+    let c = canvas(&buf);
+    let labels = t
+        .lines()
+        .nth(usize::from(c.bottom() + 1))
+        .unwrap_or_default();
+    for l in ["ω", "2", "3", "4", "5", "6"] {
+        assert!(labels.contains(l), "{l} in {labels}");
+    }
+    assert!(
+        t.lines()
+            .nth(usize::from(c.y))
+            .is_some_and(|l| l.contains('r')),
+        "{t}"
+    );
+    // Colours of the branches.
+    let cyan = buf
+        .content()
+        .iter()
+        .filter(|c| c.fg == Color::Cyan && is_braille(c.symbol()))
+        .count();
+    let magenta = buf
+        .content()
+        .iter()
+        .filter(|c| c.fg == Color::Magenta && is_braille(c.symbol()))
+        .count();
+    assert!(cyan > 10 && magenta > 10, "{cyan} {magenta}");
+    // The cursor.
+    let col = column(c, CURSOR, [2.0, 6.5]);
+    let mid = c.y + c.height / 2;
+    assert!(is_braille(sym(&buf, col, mid)), "cursor at {col}:\n{t}");
+    assert_eq!(buf.cell((col, mid)).map(|c| c.fg), Some(Color::Red));
+    assert_eq!(sym(&buf, col, c.bottom()), "▲");
+    // Data on ω ∈ [2, 4], none on [4.3, 5.2].
+    let (a0, a1) = (column(c, 2.0, [2.0, 6.5]), column(c, 4.0, [2.0, 6.5]));
+    let (b0, b1) = (column(c, 4.3, [2.0, 6.5]), column(c, 5.2, [2.0, 6.5]));
+    assert!(braille_in(&buf, a0..a1, c.y..c.bottom()) > 20);
+    assert_eq!(braille_in(&buf, b0..b1, c.y..c.bottom()), 0, "\n{t}");
+}
+
+#[test]
+fn bifurcation_progress_zoom_and_failure() {
+    let mut a = App::new(
+        Preset::default(),
+        Theme {
+            color: true,
+            marker: PlotMarker::Braille,
+        },
+    );
+    let t = text(&panel(Panel::Bifurcation, &a, 60, 16));
+    assert!(t.contains("computing…") && t.contains("up …"), "{t}");
+    assert!(
+        t.contains("0.5┤") && t.contains(" 1┤") && t.contains(" 0┤"),
+        "range [0, 1.2]:\n{t}"
+    );
+
+    a = app();
+    a.levels[0].branches[1].points.clear();
+    let t = text(&panel(Panel::Bifurcation, &a, 60, 16));
+    assert!(t.contains("down: computing…"), "{t}");
+
+    a = app();
+    let mut zoomed = a.levels[0].clone();
+    zoomed.grid.from = 3.0;
+    zoomed.grid.to = 4.0;
+    a.levels.push(zoomed);
+    a.preset.model.omega = 3.5;
+    let buf = panel(Panel::Bifurcation, &a, 70, 16);
+    let t = text(&buf);
+    assert!(t.contains("zoom 1: ω 3.000–4.000"), "{t}");
+    let c = canvas(&buf);
+    assert_eq!(sym(&buf, column(c, 3.5, [3.0, 4.0]), c.bottom()), "▲");
+
+    a = app();
+    a.jobs[0] = JobState::Failed("the sweep diverged at ω = 3.1".into());
+    let buf = panel(Panel::Bifurcation, &a, 60, 16);
+    let t = text(&buf);
+    assert!(
+        t.contains("sweep failed: the sweep diverged at ω = 3.1"),
+        "{t}"
+    );
+    assert_eq!(buf.cell((1, 1)).map(|c| c.fg), Some(Color::Red));
+}
+
+#[test]
+fn k_omega_plots_the_points_on_the_shared_axis() {
+    let a = app();
+    let buf = panel(Panel::KOmega, &a, 40, 14);
+    let t = text(&buf);
+    assert!(t.contains("K–ω") && t.contains("41/91"), "{t}");
+    let c = canvas(&buf);
+    for l in ["K", "ω", "0.5", "0"] {
+        assert!(t.contains(l), "{l}:\n{t}");
+    }
+    let col = column(c, CURSOR, [2.0, 6.5]);
+    assert_eq!(sym(&buf, col, c.bottom()), "▲", "\n{t}");
+    assert_eq!(buf.cell((col, c.y + 1)).map(|c| c.fg), Some(Color::Red));
+    // K = 0 on [2, 3), 1 on [3, 4]; nothing but the K = 0.5 line beyond 4.3.
+    let green = buf
+        .content()
+        .iter()
+        .filter(|c| c.fg == Color::Green && is_braille(c.symbol()))
+        .count();
+    assert!(green > 5, "{green}\n{t}");
+    let gray = buf
+        .content()
+        .iter()
+        .filter(|c| c.fg == Color::DarkGray && is_braille(c.symbol()))
+        .count();
+    assert!(gray > 5, "the K = 0.5 line\n{t}");
+    let (b0, b1) = (column(c, 4.3, [2.0, 6.5]), column(c, 5.2, [2.0, 6.5]));
+    for x in b0..b1 {
+        for y in c.y..c.bottom() {
+            let cell = buf.cell((x, y));
+            let stray = cell.is_some_and(|c| is_braille(c.symbol()) && c.fg != Color::DarkGray);
+            assert!(!stray, "({x}, {y})\n{t}");
+        }
+    }
+}
+
+#[test]
+fn phase_portrait_shows_the_orbit_and_the_section() {
+    let a = app();
+    let buf = panel(Panel::Phase, &a, 50, 16);
+    let t = text(&buf);
+    assert!(
+        t.lines()
+            .next()
+            .is_some_and(|l| l.contains("Phase portrait") && l.contains("period-1")),
+        "{t}"
+    );
+    assert!(t.contains('ṙ'), "{t}");
+    let c = canvas(&buf);
+    assert!(
+        t.lines()
+            .nth(usize::from(c.bottom() + 1))
+            .is_some_and(|l| l.contains('r'))
+    );
+    assert!(
+        braille_in(&buf, c.x..c.right(), c.y..c.bottom()) > 20,
+        "{t}"
+    );
+    let dot = buf
+        .content()
+        .iter()
+        .filter(|c| c.symbol() == "•" && c.fg == Color::Red)
+        .count();
+    assert_eq!(dot, 1, "the one stroboscopic point\n{t}");
+    // The loop is a ring: its centre is empty.
+    let (cx, cy) = (c.x + c.width / 2, c.y + c.height / 2);
+    assert_eq!(braille_in(&buf, cx - 2..cx + 2, cy - 1..cy + 1), 0, "\n{t}");
+}
+
+#[test]
+fn spectrum_is_logarithmic_with_decade_labels() {
+    let a = app();
+    let buf = panel(Panel::Spectrum, &a, 60, 16);
+    let t = text(&buf);
+    let first = t.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("Spectrum of r")
+            && first.contains("discrete")
+            && first.contains("peaks 1, 2"),
+        "{first}"
+    );
+    assert!(t.contains("1e-2") || t.contains("1e-3"), "{t}");
+    assert!(t.contains("f/fω"), "{t}");
+    let c = canvas(&buf);
+    for l in ["0", "1", "2", "3", "4"] {
+        let row = t
+            .lines()
+            .nth(usize::from(c.bottom() + 1))
+            .unwrap_or_default();
+        assert!(row.contains(l), "{l} in {row}");
+    }
+    // Above the noise floor between the peaks (f ∈ [2.5, 3.5]) the top half is empty.
+    let (x0, x1) = (column(c, 2.5, [0.0, 4.0]), column(c, 3.5, [0.0, 4.0]));
+    assert_eq!(
+        braille_in(&buf, x0..x1, c.y..c.y + c.height / 2),
+        0,
+        "\n{t}"
+    );
+    assert!(
+        braille_in(&buf, x0..x1, c.y..c.bottom()) > 0,
+        "the floor\n{t}"
+    );
+}
+
+#[test]
+fn zero_one_shows_walk_msd_and_warning() {
+    let a = app();
+    let buf = panel(Panel::ZeroOne, &a, 100, 20);
+    let t = text(&buf);
+    let first = t.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("0-1 test")
+            && first.contains("K = 0.998 (median of 100 c), K′c(c=0.7) = 1.29"),
+        "{first}"
+    );
+    assert!(t.contains("⚠ short series"), "{t}");
+    for l in ["p", "q", "n", "M"] {
+        assert!(t.contains(l));
+    }
+    let cyan = buf
+        .content()
+        .iter()
+        .filter(|c| c.fg == Color::Cyan && is_braille(c.symbol()))
+        .count();
+    let magenta = buf
+        .content()
+        .iter()
+        .filter(|c| c.fg == Color::Magenta && is_braille(c.symbol()))
+        .count();
+    assert!(cyan > 10 && magenta > 5, "{cyan} {magenta}\n{t}");
+    // The walk is in the left half, M_c in the right.
+    let left_magenta = buf
+        .content()
+        .iter()
+        .enumerate()
+        .filter(|(i, c)| (*i % 100) < 50 && c.fg == Color::Magenta && is_braille(c.symbol()))
+        .count();
+    assert_eq!(left_magenta, 0);
+}
+
+#[test]
+fn orbit_has_a_round_clearance_circle() {
+    let a = app();
+    for (w, h) in [(60, 20), (40, 20), (80, 14)] {
+        let buf = panel(Panel::Orbit, &a, w, h);
+        let t = text(&buf);
+        assert!(t.contains("Orbit x–y"), "{t}");
+        let red: Vec<(u16, u16)> = (0..w)
+            .flat_map(|x| (0..h).map(move |y| (x, y)))
+            .filter(|&(x, y)| {
+                buf.cell((x, y))
+                    .is_some_and(|c| c.fg == Color::Red && is_braille(c.symbol()))
+            })
+            .collect();
+        assert!(!red.is_empty(), "{t}");
+        let (x0, x1) = (
+            red.iter().map(|p| p.0).min().unwrap_or(0),
+            red.iter().map(|p| p.0).max().unwrap_or(0),
+        );
+        let (y0, y1) = (
+            red.iter().map(|p| p.1).min().unwrap_or(0),
+            red.iter().map(|p| p.1).max().unwrap_or(0),
+        );
+        let ratio = f64::from(x1 - x0 + 1) / f64::from(y1 - y0 + 1);
+        assert!((1.6..2.5).contains(&ratio), "{w}×{h}: {ratio}\n{t}");
+        // The orbit (radius 0.5) is inside the circle: the corners of the canvas are empty.
+        let c = canvas(&buf);
+        assert_eq!(braille_in(&buf, c.x..c.x + 3, c.y..c.y + 1), 0, "\n{t}");
+        assert!(
+            buf.content()
+                .iter()
+                .any(|c| c.fg == Color::Cyan && is_braille(c.symbol()))
+        );
+    }
+}
+
+#[test]
+fn missing_analysis_says_computing_or_why_not() {
+    let mut a = app();
+    a.analysis.orbit = None;
+    a.jobs[1] = JobState::Running {
+        label: "orbit".into(),
+        done: 1,
+        total: 4,
+    };
+    let t = text(&panel(Panel::Phase, &a, 50, 14));
+    assert!(t.contains("computing… orbit 25%"), "{t}");
+    a.jobs[1] = JobState::Failed("the simulation diverged".into());
+    let buf = panel(Panel::Orbit, &a, 50, 14);
+    let t = text(&buf);
+    assert!(
+        t.contains("analysis failed: the simulation diverged"),
+        "{t}"
+    );
+    assert!(buf.content().iter().any(|c| c.fg == Color::Red));
+}
+
+#[test]
+fn help_lists_every_binding() {
+    let mut a = app();
+    a.overlay = Overlay::Help;
+    for (w, h) in [(80, 24), (120, 40), (200, 60)] {
+        let t = text(&screen(&a, w, h));
+        for b in keys::NORMAL.iter().chain(keys::EDITING).chain(keys::PICKER) {
+            assert!(t.contains(b.label), "{} at {w}×{h}:\n{t}", b.label);
+        }
+        for s in [
+            "Main screen",
+            "Typing a value",
+            "Preset list",
+            "select the previous parameter",
+        ] {
+            assert!(t.contains(s), "{s} at {w}×{h}:\n{t}");
+        }
+        // Every word of every help text is on screen (wrapping may split them over lines).
+        for b in keys::NORMAL {
+            for word in b.help.split_whitespace() {
+                assert!(t.contains(word), "{word} at {w}×{h}:\n{t}");
+            }
+        }
+    }
+}
+
+fn entries() -> Vec<PickerEntry> {
+    vec![
+        PickerEntry {
+            name: "paper".into(),
+            description: "Litak & Sawicki's parameters".into(),
+            origin: "built-in".into(),
+            preset: Some(Box::new(Preset::default())),
+            error: None,
+        },
+        PickerEntry {
+            name: "soft-stator".into(),
+            description: "a softer stator".into(),
+            origin: "/home/u/.config/rubscope/presets/soft-stator.toml".into(),
+            preset: Some(Box::new(Preset::default())),
+            error: None,
+        },
+        PickerEntry {
+            name: "broken".into(),
+            description: String::new(),
+            origin: "/home/u/.config/rubscope/presets/broken.toml".into(),
+            preset: None,
+            error: Some("unknown key `omgea`".into()),
+        },
+    ]
+}
+
+#[test]
+fn picker_lists_presets_and_highlights_the_selected_one() {
+    let mut a = app();
+    a.overlay = Overlay::Picker {
+        entries: entries(),
+        selected: 1,
+    };
+    let buf = screen(&a, 80, 24);
+    let t = text(&buf);
+    for s in [
+        "Presets",
+        "paper",
+        "soft-stator",
+        "broken",
+        "built-in",
+        "✗ unknown key `omgea`",
+    ] {
+        assert!(t.contains(s), "{s}:\n{t}");
+    }
+    let find = |name: &str| -> (u16, u16) {
+        for (y, line) in t.lines().enumerate() {
+            if let Some(i) = line.find(name) {
+                let x = line[..i].chars().count();
+                return (x as u16, y as u16);
+            }
+        }
+        (0, 0)
+    };
+    let (sx, sy) = find("soft-stator  a softer");
+    let (px, py) = find("paper  Litak");
+    let reversed = |x, y| {
+        buf.cell((x, y))
+            .is_some_and(|c| c.modifier.contains(Modifier::REVERSED))
+    };
+    assert!(reversed(sx, sy), "selected entry\n{t}");
+    assert!(!reversed(px, py), "other entry\n{t}");
+    let (bx, by) = find("broken");
+    assert_eq!(buf.cell((bx, by)).map(|c| c.fg), Some(Color::Red));
+}
+
+#[test]
+fn no_color_means_no_colour_at_all() {
+    let mut a = app_with(false, PlotMarker::Braille);
+    a.jobs[0] = JobState::Failed("diverged".into());
+    a.message = Some(Message {
+        text: "diverged".into(),
+        error: true,
+    });
+    let mut bufs = Vec::new();
+    for view in AnalysisView::ALL {
+        a.view = view;
+        bufs.push(screen(&a, 120, 40));
+    }
+    a.overlay = Overlay::Help;
+    bufs.push(screen(&a, 120, 40));
+    a.overlay = Overlay::Picker {
+        entries: entries(),
+        selected: 2,
+    };
+    bufs.push(screen(&a, 120, 40));
+    for buf in &bufs {
+        for c in buf.content() {
+            assert_eq!((c.fg, c.bg), (Color::Reset, Color::Reset), "{c:?}");
+        }
+        assert!(buf.content().iter().any(|c| is_braille(c.symbol())));
+    }
+}
+
+#[test]
+fn dot_and_block_markers_replace_braille() {
+    for (marker, sym) in [(PlotMarker::Dot, "•"), (PlotMarker::Block, "█")] {
+        let a = app_with(true, marker);
+        let buf = screen(&a, 120, 40);
+        assert!(
+            !buf.content().iter().any(|c| is_braille(c.symbol())),
+            "{marker:?}"
+        );
+        assert!(
+            buf.content().iter().any(|c| c.symbol() == sym),
+            "{marker:?}"
+        );
+    }
+}
+
+/// `cargo test --release tui::view::tests::print_screens -- --ignored --nocapture`
+#[test]
+#[ignore = "prints screens for the README"]
+fn print_screens() {
+    let mut a = app();
+    for (w, h) in [(80, 24), (120, 40)] {
+        println!("{}\n", text(&screen(&a, w, h)));
+    }
+    for view in [
+        AnalysisView::Spectrum,
+        AnalysisView::ZeroOne,
+        AnalysisView::Orbit,
+    ] {
+        a.view = view;
+        println!("{}\n", text(&screen(&a, 80, 24)));
+        println!("{}\n", text(&screen(&a, 120, 40)));
+    }
+    a.overlay = Overlay::Help;
+    println!("{}\n", text(&screen(&a, 80, 24)));
+    println!("{}\n", text(&screen(&a, 120, 40)));
+    a.overlay = Overlay::Picker {
+        entries: entries(),
+        selected: 1,
+    };
+    println!("{}\n", text(&screen(&a, 80, 24)));
+}
