@@ -170,13 +170,18 @@ impl Preset {
                 origin.to_string()
             };
             match key {
-                Some(key)
-                    if !message
-                        .contains(&format!("`{}`", key.rsplit('.').next().unwrap_or(&key))) =>
-                {
-                    PresetError(format!("{at}: {key}: {message}"))
+                Some(key) => {
+                    let bare =
+                        format!("unknown field `{}`", key.rsplit('.').next().unwrap_or(&key));
+                    match message.strip_prefix(&bare) {
+                        Some(rest) => PresetError(format!("{at}: unknown key `{key}`{rest}")),
+                        None => PresetError(format!("{at}: {key}: {message}")),
+                    }
                 }
-                _ => PresetError(format!("{at}: {message}")),
+                None => PresetError(format!(
+                    "{at}: {}",
+                    message.replacen("unknown field", "unknown section or key", 1)
+                )),
             }
         })?;
         preset.validate().map_err(|msg| {

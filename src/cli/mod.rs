@@ -168,6 +168,7 @@ pub struct PointArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ZeroOneArgs {
     #[command(flatten)]
     pub point: PointArgs,
@@ -200,6 +201,7 @@ pub struct ZeroOneArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct KSweepArgs {
     /// Lowest ω (default 2).
     #[arg(long, default_value_t = 2.0)]
@@ -221,6 +223,7 @@ pub struct KSweepArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SpectrumArgs {
     #[command(flatten)]
     pub point: PointArgs,
@@ -241,6 +244,7 @@ pub struct SpectrumArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct LyapunovArgs {
     #[command(flatten)]
     pub point: PointArgs,
@@ -277,6 +281,7 @@ pub enum BenchFormat {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// Lowest ω (default: the preset's sweep.from).
     #[arg(long)]
@@ -295,6 +300,7 @@ pub struct SweepArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct OrbitArgs {
     /// Rotation speed (default: the preset's model.omega).
     #[arg(long)]

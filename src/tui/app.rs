@@ -324,6 +324,33 @@ pub struct Level {
     pub seeded: bool,
 }
 
+/// A level with no grid, never shown in practice (see [`App::level`]).
+static EMPTY_LEVEL: Level = Level {
+    grid: SweepSettings {
+        from: 2.0,
+        to: 6.5,
+        steps: 0,
+        transient_periods: 0,
+        record_periods: 0,
+    },
+    branches: [
+        Branch {
+            direction: Direction::Up,
+            steps: Vec::new(),
+            points: Vec::new(),
+            done: 0,
+        },
+        Branch {
+            direction: Direction::Down,
+            steps: Vec::new(),
+            points: Vec::new(),
+            done: 0,
+        },
+    ],
+    k_omega: Vec::new(),
+    seeded: false,
+};
+
 /// At most this many K–ω points per level (the paper's Δω = 0.05 over [2, 6.5]).
 pub const K_POINTS: usize = 91;
 
@@ -480,12 +507,14 @@ impl App {
 
     /// The shown level.
     pub fn level(&self) -> &Level {
-        self.levels
-            .last()
-            .unwrap_or_else(|| unreachable!("there is always a level"))
+        // `levels` is never empty (zooming out stops at the outermost level).
+        self.levels.last().unwrap_or(&EMPTY_LEVEL)
     }
 
     fn level_mut(&mut self) -> &mut Level {
+        if self.levels.is_empty() {
+            self.levels.push(Level::new(self.preset.sweep, false));
+        }
         let n = self.levels.len();
         &mut self.levels[n - 1]
     }
@@ -527,7 +556,7 @@ impl App {
         let i = kind_index(kind);
         self.generations[i] += 1;
         self.jobs[i] = JobState::Running {
-            label: String::new(),
+            label: "starting".into(),
             done: 0,
             total: 0,
         };

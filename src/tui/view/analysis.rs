@@ -21,19 +21,19 @@ const DISCRETE: f64 = 0.05;
 pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
     let a = &app.analysis;
-    let head = format!("{} · ω = {:.3}", view.title(), a.omega);
-    let summary = summary(app, view);
-    let titles = [
-        Line::from(match &summary {
-            Some(s) => format!("{head} · {s}"),
-            None => head.clone(),
-        }),
-        Line::from(match &summary {
-            Some(s) => format!("{} · {s}", view.title()),
-            None => head.clone(),
-        }),
-        Line::from(view.title()),
-    ];
+    let omega = format!("ω = {:.3}", a.omega);
+    let summaries = summaries(app, view);
+    let mut titles: Vec<Line> = summaries
+        .iter()
+        .flat_map(|s| {
+            [
+                Line::from(format!("{} · {omega} · {s}", view.title())),
+                Line::from(format!("{} · {s}", view.title())),
+            ]
+        })
+        .collect();
+    titles.push(Line::from(format!("{} · {omega}", view.title())));
+    titles.push(Line::from(view.title()));
     let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
     let inner = block.inner(area);
     block.render(area, buf);
@@ -60,43 +60,57 @@ pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer
     }
 }
 
-/// What the title says after the view's name, when the data is there.
-fn summary(app: &App, view: AnalysisView) -> Option<String> {
+/// What the title says after the view's name when the data is there, longest first.
+fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
     let a = &app.analysis;
     match view {
         AnalysisView::Phase | AnalysisView::Orbit => {
-            a.orbit.as_ref().map(|o| o.periodicity.to_string())
+            a.orbit.iter().map(|o| o.periodicity.to_string()).collect()
         }
-        AnalysisView::Spectrum => a.spectrum.as_ref().map(|s| {
-            let kind = if s.broadband < DISCRETE {
-                "discrete"
-            } else {
-                "broadband"
-            };
-            let peaks: Vec<String> = s.peaks.iter().take(3).map(|p| short(p.0)).collect();
-            if peaks.is_empty() {
-                format!("{kind} ({:.2})", s.broadband)
-            } else {
-                format!(
-                    "{kind} ({:.2}) · peaks {} f_ω",
-                    s.broadband,
-                    peaks.join(", ")
-                )
-            }
-        }),
-        AnalysisView::ZeroOne => a.zero_one.as_ref().map(|z| {
-            format!(
-                "K = {:.3} (median of {} c), K′c(c={}) = {}",
-                z.k,
-                app.preset.zero_one.c_count,
-                short(z.c),
-                if z.k_loglog.is_finite() {
+        AnalysisView::Spectrum => a
+            .spectrum
+            .iter()
+            .flat_map(|s| {
+                let kind = if s.broadband < DISCRETE {
+                    "discrete"
+                } else {
+                    "broadband"
+                };
+                let peaks: Vec<String> = s.peaks.iter().take(3).map(|p| short(p.0)).collect();
+                let mut v = Vec::new();
+                if !peaks.is_empty() {
+                    v.push(format!(
+                        "{kind} ({:.2}) · peaks {} f_ω",
+                        s.broadband,
+                        peaks.join(", ")
+                    ));
+                }
+                v.push(format!("{kind} ({:.2})", s.broadband));
+                v.push(kind.to_string());
+                v
+            })
+            .collect(),
+        AnalysisView::ZeroOne => a
+            .zero_one
+            .iter()
+            .flat_map(|z| {
+                let kc = if z.k_loglog.is_finite() {
                     format!("{:.2}", z.k_loglog)
                 } else {
                     "–".into()
-                }
-            )
-        }),
+                };
+                [
+                    format!(
+                        "K = {:.3} (median of {} c), K′c(c={}) = {kc}",
+                        z.k,
+                        app.preset.zero_one.c_count,
+                        short(z.c)
+                    ),
+                    format!("K = {:.3}, K′c = {kc}", z.k),
+                    format!("K = {:.3}", z.k),
+                ]
+            })
+            .collect(),
     }
 }
 

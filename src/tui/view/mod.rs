@@ -116,7 +116,7 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
     render_panel(Panel::of_view(app.view), app, s.analysis, buf);
     render_panel(Panel::KOmega, app, s.k_omega, buf);
-    let footer = keys::footer(app.mode());
+    let footer = footer_line(&keys::footer(app.mode()), s.footer.width);
     plot::put(
         buf,
         s.footer.x,
@@ -131,6 +131,33 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
         Overlay::Picker { entries, selected } => {
             overlay::picker(app, entries, *selected, s.body, buf);
         }
+    }
+}
+
+/// The footer hint cut to `w` at hint boundaries, keeping the last two hints (help, quit).
+fn footer_line(text: &str, w: u16) -> String {
+    if plot::width(text) <= w {
+        return text.to_string();
+    }
+    let hints: Vec<&str> = text.split("  ").collect();
+    let keep = hints.len().min(2);
+    let tail = hints[hints.len() - keep..].join("  ");
+    let mut head = String::new();
+    for h in &hints[..hints.len() - keep] {
+        let candidate = if head.is_empty() {
+            h.to_string()
+        } else {
+            format!("{head}  {h}")
+        };
+        if plot::width(&candidate) + plot::width(&tail) + 5 > w {
+            break;
+        }
+        head = candidate;
+    }
+    if head.is_empty() {
+        tail
+    } else {
+        format!("{head}  …  {tail}")
     }
 }
 

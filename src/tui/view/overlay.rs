@@ -9,7 +9,7 @@ use ratatui::widgets::{
     Block, Clear, List, ListItem, ListState, Paragraph, StatefulWidget, Widget, Wrap,
 };
 
-use super::plot::{self, Palette, put, width};
+use super::plot::{self, Palette, put, width, wrap};
 use super::{MIN_HEIGHT, MIN_WIDTH};
 use crate::tui::app::{App, PickerEntry};
 use crate::tui::keys::{self, Binding};
@@ -34,29 +34,6 @@ pub(super) fn too_small(area: Rect, buf: &mut Buffer) {
         let x = area.x + (area.width - w) / 2;
         put(buf, x, top + i as u16, line, w, Style::default());
     }
-}
-
-/// Greedy word wrap to `w` cells (words longer than `w` are cut).
-fn wrap(text: &str, w: u16) -> Vec<String> {
-    let mut lines = Vec::new();
-    let mut cur = String::new();
-    for word in text.split_whitespace() {
-        let candidate = if cur.is_empty() {
-            word.to_string()
-        } else {
-            format!("{cur} {word}")
-        };
-        if width(&candidate) <= w || cur.is_empty() {
-            cur = candidate;
-        } else {
-            lines.push(std::mem::take(&mut cur));
-            cur = word.to_string();
-        }
-    }
-    if !cur.is_empty() {
-        lines.push(cur);
-    }
-    lines
 }
 
 /// A centred box of at most `w` × `h` inside `area`, cleared.
@@ -174,7 +151,9 @@ pub(super) fn help(app: &App, area: Rect, buf: &mut Buffer) {
     block.render(r, buf);
     let col_w = if n == 1 { inner.width } else { col_w };
     for (c, col) in cols.iter().enumerate() {
-        let x = inner.x + (col_w + 2) * c as u16;
+        let x = inner
+            .x
+            .saturating_add(col_w.saturating_add(2).saturating_mul(c as u16));
         if x >= inner.right() {
             break;
         }

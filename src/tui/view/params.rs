@@ -5,7 +5,7 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Palette, put, width};
 use crate::tui::app::{App, Input, InputTarget, JobState, PARAMS};
@@ -55,50 +55,83 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         y += 1;
     }
     let status = status_lines(app, w, pal);
-    // Leave a blank row before the status when there is room for it and the message.
-    let left = inner.bottom().saturating_sub(y);
-    if usize::from(left) > status.len() + 1 {
-        y += 1;
+    let extras = extra_lines(app, w, pal);
+    let message = message_lines(app, w, pal);
+    let room = usize::from(inner.bottom().saturating_sub(y));
+    // A blank row before the status and before the extras, when there is room for them.
+    let blank = room > status.len() + message.len();
+    let show_extras = room > status.len() + message.len() + usize::from(blank) + extras.len();
+    let mut lines: Vec<Line> = Vec::with_capacity(room);
+    if blank {
+        lines.push(Line::default());
     }
-    for line in &status {
+    lines.extend(status);
+    if show_extras {
+        lines.push(Line::default());
+        lines.extend(extras);
+    }
+    lines.extend(message);
+    for line in &lines {
         if y >= inner.bottom() {
             return;
         }
         plot::put_line(buf, inner.x, y, line, w);
         y += 1;
     }
-    let rest = Rect {
-        x: inner.x,
-        y,
-        width: w,
-        height: inner.bottom().saturating_sub(y),
-    };
-    if rest.is_empty() {
-        return;
-    }
-    let message = match &app.input {
-        Some(Input {
-            target: InputTarget::PresetName,
-            text,
-        }) => Some(Line::from(vec![
+}
+
+/// The message (red when it is an error) or the preset name being typed, wrapped.
+fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
+    if let Some(Input {
+        target: InputTarget::PresetName,
+        text,
+    }) = &app.input
+    {
+        return vec![Line::from(vec![
             Span::styled("save as: ", Style::default().add_modifier(Modifier::BOLD)),
-            Span::raw(text.as_str()),
+            Span::raw(text.clone()),
             Span::styled(" ", Style::default().add_modifier(Modifier::REVERSED)),
-        ])),
-        _ => app.message.as_ref().map(|m| {
-            let style = if m.error {
-                pal.error()
-            } else {
-                Style::default()
-            };
-            Line::styled(m.text.as_str(), style)
-        }),
-    };
-    if let Some(line) = message {
-        Paragraph::new(line)
-            .wrap(Wrap { trim: true })
-            .render(rest, buf);
+        ])];
     }
+    let Some(m) = &app.message else {
+        return Vec::new();
+    };
+    let style = if m.error {
+        pal.error()
+    } else {
+        Style::default()
+    };
+    plot::wrap(&m.text, w)
+        .into_iter()
+        .map(|l| Line::styled(l, style))
+        .collect()
+}
+
+/// Shown when there is room: the sweep's progress per branch, the spread of K over c, the
+/// preset's description.
+fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
+    let l = app.level();
+    let mut lines = vec![Line::from(format!(
+        "steps up {}/{}  down {}/{}",
+        l.branches[0].done,
+        l.branches[0].steps.len(),
+        l.branches[1].done,
+        l.branches[1].steps.len()
+    ))];
+    if let Some(z) = &app.analysis.zero_one {
+        lines.push(Line::from(format!(
+            "K_c ∈ [{:.3}, {:.3}]",
+            z.summary[0], z.summary[4]
+        )));
+    }
+    if !app.preset.description.is_empty() {
+        lines.extend(
+            plot::wrap(&app.preset.description, w)
+                .into_iter()
+                .map(|d| Line::styled(d, pal.dim())),
+        );
+    }
+    lines
 }
 
 /// "label        value", the value right-aligned (the label is cut first when narrow).

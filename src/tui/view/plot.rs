@@ -307,6 +307,29 @@ pub(super) fn put_line(buf: &mut Buffer, x: u16, y: u16, line: &Line, max_w: u16
     buf.set_line(x, y, line, max_w);
 }
 
+/// Greedy word wrap to `w` cells (a word longer than `w` gets a line of its own).
+pub(super) fn wrap(text: &str, w: u16) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut cur = String::new();
+    for word in text.split_whitespace() {
+        let candidate = if cur.is_empty() {
+            word.to_string()
+        } else {
+            format!("{cur} {word}")
+        };
+        if width(&candidate) <= w || cur.is_empty() {
+            cur = candidate;
+        } else {
+            lines.push(std::mem::take(&mut cur));
+            cur = word.to_string();
+        }
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
 /// Text centred in `area` (one line, truncated), on its middle row.
 pub(super) fn centred(buf: &mut Buffer, area: Rect, text: &str, style: Style) {
     if area.is_empty() {

@@ -275,12 +275,17 @@ fn full_screen_shows_every_panel_and_the_footer() {
         for title in ["Parameters", "Bifurcation", "Phase portrait", "K–ω"] {
             assert!(t.contains(title), "{title} missing at {w}×{h}:\n{t}");
         }
-        let footer: String = keys::footer(a.mode())
-            .chars()
-            .take(usize::from(w))
-            .collect();
         let last = t.lines().last().unwrap_or_default();
-        assert_eq!(last, footer.trim_end(), "footer at {w}×{h}");
+        let full = keys::footer(a.mode());
+        assert!(
+            full.starts_with(last.split("  …").next().unwrap_or_default()),
+            "{last}"
+        );
+        assert!(
+            last.ends_with("? help  q quit"),
+            "footer at {w}×{h}: {last}"
+        );
+        assert!(plot::width(last) <= w);
         assert!(!t.contains("too small"));
     }
 }
@@ -843,6 +848,11 @@ fn dot_and_block_markers_replace_braille() {
 #[ignore = "prints screens for the README"]
 fn print_screens() {
     let mut a = app();
+    if std::env::var_os("BIG").is_some() {
+        a.view = AnalysisView::ZeroOne;
+        println!("{}\n", text(&screen(&a, 200, 60)));
+        return;
+    }
     for (w, h) in [(80, 24), (120, 40)] {
         println!("{}\n", text(&screen(&a, w, h)));
     }
