@@ -400,6 +400,9 @@ fn sweep_job(
 /// Samples per period of the phase portrait and (x, y) orbit.
 pub const ORBIT_SAMPLES_PER_PERIOD: usize = 48;
 
+/// Periods of orbit drawn in the phase portrait and the (x, y) view.
+pub const ORBIT_PERIODS: usize = 25;
+
 fn analysis_job(
     generation: u64,
     preset: &Preset,
@@ -427,8 +430,14 @@ fn analysis_job(
     let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |_, s| {
         (Polar::from_state(s), s[0], s[1])
     })?;
-    let phase = samples.iter().map(|(p, _, _)| (p.r, p.rdot)).collect();
-    let xy = samples.iter().map(|&(_, x, y)| (x, y)).collect();
+    // The orbit is drawn over the last ORBIT_PERIODS periods only (a chaotic orbit over 200
+    // periods fills the plane and hides its structure); the section keeps every period.
+    let tail = samples.len().saturating_sub(ORBIT_PERIODS * m);
+    let phase = samples[tail..]
+        .iter()
+        .map(|(p, _, _)| (p.r, p.rdot))
+        .collect();
+    let xy = samples[tail..].iter().map(|&(_, x, y)| (x, y)).collect();
     let poincare: Vec<(f64, f64)> = samples
         .iter()
         .skip(m - 1)

@@ -399,6 +399,7 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
         output: args.output.clone(),
     })?;
     out.write_str(&text)?;
+    out.write_str("\n")?;
     out.finish()
 }
 
