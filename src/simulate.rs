@@ -12,6 +12,9 @@ use serde::{Deserialize, Serialize};
 use crate::integrate::{Dopri5, IntegrationError, Integrator, Method, Rk4, Stats};
 use crate::model::{Params, Rotor, State};
 
+/// The longest cycle [`Simulation::settle`] recognises.
+pub const SETTLE_MAX_PERIOD: usize = 16;
+
 /// A cheap, shareable cancellation flag, polled inside long loops.
 #[derive(Clone, Debug, Default)]
 pub struct CancelToken(Arc<AtomicBool>);
@@ -240,6 +243,50 @@ impl Simulation {
         Ok(())
     }
 
+    /// A transient of at most `max_periods` forcing periods that ends early once the motion has
+    /// settled on a periodic orbit: when the stroboscopic state has repeated with some period
+    /// k ≤ [`SETTLE_MAX_PERIOD`] twice in a row, |y_n − y_{n−k}| ≤ tol·(1 + |y_n|) and
+    /// |y_{n−k} − y_{n−2k}| ≤ tol·(1 + |y_n|) (max-norm). Running on would only trace the same
+    /// cycle again. It ends on the same point of the cycle as the full transient would (the
+    /// count is completed to `max_periods` modulo k). Chaotic and quasi-periodic motion never
+    /// settles and runs every period; `tol = 0` always runs every period. Returns the number of
+    /// periods run.
+    pub fn settle(
+        &mut self,
+        max_periods: usize,
+        tol: f64,
+        cancel: &CancelToken,
+    ) -> Result<usize, SimError> {
+        const DEPTH: usize = 2 * SETTLE_MAX_PERIOD + 1;
+        let mut ring = [[0.0; 4]; DEPTH];
+        for n in 0..max_periods {
+            cancel.check()?;
+            self.run_period(0, |_, _| {})?;
+            let y = *self.state();
+            ring[n % DEPTH] = y;
+            if tol <= 0.0 {
+                continue;
+            }
+            let scale = tol * (1.0 + y.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+            let close = |a: &State, b: &State| a.iter().zip(b).all(|(u, v)| (u - v).abs() <= scale);
+            for k in 1..=SETTLE_MAX_PERIOD {
+                if n < 2 * k {
+                    break;
+                }
+                let back = |j: usize| &ring[(n - j) % DEPTH];
+                if close(&y, back(k)) && close(back(k), back(2 * k)) {
+                    // Stop at the point of the cycle where the full transient would have ended,
+                    // so the next step of a continuation starts from the same point of a
+                    // period-k orbit.
+                    let align = (max_periods - (n + 1)) % k;
+                    self.run_periods(align, cancel)?;
+                    return Ok(n + 1 + align);
+                }
+            }
+        }
+        Ok(max_periods)
+    }
+
     /// Integrate `n` periods with `m` samples each, collecting f(state) for every sample.
     pub fn sample<T>(
         &mut self,
@@ -309,6 +356,46 @@ mod tests {
             assert!((tk - want).abs() < 1e-12, "{tk} vs {want}");
         }
         assert!((sim.time() - 3.0 * period).abs() < 1e-12);
+    }
+
+    #[test]
+    fn settling_ends_periodic_transients_early_on_the_same_point_of_the_cycle() {
+        let cancel = CancelToken::new();
+        // ω = 3.6 is period-1, ω = 4.7 period-2 (paper parameters); ω = 5.5 is chaotic.
+        for (omega, period) in [(3.6, Some(1)), (4.7, Some(2)), (5.5, None)] {
+            let p = Params::PAPER.with_omega(omega);
+            let mut full = Simulation::new(&p, &IntegratorSettings::default(), [0.0; 4]);
+            let mut short = full.clone();
+            full.run_periods(600, &cancel).unwrap();
+            let n = short.settle(600, 1e-9, &cancel).unwrap();
+            println!("ω = {omega}: settled after {n} of 600 periods");
+            match period {
+                Some(k) => {
+                    assert!(n < 300, "a periodic orbit settles early ({n})");
+                    assert_eq!(
+                        (600 - n) % k,
+                        0,
+                        "ends on the full transient's point of the cycle"
+                    );
+                    let d = (0..4)
+                        .map(|i| (full.state()[i] - short.state()[i]).abs())
+                        .fold(0.0, f64::max);
+                    // The numerical stroboscopic map is only defined to about 10·rtol (the step
+                    // pattern, and with it the rounding, can change from one period to the next).
+                    assert!(
+                        d < 100.0 * IntegratorSettings::default().rtol,
+                        "ω = {omega}: {d}"
+                    );
+                }
+                None => assert_eq!(n, 600, "chaos never settles"),
+            }
+        }
+        let mut sim = Simulation::new(&Params::PAPER, &IntegratorSettings::default(), [0.0; 4]);
+        assert_eq!(
+            sim.settle(50, 0.0, &cancel).unwrap(),
+            50,
+            "tolerance 0: every period"
+        );
     }
 
     #[test]

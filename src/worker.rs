@@ -425,7 +425,11 @@ fn analysis_job(
     progress("orbit", 0, stages);
     // The same trajectory as the sweep's step at ω: transient, then the recorded periods.
     let mut sim = Simulation::new(&params, &preset.integrator, start);
-    sim.run_periods(preset.sweep.transient_periods, cancel)?;
+    sim.settle(
+        preset.sweep.transient_periods,
+        preset.sweep.settle_tolerance,
+        cancel,
+    )?;
     let m = ORBIT_SAMPLES_PER_PERIOD;
     let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |_, s| {
         (Polar::from_state(s), s[0], s[1])
@@ -621,6 +625,7 @@ mod tests {
         let mut worker = Worker::spawn(tx);
         let mut slow = Preset::default(); // 451 steps: will not finish before being replaced
         slow.sweep.transient_periods = 100_000;
+        slow.sweep.settle_tolerance = 0.0;
         assert!(worker.send(Request::Sweep {
             generation: 1,
             preset: Box::new(slow),
@@ -718,6 +723,7 @@ mod tests {
         // Start a long job and quit: shutdown must return promptly.
         let mut slow = Preset::default();
         slow.sweep.transient_periods = 1_000_000;
+        slow.sweep.settle_tolerance = 0.0;
         worker.send(Request::Sweep {
             generation: 8,
             preset: Box::new(slow),

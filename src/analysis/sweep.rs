@@ -26,6 +26,9 @@ pub struct SweepSettings {
     pub transient_periods: usize,
     /// Stroboscopic points recorded at each ω.
     pub record_periods: usize,
+    /// The transient ends early once the stroboscopic state repeats with a period ≤ 16 to within
+    /// this (see [`Simulation::settle`]); 0 runs every transient period.
+    pub settle_tolerance: f64,
 }
 
 impl Default for SweepSettings {
@@ -36,6 +39,7 @@ impl Default for SweepSettings {
             steps: 451,
             transient_periods: 300,
             record_periods: 200,
+            settle_tolerance: 1e-9,
         }
     }
 }
@@ -86,6 +90,12 @@ impl SweepSettings {
         }
         if self.record_periods == 0 {
             return Err("sweep.record_periods must be at least 1".into());
+        }
+        if !(self.settle_tolerance.is_finite() && (0.0..1.0).contains(&self.settle_tolerance)) {
+            return Err(format!(
+                "sweep.settle_tolerance must be in [0, 1) (got {})",
+                self.settle_tolerance
+            ));
         }
         Ok(())
     }
@@ -190,10 +200,10 @@ impl Sweep {
                 )),
             };
             let start = *sim.state();
-            let section =
-                PoincareSection::record(sim, s.transient_periods, s.record_periods, cancel)?;
+            let transient = sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
+            let section = PoincareSection::record(sim, 0, s.record_periods, cancel)?;
             summary.steps += 1;
-            summary.periods += (s.transient_periods + s.record_periods) as u64;
+            summary.periods += (transient + s.record_periods) as u64;
             on_step(SweepStep {
                 direction,
                 index,
@@ -241,7 +251,8 @@ impl Sweep {
             if k > 0 {
                 sim.set_omega(w);
             }
-            sim.run_periods(s.transient_periods + s.record_periods, cancel)?;
+            sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
+            sim.run_periods(s.record_periods, cancel)?;
             progress(k + 1, before.len());
         }
         Ok(*sim.state())
@@ -295,6 +306,7 @@ mod tests {
                 steps,
                 transient_periods: 150,
                 record_periods: 20,
+                ..Default::default()
             },
         }
     }

@@ -332,6 +332,7 @@ static EMPTY_LEVEL: Level = Level {
         steps: 0,
         transient_periods: 0,
         record_periods: 0,
+        settle_tolerance: 0.0,
     },
     branches: [
         Branch {
