@@ -287,7 +287,10 @@ fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>
             let sink = sink.clone();
             let handle = std::thread::Builder::new()
                 .name(format!("rubscope-{:?}", request.kind()).to_lowercase())
-                .spawn(move || run_job(request, &token, &|u| sink.send(T::from(u)).is_ok()));
+                .spawn(move || {
+                    lower_priority();
+                    run_job(request, &token, &|u| sink.send(T::from(u)).is_ok())
+                });
             if let Ok(handle) = handle {
                 running[k] = Some(Running { cancel, handle });
             }
@@ -296,6 +299,18 @@ fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>
     for job in running.into_iter().flatten() {
         job.cancel.cancel();
         let _ = job.handle.join();
+    }
+}
+
+/// Give the calling thread (and the threads it starts, which inherit it) a lower scheduling
+/// priority, so the UI thread, the input thread and the terminal (or the SSH session) stay
+/// responsive while every core computes.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority only reads its arguments; on Linux, PRIO_PROCESS with who = 0 sets the
+    // nice value of the calling thread. A failure (e.g. a restricted sandbox) is harmless.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, 10);
     }
 }
 
