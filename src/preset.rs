@@ -18,7 +18,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::sweep::SweepSettings;
-use crate::analysis::zero_one::{CRange, Statistic};
+use crate::analysis::zero_one::{CRange, Statistic, ZeroOneConfig};
 use crate::model::Params;
 use crate::simulate::IntegratorSettings;
 
@@ -59,6 +59,18 @@ impl Default for ZeroOneSettings {
 }
 
 impl ZeroOneSettings {
+    /// The test's configuration, computing on `threads` threads.
+    pub fn config(&self, threads: usize) -> ZeroOneConfig {
+        ZeroOneConfig {
+            n_cut: self.n_cut,
+            c_count: self.c_count,
+            c_range: self.c_range,
+            seed: self.seed,
+            statistic: self.statistic,
+            threads,
+        }
+    }
+
     /// Check the settings; the error names the key.
     pub fn validate(&self) -> Result<(), String> {
         if self.n_cut == 0 {

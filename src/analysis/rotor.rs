@@ -4,7 +4,7 @@
 
 use crate::analysis::lyapunov::{LyapunovResult, LyapunovSettings, largest_lyapunov};
 use crate::analysis::spectrum::{Spectrum, SpectrumError, Window, amplitude_spectrum};
-use crate::analysis::zero_one::{ZeroOneConfig, ZeroOneError, ZeroOneResult, zero_one_test};
+use crate::analysis::zero_one::{ZeroOneError, ZeroOneResult, zero_one_test};
 use crate::model::{Params, State};
 use crate::preset::ZeroOneSettings;
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
@@ -73,14 +73,7 @@ pub fn zero_one_of_r(
 ) -> Result<(ZeroOneResult, Vec<f64>), AnalysisError> {
     sim.run_periods(zo.transient_periods, cancel)?;
     let series = sample_r(sim, zo.samples, ZERO_ONE_SAMPLES_PER_PERIOD, cancel)?;
-    let cfg = ZeroOneConfig {
-        n_cut: zo.n_cut,
-        c_count: zo.c_count,
-        c_range: zo.c_range,
-        seed: zo.seed,
-        statistic: zo.statistic,
-        threads,
-    };
+    let cfg = zo.config(threads);
     let result =
         zero_one_test(&series, &cfg, &|| cancel.is_cancelled()).map_err(AnalysisError::ZeroOne)?;
     Ok((result, series))

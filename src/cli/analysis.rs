@@ -12,9 +12,7 @@ use rubscope::analysis::rotor::{
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, Sweep};
-use rubscope::analysis::zero_one::{
-    self, CRange, Statistic, ZeroOneConfig, ZeroOneError, ZeroOneResult,
-};
+use rubscope::analysis::zero_one::{self, CRange, Statistic, ZeroOneError, ZeroOneResult};
 use rubscope::model::Params;
 use rubscope::preset::Preset;
 use rubscope::simulate::{CancelToken, Simulation};
@@ -123,14 +121,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let (omega, result) = match &args.input {
         Some(path) => {
             let series = read_series(path, args.column)?;
-            let cfg = ZeroOneConfig {
-                n_cut: zo.n_cut,
-                c_count: zo.c_count,
-                c_range: zo.c_range,
-                seed: zo.seed,
-                statistic: zo.statistic,
-                threads: zero_one::default_threads(),
-            };
+            let cfg = zo.config(zero_one::default_threads());
             let r = zero_one::zero_one_test(&series, &cfg, &|| false);
             (None, r.map_err(AnalysisError::ZeroOne))
         }

@@ -8,7 +8,7 @@ use serde_json::json;
 use rubscope::analysis::k_sweep::KOmega;
 use rubscope::analysis::rotor::sample_r;
 use rubscope::analysis::sweep::{Direction, Sweep, SweepSettings};
-use rubscope::analysis::zero_one::{self, MsdWorkspace, ZeroOneConfig};
+use rubscope::analysis::zero_one::{self, MsdWorkspace};
 use rubscope::integrate::Method;
 use rubscope::model::{Params, Rotor, System};
 use rubscope::preset::Preset;
@@ -126,14 +126,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
     );
     sim.run_periods(300, &cancel).map_err(sim_error)?;
     let series = sample_r(&mut sim, zo.samples, 4, &cancel).map_err(sim_error)?;
-    let cfg = ZeroOneConfig {
-        n_cut: zo.n_cut,
-        c_count: zo.c_count,
-        c_range: zo.c_range,
-        seed: zo.seed,
-        statistic: zo.statistic,
-        threads,
-    };
+    let cfg = zo.config(threads);
     let mut k = f64::NAN;
     let zero_one_s = best_of(3, || {
         if let Ok(r) = zero_one::zero_one_test(&series, &cfg, &|| false) {
