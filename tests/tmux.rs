@@ -128,6 +128,15 @@ fn explorer_in_tmux() {
         s.lines().any(|l| l.contains('μ') && l.contains("0.210"))
     });
 
+    // Too small: a message instead of garbled panels; the panels come back with the size.
+    pane.tmux(&["resize-window", "-t", "e2e", "-x", "70", "-y", "20"]);
+    let s = pane.wait_for("the too-small message", |s| {
+        s.contains("Terminal too small")
+    });
+    assert!(!s.contains("Bifurcation diagram"), "{s}");
+    pane.tmux(&["resize-window", "-t", "e2e", "-x", "120", "-y", "40"]);
+    pane.wait_for("the panels again", |s| s.contains("Bifurcation diagram"));
+
     pane.keys(&["?"]);
     let s = pane.wait_for("the help", |s| s.contains("show or hide this help"));
     assert!(s.contains("zoom") && s.contains("export"), "{s}");
