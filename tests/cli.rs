@@ -118,6 +118,13 @@ fn sweep_json_carries_the_preset_and_a_classification_per_step() {
     assert_eq!(steps.len(), 3);
     assert_eq!(steps[0]["periodicity"], "period-1");
     assert_eq!(steps[0]["r"].as_array().unwrap().len(), 8);
+    assert!(v["hysteresis"].is_null(), "one direction: no comparison");
+    let out = ok(&[
+        "sweep", "--from", "3.6", "--to", "3.8", "--steps", "3", "--format", "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["steps"].as_array().unwrap().len(), 6);
+    assert!(v["hysteresis"].is_array());
 }
 
 #[test]

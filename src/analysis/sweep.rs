@@ -121,6 +121,62 @@ impl SweepSettings {
     }
 }
 
+/// Whether two sweeps reached different attractors at one ω, judged from their stroboscopic
+/// sections: periodic sections agree when each distinct point of one lies within 1e-3 of a point
+/// of the other (in r and ṙ); sections that are both not periodic agree when their r ranges agree
+/// within 5% of the larger range (two samples of one chaotic attractor never coincide pointwise);
+/// a periodic and a non-periodic section differ.
+pub fn sections_differ(
+    a: &PoincareSection,
+    pa: Periodicity,
+    b: &PoincareSection,
+    pb: Periodicity,
+) -> bool {
+    let periodic = |p: Periodicity| matches!(p, Periodicity::Period(_));
+    match (periodic(pa), periodic(pb)) {
+        (true, true) => {
+            let near = |x: &(f64, f64), s: &PoincareSection| {
+                s.points
+                    .iter()
+                    .any(|y| (x.0 - y.0).abs() < 1e-3 && (x.1 - y.1).abs() < 1e-3)
+            };
+            !(a.points.iter().all(|x| near(x, b)) && b.points.iter().all(|x| near(x, a)))
+        }
+        (false, false) => {
+            let range = |s: &PoincareSection| {
+                s.points
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                        (lo.min(p.0), hi.max(p.0))
+                    })
+            };
+            let ((a0, a1), (b0, b1)) = (range(a), range(b));
+            let scale = 0.05 * (a1 - a0).max(b1 - b0).max(1e-9);
+            (a0 - b0).abs() > scale || (a1 - b1).abs() > scale
+        }
+        _ => true,
+    }
+}
+
+/// The ω ranges where consecutive grid points differ (`differ[i]` for grid point i, `None` while
+/// unknown), as (first ω, last ω) of each run.
+pub fn hysteresis_ranges(settings: &SweepSettings, differ: &[Option<bool>]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start: Option<usize> = None;
+    for (i, d) in differ.iter().chain(std::iter::once(&None)).enumerate() {
+        match (d, start) {
+            (Some(true), None) => start = Some(i),
+            (Some(true), Some(_)) => {}
+            (_, Some(s)) => {
+                out.push((settings.omega_at(s), settings.omega_at(i - 1)));
+                start = None;
+            }
+            (_, None) => {}
+        }
+    }
+    out
+}
+
 /// The result of one ω of a sweep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepStep {
@@ -379,6 +435,46 @@ mod tests {
                 .unwrap();
             assert_eq!(state, s.start, "{} ω = {}", s.direction, s.omega);
         }
+    }
+
+    #[test]
+    fn differing_branches_are_grouped_into_ranges() {
+        let section = |r: &[f64]| PoincareSection {
+            points: r.iter().map(|&x| (x, 0.0)).collect(),
+        };
+        let p1 = Periodicity::Period(1);
+        let np = Periodicity::NotPeriodic;
+        assert!(!sections_differ(
+            &section(&[0.9]),
+            p1,
+            &section(&[0.9 + 1e-5]),
+            p1
+        ));
+        assert!(sections_differ(&section(&[0.9]), p1, &section(&[0.7]), p1));
+        assert!(sections_differ(
+            &section(&[0.9]),
+            p1,
+            &section(&[0.5, 0.9]),
+            np
+        ));
+        let chaos_a = section(&[0.5, 0.7, 1.0, 0.6]);
+        let chaos_b = section(&[0.51, 0.99, 0.8]);
+        assert!(!sections_differ(&chaos_a, np, &chaos_b, np));
+        assert!(sections_differ(&chaos_a, np, &section(&[0.2, 0.4]), np));
+        let s = SweepSettings {
+            from: 1.0,
+            to: 2.0,
+            steps: 11,
+            ..Default::default()
+        };
+        let t = Some(true);
+        let f = Some(false);
+        let d = [f, t, t, f, None, t, f, f, f, t, t];
+        let r = hysteresis_ranges(&s, &d);
+        assert_eq!(r.len(), 3);
+        assert!((r[0].0 - 1.1).abs() < 1e-12 && (r[0].1 - 1.2).abs() < 1e-12);
+        assert!((r[1].0 - 1.5).abs() < 1e-12 && (r[1].1 - 1.5).abs() < 1e-12);
+        assert!((r[2].0 - 1.9).abs() < 1e-12 && (r[2].1 - 2.0).abs() < 1e-12);
     }
 
     #[test]

@@ -587,6 +587,36 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     }
     let mut steps = steps.into_inner().unwrap_or_default();
     steps.sort_by_key(|s| (s.direction as u8, s.order));
+    // Where the two branches reached different attractors.
+    let mut differ = vec![None; settings.steps];
+    for up in steps.iter().filter(|s| s.direction == Direction::Up) {
+        if let Some(down) = steps
+            .iter()
+            .find(|s| s.direction == Direction::Down && s.index == up.index)
+        {
+            differ[up.index] = Some(rubscope::analysis::sweep::sections_differ(
+                &up.section,
+                up.periodicity,
+                &down.section,
+                down.periodicity,
+            ));
+        }
+    }
+    let hysteresis = rubscope::analysis::sweep::hysteresis_ranges(&settings, &differ);
+    if directions.len() == 2 && std::io::stderr().is_terminal() {
+        let text: Vec<String> = hysteresis
+            .iter()
+            .map(|(a, b)| format!("{a:.3}–{b:.3}"))
+            .collect();
+        eprintln!(
+            "rubscope: up and down branches differ at ω ∈ {}",
+            if text.is_empty() {
+                "(nowhere)".into()
+            } else {
+                text.join(", ")
+            }
+        );
+    }
     let mut out = Output::open(&args.out)?;
     match args.out.format {
         Format::Csv => {
@@ -618,6 +648,7 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
             out.write_json(&json!({
                 "preset": preset_json(preset, Some(&settings)),
                 "steps": rows,
+                "hysteresis": if directions.len() == 2 { json!(hysteresis) } else { json!(null) },
             }))?;
         }
     }

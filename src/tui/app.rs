@@ -4,8 +4,8 @@
 //! threads.
 
 use rubscope::analysis::k_sweep::KPoint;
-use rubscope::analysis::poincare::Periodicity;
-use rubscope::analysis::sweep::{Direction, SweepSettings};
+use rubscope::analysis::poincare::{Periodicity, PoincareSection};
+use rubscope::analysis::sweep::{Direction, SweepSettings, hysteresis_ranges, sections_differ};
 use rubscope::model::{Rotor, State};
 use rubscope::preset::Preset;
 use rubscope::worker::{JobKind, OrbitData, Request, SpectrumData, Update, ZeroOneData};
@@ -322,6 +322,9 @@ pub struct Level {
     pub k_omega: Vec<Option<KPoint>>,
     /// Whether the sweeps began from the parent level's branch states (else from rest).
     pub seeded: bool,
+    /// By grid index: whether the up and down sweeps reached different attractors (None until
+    /// both have been there).
+    pub differ: Vec<Option<bool>>,
 }
 
 /// A level with no grid, never shown in practice (see [`App::level`]).
@@ -350,6 +353,7 @@ static EMPTY_LEVEL: Level = Level {
     ],
     k_omega: Vec::new(),
     seeded: false,
+    differ: Vec::new(),
 };
 
 /// At most this many K–ω points per level (the paper's Δω = 0.05 over [2, 6.5]).
@@ -366,6 +370,7 @@ impl Level {
             ],
             k_omega: vec![None; grid.steps.div_ceil(k)],
             seeded,
+            differ: vec![None; grid.steps],
         }
     }
 
@@ -542,6 +547,12 @@ impl App {
             .steps
             .get(l.nearest_index(self.cursor()))
             .and_then(|s| s.as_ref())
+    }
+
+    /// The ω ranges of the shown level where the up and down branches differ (hysteresis).
+    pub fn hysteresis(&self) -> Vec<(f64, f64)> {
+        let l = self.level();
+        hysteresis_ranges(&l.grid, &l.differ)
     }
 
     /// The periodicity at the cursor: from the analysis orbit, else from the sweep.
@@ -990,6 +1001,20 @@ impl App {
                         points: step.section.points.clone(),
                     });
                 }
+                if let (Some(Some(u)), Some(Some(d))) = (
+                    level.branches[0].steps.get(step.index),
+                    level.branches[1].steps.get(step.index),
+                ) {
+                    let section = |s: &StepInfo| PoincareSection {
+                        points: s.points.clone(),
+                    };
+                    level.differ[step.index] = Some(sections_differ(
+                        &section(u),
+                        u.periodicity,
+                        &section(d),
+                        d.periodicity,
+                    ));
+                }
                 let done: usize = level.branches.iter().map(|b| b.done).sum();
                 self.jobs[k] = JobState::Running {
                     label: "sweep".into(),
@@ -1101,7 +1126,6 @@ pub fn picker_entries() -> Vec<PickerEntry> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rubscope::analysis::poincare::PoincareSection;
     use rubscope::analysis::sweep::SweepStep;
     use rubscope::worker::Request;
 

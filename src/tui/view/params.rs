@@ -124,6 +124,25 @@ fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
             z.summary[0], z.summary[4]
         )));
     }
+    let ranges = app.hysteresis();
+    if !ranges.is_empty() {
+        let text = ranges
+            .iter()
+            .map(|(a, b)| {
+                if a == b {
+                    format!("{a:.2}")
+                } else {
+                    format!("{a:.2}–{b:.2}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        lines.extend(
+            plot::wrap(&format!("up ≠ down at ω {text}"), w)
+                .into_iter()
+                .map(Line::from),
+        );
+    }
     if !app.preset.description.is_empty() {
         lines.extend(
             plot::wrap(&app.preset.description, w)
