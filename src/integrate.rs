@@ -73,6 +73,19 @@ impl std::fmt::Display for IntegrationError {
 
 impl std::error::Error for IntegrationError {}
 
+impl IntegrationError {
+    /// The same error with its time shifted by `dt` (local to absolute time).
+    pub fn shifted(self, dt: f64) -> Self {
+        match self {
+            IntegrationError::NonFinite { t } => IntegrationError::NonFinite { t: t + dt },
+            IntegrationError::Diverged { t } => IntegrationError::Diverged { t: t + dt },
+            IntegrationError::StepSizeUnderflow { t, h } => {
+                IntegrationError::StepSizeUnderflow { t: t + dt, h }
+            }
+        }
+    }
+}
+
 /// The error-estimate bound for steps that start or end on the switching surface (1 elsewhere).
 const SURFACE_ERR: f64 = 0.001;
 
@@ -174,7 +187,6 @@ const D7: f64 = 69997945.0 / 29380423.0;
 pub struct Dopri5<const N: usize> {
     rtol: f64,
     atol: f64,
-    h_max: f64,
     t: f64,
     y: [f64; N],
     t_old: f64,
@@ -201,7 +213,6 @@ impl<const N: usize> Dopri5<N> {
         Dopri5 {
             rtol,
             atol,
-            h_max: f64::INFINITY,
             t: t0,
             y: y0,
             t_old: t0,
@@ -217,11 +228,6 @@ impl<const N: usize> Dopri5<N> {
             at_surface: false,
             stats: Stats::default(),
         }
-    }
-
-    /// Limit the step size.
-    pub fn set_max_step(&mut self, h_max: f64) {
-        self.h_max = h_max;
     }
 
     /// Restart from (t, y), e.g. after the system changed; the step-size estimate is kept.
@@ -279,12 +285,11 @@ impl<const N: usize> Dopri5<N> {
         let zero = [0.0; N];
         let d0 = self.weighted_rms(&self.y, &zero, &self.y);
         let d1 = self.weighted_rms(&self.k[0], &zero, &self.y);
-        let mut h0 = if d0 < 1e-10 || d1 < 1e-10 {
+        let h0 = if d0 < 1e-10 || d1 < 1e-10 {
             1e-6
         } else {
             0.01 * d0 / d1
         };
-        h0 = h0.min(self.h_max);
         for i in 0..N {
             self.stage[i] = self.y[i] + h0 * self.k[0][i];
         }
@@ -301,7 +306,7 @@ impl<const N: usize> Dopri5<N> {
         } else {
             (0.01 / m).powf(0.2)
         };
-        (100.0 * h0).min(h1).min(self.h_max)
+        (100.0 * h0).min(h1)
     }
 
     /// One trial step of size h from (t, y): fills the stages and `y_new`, returns the error norm.
@@ -499,7 +504,7 @@ impl<const N: usize> Dopri5<N> {
         let mut target = Target::Natural;
         loop {
             let remaining = t_limit - self.t;
-            let natural = self.h.min(self.h_max);
+            let natural = self.h;
             let (h, clipped) = match target {
                 Target::Located(he) | Target::Estimated(he) => (he, false),
                 Target::Natural if self.t + 1.01 * natural >= t_limit => (remaining, true),
@@ -507,8 +512,9 @@ impl<const N: usize> Dopri5<N> {
             };
             if h <= 1e-14 * self.t.abs().max(1.0) {
                 if remaining <= 1e-14 * self.t.abs().max(1.0) && remaining >= 0.0 {
-                    // Already at t_limit.
+                    // At t_limit to within the resolution of t: land on it.
                     self.t_old = self.t;
+                    self.t = t_limit;
                     self.cont = [[0.0; N]; 5];
                     self.cont[0] = self.y;
                     return Ok(());
@@ -534,11 +540,11 @@ impl<const N: usize> Dopri5<N> {
             // At the switching surface the solution is not smooth (the contact force behaves like
             // τ^γ there), both embedded solutions err alike and their difference underestimates
             // the error of the step: a step that ends on or starts from the surface must meet a
-            // hundred times tighter estimate. Its error then scales like a low power of h, so
+            // thousand times tighter estimate. Its error then scales like a low power of h, so
             // the retry shrinks by the square root of the excess rather than its fifth root.
             let surface_step =
                 self.at_surface || matches!(target, Target::Located(_) | Target::Estimated(_));
-            if surface_step && err > SURFACE_ERR && err <= 1.0 || surface_step && err > 1.0 {
+            if surface_step && err > SURFACE_ERR {
                 self.stats.rejected += 1;
                 self.last_rejected = true;
                 self.h = h * (0.9 * (SURFACE_ERR / err).sqrt()).clamp(0.05, 0.7);
@@ -811,20 +817,6 @@ impl<const N: usize> Integrator<N> {
             Integrator::Rk4(s) => s.reset(t, y),
         }
     }
-
-    /// Integrate to `t_end`, calling `on_step` after every accepted step.
-    pub fn advance<S: System<N>>(
-        &mut self,
-        sys: &S,
-        t_end: f64,
-        mut on_step: impl FnMut(&Self),
-    ) -> Result<(), IntegrationError> {
-        while self.t() < t_end {
-            self.step(sys, t_end)?;
-            on_step(self);
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]
@@ -870,6 +862,14 @@ mod tests {
         }
         println!("dense-output max error {worst:.3e}");
         assert!(worst < 1e-8);
+    }
+
+    #[test]
+    fn a_step_to_a_limit_within_the_resolution_of_t_lands_on_it() {
+        let mut s = Dopri5::new(1.0, [1.0, 0.0], 1e-8, 1e-8);
+        let limit = 1.0 + 4e-16;
+        s.step(&Harmonic, limit).unwrap();
+        assert_eq!(s.t(), limit, "no endless loop of empty steps");
     }
 
     #[test]

@@ -106,7 +106,12 @@ impl Params {
             ("mu", self.mu, |v| v >= 0.0, "≥ 0"),
             ("omega_s", self.omega_s, |v| v >= 0.0, "≥ 0"),
             ("gamma", self.gamma, |v| v > 0.0, "> 0"),
-            ("omega", self.omega, |v| v > 0.0, "> 0"),
+            (
+                "omega",
+                self.omega,
+                |v| (1e-3..=1e3).contains(&v),
+                "in [0.001, 1000]",
+            ),
         ];
         for (key, value, ok, rule) in checks {
             if !value.is_finite() || !ok(value) {
@@ -403,7 +408,7 @@ mod tests {
                 ..Params::PAPER
             },
             Params {
-                omega: 0.0,
+                omega: 1e15,
                 ..Params::PAPER
             },
             Params {

@@ -73,17 +73,34 @@ impl ZeroOneSettings {
 
     /// Check the settings; the error names the key.
     pub fn validate(&self) -> Result<(), String> {
-        if self.n_cut == 0 {
-            return Err("zero_one.n_cut must be at least 1".into());
-        }
-        if self.c_count == 0 {
-            return Err("zero_one.c_count must be at least 1".into());
-        }
-        if self.samples <= 2 * self.n_cut {
+        if self.n_cut < 2 {
             return Err(format!(
-                "zero_one.samples must exceed 2·n_cut = {} (got {})",
-                2 * self.n_cut,
+                "zero_one.n_cut must be at least 2 (got {})",
+                self.n_cut
+            ));
+        }
+        if self.c_count == 0 || self.c_count > 100_000 {
+            return Err(format!(
+                "zero_one.c_count must be in 1..=100000 (got {})",
+                self.c_count
+            ));
+        }
+        if self.samples > 100_000_000 {
+            return Err(format!(
+                "zero_one.samples must be at most 100000000 (got {})",
                 self.samples
+            ));
+        }
+        if self.samples / 2 <= self.n_cut {
+            return Err(format!(
+                "zero_one.samples must exceed 2·n_cut (got samples = {}, n_cut = {})",
+                self.samples, self.n_cut
+            ));
+        }
+        if self.transient_periods > 100_000_000 {
+            return Err(format!(
+                "zero_one.transient_periods must be at most 100000000 (got {})",
+                self.transient_periods
             ));
         }
         Ok(())
@@ -465,7 +482,11 @@ fn resolve_key(table: &toml::Table, key: &str) -> Result<(Option<String>, String
 
 /// A TOML value, or the raw text as a string when it is not one (`rk4`, `gm2009`).
 fn parse_value(value: &str) -> toml::Value {
-    toml::Value::from_str(value).unwrap_or_else(|_| toml::Value::String(value.to_string()))
+    toml::Value::from_str(value)
+        .ok()
+        // Numbers TOML cannot spell (1e400 → inf) are still numbers: validation names them.
+        .or_else(|| value.parse::<f64>().ok().map(toml::Value::Float))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()))
 }
 
 #[cfg(test)]

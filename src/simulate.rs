@@ -54,6 +54,8 @@ pub enum SimError {
     Integration { omega: f64, error: IntegrationError },
     /// The caller cancelled the job.
     Cancelled,
+    /// A computing thread panicked (a bug; the message says where).
+    Internal(String),
 }
 
 impl std::fmt::Display for SimError {
@@ -63,11 +65,24 @@ impl std::fmt::Display for SimError {
                 write!(f, "simulation failed at ω = {omega:.4}: {error}")
             }
             SimError::Cancelled => f.write_str("cancelled"),
+            SimError::Internal(m) => write!(f, "internal error: {m}"),
         }
     }
 }
 
 impl std::error::Error for SimError {}
+
+impl SimError {
+    /// The error for a computing thread that panicked, from `JoinHandle::join`'s payload.
+    pub fn from_panic(payload: Box<dyn std::any::Any + Send>) -> SimError {
+        let text = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        SimError::Internal(format!("a computing thread panicked: {text}"))
+    }
+}
 
 /// The `[integrator]` section of a preset.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -98,14 +113,17 @@ impl IntegratorSettings {
     /// Check the settings; the error names the key.
     pub fn validate(&self) -> Result<(), String> {
         for (key, v) in [("rtol", self.rtol), ("atol", self.atol)] {
-            if !v.is_finite() || v <= 0.0 || v >= 1.0 {
+            if !v.is_finite() || !(1e-14..=0.1).contains(&v) {
                 return Err(format!(
-                    "integrator.{key} must be a number in (0, 1) (got {v})"
+                    "integrator.{key} must be a number in [1e-14, 0.1] (got {v})"
                 ));
             }
         }
-        if self.steps_per_period == 0 {
-            return Err("integrator.steps_per_period must be at least 1".into());
+        if self.steps_per_period == 0 || self.steps_per_period > 10_000_000 {
+            return Err(format!(
+                "integrator.steps_per_period must be in 1..=10000000 (got {})",
+                self.steps_per_period
+            ));
         }
         Ok(())
     }
@@ -217,7 +235,10 @@ impl Simulation {
             let omega = self.rotor.params().omega;
             self.integrator
                 .step(&self.rotor, period)
-                .map_err(|error| SimError::Integration { omega, error })?;
+                .map_err(|error| SimError::Integration {
+                    omega,
+                    error: error.shifted(base),
+                })?;
             let t = self.integrator.t();
             while next < m && next_t <= t {
                 self.integrator.dense(next_t, &mut self.scratch);
@@ -295,7 +316,7 @@ impl Simulation {
         cancel: &CancelToken,
         mut f: impl FnMut(f64, &State) -> T,
     ) -> Result<Vec<T>, SimError> {
-        let mut out = Vec::with_capacity(n * m);
+        let mut out = Vec::with_capacity(n.saturating_mul(m).min(1 << 20));
         for _ in 0..n {
             cancel.check()?;
             self.run_period(m, |t, s| out.push(f(t, s)))?;

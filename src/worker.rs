@@ -26,7 +26,7 @@ use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
 use crate::analysis::zero_one::{self, ZeroOneError};
 use crate::model::{Polar, Rotor, State};
 use crate::preset::Preset;
-use crate::simulate::{CancelToken, SimError, Simulation};
+use crate::simulate::{CancelToken, Simulation};
 
 /// The kinds of job; one of each runs at a time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -42,7 +42,8 @@ pub enum JobKind {
 impl JobKind {
     pub const ALL: [JobKind; 3] = [JobKind::Sweep, JobKind::Analysis, JobKind::KOmega];
 
-    fn index(self) -> usize {
+    /// Position in [`JobKind::ALL`] (for per-kind arrays).
+    pub fn index(self) -> usize {
         match self {
             JobKind::Sweep => 0,
             JobKind::Analysis => 1,
@@ -608,11 +609,6 @@ fn k_omega_job(
             total,
         });
     })
-}
-
-/// For callers that only need to know whether a job was cancelled.
-pub fn is_cancelled(e: &SimError) -> bool {
-    matches!(e, SimError::Cancelled)
 }
 
 #[cfg(test)]

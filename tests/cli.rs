@@ -333,7 +333,61 @@ fn bad_input_is_one_line_and_a_non_zero_exit() {
     );
     fails(&["--set", "nope=1", "sweep"], 1, "unknown key `nope`");
     fails(&["--set", "transient_periods=5", "sweep"], 1, "ambiguous");
-    fails(&["orbit", "--omega", "-2"], 2, "--omega must be > 0");
+    fails(
+        &["orbit", "--omega", "-2"],
+        2,
+        "--omega must be in [0.001, 1000]",
+    );
+    fails(
+        &["--set", "omega=1e15", "orbit"],
+        1,
+        "model.omega must be in [0.001, 1000]",
+    );
+    fails(
+        &["--set", "omega=1e400", "orbit"],
+        1,
+        "model.omega must be finite",
+    );
+    fails(
+        &["--set", "sweep.steps=100000000", "sweep"],
+        1,
+        "sweep.steps must be at most",
+    );
+    fails(
+        &["--set", "record_periods=9223372036854775807", "sweep"],
+        1,
+        "must be at most",
+    );
+    fails(
+        &["--set", "rtol=1e-300", "orbit"],
+        1,
+        "integrator.rtol must be a number in",
+    );
+    fails(
+        &["orbit", "--periods", "10000000000000"],
+        2,
+        "--periods × --samples-per-period",
+    );
+    fails(
+        &["spectrum", "--periods", "100000000000"],
+        2,
+        "--periods × --samples-per-period",
+    );
+    fails(
+        &["lyapunov", "--intervals", "100000000000"],
+        2,
+        "--intervals must be in",
+    );
+    fails(
+        &["zero-one", "--ncut", "18446744073709551615"],
+        2,
+        "--samples must exceed 2·n_cut",
+    );
+    fails(
+        &["zero-one", "--cs", "100000000000"],
+        2,
+        "--c_count must be in",
+    );
     fails(&["orbit", "--omega", "inf"], 2, "--omega must be finite");
     fails(
         &["sweep", "--from", "5", "--to", "3"],
@@ -355,6 +409,25 @@ fn bad_input_is_one_line_and_a_non_zero_exit() {
         1,
         "cannot create /no/such/dir/out.csv",
     );
+}
+
+#[test]
+fn a_diverging_simulation_is_reported_with_its_time_and_a_failed_exit() {
+    // No damping at resonance: dry friction pumps energy in and the orbit grows without bound.
+    let out = rubscope(&["--set", "zeta=0", "--set", "omega=1", "orbit"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("diverged"), "{stderr}");
+    let t: f64 = stderr
+        .rsplit("t = ")
+        .next()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no time in {stderr}"));
+    assert!(
+        t > 2.0 * std::f64::consts::TAU,
+        "absolute time, not time within a period: {t}"
+    );
+    fails(&["--set", "zeta=0", "render", "bifurcation"], 1, "diverged");
 }
 
 #[test]

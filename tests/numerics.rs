@@ -149,7 +149,17 @@ fn the_papers_cases() {
                 assert!(broadband < 0.01, "discrete spectrum: {broadband}");
                 assert!(lambda < -0.05, "λ = {lambda}");
             }
+            4.5 => {
+                // Regular, just below the period doubling: λ < 0 but closer to 0 than at 3.6.
+                assert_eq!(periodicity, Periodicity::Period(1));
+                assert!(zo.k < 0.1, "K = {}", zo.k);
+                assert!((-0.3..-0.05).contains(&lambda), "λ = {lambda}");
+                // The paper: K'_c(c = 0.7) = 0.14.
+                assert!((zo.k_loglog - 0.14).abs() < 0.05, "K'_c = {}", zo.k_loglog);
+            }
             5.5 => {
+                // The paper: K'_c(c = 0.7) = 1.19.
+                assert!((zo.k_loglog - 1.19).abs() < 0.15, "K'_c = {}", zo.k_loglog);
                 assert_eq!(periodicity, Periodicity::NotPeriodic);
                 assert!(zo.k >= 0.8, "K = {}", zo.k);
                 assert!(broadband > 0.05, "broadband spectrum: {broadband}");

@@ -136,9 +136,11 @@ impl KOmega {
             handles
                 .into_iter()
                 .map(|h| {
-                    h.join().unwrap_or(Err(AnalysisError::Simulation(
-                        crate::simulate::SimError::Cancelled,
-                    )))
+                    h.join().unwrap_or_else(|p| {
+                        Err(AnalysisError::Simulation(
+                            crate::simulate::SimError::from_panic(p),
+                        ))
+                    })
                 })
                 .collect()
         });

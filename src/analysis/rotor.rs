@@ -21,8 +21,9 @@ impl std::fmt::Display for AnalysisError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             AnalysisError::Simulation(e) => e.fmt(f),
-            AnalysisError::ZeroOne(e) => write!(f, "0-1 test: {e}"),
-            AnalysisError::Spectrum(e) => write!(f, "spectrum: {e}"),
+            // Both error types already say which analysis failed.
+            AnalysisError::ZeroOne(e) => e.fmt(f),
+            AnalysisError::Spectrum(e) => e.fmt(f),
         }
     }
 }

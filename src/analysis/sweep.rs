@@ -12,6 +12,13 @@ use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection}
 use crate::model::{Params, Rotor, State};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
+/// Limits that keep a sweep's memory bounded (steps × record_periods points are kept).
+pub const MAX_STEPS: usize = 100_000;
+/// See [`MAX_STEPS`].
+pub const MAX_RECORD_PERIODS: usize = 100_000;
+/// A transient longer than this is a typing error, not a transient.
+pub const MAX_TRANSIENT_PERIODS: usize = 100_000_000;
+
 /// The `[sweep]` section of a preset.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -88,8 +95,26 @@ impl SweepSettings {
                 self.steps
             ));
         }
+        if self.steps > MAX_STEPS {
+            return Err(format!(
+                "sweep.steps must be at most {MAX_STEPS} (got {})",
+                self.steps
+            ));
+        }
         if self.record_periods == 0 {
             return Err("sweep.record_periods must be at least 1".into());
+        }
+        if self.record_periods > MAX_RECORD_PERIODS {
+            return Err(format!(
+                "sweep.record_periods must be at most {MAX_RECORD_PERIODS} (got {})",
+                self.record_periods
+            ));
+        }
+        if self.transient_periods > MAX_TRANSIENT_PERIODS {
+            return Err(format!(
+                "sweep.transient_periods must be at most {MAX_TRANSIENT_PERIODS} (got {})",
+                self.transient_periods
+            ));
         }
         if !(self.settle_tolerance.is_finite() && (0.0..1.0).contains(&self.settle_tolerance)) {
             return Err(format!(
@@ -125,15 +150,19 @@ impl SweepSettings {
 /// sections: periodic sections agree when each distinct point of one lies within 1e-3 of a point
 /// of the other (in r and ṙ); sections that are both not periodic agree when their r ranges agree
 /// within 5% of the larger range (two samples of one chaotic attractor never coincide pointwise);
-/// a periodic and a non-periodic section differ.
+/// a periodic and a non-periodic section differ. `None` when either is [`Periodicity::Unknown`]
+/// (too few points to tell).
 pub fn sections_differ(
     a: &PoincareSection,
     pa: Periodicity,
     b: &PoincareSection,
     pb: Periodicity,
-) -> bool {
+) -> Option<bool> {
+    if pa == Periodicity::Unknown || pb == Periodicity::Unknown {
+        return None;
+    }
     let periodic = |p: Periodicity| matches!(p, Periodicity::Period(_));
-    match (periodic(pa), periodic(pb)) {
+    Some(match (periodic(pa), periodic(pb)) {
         (true, true) => {
             let near = |x: &(f64, f64), s: &PoincareSection| {
                 s.points
@@ -155,7 +184,7 @@ pub fn sections_differ(
             (a0 - b0).abs() > scale || (a1 - b1).abs() > scale
         }
         _ => true,
-    }
+    })
 }
 
 /// The ω ranges where consecutive grid points differ (`differ[i]` for grid point i, `None` while
@@ -342,7 +371,7 @@ impl Sweep {
                 .collect();
             handles
                 .into_iter()
-                .map(|h| h.join().unwrap_or(Err(SimError::Cancelled)))
+                .map(|h| h.join().unwrap_or_else(|p| Err(SimError::from_panic(p))))
                 .collect()
         })
     }
@@ -444,23 +473,25 @@ mod tests {
         };
         let p1 = Periodicity::Period(1);
         let np = Periodicity::NotPeriodic;
-        assert!(!sections_differ(
-            &section(&[0.9]),
-            p1,
-            &section(&[0.9 + 1e-5]),
-            p1
-        ));
-        assert!(sections_differ(&section(&[0.9]), p1, &section(&[0.7]), p1));
-        assert!(sections_differ(
-            &section(&[0.9]),
-            p1,
-            &section(&[0.5, 0.9]),
-            np
-        ));
+        assert_eq!(
+            Some(false),
+            sections_differ(&section(&[0.9]), p1, &section(&[0.9 + 1e-5]), p1)
+        );
+        assert_eq!(
+            Some(true),
+            sections_differ(&section(&[0.9]), p1, &section(&[0.7]), p1)
+        );
+        assert_eq!(
+            Some(true),
+            sections_differ(&section(&[0.9]), p1, &section(&[0.5, 0.9]), np)
+        );
         let chaos_a = section(&[0.5, 0.7, 1.0, 0.6]);
         let chaos_b = section(&[0.51, 0.99, 0.8]);
-        assert!(!sections_differ(&chaos_a, np, &chaos_b, np));
-        assert!(sections_differ(&chaos_a, np, &section(&[0.2, 0.4]), np));
+        assert_eq!(Some(false), sections_differ(&chaos_a, np, &chaos_b, np));
+        assert_eq!(
+            Some(true),
+            sections_differ(&chaos_a, np, &section(&[0.2, 0.4]), np)
+        );
         let s = SweepSettings {
             from: 1.0,
             to: 2.0,
@@ -470,6 +501,11 @@ mod tests {
         let t = Some(true);
         let f = Some(false);
         let d = [f, t, t, f, None, t, f, f, f, t, t];
+        let unknown = Periodicity::Unknown;
+        assert_eq!(
+            sections_differ(&section(&[0.9]), unknown, &section(&[0.7]), p1),
+            None
+        );
         let r = hysteresis_ranges(&s, &d);
         assert_eq!(r.len(), 3);
         assert!((r[0].0 - 1.1).abs() < 1e-12 && (r[0].1 - 1.2).abs() < 1e-12);

@@ -14,12 +14,12 @@ use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, Sweep};
 use rubscope::analysis::zero_one::{self, CRange, Statistic, ZeroOneError, ZeroOneResult};
 use rubscope::model::Params;
-use rubscope::preset::Preset;
+use rubscope::preset::{Preset, ZeroOneSettings};
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
-    Progress, SpectrumArgs, ZeroOneArgs, fail, preset_json, sim_error, start_state,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, preset_json, run_transient, sim_error, start_state,
 };
 
 fn analysis_error(e: AnalysisError) -> CliError {
@@ -116,11 +116,23 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     if args.modified {
         zo.statistic = Statistic::Dc;
     }
+    let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let progress = Progress::new();
     let (omega, result) = match &args.input {
         Some(path) => {
             let series = read_series(path, args.column)?;
+            ZeroOneSettings {
+                samples: series.len(),
+                ..zo
+            }
+            .validate()
+            .map_err(|m| {
+                usage(
+                    m.replace("zero_one.samples", "the series length")
+                        .replace("zero_one.", "--"),
+                )
+            })?;
             let cfg = zo.config(zero_one::default_threads());
             let r = zero_one::zero_one_test(&series, &cfg, &|| false);
             (None, r.map_err(AnalysisError::ZeroOne))
@@ -154,7 +166,6 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
         },
         Err(e) => return Err(analysis_error(e)),
     };
-    let mut out = Output::open(&args.out)?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("c,kc\n");
@@ -205,6 +216,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         .validate()
         .map_err(|m| usage(m.replace("sweep.", "--")))?;
     preset.zero_one.validate().map_err(usage)?;
+    let mut out = Output::open(&args.out)?;
     // The continuation sweep keeps the preset's ω spacing over the K range.
     let s = &preset.sweep;
     let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
@@ -261,7 +273,6 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     progress.done();
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|p| p.index);
-    let mut out = Output::open(&args.out)?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from(if args.lyapunov {
@@ -297,6 +308,16 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
             "--periods and --samples-per-period must be at least 2",
         ));
     }
+    if args
+        .periods
+        .checked_mul(args.samples_per_period)
+        .is_none_or(|n| n > 1 << 26)
+    {
+        return Err(usage(
+            "--periods × --samples-per-period must be at most 2^26 (67 million)",
+        ));
+    }
+    let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let mut sim = point_simulation(preset, &args.point, &cancel)?;
     let settings = SpectrumSettings {
@@ -305,9 +326,12 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
         window,
     };
     let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
-    let s = spectrum_of_r(&mut sim, transient, &settings, &cancel).map_err(analysis_error)?;
+    let progress = Progress::new();
+    run_transient(&mut sim, transient, &cancel, &progress, "transient")?;
+    progress.update(|| format!("sampling {} periods", settings.periods));
+    let s = spectrum_of_r(&mut sim, 0, &settings, &cancel).map_err(analysis_error)?;
+    progress.done();
     let f_omega = sim.params().omega / std::f64::consts::TAU;
-    let mut out = Output::open(&args.out)?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("freq,freq_over_omega,amplitude\n");
@@ -341,9 +365,10 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     if !(args.separation.is_finite() && args.separation > 0.0 && args.separation < 1e-2) {
         return Err(usage("--separation must be in (0, 0.01)"));
     }
-    if args.intervals == 0 {
-        return Err(usage("--intervals must be at least 1"));
+    if args.intervals == 0 || args.intervals > 10_000_000 {
+        return Err(usage("--intervals must be in 1..=10000000"));
     }
+    let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let params = point_params(preset, &args.point)?;
     let start = start_state(preset, params.omega, args.point.branch, &cancel)?;
@@ -365,7 +390,6 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     )
     .map_err(sim_error)?;
     progress.done();
-    let mut out = Output::open(&args.out)?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("t,lambda\n");

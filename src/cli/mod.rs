@@ -493,7 +493,8 @@ impl Progress {
         Progress {
             enabled: std::io::stderr().is_terminal(),
             started: Instant::now(),
-            last: Mutex::new(Instant::now()),
+            // In the past, so the first update shows at once.
+            last: Mutex::new(Instant::now() - std::time::Duration::from_secs(1)),
         }
     }
 
@@ -554,6 +555,7 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
         settings,
     };
     let directions = args.direction.directions();
+    let mut out = Output::open(&args.out)?;
     let steps: Mutex<Vec<SweepStep>> = Mutex::new(Vec::new());
     let progress = Progress::new();
     let done = [
@@ -589,17 +591,18 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     steps.sort_by_key(|s| (s.direction as u8, s.order));
     // Where the two branches reached different attractors.
     let mut differ = vec![None; settings.steps];
+    let mut down_at: Vec<Option<&SweepStep>> = vec![None; settings.steps];
+    for s in steps.iter().filter(|s| s.direction == Direction::Down) {
+        down_at[s.index] = Some(s);
+    }
     for up in steps.iter().filter(|s| s.direction == Direction::Up) {
-        if let Some(down) = steps
-            .iter()
-            .find(|s| s.direction == Direction::Down && s.index == up.index)
-        {
-            differ[up.index] = Some(rubscope::analysis::sweep::sections_differ(
+        if let Some(down) = down_at[up.index] {
+            differ[up.index] = rubscope::analysis::sweep::sections_differ(
                 &up.section,
                 up.periodicity,
                 &down.section,
                 down.periodicity,
-            ));
+            );
         }
     }
     let hysteresis = rubscope::analysis::sweep::hysteresis_ranges(&settings, &differ);
@@ -617,7 +620,6 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
             }
         );
     }
-    let mut out = Output::open(&args.out)?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("direction,omega,r,rdot\n");
@@ -696,6 +698,24 @@ pub fn start_state(
     Ok(state)
 }
 
+/// At most this many samples from one run (CSV rows or JSON array entries).
+pub const MAX_SAMPLES: usize = 100_000_000;
+
+/// Run `n` forcing periods with progress on stderr (when it is a terminal).
+pub fn run_transient(
+    sim: &mut Simulation,
+    n: usize,
+    cancel: &CancelToken,
+    progress: &Progress,
+    what: &str,
+) -> CliResult {
+    for k in 0..n {
+        sim.run_periods(1, cancel).map_err(sim_error)?;
+        progress.update(|| format!("{what}: {} of {n} periods", k + 1));
+    }
+    Ok(())
+}
+
 fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
     let mut params = preset.model;
     if let Some(w) = args.omega {
@@ -714,28 +734,45 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
     } else {
         20
     });
-    let cancel = CancelToken::new();
-    let start = start_state(preset, params.omega, args.branch, &cancel)?;
-    let mut sim = Simulation::new(&params, &preset.integrator, start);
-    sim.run_periods(transient, &cancel).map_err(sim_error)?;
     let m = if args.poincare {
         1
     } else {
         args.samples_per_period
     };
-    let rows = sim
-        .sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))
-        .map_err(sim_error)?;
+    if periods.checked_mul(m).is_none_or(|n| n > MAX_SAMPLES) {
+        return Err(CliError {
+            message: format!("--periods × --samples-per-period must be at most {MAX_SAMPLES}"),
+            code: 2,
+        });
+    }
     let mut out = Output::open(&args.out)?;
+    let cancel = CancelToken::new();
+    let progress = Progress::new();
+    let start = start_state(preset, params.omega, args.branch, &cancel)?;
+    let mut sim = Simulation::new(&params, &preset.integrator, start);
+    run_transient(&mut sim, transient, &cancel, &progress, "transient")?;
     match args.out.format {
         Format::Csv => {
+            // Streamed: rows are written as they are computed.
             let mut buf = String::from("t,x,y,r,rdot,theta\n");
-            for (t, s, p) in &rows {
-                let _ = writeln!(buf, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
+            for k in 0..periods {
+                sim.run_period(m, |t, s| {
+                    let p = Polar::from_state(s);
+                    let _ = writeln!(buf, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
+                })
+                .map_err(sim_error)?;
+                if buf.len() > 1 << 16 {
+                    out.write_str(&buf)?;
+                    buf.clear();
+                }
+                progress.update(|| format!("orbit: {} of {periods} periods", k + 1));
             }
             out.write_str(&buf)?;
         }
         Format::Json => {
+            let rows = sim
+                .sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))
+                .map_err(sim_error)?;
             let col =
                 |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
             out.write_json(&json!({
@@ -754,6 +791,7 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
             }))?;
         }
     }
+    progress.done();
     out.finish()
 }
 

@@ -478,14 +478,6 @@ pub struct App {
     pub threads: usize,
 }
 
-fn kind_index(k: JobKind) -> usize {
-    match k {
-        JobKind::Sweep => 0,
-        JobKind::Analysis => 1,
-        JobKind::KOmega => 2,
-    }
-}
-
 impl App {
     /// A new explorer on `preset`. Call [`App::start`] for the initial jobs.
     pub fn new(preset: Preset, theme: Theme) -> Self {
@@ -507,7 +499,7 @@ impl App {
             message: None,
             theme,
             quit: false,
-            threads: 2,
+            threads: rubscope::analysis::zero_one::default_threads(),
         }
     }
 
@@ -565,7 +557,7 @@ impl App {
     }
 
     fn next_generation(&mut self, kind: JobKind) -> u64 {
-        let i = kind_index(kind);
+        let i = kind.index();
         self.generations[i] += 1;
         self.jobs[i] = JobState::Running {
             label: "starting".into(),
@@ -585,14 +577,13 @@ impl App {
     fn restart_sweep(&mut self) -> Vec<Command> {
         let generation = self.next_generation(JobKind::Sweep);
         // The K–ω curve depends on the sweep's states: it restarts when the sweep is done.
-        self.generations[kind_index(JobKind::KOmega)] += 1;
-        self.jobs[kind_index(JobKind::KOmega)] = JobState::Idle;
+        let cancel_k = self.cancel_k_omega();
         let grid = self.level().grid;
         let mut preset = self.preset.clone();
         preset.sweep = grid;
         let starts = self.seed_states();
         vec![
-            Command::Worker(Request::Cancel(JobKind::KOmega)),
+            cancel_k,
             Command::Worker(Request::Sweep {
                 generation,
                 preset: Box::new(preset),
@@ -635,6 +626,13 @@ impl App {
             omega,
             start,
         })]
+    }
+
+    /// Stop the K–ω job: its late points must not land in another level or branch.
+    fn cancel_k_omega(&mut self) -> Command {
+        self.generations[JobKind::KOmega.index()] += 1;
+        self.jobs[JobKind::KOmega.index()] = JobState::Idle;
+        Command::Worker(Request::Cancel(JobKind::KOmega))
     }
 
     fn start_k_omega(&mut self) -> Vec<Command> {
@@ -803,8 +801,7 @@ impl App {
                     l.k_omega.iter_mut().for_each(|k| *k = None);
                 }
                 let mut cmds = self.restart_analysis();
-                cmds.push(Command::Worker(Request::Cancel(JobKind::KOmega)));
-                self.jobs[kind_index(JobKind::KOmega)] = JobState::Idle;
+                cmds.push(self.cancel_k_omega());
                 cmds.extend(self.start_k_omega());
                 cmds
             }
@@ -956,20 +953,20 @@ impl App {
             return Vec::new();
         }
         self.levels.pop();
+        let mut cmds = vec![self.cancel_k_omega()];
         let level = self.level();
         let complete = level.branches.iter().all(Branch::complete);
-        let mut cmds = Vec::new();
         if complete {
             // The cached level is whole: only the K–ω curve may need finishing.
             let generation = self.next_generation(JobKind::Sweep);
-            self.jobs[kind_index(JobKind::Sweep)] = JobState::Done;
+            self.jobs[JobKind::Sweep.index()] = JobState::Done;
             let _ = generation;
             cmds.push(Command::Worker(Request::Cancel(JobKind::Sweep)));
             cmds.extend(self.start_k_omega());
         } else {
             let l = self.level_mut();
             *l = Level::new(l.grid, l.seeded);
-            cmds = self.restart_sweep();
+            cmds.extend(self.restart_sweep());
         }
         cmds
     }
@@ -977,7 +974,7 @@ impl App {
     /// Handle one result from the worker. Results of stale generations are dropped.
     pub fn apply(&mut self, update: Update) -> Vec<Command> {
         let (kind, generation) = update.ticket();
-        let k = kind_index(kind);
+        let k = kind.index();
         if generation != self.generations[k] {
             return Vec::new();
         }
@@ -1008,12 +1005,8 @@ impl App {
                     let section = |s: &StepInfo| PoincareSection {
                         points: s.points.clone(),
                     };
-                    level.differ[step.index] = Some(sections_differ(
-                        &section(u),
-                        u.periodicity,
-                        &section(d),
-                        d.periodicity,
-                    ));
+                    level.differ[step.index] =
+                        sections_differ(&section(u), u.periodicity, &section(d), d.periodicity);
                 }
                 let done: usize = level.branches.iter().map(|b| b.done).sum();
                 self.jobs[k] = JobState::Running {
@@ -1336,6 +1329,41 @@ mod tests {
             },
         });
         assert_eq!(a.level().k_omega[pos].as_ref().map(|p| p.k), Some(0.9));
+    }
+
+    #[test]
+    fn k_points_of_a_zoomed_level_or_the_other_branch_never_land_in_the_shown_curve() {
+        let mut a = app();
+        for i in 0..451 {
+            a.apply(step(&a, Direction::Up, i));
+            a.apply(step(&a, Direction::Down, i));
+        }
+        let k_point = |a: &App, k: f64| Update::KPoint {
+            generation: a.generations[2],
+            grid_index: 0,
+            point: KPoint {
+                index: 0,
+                omega: 2.0,
+                k,
+                summary: [0.0; 5],
+                lambda: None,
+                warnings: vec![],
+            },
+        };
+        a.apply(k_point(&a, 0.0));
+        a.update(Action::ZoomIn);
+        let inner = k_point(&a, 0.99);
+        a.update(Action::ZoomOut);
+        a.apply(inner);
+        assert_eq!(a.level().k_omega[0].as_ref().map(|p| p.k), Some(0.0));
+        let up = k_point(&a, 0.5);
+        a.update(Action::ToggleBranch);
+        a.apply(up);
+        assert_eq!(
+            a.level().k_omega[0],
+            None,
+            "the up branch's late point is dropped"
+        );
     }
 
     #[test]

@@ -5,12 +5,19 @@ use std::path::{Path, PathBuf};
 
 use super::app::App;
 
-/// `./rubscope-export-YYYYMMDD-HHMMSS` (UTC).
+/// `./rubscope-export-YYYYMMDD-HHMMSS` (UTC), with `-2`, `-3`, … if that exists already.
 pub fn default_dir() -> PathBuf {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    PathBuf::from(format!("rubscope-export-{}", utc_stamp(secs)))
+    let base = format!("rubscope-export-{}", utc_stamp(secs));
+    let mut dir = PathBuf::from(&base);
+    let mut n = 2;
+    while dir.exists() {
+        dir = PathBuf::from(format!("{base}-{n}"));
+        n += 1;
+    }
+    dir
 }
 
 /// `YYYYMMDD-HHMMSS` for seconds since the Unix epoch (proleptic Gregorian calendar).

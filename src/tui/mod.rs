@@ -247,7 +247,7 @@ pub fn render(
         }
     }
     if let Some(f) = failure {
-        eprintln!("rubscope: {f}");
+        return Err(f);
     }
     let area = ratatui::layout::Rect::new(0, 0, width, height);
     let mut buf = ratatui::buffer::Buffer::empty(area);
