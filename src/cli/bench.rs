@@ -229,10 +229,12 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 preset.integrator.rtol, periods_per_s, evals_per_period
             ));
             line(format!(
-                "  bifurcation sweep          {:>10.2} s for up + down ({} ω × {} periods each way)",
+                "  bifurcation sweep          {:>10.2} s for up + down ({} ω × up to {} + {} periods each way, {} integrated)",
                 sweep_s,
                 settings.steps,
-                settings.transient_periods + settings.record_periods
+                settings.transient_periods,
+                settings.record_periods,
+                periods
             ));
             line(format!(
                 "  vs fixed-step RK4 (1600/T) {:>10.1}× faster per period ({:.0} vs {:.0} periods/s)",
