@@ -239,6 +239,37 @@ impl ParamSpec {
 pub struct Input {
     pub target: InputTarget,
     pub text: String,
+    /// The text is the pre-filled current value, shown selected: the first typed character
+    /// replaces it and Backspace clears it, as in every text field people know.
+    pub selected: bool,
+}
+
+impl Input {
+    /// A field pre-filled with `text`, selected.
+    pub fn prefilled(target: InputTarget, text: String) -> Input {
+        Input {
+            target,
+            text,
+            selected: true,
+        }
+    }
+
+    /// Type one character (replacing a selected pre-fill).
+    pub fn push(&mut self, c: char) {
+        if std::mem::take(&mut self.selected) {
+            self.text.clear();
+        }
+        self.text.push(c);
+    }
+
+    /// Delete the character before the cursor (or the whole selected pre-fill).
+    pub fn backspace(&mut self) {
+        if std::mem::take(&mut self.selected) {
+            self.text.clear();
+        } else {
+            self.text.pop();
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -759,21 +790,21 @@ impl App {
             Action::IncreaseMore => self.step_param(10),
             Action::StartEdit => {
                 let spec = PARAMS[self.selected];
-                self.input = Some(Input {
-                    target: InputTarget::Param(self.selected),
-                    text: spec.format(spec.get(&self.preset)),
-                });
+                self.input = Some(Input::prefilled(
+                    InputTarget::Param(self.selected),
+                    spec.format(spec.get(&self.preset)),
+                ));
                 Vec::new()
             }
             Action::InputChar(c) => {
                 if let Some(input) = &mut self.input {
-                    input.text.push(c);
+                    input.push(c);
                 }
                 Vec::new()
             }
             Action::InputBackspace => {
                 if let Some(input) = &mut self.input {
-                    input.text.pop();
+                    input.backspace();
                 }
                 Vec::new()
             }
@@ -852,10 +883,7 @@ impl App {
                 } else {
                     self.preset.name.clone()
                 };
-                self.input = Some(Input {
-                    target: InputTarget::PresetName,
-                    text: base,
-                });
+                self.input = Some(Input::prefilled(InputTarget::PresetName, base));
                 Vec::new()
             }
             Action::Export => vec![Command::Export],
@@ -1220,6 +1248,39 @@ mod tests {
         a.update(Action::IncreaseMore);
         assert!((a.cursor() - 3.69).abs() < 1e-9);
         assert_eq!(a.generations[0], sweep_gen);
+    }
+
+    #[test]
+    fn the_first_typed_character_replaces_the_prefilled_value() {
+        let mut a = app();
+        select(&mut a, "model.omega");
+        a.update(Action::StartEdit);
+        let prefill = a.input.as_ref().map(|i| i.text.clone()).unwrap_or_default();
+        assert!(
+            prefill.starts_with("3.6"),
+            "pre-filled with the value: {prefill}"
+        );
+        for c in "4.5".chars() {
+            a.update(Action::InputChar(c));
+        }
+        assert_eq!(a.input.as_ref().map(|i| i.text.as_str()), Some("4.5"));
+        a.update(Action::InputConfirm);
+        assert!((a.cursor() - 4.5).abs() < 1e-9, "cursor at {}", a.cursor());
+        // Backspace on a selected pre-fill clears it; after that it deletes one character.
+        select(&mut a, "model.mu");
+        a.update(Action::StartEdit);
+        a.update(Action::InputBackspace);
+        assert_eq!(a.input.as_ref().map(|i| i.text.as_str()), Some(""));
+        for c in "0.31".chars() {
+            a.update(Action::InputChar(c));
+        }
+        a.update(Action::InputBackspace);
+        assert_eq!(a.input.as_ref().map(|i| i.text.as_str()), Some("0.3"));
+        // The preset name prompt behaves the same.
+        a.update(Action::InputCancel);
+        a.update(Action::SavePreset);
+        a.update(Action::InputChar('x'));
+        assert_eq!(a.input.as_ref().map(|i| i.text.as_str()), Some("x"));
     }
 
     #[test]

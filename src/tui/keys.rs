@@ -337,7 +337,9 @@ pub fn table(mode: Mode) -> &'static [Binding] {
 /// The action a key press means in `mode`, if any.
 pub fn action_for(mode: Mode, key: KeyEvent) -> Option<Action> {
     let ctrl_down = key.modifiers.contains(KeyModifiers::CONTROL);
-    let shift_down = key.modifiers.contains(KeyModifiers::SHIFT);
+    // ⇧Tab is its own key code, and crossterm reports it *with* SHIFT (`ESC [ Z` in its unix
+    // decoder) while some terminals send it without: the shift is part of the key, not a modifier.
+    let shift_down = key.modifiers.contains(KeyModifiers::SHIFT) && key.code != KeyCode::BackTab;
     let matches = |kk: &Key| {
         kk.code == key.code
             && kk.ctrl == ctrl_down
@@ -447,6 +449,46 @@ mod tests {
             action_for(Mode::Editing, press(KeyCode::Char('q'), n)),
             Some(Action::InputChar('q')),
             "q types, it does not quit, while editing"
+        );
+    }
+
+    /// The event crossterm's unix decoder (`event/sys/unix/parse.rs`) produces for a key of the
+    /// table: upper-case characters and ⇧Tab (`ESC [ Z`) come with SHIFT, Ctrl+letter as the
+    /// lower-case letter with CONTROL, shifted arrows (`ESC [ 1 ; 2 D`) with SHIFT.
+    fn as_decoded(key: &Key) -> KeyEvent {
+        let mut m = KeyModifiers::NONE;
+        if key.ctrl {
+            m |= KeyModifiers::CONTROL;
+        }
+        let shifted = match key.code {
+            KeyCode::Char(ch) => ch.is_uppercase(),
+            KeyCode::BackTab => true,
+            _ => key.shift,
+        };
+        if shifted {
+            m |= KeyModifiers::SHIFT;
+        }
+        press(key.code, m)
+    }
+
+    #[test]
+    fn every_listed_key_does_what_the_table_says_as_the_terminal_reports_it() {
+        for mode in [Mode::Normal, Mode::Editing, Mode::Picker, Mode::Help] {
+            for bind in table(mode) {
+                for key in bind.keys {
+                    assert_eq!(
+                        action_for(mode, as_decoded(key)),
+                        Some(bind.action),
+                        "{mode:?}: {} ({key:?}) as crossterm reports it",
+                        bind.label
+                    );
+                }
+            }
+        }
+        // ⇧Tab also from terminals that send it without the modifier.
+        assert_eq!(
+            action_for(Mode::Normal, press(KeyCode::BackTab, KeyModifiers::NONE)),
+            Some(Action::PrevView)
         );
     }
 

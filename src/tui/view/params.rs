@@ -37,11 +37,12 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             Some(Input {
                 target: InputTarget::Param(j),
                 text,
-            }) if *j == i => Some(text.as_str()),
+                selected,
+            }) if *j == i => Some((text.as_str(), *selected)),
             _ => None,
         };
         match editing {
-            Some(text) => edit_row(buf, inner.x, y, w, spec.label, text),
+            Some((text, selected)) => edit_row(buf, inner.x, y, w, spec.label, text, selected),
             None => {
                 let value = spec.format(spec.get(&app.preset));
                 let style = if i == app.selected {
@@ -85,11 +86,17 @@ fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
     if let Some(Input {
         target: InputTarget::PresetName,
         text,
+        selected,
     }) = &app.input
     {
+        let text_style = if *selected {
+            Style::default().add_modifier(Modifier::REVERSED)
+        } else {
+            Style::default()
+        };
         return vec![Line::from(vec![
             Span::styled("save as: ", Style::default().add_modifier(Modifier::BOLD)),
-            Span::raw(text.clone()),
+            Span::styled(text.clone(), text_style),
             Span::styled(" ", Style::default().add_modifier(Modifier::REVERSED)),
         ])];
     }
@@ -166,8 +173,9 @@ fn row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, value: &str, style
     put(buf, x + w - vw, y, value, vw, style);
 }
 
-/// A row being edited: the label, then the typed text with a cursor block.
-fn edit_row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, text: &str) {
+/// A parameter row being edited: the text right-aligned and underlined with a block cursor after
+/// it; a selected pre-fill is drawn reversed (the first key typed replaces it).
+fn edit_row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, text: &str, selected: bool) {
     let bold = Style::default().add_modifier(Modifier::BOLD);
     let lw = width(label);
     put(buf, x, y, label, w, bold);
@@ -188,7 +196,11 @@ fn edit_row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, text: &str) {
         y,
         shown,
         tw,
-        bold.add_modifier(Modifier::UNDERLINED),
+        if selected {
+            bold.add_modifier(Modifier::REVERSED)
+        } else {
+            bold.add_modifier(Modifier::UNDERLINED)
+        },
     );
     put(
         buf,

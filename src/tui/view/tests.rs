@@ -398,6 +398,7 @@ fn editing_shows_the_typed_text_with_a_cursor() {
     a.input = Some(Input {
         target: InputTarget::Param(1),
         text: "0.04".into(),
+        selected: false,
     });
     let buf = panel(Panel::Params, &a, 28, 23);
     let t = text(&buf);
@@ -412,6 +413,7 @@ fn editing_shows_the_typed_text_with_a_cursor() {
     a.input = Some(Input {
         target: InputTarget::PresetName,
         text: "mine".into(),
+        selected: false,
     });
     let t = text(&panel(Panel::Params, &a, 28, 23));
     assert!(t.contains("save as: mine"), "{t}");
