@@ -1,16 +1,93 @@
-//! `e` in the explorer: the data on screen as CSV files (and the preset as TOML) in a new folder.
+//! `e` in the explorer: the data on screen as CSV files (and the preset as TOML) in a new folder,
+//! with a `manifest.json` that says what the folder holds and whether it is complete.
+//!
+//! Jobs stream their results, so `e` pressed early exports a part of the diagram. Such an export
+//! is marked as partial in three places: the folder name (`…-partial`), the manifest's `complete`
+//! field (with the counts per dataset) and the status line. The folder is written under a
+//! temporary name and renamed when every file is in it, so an error never leaves a half export
+//! under the final name.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use rubscope::analysis::sweep::Direction;
+
 use super::app::App;
 
-/// `./rubscope-export-YYYYMMDD-HHMMSS` (UTC), with `-2`, `-3`, … if that exists already.
-pub fn default_dir() -> PathBuf {
+/// How much of what the explorer computes for the screen had arrived when it was exported.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Completeness {
+    /// (direction, steps done, steps in the grid) of each sweep.
+    pub sweeps: Vec<(Direction, usize, usize)>,
+    /// (K–ω points done, points in the K grid).
+    pub k_omega: (usize, usize),
+    /// Whether the orbit, spectrum, Lyapunov exponent and 0-1 test at the cursor are all in.
+    pub analysis: bool,
+}
+
+impl Completeness {
+    /// What `app` holds now.
+    pub fn of(app: &App) -> Completeness {
+        let level = app.level();
+        let a = &app.analysis;
+        Completeness {
+            sweeps: level
+                .branches
+                .iter()
+                .map(|b| (b.direction, b.done, b.steps.len()))
+                .collect(),
+            k_omega: (
+                level.k_omega.iter().filter(|p| p.is_some()).count(),
+                level.k_omega.len(),
+            ),
+            analysis: a.orbit.is_some()
+                && a.spectrum.is_some()
+                && a.lambda.is_some()
+                && a.zero_one.is_some(),
+        }
+    }
+
+    /// Every dataset is there.
+    pub fn complete(&self) -> bool {
+        self.sweeps.iter().all(|&(_, done, total)| done == total)
+            && self.k_omega.0 == self.k_omega.1
+            && self.analysis
+    }
+
+    /// What is missing, e.g. "sweep up 107/451, K–ω 0/91, analysis running"; empty if complete.
+    pub fn missing(&self) -> String {
+        let mut parts = Vec::new();
+        for &(d, done, total) in &self.sweeps {
+            if done < total {
+                parts.push(format!("sweep {d} {done}/{total}"));
+            }
+        }
+        if self.k_omega.0 < self.k_omega.1 {
+            parts.push(format!("K–ω {}/{}", self.k_omega.0, self.k_omega.1));
+        }
+        if !self.analysis {
+            parts.push("analysis running".to_string());
+        }
+        parts.join(", ")
+    }
+}
+
+/// `./rubscope-export-YYYYMMDD-HHMMSS-w<ω>-<branch>` (UTC, the cursor's ω and the followed
+/// branch), ending in `-partial` when some data had not arrived yet, with `-2`, `-3`, … if that
+/// exists already.
+pub fn default_dir(app: &App, completeness: &Completeness) -> PathBuf {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
-    let base = format!("rubscope-export-{}", utc_stamp(secs));
+    let mut base = format!(
+        "rubscope-export-{}-w{:.3}-{}",
+        utc_stamp(secs),
+        app.cursor(),
+        app.follow
+    );
+    if !completeness.complete() {
+        base.push_str("-partial");
+    }
     let mut dir = PathBuf::from(&base);
     let mut n = 2;
     while dir.exists() {
@@ -42,14 +119,30 @@ pub fn utc_stamp(secs: u64) -> String {
     )
 }
 
-/// Write every dataset the explorer holds into `dir` (created); returns the files written.
-pub fn export(app: &App, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+/// Write every dataset the explorer holds, and `manifest.json`, into the new folder `dir`;
+/// returns the files written (their final paths). The files are written into `dir` + `.tmp`, which
+/// is renamed to `dir` at the end; on an error it is removed.
+pub fn export(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Result<Vec<PathBuf>> {
+    let mut tmp = dir.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp)?;
+    let result = write_all(app, &tmp, completeness).and_then(|names| {
+        std::fs::rename(&tmp, dir)?;
+        Ok(names.iter().map(|n| dir.join(n)).collect())
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Result<Vec<String>> {
     let mut files = Vec::new();
     let mut write = |name: &str, text: String| -> std::io::Result<()> {
-        let path = dir.join(name);
-        std::fs::write(&path, text)?;
-        files.push(path);
+        std::fs::write(dir.join(name), text)?;
+        files.push(name.to_string());
         Ok(())
     };
     let level = app.level();
@@ -107,12 +200,126 @@ pub fn export(app: &App, dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut preset = app.preset.clone();
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
+    let c = completeness;
+    let mut listed = files.clone();
+    listed.push("manifest.json".into());
+    let manifest = serde_json::json!({
+        "rubscope_version": env!("CARGO_PKG_VERSION"),
+        "complete": c.complete(),
+        "missing": c.missing(),
+        "cursor_omega": app.cursor(),
+        "branch": app.follow.to_string(),
+        "analysis_omega": a.omega,
+        "sweeps": c.sweeps.iter().map(|&(d, done, total)| serde_json::json!({
+            "direction": d.to_string(), "done": done, "total": total,
+        })).collect::<Vec<_>>(),
+        "k_omega": {"done": c.k_omega.0, "total": c.k_omega.1},
+        "analysis_complete": c.analysis,
+        "files": listed,
+    });
+    let text = serde_json::to_string_pretty(&manifest).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("manifest.json"), text + "\n")?;
+    files.push("manifest.json".into());
     Ok(files)
+}
+
+/// The status line after an export.
+pub fn message(files: usize, dir: &Path, completeness: &Completeness) -> String {
+    if completeness.complete() {
+        format!("exported {files} files to {}", dir.display())
+    } else {
+        format!(
+            "exported {files} files to {} — partial: {}",
+            dir.display(),
+            completeness.missing()
+        )
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tui::app::{PlotMarker, Theme};
+    use rubscope::preset::Preset;
+
+    const THEME: Theme = Theme {
+        color: false,
+        marker: PlotMarker::Braille,
+    };
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!(
+            "rubscope-export-test-{}-{name}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn an_early_export_is_marked_partial_in_name_manifest_and_message() {
+        // Nothing has arrived yet: the explorer right after start.
+        let app = App::new(Preset::default(), THEME);
+        let c = Completeness::of(&app);
+        assert!(!c.complete());
+        assert!(c.missing().contains("sweep up 0/451"), "{}", c.missing());
+        assert!(c.missing().contains("K–ω 0/91"), "{}", c.missing());
+        let name = default_dir(&app, &c);
+        let name = name.to_string_lossy();
+        assert!(name.ends_with("-w3.600-up-partial"), "{name}");
+
+        let root = scratch("partial");
+        let dir = root.join("out");
+        let files = export(&app, &dir, &c).unwrap();
+        assert!(files.iter().all(|f| f.starts_with(&dir) && f.is_file()));
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["complete"], false);
+        assert_eq!(manifest["branch"], "up");
+        assert_eq!(manifest["sweeps"][0]["total"], 451);
+        assert_eq!(manifest["k_omega"]["done"], 0);
+        assert!(
+            !root.join("out.tmp").exists(),
+            "the temporary folder is renamed"
+        );
+        let msg = message(files.len(), &dir, &c);
+        assert!(msg.contains("partial: sweep up 0/451"), "{msg}");
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_complete_export_says_so() {
+        let c = Completeness {
+            sweeps: vec![(Direction::Up, 451, 451), (Direction::Down, 451, 451)],
+            k_omega: (91, 91),
+            analysis: true,
+        };
+        assert!(c.complete());
+        assert_eq!(c.missing(), "");
+        assert!(!message(9, Path::new("d"), &c).contains("partial"));
+        let partly = Completeness {
+            k_omega: (90, 91),
+            ..c
+        };
+        assert!(!partly.complete());
+        assert_eq!(partly.missing(), "K–ω 90/91");
+    }
+
+    #[test]
+    fn a_failed_export_leaves_no_folder_behind() {
+        let app = App::new(Preset::default(), THEME);
+        let c = Completeness::of(&app);
+        let root = scratch("fail");
+        std::fs::create_dir_all(&root).unwrap();
+        // The final name is taken by a file: the rename fails, and the temporary folder goes.
+        let dir = root.join("taken");
+        std::fs::write(&dir, "not a folder").unwrap();
+        assert!(export(&app, &dir, &c).is_err());
+        assert!(!root.join("taken.tmp").exists());
+        assert_eq!(std::fs::read_to_string(&dir).unwrap(), "not a folder");
+        let _ = std::fs::remove_dir_all(&root);
+    }
 
     #[test]
     fn utc_stamps_are_calendar_dates() {

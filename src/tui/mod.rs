@@ -177,10 +177,11 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
                 });
             }
             Command::Export => {
-                let dir = export::default_dir();
-                app.message = Some(match export::export(app, &dir) {
+                let completeness = export::Completeness::of(app);
+                let dir = export::default_dir(app, &completeness);
+                app.message = Some(match export::export(app, &dir, &completeness) {
                     Ok(files) => app::Message {
-                        text: format!("exported {} files to {}", files.len(), dir.display()),
+                        text: export::message(files.len(), &dir, &completeness),
                         error: false,
                     },
                     Err(e) => app::Message {
