@@ -17,8 +17,9 @@ use super::keys::{Action, Mode};
 pub enum Command {
     /// Send to the worker.
     Worker(Request),
-    /// Write the preset to the user folder under this name.
-    SavePreset(String),
+    /// Write the preset to the user folder under this name; an existing file is replaced only
+    /// with `overwrite` (else the runtime asks, see [`InputTarget::Overwrite`]).
+    SavePreset { name: String, overwrite: bool },
     /// Write the data as CSV files.
     Export,
 }
@@ -272,12 +273,14 @@ impl Input {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum InputTarget {
     /// A parameter of [`PARAMS`].
     Param(usize),
     /// The name of a preset to save.
     PresetName,
+    /// A yes/no question: replace the user preset of this name (Enter) or not (Esc).
+    Overwrite(String),
 }
 
 /// An entry of the preset picker.
@@ -488,6 +491,8 @@ pub struct Message {
 pub struct App {
     /// The current parameters; `preset.model.omega` is the cursor.
     pub preset: Preset,
+    /// The preset as it was loaded or last saved: [`App::changes`] compares against it.
+    pub baseline: Preset,
     /// Index into [`PARAMS`].
     pub selected: usize,
     pub input: Option<Input>,
@@ -518,6 +523,7 @@ impl App {
                 omega: preset.model.omega,
                 ..Default::default()
             },
+            baseline: preset.clone(),
             preset,
             selected: OMEGA,
             input: None,
@@ -551,6 +557,60 @@ impl App {
     /// The cursor's ω.
     pub fn cursor(&self) -> f64 {
         self.preset.model.omega
+    }
+
+    /// The parameters changed since the preset was loaded or saved, as "μ 0.200 → 0.300" (the
+    /// cursor ω does not count: it is where one looks, not what is computed).
+    pub fn changes(&self) -> Vec<String> {
+        PARAMS
+            .iter()
+            .filter(|spec| spec.key != "model.omega")
+            .filter_map(|spec| {
+                let (was, now) = (spec.get(&self.baseline), spec.get(&self.preset));
+                (was != now)
+                    .then(|| format!("{} {} → {}", spec.label, spec.format(was), spec.format(now)))
+            })
+            .collect()
+    }
+
+    /// Whether the parameters differ from the loaded preset's in anything but the cursor ω.
+    pub fn modified(&self) -> bool {
+        let mut a = self.preset.clone();
+        a.model.omega = self.baseline.model.omega;
+        a != self.baseline
+    }
+
+    /// The preset `s` writes under `name`: the current parameters, described by where they came
+    /// from and what changed (the loaded preset's description would no longer be true).
+    pub fn preset_to_save(&self, name: &str) -> Preset {
+        let mut p = self.preset.clone();
+        p.name = name.to_string();
+        let changes = self.changes();
+        p.description = if changes.is_empty() && !self.modified() {
+            format!(
+                "saved from the explorer: the parameters of {} at ω = {:.3}",
+                self.baseline.name,
+                self.cursor()
+            )
+        } else if changes.is_empty() {
+            format!(
+                "saved from the explorer: {} with changes",
+                self.baseline.name
+            )
+        } else {
+            format!(
+                "saved from the explorer: {} with {}",
+                self.baseline.name,
+                changes.join(", ")
+            )
+        };
+        p
+    }
+
+    /// After a successful save under `name`: that is now the loaded preset.
+    pub fn saved_as(&mut self, name: &str) {
+        self.preset = self.preset_to_save(name);
+        self.baseline = self.preset.clone();
     }
 
     /// Which key table is active.
@@ -890,6 +950,15 @@ impl App {
             Action::ZoomIn => self.zoom_in(),
             Action::ZoomOut => self.zoom_out(),
             Action::Recompute => {
+                // The computation is deterministic: with every job done and nothing changed, a
+                // recomputation would draw the same pixels after a minute of work.
+                if self.jobs.iter().all(|j| *j == JobState::Done) {
+                    self.say(
+                        "nothing changed: the results on screen are current (change a parameter to recompute)",
+                        false,
+                    );
+                    return Vec::new();
+                }
                 for l in &mut self.levels {
                     *l = Level::new(l.grid, l.seeded);
                 }
@@ -898,9 +967,31 @@ impl App {
         }
     }
 
-    /// Replace everything with a preset (the cursor goes to its ω).
+    /// Replace everything with a preset (the cursor goes to its ω). A preset that computes the
+    /// same diagram as the one on screen (the paper's ω = 3.6 / 4.5 / 5.5 cases differ only in
+    /// ω) keeps the sweeps, zoom levels and K–ω curve and only moves the cursor.
     pub fn load_preset(&mut self, preset: Preset) -> Vec<Command> {
         let name = preset.name.clone();
+        let same_diagram = {
+            let mut a = preset.clone();
+            a.model.omega = self.preset.model.omega;
+            a.name.clone_from(&self.preset.name);
+            a.description.clone_from(&self.preset.description);
+            a == self.preset
+        };
+        self.baseline = preset.clone();
+        if same_diagram {
+            self.preset = preset;
+            let omega = self.cursor();
+            let cmds = self.restart_analysis();
+            self.say(
+                format!(
+                    "loaded preset {name}: same parameters, so the diagrams are kept and the cursor moved to ω = {omega:.3}"
+                ),
+                false,
+            );
+            return cmds;
+        }
         self.levels = vec![Level::new(preset.sweep, false)];
         self.preset = preset;
         let cmds = self.start();
@@ -930,8 +1021,15 @@ impl App {
                     );
                     return Vec::new();
                 }
-                vec![Command::SavePreset(name)]
+                vec![Command::SavePreset {
+                    name,
+                    overwrite: false,
+                }]
             }
+            InputTarget::Overwrite(name) => vec![Command::SavePreset {
+                name,
+                overwrite: true,
+            }],
             InputTarget::Param(i) => {
                 let spec = PARAMS[i];
                 let Ok(v) = input.text.trim().parse::<f64>() else {
@@ -1451,6 +1549,64 @@ mod tests {
     }
 
     #[test]
+    fn a_preset_with_other_parameters_restarts_the_sweeps() {
+        let mut a = app();
+        let mut other = Preset::builtin("omega-5.5").unwrap();
+        other.model.mu = 0.3;
+        let cmds = a.load_preset(other);
+        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        assert!(!a.modified(), "a freshly loaded preset is not modified");
+    }
+
+    #[test]
+    fn changed_parameters_are_listed_marked_and_described_on_save() {
+        let mut a = app();
+        assert!(!a.modified() && a.changes().is_empty());
+        a.update(Action::CursorRight);
+        assert!(!a.modified(), "moving the cursor is not a change");
+        select(&mut a, "model.mu");
+        a.update(Action::Increase);
+        assert!(a.modified());
+        assert_eq!(a.changes(), vec!["μ 0.200 → 0.210".to_string()]);
+        let saved = a.preset_to_save("mine");
+        assert_eq!(saved.name, "mine");
+        assert!(
+            saved.description.contains("paper with μ 0.200 → 0.210"),
+            "{}",
+            saved.description
+        );
+        a.saved_as("mine");
+        assert!(!a.modified() && a.preset.name == "mine");
+        // An existing file: the runtime asks, and Enter on the question overwrites.
+        a.input = Some(Input::prefilled(
+            InputTarget::Overwrite("mine".into()),
+            String::new(),
+        ));
+        let cmds = a.update(Action::InputConfirm);
+        assert!(
+            matches!(&cmds[..], [Command::SavePreset { name, overwrite: true }] if name == "mine")
+        );
+        a.input = Some(Input::prefilled(
+            InputTarget::Overwrite("mine".into()),
+            String::new(),
+        ));
+        assert!(a.update(Action::InputCancel).is_empty() && a.input.is_none());
+    }
+
+    #[test]
+    fn recompute_with_nothing_changed_says_so_instead_of_working() {
+        let mut a = app();
+        a.jobs = [JobState::Done, JobState::Done, JobState::Done];
+        assert!(a.update(Action::Recompute).is_empty());
+        assert!(a.message.as_ref().unwrap().text.contains("nothing changed"));
+        a.jobs[2] = JobState::Failed("diverged".into());
+        assert!(
+            !a.update(Action::Recompute).is_empty(),
+            "a failed job is rerun"
+        );
+    }
+
+    #[test]
     fn presets_help_save_export_quit() {
         let mut a = app();
         a.update(Action::ToggleHelp);
@@ -1464,11 +1620,18 @@ mod tests {
         let cmds = a.update(Action::ListConfirm);
         assert_eq!(a.preset.name, "omega-4.5");
         assert_eq!(a.cursor(), 4.5);
-        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        assert_eq!(
+            requests(&cmds),
+            vec!["analysis"],
+            "omega-4.5 differs from paper only in ω: the sweeps are kept"
+        );
+        assert!(a.message.as_ref().unwrap().text.contains("cursor moved"));
         a.update(Action::SavePreset);
         assert_eq!(a.input.as_ref().unwrap().text, "omega-4.5-custom");
         let cmds = a.update(Action::InputConfirm);
-        assert!(matches!(&cmds[..], [Command::SavePreset(n)] if n == "omega-4.5-custom"));
+        assert!(
+            matches!(&cmds[..], [Command::SavePreset { name, overwrite: false }] if name == "omega-4.5-custom")
+        );
         a.update(Action::SavePreset);
         a.input.as_mut().unwrap().text = "paper".into();
         assert!(

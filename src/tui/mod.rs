@@ -147,31 +147,34 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
                     });
                 }
             }
-            Command::SavePreset(name) => {
-                let mut preset = app.preset.clone();
-                preset.name = name.clone();
-                if preset.description.is_empty()
-                    || rubscope::preset::BUILTIN
-                        .iter()
-                        .any(|(n, _)| *n == app.preset.name)
-                {
-                    preset.description =
-                        format!("saved from the explorer (based on {})", app.preset.name);
-                }
-                let outcome = match user_preset_dir() {
-                    Some(dir) => preset.save_to(&dir).map_err(|e| e.0),
-                    None => Err("no preset folder: set XDG_CONFIG_HOME or HOME".into()),
+            Command::SavePreset { name, overwrite } => {
+                let Some(dir) = user_preset_dir() else {
+                    app.message = Some(app::Message {
+                        text: "no preset folder: set XDG_CONFIG_HOME or HOME".into(),
+                        error: true,
+                    });
+                    continue;
                 };
-                app.message = Some(match outcome {
+                let path = dir.join(format!("{name}.toml"));
+                if !overwrite && path.exists() {
+                    // Ask first: Enter replaces the file, Esc keeps it.
+                    app.input = Some(app::Input::prefilled(
+                        app::InputTarget::Overwrite(name),
+                        String::new(),
+                    ));
+                    continue;
+                }
+                let preset = app.preset_to_save(&name);
+                app.message = Some(match preset.save_to(&dir) {
                     Ok(path) => {
-                        app.preset.name = name;
+                        app.saved_as(&name);
                         app::Message {
                             text: format!("saved {}", path.display()),
                             error: false,
                         }
                     }
                     Err(e) => app::Message {
-                        text: e,
+                        text: e.0,
                         error: true,
                     },
                 });

@@ -18,7 +18,12 @@ const NAME_W: u16 = 9;
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
     let titles = [
-        Line::from(format!("Parameters · {}", app.preset.name)),
+        // A `*` marks parameters changed since the preset was loaded or saved.
+        Line::from(format!(
+            "Parameters · {}{}",
+            app.preset.name,
+            if app.modified() { "*" } else { "" }
+        )),
         Line::from(app.preset.name.as_str()),
     ];
     let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
@@ -83,6 +88,19 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
 
 /// The message (red when it is an error) or the preset name being typed, wrapped.
 fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
+    if let Some(Input {
+        target: InputTarget::Overwrite(name),
+        ..
+    }) = &app.input
+    {
+        return plot::wrap(
+            &format!("preset {name} exists: Enter replaces it, Esc keeps it"),
+            w,
+        )
+        .into_iter()
+        .map(|l| Line::styled(l, pal.error()))
+        .collect();
+    }
     if let Some(Input {
         target: InputTarget::PresetName,
         text,

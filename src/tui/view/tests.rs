@@ -323,6 +323,21 @@ fn the_analysis_panel_follows_the_view() {
 }
 
 #[test]
+fn a_changed_preset_is_marked_in_the_title_and_an_overwrite_asks() {
+    let mut a = app();
+    assert!(!text(&panel(Panel::Params, &a, 28, 23)).contains("paper*"));
+    a.preset.model.mu = 0.3;
+    let t = text(&panel(Panel::Params, &a, 28, 23));
+    assert!(t.contains("Parameters · paper*"), "{t}");
+    a.input = Some(Input::prefilled(
+        InputTarget::Overwrite("mine".into()),
+        String::new(),
+    ));
+    let t = text(&panel(Panel::Params, &a, 28, 23)).replace(['│', '\n'], "");
+    assert!(t.contains("mine exists") && t.contains("Enter"), "{t}");
+}
+
+#[test]
 fn params_lists_every_parameter_and_the_status() {
     let mut a = app();
     a.selected = 2;
