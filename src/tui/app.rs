@@ -463,6 +463,34 @@ pub struct Analysis {
     pub zero_one: Option<ZeroOneData>,
 }
 
+/// Which sweep branches the bifurcation diagram draws (`B` cycles).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ShownBranches {
+    #[default]
+    Both,
+    Up,
+    Down,
+}
+
+impl ShownBranches {
+    /// Whether the branch of direction `d` is drawn.
+    pub fn shows(self, d: Direction) -> bool {
+        match self {
+            ShownBranches::Both => true,
+            ShownBranches::Up => d == Direction::Up,
+            ShownBranches::Down => d == Direction::Down,
+        }
+    }
+
+    fn next(self) -> Self {
+        match self {
+            ShownBranches::Both => ShownBranches::Up,
+            ShownBranches::Up => ShownBranches::Down,
+            ShownBranches::Down => ShownBranches::Both,
+        }
+    }
+}
+
 /// Drawing options.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Theme {
@@ -502,6 +530,8 @@ pub struct App {
     pub levels: Vec<Level>,
     /// Which branch the analysis and the K–ω curve follow.
     pub follow: Direction,
+    /// Which branches the bifurcation diagram draws.
+    pub shown: ShownBranches,
     pub analysis: Analysis,
     /// Per job kind (sweep, analysis, K–ω).
     pub jobs: [JobState; 3],
@@ -531,6 +561,7 @@ impl App {
             overlay: Overlay::None,
             levels: vec![Level::new(grid, false)],
             follow: Direction::Up,
+            shown: ShownBranches::Both,
             jobs: [JobState::Idle, JobState::Idle, JobState::Idle],
             generations: [0; 3],
             message: None,
@@ -881,6 +912,16 @@ impl App {
             }
             Action::PrevView => {
                 self.view = self.view.cycle(-1);
+                Vec::new()
+            }
+            Action::CycleShownBranches => {
+                self.shown = self.shown.next();
+                let text = match self.shown {
+                    ShownBranches::Both => "the diagram shows both branches",
+                    ShownBranches::Up => "the diagram shows the up branch only",
+                    ShownBranches::Down => "the diagram shows the down branch only",
+                };
+                self.say(text, false);
                 Vec::new()
             }
             Action::ToggleBranch => {

@@ -26,6 +26,7 @@ pub enum Action {
     ZoomOut,
     Recompute,
     ToggleBranch,
+    CycleShownBranches,
     // Text entry (exact value).
     InputChar(char),
     InputBackspace,
@@ -129,14 +130,14 @@ pub const NORMAL: &[Binding] = &[
         &[k(KeyCode::Left), c('h')],
         "← h",
         Action::Decrease,
-        "decrease the parameter by one step",
+        "decrease by one step",
         Some("change"),
     ),
     b(
         &[k(KeyCode::Right), c('l')],
         "→ l",
         Action::Increase,
-        "increase the parameter by one step",
+        "increase by one step",
         None,
     ),
     b(
@@ -164,7 +165,7 @@ pub const NORMAL: &[Binding] = &[
         &[c('['), c(',')],
         "[ ,",
         Action::CursorLeft,
-        "move the ω cursor left along the diagram",
+        "move the ω cursor left",
         Some("ω cursor"),
     ),
     b(
@@ -178,7 +179,7 @@ pub const NORMAL: &[Binding] = &[
         &[k(KeyCode::Tab)],
         "Tab",
         Action::NextView,
-        "next analysis view: phase, spectrum, 0-1 test, x–y orbit",
+        "next view: phase, spectrum, 0-1, x–y",
         Some("view"),
     ),
     b(
@@ -192,7 +193,7 @@ pub const NORMAL: &[Binding] = &[
         &[c('z')],
         "z",
         Action::ZoomIn,
-        "zoom the diagrams into ω around the cursor",
+        "zoom into ω around the cursor",
         Some("zoom"),
     ),
     b(
@@ -227,8 +228,15 @@ pub const NORMAL: &[Binding] = &[
         &[c('b')],
         "b",
         Action::ToggleBranch,
-        "follow the up or the down branch (analysis and K–ω)",
+        "analysis, K–ω follow up or down",
         Some("branch"),
+    ),
+    b(
+        &[c('B')],
+        "B",
+        Action::CycleShownBranches,
+        "diagram shows both, up or down",
+        Some("shown"),
     ),
     b(
         &[c('r')],
@@ -509,6 +517,6 @@ mod tests {
             f.contains("↑↓ select") && f.contains("? help") && f.contains("q quit"),
             "{f}"
         );
-        assert!(f.chars().count() < 120, "{f}");
+        assert!(f.chars().count() < 160, "two lines of 80 columns: {f}");
     }
 }

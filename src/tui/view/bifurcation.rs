@@ -9,7 +9,9 @@ use ratatui::widgets::canvas::Points;
 use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
-use crate::tui::app::{App, JobState};
+use rubscope::analysis::sweep::Direction;
+
+use crate::tui::app::{App, JobState, ShownBranches};
 
 /// y range of an empty diagram.
 const EMPTY_R: (f64, f64) = (0.0, 1.2);
@@ -18,12 +20,34 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
     let level = app.level();
     let (lo, hi) = level.range();
-    let [up, down] = [&level.branches[0].points, &level.branches[1].points];
-
-    let legend = |name: &'static str, color, pts: &Vec<(f64, f64)>| -> [Span<'static>; 2] {
-        let mark = if pts.is_empty() { " …" } else { " ━" };
-        [
-            Span::raw(format!("  {name}")),
+    let empty = Vec::new();
+    let shown = |d: Direction| {
+        if app.shown.shows(d) {
+            &level.branch(d).points
+        } else {
+            &empty
+        }
+    };
+    let (up, down) = (shown(Direction::Up), shown(Direction::Down));
+    // Without colour the branches are told apart by marker: up in the plot's marker, down in the
+    // bold one, drawn only where it differs from up (elsewhere the two coincide).
+    let mono_both = !app.theme.color && app.shown == ShownBranches::Both;
+    let legend = |d: Direction, color, pts: &Vec<(f64, f64)>| -> Vec<Span<'static>> {
+        if !app.shown.shows(d) {
+            return Vec::new();
+        }
+        let mark = if pts.is_empty() {
+            " …"
+        } else if app.theme.color {
+            " ━"
+        } else {
+            match (d, mono_both) {
+                (Direction::Down, true) => marker_symbol(pal.bold_marker()),
+                _ => marker_symbol(pal.marker),
+            }
+        };
+        vec![
+            Span::raw(format!("  {d}")),
             Span::styled(mark, pal.fg(color)),
         ]
     };
@@ -36,8 +60,8 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     });
     let title = |name: &'static str, with_zoom: bool| -> Line<'static> {
         let mut spans = vec![Span::raw(name)];
-        spans.extend(legend("up", UP, up));
-        spans.extend(legend("down", DOWN, down));
+        spans.extend(legend(Direction::Up, UP, up));
+        spans.extend(legend(Direction::Down, DOWN, down));
         if with_zoom && let Some(z) = &zoom {
             spans.push(z.clone());
         }
@@ -84,9 +108,25 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         cursor: Some(app.cursor()),
     };
     let (c_up, c_down) = (pal.ink(UP), pal.ink(DOWN));
+    let down_where_it_differs: Vec<(f64, f64)> = if mono_both {
+        down.iter()
+            .copied()
+            .filter(|p| level.differ.get(level.nearest_index(p.0)) == Some(&Some(true)))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let canvas = plot.render(inner, buf, |ctx| {
         ctx.draw(&Points::new(up, c_up));
-        ctx.draw(&Points::new(down, c_down));
+        if mono_both {
+            ctx.layer();
+            ctx.marker(pal.bold_marker());
+            ctx.draw(&Points::new(&down_where_it_differs, c_down));
+            ctx.layer();
+            ctx.marker(pal.marker);
+        } else {
+            ctx.draw(&Points::new(down, c_down));
+        }
     });
 
     if up.is_empty() && down.is_empty() {
@@ -98,7 +138,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             _ => "computing…".to_string(),
         };
         plot::centred(buf, canvas, &progress, pal.dim());
-    } else if up.is_empty() || down.is_empty() {
+    } else if app.shown == ShownBranches::Both && (up.is_empty() || down.is_empty()) {
         let which = if up.is_empty() { "up" } else { "down" };
         let text = format!("{which}: computing…");
         let w = plot::width(&text);
@@ -110,5 +150,15 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             w,
             pal.dim(),
         );
+    }
+}
+
+/// How a marker looks in the legend.
+fn marker_symbol(m: ratatui::symbols::Marker) -> &'static str {
+    use ratatui::symbols::Marker;
+    match m {
+        Marker::Dot => " •",
+        Marker::Block | Marker::Bar | Marker::HalfBlock => " █",
+        _ => " ⣿",
     }
 }

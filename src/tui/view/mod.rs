@@ -111,26 +111,58 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
         overlay::too_small(area, buf);
         return;
     }
-    let s = Screen::of(area);
+    let footer = footer_lines(&keys::footer(app.mode()), area.width);
+    let s = Screen::of(area, footer.len() as u16);
     render_panel(Panel::Params, app, s.params, buf);
     render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
     render_panel(Panel::of_view(app.view), app, s.analysis, buf);
     render_panel(Panel::KOmega, app, s.k_omega, buf);
-    let footer = footer_line(&keys::footer(app.mode()), s.footer.width);
-    plot::put(
-        buf,
-        s.footer.x,
-        s.footer.y,
-        &footer,
-        s.footer.width,
-        Default::default(),
-    );
+    for (i, line) in footer.iter().enumerate() {
+        plot::put(
+            buf,
+            s.footer.x,
+            s.footer.y + i as u16,
+            line,
+            s.footer.width,
+            Default::default(),
+        );
+    }
     match &app.overlay {
         Overlay::None => {}
         Overlay::Help => overlay::help(app, s.body, buf),
         Overlay::Picker { entries, selected } => {
             overlay::picker(app, entries, *selected, s.body, buf);
         }
+    }
+}
+
+/// The footer hints on one line of width `w`, else on two (wrapped at hint boundaries), so every
+/// key of the footer stays visible at 80 columns; only where two lines are not enough the first
+/// line is cut with `…` before the last two hints (help, quit).
+fn footer_lines(text: &str, w: u16) -> Vec<String> {
+    if plot::width(text) <= w {
+        return vec![text.to_string()];
+    }
+    let hints: Vec<&str> = text.split("  ").collect();
+    let mut first = String::new();
+    let mut rest = 0;
+    for (i, h) in hints.iter().enumerate() {
+        let candidate = if first.is_empty() {
+            h.to_string()
+        } else {
+            format!("{first}  {h}")
+        };
+        if plot::width(&candidate) > w {
+            break;
+        }
+        first = candidate;
+        rest = i + 1;
+    }
+    let second = hints[rest..].join("  ");
+    if plot::width(&second) <= w {
+        vec![first, second]
+    } else {
+        vec![footer_line(text, w)]
     }
 }
 
@@ -218,10 +250,11 @@ struct Screen {
 
 impl Screen {
     /// Parameters on the left (22%, at least 28 columns); on the right the bifurcation diagram
-    /// on top (55% of the height) and the analysis (60%) and K–ω panels below; the footer.
-    fn of(area: Rect) -> Self {
+    /// on top (55% of the height) and the analysis (60%) and K–ω panels below; the footer of
+    /// `footer_h` lines.
+    fn of(area: Rect, footer_h: u16) -> Self {
         let [body, footer] =
-            Layout::vertical([Constraint::Min(0), Constraint::Length(1)]).areas(area);
+            Layout::vertical([Constraint::Min(0), Constraint::Length(footer_h)]).areas(area);
         let share = u16::try_from(u32::from(area.width) * 22 / 100).unwrap_or(u16::MAX);
         let left_w = share.max(28).min(area.width / 2);
         let [params, right] =

@@ -8,7 +8,8 @@ use ratatui::style::{Color, Modifier};
 
 use super::*;
 use crate::tui::app::{
-    App, Input, InputTarget, JobState, Message, PARAMS, PickerEntry, PlotMarker, Theme,
+    App, Input, InputTarget, JobState, Message, PARAMS, PickerEntry, PlotMarker, ShownBranches,
+    Theme,
 };
 use rubscope::analysis::k_sweep::KPoint;
 use rubscope::analysis::poincare::Periodicity;
@@ -275,17 +276,17 @@ fn full_screen_shows_every_panel_and_the_footer() {
         for title in ["Parameters", "Bifurcation", "Phase portrait", "K–ω"] {
             assert!(t.contains(title), "{title} missing at {w}×{h}:\n{t}");
         }
-        let last = t.lines().last().unwrap_or_default();
+        // Every key hint of the footer is on screen (on one or two lines), none behind "…".
         let full = keys::footer(a.mode());
-        assert!(
-            full.starts_with(last.split("  …").next().unwrap_or_default()),
-            "{last}"
-        );
-        assert!(
-            last.ends_with("? help  q quit"),
-            "footer at {w}×{h}: {last}"
-        );
-        assert!(plot::width(last) <= w);
+        let lines: Vec<&str> = t.lines().collect();
+        let footer = if lines[lines.len() - 2].contains("Enter edit") {
+            format!("{}  {}", lines[lines.len() - 2], lines[lines.len() - 1])
+        } else {
+            lines[lines.len() - 1].to_string()
+        };
+        assert_eq!(footer, full, "footer at {w}×{h}");
+        assert!(!footer.contains('…'));
+        assert!(lines.iter().all(|l| plot::width(l) <= w));
         assert!(!t.contains("too small"));
     }
 }
@@ -432,6 +433,53 @@ fn editing_shows_the_typed_text_with_a_cursor() {
     });
     let t = text(&panel(Panel::Params, &a, 28, 23));
     assert!(t.contains("save as: mine"), "{t}");
+}
+
+#[test]
+fn without_colour_the_down_branch_has_its_own_marker_where_the_branches_differ() {
+    let mut a = app_with(false, PlotMarker::Braille);
+    // The test branches differ below ω = 3 only.
+    let steps = a.levels[0].grid.steps;
+    a.levels[0].differ = (0..steps)
+        .map(|i| Some(a.levels[0].grid.omega_at(i) < 3.0))
+        .collect();
+    let buf = panel(Panel::Bifurcation, &a, 60, 16);
+    let t = text(&buf);
+    let first = t.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("up ⣿") && first.contains("down •"),
+        "{first}"
+    );
+    let c = canvas(&buf);
+    let dots: Vec<u16> = (c.left()..c.right())
+        .filter(|&x| (c.top()..c.bottom()).any(|y| sym(&buf, x, y) == "•"))
+        .collect();
+    assert!(!dots.is_empty(), "no down marker:\n{t}");
+    let at3 = column(c, 3.0, [2.0, 6.5]);
+    assert!(
+        dots.iter().all(|&x| x <= at3),
+        "down drawn where it equals up: {dots:?}\n{t}"
+    );
+
+    // B: only up, then only down.
+    a.shown = ShownBranches::Up;
+    let t = text(&panel(Panel::Bifurcation, &a, 60, 16));
+    assert!(
+        !t.contains('•') && !t.lines().next().unwrap_or_default().contains("down"),
+        "{t}"
+    );
+    a.shown = ShownBranches::Down;
+    let buf = panel(Panel::Bifurcation, &a, 60, 16);
+    let first = text(&buf).lines().next().unwrap_or_default().to_string();
+    assert!(first.contains("down") && !first.contains("up"), "{first}");
+    // The down branch of the test data has r = 0.9 below ω = 3, which up never reaches.
+    assert!(
+        braille_in(
+            &buf,
+            c.left()..column(c, 2.9, [2.0, 6.5]),
+            c.top()..c.bottom()
+        ) > 0
+    );
 }
 
 #[test]
