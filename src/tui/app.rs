@@ -134,12 +134,12 @@ pub const PARAMS: &[ParamSpec] = &[
         step: Step::Int(10.0),
     },
     ParamSpec {
-        label: "transient",
+        label: "transient periods",
         key: "sweep.transient_periods",
         step: Step::Int(10.0),
     },
     ParamSpec {
-        label: "recorded",
+        label: "recorded periods",
         key: "sweep.record_periods",
         step: Step::Int(10.0),
     },

@@ -77,15 +77,16 @@ fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
                     "broadband"
                 };
                 let peaks: Vec<String> = s.peaks.iter().take(3).map(|p| short(p.0)).collect();
+                // The share of the power outside the largest peaks: ≈ 0 discrete, large broadband.
+                let share = format!("{:.0}% off-peak", 100.0 * s.broadband);
                 let mut v = Vec::new();
                 if !peaks.is_empty() {
                     v.push(format!(
-                        "{kind} ({:.2}) · peaks {} f_ω",
-                        s.broadband,
+                        "{kind}, {share} · peaks at {} f_ω",
                         peaks.join(", ")
                     ));
                 }
-                v.push(format!("{kind} ({:.2})", s.broadband));
+                v.push(format!("{kind}, {share}"));
                 v.push(kind.to_string());
                 v
             })
@@ -106,6 +107,7 @@ fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
                         app.preset.zero_one.c_count,
                         short(z.c)
                     ),
+                    format!("K = {:.3}, K′c(c={}) = {kc}", z.k, short(z.c)),
                     format!("K = {:.3}, K′c = {kc}", z.k),
                     format!("K = {:.3}", z.k),
                 ]
@@ -256,6 +258,15 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
             color: ink,
         });
     });
+    // Right: M_c(n) with its least-squares line (the paper's Fig. 4c) and, when there is room,
+    // K′_c(n) = ln M_c(n) / ln n below it (Fig. 4d).
+    let (msd_area, kc_area) = if right.height >= 14 {
+        let [a, b] =
+            Layout::vertical([Constraint::Percentage(60), Constraint::Percentage(40)]).areas(right);
+        (a, Some(b))
+    } else {
+        (right, None)
+    };
     let (mx0, mx1) = plot::extent(z.mc.iter().map(|p| p.0), 0.0).unwrap_or((0.0, 1.0));
     let (my0, my1) = plot::extent(z.mc.iter().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
     let msd = Plot {
@@ -265,13 +276,69 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
         cursor: None,
     };
     let ink = pal.ink(DOWN);
-    msd.render(right, buf, |ctx| {
+    let fit = least_squares_line(&z.mc);
+    let fit_ink = pal.ink(ACCENT);
+    msd.render(msd_area, buf, |ctx| {
         ctx.draw(&Polyline {
             coords: &z.mc,
             map: same,
             color: ink,
         });
+        if let Some((a, b)) = fit {
+            ctx.layer();
+            ctx.draw(&canvas::Line::new(
+                mx0,
+                a * mx0 + b,
+                mx1,
+                a * mx1 + b,
+                fit_ink,
+            ));
+        }
     });
+    if let Some(kc_area) = kc_area {
+        let kc: Vec<(f64, f64)> =
+            z.mc.iter()
+                .filter(|&&(n, m)| n >= 2.0 && m > 0.0)
+                .map(|&(n, m)| (n, m.ln() / n.ln()))
+                .filter(|p| p.1.is_finite())
+                .collect();
+        let (ky0, ky1) = plot::extent(kc.iter().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
+        let plot = Plot {
+            x: Axis::new("n", mx0, mx1),
+            y: Axis::new("K′", ky0.min(0.0), ky1.max(1.0)),
+            palette: pal,
+            cursor: None,
+        };
+        plot.render(kc_area, buf, |ctx| {
+            ctx.draw(&Polyline {
+                coords: &kc,
+                map: same,
+                color: ink,
+            });
+        });
+    }
+}
+
+/// The least-squares line M ≈ a·n + b through the points (n, M), as (a, b); `None` for fewer
+/// than two points or no spread in n.
+pub(super) fn least_squares_line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return None;
+    }
+    let (sx, sy) = pts
+        .iter()
+        .fold((0.0, 0.0), |(sx, sy), p| (sx + p.0, sy + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let (sxx, sxy) = pts.iter().fold((0.0, 0.0), |(sxx, sxy), p| {
+        let dx = p.0 - mx;
+        (sxx + dx * dx, sxy + dx * (p.1 - my))
+    });
+    if sxx <= 0.0 {
+        return None;
+    }
+    let a = sxy / sxx;
+    Some((a, my - a * mx)).filter(|(a, b)| a.is_finite() && b.is_finite())
 }
 
 /// (x, y) with the clearance circle r = 1, x and y to the same scale.

@@ -48,6 +48,16 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         ctx.layer();
         ctx.draw(&KCurve { points, color: ink });
     });
+    // Label the K = 0.5 line that separates regular (K ≈ 0) from chaotic (K ≈ 1) motion, at the
+    // right end of its row (the row the canvas draws y = 0.5 on: dots spread over the height).
+    if canvas.width >= 16 && canvas.height >= 4 {
+        let dots = f64::from(canvas.height) * 4.0;
+        let dot = ((1.1 - 0.5) / 1.2 * (dots - 1.0)).round();
+        let row = canvas.y + (dot / 4.0) as u16;
+        let label = "K = 0.5";
+        let w = plot::width(label);
+        plot::put(buf, canvas.right() - w, row, label, w, pal.dim());
+    }
     if done == 0 {
         let text = match &app.jobs[2] {
             JobState::Running { done, total, .. } if *total > 0 => {

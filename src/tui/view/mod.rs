@@ -143,26 +143,15 @@ fn footer_lines(text: &str, w: u16) -> Vec<String> {
     if plot::width(text) <= w {
         return vec![text.to_string()];
     }
+    // Two lines of about equal length (not a full first line and a stray last hint).
     let hints: Vec<&str> = text.split("  ").collect();
-    let mut first = String::new();
-    let mut rest = 0;
-    for (i, h) in hints.iter().enumerate() {
-        let candidate = if first.is_empty() {
-            h.to_string()
-        } else {
-            format!("{first}  {h}")
-        };
-        if plot::width(&candidate) > w {
-            break;
-        }
-        first = candidate;
-        rest = i + 1;
-    }
-    let second = hints[rest..].join("  ");
-    if plot::width(&second) <= w {
-        vec![first, second]
-    } else {
-        vec![footer_line(text, w)]
+    let best = (1..hints.len())
+        .map(|k| (hints[..k].join("  "), hints[k..].join("  ")))
+        .filter(|(a, b)| plot::width(a) <= w && plot::width(b) <= w)
+        .min_by_key(|(a, b)| plot::width(a).max(plot::width(b)));
+    match best {
+        Some((a, b)) => vec![a, b],
+        None => vec![footer_line(text, w)],
     }
 }
 

@@ -60,10 +60,19 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         }
         y += 1;
     }
-    let status = status_lines(app, w, pal);
+    let mut status = status_lines(app, w, pal);
     let extras = extra_lines(app, w, pal);
     let message = message_lines(app, w, pal);
     let room = usize::from(inner.bottom().saturating_sub(y));
+    // The r of the section at the cursor, after the "ω = … period-k" line, when it fits beside
+    // the status and the message.
+    if let Some(r) = section_radii(app) {
+        let r = plot::wrap(&r, w);
+        if room >= status.len() + message.len() + r.len() {
+            let at = JOB_NAMES.len() + 1;
+            status.splice(at..at, r.into_iter().map(Line::from));
+        }
+    }
     // A blank row before the status and before the extras, when there is room for them.
     let blank = room > status.len() + message.len();
     let show_extras = room > status.len() + message.len() + usize::from(blank) + extras.len();
@@ -262,6 +271,43 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
     let follow = if w >= 26 { "follow" } else { "on" };
     lines.push(Line::from(format!("{follow} {} · {start}", app.follow)));
     lines
+}
+
+/// The r of the stroboscopic points at the cursor: each distinct value of a short cycle
+/// ("r = 0.812, 1.034"), else their range ("r ∈ [0.412, 1.021]"). From the analysis orbit, else
+/// from the sweep step.
+fn section_radii(app: &App) -> Option<String> {
+    let pts: Vec<f64> = match &app.analysis.orbit {
+        Some(o) if !o.poincare.is_empty() => o.poincare.iter().map(|p| p.0).collect(),
+        _ => app.step_at_cursor()?.points.iter().map(|p| p.0).collect(),
+    };
+    let mut distinct: Vec<f64> = Vec::new();
+    for r in pts.iter().copied().filter(|r| r.is_finite()) {
+        if !distinct
+            .iter()
+            .any(|d| (d - r).abs() <= 1e-6 * d.abs().max(1.0))
+        {
+            distinct.push(r);
+            if distinct.len() > 4 {
+                break;
+            }
+        }
+    }
+    if distinct.is_empty() {
+        return None;
+    }
+    if distinct.len() <= 4 {
+        distinct.sort_by(f64::total_cmp);
+        let shown: Vec<String> = distinct.iter().map(|r| format!("{r:.4}")).collect();
+        return Some(format!("r = {}", shown.join(", ")));
+    }
+    let (lo, hi) = pts
+        .iter()
+        .filter(|r| r.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &r| {
+            (lo.min(r), hi.max(r))
+        });
+    Some(format!("r ∈ [{lo:.3}, {hi:.3}]"))
 }
 
 /// One job as a one-line gauge: "sweep    label ━━━━──── 45%", "✓ done", "✗ message".

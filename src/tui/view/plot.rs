@@ -311,7 +311,20 @@ pub(super) fn put_line(buf: &mut Buffer, x: u16, y: u16, line: &Line, max_w: u16
 pub(super) fn wrap(text: &str, w: u16) -> Vec<String> {
     let mut lines = Vec::new();
     let mut cur = String::new();
-    for word in text.split_whitespace() {
+    // A word longer than the line (a path) is broken into pieces of the line's width.
+    let pieces = text.split_whitespace().flat_map(|word| {
+        let mut parts = Vec::new();
+        let mut part = String::new();
+        for ch in word.chars() {
+            if w > 0 && width(&part) + width(&ch.to_string()) > w {
+                parts.push(std::mem::take(&mut part));
+            }
+            part.push(ch);
+        }
+        parts.push(part);
+        parts
+    });
+    for word in pieces {
         let candidate = if cur.is_empty() {
             word.to_string()
         } else {

@@ -653,7 +653,8 @@ fn spectrum_is_logarithmic_with_decade_labels() {
     assert!(
         first.contains("Spectrum of r")
             && first.contains("discrete")
-            && first.contains("peaks 1, 2"),
+            && first.contains("off-peak")
+            && first.contains("peaks at 1, 2"),
         "{first}"
     );
     assert!(t.contains("1e-2") || t.contains("1e-3"), "{t}");
@@ -938,4 +939,60 @@ fn print_screens() {
         selected: 1,
     };
     println!("{}\n", text(&screen(&a, 80, 24)));
+}
+
+#[test]
+fn the_screen_names_units_the_section_radii_and_the_k_half_line() {
+    let mut a = app();
+    let t = text(&screen(&a, 120, 40));
+    for s in [
+        "transient periods",
+        "recorded periods",
+        "r = 0.6000",
+        "K = 0.5",
+    ] {
+        assert!(t.contains(s), "{s}:\n{t}");
+    }
+    a.view = AnalysisView::Spectrum;
+    let t = text(&screen(&a, 120, 40));
+    assert!(t.contains("off-peak"), "{t}");
+}
+
+#[test]
+fn the_zero_one_view_has_the_fit_line_and_k_prime_of_n_when_tall() {
+    let a = app();
+    let tall = text(&panel(Panel::ZeroOne, &a, 80, 24));
+    assert!(tall.contains("K′"), "K′_c(n) plot:\n{tall}");
+    let short = text(&panel(Panel::ZeroOne, &a, 80, 12));
+    assert!(!short.contains("K′┤") && !short.contains("K′ "), "{short}");
+}
+
+#[test]
+fn least_squares_recovers_a_line_and_refuses_degenerate_input() {
+    // Points on M = 3n + 2 with alternating ±1 noise, whose fit is the line itself (the noise
+    // is orthogonal to 1 and to n − n̄ for an even count of equally spaced n).
+    let pts: Vec<(f64, f64)> = (0..100)
+        .map(|i| {
+            let n = f64::from(i);
+            let noise = if i % 4 == 0 || i % 4 == 3 { 1.0 } else { -1.0 };
+            (n, 3.0 * n + 2.0 + noise)
+        })
+        .collect();
+    let (a, b) = super::analysis::least_squares_line(&pts).unwrap();
+    assert!((a - 3.0).abs() < 1e-12 && (b - 2.0).abs() < 1e-9, "{a} {b}");
+    assert!(super::analysis::least_squares_line(&[(1.0, 2.0)]).is_none());
+    assert!(super::analysis::least_squares_line(&[(1.0, 2.0), (1.0, 3.0)]).is_none());
+}
+
+#[test]
+fn long_words_such_as_paths_are_broken_not_cut() {
+    let lines = plot::wrap(
+        "exported 9 files to rubscope-export-20261215-013000-w3.600-up-partial",
+        20,
+    );
+    assert!(lines.iter().all(|l| plot::width(l) <= 20), "{lines:?}");
+    assert_eq!(
+        lines.concat().replace(' ', ""),
+        "exported9filestorubscope-export-20261215-013000-w3.600-up-partial"
+    );
 }
