@@ -54,7 +54,7 @@ impl AnalysisView {
         }
     }
 
-    fn cycle(self, by: isize) -> Self {
+    pub fn cycle(self, by: isize) -> Self {
         let i = Self::ALL.iter().position(|v| *v == self).unwrap_or(0) as isize;
         Self::ALL[(i + by).rem_euclid(Self::ALL.len() as isize) as usize]
     }

@@ -113,7 +113,16 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     let footer = footer_lines(&keys::footer(app.mode()), area.width);
     let s = Screen::of(area, footer.len() as u16);
-    render_panel(Panel::Params, app, s.params, buf);
+    // A tall screen has room under the parameters for a second analysis view: the next one in
+    // the Tab cycle (under the phase portrait, its spectrum: the paper's Fig. 3 column).
+    if s.params.height >= PARAMS_H + 16 {
+        let [params, second] =
+            Layout::vertical([Constraint::Length(PARAMS_H), Constraint::Min(0)]).areas(s.params);
+        render_panel(Panel::Params, app, params, buf);
+        render_panel(Panel::of_view(app.view.cycle(1)), app, second, buf);
+    } else {
+        render_panel(Panel::Params, app, s.params, buf);
+    }
     render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
     render_panel(Panel::of_view(app.view), app, s.analysis, buf);
     render_panel(Panel::KOmega, app, s.k_omega, buf);
@@ -135,6 +144,10 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
         }
     }
 }
+
+/// Rows the parameter panel needs with its status and extras (on a tall screen the rest of the
+/// left column holds a second analysis view).
+const PARAMS_H: u16 = 34;
 
 /// The footer hints on one line of width `w`, else on two (wrapped at hint boundaries), so every
 /// key of the footer stays visible at 80 columns; only where two lines are not enough the first
@@ -245,7 +258,9 @@ impl Screen {
         let [body, footer] =
             Layout::vertical([Constraint::Min(0), Constraint::Length(footer_h)]).areas(area);
         let share = u16::try_from(u32::from(area.width) * 22 / 100).unwrap_or(u16::MAX);
-        let left_w = share.max(28).min(area.width / 2);
+        // At least 28 columns, and at most 36: beyond that the parameters gain nothing and the
+        // plots lose room (at 200 columns 22% left half of the column empty).
+        let left_w = share.clamp(28, 36).min(area.width / 2);
         let [params, right] =
             Layout::horizontal([Constraint::Length(left_w), Constraint::Min(0)]).areas(body);
         let [bifurcation, bottom] =
