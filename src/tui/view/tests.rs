@@ -1001,7 +1001,13 @@ fn long_words_such_as_paths_are_broken_not_cut() {
 fn a_tall_screen_shows_a_second_analysis_view_under_the_parameters() {
     let a = app();
     let t = text(&screen(&a, 200, 60));
-    assert!(t.contains("Phase portrait") && t.contains("Spectrum of r"), "{t}");
+    assert!(
+        t.contains("Phase portrait") && t.contains("Spectrum of r"),
+        "{t}"
+    );
     let t = text(&screen(&a, 120, 40));
-    assert!(!t.contains("Spectrum of r"), "only when there is room:\n{t}");
+    assert!(
+        !t.contains("Spectrum of r"),
+        "only when there is room:\n{t}"
+    );
 }
