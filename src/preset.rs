@@ -7,7 +7,7 @@
 //! [model]       # u, zeta, g, mu, omega_s, gamma, omega
 //! [sweep]       # from, to, steps, transient_periods, record_periods
 //! [integrator]  # method, rtol, atol, steps_per_period
-//! [zero_one]    # samples, n_cut, c_count, c_range, seed, transient_periods, statistic
+//! [zero_one]    # samples, n_cut, c_count, c_range, seed, transient_periods
 //! ```
 //! Missing keys take the paper's defaults; unknown keys and wrong types are errors.
 
@@ -18,7 +18,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::sweep::SweepSettings;
-use crate::analysis::zero_one::{CRange, Statistic, ZeroOneConfig};
+use crate::analysis::zero_one::{CRange, ZeroOneConfig};
 use crate::model::Params;
 use crate::simulate::IntegratorSettings;
 
@@ -39,9 +39,29 @@ pub struct ZeroOneSettings {
     pub seed: u64,
     /// Forcing periods run before sampling.
     pub transient_periods: usize,
-    /// `mc` (the paper's M_c) or `dc` (Gottwald–Melbourne's modified D_c).
-    #[serde(with = "by_name")]
-    pub statistic: Statistic,
+    /// The removed key `statistic`: always absent (setting it is an error that says why).
+    #[serde(
+        default,
+        skip_serializing,
+        rename = "statistic",
+        deserialize_with = "removed_statistic"
+    )]
+    pub removed_statistic: RemovedKey,
+}
+
+/// A key that rubscope no longer reads. A preset that sets it is refused with the reason, rather
+/// than silently ignored or reported as unknown.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RemovedKey;
+
+/// `zero_one.statistic` chose between M_c and Gottwald–Melbourne's D_c(n) = M_c(n) −
+/// (mean φ)² (1 − cos nc)/(1 − cos c); the test standardises the series, so mean φ = 0 and
+/// the two were bit-identical.
+fn removed_statistic<'de, D: serde::Deserializer<'de>>(_: D) -> Result<RemovedKey, D::Error> {
+    Err(serde::de::Error::custom(
+        "this key was removed: the 0-1 test centres the series, so the modified D_c equals M_c \
+         and the choice changed nothing; delete the line",
+    ))
 }
 
 impl Default for ZeroOneSettings {
@@ -53,7 +73,7 @@ impl Default for ZeroOneSettings {
             c_range: CRange::Paper,
             seed: 1,
             transient_periods: 300,
-            statistic: Statistic::Mc,
+            removed_statistic: RemovedKey,
         }
     }
 }
@@ -66,7 +86,6 @@ impl ZeroOneSettings {
             c_count: self.c_count,
             c_range: self.c_range,
             seed: self.seed,
-            statistic: self.statistic,
             threads,
         }
     }

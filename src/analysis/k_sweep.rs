@@ -3,14 +3,18 @@
 //! bifurcation diagram. Given those states the ω points are independent: they are computed in
 //! parallel, in any order (coarse-to-fine for the explorer), and streamed as they finish.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::panic::AssertUnwindSafe;
+use std::sync::Mutex;
+
+use rayon::prelude::*;
 
 use crate::analysis::lyapunov::LyapunovSettings;
+use crate::analysis::parallel;
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
 use crate::analysis::zero_one::ZeroOneError;
 use crate::model::{Params, State};
 use crate::preset::ZeroOneSettings;
-use crate::simulate::{CancelToken, IntegratorSettings, Simulation};
+use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// One point of the K–ω curve.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -102,8 +106,11 @@ impl KOmega {
         })
     }
 
-    /// K at every (ω, start state), in the order given, on `threads` threads; `on_point` is called
-    /// from the worker threads as each point finishes. Stops at the first error or cancellation.
+    /// K at every (ω, start state) on `threads` threads, started in the order given (so a
+    /// coarse-to-fine order shows the curve's shape early); `on_point` is called from the pool's
+    /// threads as each point finishes. Stops at the first error or cancellation: a failing point
+    /// cancels `cancel`, so the points in flight stop too, and the failure (not the
+    /// cancellations it caused) is returned.
     pub fn run(
         &self,
         points: &[(f64, State)],
@@ -111,49 +118,41 @@ impl KOmega {
         cancel: &CancelToken,
         on_point: &(dyn Fn(KPoint) + Sync),
     ) -> Result<(), AnalysisError> {
-        let next = AtomicUsize::new(0);
         let threads = threads.clamp(1, points.len().max(1));
-        let results: Vec<Result<(), AnalysisError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads)
-                .map(|_| {
-                    scope.spawn(|| {
-                        loop {
-                            let i = next.fetch_add(1, Ordering::Relaxed);
-                            let Some(&(omega, start)) = points.get(i) else {
-                                return Ok(());
-                            };
-                            match self.point(i, omega, start, cancel) {
-                                Ok(p) => on_point(p),
-                                Err(e) => {
-                                    cancel.cancel();
-                                    return Err(e);
-                                }
-                            }
-                        }
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join().unwrap_or_else(|p| {
-                        Err(AnalysisError::Simulation(
-                            crate::simulate::SimError::from_panic(p),
-                        ))
-                    })
-                })
-                .collect()
-        });
-        // Report a real failure rather than the cancellations it caused in the other threads.
-        let mut outcome = Ok(());
-        for r in results {
-            match r {
-                Err(e) if !e.is_cancelled() => return Err(e),
-                Err(e) => outcome = Err(e),
-                Ok(()) => {}
+        let failure: Mutex<Option<AnalysisError>> = Mutex::new(None);
+        let point = |(i, &(omega, start)): (usize, &(f64, State))| match self
+            .point(i, omega, start, cancel)
+        {
+            Ok(p) => {
+                on_point(p);
+                Ok(())
             }
+            Err(e) => {
+                cancel.cancel();
+                if let Ok(mut slot) = failure.lock()
+                    && slot
+                        .as_ref()
+                        .is_none_or(|f| f.is_cancelled() && !e.is_cancelled())
+                {
+                    *slot = Some(e);
+                }
+                Err(())
+            }
+        };
+        // `par_bridge` hands the points out one at a time in the order given.
+        let outcome = match parallel::pool(threads) {
+            Ok(pool) => std::panic::catch_unwind(AssertUnwindSafe(|| {
+                pool.install(|| points.iter().enumerate().par_bridge().try_for_each(point))
+            })),
+            Err(_) => Ok(points.iter().enumerate().try_for_each(point)),
+        };
+        if let Err(panic) = outcome {
+            return Err(AnalysisError::Simulation(SimError::from_panic(panic)));
         }
-        outcome
+        match failure.into_inner() {
+            Ok(Some(e)) => Err(e),
+            _ => Ok(()),
+        }
     }
 }
 

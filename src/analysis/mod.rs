@@ -3,6 +3,7 @@
 
 pub mod k_sweep;
 pub mod lyapunov;
+pub mod parallel;
 pub mod poincare;
 pub mod rotor;
 pub mod spectrum;

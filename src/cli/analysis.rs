@@ -12,7 +12,7 @@ use rubscope::analysis::rotor::{
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, Sweep};
-use rubscope::analysis::zero_one::{self, CRange, Statistic, ZeroOneError, ZeroOneResult};
+use rubscope::analysis::zero_one::{self, CRange, ZeroOneError, ZeroOneResult};
 use rubscope::model::Params;
 use rubscope::preset::{Preset, ZeroOneSettings};
 use rubscope::simulate::{CancelToken, Simulation};
@@ -113,9 +113,6 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             .parse::<CRange>()
             .map_err(|e| usage(format!("--c-range: {e}")))?;
     }
-    if args.modified {
-        zo.statistic = Statistic::Dc;
-    }
     let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let progress = Progress::new();
@@ -194,7 +191,6 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
                 "n_cut": zo.n_cut,
                 "seed": zo.seed,
                 "c_range": zo.c_range.to_string(),
-                "statistic": zo.statistic.to_string(),
                 "preset": if args.input.is_none() { preset_json(preset, None) } else { json!(null) },
             }))?;
         }

@@ -187,9 +187,6 @@ pub struct ZeroOneArgs {
     /// Range of c: paper (0, π) or gm2009 (π/5, 4π/5).
     #[arg(long, value_name = "paper|gm2009")]
     pub c_range: Option<String>,
-    /// Use Gottwald–Melbourne's modified D_c(n) instead of M_c(n).
-    #[arg(long)]
-    pub modified: bool,
     /// Test a series from a file instead (one number per line, or CSV).
     #[arg(long, value_name = "FILE")]
     pub input: Option<PathBuf>,
