@@ -177,12 +177,142 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// Where an accepted step ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// Before `t_limit`, off the switching surface: the error control chose the step.
+    Interior,
+    /// On the switching surface (before `t_limit`, or at it when the two coincide).
+    OnSurface,
+    /// At `t_limit`.
+    AtLimit,
+}
+
+/// Hairer's PI step-size controller for an error norm `err` of a step of size h
+/// (`dopri5.f`, with β = 0.04):
+///
+/// ```text
+/// accepted (err ≤ 1):  h_new = h / clamp(err^(0.2−0.75β) · err_old^(−β) / 0.9, 0.1, 5),
+///                      at most h right after a rejection; err_old = max(err, 1e-4)
+/// rejected (err > 1):  h_new = h / min(err^(0.2−0.75β) / 0.9, 5)
+/// ```
+///
+/// i.e. `h_new = h · clamp(0.9 · err^(−0.17) · err_old^(0.04), 0.2, 10)` on acceptance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Controller {
+    /// The error norm of the last accepted step (at least 1e-4).
+    err_old: f64,
+    /// Whether the last trial step was rejected.
+    last_rejected: bool,
+}
+
+impl Controller {
+    const SAFE: f64 = 0.9;
+    const BETA: f64 = 0.04;
+    const EXPO1: f64 = 0.2 - Self::BETA * 0.75;
+
+    fn new() -> Self {
+        Controller {
+            err_old: 1e-4,
+            last_rejected: false,
+        }
+    }
+
+    /// The next step size after accepting a step of size h with error norm err ≤ 1.
+    #[inline(always)]
+    fn accept(&mut self, err: f64, h: f64) -> f64 {
+        let mut fac = approx_powf(err, Self::EXPO1) / approx_powf(self.err_old, Self::BETA);
+        fac = (1.0 / 10.0f64).max((1.0 / 0.2f64).min(fac / Self::SAFE));
+        let mut h_new = h / fac;
+        if self.last_rejected {
+            h_new = h_new.min(h);
+        }
+        self.err_old = err.max(1e-4);
+        self.last_rejected = false;
+        h_new
+    }
+
+    /// The retry's step size after rejecting a step of size h with error norm err > 1.
+    #[inline(always)]
+    fn reject(&mut self, err: f64, h: f64) -> f64 {
+        self.last_rejected = true;
+        h / (1.0 / 0.2f64).min(approx_powf(err, Self::EXPO1) / Self::SAFE)
+    }
+
+    /// Record a rejection whose retry size the caller chose (`h_new`, returned).
+    #[inline(always)]
+    fn reject_to(&mut self, h_new: f64) -> f64 {
+        self.last_rejected = true;
+        h_new
+    }
+}
+
+/// The first crossing of a switching function along a step: the smallest θ ∈ (0, 1] (to within
+/// `theta_tol`, from the far side) at which `s(θ)` has left the side the step starts on (s > 0
+/// when `positive`, s ≤ 0 otherwise), `s_start` = s(0).
+///
+/// s is sampled at θ = ¼, ½, ¾, 1; the first sample on the other side brackets the crossing, which
+/// is then refined by the Illinois variant of regula falsi (at most 60 evaluations, superlinear on
+/// smooth s). An excursion that starts and ends between two samples is not seen. When s(0) is on
+/// the surface or beyond it and the first sample is beyond too (a graze from the surface), the
+/// crossing is reported at θ = 0. None when no sample is on the other side.
+pub fn first_crossing(
+    mut s: impl FnMut(f64) -> f64,
+    s_start: f64,
+    positive: bool,
+    theta_tol: f64,
+) -> Option<f64> {
+    let on_other_side = |v: f64| (v > 0.0) != positive;
+    let mut lo = 0.0;
+    let mut s_lo = s_start;
+    let mut hi = None;
+    for theta in [0.25, 0.5, 0.75, 1.0] {
+        let v = s(theta);
+        if on_other_side(v) {
+            hi = Some((theta, v));
+            break;
+        }
+        lo = theta;
+        s_lo = v;
+    }
+    let (mut hi, mut s_hi) = hi?;
+    if on_other_side(s_lo) || s_lo == 0.0 {
+        return Some(0.0);
+    }
+    let mut last_side = 0i8;
+    for _ in 0..60 {
+        let mut m = (lo * s_hi - hi * s_lo) / (s_hi - s_lo);
+        if !(m > lo && m < hi) {
+            m = 0.5 * (lo + hi);
+        }
+        let v = s(m);
+        if on_other_side(v) {
+            hi = m;
+            s_hi = v;
+            if last_side == -1 {
+                s_lo *= 0.5;
+            }
+            last_side = -1;
+        } else {
+            lo = m;
+            s_lo = v;
+            if last_side == 1 {
+                s_hi *= 0.5;
+            }
+            last_side = 1;
+        }
+        if hi - lo <= theta_tol || v == 0.0 {
+            break;
+        }
+    }
+    Some(hi)
+}
+
 /// Adaptive Dormand–Prince 5(4) with dense output and switching-surface location.
 ///
 /// Local error control: a step is accepted when
 /// `sqrt(mean_i (e_i / (atol + rtol·max(|y_i|, |y_i,new|)))²) ≤ 1`, with e the difference of the
-/// embedded 5th- and 4th-order solutions. Step-size update: PI controller
-/// `h_new = h · clamp(0.9 · err^(−0.17) · err_old^(0.04), 0.2, 10)`.
+/// embedded 5th- and 4th-order solutions. Step-size update: the PI [`Controller`].
 #[derive(Clone, Debug)]
 pub struct Dopri5<const N: usize> {
     rtol: f64,
@@ -191,8 +321,7 @@ pub struct Dopri5<const N: usize> {
     y: [f64; N],
     t_old: f64,
     h: f64,
-    err_old: f64,
-    last_rejected: bool,
+    controller: Controller,
     /// k[0] = f(t, y) (first same as last), k[1..7] the stages.
     k: [[f64; N]; 7],
     y_new: [f64; N],
@@ -217,8 +346,7 @@ impl<const N: usize> Dopri5<N> {
             y: y0,
             t_old: t0,
             h: 0.0,
-            err_old: 1e-4,
-            last_rejected: false,
+            controller: Controller::new(),
             k: [[0.0; N]; 7],
             y_new: [0.0; N],
             stage: [0.0; N],
@@ -238,8 +366,7 @@ impl<const N: usize> Dopri5<N> {
         self.fsal_valid = false;
         self.side = None;
         self.at_surface = false;
-        self.last_rejected = false;
-        self.err_old = 1e-4;
+        self.controller = Controller::new();
         self.cont = [[0.0; N]; 5];
         self.cont[0] = y;
     }
@@ -402,22 +529,22 @@ impl<const N: usize> Dopri5<N> {
         self.interpolate(theta, out);
     }
 
-    /// Find the first crossing of the switching surface inside the trial step of size h,
-    /// as a fraction θ ∈ [0, 1] of the step, located to within `theta_tol`. `contact` is the side
-    /// at the step's start.
+    /// The first crossing of the switching surface inside the trial step held in `cont` and
+    /// `y_new`, as a fraction θ ∈ [0, 1] of the step, located to within `theta_tol` by
+    /// [`first_crossing`] on the dense output. `contact` is the side at the step's start.
     fn find_crossing<S: System<N>>(&self, sys: &S, contact: bool, theta_tol: f64) -> Option<f64> {
         let mut probe = [0.0; N];
-        let on_other_side = |s: f64| (s > 0.0) != contact;
-        let s_of = |theta: f64, probe: &mut [f64; N]| {
+        let mut s_of = |theta: f64| {
             if theta >= 1.0 {
                 sys.switching(&self.y_new).unwrap_or(1.0)
             } else {
-                self.interpolate(theta, probe);
-                sys.switching(probe).unwrap_or(1.0)
+                self.interpolate(theta, &mut probe);
+                sys.switching(&probe).unwrap_or(1.0)
             }
         };
+        let on_other_side = |s: f64| (s > 0.0) != contact;
         let s_start = sys.switching(&self.y).unwrap_or(1.0);
-        let s_end = s_of(1.0, &mut probe);
+        let s_end = s_of(1.0);
         if !on_other_side(s_end) && !on_other_side(s_start) {
             // Both ends on the same side. An excursion across the surface inside the step needs
             // s to move towards the surface at the start and away from it at the end.
@@ -430,57 +557,20 @@ impl<const N: usize> Dopri5<N> {
                 return None;
             }
         }
-        let mut lo = 0.0;
-        let mut s_lo = s_start;
-        let mut hi = None;
-        for theta in [0.25, 0.5, 0.75, 1.0] {
-            let s = s_of(theta, &mut probe);
-            if on_other_side(s) {
-                hi = Some((theta, s));
-                break;
-            }
-            lo = theta;
-            s_lo = s;
-        }
-        let (mut hi, mut s_hi) = hi?;
-        if on_other_side(s_lo) || s_lo == 0.0 {
-            // The step starts on the surface (just after an event) and leaves it at once to the
-            // other side: a graze. Report the crossing at the start.
-            return Some(0.0);
-        }
-        // Illinois (modified regula falsi) on s(θ).
-        let mut last_side = 0i8;
-        for _ in 0..60 {
-            let mut m = (lo * s_hi - hi * s_lo) / (s_hi - s_lo);
-            if !(m > lo && m < hi) {
-                m = 0.5 * (lo + hi);
-            }
-            let s = s_of(m, &mut probe);
-            if on_other_side(s) {
-                hi = m;
-                s_hi = s;
-                if last_side == -1 {
-                    s_lo *= 0.5;
-                }
-                last_side = -1;
-            } else {
-                lo = m;
-                s_lo = s;
-                if last_side == 1 {
-                    s_hi *= 0.5;
-                }
-                last_side = 1;
-            }
-            if hi - lo <= theta_tol || s == 0.0 {
-                break;
-            }
-        }
-        Some(hi)
+        first_crossing(s_of, s_start, contact, theta_tol)
     }
 
     /// Take one accepted step, ending no later than `t_limit` and on the switching surface if the
-    /// solution reaches it. Returns the error if the step cannot be taken.
-    pub fn step<S: System<N>>(&mut self, sys: &S, t_limit: f64) -> Result<(), IntegrationError> {
+    /// solution reaches it, and say where it ended. Returns the error if the step cannot be taken.
+    ///
+    /// Each trial step is judged ([`Self::judge`]); a rejected one is retried at the size the
+    /// judgement chose. An accepted one that crosses the surface is retaken to end on it
+    /// ([`Self::locate`]); otherwise it is kept ([`Self::accept`]).
+    pub fn step<S: System<N>>(
+        &mut self,
+        sys: &S,
+        t_limit: f64,
+    ) -> Result<StepOutcome, IntegrationError> {
         if !self.fsal_valid {
             sys.rhs(self.t, &self.y, &mut self.k[0]);
             self.stats.rhs_evals += 1;
@@ -490,25 +580,13 @@ impl<const N: usize> Dopri5<N> {
                 self.h = self.initial_step(sys);
             }
         }
-        const SAFE: f64 = 0.9;
-        const EXPO1: f64 = 0.2 - 0.04 * 0.75;
-        const BETA: f64 = 0.04;
-        // A located crossing (from an accepted trial: the retry ends on the surface), or an
-        // estimated one (from a trial rejected because it straddled the surface: the retry ends
-        // near it, and the crossing is then located on that retry or the next step).
-        enum Target {
-            Natural,
-            Located(f64),
-            Estimated(f64),
-        }
         let mut target = Target::Natural;
         loop {
             let remaining = t_limit - self.t;
-            let natural = self.h;
             let (h, clipped) = match target {
                 Target::Located(he) | Target::Estimated(he) => (he, false),
-                Target::Natural if self.t + 1.01 * natural >= t_limit => (remaining, true),
-                Target::Natural => (natural, false),
+                Target::Natural if self.t + 1.01 * self.h >= t_limit => (remaining, true),
+                Target::Natural => (self.h, false),
             };
             if h <= 1e-14 * self.t.abs().max(1.0) {
                 if remaining <= 1e-14 * self.t.abs().max(1.0) && remaining >= 0.0 {
@@ -517,111 +595,156 @@ impl<const N: usize> Dopri5<N> {
                     self.t = t_limit;
                     self.cont = [[0.0; N]; 5];
                     self.cont[0] = self.y;
-                    return Ok(());
+                    return Ok(StepOutcome::AtLimit);
                 }
                 return Err(IntegrationError::StepSizeUnderflow { t: self.t, h });
             }
             let err = self.attempt(sys, h);
-            let bounded = finite_and_bounded(&self.y_new);
-            if !err.is_finite() || bounded == Err(true) {
-                // A stage overflowed: retry much smaller, give up when the step is negligible.
-                if h < 1e-10 * self.t.abs().max(1.0) {
-                    return Err(IntegrationError::NonFinite { t: self.t + h });
-                }
-                self.stats.rejected += 1;
-                self.h = 0.1 * h;
-                self.last_rejected = true;
-                target = Target::Natural;
-                continue;
-            }
-            if bounded == Err(false) && err <= 1.0 {
-                return Err(IntegrationError::Diverged { t: self.t + h });
-            }
-            // At the switching surface the solution is not smooth (the contact force behaves like
-            // τ^γ there), both embedded solutions err alike and their difference underestimates
-            // the error of the step: a step that ends on or starts from the surface must meet a
-            // thousand times tighter estimate. Its error then scales like a low power of h, so
-            // the retry shrinks by the square root of the excess rather than its fifth root.
-            let surface_step =
-                self.at_surface || matches!(target, Target::Located(_) | Target::Estimated(_));
-            if surface_step && err > SURFACE_ERR {
-                self.stats.rejected += 1;
-                self.last_rejected = true;
-                self.h = h * (0.9 * (SURFACE_ERR / err).sqrt()).clamp(0.05, 0.7);
-                target = Target::Natural;
-                continue;
-            }
-            let fac11 = approx_powf(err, EXPO1);
-            if err > 1.0 {
-                self.stats.rejected += 1;
-                self.last_rejected = true;
-                let shrunk = h / (1.0 / 0.2f64).min(fac11 / SAFE);
-                // A step that straddles the surface is rejected because of the kink it contains;
-                // aim the retry at the crossing instead of merely shrinking it.
-                let crossing = match self.side {
-                    Some(contact) if matches!(target, Target::Natural) => {
-                        self.build_dense(h);
-                        self.find_crossing(sys, contact, 1e-3)
-                    }
-                    _ => None,
-                };
-                target = match crossing {
-                    Some(theta)
-                        if theta < 0.95
-                            && theta * h > shrunk.min(0.5 * h)
-                            && theta * h > 1e-13 * self.t.abs().max(1.0) =>
-                    {
-                        Target::Estimated(theta * h)
-                    }
-                    _ => {
-                        self.h = shrunk;
-                        Target::Natural
-                    }
-                };
+            if let Some(retry) = self.judge(sys, h, err, &target)? {
+                target = retry;
                 continue;
             }
             self.build_dense(h);
-            let mut crossed = false;
-            if let Target::Located(_) = target {
-                self.side = self.side.map(|c| !c);
-                self.stats.events += 1;
-                crossed = true;
-            } else if let Some(contact) = self.side
-                && let Some(theta) = self.find_crossing(sys, contact, 1e-15)
-            {
-                let he = theta * h;
-                // A crossing closer to the start than the resolution of t counts as at the start.
-                if he > 1e-12 * h && he > 1e-13 * self.t.abs().max(1.0) && theta < 1.0 {
-                    target = Target::Located(he);
-                    continue;
+            match self.locate(sys, h, &target) {
+                Err(located) => target = located,
+                Ok(on_surface) => {
+                    let end = if clipped { t_limit } else { self.t + h };
+                    return Ok(self.accept(err, h, end, clipped, on_surface));
                 }
-                // The crossing is at the step's start (a graze) or exactly at its end.
-                self.side = Some(!contact);
-                self.stats.events += 1;
-                crossed = theta >= 1.0;
             }
-            // Accept.
-            let mut fac = fac11 / approx_powf(self.err_old, BETA);
-            fac = (1.0 / 10.0f64).max((1.0 / 0.2f64).min(fac / SAFE));
-            let mut h_new = h / fac;
-            if self.last_rejected {
-                h_new = h_new.min(h);
-            }
-            if clipped {
-                h_new = h_new.max(natural);
-            }
-            self.err_old = err.max(1e-4);
-            self.last_rejected = false;
-            self.at_surface = crossed;
-            self.h = h_new;
-            self.t_old = self.t;
-            self.t = if clipped { t_limit } else { self.t + h };
-            self.y = self.y_new;
-            self.k[0] = self.k[6];
-            self.stats.accepted += 1;
-            return Ok(());
         }
     }
+
+    /// Judge the trial step of size h towards `target` with error norm `err`: `None` to accept
+    /// it, the retry's target to reject it, or the error when the solution is lost.
+    fn judge<S: System<N>>(
+        &mut self,
+        sys: &S,
+        h: f64,
+        err: f64,
+        target: &Target,
+    ) -> Result<Option<Target>, IntegrationError> {
+        let bounded = finite_and_bounded(&self.y_new);
+        if !err.is_finite() || bounded == Err(true) {
+            // A stage overflowed: retry much smaller, give up when the step is negligible.
+            if h < 1e-10 * self.t.abs().max(1.0) {
+                return Err(IntegrationError::NonFinite { t: self.t + h });
+            }
+            self.stats.rejected += 1;
+            self.h = self.controller.reject_to(0.1 * h);
+            return Ok(Some(Target::Natural));
+        }
+        if bounded == Err(false) && err <= 1.0 {
+            return Err(IntegrationError::Diverged { t: self.t + h });
+        }
+        // At the switching surface the solution is not smooth (the contact force behaves like
+        // τ^γ there), both embedded solutions err alike and their difference underestimates
+        // the error of the step: a step that ends on or starts from the surface must meet a
+        // thousand times tighter estimate. Its error then scales like a low power of h, so
+        // the retry shrinks by the square root of the excess rather than its fifth root.
+        let surface_step = self.at_surface || !matches!(target, Target::Natural);
+        if surface_step && err > SURFACE_ERR {
+            self.stats.rejected += 1;
+            self.h = self
+                .controller
+                .reject_to(h * (0.9 * (SURFACE_ERR / err).sqrt()).clamp(0.05, 0.7));
+            return Ok(Some(Target::Natural));
+        }
+        if err <= 1.0 {
+            return Ok(None);
+        }
+        self.stats.rejected += 1;
+        let shrunk = self.controller.reject(err, h);
+        // A step that straddles the surface is rejected because of the kink it contains;
+        // aim the retry at the crossing instead of merely shrinking it.
+        let crossing = match self.side {
+            Some(contact) if matches!(target, Target::Natural) => {
+                self.build_dense(h);
+                self.find_crossing(sys, contact, 1e-3)
+            }
+            _ => None,
+        };
+        Ok(Some(match crossing {
+            Some(theta)
+                if theta < 0.95
+                    && theta * h > shrunk.min(0.5 * h)
+                    && theta * h > 1e-13 * self.t.abs().max(1.0) =>
+            {
+                Target::Estimated(theta * h)
+            }
+            _ => {
+                self.h = shrunk;
+                Target::Natural
+            }
+        }))
+    }
+
+    /// The switching surface on the accepted trial step of size h (dense output built): `Ok` with
+    /// whether the step ends on the surface, or `Err` with the located crossing to retake the
+    /// step to. Records the change of side and counts the event.
+    fn locate<S: System<N>>(&mut self, sys: &S, h: f64, target: &Target) -> Result<bool, Target> {
+        if let Target::Located(_) = target {
+            self.side = self.side.map(|c| !c);
+            self.stats.events += 1;
+            return Ok(true);
+        }
+        let Some(contact) = self.side else {
+            return Ok(false);
+        };
+        let Some(theta) = self.find_crossing(sys, contact, 1e-15) else {
+            return Ok(false);
+        };
+        let he = theta * h;
+        // A crossing closer to the start than the resolution of t counts as at the start.
+        if he > 1e-12 * h && he > 1e-13 * self.t.abs().max(1.0) && theta < 1.0 {
+            return Err(Target::Located(he));
+        }
+        // The crossing is at the step's start (a graze) or exactly at its end.
+        self.side = Some(!contact);
+        self.stats.events += 1;
+        Ok(theta >= 1.0)
+    }
+
+    /// Keep the trial step of size h with error norm `err`, ending at `end` (t_limit when
+    /// `clipped`), and choose the next step size.
+    fn accept(
+        &mut self,
+        err: f64,
+        h: f64,
+        end: f64,
+        clipped: bool,
+        on_surface: bool,
+    ) -> StepOutcome {
+        let natural = self.h;
+        let mut h_new = self.controller.accept(err, h);
+        if clipped {
+            h_new = h_new.max(natural);
+        }
+        self.at_surface = on_surface;
+        self.h = h_new;
+        self.t_old = self.t;
+        self.t = end;
+        self.y = self.y_new;
+        self.k[0] = self.k[6];
+        self.stats.accepted += 1;
+        match (on_surface, clipped) {
+            (true, _) => StepOutcome::OnSurface,
+            (false, true) => StepOutcome::AtLimit,
+            (false, false) => StepOutcome::Interior,
+        }
+    }
+}
+
+/// What the next trial step aims at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Target {
+    /// The controller's step size (clipped to t_limit).
+    Natural,
+    /// A located crossing (from an accepted trial): the retry ends on the surface.
+    Located(f64),
+    /// An estimated crossing (from a trial rejected because it straddled the surface): the retry
+    /// ends near it, and the crossing is then located on that retry or the next step.
+    Estimated(f64),
 }
 
 /// Classical Runge–Kutta 4 with a fixed step h (the last step before `t_limit` is shortened), with
@@ -675,7 +798,11 @@ impl<const N: usize> Rk4<N> {
     }
 
     /// One step of size min(h, t_limit − t).
-    pub fn step<S: System<N>>(&mut self, sys: &S, t_limit: f64) -> Result<(), IntegrationError> {
+    pub fn step<S: System<N>>(
+        &mut self,
+        sys: &S,
+        t_limit: f64,
+    ) -> Result<StepOutcome, IntegrationError> {
         if !self.fsal_valid {
             sys.rhs(self.t, &self.y, &mut self.f);
             self.stats.rhs_evals += 1;
@@ -687,7 +814,7 @@ impl<const N: usize> Rk4<N> {
             self.t_old = self.t;
             self.y_old = self.y;
             self.f_old = self.f;
-            return Ok(());
+            return Ok(StepOutcome::AtLimit);
         }
         let (t, y) = (self.t, self.y);
         let [k2, k3, k4] = &mut self.k;
@@ -724,7 +851,11 @@ impl<const N: usize> Rk4<N> {
         sys.rhs(self.t, &self.y, &mut self.f);
         self.stats.rhs_evals += 4;
         self.stats.accepted += 1;
-        Ok(())
+        Ok(if clipped {
+            StepOutcome::AtLimit
+        } else {
+            StepOutcome::Interior
+        })
     }
 
     /// Cubic Hermite interpolation on the last step.
@@ -783,7 +914,11 @@ impl<const N: usize> Integrator<N> {
 
     /// One step not beyond `t_limit`.
     #[inline]
-    pub fn step<S: System<N>>(&mut self, sys: &S, t_limit: f64) -> Result<(), IntegrationError> {
+    pub fn step<S: System<N>>(
+        &mut self,
+        sys: &S,
+        t_limit: f64,
+    ) -> Result<StepOutcome, IntegrationError> {
         match self {
             Integrator::Dopri5(s) => s.step(sys, t_limit),
             Integrator::Rk4(s) => s.step(sys, t_limit),
@@ -954,6 +1089,37 @@ mod tests {
     }
 
     #[test]
+    fn step_says_whether_it_ended_on_the_surface_at_the_limit_or_inside() {
+        let sys = SoftFloor {
+            k: 100.0,
+            gamma: 0.75,
+            locate_events: true,
+        };
+        let mut s = Dopri5::new(0.0, [1.0, 0.0], 1e-9, 1e-11);
+        let mut on_surface = 0;
+        loop {
+            match s.step(&sys, 30.0).unwrap() {
+                StepOutcome::OnSurface => {
+                    on_surface += 1;
+                    assert!(s.y()[0].abs() < 1e-9, "x = {:e} at t = {}", s.y()[0], s.t());
+                }
+                StepOutcome::Interior => assert!(s.t() < 30.0),
+                StepOutcome::AtLimit => {
+                    assert_eq!(s.t(), 30.0);
+                    break;
+                }
+            }
+        }
+        // About ten bounces, two crossings each; a graze at a step's start is not an end.
+        assert!(on_surface >= 18, "{on_surface} steps ended on the floor");
+        assert!(on_surface as u64 <= s.stats().events);
+        let mut rk4 = Rk4::new(0.0, [1.0, 0.0], 0.3);
+        assert_eq!(rk4.step(&Harmonic, 1.0), Ok(StepOutcome::Interior));
+        while rk4.step(&Harmonic, 1.0) != Ok(StepOutcome::AtLimit) {}
+        assert_eq!(rk4.t, 1.0);
+    }
+
+    #[test]
     fn event_location_beats_plain_error_control_on_a_soft_contact() {
         for tol in [1e-8, 1e-10] {
             let with = SoftFloor {
@@ -976,6 +1142,64 @@ mod tests {
     }
 
     #[test]
+    fn first_crossing_finds_the_roots_of_polynomials() {
+        // (s(θ), side at the start, the first root): linear, the first of two roots, a cubic
+        // from below the surface, a quadratic with its root between the last two samples.
+        type Polynomial<'a> = &'a dyn Fn(f64) -> f64;
+        let cases: [(Polynomial, bool, f64); 4] = [
+            (&|t| 0.3 - t, true, 0.3),
+            (&|t| (t - 0.2) * (t - 0.6), true, 0.2),
+            (&|t| t * t * t - 0.1, false, 0.1f64.cbrt()),
+            (&|t| 1.0 - 1.6 * t * t, true, 1.0 / 1.6f64.sqrt()),
+        ];
+        for (s, positive, root) in cases {
+            let evals = std::cell::Cell::new(0);
+            let counted = |t: f64| {
+                evals.set(evals.get() + 1);
+                s(t)
+            };
+            let theta = first_crossing(counted, s(0.0), positive, 1e-15).unwrap();
+            println!("root {root}: θ = {theta}, {} evaluations", evals.get());
+            assert!((theta - root).abs() < 1e-14, "{theta} vs {root}");
+            // Reported from the far side: s(θ) has left the starting side.
+            assert!((s(theta) > 0.0) != positive || s(theta) == 0.0);
+            // Illinois converges superlinearly: far fewer evaluations than bisection's ~50.
+            assert!(evals.get() <= 16, "{} evaluations", evals.get());
+        }
+    }
+
+    #[test]
+    fn first_crossing_reports_grazes_and_misses() {
+        // No sample on the other side: no crossing, including a brief excursion between samples.
+        assert_eq!(first_crossing(|t| 1.0 + t, 1.0, true, 1e-12), None);
+        let brief = |t: f64| (t - 0.3) * (t - 0.4);
+        assert_eq!(first_crossing(brief, brief(0.0), true, 1e-12), None);
+        // Starting on the surface and leaving it to the other side at once: a graze at θ = 0.
+        assert_eq!(first_crossing(|t| -t, 0.0, true, 1e-12), Some(0.0));
+        // The tolerance bounds the bracket: the reported θ is at most tol past the root.
+        let theta = first_crossing(|t| 0.55 - t, 0.55, true, 1e-3).unwrap();
+        assert!((0.55..0.55 + 1e-3).contains(&theta), "{theta}");
+    }
+
+    #[test]
+    fn controller_grows_after_small_errors_and_shrinks_after_large_ones() {
+        let mut c = Controller::new();
+        // A tiny error asks for a huge step: the growth is clamped to a factor 10.
+        let grown = c.accept(1e-12, 1.0);
+        assert_eq!(grown, 10.0, "at most ten times larger");
+        let h = c.reject(1e6, 1.0);
+        assert_eq!(h, 0.2, "at most five times smaller");
+        // Right after a rejection the step may not grow.
+        assert!(c.accept(1e-8, 0.5) <= 0.5);
+        // The PI formula in between: h_new = h · 0.9 · err^(−0.17) · err_old^(0.04).
+        let mut c = Controller::new();
+        c.accept(0.5, 1.0);
+        let h_new = c.accept(0.3, 1.0);
+        let expect = 0.9 * 0.3f64.powf(-0.17) * 0.5f64.powf(0.04);
+        assert!((h_new / expect - 1.0).abs() < 1e-3, "{h_new} vs {expect}");
+    }
+
+    #[test]
     fn divergence_is_reported_not_drawn() {
         struct Blowup;
         impl System<1> for Blowup {
@@ -984,7 +1208,7 @@ mod tests {
             }
         }
         let mut s = Dopri5::new(0.0, [1.0], 1e-8, 1e-8);
-        let r = (0..100_000).try_for_each(|_| s.step(&Blowup, 2.0));
+        let r = (0..100_000).try_for_each(|_| s.step(&Blowup, 2.0).map(drop));
         assert!(r.is_err(), "ẏ = y² from 1 blows up at t = 1");
         assert!(s.t() < 1.0 + 1e-6);
     }
