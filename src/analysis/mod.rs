@@ -1,6 +1,7 @@
 //! Analysis of rotor runs: Poincaré sections, continuation sweeps, the 0-1 test, spectra and
 //! Lyapunov exponents. Pure functions and structs; no terminal code.
 
+pub mod atlas;
 pub mod k_sweep;
 pub mod lyapunov;
 pub mod parallel;

@@ -1,0 +1,745 @@
+//! A chaos atlas: the character of the motion over a grid of two model parameters (x, y).
+//!
+//! Each y row is a quasistatic continuation in x, exactly as the bifurcation sweep
+//! ([`crate::analysis::sweep::Sweep`]) does it: at x_i the rotor settles for at most
+//! `transient_periods` forcing periods ([`Simulation::settle`]), records `record_periods`
+//! stroboscopic points, and hands its final state to x_{i+1}. So a cell follows the branch of
+//! attractors the bifurcation diagram follows (`direction` up or down in x). When x is ω the
+//! continuation is the sweep's own (`Simulation::set_omega` between points); for any other
+//! parameter the state is carried into a simulation with the new parameter value at the period
+//! boundary, where the forcing phase ωt is 0, so nothing else changes.
+//!
+//! Per cell: the class, the stroboscopic r range, and on request the largest Lyapunov exponent λ
+//! and the 0-1 test's K, both computed from the state the continuation reached at the cell (as
+//! `k-sweep` does). The class is decided as follows ([`classify`]):
+//!
+//! - **periodic** (period k ≤ 16): the stroboscopic section repeats with period k within
+//!   [`DEFAULT_TOLERANCE`] ([`PoincareSection::classify`]);
+//! - otherwise, with λ computed: **chaotic** when λ > [`LAMBDA_ZERO`], **quasi-periodic** when
+//!   |λ| ≤ [`LAMBDA_ZERO`], **aperiodic** when λ < −[`LAMBDA_ZERO`] (contracting but no period
+//!   ≤ 16: a longer period or a transient that has not died out);
+//! - otherwise, with K only: **chaotic** when K > [`K_CHAOS`], **quasi-periodic** when not;
+//! - with neither: **aperiodic** — the section alone cannot tell quasi-periodic from chaotic
+//!   motion, and the atlas does not pretend it can;
+//! - **diverged**: the state left every bound or became non-finite; **failed**: the integrator
+//!   stopped for another stated reason (e.g. a step-size underflow). After either, the row's
+//!   continuation restarts from rest at the next x.
+//!
+//! Rows are independent: [`Atlas::run_rows`] computes them on a rayon pool, each row on one thread
+//! with its own simulation, and hands each finished row to the caller. A row depends on nothing
+//! but its index, so the results are identical for any thread count and any sharding
+//! ([`shard_rows`]); memory is bounded by the rows in flight.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::lyapunov::LyapunovSettings;
+use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
+use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
+use crate::analysis::sweep::{Direction, SweepSettings};
+use crate::analysis::zero_one::ZeroOneError;
+use crate::integrate::IntegrationError;
+use crate::model::{Params, Rotor, State};
+use crate::preset::ZeroOneSettings;
+use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
+
+/// The model parameters an atlas axis can vary (the `[model]` keys).
+pub const PARAMETERS: [&str; 7] = ["u", "zeta", "g", "mu", "omega_s", "gamma", "omega"];
+
+/// At most this many points per axis.
+pub const MAX_COUNT: usize = 100_000;
+
+/// |λ| at most this (per unit time) counts as λ = 0: quasi-periodic, not chaotic. The Benettin
+/// estimate over 1000 forcing periods is good to about 1e-3 on a torus; the paper's chaotic case
+/// ω = 5.5 has λ ≈ +0.5 and its regular cases λ ≈ −0.15 … −0.36.
+pub const LAMBDA_ZERO: f64 = 0.02;
+
+/// K above this counts as chaotic (K → 1 for chaos, → 0 for regular motion).
+pub const K_CHAOS: f64 = 0.5;
+
+/// One axis of the grid: `count` values of the model parameter `name` from `from` to `to`,
+/// v_i = from + (to − from) i/(count − 1) (the sweep's ω grid formula).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    pub name: String,
+    pub from: f64,
+    pub to: f64,
+    pub count: usize,
+}
+
+impl Axis {
+    /// Parse `NAME=FROM:TO:COUNT`; `flag` names the option in the error.
+    pub fn parse(flag: &str, spec: &str) -> Result<Axis, String> {
+        let form =
+            format!("{flag} must be NAME=FROM:TO:COUNT, e.g. omega=2:6.5:181 (got `{spec}`)");
+        let (name, range) = spec.split_once('=').ok_or_else(|| form.clone())?;
+        let name = name.trim();
+        let parts: Vec<&str> = range.split(':').map(str::trim).collect();
+        let [from, to, count] = parts[..] else {
+            return Err(form);
+        };
+        let number = |s: &str, what: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("{flag}: {what} must be a finite number (got `{s}`)"))
+        };
+        let axis = Axis {
+            name: name.to_string(),
+            from: number(from, "FROM")?,
+            to: number(to, "TO")?,
+            count: count.parse::<usize>().map_err(|_| {
+                format!("{flag}: COUNT must be a whole number in 1..={MAX_COUNT} (got `{count}`)")
+            })?,
+        };
+        axis.validate(flag)?;
+        Ok(axis)
+    }
+
+    /// Check the name, the range and the count; `flag` names the option in the error.
+    pub fn validate(&self, flag: &str) -> Result<(), String> {
+        if !PARAMETERS.contains(&self.name.as_str()) {
+            return Err(format!(
+                "{flag}: unknown parameter `{}` (expected one of {})",
+                self.name,
+                PARAMETERS.join(", ")
+            ));
+        }
+        if !(1..=MAX_COUNT).contains(&self.count) {
+            return Err(format!(
+                "{flag}: COUNT must be in 1..={MAX_COUNT} (got {})",
+                self.count
+            ));
+        }
+        if !(self.from.is_finite() && self.to.is_finite()) || self.from >= self.to {
+            return Err(format!(
+                "{flag}: FROM must be below TO (got {}:{}): the range is empty or reversed",
+                self.from, self.to
+            ));
+        }
+        for v in [self.from, self.to] {
+            set_parameter(&Params::PAPER, &self.name, v)
+                .validate()
+                .map_err(|e| format!("{flag}: {e}"))?;
+        }
+        Ok(())
+    }
+
+    /// The i-th value.
+    pub fn value_at(&self, i: usize) -> f64 {
+        if self.count < 2 {
+            return self.from;
+        }
+        self.from + (self.to - self.from) * i as f64 / (self.count - 1) as f64
+    }
+
+    /// `NAME=FROM:TO:COUNT`, as parsed.
+    pub fn spec(&self) -> String {
+        format!("{}={}:{}:{}", self.name, self.from, self.to, self.count)
+    }
+}
+
+/// `params` with the model parameter `name` set to `value` (names from [`PARAMETERS`]; any
+/// other name leaves `params` unchanged — axes are validated first).
+pub fn set_parameter(params: &Params, name: &str, value: f64) -> Params {
+    let mut p = *params;
+    match name {
+        "u" => p.u = value,
+        "zeta" => p.zeta = value,
+        "g" => p.g = value,
+        "mu" => p.mu = value,
+        "omega_s" => p.omega_s = value,
+        "gamma" => p.gamma = value,
+        "omega" => p.omega = value,
+        _ => {}
+    }
+    p
+}
+
+/// The two axes of an atlas.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AtlasGrid {
+    pub x: Axis,
+    pub y: Axis,
+}
+
+impl AtlasGrid {
+    /// Check both axes and that they vary different parameters.
+    pub fn validate(&self) -> Result<(), String> {
+        self.x.validate("--x")?;
+        self.y.validate("--y")?;
+        if self.x.name == self.y.name {
+            return Err(format!(
+                "--x and --y both vary `{}`: an atlas needs two different parameters",
+                self.x.name
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        self.x.count * self.y.count
+    }
+}
+
+/// The rows (y indices) of shard `index` of `count`: every `count`-th row starting at `index`, so
+/// that every shard gets a share of the cheap and the costly rows.
+pub fn shard_rows(rows: usize, index: usize, count: usize) -> Vec<usize> {
+    (index..rows).step_by(count.max(1)).collect()
+}
+
+/// The character of the motion in one cell (see the module documentation for the rules).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CellClass {
+    /// The stroboscopic section repeats with this period (1 ≤ k ≤ 16).
+    Periodic(usize),
+    /// Not periodic, λ ≈ 0 (or K ≤ [`K_CHAOS`] without λ).
+    QuasiPeriodic,
+    /// Not periodic, λ > 0 (or K > [`K_CHAOS`] without λ).
+    Chaotic,
+    /// Not periodic, and neither λ nor K tells more (or λ < 0: a period > 16 or a long transient).
+    Aperiodic,
+    /// The state diverged or became non-finite.
+    Diverged,
+    /// The integration failed for another reason (the cell's `failure` says which).
+    Failed,
+}
+
+impl CellClass {
+    /// The class as written in the atlas's `class` column.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CellClass::Periodic(_) => "periodic",
+            CellClass::QuasiPeriodic => "quasi-periodic",
+            CellClass::Chaotic => "chaotic",
+            CellClass::Aperiodic => "aperiodic",
+            CellClass::Diverged => "diverged",
+            CellClass::Failed => "failed",
+        }
+    }
+
+    /// The period k of a periodic cell.
+    pub fn period(&self) -> Option<usize> {
+        match self {
+            CellClass::Periodic(k) => Some(*k),
+            _ => None,
+        }
+    }
+}
+
+/// The class of a cell from its section's periodicity and, when computed, λ and K.
+pub fn classify(periodicity: Periodicity, lambda: Option<f64>, k: Option<f64>) -> CellClass {
+    if let Periodicity::Period(p) = periodicity {
+        return CellClass::Periodic(p);
+    }
+    match (lambda, k) {
+        (Some(l), _) if l > LAMBDA_ZERO => CellClass::Chaotic,
+        (Some(l), _) if l >= -LAMBDA_ZERO => CellClass::QuasiPeriodic,
+        (Some(_), _) => CellClass::Aperiodic,
+        (None, Some(k)) if k > K_CHAOS => CellClass::Chaotic,
+        (None, Some(_)) => CellClass::QuasiPeriodic,
+        (None, None) => CellClass::Aperiodic,
+    }
+}
+
+/// One cell of the atlas.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cell {
+    /// The x value.
+    pub x: f64,
+    pub class: CellClass,
+    /// min and max of r over the recorded stroboscopic points (`None` when the run failed).
+    pub r_range: Option<(f64, f64)>,
+    /// Largest Lyapunov exponent, when requested and computed.
+    pub lambda: Option<f64>,
+    /// K of the 0-1 test, when requested and computed.
+    pub k: Option<f64>,
+    /// Why the cell failed (diverged or failed cells).
+    pub failure: Option<String>,
+}
+
+/// One finished row: every x of the grid in grid order (index 0 = x.from), whatever the
+/// direction of the continuation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtlasRow {
+    /// Index of y in the grid.
+    pub index: usize,
+    pub y: f64,
+    pub cells: Vec<Cell>,
+}
+
+/// The columns of the atlas CSV.
+pub const CSV_HEADER: &str = "x,y,class,period,r_min,r_max,lambda,k";
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or(String::new(), |v| v.to_string())
+}
+
+impl AtlasRow {
+    /// The row as CSV lines (columns [`CSV_HEADER`], empty where not computed), newline-terminated.
+    /// Numbers are written in Rust's shortest round-trip form, so equal rows give equal bytes.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::with_capacity(self.cells.len() * 64);
+        for c in &self.cells {
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{},{}\n",
+                c.x,
+                self.y,
+                c.class.name(),
+                opt(c.class.period()),
+                opt(c.r_range.map(|r| r.0)),
+                opt(c.r_range.map(|r| r.1)),
+                opt(c.lambda),
+                opt(c.k),
+            ));
+        }
+        s
+    }
+
+    /// The row as one JSON line `{"row", "y", "cells": [{x, class, period, r_min, r_max, lambda,
+    /// k, failure}]}` (null where not computed), newline-terminated.
+    pub fn to_json_line(&self) -> String {
+        let finite = |v: Option<f64>| v.filter(|v| v.is_finite());
+        let cells: Vec<serde_json::Value> = self
+            .cells
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "x": c.x,
+                    "class": c.class.name(),
+                    "period": c.class.period(),
+                    "r_min": finite(c.r_range.map(|r| r.0)),
+                    "r_max": finite(c.r_range.map(|r| r.1)),
+                    "lambda": finite(c.lambda),
+                    "k": finite(c.k),
+                    "failure": c.failure,
+                })
+            })
+            .collect();
+        let mut s = serde_json::json!({"row": self.index, "y": self.y, "cells": cells}).to_string();
+        s.push('\n');
+        s
+    }
+}
+
+/// Everything an atlas computes with.
+#[derive(Clone, Debug)]
+pub struct Atlas {
+    /// The model; the grid's two parameters are replaced cell by cell.
+    pub params: Params,
+    pub integrator: IntegratorSettings,
+    /// `transient_periods`, `record_periods` and `settle_tolerance` are used (the grid replaces
+    /// from/to/steps).
+    pub sweep: SweepSettings,
+    pub grid: AtlasGrid,
+    /// The direction of each row's continuation in x.
+    pub direction: Direction,
+    /// Estimate λ in every cell (after `zero_one_transient` periods from the cell's start state).
+    pub lyapunov: Option<LyapunovSettings>,
+    /// Compute K in every cell.
+    pub zero_one: Option<ZeroOneSettings>,
+    /// Periods run before λ is estimated (the preset's `zero_one.transient_periods`, as k-sweep).
+    pub analysis_transient: usize,
+}
+
+impl Atlas {
+    /// Check the grid and the per-cell settings.
+    pub fn validate(&self) -> Result<(), String> {
+        self.grid.validate()?;
+        if self.sweep.record_periods < 2 {
+            return Err(format!(
+                "sweep.record_periods must be at least 2 for an atlas (got {}): one point has no period",
+                self.sweep.record_periods
+            ));
+        }
+        if let Some(zo) = &self.zero_one {
+            zo.validate()?;
+        }
+        Ok(())
+    }
+
+    /// The x indices in the order the continuation visits them.
+    fn x_order(&self) -> impl Iterator<Item = usize> + '_ {
+        let n = self.grid.x.count;
+        (0..n).map(move |k| match self.direction {
+            Direction::Up => k,
+            Direction::Down => n - 1 - k,
+        })
+    }
+
+    /// Row `j`: the continuation in x at y_j. Only cancellation is an error; failures are cells.
+    pub fn row(&self, j: usize, cancel: &CancelToken) -> Result<AtlasRow, SimError> {
+        let (gx, gy) = (&self.grid.x, &self.grid.y);
+        let y = gy.value_at(j);
+        let row_params = set_parameter(&self.params, &gy.name, y);
+        let x_is_omega = gx.name == "omega";
+        let s = &self.sweep;
+        let mut cells: Vec<Option<Cell>> = vec![None; gx.count];
+        let mut sim: Option<Simulation> = None;
+        for i in self.x_order() {
+            let x = gx.value_at(i);
+            let params = set_parameter(&row_params, &gx.name, x);
+            let sim_ref = match &mut sim {
+                Some(sim) if x_is_omega => {
+                    sim.set_omega(x);
+                    sim
+                }
+                Some(sim) => {
+                    let state = *sim.state();
+                    *sim = Simulation::new(&params, &self.integrator, state);
+                    sim
+                }
+                None => sim.insert(Simulation::new(
+                    &params,
+                    &self.integrator,
+                    Rotor::initial_state(),
+                )),
+            };
+            let start = *sim_ref.state();
+            let step = sim_ref
+                .settle(s.transient_periods, s.settle_tolerance, cancel)
+                .and_then(|_| PoincareSection::record(sim_ref, 0, s.record_periods, cancel));
+            let cell = match step {
+                Ok(section) => self.cell(x, &params, start, &section, cancel)?,
+                Err(SimError::Cancelled) => return Err(SimError::Cancelled),
+                Err(e) => {
+                    sim = None; // restart from rest at the next x
+                    failed_cell(x, &e)
+                }
+            };
+            cells[i] = Some(cell);
+        }
+        Ok(AtlasRow {
+            index: j,
+            y,
+            cells: cells.into_iter().flatten().collect(),
+        })
+    }
+
+    /// A cell from its recorded section, with λ and K when requested.
+    fn cell(
+        &self,
+        x: f64,
+        params: &Params,
+        start: State,
+        section: &PoincareSection,
+        cancel: &CancelToken,
+    ) -> Result<Cell, SimError> {
+        let periodicity = section.classify(DEFAULT_TOLERANCE);
+        let r_range = section
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.0), hi.max(p.0))
+            });
+        let mut failure = None;
+        let lambda = match &self.lyapunov {
+            Some(ls) => match lyapunov_of_rotor(
+                params,
+                &self.integrator,
+                start,
+                self.analysis_transient,
+                ls,
+                cancel,
+                |_, _| {},
+            ) {
+                Ok(r) => Some(r.lambda),
+                Err(SimError::Cancelled) => return Err(SimError::Cancelled),
+                Err(e) => {
+                    failure = Some(format!("Lyapunov exponent: {e}"));
+                    None
+                }
+            },
+            None => None,
+        };
+        let k = match &self.zero_one {
+            Some(zo) => {
+                let mut sim = Simulation::new(params, &self.integrator, start);
+                match zero_one_of_r(&mut sim, zo, 1, cancel) {
+                    Ok((r, _)) => Some(r.k),
+                    // r constant to rounding: no dynamics, regular by definition (as k-sweep).
+                    Err(AnalysisError::ZeroOne(ZeroOneError::ConstantSeries { .. })) => Some(0.0),
+                    Err(e) if e.is_cancelled() => return Err(SimError::Cancelled),
+                    Err(e) => {
+                        failure = Some(format!("0-1 test: {e}"));
+                        None
+                    }
+                }
+            }
+            None => None,
+        };
+        let class = if failure.is_some() {
+            CellClass::Failed
+        } else {
+            classify(periodicity, lambda, k)
+        };
+        Ok(Cell {
+            x,
+            class,
+            r_range: Some(r_range),
+            lambda,
+            k,
+            failure,
+        })
+    }
+
+    /// Compute `rows` (y indices) on `threads` threads (0 = all cores), calling `on_row` from the
+    /// worker threads as each row finishes, in no particular order. Stops at cancellation. The
+    /// rows share nothing mutable: each builds its own simulations.
+    pub fn run_rows(
+        &self,
+        rows: &[usize],
+        threads: usize,
+        cancel: &CancelToken,
+        on_row: &(dyn Fn(AtlasRow) + Sync),
+    ) -> Result<(), SimError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("atlas-{i}"))
+            .build()
+            .map_err(|e| SimError::Internal(format!("cannot start the atlas threads: {e}")))?;
+        pool.install(|| {
+            rows.par_iter()
+                .with_max_len(1)
+                .try_for_each(|&j| self.row(j, cancel).map(on_row))
+        })
+    }
+}
+
+/// The cell of a failed continuation step.
+fn failed_cell(x: f64, e: &SimError) -> Cell {
+    let diverged = matches!(
+        e,
+        SimError::Integration {
+            error: IntegrationError::Diverged { .. } | IntegrationError::NonFinite { .. },
+            ..
+        }
+    );
+    Cell {
+        x,
+        class: if diverged {
+            CellClass::Diverged
+        } else {
+            CellClass::Failed
+        },
+        r_range: None,
+        lambda: None,
+        k: None,
+        failure: Some(e.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::sweep::Sweep;
+
+    fn axis(name: &str, from: f64, to: f64, count: usize) -> Axis {
+        Axis {
+            name: name.into(),
+            from,
+            to,
+            count,
+        }
+    }
+
+    fn small_atlas(direction: Direction) -> Atlas {
+        Atlas {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            sweep: SweepSettings {
+                transient_periods: 60,
+                record_periods: 24,
+                ..Default::default()
+            },
+            grid: AtlasGrid {
+                x: axis("omega", 3.4, 6.0, 6),
+                y: axis("mu", 0.0, 0.4, 3),
+            },
+            direction,
+            lyapunov: None,
+            zero_one: None,
+            analysis_transient: 0,
+        }
+    }
+
+    #[test]
+    fn axes_parse_and_bad_ones_are_named() {
+        let a = Axis::parse("--x", "omega=2:6.5:181").unwrap();
+        assert_eq!(a, axis("omega", 2.0, 6.5, 181));
+        assert_eq!(a.value_at(0), 2.0);
+        assert_eq!(a.value_at(180), 6.5);
+        // The sweep's grid formula, bit for bit.
+        let s = SweepSettings {
+            from: 2.0,
+            to: 6.5,
+            steps: 181,
+            ..Default::default()
+        };
+        assert!((0..181).all(|i| a.value_at(i) == s.omega_at(i)));
+        for (spec, needle) in [
+            ("omega=2:6.5:0", "COUNT must be in 1..="),
+            ("omega=2:6.5:-3", "COUNT must be a whole number"),
+            ("omega=6.5:2:10", "FROM must be below TO"),
+            ("omega=2:2:10", "FROM must be below TO"),
+            ("omgea=2:6.5:10", "unknown parameter `omgea`"),
+            ("omega=2:6.5", "NAME=FROM:TO:COUNT"),
+            ("omega", "NAME=FROM:TO:COUNT"),
+            ("mu=-1:0.4:3", "model.mu must be ≥ 0"),
+            ("omega=x:6.5:3", "FROM must be a finite number"),
+        ] {
+            let e = Axis::parse("--x", spec).unwrap_err();
+            assert!(e.contains(needle), "{spec}: {e}");
+            assert!(e.starts_with("--x"), "{e}");
+        }
+        let dup = AtlasGrid {
+            x: axis("mu", 0.0, 0.4, 3),
+            y: axis("mu", 0.1, 0.2, 3),
+        };
+        assert!(dup.validate().unwrap_err().contains("both vary `mu`"));
+    }
+
+    #[test]
+    fn classes_follow_the_stated_rules() {
+        let np = Periodicity::NotPeriodic;
+        assert_eq!(
+            classify(Periodicity::Period(3), Some(0.4), Some(0.9)),
+            CellClass::Periodic(3)
+        );
+        assert_eq!(classify(np, None, None), CellClass::Aperiodic);
+        assert_eq!(classify(np, Some(0.3), None), CellClass::Chaotic);
+        assert_eq!(
+            classify(np, Some(0.001), Some(0.9)),
+            CellClass::QuasiPeriodic
+        );
+        assert_eq!(classify(np, Some(-0.2), None), CellClass::Aperiodic);
+        assert_eq!(classify(np, None, Some(0.95)), CellClass::Chaotic);
+        assert_eq!(classify(np, None, Some(0.05)), CellClass::QuasiPeriodic);
+    }
+
+    #[test]
+    fn shards_partition_the_rows() {
+        for n in 1..=7 {
+            let mut all: Vec<usize> = (0..n).flat_map(|i| shard_rows(20, i, n)).collect();
+            all.sort();
+            assert_eq!(all, (0..20).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn an_omega_row_is_the_sweeps_branch_bit_for_bit() {
+        for direction in Direction::BOTH {
+            let atlas = small_atlas(direction);
+            let row = atlas.row(1, &CancelToken::new()).unwrap();
+            assert_eq!(row.y, 0.2);
+            let sweep = Sweep {
+                params: Params {
+                    mu: 0.2,
+                    ..Params::PAPER
+                },
+                integrator: atlas.integrator,
+                settings: SweepSettings {
+                    from: 3.4,
+                    to: 6.0,
+                    steps: 6,
+                    ..atlas.sweep
+                },
+            };
+            let mut steps = Vec::new();
+            sweep
+                .run(direction, &CancelToken::new(), |s| steps.push(s))
+                .unwrap();
+            assert_eq!(steps.len(), 6);
+            for s in &steps {
+                let cell = &row.cells[s.index];
+                assert_eq!(cell.x, s.omega);
+                let lo = s
+                    .section
+                    .points
+                    .iter()
+                    .map(|p| p.0)
+                    .fold(f64::INFINITY, f64::min);
+                let hi = s
+                    .section
+                    .points
+                    .iter()
+                    .map(|p| p.0)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(cell.r_range, Some((lo, hi)), "{direction} ω = {}", s.omega);
+                let expected = classify(s.periodicity, None, None);
+                assert_eq!(cell.class, expected, "{direction} ω = {}", s.omega);
+            }
+        }
+    }
+
+    #[test]
+    fn rows_do_not_depend_on_the_thread_count() {
+        let atlas = small_atlas(Direction::Up);
+        let run = |threads| {
+            let rows = std::sync::Mutex::new(Vec::new());
+            atlas
+                .run_rows(&[0, 1, 2], threads, &CancelToken::new(), &|r| {
+                    rows.lock().unwrap().push(r)
+                })
+                .unwrap();
+            let mut rows = rows.into_inner().unwrap();
+            rows.sort_by_key(|r| r.index);
+            rows
+        };
+        let one = run(1);
+        assert_eq!(one.len(), 3);
+        assert_eq!(one, run(3));
+        let classes: Vec<&str> = one
+            .iter()
+            .flat_map(|r| r.cells.iter().map(|c| c.class.name()))
+            .collect();
+        println!("{classes:?}");
+    }
+
+    #[test]
+    fn a_diverging_cell_is_diverged_and_the_row_goes_on() {
+        // Without damping and stator, the forced linear rotor at resonance (ω = 1) grows without
+        // bound: r ~ uωt/2 passes the divergence bound in a long enough transient.
+        let atlas = Atlas {
+            params: Params {
+                zeta: 0.0,
+                omega_s: 0.0,
+                g: 0.0,
+                u: 1e6,
+                ..Params::PAPER
+            },
+            grid: AtlasGrid {
+                x: axis("omega", 1.0, 1.1, 2),
+                y: axis("mu", 0.0, 0.1, 1),
+            },
+            sweep: SweepSettings {
+                transient_periods: 2000,
+                record_periods: 4,
+                settle_tolerance: 0.0,
+                ..Default::default()
+            },
+            ..small_atlas(Direction::Up)
+        };
+        let row = atlas.row(0, &CancelToken::new()).unwrap();
+        assert_eq!(row.cells.len(), 2);
+        assert_eq!(
+            row.cells[0].class,
+            CellClass::Diverged,
+            "{:?}",
+            row.cells[0]
+        );
+        assert!(
+            row.cells[0]
+                .failure
+                .as_deref()
+                .unwrap()
+                .contains("diverged")
+        );
+        assert!(
+            row.to_csv().starts_with("1,0,diverged,,,,,\n"),
+            "{}",
+            row.to_csv()
+        );
+    }
+}
