@@ -11,6 +11,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 mod analysis;
+mod atlas;
 mod bench;
 use serde_json::json;
 
@@ -139,6 +140,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Compute one panel and print it as text, exactly as the explorer draws it.
     Render(RenderArgs),
+    /// Chaos atlas over two parameters (class, r range, λ, K per cell); resumable, shardable, Slurm.
+    Atlas(atlas::AtlasArgs),
 }
 
 #[derive(Debug, Args)]
@@ -421,6 +424,7 @@ pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
         Command::Spectrum(a) => analysis::spectrum(a, &load_preset(preset_args)?.0),
         Command::Lyapunov(a) => analysis::lyapunov(a, &load_preset(preset_args)?.0),
         Command::Bench(a) => bench::run(a, &load_preset(preset_args)?.0),
+        Command::Atlas(a) => atlas::run(a, preset_args),
     }
 }
 

@@ -1,0 +1,855 @@
+//! `rubscope atlas`: the chaos atlas over two parameters, resumable, shardable, on Slurm.
+//!
+//! The output file is also the progress log. Rows are appended as they finish (each row one
+//! `write` of whole lines, flushed), in whatever order the threads finish them; a sidecar
+//! `FILE.meta.json` records the preset, the grid, the settings, the rubscope version, the shard and
+//! the rows done. A rerun of the same command reads the file back, drops a half-written last row
+//! (a killed run can leave one), skips the rows that are complete and computes the rest. When the
+//! shard's last row is in, the file is rewritten in row order (beside it, then renamed), so a
+//! finished file does not depend on the thread count or on interruptions, and `atlas merge` of
+//! the shards of one grid gives the same bytes as one unsharded run.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, Subcommand};
+use serde_json::{Value, json};
+
+use rubscope::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, CSV_HEADER, shard_rows};
+use rubscope::analysis::lyapunov::LyapunovSettings;
+use rubscope::analysis::sweep::Direction;
+use rubscope::preset::Preset;
+use rubscope::simulate::CancelToken;
+
+use super::{
+    CliError, CliResult, DirectionArg, Format, PresetArgs, Progress, load_preset, preset_json,
+    sim_error,
+};
+
+/// At most this many Slurm array tasks.
+pub const MAX_SLURM_TASKS: usize = 10_000;
+
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, allow_negative_numbers = true)]
+pub struct AtlasArgs {
+    #[command(subcommand)]
+    pub action: Option<AtlasAction>,
+    /// The x axis: a model parameter and its grid, continued along each row (usually omega).
+    #[arg(long, value_name = "NAME=FROM:TO:COUNT")]
+    pub x: Option<String>,
+    /// The y axis: one row per value.
+    #[arg(long, value_name = "NAME=FROM:TO:COUNT")]
+    pub y: Option<String>,
+    /// The direction of each row's continuation in x: up or down.
+    #[arg(long, value_enum, default_value_t = DirectionArg::Up)]
+    pub direction: DirectionArg,
+    /// Also estimate the largest Lyapunov exponent in every cell (column lambda; costly).
+    #[arg(long)]
+    pub lyapunov: bool,
+    /// Also compute K of the 0-1 test in every cell (column k; costly).
+    #[arg(long)]
+    pub zero_one: bool,
+    /// csv (columns x,y,class,period,r_min,r_max,lambda,k) or json (one JSON object per row).
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// The atlas file (also the progress log: a rerun resumes it). Sidecar: FILE.meta.json.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Compute only shard I of N (rows I, I+N, I+2N, …; 0 ≤ I < N); merge with `atlas merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print a Slurm submission script for this exact atlas: an array of N shard tasks and a
+    /// merge job that runs when all have succeeded. -o names the merged result.
+    #[arg(long, value_name = "N")]
+    pub slurm: Option<usize>,
+    /// Measure cells per second on one thread and the speed-up on all cores (default grid: the
+    /// paper's ω 2:6.5:91 × μ 0:0.4:21); writes no file.
+    #[arg(long)]
+    pub bench: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum AtlasAction {
+    /// Merge the shard files of one atlas into one file (every row exactly once).
+    Merge {
+        /// The shard files (each with its FILE.meta.json).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The merged atlas (written beside and renamed; sidecar FILE.meta.json).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
+}
+
+fn usage(message: impl Into<String>) -> CliError {
+    CliError {
+        message: message.into(),
+        code: 2,
+    }
+}
+
+fn io_error(what: &str, path: &Path, e: std::io::Error) -> CliError {
+    CliError {
+        message: format!("cannot {what} {}: {e}", path.display()),
+        code: 1,
+    }
+}
+
+/// `FILE.meta.json`.
+pub fn sidecar_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".meta.json");
+    PathBuf::from(s)
+}
+
+/// A path beside `path` for writing before the rename.
+fn temp_beside(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(format!(".tmp-{}", std::process::id()));
+    PathBuf::from(s)
+}
+
+/// Write `bytes` to `path` atomically: into a file beside it, synced, then renamed over it.
+fn write_atomically(path: &Path, bytes: &[u8]) -> CliResult {
+    let tmp = temp_beside(path);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_error("write", path, e)
+    })
+}
+
+/// `I/N` with 0 ≤ I < N.
+fn parse_shard(spec: &str) -> CliResult<(usize, usize)> {
+    let bad = || usage(format!("--shard must be I/N with 0 ≤ I < N (got `{spec}`)"));
+    let (i, n) = spec.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(usage(format!(
+            "--shard {spec}: the index must be in 0..{n} (0 ≤ I < N)"
+        )));
+    }
+    Ok((i, n))
+}
+
+/// The atlas the arguments describe.
+fn build_atlas(args: &AtlasArgs, preset: &Preset, default_grid: bool) -> CliResult<Atlas> {
+    let axis = |flag: &str, spec: &Option<String>, default: &str| match (spec, default_grid) {
+        (Some(s), _) => Axis::parse(flag, s).map_err(usage),
+        (None, true) => Axis::parse(flag, default).map_err(usage),
+        (None, false) => Err(usage(format!(
+            "atlas needs {flag} NAME=FROM:TO:COUNT (e.g. --x omega=2:6.5:181 --y mu=0:0.4:41)"
+        ))),
+    };
+    let grid = AtlasGrid {
+        x: axis("--x", &args.x, "omega=2:6.5:91")?,
+        y: axis("--y", &args.y, "mu=0:0.4:21")?,
+    };
+    let direction = match args.direction {
+        DirectionArg::Up => Direction::Up,
+        DirectionArg::Down => Direction::Down,
+        DirectionArg::Both => {
+            return Err(usage(
+                "--direction must be up or down for an atlas (each row is one continuation)",
+            ));
+        }
+    };
+    let atlas = Atlas {
+        params: preset.model,
+        integrator: preset.integrator,
+        sweep: preset.sweep,
+        grid,
+        direction,
+        lyapunov: args.lyapunov.then(LyapunovSettings::default),
+        zero_one: args.zero_one.then_some(preset.zero_one),
+        analysis_transient: preset.zero_one.transient_periods,
+    };
+    atlas.validate().map_err(usage)?;
+    Ok(atlas)
+}
+
+fn format_name(format: Format) -> &'static str {
+    match format {
+        Format::Csv => "csv",
+        Format::Json => "json",
+    }
+}
+
+/// What makes two atlas files the same atlas (and, with the shard, the same command).
+fn identity(
+    atlas: &Atlas,
+    preset: &Preset,
+    format: Format,
+    shard: Option<(usize, usize)>,
+) -> Value {
+    let v = json!({
+        "rubscope": "atlas",
+        "version": env!("CARGO_PKG_VERSION"),
+        "preset": preset_json(preset, None),
+        "grid": atlas.grid,
+        "direction": atlas.direction.to_string(),
+        "lyapunov": atlas.lyapunov.map(|l| json!({
+            "transient_periods": atlas.analysis_transient,
+            "intervals": l.intervals,
+            "transient_intervals": l.transient_intervals,
+            "separation": l.separation,
+        })),
+        "zero_one": atlas.zero_one.is_some(),
+        "format": format_name(format),
+        "shard": shard.map(|(i, n)| json!({"index": i, "count": n})),
+    });
+    // Through text and back, so that it compares equal to a sidecar read from disk whatever the
+    // float parser does.
+    serde_json::from_str(&v.to_string()).unwrap_or(v)
+}
+
+/// The sidecar's fields without the progress (rows done) and, for merging, without the shard.
+fn comparable(sidecar: &Value, with_shard: bool) -> Value {
+    let mut v = sidecar.clone();
+    if let Some(m) = v.as_object_mut() {
+        m.remove("rows_done");
+        m.remove("rows_total");
+        m.remove("complete");
+        if !with_shard {
+            m.remove("shard");
+        }
+    }
+    v
+}
+
+fn sidecar_value(identity: &Value, done: &[usize], total: usize) -> Value {
+    let mut v = identity.clone();
+    if let Some(m) = v.as_object_mut() {
+        let mut done = done.to_vec();
+        done.sort_unstable();
+        m.insert("rows_total".into(), json!(total));
+        m.insert("complete".into(), json!(done.len() == total));
+        m.insert("rows_done".into(), json!(done));
+    }
+    v
+}
+
+fn read_sidecar(path: &Path) -> CliResult<Value> {
+    let side = sidecar_path(path);
+    let text = std::fs::read_to_string(&side).map_err(|e| CliError {
+        message: format!(
+            "{}: cannot read its sidecar {}: {e} (not an atlas file, or the sidecar was removed)",
+            path.display(),
+            side.display()
+        ),
+        code: 1,
+    })?;
+    serde_json::from_str(&text).map_err(|e| CliError {
+        message: format!("{}: not an atlas sidecar: {e}", side.display()),
+        code: 1,
+    })
+}
+
+/// The grid and format recorded in a sidecar.
+fn sidecar_grid(path: &Path, sidecar: &Value) -> CliResult<(AtlasGrid, Format)> {
+    let grid: AtlasGrid =
+        serde_json::from_value(sidecar["grid"].clone()).map_err(|e| CliError {
+            message: format!("{}: the sidecar has no valid grid: {e}", path.display()),
+            code: 1,
+        })?;
+    let format = match sidecar["format"].as_str() {
+        Some("csv") => Format::Csv,
+        Some("json") => Format::Json,
+        _ => {
+            return Err(CliError {
+                message: format!("{}: the sidecar names no format", path.display()),
+                code: 1,
+            });
+        }
+    };
+    Ok((grid, format))
+}
+
+/// Where each complete row of an atlas file lies.
+struct Scan {
+    /// (row index, byte offset, byte length) of every complete row, in file order.
+    rows: Vec<(usize, u64, u64)>,
+    /// Bytes up to the end of the last complete row (the rest is a half-written row).
+    valid_len: u64,
+    /// The file's length.
+    len: u64,
+    /// Whether the CSV header is complete.
+    has_header: bool,
+}
+
+/// Read an atlas file back: every complete row, checked against the grid; a half-written last
+/// row (no final newline, or fewer lines than the grid has x values) is left out. Anything else
+/// that is not a row of this grid is an error naming the line.
+fn scan(path: &Path, grid: &AtlasGrid, format: Format) -> CliResult<Scan> {
+    let file = std::fs::File::open(path).map_err(|e| io_error("read", path, e))?;
+    let len = file
+        .metadata()
+        .map_err(|e| io_error("read", path, e))?
+        .len();
+    let mut reader = BufReader::new(file);
+    let nx = grid.x.count;
+    let xs: Vec<String> = (0..nx).map(|i| grid.x.value_at(i).to_string()).collect();
+    let ys: HashMap<String, usize> = (0..grid.y.count)
+        .map(|j| (grid.y.value_at(j).to_string(), j))
+        .collect();
+    let mut scan = Scan {
+        rows: Vec::new(),
+        valid_len: 0,
+        len,
+        has_header: format == Format::Json,
+    };
+    let mut seen = vec![false; grid.y.count];
+    let mut line = Vec::new();
+    let mut offset = 0u64;
+    let mut line_no = 0usize;
+    // CSV: the row being read (index, start offset, lines so far).
+    let mut block: Option<(usize, u64, usize)> = None;
+    let foreign = |line_no: usize, why: &str| CliError {
+        message: format!(
+            "{}:{line_no}: not a row of this atlas ({why}); is it the output of another grid?",
+            path.display()
+        ),
+        code: 1,
+    };
+    loop {
+        line.clear();
+        let n = reader
+            .read_until(b'\n', &mut line)
+            .map_err(|e| io_error("read", path, e))? as u64;
+        if n == 0 || line.last() != Some(&b'\n') {
+            break; // the end, or a half-written last line
+        }
+        line_no += 1;
+        let text = std::str::from_utf8(&line[..line.len() - 1])
+            .map_err(|_| foreign(line_no, "not UTF-8"))?;
+        let start = offset;
+        offset += n;
+        if !scan.has_header {
+            if text != CSV_HEADER {
+                return Err(foreign(line_no, "the header is not the atlas's"));
+            }
+            scan.has_header = true;
+            scan.valid_len = offset;
+            continue;
+        }
+        let mut finish = |j: usize, from: u64, to: u64, scan: &mut Scan| -> CliResult {
+            if std::mem::replace(&mut seen[j], true) {
+                return Err(CliError {
+                    message: format!(
+                        "{}:{line_no}: row y = {} appears twice",
+                        path.display(),
+                        grid.y.value_at(j)
+                    ),
+                    code: 1,
+                });
+            }
+            scan.rows.push((j, from, to - from));
+            scan.valid_len = to;
+            Ok(())
+        };
+        match format {
+            Format::Csv => {
+                let fields: Vec<&str> = text.split(',').collect();
+                if fields.len() != 8 {
+                    return Err(foreign(line_no, "not 8 columns"));
+                }
+                let &j = ys
+                    .get(fields[1])
+                    .ok_or_else(|| foreign(line_no, "y is not on the grid"))?;
+                let (bj, bstart, k) = match block {
+                    Some((bj, bstart, k)) => (bj, bstart, k),
+                    None => (j, start, 0),
+                };
+                if bj != j {
+                    return Err(foreign(line_no, "a row is interrupted by another"));
+                }
+                if fields[0] != xs[k] {
+                    return Err(foreign(line_no, "x is not the grid's next value"));
+                }
+                if k + 1 == nx {
+                    block = None;
+                    finish(j, bstart, offset, &mut scan)?;
+                } else {
+                    block = Some((j, bstart, k + 1));
+                }
+            }
+            Format::Json => {
+                let v: Value =
+                    serde_json::from_str(text).map_err(|_| foreign(line_no, "not JSON"))?;
+                let j = v["row"]
+                    .as_u64()
+                    .map(|j| j as usize)
+                    .filter(|&j| j < grid.y.count)
+                    .ok_or_else(|| foreign(line_no, "no row index on the grid"))?;
+                if v["y"].as_f64() != Some(grid.y.value_at(j))
+                    || v["cells"].as_array().map(Vec::len) != Some(nx)
+                {
+                    return Err(foreign(line_no, "y or the number of cells differ"));
+                }
+                finish(j, start, offset, &mut scan)?;
+            }
+        }
+    }
+    Ok(scan)
+}
+
+/// Rewrite an atlas file with its rows in row order (header first), beside it, then renamed.
+fn write_in_row_order(
+    sources: &[(&Path, &Scan)],
+    out: &Path,
+    format: Format,
+    total_rows: usize,
+) -> CliResult {
+    // Which source holds each row; the caller has checked there is exactly one.
+    let mut at: Vec<Option<(usize, u64, u64)>> = vec![None; total_rows];
+    for (s, (_, scan)) in sources.iter().enumerate() {
+        for &(j, off, len) in &scan.rows {
+            at[j] = Some((s, off, len));
+        }
+    }
+    let tmp = temp_beside(out);
+    let result = (|| -> std::io::Result<()> {
+        let mut files = sources
+            .iter()
+            .map(|(p, _)| std::fs::File::open(p))
+            .collect::<std::io::Result<Vec<_>>>()?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+        if format == Format::Csv {
+            writeln!(w, "{CSV_HEADER}")?;
+        }
+        let mut buf = Vec::new();
+        for &(s, off, len) in at.iter().flatten() {
+            let f = &mut files[s];
+            f.seek(SeekFrom::Start(off))?;
+            buf.resize(len as usize, 0);
+            f.read_exact(&mut buf)?;
+            w.write_all(&buf)?;
+        }
+        let f = w.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, out)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_error("write", out, e)
+    })
+}
+
+/// Run the `atlas` command.
+pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
+    if let Some(AtlasAction::Merge { files, output }) = &args.action {
+        return merge(files, output);
+    }
+    let (preset, _) = load_preset(preset_args)?;
+    if args.bench {
+        return bench(args, &preset);
+    }
+    let atlas = build_atlas(args, &preset, false)?;
+    if let Some(n) = args.slurm {
+        return slurm_script(args, &atlas, &preset, n);
+    }
+    let output = args.output.as_deref().ok_or_else(|| {
+        usage("atlas needs -o FILE (rows are written there as they finish, so a rerun resumes)")
+    })?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let (index, count) = shard.unwrap_or((0, 1));
+    let rows = shard_rows(atlas.grid.y.count, index, count);
+    let id = identity(&atlas, &preset, args.format, shard);
+    let side = sidecar_path(output);
+
+    // Resume: the rows already in the file (dropping a half-written last one).
+    let mut done: Vec<usize> = Vec::new();
+    let mut resumed_from = 0;
+    if output.exists() {
+        let recorded = read_sidecar(output)?;
+        if comparable(&recorded, true) != comparable(&id, true) {
+            return Err(CliError {
+                message: format!(
+                    "{} holds another atlas (its grid, preset, settings, shard or version differ, see {}); remove it or choose another -o",
+                    output.display(),
+                    side.display()
+                ),
+                code: 1,
+            });
+        }
+        let scan = scan(output, &atlas.grid, args.format)?;
+        if let Some(&(j, _, _)) = scan.rows.iter().find(|(j, _, _)| j % count != index) {
+            return Err(CliError {
+                message: format!(
+                    "{}: row {j} does not belong to shard {index}/{count}",
+                    output.display()
+                ),
+                code: 1,
+            });
+        }
+        if scan.valid_len < scan.len || !scan.has_header {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(output)
+                .map_err(|e| io_error("open", output, e))?;
+            f.set_len(scan.valid_len)
+                .map_err(|e| io_error("truncate", output, e))?;
+            eprintln!(
+                "rubscope: dropped a half-written row at the end of {} ({} bytes)",
+                output.display(),
+                scan.len - scan.valid_len
+            );
+        }
+        if !scan.has_header {
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(output)
+                .map_err(|e| io_error("open", output, e))?;
+            writeln!(f, "{CSV_HEADER}").map_err(|e| io_error("write", output, e))?;
+        }
+        done = scan.rows.iter().map(|r| r.0).collect();
+        resumed_from = done.len();
+    } else {
+        let header = match args.format {
+            Format::Csv => format!("{CSV_HEADER}\n"),
+            Format::Json => String::new(),
+        };
+        // The sidecar first: a file without one is never taken for this atlas's.
+        write_atomically(
+            &side,
+            sidecar_value(&id, &[], rows.len()).to_string().as_bytes(),
+        )?;
+        std::fs::write(output, header).map_err(|e| io_error("create", output, e))?;
+    }
+    let is_done = {
+        let mut v = vec![false; atlas.grid.y.count];
+        for &j in &done {
+            v[j] = true;
+        }
+        v
+    };
+    let todo: Vec<usize> = rows.iter().copied().filter(|&j| !is_done[j]).collect();
+
+    let mut file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(output)
+        .map_err(|e| io_error("open", output, e))?;
+    let progress = Progress::new();
+    let started = Instant::now();
+    let cancel = CancelToken::new();
+    let (tx, rx) = std::sync::mpsc::sync_channel::<AtlasRow>(4);
+    let total = rows.len();
+    let outcome = std::thread::scope(|scope| {
+        // The one writer: appends each finished row whole, then records it in the sidecar.
+        let writer = scope.spawn(|| -> CliResult {
+            let mut failures = 0usize;
+            for row in rx {
+                let text = match args.format {
+                    Format::Csv => row.to_csv(),
+                    Format::Json => row.to_json_line(),
+                };
+                file.write_all(text.as_bytes())
+                    .and_then(|_| file.flush())
+                    .map_err(|e| {
+                        cancel.cancel();
+                        io_error("write", output, e)
+                    })?;
+                done.push(row.index);
+                write_atomically(&side, sidecar_value(&id, &done, total).to_string().as_bytes())?;
+                for c in row.cells.iter().filter(|c| c.failure.is_some()) {
+                    failures += 1;
+                    if failures <= 5 {
+                        progress.done();
+                        eprintln!(
+                            "rubscope: atlas cell x = {}, y = {}: {}: {}",
+                            c.x,
+                            row.y,
+                            c.class.name(),
+                            c.failure.as_deref().unwrap_or("")
+                        );
+                    }
+                }
+                let new = done.len() - resumed_from;
+                progress.update(|| {
+                    format!(
+                        "atlas: {}/{total} rows ({resumed_from} from an earlier run), {:.1} cells/s",
+                        done.len(),
+                        (new * atlas.grid.x.count) as f64 / started.elapsed().as_secs_f64()
+                    )
+                });
+            }
+            if failures > 5 {
+                eprintln!("rubscope: {failures} cells failed in all (class diverged or failed)");
+            }
+            Ok(())
+        });
+        let computed = atlas.run_rows(&todo, args.threads, &cancel, &|row| {
+            let _ = tx.send(row);
+        });
+        drop(tx);
+        let written = writer
+            .join()
+            .unwrap_or_else(|_| Err(usage("the atlas writer thread panicked")));
+        written?;
+        computed.map_err(sim_error)
+    });
+    progress.done();
+    outcome?;
+    drop(file);
+
+    // All rows of the shard are in: rewrite in row order.
+    let scan = scan(output, &atlas.grid, args.format)?;
+    if scan.rows.len() != total {
+        return Err(CliError {
+            message: format!(
+                "{}: {} of {total} rows after the run (was the file changed meanwhile?)",
+                output.display(),
+                scan.rows.len()
+            ),
+            code: 1,
+        });
+    }
+    write_in_row_order(&[(output, &scan)], output, args.format, atlas.grid.y.count)?;
+    Ok(())
+}
+
+/// `atlas merge FILES -o OUT`.
+fn merge(files: &[PathBuf], output: &Path) -> CliResult {
+    let first = &files[0];
+    let first_side = read_sidecar(first)?;
+    let reference = comparable(&first_side, false);
+    let (grid, format) = sidecar_grid(first, &first_side)?;
+    let mut scans = Vec::with_capacity(files.len());
+    let mut owner: Vec<Option<usize>> = vec![None; grid.y.count];
+    for (f, path) in files.iter().enumerate() {
+        let side = read_sidecar(path)?;
+        if comparable(&side, false) != reference {
+            return Err(CliError {
+                message: format!(
+                    "{} is a shard of another atlas than {} (grid, preset, settings or version differ)",
+                    path.display(),
+                    first.display()
+                ),
+                code: 1,
+            });
+        }
+        let scan = scan(path, &grid, format)?;
+        for &(j, _, _) in &scan.rows {
+            if let Some(g) = owner[j].replace(f) {
+                return Err(CliError {
+                    message: format!(
+                        "row y = {} is in both {} and {}",
+                        grid.y.value_at(j),
+                        files[g].display(),
+                        path.display()
+                    ),
+                    code: 1,
+                });
+            }
+        }
+        scans.push(scan);
+    }
+    let missing: Vec<usize> = (0..grid.y.count).filter(|&j| owner[j].is_none()).collect();
+    if let Some(&j) = missing.first() {
+        return Err(CliError {
+            message: format!(
+                "{} of {} rows are missing (the first: y = {}): a shard is missing or unfinished",
+                missing.len(),
+                grid.y.count,
+                grid.y.value_at(j)
+            ),
+            code: 1,
+        });
+    }
+    let sources: Vec<(&Path, &Scan)> = files.iter().map(|p| p.as_path()).zip(&scans).collect();
+    write_in_row_order(&sources, output, format, grid.y.count)?;
+    let mut side = reference;
+    if let Some(m) = side.as_object_mut() {
+        m.insert("shard".into(), Value::Null);
+    }
+    let all: Vec<usize> = (0..grid.y.count).collect();
+    write_atomically(
+        &sidecar_path(output),
+        sidecar_value(&side, &all, all.len()).to_string().as_bytes(),
+    )
+}
+
+/// `'…'` for the shell.
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+fn absolute(path: &Path) -> CliResult<PathBuf> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let dir = dir
+        .canonicalize()
+        .map_err(|e| io_error("find the directory of", path, e))?;
+    Ok(dir.join(path.file_name().unwrap_or_default()))
+}
+
+/// The submission script for `n` array tasks (see the README's Slurm section).
+fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> CliResult {
+    let rows = atlas.grid.y.count;
+    if n == 0 || n > MAX_SLURM_TASKS.min(rows) {
+        return Err(usage(format!(
+            "--slurm N must be in 1..={} (at most one task per row: the grid has {rows} rows)",
+            MAX_SLURM_TASKS.min(rows)
+        )));
+    }
+    if args.shard.is_some() {
+        return Err(usage(
+            "--slurm and --shard exclude each other (each task gets its shard)",
+        ));
+    }
+    let output = args
+        .output
+        .as_deref()
+        .ok_or_else(|| usage("--slurm needs -o FILE: where the merge job writes the atlas"))?;
+    let out = absolute(output)?;
+    let exe = std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .map_err(|e| CliError {
+            message: format!("cannot find the rubscope executable: {e}"),
+            code: 1,
+        })?;
+    let shards = PathBuf::from(format!("{}.shards", out.display()));
+    let ext = format_name(args.format);
+    let q = |p: &Path| shell_quote(&p.display().to_string());
+    let (exe_q, out_q, shards_q) = (q(&exe), q(&out), q(&shards));
+    let mut flags = format!(
+        "--x {} --y {} --direction {} --format {ext}",
+        shell_quote(&atlas.grid.x.spec()),
+        shell_quote(&atlas.grid.y.spec()),
+        atlas.direction
+    );
+    if args.lyapunov {
+        flags.push_str(" --lyapunov");
+    }
+    if args.zero_one {
+        flags.push_str(" --zero-one");
+    }
+    let shard_list: Vec<String> = (0..n)
+        .map(|i| shell_quote(&format!("{}/shard-{i}.{ext}", shards.display())))
+        .collect();
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        r#"#!/usr/bin/env bash
+# rubscope atlas on Slurm, generated by `rubscope atlas --slurm {n}` (rubscope {version}).
+# Grid: x {x}, y {y} ({cells} cells), direction {direction}; {n} array tasks.
+#
+# Run it where you submit jobs (it calls sbatch itself):   bash THIS_FILE
+# Extra sbatch options for both jobs (partition, account, time limit), e.g.
+#   SBATCH_OPTS="--partition=long --time=04:00:00" bash THIS_FILE
+# Task I computes rows I, I+{n}, … into {shards}/shard-I.{ext}; a pre-empted or requeued task
+# resumes where it stopped. The merge job starts when every task has succeeded (afterok) and
+# writes {out} (atomically), checking that every row is there exactly once.
+set -euo pipefail
+rubscope={exe_q}
+shards={shards_q}
+mkdir -p "$shards"
+# The preset, exactly as given to --slurm (with every --set applied).
+cat >"$shards/preset.toml" <<'RUBSCOPE_PRESET'
+{preset_toml}RUBSCOPE_PRESET
+
+array=$(sbatch --parsable --array=0-{last} --job-name=rubscope-atlas --cpus-per-task=1 --requeue \
+  --chdir="$shards" --output="$shards/slurm-%A_%a.out" ${{SBATCH_OPTS:-}} <<'RUBSCOPE_TASK'
+#!/usr/bin/env bash
+exec {exe_q} --preset {preset_q} atlas {flags} \
+  --shard "$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT" --threads "${{SLURM_CPUS_PER_TASK:-1}}" \
+  -o {shards_q}/shard-"$SLURM_ARRAY_TASK_ID".{ext}
+RUBSCOPE_TASK
+)
+array=${{array%%;*}}
+
+merge=$(sbatch --parsable --dependency=afterok:"$array" --kill-on-invalid-dep=yes \
+  --job-name=rubscope-atlas-merge --chdir="$shards" --output="$shards/slurm-merge-%j.out" \
+  ${{SBATCH_OPTS:-}} <<'RUBSCOPE_MERGE'
+#!/usr/bin/env bash
+exec {exe_q} atlas merge {shard_list} -o {out_q}
+RUBSCOPE_MERGE
+)
+merge=${{merge%%;*}}
+echo "submitted array job $array ({n} tasks) and merge job $merge (runs after all succeed): {out}"
+echo "$array $merge" >"$shards/jobs"
+"#,
+        version = env!("CARGO_PKG_VERSION"),
+        x = atlas.grid.x.spec(),
+        y = atlas.grid.y.spec(),
+        cells = atlas.grid.cells(),
+        direction = atlas.direction,
+        shards = shards.display(),
+        out = out.display(),
+        preset_toml = {
+            let mut t = preset.to_toml();
+            if !t.ends_with('\n') {
+                t.push('\n');
+            }
+            t
+        },
+        last = n - 1,
+        preset_q = shell_quote(&format!("{}/preset.toml", shards.display())),
+        shard_list = shard_list.join(" "),
+    );
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(s.as_bytes())
+        .and_then(|_| stdout.flush())
+        .map_err(|e| CliError {
+            message: format!("cannot write to stdout: {e}"),
+            code: 1,
+        })
+}
+
+/// `atlas --bench`: cells per second on one thread, then on all cores, of one atlas.
+fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
+    let atlas = build_atlas(args, preset, true)?;
+    let rows: Vec<usize> = (0..atlas.grid.y.count).collect();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = if args.threads == 0 {
+        cores
+    } else {
+        args.threads
+    };
+    let cells = atlas.grid.cells() as f64;
+    let time = |threads: usize| -> CliResult<f64> {
+        let t = Instant::now();
+        atlas
+            .run_rows(&rows, threads, &CancelToken::new(), &|_| {})
+            .map_err(sim_error)?;
+        Ok(t.elapsed().as_secs_f64())
+    };
+    eprintln!(
+        "rubscope: atlas bench {} × {} on 1 thread, then on {threads}",
+        atlas.grid.x.spec(),
+        atlas.grid.y.spec()
+    );
+    let one = time(1)?;
+    let many = time(threads)?;
+    println!(
+        "atlas {} × {} ({} cells, direction {})",
+        atlas.grid.x.spec(),
+        atlas.grid.y.spec(),
+        cells,
+        atlas.direction
+    );
+    println!("  1 thread:  {one:.2} s  {:.1} cells/s/core", cells / one);
+    println!(
+        "  {threads} threads: {many:.2} s  {:.1} cells/s  speed-up {:.2}× ({cores} cores seen)",
+        cells / many,
+        one / many
+    );
+    Ok(())
+}
