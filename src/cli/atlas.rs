@@ -395,7 +395,11 @@ fn scan(path: &Path, grid: &AtlasGrid, format: Format) -> CliResult<Scan> {
                     .map(|j| j as usize)
                     .filter(|&j| j < grid.y.count)
                     .ok_or_else(|| foreign(line_no, "no row index on the grid"))?;
-                if v["y"].as_f64() != Some(grid.y.value_at(j))
+                // serde_json's float parser may be off by an ulp: compare within rounding.
+                let y = grid.y.value_at(j);
+                if v["y"]
+                    .as_f64()
+                    .is_none_or(|v| (v - y).abs() > 1e-12 * y.abs().max(1.0))
                     || v["cells"].as_array().map(Vec::len) != Some(nx)
                 {
                     return Err(foreign(line_no, "y or the number of cells differ"));
@@ -813,7 +817,19 @@ echo "$array $merge" >"$shards/jobs"
         })
 }
 
-/// `atlas --bench`: cells per second on one thread, then on all cores, of one atlas.
+/// CPU seconds used by this process so far (all threads).
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+/// `atlas --bench`: cells per second on one thread, then on all cores, of one atlas. CPU time is
+/// reported too: on a loaded machine wall-clock speed-ups say little, CPU seconds per cell do.
 fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
     let atlas = build_atlas(args, preset, true)?;
     let rows: Vec<usize> = (0..atlas.grid.y.count).collect();
@@ -824,30 +840,33 @@ fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
         args.threads
     };
     let cells = atlas.grid.cells() as f64;
-    let time = |threads: usize| -> CliResult<f64> {
-        let t = Instant::now();
+    let time = |threads: usize| -> CliResult<(f64, f64)> {
+        let (t, cpu) = (Instant::now(), cpu_seconds());
         atlas
             .run_rows(&rows, threads, &CancelToken::new(), &|_| {})
             .map_err(sim_error)?;
-        Ok(t.elapsed().as_secs_f64())
+        Ok((t.elapsed().as_secs_f64(), cpu_seconds() - cpu))
     };
     eprintln!(
         "rubscope: atlas bench {} × {} on 1 thread, then on {threads}",
         atlas.grid.x.spec(),
         atlas.grid.y.spec()
     );
-    let one = time(1)?;
-    let many = time(threads)?;
+    let (one, one_cpu) = time(1)?;
+    let (many, many_cpu) = time(threads)?;
     println!(
-        "atlas {} × {} ({} cells, direction {})",
+        "atlas {} × {} ({cells} cells, direction {})",
         atlas.grid.x.spec(),
         atlas.grid.y.spec(),
-        cells,
         atlas.direction
     );
-    println!("  1 thread:  {one:.2} s  {:.1} cells/s/core", cells / one);
     println!(
-        "  {threads} threads: {many:.2} s  {:.1} cells/s  speed-up {:.2}× ({cores} cores seen)",
+        "  1 thread:  {one:.2} s wall, {one_cpu:.2} s CPU: {:.1} cells/s/core ({:.1} per CPU second)",
+        cells / one,
+        cells / one_cpu
+    );
+    println!(
+        "  {threads} threads: {many:.2} s wall, {many_cpu:.2} s CPU: {:.1} cells/s, speed-up {:.2}× ({cores} cores seen)",
         cells / many,
         one / many
     );

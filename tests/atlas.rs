@@ -1,0 +1,520 @@
+//! `rubscope atlas` end to end: the μ = 0.2 row is the sweep's branch, shards merge to the
+//! unsharded bytes, a killed run resumes to the uninterrupted file, bad grids are one-line errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// Short transients so each atlas takes a fraction of a second.
+const QUICK: &[&str] = &[
+    "--set",
+    "sweep.transient_periods=40",
+    "--set",
+    "sweep.record_periods=16",
+];
+
+fn rubscope_command(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rubscope"));
+    c.env(
+        "XDG_CONFIG_HOME",
+        std::env::temp_dir().join("rubscope-test-no-config"),
+    )
+    .args(QUICK)
+    .args(args);
+    c
+}
+
+fn rubscope(args: &[&str]) -> Output {
+    rubscope_command(args).output().expect("the binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = rubscope(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8")
+}
+
+fn fails(args: &[&str], code: i32, message: &str) {
+    let out = rubscope(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr:?}");
+    assert!(
+        stderr.contains(message),
+        "{args:?}: {stderr:?} lacks {message:?}"
+    );
+    assert!(!stderr.contains("panicked"));
+}
+
+/// A fresh, empty directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rubscope-atlas-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const GRID: &[&str] = &["--x", "omega=3.5:5.5:6", "--y", "mu=0:0.35:8"];
+
+fn atlas_args<'a>(extra: &[&'a str], out: &'a str) -> Vec<&'a str> {
+    let mut a = vec!["atlas"];
+    a.extend_from_slice(GRID);
+    a.extend_from_slice(extra);
+    a.extend_from_slice(&["-o", out]);
+    a
+}
+
+#[test]
+fn the_mu_0_2_row_is_the_sweeps_branch() {
+    let dir = scratch("row");
+    for direction in ["up", "down"] {
+        let out = dir.join(format!("atlas-{direction}.csv"));
+        ok(&[
+            "atlas",
+            "--x",
+            "omega=3.4:6:14",
+            "--y",
+            "mu=0:0.4:3",
+            "--direction",
+            direction,
+            "-o",
+            s(&out),
+        ]);
+        let text = std::fs::read_to_string(&out).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("x,y,class,period,r_min,r_max,lambda,k"));
+        let row: Vec<Vec<&str>> = lines
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|f| f[1] == "0.2")
+            .collect();
+        assert_eq!(row.len(), 14);
+        let sweep: serde_json::Value = serde_json::from_str(&ok(&[
+            "--set",
+            "mu=0.2",
+            "sweep",
+            "--direction",
+            direction,
+            "--from",
+            "3.4",
+            "--to",
+            "6",
+            "--steps",
+            "14",
+            "--format",
+            "json",
+        ]))
+        .unwrap();
+        let steps = sweep["steps"].as_array().unwrap();
+        assert_eq!(steps.len(), 14);
+        let mut periodic = 0;
+        for step in steps {
+            let omega = step["omega"].as_f64().unwrap();
+            let cell = row
+                .iter()
+                .find(|f| f[0].parse::<f64>().unwrap() == omega)
+                .unwrap_or_else(|| panic!("no cell at ω = {omega}"));
+            let expected = match step["periodicity"].as_str().unwrap() {
+                "not periodic" => ("aperiodic".to_string(), String::new()),
+                p => (
+                    "periodic".to_string(),
+                    p.strip_prefix("period-").unwrap().to_string(),
+                ),
+            };
+            assert_eq!(
+                (cell[2].to_string(), cell[3].to_string()),
+                expected,
+                "{direction} ω = {omega}"
+            );
+            periodic += (cell[2] == "periodic") as usize;
+            let r: Vec<f64> = step["r"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let lo = r.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let (r_min, r_max): (f64, f64) = (cell[4].parse().unwrap(), cell[5].parse().unwrap());
+            assert!(
+                (r_min - lo).abs() < 1e-12 && (r_max - hi).abs() < 1e-12,
+                "ω = {omega}"
+            );
+            assert_eq!((cell[6], cell[7]), ("", ""), "λ and K were not asked for");
+        }
+        // The row crosses the paper's regimes: both periodic and non-periodic cells.
+        assert!(
+            periodic > 0 && periodic < 14,
+            "{direction}: {periodic} periodic cells"
+        );
+    }
+}
+
+#[test]
+fn sharded_and_merged_equals_unsharded_byte_for_byte() {
+    let dir = scratch("shards");
+    for format in ["csv", "json"] {
+        let whole = dir.join(format!("whole.{format}"));
+        ok(&atlas_args(&["--format", format], s(&whole)));
+        let expected = std::fs::read(&whole).unwrap();
+        let counts: &[usize] = if format == "csv" { &[1, 3, 7] } else { &[3] };
+        for &n in counts {
+            let mut shards = Vec::new();
+            for i in 0..n {
+                let shard = dir.join(format!("shard-{n}-{i}.{format}"));
+                let spec = format!("{i}/{n}");
+                let threads = if i % 2 == 0 { "1" } else { "2" };
+                ok(&atlas_args(
+                    &["--format", format, "--shard", &spec, "--threads", threads],
+                    s(&shard),
+                ));
+                shards.push(shard);
+            }
+            let merged = dir.join(format!("merged-{n}.{format}"));
+            let mut args = vec!["atlas", "merge"];
+            // Merge order does not matter.
+            args.extend(shards.iter().rev().map(|p| s(p)));
+            args.extend(["-o", s(&merged)]);
+            ok(&args);
+            assert!(
+                std::fs::read(&merged).unwrap() == expected,
+                "{format}, {n} shards: the merged file differs from the unsharded one"
+            );
+        }
+    }
+    // The unsharded file has every row once, in row order.
+    let text = std::fs::read_to_string(dir.join("whole.csv")).unwrap();
+    let ys: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(ys.len(), 6 * 8);
+    let mut sorted = ys.clone();
+    sorted.sort_by(|a, b| a.parse::<f64>().unwrap().total_cmp(&b.parse().unwrap()));
+    assert_eq!(ys, sorted);
+}
+
+#[test]
+fn a_killed_run_resumed_ends_with_the_uninterrupted_file() {
+    let dir = scratch("resume");
+    let grid = [
+        "--x",
+        "omega=3.5:5.5:8",
+        "--y",
+        "mu=0:0.4:40",
+        "--threads",
+        "1",
+    ];
+    let whole = dir.join("whole.csv");
+    let mut args = vec!["atlas"];
+    args.extend(grid);
+    args.extend(["-o", s(&whole)]);
+    ok(&args);
+
+    let resumed = dir.join("resumed.csv");
+    let mut args = vec!["atlas"];
+    args.extend(grid);
+    args.extend(["-o", s(&resumed)]);
+    let mut child = rubscope_command(&args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let sidecar = dir.join("resumed.csv.meta.json");
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let rows_done = || -> usize {
+        std::fs::read_to_string(&sidecar)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v["rows_done"].as_array().map(Vec::len))
+            .unwrap_or(0)
+    };
+    while rows_done() < 3 {
+        assert!(Instant::now() < deadline, "no rows within 120 s");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let killed = std::fs::read(&resumed).unwrap();
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
+    assert_eq!(
+        side["complete"], false,
+        "the run ended before it was killed"
+    );
+    assert!(killed.len() < std::fs::read(&whole).unwrap().len());
+    // What a kill during a write leaves: the start of a row without its end.
+    let mut torn = killed.clone();
+    torn.extend_from_slice(b"3.5,0.3,periodic,1,0.98");
+    std::fs::write(&resumed, &torn).unwrap();
+
+    let out = rubscope(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dropped a half-written row"));
+    assert!(
+        std::fs::read(&resumed).unwrap() == std::fs::read(&whole).unwrap(),
+        "the resumed file differs from the uninterrupted one"
+    );
+    // A rerun of a finished atlas computes nothing and changes nothing.
+    ok(&args);
+    assert!(std::fs::read(&resumed).unwrap() == std::fs::read(&whole).unwrap());
+}
+
+#[test]
+fn bad_grids_and_foreign_shards_are_one_line_errors() {
+    let dir = scratch("bad");
+    let out = dir.join("a.csv");
+    let o = s(&out);
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:0",
+            "--y",
+            "mu=0:0.4:3",
+            "-o",
+            o,
+        ],
+        2,
+        "--x: COUNT must be in 1..=",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=6.5:2:10",
+            "--y",
+            "mu=0:0.4:3",
+            "-o",
+            o,
+        ],
+        2,
+        "FROM must be below TO",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "mu=0.4:0.4:3",
+            "-o",
+            o,
+        ],
+        2,
+        "--y: FROM must be below TO",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "friction=0:0.4:3",
+            "-o",
+            o,
+        ],
+        2,
+        "unknown parameter `friction`",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "omega=3:4:3",
+            "-o",
+            o,
+        ],
+        2,
+        "both vary `omega`",
+    );
+    fails(
+        &["atlas", "--x", "omega=2:6.5", "--y", "mu=0:0.4:3", "-o", o],
+        2,
+        "NAME=FROM:TO:COUNT",
+    );
+    fails(
+        &["atlas", "--y", "mu=0:0.4:3", "-o", o],
+        2,
+        "atlas needs --x",
+    );
+    fails(
+        &["atlas", "--x", "omega=2:6.5:10", "--y", "mu=0:0.4:3"],
+        2,
+        "needs -o FILE",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "mu=0:0.4:3",
+            "--shard",
+            "3/3",
+            "-o",
+            o,
+        ],
+        2,
+        "--shard 3/3",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "mu=0:0.4:3",
+            "--shard",
+            "1/0",
+            "-o",
+            o,
+        ],
+        2,
+        "--shard",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "mu=0:0.4:3",
+            "--direction",
+            "both",
+            "-o",
+            o,
+        ],
+        2,
+        "--direction must be up or down",
+    );
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:10",
+            "--y",
+            "mu=0:0.4:3",
+            "--slurm",
+            "4",
+            "-o",
+            o,
+        ],
+        2,
+        "--slurm N must be in 1..=3",
+    );
+    assert!(!out.exists(), "a failed command left a file");
+
+    // Shards of different grids do not merge; a missing shard is named as such.
+    let a0 = dir.join("a0.csv");
+    let a1 = dir.join("a1.csv");
+    let b1 = dir.join("b1.csv");
+    ok(&atlas_args(&["--shard", "0/2"], s(&a0)));
+    ok(&atlas_args(&["--shard", "1/2"], s(&a1)));
+    ok(&[
+        "atlas",
+        "--x",
+        "omega=3.5:5.5:7",
+        "--y",
+        "mu=0:0.35:8",
+        "--shard",
+        "1/2",
+        "-o",
+        s(&b1),
+    ]);
+    let m = dir.join("m.csv");
+    fails(
+        &["atlas", "merge", s(&a0), s(&b1), "-o", s(&m)],
+        1,
+        "is a shard of another atlas",
+    );
+    fails(
+        &["atlas", "merge", s(&a0), "-o", s(&m)],
+        1,
+        "4 of 8 rows are missing",
+    );
+    fails(
+        &["atlas", "merge", s(&a0), s(&a1), s(&a1), "-o", s(&m)],
+        1,
+        "is in both",
+    );
+    fails(
+        &[
+            "atlas",
+            "merge",
+            s(&a0),
+            s(&dir.join("none.csv")),
+            "-o",
+            s(&m),
+        ],
+        1,
+        "sidecar",
+    );
+    assert!(!m.exists());
+    // Another preset in the same file is not resumed into it.
+    fails(
+        &[
+            "--set",
+            "gamma=1",
+            "atlas",
+            "--x",
+            "omega=3.5:5.5:6",
+            "--y",
+            "mu=0:0.35:8",
+            "--shard",
+            "0/2",
+            "-o",
+            s(&a0),
+        ],
+        1,
+        "holds another atlas",
+    );
+    // ... and merged correct shards still merge.
+    ok(&["atlas", "merge", s(&a0), s(&a1), "-o", s(&m)]);
+}
+
+#[test]
+fn the_slurm_script_chains_an_array_and_a_merge() {
+    let dir = scratch("slurm-script");
+    let out = dir.join("atlas.csv");
+    let script = ok(&atlas_args(&["--slurm", "4"], s(&out)));
+    for needle in [
+        "sbatch --parsable --array=0-3",
+        "--dependency=afterok:\"$array\"",
+        "--shard \"$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT\"",
+        "atlas merge",
+        "shard-0.csv",
+        "shard-3.csv",
+        "--x 'omega=3.5:5.5:6' --y 'mu=0:0.35:8' --direction up",
+        "transient_periods = 40",
+    ] {
+        assert!(
+            script.contains(needle),
+            "the script lacks {needle:?}:\n{script}"
+        );
+    }
+    assert!(!script.contains("shard-4.csv"));
+    let path = dir.join("submit.sh");
+    std::fs::write(&path, &script).unwrap();
+    let check = Command::new("bash").arg("-n").arg(&path).output().unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+    assert!(!out.exists(), "--slurm only prints the script");
+}
