@@ -228,29 +228,21 @@ fn a_killed_run_resumed_ends_with_the_uninterrupted_file() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let sidecar = dir.join("resumed.csv.meta.json");
     let deadline = Instant::now() + Duration::from_secs(120);
-    let rows_done = || -> usize {
-        std::fs::read_to_string(&sidecar)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| v["rows_done"].as_array().map(Vec::len))
-            .unwrap_or(0)
-    };
-    while rows_done() < 3 {
+    let lines = || std::fs::read(&resumed).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count());
+    // The header and three rows of 8 cells.
+    while lines() < 1 + 3 * 8 {
         assert!(Instant::now() < deadline, "no rows within 120 s");
         std::thread::sleep(Duration::from_millis(2));
     }
     child.kill().unwrap();
     child.wait().unwrap();
     let killed = std::fs::read(&resumed).unwrap();
-    let side: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
-    assert_eq!(
-        side["complete"], false,
+    let full = std::fs::read(&whole).unwrap();
+    assert!(
+        killed.len() < full.len(),
         "the run ended before it was killed"
     );
-    assert!(killed.len() < std::fs::read(&whole).unwrap().len());
     // What a kill during a write leaves: the start of a row without its end.
     let mut torn = killed.clone();
     torn.extend_from_slice(b"3.5,0.3,periodic,1,0.98");

@@ -556,6 +556,7 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
         // The one writer: appends each finished row whole, then records it in the sidecar.
         let writer = scope.spawn(|| -> CliResult {
             let mut failures = 0usize;
+            let mut last_sidecar = Instant::now();
             for row in rx {
                 let text = match args.format {
                     Format::Csv => row.to_csv(),
@@ -568,7 +569,12 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
                         io_error("write", output, e)
                     })?;
                 done.push(row.index);
-                write_atomically(&side, sidecar_value(&id, &done, total).to_string().as_bytes())?;
+                // The file is the record of what is done; the sidecar follows it at most once
+                // a second (rewriting it per row would cost O(rows²) on tall grids).
+                if last_sidecar.elapsed().as_secs_f64() >= 1.0 || done.len() == total {
+                    write_atomically(&side, sidecar_value(&id, &done, total).to_string().as_bytes())?;
+                    last_sidecar = Instant::now();
+                }
                 for c in row.cells.iter().filter(|c| c.failure.is_some()) {
                     failures += 1;
                     if failures <= 5 {
