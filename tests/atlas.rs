@@ -510,3 +510,38 @@ fn the_slurm_script_chains_an_array_and_a_merge() {
     );
     assert!(!out.exists(), "--slurm only prints the script");
 }
+
+#[test]
+fn show_prints_one_letter_per_cell_bottom_row_first_in_y() {
+    let dir = scratch("show");
+    let out = dir.join("a.csv");
+    ok(&atlas_args(&[], s(&out)));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let letters = |y: &str| -> String {
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|f| f[1] == y)
+            .map(|f| match f[2] {
+                "periodic" => f[3].chars().next().unwrap(),
+                "quasi-periodic" => 'q',
+                "chaotic" => 'c',
+                "aperiodic" => 'a',
+                "diverged" => 'x',
+                _ => '!',
+            })
+            .collect()
+    };
+    let map = ok(&["atlas", "show", s(&out), "--width", "60", "--height", "12"]);
+    let lines: Vec<&str> = map.lines().collect();
+    println!("{map}");
+    // 8 rows of y (μ = 0.35 at the top, 0 at the bottom), the x axis, the legend.
+    assert_eq!(lines.len(), 10, "{map}");
+    assert!(
+        lines[0].starts_with("mu 0.35") && lines[0].ends_with(&letters("0.35")),
+        "{map}"
+    );
+    assert!(lines[7].ends_with(&letters("0")), "{map}");
+    assert!(lines[9].starts_with("1-9 period"));
+    fails(&["atlas", "show", s(&dir.join("none.csv"))], 1, "sidecar");
+}

@@ -219,6 +219,22 @@ impl CellClass {
         }
     }
 
+    /// The class written as `name` in the `class` column (with the `period` column for
+    /// periodic cells); `None` for anything else.
+    pub fn from_name(name: &str, period: Option<usize>) -> Option<CellClass> {
+        Some(match (name, period) {
+            ("periodic", Some(k)) if (1..=crate::analysis::poincare::MAX_PERIOD).contains(&k) => {
+                CellClass::Periodic(k)
+            }
+            ("quasi-periodic", None) => CellClass::QuasiPeriodic,
+            ("chaotic", None) => CellClass::Chaotic,
+            ("aperiodic", None) => CellClass::Aperiodic,
+            ("diverged", None) => CellClass::Diverged,
+            ("failed", None) => CellClass::Failed,
+            _ => return None,
+        })
+    }
+
     /// The period k of a periodic cell.
     pub fn period(&self) -> Option<usize> {
         match self {

@@ -18,7 +18,9 @@ use std::time::Instant;
 use clap::{Args, Subcommand};
 use serde_json::{Value, json};
 
-use rubscope::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, CSV_HEADER, shard_rows};
+use rubscope::analysis::atlas::{
+    Atlas, AtlasGrid, AtlasRow, Axis, CSV_HEADER, CellClass, shard_rows,
+};
 use rubscope::analysis::lyapunov::LyapunovSettings;
 use rubscope::analysis::sweep::Direction;
 use rubscope::preset::Preset;
@@ -84,6 +86,17 @@ pub enum AtlasAction {
         /// The merged atlas (written beside and renamed; sidecar FILE.meta.json).
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
+    },
+    /// Print an atlas file (finished or still running) as a map of letters, one per cell.
+    Show {
+        /// The atlas file (with its FILE.meta.json).
+        file: PathBuf,
+        /// Width in terminal columns.
+        #[arg(long, default_value_t = 100)]
+        width: u16,
+        /// Height in terminal rows.
+        #[arg(long, default_value_t = 30)]
+        height: u16,
     },
 }
 
@@ -455,8 +468,14 @@ fn write_in_row_order(
 
 /// Run the `atlas` command.
 pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
-    if let Some(AtlasAction::Merge { files, output }) = &args.action {
-        return merge(files, output);
+    match &args.action {
+        Some(AtlasAction::Merge { files, output }) => return merge(files, output),
+        Some(AtlasAction::Show {
+            file,
+            width,
+            height,
+        }) => return show(file, *width, *height),
+        None => {}
     }
     let (preset, _) = load_preset(preset_args)?;
     if args.bench {
@@ -877,4 +896,94 @@ fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
         one / many
     );
     Ok(())
+}
+
+/// The class of every cell of an atlas file (`None` where the row is not there yet).
+fn read_classes(
+    path: &Path,
+    grid: &AtlasGrid,
+    format: Format,
+) -> CliResult<Vec<Option<CellClass>>> {
+    let scan = scan(path, grid, format)?;
+    let mut file = std::fs::File::open(path).map_err(|e| io_error("read", path, e))?;
+    let nx = grid.x.count;
+    let mut cells = vec![None; nx * grid.y.count];
+    let mut buf = Vec::new();
+    let bad = |j: usize| CliError {
+        message: format!(
+            "{}: row y = {} has a cell of no known class",
+            path.display(),
+            grid.y.value_at(j)
+        ),
+        code: 1,
+    };
+    for &(j, off, len) in &scan.rows {
+        file.seek(SeekFrom::Start(off))
+            .and_then(|_| {
+                buf.resize(len as usize, 0);
+                file.read_exact(&mut buf)
+            })
+            .map_err(|e| io_error("read", path, e))?;
+        let text = String::from_utf8_lossy(&buf);
+        let row = &mut cells[j * nx..(j + 1) * nx];
+        match format {
+            Format::Csv => {
+                for (i, line) in text.lines().enumerate() {
+                    let f: Vec<&str> = line.split(',').collect();
+                    let class =
+                        CellClass::from_name(f[2], f[3].parse().ok()).ok_or_else(|| bad(j))?;
+                    row[i] = Some(class);
+                }
+            }
+            Format::Json => {
+                let v: Value = serde_json::from_str(&text).map_err(|_| bad(j))?;
+                for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate() {
+                    let class = CellClass::from_name(
+                        c["class"].as_str().unwrap_or(""),
+                        c["period"].as_u64().map(|k| k as usize),
+                    )
+                    .ok_or_else(|| bad(j))?;
+                    row[i] = Some(class);
+                }
+            }
+        }
+    }
+    Ok(cells)
+}
+
+/// `atlas show FILE`: the map as text (the explorer's atlas view without colour).
+fn show(path: &Path, width: u16, height: u16) -> CliResult {
+    if !(20..=1000).contains(&width) || !(6..=500).contains(&height) {
+        return Err(usage(
+            "--width must be in 20..=1000 and --height in 6..=500",
+        ));
+    }
+    let side = read_sidecar(path)?;
+    let (grid, format) = sidecar_grid(path, &side)?;
+    let cells = read_classes(path, &grid, format)?;
+    let map = crate::tui::view::atlas::AtlasMap {
+        grid: &grid,
+        cells: &cells,
+        cursor: None,
+        color: false,
+    };
+    let area = ratatui::layout::Rect::new(0, 0, width, height);
+    let mut buf = ratatui::buffer::Buffer::empty(area);
+    map.render(area, &mut buf);
+    let mut text = crate::tui::view::buffer_to_text(&buf)
+        .trim_end()
+        .to_string();
+    text.push('\n');
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|_| stdout.flush())
+        .map_err(|e| CliError {
+            message: format!("cannot write to stdout: {e}"),
+            code: if e.kind() == std::io::ErrorKind::BrokenPipe {
+                0
+            } else {
+                1
+            },
+        })
 }

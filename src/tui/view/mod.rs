@@ -15,6 +15,7 @@
 //! them alone exactly as the full screen does (`rubscope render VIEW`, the README pictures).
 
 mod analysis;
+pub mod atlas;
 mod bifurcation;
 mod k_omega;
 mod overlay;
