@@ -545,3 +545,76 @@ fn show_prints_one_letter_per_cell_bottom_row_first_in_y() {
     assert!(lines[9].starts_with("1-9 period"));
     fails(&["atlas", "show", s(&dir.join("none.csv"))], 1, "sidecar");
 }
+
+#[test]
+fn lyapunov_and_k_classify_the_papers_chaotic_case() {
+    // The paper's chaotic case ω = 5.5, μ = 0.2: λ ≈ +0.5 (README), K ≈ 1. Full transients,
+    // a shorter 0-1 series.
+    let dir = scratch("chaos");
+    let out = dir.join("a.csv");
+    let args = [
+        "--set",
+        "sweep.transient_periods=300",
+        "--set",
+        "sweep.record_periods=200",
+        "--set",
+        "zero_one.samples=8000",
+        "--set",
+        "n_cut=800",
+        "--set",
+        "c_count=20",
+        "atlas",
+        "--x",
+        "omega=5.45:5.5:2",
+        "--y",
+        "mu=0.15:0.2:2",
+        "--lyapunov",
+        "--zero-one",
+        "-o",
+        s(&out),
+    ];
+    ok(&args);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let cell = text
+        .lines()
+        .find(|l| l.starts_with("5.5,0.2,"))
+        .expect("the cell ω = 5.5, μ = 0.2");
+    let f: Vec<&str> = cell.split(',').collect();
+    let (lambda, k): (f64, f64) = (f[6].parse().unwrap(), f[7].parse().unwrap());
+    assert_eq!(f[2], "chaotic", "{cell}");
+    assert!((0.3..0.7).contains(&lambda), "λ = {lambda}");
+    assert!(k > 0.8, "K = {k}");
+    // Every cell obeys the stated rule.
+    for l in text.lines().skip(1) {
+        let f: Vec<&str> = l.split(',').collect();
+        let lambda: f64 = f[6].parse().unwrap();
+        let expected = if f[3].is_empty() {
+            if lambda > 0.02 {
+                "chaotic"
+            } else if lambda >= -0.02 {
+                "quasi-periodic"
+            } else {
+                "aperiodic"
+            }
+        } else {
+            "periodic"
+        };
+        assert_eq!(f[2], expected, "{l}");
+    }
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=5:5.5:2",
+            "--y",
+            "mu=0:0.2:2",
+            "--lyapunov",
+            "--lyapunov-intervals",
+            "0",
+            "-o",
+            s(&out),
+        ],
+        2,
+        "--lyapunov-intervals must be in 1..=",
+    );
+}

@@ -714,6 +714,40 @@ mod tests {
     }
 
     #[test]
+    fn x_can_be_another_parameter_than_omega() {
+        // ω = 3.6 is the paper's regular case (period 1 at μ = 0.2); continuing in μ around it
+        // stays on a period-1 orbit, which moves with μ.
+        let atlas = Atlas {
+            grid: AtlasGrid {
+                x: axis("mu", 0.1, 0.3, 5),
+                y: axis("omega", 3.6, 3.7, 1),
+            },
+            sweep: SweepSettings {
+                transient_periods: 300,
+                record_periods: 24,
+                ..Default::default()
+            },
+            ..small_atlas(Direction::Up)
+        };
+        let row = atlas.row(0, &CancelToken::new()).unwrap();
+        assert_eq!(row.y, 3.6);
+        let xs: Vec<f64> = row.cells.iter().map(|c| c.x).collect();
+        assert_eq!(
+            xs,
+            (0..5).map(|i| atlas.grid.x.value_at(i)).collect::<Vec<_>>()
+        );
+        for c in &row.cells {
+            assert_eq!(c.class, CellClass::Periodic(1), "μ = {}", c.x);
+        }
+        let r: Vec<f64> = row.cells.iter().map(|c| c.r_range.unwrap().0).collect();
+        println!("r(μ) at ω = 3.6: {r:?}");
+        assert!(
+            r.windows(2).all(|w| w[1] != w[0]),
+            "the orbit changes with μ: {r:?}"
+        );
+    }
+
+    #[test]
     fn a_diverging_cell_is_diverged_and_the_row_goes_on() {
         // Without damping and stator, the forced linear rotor at resonance (ω = 1) grows without
         // bound: r ~ uωt/2 passes the divergence bound in a long enough transient.

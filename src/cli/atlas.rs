@@ -51,6 +51,9 @@ pub struct AtlasArgs {
     /// Also estimate the largest Lyapunov exponent in every cell (column lambda; costly).
     #[arg(long)]
     pub lyapunov: bool,
+    /// Forcing periods averaged for λ (with --lyapunov; fewer are faster and noisier).
+    #[arg(long, default_value_t = 1000, value_name = "N")]
+    pub lyapunov_intervals: usize,
     /// Also compute K of the 0-1 test in every cell (column k; costly).
     #[arg(long)]
     pub zero_one: bool,
@@ -181,13 +184,22 @@ fn build_atlas(args: &AtlasArgs, preset: &Preset, default_grid: bool) -> CliResu
             ));
         }
     };
+    if !(1..=10_000_000).contains(&args.lyapunov_intervals) {
+        return Err(usage(format!(
+            "--lyapunov-intervals must be in 1..=10000000 (got {})",
+            args.lyapunov_intervals
+        )));
+    }
     let atlas = Atlas {
         params: preset.model,
         integrator: preset.integrator,
         sweep: preset.sweep,
         grid,
         direction,
-        lyapunov: args.lyapunov.then(LyapunovSettings::default),
+        lyapunov: args.lyapunov.then_some(LyapunovSettings {
+            intervals: args.lyapunov_intervals,
+            ..LyapunovSettings::default()
+        }),
         zero_one: args.zero_one.then_some(preset.zero_one),
         analysis_transient: preset.zero_one.transient_periods,
     };
@@ -635,7 +647,8 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     outcome?;
     drop(file);
 
-    // All rows of the shard are in: rewrite in row order.
+    // All rows of the shard are in: rewrite in row order, and bring the sidecar up to date
+    // (it may lag the file after a kill).
     let scan = scan(output, &atlas.grid, args.format)?;
     if scan.rows.len() != total {
         return Err(CliError {
@@ -648,7 +661,11 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
         });
     }
     write_in_row_order(&[(output, &scan)], output, args.format, atlas.grid.y.count)?;
-    Ok(())
+    let all: Vec<usize> = scan.rows.iter().map(|r| r.0).collect();
+    write_atomically(
+        &side,
+        sidecar_value(&id, &all, total).to_string().as_bytes(),
+    )
 }
 
 /// `atlas merge FILES -o OUT`.
@@ -764,7 +781,11 @@ fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> C
         atlas.direction
     );
     if args.lyapunov {
-        flags.push_str(" --lyapunov");
+        let _ = write!(
+            flags,
+            " --lyapunov --lyapunov-intervals {}",
+            args.lyapunov_intervals
+        );
     }
     if args.zero_one {
         flags.push_str(" --zero-one");
