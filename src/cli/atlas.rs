@@ -538,11 +538,13 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
                 .map_err(|e| io_error("open", output, e))?;
             f.set_len(scan.valid_len)
                 .map_err(|e| io_error("truncate", output, e))?;
-            eprintln!(
-                "rubscope: dropped a half-written row at the end of {} ({} bytes)",
-                output.display(),
-                scan.len - scan.valid_len
-            );
+            if scan.len > scan.valid_len {
+                eprintln!(
+                    "rubscope: dropped a half-written row at the end of {} ({} bytes)",
+                    output.display(),
+                    scan.len - scan.valid_len
+                );
+            }
         }
         if !scan.has_header {
             let mut f = std::fs::OpenOptions::new()
@@ -603,7 +605,8 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
                 // The file is the record of what is done; the sidecar follows it at most once
                 // a second (rewriting it per row would cost O(rows²) on tall grids).
                 if last_sidecar.elapsed().as_secs_f64() >= 1.0 || done.len() == total {
-                    write_atomically(&side, sidecar_value(&id, &done, total).to_string().as_bytes())?;
+                    write_atomically(&side, sidecar_value(&id, &done, total).to_string().as_bytes())
+                        .inspect_err(|_| cancel.cancel())?;
                     last_sidecar = Instant::now();
                 }
                 for c in row.cells.iter().filter(|c| c.failure.is_some()) {
