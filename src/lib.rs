@@ -2,11 +2,12 @@
 //!
 //! The library is the pure simulation and analysis core (no terminal code): [`model`] (the
 //! equations), [`integrate`] (the steppers), [`simulate`] (period-by-period runs of the rotor),
-//! [`analysis`] (Poincaré sections, continuation sweeps, the 0-1 test, spectra, Lyapunov exponents)
-//! and [`preset`] (TOML configuration).
+//! [`analysis`] (Poincaré sections, continuation sweeps, the 0-1 test, spectra, Lyapunov exponents),
+//! [`preset`] (TOML configuration) and [`figure`] (publication figures drawn from computed data).
 
 pub mod analysis;
 pub mod fastmath;
+pub mod figure;
 pub mod integrate;
 pub mod model;
 pub mod preset;

@@ -1,0 +1,678 @@
+//! Drawing a [`Figure`] as SVG with plotters' SVG backend: the layout (panels on a grid over the
+//! caption), boxed axes with inward major and minor ticks on all four sides, tick labels with
+//! consistent decimals (decades as 10ⁿ on log axes), the series (clipped to the plot and thinned
+//! to what the canvas shows), and a legend inside the plot.
+
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::element::{Circle, DashedPathElement, PathElement, Rectangle, Text};
+use plotters::prelude::{DrawingArea, IntoDrawingArea, SVGBackend};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{
+    Color, FontDesc, FontFamily, FontStyle, FontTransform, RGBColor, ShapeStyle, TextStyle, WHITE,
+};
+
+use super::thin::{thin_path, thin_scatter};
+use super::{Axis, Drawn, Figure, FigureError, LegendAt, Mark, Marker, Panel, Rgb, Scale};
+
+/// The font family named in the SVG: the embedded DejaVu Sans where it is rendered (PNG), and
+/// the viewer's sans-serif where DejaVu Sans is not installed.
+pub(super) const FAMILY: &str = "DejaVu Sans, sans-serif";
+
+// Font sizes in plotters' units (the SVG's font-size is this / 1.24).
+// At 0.1 mm a unit: ticks 8 pt, axis labels 9.5 pt, legend 7.5 pt, caption 7 pt.
+const TICK_FONT: f64 = 36.0;
+const LABEL_FONT: f64 = 42.0;
+const TITLE_FONT: f64 = 40.0;
+const LEGEND_FONT: f64 = 33.0;
+const CAPTION_FONT: f64 = 31.0;
+
+const MAJOR_TICK: i32 = 14;
+const MINOR_TICK: i32 = 7;
+const FRAME_WIDTH: u32 = 2;
+/// Space between tick labels and the frame, axis labels and tick labels.
+const GAP: i32 = 10;
+/// Outer padding of a panel's cell and of the caption.
+const PAD: i32 = 16;
+
+type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+
+fn err(e: impl std::fmt::Display) -> FigureError {
+    FigureError(format!("cannot draw the figure: {e}"))
+}
+
+/// Make the embedded font known to plotters' text measurement (once per process).
+fn register_font() -> Result<(), FigureError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, super::raster::font_data())
+            .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(FigureError("the embedded font cannot be read".into()))
+    }
+}
+
+fn font(size: f64) -> FontDesc<'static> {
+    FontDesc::new(FontFamily::Name(FAMILY), size, FontStyle::Normal)
+}
+
+fn text_style(size: f64, h: HPos, v: VPos) -> TextStyle<'static> {
+    TextStyle::from(font(size))
+        .color(&RGBColor(0, 0, 0))
+        .pos(Pos::new(h, v))
+}
+
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// Width and height of `text` in canvas units.
+fn measure(area: &Area, text: &str, size: f64) -> (i32, i32) {
+    area.estimate_text_size(text, &TextStyle::from(font(size)))
+        .map(|(w, h)| (w as i32, h as i32))
+        .unwrap_or((
+            (text.chars().count() as f64 * size * 0.5) as i32,
+            size as i32,
+        ))
+}
+
+/// A rectangle in canvas units.
+#[derive(Clone, Copy, Debug)]
+struct Rect {
+    x0: i32,
+    y0: i32,
+    x1: i32,
+    y1: i32,
+}
+
+impl Rect {
+    fn w(&self) -> f64 {
+        f64::from(self.x1 - self.x0)
+    }
+    fn h(&self) -> f64 {
+        f64::from(self.y1 - self.y0)
+    }
+}
+
+/// One tick of an axis: where (drawing coordinates) and its label.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Tick {
+    pub at: f64,
+    pub label: String,
+}
+
+/// The major ticks (labelled) and minor ticks of an axis over `(lo, hi)` in drawing
+/// coordinates, about `target` major ticks.
+pub(super) fn ticks(axis: &Axis, target: usize) -> (Vec<Tick>, Vec<f64>) {
+    let (lo, hi) = axis.draw_range();
+    let eps = (hi - lo) * 1e-9;
+    match axis.scale {
+        Scale::Linear => {
+            let raw = (hi - lo) / target.max(1) as f64;
+            let mag = 10f64.powf(raw.log10().floor());
+            let (mantissa, minors) = [(1.0, 5), (2.0, 4), (2.5, 5), (5.0, 5), (10.0, 5)]
+                .into_iter()
+                .find(|(m, _)| m * mag >= raw * (1.0 - 1e-9))
+                .unwrap_or((10.0, 5));
+            let step = mantissa * mag;
+            let mut decimals = (-step.log10().floor()).max(0.0) as usize;
+            if mantissa == 2.5 && step < 10.0 {
+                decimals += 1;
+            }
+            let first = (lo / step - 1e-9).ceil() as i64;
+            let last = (hi / step + 1e-9).floor() as i64;
+            let major: Vec<Tick> = (first..=last)
+                .map(|k| {
+                    let at = k as f64 * step;
+                    Tick {
+                        at,
+                        label: number(at, decimals),
+                    }
+                })
+                .collect();
+            let minor_step = step / f64::from(minors);
+            let mfirst = (lo / minor_step - 1e-9).ceil() as i64;
+            let mlast = (hi / minor_step + 1e-9).floor() as i64;
+            let minor = (mfirst..=mlast)
+                .filter(|k| k.rem_euclid(i64::from(minors)) != 0)
+                .map(|k| k as f64 * minor_step)
+                .collect();
+            (major, minor)
+        }
+        Scale::Log10 => {
+            let first = (lo - eps).ceil() as i64;
+            let last = (hi + eps).floor() as i64;
+            let decades = (first..=last).count();
+            let every = if decades > 8 { 2 } else { 1 };
+            let mut major: Vec<Tick> = (first..=last)
+                .filter(|k| k.rem_euclid(every) == 0)
+                .map(|k| Tick {
+                    at: k as f64,
+                    label: format!("10{}", superscript(k)),
+                })
+                .collect();
+            let mut minor = Vec::new();
+            for k in (first - 1)..=last {
+                for m in 2..=9 {
+                    let at = k as f64 + f64::from(m).log10();
+                    if at >= lo - eps && at <= hi + eps {
+                        minor.push(at);
+                    }
+                }
+            }
+            if major.len() < 2 {
+                // Less than a decade or two: label 2× and 5× as plain numbers too.
+                for &at in &minor {
+                    let v = 10f64.powf(at);
+                    let m = (v / 10f64.powf(at.floor())).round();
+                    if m == 2.0 || m == 5.0 {
+                        let decimals = (-at.floor()).max(0.0) as usize;
+                        major.push(Tick {
+                            at,
+                            label: number(v, decimals),
+                        });
+                    }
+                }
+                major.sort_by(|a, b| a.at.total_cmp(&b.at));
+            }
+            (major, minor)
+        }
+    }
+}
+
+/// `v` with `decimals` decimals and a typographic minus.
+fn number(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    let s = if s
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    };
+    s.replace('-', "−")
+}
+
+fn superscript(k: i64) -> String {
+    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let mut s = String::new();
+    if k < 0 {
+        s.push('⁻');
+    }
+    for c in k.unsigned_abs().to_string().chars() {
+        s.push(DIGITS[c.to_digit(10).unwrap_or(0) as usize]);
+    }
+    s
+}
+
+/// Draw the figure; the SVG text and what was drawn.
+pub(super) fn svg(figure: &Figure) -> Result<(String, Drawn), FigureError> {
+    register_font()?;
+    let (w, h) = figure.size;
+    if w < 100 || h < 100 || w > 20_000 || h > 20_000 {
+        return Err(FigureError(format!(
+            "a figure is 100 to 20000 units on each side (got {w}×{h})"
+        )));
+    }
+    let mut out = String::new();
+    let mut drawn = Drawn::default();
+    {
+        let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (w, h) = (w as i32, h as i32);
+        // Caption lines, wrapped to the width.
+        let lines: Vec<String> = figure
+            .caption
+            .iter()
+            .flat_map(|l| wrap(&root, l, CAPTION_FONT, w - 2 * PAD))
+            .collect();
+        let line_h = (CAPTION_FONT * 1.05) as i32;
+        let caption_h = if lines.is_empty() {
+            0
+        } else {
+            lines.len() as i32 * line_h + 2 * PAD
+        };
+        let body_h = h - caption_h;
+        let columns = figure.columns.max(1);
+        let rows = figure.panels.len().div_ceil(columns).max(1);
+        let (cw, ch) = (w / columns as i32, body_h / rows as i32);
+        for (i, panel) in figure.panels.iter().enumerate() {
+            let (r, c) = ((i / columns) as i32, (i % columns) as i32);
+            let cell = Rect {
+                x0: c * cw,
+                y0: r * ch,
+                x1: (c + 1) * cw,
+                y1: (r + 1) * ch,
+            };
+            drawn.counts.push(draw_panel(&root, panel, cell)?);
+        }
+        let style = text_style(CAPTION_FONT, HPos::Left, VPos::Top);
+        for (k, line) in lines.iter().enumerate() {
+            root.draw(&Text::new(
+                line.clone(),
+                (PAD, body_h + PAD + k as i32 * line_h),
+                style.clone(),
+            ))
+            .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    // The physical size: a unit is 0.1 mm.
+    let (mm_w, mm_h) = (f64::from(w) / 10.0, f64::from(h) / 10.0);
+    let header = format!("<svg width=\"{w}\" height=\"{h}\"");
+    let sized = format!("<svg width=\"{mm_w:.1}mm\" height=\"{mm_h:.1}mm\"");
+    Ok((out.replacen(&header, &sized, 1), drawn))
+}
+
+/// `text` in lines no wider than `width`, broken at spaces.
+fn wrap(area: &Area, text: &str, size: f64, width: i32) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let candidate = if line.is_empty() {
+            word.to_string()
+        } else {
+            format!("{line} {word}")
+        };
+        if !line.is_empty() && measure(area, &candidate, size).0 > width {
+            lines.push(std::mem::take(&mut line));
+            line = word.to_string();
+        } else {
+            line = candidate;
+        }
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
+/// Map drawing coordinates to the canvas inside `plot`.
+struct Map {
+    plot: Rect,
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl Map {
+    fn x(&self, v: f64) -> f64 {
+        f64::from(self.plot.x0) + (v - self.x.0) / (self.x.1 - self.x.0) * self.plot.w()
+    }
+    fn y(&self, v: f64) -> f64 {
+        f64::from(self.plot.y1) - (v - self.y.0) / (self.y.1 - self.y.0) * self.plot.h()
+    }
+    fn inside(&self, (x, y): (f64, f64)) -> bool {
+        let p = self.plot;
+        x >= f64::from(p.x0) - 0.5
+            && x <= f64::from(p.x1) + 0.5
+            && y >= f64::from(p.y0) - 0.5
+            && y <= f64::from(p.y1) + 0.5
+    }
+    fn clamp(&self, (x, y): (f64, f64)) -> (f64, f64) {
+        let p = self.plot;
+        (
+            x.clamp(f64::from(p.x0), f64::from(p.x1)),
+            y.clamp(f64::from(p.y0), f64::from(p.y1)),
+        )
+    }
+}
+
+fn px((x, y): (f64, f64)) -> (i32, i32) {
+    (x.round() as i32, y.round() as i32)
+}
+
+fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, FigureError> {
+    let width = f64::from(cell.x1 - cell.x0);
+    let height = f64::from(cell.y1 - cell.y0);
+    let (xt, xminor) = ticks(&panel.x, (width / 170.0).round().clamp(3.0, 10.0) as usize);
+    let (yt, yminor) = ticks(&panel.y, (height / 120.0).round().clamp(3.0, 8.0) as usize);
+    let label_w = yt
+        .iter()
+        .map(|t| measure(root, &t.label, TICK_FONT).0)
+        .max()
+        .unwrap_or(0);
+    let (_, tick_h) = measure(root, "0123456789", TICK_FONT);
+    let (_, label_h) = measure(root, "Mg(ω)", LABEL_FONT);
+    let (_, title_h) = measure(root, "Mg(ω)", TITLE_FONT);
+    // The last x tick label is centred on the right edge: room for its half.
+    let right = xt
+        .last()
+        .map_or(0, |t| measure(root, &t.label, TICK_FONT).0 / 2)
+        .max(14);
+    let plot = Rect {
+        x0: cell.x0 + PAD + label_h + GAP + label_w + GAP,
+        y0: cell.y0 + PAD + title_h + GAP,
+        x1: cell.x1 - PAD - right,
+        y1: cell.y1 - PAD - label_h - GAP - tick_h - GAP,
+    };
+    if plot.x1 - plot.x0 < 40 || plot.y1 - plot.y0 < 40 {
+        return Err(FigureError("the figure is too small for its panels".into()));
+    }
+    let map = Map {
+        plot,
+        x: panel.x.draw_range(),
+        y: panel.y.draw_range(),
+    };
+
+    // The data first, under the frame and ticks.
+    let mut counts = Vec::with_capacity(panel.series.len());
+    // What the legend should not cover: line vertices (weight 1) and markers (weight 50).
+    let mut occupied: Vec<(f64, f64, usize)> = Vec::new();
+    for s in &panel.series {
+        let colour = rgb(s.colour);
+        let canvas: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter_map(|&(x, y)| {
+                let (x, y) = (panel.x.to_draw(x)?, panel.y.to_draw(y)?);
+                Some((map.x(x), map.y(y)))
+            })
+            .collect();
+        let mut count = 0;
+        let (line, marker) = match s.mark {
+            Mark::Points { marker, radius } => (None, Some((marker, radius))),
+            Mark::Line { width, dashed } => (Some((width, dashed)), None),
+            Mark::LinePoints {
+                width,
+                marker,
+                radius,
+            } => (Some((width, false)), Some((marker, radius))),
+        };
+        if let Some((width, dashed)) = line {
+            let clamped: Vec<(f64, f64)> = canvas.iter().map(|&p| map.clamp(p)).collect();
+            let kept: Vec<(i32, i32)> = thin_path(&clamped, 0.5)
+                .into_iter()
+                .map(|i| px(clamped[i]))
+                .collect();
+            occupied.extend(kept.iter().map(|&(x, y)| (f64::from(x), f64::from(y), 1)));
+            let style = colour.stroke_width(width);
+            if dashed {
+                root.draw(&DashedPathElement::new(kept.clone(), 14, 9, style))
+                    .map_err(err)?;
+            } else if kept.len() >= 2 {
+                count = kept.len();
+                root.draw(&PathElement::new(kept, style)).map_err(err)?;
+            }
+        }
+        if let Some((marker, radius)) = marker {
+            let inside: Vec<(f64, f64)> =
+                canvas.iter().copied().filter(|&p| map.inside(p)).collect();
+            let kept = thin_scatter(&inside, 1.0);
+            count = kept.len();
+            for i in kept {
+                occupied.push((inside[i].0, inside[i].1, 50));
+                draw_marker(root, px(inside[i]), marker, radius, colour)?;
+            }
+        }
+        counts.push(count);
+    }
+
+    // Frame, ticks on all four sides, tick labels left and below.
+    let black = RGBColor(0, 0, 0);
+    let frame = black.stroke_width(FRAME_WIDTH);
+    root.draw(&PathElement::new(
+        vec![
+            (plot.x0, plot.y0),
+            (plot.x1, plot.y0),
+            (plot.x1, plot.y1),
+            (plot.x0, plot.y1),
+            (plot.x0, plot.y0),
+        ],
+        frame,
+    ))
+    .map_err(err)?;
+    let tick_style = black.stroke_width(FRAME_WIDTH);
+    let xlabel = text_style(TICK_FONT, HPos::Center, VPos::Top);
+    for (at, len) in xt
+        .iter()
+        .map(|t| (t.at, MAJOR_TICK))
+        .chain(xminor.iter().map(|&m| (m, MINOR_TICK)))
+    {
+        let x = map.x(at).round() as i32;
+        root.draw(&PathElement::new(
+            vec![(x, plot.y1), (x, plot.y1 - len)],
+            tick_style,
+        ))
+        .map_err(err)?;
+        root.draw(&PathElement::new(
+            vec![(x, plot.y0), (x, plot.y0 + len)],
+            tick_style,
+        ))
+        .map_err(err)?;
+    }
+    for t in &xt {
+        let x = map.x(t.at).round() as i32;
+        root.draw(&Text::new(
+            t.label.clone(),
+            (x, plot.y1 + GAP),
+            xlabel.clone(),
+        ))
+        .map_err(err)?;
+    }
+    let ylabel = text_style(TICK_FONT, HPos::Right, VPos::Center);
+    for (at, len) in yt
+        .iter()
+        .map(|t| (t.at, MAJOR_TICK))
+        .chain(yminor.iter().map(|&m| (m, MINOR_TICK)))
+    {
+        let y = map.y(at).round() as i32;
+        root.draw(&PathElement::new(
+            vec![(plot.x0, y), (plot.x0 + len, y)],
+            tick_style,
+        ))
+        .map_err(err)?;
+        root.draw(&PathElement::new(
+            vec![(plot.x1, y), (plot.x1 - len, y)],
+            tick_style,
+        ))
+        .map_err(err)?;
+    }
+    for t in &yt {
+        let y = map.y(t.at).round() as i32;
+        root.draw(&Text::new(
+            t.label.clone(),
+            (plot.x0 - GAP, y),
+            ylabel.clone(),
+        ))
+        .map_err(err)?;
+    }
+
+    // Axis labels and the title.
+    root.draw(&Text::new(
+        panel.x.label.clone(),
+        ((plot.x0 + plot.x1) / 2, plot.y1 + GAP + tick_h + GAP),
+        text_style(LABEL_FONT, HPos::Center, VPos::Top),
+    ))
+    .map_err(err)?;
+    let rotated = TextStyle::from(font(LABEL_FONT).transform(FontTransform::Rotate270))
+        .color(&black)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    root.draw(&Text::new(
+        panel.y.label.clone(),
+        (cell.x0 + PAD, (plot.y0 + plot.y1) / 2),
+        rotated,
+    ))
+    .map_err(err)?;
+    root.draw(&Text::new(
+        panel.title.clone(),
+        (plot.x0, cell.y0 + PAD),
+        text_style(TITLE_FONT, HPos::Left, VPos::Top),
+    ))
+    .map_err(err)?;
+
+    legend(root, panel, plot, &occupied)?;
+    Ok(counts)
+}
+
+fn draw_marker(
+    root: &Area,
+    at: (i32, i32),
+    marker: Marker,
+    radius: u32,
+    colour: RGBColor,
+) -> Result<(), FigureError> {
+    let r = radius.max(1) as i32;
+    match marker {
+        Marker::Dot => root.draw(&Circle::new(at, radius.max(1), colour.filled())),
+        Marker::Ring => root.draw(&Circle::new(
+            at,
+            radius.max(1),
+            colour.stroke_width((radius / 3).max(1)),
+        )),
+        Marker::Square => root.draw(&Rectangle::new(
+            [(at.0 - r, at.1 - r), (at.0 + r, at.1 + r)],
+            colour.filled(),
+        )),
+    }
+    .map_err(err)
+}
+
+/// The legend box inside the plot, in the corner that covers the least of what is drawn
+/// (`occupied`: canvas position and weight); ties go to the panel's preferred corner.
+fn legend(
+    root: &Area,
+    panel: &Panel,
+    plot: Rect,
+    occupied: &[(f64, f64, usize)],
+) -> Result<(), FigureError> {
+    let entries: Vec<(&str, &super::Series)> = panel
+        .series
+        .iter()
+        .filter_map(|s| s.label.as_deref().map(|l| (l, s)))
+        .collect();
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let symbol_w = 56;
+    let (_, text_h) = measure(root, "Mg(ω)", LEGEND_FONT);
+    let row_h = text_h + 10;
+    let text_w = entries
+        .iter()
+        .map(|(l, _)| measure(root, l, LEGEND_FONT).0)
+        .max()
+        .unwrap_or(0);
+    let (bw, bh) = (
+        12 + symbol_w + 12 + text_w + 14,
+        12 + row_h * entries.len() as i32,
+    );
+    let inset = 18;
+    let corner = |at: LegendAt| {
+        let x0 = match at {
+            LegendAt::UpperLeft | LegendAt::LowerLeft => plot.x0 + inset,
+            LegendAt::UpperRight | LegendAt::LowerRight => plot.x1 - inset - bw,
+        };
+        let y0 = match at {
+            LegendAt::UpperLeft | LegendAt::UpperRight => plot.y0 + inset,
+            LegendAt::LowerLeft | LegendAt::LowerRight => plot.y1 - inset - bh,
+        };
+        (x0, y0)
+    };
+    let covered = |(x0, y0): (i32, i32)| {
+        let (x0, y0) = (f64::from(x0 - 8), f64::from(y0 - 8));
+        let (x1, y1) = (x0 + f64::from(bw + 16), y0 + f64::from(bh + 16));
+        occupied
+            .iter()
+            .filter(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1)
+            .map(|p| p.2)
+            .sum::<usize>()
+    };
+    let preferred = panel.legend;
+    let (x0, y0) = [
+        preferred,
+        LegendAt::UpperRight,
+        LegendAt::UpperLeft,
+        LegendAt::LowerRight,
+        LegendAt::LowerLeft,
+    ]
+    .into_iter()
+    .map(corner)
+    .min_by_key(|&c| covered(c))
+    .unwrap_or_else(|| corner(preferred));
+    root.draw(&Rectangle::new(
+        [(x0, y0), (x0 + bw, y0 + bh)],
+        ShapeStyle::from(&WHITE.mix(0.9)).filled(),
+    ))
+    .map_err(err)?;
+    root.draw(&Rectangle::new(
+        [(x0, y0), (x0 + bw, y0 + bh)],
+        RGBColor(120, 120, 120).stroke_width(1),
+    ))
+    .map_err(err)?;
+    let style = text_style(LEGEND_FONT, HPos::Left, VPos::Center);
+    for (k, (label, s)) in entries.iter().enumerate() {
+        let cy = y0 + 6 + row_h * k as i32 + row_h / 2;
+        let sx = x0 + 12;
+        let colour = rgb(s.colour);
+        let (line, marker) = match s.mark {
+            Mark::Points { marker, radius } => (None, Some((marker, radius))),
+            Mark::Line { width, dashed } => (Some((width, dashed)), None),
+            Mark::LinePoints {
+                width,
+                marker,
+                radius,
+            } => (Some((width, false)), Some((marker, radius))),
+        };
+        if let Some((width, dashed)) = line {
+            let pts = vec![(sx, cy), (sx + symbol_w, cy)];
+            let style = colour.stroke_width(width.max(2));
+            if dashed {
+                root.draw(&DashedPathElement::new(pts, 14, 9, style))
+                    .map_err(err)?;
+            } else {
+                root.draw(&PathElement::new(pts, style)).map_err(err)?;
+            }
+        }
+        if let Some((marker, radius)) = marker {
+            // Large enough to see the shape.
+            draw_marker(root, (sx + symbol_w / 2, cy), marker, radius.max(7), colour)?;
+        }
+        root.draw(&Text::new(
+            (*label).to_string(),
+            (sx + symbol_w + 12, cy),
+            style.clone(),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_ticks_are_round_and_evenly_decimalled() {
+        let (major, minor) = ticks(&Axis::linear("ω", 2.0, 6.5), 5);
+        let labels: Vec<&str> = major.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["2", "3", "4", "5", "6"]);
+        assert_eq!(
+            minor.len(),
+            4 * 4 + 2,
+            "0.2 apart, 6.2 and 6.4 after the last"
+        );
+        let (major, _) = ticks(&Axis::linear("r", -0.05, 0.05), 4);
+        let labels: Vec<&str> = major.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["−0.050", "−0.025", "0.000", "0.025", "0.050"]);
+        let (major, _) = ticks(&Axis::linear("p", -800.0, 200.0), 4);
+        let labels: Vec<&str> = major.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(labels, ["−750", "−500", "−250", "0"]);
+    }
+
+    #[test]
+    fn log_ticks_are_decades_with_minor_ticks_between() {
+        let (major, minor) = ticks(&Axis::log10("A", 1e-6, 1.0), 5);
+        let labels: Vec<&str> = major.iter().map(|t| t.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            ["10⁻⁶", "10⁻⁵", "10⁻⁴", "10⁻³", "10⁻²", "10⁻¹", "10⁰"]
+        );
+        assert_eq!(minor.len(), 6 * 8);
+        assert!((minor[0] - (2f64.log10() - 6.0)).abs() < 1e-12);
+    }
+}

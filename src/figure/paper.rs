@@ -1,0 +1,643 @@
+//! rubscope's figures — the paper's Figs. 2–5 and each of their panels alone — built from
+//! borrowed slices of computed data (what the explorer shows), plus the two extras of the
+//! paper's Fig. 4 the explorer does not draw: the least-squares line over M_c(n) (4c) and
+//! K′_c(n) = ln M_c(n)/ln n (4d).
+//!
+//! Every builder takes `provenance`: caption lines naming the preset, the parameters and the
+//! branch the data was computed on; the builder adds a first line saying what is drawn.
+
+use super::colour::{BLACK, BLUE, GREY, ORANGE, VERMILION};
+use super::{Axis, Figure, LegendAt, Mark, Marker, Panel, Rgb, Series};
+
+/// The orbit at one ω (Fig. 3a–c).
+#[derive(Clone, Debug)]
+pub struct OrbitData<'a> {
+    pub omega: f64,
+    /// (r, ṙ) along the orbit.
+    pub phase: &'a [(f64, f64)],
+    /// (r, ṙ) at t = t₀ + kT.
+    pub section: &'a [(f64, f64)],
+    /// How many forcing periods `phase` covers.
+    pub periods: usize,
+    /// "period-1", "not periodic", …
+    pub periodicity: String,
+}
+
+/// The amplitude spectrum of r at one ω (Fig. 3d–f).
+#[derive(Clone, Copy, Debug)]
+pub struct SpectrumData<'a> {
+    pub omega: f64,
+    /// (f in multiples of the forcing frequency ω/2π, amplitude).
+    pub points: &'a [(f64, f64)],
+    /// Fraction of the power outside the largest peaks.
+    pub broadband: f64,
+}
+
+/// The 0-1 test at one ω at the plotted c (Fig. 4).
+#[derive(Clone, Copy, Debug)]
+pub struct ZeroOneData<'a> {
+    pub omega: f64,
+    pub c: f64,
+    /// The p–q walk.
+    pub pq: &'a [(f64, f64)],
+    /// (n, M_c(n)), n = 1 … n_cut.
+    pub mc: &'a [(f64, f64)],
+    /// Median K over the random c.
+    pub k: f64,
+}
+
+/// Colours of the cases (ω values) in one panel: dark and light, apart in greyscale too.
+const CASES: [Rgb; 3] = [BLUE, ORANGE, VERMILION];
+
+/// The spectrum's frequency axis ends here (multiples of ω/2π), as in the explorer.
+pub const SPECTRUM_F_MAX: f64 = 4.0;
+
+/// (lo, hi) of `values` widened by `pad` of the span on each side; None if there are none.
+pub fn extent(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return None;
+    }
+    let span = if hi > lo { hi - lo } else { lo.abs().max(1e-9) };
+    Some((lo - pad * span, hi + pad * span))
+}
+
+/// Least-squares line through (ln n, ln M_c(n)) over the points with M_c > 0:
+/// ln M = ln a + κ ln n. Returns (a, κ); None with fewer than two usable points.
+pub fn loglog_fit(mc: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let pts: Vec<(f64, f64)> = mc
+        .iter()
+        .filter(|(n, m)| *n > 0.0 && *m > 0.0 && n.is_finite() && m.is_finite())
+        .map(|(n, m)| (n.ln(), m.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let k = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / k, b + p.1 / k));
+    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + (p.0 - mx) * (p.1 - my), b + (p.0 - mx).powi(2))
+    });
+    if sxx <= 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    Some(((my - slope * mx).exp(), slope))
+}
+
+/// The paper's Eq. 5: K′_c(n) = ln M_c(n) / ln n, for n ≥ 2 and M_c(n) > 0.
+pub fn k_prime(mc: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    mc.iter()
+        .filter(|(n, m)| *n >= 2.0 && *m > 0.0)
+        .map(|&(n, m)| (n, m.ln() / n.ln()))
+        .filter(|p| p.1.is_finite())
+        .collect()
+}
+
+/// A number with at most `d` decimals and no trailing zeros: 3.6, 4.5, 0.7.
+pub fn short(v: f64, d: usize) -> String {
+    let s = format!("{v:.d$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.replace('-', "−")
+    }
+}
+
+/// `v` with exactly `d` decimals, a typographic minus, and no "−0.00".
+pub fn fixed(v: f64, d: usize) -> String {
+    let s = format!("{v:.d$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s.replace('-', "−")
+    }
+}
+
+fn caption(what: String, provenance: &[String]) -> Vec<String> {
+    std::iter::once(what)
+        .chain(provenance.iter().cloned())
+        .collect()
+}
+
+/// The bifurcation diagram (Fig. 2): stroboscopic r against ω of both continuation sweeps.
+pub fn bifurcation_panel(up: &[(f64, f64)], down: &[(f64, f64)], omega_range: (f64, f64)) -> Panel {
+    let inside = |p: &&(f64, f64)| p.0 >= omega_range.0 && p.0 <= omega_range.1;
+    let (r0, r1) = extent(
+        up.iter()
+            .filter(inside)
+            .chain(down.iter().filter(inside))
+            .map(|p| p.1),
+        0.04,
+    )
+    .unwrap_or((0.0, 1.2));
+    Panel {
+        title: "Bifurcation diagram".into(),
+        x: Axis::linear("ω", omega_range.0, omega_range.1),
+        y: Axis::linear("r at t₀ + kT", r0, r1),
+        series: vec![
+            // Down under up: where both agree a dot sits in a ring.
+            Series {
+                label: Some("down sweep (ω decreasing)".into()),
+                points: down.to_vec(),
+                mark: Mark::Points {
+                    marker: Marker::Ring,
+                    radius: 5,
+                },
+                colour: VERMILION,
+            },
+            Series {
+                label: Some("up sweep (ω increasing)".into()),
+                points: up.to_vec(),
+                mark: Mark::Points {
+                    marker: Marker::Dot,
+                    radius: 2,
+                },
+                colour: BLUE,
+            },
+        ],
+        legend: LegendAt::LowerLeft,
+    }
+}
+
+/// Fig. 2 alone.
+pub fn bifurcation(
+    up: &[(f64, f64)],
+    down: &[(f64, f64)],
+    omega_range: (f64, f64),
+    provenance: &[String],
+) -> Figure {
+    Figure {
+        panels: vec![bifurcation_panel(up, down, omega_range)],
+        columns: 1,
+        size: (1800, 1150),
+        caption: caption(
+            "Bifurcation diagram: r at the stroboscopic times t₀ + kT (one point per recorded period) \
+             of the quasistatic continuation sweeps, up (dots) and down (rings) in ω; where they differ \
+             the rotor is multistable."
+                .into(),
+            provenance,
+        ),
+    }
+}
+
+/// The phase portrait (Fig. 3a–c): (r, ṙ) along the orbit, the stroboscopic points on top.
+pub fn phase_panel(tag: &str, o: &OrbitData) -> Panel {
+    let both = || o.phase.iter().chain(o.section);
+    let (x0, x1) = extent(both().map(|p| p.0), 0.05).unwrap_or((0.0, 1.0));
+    let (y0, y1) = extent(both().map(|p| p.1), 0.05).unwrap_or((-1.0, 1.0));
+    Panel {
+        title: format!("{tag}ω = {} · {}", short(o.omega, 3), o.periodicity),
+        x: Axis::linear("r", x0, x1),
+        y: Axis::linear("ṙ", y0, y1),
+        series: vec![
+            Series {
+                label: Some(format!("orbit, last {} periods", o.periods)),
+                points: o.phase.to_vec(),
+                mark: Mark::Line {
+                    width: 2,
+                    dashed: false,
+                },
+                colour: VERMILION,
+            },
+            Series {
+                label: Some("at t₀ + kT".into()),
+                points: o.section.to_vec(),
+                mark: Mark::Points {
+                    marker: Marker::Dot,
+                    radius: 5,
+                },
+                colour: BLACK,
+            },
+        ],
+        legend: LegendAt::UpperRight,
+    }
+}
+
+/// A phase portrait alone.
+pub fn phase(o: &OrbitData, provenance: &[String]) -> Figure {
+    Figure {
+        panels: vec![phase_panel("", o)],
+        columns: 1,
+        size: (1400, 1050),
+        caption: caption(
+            format!(
+                "Phase portrait at ω = {}: the orbit over its last {} forcing periods (line) and \
+                 the stroboscopic points at t₀ + kT over every recorded period (dots).",
+                short(o.omega, 4),
+                o.periods
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// The amplitude spectrum of r (Fig. 3d–f), log amplitude over f ∈ [0, 4] ω/2π.
+pub fn spectrum_panel(tag: &str, s: &SpectrumData) -> Panel {
+    let shown = s
+        .points
+        .iter()
+        .filter(|p| (0.0..=SPECTRUM_F_MAX).contains(&p.0) && p.1 > 0.0 && p.1.is_finite());
+    let (lo, hi) = shown
+        .map(|p| p.1.log10())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    // Whole decades, at most nine of them below the highest peak.
+    let (lo, hi) = if lo <= hi {
+        let top = hi.ceil();
+        let bottom = lo.floor().max(top - 9.0);
+        (bottom, if top > bottom { top } else { bottom + 1.0 })
+    } else {
+        (-7.0, 0.0)
+    };
+    let points: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .filter(|p| (0.0..=SPECTRUM_F_MAX).contains(&p.0))
+        .copied()
+        .collect();
+    Panel {
+        title: format!(
+            "{tag}ω = {} · {:.0}% of the power off the peaks",
+            short(s.omega, 3),
+            100.0 * s.broadband
+        ),
+        x: Axis::linear("f / (ω/2π)", 0.0, SPECTRUM_F_MAX),
+        y: Axis::log10("amplitude of r", 10f64.powf(lo), 10f64.powf(hi)),
+        series: vec![Series {
+            label: None,
+            points,
+            mark: Mark::Line {
+                width: 2,
+                dashed: false,
+            },
+            colour: BLUE,
+        }],
+        legend: LegendAt::UpperRight,
+    }
+}
+
+/// A spectrum alone.
+pub fn spectrum(s: &SpectrumData, provenance: &[String]) -> Figure {
+    Figure {
+        panels: vec![spectrum_panel("", s)],
+        columns: 1,
+        size: (1400, 1000),
+        caption: caption(
+            format!(
+                "Amplitude spectrum of r(t) at ω = {} (Hann window) against frequency in multiples \
+                 of the forcing frequency ω/2π; the title gives the fraction of the power outside \
+                 the largest peaks (0 for a discrete spectrum).",
+                short(s.omega, 4)
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// The p–q walk of the 0-1 test (Fig. 4a,b).
+pub fn pq_panel(tag: &str, z: &ZeroOneData, colour: Rgb) -> Panel {
+    let (x0, x1) = extent(z.pq.iter().map(|p| p.0), 0.05).unwrap_or((-1.0, 1.0));
+    let (y0, y1) = extent(z.pq.iter().map(|p| p.1), 0.05).unwrap_or((-1.0, 1.0));
+    Panel {
+        title: format!(
+            "{tag}ω = {} · c = {} · K = {}",
+            short(z.omega, 3),
+            short(z.c, 3),
+            fixed(z.k, 2)
+        ),
+        x: Axis::linear("p", x0, x1),
+        y: Axis::linear("q", y0, y1),
+        series: vec![Series {
+            label: None,
+            points: z.pq.to_vec(),
+            mark: Mark::Line {
+                width: 1,
+                dashed: false,
+            },
+            colour,
+        }],
+        legend: LegendAt::UpperRight,
+    }
+}
+
+/// The p–q walks alone, one panel per ω.
+pub fn pq(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
+    let n = cases.len().max(1);
+    let panels: Vec<Panel> = cases
+        .iter()
+        .enumerate()
+        .map(|(i, z)| pq_panel(&tag(i, n), z, CASES[i % CASES.len()]))
+        .collect();
+    let c = cases.first().map_or(0.7, |z| z.c);
+    Figure {
+        panels,
+        columns: n.min(3),
+        size: if n == 1 {
+            (1300, 1150)
+        } else {
+            (900 * n.min(3) as u32, 1000)
+        },
+        caption: caption(
+            format!(
+                "The 0-1 test's translation variables p(n) = Σ φ(j) cos(jc), q(n) = Σ φ(j) sin(jc) \
+                 of the standardised r sampled every T/4, at c = {}: bounded for regular motion, a \
+                 diffusing walk for chaos; K is the median over the random c.",
+                short(c, 3)
+            ),
+            provenance,
+        ),
+    }
+}
+
+fn tag(i: usize, n: usize) -> String {
+    if n > 1 {
+        format!("({}) ", char::from(b'a' + i as u8))
+    } else {
+        String::new()
+    }
+}
+
+/// M_c(n) of each case on log–log axes with its least-squares line ln M = ln a + κ ln n (Fig. 4c).
+pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
+    let all = || cases.iter().flat_map(|z| z.mc.iter());
+    let n_max = all().map(|p| p.0).fold(2.0, f64::max);
+    let (m0, m1) = all()
+        .filter(|p| p.1 > 0.0)
+        .map(|p| p.1)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    let (m0, m1) = if m0 <= m1 {
+        (
+            10f64.powf(m0.log10().floor()),
+            10f64.powf(m1.log10().ceil().max(m0.log10().floor() + 1.0)),
+        )
+    } else {
+        (0.1, 10.0)
+    };
+    let mut series = Vec::new();
+    for (i, z) in cases.iter().enumerate() {
+        let colour = CASES[i % CASES.len()];
+        series.push(Series {
+            label: Some(format!("ω = {}", short(z.omega, 3))),
+            points: z.mc.to_vec(),
+            mark: Mark::Line {
+                width: 3,
+                dashed: false,
+            },
+            colour,
+        });
+        if let Some((a, kappa)) = loglog_fit(z.mc) {
+            series.push(Series {
+                label: Some(format!("least squares, slope {}", fixed(kappa, 2))),
+                points: vec![(1.0, a), (n_max, a * n_max.powf(kappa))],
+                mark: Mark::Line {
+                    width: 2,
+                    dashed: true,
+                },
+                colour: BLACK,
+            });
+        }
+    }
+    Panel {
+        title: format!("{tag}mean square displacement"),
+        x: Axis::log10("n", 1.0, n_max),
+        y: Axis::log10("Mc(n)", m0, m1),
+        series,
+        legend: LegendAt::UpperLeft,
+    }
+}
+
+/// K′_c(n) = ln M_c(n)/ln n of each case (Fig. 4d).
+pub fn k_prime_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
+    let curves: Vec<Vec<(f64, f64)>> = cases.iter().map(|z| k_prime(z.mc)).collect();
+    let n_max = cases
+        .iter()
+        .flat_map(|z| z.mc.iter().map(|p| p.0))
+        .fold(2.0, f64::max);
+    // Far from n = 2 (where ln n is small) K′ is of order one; show that range.
+    let (y0, y1) = extent(
+        curves
+            .iter()
+            .flat_map(|c| c.iter().filter(|p| p.0 >= 10.0).map(|p| p.1)),
+        0.08,
+    )
+    .unwrap_or((0.0, 1.5));
+    let (y0, y1) = (y0.min(0.0), y1.max(1.0));
+    let series = curves
+        .into_iter()
+        .zip(cases)
+        .enumerate()
+        .map(|(i, (points, z))| Series {
+            label: Some(format!(
+                "ω = {}: K′c({}) = {}",
+                short(z.omega, 3),
+                points.last().map_or(0.0, |p| p.0),
+                fixed(points.last().map_or(f64::NAN, |p| p.1), 2)
+            )),
+            points,
+            mark: Mark::Line {
+                width: 3,
+                dashed: false,
+            },
+            colour: CASES[i % CASES.len()],
+        })
+        .collect();
+    Panel {
+        title: format!("{tag}growth rate K′c(n) = ln Mc(n) / ln n"),
+        x: Axis::linear("n", 0.0, n_max),
+        y: Axis::linear("K′c(n)", y0, y1),
+        series,
+        legend: LegendAt::LowerRight,
+    }
+}
+
+/// M_c(n) with its fit, and K′_c(n), side by side.
+pub fn msd(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
+    let c = cases.first().map_or(0.7, |z| z.c);
+    Figure {
+        panels: vec![msd_panel("(a) ", cases), k_prime_panel("(b) ", cases)],
+        columns: 2,
+        size: (1900, 950),
+        caption: caption(
+            format!(
+                "The 0-1 test at c = {}: (a) the total mean square displacement Mc(n) with the \
+                 least-squares line ln M = ln a + κ ln n over all n (dashed; κ ≈ 1 for chaotic \
+                 diffusion, ≈ 0 for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
+                short(c, 3)
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// K against ω along one branch (Fig. 5), with the K = 0.5 line.
+pub fn k_omega_panel(points: &[(f64, f64)], omega_range: (f64, f64), branch: &str) -> Panel {
+    let points: Vec<(f64, f64)> = points
+        .iter()
+        .map(|&(w, k)| (w, k.clamp(-0.1, 1.1)))
+        .collect();
+    Panel {
+        title: format!("K of the 0-1 test on the {branch} branch"),
+        x: Axis::linear("ω", omega_range.0, omega_range.1),
+        y: Axis::linear("K", -0.1, 1.1),
+        series: vec![
+            Series {
+                label: None,
+                points: vec![(omega_range.0, 0.5), (omega_range.1, 0.5)],
+                mark: Mark::Line {
+                    width: 2,
+                    dashed: true,
+                },
+                colour: GREY,
+            },
+            Series {
+                label: None,
+                points,
+                mark: Mark::LinePoints {
+                    width: 2,
+                    marker: Marker::Dot,
+                    radius: 5,
+                },
+                colour: BLUE,
+            },
+        ],
+        legend: LegendAt::UpperLeft,
+    }
+}
+
+/// Fig. 5 alone.
+pub fn k_omega(
+    points: &[(f64, f64)],
+    omega_range: (f64, f64),
+    branch: &str,
+    c_count: usize,
+    provenance: &[String],
+) -> Figure {
+    Figure {
+        panels: vec![k_omega_panel(points, omega_range, branch)],
+        columns: 1,
+        size: (1700, 1000),
+        caption: caption(
+            format!(
+                "K of the 0-1 test against ω (dots), the median of Kc over {c_count} random c, each \
+                 ω started from the {branch} branch's state: K ≈ 0 regular, K ≈ 1 chaotic; dashed: \
+                 K = 0.5."
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// Fig. 3: phase portraits (a–c) over the spectra (d–f) of the three cases.
+pub fn fig3(cases: &[(OrbitData, SpectrumData)], provenance: &[String]) -> Figure {
+    let n = cases.len().max(1);
+    let mut panels: Vec<Panel> = cases
+        .iter()
+        .enumerate()
+        .map(|(i, (o, _))| phase_panel(&tag(i, 2 * n), o))
+        .collect();
+    for (i, (_, s)) in cases.iter().enumerate() {
+        let mut p = spectrum_panel(&tag(n + i, 2 * n), s);
+        // Three titles side by side: the short form.
+        p.title = format!("{}ω = {}", tag(n + i, 2 * n), short(s.omega, 3));
+        panels.push(p);
+    }
+    for p in panels.iter_mut().take(n) {
+        if let Some(s) = p.series.first_mut() {
+            s.label = Some("orbit".into());
+        }
+    }
+    let omegas: Vec<String> = cases.iter().map(|(o, _)| short(o.omega, 3)).collect();
+    Figure {
+        panels,
+        columns: n,
+        size: (650 * n as u32, 1350),
+        caption: caption(
+            format!(
+                "Fig. 3. Top: phase portraits (r, ṙ), the orbit over its last periods (line) and \
+                 the stroboscopic points t₀ + kT (dots); bottom: amplitude spectra of r against \
+                 f/(ω/2π); ω = {}.",
+                omegas.join(", ")
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// Fig. 4: the p–q walks (a, b), M_c(n) with the least-squares lines (c) and K′_c(n) (d).
+pub fn fig4(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
+    let n = cases.len();
+    let mut panels: Vec<Panel> = cases
+        .iter()
+        .enumerate()
+        .map(|(i, z)| pq_panel(&tag(i, n + 2), z, CASES[i % CASES.len()]))
+        .collect();
+    panels.push(msd_panel(&tag(n, n + 2), cases));
+    panels.push(k_prime_panel(&tag(n + 1, n + 2), cases));
+    let c = cases.first().map_or(0.7, |z| z.c);
+    Figure {
+        panels,
+        columns: 2,
+        size: (1800, 1750),
+        caption: caption(
+            format!(
+                "Fig. 4. The 0-1 test at c = {}: p–q walks (a, b); the mean square displacement \
+                 Mc(n) with least-squares lines ln M = ln a + κ ln n (c); K′c(n) = ln Mc(n)/ln n (d).",
+                short(c, 3)
+            ),
+            provenance,
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_loglog_fit_recovers_a_power_law() {
+        let mc: Vec<(f64, f64)> = (1..=400)
+            .map(|n| (f64::from(n), 3.0 * f64::from(n).powf(1.2)))
+            .collect();
+        let (a, kappa) = loglog_fit(&mc).unwrap();
+        assert!((a - 3.0).abs() < 1e-9 && (kappa - 1.2).abs() < 1e-12);
+        // Zeros are skipped, too few points give no line.
+        assert!(loglog_fit(&[(1.0, 0.0), (2.0, 1.0)]).is_none());
+    }
+
+    #[test]
+    fn k_prime_of_a_power_law_is_its_exponent() {
+        let mc: Vec<(f64, f64)> = (1..=100)
+            .map(|n| (f64::from(n), f64::from(n).powf(0.3)))
+            .collect();
+        let k = k_prime(&mc);
+        assert_eq!(k.len(), 99, "n = 1 has ln n = 0");
+        assert!(k.iter().all(|p| (p.1 - 0.3).abs() < 1e-12));
+    }
+
+    #[test]
+    fn short_numbers_drop_trailing_zeros() {
+        assert_eq!(fixed(-0.001, 2), "0.00");
+        assert_eq!(fixed(-0.25, 3), "−0.250");
+        assert_eq!(short(3.6, 3), "3.6");
+        assert_eq!(short(5.0, 3), "5");
+        assert_eq!(short(-0.5, 3), "−0.5");
+    }
+}
