@@ -18,7 +18,7 @@ use rubscope::preset::{Preset, ZeroOneSettings};
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
-    CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
+    Branch, CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
     Progress, SpectrumArgs, ZeroOneArgs, fail, preset_json, run_transient, sim_error, start_state,
 };
 
@@ -46,6 +46,23 @@ fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
         .validate()
         .map_err(|e| usage(e.to_string().replace("model.omega", "--omega")))?;
     Ok(params)
+}
+
+/// The branch as the command line spells it, for the JSON record.
+pub fn branch_name(branch: Branch) -> &'static str {
+    match branch {
+        Branch::Rest => "rest",
+        Branch::Up => "up",
+        Branch::Down => "down",
+    }
+}
+
+/// The preset that was computed: the run's parameters (its ω, not the preset's cursor) in
+/// place of the preset's, for the JSON record.
+pub fn computed_preset(preset: &Preset, params: &Params) -> Preset {
+    let mut p = preset.clone();
+    p.model = *params;
+    p
 }
 
 /// A simulation at the requested ω, started at rest or on a branch.
@@ -191,35 +208,59 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
                 "n_cut": zo.n_cut,
                 "seed": zo.seed,
                 "c_range": zo.c_range.to_string(),
-                "preset": if args.input.is_none() { preset_json(preset, None) } else { json!(null) },
+                "preset": match omega {
+                    Some(w) => preset_json(&computed_preset(preset, &preset.model.with_omega(w)), None),
+                    None => json!(null),
+                },
+                "branch": if args.input.is_none() { json!(branch_name(args.point.branch)) } else { json!(null) },
             }))?;
         }
     }
     out.finish()
 }
 
+/// The ω of the K–ω curve when none of --from, --to, --steps is given: the explorer's K grid,
+/// every ⌈(steps − 1)/(K_POINTS − 1)⌉-th point of the preset's sweep grid (every 5th, Δω = 0.05,
+/// for the paper's 451 steps), so each K starts from exactly the branch state the sweep reached.
+fn explorer_k_grid(sweep: &rubscope::analysis::sweep::SweepSettings) -> Vec<f64> {
+    let k_points = crate::tui::app::K_POINTS;
+    let stride = (sweep.steps.saturating_sub(1))
+        .div_ceil(k_points - 1)
+        .max(1);
+    (0..sweep.steps)
+        .step_by(stride)
+        .map(|i| sweep.omega_at(i))
+        .collect()
+}
+
 pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
-    let direction = match args.direction {
-        DirectionArg::Up => Direction::Up,
-        DirectionArg::Down => Direction::Down,
-        DirectionArg::Both => return Err(usage("--direction must be up or down for k-sweep")),
+    let directions: &[Direction] = match args.direction {
+        DirectionArg::Up => &[Direction::Up],
+        DirectionArg::Down => &[Direction::Down],
+        DirectionArg::Both => &Direction::BOTH,
     };
+    let s = &preset.sweep;
     let mut k_grid = preset.sweep;
-    k_grid.from = args.from;
-    k_grid.to = args.to;
-    k_grid.steps = args.steps;
+    k_grid.from = args.from.unwrap_or(s.from);
+    k_grid.to = args.to.unwrap_or(s.to);
+    k_grid.steps = args.steps.unwrap_or(crate::tui::app::K_POINTS);
     k_grid
         .validate()
         .map_err(|m| usage(m.replace("sweep.", "--")))?;
     preset.zero_one.validate().map_err(usage)?;
+    let omegas: Vec<f64> = if args.from.is_none() && args.to.is_none() && args.steps.is_none() {
+        explorer_k_grid(s)
+    } else {
+        (0..k_grid.steps).map(|i| k_grid.omega_at(i)).collect()
+    };
     let mut out = Output::open(&args.out)?;
-    // The continuation sweep keeps the preset's ω spacing over the K range.
-    let s = &preset.sweep;
+    // The continuation sweep keeps the preset's ω spacing over the K range (with the defaults:
+    // the preset's grid, the explorer's branches).
     let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
     let mut grid = preset.sweep;
-    grid.from = args.from;
-    grid.to = args.to;
-    grid.steps = (((args.to - args.from) / d_omega).round() as usize + 1).max(2);
+    grid.from = k_grid.from;
+    grid.to = k_grid.to;
+    grid.steps = (((k_grid.to - k_grid.from) / d_omega).round() as usize + 1).max(2);
     let sweep = Sweep {
         params: preset.model,
         integrator: preset.integrator,
@@ -227,69 +268,107 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     };
     let cancel = CancelToken::new();
     let progress = Progress::new();
-    let mut states = Vec::with_capacity(grid.steps);
-    sweep
-        .run(direction, &cancel, |step| {
-            progress.update(|| {
-                format!(
-                    "continuation sweep {direction}: {}/{}",
-                    step.order + 1,
-                    grid.steps
-                )
-            });
-            states.push((step.omega, step.start));
-        })
-        .map_err(sim_error)?;
-    let points: Vec<(f64, rubscope::model::State)> = (0..k_grid.steps)
-        .map(|i| {
-            let w = k_grid.omega_at(i);
-            let nearest = states
-                .iter()
-                .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
-                .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
-            (w, nearest)
-        })
-        .collect();
+    // Branch states by direction: (ω, the state the sweep's step at ω started from).
+    let states: std::sync::Mutex<[Vec<(f64, rubscope::model::State)>; 2]> =
+        std::sync::Mutex::new([Vec::new(), Vec::new()]);
+    let outcome = sweep.run_concurrently(directions, &cancel, &|step| {
+        progress.update(|| {
+            format!(
+                "continuation sweep {}: {}/{}",
+                step.direction,
+                step.order + 1,
+                grid.steps
+            )
+        });
+        if let Ok(mut st) = states.lock() {
+            st[step.direction as usize].push((step.omega, step.start));
+        }
+    });
+    for r in outcome {
+        r.map_err(sim_error)?;
+    }
+    let states = states.into_inner().unwrap_or_default();
     let job = KOmega {
         params: preset.model,
         integrator: preset.integrator,
         zero_one: preset.zero_one,
         lyapunov: args.lyapunov.then(LyapunovSettings::default),
     };
-    let results = std::sync::Mutex::new(Vec::<KPoint>::new());
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    job.run(&points, zero_one::default_threads(), &cancel, &|p| {
-        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        progress.update(|| format!("K at {n}/{} values of ω", points.len()));
-        if let Ok(mut r) = results.lock() {
-            r.push(p);
-        }
-    })
-    .map_err(analysis_error)?;
+    let mut curves: Vec<(Direction, Vec<KPoint>)> = Vec::new();
+    for &direction in directions {
+        let branch = &states[direction as usize];
+        let points: Vec<(f64, rubscope::model::State)> = omegas
+            .iter()
+            .map(|&w| {
+                let nearest = branch
+                    .iter()
+                    .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+                    .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
+                (w, nearest)
+            })
+            .collect();
+        let results = std::sync::Mutex::new(Vec::<KPoint>::new());
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        job.run(&points, zero_one::default_threads(), &cancel, &|p| {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress.update(|| {
+                format!(
+                    "K on the {direction} branch at {n}/{} values of ω",
+                    points.len()
+                )
+            });
+            if let Ok(mut r) = results.lock() {
+                r.push(p);
+            }
+        })
+        .map_err(analysis_error)?;
+        let mut results = results.into_inner().unwrap_or_default();
+        results.sort_by_key(|p| p.index);
+        curves.push((direction, results));
+    }
     progress.done();
-    let mut results = results.into_inner().unwrap_or_default();
-    results.sort_by_key(|p| p.index);
+    let both = directions.len() == 2;
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from(if args.lyapunov {
-                "omega,k,lambda\n"
-            } else {
-                "omega,k\n"
+            let mut buf = String::from(match (both, args.lyapunov) {
+                (false, false) => "omega,k\n",
+                (false, true) => "omega,k,lambda\n",
+                (true, false) => "direction,omega,k\n",
+                (true, true) => "direction,omega,k,lambda\n",
             });
-            for p in &results {
-                match p.lambda {
-                    Some(l) => writeln!(buf, "{},{},{l}", p.omega, p.k),
-                    None => writeln!(buf, "{},{}", p.omega, p.k),
+            for (direction, results) in &curves {
+                for p in results {
+                    if both {
+                        let _ = write!(buf, "{direction},");
+                    }
+                    match p.lambda {
+                        Some(l) => writeln!(buf, "{},{},{l}", p.omega, p.k),
+                        None => writeln!(buf, "{},{}", p.omega, p.k),
+                    }
+                    .ok();
                 }
-                .ok();
             }
             out.write_str(&buf)?;
         }
-        Format::Json => out.write_json(&json!({
-            "preset": preset_json(preset, Some(&grid)),
-            "direction": direction.to_string(),
-            "points": results,
-        }))?,
+        Format::Json => {
+            let points: Vec<serde_json::Value> = curves
+                .iter()
+                .flat_map(|(direction, results)| {
+                    results.iter().map(move |p| {
+                        let mut v = serde_json::to_value(p).unwrap_or(json!({}));
+                        if let Some(o) = v.as_object_mut() {
+                            o.insert("direction".into(), json!(direction.to_string()));
+                        }
+                        v
+                    })
+                })
+                .collect();
+            out.write_json(&json!({
+                "preset": preset_json(preset, Some(&grid)),
+                "direction": if both { "both".to_string() } else { directions[0].to_string() },
+                "points": points,
+            }))?
+        }
     }
     out.finish()
 }
@@ -350,7 +429,8 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
                 "amplitude": s.amplitude,
                 "peaks": peaks,
                 "broadband_fraction": s.broadband_fraction(),
-                "preset": preset_json(preset, None),
+                "preset": preset_json(&computed_preset(preset, sim.params()), None),
+                "branch": branch_name(args.point.branch),
             }))?;
         }
     }
@@ -400,7 +480,8 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
             "history": r.history,
             "separation": args.separation,
             "intervals": args.intervals,
-            "preset": preset_json(preset, None),
+            "preset": preset_json(&computed_preset(preset, &params), None),
+            "branch": branch_name(args.point.branch),
         }))?,
     }
     out.finish()

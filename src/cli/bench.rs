@@ -225,7 +225,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 1e9 / rhs_per_s
             ));
             line(format!(
-                "  integration (rtol {:.0e})   {:>10.0} forcing periods/s per core, {:.0} RHS evaluations per period",
+                "  integration (rtol {:.0e})   {:>10.0} forcing periods/s per core over the sweep below, {:.0} RHS evaluations per period",
                 preset.integrator.rtol, periods_per_s, evals_per_period
             ));
             line(format!(
@@ -237,10 +237,11 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 periods
             ));
             line(format!(
-                "  vs fixed-step RK4 (1600/T) {:>10.1}× faster per period ({:.0} vs {:.0} periods/s)",
+                "  vs fixed-step RK4 (1600/T) {:>10.1}× faster per period ({:.0} Dormand–Prince vs {:.0} RK4 periods/s, one core, {} ω of the sweep with shorter transients)",
                 ours_rate / rk4_rate,
                 ours_rate,
-                rk4_rate
+                rk4_rate,
+                rk4_grid.steps
             ));
             line(format!(
                 "  0-1 test                   {:>10.3} s (L = {}, n_cut = {}, {} c), K = {k:.3} at ω = 5.5",

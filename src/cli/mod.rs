@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 mod analysis;
 mod atlas;
 mod bench;
+mod figure;
 use serde_json::json;
 
 use rubscope::analysis::poincare::PoincareSection;
@@ -142,6 +143,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Chaos atlas over two parameters (class, r range, λ, K per cell); resumable, shardable, Slurm.
     Atlas(atlas::AtlasArgs),
+    /// Draw the explorer's data as a publication figure (SVG or PNG), or the paper's Figs. 2–5.
+    Figure(figure::FigureArgs),
 }
 
 #[derive(Debug, Args)]
@@ -157,6 +160,9 @@ pub struct RenderArgs {
     /// Write to FILE instead of stdout.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// The branch the analysis and K–ω follow, as in the explorer (rest: the analysis from rest).
+    #[arg(long, value_enum, default_value_t = Branch::Up)]
+    pub branch: Branch,
 }
 
 /// Where a single-ω run starts and at which ω.
@@ -165,8 +171,9 @@ pub struct PointArgs {
     /// Rotation speed (default: the preset's model.omega).
     #[arg(long)]
     pub omega: Option<f64>,
-    /// Where the run starts: at rest, or on the up/down continuation branch at ω.
-    #[arg(long, value_enum, default_value_t = Branch::Rest)]
+    /// Where the run starts: on the up (the explorer's default) or down continuation branch at
+    /// ω, or at rest. JSON output records it as "branch".
+    #[arg(long, value_enum, default_value_t = Branch::Up)]
     pub branch: Branch,
 }
 
@@ -203,16 +210,16 @@ pub struct ZeroOneArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct KSweepArgs {
-    /// Lowest ω (default 2).
-    #[arg(long, default_value_t = 2.0)]
-    pub from: f64,
-    /// Highest ω (default 6.5).
-    #[arg(long, default_value_t = 6.5)]
-    pub to: f64,
-    /// Number of ω values (default 91: Δω = 0.05).
-    #[arg(long, default_value_t = 91)]
-    pub steps: usize,
-    /// Which continuation branch to follow.
+    /// Lowest ω (default: the preset's sweep.from).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// Highest ω (default: the preset's sweep.to).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Number of ω values (default: the explorer's K grid, 91 for the paper: Δω = 0.05).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Which continuation branch to follow (both: two curves, CSV with a direction column).
     #[arg(long, value_enum, default_value_t = DirectionArg::Up)]
     pub direction: DirectionArg,
     /// Also estimate the largest Lyapunov exponent at each ω (column lambda).
@@ -317,8 +324,9 @@ pub struct OrbitArgs {
     /// Only the stroboscopic points t = t₀ + kT.
     #[arg(long)]
     pub poincare: bool,
-    /// Where the run starts: at rest, or on the up/down continuation branch at ω.
-    #[arg(long, value_enum, default_value_t = Branch::Rest)]
+    /// Where the run starts: on the up (the explorer's default) or down continuation branch at
+    /// ω, or at rest. JSON output records it as "branch".
+    #[arg(long, value_enum, default_value_t = Branch::Up)]
     pub branch: Branch,
     #[command(flatten)]
     pub out: OutputArgs,
@@ -392,7 +400,12 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
         });
     }
     let (preset, _) = load_preset(&cli.preset)?;
-    let text = crate::tui::render(panel, preset, cli.theme(), args.width, args.height)
+    let branch = match args.branch {
+        Branch::Up => Some(Direction::Up),
+        Branch::Down => Some(Direction::Down),
+        Branch::Rest => None,
+    };
+    let text = crate::tui::render(panel, preset, cli.theme(), branch, args.width, args.height)
         .map_err(|message| CliError { message, code: 1 })?;
     let mut out = Output::open(&OutputArgs {
         format: Format::Csv,
@@ -425,6 +438,7 @@ pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
         Command::Lyapunov(a) => analysis::lyapunov(a, &load_preset(preset_args)?.0),
         Command::Bench(a) => bench::run(a, &load_preset(preset_args)?.0),
         Command::Atlas(a) => atlas::run(a, preset_args),
+        Command::Figure(a) => figure::run(a, preset_args),
     }
 }
 
@@ -777,7 +791,8 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
             let col =
                 |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
             out.write_json(&json!({
-                "preset": preset_json(preset, None),
+                "preset": preset_json(&analysis::computed_preset(preset, &params), None),
+                "branch": analysis::branch_name(args.branch),
                 "omega": params.omega,
                 "transient_periods": transient,
                 "t": col(&|r| r.0),

@@ -197,62 +197,171 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
     }
 }
 
-/// Compute what `panel` needs without threads or a terminal and render it as text: the same
-/// view code as the explorer, drawn into a buffer of `width`×`height`.
+/// What a headless run computes (see [`compute`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Needs {
+    /// Both continuation sweeps over the whole grid.
+    pub sweeps: bool,
+    /// The analysis at the cursor (orbit, spectrum, λ, 0-1 test).
+    pub analysis: bool,
+    /// K against ω along the followed branch.
+    pub k_omega: bool,
+}
+
+impl Needs {
+    /// What `panel` draws.
+    pub fn of(panel: view::Panel) -> Needs {
+        use view::Panel;
+        Needs {
+            sweeps: matches!(panel, Panel::Bifurcation | Panel::KOmega | Panel::Params),
+            analysis: matches!(
+                panel,
+                Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
+            ),
+            k_omega: panel == Panel::KOmega,
+        }
+    }
+}
+
+/// Compute what `needs` asks for without threads or a terminal, by the explorer's own state
+/// machine: the same jobs, the same order of results, so the data is what the explorer shows.
+/// `branch` is the branch the analysis and K–ω follow (the explorer's default is up); `None`
+/// starts the analysis at the cursor from rest instead (without the sweeps).
+///
+/// When only the analysis is needed, only the followed sweep runs, and only until it has
+/// reached the cursor (the analysis starts from its state there, as in the explorer).
+pub fn compute(
+    preset: Preset,
+    theme: Theme,
+    branch: Option<rubscope::analysis::sweep::Direction>,
+    needs: Needs,
+) -> Result<App, String> {
+    if branch.is_none() && (needs.sweeps || needs.k_omega) && needs.analysis {
+        return Err(
+            "--branch rest applies to the analysis views (phase, spectrum, pq, orbit) only".into(),
+        );
+    }
+    if branch.is_none() && needs.k_omega {
+        return Err("K–ω follows a continuation branch: use --branch up or down".into());
+    }
+    let mut app = App::new(preset, theme);
+    if let Some(d) = branch {
+        app.follow = d;
+    }
+    let cmds = app.start();
+    drive(&mut app, cmds, branch, needs)?;
+    Ok(app)
+}
+
+/// The analysis of `app` moved to `omega` on its followed branch, reusing its sweeps (which
+/// must have passed ω): what the explorer shows after moving the cursor there.
+pub fn compute_analysis_at(app: &App, omega: f64) -> Result<App, String> {
+    let mut moved = app.clone();
+    moved.preset.model.omega = omega;
+    if moved.step_at_cursor().is_none() {
+        return Err(format!(
+            "the {} sweep has not reached ω = {omega}",
+            app.follow
+        ));
+    }
+    let cmds = moved.start();
+    let needs = Needs {
+        analysis: true,
+        ..Needs::default()
+    };
+    drive(&mut moved, cmds, Some(app.follow), needs)?;
+    Ok(moved)
+}
+
+/// Run the commands (and those their results lead to) that `needs` asks for, sweeps first.
+fn drive(
+    app: &mut App,
+    cmds: Vec<Command>,
+    branch: Option<rubscope::analysis::sweep::Direction>,
+    needs: Needs,
+) -> Result<(), String> {
+    use std::collections::VecDeque;
+    let mut queue: VecDeque<Command> = cmds.into();
+    while let Some(pos) = queue
+        .iter()
+        .position(|c| matches!(c, Command::Worker(Request::Sweep { .. })))
+        .or(if queue.is_empty() { None } else { Some(0) })
+    {
+        let Some(Command::Worker(mut request)) = queue.remove(pos) else {
+            continue;
+        };
+        // Only the newest request of each kind counts (the worker drops the others too).
+        let (kind, generation) = match &request {
+            Request::Sweep { generation, .. } => (rubscope::worker::JobKind::Sweep, *generation),
+            Request::Analysis { generation, .. } => {
+                (rubscope::worker::JobKind::Analysis, *generation)
+            }
+            Request::KOmega { generation, .. } => (rubscope::worker::JobKind::KOmega, *generation),
+            Request::Cancel(_) => continue,
+        };
+        if generation != app.generations[kind.index()] {
+            continue;
+        }
+        // With only the analysis wanted: the followed sweep up to the cursor, unless it is there.
+        let mut stop_at = None;
+        let wanted = match &mut request {
+            Request::Sweep { directions, .. } => {
+                if needs.sweeps {
+                    true
+                } else if let (true, Some(d), None) = (needs.analysis, branch, app.step_at_cursor())
+                {
+                    *directions = vec![d];
+                    stop_at = Some((d, app.level().nearest_index(app.cursor())));
+                    true
+                } else {
+                    false
+                }
+            }
+            Request::Analysis { .. } => needs.analysis,
+            Request::KOmega { .. } => needs.k_omega,
+            Request::Cancel(_) => false,
+        };
+        if !wanted {
+            continue;
+        }
+        let cancel = CancelToken::new();
+        let updates = std::sync::Mutex::new(Vec::new());
+        run_job(request, &cancel, &|u| {
+            let reached = matches!((&u, stop_at), (Update::SweepStep { step, .. }, Some((d, i)))
+                if step.direction == d && step.index == i);
+            if let Ok(mut v) = updates.lock() {
+                v.push(u);
+            }
+            !reached
+        });
+        for u in updates.into_inner().unwrap_or_default() {
+            if let Update::Failed { message, .. } = &u {
+                return Err(message.clone());
+            }
+            queue.extend(app.apply(u));
+        }
+    }
+    Ok(())
+}
+
+/// Compute what `panel` needs without threads or a terminal (see [`compute`]) and render it as
+/// text: the same view code as the explorer, drawn into a buffer of `width`×`height`.
 pub fn render(
     panel: view::Panel,
     preset: Preset,
     theme: Theme,
+    branch: Option<rubscope::analysis::sweep::Direction>,
     width: u16,
     height: u16,
 ) -> Result<String, String> {
     use view::Panel;
-    let mut app = App::new(preset, theme);
-    let needs_sweep = matches!(panel, Panel::Bifurcation | Panel::KOmega | Panel::Params);
-    let needs_analysis = matches!(
-        panel,
-        Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
-    );
-    let needs_k = matches!(panel, Panel::KOmega);
+    let mut app = compute(preset, theme, branch, Needs::of(panel))?;
     app.view = match panel {
         Panel::Spectrum => app::AnalysisView::Spectrum,
         Panel::ZeroOne => app::AnalysisView::ZeroOne,
         Panel::Orbit => app::AnalysisView::Orbit,
         _ => app::AnalysisView::Phase,
     };
-    let mut queue: Vec<Command> = app.start();
-    let cancel = CancelToken::new();
-    let mut failure = None;
-    while let Some(cmd) = queue.pop() {
-        let Command::Worker(request) = cmd else {
-            continue;
-        };
-        let wanted = match &request {
-            Request::Sweep { .. } => needs_sweep,
-            Request::Analysis { .. } => needs_analysis,
-            Request::KOmega { .. } => needs_k,
-            Request::Cancel(_) => false,
-        };
-        if !wanted {
-            continue;
-        }
-        let updates = std::sync::Mutex::new(Vec::new());
-        run_job(request, &cancel, &|u| {
-            if let Ok(mut v) = updates.lock() {
-                v.push(u);
-            }
-            true
-        });
-        for u in updates.into_inner().unwrap_or_default() {
-            if let Update::Failed { message, .. } = &u {
-                failure = Some(message.clone());
-            }
-            queue.extend(app.apply(u));
-        }
-    }
-    if let Some(f) = failure {
-        return Err(f);
-    }
     let area = ratatui::layout::Rect::new(0, 0, width, height);
     let mut buf = ratatui::buffer::Buffer::empty(area);
     view::render_panel(panel, &app, area, &mut buf);

@@ -1,0 +1,368 @@
+//! `rubscope figure NAME -o FILE.svg|.png`: the explorer's data drawn as a publication figure,
+//! and `rubscope figure paper -o DIR` for the paper's Figs. 2–5 at once.
+//!
+//! The data comes from the headless path `rubscope render` uses ([`crate::tui::compute`]): the
+//! explorer's own jobs and state, on the explorer's default branch (up) unless `--branch` says
+//! otherwise. The drawing is [`rubscope::figure`], which only sees plain slices.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+
+use rubscope::analysis::sweep::Direction;
+use rubscope::figure::{Figure, FileFormat, paper};
+use rubscope::preset::Preset;
+
+use super::{Branch, CliError, CliResult, PresetArgs, load_preset};
+use crate::tui::app::{App, PlotMarker, Theme};
+use crate::tui::{Needs, compute, compute_analysis_at};
+
+/// The ω of the paper's Figs. 3 and 4.
+pub const PAPER_OMEGAS: [f64; 3] = [3.6, 4.5, 5.5];
+
+#[derive(Debug, Args)]
+pub struct FigureArgs {
+    /// bifurcation, phase, spectrum, pq, msd (M_c(n) with its least-squares line, and K′c(n)),
+    /// k-omega, or paper (Figs. 2–5 into the folder -o names).
+    #[arg(value_enum)]
+    pub name: FigureName,
+    /// The file to write, .svg or .png (for paper: a folder, created if missing).
+    #[arg(short, long, value_name = "FILE|DIR")]
+    pub output: PathBuf,
+    /// The branch the analysis and K–ω follow, as in the explorer (b toggles it there); rest
+    /// starts the analysis views at rest instead. The diagram always shows both sweeps.
+    #[arg(long, value_enum, default_value_t = Branch::Up)]
+    pub branch: Branch,
+    /// For paper: the format of the four files.
+    #[arg(long, value_enum, default_value_t = FormatArg::Svg)]
+    pub format: FormatArg,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FigureName {
+    Bifurcation,
+    Phase,
+    Spectrum,
+    Pq,
+    Msd,
+    #[value(name = "k-omega")]
+    KOmega,
+    Paper,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    Svg,
+    Png,
+}
+
+fn usage(message: impl Into<String>) -> CliError {
+    CliError {
+        message: message.into(),
+        code: 2,
+    }
+}
+
+fn failed(message: impl Into<String>) -> CliError {
+    CliError {
+        message: message.into(),
+        code: 1,
+    }
+}
+
+fn direction(branch: Branch) -> Option<Direction> {
+    match branch {
+        Branch::Up => Some(Direction::Up),
+        Branch::Down => Some(Direction::Down),
+        Branch::Rest => None,
+    }
+}
+
+fn branch_name(branch: Branch) -> &'static str {
+    match branch {
+        Branch::Up => "up",
+        Branch::Down => "down",
+        Branch::Rest => "rest",
+    }
+}
+
+/// Colour and marker do not matter for data; the theme only feeds the state machine.
+const THEME: Theme = Theme {
+    color: false,
+    marker: PlotMarker::Braille,
+};
+
+pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
+    let (preset, _) = load_preset(preset_args)?;
+    let branch = args.branch;
+    if args.name == FigureName::Paper {
+        return paper_figures(args, &preset, preset_args);
+    }
+    let format = FileFormat::of_path(&args.output).ok_or_else(|| {
+        usage(format!(
+            "-o {}: the file name must end in .svg or .png",
+            args.output.display()
+        ))
+    })?;
+    let needs = match args.name {
+        FigureName::Bifurcation => Needs {
+            sweeps: true,
+            ..Needs::default()
+        },
+        FigureName::KOmega => Needs {
+            sweeps: true,
+            k_omega: true,
+            ..Needs::default()
+        },
+        _ => Needs {
+            analysis: true,
+            ..Needs::default()
+        },
+    };
+    if args.name == FigureName::KOmega && branch == Branch::Rest {
+        return Err(usage(
+            "--branch rest: K–ω follows a continuation branch (use up or down)",
+        ));
+    }
+    let app = compute(preset.clone(), THEME, direction(branch), needs).map_err(failed)?;
+    let provenance = provenance(&preset, preset_args, branch, args.name);
+    let fig = match args.name {
+        FigureName::Bifurcation => bifurcation(&app, &provenance),
+        FigureName::Phase => paper::phase(&orbit(&app)?, &provenance),
+        FigureName::Spectrum => paper::spectrum(&spectrum(&app)?, &provenance),
+        FigureName::Pq => paper::pq(&[zero_one(&app)?], &provenance),
+        FigureName::Msd => paper::msd(&[zero_one(&app)?], &provenance),
+        FigureName::KOmega => k_omega(&app, branch, &provenance),
+        FigureName::Paper => unreachable!("handled above"),
+    };
+    write(&fig, &args.output, format)
+}
+
+/// Write one figure and say what it holds (stderr).
+fn write(fig: &Figure, path: &Path, format: FileFormat) -> CliResult {
+    let drawn = fig.write(path, format).map_err(|e| failed(e.0))?;
+    eprintln!(
+        "rubscope: wrote {} ({} points and vertices)",
+        path.display(),
+        drawn.total()
+    );
+    Ok(())
+}
+
+fn bifurcation(app: &App, provenance: &[String]) -> Figure {
+    let level = app.level();
+    paper::bifurcation(
+        &level.branches[0].points,
+        &level.branches[1].points,
+        level.range(),
+        provenance,
+    )
+}
+
+fn k_omega(app: &App, branch: Branch, provenance: &[String]) -> Figure {
+    let level = app.level();
+    let points: Vec<(f64, f64)> = level
+        .k_omega
+        .iter()
+        .flatten()
+        .map(|p| (p.omega, p.k))
+        .collect();
+    paper::k_omega(
+        &points,
+        level.range(),
+        branch_name(branch),
+        app.preset.zero_one.c_count,
+        provenance,
+    )
+}
+
+fn missing(what: &str, app: &App) -> CliError {
+    failed(format!(
+        "no {what} was computed at ω = {} (see rubscope render params)",
+        app.cursor()
+    ))
+}
+
+fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
+    let o = app
+        .analysis
+        .orbit
+        .as_ref()
+        .ok_or_else(|| missing("orbit", app))?;
+    Ok(paper::OrbitData {
+        omega: o.omega,
+        phase: &o.phase,
+        section: &o.poincare,
+        periods: o.phase.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
+        periodicity: o.periodicity.to_string(),
+    })
+}
+
+fn spectrum(app: &App) -> CliResult<paper::SpectrumData<'_>> {
+    let s = app
+        .analysis
+        .spectrum
+        .as_ref()
+        .ok_or_else(|| missing("spectrum", app))?;
+    Ok(paper::SpectrumData {
+        omega: s.omega,
+        points: &s.points,
+        broadband: s.broadband,
+    })
+}
+
+fn zero_one(app: &App) -> CliResult<paper::ZeroOneData<'_>> {
+    let z = app
+        .analysis
+        .zero_one
+        .as_ref()
+        .ok_or_else(|| missing("0-1 test", app))?;
+    if z.pq.is_empty() {
+        return Err(failed(format!(
+            "the 0-1 test at ω = {} has no walk to draw: {}",
+            z.omega,
+            z.warnings.first().map_or("r is constant", String::as_str)
+        )));
+    }
+    Ok(paper::ZeroOneData {
+        omega: z.omega,
+        c: z.c,
+        pq: &z.pq,
+        mc: &z.mc,
+        k: z.k,
+    })
+}
+
+/// Figs. 2–5 into a folder: one up-branch sweep (both directions for Fig. 2), K–ω on it, and the
+/// analysis at ω = 3.6, 4.5, 5.5 from the branch states there.
+fn paper_figures(args: &FigureArgs, preset: &Preset, preset_args: &PresetArgs) -> CliResult {
+    let Some(d) = direction(args.branch) else {
+        return Err(usage(
+            "--branch rest: the paper's figures follow a continuation branch (use up or down)",
+        ));
+    };
+    let (lo, hi) = (preset.sweep.from, preset.sweep.to);
+    if let Some(w) = PAPER_OMEGAS.iter().find(|&&w| w < lo || w > hi) {
+        return Err(usage(format!(
+            "figure paper draws ω = 3.6, 4.5 and 5.5: the sweep range {lo}–{hi} must contain them (ω = {w} is outside)"
+        )));
+    }
+    let dir = &args.output;
+    if dir.exists() && !dir.is_dir() {
+        return Err(usage(format!(
+            "-o {}: figure paper writes a folder, and this is a file",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| failed(format!("cannot create {}: {e}", dir.display())))?;
+    let format = match args.format {
+        FormatArg::Svg => FileFormat::Svg,
+        FormatArg::Png => FileFormat::Png,
+    };
+    let whole = compute(
+        preset.clone(),
+        THEME,
+        Some(d),
+        Needs {
+            sweeps: true,
+            k_omega: true,
+            ..Needs::default()
+        },
+    )
+    .map_err(failed)?;
+    let cases: Vec<App> = PAPER_OMEGAS
+        .iter()
+        .map(|&w| compute_analysis_at(&whole, w).map_err(failed))
+        .collect::<CliResult<_>>()?;
+    let name = |n: u8| dir.join(format!("fig{n}.{}", format.extension()));
+    let prov = |f: FigureName| provenance(preset, preset_args, args.branch, f);
+
+    write(
+        &bifurcation(&whole, &prov(FigureName::Bifurcation)),
+        &name(2),
+        format,
+    )?;
+    // Figs. 3–5 at several ω: the caption says each started from the branch.
+    let fig3: Vec<(paper::OrbitData, paper::SpectrumData)> = cases
+        .iter()
+        .map(|a| Ok((orbit(a)?, spectrum(a)?)))
+        .collect::<CliResult<_>>()?;
+    write(
+        &paper::fig3(&fig3, &prov(FigureName::Paper)),
+        &name(3),
+        format,
+    )?;
+    // Fig. 4: the regular and the chaotic case of the 0-1 test.
+    let fig4: Vec<paper::ZeroOneData> =
+        cases[1..].iter().map(zero_one).collect::<CliResult<_>>()?;
+    write(
+        &paper::fig4(&fig4, &prov(FigureName::Paper)),
+        &name(4),
+        format,
+    )?;
+    write(
+        &k_omega(&whole, args.branch, &prov(FigureName::Paper)),
+        &name(5),
+        format,
+    )
+}
+
+/// The caption lines after the figure's description: the preset and its overrides, the
+/// parameters, the sweep, the branch, and (for the 0-1 figures) the test's settings.
+fn provenance(preset: &Preset, args: &PresetArgs, branch: Branch, name: FigureName) -> Vec<String> {
+    let m = &preset.model;
+    let s = &preset.sweep;
+    let i = &preset.integrator;
+    let z = &preset.zero_one;
+    let g = paper::short;
+    let sets = if args.sets.is_empty() {
+        String::new()
+    } else {
+        format!(" with --set {}", args.sets.join(" --set "))
+    };
+    let start = match (name, branch) {
+        (FigureName::Bifurcation, _) => "both sweeps start at rest at their ends".to_string(),
+        (_, Branch::Rest) => format!("started at rest at ω = {}", g(m.omega, 4)),
+        (FigureName::KOmega | FigureName::Paper, b) => {
+            format!("each ω started from the {} sweep's state", branch_name(b))
+        }
+        (_, b) => format!(
+            "started from the {} sweep's state at ω = {}",
+            branch_name(b),
+            g(m.omega, 4)
+        ),
+    };
+    let mut lines = vec![format!(
+        "rubscope {}, preset {}{sets}: u = {}, ζ = {}, g′ = {}, μ = {}, ω_s = {}, γ = {}; \
+             sweep ω {}–{} in {} steps, {} transient (ended early once periodic to {:e}) and {} \
+             recorded periods at each ω; {} rtol = {:e}, atol = {:e}; {start}.",
+        env!("CARGO_PKG_VERSION"),
+        preset.name,
+        g(m.u, 6),
+        g(m.zeta, 6),
+        g(m.g, 6),
+        g(m.mu, 6),
+        g(m.omega_s, 6),
+        g(m.gamma, 6),
+        g(s.from, 6),
+        g(s.to, 6),
+        s.steps,
+        s.transient_periods,
+        s.settle_tolerance,
+        s.record_periods,
+        format!("{:?}", i.method).to_lowercase(),
+        i.rtol,
+        i.atol,
+    )];
+    if matches!(
+        name,
+        FigureName::Pq | FigureName::Msd | FigureName::KOmega | FigureName::Paper
+    ) {
+        lines.push(format!(
+            "0-1 test: {} samples of r every T/4 after {} periods, n_cut = {}, {} random c ({} range, seed {}).",
+            z.samples, z.transient_periods, z.n_cut, z.c_count, z.c_range, z.seed
+        ));
+    }
+    lines
+}

@@ -1,0 +1,548 @@
+//! Figures as files: the SVG is well-formed XML that carries the data (one marker per point, one
+//! vertex per sample, after thinning only what the canvas cannot show), the PNG decodes at the
+//! canvas size with its text drawn by the embedded font, and `rubscope figure` draws the data the
+//! explorer computes, on the explorer's branch.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use resvg::usvg::roxmltree;
+use rubscope::figure::colour::{BLACK, BLUE, VERMILION};
+use rubscope::figure::paper;
+use rubscope::figure::{Axis, Figure, FileFormat, LegendAt, Mark, Marker, Panel, Rgb, Series};
+
+fn hex(c: Rgb) -> String {
+    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+/// The elements of an SVG document, parsed (a parse error fails the test).
+struct Svg {
+    text: String,
+}
+
+impl Svg {
+    fn parse(text: String) -> Svg {
+        let doc = roxmltree::Document::parse(&text).expect("the SVG is well-formed XML");
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        Svg { text }
+    }
+
+    fn read(path: &Path) -> Svg {
+        Svg::parse(std::fs::read_to_string(path).expect("the SVG file exists"))
+    }
+
+    fn doc(&self) -> roxmltree::Document<'_> {
+        roxmltree::Document::parse(&self.text).unwrap()
+    }
+
+    /// Circles filled with `colour`.
+    fn dots(&self, colour: Rgb) -> usize {
+        let c = hex(colour);
+        self.doc()
+            .descendants()
+            .filter(|n| n.has_tag_name("circle") && n.attribute("fill") == Some(c.as_str()))
+            .count()
+    }
+
+    /// Unfilled circles stroked with `colour`.
+    fn rings(&self, colour: Rgb) -> usize {
+        let c = hex(colour);
+        self.doc()
+            .descendants()
+            .filter(|n| {
+                n.has_tag_name("circle")
+                    && n.attribute("stroke") == Some(c.as_str())
+                    && n.attribute("fill") == Some("none")
+            })
+            .count()
+    }
+
+    /// Vertex counts of the polylines stroked with `colour`, largest first.
+    fn polylines(&self, colour: Rgb) -> Vec<usize> {
+        let c = hex(colour);
+        let mut v: Vec<usize> = self
+            .doc()
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(c.as_str()))
+            .map(|n| {
+                n.attribute("points")
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .count()
+            })
+            .collect();
+        v.sort_unstable_by(|a, b| b.cmp(a));
+        v
+    }
+
+    /// All text, one string per text element.
+    fn texts(&self) -> Vec<String> {
+        self.doc()
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| n.text().unwrap_or("").trim().to_string())
+            .collect()
+    }
+
+    fn has_text(&self, needle: &str) -> bool {
+        self.texts().iter().any(|t| t.contains(needle))
+    }
+
+    fn all_text(&self) -> String {
+        self.texts().join(" ")
+    }
+}
+
+/// A test figure: a lattice of `n` separate dots and a sine line of `m` vertices.
+fn lattice_and_line(n: usize, m: usize) -> Figure {
+    let dots: Vec<(f64, f64)> = (0..n).map(|i| ((i % 10) as f64, (i / 10) as f64)).collect();
+    let line: Vec<(f64, f64)> = (0..m)
+        .map(|i| {
+            let x = 9.0 * i as f64 / (m - 1) as f64;
+            (x, 5.0 + 4.0 * (x * 1.3).sin())
+        })
+        .collect();
+    Figure {
+        panels: vec![Panel {
+            title: "a lattice and a sine".into(),
+            x: Axis::linear("x axis", -0.5, 9.5),
+            y: Axis::linear("y axis", -0.5, 10.0),
+            series: vec![
+                Series {
+                    label: Some("lattice".into()),
+                    points: dots,
+                    mark: Mark::Points {
+                        marker: Marker::Dot,
+                        radius: 4,
+                    },
+                    colour: BLUE,
+                },
+                Series {
+                    label: Some("sine".into()),
+                    points: line,
+                    mark: Mark::Line {
+                        width: 2,
+                        dashed: false,
+                    },
+                    colour: VERMILION,
+                },
+            ],
+            legend: LegendAt::UpperRight,
+        }],
+        columns: 1,
+        size: (1200, 900),
+        caption: vec!["A caption naming the preset paper.".into()],
+    }
+}
+
+#[test]
+fn an_svg_is_well_formed_and_carries_every_point_and_label() {
+    let fig = lattice_and_line(100, 400);
+    let (text, drawn) = fig.to_svg().unwrap();
+    let svg = Svg::parse(text);
+    assert_eq!(drawn.counts, vec![vec![100, 400]]);
+    // One dot per lattice point, plus the legend's symbol.
+    assert_eq!(svg.dots(BLUE), 100 + 1);
+    // The line is one polyline with a vertex per sample (they are > 1 unit apart); the legend's
+    // symbol is a two-vertex line.
+    assert_eq!(svg.polylines(VERMILION), vec![400, 2]);
+    for label in [
+        "x axis",
+        "y axis",
+        "a lattice and a sine",
+        "lattice",
+        "sine",
+        "preset paper",
+    ] {
+        assert!(svg.has_text(label), "{label} missing: {:?}", svg.texts());
+    }
+    // Tick labels: 0 … 8 on x at least.
+    for t in ["0", "2", "4", "6", "8"] {
+        assert!(svg.texts().iter().any(|s| s == t), "tick {t}");
+    }
+    // Its physical size: 0.1 mm a unit.
+    let doc = svg.doc();
+    let root = doc.root_element();
+    assert_eq!(root.attribute("width"), Some("120.0mm"));
+    assert_eq!(root.attribute("viewBox"), Some("0 0 1200 900"));
+}
+
+#[test]
+fn thinning_drops_only_markers_the_canvas_cannot_tell_apart() {
+    // Ten points, each repeated 500 times with jitter far below a canvas unit.
+    let mut fig = lattice_and_line(10, 50);
+    let pts: Vec<(f64, f64)> = (0..5000)
+        .map(|k| ((k % 10) as f64, 1e-6 * (k / 10) as f64))
+        .collect();
+    fig.panels[0].series[0].points = pts;
+    let (text, drawn) = fig.to_svg().unwrap();
+    assert_eq!(drawn.counts[0][0], 10);
+    assert_eq!(Svg::parse(text).dots(BLUE), 10 + 1);
+    // Points outside the axes are not drawn (and not counted).
+    fig.panels[0].series[0].points = vec![(100.0, 1.0), (1.0, -50.0), (1.0, 1.0)];
+    assert_eq!(fig.to_svg().unwrap().1.counts[0][0], 1);
+}
+
+/// (width, height, RGBA pixels) of a PNG file's bytes.
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
+    let mut reader = decoder.read_info().expect("a PNG header");
+    let mut buf = vec![0; reader.output_buffer_size().expect("a sane size")];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    buf.truncate(info.buffer_size());
+    assert_eq!(info.color_type, png::ColorType::Rgba);
+    (info.width, info.height, buf)
+}
+
+/// Pixels in the rectangle whose colour is within `tol` of `rgb` in every channel.
+fn count_pixels(img: &(u32, u32, Vec<u8>), area: (u32, u32, u32, u32), rgb: Rgb, tol: u8) -> usize {
+    let (w, _, px) = img;
+    let mut n = 0;
+    for y in area.1..area.3 {
+        for x in area.0..area.2 {
+            let i = 4 * (y * w + x) as usize;
+            let close = |a: u8, b: u8| a.abs_diff(b) <= tol;
+            if close(px[i], rgb.0) && close(px[i + 1], rgb.1) && close(px[i + 2], rgb.2) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn a_png_decodes_at_the_canvas_size_with_its_text_drawn() {
+    let fig = lattice_and_line(100, 400);
+    let (bytes, drawn) = fig.to_png().unwrap();
+    assert_eq!(drawn.counts, vec![vec![100, 400]]);
+    let img = decode_png(&bytes);
+    assert_eq!((img.0, img.1), (1200, 900));
+    let all = (0, 0, 1200, 900);
+    assert!(
+        count_pixels(&img, (0, 0, 10, 10), Rgb(255, 255, 255), 0) == 100,
+        "white paper"
+    );
+    // The dots (radius 4: ~50 pixels each) and the line are there in their colours.
+    assert!(count_pixels(&img, all, BLUE, 8) > 100 * 30);
+    assert!(count_pixels(&img, all, VERMILION, 8) > 1000);
+    // Text: the caption strip (below the panel) and the y label column hold dark glyph pixels;
+    // without a font they would be blank.
+    let caption = count_pixels(&img, (0, 840, 1200, 900), BLACK, 60);
+    assert!(caption > 300, "caption text drawn: {caption} dark pixels");
+    let ylabel = count_pixels(&img, (0, 200, 60, 700), BLACK, 60);
+    assert!(ylabel > 100, "rotated y label drawn: {ylabel} dark pixels");
+}
+
+#[test]
+fn files_are_written_whole_and_named_by_their_extension() {
+    let dir = temp_dir("write");
+    let fig = lattice_and_line(20, 30);
+    for (name, format) in [("a.svg", FileFormat::Svg), ("b.png", FileFormat::Png)] {
+        let path = dir.join(name);
+        assert_eq!(FileFormat::of_path(&path), Some(format));
+        fig.write(&path, format).unwrap();
+        assert!(path.metadata().unwrap().len() > 1000);
+    }
+    Svg::read(&dir.join("a.svg"));
+    decode_png(&std::fs::read(dir.join("b.png")).unwrap());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "no temporary files left");
+    assert_eq!(
+        FileFormat::of_path(Path::new("x.PNG")),
+        Some(FileFormat::Png)
+    );
+    assert_eq!(FileFormat::of_path(Path::new("x.pdf")), None);
+    let e = fig
+        .write(&dir.join("missing/x.svg"), FileFormat::Svg)
+        .unwrap_err();
+    assert!(e.0.contains("missing/x.svg"), "{e}");
+}
+
+#[test]
+fn log_axes_label_decades_and_the_msd_figure_has_its_fit_and_k_prime() {
+    // M_c(n) = 2 n (diffusion) and M_c(n) bounded: the fit slopes are 1 and 0.
+    let diffusive: Vec<(f64, f64)> = (1..=400).map(|n| (n as f64, 2.0 * n as f64)).collect();
+    let bounded: Vec<(f64, f64)> = (1..=400).map(|n| (n as f64, 1.5)).collect();
+    let walk: Vec<(f64, f64)> = (0..300).map(|i| (i as f64, (i as f64).sqrt())).collect();
+    let cases = [
+        paper::ZeroOneData {
+            omega: 4.5,
+            c: 0.7,
+            pq: &walk,
+            mc: &bounded,
+            k: 0.0,
+        },
+        paper::ZeroOneData {
+            omega: 5.5,
+            c: 0.7,
+            pq: &walk,
+            mc: &diffusive,
+            k: 1.0,
+        },
+    ];
+    let (text, drawn) = paper::msd(&cases, &["from a test".into()])
+        .to_svg()
+        .unwrap();
+    let svg = Svg::parse(text);
+    for t in [
+        "10⁰",
+        "10¹",
+        "10²",
+        "slope 1.00",
+        "slope 0.00",
+        "K′c(400) = 1.12",
+        "from a test",
+    ] {
+        assert!(svg.all_text().contains(t), "{t} missing: {:?}", svg.texts());
+    }
+    // Panel (a): M_c curves and two fit lines; panel (b): K′_c from n = 2 on.
+    assert_eq!(drawn.counts.len(), 2);
+    assert_eq!(drawn.counts[1], vec![399, 399]);
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rubscope-figure-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Small sizes so each run takes a second or two.
+const QUICK: &[&str] = &[
+    "--set",
+    "sweep.transient_periods=30",
+    "--set",
+    "sweep.record_periods=8",
+    "--set",
+    "zero_one.samples=4000",
+    "--set",
+    "n_cut=400",
+    "--set",
+    "c_count=12",
+    "--set",
+    "zero_one.transient_periods=20",
+];
+
+fn rubscope(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rubscope"))
+        .env(
+            "XDG_CONFIG_HOME",
+            std::env::temp_dir().join("rubscope-test-no-config"),
+        )
+        .args(QUICK)
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = rubscope(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn figure_phase_draws_the_explorers_up_branch_as_svg_and_png() {
+    let dir = temp_dir("phase");
+    let svg_path = dir.join("phase.svg");
+    let png_path = dir.join("phase.png");
+    // ω = 3.3: chaotic on the up branch, period-1 from rest.
+    for p in [&svg_path, &png_path] {
+        ok(&[
+            "--set",
+            "omega=3.3",
+            "figure",
+            "phase",
+            "-o",
+            p.to_str().unwrap(),
+        ]);
+    }
+    let svg = Svg::read(&svg_path);
+    let shown = ok(&["--set", "omega=3.3", "render", "phase", "--height", "8"]);
+    assert!(shown.contains("not periodic"), "{shown}");
+    assert!(svg.has_text("ω = 3.3 · not periodic"), "{:?}", svg.texts());
+    // The orbit: 25 periods × 48 samples at most, thinned; the section: the 8 recorded points.
+    let orbit = svg.polylines(VERMILION);
+    assert!(orbit[0] > 200 && orbit[0] <= 25 * 48, "{orbit:?}");
+    assert_eq!(
+        svg.dots(BLACK),
+        8 + 1,
+        "8 stroboscopic points and the legend's"
+    );
+    let caption = svg.all_text();
+    for t in [
+        "preset paper",
+        "omega=3.3",
+        "up sweep's state at ω = 3.3",
+        "r",
+        "ṙ",
+    ] {
+        assert!(caption.contains(t), "{t}: {caption}");
+    }
+    let img = decode_png(&std::fs::read(&png_path).unwrap());
+    assert_eq!((img.0, img.1), (1400, 1050));
+    // From rest the orbit is a single loop: period-1.
+    let rest = dir.join("rest.svg");
+    ok(&[
+        "--set",
+        "omega=3.3",
+        "figure",
+        "phase",
+        "--branch",
+        "rest",
+        "-o",
+        rest.to_str().unwrap(),
+    ]);
+    let rest = Svg::read(&rest);
+    assert!(rest.has_text("period-1") && rest.all_text().contains("started at rest"));
+}
+
+/// The distinct r values of each step of a `sweep --format json` run in `direction`.
+fn distinct_points(sweep: &serde_json::Value, direction: &str) -> usize {
+    sweep["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["direction"] == direction)
+        .map(|s| {
+            let mut r: Vec<f64> = s["r"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            r.sort_by(f64::total_cmp);
+            r.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+            r.len()
+        })
+        .sum()
+}
+
+#[test]
+fn figure_bifurcation_draws_every_distinct_point_of_both_sweeps() {
+    let dir = temp_dir("bifurcation");
+    let path = dir.join("b.svg");
+    // Period-1 and period-2 steps: distinct points are far apart on the canvas, so none is
+    // thinned (chaotic sections can put two markers on one canvas unit).
+    let grid = [
+        "--set",
+        "sweep.from=4.1",
+        "--set",
+        "sweep.to=4.7",
+        "--set",
+        "sweep.steps=7",
+        "--set",
+        "sweep.transient_periods=300",
+    ];
+    let mut args = grid.to_vec();
+    args.extend(["figure", "bifurcation", "-o", path.to_str().unwrap()]);
+    ok(&args);
+    let mut args = grid.to_vec();
+    args.extend(["sweep", "--format", "json"]);
+    let sweep: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+    let (up, down) = (
+        distinct_points(&sweep, "up"),
+        distinct_points(&sweep, "down"),
+    );
+    assert!(up > 7, "the period-2 steps have two points each: {up}");
+    let svg = Svg::read(&path);
+    assert_eq!(svg.dots(BLUE), up + 1, "up: dots, and the legend's");
+    assert_eq!(
+        svg.rings(VERMILION),
+        down + 1,
+        "down: rings, and the legend's"
+    );
+    for t in [
+        "ω",
+        "r at t₀ + kT",
+        "up sweep (ω increasing)",
+        "down sweep (ω decreasing)",
+    ] {
+        assert!(svg.has_text(t), "{t}");
+    }
+}
+
+#[test]
+fn figure_paper_writes_figs_2_to_5_from_one_sweep() {
+    let dir = temp_dir("paper");
+    let grid = ["--set", "sweep.steps=46"]; // Δω = 0.1: 3.6, 4.5, 5.5 are grid points
+    let mut args = grid.to_vec();
+    args.extend(["figure", "paper", "-o", dir.to_str().unwrap()]);
+    ok(&args);
+    let fig = |n: u8| Svg::read(&dir.join(format!("fig{n}.svg")));
+    let fig3 = fig(3);
+    for t in [
+        "(a) ω = 3.6",
+        "(b) ω = 4.5",
+        "(c) ω = 5.5",
+        "(d) ω = 3.6",
+        "(f) ω = 5.5",
+    ] {
+        assert!(fig3.has_text(t), "{t}: {:?}", fig3.texts());
+    }
+    let fig4 = fig(4);
+    for t in [
+        "(a) ω = 4.5",
+        "(b) ω = 5.5",
+        "(c)",
+        "(d)",
+        "least squares, slope",
+        "K′c(n)",
+    ] {
+        assert!(fig4.has_text(t), "{t}: {:?}", fig4.texts());
+    }
+    // Fig. 5: one dot per K point; k-sweep on the same grid has as many rows.
+    let mut args = grid.to_vec();
+    args.extend(["k-sweep"]);
+    let rows = ok(&args).lines().count() - 1;
+    assert_eq!(rows, 46);
+    assert_eq!(fig(5).dots(BLUE), rows);
+    assert!(fig(2).dots(BLUE) > 46);
+}
+
+#[test]
+fn figure_refuses_bad_names_formats_and_branches_in_one_line() {
+    let dir = temp_dir("errors");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let txt = dir.join("x.txt");
+    for (args, code, message) in [
+        (vec!["figure", "teapot", "-o", "x.svg"], 2, "teapot"),
+        (
+            vec!["figure", "phase", "-o", txt.to_str().unwrap()],
+            2,
+            ".svg or .png",
+        ),
+        (
+            vec!["figure", "paper", "-o", file.to_str().unwrap()],
+            2,
+            "writes a folder",
+        ),
+        (
+            vec!["figure", "k-omega", "--branch", "rest", "-o", "x.svg"],
+            2,
+            "follows a continuation branch",
+        ),
+        (
+            vec!["--set", "sweep.to=5", "figure", "paper", "-o", "x"],
+            2,
+            "must contain them",
+        ),
+    ] {
+        let out = rubscope(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+    }
+    assert!(!txt.exists());
+}
