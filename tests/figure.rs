@@ -264,8 +264,8 @@ fn files_are_written_whole_and_named_by_their_extension() {
 }
 
 #[test]
-fn log_axes_label_decades_and_the_msd_figure_has_its_fit_and_k_prime() {
-    // M_c(n) = 2 n (diffusion) and M_c(n) bounded: the fit slopes are 1 and 0.
+fn the_msd_figure_has_its_least_squares_lines_and_k_prime() {
+    // M_c(n) = 2 n (diffusion) and M_c(n) bounded: the least-squares slopes are 2 and 0.
     let diffusive: Vec<(f64, f64)> = (1..=400).map(|n| (n as f64, 2.0 * n as f64)).collect();
     let bounded: Vec<(f64, f64)> = (1..=400).map(|n| (n as f64, 1.5)).collect();
     let walk: Vec<(f64, f64)> = (0..300).map(|i| (i as f64, (i as f64).sqrt())).collect();
@@ -289,15 +289,7 @@ fn log_axes_label_decades_and_the_msd_figure_has_its_fit_and_k_prime() {
         .to_svg()
         .unwrap();
     let svg = Svg::parse(text);
-    for t in [
-        "10⁰",
-        "10¹",
-        "10²",
-        "slope 1.00",
-        "slope 0.00",
-        "K′c(400) = 1.12",
-        "from a test",
-    ] {
+    for t in ["slope 2", "slope 0", "K′c(400) = 1.12", "from a test"] {
         assert!(svg.all_text().contains(t), "{t} missing: {:?}", svg.texts());
     }
     // Panel (a): M_c curves and two fit lines; panel (b): K′_c from n = 2 on.

@@ -1,7 +1,7 @@
 //! rubscope's figures — the paper's Figs. 2–5 and each of their panels alone — built from
-//! borrowed slices of computed data (what the explorer shows), plus the two extras of the
-//! paper's Fig. 4 the explorer does not draw: the least-squares line over M_c(n) (4c) and
-//! K′_c(n) = ln M_c(n)/ln n (4d).
+//! borrowed slices of computed data (what the explorer shows), with the paper's Fig. 4 extras
+//! as the explorer's 0-1 view draws them: the least-squares line M_c ≈ a·n + b over M_c(n)
+//! (4c) and K′_c(n) = ln M_c(n)/ln n (4d).
 //!
 //! Every builder takes `provenance`: caption lines naming the preset, the parameters and the
 //! branch the data was computed on; the builder adds a first line saying what is drawn.
@@ -66,13 +66,13 @@ pub fn extent(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)>
     Some((lo - pad * span, hi + pad * span))
 }
 
-/// Least-squares line through (ln n, ln M_c(n)) over the points with M_c > 0:
-/// ln M = ln a + κ ln n. Returns (a, κ); None with fewer than two usable points.
-pub fn loglog_fit(mc: &[(f64, f64)]) -> Option<(f64, f64)> {
+/// The least-squares line M ≈ a·n + b through (n, M_c(n)), as (a, b) — the paper's Fig. 4c
+/// line, the one the explorer's 0-1 view draws; None with fewer than two points or no spread.
+pub fn linear_fit(mc: &[(f64, f64)]) -> Option<(f64, f64)> {
     let pts: Vec<(f64, f64)> = mc
         .iter()
-        .filter(|(n, m)| *n > 0.0 && *m > 0.0 && n.is_finite() && m.is_finite())
-        .map(|(n, m)| (n.ln(), m.ln()))
+        .copied()
+        .filter(|(n, m)| n.is_finite() && m.is_finite())
         .collect();
     if pts.len() < 2 {
         return None;
@@ -88,7 +88,7 @@ pub fn loglog_fit(mc: &[(f64, f64)]) -> Option<(f64, f64)> {
         return None;
     }
     let slope = sxy / sxx;
-    Some(((my - slope * mx).exp(), slope))
+    Some((slope, my - slope * mx)).filter(|(a, b)| a.is_finite() && b.is_finite())
 }
 
 /// The paper's Eq. 5: K′_c(n) = ln M_c(n) / ln n, for n ≥ 2 and M_c(n) > 0.
@@ -373,24 +373,12 @@ fn tag(i: usize, n: usize) -> String {
     }
 }
 
-/// M_c(n) of each case on log–log axes with its least-squares line ln M = ln a + κ ln n (Fig. 4c).
+/// M_c(n) of each case with its least-squares line M ≈ a·n + b (Fig. 4c), as the explorer
+/// draws it.
 pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
     let all = || cases.iter().flat_map(|z| z.mc.iter());
-    let n_max = all().map(|p| p.0).fold(2.0, f64::max);
-    let (m0, m1) = all()
-        .filter(|p| p.1 > 0.0)
-        .map(|p| p.1)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    let (m0, m1) = if m0 <= m1 {
-        (
-            10f64.powf(m0.log10().floor()),
-            10f64.powf(m1.log10().ceil().max(m0.log10().floor() + 1.0)),
-        )
-    } else {
-        (0.1, 10.0)
-    };
+    let (n0, n1) = extent(all().map(|p| p.0), 0.0).unwrap_or((0.0, 1.0));
+    let (_, m1) = extent(all().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
     let mut series = Vec::new();
     for (i, z) in cases.iter().enumerate() {
         let colour = CASES[i % CASES.len()];
@@ -403,10 +391,10 @@ pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
             },
             colour,
         });
-        if let Some((a, kappa)) = loglog_fit(z.mc) {
+        if let Some((a, b)) = linear_fit(z.mc) {
             series.push(Series {
-                label: Some(format!("least squares, slope {}", fixed(kappa, 2))),
-                points: vec![(1.0, a), (n_max, a * n_max.powf(kappa))],
+                label: Some(format!("least squares, slope {}", short(a, 3))),
+                points: vec![(n0, a * n0 + b), (n1, a * n1 + b)],
                 mark: Mark::Line {
                     width: 2,
                     dashed: true,
@@ -417,8 +405,8 @@ pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
     }
     Panel {
         title: format!("{tag}mean square displacement"),
-        x: Axis::log10("n", 1.0, n_max),
-        y: Axis::log10("Mc(n)", m0, m1),
+        x: Axis::linear("n", 0.0, n1),
+        y: Axis::linear("Mc(n)", 0.0, m1.max(1e-9)),
         series,
         legend: LegendAt::UpperLeft,
     }
@@ -477,9 +465,9 @@ pub fn msd(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         size: (1900, 950),
         caption: caption(
             format!(
-                "The 0-1 test at c = {}: (a) the total mean square displacement Mc(n) with the \
-                 least-squares line ln M = ln a + κ ln n over all n (dashed; κ ≈ 1 for chaotic \
-                 diffusion, ≈ 0 for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
+                "The 0-1 test at c = {}: (a) the total mean square displacement Mc(n) with its \
+                 least-squares line Mc ≈ a·n + b (dashed; linear growth for chaotic diffusion, \
+                 bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
                 short(c, 3)
             ),
             provenance,
@@ -599,7 +587,7 @@ pub fn fig4(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         caption: caption(
             format!(
                 "Fig. 4. The 0-1 test at c = {}: p–q walks (a, b); the mean square displacement \
-                 Mc(n) with least-squares lines ln M = ln a + κ ln n (c); K′c(n) = ln Mc(n)/ln n (d).",
+                 Mc(n) with least-squares lines Mc ≈ a·n + b (c); K′c(n) = ln Mc(n)/ln n (d).",
                 short(c, 3)
             ),
             provenance,
@@ -612,14 +600,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_loglog_fit_recovers_a_power_law() {
+    fn the_least_squares_line_recovers_a_line() {
         let mc: Vec<(f64, f64)> = (1..=400)
-            .map(|n| (f64::from(n), 3.0 * f64::from(n).powf(1.2)))
+            .map(|n| (f64::from(n), 3.0 * f64::from(n) + 2.0))
             .collect();
-        let (a, kappa) = loglog_fit(&mc).unwrap();
-        assert!((a - 3.0).abs() < 1e-9 && (kappa - 1.2).abs() < 1e-12);
-        // Zeros are skipped, too few points give no line.
-        assert!(loglog_fit(&[(1.0, 0.0), (2.0, 1.0)]).is_none());
+        let (a, b) = linear_fit(&mc).unwrap();
+        assert!((a - 3.0).abs() < 1e-12 && (b - 2.0).abs() < 1e-9);
+        assert!(linear_fit(&[(1.0, 1.0)]).is_none());
+        assert!(
+            linear_fit(&[(1.0, 1.0), (1.0, 2.0)]).is_none(),
+            "no spread in n"
+        );
     }
 
     #[test]
