@@ -1,8 +1,8 @@
 //! The worker layer: jobs in, results out over channels, off the UI thread.
 //!
 //! ```text
-//!   UI ──Request{kind, generation}──▶ manager thread ──spawns──▶ job threads
-//!   UI ◀──────────────── Update{kind, generation} ──────────────────┘
+//!   UI ──Request{generation, job}──▶ manager thread ──spawns──▶ job threads
+//!   UI ◀────────────────── Update{ticket, report} ───────────────────┘
 //! ```
 //!
 //! There are three kinds of job — the continuation sweep, the analysis at the cursor's ω and the
@@ -10,23 +10,24 @@
 //! job of that kind (cooperatively: the job polls its [`CancelToken`] every forcing period). The
 //! manager drains every pending request before acting, so a burst of key repeats starts one job,
 //! not a queue of them. Every request carries the caller's generation number and every update
-//! echoes it: the caller drops updates of stale generations, so a cancelled job's late results
-//! never reach its state. A failed send means the receiver is gone: jobs then stop.
+//! echoes it in its [`Ticket`] (kind and generation): the caller drops updates of stale
+//! generations, so a cancelled job's late results never reach its state. A failed send means the
+//! receiver is gone: jobs then stop. What a job computes lives in the analysis layer (the analysis
+//! at one ω is [`analyse_at`]); this module only runs it and forwards its results.
 
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::thread::JoinHandle;
 
 use crate::analysis::k_sweep::{KOmega, KPoint};
-use crate::analysis::lyapunov::LyapunovSettings;
-use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
-use crate::analysis::rotor::{
-    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
+use crate::analysis::point::{Found, Stage, analyse_at};
+pub use crate::analysis::point::{
+    ORBIT_PERIODS, ORBIT_SAMPLES_PER_PERIOD, OrbitData, SpectrumData, ZeroOneData,
 };
+use crate::analysis::rotor::AnalysisError;
 use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
-use crate::analysis::zero_one::{self, ZeroOneError};
-use crate::model::{Polar, Rotor, State};
+use crate::model::{Rotor, State};
 use crate::preset::Preset;
-use crate::simulate::{CancelToken, Simulation};
+use crate::simulate::CancelToken;
 
 /// The kinds of job; one of each runs at a time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -52,12 +53,25 @@ impl JobKind {
     }
 }
 
-/// A job to run.
+/// Which job a request or an update belongs to: its kind and the caller's generation number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Ticket {
+    pub kind: JobKind,
+    pub generation: u64,
+}
+
+/// A job to run under the caller's generation number.
 #[derive(Clone, Debug)]
-pub enum Request {
+pub struct Request {
+    pub generation: u64,
+    pub job: Job,
+}
+
+/// What a [`Request`] asks for.
+#[derive(Clone, Debug)]
+pub enum Job {
     /// Continuation sweeps in the given directions (concurrently).
     Sweep {
-        generation: u64,
         preset: Box<Preset>,
         directions: Vec<Direction>,
         /// Start states (up, down); `None`: from rest.
@@ -65,14 +79,12 @@ pub enum Request {
     },
     /// Everything shown for one ω, from `start` (the branch state, or rest).
     Analysis {
-        generation: u64,
         preset: Box<Preset>,
         omega: f64,
         start: State,
     },
     /// K at each (grid index, ω, start state), in the order given.
     KOmega {
-        generation: u64,
         preset: Box<Preset>,
         points: Vec<(usize, f64, State)>,
         threads: usize,
@@ -81,134 +93,79 @@ pub enum Request {
     Cancel(JobKind),
 }
 
-impl Request {
-    fn kind(&self) -> JobKind {
+impl Job {
+    /// The kind of job this is (or cancels).
+    pub fn kind(&self) -> JobKind {
         match self {
-            Request::Sweep { .. } => JobKind::Sweep,
-            Request::Analysis { .. } => JobKind::Analysis,
-            Request::KOmega { .. } => JobKind::KOmega,
-            Request::Cancel(k) => *k,
+            Job::Sweep { .. } => JobKind::Sweep,
+            Job::Analysis { .. } => JobKind::Analysis,
+            Job::KOmega { .. } => JobKind::KOmega,
+            Job::Cancel(k) => *k,
         }
     }
 }
 
-/// The orbit at one ω: phase portrait, stroboscopic points and the (x, y) path.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OrbitData {
-    pub omega: f64,
-    /// (r, ṙ) samples along the orbit.
-    pub phase: Vec<(f64, f64)>,
-    /// (r, ṙ) at t = t₀ + kT.
-    pub poincare: Vec<(f64, f64)>,
-    /// (x, y) samples along the orbit.
-    pub xy: Vec<(f64, f64)>,
-    pub periodicity: Periodicity,
+impl Request {
+    /// The request's kind and generation.
+    pub fn ticket(&self) -> Ticket {
+        Ticket {
+            kind: self.job.kind(),
+            generation: self.generation,
+        }
+    }
+
+    /// Stop the job of `kind`. (A cancellation belongs to no generation: it stops whichever job
+    /// of the kind runs.)
+    pub fn cancel(kind: JobKind) -> Request {
+        Request {
+            generation: 0,
+            job: Job::Cancel(kind),
+        }
+    }
+
+    fn kind(&self) -> JobKind {
+        self.job.kind()
+    }
 }
 
-/// The spectrum of r(t) at one ω.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SpectrumData {
-    pub omega: f64,
-    /// (frequency in multiples of the forcing frequency ω/2π, amplitude).
-    pub points: Vec<(f64, f64)>,
-    /// The largest peaks as (f/f_ω, amplitude), largest first.
-    pub peaks: Vec<(f64, f64)>,
-    /// Fraction of power outside the largest peaks (≈0 discrete, large broadband).
-    pub broadband: f64,
-}
-
-/// The 0-1 test at one ω.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ZeroOneData {
-    pub omega: f64,
-    /// Median K over the random c.
-    pub k: f64,
-    /// min, q1, median, q3, max of K_c.
-    pub summary: [f64; 5],
-    /// The c of the plotted walk and M_c.
-    pub c: f64,
-    /// The p–q walk at c.
-    pub pq: Vec<(f64, f64)>,
-    /// (n, M_c(n)) at c.
-    pub mc: Vec<(f64, f64)>,
-    /// K'_c = ln M_c(n_cut)/ln n_cut at c.
-    pub k_loglog: f64,
-    pub warnings: Vec<String>,
-}
-
-/// A result streamed back from a job.
+/// A result streamed back from a job, under the ticket of the request that started it.
 #[derive(Clone, Debug)]
-pub enum Update {
-    SweepStep {
-        generation: u64,
-        step: Box<SweepStep>,
-    },
+pub struct Update {
+    pub ticket: Ticket,
+    pub report: Report,
+}
+
+/// What an [`Update`] reports.
+#[derive(Clone, Debug)]
+pub enum Report {
+    SweepStep(Box<SweepStep>),
     SweepFinished {
-        generation: u64,
         direction: Direction,
         summary: SweepSummary,
     },
-    Orbit {
-        generation: u64,
-        data: Box<OrbitData>,
-    },
-    Spectrum {
-        generation: u64,
-        data: Box<SpectrumData>,
-    },
+    Orbit(Box<OrbitData>),
+    Spectrum(Box<SpectrumData>),
     Lyapunov {
-        generation: u64,
         omega: f64,
         lambda: f64,
     },
-    ZeroOne {
-        generation: u64,
-        data: Box<ZeroOneData>,
-    },
+    ZeroOne(Box<ZeroOneData>),
     KPoint {
-        generation: u64,
         grid_index: usize,
         point: KPoint,
     },
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
-        kind: JobKind,
-        generation: u64,
         label: &'static str,
         done: usize,
         total: usize,
     },
     /// The job ended normally.
-    Finished { kind: JobKind, generation: u64 },
+    Finished,
     /// The job failed (e.g. the simulation diverged); the message is one line.
     Failed {
-        kind: JobKind,
-        generation: u64,
         message: String,
     },
-}
-
-impl Update {
-    /// The job kind and generation this update belongs to.
-    pub fn ticket(&self) -> (JobKind, u64) {
-        match self {
-            Update::SweepStep { generation, .. } | Update::SweepFinished { generation, .. } => {
-                (JobKind::Sweep, *generation)
-            }
-            Update::Orbit { generation, .. }
-            | Update::Spectrum { generation, .. }
-            | Update::Lyapunov { generation, .. }
-            | Update::ZeroOne { generation, .. } => (JobKind::Analysis, *generation),
-            Update::KPoint { generation, .. } => (JobKind::KOmega, *generation),
-            Update::Progress {
-                kind, generation, ..
-            }
-            | Update::Finished { kind, generation }
-            | Update::Failed {
-                kind, generation, ..
-            } => (*kind, *generation),
-        }
-    }
 }
 
 /// Where updates go: any channel whose message type can wrap an [`Update`].
@@ -280,7 +237,7 @@ fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>
                 // cancellation within one forcing period.
                 let _ = job.handle.join();
             }
-            if matches!(request, Request::Cancel(_)) {
+            if matches!(request.job, Job::Cancel(_)) {
                 continue;
             }
             let cancel = CancelToken::new();
@@ -316,76 +273,48 @@ fn lower_priority() {
 }
 
 /// Run one job to completion, cancellation or failure, reporting through `send` (which returns
-/// false once nobody listens; the job then cancels itself).
+/// false once nobody listens; the job then cancels itself). Every update carries the request's
+/// ticket.
 pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) -> bool + Sync)) {
-    let send_or_cancel = |u: Update| {
-        if !send(u) {
+    let ticket = request.ticket();
+    let report = |report: Report| {
+        if !send(Update { ticket, report }) {
             cancel.cancel();
         }
     };
-    let kind = request.kind();
-    let (generation, outcome) = match request {
-        Request::Sweep {
-            generation,
+    let outcome = match request.job {
+        Job::Sweep {
             preset,
             directions,
             starts,
-        } => (
-            generation,
-            sweep_job(
-                generation,
-                &preset,
-                &directions,
-                starts,
-                cancel,
-                &send_or_cancel,
-            ),
-        ),
-        Request::Analysis {
-            generation,
+        } => sweep_job(&preset, &directions, starts, cancel, &report),
+        Job::Analysis {
             preset,
             omega,
             start,
-        } => (
-            generation,
-            analysis_job(generation, &preset, omega, start, cancel, &send_or_cancel),
-        ),
-        Request::KOmega {
-            generation,
+        } => analysis_job(&preset, omega, start, cancel, &report),
+        Job::KOmega {
             preset,
             points,
             threads,
-        } => (
-            generation,
-            k_omega_job(
-                generation,
-                &preset,
-                &points,
-                threads,
-                cancel,
-                &send_or_cancel,
-            ),
-        ),
-        Request::Cancel(_) => return,
+        } => k_omega_job(&preset, &points, threads, cancel, &report),
+        Job::Cancel(_) => return,
     };
     match outcome {
-        Ok(()) => send_or_cancel(Update::Finished { kind, generation }),
+        Ok(()) => report(Report::Finished),
         Err(e) if e.is_cancelled() => {}
-        Err(e) => send_or_cancel(Update::Failed {
-            kind,
-            generation,
+        Err(e) => report(Report::Failed {
             message: e.to_string(),
         }),
     }
 }
 
 fn sweep_job(
-    generation: u64,
     preset: &Preset,
     directions: &[Direction],
     starts: Option<[State; 2]>,
     cancel: &CancelToken,
-    send: &(dyn Fn(Update) + Sync),
+    report: &(dyn Fn(Report) + Sync),
 ) -> Result<(), AnalysisError> {
     let sweep = Sweep {
         params: preset.model,
@@ -397,192 +326,50 @@ fn sweep_job(
         .map(|&d| starts.map_or(Rotor::initial_state(), |s| s[d as usize]))
         .collect();
     let results = sweep.run_concurrently_from(directions, &starts, cancel, &|step| {
-        send(Update::SweepStep {
-            generation,
-            step: Box::new(step),
-        })
+        report(Report::SweepStep(Box::new(step)))
     });
     for (&direction, r) in directions.iter().zip(results) {
         let summary = r?;
-        send(Update::SweepFinished {
-            generation,
-            direction,
-            summary,
-        });
+        report(Report::SweepFinished { direction, summary });
     }
     Ok(())
 }
 
-/// Samples per period of the phase portrait and (x, y) orbit.
-pub const ORBIT_SAMPLES_PER_PERIOD: usize = 48;
-
-/// Periods of orbit drawn in the phase portrait and the (x, y) view.
-pub const ORBIT_PERIODS: usize = 25;
-
+/// [`analyse_at`], each result forwarded as it is found, with progress by stage.
 fn analysis_job(
-    generation: u64,
     preset: &Preset,
     omega: f64,
     start: State,
     cancel: &CancelToken,
-    send: &(dyn Fn(Update) + Sync),
+    report: &(dyn Fn(Report) + Sync),
 ) -> Result<(), AnalysisError> {
-    let params = preset.model.with_omega(omega);
-    let progress = |label, done, total| {
-        send(Update::Progress {
-            kind: JobKind::Analysis,
-            generation,
-            label,
-            done,
-            total,
-        })
-    };
-    let stages = 4;
-    progress("orbit", 0, stages);
-    // The same trajectory as the sweep's step at ω: transient, then the recorded periods.
-    let mut sim = Simulation::new(&params, &preset.integrator, start);
-    sim.settle(
-        preset.sweep.transient_periods,
-        preset.sweep.settle_tolerance,
-        cancel,
-    )?;
-    let m = ORBIT_SAMPLES_PER_PERIOD;
-    let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |_, s| {
-        (Polar::from_state(s), s[0], s[1])
-    })?;
-    // The orbit is drawn over the last ORBIT_PERIODS periods only (a chaotic orbit over 200
-    // periods fills the plane and hides its structure); the section keeps every period.
-    let tail = samples.len().saturating_sub(ORBIT_PERIODS * m);
-    let phase = samples[tail..]
-        .iter()
-        .map(|(p, _, _)| (p.r, p.rdot))
-        .collect();
-    let xy = samples[tail..].iter().map(|&(_, x, y)| (x, y)).collect();
-    let poincare: Vec<(f64, f64)> = samples
-        .iter()
-        .skip(m - 1)
-        .step_by(m)
-        .map(|(p, _, _)| (p.r, p.rdot))
-        .collect();
-    let periodicity = PoincareSection {
-        points: poincare.clone(),
-    }
-    .classify(DEFAULT_TOLERANCE);
-    send(Update::Orbit {
-        generation,
-        data: Box::new(OrbitData {
-            omega,
-            phase,
-            poincare,
-            xy,
-            periodicity,
-        }),
-    });
-    let on_attractor = *sim.state();
-
-    progress("spectrum", 1, stages);
-    let mut spec_sim = sim.clone();
-    let spectrum = spectrum_of_r(&mut spec_sim, 0, &SpectrumSettings::default(), cancel)?;
-    let f_omega = omega / std::f64::consts::TAU;
-    send(Update::Spectrum {
-        generation,
-        data: Box::new(SpectrumData {
-            omega,
-            points: spectrum
-                .freq
-                .iter()
-                .zip(&spectrum.amplitude)
-                .map(|(f, a)| (f / f_omega, *a))
-                .collect(),
-            peaks: spectrum
-                .peaks(6)
-                .iter()
-                .map(|p| (p.freq / f_omega, p.amplitude))
-                .collect(),
-            broadband: spectrum.broadband_fraction(),
-        }),
-    });
-
-    progress("Lyapunov exponent", 2, stages);
-    let ly = lyapunov_of_rotor(
-        &params,
-        &preset.integrator,
-        on_attractor,
-        0,
-        &LyapunovSettings {
-            transient_intervals: 20,
-            intervals: 400,
-            separation: 1e-7,
-        },
-        cancel,
-        |_, _| {},
-    )?;
-    send(Update::Lyapunov {
-        generation,
+    let total = Stage::ALL.len();
+    let progress = |label, done| report(Report::Progress { label, done, total });
+    analyse_at(
+        preset,
         omega,
-        lambda: ly.lambda,
-    });
-
-    progress("0-1 test", 3, stages);
-    let mut zo_sim = Simulation::new(&params, &preset.integrator, on_attractor);
-    let zo = &preset.zero_one;
-    let threads = zero_one::default_threads();
-    let data = match zero_one_of_r(&mut zo_sim, zo, threads, cancel) {
-        Ok((result, series)) => {
-            let c = zero_one::LOGLOG_C;
-            let (pq, mc) = match zero_one::standardize(&series) {
-                Ok(phi) => {
-                    let (p, q) = zero_one::pq_walk(&phi, c);
-                    let mc =
-                        zero_one::mean_square_displacement(&phi, c, zo.n_cut.min(phi.len() / 2));
-                    (
-                        p.into_iter().zip(q).collect(),
-                        mc.into_iter()
-                            .enumerate()
-                            .map(|(i, m)| ((i + 1) as f64, m))
-                            .collect(),
-                    )
-                }
-                Err(_) => (Vec::new(), Vec::new()),
-            };
-            ZeroOneData {
-                omega,
-                k: result.k,
-                summary: result.summary,
-                c,
-                pq,
-                mc,
-                k_loglog: result.k_loglog,
-                warnings: result.warnings,
-            }
-        }
-        Err(AnalysisError::ZeroOne(ZeroOneError::ConstantSeries { .. })) => ZeroOneData {
-            omega,
-            k: 0.0,
-            summary: [0.0; 5],
-            c: zero_one::LOGLOG_C,
-            pq: Vec::new(),
-            mc: Vec::new(),
-            k_loglog: f64::NAN,
-            warnings: vec!["r is constant: regular motion".into()],
+        start,
+        cancel,
+        |stage| progress(stage.label(), stage as usize),
+        |found| {
+            report(match found {
+                Found::Orbit(o) => Report::Orbit(Box::new(o.clone())),
+                Found::Spectrum(s) => Report::Spectrum(Box::new(s.clone())),
+                Found::Lyapunov(lambda) => Report::Lyapunov { omega, lambda },
+                Found::ZeroOne(z) => Report::ZeroOne(Box::new(z.clone())),
+            })
         },
-        Err(e) => return Err(e),
-    };
-    send(Update::ZeroOne {
-        generation,
-        data: Box::new(data),
-    });
-    progress("done", stages, stages);
+    )?;
+    progress("done", total);
     Ok(())
 }
 
 fn k_omega_job(
-    generation: u64,
     preset: &Preset,
     points: &[(usize, f64, State)],
     threads: usize,
     cancel: &CancelToken,
-    send: &(dyn Fn(Update) + Sync),
+    report: &(dyn Fn(Report) + Sync),
 ) -> Result<(), AnalysisError> {
     let job = KOmega {
         params: preset.model,
@@ -595,15 +382,9 @@ fn k_omega_job(
     let total = list.len();
     job.run(&list, threads, cancel, &|point| {
         let grid_index = points[point.index].0;
-        send(Update::KPoint {
-            generation,
-            grid_index,
-            point,
-        });
+        report(Report::KPoint { grid_index, point });
         let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        send(Update::Progress {
-            kind: JobKind::KOmega,
-            generation,
+        report(Report::Progress {
             label: "K–ω",
             done: d,
             total,
@@ -637,35 +418,39 @@ mod tests {
         let mut slow = Preset::default(); // 451 steps: will not finish before being replaced
         slow.sweep.transient_periods = 100_000;
         slow.sweep.settle_tolerance = 0.0;
-        assert!(worker.send(Request::Sweep {
+        assert!(worker.send(Request {
             generation: 1,
-            preset: Box::new(slow),
-            directions: vec![Direction::Up],
-            starts: None,
+            job: Job::Sweep {
+                preset: Box::new(slow),
+                directions: vec![Direction::Up],
+                starts: None,
+            },
         }));
         std::thread::sleep(Duration::from_millis(50));
-        assert!(worker.send(Request::Sweep {
+        assert!(worker.send(Request {
             generation: 2,
-            preset: Box::new(quick_preset()),
-            directions: Direction::BOTH.to_vec(),
-            starts: None,
+            job: Job::Sweep {
+                preset: Box::new(quick_preset()),
+                directions: Direction::BOTH.to_vec(),
+                starts: None,
+            },
         }));
         let mut steps = 0;
         let mut finished = false;
         while let Ok(u) = rx.recv_timeout(Duration::from_secs(30)) {
-            let (kind, generation) = u.ticket();
+            let Ticket { kind, generation } = u.ticket;
             assert_eq!(kind, JobKind::Sweep);
             assert_eq!(
                 generation, 2,
                 "generation 1 was cancelled before its first step"
             );
-            match u {
-                Update::SweepStep { .. } => steps += 1,
-                Update::Finished { .. } => {
+            match u.report {
+                Report::SweepStep(_) => steps += 1,
+                Report::Finished => {
                     finished = true;
                     break;
                 }
-                Update::Failed { message, .. } => panic!("{message}"),
+                Report::Failed { message } => panic!("{message}"),
                 _ => {}
             }
         }
@@ -680,19 +465,21 @@ mod tests {
         let (rtx, rrx) = mpsc::channel();
         // Queue twenty analyses before the manager runs, then let it go.
         for g in 1..=20 {
-            rtx.send(Request::Analysis {
+            rtx.send(Request {
                 generation: g,
-                preset: Box::new(quick_preset()),
-                omega: 3.6,
-                start: [0.0; 4],
+                job: Job::Analysis {
+                    preset: Box::new(quick_preset()),
+                    omega: 3.6,
+                    start: [0.0; 4],
+                },
             })
             .unwrap();
         }
         let manager = std::thread::spawn(move || manage(rrx, tx));
         let mut generations = std::collections::BTreeSet::new();
         while let Ok(u) = rx.recv_timeout(Duration::from_secs(30)) {
-            generations.insert(u.ticket().1);
-            if let Update::Finished { .. } = u {
+            generations.insert(u.ticket.generation);
+            if let Report::Finished = u.report {
                 break;
             }
         }
@@ -705,28 +492,37 @@ mod tests {
     fn analysis_streams_every_result_and_shuts_down_cleanly() {
         let (tx, rx) = mpsc::channel::<Update>();
         let mut worker = Worker::spawn(tx);
-        worker.send(Request::Analysis {
+        worker.send(Request {
             generation: 7,
-            preset: Box::new(quick_preset()),
-            omega: 3.6,
-            start: [0.0; 4],
+            job: Job::Analysis {
+                preset: Box::new(quick_preset()),
+                omega: 3.6,
+                start: [0.0; 4],
+            },
         });
         let mut seen = (false, false, false, false);
         while let Ok(u) = rx.recv_timeout(Duration::from_secs(30)) {
-            match u {
-                Update::Orbit { data, .. } => {
+            assert_eq!(
+                u.ticket,
+                Ticket {
+                    kind: JobKind::Analysis,
+                    generation: 7
+                }
+            );
+            match u.report {
+                Report::Orbit(data) => {
                     assert!(!data.phase.is_empty());
                     assert_eq!(data.poincare.len(), 5);
                     seen.0 = true
                 }
-                Update::Spectrum { .. } => seen.1 = true,
-                Update::Lyapunov { lambda, .. } => {
+                Report::Spectrum(_) => seen.1 = true,
+                Report::Lyapunov { lambda, .. } => {
                     assert!(lambda < 0.0, "ω = 3.6 is regular: λ = {lambda}");
                     seen.2 = true
                 }
-                Update::ZeroOne { .. } => seen.3 = true,
-                Update::Finished { .. } => break,
-                Update::Failed { message, .. } => panic!("{message}"),
+                Report::ZeroOne(_) => seen.3 = true,
+                Report::Finished => break,
+                Report::Failed { message } => panic!("{message}"),
                 _ => {}
             }
         }
@@ -735,11 +531,13 @@ mod tests {
         let mut slow = Preset::default();
         slow.sweep.transient_periods = 1_000_000;
         slow.sweep.settle_tolerance = 0.0;
-        worker.send(Request::Sweep {
+        worker.send(Request {
             generation: 8,
-            preset: Box::new(slow),
-            directions: vec![Direction::Up],
-            starts: None,
+            job: Job::Sweep {
+                preset: Box::new(slow),
+                directions: vec![Direction::Up],
+                starts: None,
+            },
         });
         std::thread::sleep(Duration::from_millis(20));
         let t0 = std::time::Instant::now();

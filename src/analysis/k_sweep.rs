@@ -11,7 +11,6 @@ use rayon::prelude::*;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel;
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
-use crate::analysis::zero_one::ZeroOneError;
 use crate::model::{Params, State};
 use crate::preset::ZeroOneSettings;
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
@@ -73,14 +72,7 @@ impl KOmega {
     ) -> Result<KPoint, AnalysisError> {
         let params = self.params.with_omega(omega);
         let mut sim = Simulation::new(&params, &self.integrator, start);
-        let (k, summary, warnings) = match zero_one_of_r(&mut sim, &self.zero_one, 1, cancel) {
-            Ok((r, _)) => (r.k, r.summary, r.warnings),
-            // r constant to rounding: no dynamics at all, regular by definition.
-            Err(AnalysisError::ZeroOne(ZeroOneError::ConstantSeries { .. })) => {
-                (0.0, [0.0; 5], vec!["r is constant: regular motion".into()])
-            }
-            Err(e) => return Err(e),
-        };
+        let (zero_one, _) = zero_one_of_r(&mut sim, &self.zero_one, 1, cancel)?;
         let lambda = match &self.lyapunov {
             Some(ls) => Some(
                 lyapunov_of_rotor(
@@ -99,10 +91,10 @@ impl KOmega {
         Ok(KPoint {
             index,
             omega,
-            k,
-            summary,
+            k: zero_one.k,
+            summary: zero_one.summary,
             lambda,
-            warnings,
+            warnings: zero_one.warnings,
         })
     }
 

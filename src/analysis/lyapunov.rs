@@ -31,13 +31,24 @@ pub struct LyapunovSettings {
     pub separation: f64,
 }
 
+impl LyapunovSettings {
+    /// The default: 20 + 1000 forcing periods at δ₀ = 1e-7.
+    pub const DEFAULT: LyapunovSettings = LyapunovSettings {
+        transient_intervals: 20,
+        intervals: 1000,
+        separation: 1e-7,
+    };
+
+    /// The explorer's estimate at the cursor: 400 periods instead of 1000, enough for the sign.
+    pub const AT_CURSOR: LyapunovSettings = LyapunovSettings {
+        intervals: 400,
+        ..LyapunovSettings::DEFAULT
+    };
+}
+
 impl Default for LyapunovSettings {
     fn default() -> Self {
-        LyapunovSettings {
-            transient_intervals: 20,
-            intervals: 1000,
-            separation: 1e-7,
-        }
+        LyapunovSettings::DEFAULT
     }
 }
 

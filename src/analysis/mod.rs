@@ -6,6 +6,7 @@ pub mod k_sweep;
 pub mod lyapunov;
 pub mod parallel;
 pub mod poincare;
+pub mod point;
 pub mod rotor;
 pub mod spectrum;
 pub mod sweep;

@@ -4,7 +4,7 @@
 
 use crate::analysis::lyapunov::{LyapunovResult, LyapunovSettings, largest_lyapunov};
 use crate::analysis::spectrum::{Spectrum, SpectrumError, Window, amplitude_spectrum};
-use crate::analysis::zero_one::{ZeroOneError, ZeroOneResult, zero_one_test};
+use crate::analysis::zero_one::{ZeroOneError, ZeroOneResult, regular_if_constant, zero_one_test};
 use crate::model::{Params, State};
 use crate::preset::ZeroOneSettings;
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
@@ -65,7 +65,8 @@ pub fn sample_r(
 }
 
 /// The 0-1 test of r(t) at the simulation's ω: `zo.transient_periods` periods, then
-/// L = `zo.samples` values of r every T/4, then K by the median over `zo.c_count` random c.
+/// L = `zo.samples` values of r every T/4, then K by the median over `zo.c_count` random c
+/// (a constant r gives [`ZeroOneResult::of_constant_series`]).
 pub fn zero_one_of_r(
     sim: &mut Simulation,
     zo: &ZeroOneSettings,
@@ -75,8 +76,8 @@ pub fn zero_one_of_r(
     sim.run_periods(zo.transient_periods, cancel)?;
     let series = sample_r(sim, zo.samples, ZERO_ONE_SAMPLES_PER_PERIOD, cancel)?;
     let cfg = zo.config(threads);
-    let result =
-        zero_one_test(&series, &cfg, &|| cancel.is_cancelled()).map_err(AnalysisError::ZeroOne)?;
+    let result = regular_if_constant(zero_one_test(&series, &cfg, &|| cancel.is_cancelled()))
+        .map_err(AnalysisError::ZeroOne)?;
     Ok((result, series))
 }
 

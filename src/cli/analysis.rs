@@ -8,11 +8,12 @@ use serde_json::json;
 use rubscope::analysis::k_sweep::{KOmega, KPoint};
 use rubscope::analysis::lyapunov::LyapunovSettings;
 use rubscope::analysis::rotor::{
-    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
+    AnalysisError, SpectrumSettings, ZERO_ONE_SAMPLES_PER_PERIOD, lyapunov_of_rotor, spectrum_of_r,
+    zero_one_of_r,
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, Sweep};
-use rubscope::analysis::zero_one::{self, CRange, ZeroOneError, ZeroOneResult};
+use rubscope::analysis::zero_one::{self, CRange};
 use rubscope::model::Params;
 use rubscope::preset::{Preset, ZeroOneSettings};
 use rubscope::simulate::{CancelToken, Simulation};
@@ -148,7 +149,8 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
                 )
             })?;
             let cfg = zo.config(zero_one::default_threads());
-            let r = zero_one::zero_one_test(&series, &cfg, &|| false);
+            let r =
+                zero_one::regular_if_constant(zero_one::zero_one_test(&series, &cfg, &|| false));
             (None, r.map_err(AnalysisError::ZeroOne))
         }
         None => {
@@ -158,7 +160,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             progress.update(|| {
                 format!(
                     "integrating {} periods",
-                    zo.samples / 4 + zo.transient_periods
+                    zo.samples / ZERO_ONE_SAMPLES_PER_PERIOD + zo.transient_periods
                 )
             });
             let r =
@@ -167,19 +169,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
         }
     };
     progress.done();
-    let result = match result {
-        Ok(r) => r,
-        // A constant series has no dynamics: regular by definition.
-        Err(AnalysisError::ZeroOne(ZeroOneError::ConstantSeries { .. })) => ZeroOneResult {
-            k: 0.0,
-            c: Vec::new(),
-            kc: Vec::new(),
-            summary: [0.0; 5],
-            k_loglog: f64::NAN,
-            warnings: vec!["the series is constant: regular motion, K = 0".into()],
-        },
-        Err(e) => return Err(analysis_error(e)),
-    };
+    let result = result.map_err(analysis_error)?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("c,kc\n");
@@ -407,11 +397,15 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
     let s = spectrum_of_r(&mut sim, 0, &settings, &cancel).map_err(analysis_error)?;
     progress.done();
     let f_omega = sim.params().omega / std::f64::consts::TAU;
+    let freq_over_omega: Vec<f64> = s
+        .freq_over(f_omega)
+        .map_err(|e| analysis_error(AnalysisError::Spectrum(e)))?
+        .collect();
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("freq,freq_over_omega,amplitude\n");
-            for (f, a) in s.freq.iter().zip(&s.amplitude) {
-                let _ = writeln!(buf, "{f},{},{a}", f / f_omega);
+            for ((f, over), a) in s.freq.iter().zip(&freq_over_omega).zip(&s.amplitude) {
+                let _ = writeln!(buf, "{f},{over},{a}");
             }
             out.write_str(&buf)?;
         }
@@ -425,7 +419,7 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
                 "omega": sim.params().omega,
                 "window": window.to_string(),
                 "freq": s.freq,
-                "freq_over_omega": s.freq.iter().map(|f| f / f_omega).collect::<Vec<_>>(),
+                "freq_over_omega": freq_over_omega,
                 "amplitude": s.amplitude,
                 "peaks": peaks,
                 "broadband_fraction": s.broadband_fraction(),
@@ -450,9 +444,9 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     let start = start_state(preset, params.omega, args.point.branch, &cancel)?;
     let progress = Progress::new();
     let settings = LyapunovSettings {
-        transient_intervals: 20,
         intervals: args.intervals,
         separation: args.separation,
+        ..LyapunovSettings::DEFAULT
     };
     let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
     let r = lyapunov_of_rotor(

@@ -6,7 +6,7 @@ use std::time::Instant;
 use serde_json::json;
 
 use rubscope::analysis::k_sweep::KOmega;
-use rubscope::analysis::rotor::sample_r;
+use rubscope::analysis::rotor::{ZERO_ONE_SAMPLES_PER_PERIOD, sample_r};
 use rubscope::analysis::sweep::{Direction, Sweep, SweepSettings};
 use rubscope::analysis::zero_one::{self, MsdWorkspace};
 use rubscope::integrate::Method;
@@ -125,7 +125,8 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
         Rotor::initial_state(),
     );
     sim.run_periods(300, &cancel).map_err(sim_error)?;
-    let series = sample_r(&mut sim, zo.samples, 4, &cancel).map_err(sim_error)?;
+    let series =
+        sample_r(&mut sim, zo.samples, ZERO_ONE_SAMPLES_PER_PERIOD, &cancel).map_err(sim_error)?;
     let cfg = zo.config(threads);
     let mut k = f64::NAN;
     let zero_one_s = best_of(3, || {

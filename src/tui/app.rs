@@ -8,7 +8,9 @@ use rubscope::analysis::poincare::{Periodicity, PoincareSection};
 use rubscope::analysis::sweep::{Direction, SweepSettings, hysteresis_ranges, sections_differ};
 use rubscope::model::{Rotor, State};
 use rubscope::preset::Preset;
-use rubscope::worker::{JobKind, OrbitData, Request, SpectrumData, Update, ZeroOneData};
+use rubscope::worker::{
+    Job, JobKind, OrbitData, Report, Request, SpectrumData, Ticket, Update, ZeroOneData,
+};
 
 use super::keys::{Action, Mode};
 
@@ -706,11 +708,13 @@ impl App {
         let starts = self.seed_states();
         vec![
             cancel_k,
-            Command::Worker(Request::Sweep {
+            Command::Worker(Request {
                 generation,
-                preset: Box::new(preset),
-                directions: Direction::BOTH.to_vec(),
-                starts,
+                job: Job::Sweep {
+                    preset: Box::new(preset),
+                    directions: Direction::BOTH.to_vec(),
+                    starts,
+                },
             }),
         ]
     }
@@ -742,11 +746,13 @@ impl App {
             from_branch,
             ..Default::default()
         };
-        vec![Command::Worker(Request::Analysis {
+        vec![Command::Worker(Request {
             generation,
-            preset: Box::new(self.preset.clone()),
-            omega,
-            start,
+            job: Job::Analysis {
+                preset: Box::new(self.preset.clone()),
+                omega,
+                start,
+            },
         })]
     }
 
@@ -754,7 +760,7 @@ impl App {
     fn cancel_k_omega(&mut self) -> Command {
         self.generations[JobKind::KOmega.index()] += 1;
         self.jobs[JobKind::KOmega.index()] = JobState::Idle;
-        Command::Worker(Request::Cancel(JobKind::KOmega))
+        Command::Worker(Request::cancel(JobKind::KOmega))
     }
 
     fn start_k_omega(&mut self) -> Vec<Command> {
@@ -775,11 +781,13 @@ impl App {
             return Vec::new();
         }
         let generation = self.next_generation(JobKind::KOmega);
-        vec![Command::Worker(Request::KOmega {
+        vec![Command::Worker(Request {
             generation,
-            preset: Box::new(self.preset.clone()),
-            points,
-            threads: self.threads,
+            job: Job::KOmega {
+                preset: Box::new(self.preset.clone()),
+                points,
+                threads: self.threads,
+            },
         })]
     }
 
@@ -1128,7 +1136,7 @@ impl App {
             let generation = self.next_generation(JobKind::Sweep);
             self.jobs[JobKind::Sweep.index()] = JobState::Done;
             let _ = generation;
-            cmds.push(Command::Worker(Request::Cancel(JobKind::Sweep)));
+            cmds.push(Command::Worker(Request::cancel(JobKind::Sweep)));
             cmds.extend(self.start_k_omega());
         } else {
             let l = self.level_mut();
@@ -1140,13 +1148,13 @@ impl App {
 
     /// Handle one result from the worker. Results of stale generations are dropped.
     pub fn apply(&mut self, update: Update) -> Vec<Command> {
-        let (kind, generation) = update.ticket();
+        let Ticket { kind, generation } = update.ticket;
         let k = kind.index();
         if generation != self.generations[k] {
             return Vec::new();
         }
-        match update {
-            Update::SweepStep { step, .. } => {
+        match update.report {
+            Report::SweepStep(step) => {
                 let follow = self.follow;
                 let cursor_index = self.level().nearest_index(self.cursor());
                 let level = self.level_mut();
@@ -1191,40 +1199,36 @@ impl App {
                 }
                 Vec::new()
             }
-            Update::SweepFinished { direction, .. } => {
+            Report::SweepFinished { direction, .. } => {
                 if direction == self.follow {
                     return self.start_k_omega();
                 }
                 Vec::new()
             }
-            Update::Orbit { data, .. } => {
+            Report::Orbit(data) => {
                 self.analysis.orbit = Some(*data);
                 Vec::new()
             }
-            Update::Spectrum { data, .. } => {
+            Report::Spectrum(data) => {
                 self.analysis.spectrum = Some(*data);
                 Vec::new()
             }
-            Update::Lyapunov { lambda, .. } => {
+            Report::Lyapunov { lambda, .. } => {
                 self.analysis.lambda = Some(lambda);
                 Vec::new()
             }
-            Update::ZeroOne { data, .. } => {
+            Report::ZeroOne(data) => {
                 self.analysis.zero_one = Some(*data);
                 Vec::new()
             }
-            Update::KPoint {
-                point, grid_index, ..
-            } => {
+            Report::KPoint { point, grid_index } => {
                 // `grid_index` is the K-grid position the request listed for this point.
                 if let Some(slot) = self.level_mut().k_omega.get_mut(grid_index) {
                     *slot = Some(point);
                 }
                 Vec::new()
             }
-            Update::Progress {
-                label, done, total, ..
-            } => {
+            Report::Progress { label, done, total } => {
                 if kind != JobKind::Sweep {
                     self.jobs[k] = JobState::Running {
                         label: label.to_string(),
@@ -1234,11 +1238,11 @@ impl App {
                 }
                 Vec::new()
             }
-            Update::Finished { .. } => {
+            Report::Finished => {
                 self.jobs[k] = JobState::Done;
                 Vec::new()
             }
-            Update::Failed { message, .. } => {
+            Report::Failed { message } => {
                 self.say(message.clone(), true);
                 self.jobs[k] = JobState::Failed(message);
                 Vec::new()
@@ -1304,9 +1308,18 @@ mod tests {
     fn requests(cmds: &[Command]) -> Vec<&'static str> {
         cmds.iter()
             .filter_map(|c| match c {
-                Command::Worker(Request::Sweep { .. }) => Some("sweep"),
-                Command::Worker(Request::Analysis { .. }) => Some("analysis"),
-                Command::Worker(Request::KOmega { .. }) => Some("k-omega"),
+                Command::Worker(Request {
+                    job: Job::Sweep { .. },
+                    ..
+                }) => Some("sweep"),
+                Command::Worker(Request {
+                    job: Job::Analysis { .. },
+                    ..
+                }) => Some("analysis"),
+                Command::Worker(Request {
+                    job: Job::KOmega { .. },
+                    ..
+                }) => Some("k-omega"),
                 _ => None,
             })
             .collect()
@@ -1316,11 +1329,23 @@ mod tests {
         a.selected = PARAMS.iter().position(|p| p.key == key).unwrap();
     }
 
+    /// An update under the current generation of `kind`.
+    fn update(a: &App, kind: JobKind, report: Report) -> Update {
+        Update {
+            ticket: Ticket {
+                kind,
+                generation: a.generations[kind.index()],
+            },
+            report,
+        }
+    }
+
     fn step(a: &App, direction: Direction, index: usize) -> Update {
         let omega = a.level().grid.omega_at(index);
-        Update::SweepStep {
-            generation: a.generations[0],
-            step: Box::new(SweepStep {
+        update(
+            a,
+            JobKind::Sweep,
+            Report::SweepStep(Box::new(SweepStep {
                 direction,
                 index,
                 order: index,
@@ -1331,8 +1356,8 @@ mod tests {
                     points: vec![(0.9, 0.1); 10],
                 },
                 periodicity: Periodicity::Period(1),
-            }),
-        }
+            })),
+        )
     }
 
     #[test]
@@ -1488,7 +1513,7 @@ mod tests {
         let (lo, hi) = a.level().range();
         assert!((hi - lo - 4.5 / 4.0).abs() < 1e-9 && lo <= 3.6 && 3.6 <= hi);
         let seeded = cmds.iter().any(|c| {
-            matches!(c, Command::Worker(Request::Sweep { starts: Some(_), preset, .. })
+            matches!(c, Command::Worker(Request { job: Job::Sweep { starts: Some(_), preset, .. }, .. })
                 if (preset.sweep.from - lo).abs() < 1e-12)
         });
         assert!(seeded, "the fine sweep starts from the outer branch states");
@@ -1505,29 +1530,39 @@ mod tests {
         for i in 0..451 {
             a.apply(step(&a, Direction::Up, i));
         }
-        let cmds = a.apply(Update::SweepFinished {
-            generation: a.generations[0],
-            direction: Direction::Up,
-            summary: Default::default(),
-        });
-        let Some(Command::Worker(Request::KOmega { points, .. })) = cmds.first() else {
+        let cmds = a.apply(update(
+            &a,
+            JobKind::Sweep,
+            Report::SweepFinished {
+                direction: Direction::Up,
+                summary: Default::default(),
+            },
+        ));
+        let Some(Command::Worker(Request {
+            job: Job::KOmega { points, .. },
+            ..
+        })) = cmds.first()
+        else {
             panic!("expected a K–ω request, got {cmds:?}");
         };
         assert_eq!(points.len(), K_POINTS);
         assert!(points[..12].iter().all(|p| p.0 % 8 == 0), "coarse first");
         let (pos, omega, _) = points[3];
-        a.apply(Update::KPoint {
-            generation: a.generations[2],
-            grid_index: pos,
-            point: KPoint {
-                index: 3,
-                omega,
-                k: 0.9,
-                summary: [0.0; 5],
-                lambda: None,
-                warnings: vec![],
+        a.apply(update(
+            &a,
+            JobKind::KOmega,
+            Report::KPoint {
+                grid_index: pos,
+                point: KPoint {
+                    index: 3,
+                    omega,
+                    k: 0.9,
+                    summary: [0.0; 5],
+                    lambda: None,
+                    warnings: vec![],
+                },
             },
-        });
+        ));
         assert_eq!(a.level().k_omega[pos].as_ref().map(|p| p.k), Some(0.9));
     }
 
@@ -1538,17 +1573,22 @@ mod tests {
             a.apply(step(&a, Direction::Up, i));
             a.apply(step(&a, Direction::Down, i));
         }
-        let k_point = |a: &App, k: f64| Update::KPoint {
-            generation: a.generations[2],
-            grid_index: 0,
-            point: KPoint {
-                index: 0,
-                omega: 2.0,
-                k,
-                summary: [0.0; 5],
-                lambda: None,
-                warnings: vec![],
-            },
+        let k_point = |a: &App, k: f64| {
+            update(
+                a,
+                JobKind::KOmega,
+                Report::KPoint {
+                    grid_index: 0,
+                    point: KPoint {
+                        index: 0,
+                        omega: 2.0,
+                        k,
+                        summary: [0.0; 5],
+                        lambda: None,
+                        warnings: vec![],
+                    },
+                },
+            )
         };
         a.apply(k_point(&a, 0.0));
         a.update(Action::ZoomIn);
@@ -1580,11 +1620,13 @@ mod tests {
     #[test]
     fn failures_are_reported_not_drawn() {
         let mut a = app();
-        a.apply(Update::Failed {
-            kind: JobKind::Sweep,
-            generation: a.generations[0],
-            message: "simulation failed at ω = 2.0000: the state diverged".into(),
-        });
+        a.apply(update(
+            &a,
+            JobKind::Sweep,
+            Report::Failed {
+                message: "simulation failed at ω = 2.0000: the state diverged".into(),
+            },
+        ));
         assert!(matches!(a.jobs[0], JobState::Failed(_)));
         assert!(a.message.as_ref().unwrap().text.contains("diverged"));
     }

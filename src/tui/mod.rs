@@ -20,7 +20,7 @@ use ratatui::crossterm::event::{self as ct, KeyEventKind};
 
 use rubscope::preset::{Preset, user_preset_dir};
 use rubscope::simulate::CancelToken;
-use rubscope::worker::{Request, Update, Worker, run_job};
+use rubscope::worker::{Job, Report, Update, Worker, run_job};
 
 use app::{App, Command, Theme};
 
@@ -284,28 +284,32 @@ fn drive(
     let mut queue: VecDeque<Command> = cmds.into();
     while let Some(pos) = queue
         .iter()
-        .position(|c| matches!(c, Command::Worker(Request::Sweep { .. })))
+        .position(|c| {
+            matches!(
+                c,
+                Command::Worker(rubscope::worker::Request {
+                    job: Job::Sweep { .. },
+                    ..
+                })
+            )
+        })
         .or(if queue.is_empty() { None } else { Some(0) })
     {
         let Some(Command::Worker(mut request)) = queue.remove(pos) else {
             continue;
         };
         // Only the newest request of each kind counts (the worker drops the others too).
-        let (kind, generation) = match &request {
-            Request::Sweep { generation, .. } => (rubscope::worker::JobKind::Sweep, *generation),
-            Request::Analysis { generation, .. } => {
-                (rubscope::worker::JobKind::Analysis, *generation)
-            }
-            Request::KOmega { generation, .. } => (rubscope::worker::JobKind::KOmega, *generation),
-            Request::Cancel(_) => continue,
-        };
-        if generation != app.generations[kind.index()] {
+        if matches!(request.job, Job::Cancel(_)) {
+            continue;
+        }
+        let ticket = request.ticket();
+        if ticket.generation != app.generations[ticket.kind.index()] {
             continue;
         }
         // With only the analysis wanted: the followed sweep up to the cursor, unless it is there.
         let mut stop_at = None;
-        let wanted = match &mut request {
-            Request::Sweep { directions, .. } => {
+        let wanted = match &mut request.job {
+            Job::Sweep { directions, .. } => {
                 if needs.sweeps {
                     true
                 } else if let (true, Some(d), None) = (needs.analysis, branch, app.step_at_cursor())
@@ -317,9 +321,9 @@ fn drive(
                     false
                 }
             }
-            Request::Analysis { .. } => needs.analysis,
-            Request::KOmega { .. } => needs.k_omega,
-            Request::Cancel(_) => false,
+            Job::Analysis { .. } => needs.analysis,
+            Job::KOmega { .. } => needs.k_omega,
+            Job::Cancel(_) => false,
         };
         if !wanted {
             continue;
@@ -327,7 +331,7 @@ fn drive(
         let cancel = CancelToken::new();
         let updates = std::sync::Mutex::new(Vec::new());
         run_job(request, &cancel, &|u| {
-            let reached = matches!((&u, stop_at), (Update::SweepStep { step, .. }, Some((d, i)))
+            let reached = matches!((&u.report, stop_at), (Report::SweepStep(step), Some((d, i)))
                 if step.direction == d && step.index == i);
             if let Ok(mut v) = updates.lock() {
                 v.push(u);
@@ -335,7 +339,7 @@ fn drive(
             !reached
         });
         for u in updates.into_inner().unwrap_or_default() {
-            if let Update::Failed { message, .. } = &u {
+            if let Report::Failed { message } = &u.report {
                 return Err(message.clone());
             }
             queue.extend(app.apply(u));

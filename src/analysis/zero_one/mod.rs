@@ -218,6 +218,35 @@ pub struct ZeroOneResult {
     pub warnings: Vec<String>,
 }
 
+/// What a constant series is reported with (no dynamics at all: regular by definition).
+pub const CONSTANT_SERIES_WARNING: &str = "the series is constant: regular motion, K = 0";
+
+impl ZeroOneResult {
+    /// The answer for a constant series, for which the test itself is undefined (σ = 0):
+    /// K = 0, no c, K'_c undefined (NaN), and [`CONSTANT_SERIES_WARNING`].
+    pub fn of_constant_series() -> Self {
+        ZeroOneResult {
+            k: 0.0,
+            c: Vec::new(),
+            kc: Vec::new(),
+            summary: [0.0; 5],
+            k_loglog: f64::NAN,
+            warnings: vec![CONSTANT_SERIES_WARNING.into()],
+        }
+    }
+}
+
+/// A test's outcome with [`ZeroOneError::ConstantSeries`] turned into its answer,
+/// [`ZeroOneResult::of_constant_series`]; other errors pass through.
+pub fn regular_if_constant(
+    outcome: Result<ZeroOneResult, ZeroOneError>,
+) -> Result<ZeroOneResult, ZeroOneError> {
+    match outcome {
+        Err(ZeroOneError::ConstantSeries { .. }) => Ok(ZeroOneResult::of_constant_series()),
+        other => other,
+    }
+}
+
 #[cfg(test)]
 pub(super) mod tests {
     use super::*;

@@ -1,0 +1,336 @@
+//! Everything the explorer shows for one ω, computed in one place ([`analyse_at`]): the orbit
+//! (phase portrait, stroboscopic points, the (x, y) path), the spectrum of r(t), the largest
+//! Lyapunov exponent and the 0-1 test with the walk and M_c(n) it plots.
+//!
+//! The run follows the bifurcation diagram: from the given start (the continuation sweep's state at
+//! ω, or rest) it repeats the sweep's transient and recorded periods, and the spectrum, Lyapunov
+//! exponent and 0-1 test start from the state reached there, on the attractor.
+
+use crate::analysis::lyapunov::LyapunovSettings;
+use crate::analysis::parallel::default_threads;
+use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
+use crate::analysis::rotor::{
+    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
+};
+use crate::analysis::spectrum::Spectrum;
+use crate::analysis::zero_one::{self, ZeroOneResult};
+use crate::model::{Polar, State};
+use crate::preset::Preset;
+use crate::simulate::{CancelToken, Simulation};
+
+/// Samples per period of the phase portrait and (x, y) orbit.
+pub const ORBIT_SAMPLES_PER_PERIOD: usize = 48;
+
+/// Periods of orbit drawn in the phase portrait and the (x, y) view.
+pub const ORBIT_PERIODS: usize = 25;
+
+/// Peaks of the spectrum listed.
+pub const SPECTRUM_PEAKS: usize = 6;
+
+/// The orbit at one ω: phase portrait, stroboscopic points and the (x, y) path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrbitData {
+    pub omega: f64,
+    /// (r, ṙ) samples along the orbit.
+    pub phase: Vec<(f64, f64)>,
+    /// (r, ṙ) at t = t₀ + kT.
+    pub poincare: Vec<(f64, f64)>,
+    /// (x, y) samples along the orbit.
+    pub xy: Vec<(f64, f64)>,
+    pub periodicity: Periodicity,
+}
+
+/// The spectrum of r(t) at one ω.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpectrumData {
+    pub omega: f64,
+    /// (frequency in multiples of the forcing frequency ω/2π, amplitude).
+    pub points: Vec<(f64, f64)>,
+    /// The largest peaks as (f/f_ω, amplitude), largest first.
+    pub peaks: Vec<(f64, f64)>,
+    /// Fraction of power outside the largest peaks (≈0 discrete, large broadband).
+    pub broadband: f64,
+}
+
+impl SpectrumData {
+    /// The spectrum with frequencies in multiples of the forcing frequency f_ω = ω/2π, and its
+    /// `peaks` largest peaks.
+    pub fn new(spectrum: &Spectrum, omega: f64, peaks: usize) -> Result<Self, AnalysisError> {
+        let f_omega = omega / std::f64::consts::TAU;
+        let over = spectrum
+            .freq_over(f_omega)
+            .map_err(AnalysisError::Spectrum)?;
+        Ok(SpectrumData {
+            omega,
+            points: over.zip(spectrum.amplitude.iter().copied()).collect(),
+            peaks: spectrum
+                .peaks(peaks)
+                .iter()
+                .map(|p| (p.freq / f_omega, p.amplitude))
+                .collect(),
+            broadband: spectrum.broadband_fraction(),
+        })
+    }
+}
+
+/// The 0-1 test at one ω.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ZeroOneData {
+    pub omega: f64,
+    /// Median K over the random c.
+    pub k: f64,
+    /// min, q1, median, q3, max of K_c.
+    pub summary: [f64; 5],
+    /// The c of the plotted walk and M_c.
+    pub c: f64,
+    /// The p–q walk at c.
+    pub pq: Vec<(f64, f64)>,
+    /// (n, M_c(n)) at c.
+    pub mc: Vec<(f64, f64)>,
+    /// K'_c = ln M_c(n_cut)/ln n_cut at c.
+    pub k_loglog: f64,
+    pub warnings: Vec<String>,
+}
+
+impl ZeroOneData {
+    /// The result with the p–q walk and M_c(n), n ≤ min(n_cut, L/2), at c = [`zero_one::LOGLOG_C`]
+    /// of `series` (both empty for a constant series, which has no walk).
+    pub fn new(result: ZeroOneResult, series: &[f64], omega: f64, n_cut: usize) -> Self {
+        let c = zero_one::LOGLOG_C;
+        let (pq, mc) = match zero_one::standardize(series) {
+            Ok(phi) => {
+                let (p, q) = zero_one::pq_walk(&phi, c);
+                let mc = zero_one::mean_square_displacement(&phi, c, n_cut.min(phi.len() / 2));
+                (
+                    p.into_iter().zip(q).collect(),
+                    mc.into_iter()
+                        .enumerate()
+                        .map(|(i, m)| ((i + 1) as f64, m))
+                        .collect(),
+                )
+            }
+            Err(_) => (Vec::new(), Vec::new()),
+        };
+        ZeroOneData {
+            omega,
+            k: result.k,
+            summary: result.summary,
+            c,
+            pq,
+            mc,
+            k_loglog: result.k_loglog,
+            warnings: result.warnings,
+        }
+    }
+}
+
+/// The stages of [`analyse_at`], in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    Orbit,
+    Spectrum,
+    Lyapunov,
+    ZeroOne,
+}
+
+impl Stage {
+    pub const ALL: [Stage; 4] = [
+        Stage::Orbit,
+        Stage::Spectrum,
+        Stage::Lyapunov,
+        Stage::ZeroOne,
+    ];
+
+    /// What the stage computes, for progress messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            Stage::Orbit => "orbit",
+            Stage::Spectrum => "spectrum",
+            Stage::Lyapunov => "Lyapunov exponent",
+            Stage::ZeroOne => "0-1 test",
+        }
+    }
+}
+
+/// One result of [`analyse_at`], handed out as soon as it is known.
+#[derive(Clone, Copy, Debug)]
+pub enum Found<'a> {
+    Orbit(&'a OrbitData),
+    Spectrum(&'a SpectrumData),
+    /// The largest Lyapunov exponent λ.
+    Lyapunov(f64),
+    ZeroOne(&'a ZeroOneData),
+}
+
+/// Everything [`analyse_at`] computes for one ω.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointAnalysis {
+    pub orbit: OrbitData,
+    pub spectrum: SpectrumData,
+    /// The largest Lyapunov exponent λ.
+    pub lambda: f64,
+    pub zero_one: ZeroOneData,
+}
+
+/// The orbit, spectrum, Lyapunov exponent and 0-1 test at `omega` from `start`, with the
+/// preset's other parameters. `starting(stage)` is called before each [`Stage`] and `found`
+/// with each result as soon as it is known (so a caller can show the orbit before the 0-1 test
+/// is done).
+///
+/// 1. Orbit: the sweep's transient (`sweep.transient_periods`, ending early once settled), then
+///    `sweep.record_periods` periods sampled [`ORBIT_SAMPLES_PER_PERIOD`] times; the portrait and
+///    path show the last [`ORBIT_PERIODS`] periods, the section every period.
+/// 2. Spectrum of r(t) ([`SpectrumSettings::default`]) continuing from there.
+/// 3. Lyapunov exponent from the state on the attractor ([`LyapunovSettings::AT_CURSOR`]).
+/// 4. 0-1 test from the same state (`[zero_one]` settings, all cores).
+pub fn analyse_at(
+    preset: &Preset,
+    omega: f64,
+    start: State,
+    cancel: &CancelToken,
+    mut starting: impl FnMut(Stage),
+    mut found: impl FnMut(Found<'_>),
+) -> Result<PointAnalysis, AnalysisError> {
+    let params = preset.model.with_omega(omega);
+
+    starting(Stage::Orbit);
+    // The same trajectory as the sweep's step at ω: transient, then the recorded periods.
+    let mut sim = Simulation::new(&params, &preset.integrator, start);
+    sim.settle(
+        preset.sweep.transient_periods,
+        preset.sweep.settle_tolerance,
+        cancel,
+    )?;
+    let m = ORBIT_SAMPLES_PER_PERIOD;
+    let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |_, s| {
+        (Polar::from_state(s), s[0], s[1])
+    })?;
+    // The orbit is drawn over the last ORBIT_PERIODS periods only (a chaotic orbit over 200
+    // periods fills the plane and hides its structure); the section keeps every period.
+    let tail = samples.len().saturating_sub(ORBIT_PERIODS * m);
+    let poincare: Vec<(f64, f64)> = samples
+        .iter()
+        .skip(m - 1)
+        .step_by(m)
+        .map(|(p, _, _)| (p.r, p.rdot))
+        .collect();
+    let periodicity = PoincareSection {
+        points: poincare.clone(),
+    }
+    .classify(DEFAULT_TOLERANCE);
+    let orbit = OrbitData {
+        omega,
+        phase: samples[tail..]
+            .iter()
+            .map(|(p, _, _)| (p.r, p.rdot))
+            .collect(),
+        poincare,
+        xy: samples[tail..].iter().map(|&(_, x, y)| (x, y)).collect(),
+        periodicity,
+    };
+    found(Found::Orbit(&orbit));
+    let on_attractor = *sim.state();
+
+    starting(Stage::Spectrum);
+    let mut spectrum_sim = sim.clone();
+    let spectrum = spectrum_of_r(&mut spectrum_sim, 0, &SpectrumSettings::default(), cancel)?;
+    let spectrum = SpectrumData::new(&spectrum, omega, SPECTRUM_PEAKS)?;
+    found(Found::Spectrum(&spectrum));
+
+    starting(Stage::Lyapunov);
+    let lambda = lyapunov_of_rotor(
+        &params,
+        &preset.integrator,
+        on_attractor,
+        0,
+        &LyapunovSettings::AT_CURSOR,
+        cancel,
+        |_, _| {},
+    )?
+    .lambda;
+    found(Found::Lyapunov(lambda));
+
+    starting(Stage::ZeroOne);
+    let mut zero_one_sim = Simulation::new(&params, &preset.integrator, on_attractor);
+    let zo = &preset.zero_one;
+    let (result, series) = zero_one_of_r(&mut zero_one_sim, zo, default_threads(), cancel)?;
+    let zero_one = ZeroOneData::new(result, &series, omega, zo.n_cut);
+    found(Found::ZeroOne(&zero_one));
+
+    Ok(PointAnalysis {
+        orbit,
+        spectrum,
+        lambda,
+        zero_one,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Rotor;
+
+    #[test]
+    fn analyse_at_hands_out_each_result_as_it_returns_them_in_stage_order() {
+        let mut preset = Preset::default();
+        preset.sweep.transient_periods = 20;
+        preset.sweep.record_periods = 5;
+        preset.zero_one.samples = 3000;
+        preset.zero_one.n_cut = 300;
+        preset.zero_one.c_count = 8;
+        preset.zero_one.transient_periods = 10;
+        let mut stages = Vec::new();
+        let mut seen = Vec::new();
+        let all = analyse_at(
+            &preset,
+            3.6,
+            Rotor::initial_state(),
+            &CancelToken::new(),
+            |s| stages.push(s),
+            |f| {
+                seen.push(match f {
+                    Found::Orbit(o) => format!("orbit {}", o.poincare.len()),
+                    Found::Spectrum(s) => format!("spectrum {}", s.points.len()),
+                    Found::Lyapunov(l) => format!("lambda {l}"),
+                    Found::ZeroOne(z) => format!("k {}", z.k),
+                })
+            },
+        )
+        .unwrap();
+        assert_eq!(stages, Stage::ALL);
+        assert_eq!(
+            seen,
+            [
+                format!("orbit {}", all.orbit.poincare.len()),
+                format!("spectrum {}", all.spectrum.points.len()),
+                format!("lambda {}", all.lambda),
+                format!("k {}", all.zero_one.k),
+            ]
+        );
+        assert_eq!(all.orbit.poincare.len(), 5, "one point per recorded period");
+        assert_eq!(all.orbit.phase.len(), 5 * ORBIT_SAMPLES_PER_PERIOD);
+        assert!(all.lambda < 0.0, "ω = 3.6 is regular: λ = {}", all.lambda);
+        // The spectrum is in multiples of the forcing frequency: the first bins are k/periods.
+        let periods = SpectrumSettings::default().periods as f64;
+        assert!((all.spectrum.points[1].0 - 1.0 / periods).abs() < 1e-12);
+        assert_eq!(all.zero_one.mc.len(), 300);
+        assert_eq!(all.zero_one.pq.len(), 3000);
+    }
+
+    #[test]
+    fn a_cancelled_analysis_stops_without_results() {
+        let cancel = CancelToken::new();
+        cancel.cancel();
+        let mut found_any = false;
+        let r = analyse_at(
+            &Preset::default(),
+            5.5,
+            Rotor::initial_state(),
+            &cancel,
+            |_| {},
+            |_| found_any = true,
+        );
+        assert!(r.is_err_and(|e| e.is_cancelled()));
+        assert!(!found_any);
+    }
+}
