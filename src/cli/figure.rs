@@ -152,8 +152,8 @@ fn write(fig: &Figure, path: &Path, format: FileFormat) -> CliResult {
 fn bifurcation(app: &App, provenance: &[String]) -> Figure {
     let level = app.level();
     paper::bifurcation(
-        &level.branches[0].points,
-        &level.branches[1].points,
+        &level.branches[Direction::Up].points,
+        &level.branches[Direction::Down].points,
         level.range(),
         provenance,
     )

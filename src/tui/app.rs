@@ -347,13 +347,76 @@ impl Branch {
     }
 }
 
+/// One value per job kind, indexed by [`JobKind`] (in [`JobKind::ALL`] order).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PerJob<T>(pub [T; 3]);
+
+impl<T> std::ops::Index<JobKind> for PerJob<T> {
+    type Output = T;
+    fn index(&self, kind: JobKind) -> &T {
+        &self.0[kind.index()]
+    }
+}
+
+impl<T> std::ops::IndexMut<JobKind> for PerJob<T> {
+    fn index_mut(&mut self, kind: JobKind) -> &mut T {
+        &mut self.0[kind.index()]
+    }
+}
+
+impl<T> PerJob<T> {
+    /// The values in [`JobKind::ALL`] order.
+    pub fn iter(&self) -> std::slice::Iter<'_, T> {
+        self.0.iter()
+    }
+}
+
+impl<'a, T> IntoIterator for &'a PerJob<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+/// One value per sweep direction, indexed by [`Direction`] (up, then down).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PerDirection<T>(pub [T; 2]);
+
+impl<T> std::ops::Index<Direction> for PerDirection<T> {
+    type Output = T;
+    fn index(&self, d: Direction) -> &T {
+        &self.0[d as usize]
+    }
+}
+
+impl<T> std::ops::IndexMut<Direction> for PerDirection<T> {
+    fn index_mut(&mut self, d: Direction) -> &mut T {
+        &mut self.0[d as usize]
+    }
+}
+
+impl<T> PerDirection<T> {
+    /// The values, up then down.
+    pub fn iter(&self) -> std::slice::Iter<'_, T> {
+        self.0.iter()
+    }
+}
+
+impl<'a, T> IntoIterator for &'a PerDirection<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
 /// The data of one ω range: the sweeps and the K–ω curve.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Level {
     /// The sweep grid of this level (the preset's, with the zoomed range).
     pub grid: SweepSettings,
-    /// Up, down.
-    pub branches: [Branch; 2],
+    pub branches: PerDirection<Branch>,
     /// K–ω points, by position in the K grid (see [`Level::k_grid`]).
     pub k_omega: Vec<Option<KPoint>>,
     /// Whether the sweeps began from the parent level's branch states (else from rest).
@@ -373,7 +436,7 @@ static EMPTY_LEVEL: Level = Level {
         record_periods: 0,
         settle_tolerance: 0.0,
     },
-    branches: [
+    branches: PerDirection([
         Branch {
             direction: Direction::Up,
             steps: Vec::new(),
@@ -386,7 +449,7 @@ static EMPTY_LEVEL: Level = Level {
             points: Vec::new(),
             done: 0,
         },
-    ],
+    ]),
     k_omega: Vec::new(),
     seeded: false,
     differ: Vec::new(),
@@ -400,10 +463,10 @@ impl Level {
         let k = Self::k_stride(&grid);
         Level {
             grid,
-            branches: [
+            branches: PerDirection([
                 Branch::new(Direction::Up, grid.steps),
                 Branch::new(Direction::Down, grid.steps),
-            ],
+            ]),
             k_omega: vec![None; grid.steps.div_ceil(k)],
             seeded,
             differ: vec![None; grid.steps],
@@ -435,7 +498,7 @@ impl Level {
     }
 
     pub fn branch(&self, d: Direction) -> &Branch {
-        &self.branches[d as usize]
+        &self.branches[d]
     }
 }
 
@@ -536,9 +599,9 @@ pub struct App {
     pub shown: ShownBranches,
     pub analysis: Analysis,
     /// Per job kind (sweep, analysis, K–ω).
-    pub jobs: [JobState; 3],
+    pub jobs: PerJob<JobState>,
     /// The current generation per job kind; updates of other generations are dropped.
-    pub generations: [u64; 3],
+    pub generations: PerJob<u64>,
     pub message: Option<Message>,
     pub theme: Theme,
     pub quit: bool,
@@ -564,8 +627,8 @@ impl App {
             levels: vec![Level::new(grid, false)],
             follow: Direction::Up,
             shown: ShownBranches::Both,
-            jobs: [JobState::Idle, JobState::Idle, JobState::Idle],
-            generations: [0; 3],
+            jobs: PerJob([JobState::Idle, JobState::Idle, JobState::Idle]),
+            generations: PerJob([0; 3]),
             message: None,
             theme,
             quit: false,
@@ -681,14 +744,13 @@ impl App {
     }
 
     fn next_generation(&mut self, kind: JobKind) -> u64 {
-        let i = kind.index();
-        self.generations[i] += 1;
-        self.jobs[i] = JobState::Running {
+        self.generations[kind] += 1;
+        self.jobs[kind] = JobState::Running {
             label: "starting".into(),
             done: 0,
             total: 0,
         };
-        self.generations[i]
+        self.generations[kind]
     }
 
     /// The jobs for a fresh start: sweeps of the shown level and the analysis at the cursor.
@@ -758,8 +820,8 @@ impl App {
 
     /// Stop the K–ω job: its late points must not land in another level or branch.
     fn cancel_k_omega(&mut self) -> Command {
-        self.generations[JobKind::KOmega.index()] += 1;
-        self.jobs[JobKind::KOmega.index()] = JobState::Idle;
+        self.generations[JobKind::KOmega] += 1;
+        self.jobs[JobKind::KOmega] = JobState::Idle;
         Command::Worker(Request::cancel(JobKind::KOmega))
     }
 
@@ -1134,7 +1196,7 @@ impl App {
         if complete {
             // The cached level is whole: only the K–ω curve may need finishing.
             let generation = self.next_generation(JobKind::Sweep);
-            self.jobs[JobKind::Sweep.index()] = JobState::Done;
+            self.jobs[JobKind::Sweep] = JobState::Done;
             let _ = generation;
             cmds.push(Command::Worker(Request::cancel(JobKind::Sweep)));
             cmds.extend(self.start_k_omega());
@@ -1149,8 +1211,7 @@ impl App {
     /// Handle one result from the worker. Results of stale generations are dropped.
     pub fn apply(&mut self, update: Update) -> Vec<Command> {
         let Ticket { kind, generation } = update.ticket;
-        let k = kind.index();
-        if generation != self.generations[k] {
+        if generation != self.generations[kind] {
             return Vec::new();
         }
         match update.report {
@@ -1159,7 +1220,7 @@ impl App {
                 let cursor_index = self.level().nearest_index(self.cursor());
                 let level = self.level_mut();
                 let total = level.grid.steps;
-                let branch = &mut level.branches[step.direction as usize];
+                let branch = &mut level.branches[step.direction];
                 if step.index < branch.steps.len() && branch.steps[step.index].is_none() {
                     branch.done += 1;
                     branch
@@ -1174,8 +1235,8 @@ impl App {
                     });
                 }
                 if let (Some(Some(u)), Some(Some(d))) = (
-                    level.branches[0].steps.get(step.index),
-                    level.branches[1].steps.get(step.index),
+                    level.branches[Direction::Up].steps.get(step.index),
+                    level.branches[Direction::Down].steps.get(step.index),
                 ) {
                     let section = |s: &StepInfo| PoincareSection {
                         points: s.points.clone(),
@@ -1184,7 +1245,7 @@ impl App {
                         sections_differ(&section(u), u.periodicity, &section(d), d.periodicity);
                 }
                 let done: usize = level.branches.iter().map(|b| b.done).sum();
-                self.jobs[k] = JobState::Running {
+                self.jobs[kind] = JobState::Running {
                     label: "sweep".into(),
                     done,
                     total: 2 * total,
@@ -1230,7 +1291,7 @@ impl App {
             }
             Report::Progress { label, done, total } => {
                 if kind != JobKind::Sweep {
-                    self.jobs[k] = JobState::Running {
+                    self.jobs[kind] = JobState::Running {
                         label: label.to_string(),
                         done,
                         total,
@@ -1239,12 +1300,12 @@ impl App {
                 Vec::new()
             }
             Report::Finished => {
-                self.jobs[k] = JobState::Done;
+                self.jobs[kind] = JobState::Done;
                 Vec::new()
             }
             Report::Failed { message } => {
                 self.say(message.clone(), true);
-                self.jobs[k] = JobState::Failed(message);
+                self.jobs[kind] = JobState::Failed(message);
                 Vec::new()
             }
         }
@@ -1334,7 +1395,7 @@ mod tests {
         Update {
             ticket: Ticket {
                 kind,
-                generation: a.generations[kind.index()],
+                generation: a.generations[kind],
             },
             report,
         }
@@ -1380,15 +1441,18 @@ mod tests {
         let cmds = a.update(Action::Increase);
         assert!((a.preset.model.mu - 0.21).abs() < 1e-12);
         assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
-        assert!(a.generations[0] > old[0] && a.generations[1] > old[1]);
+        assert!(
+            a.generations[JobKind::Sweep] > old[JobKind::Sweep]
+                && a.generations[JobKind::Analysis] > old[JobKind::Analysis]
+        );
         a.apply(stale);
         assert_eq!(
-            a.level().branches[0].done,
+            a.level().branches[Direction::Up].done,
             0,
             "a cancelled generation's step is dropped"
         );
         a.apply(step(&a, Direction::Up, 0));
-        assert_eq!(a.level().branches[0].done, 1);
+        assert_eq!(a.level().branches[Direction::Up].done, 1);
         // Ten steps at once, and back.
         select(&mut a, "model.zeta");
         a.update(Action::DecreaseMore);
@@ -1400,7 +1464,7 @@ mod tests {
     #[test]
     fn the_cursor_moves_on_the_grid_without_restarting_the_sweep() {
         let mut a = app();
-        let sweep_gen = a.generations[0];
+        let sweep_gen = a.generations[JobKind::Sweep];
         let cmds = a.update(Action::CursorRight);
         assert!((a.cursor() - 3.61).abs() < 1e-9);
         assert_eq!(requests(&cmds), vec!["analysis"]);
@@ -1411,7 +1475,7 @@ mod tests {
         a.selected = OMEGA;
         a.update(Action::IncreaseMore);
         assert!((a.cursor() - 3.69).abs() < 1e-9);
-        assert_eq!(a.generations[0], sweep_gen);
+        assert_eq!(a.generations[JobKind::Sweep], sweep_gen);
     }
 
     #[test]
@@ -1519,7 +1583,11 @@ mod tests {
         assert!(seeded, "the fine sweep starts from the outer branch states");
         a.update(Action::ZoomOut);
         assert_eq!(a.levels.len(), 1);
-        assert_eq!(a.level().branches[0].done, 451, "the outer level was kept");
+        assert_eq!(
+            a.level().branches[Direction::Up].done,
+            451,
+            "the outer level was kept"
+        );
         a.update(Action::ZoomOut);
         assert!(a.message.as_ref().unwrap().error);
     }
@@ -1627,7 +1695,7 @@ mod tests {
                 message: "simulation failed at ω = 2.0000: the state diverged".into(),
             },
         ));
-        assert!(matches!(a.jobs[0], JobState::Failed(_)));
+        assert!(matches!(a.jobs[JobKind::Sweep], JobState::Failed(_)));
         assert!(a.message.as_ref().unwrap().text.contains("diverged"));
     }
 
@@ -1679,10 +1747,10 @@ mod tests {
     #[test]
     fn recompute_with_nothing_changed_says_so_instead_of_working() {
         let mut a = app();
-        a.jobs = [JobState::Done, JobState::Done, JobState::Done];
+        a.jobs = PerJob([JobState::Done, JobState::Done, JobState::Done]);
         assert!(a.update(Action::Recompute).is_empty());
         assert!(a.message.as_ref().unwrap().text.contains("nothing changed"));
-        a.jobs[2] = JobState::Failed("diverged".into());
+        a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
         assert!(
             !a.update(Action::Recompute).is_empty(),
             "a failed job is rerun"

@@ -303,7 +303,7 @@ fn drive(
             continue;
         }
         let ticket = request.ticket();
-        if ticket.generation != app.generations[ticket.kind.index()] {
+        if ticket.generation != app.generations[ticket.kind] {
             continue;
         }
         // With only the analysis wanted: the followed sweep up to the cursor, unless it is there.

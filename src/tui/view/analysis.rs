@@ -11,7 +11,7 @@ use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
 use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
 use crate::tui::app::{AnalysisView, App, JobState};
-use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
+use rubscope::worker::{JobKind, OrbitData, SpectrumData, ZeroOneData};
 
 /// The spectrum's frequency axis, in multiples of the forcing frequency.
 const F_MAX: f64 = 4.0;
@@ -126,7 +126,7 @@ fn short(v: f64) -> String {
 /// No data yet: "computing…" with the job's progress, or why the job failed.
 fn missing(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
-    match &app.jobs[1] {
+    match &app.jobs[JobKind::Analysis] {
         JobState::Failed(msg) => {
             let mid = Rect {
                 y: area.y + area.height / 3,

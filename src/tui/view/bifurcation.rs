@@ -12,6 +12,7 @@ use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
 use rubscope::analysis::sweep::Direction;
 
 use crate::tui::app::{App, JobState, ShownBranches};
+use rubscope::worker::JobKind;
 
 /// y range of an empty diagram.
 const EMPTY_R: (f64, f64) = (0.0, 1.2);
@@ -79,7 +80,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     if inner.is_empty() {
         return;
     }
-    if let JobState::Failed(msg) = &app.jobs[0] {
+    if let JobState::Failed(msg) = &app.jobs[JobKind::Sweep] {
         plot::put(
             buf,
             inner.x,
@@ -130,7 +131,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     });
 
     if up.is_empty() && down.is_empty() {
-        let progress = match &app.jobs[0] {
+        let progress = match &app.jobs[JobKind::Sweep] {
             JobState::Running { done, total, .. } if *total > 0 => {
                 format!("computing… {}%", done.saturating_mul(100) / total)
             }

@@ -11,6 +11,7 @@ use ratatui::widgets::{Block, Widget};
 use super::plot::{self, Axis, FAINT, Palette, Plot, SERIES};
 use crate::tui::app::{App, JobState};
 use rubscope::analysis::k_sweep::KPoint;
+use rubscope::worker::JobKind;
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
@@ -31,7 +32,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     if inner.is_empty() {
         return;
     }
-    if let JobState::Failed(msg) = &app.jobs[2] {
+    if let JobState::Failed(msg) = &app.jobs[JobKind::KOmega] {
         plot::put(buf, inner.x, inner.y, msg, inner.width, pal.error());
         inner.y += 1;
         inner.height -= 1;
@@ -59,7 +60,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         plot::put(buf, canvas.right() - w, row, label, w, pal.dim());
     }
     if done == 0 {
-        let text = match &app.jobs[2] {
+        let text = match &app.jobs[JobKind::KOmega] {
             JobState::Running { done, total, .. } if *total > 0 => {
                 format!("computing… {}%", done.saturating_mul(100) / total)
             }

@@ -9,6 +9,7 @@ use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Palette, put, width};
 use crate::tui::app::{App, Input, InputTarget, JobState, PARAMS};
+use rubscope::analysis::sweep::Direction;
 
 /// The job kinds in `app.jobs` order, as the status area names them.
 const JOB_NAMES: [&str; 3] = ["sweep", "analysis", "K–ω"];
@@ -147,10 +148,10 @@ fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
     let l = app.level();
     let mut lines = vec![Line::from(format!(
         "steps up {}/{}  down {}/{}",
-        l.branches[0].done,
-        l.branches[0].steps.len(),
-        l.branches[1].done,
-        l.branches[1].steps.len()
+        l.branches[Direction::Up].done,
+        l.branches[Direction::Up].steps.len(),
+        l.branches[Direction::Down].done,
+        l.branches[Direction::Down].steps.len()
     ))];
     if let Some(z) = &app.analysis.zero_one {
         lines.push(Line::from(format!(

@@ -7,14 +7,16 @@ use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier};
 
 use super::*;
+use crate::tui::app::PerJob;
 use crate::tui::app::{
     App, Input, InputTarget, JobState, Message, PARAMS, PickerEntry, PlotMarker, ShownBranches,
     Theme,
 };
 use rubscope::analysis::k_sweep::KPoint;
 use rubscope::analysis::poincare::Periodicity;
+use rubscope::analysis::sweep::Direction;
 use rubscope::preset::Preset;
-use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
+use rubscope::worker::{JobKind, OrbitData, SpectrumData, ZeroOneData};
 
 const SIZES: [(u16, u16); 6] = [(1, 1), (20, 5), (79, 23), (80, 24), (120, 40), (200, 60)];
 
@@ -26,13 +28,13 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
     app.preset.model.omega = CURSOR;
     app.analysis.omega = CURSOR;
     let level = &mut app.levels[0];
-    level.branches[0].points = (0..=200)
+    level.branches[Direction::Up].points = (0..=200)
         .map(|i| {
             let w = 2.0 + f64::from(i) * 0.01;
             (w, 0.3 + 0.1 * (w - 2.0))
         })
         .collect();
-    level.branches[1].points = (0..=200)
+    level.branches[Direction::Down].points = (0..=200)
         .flat_map(|i| {
             let w = 2.0 + f64::from(i) * 0.01;
             if w < 3.0 {
@@ -104,7 +106,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
     });
     app.analysis.lambda = Some(-0.366);
     app.analysis.from_branch = true;
-    app.jobs = [
+    app.jobs = PerJob([
         JobState::Running {
             label: "sweep".into(),
             done: 300,
@@ -116,7 +118,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
             done: 41,
             total: 91,
         },
-    ];
+    ]);
     app.message = Some(Message {
         text: "loaded preset paper".into(),
         error: false,
@@ -236,11 +238,11 @@ fn nothing_panics_at_any_size() {
         selected: 1,
     };
     let mut failed = app();
-    failed.jobs = [
+    failed.jobs = PerJob([
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
-    ];
+    ]);
     failed.analysis.orbit = None;
     apps.extend([
         help,
@@ -392,7 +394,7 @@ fn params_fit_at_the_minimum_size() {
 #[test]
 fn a_failed_job_is_red_with_its_message() {
     let mut a = app();
-    a.jobs[2] = JobState::Failed("diverged".into());
+    a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
     a.message = Some(Message {
         text: "the simulation diverged".into(),
         error: true,
@@ -548,7 +550,7 @@ fn bifurcation_progress_zoom_and_failure() {
     );
 
     a = app();
-    a.levels[0].branches[1].points.clear();
+    a.levels[0].branches[Direction::Down].points.clear();
     let t = text(&panel(Panel::Bifurcation, &a, 60, 16));
     assert!(t.contains("down: computing…"), "{t}");
 
@@ -565,7 +567,7 @@ fn bifurcation_progress_zoom_and_failure() {
     assert_eq!(sym(&buf, column(c, 3.5, [3.0, 4.0]), c.bottom()), "▲");
 
     a = app();
-    a.jobs[0] = JobState::Failed("the sweep diverged at ω = 3.1".into());
+    a.jobs[JobKind::Sweep] = JobState::Failed("the sweep diverged at ω = 3.1".into());
     let buf = panel(Panel::Bifurcation, &a, 60, 16);
     let t = text(&buf);
     assert!(
@@ -756,14 +758,14 @@ fn orbit_has_a_round_clearance_circle() {
 fn missing_analysis_says_computing_or_why_not() {
     let mut a = app();
     a.analysis.orbit = None;
-    a.jobs[1] = JobState::Running {
+    a.jobs[JobKind::Analysis] = JobState::Running {
         label: "orbit".into(),
         done: 1,
         total: 4,
     };
     let t = text(&panel(Panel::Phase, &a, 50, 14));
     assert!(t.contains("computing… orbit 25%"), "{t}");
-    a.jobs[1] = JobState::Failed("the simulation diverged".into());
+    a.jobs[JobKind::Analysis] = JobState::Failed("the simulation diverged".into());
     let buf = panel(Panel::Orbit, &a, 50, 14);
     let t = text(&buf);
     assert!(
@@ -868,7 +870,7 @@ fn picker_lists_presets_and_highlights_the_selected_one() {
 #[test]
 fn no_color_means_no_colour_at_all() {
     let mut a = app_with(false, PlotMarker::Braille);
-    a.jobs[0] = JobState::Failed("diverged".into());
+    a.jobs[JobKind::Sweep] = JobState::Failed("diverged".into());
     a.message = Some(Message {
         text: "diverged".into(),
         error: true,
