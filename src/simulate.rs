@@ -15,6 +15,29 @@ use crate::model::{Params, Rotor, State};
 /// The longest cycle [`Simulation::settle`] recognises.
 pub const SETTLE_MAX_PERIOD: usize = 16;
 
+/// The work budget: accepted steps one forcing period of length T ≤ π (ω ≥ 2) may take; longer
+/// periods get proportionally more, see [`step_budget`]. Over the paper's up and down sweeps (ω
+/// 2 → 6.5, 500 periods at each of 451 ω) a period takes at most 586 steps (the first one, from
+/// rest; at ω = 0.01 with the paper's other parameters a period of T = 628 takes 12 400); this is
+/// about a hundred times that, so no ordinary setting reaches it, while settings that make the
+/// equations stiff (ζ, ω_s or the tolerances far beyond the paper's) end in a fraction of a second
+/// with [`SimError::WorkBudget`] instead of running for days.
+pub const STEP_BUDGET: u64 = 65_536;
+
+/// The work budget of one forcing period of length `period`: [`STEP_BUDGET`] × max(1, T/π).
+pub fn step_budget(period: f64) -> u64 {
+    let scale = (period / std::f64::consts::PI).clamp(1.0, 1e6);
+    (STEP_BUDGET as f64 * scale) as u64
+}
+
+/// Accepted steps between two polls of the cancellation token inside a forcing period (a counter
+/// and an atomic load: nothing next to a step).
+pub const POLL_STEPS: u64 = 64;
+
+/// Steps into a period after which a collapsed step size (at the mean step size so far, the
+/// period would need ten budgets) ends the run early.
+const COLLAPSE_MIN_STEPS: u64 = 4096;
+
 /// A cheap, shareable cancellation flag, polled inside long loops.
 #[derive(Clone, Debug, Default)]
 pub struct CancelToken(Arc<AtomicBool>);
@@ -52,6 +75,14 @@ impl CancelToken {
 pub enum SimError {
     /// The integrator failed (divergence, non-finite state, step-size underflow) at speed ω.
     Integration { omega: f64, error: IntegrationError },
+    /// One forcing period needed more accepted steps than [`step_budget`] allows (or was on
+    /// course to: the step size collapsed), at speed ω. `suspect` names the setting most likely
+    /// responsible, e.g. `model.zeta = 9 (the paper's value: 0.6)`.
+    WorkBudget {
+        omega: f64,
+        budget: u64,
+        suspect: String,
+    },
     /// The caller cancelled the job.
     Cancelled,
     /// A computing thread panicked (a bug; the message says where).
@@ -64,6 +95,14 @@ impl std::fmt::Display for SimError {
             SimError::Integration { omega, error } => {
                 write!(f, "simulation failed at ω = {omega:.4}: {error}")
             }
+            SimError::WorkBudget {
+                omega,
+                budget,
+                suspect,
+            } => write!(
+                f,
+                "the integration at ω = {omega:.4} needs more than {budget} steps (the work budget) for one forcing period: the equations are too stiff at these settings, most likely because of {suspect}"
+            ),
             SimError::Cancelled => f.write_str("cancelled"),
             SimError::Internal(m) => write!(f, "internal error: {m}"),
         }
@@ -119,13 +158,22 @@ impl IntegratorSettings {
                 ));
             }
         }
-        if self.steps_per_period == 0 || self.steps_per_period > 10_000_000 {
+        if self.steps_per_period == 0 || self.steps_per_period as u64 > STEP_BUDGET {
             return Err(format!(
-                "integrator.steps_per_period must be in 1..=10000000 (got {})",
+                "integrator.steps_per_period must be in 1..={STEP_BUDGET}, the work budget of a forcing period (got {})",
                 self.steps_per_period
             ));
         }
         Ok(())
+    }
+}
+
+/// A number for a message: plain between 1e-3 and 1e6, else in scientific notation.
+fn short_number(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 
@@ -216,10 +264,31 @@ impl Simulation {
 
     /// Integrate one forcing period. With `samples_per_period = m > 0`, `on_sample(t, state)` is
     /// called at the local times t = kT/m, k = 1..=m (the last one is the stroboscopic point);
-    /// `t` is the absolute time.
+    /// `t` is the absolute time. The period ends with [`SimError::WorkBudget`] if it needs more
+    /// than [`step_budget`] steps. It cannot be cancelled: use
+    /// [`Simulation::run_period_cancellable`] where a period may be long.
     pub fn run_period(
         &mut self,
         samples_per_period: usize,
+        on_sample: impl FnMut(f64, &State),
+    ) -> Result<(), SimError> {
+        self.advance_period(samples_per_period, None, on_sample)
+    }
+
+    /// [`Simulation::run_period`], polling `cancel` every [`POLL_STEPS`] steps inside the period.
+    pub fn run_period_cancellable(
+        &mut self,
+        samples_per_period: usize,
+        cancel: &CancelToken,
+        on_sample: impl FnMut(f64, &State),
+    ) -> Result<(), SimError> {
+        self.advance_period(samples_per_period, Some(cancel), on_sample)
+    }
+
+    fn advance_period(
+        &mut self,
+        samples_per_period: usize,
+        cancel: Option<&CancelToken>,
         mut on_sample: impl FnMut(f64, &State),
     ) -> Result<(), SimError> {
         let period = self.period();
@@ -231,6 +300,8 @@ impl Simulation {
         } else {
             f64::INFINITY
         };
+        let budget = step_budget(period);
+        let mut steps: u64 = 0;
         while self.integrator.t() < period {
             let omega = self.rotor.params().omega;
             self.integrator
@@ -240,6 +311,24 @@ impl Simulation {
                     error: error.shifted(base),
                 })?;
             let t = self.integrator.t();
+            steps += 1;
+            if steps.is_multiple_of(POLL_STEPS) {
+                if let Some(cancel) = cancel {
+                    cancel.check()?;
+                }
+                // The budget, and its early form: at the mean step size so far, the period would
+                // need more than ten budgets (the step size has collapsed).
+                let projected = steps as f64 * period / t.max(f64::MIN_POSITIVE);
+                if steps >= budget
+                    || (steps >= COLLAPSE_MIN_STEPS && projected > 10.0 * budget as f64)
+                {
+                    return Err(SimError::WorkBudget {
+                        omega,
+                        budget,
+                        suspect: self.likely_cause_of_stiffness(),
+                    });
+                }
+            }
             while next < m && next_t <= t {
                 self.integrator.dense(next_t, &mut self.scratch);
                 on_sample(base + next_t, &self.scratch);
@@ -255,11 +344,81 @@ impl Simulation {
         Ok(())
     }
 
+    /// The setting that departs furthest from the paper's, in the direction that makes the
+    /// equations stiffer or a period longer (larger ζ, ω_s, u, |g′|, μ; smaller ω, tolerances;
+    /// γ far from 3/4 either way), as `key = value (the paper's value: v)`.
+    fn likely_cause_of_stiffness(&self) -> String {
+        let p = self.rotor.params();
+        let paper = Params::PAPER;
+        let d = IntegratorSettings::default();
+        // How many decades `value` lies beyond `reference` in the harmful direction.
+        let above = |v: f64, r: f64| (v.abs() / r).log10().max(0.0);
+        let below = |v: f64, r: f64| (r / v.abs().max(f64::MIN_POSITIVE)).log10().max(0.0);
+        let mut candidates: Vec<(&str, f64, f64, f64)> = vec![
+            ("model.zeta", p.zeta, paper.zeta, above(p.zeta, paper.zeta)),
+            (
+                "model.omega_s",
+                p.omega_s,
+                paper.omega_s,
+                above(p.omega_s, paper.omega_s),
+            ),
+            // The paper sweeps ω over [2, 6.5].
+            ("model.omega", p.omega, 2.0, below(p.omega, 2.0)),
+            ("model.omega", p.omega, 6.5, above(p.omega, 6.5)),
+            (
+                "model.gamma",
+                p.gamma,
+                paper.gamma,
+                above(p.gamma, paper.gamma).max(below(p.gamma, paper.gamma)),
+            ),
+            ("model.u", p.u, paper.u, above(p.u, paper.u)),
+            ("model.g", p.g, paper.g, above(p.g, paper.g)),
+            ("model.mu", p.mu, paper.mu, above(p.mu, paper.mu)),
+        ];
+        match self.settings.method {
+            Method::Dopri5 => candidates.extend([
+                (
+                    "integrator.rtol",
+                    self.settings.rtol,
+                    d.rtol,
+                    below(self.settings.rtol, d.rtol),
+                ),
+                (
+                    "integrator.atol",
+                    self.settings.atol,
+                    d.atol,
+                    below(self.settings.atol, d.atol),
+                ),
+            ]),
+            Method::Rk4 => candidates.push((
+                "integrator.steps_per_period",
+                self.settings.steps_per_period as f64,
+                d.steps_per_period as f64,
+                above(
+                    self.settings.steps_per_period as f64,
+                    d.steps_per_period as f64,
+                ),
+            )),
+        }
+        match candidates
+            .iter()
+            .filter(|c| c.3 > 0.0)
+            .max_by(|a, b| a.3.total_cmp(&b.3))
+        {
+            Some((key, value, reference, _)) => format!(
+                "{key} = {} (the paper's value: {})",
+                short_number(*value),
+                short_number(*reference)
+            ),
+            None => "the combination of the parameters (none is far from the paper's)".into(),
+        }
+    }
+
     /// Integrate `n` forcing periods, polling `cancel` every period.
     pub fn run_periods(&mut self, n: usize, cancel: &CancelToken) -> Result<(), SimError> {
         for _ in 0..n {
             cancel.check()?;
-            self.run_period(0, |_, _| {})?;
+            self.run_period_cancellable(0, cancel, |_, _| {})?;
         }
         Ok(())
     }
@@ -282,7 +441,7 @@ impl Simulation {
         let mut ring = [[0.0; 4]; DEPTH];
         for n in 0..max_periods {
             cancel.check()?;
-            self.run_period(0, |_, _| {})?;
+            self.run_period_cancellable(0, cancel, |_, _| {})?;
             let y = *self.state();
             ring[n % DEPTH] = y;
             if tol <= 0.0 {
@@ -319,7 +478,7 @@ impl Simulation {
         let mut out = Vec::with_capacity(n.saturating_mul(m).min(1 << 20));
         for _ in 0..n {
             cancel.check()?;
-            self.run_period(m, |t, s| out.push(f(t, s)))?;
+            self.run_period_cancellable(m, cancel, |t, s| out.push(f(t, s)))?;
         }
         Ok(out)
     }
@@ -329,6 +488,64 @@ impl Simulation {
 mod tests {
     use super::*;
     use crate::model::radius_and_rate;
+
+    /// ζ = 1e12 needs ~1e12 steps a period (the explicit stepper's stability limit h ≈ 1/ζ): the
+    /// run ends on the work budget, naming ζ, instead of running for days.
+    #[test]
+    fn a_stiff_period_ends_on_the_work_budget_naming_the_cause() {
+        let cases = [
+            (
+                Params {
+                    zeta: 1e12,
+                    ..Params::PAPER
+                },
+                IntegratorSettings::default(),
+                "model.zeta = 1e12",
+            ),
+            (
+                Params {
+                    zeta: 1e6,
+                    omega_s: 1e7,
+                    ..Params::PAPER
+                },
+                IntegratorSettings::default(),
+                "model.zeta = 1e6",
+            ),
+        ];
+        for (p, settings, cause) in cases {
+            let mut sim = Simulation::new(&p, &settings, [0.0; 4]);
+            match sim.run_periods(1, &CancelToken::new()) {
+                Err(e @ SimError::WorkBudget { .. }) => {
+                    let text = e.to_string();
+                    assert!(text.contains(cause), "{text}");
+                    assert!(text.contains("work budget"), "{text}");
+                }
+                other => panic!("expected the work budget, got {other:?}"),
+            }
+            assert!(sim.stats().accepted <= step_budget(sim.period()) + POLL_STEPS);
+        }
+        // The budget grows with the period: ω = 0.01 (T = 628) with the paper's parameters fits.
+        let mut slow = Simulation::new(
+            &Params::PAPER.with_omega(0.01),
+            &IntegratorSettings::default(),
+            [0.0; 4],
+        );
+        slow.run_periods(2, &CancelToken::new()).unwrap();
+    }
+
+    /// A cancelled token stops a period within [`POLL_STEPS`] steps, long before its end.
+    #[test]
+    fn cancellation_reaches_inside_a_forcing_period() {
+        // T = 628: about 12 000 steps a period.
+        let p = Params::PAPER.with_omega(0.01);
+        let mut sim = Simulation::new(&p, &IntegratorSettings::default(), [0.0; 4]);
+        let cancel = CancelToken::new();
+        cancel.cancel();
+        let r = sim.run_period_cancellable(0, &cancel, |_, _| {});
+        assert_eq!(r, Err(SimError::Cancelled));
+        assert_eq!(sim.stats().accepted, POLL_STEPS);
+        assert!(sim.integrator.t() < 0.1 * sim.period());
+    }
 
     /// The linear rotor (g′ = 0, orbit inside the clearance) settles on the circular orbit
     /// r = uω²/√((1−ω²)² + (2ζω)²), whatever the integrator.

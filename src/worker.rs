@@ -6,15 +6,18 @@
 //! ```
 //!
 //! There are three kinds of job — the continuation sweep, the analysis at the cursor's ω and the
-//! K–ω sweep — and at most one job of each kind runs. A new request of a kind cancels the running
-//! job of that kind (cooperatively: the job polls its [`CancelToken`] every forcing period). The
-//! manager drains every pending request before acting, so a burst of key repeats starts one job,
-//! not a queue of them. Every request carries the caller's generation number and every update
+//! K–ω sweep — and at most one current job of each kind. A new request of a kind cancels the
+//! running job of that kind (cooperatively: the integrator polls the [`CancelToken`] every few
+//! dozen steps) and starts the new one at once, without waiting for the old one to end; at most
+//! [`MAX_CANCELLED_RUNNING`] cancelled jobs may still be ending. Quitting never waits on a job.
+//! The manager drains every pending request before acting, so a burst of key repeats starts one
+//! job, not a queue of them. Every request carries the caller's generation number and every update
 //! echoes it: the caller drops updates of stale generations, so a cancelled job's late results
 //! never reach its state. A failed send means the receiver is gone: jobs then stop.
 
-use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use crate::analysis::k_sweep::{KOmega, KPoint};
 use crate::analysis::lyapunov::LyapunovSettings;
@@ -214,19 +217,33 @@ impl Update {
 /// Where updates go: any channel whose message type can wrap an [`Update`].
 pub type Sink<T> = Sender<T>;
 
-/// The manager of the job threads. Dropping it cancels every job and joins the threads.
+/// The manager of the job threads. Dropping it cancels every job without waiting for them.
 pub struct Worker {
     requests: Option<Sender<Request>>,
     manager: Option<JoinHandle<()>>,
 }
 
+/// How long [`Worker::shutdown`] waits for the manager to cancel the jobs. The manager never
+/// waits on a job, so it ends at once; the bound only guards the UI against a scheduler stall.
+const SHUTDOWN_WAIT: Duration = Duration::from_millis(50);
+
+/// Cancelled jobs that may still be running (a job notices cancellation within a few steps of
+/// the integrator, but a stage that does not poll may take longer). Beyond this the manager
+/// holds new requests back until one of them has ended, so the cancelled threads never pile up.
+pub const MAX_CANCELLED_RUNNING: usize = 6;
+
 impl Worker {
     /// Start the manager thread; updates are sent as `T::from(update)` into `sink`.
     pub fn spawn<T: From<Update> + Send + 'static>(sink: Sink<T>) -> Worker {
+        Worker::spawn_with(sink, run_job)
+    }
+
+    /// [`Worker::spawn`] with another job runner (tests use runners that ignore cancellation).
+    pub fn spawn_with<T: From<Update> + Send + 'static>(sink: Sink<T>, runner: Runner) -> Worker {
         let (tx, rx) = mpsc::channel();
         let manager = std::thread::Builder::new()
             .name("rubscope-worker".into())
-            .spawn(move || manage(rx, sink))
+            .spawn(move || manage(rx, sink, runner))
             .ok();
         Worker {
             requests: Some(tx),
@@ -241,11 +258,19 @@ impl Worker {
             .is_some_and(|tx| tx.send(request).is_ok())
     }
 
-    /// Cancel every job and wait for the threads to end.
+    /// Cancel every job and return, without waiting for the job threads: a job stuck in a long
+    /// computation must not keep the user from quitting (the process exit ends the threads). Waits
+    /// at most [`SHUTDOWN_WAIT`] for the manager to pass the cancellation on.
     pub fn shutdown(&mut self) {
-        self.requests = None; // the manager sees the channel close, cancels and joins
+        self.requests = None; // the manager sees the channel close and cancels every job
         if let Some(h) = self.manager.take() {
-            let _ = h.join();
+            let deadline = Instant::now() + SHUTDOWN_WAIT;
+            while !h.is_finished() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            if h.is_finished() {
+                let _ = h.join();
+            }
         }
     }
 }
@@ -256,33 +281,65 @@ impl Drop for Worker {
     }
 }
 
+/// What runs a job: [`run_job`], or a stand-in in tests.
+pub type Runner = fn(Request, &CancelToken, &(dyn Fn(Update) -> bool + Sync));
+
 struct Running {
     cancel: CancelToken,
     handle: JoinHandle<()>,
 }
 
-fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>) {
+fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>, runner: Runner) {
     let mut running: [Option<Running>; 3] = [None, None, None];
-    while let Ok(first) = rx.recv() {
-        // Coalesce: only the newest request of each kind matters.
-        let mut latest: [Option<Request>; 3] = [None, None, None];
-        let k = first.kind().index();
-        latest[k] = Some(first);
-        while let Ok(more) = rx.try_recv() {
-            let k = more.kind().index();
-            latest[k] = Some(more);
-        }
-        for (k, request) in latest.into_iter().enumerate() {
-            let Some(request) = request else { continue };
-            if let Some(job) = running[k].take() {
-                job.cancel.cancel();
-                // Joining keeps at most one thread per kind alive; a job notices the
-                // cancellation within one forcing period.
-                let _ = job.handle.join();
+    // Jobs that were cancelled and have not ended yet; their late updates carry old generations
+    // and are dropped by the receiver.
+    let mut cancelled: Vec<JoinHandle<()>> = Vec::new();
+    // The newest request of each kind not started yet (held back while too many cancelled jobs
+    // are still running).
+    let mut pending: [Option<Request>; 3] = [None, None, None];
+    loop {
+        let waiting = pending.iter().any(Option::is_some);
+        let first = if waiting {
+            match rx.recv_timeout(Duration::from_millis(5)) {
+                Ok(r) => Some(r),
+                Err(RecvTimeoutError::Timeout) => None,
+                Err(RecvTimeoutError::Disconnected) => break,
             }
-            if matches!(request, Request::Cancel(_)) {
+        } else {
+            match rx.recv() {
+                Ok(r) => Some(r),
+                Err(_) => break,
+            }
+        };
+        // Coalesce: only the newest request of each kind matters.
+        if let Some(first) = first {
+            let k = first.kind().index();
+            pending[k] = Some(first);
+            while let Ok(more) = rx.try_recv() {
+                let k = more.kind().index();
+                pending[k] = Some(more);
+            }
+        }
+        for k in 0..pending.len() {
+            if pending[k].is_none() {
                 continue;
             }
+            // Cancel the old job of this kind and let it end on its own.
+            if let Some(job) = running[k].take() {
+                job.cancel.cancel();
+                cancelled.push(job.handle);
+            }
+            if matches!(pending[k], Some(Request::Cancel(_))) {
+                pending[k] = None;
+                continue;
+            }
+            cancelled.retain(|h| !h.is_finished());
+            if cancelled.len() >= MAX_CANCELLED_RUNNING {
+                continue; // retried when a cancelled job has ended
+            }
+            let Some(request) = pending[k].take() else {
+                continue;
+            };
             let cancel = CancelToken::new();
             let token = cancel.clone();
             let sink = sink.clone();
@@ -290,16 +347,16 @@ fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>
                 .name(format!("rubscope-{:?}", request.kind()).to_lowercase())
                 .spawn(move || {
                     lower_priority();
-                    run_job(request, &token, &|u| sink.send(T::from(u)).is_ok())
+                    runner(request, &token, &|u| sink.send(T::from(u)).is_ok())
                 });
             if let Ok(handle) = handle {
                 running[k] = Some(Running { cancel, handle });
             }
         }
     }
+    // Cancel, do not join: the caller is quitting.
     for job in running.into_iter().flatten() {
         job.cancel.cancel();
-        let _ = job.handle.join();
     }
 }
 
@@ -674,6 +731,95 @@ mod tests {
         worker.shutdown();
     }
 
+    /// A job that reports its start and then ignores cancellation until `RELEASE` is set.
+    fn stuck_job(request: Request, _cancel: &CancelToken, send: &(dyn Fn(Update) -> bool + Sync)) {
+        let generation = match &request {
+            Request::Sweep { generation, .. }
+            | Request::Analysis { generation, .. }
+            | Request::KOmega { generation, .. } => *generation,
+            Request::Cancel(_) => return,
+        };
+        STARTED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        send(Update::Progress {
+            kind: request.kind(),
+            generation,
+            label: "started",
+            done: 0,
+            total: 1,
+        });
+        if generation % 100 != 0 {
+            // Generations that are not multiples of 100 never end (until the test process does).
+            loop {
+                std::thread::park();
+            }
+        }
+        send(Update::Finished {
+            kind: request.kind(),
+            generation,
+        });
+    }
+
+    static STARTED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+    fn analysis(generation: u64) -> Request {
+        Request::Analysis {
+            generation,
+            preset: Box::new(quick_preset()),
+            omega: 3.6,
+            start: [0.0; 4],
+        }
+    }
+
+    fn wait_for(rx: &mpsc::Receiver<Update>, want: impl Fn(&Update) -> bool) {
+        while let Ok(u) = rx.recv_timeout(Duration::from_secs(30)) {
+            if want(&u) {
+                return;
+            }
+        }
+        panic!("the awaited update never came");
+    }
+
+    /// Neither quitting nor starting the next job waits for a job that ignores cancellation,
+    /// and the cancelled jobs that are still running are bounded.
+    #[test]
+    fn stuck_jobs_never_block_the_next_job_nor_quitting() {
+        let (tx, rx) = mpsc::channel::<Update>();
+        let mut worker = Worker::spawn_with(tx, stuck_job);
+        let started = |g| move |u: &Update| matches!(u, Update::Progress { generation, .. } if *generation == g);
+        worker.send(analysis(1));
+        wait_for(&rx, started(1));
+        // Replacing the stuck job starts the new one at once.
+        worker.send(analysis(200));
+        wait_for(&rx, |u| {
+            matches!(
+                u,
+                Update::Finished {
+                    generation: 200,
+                    ..
+                }
+            )
+        });
+        // Stuck cancelled jobs pile up to the bound, then new requests wait.
+        for g in 2..=MAX_CANCELLED_RUNNING as u64 {
+            worker.send(analysis(g));
+            wait_for(&rx, started(g));
+        }
+        let before = STARTED.load(std::sync::atomic::Ordering::SeqCst);
+        worker.send(analysis(300));
+        std::thread::sleep(Duration::from_millis(200));
+        assert_eq!(
+            STARTED.load(std::sync::atomic::Ordering::SeqCst),
+            before,
+            "held back while {MAX_CANCELLED_RUNNING} cancelled jobs still run"
+        );
+        let t0 = std::time::Instant::now();
+        worker.shutdown();
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "shutdown waited for a stuck job"
+        );
+    }
+
     #[test]
     fn bursts_of_requests_are_coalesced() {
         let (tx, rx) = mpsc::channel::<Update>();
@@ -688,7 +834,7 @@ mod tests {
             })
             .unwrap();
         }
-        let manager = std::thread::spawn(move || manage(rrx, tx));
+        let manager = std::thread::spawn(move || manage(rrx, tx, run_job));
         let mut generations = std::collections::BTreeSet::new();
         while let Ok(u) = rx.recv_timeout(Duration::from_secs(30)) {
             generations.insert(u.ticket().1);

@@ -64,7 +64,7 @@ pub trait Flow<const N: usize> {
 impl Flow<4> for Simulation {
     fn advance(&mut self, cancel: &CancelToken) -> Result<f64, SimError> {
         cancel.check()?;
-        self.run_period(0, |_, _| {})?;
+        self.run_period_cancellable(0, cancel, |_, _| {})?;
         Ok(self.period())
     }
     fn state(&self) -> [f64; 4] {
