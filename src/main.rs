@@ -21,22 +21,21 @@ fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::SUCCESS;
             }
-            // One line: clap's first line without its "error: " prefix, and where to look.
-            let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
-            eprintln!(
+            cli::say(&format!(
                 "rubscope: {} (see rubscope --help)",
-                first.trim_start_matches("error: ")
-            );
+                cli::one_line_clap_error(&e.render().to_string())
+            ));
             return ExitCode::from(2);
         }
     };
-    let result = cli::run_cli(&cli);
-    match result {
+    if cli.command.is_some() {
+        cli::remove_temporary_files_on_signals();
+    }
+    match cli::run_cli(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.code == 0 => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("rubscope: {}", e.message);
+            cli::say(&format!("rubscope: {}", e.message));
             ExitCode::from(e.code)
         }
     }

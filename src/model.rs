@@ -96,33 +96,113 @@ impl Params {
         Params { omega, ..*self }
     }
 
-    /// Check the physical admissibility of every parameter; the error names the key.
+    /// Check the physical admissibility of every parameter; the error names the key, the
+    /// admissible range and why (see [`Params::RANGES`]).
     pub fn validate(&self) -> Result<(), ParamError> {
-        type Check = (&'static str, f64, fn(f64) -> bool, &'static str);
-        let checks: [Check; 7] = [
-            ("u", self.u, |v| v >= 0.0, "≥ 0"),
-            ("zeta", self.zeta, |v| v >= 0.0, "≥ 0"),
-            ("g", self.g, |_| true, "finite"),
-            ("mu", self.mu, |v| v >= 0.0, "≥ 0"),
-            ("omega_s", self.omega_s, |v| v >= 0.0, "≥ 0"),
-            ("gamma", self.gamma, |v| v > 0.0, "> 0"),
-            (
-                "omega",
-                self.omega,
-                |v| (1e-3..=1e3).contains(&v),
-                "in [0.001, 1000]",
-            ),
+        let values = [
+            self.u,
+            self.zeta,
+            self.g,
+            self.mu,
+            self.omega_s,
+            self.gamma,
+            self.omega,
         ];
-        for (key, value, ok, rule) in checks {
-            if !value.is_finite() || !ok(value) {
+        for (range, value) in Params::RANGES.iter().zip(values) {
+            if !value.is_finite() || !(range.min..=range.max).contains(&value) {
                 return Err(ParamError {
-                    key,
+                    key: range.key,
                     value,
-                    rule: if value.is_finite() { rule } else { "finite" },
+                    range: *range,
                 });
             }
         }
         Ok(())
+    }
+
+    /// The admissible range of each parameter, in the order u, ζ, g′, μ, ω_s, γ, ω. They bound
+    /// the cost of a forcing period (the explicit integrator's steps shrink like 1/ζ and like
+    /// the period's length 2π/ω) and keep the values physical for a non-dimensional rotor.
+    pub const RANGES: [Range; 7] = [
+        Range {
+            key: "u",
+            min: 0.0,
+            max: 10.0,
+            why: "u is the unbalance over the clearance (the paper's: 0.125)",
+        },
+        Range {
+            key: "zeta",
+            min: 0.0,
+            max: 10.0,
+            why: "ζ is a damping ratio: 1 is critical damping, and past 10 the integrator's steps shrink like 1/ζ for nothing new",
+        },
+        Range {
+            key: "g",
+            min: -100.0,
+            max: 100.0,
+            why: "g′ is gravity over shaft stiffness × clearance (the paper's: 1.962)",
+        },
+        Range {
+            key: "mu",
+            min: 0.0,
+            max: 2.0,
+            why: "μ is a dry-friction coefficient: real material pairs stay below about 1.5",
+        },
+        Range {
+            key: "omega_s",
+            min: 1e-3,
+            max: 1e8,
+            why: "ω_s is the stator's stiffness over the shaft's (the paper's: 240): below 1e-3 there is no stator, above 1e8 the contact is rigid to rounding",
+        },
+        Range {
+            key: "gamma",
+            min: 0.1,
+            max: 10.0,
+            why: "γ is the contact law's exponent (Hertz: 1.5, the paper's: 0.75)",
+        },
+        Range {
+            key: "omega",
+            min: OMEGA_MIN,
+            max: OMEGA_MAX,
+            why: "ω is the rotation speed over the natural frequency: outside, the forcing period 2π/ω is longer than 630 or shorter than 0.063",
+        },
+    ];
+}
+
+/// The slowest rotation speed ω of a run or a sweep (see [`Params::RANGES`]).
+pub const OMEGA_MIN: f64 = 0.01;
+/// The fastest rotation speed ω of a run or a sweep.
+pub const OMEGA_MAX: f64 = 100.0;
+
+/// A number for a message: plain between 1e-3 and 1e6, else in scientific notation (1e-300,
+/// not three hundred zeros).
+pub fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// The admissible values of one parameter, and why.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// The `[model]` key.
+    pub key: &'static str,
+    pub min: f64,
+    pub max: f64,
+    /// Why the range is what it is (one clause, for the error message).
+    pub why: &'static str,
+}
+
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "in [{}, {}]",
+            short_number(self.min),
+            short_number(self.max)
+        )
     }
 }
 
@@ -139,17 +219,28 @@ pub struct ParamError {
     pub key: &'static str,
     /// The offending value.
     pub value: f64,
-    /// What the value must satisfy, e.g. "> 0".
-    pub rule: &'static str,
+    /// What the value must satisfy, and why.
+    pub range: Range,
 }
 
 impl std::fmt::Display for ParamError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "model.{} must be {} (got {})",
-            self.key, self.rule, self.value
-        )
+        if self.value.is_finite() {
+            write!(
+                f,
+                "model.{} must be {} (got {}): {}",
+                self.key,
+                self.range,
+                short_number(self.value),
+                self.range.why
+            )
+        } else {
+            write!(
+                f,
+                "model.{} must be finite, {} (got {})",
+                self.key, self.range, self.value
+            )
+        }
     }
 }
 
@@ -435,5 +526,59 @@ mod tests {
             assert!(e.to_string().contains(&format!("model.{key}")));
         }
         assert!(Params::PAPER.validate().is_ok());
+    }
+
+    /// The inputs that ran for days or gave nonsense: each is refused with its range
+    /// and the reason.
+    #[test]
+    fn runaway_and_meaningless_values_are_refused_with_a_reason() {
+        let cases = [
+            ("zeta", 1e12, "in [0, 10]", "damping ratio"),
+            ("omega", 1e-320, "in [0.01, 100]", "forcing period"),
+            ("omega", 1e300, "in [0.01, 100]", "forcing period"),
+            ("omega_s", 0.0, "in [0.001, 1e8]", "no stator"),
+            ("omega_s", 1e308, "in [0.001, 1e8]", "rigid"),
+            ("gamma", 1e-9, "in [0.1, 10]", "exponent"),
+            ("mu", 50.0, "in [0, 2]", "friction"),
+            ("u", 1e6, "in [0, 10]", "unbalance"),
+            ("g", -1e5, "in [-100, 100]", "gravity"),
+        ];
+        for (key, value, range, why) in cases {
+            let mut p = Params::PAPER;
+            let slot = match key {
+                "zeta" => &mut p.zeta,
+                "omega" => &mut p.omega,
+                "omega_s" => &mut p.omega_s,
+                "gamma" => &mut p.gamma,
+                "mu" => &mut p.mu,
+                "u" => &mut p.u,
+                _ => &mut p.g,
+            };
+            *slot = value;
+            let e = p.validate().unwrap_err().to_string();
+            assert!(
+                e.starts_with(&format!("model.{key} must be {range}")),
+                "{e}"
+            );
+            assert!(e.contains(why), "{e}");
+        }
+        // The ends of every range are admissible.
+        for (i, r) in Params::RANGES.iter().enumerate() {
+            for v in [r.min, r.max] {
+                let mut values = [0.125, 0.6, 1.962, 0.2, 240.0, 0.75, 3.6];
+                values[i] = v;
+                let [u, zeta, g, mu, omega_s, gamma, omega] = values;
+                let p = Params {
+                    u,
+                    zeta,
+                    g,
+                    mu,
+                    omega_s,
+                    gamma,
+                    omega,
+                };
+                assert!(p.validate().is_ok(), "{} = {v}", r.key);
+            }
+        }
     }
 }

@@ -104,10 +104,16 @@ impl ZeroOneSettings {
                 self.c_count
             ));
         }
-        if self.samples > 100_000_000 {
+        if self.samples > MAX_SAMPLES {
             return Err(format!(
-                "zero_one.samples must be at most 100000000 (got {})",
+                "zero_one.samples must be at most {MAX_SAMPLES} (got {})",
                 self.samples
+            ));
+        }
+        if self.seed > MAX_SEED {
+            return Err(format!(
+                "zero_one.seed must be in 0..={MAX_SEED} (got {}): a TOML integer is a signed 64-bit number",
+                self.seed
             ));
         }
         if self.samples / 2 <= self.n_cut {
@@ -124,6 +130,66 @@ impl ZeroOneSettings {
         }
         Ok(())
     }
+}
+
+/// The longest series the 0-1 test takes (`zero_one.samples`, or a file's length).
+pub const MAX_SAMPLES: usize = 100_000_000;
+
+/// The largest seed: a preset is TOML, whose integers are signed 64-bit numbers.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// The largest preset file read.
+pub const MAX_PRESET_BYTES: u64 = 1 << 20;
+
+/// Open `path` for reading only if it is a regular file of at most `max_bytes` bytes: never a
+/// FIFO (whose open or read would block), a device (/dev/zero would never end) or a folder. The
+/// file is opened without blocking and checked on the open handle, so it cannot be swapped in
+/// between. The error says which of these it is.
+pub fn open_regular_file(path: &Path, max_bytes: u64) -> std::io::Result<std::fs::File> {
+    use std::io::{Error, ErrorKind};
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a folder"
+        } else {
+            "not a regular file (a FIFO, a socket or a device)"
+        };
+        return Err(Error::new(ErrorKind::InvalidInput, what));
+    }
+    if meta.len() > max_bytes {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!(
+                "the file has {} bytes, more than the {max_bytes} read",
+                meta.len()
+            ),
+        ));
+    }
+    Ok(file)
+}
+
+/// The text of a regular file of at most `max_bytes` (see [`open_regular_file`]).
+pub fn read_regular_file(path: &Path, max_bytes: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let file = open_regular_file(path, max_bytes)?;
+    let mut text = String::new();
+    // The size was checked, but the file may grow while it is read.
+    file.take(max_bytes + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > max_bytes {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("the file grew beyond the {max_bytes} bytes read"),
+        ));
+    }
+    Ok(text)
 }
 
 /// Serde through `Display`/`FromStr`, for the enums named by a word in the TOML.
@@ -275,6 +341,13 @@ impl Preset {
                 .ok_or_else(|| err("expected key=value".into()))?;
             let (key, value) = (key.trim(), value.trim());
             let (section, name) = resolve_key(&table, key).map_err(err)?;
+            if value.parse::<i64>().is_err() && value.parse::<i128>().is_ok() {
+                return Err(err(format!(
+                    "{value} is out of range: integers must be in {}..={} (TOML's 64-bit integers)",
+                    i64::MIN,
+                    i64::MAX
+                )));
+            }
             let parsed = parse_value(value);
             let slot = match section {
                 Some(section) => table
@@ -335,7 +408,7 @@ impl Preset {
     /// Read and parse a TOML file; a missing `name` takes the file stem.
     pub fn from_file(path: &Path) -> Result<Preset, PresetError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = read_regular_file(path, MAX_PRESET_BYTES)
             .map_err(|e| PresetError(format!("cannot read preset {shown}: {e}")))?;
         let mut p = Preset::from_toml(&text, &shown)?;
         if !text.lines().any(|l| l.trim_start().starts_with("name")) {
@@ -347,13 +420,24 @@ impl Preset {
         Ok(p)
     }
 
-    /// Save as `<dir>/<name>.toml`, creating the folder; returns the path written.
+    /// Save as `<dir>/<name>.toml`, creating the folder; returns the path written. The file is
+    /// written beside the target and renamed into place, so a failure leaves an older preset of
+    /// that name as it was.
     pub fn save_to(&self, dir: &Path) -> Result<PathBuf, PresetError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| PresetError(format!("cannot create {}: {e}", dir.display())))?;
         let path = dir.join(format!("{}.toml", self.name));
-        std::fs::write(&path, self.to_toml())
-            .map_err(|e| PresetError(format!("cannot write {}: {e}", path.display())))?;
+        let temp = dir.join(format!(
+            ".{}.toml.rubscope-{}.tmp",
+            self.name,
+            std::process::id()
+        ));
+        let written =
+            std::fs::write(&temp, self.to_toml()).and_then(|()| std::fs::rename(&temp, &path));
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&temp);
+            return Err(PresetError(format!("cannot write {}: {e}", path.display())));
+        }
         Ok(path)
     }
 }

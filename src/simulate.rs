@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::integrate::{Dopri5, IntegrationError, Integrator, Method, Rk4, Stats};
-use crate::model::{Params, Rotor, State};
+use crate::model::{Params, Rotor, State, short_number};
 
 /// The longest cycle [`Simulation::settle`] recognises.
 pub const SETTLE_MAX_PERIOD: usize = 16;
@@ -165,15 +165,6 @@ impl IntegratorSettings {
             ));
         }
         Ok(())
-    }
-}
-
-/// A number for a message: plain between 1e-3 and 1e6, else in scientific notation.
-fn short_number(v: f64) -> String {
-    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }
 

@@ -203,8 +203,8 @@ fn zero_one_json_and_csv_and_a_users_series() {
     assert!(v["omega"].is_null());
     fails(
         &["zero-one", "--input", p, "--column", "3"],
-        1,
-        "no numbers found",
+        2,
+        "--column 3 is out of range",
     );
     let _ = std::fs::remove_file(&path);
 }
@@ -325,7 +325,11 @@ fn bench_quick_json() {
 
 #[test]
 fn bad_input_is_one_line_and_a_non_zero_exit() {
-    fails(&["--set", "zeta=-1", "sweep"], 1, "model.zeta must be ≥ 0");
+    fails(
+        &["--set", "zeta=-1", "sweep"],
+        1,
+        "model.zeta must be in [0, 10]",
+    );
     fails(
         &["--set", "omega=nan", "orbit"],
         1,
@@ -336,12 +340,12 @@ fn bad_input_is_one_line_and_a_non_zero_exit() {
     fails(
         &["orbit", "--omega", "-2"],
         2,
-        "--omega must be in [0.001, 1000]",
+        "--omega must be in [0.01, 100]",
     );
     fails(
         &["--set", "omega=1e15", "orbit"],
         1,
-        "model.omega must be in [0.001, 1000]",
+        "model.omega must be in [0.01, 100]",
     );
     fails(
         &["--set", "omega=1e400", "orbit"],
@@ -381,13 +385,9 @@ fn bad_input_is_one_line_and_a_non_zero_exit() {
     fails(
         &["zero-one", "--ncut", "18446744073709551615"],
         2,
-        "--samples must exceed 2·n_cut",
+        "zero_one.samples must exceed 2·n_cut",
     );
-    fails(
-        &["zero-one", "--cs", "100000000000"],
-        2,
-        "--c_count must be in",
-    );
+    fails(&["zero-one", "--cs", "100000000000"], 2, "--cs must be in");
     fails(&["orbit", "--omega", "inf"], 2, "--omega must be finite");
     fails(
         &["sweep", "--from", "5", "--to", "3"],
@@ -434,4 +434,494 @@ fn a_diverging_simulation_is_reported_with_its_time_and_a_failed_exit() {
 fn the_explorer_without_a_terminal_says_what_to_do() {
     // stdin/stdout are pipes here, not a TTY.
     fails(&[], 2, "the explorer needs a terminal");
+}
+
+/// Run with a deadline: a run that does not end in time is killed and the test fails ("hung").
+fn within(args: &[&str], seconds: u64) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+        .env(
+            "XDG_CONFIG_HOME",
+            std::env::temp_dir().join("rubscope-test-no-config"),
+        )
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?} hung (killed after {seconds} s)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+fn one_line_error(out: &Output, code: i32, message: &str, what: &str) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{what}: {stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{what}: {stderr:?}");
+    assert!(
+        stderr.contains(message),
+        "{what}: {stderr:?} lacks {message:?}"
+    );
+    assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+}
+
+/// The runs that took days or exhausted the machine end at once with a clear error.
+#[test]
+fn inputs_that_ran_for_days_end_at_once_with_a_reason() {
+    let cases: &[(&[&str], &str, i32)] = &[
+        (
+            &["--set", "zeta=1e12", "orbit"],
+            "model.zeta must be in [0, 10]",
+            1,
+        ),
+        (
+            &["--set", "sweep.from=1e-300", "sweep"],
+            "sweep.from must be a finite number in [0.01, 100]",
+            1,
+        ),
+        (
+            &["sweep", "--to", "1e300"],
+            "--to must be a finite number in [0.01, 100]",
+            2,
+        ),
+        (
+            &["orbit", "--omega", "1e-320"],
+            "--omega must be in [0.01, 100]",
+            2,
+        ),
+        (
+            &["orbit", "--transient", "18446744073709551615"],
+            "--transient must be at most 100000000",
+            2,
+        ),
+        (
+            &["spectrum", "--transient", "1000000000"],
+            "--transient must be at most",
+            2,
+        ),
+        (
+            &["lyapunov", "--transient", "1000000000"],
+            "--transient must be at most",
+            2,
+        ),
+        // The K grid follows the preset's continuation spacing: 1e-5 over [0.01, 100] would be
+        // 10⁷ continuation steps (and once a 39 TB allocation).
+        (
+            &[
+                "--set",
+                "sweep.from=2",
+                "--set",
+                "sweep.to=2.001",
+                "--set",
+                "sweep.steps=100000",
+                "k-sweep",
+                "--from",
+                "0.01",
+                "--to",
+                "100",
+            ],
+            "continuation steps, at most 100000",
+            2,
+        ),
+        (
+            &[
+                "--set",
+                "steps_per_period=10000000",
+                "--set",
+                "method=rk4",
+                "orbit",
+            ],
+            "integrator.steps_per_period must be in 1..=65536",
+            1,
+        ),
+    ];
+    for (args, message, code) in cases {
+        let out = within(args, 60);
+        one_line_error(&out, *code, message, &format!("{args:?}"));
+    }
+    // Admissible but stiff settings end on the work budget, naming the likely cause.
+    let out = within(
+        &[
+            "--set",
+            "zeta=10",
+            "--set",
+            "omega_s=1e8",
+            "--set",
+            "rtol=1e-14",
+            "--set",
+            "atol=1e-14",
+            "--set",
+            "omega=0.01",
+            "orbit",
+            "--transient",
+            "3",
+        ],
+        120,
+    );
+    one_line_error(&out, 1, "the work budget", "stiff settings");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("most likely because of integrator."),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn set_before_and_after_the_subcommand_accumulate_in_order() {
+    let model = |args: &[&str]| -> serde_json::Value {
+        let mut all = args.to_vec();
+        all.extend(["--transient", "0", "--periods", "1", "--format", "json"]);
+        let out = rubscope(&all);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["preset"]["model"].clone()
+    };
+    let m = model(&["--set", "mu=0.3", "orbit", "--set", "u=0.2"]);
+    assert_eq!((m["mu"].as_f64(), m["u"].as_f64()), (Some(0.3), Some(0.2)));
+    let m = model(&["--set", "mu=0.3", "orbit", "--set", "mu=0.4"]);
+    assert_eq!(m["mu"].as_f64(), Some(0.4), "in order: the later one wins");
+    let m = model(&["--preset", "omega-5.5", "orbit", "--set", "u=0.2"]);
+    assert_eq!(
+        (m["omega"].as_f64(), m["u"].as_f64()),
+        (Some(5.5), Some(0.2))
+    );
+    let m = model(&["orbit", "--preset", "omega-4.5", "--set", "mu=0.1"]);
+    assert_eq!(
+        (m["omega"].as_f64(), m["mu"].as_f64()),
+        (Some(4.5), Some(0.1))
+    );
+    // Every key is validated, wherever it stands.
+    fails(
+        &["--set", "nope=1", "orbit", "--set", "u=0.2"],
+        1,
+        "unknown key `nope`",
+    );
+    fails(
+        &["--set", "u=0.2", "orbit", "--set", "nope=1"],
+        1,
+        "unknown key `nope`",
+    );
+    fails(&["--set", "nope=1", "presets"], 1, "unknown key `nope`");
+}
+
+/// Failing runs leave an existing output file byte for byte as it was, and no temporary file.
+#[test]
+fn output_files_are_replaced_only_on_success() {
+    let dir = std::env::temp_dir().join(format!("rubscope-test-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let target = dir.join("data.csv");
+    let original: Vec<u8> = (0..=255u8).cycle().take(5000).collect();
+    let t = target.to_str().unwrap();
+    let check_untouched = |what: &str| {
+        assert_eq!(std::fs::read(&target).unwrap(), original, "{what}");
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "{what}: left {names:?}");
+    };
+    std::fs::write(&target, &original).unwrap();
+    // A validation error, then a run that diverges after rows have been written (no damping at
+    // resonance: 2000 periods of 100 samples are more than the buffer).
+    fails(&["--set", "zeta=-1", "orbit", "-o", t], 1, "model.zeta");
+    check_untouched("validation error");
+    let out = rubscope(&[
+        "--set",
+        "zeta=0",
+        "--set",
+        "omega=1",
+        "orbit",
+        "--transient",
+        "0",
+        "--periods",
+        "2000",
+        "-o",
+        t,
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("diverged"));
+    check_untouched("divergence mid-run");
+    // Input = output is refused, however the path is spelled.
+    std::fs::write(&target, &original).unwrap();
+    let dotted = format!(
+        "{}/../{}/data.csv",
+        dir.display(),
+        dir.file_name().unwrap().to_string_lossy()
+    );
+    fails(
+        &["zero-one", "--input", t, "-o", &dotted],
+        2,
+        "is also an input of this run",
+    );
+    check_untouched("zero-one --input = -o");
+    let preset = dir.join("p.toml");
+    std::fs::write(&preset, "[model]\nmu = 0.1\n").unwrap();
+    let p = preset.to_str().unwrap();
+    fails(
+        &["--preset", p, "orbit", "-o", p],
+        2,
+        "is also an input of this run",
+    );
+    assert_eq!(
+        std::fs::read_to_string(&preset).unwrap(),
+        "[model]\nmu = 0.1\n"
+    );
+    std::fs::remove_file(&preset).unwrap();
+    // Success replaces the file.
+    ok(&["orbit", "--transient", "0", "--periods", "1", "-o", t]);
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .starts_with("t,x,y,r,rdot,theta\n")
+    );
+    check_untouched_count(&dir, 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn check_untouched_count(dir: &std::path::Path, n: usize) {
+    assert_eq!(std::fs::read_dir(dir).unwrap().count(), n);
+}
+
+#[test]
+fn only_regular_files_of_bounded_size_are_read() {
+    let dir = std::env::temp_dir().join(format!("rubscope-test-fifo-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("rubscope/presets")).unwrap();
+    let fifo = dir.join("rubscope/presets/blocking.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let f = fifo.to_str().unwrap();
+        one_line_error(
+            &within(&["--preset", f, "orbit"], 30),
+            1,
+            "not a regular file",
+            "a FIFO preset",
+        );
+        // Listing the folder does not block either: the FIFO is listed as invalid.
+        let out = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+            .env("XDG_CONFIG_HOME", &dir)
+            .arg("presets")
+            .output()
+            .unwrap();
+        let list = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            list.contains("blocking") && list.contains("not a regular file"),
+            "{list}"
+        );
+    }
+    one_line_error(
+        &within(&["zero-one", "--input", "/dev/zero"], 30),
+        1,
+        "not a regular file",
+        "/dev/zero",
+    );
+    let huge = dir.join("huge.csv");
+    let f = std::fs::File::create(&huge).unwrap();
+    f.set_len(5 << 30).unwrap(); // sparse: no disk used
+    one_line_error(
+        &within(&["zero-one", "--input", huge.to_str().unwrap()], 30),
+        1,
+        "more than the",
+        "a 5 GiB file",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn seeds_separations_and_stiffness_outside_their_ranges_are_refused() {
+    fails(
+        &[
+            "--set",
+            "seed=18446744073709551615",
+            "--set",
+            "mu=0.3",
+            "orbit",
+        ],
+        1,
+        "out of range",
+    );
+    fails(
+        &["zero-one", "--seed", "18446744073709551615"],
+        2,
+        "not in 0..=9223372036854775807",
+    );
+    // The largest admissible seed survives later overrides.
+    let out = ok(&[
+        "--set",
+        "seed=9223372036854775807",
+        "--set",
+        "mu=0.3",
+        "orbit",
+        "--transient",
+        "0",
+        "--periods",
+        "1",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["preset"]["zero_one"]["seed"], 9223372036854775807u64);
+    assert_eq!(v["preset"]["model"]["mu"], 0.3);
+    fails(
+        &["lyapunov", "--omega", "3.6", "--separation", "1e-12"],
+        2,
+        "--separation must be in [1e-8, 1e-4]",
+    );
+    fails(
+        &["--set", "omega_s=0", "orbit"],
+        1,
+        "model.omega_s must be in",
+    );
+    fails(
+        &["--set", "omega_s=1e308", "orbit"],
+        1,
+        "model.omega_s must be in",
+    );
+}
+
+#[test]
+fn errors_name_real_flags_and_accept_negative_looking_values() {
+    fails(&["orbit", "--omega", "-inf"], 2, "--omega must be finite");
+    fails(
+        &["sweep", "--from", "-1"],
+        2,
+        "--from must be a finite number in",
+    );
+    fails(
+        &["lyapunov", "--separation", "-1e-7"],
+        2,
+        "--separation must be in",
+    );
+    fails(
+        &["zero-one", "--column", "2"],
+        2,
+        "--column picks the column of the --input FILE",
+    );
+    fails(&["zero-one", "--ncut", "0"], 2, "--ncut must be at least 2");
+    // Set through the preset, not a flag: the key is named, as --set takes it.
+    fails(
+        &["--set", "n_cut=0", "zero-one"],
+        1,
+        "zero_one.n_cut must be at least 2",
+    );
+    fails(
+        &["--set", "c_count=0", "zero-one"],
+        1,
+        "zero_one.c_count must be in",
+    );
+    for args in [
+        &["--set", "zero_one.c_count=0", "zero-one", "--ncut", "1"][..],
+        &["zero-one", "--cs", "0"],
+        &["zero-one", "--samples", "10"],
+    ] {
+        let stderr = String::from_utf8_lossy(&rubscope(args).stderr).into_owned();
+        for ghost in ["--n_cut", "--c_count", "--transient_periods", "--c_range"] {
+            assert!(!stderr.contains(ghost), "{args:?}: {stderr}");
+        }
+    }
+}
+
+#[test]
+fn a_full_stderr_ends_quietly_with_a_non_zero_exit() {
+    let full = || {
+        std::process::Stdio::from(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .expect("/dev/full"),
+        )
+    };
+    for (args, code) in [
+        (&["frobnicate"][..], 2),
+        (&["--set", "zeta=-1", "orbit"], 1),
+        (&["zero-one", "--input", "/no/such/file"], 1),
+    ] {
+        let status = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(full())
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(code), "{args:?}");
+    }
+}
+
+#[test]
+fn control_characters_from_files_and_arguments_are_escaped() {
+    let home = std::env::temp_dir().join(format!("rubscope-test-esc-{}", std::process::id()));
+    let dir = home.join("rubscope/presets");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("evil.toml"),
+        "description = \"\\u001b]0;pwned\\u0007\\u001b[2J\\u202e gnirts\"\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("broken\u{1b}[2J.toml"),
+        "[model]\nmu = \"\u{1b}[2J\"\n",
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_rubscope"))
+            .env("XDG_CONFIG_HOME", &home)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["presets"]);
+    assert!(out.status.success());
+    let list = String::from_utf8_lossy(&out.stdout);
+    assert!(list.contains("evil") && list.contains("pwned"), "{list}");
+    assert!(
+        !list.contains('\u{1b}') && !list.contains('\u{7}') && !list.contains('\u{202e}'),
+        "{list:?}"
+    );
+    let shown = run(&["presets", "show", "evil"]);
+    assert!(!String::from_utf8_lossy(&shown.stdout).contains('\u{1b}'));
+    for args in [
+        &["--set", "x\u{1b}[2J=1", "orbit"][..],
+        &["frobnicate\u{1b}]0;pwned\u{7}"],
+        &["--preset", "no\u{1b}[2Jsuch", "orbit"],
+    ] {
+        let stderr = String::from_utf8_lossy(&run(args).stderr).into_owned();
+        assert!(
+            !stderr.is_empty() && !stderr.contains('\u{1b}'),
+            "{args:?}: {stderr:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&home);
+}
+
+#[test]
+fn progress_lines_on_request_when_stderr_is_not_a_terminal() {
+    let args = ["orbit", "--transient", "5", "--periods", "1"];
+    let quiet = rubscope(&args);
+    assert!(quiet.status.success() && quiet.stderr.is_empty());
+    for progress in [&["--progress"][..], &[]] {
+        let mut all: Vec<&str> = progress.to_vec();
+        all.extend(args);
+        if progress.is_empty() {
+            all.push("--progress");
+        }
+        let out = rubscope(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{stderr}");
+        assert!(
+            stderr.starts_with("rubscope: progress: "),
+            "{all:?}: {stderr:?}"
+        );
+        assert!(!stderr.contains('\u{1b}'), "plain lines: {stderr:?}");
+    }
 }

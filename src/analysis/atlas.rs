@@ -602,7 +602,7 @@ mod tests {
             ("omgea=2:6.5:10", "unknown parameter `omgea`"),
             ("omega=2:6.5", "NAME=FROM:TO:COUNT"),
             ("omega", "NAME=FROM:TO:COUNT"),
-            ("mu=-1:0.4:3", "model.mu must be ≥ 0"),
+            ("mu=-1:0.4:3", "model.mu must be in [0, 2]"),
             ("omega=x:6.5:3", "FROM must be a finite number"),
         ] {
             let e = Axis::parse("--x", spec).unwrap_err();

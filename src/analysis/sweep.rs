@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
-use crate::model::{Params, Rotor, State};
+use crate::model::{OMEGA_MAX, OMEGA_MIN, Params, Rotor, State, short_number};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// Limits that keep a sweep's memory bounded (steps × record_periods points are kept).
@@ -79,8 +79,11 @@ impl SweepSettings {
     /// Check the settings; the error names the key.
     pub fn validate(&self) -> Result<(), String> {
         for (key, v) in [("from", self.from), ("to", self.to)] {
-            if !v.is_finite() || v <= 0.0 {
-                return Err(format!("sweep.{key} must be a finite number > 0 (got {v})"));
+            if !v.is_finite() || !(OMEGA_MIN..=OMEGA_MAX).contains(&v) {
+                return Err(format!(
+                    "sweep.{key} must be a finite number in [{OMEGA_MIN}, {OMEGA_MAX}] (got {}), the range of model.omega",
+                    short_number(v)
+                ));
             }
         }
         if self.from >= self.to {

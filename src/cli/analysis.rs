@@ -1,6 +1,7 @@
 //! The analysis subcommands: zero-one, k-sweep, spectrum, lyapunov.
 
 use std::fmt::Write as _;
+use std::io::Read as _;
 use std::path::Path;
 
 use serde_json::json;
@@ -11,15 +12,16 @@ use rubscope::analysis::rotor::{
     AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
 };
 use rubscope::analysis::spectrum::Window;
-use rubscope::analysis::sweep::{Direction, Sweep};
+use rubscope::analysis::sweep::{Direction, MAX_STEPS, Sweep};
 use rubscope::analysis::zero_one::{self, CRange, ZeroOneError, ZeroOneResult};
 use rubscope::model::Params;
-use rubscope::preset::{Preset, ZeroOneSettings};
+use rubscope::preset::{MAX_SAMPLES, Preset, ZeroOneSettings};
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
-    Progress, SpectrumArgs, ZeroOneArgs, fail, preset_json, run_transient, sim_error, start_state,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, name_flags, note_input, preset_json, run_transient,
+    say, sim_error, start_state, transient_periods,
 };
 
 fn analysis_error(e: AnalysisError) -> CliError {
@@ -42,9 +44,12 @@ fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
     if let Some(w) = point.omega {
         params.omega = w;
     }
-    params
-        .validate()
-        .map_err(|e| usage(e.to_string().replace("model.omega", "--omega")))?;
+    params.validate().map_err(|e| {
+        usage(name_flags(
+            &e.to_string(),
+            &[("model.omega", "--omega", point.omega.is_some())],
+        ))
+    })?;
     Ok(params)
 }
 
@@ -59,45 +64,98 @@ fn point_simulation(
     Ok(Simulation::new(&params, &preset.integrator, start))
 }
 
+/// The largest series file `--input` reads (a series of 10⁸ numbers in CSV fits).
+pub const MAX_SERIES_FILE_BYTES: u64 = 4 << 30;
+
+/// The longest line of a series file.
+const MAX_SERIES_LINE_BYTES: u64 = 1 << 16;
+
 /// Numbers from a file: one per line, or column `column` (1-based) of a CSV/whitespace table.
-/// Leading lines that do not parse (headers) and `#` comments are skipped.
-pub fn read_series(path: &Path, column: usize) -> CliResult<Vec<f64>> {
+/// Leading lines that do not parse (headers) and `#` comments are skipped. Only a regular file
+/// of at most [`MAX_SERIES_FILE_BYTES`] is read (not a FIFO or a device such as /dev/zero), line
+/// by line, and at most `max_values` numbers are kept.
+pub fn read_series(path: &Path, column: usize, max_values: usize) -> CliResult<Vec<f64>> {
+    use std::io::BufRead;
     if column == 0 {
         return Err(usage("--column counts from 1"));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| CliError {
-        message: format!("cannot read {}: {e}", path.display()),
-        code: 1,
-    })?;
+    let shown = path.display();
+    let file =
+        rubscope::preset::open_regular_file(path, MAX_SERIES_FILE_BYTES).map_err(|e| CliError {
+            message: format!("cannot read {shown}: {e}"),
+            code: 1,
+        })?;
+    let mut reader = std::io::BufReader::new(file);
     let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    let mut widest = 0usize;
+    let mut raw = Vec::new();
+    let mut i = 0usize;
+    loop {
+        raw.clear();
+        let n = (&mut reader)
+            .take(MAX_SERIES_LINE_BYTES + 1)
+            .read_until(b'\n', &mut raw)
+            .map_err(|e| CliError {
+                message: format!("cannot read {shown}: {e}"),
+                code: 1,
+            })?;
+        if n == 0 {
+            break;
+        }
+        i += 1;
+        if n as u64 > MAX_SERIES_LINE_BYTES {
+            return fail(format!(
+                "{shown}:{i}: a line longer than {MAX_SERIES_LINE_BYTES} bytes: not a series of numbers"
+            ));
+        }
+        let Ok(line) = std::str::from_utf8(&raw) else {
+            return fail(format!("{shown}:{i}: not text (invalid UTF-8)"));
+        };
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let field = line
+        let fields: Vec<&str> = line
             .split([',', ';', '\t', ' '])
             .filter(|f| !f.is_empty())
-            .nth(column - 1);
+            .collect();
+        widest = widest.max(fields.len());
+        let field = fields.get(column - 1).copied();
         let value = field.and_then(|f| f.trim().trim_matches('"').parse::<f64>().ok());
         match value {
-            Some(v) if v.is_finite() => out.push(v),
+            Some(v) if v.is_finite() => {
+                if out.len() >= max_values {
+                    return fail(format!(
+                        "{shown}: more than {max_values} numbers (the longest series the 0-1 test takes)"
+                    ));
+                }
+                out.push(v)
+            }
             Some(_) => {
-                return fail(format!("{}:{}: non-finite value", path.display(), i + 1));
+                return fail(format!("{shown}:{i}: non-finite value"));
             }
             None if out.is_empty() => continue, // a header
+            None if field.is_none() => {
+                return fail(format!(
+                    "{shown}:{i}: --column {column} is out of range: the line has {} columns",
+                    fields.len()
+                ));
+            }
             None => {
                 return fail(format!(
-                    "{}:{}: expected a number in column {column}, found `{}`",
-                    path.display(),
-                    i + 1,
+                    "{shown}:{i}: expected a number in column {column}, found `{}`",
                     field.unwrap_or("")
                 ));
             }
         }
     }
     if out.is_empty() {
-        return fail(format!("{}: no numbers found", path.display()));
+        if column > widest && widest > 0 {
+            return Err(usage(format!(
+                "--column {column} is out of range: {shown} has at most {widest} columns"
+            )));
+        }
+        return fail(format!("{shown}: no numbers found"));
     }
     Ok(out)
 }
@@ -113,30 +171,43 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             .parse::<CRange>()
             .map_err(|e| usage(format!("--c-range: {e}")))?;
     }
+    let flags = [
+        ("zero_one.samples", "--samples", args.samples.is_some()),
+        ("zero_one.n_cut", "--ncut", args.ncut.is_some()),
+        ("zero_one.c_count", "--cs", args.cs.is_some()),
+        ("zero_one.seed", "--seed", args.seed.is_some()),
+    ];
+    if args.input.is_none() && args.column.is_some() {
+        return Err(usage(
+            "--column picks the column of the --input FILE: give --input too",
+        ));
+    }
+    if let Some(path) = &args.input {
+        note_input(path);
+    }
     let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let progress = Progress::new();
     let (omega, result) = match &args.input {
         Some(path) => {
-            let series = read_series(path, args.column)?;
+            let series = read_series(path, args.column.unwrap_or(1), MAX_SAMPLES)?;
             ZeroOneSettings {
                 samples: series.len(),
                 ..zo
             }
             .validate()
             .map_err(|m| {
-                usage(
-                    m.replace("zero_one.samples", "the series length")
-                        .replace("zero_one.", "--"),
-                )
+                usage(name_flags(
+                    &m.replace("zero_one.samples", "the series length"),
+                    &flags,
+                ))
             })?;
             let cfg = zo.config(zero_one::default_threads());
             let r = zero_one::zero_one_test(&series, &cfg, &|| false);
             (None, r.map_err(AnalysisError::ZeroOne))
         }
         None => {
-            zo.validate()
-                .map_err(|m| usage(m.replace("zero_one.", "--")))?;
+            zo.validate().map_err(|m| usage(name_flags(&m, &flags)))?;
             let mut sim = point_simulation(preset, &args.point, &cancel)?;
             progress.update(|| {
                 format!(
@@ -171,7 +242,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             }
             out.write_str(&buf)?;
             for w in &result.warnings {
-                eprintln!("rubscope: warning: {w}");
+                say(&format!("rubscope: warning: {w}"));
             }
         }
         Format::Json => {
@@ -208,18 +279,32 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     k_grid.from = args.from;
     k_grid.to = args.to;
     k_grid.steps = args.steps;
-    k_grid
-        .validate()
-        .map_err(|m| usage(m.replace("sweep.", "--")))?;
+    k_grid.validate().map_err(|m| {
+        usage(name_flags(
+            &m,
+            &[
+                ("sweep.from", "--from", true),
+                ("sweep.to", "--to", true),
+                ("sweep.steps", "--steps", true),
+            ],
+        ))
+    })?;
     preset.zero_one.validate().map_err(usage)?;
-    let mut out = Output::open(&args.out)?;
     // The continuation sweep keeps the preset's ω spacing over the K range.
     let s = &preset.sweep;
     let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
+    let needed = ((args.to - args.from) / d_omega).round() + 1.0;
+    if !needed.is_finite() || needed > MAX_STEPS as f64 {
+        return Err(usage(format!(
+            "k-sweep follows the continuation branch at the preset's spacing Δω = {d_omega:.3e} (sweep.from, sweep.to, sweep.steps): --from {} --to {} would need {needed:.0} continuation steps, at most {MAX_STEPS}; narrow the range or lower sweep.steps",
+            args.from, args.to
+        )));
+    }
     let mut grid = preset.sweep;
     grid.from = args.from;
     grid.to = args.to;
-    grid.steps = (((args.to - args.from) / d_omega).round() as usize + 1).max(2);
+    grid.steps = (needed as usize).max(2);
+    let mut out = Output::open(&args.out)?;
     let sweep = Sweep {
         params: preset.model,
         integrator: preset.integrator,
@@ -321,7 +406,7 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
         periods: args.periods,
         window,
     };
-    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let transient = transient_periods(args.transient, preset)?;
     let progress = Progress::new();
     run_transient(&mut sim, transient, &cancel, &progress, "transient")?;
     progress.update(|| format!("sampling {} periods", settings.periods));
@@ -358,8 +443,20 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
 }
 
 pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
-    if !(args.separation.is_finite() && args.separation > 0.0 && args.separation < 1e-2) {
-        return Err(usage("--separation must be in (0, 0.01)"));
+    // The two trajectories are integrated at a tolerance of at most 1e-10: the separation must
+    // stay far above it. At ω = 3.6 (λ = −0.36): δ₀ = 1e-9 is 1% off, 1e-10 gives +0.005 and
+    // 1e-12 gives +2.3. Above 1e-4 δ₀ is as large as the contact penetration r − 1.
+    let tolerance = preset
+        .integrator
+        .rtol
+        .min(preset.integrator.atol)
+        .min(1e-10);
+    let smallest = 100.0 * tolerance;
+    if !(args.separation.is_finite() && (smallest..=1e-4).contains(&args.separation)) {
+        return Err(usage(format!(
+            "--separation must be in [{smallest:e}, 1e-4] (got {}): below, the integration error (tolerance {tolerance:e}) swamps the separation and λ comes out too large; above, it is as large as the contact penetration r − 1",
+            rubscope::model::short_number(args.separation)
+        )));
     }
     if args.intervals == 0 || args.intervals > 10_000_000 {
         return Err(usage("--intervals must be in 1..=10000000"));
@@ -374,7 +471,7 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
         intervals: args.intervals,
         separation: args.separation,
     };
-    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let transient = transient_periods(args.transient, preset)?;
     let r = lyapunov_of_rotor(
         &params,
         &preset.integrator,

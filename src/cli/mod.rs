@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -29,6 +29,11 @@ use rubscope::simulate::{CancelToken, SimError, Simulation};
 pub struct Cli {
     #[command(flatten)]
     pub preset: PresetArgs,
+
+    /// Progress lines on stderr every five seconds also when it is not a terminal (a log file,
+    /// a pipe); on a terminal progress is always shown.
+    #[arg(long, global = true)]
+    pub progress: bool,
 
     /// Plot marker, for fonts without braille: braille, dot or block.
     #[arg(long, global = true, value_enum, default_value_t = MarkerArg::Braille)]
@@ -60,16 +65,36 @@ impl Cli {
     }
 }
 
-/// Which preset, and overrides of its keys.
-#[derive(Debug, Clone, Args)]
+/// Which preset, and overrides of its keys. Accepted before and after the subcommand:
+/// `rubscope --set mu=0.3 orbit --set u=0.2` applies both, in that order (see
+/// [`PresetArgs::then`]).
+#[derive(Debug, Clone, Default, Args)]
 pub struct PresetArgs {
-    /// A built-in preset (paper, omega-3.6, omega-4.5, omega-5.5), a user preset, or a TOML file.
-    #[arg(long, global = true, default_value = "paper", value_name = "NAME|PATH")]
-    pub preset: String,
+    /// A built-in preset (paper, omega-3.6, omega-4.5, omega-5.5), a user preset, or a TOML file
+    /// [default: paper].
+    #[arg(long, value_name = "NAME|PATH")]
+    pub preset: Option<String>,
 
     /// Override a preset key: section.key=value, or the bare key where unique (mu=0.3).
-    #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
+    /// Repeatable; applied in order, those before the subcommand first.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+}
+
+impl PresetArgs {
+    /// These arguments (given before the subcommand) followed by `later` (given after it): the
+    /// later `--preset` wins, and the `--set`s accumulate in order.
+    pub fn then(&self, later: &PresetArgs) -> PresetArgs {
+        PresetArgs {
+            preset: later.preset.clone().or_else(|| self.preset.clone()),
+            sets: self.sets.iter().chain(&later.sets).cloned().collect(),
+        }
+    }
+
+    /// The preset's name or path.
+    pub fn spec(&self) -> &str {
+        self.preset.as_deref().unwrap_or("paper")
+    }
 }
 
 /// Where and how data is written.
@@ -146,6 +171,8 @@ pub enum Command {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     /// bifurcation, phase, spectrum, pq, orbit, k-omega or params.
     pub view: String,
     /// Width in terminal columns.
@@ -163,7 +190,7 @@ pub struct RenderArgs {
 #[derive(Debug, Clone, Args)]
 pub struct PointArgs {
     /// Rotation speed (default: the preset's model.omega).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub omega: Option<f64>,
     /// Where the run starts: at rest, or on the up/down continuation branch at ω.
     #[arg(long, value_enum, default_value_t = Branch::Rest)]
@@ -173,6 +200,8 @@ pub struct PointArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ZeroOneArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     #[command(flatten)]
     pub point: PointArgs,
     /// Series length L (r sampled every T/4; default zero_one.samples).
@@ -184,8 +213,8 @@ pub struct ZeroOneArgs {
     /// Number of random c (default zero_one.c_count).
     #[arg(long)]
     pub cs: Option<usize>,
-    /// Seed of the random c (default zero_one.seed).
-    #[arg(long)]
+    /// Seed of the random c, in 0..=2^63−1 (default zero_one.seed).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=rubscope::preset::MAX_SEED))]
     pub seed: Option<u64>,
     /// Range of c: paper (0, π) or gm2009 (π/5, 4π/5).
     #[arg(long, value_name = "paper|gm2009")]
@@ -193,9 +222,9 @@ pub struct ZeroOneArgs {
     /// Test a series from a file instead (one number per line, or CSV).
     #[arg(long, value_name = "FILE")]
     pub input: Option<PathBuf>,
-    /// Column of the CSV file to use (1-based).
-    #[arg(long, default_value_t = 1, requires = "input")]
-    pub column: usize,
+    /// Column of the --input file to use (1-based; default 1).
+    #[arg(long)]
+    pub column: Option<usize>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -203,11 +232,13 @@ pub struct ZeroOneArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct KSweepArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     /// Lowest ω (default 2).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     pub from: f64,
     /// Highest ω (default 6.5).
-    #[arg(long, default_value_t = 6.5)]
+    #[arg(long, default_value_t = 6.5, allow_hyphen_values = true)]
     pub to: f64,
     /// Number of ω values (default 91: Δω = 0.05).
     #[arg(long, default_value_t = 91)]
@@ -225,6 +256,8 @@ pub struct KSweepArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SpectrumArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     #[command(flatten)]
     pub point: PointArgs,
     /// Forcing periods discarded first (default sweep.transient_periods).
@@ -247,6 +280,8 @@ pub struct SpectrumArgs {
 #[command(allow_negative_numbers = true)]
 pub struct LyapunovArgs {
     #[command(flatten)]
+    pub preset: PresetArgs,
+    #[command(flatten)]
     pub point: PointArgs,
     /// Forcing periods discarded first (default sweep.transient_periods).
     #[arg(long)]
@@ -254,8 +289,8 @@ pub struct LyapunovArgs {
     /// Renormalisation intervals (one forcing period each) averaged.
     #[arg(long, default_value_t = 2000)]
     pub intervals: usize,
-    /// Initial separation δ₀.
-    #[arg(long, default_value_t = 1e-7)]
+    /// Initial separation δ₀, in [1e-9, 1e-5] (see README: Numerics).
+    #[arg(long, default_value_t = 1e-7, allow_hyphen_values = true)]
     pub separation: f64,
     #[command(flatten)]
     pub out: OutputArgs,
@@ -263,6 +298,8 @@ pub struct LyapunovArgs {
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     /// Smaller sizes (seconds instead of tens of seconds), for a smoke test.
     #[arg(long)]
     pub quick: bool,
@@ -283,11 +320,13 @@ pub enum BenchFormat {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     /// Lowest ω (default: the preset's sweep.from).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub from: Option<f64>,
     /// Highest ω (default: the preset's sweep.to).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub to: Option<f64>,
     /// Number of ω values (default: the preset's sweep.steps).
     #[arg(long)]
@@ -302,8 +341,10 @@ pub struct SweepArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct OrbitArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     /// Rotation speed (default: the preset's model.omega).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub omega: Option<f64>,
     /// Forcing periods discarded first (default: the preset's sweep.transient_periods).
     #[arg(long)]
@@ -364,9 +405,13 @@ pub fn fail<T>(message: impl Into<String>) -> CliResult<T> {
     })
 }
 
-/// Load the preset and apply the overrides.
+/// Load the preset and apply the overrides. A preset file is remembered as an input, which
+/// `-o` then refuses to overwrite.
 pub fn load_preset(args: &PresetArgs) -> CliResult<(Preset, Source)> {
-    let (mut preset, source) = Preset::load(&args.preset)?;
+    let (mut preset, source) = Preset::load(args.spec())?;
+    if let Source::File(path) = &source {
+        note_input(path);
+    }
     preset.apply_overrides(&args.sets)?;
     Ok((preset, source))
 }
@@ -391,13 +436,14 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
             code: 2,
         });
     }
-    let (preset, _) = load_preset(&cli.preset)?;
-    let text = crate::tui::render(panel, preset, cli.theme(), args.width, args.height)
-        .map_err(|message| CliError { message, code: 1 })?;
-    let mut out = Output::open(&OutputArgs {
+    let (preset, _) = load_preset(&cli.preset.then(&args.preset))?;
+    let out = Output::open(&OutputArgs {
         format: Format::Csv,
         output: args.output.clone(),
     })?;
+    let text = crate::tui::render(panel, preset, cli.theme(), args.width, args.height)
+        .map_err(|message| CliError { message, code: 1 })?;
+    let mut out = out;
     out.write_str(&text)?;
     out.write_str("\n")?;
     out.finish()
@@ -405,6 +451,7 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
 
 /// Run the command line: a headless subcommand, or the explorer.
 pub fn run_cli(cli: &Cli) -> CliResult {
+    set_progress_lines(cli.progress);
     match &cli.command {
         None => explore(cli),
         Some(Command::Render(a)) => render(a, cli),
@@ -412,40 +459,167 @@ pub fn run_cli(cli: &Cli) -> CliResult {
     }
 }
 
-/// Run a headless subcommand.
-pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
+/// Run a headless subcommand; `top` holds the preset arguments given before it.
+pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
+    let load = |sub: &PresetArgs| load_preset(&top.then(sub)).map(|(p, _)| p);
     match command {
         Command::Render(_) => fail("render needs the whole command line"),
-        Command::Sweep(a) => sweep(a, &load_preset(preset_args)?.0),
-        Command::Orbit(a) => orbit(a, &load_preset(preset_args)?.0),
-        Command::Presets(a) => presets(a),
-        Command::ZeroOne(a) => analysis::zero_one(a, &load_preset(preset_args)?.0),
-        Command::KSweep(a) => analysis::k_sweep(a, &load_preset(preset_args)?.0),
-        Command::Spectrum(a) => analysis::spectrum(a, &load_preset(preset_args)?.0),
-        Command::Lyapunov(a) => analysis::lyapunov(a, &load_preset(preset_args)?.0),
-        Command::Bench(a) => bench::run(a, &load_preset(preset_args)?.0),
-        Command::Atlas(a) => atlas::run(a, preset_args),
+        Command::Sweep(a) => sweep(a, &load(&a.preset)?),
+        Command::Orbit(a) => orbit(a, &load(&a.preset)?),
+        Command::Presets(a) => {
+            // The list does not use them, but a mistyped key is still an error.
+            if top.preset.is_some() || !top.sets.is_empty() {
+                load_preset(top)?;
+            }
+            presets(a)
+        }
+        Command::ZeroOne(a) => analysis::zero_one(a, &load(&a.preset)?),
+        Command::KSweep(a) => analysis::k_sweep(a, &load(&a.preset)?),
+        Command::Spectrum(a) => analysis::spectrum(a, &load(&a.preset)?),
+        Command::Lyapunov(a) => analysis::lyapunov(a, &load(&a.preset)?),
+        Command::Bench(a) => bench::run(a, &load(&a.preset)?),
+        // The atlas takes --preset and --set before its name only (its arguments are its own).
+        Command::Atlas(a) => atlas::run(a, top),
     }
 }
 
-/// The data sink: stdout or a file, buffered.
+/// Files read by this run (preset files, `--input`): `-o` refuses to write over them.
+static INPUT_FILES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Remember `path` as an input of this run.
+pub fn note_input(path: &Path) {
+    if let (Ok(p), Ok(mut v)) = (path.canonicalize(), INPUT_FILES.lock()) {
+        v.push(p);
+    }
+}
+
+/// Temporary output files not yet renamed into place (removed on a signal; see
+/// [`remove_temporary_files`]).
+static TEMP_FILES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Remove every temporary output file of this run (the targets stay untouched).
+pub fn remove_temporary_files() {
+    if let Ok(v) = TEMP_FILES.lock() {
+        for p in v.iter() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// On SIGTERM, SIGHUP or SIGINT during a subcommand: remove the temporary output files (an
+/// existing target stays as it was) and exit with 128 + the signal's number, as the default
+/// action would.
+pub fn remove_temporary_files_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT]) else {
+        return;
+    };
+    let _ = std::thread::Builder::new()
+        .name("rubscope-signals".into())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                remove_temporary_files();
+                std::process::exit(128 + signal);
+            }
+        });
+}
+
+/// The first paragraph of a clap error on one line, without the `error: ` prefix: "the following
+/// required arguments were not provided: --input <FILE>".
+pub fn one_line_clap_error(rendered: &str) -> String {
+    let text: Vec<&str> = rendered
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let line = text.join(" ");
+    let line = line.trim_start_matches("error: ").to_string();
+    if line.is_empty() {
+        "invalid arguments".into()
+    } else {
+        line
+    }
+}
+
+/// `path` made absolute with its folder's symbolic links resolved (the file need not exist).
+fn resolved(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let name = path.file_name()?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.canonicalize().ok()?,
+        _ => std::env::current_dir().ok()?,
+    };
+    Some(dir.join(name))
+}
+
+/// The data sink: stdout or a file, buffered. A file is written beside the target under a
+/// temporary name and renamed into place by [`Output::finish`], so an error or an interruption
+/// leaves an existing file as it was (a target that is not a regular file, such as /dev/null or a
+/// FIFO, is written directly).
 pub struct Output {
     sink: std::io::BufWriter<Box<dyn Write>>,
     path: Option<PathBuf>,
+    /// The temporary file, and a handle to it for syncing before the rename.
+    temp: Option<(PathBuf, std::fs::File)>,
 }
 
 impl Output {
     pub fn open(args: &OutputArgs) -> CliResult<Output> {
-        let sink: Box<dyn Write> = match &args.output {
-            Some(path) => Box::new(std::fs::File::create(path).map_err(|e| CliError {
-                message: format!("cannot create {}: {e}", path.display()),
-                code: 1,
-            })?),
-            None => Box::new(std::io::stdout().lock()),
+        let Some(path) = &args.output else {
+            return Ok(Output {
+                sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(std::io::stdout())),
+                path: None,
+                temp: None,
+            });
         };
+        let cannot = |e: std::io::Error| CliError {
+            message: format!("cannot create {}: {e}", path.display()),
+            code: 1,
+        };
+        let target = resolved(path).ok_or_else(|| {
+            cannot(std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "no such folder",
+            ))
+        })?;
+        if INPUT_FILES.lock().is_ok_and(|v| v.contains(&target)) {
+            return Err(CliError {
+                message: format!(
+                    "-o {} is also an input of this run: refusing to overwrite it",
+                    path.display()
+                ),
+                code: 2,
+            });
+        }
+        let special = std::fs::metadata(&target).is_ok_and(|m| !m.is_file());
+        if special {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(cannot)?;
+            return Ok(Output {
+                sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(file)),
+                path: Some(path.clone()),
+                temp: None,
+            });
+        }
+        let name = target.file_name().unwrap_or_default().to_string_lossy();
+        let temp = target.with_file_name(format!(".{name}.rubscope-{}.tmp", std::process::id()));
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temp)
+            .map_err(cannot)?;
+        if let Ok(mut v) = TEMP_FILES.lock() {
+            v.push(temp.clone());
+        }
+        let handle = file.try_clone().map_err(cannot)?;
         Ok(Output {
-            sink: std::io::BufWriter::with_capacity(1 << 16, sink),
-            path: args.output.clone(),
+            sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(file)),
+            path: Some(path.clone()),
+            temp: Some((temp, handle)),
         })
     }
 
@@ -477,60 +651,179 @@ impl Output {
         self.write_str("\n")
     }
 
+    /// Flush, and move a file into place.
     pub fn finish(mut self) -> CliResult {
-        self.sink.flush().map_err(|e| self.error(e))
+        self.sink.flush().map_err(|e| self.error(e))?;
+        if let Some((temp, file)) = self.temp.take() {
+            let target = self.path.clone().unwrap_or_default();
+            let outcome = file
+                .sync_all()
+                .and_then(|()| std::fs::rename(&temp, &target));
+            if let Err(e) = outcome {
+                let _ = std::fs::remove_file(&temp);
+                return Err(self.error(e));
+            }
+            if let Ok(mut v) = TEMP_FILES.lock() {
+                v.retain(|p| *p != temp);
+            }
+        }
+        Ok(())
     }
 }
 
-/// Progress lines on stderr, only when stderr is a terminal.
+impl Drop for Output {
+    /// Not finished: an error or a panic. The temporary file goes; the target stays as it was.
+    fn drop(&mut self) {
+        if let Some((temp, _)) = self.temp.take() {
+            let _ = std::fs::remove_file(&temp);
+            if let Ok(mut v) = TEMP_FILES.lock() {
+                v.retain(|p| *p != temp);
+            }
+        }
+    }
+}
+
+/// Whether `--progress` asked for progress lines also when stderr is not a terminal.
+static PROGRESS_LINES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Set by `--progress`.
+pub fn set_progress_lines(on: bool) {
+    PROGRESS_LINES.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// How progress is shown on stderr.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ProgressStyle {
+    /// Not at all (stderr is not a terminal and `--progress` was not given).
+    Off,
+    /// One line rewritten in place, up to 10 times a second (stderr is a terminal).
+    Live,
+    /// A plain line every [`PROGRESS_LINE_INTERVAL`] (`--progress`, stderr a file or a pipe).
+    Lines,
+}
+
+/// Interval of the `--progress` lines when stderr is not a terminal.
+pub const PROGRESS_LINE_INTERVAL: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Progress on stderr: a live line on a terminal; with `--progress` elsewhere, the first update
+/// and then a line every five seconds; otherwise nothing.
 pub struct Progress {
-    enabled: bool,
+    style: ProgressStyle,
     started: Instant,
     last: Mutex<Instant>,
 }
 
 impl Progress {
     pub fn new() -> Self {
+        let style = if std::io::stderr().is_terminal() {
+            ProgressStyle::Live
+        } else if PROGRESS_LINES.load(std::sync::atomic::Ordering::Relaxed) {
+            ProgressStyle::Lines
+        } else {
+            ProgressStyle::Off
+        };
+        let now = Instant::now();
         Progress {
-            enabled: std::io::stderr().is_terminal(),
-            started: Instant::now(),
+            style,
+            started: now,
             // In the past, so the first update shows at once.
-            last: Mutex::new(Instant::now() - std::time::Duration::from_secs(1)),
+            last: Mutex::new(now.checked_sub(PROGRESS_LINE_INTERVAL).unwrap_or(now)),
         }
     }
 
-    /// Show `message` (rate-limited to 10 per second).
+    /// Show `message` (rate-limited).
     pub fn update(&self, message: impl FnOnce() -> String) {
-        if !self.enabled {
-            return;
-        }
+        let interval = match self.style {
+            ProgressStyle::Off => return,
+            ProgressStyle::Live => std::time::Duration::from_millis(100),
+            ProgressStyle::Lines => PROGRESS_LINE_INTERVAL,
+        };
         let Ok(mut last) = self.last.lock() else {
             return;
         };
-        if last.elapsed().as_millis() < 100 {
+        if last.elapsed() < interval {
             return;
         }
         *last = Instant::now();
+        let text = printable(&message()).into_owned();
+        let t = self.started.elapsed().as_secs_f64();
         let mut err = std::io::stderr().lock();
-        let _ = write!(
-            err,
-            "\r\x1b[2K{} ({:.1} s)",
-            message(),
-            self.started.elapsed().as_secs_f64()
-        );
+        let _ = match self.style {
+            ProgressStyle::Live => write!(err, "\r\x1b[2K{text} ({t:.1} s)"),
+            _ => writeln!(err, "rubscope: progress: {text} ({t:.0} s)"),
+        };
         let _ = err.flush();
     }
 
     pub fn done(&self) {
-        if self.enabled {
+        if self.style == ProgressStyle::Live {
             let _ = write!(std::io::stderr(), "\r\x1b[2K");
         }
     }
 }
 
+/// `text` with every control character (and the bidirectional overrides that reorder what a
+/// terminal shows) written as a `\u{..}` escape, so that text from a file or the command line
+/// cannot move the cursor, retitle or clear the terminal.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let unsafe_char = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    };
+    if !text.chars().any(unsafe_char) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    std::borrow::Cow::Owned(
+        text.chars()
+            .map(|c| {
+                if unsafe_char(c) {
+                    format!("\\u{{{:x}}}", c as u32)
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect(),
+    )
+}
+
+/// Write one line to stderr, made [`printable`]; a failure to write (stderr closed or full) is
+/// ignored, never a panic.
+pub fn say(line: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "{}", printable(line));
+}
+
 impl Default for Progress {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+/// A validation message with each `section.key` that a flag set replaced by that flag (keys the
+/// flags did not set keep their names, which `--set` accepts): `(key, flag, flag given)`.
+pub fn name_flags(message: &str, table: &[(&str, &str, bool)]) -> String {
+    table
+        .iter()
+        .filter(|(_, _, given)| *given)
+        .fold(message.to_string(), |m, (key, flag, _)| {
+            m.replace(key, flag)
+        })
+}
+
+/// The largest `--transient` (as `sweep.transient_periods`).
+pub const MAX_TRANSIENT: usize = rubscope::analysis::sweep::MAX_TRANSIENT_PERIODS;
+
+/// `--transient N`, or the preset's `sweep.transient_periods`, checked.
+pub fn transient_periods(flag: Option<usize>, preset: &Preset) -> CliResult<usize> {
+    match flag {
+        Some(n) if n > MAX_TRANSIENT => Err(CliError {
+            message: format!(
+                "--transient must be at most {MAX_TRANSIENT} forcing periods (got {n}; at a typical 50 000 periods a second that is over half an hour)"
+            ),
+            code: 2,
+        }),
+        Some(n) => Ok(n),
+        None => Ok(preset.sweep.transient_periods),
     }
 }
 
@@ -547,7 +840,14 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     settings.to = args.to.unwrap_or(settings.to);
     settings.steps = args.steps.unwrap_or(settings.steps);
     settings.validate().map_err(|m| CliError {
-        message: m.replace("sweep.", "--"),
+        message: name_flags(
+            &m,
+            &[
+                ("sweep.from", "--from", args.from.is_some()),
+                ("sweep.to", "--to", args.to.is_some()),
+                ("sweep.steps", "--steps", args.steps.is_some()),
+            ],
+        ),
         code: 2,
     })?;
     let sweep = Sweep {
@@ -612,14 +912,14 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
             .iter()
             .map(|(a, b)| format!("{a:.3}–{b:.3}"))
             .collect();
-        eprintln!(
+        say(&format!(
             "rubscope: up and down branches differ at ω ∈ {}",
             if text.is_empty() {
                 "(nowhere)".into()
             } else {
                 text.join(", ")
             }
-        );
+        ));
     }
     match args.out.format {
         Format::Csv => {
@@ -723,13 +1023,19 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
         params.omega = w;
     }
     params.validate().map_err(|e| CliError {
-        message: e.to_string().replace("model.omega", "--omega"),
-        code: 2,
+        message: name_flags(
+            &e.to_string(),
+            &[("model.omega", "--omega", args.omega.is_some())],
+        ),
+        code: if args.omega.is_some() { 2 } else { 1 },
     })?;
     if args.samples_per_period == 0 {
-        return fail("--samples-per-period must be at least 1");
+        return Err(CliError {
+            message: "--samples-per-period must be at least 1".into(),
+            code: 2,
+        });
     }
-    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let transient = transient_periods(args.transient, preset)?;
     let periods = args.periods.unwrap_or(if args.poincare {
         preset.sweep.record_periods
     } else {
@@ -757,7 +1063,7 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
             // Streamed: rows are written as they are computed.
             let mut buf = String::from("t,x,y,r,rdot,theta\n");
             for k in 0..periods {
-                sim.run_period(m, |t, s| {
+                sim.run_period_cancellable(m, &cancel, |t, s| {
                     let p = Polar::from_state(s);
                     let _ = writeln!(buf, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
                 })
@@ -808,7 +1114,11 @@ fn presets(args: &PresetsArgs) -> CliResult {
         }
         None => {
             let list = list_presets();
-            let width = list.iter().map(|e| e.name.len()).max().unwrap_or(0);
+            let width = list
+                .iter()
+                .map(|e| printable(&e.name).chars().count())
+                .max()
+                .unwrap_or(0);
             let mut buf = String::new();
             for e in &list {
                 let kind = match &e.source {
@@ -819,10 +1129,22 @@ fn presets(args: &PresetsArgs) -> CliResult {
                     .error
                     .as_deref()
                     .map_or(e.description.clone(), |err| format!("INVALID: {err}"));
-                let _ = writeln!(buf, "{:width$}  {text}  [{kind}]", e.name);
+                let name = printable(&e.name);
+                let pad = width.saturating_sub(name.chars().count());
+                let _ = writeln!(
+                    buf,
+                    "{name}{:pad$}  {}  [{}]",
+                    "",
+                    printable(&text),
+                    printable(&kind)
+                );
             }
             if let Some(dir) = rubscope::preset::user_preset_dir() {
-                let _ = writeln!(buf, "\nuser presets: {}", dir.display());
+                let _ = writeln!(
+                    buf,
+                    "\nuser presets: {}",
+                    printable(&dir.display().to_string())
+                );
             }
             out.write_str(&buf)?;
         }
