@@ -11,7 +11,85 @@ struct Pane {
     exit_file: PathBuf,
 }
 
+/// A preset small enough that the diagram fills in a second or two.
+const QUICK: &str = "--set sweep.steps=46 --set sweep.transient_periods=100 --set sweep.record_periods=40 --set zero_one.samples=8000 --set n_cut=800 --set c_count=20";
+
 impl Pane {
+    /// The explorer with `args` in a fresh tmux server and a 120×40 pane. When it ends, the
+    /// shell writes `EXIT:<status>` to the exit file and the pane's terminal settings (`stty -a`)
+    /// to `<exit file>.stty`.
+    fn start(tag: &str, args: &str) -> Pane {
+        let id = std::process::id();
+        let pane = Pane {
+            socket: format!("rubscope-{tag}-{id}"),
+            exit_file: std::env::temp_dir().join(format!("rubscope-{tag}-{id}.exit")),
+        };
+        let config = std::env::temp_dir().join(format!("rubscope-{tag}-config-{id}"));
+        let cmd = format!(
+            "XDG_CONFIG_HOME={} {} {args}; echo EXIT:$? > {exit}.tmp; stty -a > {exit}.stty; mv {exit}.tmp {exit}; sleep 30",
+            config.display(),
+            env!("CARGO_BIN_EXE_rubscope"),
+            exit = pane.exit_file.display()
+        );
+        pane.tmux(&[
+            "new-session",
+            "-d",
+            "-s",
+            "e2e",
+            "-x",
+            "120",
+            "-y",
+            "40",
+            &cmd,
+        ]);
+        pane
+    }
+
+    /// The explorer's process id (the child of the pane's shell).
+    fn explorer_pid(&self) -> u32 {
+        let shell = self.tmux(&["display-message", "-p", "-t", "e2e", "#{pane_pid}"]);
+        let shell = shell.trim();
+        let children = std::fs::read_to_string(format!("/proc/{shell}/task/{shell}/children"))
+            .unwrap_or_default();
+        children
+            .split_whitespace()
+            .next()
+            .and_then(|p| p.parse().ok())
+            .unwrap_or_else(|| panic!("no explorer process under the pane's shell {shell}"))
+    }
+
+    /// Wait at most `limit` for the explorer to end; its exit status line.
+    fn exit_status(&self, limit: Duration) -> Option<String> {
+        let t0 = Instant::now();
+        loop {
+            if let Ok(s) = std::fs::read_to_string(&self.exit_file) {
+                return Some(s.trim().to_string());
+            }
+            if t0.elapsed() > limit {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Whether the terminal is back: out of the alternate screen, and echo and canonical mode
+    /// on in the pane's terminal after the explorer ended.
+    fn assert_terminal_restored(&self, what: &str) {
+        let alternate = self.tmux(&["display-message", "-p", "-t", "e2e", "#{alternate_on}"]);
+        assert_eq!(
+            alternate.trim(),
+            "0",
+            "{what}: still in the alternate screen"
+        );
+        let stty = std::fs::read_to_string(self.exit_file.with_extension("exit.stty"))
+            .unwrap_or_else(|e| panic!("{what}: no stty output: {e}"));
+        let flags: Vec<&str> = stty.split_whitespace().collect();
+        assert!(
+            flags.contains(&"echo") && flags.contains(&"icanon"),
+            "{what}: echo and icanon must be on: {stty}"
+        );
+    }
+
     fn tmux(&self, args: &[&str]) -> String {
         let out = Command::new("tmux")
             .arg("-L")
@@ -55,6 +133,7 @@ impl Drop for Pane {
             .args(["-L", &self.socket, "kill-server"])
             .output();
         let _ = std::fs::remove_file(&self.exit_file);
+        let _ = std::fs::remove_file(self.exit_file.with_extension("exit.stty"));
     }
 }
 
@@ -72,29 +151,8 @@ fn explorer_in_tmux() {
         return;
     }
     let id = std::process::id();
-    let pane = Pane {
-        socket: format!("rubscope-e2e-{id}"),
-        exit_file: std::env::temp_dir().join(format!("rubscope-e2e-{id}.exit")),
-    };
     let config = std::env::temp_dir().join(format!("rubscope-e2e-config-{id}"));
-    // A coarser sweep than the paper's so the diagram fills in a second or two.
-    let cmd = format!(
-        "XDG_CONFIG_HOME={} {} --set sweep.steps=46 --set sweep.transient_periods=100 --set sweep.record_periods=40 --set zero_one.samples=8000 --set n_cut=800 --set c_count=20; echo EXIT:$? > {}; sleep 30",
-        config.display(),
-        env!("CARGO_BIN_EXE_rubscope"),
-        pane.exit_file.display()
-    );
-    pane.tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        "e2e",
-        "-x",
-        "120",
-        "-y",
-        "40",
-        &cmd,
-    ]);
+    let pane = Pane::start("e2e", QUICK);
 
     let s = pane.wait_for("the finished sweep", |s| s.contains("sweep    ✓"));
     assert!(
@@ -158,11 +216,62 @@ fn explorer_in_tmux() {
         std::thread::sleep(Duration::from_millis(50));
     };
     assert_eq!(status.trim(), "EXIT:0");
-    let alternate = pane.tmux(&["display-message", "-p", "-t", "e2e", "#{alternate_on}"]);
-    assert_eq!(
-        alternate.trim(),
-        "0",
-        "the terminal left the alternate screen"
-    );
+    pane.assert_terminal_restored("q");
     let _ = std::fs::remove_dir_all(&config);
+}
+
+/// SIGTERM, SIGHUP (a dropped SSH connection) and SIGINT restore the terminal and end the
+/// explorer with 128 + the signal's number.
+#[test]
+fn signals_restore_the_terminal() {
+    if !have_tmux() {
+        eprintln!("tmux not installed: skipping the signal test");
+        return;
+    }
+    for (signal, code) in [("TERM", 143), ("HUP", 129), ("INT", 130)] {
+        let pane = Pane::start(&format!("sig{signal}"), QUICK);
+        pane.wait_for("the explorer", |s| s.contains("Bifurcation diagram"));
+        let pid = pane.explorer_pid();
+        let killed = Command::new("kill")
+            .args(["-s", signal, &pid.to_string()])
+            .status()
+            .expect("kill runs");
+        assert!(killed.success());
+        let status = pane
+            .exit_status(Duration::from_secs(10))
+            .unwrap_or_else(|| panic!("SIG{signal} did not end the explorer"));
+        assert_eq!(status, format!("EXIT:{code}"), "SIG{signal}");
+        pane.assert_terminal_restored(&format!("SIG{signal}"));
+    }
+}
+
+/// The repro: ζ = 1e12 typed in the explorer used to freeze every job and make `q` hang.
+/// Now the value is refused with its range; and `q` while a long job computes (a transient of
+/// 10⁸ periods at the tightest tolerance) exits 0 within a second with the terminal restored.
+#[test]
+fn quitting_while_a_job_computes_is_immediate() {
+    if !have_tmux() {
+        eprintln!("tmux not installed: skipping the quit test");
+        return;
+    }
+    let pane = Pane::start(
+        "stuck",
+        "--set sweep.transient_periods=100000000 --set settle_tolerance=0 --set rtol=1e-14 --set atol=1e-14",
+    );
+    pane.wait_for("the explorer", |s| s.contains("Parameters · paper"));
+    // ζ is the third parameter (ω, u, ζ, …); the typed text follows the current 0.600, so
+    // the value is 0.6001e12.
+    pane.keys(&["j", "j", "Enter"]);
+    pane.tmux(&["send-keys", "-t", "e2e", "-l", "1e12"]);
+    pane.keys(&["Enter"]);
+    pane.wait_for("ζ ≈ 1e12 refused", |s| {
+        s.contains("model.zeta must be in")
+    });
+    pane.tmux(&["send-keys", "-t", "e2e", "q"]);
+    // A liveness bound, not a speed claim: before, quitting waited for the job forever.
+    let status = pane
+        .exit_status(Duration::from_secs(1))
+        .expect("q did not end the explorer within a second");
+    assert_eq!(status, "EXIT:0");
+    pane.assert_terminal_restored("q");
 }

@@ -29,6 +29,46 @@ use app::{App, Command, Theme};
 pub enum Event {
     Input(ct::Event),
     Sim(Update),
+    /// SIGTERM, SIGHUP (a dropped SSH connection) or SIGINT: restore the terminal and exit.
+    Signal(i32),
+}
+
+/// How long the UI has to restore the terminal after a signal before the signal thread
+/// restores it and exits itself.
+const SIGNAL_GRACE: Duration = Duration::from_millis(150);
+
+/// Whether the terminal has been restored (by the UI or by the signal thread, whichever is
+/// first; the other then leaves it alone).
+static RESTORED: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
+
+/// Leave the alternate screen and raw mode, once.
+fn restore_terminal() -> std::io::Result<()> {
+    let mut done = RESTORED.lock().unwrap_or_else(|e| e.into_inner());
+    if *done {
+        return Ok(());
+    }
+    *done = true;
+    ratatui::try_restore()
+}
+
+/// Forward SIGTERM, SIGHUP and SIGINT into the UI's channel; if the UI has not restored the
+/// terminal within [`SIGNAL_GRACE`], restore it here and exit with 128 + the signal.
+fn forward_signals(tx: mpsc::Sender<Event>) -> Result<(), String> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT])
+        .map_err(|e| format!("cannot handle signals: {e}"))?;
+    std::thread::Builder::new()
+        .name("rubscope-signals".into())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                let _ = tx.send(Event::Signal(signal));
+                std::thread::sleep(SIGNAL_GRACE);
+                let _ = restore_terminal();
+                std::process::exit(128 + signal);
+            }
+        })
+        .map(|_| ())
+        .map_err(|e| format!("cannot start the signal thread: {e}"))
 }
 
 impl From<Update> for Event {
@@ -50,8 +90,9 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let mut worker = Worker::spawn(tx.clone());
+    forward_signals(tx.clone())?;
     let mut terminal = ratatui::try_init().map_err(|e| {
-        let _ = ratatui::try_restore();
+        let _ = restore_terminal();
         format!("cannot set up the terminal: {e}")
     })?;
     // After ratatui's hook (which restores the terminal and prints the message): remember it.
@@ -76,6 +117,7 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
     let cmds = app.start();
     execute(&mut app, &worker, cmds);
     let frame_interval = Duration::from_millis(33);
+    let mut signal = None;
     let result = loop {
         if let Err(e) = terminal.draw(|f| view::draw(f, &app)) {
             break Err(format!("cannot draw: {e}"));
@@ -84,6 +126,10 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
         let Ok(first) = rx.recv() else {
             break Ok(());
         };
+        if let Event::Signal(s) = first {
+            signal = Some(s);
+            break Ok(());
+        }
         let mut urgent = handle(&mut app, &worker, first);
         // Drain what is queued; while only results stream in, keep collecting until the frame
         // interval has passed so a fast sweep does not redraw hundreds of times a second.
@@ -94,6 +140,10 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
                 frame_interval.saturating_sub(last_draw.elapsed())
             };
             match rx.recv_timeout(wait) {
+                Ok(Event::Signal(s)) => {
+                    signal = Some(s);
+                    break;
+                }
                 Ok(ev) => urgent |= handle(&mut app, &worker, ev),
                 Err(RecvTimeoutError::Timeout) => break,
                 Err(RecvTimeoutError::Disconnected) => break,
@@ -105,12 +155,16 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
         if PANICKED.load(Ordering::SeqCst) {
             break Err("internal error (see the message above); the terminal was restored".into());
         }
-        if app.quit {
+        if app.quit || signal.is_some() {
             break Ok(());
         }
     };
+    // Never waits on a job (see Worker::shutdown): the terminal is back within milliseconds.
     worker.shutdown();
-    let restored = ratatui::try_restore();
+    let restored = restore_terminal();
+    if let Some(s) = signal {
+        std::process::exit(128 + s);
+    }
     result?;
     restored.map_err(|e| format!("cannot restore the terminal: {e}"))
 }
@@ -126,7 +180,7 @@ fn handle(app: &mut App, worker: &Worker, ev: Event) -> bool {
             true
         }
         Event::Input(ct::Event::Resize(_, _)) => true,
-        Event::Input(_) => false,
+        Event::Input(_) | Event::Signal(_) => false,
         Event::Sim(update) => {
             let cmds = app.apply(update);
             execute(app, worker, cmds);
