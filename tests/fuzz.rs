@@ -1,0 +1,241 @@
+//! The preset fuzzer that found issue 7's hangs and silent nonsense, kept so that the next
+//! regression is found by the test suite: a seeded mutator turns the paper's preset (every key)
+//! into broken, extreme or hostile variants, and the built binary must end each run, under a
+//! deadline, with exit 0 and data, or a one-line error and exit 1 or 2 — never a panic, a hang,
+//! a multi-line message or a raw control character.
+//!
+//! The default test runs a few hundred cases in seconds; `cargo test --release --test fuzz --
+//! --ignored` runs the long one.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+/// Values that have broken parsers and integrators before.
+const NASTY: &[&str] = &[
+    "0",
+    "-0.0",
+    "-1",
+    "1",
+    "2",
+    "1e-320",
+    "1e-300",
+    "4.9e-324",
+    "1e308",
+    "-1e308",
+    "1e12",
+    "nan",
+    "inf",
+    "-inf",
+    "18446744073709551615",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "100000000",
+    "4294967296",
+    "\"\"",
+    "\"rk4\"",
+    "\"dopri5\"",
+    "\"gm2009\"",
+    "\"dc\"",
+    "\"\\u001b]0;pwned\\u0007\\u001b[2J\"",
+    "true",
+    "[]",
+    "[1, 2]",
+    "{}",
+    "1979-05-27",
+    "0x10",
+];
+
+/// One random value: a nasty one, a log-uniform float of either sign, or an integer.
+fn value(rng: &mut StdRng) -> String {
+    match rng.random_range(0..4) {
+        0 | 1 => NASTY[rng.random_range(0..NASTY.len())].to_string(),
+        2 => {
+            let v = 10f64.powf(rng.random_range(-20.0..20.0));
+            format!("{:e}", if rng.random_bool(0.2) { -v } else { v })
+        }
+        _ => rng.random_range(0..200_000u64).to_string(),
+    }
+}
+
+/// Apply one to three mutations to a preset's TOML text.
+fn mutate(text: &str, rng: &mut StdRng) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for _ in 0..rng.random_range(1..=3) {
+        let i = rng.random_range(0..lines.len().max(1));
+        match rng.random_range(0..10) {
+            // Most often: a key gets a new value.
+            0..=5 => {
+                if let Some((key, _)) = lines.get(i).and_then(|l| l.split_once(" = ")) {
+                    let key = key.to_string();
+                    lines[i] = format!("{key} = {}", value(rng));
+                }
+            }
+            6 => {
+                if !lines.is_empty() {
+                    lines.remove(i);
+                }
+            }
+            7 => {
+                let line = lines.get(i).cloned().unwrap_or_default();
+                lines.insert(i, line);
+            }
+            8 => {
+                let junk = [
+                    "foo = 1",
+                    "[nope]",
+                    "[model",
+                    "= 3",
+                    "x.y.z = 1",
+                    "\u{1b}[2J",
+                ];
+                lines.insert(i, junk[rng.random_range(0..junk.len())].to_string());
+            }
+            _ => {
+                // Cut the file at a random character.
+                let all = lines.join("\n");
+                let cut = all
+                    .char_indices()
+                    .map(|(k, _)| k)
+                    .nth(rng.random_range(0..all.chars().count().max(1)))
+                    .unwrap_or(0);
+                lines = all[..cut].lines().map(str::to_string).collect();
+            }
+        }
+    }
+    lines.join("\n") + "\n"
+}
+
+/// The commands a case runs, each bounded whatever the preset says (the fuzzed keys decide
+/// only whether the run is admissible and how costly each period is).
+fn command(case: usize, path: &Path, set: &str) -> Vec<String> {
+    let p = path.display().to_string();
+    let words: Vec<&str> = match case % 6 {
+        5.. => vec!["--set", set, "orbit", "--transient", "2", "--periods", "1"],
+        0..=2 => vec![
+            "--preset",
+            &p,
+            "orbit",
+            "--transient",
+            "2",
+            "--periods",
+            "1",
+        ],
+        3 => vec!["presets", "show", &p],
+        4 => vec![
+            "--preset",
+            &p,
+            "zero-one",
+            "--set",
+            "zero_one.transient_periods=2",
+            "--samples",
+            "400",
+            "--ncut",
+            "40",
+            "--cs",
+            "3",
+        ],
+    };
+    words.into_iter().map(str::to_string).collect()
+}
+
+/// Run `cases` mutated presets from `seed`; returns how many ended with exit 0.
+fn fuzz(seed: u64, cases: usize) -> usize {
+    let base = rubscope::preset::Preset::default().to_toml();
+    let dir = std::env::temp_dir().join(format!("rubscope-fuzz-{}-{seed}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut successes = 0;
+    for case in 0..cases {
+        let text = mutate(&base, &mut rng);
+        let path = dir.join(format!("case-{case}.toml"));
+        std::fs::write(&path, &text).unwrap();
+        // One `--set` of a random key of the preset (as `section.key`) to a random value.
+        let keys: Vec<String> = {
+            let mut section = String::new();
+            base.lines()
+                .filter_map(|l| {
+                    if l.starts_with('[') {
+                        section = l.trim_matches(['[', ']']).to_string();
+                        None
+                    } else {
+                        let key = l.split_once(" = ")?.0;
+                        Some(if section.is_empty() {
+                            key.to_string()
+                        } else {
+                            format!("{section}.{key}")
+                        })
+                    }
+                })
+                .collect()
+        };
+        let set = format!(
+            "{}={}",
+            keys[rng.random_range(0..keys.len())],
+            value(&mut rng)
+        );
+        let args = command(case, &path, &set);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+            .env("XDG_CONFIG_HOME", dir.join("no-config"))
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the binary runs");
+        // Generous for a loaded machine: a case takes milliseconds, the slowest admissible
+        // period (the work budget at ω = 0.01) about a second.
+        let deadline = Instant::now() + Duration::from_secs(120);
+        let out = loop {
+            if child.try_wait().expect("wait").is_some() {
+                break child.wait_with_output().expect("output");
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("case {case} (seed {seed}) hung: {args:?}\n{text}");
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let context = || format!("case {case} (seed {seed}) {args:?}: {stderr:?}\n{text}");
+        match out.status.code() {
+            Some(0) => {
+                assert!(!out.stdout.is_empty(), "no data: {}", context());
+                successes += 1;
+            }
+            Some(1 | 2) => {
+                assert_eq!(stderr.trim().lines().count(), 1, "{}", context());
+                assert!(stderr.starts_with("rubscope: "), "{}", context());
+            }
+            other => panic!("exit {other:?}: {}", context()),
+        }
+        assert!(!stderr.contains("panicked"), "{}", context());
+        assert!(
+            !stderr.chars().any(|c| c.is_control() && c != '\n'),
+            "raw control character: {}",
+            context()
+        );
+        let _ = std::fs::remove_file(&path);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    successes
+}
+
+#[test]
+fn mutated_presets_end_with_data_or_a_one_line_error() {
+    let ok = fuzz(7, 300);
+    // The mutations must not all be refused (then the integrator would go untested).
+    assert!(ok > 20, "only {ok} of 300 cases were admissible");
+}
+
+#[test]
+#[ignore = "long fuzzing run (minutes): cargo test --release --test fuzz -- --ignored"]
+fn long_fuzzing_run_of_mutated_presets() {
+    for seed in 100..110 {
+        fuzz(seed, 1000);
+    }
+}
