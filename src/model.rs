@@ -225,22 +225,94 @@ pub struct ParamError {
 
 impl std::fmt::Display for ParamError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.value.is_finite() {
-            write!(
-                f,
-                "model.{} must be {} (got {}): {}",
-                self.key,
-                self.range,
-                short_number(self.value),
-                self.range.why
+        SettingError::from(self.clone()).fmt(f)
+    }
+}
+
+impl From<ParamError> for SettingError {
+    fn from(e: ParamError) -> Self {
+        if e.value.is_finite() {
+            SettingError::new(
+                "model",
+                e.key,
+                short_number(e.value),
+                format!("be {}", e.range),
             )
+            .because(e.range.why)
         } else {
-            write!(
-                f,
-                "model.{} must be finite, {} (got {})",
-                self.key, self.range, self.value
-            )
+            SettingError::new("model", e.key, e.value, format!("be finite, {}", e.range))
         }
+    }
+}
+
+/// A preset setting outside its admissible values, as data: the `[section]` and key, the value
+/// as given, the rule it breaks and, where it helps, why the rule is what it is. The TOML layer
+/// maps (section, key) to the line that set it; the command line maps it to the flag that set it
+/// (see [`SettingError::message_for`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SettingError {
+    /// The preset section: `model`, `sweep`, `integrator` or `zero_one`.
+    pub section: &'static str,
+    /// The key within the section.
+    pub key: &'static str,
+    /// The offending value (or values, e.g. `from = 5, to = 3`), as shown.
+    pub value: String,
+    /// What the value must do, e.g. `be in [0, 10]` or `exceed 2·n_cut`.
+    pub rule: String,
+    /// Why, in one clause.
+    pub why: Option<&'static str>,
+}
+
+impl SettingError {
+    pub fn new(
+        section: &'static str,
+        key: &'static str,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> SettingError {
+        SettingError {
+            section,
+            key,
+            value: value.to_string(),
+            rule: rule.into(),
+            why: None,
+        }
+    }
+
+    /// The same error with a reason.
+    pub fn because(mut self, why: &'static str) -> SettingError {
+        self.why = Some(why);
+        self
+    }
+
+    /// `section.key`, as `--set` takes it.
+    pub fn name(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
+
+    /// The message, naming the setting `name` (a flag, or [`SettingError::name`]).
+    pub fn message_for(&self, name: &str) -> String {
+        let mut m = format!("{name} must {} (got {})", self.rule, self.value);
+        if let Some(why) = self.why {
+            m.push_str(": ");
+            m.push_str(why);
+        }
+        m
+    }
+}
+
+impl std::fmt::Display for SettingError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message_for(&self.name()))
+    }
+}
+
+impl std::error::Error for SettingError {}
+
+/// The message of a setting error, for callers that show text (the explorer's parameter rows).
+impl From<SettingError> for String {
+    fn from(e: SettingError) -> String {
+        e.to_string()
     }
 }
 

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::sweep::SweepSettings;
 use crate::analysis::zero_one::{CRange, ZeroOneConfig};
-use crate::model::Params;
+use crate::model::{Params, SettingError};
 use crate::simulate::IntegratorSettings;
 
 /// The `[zero_one]` section: the 0-1 test's sizes and randomness.
@@ -91,42 +91,45 @@ impl ZeroOneSettings {
     }
 
     /// Check the settings; the error names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SettingError> {
+        let fail = |key, value: &dyn fmt::Display, rule: String| {
+            Err(SettingError::new("zero_one", key, value, rule))
+        };
         if self.n_cut < 2 {
-            return Err(format!(
-                "zero_one.n_cut must be at least 2 (got {})",
-                self.n_cut
-            ));
+            return fail("n_cut", &self.n_cut, "be at least 2".into());
         }
         if self.c_count == 0 || self.c_count > 100_000 {
-            return Err(format!(
-                "zero_one.c_count must be in 1..=100000 (got {})",
-                self.c_count
-            ));
+            return fail("c_count", &self.c_count, "be in 1..=100000".into());
         }
         if self.samples > MAX_SAMPLES {
-            return Err(format!(
-                "zero_one.samples must be at most {MAX_SAMPLES} (got {})",
-                self.samples
-            ));
-        }
-        if self.seed > MAX_SEED {
-            return Err(format!(
-                "zero_one.seed must be in 0..={MAX_SEED} (got {}): a TOML integer is a signed 64-bit number",
-                self.seed
-            ));
+            return fail(
+                "samples",
+                &self.samples,
+                format!("be at most {MAX_SAMPLES}"),
+            );
         }
         if self.samples / 2 <= self.n_cut {
-            return Err(format!(
-                "zero_one.samples must exceed 2·n_cut (got samples = {}, n_cut = {})",
-                self.samples, self.n_cut
-            ));
+            return fail(
+                "samples",
+                &format!("samples = {}, n_cut = {}", self.samples, self.n_cut),
+                "exceed 2·n_cut".into(),
+            );
+        }
+        if self.seed > MAX_SEED {
+            return Err(SettingError::new(
+                "zero_one",
+                "seed",
+                self.seed,
+                format!("be in 0..={MAX_SEED}"),
+            )
+            .because("a TOML integer is a signed 64-bit number"));
         }
         if self.transient_periods > 100_000_000 {
-            return Err(format!(
-                "zero_one.transient_periods must be at most 100000000 (got {})",
-                self.transient_periods
-            ));
+            return fail(
+                "transient_periods",
+                &self.transient_periods,
+                "be at most 100000000".into(),
+            );
         }
         Ok(())
     }
@@ -298,17 +301,12 @@ impl Preset {
                 )),
             }
         })?;
-        preset.validate().map_err(|msg| {
-            let line = msg
-                .split_whitespace()
-                .next()
-                .and_then(|k| k.split_once('.'))
-                .and_then(|(section, key)| find_key_line(text, section, key));
-            match line {
-                Some(line) => PresetError(format!("{origin}:{line}: {msg}")),
-                None => PresetError(format!("{origin}: {msg}")),
-            }
-        })?;
+        preset
+            .validate()
+            .map_err(|e| match find_key_line(text, e.section, e.key) {
+                Some(line) => PresetError(format!("{origin}:{line}: {e}")),
+                None => PresetError(format!("{origin}: {e}")),
+            })?;
         Ok(preset)
     }
 
@@ -317,9 +315,9 @@ impl Preset {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise preset: {e}\n"))
     }
 
-    /// Check every section; the message starts with the `section.key` at fault.
-    pub fn validate(&self) -> Result<(), String> {
-        self.model.validate().map_err(|e| e.to_string())?;
+    /// Check every section; the error names the section and key at fault.
+    pub fn validate(&self) -> Result<(), SettingError> {
+        self.model.validate()?;
         self.sweep.validate()?;
         self.integrator.validate()?;
         self.zero_one.validate()
@@ -665,6 +663,37 @@ mod tests {
             assert!(e.starts_with(at), "{e:?} should start with {at}");
             assert!(e.contains(key), "{e:?} should name {key}");
             assert!(!e.contains('\n'), "one line: {e:?}");
+        }
+    }
+
+    /// Every section reports a setting error as data; the line is found from (section, key),
+    /// not from the message.
+    #[test]
+    fn validation_errors_are_typed_with_section_and_key() {
+        let cases: [(&str, &str, &str); 5] = [
+            ("[model]\nzeta = -1.0\n", "model", "zeta"),
+            ("[sweep]\nfrom = 5.0\nto = 3.0\n", "sweep", "from"),
+            ("[integrator]\nrtol = 0.5\n", "integrator", "rtol"),
+            (
+                "[zero_one]\nsamples = 100\nn_cut = 80\n",
+                "zero_one",
+                "samples",
+            ),
+            (
+                "[zero_one]\nseed = 9223372036854775807\nc_count = 0\n",
+                "zero_one",
+                "c_count",
+            ),
+        ];
+        for (text, section, key) in cases {
+            let p: Preset = toml::from_str(text).unwrap();
+            let e = p.validate().unwrap_err();
+            assert_eq!((e.section, e.key), (section, key), "{text}");
+            assert!(e.to_string().starts_with(&format!("{section}.{key} must ")));
+            assert!(e.message_for("--flag").starts_with("--flag must "));
+            let line = Preset::from_toml(text, "f").unwrap_err().0;
+            let want = text.lines().position(|l| l.starts_with(key)).unwrap() + 1;
+            assert!(line.starts_with(&format!("f:{want}: ")), "{line}");
         }
     }
 

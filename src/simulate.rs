@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::integrate::{Dopri5, IntegrationError, Integrator, Method, Rk4, Stats};
-use crate::model::{Params, Rotor, State, short_number};
+use crate::model::{Params, Rotor, SettingError, State, short_number};
 
 /// The longest cycle [`Simulation::settle`] recognises.
 pub const SETTLE_MAX_PERIOD: usize = 16;
@@ -150,19 +150,25 @@ impl Default for IntegratorSettings {
 
 impl IntegratorSettings {
     /// Check the settings; the error names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SettingError> {
         for (key, v) in [("rtol", self.rtol), ("atol", self.atol)] {
             if !v.is_finite() || !(1e-14..=0.1).contains(&v) {
-                return Err(format!(
-                    "integrator.{key} must be a number in [1e-14, 0.1] (got {v})"
+                return Err(SettingError::new(
+                    "integrator",
+                    key,
+                    short_number(v),
+                    "be a number in [1e-14, 0.1]",
                 ));
             }
         }
         if self.steps_per_period == 0 || self.steps_per_period as u64 > STEP_BUDGET {
-            return Err(format!(
-                "integrator.steps_per_period must be in 1..={STEP_BUDGET}, the work budget of a forcing period (got {})",
-                self.steps_per_period
-            ));
+            return Err(SettingError::new(
+                "integrator",
+                "steps_per_period",
+                self.steps_per_period,
+                format!("be in 1..={STEP_BUDGET}"),
+            )
+            .because("the work budget of a forcing period"));
         }
         Ok(())
     }

@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
-use crate::model::{OMEGA_MAX, OMEGA_MIN, Params, Rotor, State, short_number};
+use crate::model::{OMEGA_MAX, OMEGA_MIN, Params, Rotor, SettingError, State, short_number};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// Limits that keep a sweep's memory bounded (steps × record_periods points are kept).
@@ -77,53 +77,55 @@ impl std::fmt::Display for Direction {
 
 impl SweepSettings {
     /// Check the settings; the error names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SettingError> {
+        let fail = |key, value: &dyn std::fmt::Display, rule: &str| {
+            Err(SettingError::new("sweep", key, value, rule))
+        };
         for (key, v) in [("from", self.from), ("to", self.to)] {
             if !v.is_finite() || !(OMEGA_MIN..=OMEGA_MAX).contains(&v) {
-                return Err(format!(
-                    "sweep.{key} must be a finite number in [{OMEGA_MIN}, {OMEGA_MAX}] (got {}), the range of model.omega",
-                    short_number(v)
-                ));
+                return Err(SettingError::new(
+                    "sweep",
+                    key,
+                    short_number(v),
+                    format!("be a finite number in [{OMEGA_MIN}, {OMEGA_MAX}]"),
+                )
+                .because("the range of model.omega"));
             }
         }
         if self.from >= self.to {
-            return Err(format!(
-                "sweep.from must be below sweep.to (got from = {}, to = {}): the range is empty or reversed",
-                self.from, self.to
-            ));
+            return Err(SettingError::new(
+                "sweep",
+                "from",
+                format!("from = {}, to = {}", self.from, self.to),
+                "be below sweep.to",
+            )
+            .because("the range is empty or reversed"));
         }
         if self.steps < 2 {
-            return Err(format!(
-                "sweep.steps must be at least 2 (got {})",
-                self.steps
-            ));
+            return fail("steps", &self.steps, "be at least 2");
         }
         if self.steps > MAX_STEPS {
-            return Err(format!(
-                "sweep.steps must be at most {MAX_STEPS} (got {})",
-                self.steps
-            ));
+            return fail("steps", &self.steps, &format!("be at most {MAX_STEPS}"));
         }
         if self.record_periods == 0 {
-            return Err("sweep.record_periods must be at least 1".into());
+            return fail("record_periods", &self.record_periods, "be at least 1");
         }
         if self.record_periods > MAX_RECORD_PERIODS {
-            return Err(format!(
-                "sweep.record_periods must be at most {MAX_RECORD_PERIODS} (got {})",
-                self.record_periods
-            ));
+            return fail(
+                "record_periods",
+                &self.record_periods,
+                &format!("be at most {MAX_RECORD_PERIODS}"),
+            );
         }
         if self.transient_periods > MAX_TRANSIENT_PERIODS {
-            return Err(format!(
-                "sweep.transient_periods must be at most {MAX_TRANSIENT_PERIODS} (got {})",
-                self.transient_periods
-            ));
+            return fail(
+                "transient_periods",
+                &self.transient_periods,
+                &format!("be at most {MAX_TRANSIENT_PERIODS}"),
+            );
         }
         if !(self.settle_tolerance.is_finite() && (0.0..1.0).contains(&self.settle_tolerance)) {
-            return Err(format!(
-                "sweep.settle_tolerance must be in [0, 1) (got {})",
-                self.settle_tolerance
-            ));
+            return fail("settle_tolerance", &self.settle_tolerance, "be in [0, 1)");
         }
         Ok(())
     }

@@ -20,16 +20,9 @@ use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
-    Progress, SpectrumArgs, ZeroOneArgs, fail, name_flags, note_input, preset_json, run_transient,
-    say, sim_error, start_state, transient_periods,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, preset_json, run_transient, say,
+    setting_error, start_state, transient_periods,
 };
-
-fn analysis_error(e: AnalysisError) -> CliError {
-    CliError {
-        message: e.to_string(),
-        code: 1,
-    }
-}
 
 fn usage(message: impl Into<String>) -> CliError {
     CliError {
@@ -44,12 +37,9 @@ fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
     if let Some(w) = point.omega {
         params.omega = w;
     }
-    params.validate().map_err(|e| {
-        usage(name_flags(
-            &e.to_string(),
-            &[("model.omega", "--omega", point.omega.is_some())],
-        ))
-    })?;
+    params
+        .validate()
+        .map_err(|e| setting_error(&e.into(), &[("model.omega", point.omega.is_some())]))?;
     Ok(params)
 }
 
@@ -172,10 +162,10 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             .map_err(|e| usage(format!("--c-range: {e}")))?;
     }
     let flags = [
-        ("zero_one.samples", "--samples", args.samples.is_some()),
-        ("zero_one.n_cut", "--ncut", args.ncut.is_some()),
-        ("zero_one.c_count", "--cs", args.cs.is_some()),
-        ("zero_one.seed", "--seed", args.seed.is_some()),
+        ("zero_one.samples", args.samples.is_some()),
+        ("zero_one.n_cut", args.ncut.is_some()),
+        ("zero_one.c_count", args.cs.is_some()),
+        ("zero_one.seed", args.seed.is_some()),
     ];
     if args.input.is_none() && args.column.is_some() {
         return Err(usage(
@@ -196,18 +186,17 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
                 ..zo
             }
             .validate()
-            .map_err(|m| {
-                usage(name_flags(
-                    &m.replace("zero_one.samples", "the series length"),
-                    &flags,
-                ))
+            .map_err(|e| match e.key {
+                // The series' length plays the part of zero_one.samples.
+                "samples" => usage(e.message_for("the series length")),
+                _ => setting_error(&e, &flags),
             })?;
             let cfg = zo.config(zero_one::default_threads());
             let r = zero_one::zero_one_test(&series, &cfg, &|| false);
             (None, r.map_err(AnalysisError::ZeroOne))
         }
         None => {
-            zo.validate().map_err(|m| usage(name_flags(&m, &flags)))?;
+            zo.validate().map_err(|e| setting_error(&e, &flags))?;
             let mut sim = point_simulation(preset, &args.point, &cancel)?;
             progress.update(|| {
                 format!(
@@ -232,7 +221,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             k_loglog: f64::NAN,
             warnings: vec!["the series is constant: regular motion, K = 0".into()],
         },
-        Err(e) => return Err(analysis_error(e)),
+        Err(e) => return Err(e.into()),
     };
     match args.out.format {
         Format::Csv => {
@@ -279,17 +268,16 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     k_grid.from = args.from;
     k_grid.to = args.to;
     k_grid.steps = args.steps;
-    k_grid.validate().map_err(|m| {
-        usage(name_flags(
-            &m,
+    k_grid.validate().map_err(|e| {
+        setting_error(
+            &e,
             &[
-                ("sweep.from", "--from", true),
-                ("sweep.to", "--to", true),
-                ("sweep.steps", "--steps", true),
+                ("sweep.from", true),
+                ("sweep.to", true),
+                ("sweep.steps", true),
             ],
-        ))
+        )
     })?;
-    preset.zero_one.validate().map_err(usage)?;
     // The continuation sweep keeps the preset's ω spacing over the K range.
     let s = &preset.sweep;
     let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
@@ -313,18 +301,16 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     let cancel = CancelToken::new();
     let progress = Progress::new();
     let mut states = Vec::with_capacity(grid.steps);
-    sweep
-        .run(direction, &cancel, |step| {
-            progress.update(|| {
-                format!(
-                    "continuation sweep {direction}: {}/{}",
-                    step.order + 1,
-                    grid.steps
-                )
-            });
-            states.push((step.omega, step.start));
-        })
-        .map_err(sim_error)?;
+    sweep.run(direction, &cancel, |step| {
+        progress.update(|| {
+            format!(
+                "continuation sweep {direction}: {}/{}",
+                step.order + 1,
+                grid.steps
+            )
+        });
+        states.push((step.omega, step.start));
+    })?;
     let points: Vec<(f64, rubscope::model::State)> = (0..k_grid.steps)
         .map(|i| {
             let w = k_grid.omega_at(i);
@@ -349,8 +335,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         if let Ok(mut r) = results.lock() {
             r.push(p);
         }
-    })
-    .map_err(analysis_error)?;
+    })?;
     progress.done();
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|p| p.index);
@@ -410,7 +395,7 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
     let progress = Progress::new();
     run_transient(&mut sim, transient, &cancel, &progress, "transient")?;
     progress.update(|| format!("sampling {} periods", settings.periods));
-    let s = spectrum_of_r(&mut sim, 0, &settings, &cancel).map_err(analysis_error)?;
+    let s = spectrum_of_r(&mut sim, 0, &settings, &cancel)?;
     progress.done();
     let f_omega = sim.params().omega / std::f64::consts::TAU;
     match args.out.format {
@@ -480,8 +465,7 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
         &settings,
         &cancel,
         |d, t| progress.update(|| format!("Lyapunov exponent: {d}/{t} periods")),
-    )
-    .map_err(sim_error)?;
+    )?;
     progress.done();
     match args.out.format {
         Format::Csv => {

@@ -28,7 +28,6 @@ use rubscope::simulate::CancelToken;
 
 use super::{
     CliError, CliResult, DirectionArg, Format, PresetArgs, Progress, load_preset, preset_json,
-    sim_error,
 };
 
 /// At most this many Slurm array tasks.
@@ -644,7 +643,7 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
             .join()
             .unwrap_or_else(|_| Err(usage("the atlas writer thread panicked")));
         written?;
-        computed.map_err(sim_error)
+        computed.map_err(CliError::from)
     });
     progress.done();
     outcome?;
@@ -891,9 +890,7 @@ fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
     let cells = atlas.grid.cells() as f64;
     let time = |threads: usize| -> CliResult<(f64, f64)> {
         let (t, cpu) = (Instant::now(), cpu_seconds());
-        atlas
-            .run_rows(&rows, threads, &CancelToken::new(), &|_| {})
-            .map_err(sim_error)?;
+        atlas.run_rows(&rows, threads, &CancelToken::new(), &|_| {})?;
         Ok((t.elapsed().as_secs_f64(), cpu_seconds() - cpu))
     };
     eprintln!(

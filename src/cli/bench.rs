@@ -14,7 +14,7 @@ use rubscope::model::{Params, Rotor, System};
 use rubscope::preset::Preset;
 use rubscope::simulate::{CancelToken, IntegratorSettings, Simulation};
 
-use super::{BenchArgs, BenchFormat, CliResult, Output, OutputArgs, Progress, fail, sim_error};
+use super::{BenchArgs, BenchFormat, CliResult, Output, OutputArgs, Progress, fail};
 
 /// Best of `n` timings of `f`, in seconds.
 fn best_of(n: usize, mut f: impl FnMut()) -> f64 {
@@ -73,7 +73,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
     let outcome = sweep.run_concurrently(&Direction::BOTH, &cancel, &|_| {});
     let sweep_s = t0.elapsed().as_secs_f64();
     for r in outcome {
-        let s = r.map_err(sim_error)?;
+        let s = r?;
         if let Ok(mut v) = per_direction.lock() {
             v.push(s);
         }
@@ -108,7 +108,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
     };
     let time_sweep = |s: &Sweep| -> CliResult<(f64, u64)> {
         let t = Instant::now();
-        let r = s.run(Direction::Up, &cancel, |_| {}).map_err(sim_error)?;
+        let r = s.run(Direction::Up, &cancel, |_| {})?;
         Ok((t.elapsed().as_secs_f64(), r.periods))
     };
     let (rk4_s, rk4_periods) = time_sweep(&rk4)?;
@@ -124,8 +124,8 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
         &preset.integrator,
         Rotor::initial_state(),
     );
-    sim.run_periods(300, &cancel).map_err(sim_error)?;
-    let series = sample_r(&mut sim, zo.samples, 4, &cancel).map_err(sim_error)?;
+    sim.run_periods(300, &cancel)?;
+    let series = sample_r(&mut sim, zo.samples, 4, &cancel)?;
     let cfg = zo.config(threads);
     let mut k = f64::NAN;
     let zero_one_s = best_of(3, || {
@@ -160,9 +160,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
         let grid = preset.sweep;
         let mut states = Vec::new();
         let t = Instant::now();
-        sweep
-            .run(Direction::Up, &cancel, |s| states.push((s.omega, s.start)))
-            .map_err(sim_error)?;
+        sweep.run(Direction::Up, &cancel, |s| states.push((s.omega, s.start)))?;
         let continuation_s = t.elapsed().as_secs_f64();
         let stride = (grid.steps - 1).div_ceil(90).max(1);
         let points: Vec<_> = states.iter().step_by(stride).copied().collect();

@@ -17,9 +17,10 @@ use serde_json::json;
 
 use rubscope::analysis::poincare::PoincareSection;
 use rubscope::analysis::sweep::{Direction, Sweep, SweepStep};
+use rubscope::model::SettingError;
 use rubscope::model::{Polar, Rotor, State};
 use rubscope::preset::{Preset, Source, list_presets};
-use rubscope::simulate::{CancelToken, SimError, Simulation};
+use rubscope::simulate::{CancelToken, Simulation};
 
 /// Rub-impact dynamics of a Jeffcott rotor with a fractional-power contact force.
 ///
@@ -799,15 +800,45 @@ impl Default for Progress {
     }
 }
 
-/// A validation message with each `section.key` that a flag set replaced by that flag (keys the
-/// flags did not set keep their names, which `--set` accepts): `(key, flag, flag given)`.
-pub fn name_flags(message: &str, table: &[(&str, &str, bool)]) -> String {
-    table
+/// The flags that set preset keys: an error about a value that a flag gave names the flag.
+pub const FLAGS: &[(&str, &str)] = &[
+    ("model.omega", "--omega"),
+    ("sweep.from", "--from"),
+    ("sweep.to", "--to"),
+    ("sweep.steps", "--steps"),
+    ("zero_one.samples", "--samples"),
+    ("zero_one.n_cut", "--ncut"),
+    ("zero_one.c_count", "--cs"),
+    ("zero_one.seed", "--seed"),
+    ("zero_one.c_range", "--c-range"),
+];
+
+/// A setting error for the command line; `set_by_flag` says which keys (`section.key`) flags
+/// set. If a flag gave the value at fault the message names the flag ([`FLAGS`]), else the key
+/// as `--set` takes it. It is a usage error (exit 2) when any of the flags was given (the rule
+/// may relate two settings, e.g. samples and n_cut), else the preset's (exit 1).
+pub fn setting_error(e: &SettingError, set_by_flag: &[(&str, bool)]) -> CliError {
+    let name = e.name();
+    let flag = set_by_flag
         .iter()
-        .filter(|(_, _, given)| *given)
-        .fold(message.to_string(), |m, (key, flag, _)| {
-            m.replace(key, flag)
-        })
+        .any(|&(key, given)| given && key == name)
+        .then(|| FLAGS.iter().find(|(key, _)| *key == name))
+        .flatten();
+    let any_flag = set_by_flag.iter().any(|&(_, given)| given);
+    // A rule may name another setting ("be below sweep.to"): by its flag too, if one set it.
+    let mut e = e.clone();
+    for (key, flag) in FLAGS {
+        if set_by_flag.iter().any(|&(k, given)| given && k == *key) {
+            e.rule = e.rule.replace(key, flag);
+        }
+    }
+    CliError {
+        message: match flag {
+            Some((_, flag)) => e.message_for(flag),
+            None => e.to_string(),
+        },
+        code: if any_flag { 2 } else { 1 },
+    }
 }
 
 /// The largest `--transient` (as `sweep.transient_periods`).
@@ -827,28 +858,20 @@ pub fn transient_periods(flag: Option<usize>, preset: &Preset) -> CliResult<usiz
     }
 }
 
-pub fn sim_error(e: SimError) -> CliError {
-    CliError {
-        message: e.to_string(),
-        code: 1,
-    }
-}
-
 fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     let mut settings = preset.sweep;
     settings.from = args.from.unwrap_or(settings.from);
     settings.to = args.to.unwrap_or(settings.to);
     settings.steps = args.steps.unwrap_or(settings.steps);
-    settings.validate().map_err(|m| CliError {
-        message: name_flags(
-            &m,
+    settings.validate().map_err(|e| {
+        setting_error(
+            &e,
             &[
-                ("sweep.from", "--from", args.from.is_some()),
-                ("sweep.to", "--to", args.to.is_some()),
-                ("sweep.steps", "--steps", args.steps.is_some()),
+                ("sweep.from", args.from.is_some()),
+                ("sweep.to", args.to.is_some()),
+                ("sweep.steps", args.steps.is_some()),
             ],
-        ),
-        code: 2,
+        )
     })?;
     let sweep = Sweep {
         params: preset.model,
@@ -886,7 +909,7 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     });
     progress.done();
     for r in outcome {
-        r.map_err(sim_error)?;
+        r?;
     }
     let mut steps = steps.into_inner().unwrap_or_default();
     steps.sort_by_key(|s| (s.direction as u8, s.order));
@@ -988,13 +1011,10 @@ pub fn start_state(
         settings: preset.sweep,
     };
     let progress = Progress::new();
-    let state = sweep
-        .state_at(direction, omega, cancel, |done, total| {
-            progress.update(|| {
-                format!("following the {direction} branch to ω = {omega}: {done}/{total}")
-            })
-        })
-        .map_err(sim_error)?;
+    let state = sweep.state_at(direction, omega, cancel, |done, total| {
+        progress
+            .update(|| format!("following the {direction} branch to ω = {omega}: {done}/{total}"))
+    })?;
     progress.done();
     Ok(state)
 }
@@ -1011,7 +1031,7 @@ pub fn run_transient(
     what: &str,
 ) -> CliResult {
     for k in 0..n {
-        sim.run_periods(1, cancel).map_err(sim_error)?;
+        sim.run_periods(1, cancel)?;
         progress.update(|| format!("{what}: {} of {n} periods", k + 1));
     }
     Ok(())
@@ -1022,13 +1042,9 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
     if let Some(w) = args.omega {
         params.omega = w;
     }
-    params.validate().map_err(|e| CliError {
-        message: name_flags(
-            &e.to_string(),
-            &[("model.omega", "--omega", args.omega.is_some())],
-        ),
-        code: if args.omega.is_some() { 2 } else { 1 },
-    })?;
+    params
+        .validate()
+        .map_err(|e| setting_error(&e.into(), &[("model.omega", args.omega.is_some())]))?;
     if args.samples_per_period == 0 {
         return Err(CliError {
             message: "--samples-per-period must be at least 1".into(),
@@ -1066,8 +1082,7 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
                 sim.run_period_cancellable(m, &cancel, |t, s| {
                     let p = Polar::from_state(s);
                     let _ = writeln!(buf, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
-                })
-                .map_err(sim_error)?;
+                })?;
                 if buf.len() > 1 << 16 {
                     out.write_str(&buf)?;
                     buf.clear();
@@ -1077,9 +1092,7 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
             out.write_str(&buf)?;
         }
         Format::Json => {
-            let rows = sim
-                .sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))
-                .map_err(sim_error)?;
+            let rows = sim.sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))?;
             let col =
                 |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
             out.write_json(&json!({
