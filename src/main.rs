@@ -33,7 +33,6 @@ fn main() -> ExitCode {
     }
     match cli::run_cli(&cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.code == 0 => ExitCode::SUCCESS,
         Err(e) => {
             cli::say(&format!("rubscope: {}", e.message));
             ExitCode::from(e.code)

@@ -925,3 +925,28 @@ fn progress_lines_on_request_when_stderr_is_not_a_terminal() {
         assert!(!stderr.contains('\u{1b}'), "plain lines: {stderr:?}");
     }
 }
+
+/// `rubscope orbit | head -1`: the reader goes away; that ends the run quietly with exit 0.
+#[test]
+fn a_closed_pipe_ends_the_run_successfully() {
+    use std::io::{BufRead, BufReader};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+        .args(["orbit", "--transient", "0", "--periods", "5000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert_eq!(first, "t,x,y,r,rdot,theta\n");
+    // The reader is dropped here: the pipe is closed.
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{:?}", out.status);
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -996,15 +996,15 @@ fn show(path: &Path, width: u16, height: u16) -> CliResult {
         .to_string();
     text.push('\n');
     let mut stdout = std::io::stdout().lock();
-    stdout
+    match stdout
         .write_all(text.as_bytes())
         .and_then(|_| stdout.flush())
-        .map_err(|e| CliError {
+    {
+        // The reader has gone (`| head`): not an error.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.map_err(|e| CliError {
             message: format!("cannot write to stdout: {e}"),
-            code: if e.kind() == std::io::ErrorKind::BrokenPipe {
-                0
-            } else {
-                1
-            },
-        })
+            code: 1,
+        }),
+    }
 }

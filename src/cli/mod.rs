@@ -564,6 +564,8 @@ pub struct Output {
     path: Option<PathBuf>,
     /// The temporary file, and a handle to it for syncing before the rename.
     temp: Option<(PathBuf, std::fs::File)>,
+    /// The reader closed the pipe.
+    closed: bool,
 }
 
 impl Output {
@@ -573,6 +575,7 @@ impl Output {
                 sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(std::io::stdout())),
                 path: None,
                 temp: None,
+                closed: false,
             });
         };
         let cannot = |e: std::io::Error| CliError {
@@ -604,6 +607,7 @@ impl Output {
                 sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(file)),
                 path: Some(path.clone()),
                 temp: None,
+                closed: false,
             });
         }
         let name = target.file_name().unwrap_or_default().to_string_lossy();
@@ -621,6 +625,7 @@ impl Output {
             sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(file)),
             path: Some(path.clone()),
             temp: Some((temp, handle)),
+            closed: false,
         })
     }
 
@@ -631,16 +636,27 @@ impl Output {
             .map_or("stdout".to_string(), |p| p.display().to_string());
         CliError {
             message: format!("cannot write to {to}: {e}"),
-            code: if e.kind() == std::io::ErrorKind::BrokenPipe {
-                0
-            } else {
-                1
-            },
+            code: 1,
         }
     }
 
+    /// Whether the reader has gone (`rubscope sweep | head`): the rest of the data is not
+    /// wanted, which is not an error.
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
     pub fn write_str(&mut self, s: &str) -> CliResult {
-        self.sink.write_all(s.as_bytes()).map_err(|e| self.error(e))
+        if self.closed {
+            return Ok(());
+        }
+        match self.sink.write_all(s.as_bytes()) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                self.closed = true;
+                Ok(())
+            }
+            r => r.map_err(|e| self.error(e)),
+        }
     }
 
     pub fn write_json(&mut self, v: &serde_json::Value) -> CliResult {
@@ -654,7 +670,10 @@ impl Output {
 
     /// Flush, and move a file into place.
     pub fn finish(mut self) -> CliResult {
-        self.sink.flush().map_err(|e| self.error(e))?;
+        match self.sink.flush() {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            r => r.map_err(|e| self.error(e))?,
+        }
         if let Some((temp, file)) = self.temp.take() {
             let target = self.path.clone().unwrap_or_default();
             let outcome = file
@@ -1086,6 +1105,9 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
                 if buf.len() > 1 << 16 {
                     out.write_str(&buf)?;
                     buf.clear();
+                    if out.is_closed() {
+                        break;
+                    }
                 }
                 progress.update(|| format!("orbit: {} of {periods} periods", k + 1));
             }
