@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::sweep::SweepSettings;
 use crate::analysis::zero_one::{CRange, ZeroOneConfig};
-use crate::model::Params;
+use crate::model::{Params, SettingError};
 use crate::simulate::IntegratorSettings;
 
 /// The `[zero_one]` section: the 0-1 test's sizes and randomness.
@@ -91,39 +91,108 @@ impl ZeroOneSettings {
     }
 
     /// Check the settings; the error names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SettingError> {
+        let fail = |key, value: &dyn fmt::Display, rule: String| {
+            Err(SettingError::new("zero_one", key, value, rule))
+        };
         if self.n_cut < 2 {
-            return Err(format!(
-                "zero_one.n_cut must be at least 2 (got {})",
-                self.n_cut
-            ));
+            return fail("n_cut", &self.n_cut, "be at least 2".into());
         }
         if self.c_count == 0 || self.c_count > 100_000 {
-            return Err(format!(
-                "zero_one.c_count must be in 1..=100000 (got {})",
-                self.c_count
-            ));
+            return fail("c_count", &self.c_count, "be in 1..=100000".into());
         }
-        if self.samples > 100_000_000 {
-            return Err(format!(
-                "zero_one.samples must be at most 100000000 (got {})",
-                self.samples
-            ));
+        if self.samples > MAX_SAMPLES {
+            return fail(
+                "samples",
+                &self.samples,
+                format!("be at most {MAX_SAMPLES}"),
+            );
         }
         if self.samples / 2 <= self.n_cut {
-            return Err(format!(
-                "zero_one.samples must exceed 2·n_cut (got samples = {}, n_cut = {})",
-                self.samples, self.n_cut
-            ));
+            return fail(
+                "samples",
+                &format!("samples = {}, n_cut = {}", self.samples, self.n_cut),
+                "exceed 2·n_cut".into(),
+            );
+        }
+        if self.seed > MAX_SEED {
+            return Err(SettingError::new(
+                "zero_one",
+                "seed",
+                self.seed,
+                format!("be in 0..={MAX_SEED}"),
+            )
+            .because("a TOML integer is a signed 64-bit number"));
         }
         if self.transient_periods > 100_000_000 {
-            return Err(format!(
-                "zero_one.transient_periods must be at most 100000000 (got {})",
-                self.transient_periods
-            ));
+            return fail(
+                "transient_periods",
+                &self.transient_periods,
+                "be at most 100000000".into(),
+            );
         }
         Ok(())
     }
+}
+
+/// The longest series the 0-1 test takes (`zero_one.samples`, or a file's length).
+pub const MAX_SAMPLES: usize = 100_000_000;
+
+/// The largest seed: a preset is TOML, whose integers are signed 64-bit numbers.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// The largest preset file read.
+pub const MAX_PRESET_BYTES: u64 = 1 << 20;
+
+/// Open `path` for reading only if it is a regular file of at most `max_bytes` bytes: never a
+/// FIFO (whose open or read would block), a device (/dev/zero would never end) or a folder. The
+/// file is opened without blocking and checked on the open handle, so it cannot be swapped in
+/// between. The error says which of these it is.
+pub fn open_regular_file(path: &Path, max_bytes: u64) -> std::io::Result<std::fs::File> {
+    use std::io::{Error, ErrorKind};
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a folder"
+        } else {
+            "not a regular file (a FIFO, a socket or a device)"
+        };
+        return Err(Error::new(ErrorKind::InvalidInput, what));
+    }
+    if meta.len() > max_bytes {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!(
+                "the file has {} bytes, more than the {max_bytes} read",
+                meta.len()
+            ),
+        ));
+    }
+    Ok(file)
+}
+
+/// The text of a regular file of at most `max_bytes` (see [`open_regular_file`]).
+pub fn read_regular_file(path: &Path, max_bytes: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let file = open_regular_file(path, max_bytes)?;
+    let mut text = String::new();
+    // The size was checked, but the file may grow while it is read.
+    file.take(max_bytes + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > max_bytes {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("the file grew beyond the {max_bytes} bytes read"),
+        ));
+    }
+    Ok(text)
 }
 
 /// Serde through `Display`/`FromStr`, for the enums named by a word in the TOML.
@@ -232,17 +301,12 @@ impl Preset {
                 )),
             }
         })?;
-        preset.validate().map_err(|msg| {
-            let line = msg
-                .split_whitespace()
-                .next()
-                .and_then(|k| k.split_once('.'))
-                .and_then(|(section, key)| find_key_line(text, section, key));
-            match line {
-                Some(line) => PresetError(format!("{origin}:{line}: {msg}")),
-                None => PresetError(format!("{origin}: {msg}")),
-            }
-        })?;
+        preset
+            .validate()
+            .map_err(|e| match find_key_line(text, e.section, e.key) {
+                Some(line) => PresetError(format!("{origin}:{line}: {e}")),
+                None => PresetError(format!("{origin}: {e}")),
+            })?;
         Ok(preset)
     }
 
@@ -251,9 +315,9 @@ impl Preset {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise preset: {e}\n"))
     }
 
-    /// Check every section; the message starts with the `section.key` at fault.
-    pub fn validate(&self) -> Result<(), String> {
-        self.model.validate().map_err(|e| e.to_string())?;
+    /// Check every section; the error names the section and key at fault.
+    pub fn validate(&self) -> Result<(), SettingError> {
+        self.model.validate()?;
         self.sweep.validate()?;
         self.integrator.validate()?;
         self.zero_one.validate()
@@ -275,6 +339,13 @@ impl Preset {
                 .ok_or_else(|| err("expected key=value".into()))?;
             let (key, value) = (key.trim(), value.trim());
             let (section, name) = resolve_key(&table, key).map_err(err)?;
+            if value.parse::<i64>().is_err() && value.parse::<i128>().is_ok() {
+                return Err(err(format!(
+                    "{value} is out of range: integers must be in {}..={} (TOML's 64-bit integers)",
+                    i64::MIN,
+                    i64::MAX
+                )));
+            }
             let parsed = parse_value(value);
             let slot = match section {
                 Some(section) => table
@@ -335,7 +406,7 @@ impl Preset {
     /// Read and parse a TOML file; a missing `name` takes the file stem.
     pub fn from_file(path: &Path) -> Result<Preset, PresetError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = read_regular_file(path, MAX_PRESET_BYTES)
             .map_err(|e| PresetError(format!("cannot read preset {shown}: {e}")))?;
         let mut p = Preset::from_toml(&text, &shown)?;
         if !text.lines().any(|l| l.trim_start().starts_with("name")) {
@@ -347,13 +418,24 @@ impl Preset {
         Ok(p)
     }
 
-    /// Save as `<dir>/<name>.toml`, creating the folder; returns the path written.
+    /// Save as `<dir>/<name>.toml`, creating the folder; returns the path written. The file is
+    /// written beside the target and renamed into place, so a failure leaves an older preset of
+    /// that name as it was.
     pub fn save_to(&self, dir: &Path) -> Result<PathBuf, PresetError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| PresetError(format!("cannot create {}: {e}", dir.display())))?;
         let path = dir.join(format!("{}.toml", self.name));
-        std::fs::write(&path, self.to_toml())
-            .map_err(|e| PresetError(format!("cannot write {}: {e}", path.display())))?;
+        let temp = dir.join(format!(
+            ".{}.toml.rubscope-{}.tmp",
+            self.name,
+            std::process::id()
+        ));
+        let written =
+            std::fs::write(&temp, self.to_toml()).and_then(|()| std::fs::rename(&temp, &path));
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&temp);
+            return Err(PresetError(format!("cannot write {}: {e}", path.display())));
+        }
         Ok(path)
     }
 }
@@ -581,6 +663,37 @@ mod tests {
             assert!(e.starts_with(at), "{e:?} should start with {at}");
             assert!(e.contains(key), "{e:?} should name {key}");
             assert!(!e.contains('\n'), "one line: {e:?}");
+        }
+    }
+
+    /// Every section reports a setting error as data; the line is found from (section, key),
+    /// not from the message.
+    #[test]
+    fn validation_errors_are_typed_with_section_and_key() {
+        let cases: [(&str, &str, &str); 5] = [
+            ("[model]\nzeta = -1.0\n", "model", "zeta"),
+            ("[sweep]\nfrom = 5.0\nto = 3.0\n", "sweep", "from"),
+            ("[integrator]\nrtol = 0.5\n", "integrator", "rtol"),
+            (
+                "[zero_one]\nsamples = 100\nn_cut = 80\n",
+                "zero_one",
+                "samples",
+            ),
+            (
+                "[zero_one]\nseed = 9223372036854775807\nc_count = 0\n",
+                "zero_one",
+                "c_count",
+            ),
+        ];
+        for (text, section, key) in cases {
+            let p: Preset = toml::from_str(text).unwrap();
+            let e = p.validate().unwrap_err();
+            assert_eq!((e.section, e.key), (section, key), "{text}");
+            assert!(e.to_string().starts_with(&format!("{section}.{key} must ")));
+            assert!(e.message_for("--flag").starts_with("--flag must "));
+            let line = Preset::from_toml(text, "f").unwrap_err().0;
+            let want = text.lines().position(|l| l.starts_with(key)).unwrap() + 1;
+            assert!(line.starts_with(&format!("f:{want}: ")), "{line}");
         }
     }
 

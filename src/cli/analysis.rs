@@ -1,6 +1,7 @@
 //! The analysis subcommands: zero-one, k-sweep, spectrum, lyapunov.
 
 use std::fmt::Write as _;
+use std::io::Read as _;
 use std::path::Path;
 
 use serde_json::json;
@@ -12,23 +13,17 @@ use rubscope::analysis::rotor::{
     zero_one_of_r,
 };
 use rubscope::analysis::spectrum::Window;
-use rubscope::analysis::sweep::{Direction, Sweep};
+use rubscope::analysis::sweep::{Direction, MAX_STEPS, Sweep};
 use rubscope::analysis::zero_one::{self, CRange};
 use rubscope::model::Params;
-use rubscope::preset::{Preset, ZeroOneSettings};
+use rubscope::preset::{MAX_SAMPLES, Preset, ZeroOneSettings};
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     Branch, CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
-    Progress, SpectrumArgs, ZeroOneArgs, fail, preset_json, run_transient, sim_error, start_state,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, preset_json, run_transient, say,
+    setting_error, start_state, transient_periods,
 };
-
-fn analysis_error(e: AnalysisError) -> CliError {
-    CliError {
-        message: e.to_string(),
-        code: 1,
-    }
-}
 
 fn usage(message: impl Into<String>) -> CliError {
     CliError {
@@ -45,7 +40,7 @@ fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
     }
     params
         .validate()
-        .map_err(|e| usage(e.to_string().replace("model.omega", "--omega")))?;
+        .map_err(|e| setting_error(&e.into(), &[("model.omega", point.omega.is_some())]))?;
     Ok(params)
 }
 
@@ -77,45 +72,98 @@ fn point_simulation(
     Ok(Simulation::new(&params, &preset.integrator, start))
 }
 
+/// The largest series file `--input` reads (a series of 10⁸ numbers in CSV fits).
+pub const MAX_SERIES_FILE_BYTES: u64 = 4 << 30;
+
+/// The longest line of a series file.
+const MAX_SERIES_LINE_BYTES: u64 = 1 << 16;
+
 /// Numbers from a file: one per line, or column `column` (1-based) of a CSV/whitespace table.
-/// Leading lines that do not parse (headers) and `#` comments are skipped.
-pub fn read_series(path: &Path, column: usize) -> CliResult<Vec<f64>> {
+/// Leading lines that do not parse (headers) and `#` comments are skipped. Only a regular file
+/// of at most [`MAX_SERIES_FILE_BYTES`] is read (not a FIFO or a device such as /dev/zero), line
+/// by line, and at most `max_values` numbers are kept.
+pub fn read_series(path: &Path, column: usize, max_values: usize) -> CliResult<Vec<f64>> {
+    use std::io::BufRead;
     if column == 0 {
         return Err(usage("--column counts from 1"));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| CliError {
-        message: format!("cannot read {}: {e}", path.display()),
-        code: 1,
-    })?;
+    let shown = path.display();
+    let file =
+        rubscope::preset::open_regular_file(path, MAX_SERIES_FILE_BYTES).map_err(|e| CliError {
+            message: format!("cannot read {shown}: {e}"),
+            code: 1,
+        })?;
+    let mut reader = std::io::BufReader::new(file);
     let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    let mut widest = 0usize;
+    let mut raw = Vec::new();
+    let mut i = 0usize;
+    loop {
+        raw.clear();
+        let n = (&mut reader)
+            .take(MAX_SERIES_LINE_BYTES + 1)
+            .read_until(b'\n', &mut raw)
+            .map_err(|e| CliError {
+                message: format!("cannot read {shown}: {e}"),
+                code: 1,
+            })?;
+        if n == 0 {
+            break;
+        }
+        i += 1;
+        if n as u64 > MAX_SERIES_LINE_BYTES {
+            return fail(format!(
+                "{shown}:{i}: a line longer than {MAX_SERIES_LINE_BYTES} bytes: not a series of numbers"
+            ));
+        }
+        let Ok(line) = std::str::from_utf8(&raw) else {
+            return fail(format!("{shown}:{i}: not text (invalid UTF-8)"));
+        };
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let field = line
+        let fields: Vec<&str> = line
             .split([',', ';', '\t', ' '])
             .filter(|f| !f.is_empty())
-            .nth(column - 1);
+            .collect();
+        widest = widest.max(fields.len());
+        let field = fields.get(column - 1).copied();
         let value = field.and_then(|f| f.trim().trim_matches('"').parse::<f64>().ok());
         match value {
-            Some(v) if v.is_finite() => out.push(v),
+            Some(v) if v.is_finite() => {
+                if out.len() >= max_values {
+                    return fail(format!(
+                        "{shown}: more than {max_values} numbers (the longest series the 0-1 test takes)"
+                    ));
+                }
+                out.push(v)
+            }
             Some(_) => {
-                return fail(format!("{}:{}: non-finite value", path.display(), i + 1));
+                return fail(format!("{shown}:{i}: non-finite value"));
             }
             None if out.is_empty() => continue, // a header
+            None if field.is_none() => {
+                return fail(format!(
+                    "{shown}:{i}: --column {column} is out of range: the line has {} columns",
+                    fields.len()
+                ));
+            }
             None => {
                 return fail(format!(
-                    "{}:{}: expected a number in column {column}, found `{}`",
-                    path.display(),
-                    i + 1,
+                    "{shown}:{i}: expected a number in column {column}, found `{}`",
                     field.unwrap_or("")
                 ));
             }
         }
     }
     if out.is_empty() {
-        return fail(format!("{}: no numbers found", path.display()));
+        if column > widest && widest > 0 {
+            return Err(usage(format!(
+                "--column {column} is out of range: {shown} has at most {widest} columns"
+            )));
+        }
+        return fail(format!("{shown}: no numbers found"));
     }
     Ok(out)
 }
@@ -131,22 +179,35 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             .parse::<CRange>()
             .map_err(|e| usage(format!("--c-range: {e}")))?;
     }
+    let flags = [
+        ("zero_one.samples", args.samples.is_some()),
+        ("zero_one.n_cut", args.ncut.is_some()),
+        ("zero_one.c_count", args.cs.is_some()),
+        ("zero_one.seed", args.seed.is_some()),
+    ];
+    if args.input.is_none() && args.column.is_some() {
+        return Err(usage(
+            "--column picks the column of the --input FILE: give --input too",
+        ));
+    }
+    if let Some(path) = &args.input {
+        note_input(path);
+    }
     let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let progress = Progress::new();
     let (omega, result) = match &args.input {
         Some(path) => {
-            let series = read_series(path, args.column)?;
+            let series = read_series(path, args.column.unwrap_or(1), MAX_SAMPLES)?;
             ZeroOneSettings {
                 samples: series.len(),
                 ..zo
             }
             .validate()
-            .map_err(|m| {
-                usage(
-                    m.replace("zero_one.samples", "the series length")
-                        .replace("zero_one.", "--"),
-                )
+            .map_err(|e| match e.key {
+                // The series' length plays the part of zero_one.samples.
+                "samples" => usage(e.message_for("the series length")),
+                _ => setting_error(&e, &flags),
             })?;
             let cfg = zo.config(zero_one::default_threads());
             let r =
@@ -154,8 +215,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             (None, r.map_err(AnalysisError::ZeroOne))
         }
         None => {
-            zo.validate()
-                .map_err(|m| usage(m.replace("zero_one.", "--")))?;
+            zo.validate().map_err(|e| setting_error(&e, &flags))?;
             let mut sim = point_simulation(preset, &args.point, &cancel)?;
             progress.update(|| {
                 format!(
@@ -169,7 +229,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
         }
     };
     progress.done();
-    let result = result.map_err(analysis_error)?;
+    let result = result?;
     match args.out.format {
         Format::Csv => {
             let mut buf = String::from("c,kc\n");
@@ -178,7 +238,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             }
             out.write_str(&buf)?;
             for w in &result.warnings {
-                eprintln!("rubscope: warning: {w}");
+                say(&format!("rubscope: warning: {w}"));
             }
         }
         Format::Json => {
@@ -234,23 +294,37 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     k_grid.from = args.from.unwrap_or(s.from);
     k_grid.to = args.to.unwrap_or(s.to);
     k_grid.steps = args.steps.unwrap_or(crate::tui::app::K_POINTS);
-    k_grid
-        .validate()
-        .map_err(|m| usage(m.replace("sweep.", "--")))?;
-    preset.zero_one.validate().map_err(usage)?;
+    k_grid.validate().map_err(|e| {
+        setting_error(
+            &e,
+            &[
+                ("sweep.from", args.from.is_some()),
+                ("sweep.to", args.to.is_some()),
+                ("sweep.steps", args.steps.is_some()),
+            ],
+        )
+    })?;
     let omegas: Vec<f64> = if args.from.is_none() && args.to.is_none() && args.steps.is_none() {
         explorer_k_grid(s)
     } else {
         (0..k_grid.steps).map(|i| k_grid.omega_at(i)).collect()
     };
-    let mut out = Output::open(&args.out)?;
     // The continuation sweep keeps the preset's ω spacing over the K range (with the defaults:
-    // the preset's grid, the explorer's branches).
+    // the preset's grid, the explorer's branches); its size is checked before anything is
+    // allocated.
     let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
+    let needed = ((k_grid.to - k_grid.from) / d_omega).round() + 1.0;
+    if !needed.is_finite() || needed > MAX_STEPS as f64 {
+        return Err(usage(format!(
+            "k-sweep follows the continuation branch at the preset's spacing Δω = {d_omega:.3e} (sweep.from, sweep.to, sweep.steps): --from {} --to {} would need {needed:.0} continuation steps, at most {MAX_STEPS}; narrow the range or lower sweep.steps",
+            k_grid.from, k_grid.to
+        )));
+    }
     let mut grid = preset.sweep;
     grid.from = k_grid.from;
     grid.to = k_grid.to;
-    grid.steps = (((k_grid.to - k_grid.from) / d_omega).round() as usize + 1).max(2);
+    grid.steps = (needed as usize).max(2);
+    let mut out = Output::open(&args.out)?;
     let sweep = Sweep {
         params: preset.model,
         integrator: preset.integrator,
@@ -275,7 +349,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         }
     });
     for r in outcome {
-        r.map_err(sim_error)?;
+        r?;
     }
     let states = states.into_inner().unwrap_or_default();
     let job = KOmega {
@@ -310,8 +384,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
             if let Ok(mut r) = results.lock() {
                 r.push(p);
             }
-        })
-        .map_err(analysis_error)?;
+        })?;
         let mut results = results.into_inner().unwrap_or_default();
         results.sort_by_key(|p| p.index);
         curves.push((direction, results));
@@ -390,16 +463,16 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
         periods: args.periods,
         window,
     };
-    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let transient = transient_periods(args.transient, preset)?;
     let progress = Progress::new();
     run_transient(&mut sim, transient, &cancel, &progress, "transient")?;
     progress.update(|| format!("sampling {} periods", settings.periods));
-    let s = spectrum_of_r(&mut sim, 0, &settings, &cancel).map_err(analysis_error)?;
+    let s = spectrum_of_r(&mut sim, 0, &settings, &cancel)?;
     progress.done();
     let f_omega = sim.params().omega / std::f64::consts::TAU;
     let freq_over_omega: Vec<f64> = s
         .freq_over(f_omega)
-        .map_err(|e| analysis_error(AnalysisError::Spectrum(e)))?
+        .map_err(AnalysisError::Spectrum)?
         .collect();
     match args.out.format {
         Format::Csv => {
@@ -432,8 +505,20 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
 }
 
 pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
-    if !(args.separation.is_finite() && args.separation > 0.0 && args.separation < 1e-2) {
-        return Err(usage("--separation must be in (0, 0.01)"));
+    // The two trajectories are integrated at a tolerance of at most 1e-10: the separation must
+    // stay far above it. At ω = 3.6 (λ = −0.36): δ₀ = 1e-9 is 1% off, 1e-10 gives +0.005 and
+    // 1e-12 gives +2.3. Above 1e-4 δ₀ is as large as the contact penetration r − 1.
+    let tolerance = preset
+        .integrator
+        .rtol
+        .min(preset.integrator.atol)
+        .min(1e-10);
+    let smallest = 100.0 * tolerance;
+    if !(args.separation.is_finite() && (smallest..=1e-4).contains(&args.separation)) {
+        return Err(usage(format!(
+            "--separation must be in [{smallest:e}, 1e-4] (got {}): below, the integration error (tolerance {tolerance:e}) swamps the separation and λ comes out too large; above, it is as large as the contact penetration r − 1",
+            rubscope::model::short_number(args.separation)
+        )));
     }
     if args.intervals == 0 || args.intervals > 10_000_000 {
         return Err(usage("--intervals must be in 1..=10000000"));
@@ -448,7 +533,7 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
         separation: args.separation,
         ..LyapunovSettings::DEFAULT
     };
-    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let transient = transient_periods(args.transient, preset)?;
     let r = lyapunov_of_rotor(
         &params,
         &preset.integrator,
@@ -457,8 +542,7 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
         &settings,
         &cancel,
         |d, t| progress.update(|| format!("Lyapunov exponent: {d}/{t} periods")),
-    )
-    .map_err(sim_error)?;
+    )?;
     progress.done();
     match args.out.format {
         Format::Csv => {
