@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod fastmath;
 pub mod integrate;
 pub mod model;
+pub mod orbit;
 pub mod preset;
 pub mod simulate;
 pub mod worker;

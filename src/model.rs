@@ -229,7 +229,54 @@ impl Rotor {
     pub fn initial_state() -> State {
         [0.0; DIM]
     }
+
+    /// The Jacobian ∂f/∂y of the Cartesian right-hand side (the forcing does not depend on the
+    /// state, so it does not depend on t). With F = κ(r)·(−x + μy, −y − μx), κ = f_r/r:
+    ///
+    /// ```text
+    ///     ∂ẍ/∂x = −1 + κ′ (x/r) g_x − κ,   ∂ẍ/∂y = κ′ (y/r) g_x + μκ,   ∂ẍ/∂ẋ = −2ζ
+    ///     ∂ÿ/∂x = κ′ (x/r) g_y − μκ,       ∂ÿ/∂y = −1 + κ′ (y/r) g_y − κ, ∂ÿ/∂ẏ = −2ζ
+    ///     g = (−x + μy, −y − μx),   κ′ = (f_r′ − κ)/r,   f_r′ = ω_s γ (r − 1)^(γ−1)
+    /// ```
+    ///
+    /// For γ < 1, f_r′ is unbounded at r = 1. It is integrable along a trajectory that crosses
+    /// the surface, and the stepper ends every step on the surface, so it is only ever needed at
+    /// (or, by rounding, next to) the step's end point: there r − 1 is clamped to
+    /// ≥ [`JACOBIAN_SURFACE_CLAMP`], which bounds the stage value while leaving every stage point
+    /// the stepper resolves untouched.
+    pub fn jacobian(&self, s: &State) -> [[f64; DIM]; DIM] {
+        let [x, y, _, _] = *s;
+        let p = &self.params;
+        let mut j = [[0.0; DIM]; DIM];
+        j[0][2] = 1.0;
+        j[1][3] = 1.0;
+        j[2][0] = -1.0;
+        j[3][1] = -1.0;
+        j[2][2] = -2.0 * p.zeta;
+        j[3][3] = -2.0 * p.zeta;
+        let r2 = x * x + y * y;
+        if r2 > 1.0 && p.omega_s != 0.0 {
+            let r = r2.sqrt();
+            let kappa = self.radial_force(r) / r;
+            let pen = (r - 1.0).max(JACOBIAN_SURFACE_CLAMP);
+            let dfr = p.omega_s * p.gamma * self.law.eval(pen) / pen;
+            let dkappa = (dfr - kappa) / r;
+            let (gx, gy) = (-x + p.mu * y, -y - p.mu * x);
+            let (ex, ey) = (x / r, y / r);
+            j[2][0] += dkappa * ex * gx - kappa;
+            j[2][1] += dkappa * ey * gx + p.mu * kappa;
+            j[3][0] += dkappa * ex * gy - p.mu * kappa;
+            j[3][1] += dkappa * ey * gy - kappa;
+        }
+        j
+    }
 }
+
+/// The smallest penetration r − 1 at which [`Rotor::jacobian`] evaluates the contact stiffness
+/// f_r′ (see there). A located contact event leaves the state on the surface only to the local
+/// error of the step (≥ 1e-12 at the tolerances rubscope uses), so r − 1 below this is "on the
+/// surface" as far as the stepper can tell.
+pub const JACOBIAN_SURFACE_CLAMP: f64 = 1e-12;
 
 impl System<DIM> for Rotor {
     /// ẍ = −2ζẋ − x + uω² cos ωt + F_x,  ÿ = −2ζẏ − y + uω² sin ωt − g′ + F_y,
@@ -383,6 +430,64 @@ mod tests {
                 assert!((q.r - r).abs() < 1e-12 && (q.rdot - rd).abs() < 1e-12);
                 assert!((q.thetadot - thd).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences_of_the_rhs() {
+        let mut rng = StdRng::seed_from_u64(11);
+        for gamma in [0.75, 0.5, 1.0, 1.5] {
+            let p = Params {
+                gamma,
+                ..Params::PAPER
+            };
+            let rotor = Rotor::new(&p);
+            for _ in 0..300 {
+                // Inside and in contact, but not within 1e-4 of the surface (the differences
+                // would straddle the kink there).
+                let mut r = rng.random_range(0.2..1.2);
+                if (r - 1.0f64).abs() < 1e-3 {
+                    r += 2e-3;
+                }
+                let th = rng.random_range(-3.1..3.1);
+                let s = [
+                    r * f64::cos(th),
+                    r * f64::sin(th),
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                ];
+                let t = rng.random_range(0.0..2.0);
+                let j = rotor.jacobian(&s);
+                for c in 0..DIM {
+                    let h = 1e-6;
+                    let (mut a, mut b) = (s, s);
+                    a[c] += h;
+                    b[c] -= h;
+                    let (mut fa, mut fb) = ([0.0; DIM], [0.0; DIM]);
+                    rotor.rhs(t, &a, &mut fa);
+                    rotor.rhs(t, &b, &mut fb);
+                    for row in 0..DIM {
+                        let fd = (fa[row] - fb[row]) / (2.0 * h);
+                        assert!(
+                            (fd - j[row][c]).abs() < 1e-5 * (1.0 + fd.abs()),
+                            "γ {gamma} r {r}: J[{row}][{c}] = {} vs {fd}",
+                            j[row][c]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_is_finite_on_the_contact_surface() {
+        let rotor = Rotor::new(&Params {
+            gamma: 0.25,
+            ..Params::PAPER
+        });
+        for r in [1.0, 1.0 + 1e-16, 1.0 + 1e-13, 1.0 - 1e-16] {
+            let j = rotor.jacobian(&[r, 0.0, 0.1, 0.0]);
+            assert!(j.iter().flatten().all(|v| v.is_finite()), "r = {r}: {j:?}");
         }
     }
 

@@ -1,0 +1,1159 @@
+//! Pseudo-arclength continuation of periodic orbits, detection and location of their
+//! bifurcations, and branch switching at period doublings.
+//!
+//! A branch of period-k orbits is the curve G(x, p) = P^k(x; p) − x = 0 in (x, q), q = p/s with
+//! s = |to − from| (so the whole parameter range is one unit of arclength, on the scale of the
+//! state). From a point u = (x, q) with unit tangent τ, the predictor is u + Δs·τ and the
+//! corrector is Newton's method on
+//!
+//! ```text
+//!     P^k(x; p) − x = 0,    τ·(u − u_pred) = 0
+//! ```
+//!
+//! with the bordered Jacobian [[DP^k − I, ∂P^k/∂q], [τᵀ]] (DP^k from the variational equations,
+//! ∂P^k/∂q by central differences in p with step tol^(1/3)·max(|p|, 0.01)). Because the extended
+//! system stays regular at a fold, the branch passes folds and turns back. The step Δs grows by
+//! 1.3 after a corrector that converged in ≤ 3 iterations and halves after one that failed (or
+//! turned the tangent by more than ~37°, or moved the state by more than 0.2): near contact
+//! changes the map is only piecewise smooth and Newton struggles, and the step shrinks there. A
+//! branch ends with a stated reason: the range end, the point budget, Newton failing at the
+//! smallest step, or cancellation; a point that did not converge is never recorded.
+//!
+//! Between consecutive points, sign changes of test functions detect
+//!
+//! * period doubling: det(DP^k + I) = Π(μᵢ + 1) (a real multiplier through −1);
+//! * fold: the parameter component of the tangent (a turning point; a multiplier through +1);
+//! * Neimark–Sacker: Π_{i<j}(μᵢμⱼ − 1) (a complex pair through |μ| = 1; a sign change where no
+//!   complex pair is on the circle is a neutral saddle and is discarded);
+//! * grazing: max r − 1 over the orbit (it starts or stops touching the stator) and min r − 1
+//!   (permanent contact starts to lift off);
+//! * contact changes: the number of contact intervals per orbit changes with neither of the above.
+//!
+//! Each is located by the Illinois variant of regula falsi (bisection for the contact count) on the
+//! arclength between the two points, every trial point being a corrected branch point, until the
+//! bracket is at most `locate_tolerance` wide in the parameter or 40 trials were spent. The
+//! reported `accuracy` is the final bracket's half-width (never better than the integration
+//! tolerance allows: near the zero the test function is as noisy as the map).
+
+use nalgebra::{SMatrix, SVector};
+use serde::Serialize;
+
+use super::shoot::{FixedPoint, max_norm_diff, newton_fixed_point, period_map, real_eigenvector};
+use super::{MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param, check_period, find_orbit};
+use crate::model::{DIM, Params, State};
+use crate::simulate::{CancelToken, Simulation};
+
+/// Settings of a continuation run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ContinuationSettings {
+    /// The parameter continued in.
+    pub param: Param,
+    /// Where the range starts (the first orbit is found here).
+    pub from: f64,
+    /// Where the range ends.
+    pub to: f64,
+    /// Initial step in the scaled arclength (the whole range is 1).
+    pub ds: f64,
+    /// Smallest step before the branch ends with a Newton failure.
+    pub ds_min: f64,
+    /// Largest step.
+    pub ds_max: f64,
+    /// Points per branch.
+    pub max_points: usize,
+    /// Corrector iterations per point.
+    pub max_corrector_iterations: usize,
+    /// Width (in the parameter) to which bifurcations are located.
+    pub locate_tolerance: f64,
+    /// Longest period followed through the period-doubling cascade (branch switching stops there).
+    pub max_period: usize,
+    /// Switch onto the period-2k branch at every period doubling.
+    pub switch_branches: bool,
+    /// Seed further branches from a coarse up-and-down sweep of this many points (0: none).
+    pub seed_steps: usize,
+    /// Branches per family.
+    pub max_branches: usize,
+}
+
+impl Default for ContinuationSettings {
+    fn default() -> Self {
+        ContinuationSettings {
+            param: Param::Omega,
+            from: 2.0,
+            to: 6.5,
+            ds: 0.005,
+            ds_min: 1e-6,
+            ds_max: 0.02,
+            max_points: 2000,
+            max_corrector_iterations: 8,
+            locate_tolerance: 1e-7,
+            max_period: 16,
+            switch_branches: true,
+            seed_steps: 0,
+            max_branches: 24,
+        }
+    }
+}
+
+impl ContinuationSettings {
+    /// Check the settings against `base` (the parameters the range applies to); the error names
+    /// the setting.
+    pub fn validate(&self, base: &Params) -> Result<(), OrbitError> {
+        let err = |m: String| Err(OrbitError::Input(m));
+        if !self.from.is_finite() || !self.to.is_finite() {
+            return err(format!(
+                "the range must be finite (got from = {}, to = {})",
+                self.from, self.to
+            ));
+        }
+        if self.from == self.to {
+            return err(format!(
+                "the range is empty (from = to = {}); give two different values",
+                self.from
+            ));
+        }
+        for v in [self.from, self.to] {
+            self.param
+                .with(base, v)
+                .validate()
+                .map_err(|e| OrbitError::Input(format!("the range end {v}: {e}")))?;
+        }
+        if !(self.ds_min > 0.0
+            && self.ds_min <= self.ds
+            && self.ds <= self.ds_max
+            && self.ds_max <= 0.5)
+        {
+            return err(format!(
+                "the arclength steps must satisfy 0 < ds_min ≤ ds ≤ ds_max ≤ 0.5 (got {}, {}, {})",
+                self.ds_min, self.ds, self.ds_max
+            ));
+        }
+        if self.max_points == 0 || self.max_points > 1_000_000 {
+            return err(format!(
+                "max_points must be in 1..=1000000 (got {})",
+                self.max_points
+            ));
+        }
+        if !(self.locate_tolerance > 0.0 && self.locate_tolerance.is_finite()) {
+            return err("locate_tolerance must be > 0".into());
+        }
+        if self.max_period == 0 || self.max_period > MAX_ORBIT_PERIOD {
+            return err(format!(
+                "max_period must be in 1..={MAX_ORBIT_PERIOD} (got {})",
+                self.max_period
+            ));
+        }
+        if self.seed_steps == 1 || self.seed_steps > 10_000 {
+            return err(format!(
+                "seed_steps must be 0 or in 2..=10000 (got {})",
+                self.seed_steps
+            ));
+        }
+        Ok(())
+    }
+
+    fn scale(&self) -> f64 {
+        (self.to - self.from).abs()
+    }
+
+    fn range(&self) -> (f64, f64) {
+        (self.from.min(self.to), self.from.max(self.to))
+    }
+}
+
+/// One point of a branch: a converged period-k orbit.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BranchPoint {
+    /// The parameter value.
+    pub param: f64,
+    /// The first stroboscopic point (x, y, ẋ, ẏ).
+    pub state: State,
+    /// All k stroboscopic points.
+    pub points: Vec<State>,
+    /// r of the first point.
+    pub r: f64,
+    /// All |μ| < 1.
+    pub stable: bool,
+    /// Floquet multipliers (re, im), largest modulus first.
+    pub multipliers: [[f64; 2]; DIM],
+    /// Largest |μ|.
+    pub mu_max: f64,
+    /// Smallest r over the orbit.
+    pub min_r: f64,
+    /// Largest r over the orbit.
+    pub max_r: f64,
+    /// Contact intervals per orbit.
+    pub contact_intervals: usize,
+}
+
+impl BranchPoint {
+    fn new(param: f64, fp: &FixedPoint) -> Self {
+        let s = fp.state();
+        BranchPoint {
+            param,
+            state: s,
+            points: fp.points.clone(),
+            r: s[0].hypot(s[1]),
+            stable: fp.stable(),
+            multipliers: fp.multipliers,
+            mu_max: fp.mu_max(),
+            min_r: fp.min_r,
+            max_r: fp.max_r,
+            contact_intervals: fp.contact_intervals,
+        }
+    }
+}
+
+/// Why a branch ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "reason", rename_all = "kebab-case")]
+pub enum BranchEnd {
+    /// The branch left the parameter range.
+    RangeEnd { param: f64 },
+    /// The point budget was spent.
+    PointBudget { points: usize },
+    /// The corrector failed at the smallest step (a chaotic region, an orbit that vanished, a
+    /// non-smooth point the step cannot pass).
+    NewtonFailed { param: f64, detail: String },
+    /// The job was cancelled.
+    Cancelled,
+}
+
+impl BranchEnd {
+    /// The reason as one word.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            BranchEnd::RangeEnd { .. } => "range-end",
+            BranchEnd::PointBudget { .. } => "point-budget",
+            BranchEnd::NewtonFailed { .. } => "newton-failed",
+            BranchEnd::Cancelled => "cancelled",
+        }
+    }
+}
+
+impl std::fmt::Display for BranchEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BranchEnd::RangeEnd { param } => write!(f, "range end at {param}"),
+            BranchEnd::PointBudget { points } => write!(f, "point budget ({points}) spent"),
+            BranchEnd::NewtonFailed { param, detail } => {
+                write!(f, "Newton failed beyond {param}: {detail}")
+            }
+            BranchEnd::Cancelled => f.write_str("cancelled"),
+        }
+    }
+}
+
+/// A continued branch of period-k orbits.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Branch {
+    /// The parameter continued in.
+    pub param: Param,
+    /// The period k.
+    pub period: usize,
+    /// The points in continuation order.
+    pub points: Vec<BranchPoint>,
+    /// Why it ended.
+    pub end: BranchEnd,
+    /// Index of the branch this one was switched from at a period doubling.
+    pub parent: Option<usize>,
+}
+
+/// The kind of a bifurcation point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BifurcationKind {
+    /// A real multiplier through −1.
+    PeriodDoubling,
+    /// A turning point (a multiplier through +1).
+    Fold,
+    /// A complex pair through |μ| = 1.
+    NeimarkSacker,
+    /// The orbit starts or stops touching the stator (max r = 1), or permanent contact starts to
+    /// lift off (min r = 1).
+    Grazing,
+    /// The number of contact intervals per orbit changes.
+    ContactChange,
+}
+
+impl BifurcationKind {
+    /// The name used in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            BifurcationKind::PeriodDoubling => "period-doubling",
+            BifurcationKind::Fold => "fold",
+            BifurcationKind::NeimarkSacker => "neimark-sacker",
+            BifurcationKind::Grazing => "grazing",
+            BifurcationKind::ContactChange => "contact-change",
+        }
+    }
+
+    /// The short mark (PD, SN, NS, G, C).
+    pub fn mark(self) -> &'static str {
+        match self {
+            BifurcationKind::PeriodDoubling => "PD",
+            BifurcationKind::Fold => "SN",
+            BifurcationKind::NeimarkSacker => "NS",
+            BifurcationKind::Grazing => "G",
+            BifurcationKind::ContactChange => "C",
+        }
+    }
+}
+
+/// A located bifurcation point.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Bifurcation {
+    /// What happens there.
+    #[serde(rename = "type")]
+    pub kind: BifurcationKind,
+    /// Where (the best estimate).
+    pub param: f64,
+    /// Half-width of the final bracket in the parameter.
+    pub accuracy: f64,
+    /// Period of the orbit that bifurcates.
+    pub period: usize,
+    /// Its first stroboscopic point there.
+    pub state: State,
+    /// Its multipliers there.
+    pub multipliers: [[f64; 2]; DIM],
+    /// For Neimark–Sacker: arg μ / 2π of the pair on the circle.
+    pub angle: Option<f64>,
+    /// Index of the branch in its family.
+    pub branch: usize,
+    /// A human-readable note (e.g. "max r = 1: starts touching").
+    pub detail: String,
+    #[serde(skip)]
+    monodromy: Option<super::shoot::Matrix>,
+}
+
+/// A family of branches and their bifurcations.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Family {
+    /// The branches, in the order they were computed.
+    pub branches: Vec<Branch>,
+    /// The located bifurcations, by branch then parameter order along it.
+    pub bifurcations: Vec<Bifurcation>,
+}
+
+type U = SVector<f64, 5>;
+
+/// Everything a corrector needs.
+struct Ctx<'a> {
+    base: &'a Params,
+    cs: &'a ContinuationSettings,
+    os: &'a OrbitSettings,
+    cancel: &'a CancelToken,
+    k: usize,
+}
+
+/// A corrected point with what the tests need.
+#[derive(Clone, Debug)]
+struct Solved {
+    u: U,
+    fp: FixedPoint,
+    dpdq: State,
+    iterations: usize,
+}
+
+/// Test-function values at a point.
+#[derive(Clone, Copy, Debug)]
+struct Tests {
+    pd: f64,
+    fold: f64,
+    ns: f64,
+    graze_max: f64,
+    graze_min: f64,
+    contacts: usize,
+}
+
+fn cmul(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0]]
+}
+
+fn tests_of(fp: &FixedPoint, tangent: &U) -> Tests {
+    let mu = fp.multipliers;
+    let mut pd = [1.0, 0.0];
+    for m in mu {
+        pd = cmul(pd, [m[0] + 1.0, m[1]]);
+    }
+    let mut ns = [1.0, 0.0];
+    for i in 0..DIM {
+        for j in i + 1..DIM {
+            let p = cmul(mu[i], mu[j]);
+            ns = cmul(ns, [p[0] - 1.0, p[1]]);
+        }
+    }
+    Tests {
+        pd: pd[0],
+        fold: tangent[4],
+        ns: ns[0],
+        graze_max: fp.max_r - 1.0,
+        graze_min: fp.min_r - 1.0,
+        contacts: fp.contact_intervals,
+    }
+}
+
+impl Ctx<'_> {
+    fn scale(&self) -> f64 {
+        self.cs.scale()
+    }
+
+    fn params_at(&self, q: f64) -> Params {
+        self.cs.param.with(self.base, q * self.scale())
+    }
+
+    /// ∂P^k/∂q by central differences in p.
+    fn dpdq(&self, x: &State, q: f64) -> Result<State, OrbitError> {
+        let p = q * self.scale();
+        let h = self.os.rtol.max(self.os.atol).cbrt() * p.abs().max(0.01);
+        let a = period_map(
+            &self.cs.param.with(self.base, p + h),
+            x,
+            self.k,
+            false,
+            self.os,
+            self.cancel,
+        )?
+        .end();
+        let b = period_map(
+            &self.cs.param.with(self.base, p - h),
+            x,
+            self.k,
+            false,
+            self.os,
+            self.cancel,
+        )?
+        .end();
+        Ok(std::array::from_fn(|i| {
+            (a[i] - b[i]) / (2.0 * h) * self.scale()
+        }))
+    }
+
+    /// The unit tangent at a solved point, oriented along `orient`.
+    fn tangent(&self, fp: &FixedPoint, dpdq: &State, orient: &U) -> Option<U> {
+        let m = fp.monodromy;
+        let a = SMatrix::<f64, 5, 5>::from_fn(|i, j| match (i, j) {
+            (4, _) => orient[j],
+            (_, 4) => dpdq[i],
+            _ => m[i][j] - if i == j { 1.0 } else { 0.0 },
+        });
+        let mut rhs = U::zeros();
+        rhs[4] = 1.0;
+        let t = a.lu().solve(&rhs)?;
+        let n = t.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return None;
+        }
+        let t = t / n;
+        Some(if t.dot(orient) < 0.0 { -t } else { t })
+    }
+
+    /// Newton on [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred.
+    fn correct(&self, pred: &U, tau: &U) -> Result<Solved, OrbitError> {
+        let ftol = self.os.effective_newton_tolerance();
+        let mut u = *pred;
+        let mut last_res = f64::INFINITY;
+        for it in 0..=self.cs.max_corrector_iterations {
+            let x: State = std::array::from_fn(|i| u[i]);
+            let params = self.params_at(u[4]);
+            params
+                .validate()
+                .map_err(|e| OrbitError::Input(e.to_string()))?;
+            let map = period_map(&params, &x, self.k, true, self.os, self.cancel)?;
+            let end = map.end();
+            let res = max_norm_diff(&end, &x);
+            let m = map.monodromy.unwrap_or([[f64::NAN; DIM]; DIM]);
+            if res <= ftol {
+                let fp = FixedPoint {
+                    params,
+                    period: self.k,
+                    points: std::iter::once(x)
+                        .chain(map.images.iter().take(self.k - 1).copied())
+                        .collect(),
+                    monodromy: m,
+                    multipliers: super::shoot::floquet_multipliers(&m),
+                    min_r: map.min_r,
+                    max_r: map.max_r,
+                    contact_intervals: map.contact_intervals,
+                    iterations: it,
+                    residual: res,
+                };
+                let dpdq = self.dpdq(&x, u[4])?;
+                return Ok(Solved {
+                    u,
+                    fp,
+                    dpdq,
+                    iterations: it,
+                });
+            }
+            if it == self.cs.max_corrector_iterations || (it >= 2 && res > last_res) {
+                return Err(OrbitError::NotConverged {
+                    iterations: it,
+                    residual: res,
+                });
+            }
+            last_res = res;
+            let dpdq = self.dpdq(&x, u[4])?;
+            let a = SMatrix::<f64, 5, 5>::from_fn(|i, j| match (i, j) {
+                (4, _) => tau[j],
+                (_, 4) => dpdq[i],
+                _ => m[i][j] - if i == j { 1.0 } else { 0.0 },
+            });
+            let mut g = U::zeros();
+            for i in 0..DIM {
+                g[i] = x[i] - end[i];
+            }
+            g[4] = -tau.dot(&(u - pred));
+            let delta = a.lu().solve(&g).ok_or(OrbitError::Singular)?;
+            if !delta.iter().all(|v| v.is_finite()) {
+                return Err(OrbitError::Singular);
+            }
+            if delta.amax() > 0.5 {
+                return Err(OrbitError::NotConverged {
+                    iterations: it + 1,
+                    residual: res,
+                });
+            }
+            u += delta;
+        }
+        Err(OrbitError::NotConverged {
+            iterations: self.cs.max_corrector_iterations,
+            residual: last_res,
+        })
+    }
+}
+
+/// Continue the branch through `start` (a converged period-k orbit, with the parameter at its
+/// value in `start.params`) towards `towards`, within `cs`'s range. Returns the branch and the
+/// bifurcations located on it (with `branch` set to `index`). `on_point` is called for every
+/// accepted point.
+#[allow(clippy::too_many_arguments)]
+pub fn continue_branch(
+    base: &Params,
+    start: &FixedPoint,
+    towards: f64,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    index: usize,
+    cancel: &CancelToken,
+    on_point: &mut dyn FnMut(&BranchPoint),
+) -> Result<(Branch, Vec<Bifurcation>), OrbitError> {
+    cs.validate(base)?;
+    os.validate()?;
+    check_period(start.period)?;
+    let ctx = Ctx {
+        base,
+        cs,
+        os,
+        cancel,
+        k: start.period,
+    };
+    let scale = cs.scale();
+    let (lo, hi) = cs.range();
+    let p0 = cs.param.get(&start.params);
+    let dir = if towards >= p0 { 1.0 } else { -1.0 };
+    let x0 = start.state();
+    let mut u = U::from_fn(|i, _| if i < DIM { x0[i] } else { p0 / scale });
+    let dpdq = ctx.dpdq(&x0, u[4])?;
+    let mut orient = U::zeros();
+    orient[4] = dir;
+    let mut tau = ctx
+        .tangent(start, &dpdq, &orient)
+        .ok_or(OrbitError::Singular)?;
+    let mut cur = Solved {
+        u,
+        fp: start.clone(),
+        dpdq,
+        iterations: 0,
+    };
+    let mut tests = tests_of(&cur.fp, &tau);
+    let mut points = vec![BranchPoint::new(p0, &cur.fp)];
+    on_point(&points[0]);
+    let mut bifs = Vec::new();
+    let mut ds = cs.ds;
+    let end = loop {
+        if cancel.is_cancelled() {
+            break BranchEnd::Cancelled;
+        }
+        if points.len() >= cs.max_points {
+            break BranchEnd::PointBudget {
+                points: points.len(),
+            };
+        }
+        // Do not step beyond the range end: aim at it when the step would cross it.
+        let p_cur = u[4] * scale;
+        let bound = if tau[4] * scale >= 0.0 { hi } else { lo };
+        let mut step = ds;
+        let mut at_end = false;
+        if tau[4].abs() > 1e-12 {
+            let to_bound = (bound / scale - u[4]) / tau[4];
+            if to_bound >= 0.0 && to_bound <= step * 1.0001 {
+                step = to_bound.max(cs.ds_min);
+                at_end = true;
+            }
+        }
+        let pred = u + tau * step;
+        let attempt = ctx.correct(&pred, &tau);
+        let accepted = match attempt {
+            Ok(s) => {
+                let ntau = ctx.tangent(&s.fp, &s.dpdq, &tau);
+                let dx = (0..DIM).fold(0.0f64, |m, i| m.max((s.u[i] - u[i]).abs()));
+                match ntau {
+                    Some(nt) if nt.dot(&tau) > 0.8 && dx < 0.2 => Some((s, nt)),
+                    _ => None,
+                }
+            }
+            Err(OrbitError::Cancelled) => break BranchEnd::Cancelled,
+            Err(OrbitError::Input(m)) => {
+                break BranchEnd::NewtonFailed {
+                    param: p_cur,
+                    detail: m,
+                };
+            }
+            Err(_) => None,
+        };
+        let Some((next, ntau)) = accepted else {
+            ds *= 0.5;
+            if ds < cs.ds_min {
+                break BranchEnd::NewtonFailed {
+                    param: p_cur,
+                    detail: format!(
+                        "the corrector did not converge down to the smallest step {:.1e}",
+                        cs.ds_min
+                    ),
+                };
+            }
+            continue;
+        };
+        let p_next = next.u[4] * scale;
+        if p_next < lo - 1e-9 * scale || p_next > hi + 1e-9 * scale {
+            // Overshot the range end after all: aim more carefully.
+            ds = (ds * 0.5).max(cs.ds_min);
+            if ds <= cs.ds_min {
+                break BranchEnd::RangeEnd { param: p_cur };
+            }
+            continue;
+        }
+        let ntests = tests_of(&next.fp, &ntau);
+        locate_all(
+            &ctx, &cur, &tau, step, &tests, &next, &ntests, index, &mut bifs,
+        );
+        let point = BranchPoint::new(p_next, &next.fp);
+        on_point(&point);
+        points.push(point);
+        ds = if next.iterations <= 3 {
+            (ds * 1.3).min(cs.ds_max)
+        } else if next.iterations > 5 {
+            (ds * 0.7).max(cs.ds_min)
+        } else {
+            ds
+        };
+        u = next.u;
+        tau = ntau;
+        tests = ntests;
+        cur = next;
+        if at_end || (p_next - bound).abs() <= 1e-9 * scale {
+            break BranchEnd::RangeEnd { param: p_next };
+        }
+    };
+    Ok((
+        Branch {
+            param: cs.param,
+            period: start.period,
+            points,
+            end,
+            parent: None,
+        },
+        bifs,
+    ))
+}
+
+/// Detect and locate every event between `a` (with tangent `ta`) and `b`, `ds` apart.
+#[allow(clippy::too_many_arguments)]
+fn locate_all(
+    ctx: &Ctx,
+    a: &Solved,
+    ta: &U,
+    ds: f64,
+    fa: &Tests,
+    b: &Solved,
+    fb: &Tests,
+    branch: usize,
+    out: &mut Vec<Bifurcation>,
+) {
+    let changes = |x: f64, y: f64| (x > 0.0) != (y > 0.0) && x != 0.0 && y != 0.0;
+    type Pick = fn(&Tests) -> f64;
+    let mut todo: Vec<(BifurcationKind, Pick, &'static str)> = Vec::new();
+    if changes(fa.pd, fb.pd) {
+        todo.push((BifurcationKind::PeriodDoubling, |t| t.pd, ""));
+    }
+    if changes(fa.fold, fb.fold) {
+        todo.push((BifurcationKind::Fold, |t| t.fold, ""));
+    }
+    if changes(fa.ns, fb.ns) {
+        todo.push((BifurcationKind::NeimarkSacker, |t| t.ns, ""));
+    }
+    let graze_max = changes(fa.graze_max, fb.graze_max);
+    let graze_min = changes(fa.graze_min, fb.graze_min);
+    if graze_max {
+        todo.push((
+            BifurcationKind::Grazing,
+            |t| t.graze_max,
+            if fa.graze_max < 0.0 {
+                "max r = 1: the orbit starts touching the stator"
+            } else {
+                "max r = 1: the orbit stops touching the stator"
+            },
+        ));
+    }
+    if graze_min {
+        todo.push((
+            BifurcationKind::Grazing,
+            |t| t.graze_min,
+            if fa.graze_min > 0.0 {
+                "min r = 1: permanent contact starts to lift off"
+            } else {
+                "min r = 1: the orbit settles into permanent contact"
+            },
+        ));
+    }
+    let scale = ctx.scale();
+    let eval = |s: f64| -> Option<(Solved, Tests)> {
+        let pred = a.u + ta * s;
+        let sol = ctx.correct(&pred, ta).ok()?;
+        let t = ctx.tangent(&sol.fp, &sol.dpdq, ta)?;
+        let tests = tests_of(&sol.fp, &t);
+        Some((sol, tests))
+    };
+    for (kind, pick, detail) in todo {
+        let (mut lo, mut hi) = (0.0, ds);
+        let (mut flo, mut fhi) = (pick(fa), pick(fb));
+        let (mut plo, mut phi) = (a.u[4] * scale, b.u[4] * scale);
+        let mut best: Option<Solved> = None;
+        let mut side = 0i8;
+        for _ in 0..40 {
+            if (phi - plo).abs() <= ctx.cs.locate_tolerance {
+                break;
+            }
+            let mut m = (lo * fhi - hi * flo) / (fhi - flo);
+            if !(m > lo && m < hi && m.is_finite()) {
+                m = 0.5 * (lo + hi);
+            }
+            let Some((sol, t)) = eval(m) else { break };
+            let fm = pick(&t);
+            let pm = sol.u[4] * scale;
+            if (fm > 0.0) == (flo > 0.0) {
+                lo = m;
+                flo = fm;
+                plo = pm;
+                if side == 1 {
+                    fhi *= 0.5;
+                }
+                side = 1;
+            } else {
+                hi = m;
+                fhi = fm;
+                phi = pm;
+                if side == -1 {
+                    flo *= 0.5;
+                }
+                side = -1;
+            }
+            best = Some(sol);
+            if fm == 0.0 {
+                break;
+            }
+        }
+        let sol = best.unwrap_or_else(|| if flo.abs() < fhi.abs() { a } else { b }.clone());
+        let mu = sol.fp.multipliers;
+        let mut angle = None;
+        let mut note = detail.to_string();
+        if kind == BifurcationKind::NeimarkSacker {
+            // The pair on the circle: complex, |μ| closest to 1.
+            let pair = mu.iter().filter(|m| m[1].abs() > 1e-8).min_by(|x, y| {
+                (x[0].hypot(x[1]) - 1.0)
+                    .abs()
+                    .total_cmp(&(y[0].hypot(y[1]) - 1.0).abs())
+            });
+            match pair {
+                Some(m) if (m[0].hypot(m[1]) - 1.0).abs() < 1e-2 => {
+                    angle = Some(m[1].atan2(m[0]).abs() / std::f64::consts::TAU);
+                }
+                // A neutral saddle (μᵢμⱼ = 1 for real μ), not a bifurcation.
+                _ => continue,
+            }
+        }
+        if kind == BifurcationKind::PeriodDoubling {
+            let nearest = mu
+                .iter()
+                .filter(|m| m[1].abs() < 1e-8)
+                .map(|m| m[0])
+                .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()))
+                .unwrap_or(f64::NAN);
+            // A sign change of det(DP^k + I) without a multiplier near −1 is a jump of the
+            // multipliers across a non-smooth point (a contact change), not a period doubling.
+            if (nearest + 1.0).abs().is_nan() || (nearest + 1.0).abs() >= 0.05 {
+                continue;
+            }
+            note = format!("real multiplier {nearest:.6} at the located point");
+        }
+        out.push(Bifurcation {
+            kind,
+            param: sol.u[4] * scale,
+            accuracy: 0.5 * (phi - plo).abs(),
+            period: ctx.k,
+            state: sol.fp.state(),
+            multipliers: mu,
+            angle,
+            branch,
+            detail: note,
+            monodromy: Some(sol.fp.monodromy),
+        });
+    }
+    // A change of the contact pattern that no grazing explains.
+    if fa.contacts != fb.contacts && !graze_max && !graze_min {
+        let (mut lo, mut hi) = (0.0, ds);
+        let (mut plo, mut phi) = (a.u[4] * scale, b.u[4] * scale);
+        let mut best = b.clone();
+        for _ in 0..40 {
+            if (phi - plo).abs() <= ctx.cs.locate_tolerance {
+                break;
+            }
+            let m = 0.5 * (lo + hi);
+            let Some((sol, t)) = eval(m) else { break };
+            let pm = sol.u[4] * scale;
+            if t.contacts == fa.contacts {
+                lo = m;
+                plo = pm;
+            } else {
+                hi = m;
+                phi = pm;
+                best = sol;
+            }
+        }
+        out.push(Bifurcation {
+            kind: BifurcationKind::ContactChange,
+            param: 0.5 * (plo + phi),
+            accuracy: 0.5 * (phi - plo).abs(),
+            period: ctx.k,
+            state: best.fp.state(),
+            multipliers: best.fp.multipliers,
+            angle: None,
+            branch,
+            detail: format!(
+                "contact intervals per orbit {} → {}",
+                fa.contacts, fb.contacts
+            ),
+            monodromy: Some(best.fp.monodromy),
+        });
+    }
+    out.sort_by(|x, y| x.param.total_cmp(&y.param));
+}
+
+/// The period-2k orbit born at a period doubling of a period-k orbit, at a parameter `offset`
+/// beyond it on the side `dir` (±1): Newton on P^{2k} from x_k ± ε·v (x_k the period-k orbit
+/// there, v the eigenvector of the multiplier at −1), for ε = 1e-3 … 0.1, accepting the first
+/// result that is not the period-k orbit itself (|P^k(x) − x| above 1000× Newton's tolerance).
+pub fn switch_at_period_doubling(
+    base: &Params,
+    param: Param,
+    pd: &Bifurcation,
+    dir: f64,
+    offset: f64,
+    os: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<FixedPoint, OrbitError> {
+    let k = pd.period;
+    check_period(2 * k)?;
+    let m = pd.monodromy.ok_or(OrbitError::Singular)?;
+    let mu = pd
+        .multipliers
+        .iter()
+        .filter(|m| m[1].abs() < 1e-8)
+        .map(|m| m[0])
+        .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()))
+        .unwrap_or(-1.0);
+    let v = real_eigenvector(&m, mu);
+    let ps = pd.param + dir * offset;
+    let params = param.with(base, ps);
+    let parent = newton_fixed_point(&params, &pd.state, k, os, cancel)?;
+    let xk = parent.state();
+    let ftol = os.effective_newton_tolerance();
+    let mut last = OrbitError::NotConverged {
+        iterations: 0,
+        residual: f64::NAN,
+    };
+    for eps in [1e-3, 3e-3, 1e-2, 3e-2, 0.1] {
+        for sign in [1.0, -1.0] {
+            let guess: State = std::array::from_fn(|i| xk[i] + sign * eps * v[i]);
+            match newton_fixed_point(&params, &guess, 2 * k, os, cancel) {
+                Ok(fp) if max_norm_diff(&fp.points[k], &fp.points[0]) > 1e3 * ftol => {
+                    return Ok(fp);
+                }
+                Ok(_) => {}
+                Err(OrbitError::Cancelled) => return Err(OrbitError::Cancelled),
+                Err(e) => last = e,
+            }
+        }
+    }
+    Err(last)
+}
+
+/// Whether `state` at parameter p lies on one of `branches` of period `k` (within 1e-4 plus the
+/// branch's own variation between its neighbouring points).
+fn covered(branches: &[Branch], k: usize, p: f64, state: &State) -> bool {
+    branches.iter().filter(|b| b.period == k).any(|b| {
+        b.points.windows(2).any(|w| {
+            let (a, c) = (&w[0], &w[1]);
+            if (p - a.param) * (p - c.param) > 0.0 {
+                return false;
+            }
+            let t = if c.param != a.param {
+                (p - a.param) / (c.param - a.param)
+            } else {
+                0.0
+            };
+            let spread = (0..DIM).fold(0.0f64, |m, i| m.max((c.state[i] - a.state[i]).abs()));
+            a.points.iter().zip(&c.points).any(|(pa, pc)| {
+                let interp: State = std::array::from_fn(|i| pa[i] + t * (pc[i] - pa[i]));
+                max_norm_diff(&interp, state) < 1e-4 + spread
+            })
+        })
+    })
+}
+
+/// Progress of a family run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FamilyProgress {
+    /// Branches finished.
+    pub branches: usize,
+    /// Points computed so far (all branches).
+    pub points: usize,
+    /// The parameter of the latest point.
+    pub param: f64,
+}
+
+/// The whole family over `cs`'s range: the branch through the orbit reached from `start` at
+/// `cs.from` (after a transient of up to 300 periods; period `period`, or the period the motion
+/// settles on), every period-doubling cascade from it (while the period is ≤ `cs.max_period`), and,
+/// with `cs.seed_steps > 0`, the branches through the periodic attractors of a coarse up-and-down
+/// sweep that no branch found yet (continued both ways). `progress` is called for every point.
+pub fn run_family(
+    base: &Params,
+    start: &State,
+    period: Option<usize>,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(FamilyProgress),
+) -> Result<Family, OrbitError> {
+    cs.validate(base)?;
+    os.validate()?;
+    let mut family = Family::default();
+    let mut points = 0usize;
+    let first = find_orbit(
+        &cs.param.with(base, cs.from),
+        start,
+        period,
+        300,
+        os,
+        cancel,
+    )?;
+    // Branches waiting to be continued: (start orbit, target, parent).
+    let mut queue: Vec<(FixedPoint, f64, Option<usize>)> = vec![(first, cs.to, None)];
+    let mut seeded = cs.seed_steps == 0;
+    loop {
+        while let Some((fp, towards, parent)) = queue.pop() {
+            if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
+                break;
+            }
+            let index = family.branches.len();
+            let nb = family.branches.len();
+            let (mut branch, bifs) =
+                continue_branch(base, &fp, towards, cs, os, index, cancel, &mut |p| {
+                    points += 1;
+                    progress(FamilyProgress {
+                        branches: nb,
+                        points,
+                        param: p.param,
+                    });
+                })?;
+            branch.parent = parent;
+            if cs.switch_branches {
+                for pd in bifs
+                    .iter()
+                    .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+                {
+                    if 2 * pd.period > cs.max_period {
+                        continue;
+                    }
+                    // The period-2k orbit exists where the period-k one has lost stability:
+                    // on the side of the branch point just after the doubling with |μ| > 1.
+                    let after = branch
+                        .points
+                        .iter()
+                        .find(|p| (p.param - pd.param) * (p.param - branch.points[0].param) > 0.0);
+                    let before_unstable = !branch.points[0].stable;
+                    let dir = match after {
+                        Some(p) if !p.stable || before_unstable => {
+                            if (p.param - pd.param) >= 0.0 {
+                                1.0
+                            } else {
+                                -1.0
+                            }
+                        }
+                        _ => continue,
+                    };
+                    let dir = if before_unstable && after.is_some_and(|p| p.stable) {
+                        -dir
+                    } else {
+                        dir
+                    };
+                    let offset = (4.0 * pd.accuracy).max(2e-4 * cs.scale());
+                    if let Ok(child) =
+                        switch_at_period_doubling(base, cs.param, pd, dir, offset, os, cancel)
+                    {
+                        let target = if dir > 0.0 {
+                            cs.range().1
+                        } else {
+                            cs.range().0
+                        };
+                        queue.push((child, target, Some(index)));
+                    }
+                }
+            }
+            family.bifurcations.extend(bifs);
+            family.branches.push(branch);
+        }
+        if seeded || cancel.is_cancelled() || family.branches.len() >= cs.max_branches {
+            break;
+        }
+        seeded = true;
+        for (seed_p, state, k) in sweep_seeds(base, cs, os, cancel)? {
+            if covered(&family.branches, k, seed_p, &state) {
+                continue;
+            }
+            // Also skip a seed already queued.
+            if queue.iter().any(|(fp, _, _)| {
+                fp.period == k && (cs.param.get(&fp.params) - seed_p).abs() < 1e-9
+            }) {
+                continue;
+            }
+            let params = cs.param.with(base, seed_p);
+            let Ok(fp) = newton_fixed_point(&params, &state, k, os, cancel) else {
+                continue;
+            };
+            if covered(&family.branches, k, seed_p, &fp.state()) {
+                continue;
+            }
+            queue.push((fp.clone(), cs.range().0, None));
+            queue.push((fp, cs.range().1, None));
+        }
+    }
+    Ok(family)
+}
+
+/// Settled periodic states of a coarse sweep up and down the range: (p, state, period).
+fn sweep_seeds(
+    base: &Params,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<Vec<(f64, State, usize)>, OrbitError> {
+    let n = cs.seed_steps;
+    let (lo, hi) = cs.range();
+    let integ = crate::simulate::IntegratorSettings {
+        rtol: os.rtol.max(1e-9),
+        atol: os.atol.max(1e-9),
+        ..Default::default()
+    };
+    let mut out = Vec::new();
+    for up in [true, false] {
+        let mut state = crate::model::Rotor::initial_state();
+        for i in 0..n {
+            let j = if up { i } else { n - 1 - i };
+            let p = lo + (hi - lo) * j as f64 / (n - 1) as f64;
+            let params = cs.param.with(base, p);
+            let mut sim = Simulation::new(&params, &integ, state);
+            sim.settle(300, 1e-7, cancel)?;
+            let x0 = *sim.state();
+            let mut ring = vec![x0];
+            for _ in 0..cs.max_period.min(16) {
+                sim.run_period(0, |_, _| {})?;
+                ring.push(*sim.state());
+            }
+            state = *sim.state();
+            if let Some(k) = (1..ring.len()).find(|&k| max_norm_diff(&ring[k], &x0) < 1e-5) {
+                out.push((p, x0, k));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Timings of the orbit solvers (seconds, wall time on one thread): the period-1 branch over
+/// ω ∈ [3.5, 4.6] with its multipliers (no branch switching), and the whole family over
+/// [2, 6.5] (period 1 with its cascade, and the branches seeded by a 46-point sweep).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OrbitBench {
+    /// Seconds for the period-1 branch over [3.5, 4.6].
+    pub branch_seconds: f64,
+    /// Its points.
+    pub branch_points: usize,
+    /// Seconds for the family over [2, 6.5].
+    pub family_seconds: f64,
+    /// Its branches.
+    pub family_branches: usize,
+    /// Its points.
+    pub family_points: usize,
+    /// The located period doublings (ω).
+    pub period_doublings: Vec<f64>,
+}
+
+/// Run the orbit benchmark on `base`'s parameters.
+pub fn bench_orbit(base: &Params, cancel: &CancelToken) -> Result<OrbitBench, OrbitError> {
+    let os = OrbitSettings::default();
+    let t0 = std::time::Instant::now();
+    let cs = ContinuationSettings {
+        from: 3.5,
+        to: 4.6,
+        switch_branches: false,
+        ..Default::default()
+    };
+    let start = find_orbit(
+        &base.with_omega(3.5),
+        &crate::model::Rotor::initial_state(),
+        Some(1),
+        300,
+        &os,
+        cancel,
+    )?;
+    let (branch, _) = continue_branch(base, &start, 4.6, &cs, &os, 0, cancel, &mut |_| {})?;
+    let branch_seconds = t0.elapsed().as_secs_f64();
+    let t1 = std::time::Instant::now();
+    let cs = ContinuationSettings {
+        seed_steps: 46,
+        ..Default::default()
+    };
+    let family = run_family(
+        base,
+        &crate::model::Rotor::initial_state(),
+        None,
+        &cs,
+        &os,
+        cancel,
+        &mut |_| {},
+    )?;
+    Ok(OrbitBench {
+        branch_seconds,
+        branch_points: branch.points.len(),
+        family_seconds: t1.elapsed().as_secs_f64(),
+        family_branches: family.branches.len(),
+        family_points: family.branches.iter().map(|b| b.points.len()).sum(),
+        period_doublings: family
+            .bifurcations
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+            .map(|b| b.param)
+            .collect(),
+    })
+}

@@ -1,0 +1,670 @@
+//! The stroboscopic map P^k with its monodromy DP^k, Newton's method for its fixed points, and
+//! their Floquet multipliers.
+
+use nalgebra::{Matrix4, Vector4};
+use serde::Serialize;
+
+use super::{OrbitError, OrbitSettings, check_period};
+use crate::integrate::{Dopri5, IntegrationError, Stats};
+use crate::model::{DIM, Params, Rotor, State, System};
+use crate::simulate::{CancelToken, SETTLE_MAX_PERIOD, Simulation};
+
+/// A 4×4 matrix, row-major.
+pub type Matrix = [[f64; DIM]; DIM];
+
+/// Dimension of the state with its variational matrix.
+pub const VAR_DIM: usize = DIM + DIM * DIM;
+
+/// The rotor with its variational equations, z = (y, Ψ) with Ψ = σΦ stored row-major:
+///
+/// ```text
+///     ẏ = f(t, y),   Ψ̇ = J(y) Ψ,   Ψ(0) = σ I,   DP = Φ(T) = Ψ(T)/σ
+/// ```
+///
+/// The equations for Ψ are linear, so the scale σ changes nothing but how the integrator's error
+/// control weighs them: with σ = atol / monodromy_atol the absolute tolerance on Φ is
+/// monodromy_atol (the relative tolerance stays rtol). All 20 components are error controlled:
+/// next to the contact surface Φ behaves like τ^γ (τ the time since the crossing, because
+/// J ∝ (r − 1)^(γ−1) ∝ τ^(γ−1) there) while the state behaves like τ^(2+γ), so error control on
+/// the state alone would let the steps that start or end on the surface be far too long for Φ.
+/// With Φ controlled, the stepper grades those steps geometrically towards the surface (the
+/// singular part of the increment of a step of length h is O(h^γ)), and the monodromy error tracks
+/// monodromy_atol. A looser tolerance on Φ than on the state is what keeps that grading above the
+/// resolution of t: the surface steps must meet a 1000× tighter estimate, which for Φ would ask
+/// for h ≈ (1e-3·tol)^(1/γ).
+///
+/// The singular stiffness is evaluated with r − 1 clamped ≥ [`JACOBIAN_SURFACE_CLAMP`]
+/// (crate::model), so a stage on the surface (the first stage of a step that starts there, the
+/// last of a step that ends there) has a finite value; the stepper's error control sees and bounds
+/// the error this leaves, exactly like the O(h^γ) quadrature error of the singular integrand.
+///
+/// [`JACOBIAN_SURFACE_CLAMP`]: crate::model::JACOBIAN_SURFACE_CLAMP
+#[derive(Clone, Debug)]
+pub struct Variational {
+    rotor: Rotor,
+}
+
+impl Variational {
+    /// The variational system of the rotor with parameters `params`.
+    pub fn new(params: &Params) -> Self {
+        Variational {
+            rotor: Rotor::new(params),
+        }
+    }
+}
+
+impl System<VAR_DIM> for Variational {
+    /// ẏ = f(t, y) and Ψ̇ = J(y)Ψ, using the structure of J (rows 0, 1: ẋ, ẏ; rows 2, 3 couple
+    /// only to x, y and their own velocity).
+    #[inline(always)]
+    fn rhs(&self, t: f64, z: &[f64; VAR_DIM], dz: &mut [f64; VAR_DIM]) {
+        let y = [z[0], z[1], z[2], z[3]];
+        let mut dy = [0.0; DIM];
+        self.rotor.rhs(t, &y, &mut dy);
+        dz[..DIM].copy_from_slice(&dy);
+        let j = self.rotor.jacobian(&y);
+        for c in 0..DIM {
+            let (p0, p1, p2, p3) = (z[4 + c], z[8 + c], z[12 + c], z[16 + c]);
+            dz[4 + c] = p2;
+            dz[8 + c] = p3;
+            dz[12 + c] = j[2][0] * p0 + j[2][1] * p1 + j[2][2] * p2;
+            dz[16 + c] = j[3][0] * p0 + j[3][1] * p1 + j[3][3] * p3;
+        }
+    }
+
+    /// The rotor's switching function r² − 1 on the state components.
+    #[inline(always)]
+    fn switching(&self, z: &[f64; VAR_DIM]) -> Option<f64> {
+        self.rotor.switching(&[z[0], z[1], z[2], z[3]])
+    }
+
+    #[inline(always)]
+    fn switching_rate(&self, z: &[f64; VAR_DIM], dz: &[f64; VAR_DIM]) -> Option<f64> {
+        Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
+    }
+}
+
+/// One application of P^k, with what the orbit did on the way.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeriodMap {
+    /// The stroboscopic states P(x), P²(x), …, P^k(x).
+    pub images: Vec<State>,
+    /// DP^k(x), when it was asked for.
+    pub monodromy: Option<Matrix>,
+    /// The absolute tolerance on Φ it was computed with (loosened from the setting where the
+    /// stepper could not meet it next to the contact surface).
+    pub monodromy_atol: Option<f64>,
+    /// Smallest and largest r over the k periods (interior extrema refined on the dense output).
+    pub min_r: f64,
+    /// See `min_r`.
+    pub max_r: f64,
+    /// Maximal time intervals in contact (r > 1) over the k periods, counted cyclically
+    /// (1 for permanent contact, 0 for none).
+    pub contact_intervals: usize,
+    /// Integrator work.
+    pub stats: Stats,
+}
+
+impl PeriodMap {
+    /// P^k(x).
+    pub fn end(&self) -> State {
+        *self.images.last().unwrap_or(&[f64::NAN; DIM])
+    }
+}
+
+/// One step of the stepper. The only place that calls `Dopri5::step`: its success value is
+/// ignored, so a change of that value's type is a change here only.
+#[inline(always)]
+fn advance<const N: usize, S: System<N>>(
+    stepper: &mut Dopri5<N>,
+    sys: &S,
+    t_limit: f64,
+) -> Result<(), IntegrationError> {
+    stepper.step(sys, t_limit).map(|_| ())
+}
+
+/// Track min/max of r² over the run; interior extrema of a step are refined by golden-section
+/// search on its dense output.
+struct Extremes {
+    min_r2: f64,
+    max_r2: f64,
+}
+
+impl Extremes {
+    fn observe<const N: usize>(&mut self, s: &Dopri5<N>) {
+        let (t0, t1) = (s.t_prev(), s.t());
+        if t1 <= t0 {
+            return;
+        }
+        let mut buf = [0.0; N];
+        let r2_at = |t: f64, buf: &mut [f64; N]| {
+            s.dense(t, buf);
+            buf[0] * buf[0] + buf[1] * buf[1]
+        };
+        let samples: [f64; 5] = std::array::from_fn(|i| {
+            let t = t0 + (t1 - t0) * i as f64 / 4.0;
+            if i == 4 {
+                s.y()[0] * s.y()[0] + s.y()[1] * s.y()[1]
+            } else {
+                r2_at(t, &mut buf)
+            }
+        });
+        for (i, &v) in samples.iter().enumerate() {
+            let interior = i > 0 && i < 4;
+            if v < self.min_r2 {
+                self.min_r2 = if interior && samples[i - 1] >= v && samples[i + 1] >= v {
+                    self.golden(t0, t1, i, false, &r2_at, &mut buf).min(v)
+                } else {
+                    v
+                };
+            }
+            if v > self.max_r2 {
+                self.max_r2 = if interior && samples[i - 1] <= v && samples[i + 1] <= v {
+                    self.golden(t0, t1, i, true, &r2_at, &mut buf).max(v)
+                } else {
+                    v
+                };
+            }
+        }
+    }
+
+    fn golden<const N: usize>(
+        &self,
+        t0: f64,
+        t1: f64,
+        i: usize,
+        maximise: bool,
+        f: &impl Fn(f64, &mut [f64; N]) -> f64,
+        buf: &mut [f64; N],
+    ) -> f64 {
+        let q = (t1 - t0) / 4.0;
+        let (mut a, mut b) = (t0 + q * (i - 1) as f64, t0 + q * (i + 1) as f64);
+        let g = |t: f64, buf: &mut [f64; N]| if maximise { -f(t, buf) } else { f(t, buf) };
+        const R: f64 = 0.618_033_988_749_895;
+        let mut c = b - R * (b - a);
+        let mut d = a + R * (b - a);
+        let (mut fc, mut fd) = (g(c, buf), g(d, buf));
+        for _ in 0..40 {
+            if fc < fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - R * (b - a);
+                fc = g(c, buf);
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + R * (b - a);
+                fd = g(d, buf);
+            }
+            if b - a < 1e-13 * (1.0 + t1.abs()) {
+                break;
+            }
+        }
+        let v = fc.min(fd);
+        if maximise { -v } else { v }
+    }
+}
+
+/// Stroboscopic states, extremes of r, contact intervals and work of one run.
+type Run<const N: usize> = (Vec<[f64; N]>, Extremes, usize, Stats);
+
+/// Integrate `periods` forcing periods of `sys` from z0 (local time 0 at every period start),
+/// recording the stroboscopic states and the contact history of the first two components.
+fn integrate<const N: usize, S: System<N>>(
+    sys: &S,
+    z0: [f64; N],
+    period: f64,
+    periods: usize,
+    settings: &OrbitSettings,
+    atol: f64,
+    cancel: &CancelToken,
+) -> Result<Run<N>, OrbitError> {
+    let mut stepper = Dopri5::new(0.0, z0, settings.rtol, atol);
+    let r2 = |z: &[f64; N]| z[0] * z[0] + z[1] * z[1];
+    let mut ext = Extremes {
+        min_r2: r2(&z0),
+        max_r2: r2(&z0),
+    };
+    let start_in = r2(&z0) > 1.0;
+    let mut inside = start_in;
+    let mut entries = 0usize;
+    let mut ever_out = !start_in;
+    let mut images = Vec::with_capacity(periods);
+    for _ in 0..periods {
+        if cancel.is_cancelled() {
+            return Err(OrbitError::Cancelled);
+        }
+        let mut steps = 0u64;
+        while stepper.t() < period {
+            advance(&mut stepper, sys, period).map_err(OrbitError::Integration)?;
+            steps += 1;
+            if steps > settings.max_steps_per_period {
+                return Err(OrbitError::StepBudget {
+                    steps: settings.max_steps_per_period,
+                });
+            }
+            if steps.is_multiple_of(65_536) && cancel.is_cancelled() {
+                return Err(OrbitError::Cancelled);
+            }
+            ext.observe(&stepper);
+            let now_in = r2(stepper.y()) > 1.0;
+            if now_in && !inside {
+                entries += 1;
+            }
+            ever_out |= !now_in;
+            inside = now_in;
+        }
+        images.push(*stepper.y());
+        stepper.rebase(period);
+    }
+    // Cyclic count: an interval that runs across the start of the orbit was entered before it.
+    let intervals = if !ever_out {
+        1
+    } else if start_in && inside {
+        entries.max(1)
+    } else {
+        entries
+    };
+    Ok((images, ext, intervals, stepper.stats()))
+}
+
+/// P^k(x) at `params`, with DP^k(x) when `monodromy` (one integration of the variational
+/// equations; see [`Variational`]).
+pub fn period_map(
+    params: &Params,
+    x: &State,
+    k: usize,
+    monodromy: bool,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<PeriodMap, OrbitError> {
+    let period = params.period();
+    if monodromy {
+        // Where the stepper cannot meet the tolerance on Φ next to the contact surface within
+        // the resolution of t (a crossing with a small ṙ makes the singular increment large),
+        // loosen the tolerance on Φ (never on the state) by 100, at most twice.
+        let mut phi_atol = settings.monodromy_atol.max(settings.atol);
+        for _ in 0..2 {
+            match variational_map(params, x, k, phi_atol, settings, cancel) {
+                Err(OrbitError::Integration(IntegrationError::StepSizeUnderflow { .. })) => {
+                    phi_atol *= 100.0;
+                }
+                other => return other,
+            }
+        }
+        variational_map(params, x, k, phi_atol, settings, cancel)
+    } else {
+        let sys = Rotor::new(params);
+        let (images, ext, intervals, stats) =
+            integrate(&sys, *x, period, k, settings, settings.atol, cancel)?;
+        Ok(PeriodMap {
+            images,
+            monodromy: None,
+            monodromy_atol: None,
+            min_r: ext.min_r2.sqrt(),
+            max_r: ext.max_r2.sqrt(),
+            contact_intervals: intervals,
+            stats,
+        })
+    }
+}
+
+/// [`period_map`] with the monodromy at absolute tolerance `phi_atol` on Φ.
+fn variational_map(
+    params: &Params,
+    x: &State,
+    k: usize,
+    phi_atol: f64,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<PeriodMap, OrbitError> {
+    let period = params.period();
+    {
+        let sigma = settings.atol / phi_atol;
+        let mut z0 = [0.0; VAR_DIM];
+        z0[..DIM].copy_from_slice(x);
+        for i in 0..DIM {
+            z0[4 + 5 * i] = sigma;
+        }
+        let sys = Variational::new(params);
+        let (images, ext, intervals, stats) =
+            integrate(&sys, z0, period, k, settings, settings.atol, cancel)?;
+        let z = images.last().copied().unwrap_or(z0);
+        let m: Matrix = std::array::from_fn(|i| std::array::from_fn(|j| z[4 + 4 * i + j] / sigma));
+        Ok(PeriodMap {
+            images: images.iter().map(|z| [z[0], z[1], z[2], z[3]]).collect(),
+            monodromy: Some(m),
+            monodromy_atol: Some(phi_atol),
+            min_r: ext.min_r2.sqrt(),
+            max_r: ext.max_r2.sqrt(),
+            contact_intervals: intervals,
+            stats,
+        })
+    }
+}
+
+/// DP^k(x) by central differences, column j = (P^k(x + h e_j) − P^k(x − h e_j))/(2h), for
+/// cross-checking the variational monodromy. The error is O(h²) from the map's curvature plus
+/// O(tol/h) from the integration, so h ≈ tol^(1/3) balances them — where the map is smooth: a
+/// difference that straddles a change of the contact pattern is not a derivative.
+pub fn monodromy_by_differences(
+    params: &Params,
+    x: &State,
+    k: usize,
+    h: f64,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<Matrix, OrbitError> {
+    let mut m = [[0.0; DIM]; DIM];
+    for j in 0..DIM {
+        let (mut a, mut b) = (*x, *x);
+        a[j] += h;
+        b[j] -= h;
+        let pa = period_map(params, &a, k, false, settings, cancel)?.end();
+        let pb = period_map(params, &b, k, false, settings, cancel)?.end();
+        for i in 0..DIM {
+            m[i][j] = (pa[i] - pb[i]) / (2.0 * h);
+        }
+    }
+    Ok(m)
+}
+
+/// The Floquet multipliers of a monodromy matrix (its eigenvalues) as (re, im), largest modulus
+/// first; complex pairs are adjacent.
+pub fn floquet_multipliers(m: &Matrix) -> [[f64; 2]; DIM] {
+    let mat = Matrix4::from_fn(|i, j| m[i][j]);
+    let ev = mat.complex_eigenvalues();
+    let mut out: [[f64; 2]; DIM] = std::array::from_fn(|i| [ev[i].re, ev[i].im]);
+    out.sort_by(|a, b| {
+        let (ma, mb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+        mb.total_cmp(&ma).then(b[1].total_cmp(&a[1]))
+    });
+    out
+}
+
+/// The largest modulus of the multipliers.
+pub fn spectral_radius(mu: &[[f64; 2]; DIM]) -> f64 {
+    mu.iter().map(|m| m[0].hypot(m[1])).fold(0.0, f64::max)
+}
+
+/// A unit real vector v with M v ≈ λ v for a real eigenvalue λ: the right singular vector of
+/// M − λI of the smallest singular value.
+pub fn real_eigenvector(m: &Matrix, lambda: f64) -> State {
+    let a = Matrix4::from_fn(|i, j| m[i][j] - if i == j { lambda } else { 0.0 });
+    let svd = a.svd(false, true);
+    let Some(vt) = svd.v_t else {
+        return [1.0, 0.0, 0.0, 0.0];
+    };
+    let (imin, _) =
+        svd.singular_values
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |(bi, bv), (i, &v)| {
+                    if v < bv { (i, v) } else { (bi, bv) }
+                },
+            );
+    std::array::from_fn(|j| vt[(imin, j)])
+}
+
+/// A converged periodic orbit: a fixed point of P^k.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FixedPoint {
+    /// The parameters it belongs to.
+    #[serde(skip)]
+    pub params: Params,
+    /// The period k (in forcing periods).
+    pub period: usize,
+    /// The stroboscopic points x, P(x), …, P^{k−1}(x).
+    pub points: Vec<State>,
+    /// DP^k(x) at the first point.
+    pub monodromy: Matrix,
+    /// Floquet multipliers (re, im), largest modulus first.
+    pub multipliers: [[f64; 2]; DIM],
+    /// Smallest r over the orbit.
+    pub min_r: f64,
+    /// Largest r over the orbit.
+    pub max_r: f64,
+    /// Contact intervals per orbit.
+    pub contact_intervals: usize,
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// max|P^k(x) − x| at the end.
+    pub residual: f64,
+}
+
+impl FixedPoint {
+    /// The first stroboscopic point.
+    pub fn state(&self) -> State {
+        self.points[0]
+    }
+
+    /// Largest |μ|.
+    pub fn mu_max(&self) -> f64 {
+        spectral_radius(&self.multipliers)
+    }
+
+    /// Stable when every |μ| < 1.
+    pub fn stable(&self) -> bool {
+        self.mu_max() < 1.0
+    }
+
+    /// Assemble from a converged x and its map.
+    fn from_map(params: &Params, x: State, k: usize, map: &PeriodMap, iterations: usize) -> Self {
+        let monodromy = map.monodromy.unwrap_or([[f64::NAN; DIM]; DIM]);
+        let mut points = vec![x];
+        points.extend(map.images.iter().take(k.saturating_sub(1)));
+        FixedPoint {
+            params: *params,
+            period: k,
+            points,
+            multipliers: floquet_multipliers(&monodromy),
+            monodromy,
+            min_r: map.min_r,
+            max_r: map.max_r,
+            contact_intervals: map.contact_intervals,
+            iterations,
+            residual: max_norm_diff(&map.end(), &x),
+        }
+    }
+}
+
+pub(crate) fn max_norm_diff(a: &State, b: &State) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(u, v)| (u - v).abs())
+        .fold(0.0, f64::max)
+}
+
+pub(crate) fn solve4(m: &Matrix4<f64>, b: &State) -> Option<State> {
+    let x = m.lu().solve(&Vector4::from_column_slice(b))?;
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| std::array::from_fn(|i| x[i]))
+}
+
+/// The largest Newton step (max-norm): the state lives on the scale of the clearance.
+const MAX_NEWTON_STEP: f64 = 0.5;
+
+/// A fixed point of P^k near `guess` by damped Newton: Δ solves (DP^k(x) − I)Δ = x − P^k(x),
+/// and x + λΔ is taken with the largest λ ∈ {1, ½, ¼, …} (at most 12 halvings) that lowers the
+/// residual |P^k − x|∞; a step is also capped at max-norm 0.5. Converged when the residual is at
+/// most [`OrbitSettings::effective_newton_tolerance`].
+pub fn newton_fixed_point(
+    params: &Params,
+    guess: &State,
+    k: usize,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<FixedPoint, OrbitError> {
+    check_period(k)?;
+    params
+        .validate()
+        .map_err(|e| OrbitError::Input(e.to_string()))?;
+    settings.validate()?;
+    if !guess.iter().all(|v| v.is_finite()) {
+        return Err(OrbitError::Input(format!(
+            "the starting state must be finite (got {guess:?})"
+        )));
+    }
+    let ftol = settings.effective_newton_tolerance();
+    let mut x = *guess;
+    let mut map = period_map(params, &x, k, true, settings, cancel)?;
+    let mut res = max_norm_diff(&map.end(), &x);
+    for it in 0..settings.max_newton_iterations {
+        if res <= ftol {
+            return Ok(FixedPoint::from_map(params, x, k, &map, it));
+        }
+        let m = map.monodromy.unwrap_or([[f64::NAN; DIM]; DIM]);
+        let a = Matrix4::from_fn(|i, j| m[i][j] - if i == j { 1.0 } else { 0.0 });
+        let g: State = std::array::from_fn(|i| x[i] - map.end()[i]);
+        let mut delta = solve4(&a, &g).ok_or(OrbitError::Singular)?;
+        let size = delta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if size > MAX_NEWTON_STEP {
+            delta.iter_mut().for_each(|v| *v *= MAX_NEWTON_STEP / size);
+        }
+        let mut lambda = 1.0;
+        let mut accepted = None;
+        for _ in 0..13 {
+            let trial: State = std::array::from_fn(|i| x[i] + lambda * delta[i]);
+            match period_map(params, &trial, k, true, settings, cancel) {
+                Ok(tm) => {
+                    let tr = max_norm_diff(&tm.end(), &trial);
+                    if tr < (1.0 - 1e-4 * lambda) * res || tr <= ftol {
+                        accepted = Some((trial, tm, tr));
+                        break;
+                    }
+                }
+                Err(OrbitError::Cancelled) => return Err(OrbitError::Cancelled),
+                Err(_) => {}
+            }
+            lambda *= 0.5;
+        }
+        let Some((nx, nm, nr)) = accepted else {
+            return Err(OrbitError::NotConverged {
+                iterations: it + 1,
+                residual: res,
+            });
+        };
+        x = nx;
+        map = nm;
+        res = nr;
+    }
+    if res <= ftol {
+        return Ok(FixedPoint::from_map(
+            params,
+            x,
+            k,
+            &map,
+            settings.max_newton_iterations,
+        ));
+    }
+    Err(OrbitError::NotConverged {
+        iterations: settings.max_newton_iterations,
+        residual: res,
+    })
+}
+
+/// A periodic orbit reached from `start`: up to `transient` forcing periods of the plain rotor
+/// (ending early once the motion repeats with some period ≤ 16, see [`Simulation::settle`]), then
+/// Newton on P^k, with k the settled period or `period` if given.
+pub fn find_orbit(
+    params: &Params,
+    start: &State,
+    period: Option<usize>,
+    transient: usize,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<FixedPoint, OrbitError> {
+    if let Some(k) = period {
+        check_period(k)?;
+    }
+    if !start.iter().all(|v| v.is_finite()) {
+        return Err(OrbitError::Input(format!(
+            "the starting state must be finite (got {start:?})"
+        )));
+    }
+    params
+        .validate()
+        .map_err(|e| OrbitError::Input(e.to_string()))?;
+    let integ = crate::simulate::IntegratorSettings {
+        rtol: settings.rtol,
+        atol: settings.atol,
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(params, &integ, *start);
+    let tol = 1e-6;
+    sim.settle(transient, tol, cancel)?;
+    // The period the settled motion repeats with (the smallest k with |P^k − x| small).
+    let guess = *sim.state();
+    let k = match period {
+        Some(k) => k,
+        None => {
+            let mut ring = vec![guess];
+            for _ in 0..SETTLE_MAX_PERIOD {
+                sim.run_period(0, |_, _| {})?;
+                ring.push(*sim.state());
+            }
+            (1..=SETTLE_MAX_PERIOD)
+                .find(|&k| max_norm_diff(&ring[k], &ring[0]) < 1e-4)
+                .unwrap_or(1)
+        }
+    };
+    newton_fixed_point(params, &guess, k, settings, cancel)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_monodromy_of_the_free_rotor_is_the_damped_oscillator_s() {
+        // ω_s = 0: ẍ + 2ζẋ + x = forcing, linear with constant coefficients; the monodromy over T
+        // is exp(A T) with A = [[0, 1], [−1, −2ζ]] on each of x and y.
+        let p = Params {
+            omega_s: 0.0,
+            ..Params::PAPER
+        };
+        let s = OrbitSettings::with_tolerance(1e-12);
+        let map = period_map(&p, &[0.3, -0.2, 0.1, 0.0], 1, true, &s, &CancelToken::new()).unwrap();
+        let m = map.monodromy.unwrap();
+        let t = p.period();
+        let (z, w) = (p.zeta, (1.0 - p.zeta * p.zeta).sqrt());
+        let e = (-z * t).exp();
+        let (c, sn) = ((w * t).cos(), (w * t).sin());
+        // exp(A t) for the underdamped oscillator.
+        let m11 = e * (c + z / w * sn);
+        let m12 = e * sn / w;
+        let m21 = -e * sn / w;
+        let m22 = e * (c - z / w * sn);
+        for (i, j, want) in [(0, 0, m11), (0, 2, m12), (2, 0, m21), (2, 2, m22)] {
+            assert!(
+                (m[i][j] - want).abs() < 1e-9,
+                "M[{i}][{j}] {} vs {want}",
+                m[i][j]
+            );
+            assert!((m[i + 1][j + 1] - want).abs() < 1e-9);
+        }
+        assert!(m[0][1].abs() < 1e-12 && m[1][0].abs() < 1e-12);
+    }
+
+    #[test]
+    fn real_eigenvector_is_an_eigenvector() {
+        let m: Matrix = [
+            [2.0, 1.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.5, 0.0],
+            [1.0, 0.0, 0.0, 0.1],
+        ];
+        let mu = floquet_multipliers(&m);
+        assert!((mu[0][0] - 2.0).abs() < 1e-12 && (mu[1][0] + 1.0).abs() < 1e-12);
+        let v = real_eigenvector(&m, -1.0);
+        for i in 0..4 {
+            let mv: f64 = (0..4).map(|j| m[i][j] * v[j]).sum();
+            assert!((mv + v[i]).abs() < 1e-12);
+        }
+    }
+}
