@@ -92,7 +92,8 @@ pub struct PeriodMap {
     /// DP^k(x), when it was asked for.
     pub monodromy: Option<Matrix>,
     /// The absolute tolerance on Φ it was computed with (loosened from the setting where the
-    /// stepper could not meet it next to the contact surface).
+    /// stepper could not meet it next to the contact surface; `None` with a monodromy: by central
+    /// differences, where the variational equations could not be integrated at all).
     pub monodromy_atol: Option<f64>,
     /// Smallest and largest r over the k periods (interior extrema refined on the dense output).
     pub min_r: f64,
@@ -285,16 +286,26 @@ pub fn period_map(
         // Where the stepper cannot meet the tolerance on Φ next to the contact surface within
         // the resolution of t (a crossing with a small ṙ makes the singular increment large),
         // loosen the tolerance on Φ (never on the state) by 100, at most twice.
+        // Where even 1e-4 is out of reach (γ well below 3/4), fall back to central differences
+        // with step tol^(1/3).
         let mut phi_atol = settings.monodromy_atol.max(settings.atol);
-        for _ in 0..2 {
+        loop {
             match variational_map(params, x, k, phi_atol, settings, cancel) {
+                Err(OrbitError::Integration(IntegrationError::StepSizeUnderflow { .. }))
+                    if phi_atol < 1e-4 =>
+                {
+                    phi_atol = (phi_atol * 100.0).min(1e-4);
+                }
                 Err(OrbitError::Integration(IntegrationError::StepSizeUnderflow { .. })) => {
-                    phi_atol *= 100.0;
+                    let mut map = period_map(params, x, k, false, settings, cancel)?;
+                    let h = settings.rtol.max(settings.atol).cbrt() * 0.1;
+                    map.monodromy =
+                        Some(monodromy_by_differences(params, x, k, h, settings, cancel)?);
+                    return Ok(map);
                 }
                 other => return other,
             }
         }
-        variational_map(params, x, k, phi_atol, settings, cancel)
     } else {
         let sys = Rotor::new(params);
         let (images, ext, intervals, stats) =

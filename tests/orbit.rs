@@ -1,0 +1,330 @@
+//! Periodic orbits: analytic cases, cross-checks of the monodromy, agreement with the Lyapunov
+//! exponent, convergence of the located period doubling, and bad input.
+
+use nalgebra::Matrix4;
+use rubscope::analysis::lyapunov::{LyapunovSettings, largest_lyapunov};
+use rubscope::model::{Params, Rotor};
+use rubscope::orbit::continuation::BifurcationKind;
+use rubscope::orbit::shoot::{monodromy_by_differences, period_map};
+use rubscope::orbit::{
+    ContinuationSettings, MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param, continue_branch,
+    find_orbit, newton_fixed_point, run_family,
+};
+use rubscope::simulate::{CancelToken, IntegratorSettings, Simulation};
+
+fn cancel() -> CancelToken {
+    CancelToken::new()
+}
+
+/// g′ = 0 and an orbit inside the clearance: the rotor is the linear oscillator
+/// z̈ + 2ζż + z = uω² e^{iωt} (z = x + iy), whose periodic orbit is the circle
+/// z = A e^{i(ωt − φ)}, A = uω²/√((1 − ω²)² + (2ζω)²), φ = atan2(2ζω, 1 − ω²), and whose
+/// multipliers over k periods are exp((−ζ ± i√(1 − ζ²))kT), each twice (x and y decouple).
+#[test]
+fn linear_rotor_orbit_is_the_analytic_circle_with_the_damped_oscillator_s_multipliers() {
+    for (omega, k) in [(3.6, 1), (0.8, 1), (2.0, 2)] {
+        let p = Params {
+            g: 0.0,
+            omega,
+            ..Params::PAPER
+        };
+        let amp = p.u * omega * omega
+            / ((1.0 - omega * omega).powi(2) + (2.0 * p.zeta * omega).powi(2)).sqrt();
+        assert!(amp < 1.0, "the orbit must stay inside the clearance");
+        let phi = (2.0 * p.zeta * omega).atan2(1.0 - omega * omega);
+        let want = [
+            amp * phi.cos(),
+            -amp * phi.sin(),
+            amp * omega * phi.sin(),
+            amp * omega * phi.cos(),
+        ];
+        let os = OrbitSettings::with_tolerance(1e-12);
+        let fp = newton_fixed_point(&p, &Rotor::initial_state(), k, &os, &cancel()).unwrap();
+        for i in 0..4 {
+            assert!(
+                (fp.state()[i] - want[i]).abs() < 1e-8,
+                "ω = {omega}: state {:?} vs {want:?}",
+                fp.state()
+            );
+        }
+        assert!((fp.max_r - amp).abs() < 1e-8 && (fp.min_r - amp).abs() < 1e-8);
+        assert_eq!(fp.contact_intervals, 0);
+        let t = k as f64 * p.period();
+        let (re, im) = (
+            (-p.zeta * t).exp() * ((1.0 - p.zeta * p.zeta).sqrt() * t).cos(),
+            (-p.zeta * t).exp() * ((1.0 - p.zeta * p.zeta).sqrt() * t).sin(),
+        );
+        let mut expected = [[re, im], [re, im], [re, -im], [re, -im]];
+        let mut got = fp.multipliers;
+        let key = |a: &[f64; 2], b: &[f64; 2]| b[1].total_cmp(&a[1]).then(a[0].total_cmp(&b[0]));
+        expected.sort_by(key);
+        got.sort_by(key);
+        println!("ω = {omega}, k = {k}: μ = {got:?}, expected {expected:?}");
+        for (g, e) in got.iter().zip(&expected) {
+            assert!(
+                (g[0] - e[0]).abs() < 1e-8 && (g[1] - e[1]).abs() < 1e-8,
+                "ω = {omega}: μ {g:?} vs {e:?}"
+            );
+        }
+        assert!(fp.stable());
+    }
+}
+
+fn max_diff(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> f64 {
+    let mut m = 0.0f64;
+    for i in 0..4 {
+        for j in 0..4 {
+            m = m.max((a[i][j] - b[i][j]).abs());
+        }
+    }
+    m
+}
+
+/// On the paper's parameters in contact (crossings of the surface every period), the variational
+/// monodromy equals the central-difference one, and det DP^k = exp(−4ζkT) (Liouville: the trace
+/// of the Jacobian is −4ζ everywhere, the contact terms only couple positions to velocities).
+#[test]
+fn variational_monodromy_agrees_with_central_differences_in_contact() {
+    let os = OrbitSettings::with_tolerance(1e-11);
+    let fine = OrbitSettings::with_tolerance(1e-13);
+    for omega in [4.5, 5.0] {
+        let p = Params::PAPER.with_omega(omega);
+        let fp = find_orbit(&p, &Rotor::initial_state(), Some(1), 300, &os, &cancel()).unwrap();
+        assert!(fp.max_r > 1.0 && fp.contact_intervals == 1, "in contact");
+        let map = period_map(&p, &fp.state(), 1, true, &os, &cancel()).unwrap();
+        let var = map.monodromy.unwrap();
+        let fd = monodromy_by_differences(&p, &fp.state(), 1, 1e-5, &fine, &cancel()).unwrap();
+        let d = max_diff(&var, &fd);
+        println!("ω = {omega}: |variational − differences| = {d:.2e}");
+        assert!(d < 1e-6, "ω = {omega}: {d:e}");
+    }
+    // Permanent contact (ω = 2.5, r − 1 ≈ 1e-4) and intermittent contact: the determinant.
+    for omega in [2.5, 3.6, 4.5] {
+        let p = Params::PAPER.with_omega(omega);
+        let fp = find_orbit(&p, &Rotor::initial_state(), Some(1), 300, &os, &cancel()).unwrap();
+        let det = Matrix4::from_fn(|i, j| fp.monodromy[i][j]).determinant();
+        let want = (-4.0 * p.zeta * p.period()).exp();
+        println!(
+            "ω = {omega}: det M / exp(−4ζT) − 1 = {:.2e}",
+            det / want - 1.0
+        );
+        assert!(
+            (det / want - 1.0).abs() < 1e-6,
+            "ω = {omega}: {det} vs {want}"
+        );
+    }
+}
+
+/// A stronger singularity, γ = 1/2: the singular increment of a step of length h next to the
+/// surface is O(h^(1/2)), so the tolerance on Φ that the stepper can meet above the resolution of
+/// t is about 1e-5 (period_map loosens it to that): the monodromy is good to ~1e-4, not better.
+#[test]
+fn variational_monodromy_is_accurate_for_a_stronger_singularity() {
+    let p = Params {
+        gamma: 0.5,
+        omega: 4.0,
+        ..Params::PAPER
+    };
+    let os = OrbitSettings::with_tolerance(1e-11);
+    let fp = find_orbit(&p, &Rotor::initial_state(), Some(1), 300, &os, &cancel()).unwrap();
+    assert!(fp.max_r > 1.0);
+    let var = fp.monodromy;
+    let fd = monodromy_by_differences(
+        &p,
+        &fp.state(),
+        1,
+        1e-5,
+        &OrbitSettings::with_tolerance(1e-13),
+        &cancel(),
+    )
+    .unwrap();
+    let d = max_diff(&var, &fd);
+    println!("γ = 0.5: |variational − differences| = {d:.2e}");
+    assert!(d < 5e-4, "{d:e}");
+}
+
+/// For a stable periodic orbit the largest Lyapunov exponent is ln|μ|max/(kT).
+#[test]
+fn floquet_multiplier_gives_the_lyapunov_exponent() {
+    for omega in [3.6, 4.5] {
+        let p = Params::PAPER.with_omega(omega);
+        let os = OrbitSettings::default();
+        let fp = find_orbit(&p, &Rotor::initial_state(), None, 300, &os, &cancel()).unwrap();
+        assert!(fp.stable());
+        let from_mu = fp.mu_max().ln() / (fp.period as f64 * p.period());
+        let tight = IntegratorSettings {
+            rtol: 1e-10,
+            atol: 1e-10,
+            ..Default::default()
+        };
+        let mut a = Simulation::new(&p, &tight, fp.state());
+        let mut b = a.clone();
+        let s = LyapunovSettings {
+            transient_intervals: 20,
+            intervals: 1000,
+            separation: 1e-7,
+        };
+        let l = largest_lyapunov(&mut a, &mut b, &s, &cancel(), |_, _| {}).unwrap();
+        println!(
+            "ω = {omega}: ln|μ|/(kT) = {from_mu:.5}, λ = {:.5}",
+            l.lambda
+        );
+        assert!(
+            (l.lambda - from_mu).abs() < 0.02 * from_mu.abs(),
+            "ω = {omega}: {from_mu} vs {}",
+            l.lambda
+        );
+    }
+}
+
+fn first_period_doubling(tol: f64) -> f64 {
+    let p = Params::PAPER;
+    let os = OrbitSettings::with_tolerance(tol);
+    let cs = ContinuationSettings {
+        from: 4.4,
+        to: 4.7,
+        switch_branches: false,
+        ..Default::default()
+    };
+    let start = find_orbit(
+        &p.with_omega(4.4),
+        &Rotor::initial_state(),
+        Some(1),
+        300,
+        &os,
+        &cancel(),
+    )
+    .unwrap();
+    let (branch, bifs) =
+        continue_branch(&p, &start, 4.7, &cs, &os, 0, &cancel(), &mut |_| {}).unwrap();
+    assert_eq!(branch.end.reason(), "range-end", "{}", branch.end);
+    let pd: Vec<_> = bifs
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+        .collect();
+    assert_eq!(pd.len(), 1, "{bifs:?}");
+    // Stable before, unstable after.
+    let before = branch.points.iter().filter(|q| q.param < pd[0].param);
+    let after = branch.points.iter().filter(|q| q.param > pd[0].param);
+    assert!(before.clone().all(|q| q.stable) && after.clone().all(|q| !q.stable));
+    println!(
+        "tol {tol:e}: first period doubling at ω = {:.10} ± {:.1e}",
+        pd[0].param, pd[0].accuracy
+    );
+    pd[0].param
+}
+
+/// The first period doubling (near ω ≈ 4.556) converges as the tolerance tightens.
+#[test]
+fn first_period_doubling_converges_with_the_tolerance() {
+    let (a, b) = (first_period_doubling(1e-8), first_period_doubling(1e-10));
+    assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+    assert!((4.5..4.6).contains(&b));
+}
+
+/// The same at 1e-12 (slower).
+#[test]
+#[ignore]
+fn first_period_doubling_at_tolerance_1e_12() {
+    let (b, c) = (first_period_doubling(1e-10), first_period_doubling(1e-12));
+    assert!((b - c).abs() < 1e-7, "{b} vs {c}");
+}
+
+/// The cascade after ω ≈ 4.5: each doubling found by switching branches, the ratios of the
+/// intervals approaching Feigenbaum's δ ≈ 4.669.
+#[test]
+#[ignore]
+fn period_doubling_cascade_is_followed_by_branch_switching() {
+    let cs = ContinuationSettings {
+        from: 4.5,
+        to: 4.9,
+        max_period: 8,
+        ..Default::default()
+    };
+    let fam = run_family(
+        &Params::PAPER,
+        &Rotor::initial_state(),
+        Some(1),
+        &cs,
+        &OrbitSettings::default(),
+        &cancel(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let mut pd: Vec<(usize, f64)> = fam
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+        .map(|b| (b.period, b.param))
+        .collect();
+    pd.sort_by(|a, b| a.1.total_cmp(&b.1));
+    println!("period doublings: {pd:?}");
+    assert_eq!(
+        pd.iter().map(|x| x.0).collect::<Vec<_>>(),
+        [1, 2, 4, 8],
+        "one doubling per period"
+    );
+    let r1 = (pd[1].1 - pd[0].1) / (pd[2].1 - pd[1].1);
+    let r2 = (pd[2].1 - pd[1].1) / (pd[3].1 - pd[2].1);
+    println!("ratios {r1:.3} {r2:.3}");
+    assert!((3.5..7.0).contains(&r1) && (3.5..7.0).contains(&r2));
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_panic() {
+    let p = Params::PAPER;
+    let os = OrbitSettings::default();
+    let x = Rotor::initial_state();
+    for k in [0, MAX_ORBIT_PERIOD + 1] {
+        let e = newton_fixed_point(&p, &x, k, &os, &cancel()).unwrap_err();
+        assert!(matches!(e, OrbitError::Input(_)) && e.to_string().contains("period"));
+    }
+    let e = newton_fixed_point(&p, &[f64::NAN, 0.0, 0.0, 0.0], 1, &os, &cancel()).unwrap_err();
+    assert!(e.to_string().contains("finite"), "{e}");
+    let e = find_orbit(&p, &[f64::INFINITY; 4], None, 10, &os, &cancel()).unwrap_err();
+    assert!(e.to_string().contains("finite"), "{e}");
+    let cs = ContinuationSettings {
+        from: 4.0,
+        to: 4.0,
+        ..Default::default()
+    };
+    assert!(cs.validate(&p).unwrap_err().to_string().contains("empty"));
+    let cs = ContinuationSettings {
+        param: Param::Gamma,
+        from: -1.0,
+        to: 1.0,
+        ..Default::default()
+    };
+    assert!(cs.validate(&p).unwrap_err().to_string().contains("gamma"));
+    assert!("nu".parse::<Param>().is_err());
+    let c = CancelToken::new();
+    c.cancel();
+    assert_eq!(
+        newton_fixed_point(&p, &x, 1, &os, &c).unwrap_err(),
+        OrbitError::Cancelled
+    );
+}
+
+/// Continuation in another parameter (μ): the branch passes through and ends at the range end
+/// with the orbit at every point a fixed point.
+#[test]
+fn continuation_in_friction_reaches_the_range_end() {
+    let p = Params::PAPER.with_omega(3.6);
+    let os = OrbitSettings::default();
+    let start = find_orbit(&p, &Rotor::initial_state(), Some(1), 300, &os, &cancel()).unwrap();
+    let cs = ContinuationSettings {
+        param: Param::Mu,
+        from: 0.2,
+        to: 0.3,
+        ..Default::default()
+    };
+    let (branch, _) =
+        continue_branch(&p, &start, 0.3, &cs, &os, 0, &cancel(), &mut |_| {}).unwrap();
+    assert_eq!(branch.end.reason(), "range-end", "{}", branch.end);
+    let last = branch.points.last().unwrap();
+    assert!((last.param - 0.3).abs() < 1e-6, "{}", last.param);
+    let q = Param::Mu.with(&p, last.param);
+    let map = period_map(&q, &last.state, 1, false, &os, &cancel()).unwrap();
+    let res = (0..4).fold(0.0f64, |m, i| m.max((map.end()[i] - last.state[i]).abs()));
+    assert!(res < 1e-7, "{res}");
+}
