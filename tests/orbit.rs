@@ -328,3 +328,104 @@ fn continuation_in_friction_reaches_the_range_end() {
     let res = (0..4).fold(0.0f64, |m, i| m.max((map.end()[i] - last.state[i]).abs()));
     assert!(res < 1e-7, "{res}");
 }
+
+/// The command line, through the built binary.
+mod cli {
+    use std::process::Command;
+
+    fn rubscope(args: &[&str]) -> (i32, String, String) {
+        let out = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+            .args(args)
+            .output()
+            .expect("run rubscope");
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    }
+
+    #[test]
+    fn continue_rejects_bad_input_with_one_line() {
+        for (args, needle) in [
+            (&["continue", "--period", "0"][..], "--period"),
+            (&["continue", "--period", "65"][..], "1..=64"),
+            (
+                &["continue", "--param", "nu", "--from", "1", "--to", "2"][..],
+                "--param",
+            ),
+            (&["continue", "--from", "4", "--to", "4"][..], "empty"),
+            (&["continue", "--from", "nan", "--to", "4"][..], "finite"),
+            (
+                &["continue", "--param", "gamma", "--from", "-1", "--to", "1"][..],
+                "gamma",
+            ),
+            (&["orbit", "--floquet", "--period", "0"][..], "--period"),
+        ] {
+            let (code, out, err) = rubscope(args);
+            assert_ne!(code, 0, "{args:?}");
+            assert!(out.is_empty(), "{args:?}: {out}");
+            assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+            assert!(err.contains(needle), "{args:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn continue_writes_branches_and_the_period_doubling_as_json() {
+        let dir = std::env::temp_dir().join(format!("rubscope-orbit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("c.json");
+        let (code, _, err) = rubscope(&[
+            "continue",
+            "--from",
+            "4.5",
+            "--to",
+            "4.6",
+            "--format",
+            "json",
+            "-o",
+            file.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+        assert_eq!(v["param"], "omega");
+        let branches = v["branches"].as_array().unwrap();
+        assert_eq!(branches[0]["period"], 1);
+        assert_eq!(branches[0]["end"], "range-end");
+        assert_eq!(branches[1]["period"], 2, "switched at the doubling");
+        let p0 = &branches[0]["points"][0];
+        assert_eq!(p0["multipliers"].as_array().unwrap().len(), 4);
+        assert_eq!(p0["state"].as_array().unwrap().len(), 4);
+        let pd = &v["bifurcations"][0];
+        assert_eq!(pd["type"], "period-doubling");
+        let w = pd["param"].as_f64().unwrap();
+        assert!((w - 4.5563).abs() < 1e-3, "{w}");
+        // Nothing but the output is left beside it.
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn orbit_floquet_prints_period_multipliers_and_stability() {
+        let (code, out, err) = rubscope(&["orbit", "--omega", "4.7", "--floquet"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("period 2 (stable"), "{out}");
+        assert_eq!(
+            out.lines().filter(|l| l.starts_with("multiplier")).count(),
+            4
+        );
+        let (code, out, _) =
+            rubscope(&["orbit", "--omega", "5.0", "--floquet=csv", "--period", "1"]);
+        assert_eq!(code, 0);
+        let row: Vec<&str> = out.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(row[1], "1");
+        assert_eq!(row[2], "false", "period 1 is unstable at ω = 5");
+        let (code, out, _) =
+            rubscope(&["orbit", "--omega", "3.6", "--floquet", "--format", "json"]);
+        assert_eq!(code, 0);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["stable"], true);
+        assert_eq!(v["multipliers"].as_array().unwrap().len(), 4);
+    }
+}

@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 mod analysis;
 mod atlas;
 mod bench;
+pub mod continuation;
 use serde_json::json;
 
 use rubscope::analysis::poincare::PoincareSection;
@@ -142,6 +143,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Chaos atlas over two parameters (class, r range, λ, K per cell); resumable, shardable, Slurm.
     Atlas(atlas::AtlasArgs),
+    /// Branches of periodic orbits with Floquet multipliers and located bifurcations.
+    Continue(continuation::ContinueArgs),
 }
 
 #[derive(Debug, Args)]
@@ -320,6 +323,13 @@ pub struct OrbitArgs {
     /// Where the run starts: at rest, or on the up/down continuation branch at ω.
     #[arg(long, value_enum, default_value_t = Branch::Rest)]
     pub branch: Branch,
+    /// Newton on P^k after the transient: period, state, Floquet multipliers, stability
+    /// (text; --floquet=csv, --floquet=json or --format json for data).
+    #[arg(long, value_name = "text|csv|json", num_args = 0..=1, require_equals = true, default_missing_value = "text")]
+    pub floquet: Option<continuation::FloquetFormat>,
+    /// With --floquet: the period k (default: the period the transient settles on).
+    #[arg(long, requires = "floquet")]
+    pub period: Option<usize>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -425,6 +435,7 @@ pub fn run(command: &Command, preset_args: &PresetArgs) -> CliResult {
         Command::Lyapunov(a) => analysis::lyapunov(a, &load_preset(preset_args)?.0),
         Command::Bench(a) => bench::run(a, &load_preset(preset_args)?.0),
         Command::Atlas(a) => atlas::run(a, preset_args),
+        Command::Continue(a) => continuation::run(a, &load_preset(preset_args)?.0),
     }
 }
 
@@ -718,6 +729,9 @@ pub fn run_transient(
 }
 
 fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
+    if let Some(format) = args.floquet {
+        return continuation::floquet(args, format, preset);
+    }
     let mut params = preset.model;
     if let Some(w) = args.omega {
         params.omega = w;

@@ -1,0 +1,393 @@
+//! `rubscope continue` (branches of periodic orbits and their bifurcations) and
+//! `rubscope orbit --floquet` (one periodic orbit with its Floquet multipliers).
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use serde_json::json;
+
+use rubscope::model::Params;
+use rubscope::orbit::{
+    Branch as OrbitBranch, ContinuationSettings, FixedPoint, MAX_ORBIT_PERIOD, OrbitError,
+    OrbitSettings, Param, find_orbit, run_family,
+};
+use rubscope::preset::Preset;
+use rubscope::simulate::CancelToken;
+
+use super::{Branch, CliError, CliResult, Format, OrbitArgs, OutputArgs, Progress, start_state};
+
+/// `rubscope continue`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct ContinueArgs {
+    /// Where the range starts and the first orbit is found (default for ω: the preset's sweep.from).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// Where the range ends (default for ω: the preset's sweep.to).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// The parameter continued in: omega, mu, gamma, u, zeta, omega_s or g.
+    #[arg(long, default_value = "omega")]
+    pub param: String,
+    /// The period k of the first orbit (default: the period its transient settles on).
+    #[arg(long)]
+    pub period: Option<usize>,
+    /// Where the first orbit's transient starts: at rest, or on the up/down sweep's branch.
+    #[arg(long, value_enum, default_value_t = Branch::Rest)]
+    pub start: Branch,
+    /// Integration tolerance (rtol = atol).
+    #[arg(long, default_value_t = 1e-10)]
+    pub tolerance: f64,
+    /// Longest period followed through period-doubling cascades.
+    #[arg(long, default_value_t = 16)]
+    pub max_period: usize,
+    /// Do not switch onto period-doubled branches.
+    #[arg(long)]
+    pub no_switch: bool,
+    /// Also continue the periodic attractors of a coarse up-and-down sweep of N points.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seeds: usize,
+    /// Points per branch.
+    #[arg(long, default_value_t = 2000)]
+    pub max_points: usize,
+    /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
+    /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds.
+    #[arg(long)]
+    pub bench: bool,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+/// Output of `orbit --floquet`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FloquetFormat {
+    Text,
+    Csv,
+    Json,
+}
+
+fn usage(message: impl Into<String>) -> CliError {
+    CliError {
+        message: message.into(),
+        code: 2,
+    }
+}
+
+fn orbit_error(e: OrbitError) -> CliError {
+    CliError {
+        message: e.to_string(),
+        code: match e {
+            OrbitError::Input(_) => 2,
+            _ => 1,
+        },
+    }
+}
+
+fn check_period_flag(period: Option<usize>) -> CliResult {
+    match period {
+        Some(k) if k == 0 || k > MAX_ORBIT_PERIOD => Err(usage(format!(
+            "--period must be in 1..={MAX_ORBIT_PERIOD} (got {k})"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Write `text` to stdout, or to FILE through a temporary file beside it that is renamed over it
+/// on success (so FILE is never left half written).
+fn write_output(path: Option<&Path>, text: &str) -> CliResult {
+    let Some(path) = path else {
+        let mut out = std::io::stdout().lock();
+        return match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+            Ok(()) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(CliError {
+                message: String::new(),
+                code: 0,
+            }),
+            Err(e) => Err(CliError {
+                message: format!("cannot write to stdout: {e}"),
+                code: 1,
+            }),
+        };
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let result = std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, path));
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        CliError {
+            message: format!("cannot write {}: {e}", path.display()),
+            code: 1,
+        }
+    })
+}
+
+fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
+    json!(mu.iter().map(|m| [m[0], m[1]]).collect::<Vec<_>>())
+}
+
+/// `rubscope continue`.
+pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
+    if args.bench {
+        let mut text = bench(preset)?.to_string();
+        text.push('\n');
+        return write_output(args.out.output.as_deref(), &text);
+    }
+    let param: Param = args
+        .param
+        .parse()
+        .map_err(|e: String| usage(format!("--param: {e}")))?;
+    check_period_flag(args.period)?;
+    let (from, to) = match (args.from, args.to, param) {
+        (Some(a), Some(b), _) => (a, b),
+        (a, b, Param::Omega) => (a.unwrap_or(preset.sweep.from), b.unwrap_or(preset.sweep.to)),
+        _ => {
+            return Err(usage(format!(
+                "--from and --to are required for --param {param}"
+            )));
+        }
+    };
+    if !(args.tolerance.is_finite() && (1e-13..=1e-4).contains(&args.tolerance)) {
+        return Err(usage(format!(
+            "--tolerance must be in [1e-13, 1e-4] (got {})",
+            args.tolerance
+        )));
+    }
+    if args.max_period == 0 || args.max_period > MAX_ORBIT_PERIOD {
+        return Err(usage(format!(
+            "--max-period must be in 1..={MAX_ORBIT_PERIOD} (got {})",
+            args.max_period
+        )));
+    }
+    let cs = ContinuationSettings {
+        param,
+        from,
+        to,
+        max_points: args.max_points,
+        max_period: args.max_period,
+        switch_branches: !args.no_switch,
+        seed_steps: args.seeds,
+        ..Default::default()
+    };
+    let base: Params = preset.model;
+    cs.validate(&base).map_err(|e| {
+        usage(
+            e.to_string()
+                .replace("max_points", "--max-points")
+                .replace("seed_steps", "--seeds")
+                .replace("the range", "--from/--to: the range"),
+        )
+    })?;
+    let os = OrbitSettings::with_tolerance(args.tolerance);
+    let cancel = CancelToken::new();
+    let omega = if param == Param::Omega {
+        from
+    } else {
+        base.omega
+    };
+    let start = start_state(preset, omega, args.start, &cancel)?;
+    if !start.iter().all(|v| v.is_finite()) {
+        return Err(usage("the start state is not finite"));
+    }
+    let progress = Progress::new();
+    let family = run_family(&base, &start, args.period, &cs, &os, &cancel, &mut |p| {
+        progress.update(|| {
+            format!(
+                "continue: {} branches, {} points, {param} = {:.6}",
+                p.branches, p.points, p.param
+            )
+        })
+    })
+    .map_err(orbit_error)?;
+    progress.done();
+    let text = match args.out.format {
+        Format::Csv => {
+            let mut s = String::from("param,period,stable,point,x,y,xdot,ydot,r,mu_max\n");
+            for b in &family.branches {
+                for p in &b.points {
+                    for (i, x) in p.points.iter().enumerate() {
+                        let _ = writeln!(
+                            s,
+                            "{},{},{},{i},{},{},{},{},{},{}",
+                            p.param,
+                            b.period,
+                            p.stable,
+                            x[0],
+                            x[1],
+                            x[2],
+                            x[3],
+                            x[0].hypot(x[1]),
+                            p.mu_max
+                        );
+                    }
+                }
+            }
+            s
+        }
+        Format::Json => {
+            let branch = |b: &OrbitBranch| {
+                json!({
+                    "period": b.period,
+                    "parent": b.parent,
+                    "points": b.points.iter().map(|p| json!({
+                        "param": p.param,
+                        "state": p.state,
+                        "points": p.points,
+                        "r": p.r,
+                        "stable": p.stable,
+                        "mu_max": p.mu_max,
+                        "multipliers": multipliers_json(&p.multipliers),
+                        "min_r": p.min_r,
+                        "max_r": p.max_r,
+                        "contact_intervals": p.contact_intervals,
+                    })).collect::<Vec<_>>(),
+                    "end": b.end.reason(),
+                    "end_detail": b.end.to_string(),
+                })
+            };
+            let v = json!({
+                "param": param.name(),
+                "from": from,
+                "to": to,
+                "tolerance": args.tolerance,
+                "preset": super::preset_json(preset, None),
+                "branches": family.branches.iter().map(branch).collect::<Vec<_>>(),
+                "bifurcations": family.bifurcations.iter().map(|b| json!({
+                    "type": b.kind.name(),
+                    "param": b.param,
+                    "accuracy": b.accuracy,
+                    "period": b.period,
+                    "branch": b.branch,
+                    "state": b.state,
+                    "multipliers": multipliers_json(&b.multipliers),
+                    "angle": b.angle,
+                    "detail": b.detail,
+                })).collect::<Vec<_>>(),
+            });
+            let mut s = serde_json::to_string(&v).map_err(|e| CliError {
+                message: format!("cannot encode JSON: {e}"),
+                code: 1,
+            })?;
+            s.push('\n');
+            s
+        }
+    };
+    write_output(args.out.output.as_deref(), &text)
+}
+
+/// `rubscope orbit --floquet`: the periodic orbit reached from the start (rest or a sweep branch)
+/// after the transient, by Newton on P^k, with its multipliers and stability.
+pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliResult {
+    check_period_flag(args.period)?;
+    let mut params = preset.model;
+    if let Some(w) = args.omega {
+        params.omega = w;
+    }
+    params.validate().map_err(|e| CliError {
+        message: e.to_string().replace("model.omega", "--omega"),
+        code: 2,
+    })?;
+    // `--floquet --format json` selects JSON too.
+    let format = if format == FloquetFormat::Text && args.out.format == Format::Json {
+        FloquetFormat::Json
+    } else {
+        format
+    };
+    let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let cancel = CancelToken::new();
+    let start = start_state(preset, params.omega, args.branch, &cancel)?;
+    let os = OrbitSettings::default();
+    let fp: FixedPoint =
+        find_orbit(&params, &start, args.period, transient, &os, &cancel).map_err(orbit_error)?;
+    let stable = fp.stable();
+    let text = match format {
+        FloquetFormat::Text => {
+            let mut s = String::new();
+            let _ = writeln!(s, "omega {}", params.omega);
+            let _ = writeln!(
+                s,
+                "period {} ({} · {})",
+                fp.period,
+                if stable { "stable" } else { "unstable" },
+                format_args!("|μ|max {:.6}", fp.mu_max())
+            );
+            for (i, x) in fp.points.iter().enumerate() {
+                let _ = writeln!(
+                    s,
+                    "point {i}: x {:.12} y {:.12} xdot {:.12} ydot {:.12} r {:.12}",
+                    x[0],
+                    x[1],
+                    x[2],
+                    x[3],
+                    x[0].hypot(x[1])
+                );
+            }
+            for m in &fp.multipliers {
+                let _ = writeln!(
+                    s,
+                    "multiplier {:+.10} {:+.10}i  |μ| {:.10}",
+                    m[0],
+                    m[1],
+                    m[0].hypot(m[1])
+                );
+            }
+            let _ = writeln!(
+                s,
+                "min r {:.10}, max r {:.10}, contact intervals {}, Newton iterations {}, residual {:.1e}",
+                fp.min_r, fp.max_r, fp.contact_intervals, fp.iterations, fp.residual
+            );
+            s
+        }
+        FloquetFormat::Csv => {
+            let mut s = String::from("omega,period,stable,point,x,y,xdot,ydot,r,mu_max\n");
+            for (i, x) in fp.points.iter().enumerate() {
+                let _ = writeln!(
+                    s,
+                    "{},{},{stable},{i},{},{},{},{},{},{}",
+                    params.omega,
+                    fp.period,
+                    x[0],
+                    x[1],
+                    x[2],
+                    x[3],
+                    x[0].hypot(x[1]),
+                    fp.mu_max()
+                );
+            }
+            s
+        }
+        FloquetFormat::Json => {
+            let v = json!({
+                "omega": params.omega,
+                "period": fp.period,
+                "stable": stable,
+                "state": fp.state(),
+                "points": fp.points,
+                "multipliers": multipliers_json(&fp.multipliers),
+                "mu_max": fp.mu_max(),
+                "min_r": fp.min_r,
+                "max_r": fp.max_r,
+                "contact_intervals": fp.contact_intervals,
+                "newton_iterations": fp.iterations,
+                "residual": fp.residual,
+                "preset": super::preset_json(preset, None),
+            });
+            let mut s = v.to_string();
+            s.push('\n');
+            s
+        }
+    };
+    write_output(args.out.output.as_deref(), &text)
+}
+
+/// The orbit benchmark (`rubscope continue --bench`): seconds for the period-1
+/// branch over ω ∈ [3.5, 4.6] and for the whole family over [2, 6.5].
+pub fn bench(preset: &Preset) -> CliResult<serde_json::Value> {
+    let r = rubscope::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new())
+        .map_err(orbit_error)?;
+    Ok(serde_json::to_value(r).unwrap_or(serde_json::Value::Null))
+}
