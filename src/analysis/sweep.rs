@@ -9,8 +9,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
-use crate::model::{Params, Rotor, State};
-use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
+use crate::model::{Params, Rotor, State, radius_and_rate};
+use crate::simulate::{CancelToken, IntegratorSettings, SETTLE_MAX_PERIOD, SimError, Simulation};
 
 /// Limits that keep a sweep's memory bounded (steps × record_periods points are kept).
 pub const MAX_STEPS: usize = 100_000;
@@ -206,6 +206,103 @@ pub fn hysteresis_ranges(settings: &SweepSettings, differ: &[Option<bool>]) -> V
     out
 }
 
+/// How one ω of a sweep ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "ended", rename_all = "kebab-case")]
+pub enum StepEnding {
+    /// The transient settled on a stable period-k orbit after `after` periods; the recorded
+    /// points are that orbit's k stroboscopic points (one more cycle integrated, then repeated;
+    /// [`Sweep::run_from_one_cycle`] only).
+    Settled { period: usize, after: usize },
+    /// The transient ended early after `after` periods (the motion repeated), and every recorded
+    /// period was integrated.
+    SettledEarly { after: usize },
+    /// The whole transient ran and every recorded period was integrated.
+    FullTransient { periods: usize },
+}
+
+/// One ω of a sweep: the transient (ending early once settled, see [`Simulation::settle`]),
+/// then the recorded section. Once the transient has settled on a period-k orbit (and
+/// `one_cycle`), one more cycle of k periods is integrated and the section is that cycle's points
+/// repeated: the recorded point i is y_{i mod k} — what integrating every period would give to
+/// within the settling tolerance, since the cycle repeats to it. The state then handed on is the
+/// cycle's point where the full record would have ended (y_{R mod k}, R = record_periods).
+/// Returns the section, how it ended and the periods integrated.
+fn record_step(
+    sim: &mut Simulation,
+    s: &SweepSettings,
+    integrator: &IntegratorSettings,
+    one_cycle: bool,
+    cancel: &CancelToken,
+) -> Result<(PoincareSection, StepEnding, usize), SimError> {
+    let transient = sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
+    if one_cycle
+        && s.settle_tolerance > 0.0
+        && transient < s.transient_periods
+        && let Some((cycle, trial)) = stable_cycle(sim, s, integrator, cancel)?
+    {
+        let k = cycle.len();
+        let r = s.record_periods;
+        let points = (1..=r).map(|i| radius_and_rate(&cycle[i % k])).collect();
+        *sim = trial;
+        sim.run_periods(r % k, cancel)?;
+        return Ok((
+            PoincareSection { points },
+            StepEnding::Settled {
+                period: k,
+                after: transient,
+            },
+            transient + k + r % k,
+        ));
+    }
+    let section = PoincareSection::record(sim, 0, s.record_periods, cancel)?;
+    Ok((
+        section,
+        StepEnding::FullTransient { periods: transient },
+        transient + s.record_periods,
+    ))
+}
+
+/// The cycle y_0, …, y_{k−1} a settled transient is on, integrated on a copy of `sim` (returned
+/// with it, standing at y_k), when the cycle closes within 10× the settling tolerance in at most
+/// 16 periods and is stable with a margin: its largest Floquet multiplier (from the variational
+/// equations at the integrator's tolerance) below 0.999. A transient can "settle" next to an
+/// unstable orbit it is about to leave; then `None`, and the sweep records every period as before.
+fn stable_cycle(
+    sim: &Simulation,
+    s: &SweepSettings,
+    integrator: &IntegratorSettings,
+    cancel: &CancelToken,
+) -> Result<Option<(Vec<State>, Simulation)>, SimError> {
+    let mut trial = sim.clone();
+    let y0 = *trial.state();
+    let scale = 10.0 * s.settle_tolerance * (1.0 + y0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    let mut cycle = vec![y0];
+    for j in 1..=SETTLE_MAX_PERIOD.min(s.record_periods) {
+        cancel.check()?;
+        trial.run_period(0, |_, _| {})?;
+        let y = *trial.state();
+        if y.iter().zip(&y0).all(|(a, b)| (a - b).abs() <= scale) {
+            let os = crate::orbit::OrbitSettings {
+                rtol: integrator.rtol,
+                atol: integrator.atol,
+                ..Default::default()
+            };
+            let stable = crate::orbit::period_map(sim.params(), &y0, j, true, &os, cancel)
+                .ok()
+                .and_then(|m| m.monodromy)
+                .is_some_and(|m| {
+                    crate::orbit::shoot::spectral_radius(&crate::orbit::shoot::floquet_multipliers(
+                        &m,
+                    )) < 0.999
+                });
+            return Ok(stable.then_some((cycle, trial)));
+        }
+        cycle.push(y);
+    }
+    Ok(None)
+}
+
 /// The result of one ω of a sweep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepStep {
@@ -269,6 +366,45 @@ impl Sweep {
         cancel: &CancelToken,
         mut on_step: impl FnMut(SweepStep),
     ) -> Result<SweepSummary, SimError> {
+        self.run_from_detailed(direction, start, cancel, |step, _| on_step(step))
+    }
+
+    /// [`Sweep::run_from`], also saying how each ω ended ([`StepEnding`]).
+    pub fn run_from_detailed(
+        &self,
+        direction: Direction,
+        start: State,
+        cancel: &CancelToken,
+        on_step: impl FnMut(SweepStep, StepEnding),
+    ) -> Result<SweepSummary, SimError> {
+        self.run_impl(direction, start, cancel, false, on_step)
+    }
+
+    /// The faster sweep: once a transient has settled on a stable period-k orbit, the recorded
+    /// points are that orbit's k points (see [`StepEnding::Settled`]) instead of `record_periods`
+    /// more periods (about a third fewer periods on the paper's sweep). Not the default: the
+    /// state handed to the next ω then differs from the full record's at the settling tolerance,
+    /// and where a chaotic transient decides between coexisting attractors that changes which one
+    /// the branch reaches (10 of the paper's 451 upward ω, all in its multistable windows; see
+    /// the test `one_cycle_recording_keeps_the_classification_where_the_steps_start_alike`).
+    pub fn run_from_one_cycle(
+        &self,
+        direction: Direction,
+        start: State,
+        cancel: &CancelToken,
+        on_step: impl FnMut(SweepStep, StepEnding),
+    ) -> Result<SweepSummary, SimError> {
+        self.run_impl(direction, start, cancel, true, on_step)
+    }
+
+    fn run_impl(
+        &self,
+        direction: Direction,
+        start: State,
+        cancel: &CancelToken,
+        one_cycle: bool,
+        mut on_step: impl FnMut(SweepStep, StepEnding),
+    ) -> Result<SweepSummary, SimError> {
         let s = &self.settings;
         let mut summary = SweepSummary::default();
         let mut sim: Option<Simulation> = None;
@@ -285,20 +421,23 @@ impl Sweep {
                 )),
             };
             let start = *sim.state();
-            let transient = sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
-            let section = PoincareSection::record(sim, 0, s.record_periods, cancel)?;
+            let (section, ending, periods) =
+                record_step(sim, s, &self.integrator, one_cycle, cancel)?;
             summary.steps += 1;
-            summary.periods += (transient + s.record_periods) as u64;
-            on_step(SweepStep {
-                direction,
-                index,
-                order,
-                omega,
-                start,
-                end: *sim.state(),
-                periodicity: section.classify(DEFAULT_TOLERANCE),
-                section,
-            });
+            summary.periods += periods as u64;
+            on_step(
+                SweepStep {
+                    direction,
+                    index,
+                    order,
+                    omega,
+                    start,
+                    end: *sim.state(),
+                    periodicity: section.classify(DEFAULT_TOLERANCE),
+                    section,
+                },
+                ending,
+            );
         }
         summary.rhs_evals = sim.map_or(0, |s| s.stats().rhs_evals);
         Ok(summary)
@@ -336,8 +475,7 @@ impl Sweep {
             if k > 0 {
                 sim.set_omega(w);
             }
-            sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
-            sim.run_periods(s.record_periods, cancel)?;
+            record_step(&mut sim, s, &self.integrator, false, cancel)?;
             progress(k + 1, before.len());
         }
         Ok(*sim.state())
@@ -353,6 +491,29 @@ impl Sweep {
     ) -> Vec<Result<SweepSummary, SimError>> {
         let starts = vec![Rotor::initial_state(); directions.len()];
         self.run_concurrently_from(directions, &starts, cancel, on_step)
+    }
+
+    /// [`Sweep::run_concurrently`] from rest, also saying how each ω ended.
+    pub fn run_concurrently_detailed(
+        &self,
+        directions: &[Direction],
+        cancel: &CancelToken,
+        on_step: &(dyn Fn(SweepStep, StepEnding) + Sync),
+    ) -> Vec<Result<SweepSummary, SimError>> {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = directions
+                .iter()
+                .map(|&d| {
+                    scope.spawn(move || {
+                        self.run_from_detailed(d, Rotor::initial_state(), cancel, on_step)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| Err(SimError::from_panic(p))))
+                .collect()
+        })
     }
 
     /// [`Sweep::run_concurrently`] with a start state per direction.
@@ -526,5 +687,58 @@ mod tests {
         });
         assert_eq!(r, Err(SimError::Cancelled));
         assert_eq!(n, 2);
+    }
+
+    /// Recording a settled stable orbit from one cycle gives the classification that recording
+    /// every period gives, at every ω of the paper's up and down sweeps where the two sweeps'
+    /// steps start from the same state (elsewhere a chaotic transient before a multistable
+    /// window has amplified the settling tolerance into a different attractor: counted, printed).
+    #[test]
+    #[ignore]
+    fn one_cycle_recording_keeps_the_classification_where_the_steps_start_alike() {
+        let sweep = Sweep {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            settings: SweepSettings::default(),
+        };
+        let cancel = CancelToken::new();
+        for d in Direction::BOTH {
+            let mut before = Vec::new();
+            let t0 = std::time::Instant::now();
+            let a = sweep
+                .run_from_detailed(d, Rotor::initial_state(), &cancel, |s, _| {
+                    before.push((s.periodicity, s.start))
+                })
+                .unwrap();
+            let t_before = t0.elapsed();
+            let mut after = Vec::new();
+            let mut settled = 0;
+            let t1 = std::time::Instant::now();
+            let b = sweep
+                .run_from_one_cycle(d, Rotor::initial_state(), &cancel, |s, e| {
+                    after.push((s.periodicity, s.start));
+                    settled += matches!(e, StepEnding::Settled { .. }) as usize;
+                })
+                .unwrap();
+            let t_after = t1.elapsed();
+            println!(
+                "{d}: {} → {} periods, {t_before:.2?} → {t_after:.2?}, {settled} of 451 settled",
+                a.periods, b.periods
+            );
+            let alike = |i: usize| (0..4).all(|c| (before[i].1[c] - after[i].1[c]).abs() < 1e-6);
+            let diverged: Vec<_> = (0..before.len())
+                .filter(|&i| !alike(i) && before[i].0 != after[i].0)
+                .map(|i| (i, before[i].0, after[i].0))
+                .collect();
+            println!(
+                "{d}: {} ω with other start states and classes: {diverged:?}",
+                diverged.len()
+            );
+            let differ: Vec<_> = (0..before.len())
+                .filter(|&i| alike(i) && before[i].0 != after[i].0)
+                .map(|i| (i, before[i].0, after[i].0))
+                .collect();
+            assert!(differ.is_empty(), "{d}: {differ:?}");
+        }
     }
 }

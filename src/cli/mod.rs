@@ -575,7 +575,11 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
         std::sync::atomic::AtomicUsize::new(0),
     ];
     let cancel = CancelToken::new();
-    let outcome = sweep.run_concurrently(directions, &cancel, &|step| {
+    let endings = Mutex::new(std::collections::HashMap::new());
+    let outcome = sweep.run_concurrently_detailed(directions, &cancel, &|step, ending| {
+        if let Ok(mut e) = endings.lock() {
+            e.insert((step.direction, step.index), ending);
+        }
         let d = step.direction as usize;
         done[d].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if let Ok(mut s) = steps.lock() {
@@ -654,6 +658,7 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
                         "direction": s.direction.to_string(),
                         "omega": s.omega,
                         "periodicity": s.periodicity.to_string(),
+                        "ending": endings.lock().ok().and_then(|e| e.get(&(s.direction, s.index)).copied()),
                         "r": s.section.points.iter().map(|p| p.0).collect::<Vec<_>>(),
                         "rdot": s.section.points.iter().map(|p| p.1).collect::<Vec<_>>(),
                     })

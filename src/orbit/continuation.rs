@@ -81,7 +81,7 @@ impl Default for ContinuationSettings {
             from: 2.0,
             to: 6.5,
             ds: 0.005,
-            ds_min: 1e-6,
+            ds_min: 1e-5,
             ds_max: 0.02,
             max_points: 2000,
             max_corrector_iterations: 8,
@@ -960,7 +960,7 @@ pub fn run_family(
     )?;
     // Branches waiting to be continued: (start orbit, target, parent).
     let mut queue: Vec<(FixedPoint, f64, Option<usize>)> = vec![(first, cs.to, None)];
-    let mut seeded = cs.seed_steps == 0;
+    let mut seeds: Option<std::vec::IntoIter<(f64, State, usize)>> = None;
     loop {
         while let Some((fp, towards, parent)) = queue.pop() {
             if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
@@ -1024,18 +1024,23 @@ pub fn run_family(
             family.bifurcations.extend(bifs);
             family.branches.push(branch);
         }
-        if seeded || cancel.is_cancelled() || family.branches.len() >= cs.max_branches {
+        if cancel.is_cancelled() || family.branches.len() >= cs.max_branches {
             break;
         }
-        seeded = true;
-        for (seed_p, state, k) in sweep_seeds(base, cs, os, cancel)? {
-            if covered(&family.branches, k, seed_p, &state) {
-                continue;
+        if seeds.is_none() {
+            if cs.seed_steps == 0 {
+                break;
             }
-            // Also skip a seed already queued.
-            if queue.iter().any(|(fp, _, _)| {
-                fp.period == k && (cs.param.get(&fp.params) - seed_p).abs() < 1e-9
-            }) {
+            seeds = Some(sweep_seeds(base, cs, os, cancel)?.into_iter());
+        }
+        let Some(remaining) = seeds.as_mut() else {
+            break;
+        };
+        // The next seed that no branch has found yet (checked against the branches computed so
+        // far, so one orbit is continued once).
+        let mut pushed = false;
+        for (seed_p, state, k) in remaining.by_ref() {
+            if covered(&family.branches, k, seed_p, &state) {
                 continue;
             }
             let params = cs.param.with(base, seed_p);
@@ -1047,6 +1052,11 @@ pub fn run_family(
             }
             queue.push((fp.clone(), cs.range().0, None));
             queue.push((fp, cs.range().1, None));
+            pushed = true;
+            break;
+        }
+        if !pushed {
+            break;
         }
     }
     Ok(family)
@@ -1061,9 +1071,11 @@ fn sweep_seeds(
 ) -> Result<Vec<(f64, State, usize)>, OrbitError> {
     let n = cs.seed_steps;
     let (lo, hi) = cs.range();
+    // Seeds only need to be near an orbit (Newton polishes them): a looser tolerance and a
+    // short transient from the previous point's state.
     let integ = crate::simulate::IntegratorSettings {
-        rtol: os.rtol.max(1e-9),
-        atol: os.atol.max(1e-9),
+        rtol: os.rtol.max(1e-8),
+        atol: os.atol.max(1e-8),
         ..Default::default()
     };
     let mut out = Vec::new();
@@ -1074,7 +1086,7 @@ fn sweep_seeds(
             let p = lo + (hi - lo) * j as f64 / (n - 1) as f64;
             let params = cs.param.with(base, p);
             let mut sim = Simulation::new(&params, &integ, state);
-            sim.settle(300, 1e-7, cancel)?;
+            sim.settle(100, 1e-6, cancel)?;
             let x0 = *sim.state();
             let mut ring = vec![x0];
             for _ in 0..cs.max_period.min(16) {
@@ -1082,7 +1094,7 @@ fn sweep_seeds(
                 ring.push(*sim.state());
             }
             state = *sim.state();
-            if let Some(k) = (1..ring.len()).find(|&k| max_norm_diff(&ring[k], &x0) < 1e-5) {
+            if let Some(k) = (1..ring.len()).find(|&k| max_norm_diff(&ring[k], &x0) < 1e-4) {
                 out.push((p, x0, k));
             }
         }
