@@ -570,6 +570,7 @@ pub fn continue_branch(
     on_point(&points[0]);
     let mut bifs = Vec::new();
     let mut ds = cs.ds;
+    let mut creeping = 0usize;
     let end = loop {
         if cancel.is_cancelled() {
             break BranchEnd::Cancelled;
@@ -640,6 +641,22 @@ pub fn continue_branch(
         let point = BranchPoint::new(p_next, &next.fp);
         on_point(&point);
         points.push(point);
+        // Creeping at the smallest steps through a run of non-smooth points (contact changes
+        // one after another) costs without end: stop after 20 such points in a row.
+        creeping = if step <= 10.0 * cs.ds_min {
+            creeping + 1
+        } else {
+            0
+        };
+        if creeping >= 20 {
+            break BranchEnd::NewtonFailed {
+                param: p_next,
+                detail: format!(
+                    "20 points in a row at steps ≤ {:.0e}: the map is not smooth enough here",
+                    10.0 * cs.ds_min
+                ),
+            };
+        }
         ds = if next.iterations <= 3 {
             (ds * 1.3).min(cs.ds_max)
         } else if next.iterations > 5 {
