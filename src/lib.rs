@@ -10,6 +10,7 @@ pub mod fastmath;
 pub mod figure;
 pub mod integrate;
 pub mod model;
+pub mod orbit;
 pub mod preset;
 pub mod simulate;
 pub mod worker;

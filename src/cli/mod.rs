@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 mod analysis;
 mod atlas;
 mod bench;
+pub mod continuation;
 mod figure;
 use serde_json::json;
 
@@ -171,6 +172,8 @@ pub enum Command {
     Atlas(atlas::AtlasArgs),
     /// Draw the explorer's data as a publication figure (SVG or PNG), or the paper's Figs. 2–5.
     Figure(figure::FigureArgs),
+    /// Branches of periodic orbits with Floquet multipliers and located bifurcations.
+    Continue(continuation::ContinueArgs),
 }
 
 #[derive(Debug, Args)]
@@ -370,6 +373,13 @@ pub struct OrbitArgs {
     /// ω, or at rest. JSON output records it as "branch".
     #[arg(long, value_enum, default_value_t = Branch::Up)]
     pub branch: Branch,
+    /// Newton on P^k after the transient: period, state, Floquet multipliers, stability
+    /// (text; --floquet=csv, --floquet=json or --format json for data).
+    #[arg(long, value_name = "text|csv|json", num_args = 0..=1, require_equals = true, default_missing_value = "text")]
+    pub floquet: Option<continuation::FloquetFormat>,
+    /// With --floquet: the period k (default: the period the transient settles on).
+    #[arg(long, requires = "floquet")]
+    pub period: Option<usize>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -492,6 +502,7 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
         Command::Spectrum(a) => analysis::spectrum(a, &load(&a.preset)?),
         Command::Lyapunov(a) => analysis::lyapunov(a, &load(&a.preset)?),
         Command::Bench(a) => bench::run(a, &load(&a.preset)?),
+        Command::Continue(a) => continuation::run(a, &load(&a.preset)?),
         // The atlas and figure commands take --preset and --set before their name only (their
         // arguments are their own).
         Command::Atlas(a) => atlas::run(a, top),
@@ -921,7 +932,11 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
         std::sync::atomic::AtomicUsize::new(0),
     ];
     let cancel = CancelToken::new();
-    let outcome = sweep.run_concurrently(directions, &cancel, &|step| {
+    let endings = Mutex::new(std::collections::HashMap::new());
+    let outcome = sweep.run_concurrently_detailed(directions, &cancel, &|step, ending| {
+        if let Ok(mut e) = endings.lock() {
+            e.insert((step.direction, step.index), ending);
+        }
         let d = step.direction as usize;
         done[d].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if let Ok(mut s) = steps.lock() {
@@ -1000,6 +1015,7 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
                         "direction": s.direction.to_string(),
                         "omega": s.omega,
                         "periodicity": s.periodicity.to_string(),
+                        "ending": endings.lock().ok().and_then(|e| e.get(&(s.direction, s.index)).copied()),
                         "r": s.section.points.iter().map(|p| p.0).collect::<Vec<_>>(),
                         "rdot": s.section.points.iter().map(|p| p.1).collect::<Vec<_>>(),
                     })
@@ -1072,6 +1088,9 @@ pub fn run_transient(
 }
 
 fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
+    if let Some(format) = args.floquet {
+        return continuation::floquet(args, format, preset);
+    }
     let mut params = preset.model;
     if let Some(w) = args.omega {
         params.omega = w;
