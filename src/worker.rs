@@ -17,6 +17,8 @@
 //! receiver is gone: jobs then stop. What a job computes lives in the analysis layer (the analysis
 //! at one ω is [`analyse_at`]); this module only runs it and forwards its results.
 
+pub mod orbits;
+
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};

@@ -17,7 +17,12 @@
 mod analysis;
 pub mod atlas;
 mod bifurcation;
+// Wired into the bifurcation and analysis panels in the next commits.
+#[allow(dead_code)]
+mod floquet;
 mod k_omega;
+#[allow(dead_code)]
+mod orbits;
 mod overlay;
 mod params;
 mod plot;

@@ -187,7 +187,7 @@ struct Geometry {
 }
 
 /// Dots per cell (x, y) of a marker.
-fn dots(marker: Marker) -> (u16, u16) {
+pub(super) fn dots(marker: Marker) -> (u16, u16) {
     match marker {
         Marker::Braille | Marker::Octant => (2, 4),
         Marker::HalfBlock => (1, 2),
@@ -199,7 +199,13 @@ fn dots(marker: Marker) -> (u16, u16) {
 
 /// The cell (from the start of `cells`) where the canvas draws value `v` of `[lo, hi]`, as
 /// `Painter::get_point` maps it; `flip` for y (row 0 at the top).
-fn cell_of(v: f64, [lo, hi]: [f64; 2], cells: u16, per_cell: u16, flip: bool) -> Option<u16> {
+pub(super) fn cell_of(
+    v: f64,
+    [lo, hi]: [f64; 2],
+    cells: u16,
+    per_cell: u16,
+    flip: bool,
+) -> Option<u16> {
     if !(lo..=hi).contains(&v) || cells == 0 {
         return None;
     }

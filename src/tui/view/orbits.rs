@@ -1,0 +1,555 @@
+//! The continued periodic-orbit branches drawn over the bifurcation diagram: each of a period-k
+//! orbit's k stroboscopic points traces one strand (ω, r_i) along its branch, stable parts solid,
+//! unstable parts dotted (one dot in [`DOT_EVERY`] along the strand, so the two are told apart
+//! without colour), and the located bifurcations marked with one glyph each ([`glyph`]).
+//!
+//! ```text
+//!  r  ┤⠤⠤⠤⠤⠤⠤⠤◆⠄ ⠂ ⠄ ⠂ ⠄      stable ━, unstable ┄, ◆ period doubling
+//!     ┤        ⠈⠉⠒⠒⠤⠤⠤◆⠤⠤   the period-2 strands from the doubling
+//! ```
+//!
+//! Everything here takes plain data (branches, bifurcations, bounds), not the [`App`], so the
+//! bifurcation panel decides what to pass.
+//!
+//! [`App`]: crate::tui::app::App
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::Span;
+use ratatui::widgets::canvas::{self, Context, Painter, Shape};
+
+use super::plot::{self, Palette, Plot};
+use rubscope::orbit::{Bifurcation, BifurcationKind, Branch, BranchPoint};
+
+/// The orbit branches: the terminal's own foreground, so they stand apart from the coloured sweep
+/// points on dark and light backgrounds alike.
+pub(super) const ORBIT: Color = Color::Reset;
+/// The bifurcation marks.
+pub(super) const MARK: Color = Color::Yellow;
+/// An unstable strand paints one canvas dot in this many.
+pub(super) const DOT_EVERY: usize = 4;
+
+/// The mark of a bifurcation kind in the diagram; contact changes are not marked (they are not
+/// announced by a multiplier and there are many of them).
+pub(super) fn glyph(kind: BifurcationKind) -> Option<&'static str> {
+    match kind {
+        BifurcationKind::PeriodDoubling => Some("◆"),
+        BifurcationKind::Fold => Some("■"),
+        BifurcationKind::NeimarkSacker => Some("●"),
+        BifurcationKind::Grazing => Some("×"),
+        BifurcationKind::ContactChange => None,
+    }
+}
+
+/// The kinds that get a mark, in legend order.
+pub(super) const MARKED: [BifurcationKind; 4] = [
+    BifurcationKind::PeriodDoubling,
+    BifurcationKind::Fold,
+    BifurcationKind::NeimarkSacker,
+    BifurcationKind::Grazing,
+];
+
+/// r = √(x² + y²) of a stroboscopic state.
+fn radius(s: &[f64; 4]) -> f64 {
+    s[0].hypot(s[1])
+}
+
+/// Whether a point's parameter lies in [lo, hi].
+fn inside(p: f64, (lo, hi): (f64, f64)) -> bool {
+    p >= lo && p <= hi
+}
+
+/// The r of every stroboscopic point of the branches with the parameter in `range` (for the y
+/// range of the diagram).
+pub(super) fn r_values<'a>(
+    branches: &'a [Branch],
+    range: (f64, f64),
+) -> impl Iterator<Item = f64> + 'a {
+    branches
+        .iter()
+        .flat_map(|b| &b.points)
+        .filter(move |p| inside(p.param, range))
+        .flat_map(|p| p.points.iter().map(radius))
+}
+
+/// A located bifurcation as the diagram draws it: what, where, and r of the orbit's first
+/// stroboscopic point there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mark {
+    pub kind: BifurcationKind,
+    pub param: f64,
+    pub r: f64,
+}
+
+impl From<&Bifurcation> for Mark {
+    fn from(b: &Bifurcation) -> Self {
+        Mark {
+            kind: b.kind,
+            param: b.param,
+            r: radius(&b.state),
+        }
+    }
+}
+
+/// The marked bifurcations with the parameter in `range`.
+pub(super) fn marked(bifurcations: &[Mark], range: (f64, f64)) -> impl Iterator<Item = &Mark> + '_ {
+    bifurcations
+        .iter()
+        .filter(move |b| glyph(b.kind).is_some() && inside(b.param, range))
+}
+
+/// A polyline drawn with one canvas dot in `every` (clipped to the canvas bounds), the count
+/// running on across its segments so the spacing is even along the whole line.
+pub(super) struct Dotted<'a> {
+    pub coords: &'a [(f64, f64)],
+    pub every: usize,
+    pub color: Color,
+}
+
+/// The part of the segment a–b inside the box (Liang–Barsky), if any.
+fn clip(
+    a: (f64, f64),
+    b: (f64, f64),
+    [x0, x1]: [f64; 2],
+    [y0, y1]: [f64; 2],
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x0),
+        (dx, x1 - a.0),
+        (-dy, a.1 - y0),
+        (dy, y1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1).then_some({
+        (
+            (a.0 + t0 * dx, a.1 + t0 * dy),
+            (a.0 + t1 * dx, a.1 + t1 * dy),
+        )
+    })
+}
+
+impl Shape for Dotted<'_> {
+    fn draw(&self, painter: &mut Painter) {
+        let (xb, yb) = {
+            let (x, y) = painter.bounds();
+            (*x, *y)
+        };
+        let every = self.every.max(1);
+        let mut count = 0usize;
+        let mut last: Option<(usize, usize)> = None;
+        for w in self.coords.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            let Some((a, b)) = clip(a, b, xb, yb) else {
+                continue;
+            };
+            let (Some(pa), Some(pb)) = (painter.get_point(a.0, a.1), painter.get_point(b.0, b.1))
+            else {
+                continue;
+            };
+            let n = pa.0.abs_diff(pb.0).max(pa.1.abs_diff(pb.1));
+            for j in 0..=n {
+                let t = if n == 0 { 0.0 } else { j as f64 / n as f64 };
+                let p = (
+                    (pa.0 as f64 + t * (pb.0 as f64 - pa.0 as f64)).round() as usize,
+                    (pa.1 as f64 + t * (pb.1 as f64 - pa.1 as f64)).round() as usize,
+                );
+                if last == Some(p) {
+                    continue;
+                }
+                if count.is_multiple_of(every) {
+                    painter.paint(p.0, p.1, self.color);
+                }
+                count += 1;
+                last = Some(p);
+            }
+        }
+    }
+}
+
+/// The strands of a branch: for each of its k stroboscopic points, the runs of (param, r) with
+/// one stability, as (stable, points); consecutive runs share their end point.
+pub(super) fn strands(branch: &Branch) -> Vec<(bool, Vec<(f64, f64)>)> {
+    let mut out = Vec::new();
+    for i in 0..branch.period {
+        let at = |p: &BranchPoint| p.points.get(i).map(|s| (p.param, radius(s)));
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        let mut run_stable = None;
+        for w in branch.points.windows(2) {
+            let (Some(a), Some(b)) = (at(&w[0]), at(&w[1])) else {
+                continue;
+            };
+            // A segment across a change of stability counts as unstable.
+            let stable = w[0].stable && w[1].stable;
+            if run_stable != Some(stable) {
+                if run.len() > 1 {
+                    out.push((run_stable.unwrap_or(stable), std::mem::take(&mut run)));
+                }
+                run.clear();
+                run.push(a);
+                run_stable = Some(stable);
+            }
+            run.push(b);
+        }
+        if run.len() > 1 {
+            out.push((run_stable.unwrap_or(true), run));
+        } else if branch.points.len() == 1
+            && let Some(a) = at(&branch.points[0])
+        {
+            out.push((branch.points[0].stable, vec![a, a]));
+        }
+    }
+    out
+}
+
+/// Draw the branches on a layer of their own above what is already drawn: stable solid,
+/// unstable dotted.
+pub(super) fn paint(ctx: &mut Context, branches: &[Branch], pal: Palette) {
+    if branches.is_empty() {
+        return;
+    }
+    ctx.layer();
+    let ink = pal.ink(ORBIT);
+    for b in branches {
+        for (stable, run) in strands(b) {
+            if stable {
+                for w in run.windows(2) {
+                    ctx.draw(&canvas::Line::new(w[0].0, w[0].1, w[1].0, w[1].1, ink));
+                }
+            } else {
+                ctx.draw(&Dotted {
+                    coords: &run,
+                    every: DOT_EVERY,
+                    color: ink,
+                });
+            }
+        }
+    }
+    ctx.layer();
+}
+
+/// The marks of the bifurcations in the plot's x range, written over the drawn `canvas` (the
+/// rectangle [`Plot::render`] returned) in exactly the cell where the canvas draws a point of
+/// that (param, r); a mark outside the bounds is left out.
+///
+/// [`Plot::render`]: super::plot::Plot::render
+pub(super) fn put_marks(buf: &mut Buffer, canvas: Rect, plot: &Plot, marks: &[Mark]) {
+    let (dx, dy) = plot::dots(plot.palette.marker);
+    let style = mark_style(plot.palette);
+    let range = (plot.x.bounds[0], plot.x.bounds[1]);
+    for m in marked(marks, range) {
+        let (Some(col), Some(row), Some(g)) = (
+            plot::cell_of(m.param, plot.x.bounds, canvas.width, dx, false),
+            plot::cell_of(m.r, plot.y.bounds, canvas.height, dy, true),
+            glyph(m.kind),
+        ) else {
+            continue;
+        };
+        plot::put(buf, canvas.x + col, canvas.y + row, g, 1, style);
+    }
+}
+
+/// How the marks are drawn: yellow and bold, or bold only under NO_COLOR.
+pub(super) fn mark_style(pal: Palette) -> Style {
+    pal.fg(MARK).add_modifier(Modifier::BOLD)
+}
+
+/// The title's legend for what the overlay shows in `range`: "orbits ━ stable ┄ unstable
+/// ◆PD ■SN" (`short`: "━ st ┄ unst ◆PD ■SN"); only the kinds that are marked in the range.
+pub(super) fn legend(
+    branches: &[Branch],
+    bifurcations: &[Mark],
+    range: (f64, f64),
+    pal: Palette,
+    short: bool,
+) -> Vec<Span<'static>> {
+    if branches.is_empty() {
+        return Vec::new();
+    }
+    let any = |stable: bool| {
+        branches
+            .iter()
+            .flat_map(|b| &b.points)
+            .any(|p| p.stable == stable && inside(p.param, range))
+    };
+    let mut spans = vec![Span::raw(if short { "  " } else { "  orbits" })];
+    for (stable, mark, long, brief) in [(true, " ━", " stable", ""), (false, " ┄", " unstable", "")]
+    {
+        if any(stable) {
+            spans.push(Span::raw(mark));
+            spans.push(Span::raw(if short { brief } else { long }));
+        }
+    }
+    let style = mark_style(pal);
+    let present: Vec<BifurcationKind> = MARKED
+        .into_iter()
+        .filter(|k| marked(bifurcations, range).any(|b| b.kind == *k))
+        .collect();
+    if !present.is_empty() {
+        spans.push(Span::raw(" "));
+    }
+    for k in present {
+        spans.push(Span::raw(" "));
+        spans.push(Span::styled(glyph(k).unwrap_or(""), style));
+        spans.push(Span::raw(k.mark()));
+    }
+    spans
+}
+
+/// The index of the next (`forward`) or previous marked bifurcation from `omega` in `range`:
+/// strictly beyond `omega` by more than `eps`, by parameter order.
+pub(super) fn next_mark(
+    bifurcations: &[Mark],
+    range: (f64, f64),
+    omega: f64,
+    forward: bool,
+    eps: f64,
+) -> Option<f64> {
+    let cands = marked(bifurcations, range).map(|b| b.param);
+    if forward {
+        cands
+            .filter(|&p| p > omega + eps)
+            .min_by(|a, b| a.total_cmp(b))
+    } else {
+        cands
+            .filter(|&p| p < omega - eps)
+            .max_by(|a, b| a.total_cmp(b))
+    }
+}
+
+/// The continued orbit at parameter `omega`: on each branch whose points bracket `omega`, the
+/// point nearest in the parameter; of those, the one nearest `state` (the followed sweep's
+/// state there, when known: the orbit the motion is on or near), else the stable one with the
+/// lowest period. Returns the branch and the point.
+pub fn orbit_at<'a>(
+    branches: &'a [Branch],
+    omega: f64,
+    state: Option<&[f64; 4]>,
+) -> Option<(&'a Branch, &'a BranchPoint)> {
+    let candidates = branches.iter().filter_map(|b| {
+        let (lo, hi) = b
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |m, p| {
+                (m.0.min(p.param), m.1.max(p.param))
+            });
+        // Half a typical step beyond the ends still counts (the range ends are rounded).
+        let slack = 1e-9 * (1.0 + omega.abs());
+        if !(lo - slack <= omega && omega <= hi + slack) {
+            return None;
+        }
+        b.points
+            .iter()
+            .min_by(|p, q| (p.param - omega).abs().total_cmp(&(q.param - omega).abs()))
+            .map(|p| (b, p))
+    });
+    let distance = |p: &BranchPoint, s: &[f64; 4]| {
+        p.points
+            .iter()
+            .map(|x| (0..4).fold(0.0f64, |m, i| m.max((x[i] - s[i]).abs())))
+            .fold(f64::INFINITY, f64::min)
+    };
+    match state {
+        Some(s) => candidates.min_by(|a, b| distance(a.1, s).total_cmp(&distance(b.1, s))),
+        None => candidates.min_by_key(|(b, p)| (!p.stable, b.period)),
+    }
+}
+
+#[cfg(test)]
+pub(super) mod tests {
+    use super::*;
+    use crate::tui::app::{PlotMarker, Theme};
+    use crate::tui::view::plot::Axis;
+    use rubscope::orbit::{BranchEnd, Param};
+
+    fn point(param: f64, r: &[f64], stable: bool) -> BranchPoint {
+        let points: Vec<[f64; 4]> = r.iter().map(|&r| [r, 0.0, 0.0, 0.0]).collect();
+        let mu = if stable { 0.5 } else { 1.5 };
+        BranchPoint {
+            param,
+            state: points[0],
+            r: r[0],
+            points,
+            stable,
+            multipliers: [[-mu, 0.0], [0.2, 0.1], [0.2, -0.1], [0.1, 0.0]],
+            mu_max: mu,
+            min_r: 0.5,
+            max_r: 1.1,
+            contact_intervals: 1,
+        }
+    }
+
+    /// A period-1 branch at r = 0.5, stable up to ω = 4 and unstable beyond, and the period-2
+    /// branch from the doubling at ω = 4 with its points at r = 0.5 ± (ω − 4)/5.
+    pub(crate) fn family() -> (Vec<Branch>, Vec<Mark>) {
+        let p1 = Branch {
+            param: Param::Omega,
+            period: 1,
+            points: (0..=40)
+                .map(|i| {
+                    let w = 2.0 + 0.1 * f64::from(i);
+                    point(w, &[0.5], w <= 4.0 + 1e-9)
+                })
+                .collect(),
+            end: BranchEnd::RangeEnd { param: 6.0 },
+            parent: None,
+        };
+        let p2 = Branch {
+            param: Param::Omega,
+            period: 2,
+            points: (0..=20)
+                .map(|i| {
+                    let w = 4.0 + 0.1 * f64::from(i);
+                    let d = (w - 4.0) / 5.0;
+                    point(w, &[0.5 + d, 0.5 - d], true)
+                })
+                .collect(),
+            end: BranchEnd::RangeEnd { param: 6.0 },
+            parent: Some(0),
+        };
+        (vec![p1, p2], vec![bifurcation(4.0, 0.5)])
+    }
+
+    fn bifurcation(param: f64, r: f64) -> Mark {
+        Mark {
+            kind: BifurcationKind::PeriodDoubling,
+            param,
+            r,
+        }
+    }
+
+    fn render(color: bool, w: u16, h: u16) -> Buffer {
+        let (branches, bifs) = family();
+        let pal = Palette::new(Theme {
+            color,
+            marker: PlotMarker::Braille,
+        });
+        let mut buf = Buffer::empty(Rect::new(0, 0, w, h));
+        let plot = Plot {
+            x: Axis::new("ω", 2.0, 6.0),
+            y: Axis::new("r", 0.0, 1.0),
+            palette: pal,
+            cursor: None,
+        };
+        let canvas = plot.render(buf.area, &mut buf, |ctx| paint(ctx, &branches, pal));
+        put_marks(&mut buf, canvas, &plot, &bifs);
+        buf
+    }
+
+    #[test]
+    fn clipping_keeps_the_part_inside() {
+        let b = clip((-1.0, 0.5), (2.0, 0.5), [0.0, 1.0], [0.0, 1.0]);
+        assert_eq!(b, Some(((0.0, 0.5), (1.0, 0.5))));
+        assert_eq!(clip((2.0, 2.0), (3.0, 3.0), [0.0, 1.0], [0.0, 1.0]), None);
+    }
+
+    #[test]
+    fn strands_split_by_stability_and_follow_each_point_of_the_cycle() {
+        let (branches, _) = family();
+        let s1 = strands(&branches[0]);
+        assert_eq!(s1.len(), 2);
+        assert!(s1[0].0 && !s1[1].0, "stable, then unstable");
+        // The runs meet: the unstable one starts where the stable one ends.
+        assert_eq!(s1[0].1.last(), s1[1].1.first());
+        let s2 = strands(&branches[1]);
+        assert_eq!(s2.len(), 2, "one strand per stroboscopic point");
+        assert!((s2[0].1[20].1 - 0.9).abs() < 1e-12 && (s2[1].1[20].1 - 0.1).abs() < 1e-12);
+    }
+
+    /// The rows of the canvas where the r = 0.5 line is drawn, left and right of ω = 4.
+    fn dots_per_cell(buf: &Buffer, y: u16, cols: std::ops::Range<u16>) -> usize {
+        cols.map(|x| {
+            buf.cell((x, y))
+                .and_then(|c| c.symbol().chars().next())
+                .filter(|c| ('\u{2801}'..='\u{28FF}').contains(c))
+                .map_or(0, |c| (c as u32 - 0x2800).count_ones() as usize)
+        })
+        .sum()
+    }
+
+    #[test]
+    fn unstable_parts_are_dotted_and_stable_parts_solid_also_without_colour() {
+        for color in [true, false] {
+            let buf = render(color, 60, 20);
+            // The row holding r = 0.5 (the period-1 branch), found by its density left of ω = 4.
+            let rows: Vec<u16> = (0..20).collect();
+            let row = rows
+                .iter()
+                .copied()
+                .max_by_key(|&y| dots_per_cell(&buf, y, 8..25))
+                .unwrap_or(0);
+            let left = dots_per_cell(&buf, row, 8..25);
+            let right = dots_per_cell(&buf, row, 40..57);
+            assert!(left >= 2 * 17, "solid: two dots a cell at least ({left})");
+            assert!(
+                right > 0 && right * 2 < left,
+                "dotted: fewer than half the dots ({right} vs {left})"
+            );
+        }
+    }
+
+    #[test]
+    fn bifurcations_are_marked_and_the_legend_names_only_what_is_shown() {
+        let buf = render(true, 60, 20);
+        let text = crate::tui::view::buffer_to_text(&buf);
+        assert_eq!(text.matches('◆').count(), 1, "{text}");
+        let pal = Palette::new(Theme {
+            color: false,
+            marker: PlotMarker::Braille,
+        });
+        let (branches, bifs) = family();
+        let long: String = legend(&branches, &bifs, (2.0, 6.0), pal, false)
+            .iter()
+            .map(|s| s.content.as_ref())
+            .collect();
+        assert_eq!(long, "  orbits ━ stable ┄ unstable  ◆PD");
+        let none: String = legend(&branches, &bifs, (2.0, 3.0), pal, true)
+            .iter()
+            .map(|s| s.content.as_ref())
+            .collect();
+        assert_eq!(none, "   ━", "only stable orbits and no marks below ω = 3");
+    }
+
+    #[test]
+    fn the_next_mark_is_strictly_beyond_the_cursor() {
+        let (_, mut bifs) = family();
+        bifs.push(bifurcation(5.0, 0.4));
+        assert_eq!(next_mark(&bifs, (2.0, 6.0), 3.0, true, 1e-9), Some(4.0));
+        assert_eq!(next_mark(&bifs, (2.0, 6.0), 4.0, true, 1e-9), Some(5.0));
+        assert_eq!(next_mark(&bifs, (2.0, 6.0), 5.0, true, 1e-9), None);
+        assert_eq!(next_mark(&bifs, (2.0, 6.0), 5.0, false, 1e-9), Some(4.0));
+        assert_eq!(next_mark(&bifs, (2.0, 4.5), 4.0, true, 1e-9), None);
+    }
+
+    #[test]
+    fn the_orbit_at_the_cursor_is_the_one_nearest_the_sweep_state() {
+        let (branches, _) = family();
+        // Past the doubling: the stable period-2 orbit without a state, the unstable period-1
+        // when the state sits on it.
+        let (b, p) = orbit_at(&branches, 5.0, None).unwrap();
+        assert_eq!((b.period, p.stable), (2, true));
+        let (b, p) = orbit_at(&branches, 5.0, Some(&[0.5, 0.0, 0.0, 0.0])).unwrap();
+        assert_eq!((b.period, p.stable), (1, false));
+        let (b, _) = orbit_at(&branches, 5.0, Some(&[0.3, 0.0, 0.0, 0.0])).unwrap();
+        assert_eq!(b.period, 2);
+        assert!((orbit_at(&branches, 3.04, None).unwrap().1.param - 3.0).abs() < 1e-9);
+        assert!(orbit_at(&branches, 7.0, None).is_none());
+    }
+}
