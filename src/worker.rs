@@ -5,10 +5,11 @@
 //!   UI ◀────────────────── Update{ticket, report} ───────────────────┘
 //! ```
 //!
-//! There are three kinds of job — the continuation sweep, the analysis at the cursor's ω and the
-//! K–ω sweep — and at most one current job of each kind. A new request of a kind cancels the
-//! running job of that kind (cooperatively: the integrator polls the [`CancelToken`] every few
-//! dozen steps) and starts the new one at once, without waiting for the old one to end; at most
+//! There are four kinds of job — the continuation sweep, the analysis at the cursor's ω, the
+//! K–ω sweep and the periodic-orbit family ([`orbits`]) — and at most one current job of each
+//! kind. A new request of a kind cancels the running job of that kind (cooperatively: the
+//! integrator polls the [`CancelToken`] every few dozen steps) and starts the new one at once,
+//! without waiting for the old one to end; at most
 //! [`MAX_CANCELLED_RUNNING`] cancelled jobs may still be ending. Quitting never waits on a job.
 //! The manager drains every pending request before acting, so a burst of key repeats starts one
 //! job, not a queue of them. Every request carries the caller's generation number and every update
@@ -31,6 +32,7 @@ pub use crate::analysis::point::{
 use crate::analysis::rotor::AnalysisError;
 use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
 use crate::model::{Rotor, State};
+use crate::orbit::{Family, OrbitError};
 use crate::preset::Preset;
 use crate::simulate::CancelToken;
 
@@ -43,10 +45,17 @@ pub enum JobKind {
     Analysis,
     /// K against ω.
     KOmega,
+    /// The periodic-orbit family over the shown ω range (after the sweeps).
+    Orbits,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 3] = [JobKind::Sweep, JobKind::Analysis, JobKind::KOmega];
+    pub const ALL: [JobKind; 4] = [
+        JobKind::Sweep,
+        JobKind::Analysis,
+        JobKind::KOmega,
+        JobKind::Orbits,
+    ];
 
     /// Position in [`JobKind::ALL`] (for per-kind arrays).
     pub fn index(self) -> usize {
@@ -54,6 +63,7 @@ impl JobKind {
             JobKind::Sweep => 0,
             JobKind::Analysis => 1,
             JobKind::KOmega => 2,
+            JobKind::Orbits => 3,
         }
     }
 }
@@ -94,6 +104,13 @@ pub enum Job {
         points: Vec<(usize, f64, State)>,
         threads: usize,
     },
+    /// The periodic-orbit family over [from, to] from `start` at `from` ([`orbits::orbit_family`]).
+    Orbits {
+        preset: Box<Preset>,
+        from: f64,
+        to: f64,
+        start: State,
+    },
     /// Stop the job of this kind.
     Cancel(JobKind),
 }
@@ -105,6 +122,7 @@ impl Job {
             Job::Sweep { .. } => JobKind::Sweep,
             Job::Analysis { .. } => JobKind::Analysis,
             Job::KOmega { .. } => JobKind::KOmega,
+            Job::Orbits { .. } => JobKind::Orbits,
             Job::Cancel(k) => *k,
         }
     }
@@ -159,6 +177,8 @@ pub enum Report {
         grid_index: usize,
         point: KPoint,
     },
+    /// The periodic-orbit family of a [`Job::Orbits`].
+    Orbits(Box<Family>),
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
         label: &'static str,
@@ -249,13 +269,13 @@ struct Running {
 }
 
 fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>, runner: Runner) {
-    let mut running: [Option<Running>; 3] = [None, None, None];
+    let mut running: [Option<Running>; 4] = [None, None, None, None];
     // Jobs that were cancelled and have not ended yet; their late updates carry old generations
     // and are dropped by the receiver.
     let mut cancelled: Vec<JoinHandle<()>> = Vec::new();
     // The newest request of each kind not started yet (held back while too many cancelled jobs
     // are still running).
-    let mut pending: [Option<Request>; 3] = [None, None, None];
+    let mut pending: [Option<Request>; 4] = [None, None, None, None];
     loop {
         let waiting = pending.iter().any(Option::is_some);
         let first = if waiting {
@@ -363,6 +383,22 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
             points,
             threads,
         } => k_omega_job(&preset, &points, threads, cancel, &report),
+        Job::Orbits {
+            preset,
+            from,
+            to,
+            start,
+        } => {
+            // Its errors are the orbit solvers' (e.g. Newton failing on the first orbit).
+            match orbits_job(&preset, from, to, &start, cancel, &report) {
+                Ok(()) => report(Report::Finished),
+                Err(OrbitError::Cancelled) => {}
+                Err(e) => report(Report::Failed {
+                    message: format!("periodic orbits: {e}"),
+                }),
+            }
+            return;
+        }
         Job::Cancel(_) => return,
     };
     match outcome {
@@ -455,6 +491,26 @@ fn k_omega_job(
             total,
         });
     })
+}
+
+fn orbits_job(
+    preset: &Preset,
+    from: f64,
+    to: f64,
+    start: &State,
+    cancel: &CancelToken,
+    report: &(dyn Fn(Report) + Sync),
+) -> Result<(), OrbitError> {
+    let total = orbits::family_settings(from, to).max_branches;
+    let family = orbits::orbit_family(preset, from, to, start, cancel, &mut |p| {
+        report(Report::Progress {
+            label: "branches",
+            done: p.branches,
+            total,
+        })
+    })?;
+    report(Report::Orbits(Box::new(family)));
+    Ok(())
 }
 
 #[cfg(test)]
@@ -697,5 +753,45 @@ mod tests {
         let t0 = std::time::Instant::now();
         worker.shutdown();
         assert!(t0.elapsed() < Duration::from_secs(2));
+    }
+
+    #[test]
+    fn the_orbit_family_job_reports_progress_then_the_family_under_its_ticket() {
+        let updates = std::sync::Mutex::new(Vec::new());
+        let job = |start| Request {
+            generation: 5,
+            job: Job::Orbits {
+                preset: Box::new(Preset::default()),
+                from: 3.55,
+                to: 3.65,
+                start,
+            },
+        };
+        run_job(job(Rotor::initial_state()), &CancelToken::new(), &|u| {
+            updates.lock().unwrap().push(u);
+            true
+        });
+        let updates = updates.into_inner().unwrap();
+        let ticket = Ticket {
+            kind: JobKind::Orbits,
+            generation: 5,
+        };
+        assert!(updates.iter().all(|u| u.ticket == ticket));
+        assert!(matches!(updates[0].report, Report::Progress { .. }));
+        let n = updates.len();
+        assert!(
+            matches!(&updates[n - 2].report, Report::Orbits(family) if family.branches[0].period == 1)
+        );
+        assert!(matches!(updates[n - 1].report, Report::Finished));
+        // A start that is not finite: a one-line failure, not a panic.
+        let failed = std::sync::Mutex::new(None);
+        run_job(job([f64::NAN; 4]), &CancelToken::new(), &|u| {
+            if let Report::Failed { message } = u.report {
+                *failed.lock().unwrap() = Some(message);
+            }
+            true
+        });
+        let message = failed.into_inner().unwrap().unwrap_or_default();
+        assert!(message.starts_with("periodic orbits: "), "{message}");
     }
 }

@@ -360,7 +360,8 @@ fn figure_phase_draws_the_explorers_up_branch_as_svg_and_png() {
     }
     let svg = Svg::read(&svg_path);
     let shown = ok(&["--set", "omega=3.3", "render", "phase", "--height", "8"]);
-    assert!(shown.contains("not periodic"), "{shown}");
+    // The explorer tells the not-periodic section apart by λ: chaotic here.
+    assert!(shown.contains("chaotic"), "{shown}");
     assert!(svg.has_text("ω = 3.3 · not periodic"), "{:?}", svg.texts());
     // The orbit: 25 periods × 48 samples at most, thinned; the section: the 8 recorded points.
     let orbit = svg.polylines(VERMILION);

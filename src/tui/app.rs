@@ -3,16 +3,19 @@
 //! out (worker requests, file writes), so the state logic is testable without a terminal or
 //! threads.
 
+use rubscope::analysis::atlas::{CellClass, classify};
 use rubscope::analysis::k_sweep::KPoint;
 use rubscope::analysis::poincare::{Periodicity, PoincareSection};
 use rubscope::analysis::sweep::{Direction, SweepSettings, hysteresis_ranges, sections_differ};
 use rubscope::model::{Rotor, State};
+use rubscope::orbit::{Branch as OrbitBranch, BranchPoint, Family};
 use rubscope::preset::Preset;
 use rubscope::worker::{
     Job, JobKind, OrbitData, Report, Request, SpectrumData, Ticket, Update, ZeroOneData,
 };
 
 use super::keys::{Action, Mode};
+use super::view::orbits::{self, Mark, next_mark, orbit_at};
 
 /// What the runtime must do after an update.
 #[derive(Clone, Debug)]
@@ -37,14 +40,17 @@ pub enum AnalysisView {
     ZeroOne,
     /// The orbit in the (x, y) plane with the clearance circle.
     Orbit,
+    /// The Floquet multipliers of the periodic orbit at the cursor, with the unit circle.
+    Floquet,
 }
 
 impl AnalysisView {
-    pub const ALL: [AnalysisView; 4] = [
+    pub const ALL: [AnalysisView; 5] = [
         AnalysisView::Phase,
         AnalysisView::Spectrum,
         AnalysisView::ZeroOne,
         AnalysisView::Orbit,
+        AnalysisView::Floquet,
     ];
 
     pub fn title(self) -> &'static str {
@@ -53,6 +59,7 @@ impl AnalysisView {
             AnalysisView::Spectrum => "Spectrum of r",
             AnalysisView::ZeroOne => "0-1 test",
             AnalysisView::Orbit => "Orbit x–y",
+            AnalysisView::Floquet => "Floquet multipliers",
         }
     }
 
@@ -349,7 +356,7 @@ impl Branch {
 
 /// One value per job kind, indexed by [`JobKind`] (in [`JobKind::ALL`] order).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PerJob<T>(pub [T; 3]);
+pub struct PerJob<T>(pub [T; 4]);
 
 impl<T> std::ops::Index<JobKind> for PerJob<T> {
     type Output = T;
@@ -424,6 +431,8 @@ pub struct Level {
     /// By grid index: whether the up and down sweeps reached different attractors (None until
     /// both have been there).
     pub differ: Vec<Option<bool>>,
+    /// The periodic-orbit branches over this level's range, once computed (after the sweeps).
+    pub family: Option<Family>,
 }
 
 /// A level with no grid, never shown in practice (see [`App::level`]).
@@ -453,6 +462,7 @@ static EMPTY_LEVEL: Level = Level {
     k_omega: Vec::new(),
     seeded: false,
     differ: Vec::new(),
+    family: None,
 };
 
 /// At most this many K–ω points per level (the paper's Δω = 0.05 over [2, 6.5]).
@@ -470,6 +480,7 @@ impl Level {
             k_omega: vec![None; grid.steps.div_ceil(k)],
             seeded,
             differ: vec![None; grid.steps],
+            family: None,
         }
     }
 
@@ -627,8 +638,13 @@ impl App {
             levels: vec![Level::new(grid, false)],
             follow: Direction::Up,
             shown: ShownBranches::Both,
-            jobs: PerJob([JobState::Idle, JobState::Idle, JobState::Idle]),
-            generations: PerJob([0; 3]),
+            jobs: PerJob([
+                JobState::Idle,
+                JobState::Idle,
+                JobState::Idle,
+                JobState::Idle,
+            ]),
+            generations: PerJob([0; 4]),
             message: None,
             theme,
             quit: false,
@@ -764,12 +780,14 @@ impl App {
         let generation = self.next_generation(JobKind::Sweep);
         // The K–ω curve depends on the sweep's states: it restarts when the sweep is done.
         let cancel_k = self.cancel_k_omega();
+        let cancel_orbits = self.cancel_orbits();
         let grid = self.level().grid;
         let mut preset = self.preset.clone();
         preset.sweep = grid;
         let starts = self.seed_states();
         vec![
             cancel_k,
+            cancel_orbits,
             Command::Worker(Request {
                 generation,
                 job: Job::Sweep {
@@ -816,6 +834,60 @@ impl App {
                 start,
             },
         })]
+    }
+
+    /// Stop the orbit family job: its family belongs to the sweeps being replaced.
+    fn cancel_orbits(&mut self) -> Command {
+        self.generations[JobKind::Orbits] += 1;
+        self.jobs[JobKind::Orbits] = JobState::Idle;
+        Command::Worker(Request::cancel(JobKind::Orbits))
+    }
+
+    /// Once both sweeps of the shown level are complete: the periodic-orbit family over its
+    /// range, from the state the up sweep settled in at the range start.
+    fn start_orbits(&mut self) -> Vec<Command> {
+        let level = self.level();
+        if level.family.is_some() || !level.branches.iter().all(Branch::complete) {
+            return Vec::new();
+        }
+        let (from, to) = level.range();
+        let start = level
+            .branch(Direction::Up)
+            .steps
+            .first()
+            .and_then(|s| s.as_ref())
+            .map_or(Rotor::initial_state(), |s| s.end);
+        let generation = self.next_generation(JobKind::Orbits);
+        vec![Command::Worker(Request {
+            generation,
+            job: Job::Orbits {
+                preset: Box::new(self.preset.clone()),
+                from,
+                to,
+                start,
+            },
+        })]
+    }
+
+    /// The family of the shown level, if computed.
+    pub fn family(&self) -> Option<&Family> {
+        self.level().family.as_ref()
+    }
+
+    /// The continued periodic orbit at the cursor: of the branch points nearest the cursor's
+    /// ω, the one nearest the followed sweep's state there (see [`orbit_at`]).
+    pub fn orbit_at_cursor(&self) -> Option<(&OrbitBranch, &BranchPoint)> {
+        let state = self.step_at_cursor().map(|s| &s.end);
+        orbit_at(&self.family()?.branches, self.cursor(), state)
+    }
+
+    /// What the motion at the cursor is: "period-k" from the section, else chaotic (λ > 0) or
+    /// quasi-periodic (λ ≈ 0) from the analysis's λ (or K while λ is not known), else "not
+    /// periodic" (λ < 0 without a period ≤ 16, or nothing known yet beyond the section).
+    pub fn motion_at_cursor(&self) -> Option<String> {
+        let p = self.periodicity_at_cursor()?;
+        let k = self.analysis.zero_one.as_ref().map(|z| z.k);
+        Some(motion(p, self.analysis.lambda, k))
     }
 
     /// Stop the K–ω job: its late points must not land in another level or branch.
@@ -1058,6 +1130,8 @@ impl App {
                 Vec::new()
             }
             Action::Export => vec![Command::Export],
+            Action::NextBifurcation => self.jump_to_bifurcation(true),
+            Action::PrevBifurcation => self.jump_to_bifurcation(false),
             Action::ZoomIn => self.zoom_in(),
             Action::ZoomOut => self.zoom_out(),
             Action::Recompute => {
@@ -1161,6 +1235,52 @@ impl App {
         }
     }
 
+    /// Move the cursor to the next (`forward`) or previous marked bifurcation point of the shown
+    /// level's orbit family, exactly where it was located (off the sweep grid).
+    fn jump_to_bifurcation(&mut self, forward: bool) -> Vec<Command> {
+        let Some(family) = self.family() else {
+            let text = match &self.jobs[JobKind::Orbits] {
+                JobState::Failed(m) => format!("no orbit family: {m}"),
+                _ => "the periodic orbits are not computed yet (they follow the sweeps)".into(),
+            };
+            self.say(text, true);
+            return Vec::new();
+        };
+        let marks: Vec<Mark> = family.bifurcations.iter().map(Mark::from).collect();
+        let target = next_mark(&marks, self.level().range(), self.cursor(), forward, 1e-6);
+        let Some(omega) = target else {
+            let side = if forward { "right" } else { "left" };
+            self.say(
+                format!("no bifurcation point to the {side} of the cursor"),
+                true,
+            );
+            return Vec::new();
+        };
+        let what: Vec<String> = family
+            .bifurcations
+            .iter()
+            .filter(|b| (b.param - omega).abs() <= 1e-6 && orbits::glyph(b.kind).is_some())
+            .map(|b| {
+                format!(
+                    "{} ({}) of the period-{} orbit, ±{:.0e}",
+                    b.kind.name(),
+                    b.kind.mark(),
+                    b.period,
+                    b.accuracy
+                )
+            })
+            .collect();
+        let text = format!(
+            "ω = {omega:.6}: {}",
+            what.first().cloned().unwrap_or_default()
+        );
+        let mut p = self.preset.clone();
+        p.model.omega = omega;
+        let cmds = self.set_preset(p);
+        self.say(text, false);
+        cmds
+    }
+
     fn zoom_in(&mut self) -> Vec<Command> {
         let l = self.level();
         let (lo, hi) = l.range();
@@ -1200,6 +1320,11 @@ impl App {
             let _ = generation;
             cmds.push(Command::Worker(Request::cancel(JobKind::Sweep)));
             cmds.extend(self.start_k_omega());
+            cmds.push(self.cancel_orbits());
+            cmds.extend(self.start_orbits());
+            if self.family().is_some() {
+                self.jobs[JobKind::Orbits] = JobState::Done;
+            }
         } else {
             let l = self.level_mut();
             *l = Level::new(l.grid, l.seeded);
@@ -1261,9 +1386,14 @@ impl App {
                 Vec::new()
             }
             Report::SweepFinished { direction, .. } => {
+                let mut cmds = self.start_orbits();
                 if direction == self.follow {
-                    return self.start_k_omega();
+                    cmds.extend(self.start_k_omega());
                 }
+                cmds
+            }
+            Report::Orbits(family) => {
+                self.level_mut().family = Some(*family);
                 Vec::new()
             }
             Report::Orbit(data) => {
@@ -1309,6 +1439,21 @@ impl App {
                 Vec::new()
             }
         }
+    }
+}
+
+/// The class of the motion as the explorer says it: "period-k", "quasi-periodic" (not periodic,
+/// λ ≈ 0, or K small while λ is not known), "chaotic" (λ > 0, or K ≈ 1), else "not periodic"
+/// (the rules of [`classify`], shared with the chaos atlas).
+pub fn motion(p: Periodicity, lambda: Option<f64>, k: Option<f64>) -> String {
+    match classify(p, lambda, k) {
+        CellClass::Periodic(k) => format!("period-{k}"),
+        CellClass::QuasiPeriodic => "quasi-periodic".into(),
+        CellClass::Chaotic => "chaotic".into(),
+        _ => match p {
+            Periodicity::Unknown => "unknown".into(),
+            _ => "not periodic".into(),
+        },
     }
 }
 
@@ -1381,6 +1526,10 @@ mod tests {
                     job: Job::KOmega { .. },
                     ..
                 }) => Some("k-omega"),
+                Command::Worker(Request {
+                    job: Job::Orbits { .. },
+                    ..
+                }) => Some("orbits"),
                 _ => None,
             })
             .collect()
@@ -1555,14 +1704,14 @@ mod tests {
     fn views_cycle_with_tab() {
         let mut a = app();
         let mut seen = vec![a.view];
-        for _ in 0..4 {
+        for _ in 0..5 {
             a.update(Action::NextView);
             seen.push(a.view);
         }
-        assert_eq!(seen[0], seen[4]);
-        assert_eq!(seen[..4].to_vec(), AnalysisView::ALL.to_vec());
+        assert_eq!(seen[0], seen[5]);
+        assert_eq!(seen[..5].to_vec(), AnalysisView::ALL.to_vec());
         a.update(Action::PrevView);
-        assert_eq!(a.view, AnalysisView::Orbit);
+        assert_eq!(a.view, AnalysisView::Floquet);
     }
 
     #[test]
@@ -1686,6 +1835,147 @@ mod tests {
     }
 
     #[test]
+    fn the_orbit_family_starts_after_both_sweeps_and_a_new_sweep_drops_it() {
+        let mut a = app();
+        for i in 0..451 {
+            a.apply(step(&a, Direction::Up, i));
+        }
+        let finished = |a: &App, direction| {
+            update(
+                a,
+                JobKind::Sweep,
+                Report::SweepFinished {
+                    direction,
+                    summary: Default::default(),
+                },
+            )
+        };
+        let is_orbits = |c: &&Command| {
+            matches!(
+                c,
+                Command::Worker(Request {
+                    job: Job::Orbits { .. },
+                    ..
+                })
+            )
+        };
+        let cmds = a.apply(finished(&a, Direction::Up));
+        assert!(
+            !cmds.iter().any(|c| is_orbits(&c)),
+            "the down sweep is not done yet"
+        );
+        for i in 0..451 {
+            a.apply(step(&a, Direction::Down, i));
+        }
+        let cmds = a.apply(finished(&a, Direction::Down));
+        let Some(Command::Worker(Request {
+            job: Job::Orbits {
+                from, to, start, ..
+            },
+            ..
+        })) = cmds.iter().find(is_orbits)
+        else {
+            panic!("expected an orbit family request, got {cmds:?}");
+        };
+        assert_eq!((*from, *to), (2.0, 6.5));
+        assert_eq!(
+            *start,
+            [0.6, -0.5, 0.0, 0.0],
+            "the up sweep's settled state at ω = 2"
+        );
+        assert!(matches!(a.jobs[JobKind::Orbits], JobState::Running { .. }));
+        // The result lands in the level; after a parameter change a late one is dropped.
+        let family = crate::tui::view::orbits::first_doubling_family().clone();
+        a.apply(update(
+            &a,
+            JobKind::Orbits,
+            Report::Orbits(Box::new(family.clone())),
+        ));
+        assert!(a.family().is_some());
+        let stale = update(&a, JobKind::Orbits, Report::Orbits(Box::new(family)));
+        select(&mut a, "model.mu");
+        let cmds = a.update(Action::Increase);
+        assert!(cmds.iter().any(|c| matches!(
+            c,
+            Command::Worker(Request {
+                job: Job::Cancel(JobKind::Orbits),
+                ..
+            })
+        )));
+        a.apply(stale);
+        assert!(a.family().is_none(), "a cancelled family never lands");
+    }
+
+    #[test]
+    fn n_and_shift_n_jump_to_the_located_bifurcations() {
+        let mut a = app();
+        assert!(a.update(Action::NextBifurcation).is_empty());
+        assert!(
+            a.message
+                .as_ref()
+                .unwrap()
+                .text
+                .contains("not computed yet")
+        );
+        let family = crate::tui::view::orbits::first_doubling_family().clone();
+        let pd = family
+            .bifurcations
+            .iter()
+            .find(|b| b.kind == rubscope::orbit::BifurcationKind::PeriodDoubling)
+            .map(|b| b.param)
+            .unwrap();
+        a.levels[0].family = Some(family);
+        // From ω = 3.6 the next point is the doubling, at its located ω (off the grid).
+        let cmds = a.update(Action::NextBifurcation);
+        assert_eq!(requests(&cmds), vec!["analysis"]);
+        assert_eq!(a.cursor(), pd);
+        assert!(
+            a.message
+                .as_ref()
+                .unwrap()
+                .text
+                .contains("period-doubling (PD)")
+        );
+        let (b, p) = a.orbit_at_cursor().unwrap();
+        assert!(b.period == 1 && (p.param - pd).abs() < 0.05 && p.mu_max > 0.9);
+        // Past it nothing to the right (within the family's range), back to it from the right.
+        a.update(Action::CursorRight);
+        a.update(Action::CursorRight);
+        a.update(Action::NextBifurcation);
+        assert!(a.message.as_ref().unwrap().error);
+        a.update(Action::PrevBifurcation);
+        assert_eq!(a.cursor(), pd);
+    }
+
+    #[test]
+    fn the_class_tells_periodic_quasi_periodic_and_chaotic_apart() {
+        let np = Periodicity::NotPeriodic;
+        assert_eq!(
+            motion(Periodicity::Period(2), Some(0.3), Some(1.0)),
+            "period-2"
+        );
+        assert_eq!(motion(np, Some(0.45), Some(0.99)), "chaotic");
+        assert_eq!(motion(np, Some(0.001), Some(0.02)), "quasi-periodic");
+        assert_eq!(
+            motion(np, None, Some(0.97)),
+            "chaotic",
+            "K alone while λ is computing"
+        );
+        assert_eq!(motion(np, None, None), "not periodic");
+        assert_eq!(motion(np, Some(-0.2), None), "not periodic");
+        let mut a = app();
+        a.analysis.orbit = Some(OrbitData {
+            omega: 3.6,
+            phase: vec![],
+            poincare: vec![],
+            xy: vec![],
+            periodicity: np,
+        });
+        a.analysis.lambda = Some(0.5);
+        assert_eq!(a.motion_at_cursor().as_deref(), Some("chaotic"));
+    }
+
+    #[test]
     fn failures_are_reported_not_drawn() {
         let mut a = app();
         a.apply(update(
@@ -1747,10 +2037,16 @@ mod tests {
     #[test]
     fn recompute_with_nothing_changed_says_so_instead_of_working() {
         let mut a = app();
-        a.jobs = PerJob([JobState::Done, JobState::Done, JobState::Done]);
+        a.jobs = PerJob([
+            JobState::Done,
+            JobState::Done,
+            JobState::Done,
+            JobState::Done,
+        ]);
         assert!(a.update(Action::Recompute).is_empty());
         assert!(a.message.as_ref().unwrap().text.contains("nothing changed"));
         a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
+        a.jobs[JobKind::Orbits] = JobState::Done;
         assert!(
             !a.update(Action::Recompute).is_empty(),
             "a failed job is rerun"

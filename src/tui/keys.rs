@@ -27,6 +27,8 @@ pub enum Action {
     Recompute,
     ToggleBranch,
     CycleShownBranches,
+    NextBifurcation,
+    PrevBifurcation,
     // Text entry (exact value).
     InputChar(char),
     InputBackspace,
@@ -179,7 +181,7 @@ pub const NORMAL: &[Binding] = &[
         &[k(KeyCode::Tab)],
         "Tab",
         Action::NextView,
-        "next view: phase, spectrum, 0-1, x–y",
+        "next view: phase, spectrum, 0-1, x–y, Floquet",
         Some("view"),
     ),
     b(
@@ -201,6 +203,20 @@ pub const NORMAL: &[Binding] = &[
         "Z ⌫",
         Action::ZoomOut,
         "zoom back out (one level)",
+        None,
+    ),
+    b(
+        &[c('n')],
+        "n",
+        Action::NextBifurcation,
+        "cursor to the next bifurcation point (PD SN NS G)",
+        Some("bif."),
+    ),
+    b(
+        &[c('N')],
+        "N",
+        Action::PrevBifurcation,
+        "cursor to the previous bifurcation point",
         None,
     ),
     b(
@@ -396,6 +412,7 @@ fn short_label(bind: &Binding, mode: Mode) -> String {
         Action::SelectPrev => paired(Action::SelectNext),
         Action::Decrease => paired(Action::Increase),
         Action::CursorLeft => paired(Action::CursorRight),
+        Action::NextBifurcation => paired(Action::PrevBifurcation),
         Action::ListUp => paired(Action::ListDown),
         _ => None,
     };

@@ -260,6 +260,8 @@ pub struct Needs {
     pub analysis: bool,
     /// K against ω along the followed branch.
     pub k_omega: bool,
+    /// The periodic-orbit family over the range (after both sweeps; the slowest job).
+    pub orbits: bool,
 }
 
 impl Needs {
@@ -267,12 +269,16 @@ impl Needs {
     pub fn of(panel: view::Panel) -> Needs {
         use view::Panel;
         Needs {
-            sweeps: matches!(panel, Panel::Bifurcation | Panel::KOmega | Panel::Params),
+            sweeps: matches!(
+                panel,
+                Panel::Bifurcation | Panel::KOmega | Panel::Params | Panel::Floquet
+            ),
             analysis: matches!(
                 panel,
                 Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
             ),
             k_omega: panel == Panel::KOmega,
+            orbits: panel == Panel::Floquet,
         }
     }
 }
@@ -377,6 +383,7 @@ fn drive(
             }
             Job::Analysis { .. } => needs.analysis,
             Job::KOmega { .. } => needs.k_omega,
+            Job::Orbits { .. } => needs.orbits,
             Job::Cancel(_) => false,
         };
         if !wanted {
@@ -418,6 +425,7 @@ pub fn render(
         Panel::Spectrum => app::AnalysisView::Spectrum,
         Panel::ZeroOne => app::AnalysisView::ZeroOne,
         Panel::Orbit => app::AnalysisView::Orbit,
+        Panel::Floquet => app::AnalysisView::Floquet,
         _ => app::AnalysisView::Phase,
     };
     let area = ratatui::layout::Rect::new(0, 0, width, height);

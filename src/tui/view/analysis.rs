@@ -57,6 +57,10 @@ pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer
             Some(o) => orbit(o, pal, inner, buf),
             None => missing(app, inner, buf),
         },
+        AnalysisView::Floquet => match app.orbit_at_cursor() {
+            Some((_, p)) => super::floquet::render(p, app.cursor(), pal, inner, buf),
+            None => no_orbit(app, inner, buf),
+        },
     }
 }
 
@@ -64,9 +68,18 @@ pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer
 fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
     let a = &app.analysis;
     match view {
-        AnalysisView::Phase | AnalysisView::Orbit => {
-            a.orbit.iter().map(|o| o.periodicity.to_string()).collect()
-        }
+        AnalysisView::Phase | AnalysisView::Orbit => app.motion_at_cursor().into_iter().collect(),
+        AnalysisView::Floquet => app
+            .orbit_at_cursor()
+            .into_iter()
+            .flat_map(|(b, p)| {
+                let state = if p.stable { "stable" } else { "unstable" };
+                [
+                    super::floquet::summary(b.period, p),
+                    format!("period-{} · {state}", b.period),
+                ]
+            })
+            .collect(),
         AnalysisView::Spectrum => a
             .spectrum
             .iter()
@@ -121,6 +134,33 @@ fn short(v: f64) -> String {
     let s = format!("{v:.2}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// No continued orbit at the cursor: the family is still computing, failed, or has no branch
+/// through the cursor's ω.
+fn no_orbit(app: &App, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(app.theme);
+    let (text, style) = match (&app.jobs[JobKind::Orbits], app.family()) {
+        (JobState::Failed(m), _) => (format!("periodic orbits failed: {m}"), pal.error()),
+        (_, Some(_)) => (
+            format!("no continued periodic orbit at ω = {:.3}", app.cursor()),
+            pal.dim(),
+        ),
+        (JobState::Running { done, total, .. }, None) if *total > 0 => (
+            format!("continuing periodic orbits… {done} branches"),
+            pal.dim(),
+        ),
+        _ => ("periodic orbits follow the sweeps…".to_string(), pal.dim()),
+    };
+    let mid = Rect {
+        y: area.y + area.height / 3,
+        height: area.height - area.height / 3,
+        ..area
+    };
+    Paragraph::new(Line::styled(text, style))
+        .wrap(Wrap { trim: true })
+        .centered()
+        .render(mid, buf);
 }
 
 /// No data yet: "computing…" with the job's progress, or why the job failed.

@@ -8,8 +8,10 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::Points;
 use ratatui::widgets::{Block, Widget};
 
+use super::orbits::{self, Mark};
 use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
 use rubscope::analysis::sweep::Direction;
+use rubscope::orbit::Branch as OrbitBranch;
 
 use crate::tui::app::{App, JobState, ShownBranches};
 use rubscope::worker::JobKind;
@@ -59,20 +61,31 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             Style::default().add_modifier(Modifier::BOLD),
         )
     });
-    let title = |name: &'static str, with_zoom: bool| -> Line<'static> {
+    // The continued periodic orbits, once computed, and their located bifurcations.
+    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match app.family() {
+        Some(f) => (&f.branches, f.bifurcations.iter().map(Mark::from).collect()),
+        None => (&[], Vec::new()),
+    };
+    let orbit_legend = |short| orbits::legend(branches, &marks, (lo, hi), pal, short);
+    let title = |name: &'static str, with_zoom: bool, orbit: Option<bool>| -> Line<'static> {
         let mut spans = vec![Span::raw(name)];
         spans.extend(legend(Direction::Up, UP, up));
         spans.extend(legend(Direction::Down, DOWN, down));
+        if let Some(short) = orbit {
+            spans.extend(orbit_legend(short));
+        }
         if with_zoom && let Some(z) = &zoom {
             spans.push(z.clone());
         }
         Line::from(spans)
     };
     let titles = [
-        title("Bifurcation diagram r(ω)", true),
-        title("Bifurcation diagram", true),
-        title("Bifurcation", true),
-        title("Bifurcation", false),
+        title("Bifurcation diagram r(ω)", true, Some(false)),
+        title("Bifurcation diagram", true, Some(false)),
+        title("Bifurcation", true, Some(false)),
+        title("Bifurcation", true, Some(true)),
+        title("Bifurcation", false, Some(true)),
+        title("Bifurcation", false, None),
     ];
     let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
     let mut inner = block.inner(area);
@@ -98,7 +111,8 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         up.iter()
             .filter(inside)
             .chain(down.iter().filter(inside))
-            .map(|p| p.1),
+            .map(|p| p.1)
+            .chain(orbits::r_values(branches, (lo, hi))),
         0.05,
     )
     .unwrap_or(EMPTY_R);
@@ -128,7 +142,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         } else {
             ctx.draw(&Points::new(down, c_down));
         }
+        orbits::paint(ctx, branches, pal);
     });
+    orbits::put_marks(buf, canvas, &plot, &marks);
 
     if up.is_empty() && down.is_empty() {
         let progress = match &app.jobs[JobKind::Sweep] {

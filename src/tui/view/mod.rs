@@ -17,12 +17,9 @@
 mod analysis;
 pub mod atlas;
 mod bifurcation;
-// Wired into the bifurcation and analysis panels in the next commits.
-#[allow(dead_code)]
 mod floquet;
 mod k_omega;
-#[allow(dead_code)]
-mod orbits;
+pub mod orbits;
 mod overlay;
 mod params;
 mod plot;
@@ -52,17 +49,19 @@ pub enum Panel {
     Spectrum,
     ZeroOne,
     Orbit,
+    Floquet,
     KOmega,
 }
 
 /// The names [`Panel`] parses, in screen order.
-const PANEL_NAMES: [(&str, Panel); 7] = [
+const PANEL_NAMES: [(&str, Panel); 8] = [
     ("params", Panel::Params),
     ("bifurcation", Panel::Bifurcation),
     ("phase", Panel::Phase),
     ("spectrum", Panel::Spectrum),
     ("pq", Panel::ZeroOne),
     ("orbit", Panel::Orbit),
+    ("floquet", Panel::Floquet),
     ("k-omega", Panel::KOmega),
 ];
 
@@ -90,6 +89,7 @@ impl Panel {
             Panel::Spectrum => Some(AnalysisView::Spectrum),
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
+            Panel::Floquet => Some(AnalysisView::Floquet),
             Panel::Params | Panel::Bifurcation | Panel::KOmega => None,
         }
     }
@@ -100,6 +100,7 @@ impl Panel {
             AnalysisView::Spectrum => Panel::Spectrum,
             AnalysisView::ZeroOne => Panel::ZeroOne,
             AnalysisView::Orbit => Panel::Orbit,
+            AnalysisView::Floquet => Panel::Floquet,
         }
     }
 }

@@ -32,7 +32,7 @@ pub(super) const DOT_EVERY: usize = 4;
 
 /// The mark of a bifurcation kind in the diagram; contact changes are not marked (they are not
 /// announced by a multiplier and there are many of them).
-pub(super) fn glyph(kind: BifurcationKind) -> Option<&'static str> {
+pub fn glyph(kind: BifurcationKind) -> Option<&'static str> {
     match kind {
         BifurcationKind::PeriodDoubling => Some("◆"),
         BifurcationKind::Fold => Some("■"),
@@ -93,14 +93,16 @@ impl From<&Bifurcation> for Mark {
 }
 
 /// The marked bifurcations with the parameter in `range`.
-pub(super) fn marked(bifurcations: &[Mark], range: (f64, f64)) -> impl Iterator<Item = &Mark> + '_ {
+pub fn marked(bifurcations: &[Mark], range: (f64, f64)) -> impl Iterator<Item = &Mark> + '_ {
     bifurcations
         .iter()
         .filter(move |b| glyph(b.kind).is_some() && inside(b.param, range))
 }
 
-/// A polyline drawn with one canvas dot in `every` (clipped to the canvas bounds), the count
-/// running on across its segments so the spacing is even along the whole line.
+/// A polyline drawn with one canvas dot in `every` (clipped to the canvas bounds): along a
+/// segment that runs mostly across, the dots in the columns that are multiples of `every`, along
+/// one that runs mostly up, in such rows. The pattern is tied to the grid, not to the line, so two
+/// branches that coincide (a branch found twice) draw the same dots and stay dotted.
 pub(super) struct Dotted<'a> {
     pub coords: &'a [(f64, f64)],
     pub every: usize,
@@ -150,8 +152,6 @@ impl Shape for Dotted<'_> {
             (*x, *y)
         };
         let every = self.every.max(1);
-        let mut count = 0usize;
-        let mut last: Option<(usize, usize)> = None;
         for w in self.coords.windows(2) {
             let (a, b) = (w[0], w[1]);
             if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
@@ -164,6 +164,7 @@ impl Shape for Dotted<'_> {
             else {
                 continue;
             };
+            let across = pa.0.abs_diff(pb.0) >= pa.1.abs_diff(pb.1);
             let n = pa.0.abs_diff(pb.0).max(pa.1.abs_diff(pb.1));
             for j in 0..=n {
                 let t = if n == 0 { 0.0 } else { j as f64 / n as f64 };
@@ -171,14 +172,10 @@ impl Shape for Dotted<'_> {
                     (pa.0 as f64 + t * (pb.0 as f64 - pa.0 as f64)).round() as usize,
                     (pa.1 as f64 + t * (pb.1 as f64 - pa.1 as f64)).round() as usize,
                 );
-                if last == Some(p) {
-                    continue;
-                }
-                if count.is_multiple_of(every) {
+                let along = if across { p.0 } else { p.1 };
+                if along.is_multiple_of(every) {
                     painter.paint(p.0, p.1, self.color);
                 }
-                count += 1;
-                last = Some(p);
             }
         }
     }
@@ -315,7 +312,7 @@ pub(super) fn legend(
 
 /// The index of the next (`forward`) or previous marked bifurcation from `omega` in `range`:
 /// strictly beyond `omega` by more than `eps`, by parameter order.
-pub(super) fn next_mark(
+pub fn next_mark(
     bifurcations: &[Mark],
     range: (f64, f64),
     omega: f64,
@@ -370,6 +367,25 @@ pub fn orbit_at<'a>(
         Some(s) => candidates.min_by(|a, b| distance(a.1, s).total_cmp(&distance(b.1, s))),
         None => candidates.min_by_key(|(b, p)| (!p.stable, b.period)),
     }
+}
+
+/// The paper's family over ω ∈ [4.5, 4.6], computed once for the tests: the period-1 orbit,
+/// stable up to its first period doubling at ω ≈ 4.556, unstable beyond, and the period-2 branch
+/// switched onto there.
+#[cfg(test)]
+pub(crate) fn first_doubling_family() -> &'static rubscope::orbit::Family {
+    static FAMILY: std::sync::OnceLock<rubscope::orbit::Family> = std::sync::OnceLock::new();
+    FAMILY.get_or_init(|| {
+        rubscope::worker::orbits::orbit_family(
+            &rubscope::preset::Preset::default(),
+            4.5,
+            4.6,
+            &rubscope::model::Rotor::initial_state(),
+            &rubscope::simulate::CancelToken::new(),
+            &mut |_| {},
+        )
+        .unwrap_or_default()
+    })
 }
 
 #[cfg(test)]
@@ -536,6 +552,22 @@ pub(super) mod tests {
         assert_eq!(next_mark(&bifs, (2.0, 6.0), 5.0, true, 1e-9), None);
         assert_eq!(next_mark(&bifs, (2.0, 6.0), 5.0, false, 1e-9), Some(4.0));
         assert_eq!(next_mark(&bifs, (2.0, 4.5), 4.0, true, 1e-9), None);
+    }
+
+    #[test]
+    fn the_paper_s_first_doubling_is_found_and_marked() {
+        let f = first_doubling_family();
+        let pd: Vec<f64> = f
+            .bifurcations
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+            .map(|b| b.param)
+            .collect();
+        assert!(
+            pd.iter().any(|p| (p - 4.5563).abs() < 1e-3),
+            "the doubling near ω ≈ 4.556: {pd:?}"
+        );
+        assert!(f.branches.iter().any(|b| b.period == 2));
     }
 
     #[test]

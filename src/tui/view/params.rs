@@ -12,7 +12,7 @@ use crate::tui::app::{App, Input, InputTarget, JobState, PARAMS};
 use rubscope::analysis::sweep::Direction;
 
 /// The job kinds in `app.jobs` order, as the status area names them.
-const JOB_NAMES: [&str; 3] = ["sweep", "analysis", "K–ω"];
+const JOB_NAMES: [&str; 4] = ["sweep", "analysis", "K–ω", "orbits"];
 /// Width of the job name column.
 const NAME_W: u16 = 9;
 
@@ -65,15 +65,30 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let extras = extra_lines(app, w, pal);
     let message = message_lines(app, w, pal);
     let room = usize::from(inner.bottom().saturating_sub(y));
+    // Short of room (80×24): the gauges of idle jobs go first, then those of finished ones (the
+    // last first), then the branch line, so the cursor's class, orbit, K and λ and the message
+    // stay.
+    for drop in [Keep::Idle, Keep::Done, Keep::Follow] {
+        while status.len() + message.len() > room {
+            let Some(i) = status.iter().rposition(|(_, k)| *k == drop) else {
+                break;
+            };
+            status.remove(i);
+        }
+    }
     // The r of the section at the cursor, after the "ω = … period-k" line, when it fits beside
     // the status and the message.
     if let Some(r) = section_radii(app) {
         let r = plot::wrap(&r, w);
         if room >= status.len() + message.len() + r.len() {
-            let at = JOB_NAMES.len() + 1;
-            status.splice(at..at, r.into_iter().map(Line::from));
+            let at = status
+                .iter()
+                .position(|(_, k)| *k == Keep::Cursor)
+                .map_or(status.len(), |i| i + 1);
+            status.splice(at..at, r.into_iter().map(|l| (Line::from(l), Keep::Always)));
         }
     }
+    let status: Vec<Line> = status.into_iter().map(|(l, _)| l).collect();
     // A blank row before the status and before the extras, when there is room for them.
     let blank = room > status.len() + message.len();
     let show_extras = room > status.len() + message.len() + usize::from(blank) + extras.len();
@@ -240,20 +255,50 @@ fn edit_row(buf: &mut Buffer, x: u16, y: u16, w: u16, label: &str, text: &str, s
     );
 }
 
-/// The job gauges, the cursor's periodicity, K and λ, the branch, where the analysis started.
-fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
-    let mut lines: Vec<Line<'static>> = JOB_NAMES
+/// What a status line is, for dropping lines when the panel is short.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Keep {
+    /// The gauge of a job that has not started.
+    Idle,
+    /// The gauge of a finished job.
+    Done,
+    /// The branch the analysis follows.
+    Follow,
+    /// The "ω = … class" line.
+    Cursor,
+    Always,
+}
+
+/// The job gauges, the cursor's class (periodic, quasi-periodic, chaotic), the continued orbit
+/// there ("period-1 · stable · |μ|max 0.53"), K and λ, the branch, where the analysis started.
+fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
+    let mut lines: Vec<(Line<'static>, Keep)> = JOB_NAMES
         .iter()
         .zip(&app.jobs)
-        .map(|(name, job)| gauge(name, job, w, pal))
+        .map(|(name, job)| {
+            let keep = match job {
+                JobState::Idle => Keep::Idle,
+                JobState::Done => Keep::Done,
+                _ => Keep::Always,
+            };
+            (gauge(name, job, w, pal), keep)
+        })
         .collect();
-    let periodicity = app
-        .periodicity_at_cursor()
-        .map_or_else(|| "…".to_string(), |p| p.to_string());
-    lines.push(Line::from(format!(
-        "ω = {:.3}  {periodicity}",
-        app.cursor()
-    )));
+    let motion = app.motion_at_cursor().unwrap_or_else(|| "…".to_string());
+    lines.push((
+        Line::from(format!("ω = {:.3}  {motion}", app.cursor())),
+        Keep::Cursor,
+    ));
+    if let Some((b, p)) = app.orbit_at_cursor() {
+        let full = super::floquet::summary(b.period, p);
+        let state = if p.stable { "stable" } else { "unstable" };
+        let short = format!("period-{} {state} |μ| {:.2}", b.period, p.mu_max);
+        let text = if width(&full) <= w { full } else { short };
+        for l in plot::wrap(&text, w) {
+            lines.push((Line::from(l), Keep::Always));
+        }
+    }
+
     let k = app
         .analysis
         .zero_one
@@ -263,14 +308,17 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
         .analysis
         .lambda
         .map_or_else(|| "…".to_string(), |l| format!("{l:.3}").replace('-', "−"));
-    lines.push(Line::from(format!("K = {k}  λ = {lambda}")));
+    lines.push((Line::from(format!("K = {k}  λ = {lambda}")), Keep::Always));
     let start = if app.analysis.from_branch {
         "from branch"
     } else {
         "from rest"
     };
     let follow = if w >= 26 { "follow" } else { "on" };
-    lines.push(Line::from(format!("{follow} {} · {start}", app.follow)));
+    lines.push((
+        Line::from(format!("{follow} {} · {start}", app.follow)),
+        Keep::Follow,
+    ));
     lines
 }
 

@@ -118,6 +118,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
             done: 41,
             total: 91,
         },
+        JobState::Idle,
     ]);
     app.message = Some(Message {
         text: "loaded preset paper".into(),
@@ -239,6 +240,7 @@ fn nothing_panics_at_any_size() {
     };
     let mut failed = app();
     failed.jobs = PerJob([
+        JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
@@ -1012,4 +1014,170 @@ fn a_tall_screen_shows_a_second_analysis_view_under_the_parameters() {
         !t.contains("Spectrum of r"),
         "only when there is room:\n{t}"
     );
+}
+
+/// The paper's family over ω ∈ [4.5, 4.6] on a level of that range, the cursor at `cursor`.
+fn app_with_family(color: bool, cursor: f64) -> App {
+    let mut a = app_with(color, PlotMarker::Braille);
+    let level = &mut a.levels[0];
+    level.grid.from = 4.5;
+    level.grid.to = 4.6;
+    // The sweep's points apart from the branches (so what is measured is the overlay).
+    level.branches[rubscope::analysis::sweep::Direction::Up].points = (0..=100)
+        .map(|i| (4.5 + 0.001 * f64::from(i), 1.05))
+        .collect();
+    level.branches[rubscope::analysis::sweep::Direction::Down]
+        .points
+        .clear();
+    level.family = Some(orbits::first_doubling_family().clone());
+    a.preset.model.omega = cursor;
+    a.analysis.omega = cursor;
+    a.jobs[rubscope::worker::JobKind::Orbits] = JobState::Done;
+    a
+}
+
+#[test]
+fn the_bifurcation_diagram_overlays_the_branches_with_a_legend_and_marks() {
+    for color in [true, false] {
+        for (w, h) in [(52, 13), (92, 21), (164, 32)] {
+            let a = app_with_family(color, 4.55);
+            let buf = panel(Panel::Bifurcation, &a, w, h);
+            let t = text(&buf);
+            let title = t.lines().next().unwrap_or("");
+            assert!(title.contains('◆') && title.contains("PD"), "{w}×{h}:\n{t}");
+            if w >= 90 {
+                assert!(
+                    title.contains("orbits ━ stable ┄ unstable"),
+                    "{w}×{h}:\n{t}"
+                );
+            }
+            // The doubling is marked once per branch that has it, in the plot.
+            assert!(t.lines().skip(1).any(|l| l.contains('◆')), "{w}×{h}:\n{t}");
+            // The mark is bold (and yellow with colour).
+            let c = canvas(&buf);
+            let mark = (c.top()..c.bottom())
+                .flat_map(|y| (c.left()..c.right()).map(move |x| (x, y)))
+                .find(|&(x, y)| sym(&buf, x, y) == "◆")
+                .and_then(|p| buf.cell(p));
+            let mark = mark.expect("a mark on the canvas");
+            assert!(mark.modifier.contains(Modifier::BOLD));
+            assert_eq!(mark.fg == Color::Yellow, color);
+        }
+    }
+}
+
+#[test]
+fn the_unstable_branch_is_dotted_where_the_stable_one_was_solid() {
+    // Without colour: beyond the doubling the period-1 strand (r ≈ 0.888) thins to a dot in
+    // four; before it, it is a solid line.
+    let a = app_with_family(false, 4.5);
+    let buf = panel(Panel::Bifurcation, &a, 120, 30);
+    let c = canvas(&buf);
+    let x_pd = column(c, 4.5563, [4.5, 4.6]);
+    let dots = |cols: std::ops::Range<u16>| -> usize {
+        (c.top()..c.bottom())
+            .map(|y| {
+                cols.clone()
+                    .map(|x| {
+                        sym(&buf, x, y)
+                            .chars()
+                            .next()
+                            .filter(|ch| ('\u{2801}'..='\u{28FF}').contains(ch))
+                            .map_or(0, |ch| (ch as u32 - 0x2800).count_ones() as usize)
+                    })
+                    .sum::<usize>()
+            })
+            .max()
+            .unwrap_or(0)
+    };
+    let before = dots(c.left() + 2..x_pd - 2);
+    let after = dots(x_pd + 3..c.right() - 1);
+    let (nb, na) = (x_pd - 2 - c.left() - 2, c.right() - 1 - x_pd - 3);
+    assert!(
+        before as f64 >= 1.5 * f64::from(nb),
+        "solid: {before} dots in {nb} cells"
+    );
+    assert!(after > 0, "{}", text(&buf));
+    assert!(
+        (after as f64) < 0.9 * f64::from(na),
+        "the densest row right of the doubling is the period-2 or the dotted one: {after} dots in {na} cells\n{}",
+        text(&buf)
+    );
+}
+
+#[test]
+fn the_floquet_view_shows_the_multipliers_of_the_orbit_at_the_cursor() {
+    for color in [true, false] {
+        let mut a = app_with_family(color, 4.55);
+        a.view = AnalysisView::Floquet;
+        for (w, h) in [(31, 9), (53, 17), (100, 27)] {
+            let buf = panel(Panel::Floquet, &a, w, h);
+            let t = text(&buf);
+            let title = t.lines().next().unwrap_or("");
+            assert!(title.contains("Floquet"), "{w}×{h}:\n{t}");
+            if w >= 53 {
+                assert!(title.contains("period-1 · stable"), "{w}×{h}:\n{t}");
+            }
+            if w >= 90 {
+                assert!(
+                    title.contains("period-1 · stable · |μ|max 0.9"),
+                    "{w}×{h}:\n{t}"
+                );
+            }
+            assert!(t.contains('•'), "the multipliers: {w}×{h}:\n{t}");
+            if w >= 60 {
+                assert!(t.contains("all |μ| < 1: stable"), "{w}×{h}:\n{t}");
+            }
+        }
+        // Beyond the doubling the orbit the cursor sits near may be the unstable period-1 one
+        // or the stable period-2 one; either way the title says which and whether it is stable.
+        a.preset.model.omega = 4.59;
+        let t = text(&panel(Panel::Floquet, &a, 100, 27));
+        let title = t.lines().next().unwrap_or("");
+        assert!(
+            title.contains("period-2 · stable") || title.contains("period-1 · unstable"),
+            "{t}"
+        );
+        // No family: says why.
+        a.levels[0].family = None;
+        a.jobs[rubscope::worker::JobKind::Orbits] = JobState::Running {
+            label: "branches".into(),
+            done: 3,
+            total: 24,
+        };
+        let t = text(&panel(Panel::Floquet, &a, 60, 15));
+        assert!(t.contains("continuing periodic orbits"), "{t}");
+    }
+}
+
+#[test]
+fn the_parameter_panel_names_the_orbit_and_the_class_at_the_cursor() {
+    let a = app_with_family(true, 4.55);
+    for (w, h) in [(80, 24), (120, 40), (200, 60)] {
+        let t = text(&screen(&a, w, h));
+        assert!(t.contains("ω = 4.550  period-1"), "{w}×{h}:\n{t}");
+        assert!(
+            t.contains("period-1 stable |μ| 0.9") || t.contains("period-1 · stable · |μ|max 0.9"),
+            "{w}×{h}:\n{t}"
+        );
+        assert!(
+            t.contains("K = 0.998") && t.contains("loaded preset"),
+            "{w}×{h}:\n{t}"
+        );
+    }
+    // Not periodic with λ > 0: chaotic, in the status and in the phase portrait's title.
+    let mut a = app_with_family(true, 4.55);
+    if let Some(o) = a.analysis.orbit.as_mut() {
+        o.periodicity = Periodicity::NotPeriodic;
+    }
+    a.analysis.lambda = Some(0.48);
+    let t = text(&screen(&a, 120, 40));
+    assert!(t.contains("ω = 4.550  chaotic"), "{t}");
+    assert!(t.contains("Phase portrait · ω = 4.550 · chaotic"), "{t}");
+    a.analysis.lambda = Some(0.003);
+    if let Some(z) = a.analysis.zero_one.as_mut() {
+        z.k = 0.01;
+    }
+    let t = text(&screen(&a, 120, 40));
+    assert!(t.contains("ω = 4.550  quasi-periodic"), "{t}");
 }
