@@ -36,7 +36,7 @@ pub fn glyph(kind: BifurcationKind) -> Option<&'static str> {
     match kind {
         BifurcationKind::PeriodDoubling => Some("◆"),
         BifurcationKind::Fold => Some("■"),
-        BifurcationKind::NeimarkSacker => Some("●"),
+        BifurcationKind::NeimarkSacker => Some("○"),
         BifurcationKind::Grazing => Some("×"),
         BifurcationKind::ContactChange => None,
     }
