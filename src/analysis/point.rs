@@ -37,7 +37,28 @@ pub struct OrbitData {
     pub poincare: Vec<(f64, f64)>,
     /// (x, y) samples along the orbit.
     pub xy: Vec<(f64, f64)>,
+    /// (absolute time, state) of the samples of `phase` and `xy`, for export.
+    pub trajectory: Vec<(f64, State)>,
     pub periodicity: Periodicity,
+}
+
+/// The CSV header of an orbit's samples, shared by `rubscope orbit` and the explorer's export.
+pub const ORBIT_CSV_HEADER: &str = "t,x,y,r,rdot,theta\n";
+
+/// One row of [`ORBIT_CSV_HEADER`] for the state `s` at time `t`.
+pub fn orbit_csv_row(out: &mut String, t: f64, s: &State) {
+    use std::fmt::Write as _;
+    let p = Polar::from_state(s);
+    let _ = writeln!(out, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
+}
+
+/// The CSV header of a spectrum, shared by `rubscope spectrum` and the explorer's export.
+pub const SPECTRUM_CSV_HEADER: &str = "freq,freq_over_omega,amplitude\n";
+
+/// One row of [`SPECTRUM_CSV_HEADER`]: the frequency f, f/f_ω and the amplitude.
+pub fn spectrum_csv_row(out: &mut String, freq: f64, freq_over_omega: f64, amplitude: f64) {
+    use std::fmt::Write as _;
+    let _ = writeln!(out, "{freq},{freq_over_omega},{amplitude}");
 }
 
 /// The spectrum of r(t) at one ω.
@@ -202,8 +223,8 @@ pub fn analyse_at(
         cancel,
     )?;
     let m = ORBIT_SAMPLES_PER_PERIOD;
-    let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |_, s| {
-        (Polar::from_state(s), s[0], s[1])
+    let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |t, s| {
+        (Polar::from_state(s), s[0], s[1], t, *s)
     })?;
     // The orbit is drawn over the last ORBIT_PERIODS periods only (a chaotic orbit over 200
     // periods fills the plane and hides its structure); the section keeps every period.
@@ -212,7 +233,7 @@ pub fn analyse_at(
         .iter()
         .skip(m - 1)
         .step_by(m)
-        .map(|(p, _, _)| (p.r, p.rdot))
+        .map(|(p, ..)| (p.r, p.rdot))
         .collect();
     let periodicity = PoincareSection {
         points: poincare.clone(),
@@ -222,10 +243,14 @@ pub fn analyse_at(
         omega,
         phase: samples[tail..]
             .iter()
-            .map(|(p, _, _)| (p.r, p.rdot))
+            .map(|(p, ..)| (p.r, p.rdot))
             .collect(),
         poincare,
-        xy: samples[tail..].iter().map(|&(_, x, y)| (x, y)).collect(),
+        xy: samples[tail..]
+            .iter()
+            .map(|&(_, x, y, ..)| (x, y))
+            .collect(),
+        trajectory: samples[tail..].iter().map(|&(.., t, s)| (t, s)).collect(),
         periodicity,
     };
     found(Found::Orbit(&orbit));

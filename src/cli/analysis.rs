@@ -476,9 +476,9 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
         .collect();
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from("freq,freq_over_omega,amplitude\n");
+            let mut buf = String::from(rubscope::analysis::point::SPECTRUM_CSV_HEADER);
             for ((f, over), a) in s.freq.iter().zip(&freq_over_omega).zip(&s.amplitude) {
-                let _ = writeln!(buf, "{f},{over},{a}");
+                rubscope::analysis::point::spectrum_csv_row(&mut buf, *f, *over, *a);
             }
             out.write_str(&buf)?;
         }

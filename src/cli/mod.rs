@@ -1130,11 +1130,10 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
     match args.out.format {
         Format::Csv => {
             // Streamed: rows are written as they are computed.
-            let mut buf = String::from("t,x,y,r,rdot,theta\n");
+            let mut buf = String::from(rubscope::analysis::point::ORBIT_CSV_HEADER);
             for k in 0..periods {
                 sim.run_period_cancellable(m, &cancel, |t, s| {
-                    let p = Polar::from_state(s);
-                    let _ = writeln!(buf, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
+                    rubscope::analysis::point::orbit_csv_row(&mut buf, t, s);
                 })?;
                 if buf.len() > 1 << 16 {
                     out.write_str(&buf)?;

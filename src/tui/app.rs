@@ -1969,6 +1969,7 @@ mod tests {
             phase: vec![],
             poincare: vec![],
             xy: vec![],
+            trajectory: vec![],
             periodicity: np,
         });
         a.analysis.lambda = Some(0.5);

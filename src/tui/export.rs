@@ -10,6 +10,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use rubscope::analysis::point;
 use rubscope::analysis::sweep::Direction;
 
 use super::app::App;
@@ -166,10 +167,11 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     }
     write("k_omega.csv", csv)?;
     let a = &app.analysis;
+    // The same columns as `rubscope orbit` and `rubscope spectrum` (one writer for both).
     if let Some(o) = &a.orbit {
-        let mut csv = String::from("r,rdot,x,y\n");
-        for ((r, rdot), (x, y)) in o.phase.iter().zip(&o.xy) {
-            let _ = writeln!(csv, "{r},{rdot},{x},{y}");
+        let mut csv = String::from(point::ORBIT_CSV_HEADER);
+        for (t, s) in &o.trajectory {
+            point::orbit_csv_row(&mut csv, *t, s);
         }
         write("orbit.csv", csv)?;
         let mut csv = String::from("r,rdot\n");
@@ -179,9 +181,10 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         write("poincare.csv", csv)?;
     }
     if let Some(s) = &a.spectrum {
-        let mut csv = String::from("freq_over_omega,amplitude\n");
-        for (f, amp) in &s.points {
-            let _ = writeln!(csv, "{f},{amp}");
+        let f_omega = s.omega / std::f64::consts::TAU;
+        let mut csv = String::from(point::SPECTRUM_CSV_HEADER);
+        for (over, amp) in &s.points {
+            point::spectrum_csv_row(&mut csv, over * f_omega, *over, *amp);
         }
         write("spectrum.csv", csv)?;
     }
@@ -285,6 +288,47 @@ mod tests {
         );
         let msg = message(files.len(), &dir, &c);
         assert!(msg.contains("partial: sweep up 0/451"), "{msg}");
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn the_orbit_and_spectrum_files_have_the_command_lines_columns() {
+        use rubscope::analysis::poincare::Periodicity;
+        use rubscope::worker::{OrbitData, SpectrumData};
+        let mut app = App::new(Preset::default(), THEME);
+        let s = [0.6, 0.8, -0.1, 0.2];
+        app.analysis.orbit = Some(OrbitData {
+            omega: 3.6,
+            phase: vec![(1.0, 0.0); 2],
+            poincare: vec![(1.0, 0.0)],
+            xy: vec![(0.6, 0.8); 2],
+            trajectory: vec![(10.0, s), (10.5, s)],
+            periodicity: Periodicity::Period(1),
+        });
+        app.analysis.spectrum = Some(SpectrumData {
+            omega: std::f64::consts::TAU,
+            points: vec![(1.0, 0.5), (2.0, 0.25)],
+            peaks: Vec::new(),
+            broadband: 0.0,
+        });
+        let root = scratch("columns");
+        let dir = root.join("out");
+        export(&app, &dir, &Completeness::of(&app)).unwrap();
+        let orbit = std::fs::read_to_string(dir.join("orbit.csv")).unwrap();
+        let mut want = String::from(point::ORBIT_CSV_HEADER);
+        point::orbit_csv_row(&mut want, 10.0, &s);
+        point::orbit_csv_row(&mut want, 10.5, &s);
+        assert_eq!(orbit, want);
+        assert!(
+            orbit.starts_with("t,x,y,r,rdot,theta\n10,0.6,0.8,1,"),
+            "{orbit}"
+        );
+        let spectrum = std::fs::read_to_string(dir.join("spectrum.csv")).unwrap();
+        // ω = 2π: f_ω = 1, so freq = f/f_ω.
+        assert_eq!(
+            spectrum,
+            "freq,freq_over_omega,amplitude\n1,1,0.5\n2,2,0.25\n"
+        );
         let _ = std::fs::remove_dir_all(&root);
     }
 
