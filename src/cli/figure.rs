@@ -138,6 +138,69 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
     write(&fig, &args.output, format)
 }
 
+/// The figures of what the explorer shows now (`E`): the bifurcation diagram, the analysis
+/// view at the cursor (phase, spectrum, or the 0-1 test's walk and M_c; the x–y orbit has no
+/// figure) and K–ω, each named with its panel, or why it cannot be drawn yet.
+pub fn screen_figures(app: &App) -> Vec<(&'static str, Result<Figure, String>)> {
+    use crate::tui::app::AnalysisView;
+    let branch = match app.follow {
+        Direction::Up => Branch::Up,
+        Direction::Down => Branch::Down,
+    };
+    let args = PresetArgs {
+        preset: None,
+        sets: Vec::new(),
+    };
+    let prov = |name| provenance(&app.preset, &args, branch, name);
+    let text = |e: CliError| e.message;
+    let mut out: Vec<(&'static str, Result<Figure, String>)> = vec![(
+        "bifurcation",
+        Ok(bifurcation(app, &prov(FigureName::Bifurcation))),
+    )];
+    match app.view {
+        AnalysisView::Phase => out.push((
+            "phase",
+            orbit(app)
+                .map(|o| paper::phase(&o, &prov(FigureName::Phase)))
+                .map_err(text),
+        )),
+        AnalysisView::Spectrum => out.push((
+            "spectrum",
+            spectrum(app)
+                .map(|s| paper::spectrum(&s, &prov(FigureName::Spectrum)))
+                .map_err(text),
+        )),
+        AnalysisView::ZeroOne => {
+            out.push((
+                "pq",
+                zero_one(app)
+                    .map(|z| paper::pq(&[z], &prov(FigureName::Pq)))
+                    .map_err(text),
+            ));
+            out.push((
+                "msd",
+                zero_one(app)
+                    .map(|z| paper::msd(&[z], &prov(FigureName::Msd)))
+                    .map_err(text),
+            ));
+        }
+        AnalysisView::Orbit => {
+            out.push(("orbit", Err("the x–y orbit has no figure (yet)".into())));
+        }
+        AnalysisView::Floquet => {
+            out.push((
+                "floquet",
+                Err("the Floquet multipliers have no figure (yet)".into()),
+            ));
+        }
+    }
+    out.push((
+        "k-omega",
+        Ok(k_omega(app, branch, &prov(FigureName::KOmega))),
+    ));
+    out
+}
+
 /// Write one figure and say what it holds (stderr).
 fn write(fig: &Figure, path: &Path, format: FileFormat) -> CliResult {
     let drawn = fig.write(path, format).map_err(|e| failed(e.0))?;
@@ -365,4 +428,28 @@ fn provenance(preset: &Preset, args: &PresetArgs, branch: Branch, name: FigureNa
         ));
     }
     lines
+}
+
+#[cfg(test)]
+mod screen_tests {
+    use super::*;
+    use crate::tui::app::AnalysisView;
+
+    #[test]
+    fn e_draws_the_panels_on_screen_and_says_what_it_cannot_draw_yet() {
+        let mut app = App::new(Preset::default(), THEME);
+        let names = |app: &App| -> Vec<&'static str> {
+            screen_figures(app).into_iter().map(|(n, _)| n).collect()
+        };
+        assert_eq!(names(&app), vec!["bifurcation", "phase", "k-omega"]);
+        // Nothing computed yet: the diagrams are drawn (empty), the analysis says why not.
+        let figs = screen_figures(&app);
+        assert!(figs[0].1.is_ok() && figs[2].1.is_ok());
+        let why = figs[1].1.as_ref().err().cloned().unwrap_or_default();
+        assert!(why.contains("no orbit"), "{why}");
+        app.view = AnalysisView::ZeroOne;
+        assert_eq!(names(&app), vec!["bifurcation", "pq", "msd", "k-omega"]);
+        app.view = AnalysisView::Spectrum;
+        assert_eq!(names(&app), vec!["bifurcation", "spectrum", "k-omega"]);
+    }
 }

@@ -14,7 +14,7 @@ mod analysis;
 mod atlas;
 mod bench;
 pub mod continuation;
-mod figure;
+pub mod figure;
 use serde_json::json;
 
 use rubscope::analysis::poincare::PoincareSection;

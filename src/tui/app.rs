@@ -27,6 +27,8 @@ pub enum Command {
     SavePreset { name: String, overwrite: bool },
     /// Write the data as CSV files.
     Export,
+    /// Write the panels on screen as SVG figures.
+    ExportFigures,
 }
 
 /// The view cycled by Tab in the analysis panel.
@@ -1132,6 +1134,7 @@ impl App {
             Action::Export => vec![Command::Export],
             Action::NextBifurcation => self.jump_to_bifurcation(true),
             Action::PrevBifurcation => self.jump_to_bifurcation(false),
+            Action::ExportFigures => vec![Command::ExportFigures],
             Action::ZoomIn => self.zoom_in(),
             Action::ZoomOut => self.zoom_out(),
             Action::Recompute => {

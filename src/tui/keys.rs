@@ -22,6 +22,7 @@ pub enum Action {
     OpenPresets,
     SavePreset,
     Export,
+    ExportFigures,
     ZoomIn,
     ZoomOut,
     Recompute,
@@ -239,6 +240,13 @@ pub const NORMAL: &[Binding] = &[
         Action::Export,
         "export the current data as CSV files",
         Some("export"),
+    ),
+    b(
+        &[c('E')],
+        "E",
+        Action::ExportFigures,
+        "write the diagrams on screen as SVG figures",
+        Some("figures"),
     ),
     b(
         &[c('b')],

@@ -233,6 +233,9 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
                     },
                 });
             }
+            Command::ExportFigures => {
+                app.message = Some(export_figures(app));
+            }
             Command::Export => {
                 let completeness = export::Completeness::of(app);
                 let dir = export::default_dir(app, &completeness);
@@ -407,6 +410,50 @@ fn drive(
         }
     }
     Ok(())
+}
+
+/// `E`: the panels on screen as SVG files in the current folder, named after the panel, the
+/// cursor's ω and the followed branch (`rubscope-phase-w3.600-up.svg`; `-2`, `-3`, … if taken).
+fn export_figures(app: &App) -> app::Message {
+    let mut written = Vec::new();
+    let mut skipped = Vec::new();
+    for (name, figure) in crate::cli::figure::screen_figures(app) {
+        let fig = match figure {
+            Ok(f) => f,
+            Err(why) => {
+                skipped.push(format!("{name}: {why}"));
+                continue;
+            }
+        };
+        let base = format!("rubscope-{name}-w{:.3}-{}", app.cursor(), app.follow);
+        let mut path = std::path::PathBuf::from(format!("{base}.svg"));
+        let mut n = 2;
+        while path.exists() {
+            path = std::path::PathBuf::from(format!("{base}-{n}.svg"));
+            n += 1;
+        }
+        match fig.write(&path, rubscope::figure::FileFormat::Svg) {
+            Ok(_) => written.push(path.display().to_string()),
+            Err(e) => skipped.push(format!("{name}: {}", e.0)),
+        }
+    }
+    let partial = if export::Completeness::of(app).complete() {
+        ""
+    } else {
+        " (from partial data: some jobs are still running)"
+    };
+    let mut text = format!(
+        "wrote {} SVG figures{partial}: {}",
+        written.len(),
+        written.join(", ")
+    );
+    if !skipped.is_empty() {
+        text.push_str(&format!("; not written: {}", skipped.join("; ")));
+    }
+    app::Message {
+        text,
+        error: written.is_empty(),
+    }
 }
 
 /// Compute what `panel` needs without threads or a terminal (see [`compute`]) and render it as
