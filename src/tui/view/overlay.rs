@@ -128,20 +128,22 @@ pub(super) fn help(app: &App, area: Rect, buf: &mut Buffer) {
         .map(|c| c.iter().map(|&i| height_of(&its[i], col_w)).sum::<u16>())
         .max()
         .unwrap_or(0);
-    let box_w = if n == 1 {
-        // One column: as wide as the longest line needs.
-        its.iter()
-            .map(|it| match it {
-                Item::Key(b) => label_w + width(b.help),
-                Item::Header(h) => width(h),
-                Item::Blank => 0,
-            })
-            .max()
-            .unwrap_or(0)
-            .min(inner_w)
-            + 2
+    // As wide as the longest line needs (per column; a line that wraps takes the column), so
+    // the box covers no more of the screen than its text.
+    let longest = its
+        .iter()
+        .map(|it| match it {
+            Item::Key(b) => label_w + width(b.help),
+            Item::Header(h) => width(h),
+            Item::Blank => 0,
+        })
+        .max()
+        .unwrap_or(0);
+    let (box_w, col_w) = if n == 1 {
+        (longest.min(inner_w) + 2, col_w)
     } else {
-        area.width
+        let line_w = longest.min(col_w);
+        ((line_w * n + 2 * (n - 1) + 2).min(area.width), line_w)
     };
     let r = boxed(area, box_w, used_h + 2, buf);
     let block = Block::bordered()

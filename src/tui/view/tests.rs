@@ -894,7 +894,11 @@ fn no_color_means_no_colour_at_all() {
         for c in buf.content() {
             assert_eq!((c.fg, c.bg), (Color::Reset, Color::Reset), "{c:?}");
         }
-        assert!(buf.content().iter().any(|c| is_braille(c.symbol())));
+        assert!(
+            buf.content().iter().any(|c| is_braille(c.symbol())),
+            "{}",
+            buffer_to_text(buf)
+        );
     }
 }
 
