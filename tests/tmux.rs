@@ -203,6 +203,22 @@ fn explorer_in_tmux() {
         !s.contains("show or hide this help")
     });
 
+    // Keys as the terminal really sends them (crossterm's decoder, not a constructed event):
+    // ⇧Tab goes back from the phase portrait to the last view of the cycle, Tab forward again.
+    pane.keys(&["BTab"]);
+    pane.wait_for("⇧Tab to the Floquet view", |s| {
+        s.contains("Floquet multipliers")
+    });
+    pane.keys(&["Tab"]);
+    pane.wait_for("Tab back to the phase portrait", |s| {
+        s.contains("Phase portrait")
+    });
+    // The value editor: the pre-filled ω is replaced by what is typed, not appended to.
+    pane.keys(&["k", "k", "k", "k", "Enter", "4", ".", "5", "Enter"]);
+    pane.wait_for("ω typed as 4.5", |s| {
+        s.lines().any(|l| l.contains("│ω") && l.contains("4.500"))
+    });
+
     pane.keys(&["q"]);
     let t0 = Instant::now();
     let status = loop {
