@@ -316,7 +316,7 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
         cursor: None,
     };
     let ink = pal.ink(DOWN);
-    let fit = least_squares_line(&z.mc);
+    let fit = rubscope::figure::paper::linear_fit(&z.mc);
     let fit_ink = pal.ink(ACCENT);
     msd.render(msd_area, buf, |ctx| {
         ctx.draw(&Polyline {
@@ -336,12 +336,7 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
         }
     });
     if let Some(kc_area) = kc_area {
-        let kc: Vec<(f64, f64)> =
-            z.mc.iter()
-                .filter(|&&(n, m)| n >= 2.0 && m > 0.0)
-                .map(|&(n, m)| (n, m.ln() / n.ln()))
-                .filter(|p| p.1.is_finite())
-                .collect();
+        let kc = rubscope::figure::paper::k_prime(&z.mc);
         let (ky0, ky1) = plot::extent(kc.iter().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
         let plot = Plot {
             x: Axis::new("n", mx0, mx1),
@@ -357,28 +352,6 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
             });
         });
     }
-}
-
-/// The least-squares line M ≈ a·n + b through the points (n, M), as (a, b); `None` for fewer
-/// than two points or no spread in n.
-pub(super) fn least_squares_line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let n = pts.len() as f64;
-    if pts.len() < 2 {
-        return None;
-    }
-    let (sx, sy) = pts
-        .iter()
-        .fold((0.0, 0.0), |(sx, sy), p| (sx + p.0, sy + p.1));
-    let (mx, my) = (sx / n, sy / n);
-    let (sxx, sxy) = pts.iter().fold((0.0, 0.0), |(sxx, sxy), p| {
-        let dx = p.0 - mx;
-        (sxx + dx * dx, sxy + dx * (p.1 - my))
-    });
-    if sxx <= 0.0 {
-        return None;
-    }
-    let a = sxy / sxx;
-    Some((a, my - a * mx)).filter(|(a, b)| a.is_finite() && b.is_finite())
 }
 
 /// (x, y) with the clearance circle r = 1, x and y to the same scale.

@@ -987,10 +987,10 @@ fn least_squares_recovers_a_line_and_refuses_degenerate_input() {
             (n, 3.0 * n + 2.0 + noise)
         })
         .collect();
-    let (a, b) = super::analysis::least_squares_line(&pts).unwrap();
+    let (a, b) = rubscope::figure::paper::linear_fit(&pts).unwrap();
     assert!((a - 3.0).abs() < 1e-12 && (b - 2.0).abs() < 1e-9, "{a} {b}");
-    assert!(super::analysis::least_squares_line(&[(1.0, 2.0)]).is_none());
-    assert!(super::analysis::least_squares_line(&[(1.0, 2.0), (1.0, 3.0)]).is_none());
+    assert!(rubscope::figure::paper::linear_fit(&[(1.0, 2.0)]).is_none());
+    assert!(rubscope::figure::paper::linear_fit(&[(1.0, 2.0), (1.0, 3.0)]).is_none());
 }
 
 #[test]
