@@ -362,23 +362,6 @@ fn orbit(o: &OrbitData, pal: Palette, area: Rect, buf: &mut Buffer) {
             .filter(|v| v.is_finite())
             .fold(0.0, f64::max)
             .max(1.1);
-    let square = |canvas: Rect| -> ([f64; 2], [f64; 2]) {
-        // A cell is about twice as tall as wide; the grid has (w·dx) × (h·dy) dots over which
-        // the painter spreads the range as (res − 1) steps.
-        let (dx, dy) = match pal.marker {
-            ratatui::symbols::Marker::Braille => (2.0, 4.0),
-            _ => (1.0, 1.0),
-        };
-        let w_units = (f64::from(canvas.width) * dx - 1.0).max(1.0) / dx;
-        let h_units = 2.0 * (f64::from(canvas.height) * dy - 1.0).max(1.0) / dy;
-        if w_units >= h_units {
-            let e = reach * w_units / h_units;
-            ([-e, e], [-reach, reach])
-        } else {
-            let e = reach * h_units / w_units;
-            ([-reach, reach], [-e, e])
-        }
-    };
     let mut plot = Plot {
         x: Axis::new("x", -reach, reach),
         y: Axis::new("y", -reach, reach),
@@ -387,7 +370,7 @@ fn orbit(o: &OrbitData, pal: Palette, area: Rect, buf: &mut Buffer) {
     };
     // Twice: the label widths depend on the bounds, the bounds on the canvas size.
     for _ in 0..2 {
-        let (xb, yb) = square(plot.canvas_area(area));
+        let (xb, yb) = super::floquet::square(plot.canvas_area(area), pal.marker, reach);
         plot.x = Axis::new("x", xb[0], xb[1]);
         plot.y = Axis::new("y", yb[0], yb[1]);
     }
