@@ -248,6 +248,7 @@ fn missing(what: &str, app: &App) -> CliError {
 
 fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
     let o = app
+        .results
         .analysis
         .orbit
         .as_ref()
@@ -263,6 +264,7 @@ fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
 
 fn spectrum(app: &App) -> CliResult<paper::SpectrumData<'_>> {
     let s = app
+        .results
         .analysis
         .spectrum
         .as_ref()
@@ -276,6 +278,7 @@ fn spectrum(app: &App) -> CliResult<paper::SpectrumData<'_>> {
 
 fn zero_one(app: &App) -> CliResult<paper::ZeroOneData<'_>> {
     let z = app
+        .results
         .analysis
         .zero_one
         .as_ref()

@@ -4,17 +4,17 @@
 //! threads.
 
 use rubscope::analysis::atlas::{CellClass, classify};
-use rubscope::analysis::k_sweep::KPoint;
-use rubscope::analysis::poincare::{Periodicity, PoincareSection};
-use rubscope::analysis::sweep::{Direction, SweepSettings, hysteresis_ranges, sections_differ};
-use rubscope::model::{Rotor, State};
-use rubscope::orbit::{Branch as OrbitBranch, BranchPoint, Family};
+use rubscope::analysis::poincare::Periodicity;
+use rubscope::analysis::sweep::Direction;
+use rubscope::model::Rotor;
+use rubscope::orbit::{Branch as OrbitBranch, BranchPoint};
 use rubscope::preset::Preset;
-use rubscope::worker::{
-    Job, JobKind, OrbitData, Report, Request, SpectrumData, Ticket, Update, ZeroOneData,
-};
+use rubscope::worker::{Job, JobKind, Report, Request, Ticket, Update};
 
 use super::keys::{Action, Mode};
+use super::store::{Branch, Level, Results, StepInfo};
+// The K–ω grid size is the store's; `rubscope k-omega` reads it from here.
+pub use super::store::K_POINTS;
 use super::view::orbits::{self, Mark, next_mark, orbit_at};
 
 /// What the runtime must do after an update.
@@ -316,46 +316,6 @@ pub enum Overlay {
     },
 }
 
-/// One sweep step as the view needs it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StepInfo {
-    pub omega: f64,
-    pub periodicity: Periodicity,
-    /// The state the step started from (the continuation's state at ω).
-    pub start: State,
-    /// The state the step ended in.
-    pub end: State,
-    /// The recorded (r, ṙ) points, for export.
-    pub points: Vec<(f64, f64)>,
-}
-
-/// One direction of a continuation sweep at one zoom level.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Branch {
-    pub direction: Direction,
-    /// By grid index.
-    pub steps: Vec<Option<StepInfo>>,
-    /// (ω, r) of every distinct stroboscopic point (duplicates of periodic sections removed),
-    /// ready for plotting.
-    pub points: Vec<(f64, f64)>,
-    pub done: usize,
-}
-
-impl Branch {
-    fn new(direction: Direction, steps: usize) -> Self {
-        Branch {
-            direction,
-            steps: vec![None; steps],
-            points: Vec::new(),
-            done: 0,
-        }
-    }
-
-    pub fn complete(&self) -> bool {
-        self.done == self.steps.len()
-    }
-}
-
 /// One value per job kind, indexed by [`JobKind`] (in [`JobKind::ALL`] order).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PerJob<T>(pub [T; 4]);
@@ -388,133 +348,6 @@ impl<'a, T> IntoIterator for &'a PerJob<T> {
     }
 }
 
-/// One value per sweep direction, indexed by [`Direction`] (up, then down).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PerDirection<T>(pub [T; 2]);
-
-impl<T> std::ops::Index<Direction> for PerDirection<T> {
-    type Output = T;
-    fn index(&self, d: Direction) -> &T {
-        &self.0[d as usize]
-    }
-}
-
-impl<T> std::ops::IndexMut<Direction> for PerDirection<T> {
-    fn index_mut(&mut self, d: Direction) -> &mut T {
-        &mut self.0[d as usize]
-    }
-}
-
-impl<T> PerDirection<T> {
-    /// The values, up then down.
-    pub fn iter(&self) -> std::slice::Iter<'_, T> {
-        self.0.iter()
-    }
-}
-
-impl<'a, T> IntoIterator for &'a PerDirection<T> {
-    type Item = &'a T;
-    type IntoIter = std::slice::Iter<'a, T>;
-    fn into_iter(self) -> Self::IntoIter {
-        self.0.iter()
-    }
-}
-
-/// The data of one ω range: the sweeps and the K–ω curve.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Level {
-    /// The sweep grid of this level (the preset's, with the zoomed range).
-    pub grid: SweepSettings,
-    pub branches: PerDirection<Branch>,
-    /// K–ω points, by position in the K grid (see [`Level::k_grid`]).
-    pub k_omega: Vec<Option<KPoint>>,
-    /// Whether the sweeps began from the parent level's branch states (else from rest).
-    pub seeded: bool,
-    /// By grid index: whether the up and down sweeps reached different attractors (None until
-    /// both have been there).
-    pub differ: Vec<Option<bool>>,
-    /// The periodic-orbit branches over this level's range, once computed (after the sweeps).
-    pub family: Option<Family>,
-}
-
-/// A level with no grid, never shown in practice (see [`App::level`]).
-static EMPTY_LEVEL: Level = Level {
-    grid: SweepSettings {
-        from: 2.0,
-        to: 6.5,
-        steps: 0,
-        transient_periods: 0,
-        record_periods: 0,
-        settle_tolerance: 0.0,
-    },
-    branches: PerDirection([
-        Branch {
-            direction: Direction::Up,
-            steps: Vec::new(),
-            points: Vec::new(),
-            done: 0,
-        },
-        Branch {
-            direction: Direction::Down,
-            steps: Vec::new(),
-            points: Vec::new(),
-            done: 0,
-        },
-    ]),
-    k_omega: Vec::new(),
-    seeded: false,
-    differ: Vec::new(),
-    family: None,
-};
-
-/// At most this many K–ω points per level (the paper's Δω = 0.05 over [2, 6.5]).
-pub const K_POINTS: usize = 91;
-
-impl Level {
-    fn new(grid: SweepSettings, seeded: bool) -> Self {
-        let k = Self::k_stride(&grid);
-        Level {
-            grid,
-            branches: PerDirection([
-                Branch::new(Direction::Up, grid.steps),
-                Branch::new(Direction::Down, grid.steps),
-            ]),
-            k_omega: vec![None; grid.steps.div_ceil(k)],
-            seeded,
-            differ: vec![None; grid.steps],
-            family: None,
-        }
-    }
-
-    fn k_stride(grid: &SweepSettings) -> usize {
-        (grid.steps.saturating_sub(1)).div_ceil(K_POINTS - 1).max(1)
-    }
-
-    /// The sweep-grid indices where K is computed.
-    pub fn k_grid(&self) -> Vec<usize> {
-        let s = Self::k_stride(&self.grid);
-        (0..self.grid.steps).step_by(s).collect()
-    }
-
-    pub fn range(&self) -> (f64, f64) {
-        (self.grid.from, self.grid.to)
-    }
-
-    /// The grid index nearest ω.
-    pub fn nearest_index(&self, omega: f64) -> usize {
-        let g = &self.grid;
-        if g.steps < 2 {
-            return 0;
-        }
-        let x = (omega - g.from) / (g.to - g.from) * (g.steps - 1) as f64;
-        x.round().clamp(0.0, (g.steps - 1) as f64) as usize
-    }
-
-    pub fn branch(&self, d: Direction) -> &Branch {
-        &self.branches[d]
-    }
-}
-
 /// State of one job kind, for the status area.
 #[derive(Clone, Debug, PartialEq)]
 pub enum JobState {
@@ -526,19 +359,6 @@ pub enum JobState {
     },
     Done,
     Failed(String),
-}
-
-/// Everything shown for the cursor's ω.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Analysis {
-    /// The ω these results are for.
-    pub omega: f64,
-    /// Whether the run started from the sweep's branch state (else from rest).
-    pub from_branch: bool,
-    pub orbit: Option<OrbitData>,
-    pub spectrum: Option<SpectrumData>,
-    pub lambda: Option<f64>,
-    pub zero_one: Option<ZeroOneData>,
 }
 
 /// Which sweep branches the bifurcation diagram draws (`B` cycles).
@@ -604,13 +424,12 @@ pub struct App {
     pub input: Option<Input>,
     pub view: AnalysisView,
     pub overlay: Overlay,
-    /// Zoom levels, outermost first; the last is shown.
-    pub levels: Vec<Level>,
+    /// What has been computed: the zoom levels and the analysis at the cursor.
+    pub results: Results,
     /// Which branch the analysis and the K–ω curve follow.
     pub follow: Direction,
     /// Which branches the bifurcation diagram draws.
     pub shown: ShownBranches,
-    pub analysis: Analysis,
     /// Per job kind (sweep, analysis, K–ω).
     pub jobs: PerJob<JobState>,
     /// The current generation per job kind; updates of other generations are dropped.
@@ -625,19 +444,14 @@ pub struct App {
 impl App {
     /// A new explorer on `preset`. Call [`App::start`] for the initial jobs.
     pub fn new(preset: Preset, theme: Theme) -> Self {
-        let grid = preset.sweep;
         App {
-            analysis: Analysis {
-                omega: preset.model.omega,
-                ..Default::default()
-            },
+            results: Results::new(preset.sweep, preset.model.omega),
             baseline: preset.clone(),
             preset,
             selected: OMEGA,
             input: None,
             view: AnalysisView::Phase,
             overlay: Overlay::None,
-            levels: vec![Level::new(grid, false)],
             follow: Direction::Up,
             shown: ShownBranches::Both,
             jobs: PerJob([
@@ -654,18 +468,9 @@ impl App {
         }
     }
 
-    /// The shown level.
+    /// The shown level (of [`App::results`]).
     pub fn level(&self) -> &Level {
-        // `levels` is never empty (zooming out stops at the outermost level).
-        self.levels.last().unwrap_or(&EMPTY_LEVEL)
-    }
-
-    fn level_mut(&mut self) -> &mut Level {
-        if self.levels.is_empty() {
-            self.levels.push(Level::new(self.preset.sweep, false));
-        }
-        let n = self.levels.len();
-        &mut self.levels[n - 1]
+        self.results.level()
     }
 
     /// The cursor's ω.
@@ -739,22 +544,13 @@ impl App {
 
     /// The sweep step at the cursor on the followed branch, if computed.
     pub fn step_at_cursor(&self) -> Option<&StepInfo> {
-        let l = self.level();
-        l.branch(self.follow)
-            .steps
-            .get(l.nearest_index(self.cursor()))
-            .and_then(|s| s.as_ref())
-    }
-
-    /// The ω ranges of the shown level where the up and down branches differ (hysteresis).
-    pub fn hysteresis(&self) -> Vec<(f64, f64)> {
-        let l = self.level();
-        hysteresis_ranges(&l.grid, &l.differ)
+        self.results.step_at(self.follow, self.cursor())
     }
 
     /// The periodicity at the cursor: from the analysis orbit, else from the sweep.
     pub fn periodicity_at_cursor(&self) -> Option<Periodicity> {
-        self.analysis
+        self.results
+            .analysis
             .orbit
             .as_ref()
             .map(|o| o.periodicity)
@@ -783,10 +579,9 @@ impl App {
         // The K–ω curve depends on the sweep's states: it restarts when the sweep is done.
         let cancel_k = self.cancel_k_omega();
         let cancel_orbits = self.cancel_orbits();
-        let grid = self.level().grid;
         let mut preset = self.preset.clone();
-        preset.sweep = grid;
-        let starts = self.seed_states();
+        preset.sweep = self.results.level().grid;
+        let starts = self.results.seed_states();
         vec![
             cancel_k,
             cancel_orbits,
@@ -801,21 +596,6 @@ impl App {
         ]
     }
 
-    /// For a zoomed level: the parent's branch states at the ends of the range, so the fine sweep
-    /// continues the branches the outer diagram shows.
-    fn seed_states(&self) -> Option<[State; 2]> {
-        let n = self.levels.len();
-        if n < 2 || !self.level().seeded {
-            return None;
-        }
-        let (parent, here) = (&self.levels[n - 2], &self.levels[n - 1]);
-        let up =
-            parent.branch(Direction::Up).steps[parent.nearest_index(here.grid.from)].as_ref()?;
-        let down =
-            parent.branch(Direction::Down).steps[parent.nearest_index(here.grid.to)].as_ref()?;
-        Some([up.start, down.start])
-    }
-
     fn restart_analysis(&mut self) -> Vec<Command> {
         let generation = self.next_generation(JobKind::Analysis);
         let omega = self.cursor();
@@ -823,11 +603,7 @@ impl App {
             Some(s) => (s.start, true),
             None => (Rotor::initial_state(), false),
         };
-        self.analysis = Analysis {
-            omega,
-            from_branch,
-            ..Default::default()
-        };
+        self.results.begin_analysis(omega, from_branch);
         vec![Command::Worker(Request {
             generation,
             job: Job::Analysis {
@@ -848,7 +624,7 @@ impl App {
     /// Once both sweeps of the shown level are complete: the periodic-orbit family over its
     /// range, from the state the up sweep settled in at the range start.
     fn start_orbits(&mut self) -> Vec<Command> {
-        let level = self.level();
+        let level = self.results.level();
         if level.family.is_some() || !level.branches.iter().all(Branch::complete) {
             return Vec::new();
         }
@@ -871,16 +647,12 @@ impl App {
         })]
     }
 
-    /// The family of the shown level, if computed.
-    pub fn family(&self) -> Option<&Family> {
-        self.level().family.as_ref()
-    }
-
     /// The continued periodic orbit at the cursor: of the branch points nearest the cursor's
     /// ω, the one nearest the followed sweep's state there (see [`orbit_at`]).
     pub fn orbit_at_cursor(&self) -> Option<(&OrbitBranch, &BranchPoint)> {
         let state = self.step_at_cursor().map(|s| &s.end);
-        orbit_at(&self.family()?.branches, self.cursor(), state)
+        let family = self.results.level().family.as_ref()?;
+        orbit_at(&family.branches, self.cursor(), state)
     }
 
     /// What the motion at the cursor is: "period-k" from the section, else chaotic (λ > 0) or
@@ -888,8 +660,9 @@ impl App {
     /// periodic" (λ < 0 without a period ≤ 16, or nothing known yet beyond the section).
     pub fn motion_at_cursor(&self) -> Option<String> {
         let p = self.periodicity_at_cursor()?;
-        let k = self.analysis.zero_one.as_ref().map(|z| z.k);
-        Some(motion(p, self.analysis.lambda, k))
+        let a = &self.results.analysis;
+        let k = a.zero_one.as_ref().map(|z| z.k);
+        Some(motion(p, a.lambda, k))
     }
 
     /// Stop the K–ω job: its late points must not land in another level or branch.
@@ -900,7 +673,7 @@ impl App {
     }
 
     fn start_k_omega(&mut self) -> Vec<Command> {
-        let level = self.level();
+        let level = self.results.level();
         let branch = level.branch(self.follow);
         let grid = level.k_grid();
         let mut points = Vec::new();
@@ -953,14 +726,11 @@ impl App {
         self.preset = new;
         if grid_changed {
             // A new grid invalidates the zoom ranges.
-            self.levels = vec![Level::new(self.preset.sweep, false)];
+            self.results.reset(self.preset.sweep);
         } else {
-            for l in &mut self.levels {
-                *l = Level::new(l.grid, l.seeded);
-            }
+            self.results.clear();
             // The outer levels are recomputed when zoomed back out to; the shown one starts now.
-            let last = self.levels.len() - 1;
-            self.levels[last].seeded = false;
+            self.results.level_mut().seeded = false;
         }
         let mut cmds = self.restart_sweep();
         cmds.extend(self.restart_analysis());
@@ -969,7 +739,7 @@ impl App {
 
     /// Move the cursor by `n` grid steps of the shown level, snapping to the grid.
     fn move_cursor(&mut self, n: i64) -> Vec<Command> {
-        let l = self.level();
+        let l = self.results.level();
         let i = l.nearest_index(self.cursor()) as i64 + n;
         let i = i.clamp(0, l.grid.steps as i64 - 1) as usize;
         let omega = l.grid.omega_at(i);
@@ -1073,9 +843,7 @@ impl App {
                     Direction::Up => Direction::Down,
                     Direction::Down => Direction::Up,
                 };
-                for l in &mut self.levels {
-                    l.k_omega.iter_mut().for_each(|k| *k = None);
-                }
+                self.results.clear_k_omega();
                 let mut cmds = self.restart_analysis();
                 cmds.push(self.cancel_k_omega());
                 cmds.extend(self.start_k_omega());
@@ -1147,9 +915,7 @@ impl App {
                     );
                     return Vec::new();
                 }
-                for l in &mut self.levels {
-                    *l = Level::new(l.grid, l.seeded);
-                }
+                self.results.clear();
                 self.start()
             }
         }
@@ -1180,7 +946,7 @@ impl App {
             );
             return cmds;
         }
-        self.levels = vec![Level::new(preset.sweep, false)];
+        self.results.reset(preset.sweep);
         self.preset = preset;
         let cmds = self.start();
         self.say(format!("loaded preset {name}"), false);
@@ -1241,7 +1007,7 @@ impl App {
     /// Move the cursor to the next (`forward`) or previous marked bifurcation point of the shown
     /// level's orbit family, exactly where it was located (off the sweep grid).
     fn jump_to_bifurcation(&mut self, forward: bool) -> Vec<Command> {
-        let Some(family) = self.family() else {
+        let Some(family) = self.results.level().family.as_ref() else {
             let text = match &self.jobs[JobKind::Orbits] {
                 JobState::Failed(m) => format!("no orbit family: {m}"),
                 _ => "the periodic orbits are not computed yet (they follow the sweeps)".into(),
@@ -1250,7 +1016,13 @@ impl App {
             return Vec::new();
         };
         let marks: Vec<Mark> = family.bifurcations.iter().map(Mark::from).collect();
-        let target = next_mark(&marks, self.level().range(), self.cursor(), forward, 1e-6);
+        let target = next_mark(
+            &marks,
+            self.results.level().range(),
+            self.cursor(),
+            forward,
+            1e-6,
+        );
         let Some(omega) = target else {
             let side = if forward { "right" } else { "left" };
             self.say(
@@ -1285,7 +1057,7 @@ impl App {
     }
 
     fn zoom_in(&mut self) -> Vec<Command> {
-        let l = self.level();
+        let l = self.results.level();
         let (lo, hi) = l.range();
         let width = (hi - lo) / 4.0;
         if width < 1e-3 {
@@ -1303,19 +1075,17 @@ impl App {
         let mut grid = l.grid;
         grid.from = a;
         grid.to = b;
-        self.levels.push(Level::new(grid, true));
+        self.results.zoom_in(grid);
         self.restart_sweep()
     }
 
     fn zoom_out(&mut self) -> Vec<Command> {
-        if self.levels.len() < 2 {
+        if !self.results.zoom_out() {
             self.say("not zoomed in", true);
             return Vec::new();
         }
-        self.levels.pop();
         let mut cmds = vec![self.cancel_k_omega()];
-        let level = self.level();
-        let complete = level.branches.iter().all(Branch::complete);
+        let complete = self.results.level().branches.iter().all(Branch::complete);
         if complete {
             // The cached level is whole: only the K–ω curve may need finishing.
             let generation = self.next_generation(JobKind::Sweep);
@@ -1325,18 +1095,19 @@ impl App {
             cmds.extend(self.start_k_omega());
             cmds.push(self.cancel_orbits());
             cmds.extend(self.start_orbits());
-            if self.family().is_some() {
+            if self.results.level().family.is_some() {
                 self.jobs[JobKind::Orbits] = JobState::Done;
             }
         } else {
-            let l = self.level_mut();
-            *l = Level::new(l.grid, l.seeded);
+            self.results.clear_shown();
             cmds.extend(self.restart_sweep());
         }
         cmds
     }
 
-    /// Handle one result from the worker. Results of stale generations are dropped.
+    /// Handle one result from the worker. Results of stale generations are dropped; the data
+    /// of current ones goes into [`App::results`], and the job states and follow-up jobs are
+    /// decided here.
     pub fn apply(&mut self, update: Update) -> Vec<Command> {
         let Ticket { kind, generation } = update.ticket;
         if generation != self.generations[kind] {
@@ -1344,45 +1115,20 @@ impl App {
         }
         match update.report {
             Report::SweepStep(step) => {
-                let follow = self.follow;
-                let cursor_index = self.level().nearest_index(self.cursor());
-                let level = self.level_mut();
-                let total = level.grid.steps;
-                let branch = &mut level.branches[step.direction];
-                if step.index < branch.steps.len() && branch.steps[step.index].is_none() {
-                    branch.done += 1;
-                    branch
-                        .points
-                        .extend(distinct_r(&step.section.points).map(|r| (step.omega, r)));
-                    branch.steps[step.index] = Some(StepInfo {
-                        omega: step.omega,
-                        periodicity: step.periodicity,
-                        start: step.start,
-                        end: step.end,
-                        points: step.section.points.clone(),
-                    });
-                }
-                if let (Some(Some(u)), Some(Some(d))) = (
-                    level.branches[Direction::Up].steps.get(step.index),
-                    level.branches[Direction::Down].steps.get(step.index),
-                ) {
-                    let section = |s: &StepInfo| PoincareSection {
-                        points: s.points.clone(),
-                    };
-                    level.differ[step.index] =
-                        sections_differ(&section(u), u.periodicity, &section(d), d.periodicity);
-                }
-                let done: usize = level.branches.iter().map(|b| b.done).sum();
+                let (direction, index) = (step.direction, step.index);
+                let cursor_index = self.results.level().nearest_index(self.cursor());
+                self.results.eat(Report::SweepStep(step));
+                let level = self.results.level();
                 self.jobs[kind] = JobState::Running {
                     label: "sweep".into(),
-                    done,
-                    total: 2 * total,
+                    done: level.branches.iter().map(|b| b.done).sum(),
+                    total: 2 * level.grid.steps,
                 };
                 // The analysis ran from rest because the branch had not reached the cursor yet:
                 // run it again on the branch.
-                if step.direction == follow
-                    && step.index == cursor_index
-                    && !self.analysis.from_branch
+                if direction == self.follow
+                    && index == cursor_index
+                    && !self.results.analysis.from_branch
                 {
                     return self.restart_analysis();
                 }
@@ -1394,33 +1140,6 @@ impl App {
                     cmds.extend(self.start_k_omega());
                 }
                 cmds
-            }
-            Report::Orbits(family) => {
-                self.level_mut().family = Some(*family);
-                Vec::new()
-            }
-            Report::Orbit(data) => {
-                self.analysis.orbit = Some(*data);
-                Vec::new()
-            }
-            Report::Spectrum(data) => {
-                self.analysis.spectrum = Some(*data);
-                Vec::new()
-            }
-            Report::Lyapunov { lambda, .. } => {
-                self.analysis.lambda = Some(lambda);
-                Vec::new()
-            }
-            Report::ZeroOne(data) => {
-                self.analysis.zero_one = Some(*data);
-                Vec::new()
-            }
-            Report::KPoint { point, grid_index } => {
-                // `grid_index` is the K-grid position the request listed for this point.
-                if let Some(slot) = self.level_mut().k_omega.get_mut(grid_index) {
-                    *slot = Some(point);
-                }
-                Vec::new()
             }
             Report::Progress { label, done, total } => {
                 if kind != JobKind::Sweep {
@@ -1439,6 +1158,10 @@ impl App {
             Report::Failed { message } => {
                 self.say(message.clone(), true);
                 self.jobs[kind] = JobState::Failed(message);
+                Vec::new()
+            }
+            data => {
+                self.results.eat(data);
                 Vec::new()
             }
         }
@@ -1462,14 +1185,6 @@ pub fn motion(p: Periodicity, lambda: Option<f64>, k: Option<f64>) -> String {
 
 fn is_builtin(name: &str) -> bool {
     rubscope::preset::BUILTIN.iter().any(|(n, _)| *n == name)
-}
-
-/// The distinct r values of a section (to the resolution any plot can show).
-fn distinct_r(points: &[(f64, f64)]) -> impl Iterator<Item = f64> {
-    let mut r: Vec<f64> = points.iter().map(|p| p.0).collect();
-    r.sort_by(f64::total_cmp);
-    r.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
-    r.into_iter()
 }
 
 /// The preset list, loaded (built-in and user presets; broken files listed with their error).
@@ -1499,7 +1214,10 @@ pub fn picker_entries() -> Vec<PickerEntry> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rubscope::analysis::k_sweep::KPoint;
+    use rubscope::analysis::poincare::PoincareSection;
     use rubscope::analysis::sweep::SweepStep;
+    use rubscope::worker::OrbitData;
     use rubscope::worker::Request;
 
     fn app() -> App {
@@ -1554,7 +1272,7 @@ mod tests {
     }
 
     fn step(a: &App, direction: Direction, index: usize) -> Update {
-        let omega = a.level().grid.omega_at(index);
+        let omega = a.results.level().grid.omega_at(index);
         update(
             a,
             JobKind::Sweep,
@@ -1599,12 +1317,12 @@ mod tests {
         );
         a.apply(stale);
         assert_eq!(
-            a.level().branches[Direction::Up].done,
+            a.results.level().branches[Direction::Up].done,
             0,
             "a cancelled generation's step is dropped"
         );
         a.apply(step(&a, Direction::Up, 0));
-        assert_eq!(a.level().branches[Direction::Up].done, 1);
+        assert_eq!(a.results.level().branches[Direction::Up].done, 1);
         // Ten steps at once, and back.
         select(&mut a, "model.zeta");
         a.update(Action::DecreaseMore);
@@ -1725,8 +1443,8 @@ mod tests {
             a.apply(step(&a, Direction::Down, i));
         }
         let cmds = a.update(Action::ZoomIn);
-        assert_eq!(a.levels.len(), 2);
-        let (lo, hi) = a.level().range();
+        assert_eq!(a.results.depth() + 1, 2);
+        let (lo, hi) = a.results.level().range();
         assert!((hi - lo - 4.5 / 4.0).abs() < 1e-9 && lo <= 3.6 && 3.6 <= hi);
         let seeded = cmds.iter().any(|c| {
             matches!(c, Command::Worker(Request { job: Job::Sweep { starts: Some(_), preset, .. }, .. })
@@ -1734,9 +1452,9 @@ mod tests {
         });
         assert!(seeded, "the fine sweep starts from the outer branch states");
         a.update(Action::ZoomOut);
-        assert_eq!(a.levels.len(), 1);
+        assert_eq!(a.results.depth() + 1, 1);
         assert_eq!(
-            a.level().branches[Direction::Up].done,
+            a.results.level().branches[Direction::Up].done,
             451,
             "the outer level was kept"
         );
@@ -1783,7 +1501,10 @@ mod tests {
                 },
             },
         ));
-        assert_eq!(a.level().k_omega[pos].as_ref().map(|p| p.k), Some(0.9));
+        assert_eq!(
+            a.results.level().k_omega[pos].as_ref().map(|p| p.k),
+            Some(0.9)
+        );
     }
 
     #[test]
@@ -1815,12 +1536,15 @@ mod tests {
         let inner = k_point(&a, 0.99);
         a.update(Action::ZoomOut);
         a.apply(inner);
-        assert_eq!(a.level().k_omega[0].as_ref().map(|p| p.k), Some(0.0));
+        assert_eq!(
+            a.results.level().k_omega[0].as_ref().map(|p| p.k),
+            Some(0.0)
+        );
         let up = k_point(&a, 0.5);
         a.update(Action::ToggleBranch);
         a.apply(up);
         assert_eq!(
-            a.level().k_omega[0],
+            a.results.level().k_omega[0],
             None,
             "the up branch's late point is dropped"
         );
@@ -1829,12 +1553,12 @@ mod tests {
     #[test]
     fn analysis_reruns_on_the_branch_once_the_sweep_reaches_the_cursor() {
         let mut a = app();
-        assert!(!a.analysis.from_branch);
-        let i = a.level().nearest_index(a.cursor());
+        assert!(!a.results.analysis.from_branch);
+        let i = a.results.level().nearest_index(a.cursor());
         assert!(requests(&a.apply(step(&a, Direction::Up, i - 1))).is_empty());
         let cmds = a.apply(step(&a, Direction::Up, i));
         assert_eq!(requests(&cmds), vec!["analysis"]);
-        assert!(a.analysis.from_branch);
+        assert!(a.results.analysis.from_branch);
     }
 
     #[test]
@@ -1894,7 +1618,7 @@ mod tests {
             JobKind::Orbits,
             Report::Orbits(Box::new(family.clone())),
         ));
-        assert!(a.family().is_some());
+        assert!(a.results.level().family.as_ref().is_some());
         let stale = update(&a, JobKind::Orbits, Report::Orbits(Box::new(family)));
         select(&mut a, "model.mu");
         let cmds = a.update(Action::Increase);
@@ -1906,7 +1630,10 @@ mod tests {
             })
         )));
         a.apply(stale);
-        assert!(a.family().is_none(), "a cancelled family never lands");
+        assert!(
+            a.results.level().family.as_ref().is_none(),
+            "a cancelled family never lands"
+        );
     }
 
     #[test]
@@ -1927,7 +1654,7 @@ mod tests {
             .find(|b| b.kind == rubscope::orbit::BifurcationKind::PeriodDoubling)
             .map(|b| b.param)
             .unwrap();
-        a.levels[0].family = Some(family);
+        a.results.root.family = Some(family);
         // From ω = 3.6 the next point is the doubling, at its located ω (off the grid).
         let cmds = a.update(Action::NextBifurcation);
         assert_eq!(requests(&cmds), vec!["analysis"]);
@@ -1967,7 +1694,7 @@ mod tests {
         assert_eq!(motion(np, None, None), "not periodic");
         assert_eq!(motion(np, Some(-0.2), None), "not periodic");
         let mut a = app();
-        a.analysis.orbit = Some(OrbitData {
+        a.results.analysis.orbit = Some(OrbitData {
             omega: 3.6,
             phase: vec![],
             poincare: vec![],
@@ -1975,7 +1702,7 @@ mod tests {
             trajectory: vec![],
             periodicity: np,
         });
-        a.analysis.lambda = Some(0.5);
+        a.results.analysis.lambda = Some(0.5);
         assert_eq!(a.motion_at_cursor().as_deref(), Some("chaotic"));
     }
 

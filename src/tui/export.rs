@@ -29,8 +29,8 @@ pub struct Completeness {
 impl Completeness {
     /// What `app` holds now.
     pub fn of(app: &App) -> Completeness {
-        let level = app.level();
-        let a = &app.analysis;
+        let level = app.results.level();
+        let a = &app.results.analysis;
         Completeness {
             sweeps: level
                 .branches
@@ -146,7 +146,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         files.push(name.to_string());
         Ok(())
     };
-    let level = app.level();
+    let level = app.results.level();
     let mut csv = String::from("direction,omega,r,rdot\n");
     for branch in &level.branches {
         for step in branch.steps.iter().flatten() {
@@ -166,7 +166,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         );
     }
     write("k_omega.csv", csv)?;
-    let a = &app.analysis;
+    let a = &app.results.analysis;
     // The same columns as `rubscope orbit` and `rubscope spectrum` (one writer for both).
     if let Some(o) = &a.orbit {
         let mut csv = String::from(point::ORBIT_CSV_HEADER);
@@ -297,7 +297,7 @@ mod tests {
         use rubscope::worker::{OrbitData, SpectrumData};
         let mut app = App::new(Preset::default(), THEME);
         let s = [0.6, 0.8, -0.1, 0.2];
-        app.analysis.orbit = Some(OrbitData {
+        app.results.analysis.orbit = Some(OrbitData {
             omega: 3.6,
             phase: vec![(1.0, 0.0); 2],
             poincare: vec![(1.0, 0.0)],
@@ -305,7 +305,7 @@ mod tests {
             trajectory: vec![(10.0, s), (10.5, s)],
             periodicity: Periodicity::Period(1),
         });
-        app.analysis.spectrum = Some(SpectrumData {
+        app.results.analysis.spectrum = Some(SpectrumData {
             omega: std::f64::consts::TAU,
             points: vec![(1.0, 0.5), (2.0, 0.25)],
             peaks: Vec::new(),

@@ -9,6 +9,7 @@
 pub mod app;
 pub mod export;
 pub mod keys;
+pub mod store;
 pub mod view;
 
 use std::io::IsTerminal;
@@ -378,7 +379,7 @@ fn drive(
                 } else if let (true, Some(d), None) = (needs.analysis, branch, app.step_at_cursor())
                 {
                     *directions = vec![d];
-                    stop_at = Some((d, app.level().nearest_index(app.cursor())));
+                    stop_at = Some((d, app.results.level().nearest_index(app.cursor())));
                     true
                 } else {
                     false

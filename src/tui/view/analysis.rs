@@ -20,7 +20,7 @@ const DISCRETE: f64 = 0.05;
 
 pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
-    let a = &app.analysis;
+    let a = &app.results.analysis;
     let omega = format!("ω = {:.3}", a.omega);
     let summaries = summaries(app, view);
     let mut titles: Vec<Line> = summaries
@@ -66,7 +66,7 @@ pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer
 
 /// What the title says after the view's name when the data is there, longest first.
 fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
-    let a = &app.analysis;
+    let a = &app.results.analysis;
     match view {
         AnalysisView::Phase | AnalysisView::Orbit => app.motion_at_cursor().into_iter().collect(),
         AnalysisView::Floquet => app
@@ -140,7 +140,10 @@ fn short(v: f64) -> String {
 /// through the cursor's ω.
 fn no_orbit(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
-    let (text, style) = match (&app.jobs[JobKind::Orbits], app.family()) {
+    let (text, style) = match (
+        &app.jobs[JobKind::Orbits],
+        app.results.level().family.as_ref(),
+    ) {
         (JobState::Failed(m), _) => (format!("periodic orbits failed: {m}"), pal.error()),
         (_, Some(_)) => (
             format!("no continued periodic orbit at ω = {:.3}", app.cursor()),

@@ -21,7 +21,7 @@ const EMPTY_R: (f64, f64) = (0.0, 1.2);
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
-    let level = app.level();
+    let level = app.results.level();
     let (lo, hi) = level.range();
     let empty = Vec::new();
     let shown = |d: Direction| {
@@ -54,15 +54,15 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             Span::styled(mark, pal.fg(color)),
         ]
     };
-    let zoom = (app.levels.len() > 1).then(|| {
-        let depth = app.levels.len() - 1;
+    let zoom = (app.results.depth() > 0).then(|| {
+        let depth = app.results.depth();
         Span::styled(
             format!("  zoom {depth}: ω {lo:.3}–{hi:.3}"),
             Style::default().add_modifier(Modifier::BOLD),
         )
     });
     // The continued periodic orbits, once computed, and their located bifurcations.
-    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match app.family() {
+    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match app.results.level().family.as_ref() {
         Some(f) => (&f.branches, f.bifurcations.iter().map(Mark::from).collect()),
         None => (&[], Vec::new()),
     };

@@ -15,7 +15,7 @@ use rubscope::worker::JobKind;
 
 pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(app.theme);
-    let level = app.level();
+    let level = app.results.level();
     let (lo, hi) = level.range();
     let points = &level.k_omega;
     let done = points.iter().filter(|p| p.is_some()).count();

@@ -160,7 +160,7 @@ fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
 /// Shown when there is room: the sweep's progress per branch, the spread of K over c, the
 /// preset's description.
 fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
-    let l = app.level();
+    let l = app.results.level();
     let mut lines = vec![Line::from(format!(
         "steps up {}/{}  down {}/{}",
         l.branches[Direction::Up].done,
@@ -168,13 +168,13 @@ fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
         l.branches[Direction::Down].done,
         l.branches[Direction::Down].steps.len()
     ))];
-    if let Some(z) = &app.analysis.zero_one {
+    if let Some(z) = &app.results.analysis.zero_one {
         lines.push(Line::from(format!(
             "K_c ∈ [{:.3}, {:.3}]",
             z.summary[0], z.summary[4]
         )));
     }
-    let ranges = app.hysteresis();
+    let ranges = app.results.level().hysteresis();
     if !ranges.is_empty() {
         let text = ranges
             .iter()
@@ -300,16 +300,18 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
     }
 
     let k = app
+        .results
         .analysis
         .zero_one
         .as_ref()
         .map_or_else(|| "…".to_string(), |z| format!("{:.3}", z.k));
     let lambda = app
+        .results
         .analysis
         .lambda
         .map_or_else(|| "…".to_string(), |l| format!("{l:.3}").replace('-', "−"));
     lines.push((Line::from(format!("K = {k}  λ = {lambda}")), Keep::Always));
-    let start = if app.analysis.from_branch {
+    let start = if app.results.analysis.from_branch {
         "from branch"
     } else {
         "from rest"
@@ -326,7 +328,7 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
 /// ("r = 0.812, 1.034"), else their range ("r ∈ [0.412, 1.021]"). From the analysis orbit, else
 /// from the sweep step.
 fn section_radii(app: &App) -> Option<String> {
-    let pts: Vec<f64> = match &app.analysis.orbit {
+    let pts: Vec<f64> = match &app.results.analysis.orbit {
         Some(o) if !o.poincare.is_empty() => o.poincare.iter().map(|p| p.0).collect(),
         _ => app.step_at_cursor()?.points.iter().map(|p| p.0).collect(),
     };

@@ -26,8 +26,8 @@ const CURSOR: f64 = 5.5;
 fn app_with(color: bool, marker: PlotMarker) -> App {
     let mut app = App::new(Preset::default(), Theme { color, marker });
     app.preset.model.omega = CURSOR;
-    app.analysis.omega = CURSOR;
-    let level = &mut app.levels[0];
+    app.results.analysis.omega = CURSOR;
+    let level = &mut app.results.root;
     level.branches[Direction::Up].points = (0..=200)
         .map(|i| {
             let w = 2.0 + f64::from(i) * 0.01;
@@ -62,7 +62,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
     let loop_ = |k: usize, f: &dyn Fn(f64) -> (f64, f64)| -> Vec<(f64, f64)> {
         (0..k).map(|i| f(tau * i as f64 / k as f64)).collect()
     };
-    app.analysis.orbit = Some(OrbitData {
+    app.results.analysis.orbit = Some(OrbitData {
         omega: CURSOR,
         phase: loop_(400, &|t| (0.5 + 0.1 * t.cos(), 0.2 * t.sin())),
         poincare: vec![(0.6, 0.0)],
@@ -70,7 +70,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         trajectory: Vec::new(),
         periodicity: Periodicity::Period(1),
     });
-    app.analysis.spectrum = Some(SpectrumData {
+    app.results.analysis.spectrum = Some(SpectrumData {
         omega: CURSOR,
         points: (0..=500)
             .map(|i| {
@@ -88,7 +88,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         peaks: vec![(1.0, 0.3), (2.0, 1e-2)],
         broadband: 0.01,
     });
-    app.analysis.zero_one = Some(ZeroOneData {
+    app.results.analysis.zero_one = Some(ZeroOneData {
         omega: CURSOR,
         k: 0.998,
         summary: [0.9, 0.95, 0.998, 0.999, 1.0],
@@ -105,8 +105,8 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         k_loglog: 1.29,
         warnings: vec!["short series".into()],
     });
-    app.analysis.lambda = Some(-0.366);
-    app.analysis.from_branch = true;
+    app.results.analysis.lambda = Some(-0.366);
+    app.results.analysis.from_branch = true;
     app.jobs = PerJob([
         JobState::Running {
             label: "sweep".into(),
@@ -246,7 +246,7 @@ fn nothing_panics_at_any_size() {
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
     ]);
-    failed.analysis.orbit = None;
+    failed.results.analysis.orbit = None;
     apps.extend([
         help,
         picker,
@@ -444,9 +444,9 @@ fn editing_shows_the_typed_text_with_a_cursor() {
 fn without_colour_the_down_branch_has_its_own_marker_where_the_branches_differ() {
     let mut a = app_with(false, PlotMarker::Braille);
     // The test branches differ below ω = 3 only.
-    let steps = a.levels[0].grid.steps;
-    a.levels[0].differ = (0..steps)
-        .map(|i| Some(a.levels[0].grid.omega_at(i) < 3.0))
+    let steps = a.results.root.grid.steps;
+    a.results.root.differ = (0..steps)
+        .map(|i| Some(a.results.root.grid.omega_at(i) < 3.0))
         .collect();
     let buf = panel(Panel::Bifurcation, &a, 60, 16);
     let t = text(&buf);
@@ -553,15 +553,15 @@ fn bifurcation_progress_zoom_and_failure() {
     );
 
     a = app();
-    a.levels[0].branches[Direction::Down].points.clear();
+    a.results.root.branches[Direction::Down].points.clear();
     let t = text(&panel(Panel::Bifurcation, &a, 60, 16));
     assert!(t.contains("down: computing…"), "{t}");
 
     a = app();
-    let mut zoomed = a.levels[0].clone();
+    let mut zoomed = a.results.root.clone();
     zoomed.grid.from = 3.0;
     zoomed.grid.to = 4.0;
-    a.levels.push(zoomed);
+    a.results.zoomed.push(zoomed);
     a.preset.model.omega = 3.5;
     let buf = panel(Panel::Bifurcation, &a, 70, 16);
     let t = text(&buf);
@@ -760,7 +760,7 @@ fn orbit_has_a_round_clearance_circle() {
 #[test]
 fn missing_analysis_says_computing_or_why_not() {
     let mut a = app();
-    a.analysis.orbit = None;
+    a.results.analysis.orbit = None;
     a.jobs[JobKind::Analysis] = JobState::Running {
         label: "orbit".into(),
         done: 1,
@@ -1024,7 +1024,7 @@ fn a_tall_screen_shows_a_second_analysis_view_under_the_parameters() {
 /// The paper's family over ω ∈ [4.5, 4.6] on a level of that range, the cursor at `cursor`.
 fn app_with_family(color: bool, cursor: f64) -> App {
     let mut a = app_with(color, PlotMarker::Braille);
-    let level = &mut a.levels[0];
+    let level = &mut a.results.root;
     level.grid.from = 4.5;
     level.grid.to = 4.6;
     // The sweep's points apart from the branches (so what is measured is the overlay).
@@ -1036,7 +1036,7 @@ fn app_with_family(color: bool, cursor: f64) -> App {
         .clear();
     level.family = Some(orbits::first_doubling_family().clone());
     a.preset.model.omega = cursor;
-    a.analysis.omega = cursor;
+    a.results.analysis.omega = cursor;
     a.jobs[rubscope::worker::JobKind::Orbits] = JobState::Done;
     a
 }
@@ -1144,7 +1144,7 @@ fn the_floquet_view_shows_the_multipliers_of_the_orbit_at_the_cursor() {
             "{t}"
         );
         // No family: says why.
-        a.levels[0].family = None;
+        a.results.root.family = None;
         a.jobs[rubscope::worker::JobKind::Orbits] = JobState::Running {
             label: "branches".into(),
             done: 3,
@@ -1172,15 +1172,15 @@ fn the_parameter_panel_names_the_orbit_and_the_class_at_the_cursor() {
     }
     // Not periodic with λ > 0: chaotic, in the status and in the phase portrait's title.
     let mut a = app_with_family(true, 4.55);
-    if let Some(o) = a.analysis.orbit.as_mut() {
+    if let Some(o) = a.results.analysis.orbit.as_mut() {
         o.periodicity = Periodicity::NotPeriodic;
     }
-    a.analysis.lambda = Some(0.48);
+    a.results.analysis.lambda = Some(0.48);
     let t = text(&screen(&a, 120, 40));
     assert!(t.contains("ω = 4.550  chaotic"), "{t}");
     assert!(t.contains("Phase portrait · ω = 4.550 · chaotic"), "{t}");
-    a.analysis.lambda = Some(0.003);
-    if let Some(z) = a.analysis.zero_one.as_mut() {
+    a.results.analysis.lambda = Some(0.003);
+    if let Some(z) = a.results.analysis.zero_one.as_mut() {
         z.k = 0.01;
     }
     let t = text(&screen(&a, 120, 40));
