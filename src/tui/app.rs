@@ -82,14 +82,45 @@ pub enum Step {
     Log(f64),
 }
 
-/// One editable parameter.
+/// How a parameter is read from and written into a [`Preset`].
+#[derive(Clone, Copy, Debug)]
+pub enum Field {
+    /// A real number.
+    Real {
+        get: fn(&Preset) -> f64,
+        set: fn(&mut Preset, f64),
+    },
+    /// A count: typed values are rounded, negative ones refused.
+    Whole {
+        get: fn(&Preset) -> usize,
+        set: fn(&mut Preset, usize),
+    },
+}
+
+/// How a parameter's value is written in the panel and the editor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// This many decimals.
+    Fixed(usize),
+    /// A whole number.
+    Whole,
+    /// A power of ten, as `1e-8`.
+    Exponent,
+}
+
+/// One editable parameter: the row of the parameter panel, the value editor and the list of
+/// changes all read it, so a parameter is added in one place.
 #[derive(Clone, Copy, Debug)]
 pub struct ParamSpec {
     /// Shown in the panel.
     pub label: &'static str,
-    /// The preset key (`section.key`).
+    /// The preset key (`section.key`) that `field` reads and writes; the tests check the two
+    /// agree against the saved TOML (nothing else needs it: the panel shows `label`).
+    #[cfg_attr(not(test), allow(dead_code))]
     pub key: &'static str,
     pub step: Step,
+    pub format: Format,
+    pub field: Field,
 }
 
 /// The parameter panel, top to bottom.
@@ -98,66 +129,135 @@ pub const PARAMS: &[ParamSpec] = &[
         label: "ω",
         key: "model.omega",
         step: Step::Add(0.01),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.model.omega,
+            set: |p, v| p.model.omega = v,
+        },
     },
     ParamSpec {
         label: "u",
         key: "model.u",
         step: Step::Add(0.005),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.model.u,
+            set: |p, v| p.model.u = v,
+        },
     },
     ParamSpec {
         label: "ζ",
         key: "model.zeta",
         step: Step::Add(0.01),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.model.zeta,
+            set: |p, v| p.model.zeta = v,
+        },
     },
     ParamSpec {
         label: "g′",
         key: "model.g",
         step: Step::Add(0.02),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.model.g,
+            set: |p, v| p.model.g = v,
+        },
     },
     ParamSpec {
         label: "μ",
         key: "model.mu",
         step: Step::Add(0.01),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.model.mu,
+            set: |p, v| p.model.mu = v,
+        },
     },
     ParamSpec {
         label: "ω_s",
         key: "model.omega_s",
         step: Step::Add(5.0),
+        format: Format::Fixed(1),
+        field: Field::Real {
+            get: |p| p.model.omega_s,
+            set: |p, v| p.model.omega_s = v,
+        },
     },
     ParamSpec {
         label: "γ",
         key: "model.gamma",
         step: Step::Add(0.05),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.model.gamma,
+            set: |p, v| p.model.gamma = v,
+        },
     },
     ParamSpec {
         label: "ω from",
         key: "sweep.from",
         step: Step::Add(0.1),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.sweep.from,
+            set: |p, v| p.sweep.from = v,
+        },
     },
     ParamSpec {
         label: "ω to",
         key: "sweep.to",
         step: Step::Add(0.1),
+        format: Format::Fixed(3),
+        field: Field::Real {
+            get: |p| p.sweep.to,
+            set: |p, v| p.sweep.to = v,
+        },
     },
     ParamSpec {
         label: "steps",
         key: "sweep.steps",
         step: Step::Int(10.0),
+        format: Format::Whole,
+        field: Field::Whole {
+            get: |p| p.sweep.steps,
+            set: |p, v| p.sweep.steps = v,
+        },
     },
     ParamSpec {
         label: "transient periods",
         key: "sweep.transient_periods",
         step: Step::Int(10.0),
+        format: Format::Whole,
+        field: Field::Whole {
+            get: |p| p.sweep.transient_periods,
+            set: |p, v| p.sweep.transient_periods = v,
+        },
     },
     ParamSpec {
         label: "recorded periods",
         key: "sweep.record_periods",
         step: Step::Int(10.0),
+        format: Format::Whole,
+        field: Field::Whole {
+            get: |p| p.sweep.record_periods,
+            set: |p, v| p.sweep.record_periods = v,
+        },
     },
     ParamSpec {
         label: "tolerance",
         key: "integrator.rtol",
         step: Step::Log(1.0),
+        format: Format::Exponent,
+        // One tolerance sets both the relative and the absolute one.
+        field: Field::Real {
+            get: |p| p.integrator.rtol,
+            set: |p, v| {
+                p.integrator.rtol = v;
+                p.integrator.atol = v;
+            },
+        },
     },
 ];
 
@@ -167,56 +267,25 @@ pub const OMEGA: usize = 0;
 impl ParamSpec {
     /// The value in `preset`.
     pub fn get(&self, p: &Preset) -> f64 {
-        match self.key {
-            "model.omega" => p.model.omega,
-            "model.u" => p.model.u,
-            "model.zeta" => p.model.zeta,
-            "model.g" => p.model.g,
-            "model.mu" => p.model.mu,
-            "model.omega_s" => p.model.omega_s,
-            "model.gamma" => p.model.gamma,
-            "sweep.from" => p.sweep.from,
-            "sweep.to" => p.sweep.to,
-            "sweep.steps" => p.sweep.steps as f64,
-            "sweep.transient_periods" => p.sweep.transient_periods as f64,
-            "sweep.record_periods" => p.sweep.record_periods as f64,
-            "integrator.rtol" => p.integrator.rtol,
-            _ => f64::NAN,
+        match self.field {
+            Field::Real { get, .. } => get(p),
+            Field::Whole { get, .. } => get(p) as f64,
         }
     }
 
-    /// A copy of `preset` with the value set (whole numbers are rounded; the tolerance sets both
-    /// rtol and atol), or why it is not admissible.
+    /// A copy of `preset` with the value set (whole numbers are rounded), or why it is not
+    /// admissible.
     pub fn set(&self, p: &Preset, v: f64) -> Result<Preset, String> {
         if !v.is_finite() {
             return Err(format!("{} must be a finite number", self.label));
         }
         let mut q = p.clone();
-        let whole = || {
-            if v < 0.0 {
-                Err(format!("{} must not be negative", self.label))
-            } else {
-                Ok(v.round() as usize)
+        match self.field {
+            Field::Real { set, .. } => set(&mut q, v),
+            Field::Whole { .. } if v < 0.0 => {
+                return Err(format!("{} must not be negative", self.label));
             }
-        };
-        match self.key {
-            "model.omega" => q.model.omega = v,
-            "model.u" => q.model.u = v,
-            "model.zeta" => q.model.zeta = v,
-            "model.g" => q.model.g = v,
-            "model.mu" => q.model.mu = v,
-            "model.omega_s" => q.model.omega_s = v,
-            "model.gamma" => q.model.gamma = v,
-            "sweep.from" => q.sweep.from = v,
-            "sweep.to" => q.sweep.to = v,
-            "sweep.steps" => q.sweep.steps = whole()?,
-            "sweep.transient_periods" => q.sweep.transient_periods = whole()?,
-            "sweep.record_periods" => q.sweep.record_periods = whole()?,
-            "integrator.rtol" => {
-                q.integrator.rtol = v;
-                q.integrator.atol = v;
-            }
-            _ => return Err(format!("unknown parameter {}", self.key)),
+            Field::Whole { set, .. } => set(&mut q, v.round() as usize),
         }
         q.validate()?;
         Ok(q)
@@ -237,11 +306,10 @@ impl ParamSpec {
 
     /// The value as shown in the panel.
     pub fn format(&self, v: f64) -> String {
-        match self.step {
-            Step::Int(_) => format!("{}", v as u64),
-            Step::Log(_) => format!("{v:.0e}"),
-            Step::Add(_) if self.key == "model.omega_s" => format!("{v:.1}"),
-            Step::Add(_) => format!("{v:.3}"),
+        match self.format {
+            Format::Whole => format!("{}", v as u64),
+            Format::Exponent => format!("{v:.0e}"),
+            Format::Fixed(decimals) => format!("{v:.decimals$}"),
         }
     }
 }
@@ -483,8 +551,9 @@ impl App {
     pub fn changes(&self) -> Vec<String> {
         PARAMS
             .iter()
-            .filter(|spec| spec.key != "model.omega")
-            .filter_map(|spec| {
+            .enumerate()
+            .filter(|(i, _)| *i != OMEGA)
+            .filter_map(|(_, spec)| {
                 let (was, now) = (spec.get(&self.baseline), spec.get(&self.preset));
                 (was != now)
                     .then(|| format!("{} {} → {}", spec.label, spec.format(was), spec.format(now)))
@@ -1410,6 +1479,37 @@ mod tests {
         a.update(Action::InputCancel);
         assert_eq!(a.preset.model.gamma, 0.6);
         assert!(a.input.is_none());
+    }
+
+    #[test]
+    fn every_row_writes_its_own_key_and_reads_back_what_it_wrote() {
+        let p = Preset::default();
+        for spec in PARAMS {
+            let v = spec.stepped(spec.get(&p), 1);
+            assert_ne!(v, spec.get(&p), "{}", spec.key);
+            let q = spec
+                .set(&p, v)
+                .unwrap_or_else(|e| panic!("{}: {e}", spec.key));
+            assert_eq!(spec.get(&q), v, "{}", spec.key);
+            for other in PARAMS.iter().filter(|o| o.key != spec.key) {
+                assert_eq!(
+                    other.get(&q),
+                    other.get(&p),
+                    "{} moved {}",
+                    spec.key,
+                    other.key
+                );
+            }
+            // The key names the preset field the row writes: the saved TOML has the value there.
+            let toml: toml::Table = q.to_toml().parse().unwrap();
+            let (section, key) = spec.key.split_once('.').unwrap();
+            let saved = &toml[section][key];
+            let saved = saved
+                .as_float()
+                .or_else(|| saved.as_integer().map(|i| i as f64))
+                .unwrap_or_else(|| panic!("{}: {saved:?}", spec.key));
+            assert_eq!(saved, v, "{}", spec.key);
+        }
     }
 
     #[test]
