@@ -10,19 +10,41 @@ use ratatui::widgets::canvas::{self, Points};
 use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
 use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
-use crate::tui::app::{AnalysisView, App, JobState};
-use rubscope::worker::{JobKind, OrbitData, SpectrumData, ZeroOneData};
+use crate::tui::app::{AnalysisView, JobState, Theme};
+use crate::tui::store::Analysis;
+use rubscope::orbit::{Branch as OrbitBranch, BranchPoint};
+use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
 
 /// The spectrum's frequency axis, in multiples of the forcing frequency.
 const F_MAX: f64 = 4.0;
 /// Broadband fraction below which a spectrum counts as discrete.
 const DISCRETE: f64 = 0.05;
 
-pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
-    let a = &app.results.analysis;
+/// What the analysis panel draws, whichever face it shows.
+pub struct AnalysisPanel<'a> {
+    /// The results at the cursor.
+    pub analysis: &'a Analysis,
+    /// What the motion at the cursor is ("period-2", "chaotic"), once known.
+    pub motion: Option<String>,
+    /// The continued periodic orbit at the cursor (the Floquet face).
+    pub orbit: Option<(&'a OrbitBranch, &'a BranchPoint)>,
+    /// Whether the shown level's orbit family is computed (else it is pending or failed).
+    pub family_computed: bool,
+    /// The analysis job.
+    pub job: &'a JobState,
+    /// The orbit family job.
+    pub orbits_job: &'a JobState,
+    /// Random c values the 0-1 test takes the median over.
+    pub c_count: usize,
+    pub cursor: f64,
+    pub theme: Theme,
+}
+
+pub(super) fn render(panel: &AnalysisPanel, view: AnalysisView, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(panel.theme);
+    let a = panel.analysis;
     let omega = format!("ω = {:.3}", a.omega);
-    let summaries = summaries(app, view);
+    let summaries = summaries(panel, view);
     let mut titles: Vec<Line> = summaries
         .iter()
         .flat_map(|s| {
@@ -43,34 +65,34 @@ pub(super) fn render(app: &App, view: AnalysisView, area: Rect, buf: &mut Buffer
     match view {
         AnalysisView::Phase => match &a.orbit {
             Some(o) => phase(o, pal, inner, buf),
-            None => missing(app, inner, buf),
+            None => missing(panel, inner, buf),
         },
         AnalysisView::Spectrum => match &a.spectrum {
             Some(s) => spectrum(s, pal, inner, buf),
-            None => missing(app, inner, buf),
+            None => missing(panel, inner, buf),
         },
         AnalysisView::ZeroOne => match &a.zero_one {
             Some(z) => zero_one(z, pal, inner, buf),
-            None => missing(app, inner, buf),
+            None => missing(panel, inner, buf),
         },
         AnalysisView::Orbit => match &a.orbit {
             Some(o) => orbit(o, pal, inner, buf),
-            None => missing(app, inner, buf),
+            None => missing(panel, inner, buf),
         },
-        AnalysisView::Floquet => match app.orbit_at_cursor() {
-            Some((_, p)) => super::floquet::render(p, app.cursor(), pal, inner, buf),
-            None => no_orbit(app, inner, buf),
+        AnalysisView::Floquet => match panel.orbit {
+            Some((_, p)) => super::floquet::render(p, panel.cursor, pal, inner, buf),
+            None => no_orbit(panel, inner, buf),
         },
     }
 }
 
 /// What the title says after the view's name when the data is there, longest first.
-fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
-    let a = &app.results.analysis;
+fn summaries(panel: &AnalysisPanel, view: AnalysisView) -> Vec<String> {
+    let a = panel.analysis;
     match view {
-        AnalysisView::Phase | AnalysisView::Orbit => app.motion_at_cursor().into_iter().collect(),
-        AnalysisView::Floquet => app
-            .orbit_at_cursor()
+        AnalysisView::Phase | AnalysisView::Orbit => panel.motion.iter().cloned().collect(),
+        AnalysisView::Floquet => panel
+            .orbit
             .into_iter()
             .flat_map(|(b, p)| {
                 let state = if p.stable { "stable" } else { "unstable" };
@@ -117,7 +139,7 @@ fn summaries(app: &App, view: AnalysisView) -> Vec<String> {
                     format!(
                         "K = {:.3} (median of {} c), K′c(c={}) = {kc}",
                         z.k,
-                        app.preset.zero_one.c_count,
+                        panel.c_count,
                         short(z.c)
                     ),
                     format!("K = {:.3}, K′c(c={}) = {kc}", z.k, short(z.c)),
@@ -138,18 +160,15 @@ fn short(v: f64) -> String {
 
 /// No continued orbit at the cursor: the family is still computing, failed, or has no branch
 /// through the cursor's ω.
-fn no_orbit(app: &App, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
-    let (text, style) = match (
-        &app.jobs[JobKind::Orbits],
-        app.results.level().family.as_ref(),
-    ) {
+fn no_orbit(panel: &AnalysisPanel, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(panel.theme);
+    let (text, style) = match (panel.orbits_job, panel.family_computed) {
         (JobState::Failed(m), _) => (format!("periodic orbits failed: {m}"), pal.error()),
-        (_, Some(_)) => (
-            format!("no continued periodic orbit at ω = {:.3}", app.cursor()),
+        (_, true) => (
+            format!("no continued periodic orbit at ω = {:.3}", panel.cursor),
             pal.dim(),
         ),
-        (JobState::Running { done, total, .. }, None) if *total > 0 => (
+        (JobState::Running { done, total, .. }, false) if *total > 0 => (
             format!("continuing periodic orbits… {done} branches"),
             pal.dim(),
         ),
@@ -167,9 +186,9 @@ fn no_orbit(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// No data yet: "computing…" with the job's progress, or why the job failed.
-fn missing(app: &App, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
-    match &app.jobs[JobKind::Analysis] {
+fn missing(panel: &AnalysisPanel, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(panel.theme);
+    match panel.job {
         JobState::Failed(msg) => {
             let mid = Rect {
                 y: area.y + area.height / 3,

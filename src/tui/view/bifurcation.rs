@@ -13,19 +13,32 @@ use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
 use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Branch as OrbitBranch;
 
-use crate::tui::app::{App, JobState, ShownBranches};
-use rubscope::worker::JobKind;
+use crate::tui::app::{JobState, ShownBranches, Theme};
+use crate::tui::store::Level;
 
 /// y range of an empty diagram.
 const EMPTY_R: (f64, f64) = (0.0, 1.2);
 
-pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
-    let level = app.results.level();
+/// What the bifurcation diagram draws.
+pub struct BifurcationPanel<'a> {
+    /// The shown level: its sweeps, its orbit family and its ω range.
+    pub level: &'a Level,
+    /// How many times the shown level is zoomed in (0: the preset's range).
+    pub depth: usize,
+    pub shown: ShownBranches,
+    /// The sweep job.
+    pub job: &'a JobState,
+    pub cursor: f64,
+    pub theme: Theme,
+}
+
+pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(panel.theme);
+    let level = panel.level;
     let (lo, hi) = level.range();
     let empty = Vec::new();
     let shown = |d: Direction| {
-        if app.shown.shows(d) {
+        if panel.shown.shows(d) {
             &level.branch(d).points
         } else {
             &empty
@@ -34,14 +47,14 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let (up, down) = (shown(Direction::Up), shown(Direction::Down));
     // Without colour the branches are told apart by marker: up in the plot's marker, down in the
     // bold one, drawn only where it differs from up (elsewhere the two coincide).
-    let mono_both = !app.theme.color && app.shown == ShownBranches::Both;
+    let mono_both = !panel.theme.color && panel.shown == ShownBranches::Both;
     let legend = |d: Direction, color, pts: &Vec<(f64, f64)>| -> Vec<Span<'static>> {
-        if !app.shown.shows(d) {
+        if !panel.shown.shows(d) {
             return Vec::new();
         }
         let mark = if pts.is_empty() {
             " …"
-        } else if app.theme.color {
+        } else if panel.theme.color {
             " ━"
         } else {
             match (d, mono_both) {
@@ -54,15 +67,15 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             Span::styled(mark, pal.fg(color)),
         ]
     };
-    let zoom = (app.results.depth() > 0).then(|| {
-        let depth = app.results.depth();
+    let zoom = (panel.depth > 0).then(|| {
+        let depth = panel.depth;
         Span::styled(
             format!("  zoom {depth}: ω {lo:.3}–{hi:.3}"),
             Style::default().add_modifier(Modifier::BOLD),
         )
     });
     // The continued periodic orbits, once computed, and their located bifurcations.
-    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match app.results.level().family.as_ref() {
+    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match level.family.as_ref() {
         Some(f) => (&f.branches, f.bifurcations.iter().map(Mark::from).collect()),
         None => (&[], Vec::new()),
     };
@@ -93,7 +106,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     if inner.is_empty() {
         return;
     }
-    if let JobState::Failed(msg) = &app.jobs[JobKind::Sweep] {
+    if let JobState::Failed(msg) = panel.job {
         plot::put(
             buf,
             inner.x,
@@ -120,7 +133,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         x: Axis::new("ω", lo, hi),
         y: Axis::new("r", y_lo, y_hi),
         palette: pal,
-        cursor: Some(app.cursor()),
+        cursor: Some(panel.cursor),
     };
     let (c_up, c_down) = (pal.ink(UP), pal.ink(DOWN));
     let down_where_it_differs: Vec<(f64, f64)> = if mono_both {
@@ -147,7 +160,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     orbits::put_marks(buf, canvas, &plot, &marks);
 
     if up.is_empty() && down.is_empty() {
-        let progress = match &app.jobs[JobKind::Sweep] {
+        let progress = match panel.job {
             JobState::Running { done, total, .. } if *total > 0 => {
                 format!("computing… {}%", done.saturating_mul(100) / total)
             }
@@ -155,7 +168,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
             _ => "computing…".to_string(),
         };
         plot::centred(buf, canvas, &progress, pal.dim());
-    } else if app.shown == ShownBranches::Both && (up.is_empty() || down.is_empty()) {
+    } else if panel.shown == ShownBranches::Both && (up.is_empty() || down.is_empty()) {
         let which = if up.is_empty() { "up" } else { "down" };
         let text = format!("{which}: computing…");
         let w = plot::width(&text);

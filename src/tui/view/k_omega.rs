@@ -9,20 +9,36 @@ use ratatui::widgets::canvas::{self, Painter, Shape};
 use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Axis, FAINT, Palette, Plot, SERIES};
-use crate::tui::app::{App, JobState};
+use crate::tui::app::{JobState, Theme};
+use crate::tui::store::Level;
 use rubscope::analysis::k_sweep::KPoint;
-use rubscope::worker::JobKind;
+use rubscope::analysis::sweep::Direction;
 
-pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
-    let level = app.results.level();
+/// What the K–ω panel draws.
+pub struct KOmegaPanel<'a> {
+    /// The shown level, whose K–ω points are drawn over its range.
+    pub level: &'a Level,
+    /// The branch the K–ω points were computed on.
+    pub follow: Direction,
+    /// The K–ω job.
+    pub job: &'a JobState,
+    pub cursor: f64,
+    pub theme: Theme,
+}
+
+pub(super) fn render(panel: &KOmegaPanel, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(panel.theme);
+    let level = panel.level;
     let (lo, hi) = level.range();
     let points = &level.k_omega;
     let done = points.iter().filter(|p| p.is_some()).count();
     let total = points.len();
     let titles = [
-        Line::from(format!("K–ω on the {} branch  {done}/{total}", app.follow)),
-        Line::from(format!("K–ω ({})  {done}/{total}", app.follow)),
+        Line::from(format!(
+            "K–ω on the {} branch  {done}/{total}",
+            panel.follow
+        )),
+        Line::from(format!("K–ω ({})  {done}/{total}", panel.follow)),
         Line::from(format!("K–ω  {done}/{total}")),
         Line::from("K–ω"),
     ];
@@ -32,7 +48,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     if inner.is_empty() {
         return;
     }
-    if let JobState::Failed(msg) = &app.jobs[JobKind::KOmega] {
+    if let JobState::Failed(msg) = panel.job {
         plot::put(buf, inner.x, inner.y, msg, inner.width, pal.error());
         inner.y += 1;
         inner.height -= 1;
@@ -41,7 +57,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         x: Axis::new("ω", lo, hi),
         y: Axis::new("K", -0.1, 1.1),
         palette: pal,
-        cursor: Some(app.cursor()),
+        cursor: Some(panel.cursor),
     };
     let (faint, ink) = (pal.ink(FAINT), pal.ink(SERIES));
     let canvas = plot.render(inner, buf, |ctx| {
@@ -60,7 +76,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         plot::put(buf, canvas.right() - w, row, label, w, pal.dim());
     }
     if done == 0 {
-        let text = match &app.jobs[JobKind::KOmega] {
+        let text = match panel.job {
             JobState::Running { done, total, .. } if *total > 0 => {
                 format!("computing… {}%", done.saturating_mul(100) / total)
             }

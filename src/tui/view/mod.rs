@@ -11,8 +11,10 @@
 //!  key hints from keys::footer
 //! ```
 //!
-//! Each panel is one file with a `render(app, area, buf)`; [`render_panel`] draws any one of
-//! them alone exactly as the full screen does (`rubscope render VIEW`, the README pictures).
+//! Each panel is one file with a `render(data, area, buf)` whose `data` is a small struct of
+//! what it draws (borrowed from the app); [`render_panel`] is the one place that picks that data
+//! from an [`App`], and draws any one panel alone exactly as the full screen does (`rubscope
+//! render VIEW`, the README pictures).
 
 mod analysis;
 pub mod atlas;
@@ -33,6 +35,7 @@ use ratatui::text::Span;
 
 use super::app::{AnalysisView, App, Overlay};
 use super::keys;
+use rubscope::worker::JobKind;
 
 /// The smallest terminal the explorer draws its panels in.
 pub const MIN_WIDTH: u16 = 80;
@@ -145,9 +148,9 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     match &app.overlay {
         Overlay::None => {}
-        Overlay::Help => overlay::help(app, s.body, buf),
+        Overlay::Help => overlay::help(app.theme, s.body, buf),
         Overlay::Picker { entries, selected } => {
-            overlay::picker(app, entries, *selected, s.body, buf);
+            overlay::picker(app.theme, entries, *selected, s.body, buf);
         }
     }
 }
@@ -208,13 +211,62 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
     if area.is_empty() {
         return;
     }
+    let level = app.results.level();
     match panel {
-        Panel::Params => params::render(app, area, buf),
-        Panel::Bifurcation => bifurcation::render(app, area, buf),
-        Panel::KOmega => k_omega::render(app, area, buf),
+        Panel::Params => {
+            let data = params::ParamsPanel {
+                preset: &app.preset,
+                modified: app.modified(),
+                selected: app.selected,
+                input: app.input.as_ref(),
+                message: app.message.as_ref(),
+                jobs: &app.jobs,
+                follow: app.follow,
+                level,
+                analysis: &app.results.analysis,
+                cursor: app.cursor(),
+                motion: app.motion_at_cursor(),
+                orbit: app.orbit_at_cursor(),
+                step: app.step_at_cursor(),
+                theme: app.theme,
+            };
+            params::render(&data, area, buf);
+        }
+        Panel::Bifurcation => {
+            let data = bifurcation::BifurcationPanel {
+                level,
+                depth: app.results.depth(),
+                shown: app.shown,
+                job: &app.jobs[JobKind::Sweep],
+                cursor: app.cursor(),
+                theme: app.theme,
+            };
+            bifurcation::render(&data, area, buf);
+        }
+        Panel::KOmega => {
+            let data = k_omega::KOmegaPanel {
+                level,
+                follow: app.follow,
+                job: &app.jobs[JobKind::KOmega],
+                cursor: app.cursor(),
+                theme: app.theme,
+            };
+            k_omega::render(&data, area, buf);
+        }
         _ => {
             if let Some(view) = panel.analysis_view() {
-                analysis::render(app, view, area, buf);
+                let data = analysis::AnalysisPanel {
+                    analysis: &app.results.analysis,
+                    motion: app.motion_at_cursor(),
+                    orbit: app.orbit_at_cursor(),
+                    family_computed: level.family.is_some(),
+                    job: &app.jobs[JobKind::Analysis],
+                    orbits_job: &app.jobs[JobKind::Orbits],
+                    c_count: app.preset.zero_one.c_count,
+                    cursor: app.cursor(),
+                    theme: app.theme,
+                };
+                analysis::render(&data, view, area, buf);
             }
         }
     }

@@ -11,7 +11,7 @@ use ratatui::widgets::{
 
 use super::plot::{self, Palette, put, width, wrap};
 use super::{MIN_HEIGHT, MIN_WIDTH};
-use crate::tui::app::{App, PickerEntry};
+use crate::tui::app::{PickerEntry, Theme};
 use crate::tui::keys::{self, Binding};
 
 /// "Terminal too small: …", centred, wrapped to the width.
@@ -59,8 +59,8 @@ enum Item<'a> {
 
 /// The help: every binding of the main screen, then typing a value and the preset list, in
 /// newspaper columns (as many as it takes to fit, up to three).
-pub(super) fn help(app: &App, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
+pub(super) fn help(theme: Theme, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(theme);
     let sections: [(&'static str, &[Binding]); 3] = [
         ("Main screen", keys::NORMAL),
         ("Typing a value", keys::EDITING),
@@ -253,13 +253,13 @@ fn flow(
 
 /// The preset list: name and description, where it comes from, errors in red.
 pub(super) fn picker(
-    app: &App,
+    theme: Theme,
     entries: &[PickerEntry],
     selected: usize,
     area: Rect,
     buf: &mut Buffer,
 ) {
-    let pal = Palette::new(app.theme);
+    let pal = Palette::new(theme);
     let items: Vec<ListItem> = entries
         .iter()
         .map(|e| {

@@ -8,24 +8,53 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Palette, put, width};
-use crate::tui::app::{App, Input, InputTarget, JobState, PARAMS};
+use crate::tui::app::{Input, InputTarget, JobState, Message, PARAMS, PerJob, Theme};
+use crate::tui::store::{Analysis, Level, StepInfo};
 use rubscope::analysis::sweep::Direction;
+use rubscope::orbit::{Branch as OrbitBranch, BranchPoint};
+use rubscope::preset::Preset;
 
-/// The job kinds in `app.jobs` order, as the status area names them.
+/// The job kinds in `jobs` order, as the status area names them.
 const JOB_NAMES: [&str; 4] = ["sweep", "analysis", "K–ω", "orbits"];
 /// Width of the job name column.
 const NAME_W: u16 = 9;
 
-pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
-    let pal = Palette::new(app.theme);
+/// What the parameter panel draws: the parameters, the jobs, what is known at the cursor and the
+/// last message.
+pub struct ParamsPanel<'a> {
+    pub preset: &'a Preset,
+    /// Whether the parameters differ from the loaded preset's (a `*` in the title).
+    pub modified: bool,
+    /// The highlighted row of [`PARAMS`].
+    pub selected: usize,
+    pub input: Option<&'a Input>,
+    pub message: Option<&'a Message>,
+    pub jobs: &'a PerJob<JobState>,
+    /// The branch the analysis follows.
+    pub follow: Direction,
+    /// The shown level (sweep progress, hysteresis).
+    pub level: &'a Level,
+    pub analysis: &'a Analysis,
+    pub cursor: f64,
+    /// What the motion at the cursor is, once known.
+    pub motion: Option<String>,
+    /// The continued periodic orbit at the cursor.
+    pub orbit: Option<(&'a OrbitBranch, &'a BranchPoint)>,
+    /// The sweep step at the cursor on the followed branch.
+    pub step: Option<&'a StepInfo>,
+    pub theme: Theme,
+}
+
+pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
+    let pal = Palette::new(panel.theme);
     let titles = [
         // A `*` marks parameters changed since the preset was loaded or saved.
         Line::from(format!(
             "Parameters · {}{}",
-            app.preset.name,
-            if app.modified() { "*" } else { "" }
+            panel.preset.name,
+            if panel.modified { "*" } else { "" }
         )),
-        Line::from(app.preset.name.as_str()),
+        Line::from(panel.preset.name.as_str()),
     ];
     let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
     let inner = block.inner(area);
@@ -39,7 +68,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         if y >= inner.bottom() {
             return;
         }
-        let editing = match &app.input {
+        let editing = match panel.input {
             Some(Input {
                 target: InputTarget::Param(j),
                 text,
@@ -50,8 +79,8 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         match editing {
             Some((text, selected)) => edit_row(buf, inner.x, y, w, spec.label, text, selected),
             None => {
-                let value = spec.format(spec.get(&app.preset));
-                let style = if i == app.selected {
+                let value = spec.format(spec.get(panel.preset));
+                let style = if i == panel.selected {
                     Style::default().add_modifier(Modifier::REVERSED)
                 } else {
                     Style::default()
@@ -61,9 +90,9 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
         }
         y += 1;
     }
-    let mut status = status_lines(app, w, pal);
-    let extras = extra_lines(app, w, pal);
-    let message = message_lines(app, w, pal);
+    let mut status = status_lines(panel, w, pal);
+    let extras = extra_lines(panel, w, pal);
+    let message = message_lines(panel, w, pal);
     let room = usize::from(inner.bottom().saturating_sub(y));
     // Short of room (80×24): the gauges of idle jobs go first, then those of finished ones (the
     // last first), then the branch line, so the cursor's class, orbit, K and λ and the message
@@ -78,7 +107,7 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
     // The r of the section at the cursor, after the "ω = … period-k" line, when it fits beside
     // the status and the message.
-    if let Some(r) = section_radii(app) {
+    if let Some(r) = section_radii(panel) {
         let r = plot::wrap(&r, w);
         if room >= status.len() + message.len() + r.len() {
             let at = status
@@ -112,11 +141,11 @@ pub(super) fn render(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// The message (red when it is an error) or the preset name being typed, wrapped.
-fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
+fn message_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<Line<'static>> {
     if let Some(Input {
         target: InputTarget::Overwrite(name),
         ..
-    }) = &app.input
+    }) = panel.input
     {
         return plot::wrap(
             &format!("preset {name} exists: Enter replaces it, Esc keeps it"),
@@ -130,7 +159,7 @@ fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
         target: InputTarget::PresetName,
         text,
         selected,
-    }) = &app.input
+    }) = panel.input
     {
         let text_style = if *selected {
             Style::default().add_modifier(Modifier::REVERSED)
@@ -143,7 +172,7 @@ fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
             Span::styled(" ", Style::default().add_modifier(Modifier::REVERSED)),
         ])];
     }
-    let Some(m) = &app.message else {
+    let Some(m) = panel.message else {
         return Vec::new();
     };
     let style = if m.error {
@@ -159,8 +188,8 @@ fn message_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
 
 /// Shown when there is room: the sweep's progress per branch, the spread of K over c, the
 /// preset's description.
-fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
-    let l = app.results.level();
+fn extra_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<Line<'static>> {
+    let l = panel.level;
     let mut lines = vec![Line::from(format!(
         "steps up {}/{}  down {}/{}",
         l.branches[Direction::Up].done,
@@ -168,13 +197,13 @@ fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
         l.branches[Direction::Down].done,
         l.branches[Direction::Down].steps.len()
     ))];
-    if let Some(z) = &app.results.analysis.zero_one {
+    if let Some(z) = &panel.analysis.zero_one {
         lines.push(Line::from(format!(
             "K_c ∈ [{:.3}, {:.3}]",
             z.summary[0], z.summary[4]
         )));
     }
-    let ranges = app.results.level().hysteresis();
+    let ranges = panel.level.hysteresis();
     if !ranges.is_empty() {
         let text = ranges
             .iter()
@@ -193,9 +222,9 @@ fn extra_lines(app: &App, w: u16, pal: Palette) -> Vec<Line<'static>> {
                 .map(Line::from),
         );
     }
-    if !app.preset.description.is_empty() {
+    if !panel.preset.description.is_empty() {
         lines.extend(
-            plot::wrap(&app.preset.description, w)
+            plot::wrap(&panel.preset.description, w)
                 .into_iter()
                 .map(|d| Line::styled(d, pal.dim())),
         );
@@ -271,10 +300,10 @@ enum Keep {
 
 /// The job gauges, the cursor's class (periodic, quasi-periodic, chaotic), the continued orbit
 /// there ("period-1 · stable · |μ|max 0.53"), K and λ, the branch, where the analysis started.
-fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
+fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
     let mut lines: Vec<(Line<'static>, Keep)> = JOB_NAMES
         .iter()
-        .zip(&app.jobs)
+        .zip(panel.jobs)
         .map(|(name, job)| {
             let keep = match job {
                 JobState::Idle => Keep::Idle,
@@ -284,12 +313,12 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
             (gauge(name, job, w, pal), keep)
         })
         .collect();
-    let motion = app.motion_at_cursor().unwrap_or_else(|| "…".to_string());
+    let motion = panel.motion.clone().unwrap_or_else(|| "…".to_string());
     lines.push((
-        Line::from(format!("ω = {:.3}  {motion}", app.cursor())),
+        Line::from(format!("ω = {:.3}  {motion}", panel.cursor)),
         Keep::Cursor,
     ));
-    if let Some((b, p)) = app.orbit_at_cursor() {
+    if let Some((b, p)) = panel.orbit {
         let full = super::floquet::summary(b.period, p);
         let state = if p.stable { "stable" } else { "unstable" };
         let short = format!("period-{} {state} |μ| {:.2}", b.period, p.mu_max);
@@ -299,26 +328,24 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
         }
     }
 
-    let k = app
-        .results
+    let k = panel
         .analysis
         .zero_one
         .as_ref()
         .map_or_else(|| "…".to_string(), |z| format!("{:.3}", z.k));
-    let lambda = app
-        .results
+    let lambda = panel
         .analysis
         .lambda
         .map_or_else(|| "…".to_string(), |l| format!("{l:.3}").replace('-', "−"));
     lines.push((Line::from(format!("K = {k}  λ = {lambda}")), Keep::Always));
-    let start = if app.results.analysis.from_branch {
+    let start = if panel.analysis.from_branch {
         "from branch"
     } else {
         "from rest"
     };
     let follow = if w >= 26 { "follow" } else { "on" };
     lines.push((
-        Line::from(format!("{follow} {} · {start}", app.follow)),
+        Line::from(format!("{follow} {} · {start}", panel.follow)),
         Keep::Follow,
     ));
     lines
@@ -327,10 +354,10 @@ fn status_lines(app: &App, w: u16, pal: Palette) -> Vec<(Line<'static>, Keep)> {
 /// The r of the stroboscopic points at the cursor: each distinct value of a short cycle
 /// ("r = 0.812, 1.034"), else their range ("r ∈ [0.412, 1.021]"). From the analysis orbit, else
 /// from the sweep step.
-fn section_radii(app: &App) -> Option<String> {
-    let pts: Vec<f64> = match &app.results.analysis.orbit {
+fn section_radii(panel: &ParamsPanel) -> Option<String> {
+    let pts: Vec<f64> = match &panel.analysis.orbit {
         Some(o) if !o.poincare.is_empty() => o.poincare.iter().map(|p| p.0).collect(),
-        _ => app.step_at_cursor()?.points.iter().map(|p| p.0).collect(),
+        _ => panel.step?.points.iter().map(|p| p.0).collect(),
     };
     let mut distinct: Vec<f64> = Vec::new();
     for r in pts.iter().copied().filter(|r| r.is_finite()) {
