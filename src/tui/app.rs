@@ -31,43 +31,37 @@ pub enum Command {
     ExportFigures,
 }
 
-/// The view cycled by Tab in the analysis panel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The view cycled by Tab in the analysis panel (in declaration order); its name is the
+/// panel's title.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::IntoStaticStr)]
 pub enum AnalysisView {
     /// (r, ṙ) orbit with the stroboscopic points (paper Fig. 3a–c).
+    #[strum(serialize = "Phase portrait")]
     Phase,
     /// Amplitude spectrum of r(t) (Fig. 3d–f).
+    #[strum(serialize = "Spectrum of r")]
     Spectrum,
     /// The 0-1 test: p–q walk and M_c(n) (Fig. 4).
+    #[strum(serialize = "0-1 test")]
     ZeroOne,
     /// The orbit in the (x, y) plane with the clearance circle.
+    #[strum(serialize = "Orbit x–y")]
     Orbit,
     /// The Floquet multipliers of the periodic orbit at the cursor, with the unit circle.
+    #[strum(serialize = "Floquet multipliers")]
     Floquet,
 }
 
 impl AnalysisView {
-    pub const ALL: [AnalysisView; 5] = [
-        AnalysisView::Phase,
-        AnalysisView::Spectrum,
-        AnalysisView::ZeroOne,
-        AnalysisView::Orbit,
-        AnalysisView::Floquet,
-    ];
-
     pub fn title(self) -> &'static str {
-        match self {
-            AnalysisView::Phase => "Phase portrait",
-            AnalysisView::Spectrum => "Spectrum of r",
-            AnalysisView::ZeroOne => "0-1 test",
-            AnalysisView::Orbit => "Orbit x–y",
-            AnalysisView::Floquet => "Floquet multipliers",
-        }
+        self.into()
     }
 
     pub fn cycle(self, by: isize) -> Self {
-        let i = Self::ALL.iter().position(|v| *v == self).unwrap_or(0) as isize;
-        Self::ALL[(i + by).rem_euclid(Self::ALL.len() as isize) as usize]
+        use strum::VariantArray;
+        let all = Self::VARIANTS;
+        let i = all.iter().position(|v| *v == self).unwrap_or(0) as isize;
+        all[(i + by).rem_euclid(all.len() as isize) as usize]
     }
 }
 
@@ -1530,7 +1524,10 @@ mod tests {
             seen.push(a.view);
         }
         assert_eq!(seen[0], seen[5]);
-        assert_eq!(seen[..5].to_vec(), AnalysisView::ALL.to_vec());
+        assert_eq!(
+            seen[..5].to_vec(),
+            <AnalysisView as strum::VariantArray>::VARIANTS.to_vec()
+        );
         a.update(Action::PrevView);
         assert_eq!(a.view, AnalysisView::Floquet);
     }

@@ -43,42 +43,37 @@ pub const MIN_WIDTH: u16 = 80;
 pub const MIN_HEIGHT: u16 = 24;
 
 /// One panel of the screen; Phase, Spectrum, ZeroOne and Orbit are the four faces of the analysis
-/// panel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// panel. Its name (what `rubscope render` parses) is `<&str>::from(panel)`; the variants are
+/// in screen order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::IntoStaticStr)]
+#[strum(serialize_all = "lowercase")]
 pub enum Panel {
     Params,
     Bifurcation,
     Phase,
     Spectrum,
+    #[strum(serialize = "pq")]
     ZeroOne,
     Orbit,
     Floquet,
+    #[strum(serialize = "k-omega")]
     KOmega,
 }
 
-/// The names [`Panel`] parses, in screen order.
-const PANEL_NAMES: [(&str, Panel); 8] = [
-    ("params", Panel::Params),
-    ("bifurcation", Panel::Bifurcation),
-    ("phase", Panel::Phase),
-    ("spectrum", Panel::Spectrum),
-    ("pq", Panel::ZeroOne),
-    ("orbit", Panel::Orbit),
-    ("floquet", Panel::Floquet),
-    ("k-omega", Panel::KOmega),
-];
-
+/// Hand-written rather than derived: the error lists the names (strum's `ParseError` does not).
 impl std::str::FromStr for Panel {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
+        use strum::VariantArray;
         let key = s.trim().to_ascii_lowercase();
-        PANEL_NAMES
+        let name = |p: &Panel| -> &'static str { p.into() };
+        Panel::VARIANTS
             .iter()
-            .find(|(name, _)| *name == key)
-            .map(|(_, p)| *p)
+            .find(|p| name(p) == key)
+            .copied()
             .ok_or_else(|| {
-                let names: Vec<&str> = PANEL_NAMES.iter().map(|(n, _)| *n).collect();
+                let names: Vec<&str> = Panel::VARIANTS.iter().map(name).collect();
                 format!("unknown view `{s}` (one of {})", names.join(", "))
             })
     }

@@ -206,12 +206,17 @@ fn panel_names_parse() {
         ("spectrum", Panel::Spectrum),
         ("pq", Panel::ZeroOne),
         ("orbit", Panel::Orbit),
+        ("floquet", Panel::Floquet),
         ("k-omega", Panel::KOmega),
+        (" K-Omega ", Panel::KOmega),
     ] {
         assert_eq!(s.parse::<Panel>(), Ok(p));
     }
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
-    assert!(err.contains("fig2") && err.contains("k-omega"), "{err}");
+    assert_eq!(
+        err,
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, pq, orbit, floquet, k-omega)"
+    );
 }
 
 #[test]
@@ -879,7 +884,7 @@ fn no_color_means_no_colour_at_all() {
         error: true,
     });
     let mut bufs = Vec::new();
-    for view in AnalysisView::ALL {
+    for &view in <AnalysisView as strum::VariantArray>::VARIANTS {
         a.view = view;
         bufs.push(screen(&a, 120, 40));
     }
