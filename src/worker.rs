@@ -25,10 +25,10 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::analysis::k_sweep::{KOmega, KPoint};
-use crate::analysis::point::{Found, Stage, analyse_at};
 pub use crate::analysis::point::{
-    ORBIT_PERIODS, ORBIT_SAMPLES_PER_PERIOD, OrbitData, SpectrumData, ZeroOneData,
+    FloquetAtPoint, ORBIT_PERIODS, ORBIT_SAMPLES_PER_PERIOD, OrbitData, SpectrumData, ZeroOneData,
 };
+use crate::analysis::point::{Found, Stage, analyse_at};
 use crate::analysis::rotor::AnalysisError;
 use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
 use crate::model::{Rotor, State};
@@ -167,6 +167,8 @@ pub enum Report {
         summary: SweepSummary,
     },
     Orbit(Box<OrbitData>),
+    /// The periodic orbit solved at the analysed ω, with its multipliers.
+    Floquet(Box<FloquetAtPoint>),
     Spectrum(Box<SpectrumData>),
     Lyapunov {
         omega: f64,
@@ -455,6 +457,7 @@ fn analysis_job(
         |found| {
             report(match found {
                 Found::Orbit(o) => Report::Orbit(Box::new(o.clone())),
+                Found::Floquet(f) => Report::Floquet(Box::new(f.clone())),
                 Found::Spectrum(s) => Report::Spectrum(Box::new(s.clone())),
                 Found::Lyapunov(lambda) => Report::Lyapunov { omega, lambda },
                 Found::ZeroOne(z) => Report::ZeroOne(Box::new(z.clone())),

@@ -14,9 +14,10 @@ use crate::analysis::rotor::{
 };
 use crate::analysis::spectrum::Spectrum;
 use crate::analysis::zero_one::{self, ZeroOneResult};
-use crate::model::{Polar, State};
+use crate::model::{Params, Polar, State};
+use crate::orbit::{BranchPoint, OrbitError, OrbitSettings, newton_fixed_point};
 use crate::preset::Preset;
-use crate::simulate::{CancelToken, Simulation};
+use crate::simulate::{CancelToken, SimError, Simulation};
 
 /// Samples per period of the phase portrait and (x, y) orbit.
 pub const ORBIT_SAMPLES_PER_PERIOD: usize = 48;
@@ -149,14 +150,16 @@ impl ZeroOneData {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
     Orbit,
+    Floquet,
     Spectrum,
     Lyapunov,
     ZeroOne,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 4] = [
+    pub const ALL: [Stage; 5] = [
         Stage::Orbit,
+        Stage::Floquet,
         Stage::Spectrum,
         Stage::Lyapunov,
         Stage::ZeroOne,
@@ -166,6 +169,7 @@ impl Stage {
     pub fn label(self) -> &'static str {
         match self {
             Stage::Orbit => "orbit",
+            Stage::Floquet => "Floquet multipliers",
             Stage::Spectrum => "spectrum",
             Stage::Lyapunov => "Lyapunov exponent",
             Stage::ZeroOne => "0-1 test",
@@ -177,16 +181,34 @@ impl Stage {
 #[derive(Clone, Copy, Debug)]
 pub enum Found<'a> {
     Orbit(&'a OrbitData),
+    Floquet(&'a FloquetAtPoint),
     Spectrum(&'a SpectrumData),
     /// The largest Lyapunov exponent λ.
     Lyapunov(f64),
     ZeroOne(&'a ZeroOneData),
 }
 
+/// The periodic orbit the motion at one ω settled on, solved there: Newton on P^k
+/// (P^k(x) = x, k the period of the recorded section) from the state on the attractor, with the
+/// Floquet multipliers, the eigenvalues of the monodromy matrix DP^k (see
+/// [`crate::orbit::shoot::newton_fixed_point`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum FloquetAtPoint {
+    /// The orbit of period `period` at the analysed ω (`point.param` is that ω).
+    Orbit { period: usize, point: BranchPoint },
+    /// The recorded section is not periodic (quasi-periodic, chaotic, or a transient): there is
+    /// no settled orbit to solve for.
+    NotPeriodic,
+    /// Newton did not converge from the settled state (one line saying why).
+    Failed(String),
+}
+
 /// Everything [`analyse_at`] computes for one ω.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointAnalysis {
     pub orbit: OrbitData,
+    /// The settled periodic orbit and its multipliers, solved at ω.
+    pub floquet: FloquetAtPoint,
     pub spectrum: SpectrumData,
     /// The largest Lyapunov exponent λ.
     pub lambda: f64,
@@ -201,9 +223,12 @@ pub struct PointAnalysis {
 /// 1. Orbit: the sweep's transient (`sweep.transient_periods`, ending early once settled), then
 ///    `sweep.record_periods` periods sampled [`ORBIT_SAMPLES_PER_PERIOD`] times; the portrait and
 ///    path show the last [`ORBIT_PERIODS`] periods, the section every period.
-/// 2. Spectrum of r(t) ([`SpectrumSettings::default`]) continuing from there.
-/// 3. Lyapunov exponent from the state on the attractor ([`LyapunovSettings::AT_CURSOR`]).
-/// 4. 0-1 test from the same state (`[zero_one]` settings, all cores).
+/// 2. Floquet: when the section is periodic with period k, the orbit solved by Newton on P^k
+///    from the state reached ([`OrbitSettings::default`], the tolerances of `rubscope orbit
+///    --floquet`) with its multipliers ([`FloquetAtPoint`]).
+/// 3. Spectrum of r(t) ([`SpectrumSettings::default`]) continuing from there.
+/// 4. Lyapunov exponent from the state on the attractor ([`LyapunovSettings::AT_CURSOR`]).
+/// 5. 0-1 test from the same state (`[zero_one]` settings, all cores).
 pub fn analyse_at(
     preset: &Preset,
     omega: f64,
@@ -256,6 +281,10 @@ pub fn analyse_at(
     found(Found::Orbit(&orbit));
     let on_attractor = *sim.state();
 
+    starting(Stage::Floquet);
+    let floquet = floquet_at(&params, &on_attractor, periodicity, cancel)?;
+    found(Found::Floquet(&floquet));
+
     starting(Stage::Spectrum);
     let mut spectrum_sim = sim.clone();
     let spectrum = spectrum_of_r(&mut spectrum_sim, 0, &SpectrumSettings::default(), cancel)?;
@@ -284,16 +313,89 @@ pub fn analyse_at(
 
     Ok(PointAnalysis {
         orbit,
+        floquet,
         spectrum,
         lambda,
         zero_one,
     })
 }
 
+/// The periodic orbit of period k through (near) `state` at `params`, when the section's
+/// `periodicity` is k: Newton on P^k(x) = x from `state`. Cancellation ends it with the error
+/// the other stages give; a Newton failure is a [`FloquetAtPoint::Failed`], not an error, since
+/// the rest of the analysis stands without it.
+fn floquet_at(
+    params: &Params,
+    state: &State,
+    periodicity: Periodicity,
+    cancel: &CancelToken,
+) -> Result<FloquetAtPoint, AnalysisError> {
+    let Periodicity::Period(k) = periodicity else {
+        return Ok(FloquetAtPoint::NotPeriodic);
+    };
+    match newton_fixed_point(params, state, k, &OrbitSettings::default(), cancel) {
+        Ok(fp) => Ok(FloquetAtPoint::Orbit {
+            period: k,
+            point: BranchPoint::new(params.omega, &fp),
+        }),
+        Err(OrbitError::Cancelled) => Err(AnalysisError::Simulation(SimError::Cancelled)),
+        Err(e) => Ok(FloquetAtPoint::Failed(e.to_string())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::Rotor;
+
+    /// The orbit solved at ω = 3.6 (the paper's period-1 motion, Fig. 3a) is the attractor the
+    /// transient reached, and its largest multiplier gives the Lyapunov exponent there:
+    /// ln|μ|max / T = λ (within 2 %). At ω = 5.5 (chaotic) there is no orbit to solve.
+    #[test]
+    fn the_floquet_stage_solves_the_settled_orbit_and_skips_a_chaotic_one() {
+        let preset = Preset::default();
+        let cancel = CancelToken::new();
+        let params = preset.model.with_omega(3.6);
+        let mut sim = Simulation::new(&params, &preset.integrator, Rotor::initial_state());
+        sim.settle(300, 1e-9, &cancel).unwrap();
+        let settled = *sim.state();
+        let FloquetAtPoint::Orbit { period, point } =
+            floquet_at(&params, &settled, Periodicity::Period(1), &cancel).unwrap()
+        else {
+            panic!("no orbit at ω = 3.6");
+        };
+        assert_eq!(period, 1);
+        assert!(point.stable && point.param == 3.6);
+        let gap = point
+            .state
+            .iter()
+            .zip(&settled)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(gap < 1e-6, "the solved orbit is the settled one: {gap:e}");
+        let lambda = lyapunov_of_rotor(
+            &params,
+            &preset.integrator,
+            settled,
+            0,
+            &LyapunovSettings::AT_CURSOR,
+            &cancel,
+            |_, _| {},
+        )
+        .unwrap()
+        .lambda;
+        let from_mu = point.mu_max.ln() / (2.0 * std::f64::consts::PI / 3.6);
+        assert!(
+            (from_mu / lambda - 1.0).abs() < 0.02,
+            "ln|μ|/T = {from_mu} vs λ = {lambda}"
+        );
+        let chaotic = floquet_at(
+            &preset.model.with_omega(5.5),
+            &settled,
+            Periodicity::NotPeriodic,
+            &cancel,
+        );
+        assert_eq!(chaotic.unwrap(), FloquetAtPoint::NotPeriodic);
+    }
 
     #[test]
     fn analyse_at_hands_out_each_result_as_it_returns_them_in_stage_order() {
@@ -315,6 +417,7 @@ mod tests {
             |f| {
                 seen.push(match f {
                     Found::Orbit(o) => format!("orbit {}", o.poincare.len()),
+                    Found::Floquet(f) => format!("floquet {f:?}"),
                     Found::Spectrum(s) => format!("spectrum {}", s.points.len()),
                     Found::Lyapunov(l) => format!("lambda {l}"),
                     Found::ZeroOne(z) => format!("k {}", z.k),
@@ -327,6 +430,7 @@ mod tests {
             seen,
             [
                 format!("orbit {}", all.orbit.poincare.len()),
+                format!("floquet {:?}", all.floquet),
                 format!("spectrum {}", all.spectrum.points.len()),
                 format!("lambda {}", all.lambda),
                 format!("k {}", all.zero_one.k),

@@ -186,7 +186,8 @@ pub struct BranchPoint {
 }
 
 impl BranchPoint {
-    fn new(param: f64, fp: &FixedPoint) -> Self {
+    /// The point of a branch at parameter value `param` from the fixed point of P^k there.
+    pub fn new(param: f64, fp: &FixedPoint) -> Self {
         let s = fp.state();
         BranchPoint {
             param,

@@ -7,15 +7,14 @@ use rubscope::analysis::atlas::{CellClass, classify};
 use rubscope::analysis::poincare::Periodicity;
 use rubscope::analysis::sweep::Direction;
 use rubscope::model::Rotor;
-use rubscope::orbit::{Branch as OrbitBranch, BranchPoint};
 use rubscope::preset::Preset;
-use rubscope::worker::{Job, JobKind, Report, Request, Ticket, Update};
+use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
 
 use super::keys::{Action, Mode};
 use super::store::{Branch, Level, Results, StepInfo};
 // The K–ω grid size is the store's; `rubscope k-omega` reads it from here.
 pub use super::store::K_POINTS;
-use super::view::orbits::{self, Mark, next_mark, orbit_at};
+use super::view::orbits::{self, CursorOrbit, Mark, next_mark, orbit_at};
 
 /// What the runtime must do after an update.
 #[derive(Clone, Debug)]
@@ -710,12 +709,28 @@ impl App {
         })]
     }
 
-    /// The continued periodic orbit at the cursor: of the branch points nearest the cursor's
+    /// The periodic orbit at the cursor: the one the analysis solved at the cursor's ω (the
+    /// settled motion's orbit, by Newton there), else, while that is not known or the motion is
+    /// not periodic, the continued orbit nearest it: of the branch points nearest the cursor's
     /// ω, the one nearest the followed sweep's state there (see [`orbit_at`]).
-    pub fn orbit_at_cursor(&self) -> Option<(&OrbitBranch, &BranchPoint)> {
+    pub fn orbit_at_cursor(&self) -> Option<CursorOrbit<'_>> {
+        let analysis = &self.results.analysis;
+        if analysis.omega == self.cursor()
+            && let Some(FloquetAtPoint::Orbit { period, point }) = &analysis.floquet
+        {
+            return Some(CursorOrbit {
+                period: *period,
+                point,
+                solved: true,
+            });
+        }
         let state = self.step_at_cursor().map(|s| &s.end);
         let family = self.results.level().family.as_ref()?;
-        orbit_at(&family.branches, self.cursor(), state)
+        orbit_at(&family.branches, self.cursor(), state).map(|(b, point)| CursorOrbit {
+            period: b.period,
+            point,
+            solved: false,
+        })
     }
 
     /// What the motion at the cursor is: "period-k" from the section, else chaotic (λ > 0) or
@@ -1763,8 +1778,9 @@ mod tests {
                 .text
                 .contains("period-doubling (PD)")
         );
-        let (b, p) = a.orbit_at_cursor().unwrap();
-        assert!(b.period == 1 && (p.param - pd).abs() < 0.05 && p.mu_max > 0.9);
+        let o = a.orbit_at_cursor().unwrap();
+        let p = o.point;
+        assert!(!o.solved && o.period == 1 && (p.param - pd).abs() < 0.05 && p.mu_max > 0.9);
         // Past it nothing to the right (within the family's range), back to it from the right.
         a.update(Action::CursorRight);
         a.update(Action::CursorRight);
@@ -1772,6 +1788,39 @@ mod tests {
         assert!(a.message.as_ref().unwrap().error);
         a.update(Action::PrevBifurcation);
         assert_eq!(a.cursor(), pd);
+    }
+
+    #[test]
+    fn the_orbit_at_the_cursor_is_the_one_solved_there_once_the_analysis_has_it() {
+        let mut a = app();
+        a.results.root.family = Some(crate::tui::view::orbits::first_doubling_family().clone());
+        // A cursor inside the family's range, analysed there.
+        a.preset.model.omega = 4.55;
+        a.results.analysis.omega = 4.55;
+        let continued = a.orbit_at_cursor().expect("the family spans the cursor");
+        assert!(!continued.solved);
+        let mut solved = continued.point.clone();
+        solved.param = a.cursor();
+        solved.mu_max = 0.25;
+        let floquet = |f: FloquetAtPoint| Report::Floquet(Box::new(f));
+        let orbit = FloquetAtPoint::Orbit {
+            period: 1,
+            point: solved.clone(),
+        };
+        a.apply(update(&a, JobKind::Analysis, floquet(orbit.clone())));
+        let o = a.orbit_at_cursor().unwrap();
+        assert!(o.solved && o.period == 1 && *o.point == solved);
+        // Not periodic at the cursor: the nearest continued orbit again.
+        a.apply(update(
+            &a,
+            JobKind::Analysis,
+            floquet(FloquetAtPoint::NotPeriodic),
+        ));
+        assert!(!a.orbit_at_cursor().unwrap().solved);
+        // A solve for another ω (the analysis of a cursor since moved) is not the cursor's.
+        a.results.analysis.floquet = Some(orbit);
+        a.results.analysis.omega = a.cursor() + 0.1;
+        assert!(!a.orbit_at_cursor().unwrap().solved);
     }
 
     #[test]

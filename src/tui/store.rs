@@ -10,7 +10,7 @@ use rubscope::analysis::sweep::{
 };
 use rubscope::model::State;
 use rubscope::orbit::Family;
-use rubscope::worker::{OrbitData, Report, SpectrumData, ZeroOneData};
+use rubscope::worker::{FloquetAtPoint, OrbitData, Report, SpectrumData, ZeroOneData};
 
 /// One sweep step as the view needs it.
 #[derive(Clone, Debug, PartialEq)]
@@ -197,6 +197,8 @@ pub struct Analysis {
     /// Whether the run started from the sweep's branch state (else from rest).
     pub from_branch: bool,
     pub orbit: Option<OrbitData>,
+    /// The settled periodic orbit solved at `omega`, with its multipliers.
+    pub floquet: Option<FloquetAtPoint>,
     pub spectrum: Option<SpectrumData>,
     pub lambda: Option<f64>,
     pub zero_one: Option<ZeroOneData>,
@@ -334,6 +336,7 @@ impl Results {
             Report::SweepStep(step) => self.level_mut().eat_sweep_step(*step),
             Report::Orbits(family) => self.level_mut().family = Some(*family),
             Report::Orbit(data) => self.analysis.orbit = Some(*data),
+            Report::Floquet(data) => self.analysis.floquet = Some(*data),
             Report::Spectrum(data) => self.analysis.spectrum = Some(*data),
             Report::Lyapunov { lambda, .. } => self.analysis.lambda = Some(lambda),
             Report::ZeroOne(data) => self.analysis.zero_one = Some(*data),

@@ -12,7 +12,6 @@ use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
 use crate::tui::app::{AnalysisView, JobState, Theme};
 use crate::tui::store::Analysis;
-use rubscope::orbit::{Branch as OrbitBranch, BranchPoint};
 use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
 
 /// The spectrum's frequency axis, in multiples of the forcing frequency.
@@ -27,7 +26,7 @@ pub struct AnalysisPanel<'a> {
     /// What the motion at the cursor is ("period-2", "chaotic"), once known.
     pub motion: Option<String>,
     /// The continued periodic orbit at the cursor (the Floquet face).
-    pub orbit: Option<(&'a OrbitBranch, &'a BranchPoint)>,
+    pub orbit: Option<super::orbits::CursorOrbit<'a>>,
     /// Whether the shown level's orbit family is computed (else it is pending or failed).
     pub family_computed: bool,
     /// The analysis job.
@@ -80,7 +79,7 @@ pub(super) fn render(panel: &AnalysisPanel, view: AnalysisView, area: Rect, buf:
             None => missing(panel, inner, buf),
         },
         AnalysisView::Floquet => match panel.orbit {
-            Some((_, p)) => super::floquet::render(p, panel.cursor, pal, inner, buf),
+            Some(o) => super::floquet::render(o.point, o.solved, panel.cursor, pal, inner, buf),
             None => no_orbit(panel, inner, buf),
         },
     }
@@ -94,7 +93,8 @@ fn summaries(panel: &AnalysisPanel, view: AnalysisView) -> Vec<String> {
         AnalysisView::Floquet => panel
             .orbit
             .into_iter()
-            .flat_map(|(b, p)| {
+            .flat_map(|o| {
+                let (b, p) = (o, o.point);
                 let state = if p.stable { "stable" } else { "unstable" };
                 [
                     super::floquet::summary(b.period, p),

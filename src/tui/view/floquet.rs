@@ -60,9 +60,17 @@ fn signed(v: f64) -> String {
     format!("{v:+.3}").replace('-', "−")
 }
 
-/// The multipliers of `point` (the orbit at the cursor, continued at parameter `point.param`) in
-/// `area`; `cursor` is the cursor's ω (the list says so when the orbit's ω differs from it).
-pub(super) fn render(point: &BranchPoint, cursor: f64, pal: Palette, area: Rect, buf: &mut Buffer) {
+/// The multipliers of `point` (the orbit at the cursor, solved there when `solved`, else
+/// continued at parameter `point.param`) in `area`; `cursor` is the cursor's ω (the list says
+/// where the orbit comes from, and its ω when that differs from the cursor's).
+pub(super) fn render(
+    point: &BranchPoint,
+    solved: bool,
+    cursor: f64,
+    pal: Palette,
+    area: Rect,
+    buf: &mut Buffer,
+) {
     let with_list = area.width >= LIST_W + 30 && area.height >= 6;
     let (plot_area, list_area) = if with_list {
         let [a, b] = Layout::horizontal([Constraint::Min(0), Constraint::Length(LIST_W)])
@@ -164,9 +172,13 @@ pub(super) fn render(point: &BranchPoint, cursor: f64, pal: Palette, area: Rect,
         "a |μ| > 1: unstable"
     };
     line(verdict, Default::default());
-    if (point.param - cursor).abs() > 5e-4 {
+    if solved {
+        line("solved at this ω", pal.dim());
+    } else if (point.param - cursor).abs() > 5e-4 {
         line(&format!("orbit at ω {:.3}", point.param), pal.dim());
         line("(nearest continued)", pal.dim());
+    } else {
+        line("(continued branch)", pal.dim());
     }
 }
 
@@ -195,12 +207,16 @@ mod tests {
     const STABLE: [[f64; 2]; 4] = [[-0.53, 0.0], [0.2, 0.3], [0.2, -0.3], [0.1, 0.0]];
 
     fn draw(p: &BranchPoint, color: bool, w: u16, h: u16) -> Buffer {
+        draw_from(p, true, color, w, h)
+    }
+
+    fn draw_from(p: &BranchPoint, solved: bool, color: bool, w: u16, h: u16) -> Buffer {
         let pal = Palette::new(Theme {
             color,
             marker: PlotMarker::Braille,
         });
         let mut buf = Buffer::empty(Rect::new(0, 0, w, h));
-        render(p, 3.6, pal, buf.area, &mut buf);
+        render(p, solved, 3.6, pal, buf.area, &mut buf);
         buf
     }
 
@@ -243,8 +259,8 @@ mod tests {
             assert!(text.contains("−0.530 +0.000 0.530"), "{text}");
             assert!(text.contains("all |μ| < 1: stable"), "{text}");
             assert!(
-                !text.contains("nearest continued"),
-                "the orbit is at the cursor"
+                !text.contains("nearest continued") && text.contains("solved at this ω"),
+                "the orbit is solved at the cursor\n{text}"
             );
             // The circle's extent in cells: its width in cells ≈ twice its height.
             let rows: Vec<&str> = text.lines().collect();
@@ -295,9 +311,10 @@ mod tests {
     #[test]
     fn a_far_multiplier_sits_on_the_edge_and_an_orbit_off_the_cursor_says_so() {
         let far = [[-40.0, 0.0], [0.2, 0.3], [0.2, -0.3], [0.1, 0.0]];
-        let buf = draw(&point(far, 3.7), false, 70, 20);
+        let buf = draw_from(&point(far, 3.7), false, false, 70, 20);
         let text = buffer_to_text(&buf);
         assert!(text.contains("−40.000 +0.000 40.000"), "{text}");
+        assert!(!text.contains("solved at this ω"), "{text}");
         assert!(text.contains("a |μ| > 1: unstable"), "{text}");
         assert!(text.contains("orbit at ω 3.700"), "{text}");
         // The far multiplier at the left edge of the canvas, on the Re axis row.

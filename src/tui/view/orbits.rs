@@ -331,6 +331,18 @@ pub fn next_mark(
     }
 }
 
+/// The periodic orbit shown at the cursor: solved at the cursor's ω from the analysed motion
+/// (`solved`), else the nearest point of a continued branch ([`orbit_at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CursorOrbit<'a> {
+    /// The period k.
+    pub period: usize,
+    /// The orbit and its multipliers (`point.param` is the ω it is at).
+    pub point: &'a BranchPoint,
+    /// Solved at the cursor by Newton from the motion analysed there (else continued).
+    pub solved: bool,
+}
+
 /// The continued orbit at parameter `omega`: on each branch whose points bracket `omega`, the
 /// point nearest in the parameter; of those, the one nearest `state` (the followed sweep's
 /// state there, when known: the orbit the motion is on or near), else the stable one with the

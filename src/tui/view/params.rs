@@ -11,7 +11,6 @@ use super::plot::{self, Palette, put, width};
 use crate::tui::app::{Input, InputTarget, JobState, Message, PARAMS, PerJob, Theme};
 use crate::tui::store::{Analysis, Level, StepInfo};
 use rubscope::analysis::sweep::Direction;
-use rubscope::orbit::{Branch as OrbitBranch, BranchPoint};
 use rubscope::preset::Preset;
 
 /// The job kinds in `jobs` order, as the status area names them.
@@ -39,7 +38,7 @@ pub struct ParamsPanel<'a> {
     /// What the motion at the cursor is, once known.
     pub motion: Option<String>,
     /// The continued periodic orbit at the cursor.
-    pub orbit: Option<(&'a OrbitBranch, &'a BranchPoint)>,
+    pub orbit: Option<super::orbits::CursorOrbit<'a>>,
     /// The sweep step at the cursor on the followed branch.
     pub step: Option<&'a StepInfo>,
     pub theme: Theme,
@@ -318,10 +317,11 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
         Line::from(format!("ω = {:.3}  {motion}", panel.cursor)),
         Keep::Cursor,
     ));
-    if let Some((b, p)) = panel.orbit {
-        let full = super::floquet::summary(b.period, p);
+    if let Some(o) = panel.orbit {
+        let p = o.point;
+        let full = super::floquet::summary(o.period, p);
         let state = if p.stable { "stable" } else { "unstable" };
-        let short = format!("period-{} {state} |μ| {:.2}", b.period, p.mu_max);
+        let short = format!("period-{} {state} |μ| {:.2}", o.period, p.mu_max);
         let text = if width(&full) <= w { full } else { short };
         for l in plot::wrap(&text, w) {
             lines.push((Line::from(l), Keep::Always));
