@@ -66,8 +66,9 @@ pub(super) fn render(panel: &KOmegaPanel, area: Rect, buf: &mut Buffer) {
         ctx.draw(&KCurve { points, color: ink });
     });
     // Label the K = 0.5 line that separates regular (K ≈ 0) from chaotic (K ≈ 1) motion, at the
-    // right end of its row (the row the canvas draws y = 0.5 on: dots spread over the height).
-    if canvas.width >= 16 && canvas.height >= 4 {
+    // right end of its row (the row the canvas draws y = 0.5 on: dots spread over the height),
+    // once there is a curve to read against it (before that the row carries the progress text).
+    if done > 0 && canvas.width >= 16 && canvas.height >= 4 {
         let dots = f64::from(canvas.height) * 4.0;
         let dot = ((1.1 - 0.5) / 1.2 * (dots - 1.0)).round();
         let row = canvas.y + (dot / 4.0) as u16;

@@ -542,6 +542,25 @@ fn bifurcation_draws_both_branches_axes_and_cursor() {
 }
 
 #[test]
+fn k_omega_progress_reads_whole_before_the_first_point() {
+    let mut a = App::new(
+        Preset::default(),
+        Theme {
+            color: false,
+            marker: PlotMarker::Braille,
+        },
+    );
+    a.jobs[rubscope::worker::JobKind::KOmega] = JobState::Running {
+        label: "points".into(),
+        done: 0,
+        total: 91,
+    };
+    let t = text(&panel(Panel::KOmega, &a, 40, 14));
+    // The progress text sits on the K = 0.5 row; the label comes with the first point.
+    assert!(t.contains("computing… 0%") && !t.contains("K = 0.5"), "{t}");
+}
+
+#[test]
 fn bifurcation_progress_zoom_and_failure() {
     let mut a = App::new(
         Preset::default(),
