@@ -199,7 +199,7 @@ fn k_sweep_follows_the_presets_range_and_both_branches() {
     a.extend(["k-sweep", "--direction", "both", "--steps", "3"]);
     let out = ok(&a);
     let mut lines = out.lines();
-    assert_eq!(lines.next(), Some("direction,omega,k"));
+    assert_eq!(lines.next(), Some("direction,omega,k,from_cycle"));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 6);
     assert!(rows[..3].iter().all(|r| r[0] == "up") && rows[3..].iter().all(|r| r[0] == "down"));

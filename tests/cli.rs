@@ -82,8 +82,14 @@ fn num(s: &str) -> f64 {
 #[test]
 fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
     let out = ok(&["sweep", "--from", "3.6", "--to", "3.8", "--steps", "3"]);
-    let rows = csv(&out, "direction,omega,r,rdot");
+    let rows = csv(&out, "direction,omega,r,rdot,ending");
     assert_eq!(rows.len(), 2 * 3 * 8);
+    // Period-1 orbits at ω = 3.6–3.8: every step settles (how: the JSON's `ended`).
+    assert!(
+        rows.iter()
+            .all(|r| r[4] == "settled" || r[4] == "settled-early"),
+        "{rows:?}"
+    );
     assert!(rows[..24].iter().all(|r| r[0] == "up"));
     assert!(rows[24..].iter().all(|r| r[0] == "down"));
     let first_down = num(&rows[24][1]);
@@ -222,8 +228,14 @@ fn k_sweep_spectrum_lyapunov() {
         "--set",
         "sweep.steps=21",
     ]);
-    let rows = csv(&out, "omega,k");
+    let rows = csv(&out, "omega,k,from_cycle");
     assert_eq!(rows.len(), 3);
+    // ω = 3.5 is period-1 on the branch: its series is the settled cycle repeated; 5.5 is chaotic.
+    assert_eq!(
+        (rows[0][2].as_str(), rows[2][2].as_str()),
+        ("1", ""),
+        "{rows:?}"
+    );
     assert!(num(&rows[0][1]) < 0.3 && num(&rows[2][1]) > 0.5, "{rows:?}");
     let out = ok(&[
         "spectrum",

@@ -2,6 +2,10 @@
 //! state the continuation sweep reached there, so the K–ω curve follows the same branch as the
 //! bifurcation diagram. Given those states the ω points are independent: they are computed in
 //! parallel, in any order (coarse-to-fine for the explorer), and streamed as they finish.
+//!
+//! Where the motion has settled on a stable period-k orbit, the series is that orbit's cycle
+//! sampled once and repeated to the length L ([`zero_one_of_r_repeating`]; [`KPoint::from_cycle`]
+//! says where): integrating L/4 = 12 500 periods to rediscover the cycle was most of the cost.
 
 use std::panic::AssertUnwindSafe;
 use std::sync::Mutex;
@@ -10,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel;
-use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
+use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r_repeating};
 use crate::model::{Params, State};
 use crate::preset::ZeroOneSettings;
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
@@ -28,6 +32,9 @@ pub struct KPoint {
     /// Largest Lyapunov exponent, when requested.
     pub lambda: Option<f64>,
     pub warnings: Vec<String>,
+    /// The period k of the settled orbit whose one sampled cycle was repeated to the series
+    /// length ([`zero_one_of_r_repeating`]); `None` when every sample was integrated.
+    pub from_cycle: Option<usize>,
 }
 
 /// The order in which to compute n points so that the curve's shape appears early: every 8th
@@ -72,7 +79,8 @@ impl KOmega {
     ) -> Result<KPoint, AnalysisError> {
         let params = self.params.with_omega(omega);
         let mut sim = Simulation::new(&params, &self.integrator, start);
-        let (zero_one, _) = zero_one_of_r(&mut sim, &self.zero_one, 1, cancel)?;
+        let (zero_one, _, from_cycle) =
+            zero_one_of_r_repeating(&mut sim, &self.zero_one, &self.integrator, 1, cancel)?;
         let lambda = match &self.lyapunov {
             Some(ls) => Some(
                 lyapunov_of_rotor(
@@ -95,6 +103,7 @@ impl KOmega {
             summary: zero_one.summary,
             lambda,
             warnings: zero_one.warnings,
+            from_cycle,
         })
     }
 
@@ -161,6 +170,104 @@ mod tests {
             assert_eq!(sorted, (0..n).collect::<Vec<_>>());
             let coarse = n.div_ceil(8);
             assert!(order[..coarse].iter().all(|i| i % 8 == 0), "{order:?}");
+        }
+    }
+
+    fn paper_job() -> KOmega {
+        KOmega {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            zero_one: ZeroOneSettings::default(),
+            lyapunov: None,
+        }
+    }
+
+    /// At ω = 3.6 (period-1) K from the repeated cycle and K from integrating every sample are
+    /// both regular (< 0.1) and agree within 0.05; at ω = 5.5 (chaotic) nothing is repeated and
+    /// K is that of the integrated series.
+    #[test]
+    fn a_settled_orbit_repeats_its_cycle_and_chaos_integrates_every_sample() {
+        let job = paper_job();
+        let cancel = CancelToken::new();
+        let start = crate::model::Rotor::initial_state();
+        let full_k = |omega: f64| {
+            let mut sim = Simulation::new(&Params::PAPER.with_omega(omega), &job.integrator, start);
+            crate::analysis::rotor::zero_one_of_r(&mut sim, &job.zero_one, 1, &cancel)
+                .unwrap()
+                .0
+                .k
+        };
+        let periodic = job.point(0, 3.6, start, &cancel).unwrap();
+        let full = full_k(3.6);
+        println!(
+            "ω = 3.6: K {} from the cycle, {full} integrated",
+            periodic.k
+        );
+        assert_eq!(periodic.from_cycle, Some(1));
+        assert!(periodic.k < 0.1 && full < 0.1, "{} {full}", periodic.k);
+        assert!((periodic.k - full).abs() < 0.05, "{} {full}", periodic.k);
+        let chaotic = job.point(1, 5.5, start, &cancel).unwrap();
+        assert_eq!(chaotic.from_cycle, None);
+        assert!(chaotic.k > 0.5, "{}", chaotic.k);
+        assert_eq!(chaotic.k, full_k(5.5), "the same series, integrated");
+    }
+
+    /// The paper's K–ω curve (91 ω on the up branch, every 5th sweep point): K from repeated
+    /// cycles is on the same side of 0.5 as K from integrating every sample, at every ω, and
+    /// within 0.05 of it where a cycle was repeated.
+    #[test]
+    #[ignore]
+    fn repeated_cycles_keep_the_papers_k_omega_classification() {
+        use crate::analysis::sweep::{Direction, Sweep};
+        let job = paper_job();
+        let cancel = CancelToken::new();
+        let sweep = Sweep {
+            params: Params::PAPER,
+            integrator: job.integrator,
+            settings: Default::default(),
+        };
+        let mut points = Vec::new();
+        sweep
+            .run(Direction::Up, &cancel, |s| {
+                if s.index % 5 == 0 {
+                    points.push((s.omega, s.start))
+                }
+            })
+            .unwrap();
+        assert_eq!(points.len(), 91);
+        let fast = Mutex::new(Vec::new());
+        let t = std::time::Instant::now();
+        job.run(&points, 2, &cancel, &|p| fast.lock().unwrap().push(p))
+            .unwrap();
+        let t_fast = t.elapsed();
+        let mut fast = fast.into_inner().unwrap();
+        fast.sort_by_key(|p| p.index);
+        let t = std::time::Instant::now();
+        let full: Vec<f64> = points
+            .par_iter()
+            .map(|&(omega, start)| {
+                let mut sim =
+                    Simulation::new(&Params::PAPER.with_omega(omega), &job.integrator, start);
+                crate::analysis::rotor::zero_one_of_r(&mut sim, &job.zero_one, 1, &cancel)
+                    .unwrap()
+                    .0
+                    .k
+            })
+            .collect();
+        let repeated = fast.iter().filter(|p| p.from_cycle.is_some()).count();
+        println!(
+            "{repeated} of 91 from a repeated cycle; {t_fast:.2?} vs {:.2?} integrating every sample",
+            t.elapsed()
+        );
+        for (p, &k) in fast.iter().zip(&full) {
+            println!(
+                "ω {:.2}: K {:.4} vs {k:.4} {:?}",
+                p.omega, p.k, p.from_cycle
+            );
+            assert_eq!(p.k > 0.5, k > 0.5, "ω = {}: {} vs {k}", p.omega, p.k);
+            if p.from_cycle.is_some() {
+                assert!((p.k - k).abs() < 0.05, "ω = {}: {} vs {k}", p.omega, p.k);
+            }
         }
     }
 }

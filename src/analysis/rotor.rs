@@ -81,6 +81,59 @@ pub fn zero_one_of_r(
     Ok((result, series))
 }
 
+/// The closure tolerance of a settled cycle that [`zero_one_of_r_repeating`] repeats: y_k returns
+/// to y_0 within 10× this, relative to 1 + |y_0|. The numerical stroboscopic map scatters by
+/// about 1e-8 from one period to the next at the default rtol (its step pattern changes), so a
+/// tighter closure would miss settled period-1 orbits or find them only as 16-cycles; r itself
+/// is then repeated to within ~1e-7, far below what moves K.
+pub const CYCLE_TOLERANCE: f64 = 1e-8;
+
+/// [`zero_one_of_r`], shortened where the motion has settled: after the transient, when the
+/// state stands on a stable period-k orbit (k ≤ 16, closing within 10·[`CYCLE_TOLERANCE`], the
+/// largest Floquet multiplier below 0.999: the sweep's test for recording from one cycle), one
+/// cycle of k periods is sampled every T/4 and repeated to the length L, r_{i} = r_{i mod 4k},
+/// instead of integrating L/4 periods that would trace the same cycle again to within the
+/// tolerance. The series then differs from the integrated one by at most about the closure
+/// tolerance (times the orbit's stability), far below what moves K. Returns the result, the
+/// series and k when the cycle was repeated (`None`: every sample integrated).
+pub fn zero_one_of_r_repeating(
+    sim: &mut Simulation,
+    zo: &ZeroOneSettings,
+    integrator: &IntegratorSettings,
+    threads: usize,
+    cancel: &CancelToken,
+) -> Result<(ZeroOneResult, Vec<f64>, Option<usize>), AnalysisError> {
+    sim.run_periods(zo.transient_periods, cancel)?;
+    let cycle = crate::analysis::sweep::stable_cycle_within(
+        sim,
+        CYCLE_TOLERANCE,
+        crate::simulate::SETTLE_MAX_PERIOD,
+        integrator,
+        cancel,
+    )?;
+    let (series, repeated) = match cycle {
+        Some((cycle, _)) => {
+            let k = cycle.len();
+            let one = sample_r(
+                sim,
+                k * ZERO_ONE_SAMPLES_PER_PERIOD,
+                ZERO_ONE_SAMPLES_PER_PERIOD,
+                cancel,
+            )?;
+            let series = (0..zo.samples).map(|i| one[i % one.len()]).collect();
+            (series, Some(k))
+        }
+        None => (
+            sample_r(sim, zo.samples, ZERO_ONE_SAMPLES_PER_PERIOD, cancel)?,
+            None,
+        ),
+    };
+    let cfg = zo.config(threads);
+    let result = regular_if_constant(zero_one_test(&series, &cfg, &|| cancel.is_cancelled()))
+        .map_err(AnalysisError::ZeroOne)?;
+    Ok((result, series, repeated))
+}
+
 /// Settings of the spectrum of r(t).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpectrumSettings {

@@ -218,56 +218,142 @@ pub fn hysteresis_ranges(settings: &SweepSettings, differ: &[Option<bool>]) -> V
 #[serde(tag = "ended", rename_all = "kebab-case")]
 pub enum StepEnding {
     /// The transient settled on a stable period-k orbit after `after` periods; the recorded
-    /// points are that orbit's k stroboscopic points (one more cycle integrated, then repeated;
-    /// [`Sweep::run_from_one_cycle`] only).
+    /// points are that orbit's k stroboscopic points (one more cycle integrated, then repeated).
     Settled { period: usize, after: usize },
-    /// The transient ended early after `after` periods (the motion repeated), and every recorded
-    /// period was integrated.
+    /// The transient ended early after `after` periods (the motion repeated to the settling
+    /// tolerance), and every recorded period was integrated.
     SettledEarly { after: usize },
     /// The whole transient ran and every recorded period was integrated.
     FullTransient { periods: usize },
 }
 
-/// One ω of a sweep: the transient (ending early once settled, see [`Simulation::settle`]),
-/// then the recorded section. Once the transient has settled on a period-k orbit (and
-/// `one_cycle`), one more cycle of k periods is integrated and the section is that cycle's points
-/// repeated: the recorded point i is y_{i mod k} — what integrating every period would give to
-/// within the settling tolerance, since the cycle repeats to it. The state then handed on is the
-/// cycle's point where the full record would have ended (y_{R mod k}, R = record_periods).
-/// Returns the section, how it ended and the periods integrated.
-fn record_step(
+impl StepEnding {
+    /// The name in the JSON's `ended` and the CSV's `ending` column.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StepEnding::Settled { .. } => "settled",
+            StepEnding::SettledEarly { .. } => "settled-early",
+            StepEnding::FullTransient { .. } => "full-transient",
+        }
+    }
+
+    /// The transient's length in forcing periods.
+    pub fn transient(&self) -> usize {
+        match *self {
+            StepEnding::Settled { after, .. } | StepEnding::SettledEarly { after } => after,
+            StepEnding::FullTransient { periods } => periods,
+        }
+    }
+}
+
+/// How a sweep records the section at each ω (after the same transient).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Recording {
+    /// Every recorded period integrated (the reference the others are checked against).
+    EveryPeriod,
+    /// Once settled on a stable period-k orbit, one more cycle integrated and repeated
+    /// ([`StepEnding::Settled`]), unconditionally: the hand-off then differs from
+    /// [`Recording::EveryPeriod`]'s at the settling tolerance, which changes the attractor
+    /// reached where the next ω's transient is chaotic (13 of the paper's 902 ω).
+    OneCycle,
+    /// [`Recording::OneCycle`] as a speculation that the next ω checks (see
+    /// [`Sweep::run_recording`] and [`DEFAULT_RECORDING`]): where the next ω's transient does not settle within
+    /// [`QUICK_SETTLE_PERIODS`], the one-cycle ω is recorded again from its settle point with
+    /// every period integrated, and the next ω starts again from that hand-off.
+    Speculative,
+}
+
+/// How [`Sweep::run`] and the other run methods record: every period, today's sweep bit for
+/// bit. [`Recording::Speculative`] integrates about 20% fewer periods on the paper's sweeps but
+/// changes the class at 8 of its 902 ω (in the multistable windows, where moving the start by
+/// 1e-12 changes most of them too; see the test
+/// `speculative_sweep_changes_fewer_classes_than_one_cycle_recording`), so it is not the default
+/// while the paper's classes must stay as they are; switching is this one line.
+pub const DEFAULT_RECORDING: Recording = Recording::EveryPeriod;
+
+/// The longest transient after which a speculative one-cycle hand-off is kept (see
+/// [`Sweep::run_recording`]). A transient that contracts onto a stable orbit from the previous
+/// ω's orbit (a grid step of Δω = 0.01 moves it by ~1e-2) reaches the settling tolerance 1e-9
+/// in about ln(1e-2/1e-9)/ln(1/|μ|) periods: at most 80 for |μ| ≤ 0.82. Longer transients are
+/// chaotic for a while, or nearly neutral (next to a bifurcation), and there the hand-off's
+/// last digits are not trusted.
+pub const QUICK_SETTLE_PERIODS: usize = 80;
+
+/// One ω's recorded section.
+struct Recorded {
+    section: PoincareSection,
+    ending: StepEnding,
+    /// Periods integrated for it, transient included.
+    periods: usize,
+    /// For a section recorded from one cycle, the simulation at the settle point (where the
+    /// record started), to record every period from if the speculation fails.
+    settle_point: Option<Simulation>,
+}
+
+/// The transient of one ω (ending early once settled, see [`Simulation::settle`]): its length
+/// and whether it settled.
+fn run_transient(
+    sim: &mut Simulation,
+    s: &SweepSettings,
+    cancel: &CancelToken,
+) -> Result<(usize, bool), SimError> {
+    let transient = sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
+    Ok((
+        transient,
+        s.settle_tolerance > 0.0 && transient < s.transient_periods,
+    ))
+}
+
+/// The section of one ω after its transient of `transient` periods. With `one_cycle`, once the
+/// transient has settled on a stable period-k orbit ([`stable_cycle`]), one more cycle of k
+/// periods is integrated and the section is that cycle's points repeated: the recorded point i
+/// is y_{i mod k} — what integrating every period would give to within the settling tolerance,
+/// since the cycle repeats to it. The state then handed on is the cycle's point where the full
+/// record would have ended (y_{R mod k}, R = record_periods). Otherwise every recorded period
+/// is integrated.
+fn record_section(
     sim: &mut Simulation,
     s: &SweepSettings,
     integrator: &IntegratorSettings,
+    (transient, settled): (usize, bool),
     one_cycle: bool,
     cancel: &CancelToken,
-) -> Result<(PoincareSection, StepEnding, usize), SimError> {
-    let transient = sim.settle(s.transient_periods, s.settle_tolerance, cancel)?;
+) -> Result<Recorded, SimError> {
     if one_cycle
-        && s.settle_tolerance > 0.0
-        && transient < s.transient_periods
+        && settled
         && let Some((cycle, trial)) = stable_cycle(sim, s, integrator, cancel)?
     {
         let k = cycle.len();
         let r = s.record_periods;
         let points = (1..=r).map(|i| radius_and_rate(&cycle[i % k])).collect();
-        *sim = trial;
+        let settle_point = std::mem::replace(sim, trial);
         sim.run_periods(r % k, cancel)?;
-        return Ok((
-            PoincareSection { points },
-            StepEnding::Settled {
+        return Ok(Recorded {
+            section: PoincareSection { points },
+            ending: StepEnding::Settled {
                 period: k,
                 after: transient,
             },
-            transient + k + r % k,
-        ));
+            periods: transient + k + r % k,
+            settle_point: Some(settle_point),
+        });
     }
-    let section = PoincareSection::record(sim, 0, s.record_periods, cancel)?;
-    Ok((
-        section,
-        StepEnding::FullTransient { periods: transient },
-        transient + s.record_periods,
-    ))
+    let mut points = Vec::with_capacity(s.record_periods);
+    for _ in 0..s.record_periods {
+        cancel.check()?;
+        sim.run_period_cancellable(0, cancel, |_, _| {})?;
+        points.push(radius_and_rate(sim.state()));
+    }
+    Ok(Recorded {
+        section: PoincareSection { points },
+        ending: if settled {
+            StepEnding::SettledEarly { after: transient }
+        } else {
+            StepEnding::FullTransient { periods: transient }
+        },
+        periods: transient + s.record_periods,
+        settle_point: None,
+    })
 }
 
 /// The cycle y_0, …, y_{k−1} a settled transient is on, integrated on a copy of `sim` (returned
@@ -281,11 +367,24 @@ fn stable_cycle(
     integrator: &IntegratorSettings,
     cancel: &CancelToken,
 ) -> Result<Option<(Vec<State>, Simulation)>, SimError> {
+    let max_period = SETTLE_MAX_PERIOD.min(s.record_periods);
+    stable_cycle_within(sim, s.settle_tolerance, max_period, integrator, cancel)
+}
+
+/// The stable cycle `sim` stands on, as [`stable_cycle`] finds it, closing within
+/// 10·`tolerance`·(1 + |y₀|) (max-norm) in at most `max_period` periods.
+pub(crate) fn stable_cycle_within(
+    sim: &Simulation,
+    tolerance: f64,
+    max_period: usize,
+    integrator: &IntegratorSettings,
+    cancel: &CancelToken,
+) -> Result<Option<(Vec<State>, Simulation)>, SimError> {
     let mut trial = sim.clone();
     let y0 = *trial.state();
-    let scale = 10.0 * s.settle_tolerance * (1.0 + y0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    let scale = 10.0 * tolerance * (1.0 + y0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
     let mut cycle = vec![y0];
-    for j in 1..=SETTLE_MAX_PERIOD.min(s.record_periods) {
+    for j in 1..=max_period {
         cancel.check()?;
         trial.run_period(0, |_, _| {})?;
         let y = *trial.state();
@@ -340,6 +439,11 @@ pub struct SweepSummary {
     pub periods: u64,
     /// Right-hand-side evaluations.
     pub rhs_evals: u64,
+    /// Steps whose section was recorded from one settled cycle ([`StepEnding::Settled`]).
+    pub from_cycle: usize,
+    /// Speculations undone: one-cycle steps recorded again with every period because the next
+    /// ω's transient did not settle quickly ([`Recording::Speculative`]).
+    pub undone: usize,
 }
 
 /// A continuation sweep over ω of one parameter set.
@@ -384,16 +488,12 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: impl FnMut(SweepStep, StepEnding),
     ) -> Result<SweepSummary, SimError> {
-        self.run_impl(direction, start, cancel, false, on_step)
+        self.run_recording(direction, start, DEFAULT_RECORDING, cancel, on_step)
     }
 
-    /// The faster sweep: once a transient has settled on a stable period-k orbit, the recorded
-    /// points are that orbit's k points (see [`StepEnding::Settled`]) instead of `record_periods`
-    /// more periods (about a third fewer periods on the paper's sweep). Not the default: the
-    /// state handed to the next ω then differs from the full record's at the settling tolerance,
-    /// and where a chaotic transient decides between coexisting attractors that changes which one
-    /// the branch reaches (10 of the paper's 451 upward ω, all in its multistable windows; see
-    /// the test `one_cycle_recording_keeps_the_classification_where_the_steps_start_alike`).
+    /// The unconditional one-cycle sweep ([`Recording::OneCycle`]), kept to show what the
+    /// speculation's check guards against (see the test
+    /// `one_cycle_recording_keeps_the_classification_where_the_steps_start_alike`).
     pub fn run_from_one_cycle(
         &self,
         direction: Direction,
@@ -401,19 +501,90 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: impl FnMut(SweepStep, StepEnding),
     ) -> Result<SweepSummary, SimError> {
-        self.run_impl(direction, start, cancel, true, on_step)
+        self.run_recording(direction, start, Recording::OneCycle, cancel, on_step)
     }
 
-    fn run_impl(
+    /// The sweep with each section recorded as `recording` says; the other `run` methods use
+    /// [`DEFAULT_RECORDING`].
+    ///
+    /// The speculation: once ω_n's transient has settled on a stable period-k orbit, its section
+    /// is recorded from one cycle (about 200 periods fewer) and its hand-off y_{R mod k} differs
+    /// from the full record's by about the settling tolerance (and the numerical stroboscopic
+    /// map's own scatter, ~1e-8 from period to period). That difference matters only if the
+    /// next ω's transient amplifies it: a transient that contracts onto a stable orbit shrinks
+    /// every perturbation by |μ| per period and reaches the same orbit from either hand-off; a
+    /// chaotic transient (or chaos itself) stretches it until it decides which of coexisting
+    /// attractors is reached, and what is handed on further. So ω_n is only reported once
+    /// ω_{n+1}'s transient, run from the speculative hand-off, has settled within
+    /// [`QUICK_SETTLE_PERIODS`] periods. Otherwise — it did not settle (chaos, quasi-periodic
+    /// motion, a period above 16) or settled late (a long chaotic or nearly neutral transient)
+    /// — the speculation is undone: ω_n's section is recorded again from the simulation kept at
+    /// its settle point with every period integrated, which is exactly the reference's record
+    /// when ω_n started where the reference's did, and ω_{n+1} starts again from that hand-off.
+    /// Steps are therefore reported one ω late; the wasted transient counts in the periods.
+    pub fn run_recording(
         &self,
         direction: Direction,
         start: State,
+        recording: Recording,
         cancel: &CancelToken,
-        one_cycle: bool,
-        mut on_step: impl FnMut(SweepStep, StepEnding),
+        on_step: impl FnMut(SweepStep, StepEnding),
     ) -> Result<SweepSummary, SimError> {
+        self.run_core(direction, start, recording, None, cancel, on_step)
+            .map(|(summary, _)| summary)
+    }
+
+    /// The sweep loop. With `until = Some(ω)`, it stops at the first grid point at or beyond ω
+    /// (after the speculation on the step before it has been decided) and returns the state that
+    /// grid point's step starts from, else after the last grid point with its end state.
+    fn run_core(
+        &self,
+        direction: Direction,
+        start: State,
+        recording: Recording,
+        until: Option<f64>,
+        cancel: &CancelToken,
+        mut on_step: impl FnMut(SweepStep, StepEnding),
+    ) -> Result<(SweepSummary, State), SimError> {
+        /// A step recorded from one cycle, waiting for the next ω's transient.
+        struct Pending {
+            index: usize,
+            order: usize,
+            omega: f64,
+            start: State,
+            recorded: Recorded,
+        }
         let s = &self.settings;
+        let integrator = &self.integrator;
         let mut summary = SweepSummary::default();
+        // Right-hand-side evaluations of simulations that were dropped (undone speculations).
+        let mut dropped_evals = 0u64;
+        let mut emit =
+            |summary: &mut SweepSummary, index, order, omega, start, end, r: Recorded| {
+                summary.steps += 1;
+                summary.periods += r.periods as u64;
+                summary.from_cycle += matches!(r.ending, StepEnding::Settled { .. }) as usize;
+                on_step(
+                    SweepStep {
+                        direction,
+                        index,
+                        order,
+                        omega,
+                        start,
+                        end,
+                        periodicity: r.section.classify(DEFAULT_TOLERANCE),
+                        section: r.section,
+                    },
+                    r.ending,
+                );
+            };
+        let eps = until.map_or(0.0, |w| 1e-9 * w.abs().max(1.0));
+        let reached = |w: f64| match (until, direction) {
+            (None, _) => false,
+            (Some(u), Direction::Up) => w >= u - eps,
+            (Some(u), Direction::Down) => w <= u + eps,
+        };
+        let mut pending: Option<Pending> = None;
         let mut sim: Option<Simulation> = None;
         for (order, (index, omega)) in s.grid(direction).enumerate() {
             let sim = match &mut sim {
@@ -423,69 +594,145 @@ impl Sweep {
                 }
                 None => sim.insert(Simulation::new(
                     &self.params.with_omega(omega),
-                    &self.integrator,
+                    integrator,
                     start,
                 )),
             };
-            let start = *sim.state();
-            let (section, ending, periods) =
-                record_step(sim, s, &self.integrator, one_cycle, cancel)?;
-            summary.steps += 1;
-            summary.periods += periods as u64;
-            on_step(
-                SweepStep {
-                    direction,
+            let mut start = *sim.state();
+            let mut transient = run_transient(sim, s, cancel)?;
+            if let Some(p) = pending.take() {
+                let quick = transient.1 && transient.0 <= QUICK_SETTLE_PERIODS;
+                if quick {
+                    emit(
+                        &mut summary,
+                        p.index,
+                        p.order,
+                        p.omega,
+                        p.start,
+                        start,
+                        p.recorded,
+                    );
+                } else {
+                    // Undo: record ω_n with every period from its settle point, then run this
+                    // ω's transient again from that hand-off.
+                    // Wasted: the one cycle recorded and this ω's transient.
+                    let cycle_periods = p.recorded.periods - p.recorded.ending.transient();
+                    summary.periods += (transient.0 + cycle_periods) as u64;
+                    summary.undone += 1;
+                    let Recorded {
+                        ending,
+                        settle_point,
+                        ..
+                    } = p.recorded;
+                    let mut back = settle_point.ok_or_else(|| {
+                        SimError::Internal("a speculative step without its settle point".into())
+                    })?;
+                    dropped_evals += sim.stats().rhs_evals - back.stats().rhs_evals;
+                    let settled = (ending.transient(), true);
+                    let full = record_section(&mut back, s, integrator, settled, false, cancel)?;
+                    let end = *back.state();
+                    emit(&mut summary, p.index, p.order, p.omega, p.start, end, full);
+                    *sim = back;
+                    sim.set_omega(omega);
+                    start = *sim.state();
+                    transient = run_transient(sim, s, cancel)?;
+                }
+            }
+            if reached(omega) {
+                summary.rhs_evals = dropped_evals + sim.stats().rhs_evals;
+                return Ok((summary, start));
+            }
+            let one_cycle = match recording {
+                Recording::EveryPeriod => false,
+                Recording::OneCycle | Recording::Speculative => true,
+            };
+            let recorded = record_section(sim, s, integrator, transient, one_cycle, cancel)?;
+            if recording == Recording::Speculative && recorded.settle_point.is_some() {
+                pending = Some(Pending {
                     index,
                     order,
                     omega,
                     start,
-                    end: *sim.state(),
-                    periodicity: section.classify(DEFAULT_TOLERANCE),
-                    section,
-                },
-                ending,
+                    recorded,
+                });
+            } else {
+                emit(
+                    &mut summary,
+                    index,
+                    order,
+                    omega,
+                    start,
+                    *sim.state(),
+                    recorded,
+                );
+            }
+        }
+        let end = sim.as_ref().map_or(start, |sim| *sim.state());
+        if let Some(p) = pending.take() {
+            // The last ω: no step follows that its hand-off could change.
+            emit(
+                &mut summary,
+                p.index,
+                p.order,
+                p.omega,
+                p.start,
+                end,
+                p.recorded,
             );
         }
-        summary.rhs_evals = sim.map_or(0, |s| s.stats().rhs_evals);
-        Ok(summary)
+        summary.rhs_evals = dropped_evals + sim.map_or(0, |s| s.stats().rhs_evals);
+        Ok((summary, end))
     }
 
-    /// The state a sweep in `direction` hands to ω: the final state of the last grid point before ω
-    /// (exactly what the sweep's step at ω starts from, when ω is on the grid). `progress(done,
-    /// total)` is called after each grid point.
+    /// The state a sweep in `direction` hands to ω: the state the sweep's step at the first grid
+    /// point at or beyond ω starts from (exactly what the sweep's step at ω starts from, when ω
+    /// is on the grid; the end of the last grid point when ω lies beyond the grid, and the
+    /// start state — rest — before it). `progress(done, total)` is called after each grid point
+    /// before ω.
     pub fn state_at(
         &self,
         direction: Direction,
         omega: f64,
         cancel: &CancelToken,
+        progress: impl FnMut(usize, usize),
+    ) -> Result<State, SimError> {
+        self.state_at_recording(direction, omega, DEFAULT_RECORDING, cancel, progress)
+    }
+
+    /// [`Sweep::state_at`] for a sweep recorded as `recording` says.
+    fn state_at_recording(
+        &self,
+        direction: Direction,
+        omega: f64,
+        recording: Recording,
+        cancel: &CancelToken,
         mut progress: impl FnMut(usize, usize),
     ) -> Result<State, SimError> {
         let s = &self.settings;
         let eps = 1e-9 * omega.abs().max(1.0);
-        let before: Vec<f64> = s
+        let total = s
             .grid(direction)
-            .map(|(_, w)| w)
-            .take_while(|&w| match direction {
+            .take_while(|&(_, w)| match direction {
                 Direction::Up => w < omega - eps,
                 Direction::Down => w > omega + eps,
             })
-            .collect();
-        let Some(&first) = before.first() else {
+            .count();
+        if total == 0 {
             return Ok(Rotor::initial_state());
-        };
-        let mut sim = Simulation::new(
-            &self.params.with_omega(first),
-            &self.integrator,
-            Rotor::initial_state(),
-        );
-        for (k, &w) in before.iter().enumerate() {
-            if k > 0 {
-                sim.set_omega(w);
-            }
-            record_step(&mut sim, s, &self.integrator, false, cancel)?;
-            progress(k + 1, before.len());
         }
-        Ok(*sim.state())
+        let mut done = 0;
+        self.run_core(
+            direction,
+            Rotor::initial_state(),
+            recording,
+            Some(omega),
+            cancel,
+            |_, _| {
+                done += 1;
+                progress(done, total);
+            },
+        )
+        .map(|(_, state)| state)
     }
 
     /// Run the given directions concurrently, one thread each; `on_step` is called from those
@@ -507,12 +754,24 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: &(dyn Fn(SweepStep, StepEnding) + Sync),
     ) -> Vec<Result<SweepSummary, SimError>> {
+        self.run_concurrently_recording(directions, DEFAULT_RECORDING, cancel, on_step)
+    }
+
+    /// [`Sweep::run_concurrently_detailed`] with the sections recorded as `recording` says.
+    pub fn run_concurrently_recording(
+        &self,
+        directions: &[Direction],
+        recording: Recording,
+        cancel: &CancelToken,
+        on_step: &(dyn Fn(SweepStep, StepEnding) + Sync),
+    ) -> Vec<Result<SweepSummary, SimError>> {
         std::thread::scope(|scope| {
             let handles: Vec<_> = directions
                 .iter()
                 .map(|&d| {
                     scope.spawn(move || {
-                        self.run_from_detailed(d, Rotor::initial_state(), cancel, on_step)
+                        let start = Rotor::initial_state();
+                        self.run_recording(d, start, recording, cancel, on_step)
                     })
                 })
                 .collect();
@@ -713,9 +972,13 @@ mod tests {
             let mut before = Vec::new();
             let t0 = std::time::Instant::now();
             let a = sweep
-                .run_from_detailed(d, Rotor::initial_state(), &cancel, |s, _| {
-                    before.push((s.periodicity, s.start))
-                })
+                .run_recording(
+                    d,
+                    Rotor::initial_state(),
+                    Recording::EveryPeriod,
+                    &cancel,
+                    |s, _| before.push((s.periodicity, s.start)),
+                )
                 .unwrap();
             let t_before = t0.elapsed();
             let mut after = Vec::new();
@@ -747,5 +1010,163 @@ mod tests {
                 .collect();
             assert!(differ.is_empty(), "{d}: {differ:?}");
         }
+    }
+
+    /// The classes a sweep of `sweep` in `d` finds, recorded as `recording` says, with its
+    /// steps in order and its summary.
+    fn classes(
+        sweep: &Sweep,
+        d: Direction,
+        start: State,
+        recording: Recording,
+    ) -> (Vec<SweepStep>, SweepSummary) {
+        let mut steps = Vec::new();
+        let summary = sweep
+            .run_recording(d, start, recording, &CancelToken::new(), |s, _| {
+                steps.push(s)
+            })
+            .unwrap();
+        (steps, summary)
+    }
+
+    /// Around the first period doubling (ω ≈ 4.56) the transients slow down (|μ| → 1), so some
+    /// speculations are undone; the speculative sweep must classify every ω as the sweep that
+    /// integrates every recorded period does, hand each step's end to the next, report the steps
+    /// in order, and `state_at` must reproduce its start states.
+    #[test]
+    fn speculative_sweep_classifies_like_every_period_around_the_first_doubling() {
+        let sweep = Sweep {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            settings: SweepSettings {
+                from: 4.3,
+                to: 4.75,
+                steps: 46,
+                ..Default::default()
+            },
+        };
+        for d in Direction::BOTH {
+            let (reference, r) = classes(&sweep, d, Rotor::initial_state(), Recording::EveryPeriod);
+            let (fast, f) = classes(&sweep, d, Rotor::initial_state(), Recording::Speculative);
+            println!(
+                "{d}: {} → {} periods, {} from the cycle, {} undone",
+                r.periods, f.periods, f.from_cycle, f.undone
+            );
+            assert!(f.from_cycle > 10 && f.undone >= 1, "{d}: {f:?}");
+            assert!(f.periods < r.periods, "{d}: {f:?} vs {r:?}");
+            assert_eq!(fast.len(), 46);
+            for (i, (a, b)) in reference.iter().zip(&fast).enumerate() {
+                assert_eq!(b.order, i);
+                assert_eq!(a.index, b.index);
+                assert_eq!(a.periodicity, b.periodicity, "{d} ω = {}", a.omega);
+            }
+            for w in fast.windows(2) {
+                assert_eq!(w[1].start, w[0].end, "{d} ω = {}", w[1].omega);
+            }
+            for step in [&fast[5], &fast[25], &fast[45]] {
+                let cancel = CancelToken::new();
+                let state = sweep
+                    .state_at_recording(d, step.omega, Recording::Speculative, &cancel, |_, _| {})
+                    .unwrap();
+                assert_eq!(state, step.start, "{d} ω = {}", step.omega);
+            }
+        }
+    }
+
+    /// The paper's up and down sweeps (902 ω), against the sweep that integrates every recorded
+    /// period. Not every class can be kept: at a few ω the reference's own class is not
+    /// reproducible — starting the whole sweep from rest moved by 1e-12, or the step at ω or the
+    /// one before from a state moved by rtol (1e-8, the scatter of the numerical stroboscopic map
+    /// itself from one period to the next), already changes it (a chaotic transient deciding
+    /// between coexisting attractors), so any hand-off that is not bit for bit the reference's
+    /// may change it. The speculation must change fewer classes than recording every settled
+    /// ω from one cycle unconditionally; each run of differing ω is printed with whether the
+    /// reference's class there is reproducible, and the periods and times.
+    #[test]
+    #[ignore]
+    fn speculative_sweep_changes_fewer_classes_than_one_cycle_recording() {
+        let sweep = Sweep {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            settings: SweepSettings::default(),
+        };
+        let (mut speculative_changes, mut one_cycle_changes) = (0, 0);
+        for d in Direction::BOTH {
+            let t = std::time::Instant::now();
+            let (reference, r) = classes(&sweep, d, Rotor::initial_state(), Recording::EveryPeriod);
+            let t_ref = t.elapsed();
+            let t = std::time::Instant::now();
+            let (fast, f) = classes(&sweep, d, Rotor::initial_state(), Recording::Speculative);
+            let t_fast = t.elapsed();
+            println!(
+                "{d}: {} → {} periods ({:.2}×), {t_ref:.2?} → {t_fast:.2?}, {} from the cycle, {} undone",
+                r.periods,
+                f.periods,
+                r.periods as f64 / f.periods as f64,
+                f.from_cycle,
+                f.undone
+            );
+            let differ: Vec<usize> = (0..reference.len())
+                .filter(|&i| reference[i].periodicity != fast[i].periodicity)
+                .collect();
+            println!("{d}: {} ω classed otherwise: {differ:?}", differ.len());
+            let (one_cycle, _) = classes(&sweep, d, Rotor::initial_state(), Recording::OneCycle);
+            let one_cycle_differ = (0..reference.len())
+                .filter(|&i| reference[i].periodicity != one_cycle[i].periodicity)
+                .count();
+            println!("{d}: {one_cycle_differ} ω classed otherwise recording from one cycle always");
+            speculative_changes += differ.len();
+            one_cycle_changes += one_cycle_differ;
+            // The class at step i when step j (j = i − 1 or i) starts from a nudged state.
+            let nudged_class = |i: usize, j: usize, nudge: [f64; 4]| {
+                let from = &reference[j];
+                let grid = SweepSettings {
+                    from: from.omega.min(reference[i].omega),
+                    to: from.omega.max(reference[i].omega) + if i == j { 1e-3 } else { 0.0 },
+                    steps: 2,
+                    ..sweep.settings
+                };
+                let sub = Sweep {
+                    settings: grid,
+                    ..sweep.clone()
+                };
+                let mut start = from.start;
+                for c in 0..4 {
+                    start[c] += nudge[c] * sweep.integrator.rtol * (1.0 + start[c].abs());
+                }
+                let dir = if i == j { Direction::Up } else { d };
+                let (steps, _) = classes(&sub, dir, start, Recording::EveryPeriod);
+                steps[if i == j { 0 } else { 1 }].periodicity
+            };
+            // The whole reference sweep again from rest moved by 1e-12 in x.
+            let (moved, _) = classes(&sweep, d, [1e-12, 0.0, 0.0, 0.0], Recording::EveryPeriod);
+            for (n, &i) in differ.iter().enumerate() {
+                if n > 0 && differ[n - 1] + 1 == i {
+                    continue; // the same run: the branch follows another attractor
+                }
+                let nudges = [
+                    [1.0, 0.0, 0.0, 0.0],
+                    [-1.0, 0.0, 0.0, 0.0],
+                    [0.0, 1.0, 0.0, 0.0],
+                    [0.0, -1.0, 0.0, 0.0],
+                    [0.0, 0.0, 1.0, 0.0],
+                    [0.0, 0.0, 0.0, 1.0],
+                ];
+                let fragile = moved[i].periodicity != reference[i].periodicity
+                    || (i.saturating_sub(1)..=i).any(|j| {
+                        nudges
+                            .iter()
+                            .any(|&e| nudged_class(i, j, e) != reference[i].periodicity)
+                    });
+                println!(
+                    "{d} ω = {:.2}: {} (reference) vs {}, reproducible: {}",
+                    reference[i].omega, reference[i].periodicity, fast[i].periodicity, !fragile
+                );
+            }
+        }
+        assert!(
+            speculative_changes < one_cycle_changes,
+            "{speculative_changes} vs {one_cycle_changes}"
+        );
     }
 }

@@ -393,22 +393,25 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     let both = directions.len() == 2;
     match args.out.format {
         Format::Csv => {
+            // `from_cycle`: the period k whose settled cycle was repeated to the series length,
+            // empty where every sample was integrated.
             let mut buf = String::from(match (both, args.lyapunov) {
-                (false, false) => "omega,k\n",
-                (false, true) => "omega,k,lambda\n",
-                (true, false) => "direction,omega,k\n",
-                (true, true) => "direction,omega,k,lambda\n",
+                (false, false) => "omega,k,from_cycle\n",
+                (false, true) => "omega,k,lambda,from_cycle\n",
+                (true, false) => "direction,omega,k,from_cycle\n",
+                (true, true) => "direction,omega,k,lambda,from_cycle\n",
             });
             for (direction, results) in &curves {
                 for p in results {
                     if both {
                         let _ = write!(buf, "{direction},");
                     }
-                    match p.lambda {
-                        Some(l) => writeln!(buf, "{},{},{l}", p.omega, p.k),
-                        None => writeln!(buf, "{},{}", p.omega, p.k),
+                    let _ = write!(buf, "{},{}", p.omega, p.k);
+                    if let Some(l) = p.lambda {
+                        let _ = write!(buf, ",{l}");
                     }
-                    .ok();
+                    let cycle = p.from_cycle.map(|k| k.to_string()).unwrap_or_default();
+                    let _ = writeln!(buf, ",{cycle}");
                 }
             }
             out.write_str(&buf)?;

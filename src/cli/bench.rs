@@ -7,7 +7,7 @@ use serde_json::json;
 
 use rubscope::analysis::k_sweep::KOmega;
 use rubscope::analysis::rotor::{ZERO_ONE_SAMPLES_PER_PERIOD, sample_r};
-use rubscope::analysis::sweep::{Direction, Sweep, SweepSettings};
+use rubscope::analysis::sweep::{Direction, Recording, Sweep, SweepSettings, SweepSummary};
 use rubscope::analysis::zero_one::{self, MsdWorkspace};
 use rubscope::integrate::Method;
 use rubscope::model::{Params, Rotor, System};
@@ -67,23 +67,31 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
         integrator: preset.integrator,
         settings,
     };
-    say("bifurcation sweep up + down");
-    let per_direction = std::sync::Mutex::new(Vec::new());
-    let t0 = Instant::now();
-    let outcome = sweep.run_concurrently(&Direction::BOTH, &cancel, &|_| {});
-    let sweep_s = t0.elapsed().as_secs_f64();
-    for r in outcome {
-        let s = r?;
-        if let Ok(mut v) = per_direction.lock() {
-            v.push(s);
+    // The default sweep, which integrates every recorded period, against the speculative one
+    // (one-cycle records checked by the next ω), both up and down at once.
+    let time_both = |recording: Recording| -> CliResult<(f64, SweepSummary)> {
+        say(&format!("bifurcation sweep up + down ({recording:?})"));
+        let t0 = Instant::now();
+        let outcome =
+            sweep.run_concurrently_recording(&Direction::BOTH, recording, &cancel, &|_, _| {});
+        let seconds = t0.elapsed().as_secs_f64();
+        let mut total = SweepSummary::default();
+        for r in outcome {
+            let s = r?;
+            total.steps += s.steps;
+            total.periods += s.periods;
+            total.rhs_evals += s.rhs_evals;
+            total.from_cycle += s.from_cycle;
+            total.undone += s.undone;
         }
-    }
-    let summaries = per_direction.into_inner().unwrap_or_default();
-    let periods: u64 = summaries.iter().map(|s| s.periods).sum();
-    let evals: u64 = summaries.iter().map(|s| s.rhs_evals).sum();
-    let busy_s = sweep_s * summaries.len().min(threads) as f64;
-    let periods_per_s = periods as f64 / busy_s;
-    let evals_per_period = evals as f64 / periods as f64;
+        Ok((seconds, total))
+    };
+    let (reference_s, reference) = time_both(Recording::EveryPeriod)?;
+    let (sweep_s, fast) = time_both(Recording::Speculative)?;
+    let periods = fast.periods;
+    let busy_s = reference_s * 2usize.min(threads) as f64;
+    let periods_per_s = reference.periods as f64 / busy_s;
+    let evals_per_period = reference.rhs_evals as f64 / reference.periods as f64;
 
     // Fixed-step RK4 at 1600 steps per period on a subset of the same grid, for the ratio.
     say("RK4 (1600 steps per period) on a subset of the sweep");
@@ -171,12 +179,18 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
             lyapunov: None,
         };
         let t = Instant::now();
-        job.run(&points, threads, &cancel, &|_| {})
-            .map_err(|e| super::CliError {
-                message: e.to_string(),
-                code: 1,
-            })?;
-        Some((points.len(), continuation_s, t.elapsed().as_secs_f64()))
+        let repeated = std::sync::atomic::AtomicUsize::new(0);
+        job.run(&points, threads, &cancel, &|p| {
+            if p.from_cycle.is_some() {
+                repeated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        })
+        .map_err(|e| super::CliError {
+            message: e.to_string(),
+            code: 1,
+        })?;
+        let k_s = t.elapsed().as_secs_f64();
+        Some((points.len(), continuation_s, k_s, repeated.into_inner()))
     } else {
         None
     };
@@ -191,7 +205,13 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
             "rhs_evals_per_s": rhs_per_s,
             "periods_per_s": periods_per_s,
             "rhs_evals_per_period": evals_per_period,
-            "sweep_up_down_s": sweep_s,
+            "sweep_up_down_s": reference_s,
+            "sweep_periods": reference.periods,
+            "speculative_sweep_s": sweep_s,
+            "speculative_sweep_periods": periods,
+            "speculative_sweep_from_cycle_steps": fast.from_cycle,
+            "speculative_sweep_undone": fast.undone,
+            "speculative_sweep_speedup": reference_s / sweep_s,
             "sweep_steps": settings.steps,
             "sweep_periods_per_step": settings.transient_periods + settings.record_periods,
             "rk4_1600_periods_per_s": rk4_rate,
@@ -204,6 +224,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
             "k_sweep_points": k_sweep_s.map(|k| k.0),
             "k_sweep_continuation_s": k_sweep_s.map(|k| k.1),
             "k_sweep_s": k_sweep_s.map(|k| k.2),
+            "k_sweep_from_cycle_points": k_sweep_s.map(|k| k.3),
             "threads": threads,
             "quick": args.quick,
         }))?,
@@ -227,12 +248,21 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 preset.integrator.rtol, periods_per_s, evals_per_period
             ));
             line(format!(
-                "  bifurcation sweep          {:>10.2} s for up + down ({} ω × up to {} + {} periods each way, {} integrated)",
-                sweep_s,
+                "  bifurcation sweep          {:>10.2} s for up + down ({} ω × up to {} + {} periods each way, {} integrated; every recorded period, the default)",
+                reference_s,
                 settings.steps,
                 settings.transient_periods,
                 settings.record_periods,
-                periods
+                reference.periods
+            ));
+            line(format!(
+                "  speculative sweep          {:>10.2} s ({:.2}× faster; {} periods integrated, {:.2}× fewer; {} ω recorded from the settled cycle, {} speculations undone)",
+                sweep_s,
+                reference_s / sweep_s,
+                periods,
+                reference.periods as f64 / periods as f64,
+                fast.from_cycle,
+                fast.undone
             ));
             line(format!(
                 "  vs fixed-step RK4 (1600/T) {:>10.1}× faster per period ({:.0} Dormand–Prince vs {:.0} RK4 periods/s, one core, {} ω of the sweep with shorter transients)",
@@ -251,9 +281,9 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 fft_s * 1e3,
                 direct_s * 1e3
             ));
-            if let Some((n, cont, ks)) = k_sweep_s {
+            if let Some((n, cont, ks, repeated)) = k_sweep_s {
                 line(format!(
-                    "  K–ω sweep                  {:>10.1} s for {n} points (+ {cont:.1} s continuation sweep)",
+                    "  K–ω sweep                  {:>10.1} s for {n} points, {repeated} from a repeated settled cycle (+ {cont:.1} s continuation sweep)",
                     ks
                 ));
             }

@@ -148,7 +148,7 @@ pub enum Branch {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Bifurcation diagram by quasistatic continuation: CSV direction,omega,r,rdot.
+    /// Bifurcation diagram by quasistatic continuation: CSV direction,omega,r,rdot,ending.
     Sweep(SweepArgs),
     /// One orbit after a transient: CSV t,x,y,r,rdot,theta (or only the stroboscopic points).
     Orbit(OrbitArgs),
@@ -995,10 +995,15 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     }
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from("direction,omega,r,rdot\n");
+            // `ending`: how the step ended (settled, settled-early, full-transient; JSON's `ended`).
+            let mut buf = String::from("direction,omega,r,rdot,ending\n");
+            let endings = endings.lock().map(|e| e.clone()).unwrap_or_default();
             for s in &steps {
+                let ending = endings
+                    .get(&(s.direction, s.index))
+                    .map_or("", |e: &rubscope::analysis::sweep::StepEnding| e.name());
                 for (r, rdot) in &s.section.points {
-                    let _ = writeln!(buf, "{},{},{},{}", s.direction, s.omega, r, rdot);
+                    let _ = writeln!(buf, "{},{},{},{},{ending}", s.direction, s.omega, r, rdot);
                 }
                 if buf.len() > 1 << 16 {
                     out.write_str(&buf)?;

@@ -1610,6 +1610,7 @@ mod tests {
                     summary: [0.0; 5],
                     lambda: None,
                     warnings: vec![],
+                    from_cycle: None,
                 },
             },
         ));
@@ -1639,6 +1640,7 @@ mod tests {
                         summary: [0.0; 5],
                         lambda: None,
                         warnings: vec![],
+                        from_cycle: None,
                     },
                 },
             )

@@ -55,6 +55,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
                 summary: [0.0; 5],
                 lambda: None,
                 warnings: Vec::new(),
+                from_cycle: None,
             });
         }
     }
