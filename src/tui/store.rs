@@ -380,6 +380,7 @@ mod tests {
             summary: [0.5; 5],
             lambda: None,
             warnings: Vec::new(),
+            from_cycle: None,
         };
         r.eat(Report::KPoint {
             grid_index: 0,
