@@ -84,11 +84,16 @@ fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
     let out = ok(&["sweep", "--from", "3.6", "--to", "3.8", "--steps", "3"]);
     let rows = csv(&out, "direction,omega,r,rdot,ending");
     assert_eq!(rows.len(), 2 * 3 * 8);
-    // Period-1 orbits at ω = 3.6–3.8: every step settles (how: the JSON's `ended`).
+    // How each step ended (the JSON's `ended`): 30 transient periods from rest are too few to
+    // settle at ω = 3.6; the same value on every row of a step.
     assert!(
         rows.iter()
-            .all(|r| r[4] == "settled" || r[4] == "settled-early"),
-        "{rows:?}"
+            .all(|r| ["settled", "settled-early", "full-transient"].contains(&r[4].as_str()))
+    );
+    assert_eq!(rows[0][4], "full-transient");
+    assert!(
+        rows.chunks(8)
+            .all(|step| step.iter().all(|r| r[4] == step[0][4]))
     );
     assert!(rows[..24].iter().all(|r| r[0] == "up"));
     assert!(rows[24..].iter().all(|r| r[0] == "down"));
@@ -227,6 +232,9 @@ fn k_sweep_spectrum_lyapunov() {
         "3",
         "--set",
         "sweep.steps=21",
+        // Long enough for ω = 3.5 to settle on its period-1 orbit.
+        "--set",
+        "zero_one.transient_periods=300",
     ]);
     let rows = csv(&out, "omega,k,from_cycle");
     assert_eq!(rows.len(), 3);
