@@ -180,6 +180,12 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
     } else {
         None
     };
+    let orbits = if args.orbits {
+        say("periodic orbits (the period-1 branch, the family)");
+        Some(orbit_timings(preset)?)
+    } else {
+        None
+    };
     progress.done();
 
     let mut out = Output::open(&OutputArgs {
@@ -206,6 +212,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
             "k_sweep_s": k_sweep_s.map(|k| k.2),
             "threads": threads,
             "quick": args.quick,
+            "orbits": orbits,
         }))?,
         BenchFormat::Text => {
             let mut t = String::new();
@@ -257,8 +264,48 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                     ks
                 ));
             }
+            if let Some(o) = &orbits {
+                orbit_lines(o).into_iter().for_each(&mut line);
+            }
             out.write_str(&t)?;
         }
     }
     out.finish()
+}
+
+/// The orbit timings (`--orbits`): the period-1 branch over ω ∈ [3.5, 4.6] on one thread and
+/// the whole family over [2, 6.5] on all (the same run as `rubscope continue --bench`).
+fn orbit_timings(preset: &Preset) -> CliResult<rubscope::orbit::continuation::OrbitBench> {
+    let fail = |m: String| super::CliError {
+        message: format!("bench --orbits: {m}"),
+        code: 1,
+    };
+    let run = || rubscope::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new());
+    // The family takes the global pool (all cores); the single branch runs on one thread
+    // either way.
+    run().map_err(|e| fail(e.to_string()))
+}
+
+/// The text lines of the orbit timings.
+fn orbit_lines(o: &rubscope::orbit::continuation::OrbitBench) -> Vec<String> {
+    let events = o
+        .family_bifurcations
+        .iter()
+        .map(|(k, n)| format!("{n} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    vec![
+        format!(
+            "  period-1 branch            {:>10.3} s for ω ∈ [3.5, 4.6] with its multipliers ({} points, one core)",
+            o.branch_seconds, o.branch_points
+        ),
+        format!(
+            "  orbit family               {:>10.2} s for ω ∈ [2, 6.5] ({} branches, {} points, {:.0} points/s, {} threads; {events})",
+            o.family_seconds,
+            o.family_branches,
+            o.family_points,
+            o.family_points_per_s,
+            o.family_threads
+        ),
+    ]
 }

@@ -317,6 +317,10 @@ pub struct BenchArgs {
     /// Also time the paper's K–ω sweep (91 points; tens of seconds).
     #[arg(long)]
     pub k_sweep: bool,
+    /// Also time the periodic orbits: the period-1 branch over ω ∈ [3.5, 4.6] (one core) and
+    /// the whole family over [2, 6.5] (all cores; tens of seconds).
+    #[arg(long)]
+    pub orbits: bool,
     /// Output format: human-readable text or JSON.
     #[arg(long, value_enum, default_value_t = BenchFormat::Text)]
     pub format: BenchFormat,

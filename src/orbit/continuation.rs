@@ -215,6 +215,13 @@ pub enum BranchEnd {
     /// The corrector failed at the smallest step (a chaotic region, an orbit that vanished, a
     /// non-smooth point the step cannot pass).
     NewtonFailed { param: f64, detail: String },
+    /// The branch ran onto branch `branch` of the family (the same orbits, up to a cyclic shift
+    /// of their k points): continuing would compute that branch again.
+    Joins { param: f64, branch: usize },
+    /// The period-k orbit became a period-`period` orbit (its points repeat after `period`
+    /// forcing periods): the branch has reached the period doubling of that orbit it was born at,
+    /// where it meets the shorter-period branch.
+    ShorterPeriod { param: f64, period: usize },
     /// The job was cancelled.
     Cancelled,
 }
@@ -226,6 +233,8 @@ impl BranchEnd {
             BranchEnd::RangeEnd { .. } => "range-end",
             BranchEnd::PointBudget { .. } => "point-budget",
             BranchEnd::NewtonFailed { .. } => "newton-failed",
+            BranchEnd::Joins { .. } => "joins-branch",
+            BranchEnd::ShorterPeriod { .. } => "shorter-period",
             BranchEnd::Cancelled => "cancelled",
         }
     }
@@ -239,6 +248,11 @@ impl std::fmt::Display for BranchEnd {
             BranchEnd::NewtonFailed { param, detail } => {
                 write!(f, "Newton failed beyond {param}: {detail}")
             }
+            BranchEnd::Joins { param, branch } => write!(f, "joins branch {branch} at {param}"),
+            BranchEnd::ShorterPeriod { param, period } => write!(
+                f,
+                "the orbit becomes period-{period} at {param} (the period doubling it was born at)"
+            ),
             BranchEnd::Cancelled => f.write_str("cancelled"),
         }
     }
@@ -324,6 +338,10 @@ pub struct Bifurcation {
     pub detail: String,
     #[serde(skip)]
     monodromy: Option<super::shoot::Matrix>,
+    /// The index of the branch point after which it was located (so a branch cut short keeps
+    /// the events before the cut).
+    #[serde(skip)]
+    segment: usize,
 }
 
 /// A family of branches and their bifurcations.
@@ -538,6 +556,24 @@ pub fn continue_branch(
     cancel: &CancelToken,
     on_point: &mut dyn FnMut(&BranchPoint),
 ) -> Result<(Branch, Vec<Bifurcation>), OrbitError> {
+    continue_branch_beside(base, start, towards, cs, os, index, cancel, on_point, &[])
+}
+
+/// [`continue_branch`], ending the branch (with [`BranchEnd::Joins`]) at the first point after
+/// the start that lies on one of `existing` (see [`lies_on`]), and (with
+/// [`BranchEnd::ShorterPeriod`]) where the orbit's points repeat after fewer than k periods.
+#[allow(clippy::too_many_arguments)]
+fn continue_branch_beside(
+    base: &Params,
+    start: &FixedPoint,
+    towards: f64,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    index: usize,
+    cancel: &CancelToken,
+    on_point: &mut dyn FnMut(&BranchPoint),
+    existing: &[Branch],
+) -> Result<(Branch, Vec<Bifurcation>), OrbitError> {
     cs.validate(base)?;
     os.validate()?;
     check_period(start.period)?;
@@ -547,6 +583,12 @@ pub fn continue_branch(
         os,
         cancel,
         k: start.period,
+    };
+    let overlap = Overlap {
+        base,
+        param: cs.param,
+        os,
+        cancel,
     };
     let scale = cs.scale();
     let (lo, hi) = cs.range();
@@ -572,6 +614,7 @@ pub fn continue_branch(
     let mut bifs = Vec::new();
     let mut ds = cs.ds;
     let mut creeping = 0usize;
+    let mut failed_in_a_row = 0usize;
     let end = loop {
         if cancel.is_cancelled() {
             break BranchEnd::Cancelled;
@@ -614,7 +657,10 @@ pub fn continue_branch(
             Err(_) => None,
         };
         let Some((next, ntau)) = accepted else {
-            ds *= 0.5;
+            // Halve once; after failures in a row quarter, so the end of a branch (a chaotic
+            // region, a vanished orbit) is found in half the attempts.
+            ds *= if failed_in_a_row == 0 { 0.5 } else { 0.25 };
+            failed_in_a_row += 1;
             if ds < cs.ds_min {
                 break BranchEnd::NewtonFailed {
                     param: p_cur,
@@ -626,6 +672,7 @@ pub fn continue_branch(
             }
             continue;
         };
+        failed_in_a_row = 0;
         let p_next = next.u[4] * scale;
         if p_next < lo - 1e-9 * scale || p_next > hi + 1e-9 * scale {
             // Overshot the range end after all: aim more carefully.
@@ -636,12 +683,33 @@ pub fn continue_branch(
             continue;
         }
         let ntests = tests_of(&next.fp, &ntau);
+        let located = bifs.len();
         locate_all(
             &ctx, &cur, &tau, step, &tests, &next, &ntests, index, &mut bifs,
         );
+        let segment = points.len() - 1;
+        for b in &mut bifs[located..] {
+            b.segment = segment;
+        }
         let point = BranchPoint::new(p_next, &next.fp);
         on_point(&point);
+        let shorter = shorter_period(&point.points, same_orbit_tolerance(os));
+        let joins = overlap
+            .lies_on(existing, 0, &point)
+            .or_else(|| overlap.on_branch(&points, &point, true).then_some(index));
         points.push(point);
+        if let Some(period) = shorter {
+            break BranchEnd::ShorterPeriod {
+                param: p_next,
+                period,
+            };
+        }
+        if let Some(branch) = joins {
+            break BranchEnd::Joins {
+                param: p_next,
+                branch,
+            };
+        }
         // Creeping at the smallest steps through a run of non-smooth points (contact changes
         // one after another) costs without end: stop after 20 such points in a row.
         creeping = if step <= 10.0 * cs.ds_min {
@@ -673,6 +741,7 @@ pub fn continue_branch(
             break BranchEnd::RangeEnd { param: p_next };
         }
     };
+    merge_repeated_events(&mut bifs, cs.locate_tolerance);
     Ok((
         Branch {
             param: cs.param,
@@ -683,6 +752,132 @@ pub fn continue_branch(
         },
         bifs,
     ))
+}
+
+/// One mark per event: of the events of one kind located on one branch closer together in the
+/// parameter than the location tolerance (or than their brackets' half-widths together), only
+/// the first along the branch is kept. Near contact changes the map is only piecewise smooth
+/// and a multiplier can cross a test value several times within one bracket; that is one event.
+fn merge_repeated_events(bifs: &mut Vec<Bifurcation>, tolerance: f64) {
+    bifs.sort_by(|x, y| x.segment.cmp(&y.segment).then(x.param.total_cmp(&y.param)));
+    let mut kept: Vec<Bifurcation> = Vec::with_capacity(bifs.len());
+    for b in bifs.drain(..) {
+        let repeated = kept.iter().any(|k| {
+            k.kind == b.kind
+                && k.branch == b.branch
+                && (k.param - b.param).abs() <= tolerance.max(k.accuracy + b.accuracy)
+        });
+        if !repeated {
+            kept.push(b);
+        }
+    }
+    kept.sort_by(|x, y| x.param.total_cmp(&y.param));
+    *bifs = kept;
+}
+
+/// Two orbits closer than this (in the max norm, after the best cyclic shift) are one orbit:
+/// 2000× Newton's residual bound, the accuracy to which a converged orbit is known a little
+/// away from multipliers at ±1.
+fn same_orbit_tolerance(os: &OrbitSettings) -> f64 {
+    2e3 * os.effective_newton_tolerance()
+}
+
+/// The distance between the period-k orbits `a` and `b` (k points each) as sets of points on a
+/// cycle: min over shifts s of max_i |a_i − b_{(i+s) mod k}|∞ (s ≠ 0 only, with `shifted_only`).
+fn orbit_distance(a: &[State], b: &[State], shifted_only: bool) -> f64 {
+    let k = a.len();
+    if k != b.len() || k == 0 {
+        return f64::INFINITY;
+    }
+    (usize::from(shifted_only)..k)
+        .map(|s| (0..k).fold(0.0f64, |m, i| m.max(max_norm_diff(&a[i], &b[(i + s) % k]))))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The shortest period j < k (a divisor of k) after which the orbit's k points repeat within
+/// `tol`, if any: the orbit is then a period-j orbit traversed k/j times.
+fn shorter_period(points: &[State], tol: f64) -> Option<usize> {
+    let k = points.len();
+    (1..k)
+        .filter(|j| k % j == 0)
+        .find(|&j| (0..k).all(|i| max_norm_diff(&points[i], &points[(i + j) % k]) <= tol))
+}
+
+/// Where orbits are compared, and how.
+struct Overlap<'a> {
+    base: &'a Params,
+    param: Param,
+    os: &'a OrbitSettings,
+    cancel: &'a CancelToken,
+}
+
+impl Overlap<'_> {
+    /// Whether the orbit `point` (at its parameter p, with its k points) lies on the branch
+    /// `branch` (points of the same period, in continuation order): one of its segments
+    /// [pᵢ, pᵢ₊₁] contains p (every such segment is tried, since a branch that folds back covers
+    /// p more than once), and the linear interpolation of the segment's orbits at p is within
+    /// [`same_orbit_tolerance`] of the orbit up to a cyclic shift, or — when it is only within
+    /// the segment's own variation plus 1e-4 (interpolation is coarse where the orbit moves
+    /// fast) — Newton on P^k at p from the interpolated orbit converges to the orbit (again
+    /// within that tolerance, up to a shift). With `shifted_only`, only a shift s ≠ 0 counts (a
+    /// branch compared with its own earlier points: the period-2k branch born at a period
+    /// doubling passes the doubling and comes back as itself shifted by k).
+    fn on_branch(&self, branch: &[BranchPoint], point: &BranchPoint, shifted_only: bool) -> bool {
+        let tol = same_orbit_tolerance(self.os);
+        let k = point.points.len();
+        let p = point.param;
+        if branch.first().is_none_or(|b| b.points.len() != k) {
+            return false;
+        }
+        if let [q] = branch {
+            return q.param == p && orbit_distance(&q.points, &point.points, shifted_only) <= tol;
+        }
+        branch.windows(2).any(|w| {
+            let (a, c) = (&w[0], &w[1]);
+            if (p - a.param) * (p - c.param) > 0.0 {
+                return false;
+            }
+            let t = if c.param != a.param {
+                (p - a.param) / (c.param - a.param)
+            } else {
+                0.0
+            };
+            let interp: Vec<State> = a
+                .points
+                .iter()
+                .zip(&c.points)
+                .map(|(pa, pc)| std::array::from_fn(|i| pa[i] + t * (pc[i] - pa[i])))
+                .collect();
+            let spread = a
+                .points
+                .iter()
+                .zip(&c.points)
+                .fold(0.0f64, |m, (pa, pc)| m.max(max_norm_diff(pa, pc)));
+            let d = orbit_distance(&interp, &point.points, shifted_only);
+            if d <= tol {
+                return true;
+            }
+            if d > 1e-4 + spread {
+                return false;
+            }
+            newton_fixed_point(
+                &self.param.with(self.base, p),
+                &interp[0],
+                k,
+                self.os,
+                self.cancel,
+            )
+            .is_ok_and(|fp| orbit_distance(&fp.points, &point.points, shifted_only) <= tol)
+        })
+    }
+
+    /// The index (counted from `first`) of the first of `branches` on which `point` lies.
+    fn lies_on(&self, branches: &[Branch], first: usize, point: &BranchPoint) -> Option<usize> {
+        branches
+            .iter()
+            .position(|b| b.period == point.points.len() && self.on_branch(&b.points, point, false))
+            .map(|n| first + n)
+    }
 }
 
 /// Detect and locate every event between `a` (with tangent `ta`) and `b`, `ds` apart.
@@ -825,6 +1020,7 @@ fn locate_all(
             branch,
             detail: note,
             monodromy: Some(sol.fp.monodromy),
+            segment: 0,
         });
     }
     // A change of the contact pattern that no grazing explains.
@@ -862,6 +1058,7 @@ fn locate_all(
                 fa.contacts, fb.contacts
             ),
             monodromy: Some(best.fp.monodromy),
+            segment: 0,
         });
     }
     out.sort_by(|x, y| x.param.total_cmp(&y.param));
@@ -916,29 +1113,6 @@ pub fn switch_at_period_doubling(
     Err(last)
 }
 
-/// Whether `state` at parameter p lies on one of `branches` of period `k` (within 1e-4 plus the
-/// branch's own variation between its neighbouring points).
-fn covered(branches: &[Branch], k: usize, p: f64, state: &State) -> bool {
-    branches.iter().filter(|b| b.period == k).any(|b| {
-        b.points.windows(2).any(|w| {
-            let (a, c) = (&w[0], &w[1]);
-            if (p - a.param) * (p - c.param) > 0.0 {
-                return false;
-            }
-            let t = if c.param != a.param {
-                (p - a.param) / (c.param - a.param)
-            } else {
-                0.0
-            };
-            let spread = (0..DIM).fold(0.0f64, |m, i| m.max((c.state[i] - a.state[i]).abs()));
-            a.points.iter().zip(&c.points).any(|(pa, pc)| {
-                let interp: State = std::array::from_fn(|i| pa[i] + t * (pc[i] - pa[i]));
-                max_norm_diff(&interp, state) < 1e-4 + spread
-            })
-        })
-    })
-}
-
 /// Progress of a family run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FamilyProgress {
@@ -950,11 +1124,122 @@ pub struct FamilyProgress {
     pub param: f64,
 }
 
+/// A branch waiting to be continued: its first orbit, the range end it heads for, and the
+/// branch it was switched from.
+struct Pending {
+    start: FixedPoint,
+    towards: f64,
+    parent: Option<usize>,
+    seed: SeedHalf,
+}
+
+/// Whether a pending branch is half of a seed continued both ways.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SeedHalf {
+    /// Not a seed (the first orbit, or a switched one).
+    No,
+    /// The half towards the range start (its start is checked for both).
+    First,
+    /// The half towards the range end (kept with the first).
+    Second,
+}
+
+/// One continued branch, its events, and the period-2k orbits switched onto at its period
+/// doublings (each with the branch point index after which its doubling lies, and its target).
+struct Continued {
+    branch: Branch,
+    bifs: Vec<Bifurcation>,
+    children: Vec<(usize, FixedPoint, f64)>,
+}
+
+/// Continue one pending branch (ending where it joins one of `existing`) and switch at its
+/// period doublings.
+#[allow(clippy::too_many_arguments)]
+fn continue_pending(
+    base: &Params,
+    job: &Pending,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    index: usize,
+    cancel: &CancelToken,
+    existing: &[Branch],
+    on_point: &mut dyn FnMut(&BranchPoint),
+) -> Result<Continued, OrbitError> {
+    let (mut branch, bifs) = continue_branch_beside(
+        base,
+        &job.start,
+        job.towards,
+        cs,
+        os,
+        index,
+        cancel,
+        on_point,
+        existing,
+    )?;
+    branch.parent = job.parent;
+    let mut children = Vec::new();
+    if cs.switch_branches {
+        for pd in bifs
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+        {
+            if 2 * pd.period > cs.max_period || cancel.is_cancelled() {
+                continue;
+            }
+            // The period-2k orbit exists where the period-k one has lost stability: on the
+            // side of the branch point just after the doubling with |μ| > 1.
+            let after = branch
+                .points
+                .iter()
+                .find(|p| (p.param - pd.param) * (p.param - branch.points[0].param) > 0.0);
+            let before_unstable = !branch.points[0].stable;
+            let dir = match after {
+                Some(p) if !p.stable || before_unstable => {
+                    if (p.param - pd.param) >= 0.0 {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                }
+                _ => continue,
+            };
+            let dir = if before_unstable && after.is_some_and(|p| p.stable) {
+                -dir
+            } else {
+                dir
+            };
+            let offset = (4.0 * pd.accuracy).max(2e-4 * cs.scale());
+            if let Ok(child) =
+                switch_at_period_doubling(base, cs.param, pd, dir, offset, os, cancel)
+            {
+                let target = if dir > 0.0 {
+                    cs.range().1
+                } else {
+                    cs.range().0
+                };
+                children.push((pd.segment, child, target));
+            }
+        }
+    }
+    Ok(Continued {
+        branch,
+        bifs,
+        children,
+    })
+}
+
 /// The whole family over `cs`'s range: the branch through the orbit reached from `start` at
 /// `cs.from` (after a transient of up to 300 periods; period `period`, or the period the motion
 /// settles on), every period-doubling cascade from it (while the period is ≤ `cs.max_period`), and,
 /// with `cs.seed_steps > 0`, the branches through the periodic attractors of a coarse up-and-down
 /// sweep that no branch found yet (continued both ways). `progress` is called for every point.
+///
+/// No orbit is continued twice: a seed or a switched orbit that lies on a branch already
+/// computed is not continued, and a branch ends ([`BranchEnd::Joins`]) where it runs onto one.
+/// The branches waiting are continued in waves, in parallel (rayon, in the current thread
+/// pool); each compares its points with the branches of the earlier waves as it goes, and
+/// after the wave, in queue order, with those earlier in the same wave (cut short where it
+/// joins one), so the family does not depend on the number of threads.
 pub fn run_family(
     base: &Params,
     start: &State,
@@ -962,12 +1247,23 @@ pub fn run_family(
     cs: &ContinuationSettings,
     os: &OrbitSettings,
     cancel: &CancelToken,
-    progress: &mut dyn FnMut(FamilyProgress),
+    progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<Family, OrbitError> {
+    use rayon::prelude::*;
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
     cs.validate(base)?;
     os.validate()?;
+    let overlap = Overlap {
+        base,
+        param: cs.param,
+        os,
+        cancel,
+    };
     let mut family = Family::default();
-    let mut points = 0usize;
+    let points = AtomicUsize::new(0);
+    let progress = Mutex::new(progress);
     let first = find_orbit(
         &cs.param.with(base, cs.from),
         start,
@@ -976,107 +1272,180 @@ pub fn run_family(
         os,
         cancel,
     )?;
-    // Branches waiting to be continued: (start orbit, target, parent).
-    let mut queue: Vec<(FixedPoint, f64, Option<usize>)> = vec![(first, cs.to, None)];
-    let mut seeds: Option<std::vec::IntoIter<(f64, State, usize)>> = None;
+    let mut queue: Vec<Pending> = vec![Pending {
+        start: first,
+        towards: cs.to,
+        parent: None,
+        seed: SeedHalf::No,
+    }];
+    let mut seeds = if cs.seed_steps > 0 {
+        sweep_seeds(base, cs, os, cancel)?
+    } else {
+        Vec::new()
+    }
+    .into_iter()
+    .peekable();
+    // A seed is within 1e-4 of periodic: Newton polishes a true orbit in a few iterations, and
+    // one that needs more is a slow quasi-periodic return, not worth the budget.
+    let seed_os = OrbitSettings {
+        max_newton_iterations: os.max_newton_iterations.min(8),
+        ..*os
+    };
     loop {
-        while let Some((fp, towards, parent)) = queue.pop() {
-            if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
+        if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
+            break;
+        }
+        // The next seed that no branch has found yet, continued both ways, joins the wave of the
+        // branches waiting (so both cores have work); it is checked again after the wave
+        // against the branches computed in it before it.
+        // A seed of a period that a branch waiting has too waits for the next wave (it may lie
+        // on that branch, and a branch cannot see the others of its wave as it goes).
+        while let Some(&(seed_p, state, k)) = seeds.peek() {
+            if queue.iter().any(|q| q.start.period == k) {
                 break;
             }
-            let index = family.branches.len();
-            let nb = family.branches.len();
-            let (mut branch, bifs) =
-                continue_branch(base, &fp, towards, cs, os, index, cancel, &mut |p| {
-                    points += 1;
-                    progress(FamilyProgress {
-                        branches: nb,
-                        points,
-                        param: p.param,
-                    });
-                })?;
-            branch.parent = parent;
-            if cs.switch_branches {
-                for pd in bifs
-                    .iter()
-                    .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
-                {
-                    if 2 * pd.period > cs.max_period {
-                        continue;
-                    }
-                    // The period-2k orbit exists where the period-k one has lost stability:
-                    // on the side of the branch point just after the doubling with |μ| > 1.
-                    let after = branch
-                        .points
-                        .iter()
-                        .find(|p| (p.param - pd.param) * (p.param - branch.points[0].param) > 0.0);
-                    let before_unstable = !branch.points[0].stable;
-                    let dir = match after {
-                        Some(p) if !p.stable || before_unstable => {
-                            if (p.param - pd.param) >= 0.0 {
-                                1.0
-                            } else {
-                                -1.0
-                            }
+            seeds.next();
+            let params = cs.param.with(base, seed_p);
+            let Ok(mut fp) = newton_fixed_point(&params, &state, k, &seed_os, cancel) else {
+                continue;
+            };
+            // Near a period doubling the sweep's transient decays slowly and a period-j orbit
+            // can pass for period k = 2j: continue it as the period-j orbit it is.
+            if let Some(j) = shorter_period(&fp.points, 1e-3)
+                && let Ok(short) = newton_fixed_point(&params, &fp.points[0], j, &seed_os, cancel)
+            {
+                fp = short;
+            }
+            let point = BranchPoint::new(seed_p, &fp);
+            if overlap.lies_on(&family.branches, 0, &point).is_some() {
+                continue;
+            }
+            queue.push(Pending {
+                start: fp.clone(),
+                towards: cs.range().0,
+                parent: None,
+                seed: SeedHalf::First,
+            });
+            queue.push(Pending {
+                start: fp,
+                towards: cs.range().1,
+                parent: None,
+                seed: SeedHalf::Second,
+            });
+            break;
+        }
+        if queue.is_empty() {
+            break;
+        }
+        let room = cs.max_branches - family.branches.len();
+        let mut wave: Vec<Pending> = queue.drain(..).collect();
+        // Never split a seed's two halves.
+        let mut take = wave.len().min(room);
+        if take < wave.len() && take > 0 && wave[take].seed == SeedHalf::Second {
+            take -= 1;
+        }
+        if take == 0 {
+            break;
+        }
+        wave.truncate(take);
+        let wave_start = family.branches.len();
+        let done = family.branches.len();
+        let existing = &family.branches;
+        let results: Vec<Result<Continued, OrbitError>> = wave
+            .par_iter()
+            .enumerate()
+            .map(|(n, job)| {
+                continue_pending(
+                    base,
+                    job,
+                    cs,
+                    os,
+                    wave_start + n,
+                    cancel,
+                    existing,
+                    &mut |p| {
+                        let points = points.fetch_add(1, Ordering::Relaxed) + 1;
+                        if let Ok(mut f) = progress.lock() {
+                            f(FamilyProgress {
+                                branches: done,
+                                points,
+                                param: p.param,
+                            });
                         }
-                        _ => continue,
-                    };
-                    let dir = if before_unstable && after.is_some_and(|p| p.stable) {
-                        -dir
-                    } else {
-                        dir
-                    };
-                    let offset = (4.0 * pd.accuracy).max(2e-4 * cs.scale());
-                    if let Ok(child) =
-                        switch_at_period_doubling(base, cs.param, pd, dir, offset, os, cancel)
-                    {
-                        let target = if dir > 0.0 {
-                            cs.range().1
-                        } else {
-                            cs.range().0
-                        };
-                        queue.push((child, target, Some(index)));
-                    }
+                    },
+                )
+            })
+            .collect();
+        // In queue order: drop a branch whose start lies on one computed before it (a seed
+        // found by a branch of the same wave), cut one short where it runs onto one.
+        let mut kept_previous = true;
+        let mut renumber: Vec<Option<usize>> = Vec::with_capacity(wave.len());
+        for (job, result) in wave.iter().zip(results) {
+            let Continued {
+                mut branch,
+                mut bifs,
+                mut children,
+            } = result?;
+            let keep = match job.seed {
+                SeedHalf::Second => kept_previous,
+                _ => {
+                    let start = &branch.points[0];
+                    overlap.lies_on(&family.branches, 0, start).is_none()
                 }
+            };
+            kept_previous = keep;
+            if !keep {
+                renumber.push(None);
+                continue;
+            }
+            let index = family.branches.len();
+            renumber.push(Some(index));
+            let same_wave = &family.branches[wave_start..];
+            let cut = (1..branch.points.len()).find_map(|i| {
+                overlap
+                    .lies_on(same_wave, wave_start, &branch.points[i])
+                    .map(|n| (i, n))
+            });
+            if let Some((i, n)) = cut {
+                branch.points.truncate(i + 1);
+                branch.end = BranchEnd::Joins {
+                    param: branch.points[i].param,
+                    branch: n,
+                };
+                bifs.retain(|b| b.segment < i);
+                children.retain(|c| c.0 < i);
+            }
+            for b in &mut bifs {
+                b.branch = index;
+            }
+            if let BranchEnd::Joins { branch: n, .. } = &mut branch.end
+                && *n >= wave_start
+            {
+                // The in-flight self-join names the branch by its place in the wave.
+                *n = renumber
+                    .get(*n - wave_start)
+                    .copied()
+                    .flatten()
+                    .unwrap_or(index);
             }
             family.bifurcations.extend(bifs);
             family.branches.push(branch);
-        }
-        if cancel.is_cancelled() || family.branches.len() >= cs.max_branches {
-            break;
-        }
-        if seeds.is_none() {
-            if cs.seed_steps == 0 {
-                break;
+            for (_, child, towards) in children {
+                let point = BranchPoint::new(cs.param.get(&child.params), &child);
+                if overlap.lies_on(&family.branches, 0, &point).is_none() {
+                    queue.push(Pending {
+                        start: child,
+                        towards,
+                        parent: Some(index),
+                        seed: SeedHalf::No,
+                    });
+                }
             }
-            seeds = Some(sweep_seeds(base, cs, os, cancel)?.into_iter());
-        }
-        let Some(remaining) = seeds.as_mut() else {
-            break;
-        };
-        // The next seed that no branch has found yet (checked against the branches computed so
-        // far, so one orbit is continued once).
-        let mut pushed = false;
-        for (seed_p, state, k) in remaining.by_ref() {
-            if covered(&family.branches, k, seed_p, &state) {
-                continue;
-            }
-            let params = cs.param.with(base, seed_p);
-            let Ok(fp) = newton_fixed_point(&params, &state, k, os, cancel) else {
-                continue;
-            };
-            if covered(&family.branches, k, seed_p, &fp.state()) {
-                continue;
-            }
-            queue.push((fp.clone(), cs.range().0, None));
-            queue.push((fp, cs.range().1, None));
-            pushed = true;
-            break;
-        }
-        if !pushed {
-            break;
         }
     }
+    family
+        .bifurcations
+        .sort_by(|x, y| x.branch.cmp(&y.branch).then(x.param.total_cmp(&y.param)));
     Ok(family)
 }
 
@@ -1096,8 +1465,8 @@ fn sweep_seeds(
         atol: os.atol.max(1e-8),
         ..Default::default()
     };
-    let mut out = Vec::new();
-    for up in [true, false] {
+    let sweep = |up: bool| -> Result<Vec<(f64, State, usize)>, OrbitError> {
+        let mut out = Vec::new();
         let mut state = crate::model::Rotor::initial_state();
         for i in 0..n {
             let j = if up { i } else { n - 1 - i };
@@ -1116,13 +1485,19 @@ fn sweep_seeds(
                 out.push((p, x0, k));
             }
         }
-    }
+        Ok(out)
+    };
+    // The two directions are independent: one thread each.
+    let (up, down) = rayon::join(|| sweep(true), || sweep(false));
+    let mut out = up?;
+    out.extend(down?);
     Ok(out)
 }
 
-/// Timings of the orbit solvers (seconds, wall time on one thread): the period-1 branch over
-/// ω ∈ [3.5, 4.6] with its multipliers (no branch switching), and the whole family over
-/// [2, 6.5] (period 1 with its cascade, and the branches seeded by a 46-point sweep).
+/// Timings of the orbit solvers (seconds, wall time): the period-1 branch over ω ∈ [3.5, 4.6]
+/// with its multipliers (no branch switching, one thread), and the whole family over [2, 6.5]
+/// (period 1 with its cascade, and the branches seeded by a 46-point sweep) on the threads of
+/// the current rayon pool.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct OrbitBench {
     /// Seconds for the period-1 branch over [3.5, 4.6].
@@ -1131,10 +1506,16 @@ pub struct OrbitBench {
     pub branch_points: usize,
     /// Seconds for the family over [2, 6.5].
     pub family_seconds: f64,
+    /// Threads the family ran on.
+    pub family_threads: usize,
     /// Its branches.
     pub family_branches: usize,
     /// Its points.
     pub family_points: usize,
+    /// Its points per second of wall time.
+    pub family_points_per_s: f64,
+    /// Its located events by type (JSON name → count).
+    pub family_bifurcations: std::collections::BTreeMap<&'static str, usize>,
     /// The located period doublings (ω).
     pub period_doublings: Vec<f64>,
 }
@@ -1173,12 +1554,21 @@ pub fn bench_orbit(base: &Params, cancel: &CancelToken) -> Result<OrbitBench, Or
         cancel,
         &mut |_| {},
     )?;
+    let family_seconds = t1.elapsed().as_secs_f64();
+    let family_points = family.branches.iter().map(|b| b.points.len()).sum();
+    let mut family_bifurcations = std::collections::BTreeMap::new();
+    for b in &family.bifurcations {
+        *family_bifurcations.entry(b.kind.name()).or_insert(0) += 1;
+    }
     Ok(OrbitBench {
         branch_seconds,
         branch_points: branch.points.len(),
-        family_seconds: t1.elapsed().as_secs_f64(),
+        family_seconds,
+        family_threads: rayon::current_num_threads(),
         family_branches: family.branches.len(),
-        family_points: family.branches.iter().map(|b| b.points.len()).sum(),
+        family_points,
+        family_points_per_s: family_points as f64 / family_seconds,
+        family_bifurcations,
         period_doublings: family
             .bifurcations
             .iter()
@@ -1186,4 +1576,209 @@ pub fn bench_orbit(base: &Params, cancel: &CancelToken) -> Result<OrbitBench, Or
             .map(|b| b.param)
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Rotor;
+
+    /// The paper's family over ω ∈ [4.5, 5] (the period-doubling cascade from period 1, where
+    /// the coarse sweep also finds period-2, period-4 and period-8 orbits that the cascade's
+    /// branches cover, and the period-1 orbit at 4.55 looks like period 2 to it), on `threads`
+    /// threads.
+    fn cascade_family(threads: usize) -> Family {
+        let cs = ContinuationSettings {
+            from: 4.5,
+            to: 5.0,
+            max_period: 8,
+            seed_steps: 11,
+            ..Default::default()
+        };
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                run_family(
+                    &Params::PAPER,
+                    &Rotor::initial_state(),
+                    None,
+                    &cs,
+                    &OrbitSettings::default(),
+                    &CancelToken::new(),
+                    &mut |_| {},
+                )
+                .unwrap()
+            })
+    }
+
+    fn one_thread_family() -> &'static Family {
+        static FAMILY: std::sync::OnceLock<Family> = std::sync::OnceLock::new();
+        FAMILY.get_or_init(|| cascade_family(1))
+    }
+
+    /// The linear interpolation of `b`'s orbits at p, on every segment that contains p, with the
+    /// segment's variation (the largest change of a point along it).
+    fn interpolations(b: &Branch, p: f64) -> Vec<(Vec<State>, f64)> {
+        b.points
+            .windows(2)
+            .filter(|w| (p - w[0].param) * (p - w[1].param) <= 0.0 && w[0].param != w[1].param)
+            .map(|w| {
+                let t = (p - w[0].param) / (w[1].param - w[0].param);
+                let pairs = w[0].points.iter().zip(&w[1].points);
+                let spread = pairs
+                    .clone()
+                    .fold(0.0f64, |m, (a, c)| m.max(max_norm_diff(a, c)));
+                let orbit = pairs
+                    .map(|(a, c)| std::array::from_fn(|i| a[i] + t * (c[i] - a[i])))
+                    .collect();
+                (orbit, spread)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_family_is_the_same_on_one_and_two_threads() {
+        let one = serde_json::to_string(one_thread_family()).unwrap();
+        let two = serde_json::to_string(&cascade_family(2)).unwrap();
+        assert!(one == two, "the family depends on the number of threads");
+    }
+
+    #[test]
+    fn no_two_branches_of_the_family_overlap() {
+        let fam = one_thread_family();
+        assert!(fam.branches.len() >= 4, "{} branches", fam.branches.len());
+        for (i, a) in fam.branches.iter().enumerate() {
+            // Not a shorter-period branch traversed k/j times (the period-1 orbit as period 2).
+            let last = match a.end {
+                BranchEnd::ShorterPeriod { .. } => a.points.len() - 1,
+                _ => a.points.len(),
+            };
+            for q in &a.points[1..last.max(1)] {
+                let period = shorter_period(&q.points, 1e-6);
+                assert!(
+                    period.is_none(),
+                    "branch {i} is period {period:?} at {}",
+                    q.param
+                );
+            }
+            for (j, b) in fam.branches.iter().enumerate() {
+                if i == j || a.period != b.period {
+                    continue;
+                }
+                // Interior points only: a branch may start on another (both halves of a seed)
+                // and end where it joins one.
+                let inner = &a.points[1..a.points.len().saturating_sub(1).max(1)];
+                let shared = inner
+                    .iter()
+                    .filter(|q| {
+                        interpolations(b, q.param)
+                            .iter()
+                            .any(|(o, _)| orbit_distance(o, &q.points, false) < 1e-4)
+                    })
+                    .count();
+                assert_eq!(
+                    shared, 0,
+                    "{shared} points of branch {i} (period {}) lie on branch {j}",
+                    a.period
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_periodic_window_of_the_coarse_sweep_is_covered_by_a_branch_of_its_period() {
+        let fam = one_thread_family();
+        let cs = ContinuationSettings {
+            from: 4.5,
+            to: 5.0,
+            max_period: 8,
+            seed_steps: 11,
+            ..Default::default()
+        };
+        let os = OrbitSettings::default();
+        let cancel = CancelToken::new();
+        let seeds = sweep_seeds(&Params::PAPER, &cs, &os, &cancel).unwrap();
+        assert!(seeds.len() >= 10, "{seeds:?}");
+        for (p, x, k) in seeds {
+            let params = Params::PAPER.with_omega(p);
+            let Ok(mut fp) = newton_fixed_point(&params, &x, k, &os, &cancel) else {
+                continue;
+            };
+            if let Some(j) = shorter_period(&fp.points, 1e-3) {
+                fp = newton_fixed_point(&params, &fp.points[0], j, &os, &cancel).unwrap();
+            }
+            let covered = fam
+                .branches
+                .iter()
+                .filter(|b| b.period == fp.period)
+                .any(|b| {
+                    b.points.iter().any(|q| {
+                        (q.param - p).abs() < 1e-12
+                            && orbit_distance(&q.points, &fp.points, false) < 1e-3
+                    }) || interpolations(b, p).iter().any(|(o, spread)| {
+                        // Within the segment's own variation: a coarse segment where the orbit
+                        // moves fast is only that close to its interpolation.
+                        orbit_distance(o, &fp.points, false) < 1e-4 + spread
+                    })
+                });
+            assert!(
+                covered,
+                "the period-{} orbit at ω = {p} is on no branch",
+                fp.period
+            );
+        }
+    }
+
+    fn event(kind: BifurcationKind, param: f64, segment: usize) -> Bifurcation {
+        Bifurcation {
+            kind,
+            param,
+            accuracy: 1e-9,
+            period: 1,
+            state: [0.0; DIM],
+            multipliers: [[0.0; 2]; DIM],
+            angle: None,
+            branch: 0,
+            detail: String::new(),
+            monodromy: None,
+            segment,
+        }
+    }
+
+    #[test]
+    fn events_of_one_kind_closer_than_the_tolerance_are_one() {
+        let mut bifs = vec![
+            event(BifurcationKind::Fold, 4.0, 3),
+            event(BifurcationKind::Fold, 4.0 + 5e-8, 4),
+            event(BifurcationKind::PeriodDoubling, 4.0 + 2e-8, 4),
+            event(BifurcationKind::Fold, 4.1, 9),
+        ];
+        merge_repeated_events(&mut bifs, 1e-7);
+        let kept: Vec<_> = bifs.iter().map(|b| (b.kind, b.segment)).collect();
+        assert_eq!(
+            kept,
+            [
+                (BifurcationKind::Fold, 3),
+                (BifurcationKind::PeriodDoubling, 4),
+                (BifurcationKind::Fold, 9)
+            ]
+        );
+    }
+
+    #[test]
+    fn orbits_are_compared_up_to_a_cyclic_shift() {
+        let a = [
+            [1.0, 0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0, 0.0],
+            [3.0, 0.0, 0.0, 0.0],
+        ];
+        let b = [a[1], a[2], a[0]];
+        assert_eq!(orbit_distance(&a, &b, false), 0.0);
+        assert_eq!(orbit_distance(&a, &a, true), 2.0);
+        let twice = [a[0], a[1], a[0], a[1]];
+        assert_eq!(shorter_period(&twice, 1e-12), Some(2));
+        assert_eq!(shorter_period(&a, 1e-12), None);
+    }
 }

@@ -55,7 +55,7 @@ pub fn orbit_family(
     to: f64,
     start: &State,
     cancel: &CancelToken,
-    progress: &mut dyn FnMut(FamilyProgress),
+    progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<Family, OrbitError> {
     run_family(
         &preset.model,
