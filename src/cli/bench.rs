@@ -280,10 +280,9 @@ fn orbit_timings(preset: &Preset) -> CliResult<rubscope::orbit::continuation::Or
         message: format!("bench --orbits: {m}"),
         code: 1,
     };
-    let run = || rubscope::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new());
-    // The family takes the global pool (all cores); the single branch runs on one thread
-    // either way.
-    run().map_err(|e| fail(e.to_string()))
+    // The single branch runs on one thread; the family on the global pool (all cores).
+    rubscope::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new())
+        .map_err(|e| fail(e.to_string()))
 }
 
 /// The text lines of the orbit timings.

@@ -55,7 +55,8 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
     /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
-    /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds.
+    /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds; the same as
+    /// `rubscope bench --orbits`.
     #[arg(long)]
     pub bench: bool,
     #[command(flatten)]

@@ -799,7 +799,7 @@ fn orbit_distance(a: &[State], b: &[State], shifted_only: bool) -> f64 {
 fn shorter_period(points: &[State], tol: f64) -> Option<usize> {
     let k = points.len();
     (1..k)
-        .filter(|j| k % j == 0)
+        .filter(|&j| k.is_multiple_of(j))
         .find(|&j| (0..k).all(|i| max_norm_diff(&points[i], &points[(i + j) % k]) <= tol))
 }
 
@@ -1338,7 +1338,7 @@ pub fn run_family(
             break;
         }
         let room = cs.max_branches - family.branches.len();
-        let mut wave: Vec<Pending> = queue.drain(..).collect();
+        let mut wave: Vec<Pending> = std::mem::take(&mut queue);
         // Never split a seed's two halves.
         let mut take = wave.len().min(room);
         if take < wave.len() && take > 0 && wave[take].seed == SeedHalf::Second {
