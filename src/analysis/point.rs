@@ -10,7 +10,7 @@ use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel::default_threads;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
 use crate::analysis::rotor::{
-    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
+    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r_repeating,
 };
 use crate::analysis::spectrum::Spectrum;
 use crate::analysis::zero_one::{self, ZeroOneResult};
@@ -112,6 +112,9 @@ pub struct ZeroOneData {
     /// K'_c = ln M_c(n_cut)/ln n_cut at c.
     pub k_loglog: f64,
     pub warnings: Vec<String>,
+    /// k when the series is a settled period-k cycle sampled once and repeated to its length
+    /// (see [`zero_one_of_r_repeating`]); `None` when every sample was integrated.
+    pub from_cycle: Option<usize>,
 }
 
 impl ZeroOneData {
@@ -142,6 +145,7 @@ impl ZeroOneData {
             mc,
             k_loglog: result.k_loglog,
             warnings: result.warnings,
+            from_cycle: None,
         }
     }
 }
@@ -228,7 +232,9 @@ pub struct PointAnalysis {
 ///    --floquet`) with its multipliers ([`FloquetAtPoint`]).
 /// 3. Spectrum of r(t) ([`SpectrumSettings::default`]) continuing from there.
 /// 4. Lyapunov exponent from the state on the attractor ([`LyapunovSettings::AT_CURSOR`]).
-/// 5. 0-1 test from the same state (`[zero_one]` settings, all cores).
+/// 5. 0-1 test from the same state (`[zero_one]` settings, all cores); a settled stable
+///    period-k motion is sampled for one cycle and repeated to the series' length
+///    ([`zero_one_of_r_repeating`], [`ZeroOneData::from_cycle`]).
 pub fn analyse_at(
     preset: &Preset,
     omega: f64,
@@ -307,8 +313,17 @@ pub fn analyse_at(
     starting(Stage::ZeroOne);
     let mut zero_one_sim = Simulation::new(&params, &preset.integrator, on_attractor);
     let zo = &preset.zero_one;
-    let (result, series) = zero_one_of_r(&mut zero_one_sim, zo, default_threads(), cancel)?;
-    let zero_one = ZeroOneData::new(result, &series, omega, zo.n_cut);
+    let (result, series, from_cycle) = zero_one_of_r_repeating(
+        &mut zero_one_sim,
+        zo,
+        &preset.integrator,
+        default_threads(),
+        cancel,
+    )?;
+    let zero_one = ZeroOneData {
+        from_cycle,
+        ..ZeroOneData::new(result, &series, omega, zo.n_cut)
+    };
     found(Found::ZeroOne(&zero_one));
 
     Ok(PointAnalysis {

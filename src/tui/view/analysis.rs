@@ -135,9 +135,12 @@ fn summaries(panel: &AnalysisPanel, view: AnalysisView) -> Vec<String> {
                 } else {
                     "–".into()
                 };
+                let cycle = z
+                    .from_cycle
+                    .map_or_else(String::new, |k| format!(" · period-{k} cycle repeated"));
                 [
                     format!(
-                        "K = {:.3} (median of {} c), K′c(c={}) = {kc}",
+                        "K = {:.3} (median of {} c), K′c(c={}) = {kc}{cycle}",
                         z.k,
                         panel.c_count,
                         short(z.c)

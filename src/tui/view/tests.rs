@@ -105,6 +105,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
             .collect(),
         k_loglog: 1.29,
         warnings: vec!["short series".into()],
+        from_cycle: None,
     });
     app.results.analysis.lambda = Some(-0.366);
     app.results.analysis.from_branch = true;
@@ -540,6 +541,25 @@ fn bifurcation_draws_both_branches_axes_and_cursor() {
     let (b0, b1) = (column(c, 4.3, [2.0, 6.5]), column(c, 5.2, [2.0, 6.5]));
     assert!(braille_in(&buf, a0..a1, c.y..c.bottom()) > 20);
     assert_eq!(braille_in(&buf, b0..b1, c.y..c.bottom()), 0, "\n{t}");
+}
+
+#[test]
+fn the_zero_one_title_says_when_the_series_is_a_repeated_cycle() {
+    let mut a = app();
+    a.view = AnalysisView::ZeroOne;
+    let title = |a: &App| {
+        let t = text(&panel(Panel::ZeroOne, a, 140, 20));
+        t.lines().next().unwrap_or("").to_string()
+    };
+    assert!(!title(&a).contains("cycle repeated"), "{}", title(&a));
+    if let Some(z) = a.results.analysis.zero_one.as_mut() {
+        z.from_cycle = Some(2);
+    }
+    assert!(
+        title(&a).contains("period-2 cycle repeated"),
+        "{}",
+        title(&a)
+    );
 }
 
 #[test]
