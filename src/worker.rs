@@ -5,9 +5,9 @@
 //!   UI ◀────────────────── Update{ticket, report} ───────────────────┘
 //! ```
 //!
-//! There are four kinds of job — the continuation sweep, the analysis at the cursor's ω, the
-//! K–ω sweep and the periodic-orbit family ([`orbits`]) — and at most one current job of each
-//! kind. A new request of a kind cancels the running job of that kind (cooperatively: the
+//! There are five kinds of job — the continuation sweep, the analysis at the cursor's ω, the
+//! K–ω sweep, the periodic-orbit family ([`orbits`]) and the chaos atlas ([`atlas`]) — and at
+//! most one current job of each kind. A new request of a kind cancels the running job of that kind (cooperatively: the
 //! integrator polls the [`CancelToken`] every few dozen steps) and starts the new one at once,
 //! without waiting for the old one to end; at most
 //! [`MAX_CANCELLED_RUNNING`] cancelled jobs may still be ending. Quitting never waits on a job.
@@ -18,12 +18,14 @@
 //! receiver is gone: jobs then stop. What a job computes lives in the analysis layer (the analysis
 //! at one ω is [`analyse_at`]); this module only runs it and forwards its results.
 
+pub mod atlas;
 pub mod orbits;
 
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crate::analysis::atlas::{Atlas, AtlasRow};
 use crate::analysis::k_sweep::{KOmega, KPoint};
 pub use crate::analysis::point::{
     FloquetAtPoint, ORBIT_PERIODS, ORBIT_SAMPLES_PER_PERIOD, OrbitData, SpectrumData, ZeroOneData,
@@ -47,14 +49,17 @@ pub enum JobKind {
     KOmega,
     /// The periodic-orbit family over the shown ω range (after the sweeps).
     Orbits,
+    /// The chaos atlas over ω × a second parameter (while the atlas view is shown).
+    Atlas,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 4] = [
+    pub const ALL: [JobKind; 5] = [
         JobKind::Sweep,
         JobKind::Analysis,
         JobKind::KOmega,
         JobKind::Orbits,
+        JobKind::Atlas,
     ];
 
     /// Position in [`JobKind::ALL`] (for per-kind arrays).
@@ -64,6 +69,7 @@ impl JobKind {
             JobKind::Analysis => 1,
             JobKind::KOmega => 2,
             JobKind::Orbits => 3,
+            JobKind::Atlas => 4,
         }
     }
 }
@@ -111,6 +117,13 @@ pub enum Job {
         to: f64,
         start: State,
     },
+    /// The rows `rows` (y indices, computed in this order) of `atlas` on `threads` threads
+    /// (0: all cores), each streamed as it finishes ([`atlas::run`]).
+    Atlas {
+        atlas: Box<Atlas>,
+        rows: Vec<usize>,
+        threads: usize,
+    },
     /// Stop the job of this kind.
     Cancel(JobKind),
 }
@@ -123,6 +136,7 @@ impl Job {
             Job::Analysis { .. } => JobKind::Analysis,
             Job::KOmega { .. } => JobKind::KOmega,
             Job::Orbits { .. } => JobKind::Orbits,
+            Job::Atlas { .. } => JobKind::Atlas,
             Job::Cancel(k) => *k,
         }
     }
@@ -181,6 +195,8 @@ pub enum Report {
     },
     /// The periodic-orbit family of a [`Job::Orbits`].
     Orbits(Box<Family>),
+    /// One finished row of a [`Job::Atlas`].
+    AtlasRow(Box<AtlasRow>),
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
         label: &'static str,
@@ -271,13 +287,13 @@ struct Running {
 }
 
 fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>, runner: Runner) {
-    let mut running: [Option<Running>; 4] = [None, None, None, None];
+    let mut running: [Option<Running>; JobKind::ALL.len()] = Default::default();
     // Jobs that were cancelled and have not ended yet; their late updates carry old generations
     // and are dropped by the receiver.
     let mut cancelled: Vec<JoinHandle<()>> = Vec::new();
     // The newest request of each kind not started yet (held back while too many cancelled jobs
     // are still running).
-    let mut pending: [Option<Request>; 4] = [None, None, None, None];
+    let mut pending: [Option<Request>; JobKind::ALL.len()] = Default::default();
     loop {
         let waiting = pending.iter().any(Option::is_some);
         let first = if waiting {
@@ -401,6 +417,11 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
             }
             return;
         }
+        Job::Atlas {
+            atlas,
+            rows,
+            threads,
+        } => atlas_job(&atlas, &rows, threads, cancel, &report).map_err(AnalysisError::from),
         Job::Cancel(_) => return,
     };
     match outcome {
@@ -491,6 +512,29 @@ fn k_omega_job(
         report(Report::Progress {
             label: "K–ω",
             done: d,
+            total,
+        });
+    })
+}
+
+fn atlas_job(
+    atlas: &Atlas,
+    rows: &[usize],
+    threads: usize,
+    cancel: &CancelToken,
+    report: &(dyn Fn(Report) + Sync),
+) -> Result<(), crate::simulate::SimError> {
+    let total = rows.len();
+    report(Report::Progress {
+        label: "atlas rows",
+        done: 0,
+        total,
+    });
+    atlas::run(atlas, rows, threads, cancel, &|row, done| {
+        report(Report::AtlasRow(Box::new(row)));
+        report(Report::Progress {
+            label: "atlas rows",
+            done,
             total,
         });
     })

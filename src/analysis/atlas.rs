@@ -40,7 +40,7 @@ use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::analysis::zero_one::ZeroOneError;
 use crate::integrate::IntegrationError;
 use crate::model::{Params, Rotor, State};
-use crate::preset::ZeroOneSettings;
+use crate::preset::{Preset, ZeroOneSettings};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// The model parameters an atlas axis can vary (the `[model]` keys).
@@ -154,6 +154,21 @@ pub fn set_parameter(params: &Params, name: &str, value: f64) -> Params {
         _ => {}
     }
     p
+}
+
+/// The value of the model parameter `name` in `params` (names from [`PARAMETERS`]; NaN for any
+/// other name).
+pub fn parameter(params: &Params, name: &str) -> f64 {
+    match name {
+        "u" => params.u,
+        "zeta" => params.zeta,
+        "g" => params.g,
+        "mu" => params.mu,
+        "omega_s" => params.omega_s,
+        "gamma" => params.gamma,
+        "omega" => params.omega,
+        _ => f64::NAN,
+    }
 }
 
 /// The two axes of an atlas.
@@ -340,7 +355,7 @@ impl AtlasRow {
 }
 
 /// Everything an atlas computes with.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Atlas {
     /// The model; the grid's two parameters are replaced cell by cell.
     pub params: Params,
@@ -360,6 +375,28 @@ pub struct Atlas {
 }
 
 impl Atlas {
+    /// The atlas of `grid` with `preset`'s model, integrator, sweep settings (transient, record
+    /// periods, settle tolerance) and 0-1 settings — what `rubscope atlas` and the explorer's
+    /// atlas both compute, so the same grid gives the same cells.
+    pub fn of_preset(
+        preset: &Preset,
+        grid: AtlasGrid,
+        direction: Direction,
+        lyapunov: Option<LyapunovSettings>,
+        zero_one: bool,
+    ) -> Atlas {
+        Atlas {
+            params: preset.model,
+            integrator: preset.integrator,
+            sweep: preset.sweep,
+            grid,
+            direction,
+            lyapunov,
+            zero_one: zero_one.then_some(preset.zero_one),
+            analysis_transient: preset.zero_one.transient_periods,
+        }
+    }
+
     /// Check the grid and the per-cell settings.
     pub fn validate(&self) -> Result<(), String> {
         self.grid.validate()?;
@@ -501,8 +538,10 @@ impl Atlas {
     }
 
     /// Compute `rows` (y indices) on `threads` threads (0 = all cores), calling `on_row` from the
-    /// worker threads as each row finishes, in no particular order. Stops at cancellation. The
-    /// rows share nothing mutable: each builds its own simulations.
+    /// worker threads as each row finishes. Rows are started in the order given (the explorer
+    /// passes a coarse-to-fine order so the map's shape appears early) and finish in any order.
+    /// Stops at cancellation. The rows share nothing mutable: each builds its own simulations,
+    /// and the only shared state is the iterator handing out row indices.
     pub fn run_rows(
         &self,
         rows: &[usize],
@@ -515,9 +554,11 @@ impl Atlas {
             .thread_name(|i| format!("atlas-{i}"))
             .build()
             .map_err(|e| SimError::Internal(format!("cannot start the atlas threads: {e}")))?;
+        // `par_bridge` hands the rows out one at a time in the order given (a row is seconds of
+        // work, so the hand-out costs nothing).
         pool.install(|| {
-            rows.par_iter()
-                .with_max_len(1)
+            rows.iter()
+                .par_bridge()
                 .try_for_each(|&j| self.row(j, cancel).map(on_row))
         })
     }
@@ -614,6 +655,17 @@ mod tests {
             y: axis("mu", 0.1, 0.2, 3),
         };
         assert!(dup.validate().unwrap_err().contains("both vary `mu`"));
+    }
+
+    #[test]
+    fn parameter_reads_what_set_parameter_writes() {
+        for (i, name) in PARAMETERS.iter().enumerate() {
+            let v = 0.5 + i as f64;
+            let p = set_parameter(&Params::PAPER, name, v);
+            assert_eq!(parameter(&p, name), v, "{name}");
+            assert_ne!(p, Params::PAPER, "{name}");
+        }
+        assert!(parameter(&Params::PAPER, "nope").is_nan());
     }
 
     #[test]

@@ -189,19 +189,11 @@ fn build_atlas(args: &AtlasArgs, preset: &Preset, default_grid: bool) -> CliResu
             args.lyapunov_intervals
         )));
     }
-    let atlas = Atlas {
-        params: preset.model,
-        integrator: preset.integrator,
-        sweep: preset.sweep,
-        grid,
-        direction,
-        lyapunov: args.lyapunov.then_some(LyapunovSettings {
-            intervals: args.lyapunov_intervals,
-            ..LyapunovSettings::default()
-        }),
-        zero_one: args.zero_one.then_some(preset.zero_one),
-        analysis_transient: preset.zero_one.transient_periods,
-    };
+    let lyapunov = args.lyapunov.then_some(LyapunovSettings {
+        intervals: args.lyapunov_intervals,
+        ..LyapunovSettings::default()
+    });
+    let atlas = Atlas::of_preset(preset, grid, direction, lyapunov, args.zero_one);
     atlas.validate().map_err(usage)?;
     Ok(atlas)
 }

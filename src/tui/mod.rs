@@ -388,6 +388,7 @@ fn drive(
             Job::Analysis { .. } => needs.analysis,
             Job::KOmega { .. } => needs.k_omega,
             Job::Orbits { .. } => needs.orbits,
+            Job::Atlas { .. } => false,
             Job::Cancel(_) => false,
         };
         if !wanted {
