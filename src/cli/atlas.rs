@@ -979,6 +979,7 @@ fn show(path: &Path, width: u16, height: u16) -> CliResult {
         cells: &cells,
         cursor: None,
         color: false,
+        symbols: false,
     };
     let area = ratatui::layout::Rect::new(0, 0, width, height);
     let mut buf = ratatui::buffer::Buffer::empty(area);

@@ -1,21 +1,27 @@
 //! The atlas map: the class of every cell of a two-parameter atlas, x to the right, y upward.
 //!
 //! ```text
-//!  mu 0.4 ┤▀▀▀▀▀▀▀▀▀▀▀▀      colour: half blocks, two grid rows per character row
-//!         ┤cccc11112222      NO_COLOR: one letter per cell (digits = period)
-//!     0   ┤1111+111qqaa      + is the cursor
-//!          omega 2 … 6.5
-//!  1-9 period (p ≥ 10) q quasi-periodic c chaotic a aperiodic x diverged ! failed · pending
+//!  mu 0.4 ▀▀▀▀▀▀▀▀▀▀▀▀      colour: half blocks, two grid rows per character row
+//!         cccc11112222      NO_COLOR: one letter per cell (digits = period)
+//!     0   1111+111qqaa      + is the cursor
+//!         omega 2 3 4 6.5
+//!  1-9 period (p ≥ 10)  q quasi-periodic  c chaotic  a aperiodic  …  · not computed
 //! ```
 //!
 //! When the grid has more cells than the area, each character shows the cell nearest to its
-//! centre (nothing is averaged: a class is a category). Pure drawing; the caller owns the data.
+//! centre (nothing is averaged: a class is a category). Rows not computed yet are drawn as `·`
+//! (in colour too: a half block is never left in the terminal's default colour, which would
+//! read as a class). [`AtlasMap`] is the map alone (`rubscope atlas show`); [`AtlasPanel`] is the
+//! explorer's panel around it (title with the progress, the cell under the cursor). Pure
+//! drawing; the caller owns the data.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Widget};
 
-use rubscope::analysis::atlas::{AtlasGrid, CellClass};
+use rubscope::analysis::atlas::{AtlasGrid, Axis, Cell, CellClass};
 
 /// An atlas to draw.
 pub struct AtlasMap<'a> {
@@ -26,6 +32,8 @@ pub struct AtlasMap<'a> {
     pub cursor: Option<(usize, usize)>,
     /// False under NO_COLOR: letters instead of coloured half blocks.
     pub color: bool,
+    /// Name the axes by their symbols (ω, μ, …) instead of the command line's names.
+    pub symbols: bool,
 }
 
 /// The letter of a class (NO_COLOR and text output).
@@ -42,33 +50,133 @@ pub fn letter(class: Option<CellClass>) -> char {
     }
 }
 
-/// The colour of a class (16 ANSI colours).
-pub fn colour(class: Option<CellClass>) -> Color {
+/// The colour of a computed class (16 ANSI colours).
+pub fn colour(class: CellClass) -> Color {
     match class {
-        None => Color::Reset,
-        Some(CellClass::Periodic(1)) => Color::Blue,
-        Some(CellClass::Periodic(2)) => Color::Cyan,
-        Some(CellClass::Periodic(3 | 4)) => Color::Green,
-        Some(CellClass::Periodic(_)) => Color::Yellow,
-        Some(CellClass::QuasiPeriodic) => Color::Magenta,
-        Some(CellClass::Chaotic) => Color::Red,
-        Some(CellClass::Aperiodic) => Color::Gray,
-        Some(CellClass::Diverged) => Color::White,
-        Some(CellClass::Failed) => Color::DarkGray,
+        CellClass::Periodic(1) => Color::Blue,
+        CellClass::Periodic(2) => Color::Cyan,
+        CellClass::Periodic(3 | 4) => Color::Green,
+        CellClass::Periodic(_) => Color::Yellow,
+        CellClass::QuasiPeriodic => Color::Magenta,
+        CellClass::Chaotic => Color::Red,
+        CellClass::Aperiodic => Color::Gray,
+        CellClass::Diverged => Color::White,
+        CellClass::Failed => Color::DarkGray,
     }
 }
 
-/// The legend line.
-pub const LEGEND: &str = "1-9 period (p ≥ 10)  q quasi-periodic  c chaotic  a aperiodic  x diverged  ! failed  · pending";
+/// The legend without colour, in the order it is shown (wrapped at the two-space gaps).
+pub const LEGEND: &str = "1-9 period (p ≥ 10)  q quasi-periodic  c chaotic  a aperiodic  x diverged  ! failed  · not computed";
 
+/// The legend with colour: a swatch per colour, then what it means.
+const COLOUR_LEGEND: [(Option<CellClass>, &str); 10] = [
+    (Some(CellClass::Periodic(1)), "period 1"),
+    (Some(CellClass::Periodic(2)), "2"),
+    (Some(CellClass::Periodic(3)), "3-4"),
+    (Some(CellClass::Periodic(5)), "5-16"),
+    (Some(CellClass::QuasiPeriodic), "quasi-periodic"),
+    (Some(CellClass::Chaotic), "chaotic"),
+    (Some(CellClass::Aperiodic), "aperiodic"),
+    (Some(CellClass::Diverged), "diverged"),
+    (Some(CellClass::Failed), "failed"),
+    (None, "not computed"),
+];
+
+/// The style of a row that is not computed yet.
+fn pending_style(color: bool) -> Style {
+    if color {
+        Style::default().fg(Color::DarkGray)
+    } else {
+        Style::default()
+    }
+}
+
+/// The legend's items, each a few spans.
+fn legend_items(color: bool) -> Vec<Vec<Span<'static>>> {
+    if !color {
+        return LEGEND
+            .split("  ")
+            .map(|s| vec![Span::raw(s.to_string())])
+            .collect();
+    }
+    COLOUR_LEGEND
+        .iter()
+        .map(|&(class, text)| match class {
+            Some(c) => vec![
+                Span::styled("█", Style::default().fg(colour(c))),
+                Span::raw(format!(" {text}")),
+            ],
+            None => vec![
+                Span::styled("·", pending_style(true)),
+                Span::raw(format!(" {text}")),
+            ],
+        })
+        .collect()
+}
+
+/// The legend wrapped to lines of at most `width` cells, items two spaces apart.
+pub fn legend_lines(color: bool, width: u16) -> Vec<Line<'static>> {
+    let mut lines: Vec<Line> = Vec::new();
+    let mut current: Vec<Span> = Vec::new();
+    let mut used = 0usize;
+    for item in legend_items(color) {
+        let w: usize = item.iter().map(Span::width).sum();
+        if used > 0 && used + 2 + w > usize::from(width) {
+            lines.push(Line::from(std::mem::take(&mut current)));
+            used = 0;
+        }
+        if used > 0 {
+            current.push(Span::raw("  "));
+            used += 2;
+        }
+        current.extend(item);
+        used += w;
+    }
+    if !current.is_empty() {
+        lines.push(Line::from(current));
+    }
+    lines
+}
+
+/// How the explorer writes the atlas parameter `name` (ω, μ, γ, …).
+pub fn symbol(name: &str) -> &str {
+    match name {
+        "omega" => "ω",
+        "mu" => "μ",
+        "gamma" => "γ",
+        "zeta" => "ζ",
+        "g" => "g′",
+        "omega_s" => "ω_s",
+        other => other,
+    }
+}
+
+/// A short axis label: at most three decimals, trailing zeros dropped.
 fn label(v: f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" {
+    if s.is_empty() || s == "-" || s == "-0" {
         "0".into()
     } else {
         s.to_string()
     }
+}
+
+fn text_width(s: &str) -> u16 {
+    u16::try_from(Span::raw(s).width()).unwrap_or(u16::MAX)
+}
+
+/// Where the parts of a map go in an area.
+struct Geometry {
+    /// The map's cells (one character per column and per `per_char` grid rows).
+    map: Rect,
+    /// Width of the y label column.
+    left: u16,
+    /// Grid rows per character row: 2 with colour (half blocks), 1 without.
+    per_char: usize,
+    /// (text row, label) of the y value in the middle of a tall map.
+    middle: Option<(u16, String)>,
+    legend: Vec<Line<'static>>,
 }
 
 impl AtlasMap<'_> {
@@ -81,30 +189,102 @@ impl AtlasMap<'_> {
         (((2 * k + 1) * n) / (2 * slots.max(1))).min(n.saturating_sub(1))
     }
 
-    /// Draw the map with its axis labels and the legend into `area`.
-    pub fn render(&self, area: Rect, buf: &mut Buffer) {
-        let (gx, gy) = (&self.grid.x, &self.grid.y);
-        let y_labels = [label(gy.to), label(gy.from)];
-        let left = (y_labels
+    fn name<'b>(&self, axis: &'b Axis) -> &'b str {
+        if self.symbols {
+            symbol(&axis.name)
+        } else {
+            &axis.name
+        }
+    }
+
+    fn geometry(&self, area: Rect) -> Option<Geometry> {
+        let gy = &self.grid.y;
+        if area.height < 4 {
+            return None;
+        }
+        let mut legend = legend_lines(self.color, area.width);
+        // The map keeps at least two rows; the legend gives up lines before it does.
+        legend.truncate(usize::from(area.height - 3));
+        let height = area.height - 1 - legend.len() as u16;
+        let per_char = if self.color { 2 } else { 1 };
+        let middle = Self::middle_label(gy, usize::from(height) * per_char, per_char);
+        let label_w = [label(gy.from), label(gy.to)]
             .iter()
-            .map(|s| s.chars().count())
+            .chain(middle.as_ref().map(|(_, l)| l))
+            .map(|l| text_width(l))
             .max()
-            .unwrap_or(1)
-            + gy.name.chars().count()
-            + 2) as u16;
-        if area.width <= left + 2 || area.height < 4 {
-            buf.set_string(area.x, area.y, "atlas: too small", Style::default());
-            return;
+            .unwrap_or(1);
+        let left = label_w + text_width(self.name(gy)) + 2;
+        if area.width <= left + 2 {
+            return None;
         }
         let map = Rect {
             x: area.x + left,
             y: area.y,
             width: area.width - left,
-            height: area.height - 2,
+            height,
+        };
+        Some(Geometry {
+            map,
+            left,
+            per_char,
+            middle,
+            legend,
+        })
+    }
+
+    /// On a map of at least seven text rows (`slots` grid rows fit, `per_char` a character):
+    /// the middle text row and the y value it shows, so a tall map can be read without the
+    /// cursor.
+    fn middle_label(gy: &Axis, slots: usize, per_char: usize) -> Option<(u16, String)> {
+        let rows = slots.min(gy.count);
+        let text_rows = rows.div_ceil(per_char);
+        if text_rows < 7 {
+            return None;
+        }
+        let t = text_rows / 2;
+        let slot = rows - 1 - t * per_char;
+        Some((
+            t as u16,
+            label(gy.value_at(Self::index(slot, rows, gy.count))),
+        ))
+    }
+
+    /// The grid size that fills `area` exactly, one cell per character column and per half
+    /// block (colour) or character (NO_COLOR): (x count, y count). `self.grid` gives the axis
+    /// names and ranges (for the label widths); its counts do not matter.
+    pub fn fit(&self, area: Rect) -> (usize, usize) {
+        match self.geometry(area) {
+            Some(g) => (
+                usize::from(g.map.width),
+                usize::from(g.map.height) * g.per_char,
+            ),
+            None => (2, 2),
+        }
+    }
+
+    /// Draw the map with its axis labels and the legend into `area`.
+    pub fn render(&self, area: Rect, buf: &mut Buffer) {
+        let (gx, gy) = (&self.grid.x, &self.grid.y);
+        let Some(Geometry {
+            map,
+            left,
+            per_char,
+            middle,
+            legend,
+        }) = self.geometry(area)
+        else {
+            buf.set_stringn(
+                area.x,
+                area.y,
+                "atlas: too small",
+                usize::from(area.width),
+                Style::default(),
+            );
+            return;
         };
         // Screen columns and grid rows per character row.
         let cols = usize::from(map.width).min(gx.count);
-        let per_char = if self.color { 2 } else { 1 };
         let rows = (usize::from(map.height) * per_char).min(gy.count);
         let text_rows = rows.div_ceil(per_char);
         let cursor_at = self.cursor.map(|(ci, cj)| {
@@ -117,66 +297,246 @@ impl AtlasMap<'_> {
                 .unwrap_or(0);
             (col, slot)
         });
+        let pending = pending_style(self.color);
         for t in 0..text_rows {
             let sy = map.y + t as u16;
             for c in 0..cols {
                 let i = Self::index(c, cols, gx.count);
-                // Slots count from the bottom (y.from) up; text rows from the top down.
+                // Slots count from the bottom (y.from) up; text rows from the top down. With
+                // half blocks the upper slot is the top half and `upper - 1` the bottom half (a
+                // bottom row of an odd count has no lower slot).
                 let upper = rows - 1 - t * per_char;
+                let lower = (per_char == 2 && upper > 0).then(|| upper - 1);
                 let class_at = |slot: usize| self.class(i, Self::index(slot, rows, gy.count));
                 let Some(cell) = buf.cell_mut((map.x + c as u16, sy)) else {
                     continue;
                 };
-                let on_cursor = cursor_at.is_some_and(|(cc, cs)| {
-                    cc == c && (cs == upper || (per_char == 2 && upper > 0 && cs == upper - 1))
-                });
-                if self.color {
+                let cursor_slot = cursor_at
+                    .filter(|&(cc, cs)| cc == c && (cs == upper || Some(cs) == lower))
+                    .map(|(_, cs)| cs);
+                if let Some(slot) = cursor_slot {
+                    // The cursor: a `+` on its cell's colour (reversed: it stands out on any).
+                    let style = match (self.color, class_at(slot)) {
+                        (true, Some(class)) => Style::default().fg(colour(class)),
+                        _ => Style::default(),
+                    };
+                    cell.set_char('+')
+                        .set_style(style.add_modifier(Modifier::REVERSED | Modifier::BOLD));
+                } else if self.color {
                     let top = class_at(upper);
-                    let bottom = if upper > 0 { class_at(upper - 1) } else { None };
-                    if on_cursor {
-                        cell.set_symbol("+").set_style(
-                            Style::default()
-                                .fg(Color::White)
-                                .bg(colour(top))
-                                .add_modifier(Modifier::BOLD),
-                        );
-                    } else {
-                        cell.set_symbol("▀")
-                            .set_style(Style::default().fg(colour(top)).bg(colour(bottom)));
+                    let bottom = lower.and_then(class_at);
+                    match (top, bottom) {
+                        (Some(t), Some(b)) => {
+                            cell.set_symbol("▀")
+                                .set_style(Style::default().fg(colour(t)).bg(colour(b)));
+                        }
+                        (Some(t), None) => {
+                            cell.set_symbol("▀")
+                                .set_style(Style::default().fg(colour(t)));
+                        }
+                        (None, Some(b)) => {
+                            cell.set_symbol("▄")
+                                .set_style(Style::default().fg(colour(b)));
+                        }
+                        (None, None) => {
+                            cell.set_char('·').set_style(pending);
+                        }
                     }
                 } else {
-                    let ch = if on_cursor {
-                        '+'
-                    } else {
-                        letter(class_at(upper))
-                    };
-                    cell.set_char(ch).set_style(if on_cursor {
-                        Style::default().add_modifier(Modifier::REVERSED)
-                    } else {
-                        Style::default()
-                    });
+                    cell.set_char(letter(class_at(upper)))
+                        .set_style(Style::default());
                 }
             }
         }
         let plain = Style::default();
-        let label_x = area.x + gy.name.chars().count() as u16 + 1;
-        buf.set_string(area.x, map.y, &gy.name, plain);
-        buf.set_string(label_x, map.y, &y_labels[0], plain);
+        let y_name = self.name(gy);
+        let label_x = area.x + text_width(y_name) + 1;
+        let label_w = usize::from(left.saturating_sub(text_width(y_name) + 1));
+        buf.set_string(area.x, map.y, y_name, plain);
+        buf.set_stringn(label_x, map.y, label(gy.to), label_w, plain);
         let bottom_row = map.y + text_rows.saturating_sub(1) as u16;
-        buf.set_string(label_x, bottom_row, &y_labels[1], plain);
+        buf.set_stringn(label_x, bottom_row, label(gy.from), label_w, plain);
+        if let Some((t, text)) = middle {
+            buf.set_stringn(label_x, map.y + t, text, label_w, plain);
+        }
         let axis_y = map.y + text_rows as u16;
-        let from = format!("{} {}", gx.name, label(gx.from));
+        self.x_labels(map.x, axis_y, cols, map.width, buf);
+        for (k, line) in legend.iter().enumerate() {
+            buf.set_line(area.x, axis_y + 1 + k as u16, line, area.width);
+        }
+    }
+
+    /// The x axis under `cols` map columns from `x0` (`room` columns free): its name and both
+    /// ends, and round values between them where they fit.
+    fn x_labels(&self, x0: u16, y: u16, cols: usize, room: u16, buf: &mut Buffer) {
+        let gx = &self.grid.x;
+        let plain = Style::default();
+        let from = format!("{} {}", self.name(gx), label(gx.from));
         let to = label(gx.to);
-        let to_x = (map.x + cols as u16).saturating_sub(to.chars().count() as u16);
-        if to_x > map.x + from.chars().count() as u16 {
-            buf.set_string(map.x, axis_y, &from, plain);
-            buf.set_string(to_x, axis_y, &to, plain);
-        } else {
+        let to_x = (x0 + cols as u16).saturating_sub(text_width(&to));
+        let from_end = x0 + text_width(&from);
+        if to_x <= from_end {
             // Narrower than its labels: both ends in one string.
             let both = format!("{from} … {to}");
-            buf.set_stringn(map.x, axis_y, &both, usize::from(map.width), plain);
+            buf.set_stringn(x0, y, &both, usize::from(room), plain);
+            return;
         }
-        buf.set_stringn(area.x, axis_y + 1, LEGEND, usize::from(area.width), plain);
+        buf.set_string(x0, y, &from, plain);
+        buf.set_string(to_x, y, &to, plain);
+        // The column that shows value v: the slot whose grid index is nearest v's.
+        let column = |v: f64| -> Option<u16> {
+            let n = gx.count;
+            if n < 2 {
+                return None;
+            }
+            let i = (v - gx.from) / (gx.to - gx.from) * (n - 1) as f64;
+            (0..cols)
+                .min_by(|&a, &b| {
+                    let d = |k: usize| (Self::index(k, cols, n) as f64 - i).abs();
+                    d(a).total_cmp(&d(b))
+                })
+                .map(|k| x0 + k as u16)
+        };
+        let span = gx.to - gx.from;
+        let step = [
+            0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 2.5, 5.0, 10.0, 20.0, 25.0, 50.0, 100.0,
+        ]
+        .into_iter()
+        .map(|m| m * 10f64.powi((span.log10().floor() as i32) - 1))
+        .find(|&step| {
+            // Labels at least two spaces apart (five columns each is plenty for ω).
+            let n = (span / step).floor();
+            n >= 1.0 && f64::from(cols as u16) / n >= 6.0
+        });
+        let Some(step) = step else { return };
+        let mut last_end = from_end + 1;
+        let mut v = (gx.from / step).floor() * step + step;
+        while v < gx.to - 1e-9 * span {
+            let text = label(v);
+            if let Some(x) = column(v)
+                && x > last_end
+                && x + text_width(&text) + 1 < to_x
+            {
+                buf.set_string(x, y, &text, plain);
+                last_end = x + text_width(&text);
+            }
+            v += step;
+        }
+    }
+}
+
+/// What the atlas job is doing, for the panel's title.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Progress<'a> {
+    /// Not started (the atlas starts when its view is shown).
+    Idle,
+    Running,
+    Done,
+    Failed(&'a str),
+}
+
+/// The explorer's atlas panel: a bordered map whose title says what it is and how far it is,
+/// and a line naming the cell under the cursor.
+pub struct AtlasPanel<'a> {
+    pub map: AtlasMap<'a>,
+    /// Rows of the grid computed so far.
+    pub rows_done: usize,
+    /// The continuation direction of the rows ("up" or "down").
+    pub direction: &'a str,
+    /// Whether λ is computed per cell (chaotic / quasi-periodic told apart).
+    pub lyapunov: bool,
+    pub progress: Progress<'a>,
+    /// The cell under the cursor, once its row is computed.
+    pub cursor_cell: Option<&'a Cell>,
+}
+
+impl AtlasPanel<'_> {
+    /// The area the map gets inside `area` (the panel's border and the cursor line removed).
+    pub fn map_area(area: Rect) -> Rect {
+        let inner = Block::bordered().inner(area);
+        Rect {
+            y: inner.y + 1,
+            height: inner.height.saturating_sub(1),
+            ..inner
+        }
+    }
+
+    /// The grid size that fills the panel in `area` (see [`AtlasMap::fit`]).
+    pub fn fit(map: &AtlasMap, area: Rect) -> (usize, usize) {
+        map.fit(Self::map_area(area))
+    }
+
+    /// The line about the cursor's cell: its parameters and class.
+    fn cursor_line(&self) -> String {
+        let g = self.map.grid;
+        let Some((i, j)) = self.map.cursor else {
+            return String::new();
+        };
+        let (x, y) = (g.x.value_at(i), g.y.value_at(j));
+        let at = format!("{} {x:.3}  {} {y:.3}", symbol(&g.x.name), symbol(&g.y.name));
+        let what = match self.cursor_cell {
+            None => "not computed yet".to_string(),
+            Some(c) => {
+                let class = match c.class {
+                    CellClass::Periodic(k) => format!("period-{k}"),
+                    other => other.name().to_string(),
+                };
+                let lambda = c.lambda.map_or(String::new(), |l| format!("  λ {l:.3}"));
+                match c.r_range {
+                    Some((lo, hi)) => format!("{class}  r {lo:.4}–{hi:.4}{lambda}"),
+                    None => class,
+                }
+            }
+        };
+        format!("{at}: {what}")
+    }
+
+    /// Draw the panel into `area`.
+    pub fn render(&self, area: Rect, buf: &mut Buffer) {
+        let g = self.map.grid;
+        let (x, y) = (symbol(&g.x.name), symbol(&g.y.name));
+        let rows = format!("rows {}/{}", self.rows_done, g.y.count);
+        let state = match self.progress {
+            Progress::Running => format!("  {rows}"),
+            Progress::Done => String::new(),
+            Progress::Idle if self.rows_done < g.y.count => format!("  {rows} (paused)"),
+            Progress::Idle => String::new(),
+            Progress::Failed(_) => format!("  {rows} failed"),
+        };
+        let lambda = if self.lyapunov { " with λ" } else { "" };
+        let titles = [
+            format!(
+                "Chaos atlas {x} × {y}  {} sweeps{lambda}{state}",
+                self.direction
+            ),
+            format!("Atlas {x} × {y}  {}{lambda}{state}", self.direction),
+            format!("Atlas {x}×{y}{state}"),
+            "Atlas".to_string(),
+        ];
+        let w = usize::from(area.width.saturating_sub(2));
+        let title = titles
+            .iter()
+            .find(|t| Span::raw(t.as_str()).width() <= w)
+            .unwrap_or(&titles[3]);
+        let block = Block::bordered().title(title.as_str());
+        let inner = block.inner(area);
+        block.render(area, buf);
+        if inner.is_empty() {
+            return;
+        }
+        let line = match self.progress {
+            Progress::Failed(msg) => Line::styled(
+                msg.to_string(),
+                if self.map.color {
+                    Style::default().fg(Color::Red)
+                } else {
+                    Style::default().add_modifier(Modifier::BOLD)
+                },
+            ),
+            _ => Line::raw(self.cursor_line()),
+        };
+        buf.set_line(inner.x, inner.y, &line, inner.width);
+        self.map.render(Self::map_area(area), buf);
     }
 }
 
@@ -202,6 +562,10 @@ mod tests {
         }
     }
 
+    fn text(buf: &Buffer) -> String {
+        crate::tui::view::buffer_to_text(buf)
+    }
+
     #[test]
     fn no_color_shows_one_letter_per_cell_y_upward() {
         let g = grid(4, 3);
@@ -214,10 +578,11 @@ mod tests {
             cells: &cells,
             cursor: Some((2, 0)),
             color: false,
+            symbols: false,
         };
         let mut buf = Buffer::empty(Rect::new(0, 0, 100, 6));
         map.render(*buf.area(), &mut buf);
-        let text = crate::tui::view::buffer_to_text(&buf);
+        let text = text(&buf);
         let lines: Vec<&str> = text.lines().collect();
         println!("{text}");
         assert!(
@@ -234,15 +599,23 @@ mod tests {
             "{text}"
         );
         assert_eq!(lines[4], LEGEND);
+        // The cursor is reversed, so it stands out without colour.
+        let plus = buf.cell((9, 2)).unwrap();
+        assert_eq!(plus.symbol(), "+");
+        assert!(plus.modifier.contains(Modifier::REVERSED));
     }
 
     #[test]
-    fn colour_packs_two_rows_into_one_half_block() {
-        let g = grid(2, 2);
+    fn colour_packs_two_rows_into_one_half_block_and_never_paints_a_pending_half() {
+        let g = grid(3, 2);
+        // Bottom row (j = 0): period 1, period 2, pending; top row (j = 1): chaotic, pending,
+        // pending.
         let cells = [
             Some(CellClass::Periodic(1)),
             Some(CellClass::Periodic(2)),
+            None,
             Some(CellClass::Chaotic),
+            None,
             None,
         ];
         let map = AtlasMap {
@@ -250,15 +623,31 @@ mod tests {
             cells: &cells,
             cursor: None,
             color: true,
+            symbols: false,
         };
-        let mut buf = Buffer::empty(Rect::new(0, 0, 40, 5));
+        let mut buf = Buffer::empty(Rect::new(0, 0, 60, 5));
         map.render(*buf.area(), &mut buf);
         let x0 = 7; // "mu" + "0.4" + 2
         let a = buf.cell((x0, 0)).unwrap();
         assert_eq!(a.symbol(), "▀");
         assert_eq!((a.fg, a.bg), (Color::Red, Color::Blue));
+        // Top pending, bottom period 2: the lower half block alone is painted.
         let b = buf.cell((x0 + 1, 0)).unwrap();
-        assert_eq!((b.fg, b.bg), (Color::Reset, Color::Cyan));
+        assert_eq!(b.symbol(), "▄");
+        assert_eq!((b.fg, b.bg), (Color::Cyan, Color::Reset));
+        // Both pending: a dot, not a colour.
+        let c = buf.cell((x0 + 2, 0)).unwrap();
+        assert_eq!(c.symbol(), "·");
+        assert_eq!(c.bg, Color::Reset);
+        // The legend explains the colours with swatches of the same colours.
+        let legend = text(&buf);
+        assert!(legend.contains("█ period 1"), "{legend}");
+        assert!(legend.contains("· not computed"), "{legend}");
+        let swatch = (0..60)
+            .flat_map(|x| (0..5).map(move |y| (x, y)))
+            .find(|&p| buf.cell(p).unwrap().symbol() == "█")
+            .unwrap();
+        assert_eq!(buf.cell(swatch).unwrap().fg, Color::Blue);
     }
 
     #[test]
@@ -278,10 +667,11 @@ mod tests {
             cells: &cells,
             cursor: None,
             color: false,
+            symbols: false,
         };
         let mut buf = Buffer::empty(Rect::new(0, 0, 60, 12));
         map.render(*buf.area(), &mut buf);
-        let text = crate::tui::view::buffer_to_text(&buf);
+        let text = text(&buf);
         let first = text.lines().next().unwrap();
         let map_part: String = first.chars().skip(8).collect();
         assert_eq!(map_part.len(), 52);
@@ -292,5 +682,122 @@ mod tests {
         let mut small = Buffer::empty(Rect::new(0, 0, 8, 3));
         map.render(*small.area(), &mut small);
         assert!(crate::tui::view::buffer_to_text(&small).starts_with("atlas: t"));
+    }
+
+    #[test]
+    fn the_legend_wraps_at_item_boundaries_and_fit_fills_the_area() {
+        for color in [false, true] {
+            let lines = legend_lines(color, 40);
+            assert!(lines.len() >= 3, "{lines:?}");
+            assert!(lines.iter().all(|l| l.width() <= 40));
+            let all: String = lines
+                .iter()
+                .map(|l| l.to_string())
+                .collect::<Vec<_>>()
+                .join("  ");
+            assert!(all.contains("chaotic") && all.ends_with("not computed"));
+        }
+        // A grid of the fitted size shows every cell exactly once: each column its own x.
+        let g = grid(2, 2);
+        let area = Rect::new(0, 0, 50, 14);
+        for color in [false, true] {
+            let probe = AtlasMap {
+                grid: &g,
+                cells: &[],
+                cursor: None,
+                color,
+                symbols: true,
+            };
+            let (nx, ny) = probe.fit(area);
+            let fitted = grid(nx, ny);
+            // Column i: period 1 + i % 9 in every row.
+            let cells: Vec<Option<CellClass>> = (0..nx * ny)
+                .map(|n| Some(CellClass::Periodic(1 + (n % nx) % 9)))
+                .collect();
+            let map = AtlasMap {
+                grid: &fitted,
+                cells: &cells,
+                cursor: None,
+                color: false,
+                symbols: true,
+            };
+            let mut buf = Buffer::empty(area);
+            map.render(area, &mut buf);
+            let t = text(&buf);
+            let first: String = t.lines().next().unwrap().chars().rev().take(nx).collect();
+            let want: String = (0..nx)
+                .rev()
+                .map(|i| char::from(b'1' + (i % 9) as u8))
+                .collect();
+            assert_eq!(first, want, "{t}");
+            assert!(t.starts_with("μ 0.4"), "{t}");
+            assert_eq!(ny % if color { 2 } else { 1 }, 0);
+        }
+    }
+
+    #[test]
+    fn the_x_axis_gets_round_labels_between_its_ends_when_wide() {
+        let g = grid(120, 4);
+        let cells = vec![None; 480];
+        let map = AtlasMap {
+            grid: &g,
+            cells: &cells,
+            cursor: None,
+            color: false,
+            symbols: true,
+        };
+        let mut buf = Buffer::empty(Rect::new(0, 0, 128, 7));
+        map.render(*buf.area(), &mut buf);
+        let t = text(&buf);
+        let axis = t.lines().nth(4).unwrap();
+        assert!(axis.contains("ω 2"), "{t}");
+        for v in ["3", "4", "5", "6"] {
+            assert!(axis.split_whitespace().any(|w| w == v), "{v}: {axis}");
+        }
+        assert!(axis.ends_with("6.5"), "{axis}");
+        // Rows not computed are dots, not a class.
+        assert!(t.lines().next().unwrap().ends_with("····"), "{t}");
+    }
+
+    #[test]
+    fn the_panel_titles_the_progress_and_names_the_cell_under_the_cursor() {
+        let g = grid(6, 40);
+        let mut cells = vec![None; 6 * 40];
+        cells[6 * 3 + 2] = Some(CellClass::Chaotic);
+        let cell = Cell {
+            x: g.x.value_at(2),
+            class: CellClass::Chaotic,
+            r_range: Some((0.98, 1.07)),
+            lambda: Some(0.41),
+            k: None,
+            failure: None,
+        };
+        for color in [false, true] {
+            let panel = AtlasPanel {
+                map: AtlasMap {
+                    grid: &g,
+                    cells: &cells,
+                    cursor: Some((2, 3)),
+                    color,
+                    symbols: true,
+                },
+                rows_done: 12,
+                direction: "up",
+                lyapunov: true,
+                progress: Progress::Running,
+                cursor_cell: Some(&cell),
+            };
+            let mut buf = Buffer::empty(Rect::new(0, 0, 70, 16));
+            panel.render(*buf.area(), &mut buf);
+            let t = text(&buf);
+            println!("{t}");
+            let lines: Vec<&str> = t.lines().collect();
+            assert!(lines[0].contains("Chaos atlas ω × μ"), "{t}");
+            assert!(lines[0].contains("rows 12/40"), "{t}");
+            assert!(
+                lines[1].contains("ω 3.800  μ 0.031: chaotic  r 0.9800–1.0700  λ 0.410"),
+                "{t}"
+            );
+        }
     }
 }
