@@ -618,3 +618,52 @@ fn lyapunov_and_k_classify_the_papers_chaotic_case() {
         "--lyapunov-intervals must be in 1..=",
     );
 }
+
+#[test]
+fn the_explorers_atlas_job_computes_the_command_lines_rows() {
+    use rubscope::analysis::atlas::{AtlasGrid, AtlasRow, Axis, CSV_HEADER};
+    use rubscope::analysis::sweep::Direction;
+    use rubscope::simulate::CancelToken;
+    use rubscope::worker::{Job, Report, Request, atlas::explorer_atlas, run_job};
+    let dir = scratch("explorer");
+    let out = dir.join("cli.csv");
+    ok(&atlas_args(&[], s(&out)));
+    // The explorer's parameters: the paper's, with the QUICK transients; its cursor elsewhere
+    // (the atlas does not depend on it).
+    let mut preset = rubscope::preset::Preset::default();
+    preset.sweep.transient_periods = 40;
+    preset.sweep.record_periods = 16;
+    preset.model.omega = 4.9;
+    preset.model.mu = 0.3;
+    let grid = AtlasGrid {
+        x: Axis::parse("--x", GRID[1]).unwrap(),
+        y: Axis::parse("--y", GRID[3]).unwrap(),
+    };
+    let atlas = explorer_atlas(&preset, grid, Direction::Up, false);
+    let rows = std::sync::Mutex::new(Vec::<AtlasRow>::new());
+    run_job(
+        Request {
+            generation: 1,
+            job: Job::Atlas {
+                atlas: Box::new(atlas),
+                rows: vec![0, 4, 2, 6, 1, 3, 5, 7],
+                threads: 2,
+            },
+        },
+        &CancelToken::new(),
+        &|u| {
+            match u.report {
+                Report::AtlasRow(row) => rows.lock().unwrap().push(*row),
+                Report::Failed { message } => panic!("{message}"),
+                _ => {}
+            }
+            true
+        },
+    );
+    let mut rows = rows.into_inner().unwrap();
+    rows.sort_by_key(|r| r.index);
+    let mut csv = format!("{CSV_HEADER}\n");
+    rows.iter().for_each(|r| csv.push_str(&r.to_csv()));
+    assert_eq!(rows.len(), 8);
+    assert_eq!(csv, std::fs::read_to_string(&out).unwrap());
+}
