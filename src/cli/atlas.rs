@@ -469,6 +469,33 @@ fn write_in_row_order(
     })
 }
 
+/// Write the rows of `atlas` held in memory (the explorer's export) as `rubscope atlas` writes
+/// its CSV file: the header, the rows in row order, and the sidecar `FILE.meta.json` recording
+/// the preset, the grid, the settings and the rows done (`complete` false when rows are
+/// missing). Both are written beside and renamed. The rows must be rows of `atlas`'s grid.
+pub fn write_csv_with_sidecar(
+    path: &Path,
+    atlas: &Atlas,
+    preset: &Preset,
+    rows: &[&AtlasRow],
+) -> CliResult {
+    let mut rows = rows.to_vec();
+    rows.sort_by_key(|r| r.index);
+    let mut text = format!("{CSV_HEADER}\n");
+    for row in &rows {
+        text.push_str(&row.to_csv());
+    }
+    let done: Vec<usize> = rows.iter().map(|r| r.index).collect();
+    let id = identity(atlas, preset, Format::Csv, None);
+    write_atomically(
+        &sidecar_path(path),
+        sidecar_value(&id, &done, atlas.grid.y.count)
+            .to_string()
+            .as_bytes(),
+    )?;
+    write_atomically(path, text.as_bytes())
+}
+
 /// Run the `atlas` command.
 pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     match &args.action {
@@ -999,5 +1026,48 @@ fn show(path: &Path, width: u16, height: u16) -> CliResult {
             message: format!("cannot write to stdout: {e}"),
             code: 1,
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_in_memory_are_written_as_a_resumable_atlas_file() {
+        let mut preset = Preset::default();
+        preset.sweep.transient_periods = 30;
+        preset.sweep.record_periods = 8;
+        let grid = AtlasGrid {
+            x: Axis::parse("--x", "omega=3.5:4.5:3").unwrap(),
+            y: Axis::parse("--y", "mu=0:0.4:3").unwrap(),
+        };
+        let atlas = Atlas::of_preset(&preset, grid, Direction::Up, None, false);
+        let cancel = CancelToken::new();
+        let (r0, r2) = (
+            atlas.row(0, &cancel).unwrap(),
+            atlas.row(2, &cancel).unwrap(),
+        );
+        let dir = std::env::temp_dir().join(format!("rubscope-atlas-mem-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("atlas.csv");
+        // Given out of order: written in row order.
+        write_csv_with_sidecar(&path, &atlas, &preset, &[&r2, &r0]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            format!("{CSV_HEADER}\n{}{}", r0.to_csv(), r2.to_csv())
+        );
+        // What a rerun of the same command checks before it resumes: the same atlas, rows 0
+        // and 2 done, row 1 missing.
+        let side = read_sidecar(&path).unwrap();
+        let id = identity(&atlas, &preset, Format::Csv, None);
+        assert_eq!(comparable(&side, true), comparable(&id, true));
+        assert_eq!(side["complete"], false);
+        assert_eq!(side["rows_done"], json!([0, 2]));
+        let scan = scan(&path, &atlas.grid, Format::Csv).unwrap();
+        assert_eq!(scan.rows.iter().map(|r| r.0).collect::<Vec<_>>(), [0, 2]);
+        assert_eq!(scan.valid_len, scan.len);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
