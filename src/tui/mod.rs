@@ -7,6 +7,7 @@
 //! and at once after a key press.
 
 pub mod app;
+pub mod atlas;
 pub mod export;
 pub mod keys;
 pub mod store;

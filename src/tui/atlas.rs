@@ -1,0 +1,311 @@
+//! The explorer's chaos atlas: the rows computed so far ([`AtlasData`], results) and what the
+//! atlas view shows ([`AtlasView`]: whether it is open, the y parameter, λ per cell, the 2-D
+//! cursor, the grid size fitted to the panel).
+//!
+//! The atlas is x = ω over the preset's sweep range × y = one of
+//! [`Y_CHOICES`](rubscope::worker::atlas::Y_CHOICES) (μ first), each row a continuation in ω on
+//! the followed branch, computed by the worker's atlas job only while the view is open (it is
+//! the costliest job, and nobody should pay for a map they are not looking at). Its rows are
+//! kept when the view closes, and reopening it computes only the missing ones. Moving the cursor
+//! or applying a cell (ω and y from the cell) does not change what the atlas computes
+//! ([`explorer_atlas`] ignores the two parameters it varies); any other change does, and the
+//! rows start over.
+
+use rubscope::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, Cell, CellClass};
+use rubscope::analysis::atlas::{parameter, set_parameter};
+use rubscope::analysis::sweep::Direction;
+use rubscope::preset::Preset;
+use rubscope::worker::atlas::{Y_CHOICES, YChoice, explorer_atlas, grid, row_order};
+
+/// The rows of one atlas as they arrive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtlasData {
+    atlas: Atlas,
+    /// By y index.
+    rows: Vec<Option<AtlasRow>>,
+    /// The class of every cell, row-major (`classes[j * x.count + i]`), `None` where the row is
+    /// not in yet: what the map draws, kept ready so a frame allocates nothing.
+    classes: Vec<Option<CellClass>>,
+    done: usize,
+}
+
+impl AtlasData {
+    /// No rows yet of `atlas`.
+    pub fn new(atlas: Atlas) -> AtlasData {
+        let (nx, ny) = (atlas.grid.x.count, atlas.grid.y.count);
+        AtlasData {
+            atlas,
+            rows: vec![None; ny],
+            classes: vec![None; nx * ny],
+            done: 0,
+        }
+    }
+
+    /// What these rows are rows of.
+    pub fn atlas(&self) -> &Atlas {
+        &self.atlas
+    }
+
+    pub fn grid(&self) -> &AtlasGrid {
+        &self.atlas.grid
+    }
+
+    /// Take a finished row; one that is not of this grid (index or length) or already in is
+    /// ignored. Returns whether it was taken.
+    pub fn insert(&mut self, row: AtlasRow) -> bool {
+        let nx = self.atlas.grid.x.count;
+        let j = row.index;
+        if row.cells.len() != nx || self.rows.get(j).is_none_or(Option::is_some) {
+            return false;
+        }
+        for (slot, cell) in self.classes[j * nx..(j + 1) * nx]
+            .iter_mut()
+            .zip(&row.cells)
+        {
+            *slot = Some(cell.class);
+        }
+        self.rows[j] = Some(row);
+        self.done += 1;
+        true
+    }
+
+    /// Rows in so far.
+    pub fn rows_done(&self) -> usize {
+        self.done
+    }
+
+    pub fn complete(&self) -> bool {
+        self.done == self.rows.len()
+    }
+
+    /// The cell classes, row-major, `None` where not computed.
+    pub fn classes(&self) -> &[Option<CellClass>] {
+        &self.classes
+    }
+
+    /// Cell (i, j), once its row is in.
+    pub fn cell(&self, i: usize, j: usize) -> Option<&Cell> {
+        self.rows.get(j)?.as_ref()?.cells.get(i)
+    }
+
+    /// The rows still to compute, coarse to fine.
+    pub fn missing_rows(&self) -> Vec<usize> {
+        let done: Vec<bool> = self.rows.iter().map(Option::is_some).collect();
+        row_order(&done)
+    }
+
+    /// The rows in, in row order.
+    pub fn rows(&self) -> impl Iterator<Item = &AtlasRow> {
+        self.rows.iter().flatten()
+    }
+}
+
+/// What the atlas view shows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtlasView {
+    /// Whether the atlas replaces the bifurcation diagram (and its job runs).
+    pub shown: bool,
+    /// Index of the y parameter in [`Y_CHOICES`].
+    pub y: usize,
+    /// Estimate λ in every cell, so chaotic and quasi-periodic cells are told apart (about three
+    /// times the work of the classes alone).
+    pub lyapunov: bool,
+    /// (x index, y index) of the cursor.
+    pub cursor: (usize, usize),
+    /// (x count, y count): the grid that fills the panel, fitted when the view opens.
+    pub size: (usize, usize),
+}
+
+impl Default for AtlasView {
+    fn default() -> Self {
+        AtlasView {
+            shown: false,
+            y: 0,
+            lyapunov: false,
+            cursor: (0, 0),
+            size: (48, 16),
+        }
+    }
+}
+
+/// The index of the grid value of `axis` nearest `v`.
+fn nearest(axis: &Axis, v: f64) -> usize {
+    if axis.count < 2 || !v.is_finite() {
+        return 0;
+    }
+    let t = (v - axis.from) / (axis.to - axis.from) * (axis.count - 1) as f64;
+    t.round().clamp(0.0, (axis.count - 1) as f64) as usize
+}
+
+impl AtlasView {
+    /// The y parameter.
+    pub fn choice(&self) -> &'static YChoice {
+        &Y_CHOICES[self.y % Y_CHOICES.len()]
+    }
+
+    /// The atlas these settings ask for with `preset`'s parameters, continued in `direction`.
+    pub fn wanted(&self, preset: &Preset, direction: Direction) -> Atlas {
+        let (nx, ny) = self.size;
+        explorer_atlas(
+            preset,
+            grid(preset, self.choice(), nx, ny),
+            direction,
+            self.lyapunov,
+        )
+    }
+
+    /// Put the cursor on the cell nearest `preset`'s ω and y parameter.
+    pub fn place_cursor(&mut self, grid: &AtlasGrid, preset: &Preset) {
+        self.cursor = (
+            nearest(&grid.x, preset.model.omega),
+            nearest(&grid.y, parameter(&preset.model, &grid.y.name)),
+        );
+    }
+
+    /// Move the cursor by `dx` columns and `dy` rows (up is +), staying on the grid.
+    pub fn move_cursor(&mut self, grid: &AtlasGrid, dx: i64, dy: i64) {
+        let step = |at: usize, d: i64, n: usize| {
+            (at as i64 + d).clamp(0, n.saturating_sub(1) as i64) as usize
+        };
+        self.cursor = (
+            step(self.cursor.0, dx, grid.x.count),
+            step(self.cursor.1, dy, grid.y.count),
+        );
+    }
+
+    /// (ω, y value) at the cursor.
+    pub fn at_cursor(&self, grid: &AtlasGrid) -> (f64, f64) {
+        (
+            grid.x.value_at(self.cursor.0),
+            grid.y.value_at(self.cursor.1),
+        )
+    }
+
+    /// `preset` with ω and the y parameter of the cell under the cursor, or why not.
+    pub fn apply(&self, grid: &AtlasGrid, preset: &Preset) -> Result<Preset, String> {
+        let (x, y) = self.at_cursor(grid);
+        let mut p = preset.clone();
+        p.model = set_parameter(&p.model, &grid.x.name, x);
+        p.model = set_parameter(&p.model, &grid.y.name, y);
+        p.validate().map_err(|e| e.to_string())?;
+        Ok(p)
+    }
+
+    /// The next y parameter of [`Y_CHOICES`].
+    pub fn next_y(&mut self) {
+        self.y = (self.y + 1) % Y_CHOICES.len();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rubscope::analysis::atlas::CellClass;
+
+    fn row(atlas: &Atlas, j: usize, class: CellClass) -> AtlasRow {
+        AtlasRow {
+            index: j,
+            y: atlas.grid.y.value_at(j),
+            cells: (0..atlas.grid.x.count)
+                .map(|i| Cell {
+                    x: atlas.grid.x.value_at(i),
+                    class,
+                    r_range: Some((1.0, 1.0)),
+                    lambda: None,
+                    k: None,
+                    failure: None,
+                })
+                .collect(),
+        }
+    }
+
+    fn view(nx: usize, ny: usize) -> AtlasView {
+        AtlasView {
+            size: (nx, ny),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn rows_land_in_place_once_and_foreign_rows_are_ignored() {
+        let atlas = view(4, 10).wanted(&Preset::default(), Direction::Up);
+        let mut data = AtlasData::new(atlas.clone());
+        assert_eq!(data.missing_rows()[..2], [0, 8]);
+        assert!(data.insert(row(&atlas, 8, CellClass::Chaotic)));
+        assert!(
+            !data.insert(row(&atlas, 8, CellClass::Periodic(1))),
+            "twice"
+        );
+        assert!(
+            !data.insert(row(&atlas, 10, CellClass::Chaotic)),
+            "off the grid"
+        );
+        let mut short = row(&atlas, 2, CellClass::Chaotic);
+        short.cells.pop();
+        assert!(!data.insert(short), "too few cells");
+        assert_eq!(data.rows_done(), 1);
+        assert!(!data.complete());
+        assert_eq!(data.classes()[8 * 4..9 * 4], [Some(CellClass::Chaotic); 4]);
+        assert!(data.classes()[..8 * 4].iter().all(Option::is_none));
+        assert_eq!(data.cell(3, 8).unwrap().class, CellClass::Chaotic);
+        assert!(data.cell(3, 7).is_none());
+        assert!(!data.missing_rows().contains(&8));
+        for j in data.missing_rows() {
+            data.insert(row(&atlas, j, CellClass::Periodic(1)));
+        }
+        assert!(data.complete());
+        let order: Vec<usize> = data.rows().map(|r| r.index).collect();
+        assert_eq!(order, (0..10).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn the_cursor_maps_to_the_cells_omega_and_y_and_applies_both() {
+        let preset = Preset::default(); // ω = 3.6, μ = 0.2, sweep 2 … 6.5
+        let mut v = view(10, 5); // ω 2, 2.5, …, 6.5; μ 0, 0.1, …, 0.4
+        let g = v.wanted(&preset, Direction::Up).grid;
+        v.place_cursor(&g, &preset);
+        // ω = 3.6 is nearest 3.5 (index 3); μ = 0.2 is index 2.
+        assert_eq!(v.cursor, (3, 2));
+        assert_eq!(v.at_cursor(&g), (3.5, 0.2));
+        v.move_cursor(&g, 2, 1);
+        assert_eq!(v.at_cursor(&g), (4.5, 0.30000000000000004));
+        v.move_cursor(&g, 100, -100);
+        assert_eq!(v.cursor, (9, 0));
+        assert_eq!(v.at_cursor(&g), (6.5, 0.0));
+        let p = v.apply(&g, &preset).unwrap();
+        assert_eq!((p.model.omega, p.model.mu), (6.5, 0.0));
+        assert_eq!(p.model.gamma, preset.model.gamma);
+        // Applying a cell does not change the atlas: its rows stay valid.
+        assert_eq!(
+            v.wanted(&p, Direction::Up),
+            v.wanted(&preset, Direction::Up)
+        );
+        // Another y parameter: γ, the cursor's row is γ's.
+        v.next_y();
+        assert_eq!(v.choice().name, "gamma");
+        let g = v.wanted(&preset, Direction::Up).grid;
+        assert_eq!(g.y.name, "gamma");
+        v.place_cursor(&g, &preset);
+        v.move_cursor(&g, 0, 1);
+        let p = v.apply(&g, &preset).unwrap();
+        assert_eq!(p.model.gamma, g.y.value_at(v.cursor.1));
+        assert_eq!(p.model.mu, preset.model.mu);
+    }
+
+    #[test]
+    fn what_the_atlas_computes_changes_with_the_model_the_branch_lambda_and_size() {
+        let p = Preset::default();
+        let v = view(10, 5);
+        let base = v.wanted(&p, Direction::Up);
+        let mut q = p.clone();
+        q.model.gamma = 1.0;
+        assert_ne!(v.wanted(&q, Direction::Up), base);
+        assert_ne!(v.wanted(&p, Direction::Down), base);
+        let with_lambda = AtlasView {
+            lyapunov: true,
+            ..v.clone()
+        };
+        assert!(with_lambda.wanted(&p, Direction::Up).lyapunov.is_some());
+        assert_ne!(view(12, 5).wanted(&p, Direction::Up), base);
+    }
+}
