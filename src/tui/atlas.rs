@@ -128,6 +128,17 @@ impl Default for AtlasView {
     }
 }
 
+/// What the atlas job should do after a change (see [`AtlasView::plan`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Plan {
+    /// Leave it as it is (running on current data, or idle with nothing to do).
+    Keep,
+    /// Start a new generation computing `rows` of `atlas` (this also stops a stale one).
+    Start { atlas: Box<Atlas>, rows: Vec<usize> },
+    /// Stop the running job (the view closed); the rows in are kept.
+    Stop,
+}
+
 /// The index of the grid value of `axis` nearest `v`.
 fn nearest(axis: &Axis, v: f64) -> usize {
     if axis.count < 2 || !v.is_finite() {
@@ -152,6 +163,38 @@ impl AtlasView {
             direction,
             self.lyapunov,
         )
+    }
+
+    /// Bring `data` in line with what the view asks for on `preset` and `direction` (rows of
+    /// another atlas are dropped; the cursor then goes to the cell of the current parameters),
+    /// and say what the job must do, `running` telling whether it runs now. The atlas runs only
+    /// while the view is shown.
+    pub fn plan(
+        &mut self,
+        data: &mut Option<AtlasData>,
+        preset: &Preset,
+        direction: Direction,
+        running: bool,
+    ) -> Plan {
+        let wanted = self.wanted(preset, direction);
+        let stale = data.as_ref().is_none_or(|d| d.atlas() != &wanted);
+        if stale {
+            self.place_cursor(&wanted.grid, preset);
+            *data = Some(AtlasData::new(wanted));
+        }
+        let Some(d) = data.as_ref() else {
+            return Plan::Keep;
+        };
+        match (self.shown, running) {
+            (false, true) => Plan::Stop,
+            (false, false) => Plan::Keep,
+            (true, true) if !stale => Plan::Keep,
+            (true, _) if d.complete() => Plan::Keep,
+            (true, _) => Plan::Start {
+                atlas: Box::new(d.atlas().clone()),
+                rows: d.missing_rows(),
+            },
+        }
     }
 
     /// Put the cursor on the cell nearest `preset`'s ω and y parameter.
@@ -290,6 +333,59 @@ mod tests {
         let p = v.apply(&g, &preset).unwrap();
         assert_eq!(p.model.gamma, g.y.value_at(v.cursor.1));
         assert_eq!(p.model.mu, preset.model.mu);
+    }
+
+    #[test]
+    fn the_job_runs_only_while_shown_resumes_missing_rows_and_restarts_when_stale() {
+        let p = Preset::default();
+        let mut v = view(6, 12);
+        let mut data = None;
+        // Closed: nothing runs, but the data is ready for the view (and the cursor placed).
+        assert_eq!(v.plan(&mut data, &p, Direction::Up, false), Plan::Keep);
+        assert_eq!(data.as_ref().unwrap().rows_done(), 0);
+        assert_eq!(v.cursor, (2, 6)); // ω 3.6 → 3.8 of 2, 2.9, 3.8, …; μ 0.2 → 0.218
+        v.shown = true;
+        let Plan::Start { atlas, rows } = v.plan(&mut data, &p, Direction::Up, false) else {
+            panic!("opening starts the atlas");
+        };
+        assert_eq!(rows[..2], [0, 8]);
+        assert_eq!(rows.len(), 12);
+        // While it runs, a change that keeps the atlas (the cursor's ω, μ) changes nothing.
+        let mut q = p.clone();
+        q.model.omega = 5.0;
+        q.model.mu = 0.1;
+        assert_eq!(v.plan(&mut data, &q, Direction::Up, true), Plan::Keep);
+        data.as_mut()
+            .unwrap()
+            .insert(row(&atlas, 0, CellClass::Chaotic));
+        data.as_mut()
+            .unwrap()
+            .insert(row(&atlas, 8, CellClass::Chaotic));
+        // Closing stops it, keeping the rows; reopening asks only for the missing ones.
+        v.shown = false;
+        assert_eq!(v.plan(&mut data, &q, Direction::Up, true), Plan::Stop);
+        v.shown = true;
+        let Plan::Start { rows, .. } = v.plan(&mut data, &q, Direction::Up, false) else {
+            panic!("reopening resumes");
+        };
+        assert_eq!(rows.len(), 10);
+        assert!(!rows.contains(&0) && !rows.contains(&8));
+        // Another γ: a new atlas from scratch, which replaces the running job.
+        let mut g = q.clone();
+        g.model.gamma = 1.1;
+        let Plan::Start { atlas, rows } = v.plan(&mut data, &g, Direction::Up, true) else {
+            panic!("a stale atlas restarts");
+        };
+        assert_eq!(rows.len(), 12);
+        assert_eq!(atlas.params.gamma, 1.1);
+        assert_eq!(data.as_ref().unwrap().rows_done(), 0);
+        // Complete: nothing to run, ever (idle is idle).
+        for j in 0..12 {
+            data.as_mut()
+                .unwrap()
+                .insert(row(&atlas, j, CellClass::Periodic(1)));
+        }
+        assert_eq!(v.plan(&mut data, &g, Direction::Up, false), Plan::Keep);
     }
 
     #[test]
