@@ -11,7 +11,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 mod analysis;
-mod atlas;
+pub mod atlas;
 mod bench;
 pub mod continuation;
 pub mod figure;

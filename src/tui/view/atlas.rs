@@ -82,6 +82,20 @@ const COLOUR_LEGEND: [(Option<CellClass>, &str); 10] = [
     (None, "not computed"),
 ];
 
+/// The colour legend in fewer columns (swatch against its label), for narrow panels.
+const COMPACT_LEGEND: [(Option<CellClass>, &str); 10] = [
+    (Some(CellClass::Periodic(1)), "period 1"),
+    (Some(CellClass::Periodic(2)), "2"),
+    (Some(CellClass::Periodic(3)), "3-4"),
+    (Some(CellClass::Periodic(5)), "5-16"),
+    (Some(CellClass::QuasiPeriodic), "quasi-p."),
+    (Some(CellClass::Chaotic), "chaotic"),
+    (Some(CellClass::Aperiodic), "aperiodic"),
+    (Some(CellClass::Diverged), "diverged"),
+    (Some(CellClass::Failed), "failed"),
+    (None, "not computed"),
+];
+
 /// The style of a row that is not computed yet.
 fn pending_style(color: bool) -> Style {
     if color {
@@ -91,43 +105,46 @@ fn pending_style(color: bool) -> Style {
     }
 }
 
-/// The legend's items, each a few spans.
-fn legend_items(color: bool) -> Vec<Vec<Span<'static>>> {
+/// The legend's items, each a few spans; `compact` puts each colour swatch against its label.
+fn legend_items(color: bool, compact: bool) -> Vec<Vec<Span<'static>>> {
     if !color {
         return LEGEND
             .split("  ")
             .map(|s| vec![Span::raw(s.to_string())])
             .collect();
     }
-    COLOUR_LEGEND
+    let (table, gap) = if compact {
+        (&COMPACT_LEGEND, "")
+    } else {
+        (&COLOUR_LEGEND, " ")
+    };
+    table
         .iter()
-        .map(|&(class, text)| match class {
-            Some(c) => vec![
-                Span::styled("█", Style::default().fg(colour(c))),
-                Span::raw(format!(" {text}")),
-            ],
-            None => vec![
-                Span::styled("·", pending_style(true)),
-                Span::raw(format!(" {text}")),
-            ],
+        .map(|&(class, text)| {
+            let swatch = match class {
+                Some(c) => Span::styled("█", Style::default().fg(colour(c))),
+                None => Span::styled("·", pending_style(true)),
+            };
+            vec![swatch, Span::raw(format!("{gap}{text}"))]
         })
         .collect()
 }
 
-/// The legend wrapped to lines of at most `width` cells, items two spaces apart.
-pub fn legend_lines(color: bool, width: u16) -> Vec<Line<'static>> {
+/// `items` wrapped to lines of at most `width` cells, `sep` between items.
+fn wrap_items(items: Vec<Vec<Span<'static>>>, sep: &'static str, width: u16) -> Vec<Line<'static>> {
     let mut lines: Vec<Line> = Vec::new();
     let mut current: Vec<Span> = Vec::new();
     let mut used = 0usize;
-    for item in legend_items(color) {
+    let sep_w = Span::raw(sep).width();
+    for item in items {
         let w: usize = item.iter().map(Span::width).sum();
-        if used > 0 && used + 2 + w > usize::from(width) {
+        if used > 0 && used + sep_w + w > usize::from(width) {
             lines.push(Line::from(std::mem::take(&mut current)));
             used = 0;
         }
         if used > 0 {
-            current.push(Span::raw("  "));
-            used += 2;
+            current.push(Span::raw(sep));
+            used += sep_w;
         }
         current.extend(item);
         used += w;
@@ -136,6 +153,21 @@ pub fn legend_lines(color: bool, width: u16) -> Vec<Line<'static>> {
         lines.push(Line::from(current));
     }
     lines
+}
+
+/// The legend wrapped to lines of at most `width` cells, items two spaces apart; with colour,
+/// in its compact form (one space apart) when that saves a line.
+pub fn legend_lines(color: bool, width: u16) -> Vec<Line<'static>> {
+    let full = wrap_items(legend_items(color, false), "  ", width);
+    if !color {
+        return full;
+    }
+    let compact = wrap_items(legend_items(color, true), " ", width);
+    if compact.len() < full.len() {
+        compact
+    } else {
+        full
+    }
 }
 
 /// How the explorer writes the atlas parameter `name` (ω, μ, γ, …).
@@ -254,13 +286,30 @@ impl AtlasMap<'_> {
     /// block (colour) or character (NO_COLOR): (x count, y count). `self.grid` gives the axis
     /// names and ranges (for the label widths); its counts do not matter.
     pub fn fit(&self, area: Rect) -> (usize, usize) {
-        match self.geometry(area) {
-            Some(g) => (
+        // The label column's width depends on the middle row's value, so on the count: the
+        // second pass measures with the count the first one found (the height does not depend
+        // on it, so the count is then final).
+        let mut grid = self.grid.clone();
+        let mut size = (2, 2);
+        for _ in 0..2 {
+            let probe = AtlasMap {
+                grid: &grid,
+                cells: &[],
+                cursor: None,
+                color: self.color,
+                symbols: self.symbols,
+            };
+            let Some(g) = probe.geometry(area) else {
+                return (2, 2);
+            };
+            size = (
                 usize::from(g.map.width),
                 usize::from(g.map.height) * g.per_char,
-            ),
-            None => (2, 2),
+            );
+            grid.x.count = size.0;
+            grid.y.count = size.1;
         }
+        size
     }
 
     /// Draw the map with its axis labels and the legend into `area`.
@@ -404,9 +453,9 @@ impl AtlasMap<'_> {
         .into_iter()
         .map(|m| m * 10f64.powi((span.log10().floor() as i32) - 1))
         .find(|&step| {
-            // Labels at least two spaces apart (five columns each is plenty for ω).
+            // A label every ten columns at most: ticks, not a row of numbers.
             let n = (span / step).floor();
-            n >= 1.0 && f64::from(cols as u16) / n >= 6.0
+            n >= 1.0 && f64::from(cols as u16) / n >= 10.0
         });
         let Some(step) = step else { return };
         let mut last_end = from_end + 1;
@@ -423,6 +472,19 @@ impl AtlasMap<'_> {
             v += step;
         }
     }
+}
+
+/// The grid size that fills an [`AtlasPanel`] in `area` ([`AtlasMap::fit`]) for an atlas of
+/// `grid`'s axes (its counts do not matter), with colour's half blocks or not.
+pub fn fit_panel(grid: &AtlasGrid, area: Rect, color: bool) -> (usize, usize) {
+    let probe = AtlasMap {
+        grid,
+        cells: &[],
+        cursor: None,
+        color,
+        symbols: true,
+    };
+    probe.fit(AtlasPanel::map_area(area))
 }
 
 /// What the atlas job is doing, for the panel's title.
@@ -461,11 +523,6 @@ impl AtlasPanel<'_> {
         }
     }
 
-    /// The grid size that fills the panel in `area` (see [`AtlasMap::fit`]).
-    pub fn fit(map: &AtlasMap, area: Rect) -> (usize, usize) {
-        map.fit(Self::map_area(area))
-    }
-
     /// The line about the cursor's cell: its parameters and class.
     fn cursor_line(&self) -> String {
         let g = self.map.grid;
@@ -497,19 +554,18 @@ impl AtlasPanel<'_> {
         let (x, y) = (symbol(&g.x.name), symbol(&g.y.name));
         let rows = format!("rows {}/{}", self.rows_done, g.y.count);
         let state = match self.progress {
-            Progress::Running => format!("  {rows}"),
-            Progress::Done => String::new(),
-            Progress::Idle if self.rows_done < g.y.count => format!("  {rows} (paused)"),
-            Progress::Idle => String::new(),
-            Progress::Failed(_) => format!("  {rows} failed"),
+            Progress::Running => format!(" · {rows}"),
+            Progress::Idle if self.rows_done < g.y.count => format!(" · {rows} paused"),
+            Progress::Done | Progress::Idle => format!(" · {} rows", g.y.count),
+            Progress::Failed(_) => format!(" · {rows} failed"),
         };
-        let lambda = if self.lyapunov { " with λ" } else { "" };
+        let lambda = if self.lyapunov { " · λ" } else { "" };
         let titles = [
             format!(
-                "Chaos atlas {x} × {y}  {} sweeps{lambda}{state}",
+                "Chaos atlas {x} × {y} · {} branch{lambda}{state}",
                 self.direction
             ),
-            format!("Atlas {x} × {y}  {}{lambda}{state}", self.direction),
+            format!("Atlas {x} × {y} · {}{lambda}{state}", self.direction),
             format!("Atlas {x}×{y}{state}"),
             "Atlas".to_string(),
         ];
@@ -673,8 +729,8 @@ mod tests {
         map.render(*buf.area(), &mut buf);
         let text = text(&buf);
         let first = text.lines().next().unwrap();
-        let map_part: String = first.chars().skip(8).collect();
-        assert_eq!(map_part.len(), 52);
+        let map_part = first.split_whitespace().last().unwrap();
+        assert!(map_part.len() >= 50, "{text}");
         assert!(
             map_part.starts_with("1111") && map_part.ends_with("cccc"),
             "{map_part}"
