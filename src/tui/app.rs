@@ -10,6 +10,7 @@ use rubscope::model::Rotor;
 use rubscope::preset::Preset;
 use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
 
+use super::atlas::{AtlasView, Plan};
 use super::keys::{Action, Mode};
 use super::store::{Branch, Level, Results, StepInfo};
 // The K–ω grid size is the store's; `rubscope k-omega` reads it from here.
@@ -379,7 +380,7 @@ pub enum Overlay {
 
 /// One value per job kind, indexed by [`JobKind`] (in [`JobKind::ALL`] order).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PerJob<T>(pub [T; 4]);
+pub struct PerJob<T>(pub [T; JobKind::ALL.len()]);
 
 impl<T> std::ops::Index<JobKind> for PerJob<T> {
     type Output = T;
@@ -498,8 +499,12 @@ pub struct App {
     pub message: Option<Message>,
     pub theme: Theme,
     pub quit: bool,
-    /// Number of worker threads for the K–ω sweep.
+    /// Number of worker threads for the K–ω sweep and the atlas.
     pub threads: usize,
+    /// What the atlas view shows (open or not, y parameter, cursor, size).
+    pub atlas_view: AtlasView,
+    /// The terminal's size (columns, rows), when known: the atlas is fitted to its panel.
+    pub screen: Option<(u16, u16)>,
 }
 
 impl App {
@@ -515,17 +520,14 @@ impl App {
             overlay: Overlay::None,
             follow: Direction::Up,
             shown: ShownBranches::Both,
-            jobs: PerJob([
-                JobState::Idle,
-                JobState::Idle,
-                JobState::Idle,
-                JobState::Idle,
-            ]),
-            generations: PerJob([0; 4]),
+            jobs: PerJob(std::array::from_fn(|_| JobState::Idle)),
+            generations: PerJob([0; JobKind::ALL.len()]),
             message: None,
             theme,
             quit: false,
             threads: rubscope::analysis::zero_one::default_threads(),
+            atlas_view: AtlasView::default(),
+            screen: None,
         }
     }
 
@@ -600,6 +602,7 @@ impl App {
             (Overlay::Help, _) => Mode::Help,
             (Overlay::Picker { .. }, _) => Mode::Picker,
             (Overlay::None, Some(_)) => Mode::Editing,
+            (Overlay::None, None) if self.atlas_view.shown => Mode::Atlas,
             (Overlay::None, None) => Mode::Normal,
         }
     }
@@ -800,6 +803,13 @@ impl App {
             self.preset = new;
             return self.restart_analysis();
         }
+        let mut cmds = self.restart_all(new);
+        cmds.extend(self.sync_atlas());
+        cmds
+    }
+
+    /// [`App::set_preset`] for anything but the cursor: new sweeps and analysis.
+    fn restart_all(&mut self, new: Preset) -> Vec<Command> {
         let grid_changed = new.sweep != self.preset.sweep;
         self.preset = new;
         if grid_changed {
@@ -813,6 +823,99 @@ impl App {
         let mut cmds = self.restart_sweep();
         cmds.extend(self.restart_analysis());
         cmds
+    }
+
+    /// Bring the atlas in line with the parameters, the followed branch and whether its view is
+    /// shown: start, resume, restart or stop its job ([`AtlasView::plan`]).
+    fn sync_atlas(&mut self) -> Vec<Command> {
+        let running = matches!(self.jobs[JobKind::Atlas], JobState::Running { .. });
+        match self
+            .atlas_view
+            .plan(&mut self.results.atlas, &self.preset, self.follow, running)
+        {
+            Plan::Keep => Vec::new(),
+            Plan::Stop => {
+                self.generations[JobKind::Atlas] += 1;
+                self.jobs[JobKind::Atlas] = JobState::Idle;
+                vec![Command::Worker(Request::cancel(JobKind::Atlas))]
+            }
+            Plan::Start { atlas, rows } => {
+                let generation = self.next_generation(JobKind::Atlas);
+                vec![Command::Worker(Request {
+                    generation,
+                    job: Job::Atlas {
+                        atlas,
+                        rows,
+                        threads: self.threads,
+                    },
+                })]
+            }
+        }
+    }
+
+    /// `a`: show the atlas (fitted to its panel, from the cell of the current parameters) or
+    /// go back to the bifurcation diagram.
+    fn toggle_atlas(&mut self) -> Vec<Command> {
+        let view = &mut self.atlas_view;
+        view.shown = !view.shown;
+        if view.shown {
+            if let Some((w, h)) = self.screen {
+                let area = super::view::atlas_area(ratatui::layout::Rect::new(0, 0, w, h));
+                let grid = view.wanted(&self.preset, self.follow).grid;
+                view.size = super::view::atlas::fit_panel(&grid, area, self.theme.color);
+            }
+            if let Some(data) = &self.results.atlas {
+                let grid = data.grid().clone();
+                view.place_cursor(&grid, &self.preset);
+            }
+        }
+        self.sync_atlas()
+    }
+
+    /// The atlas action `action` (the atlas is shown).
+    fn atlas_action(&mut self, action: Action) -> Vec<Command> {
+        let Some(grid) = self.results.atlas.as_ref().map(|d| d.grid().clone()) else {
+            return Vec::new();
+        };
+        match action {
+            Action::AtlasMove(dx, dy) => {
+                self.atlas_view.move_cursor(&grid, dx.into(), dy.into());
+                Vec::new()
+            }
+            Action::AtlasApply => match self.atlas_view.apply(&grid, &self.preset) {
+                Ok(p) => {
+                    let (x, y) = self.atlas_view.at_cursor(&grid);
+                    let sym = super::view::atlas::symbol(&grid.y.name);
+                    let cmds = self.set_preset(p);
+                    self.say(
+                        format!(
+                            "ω = {x:.3}, {sym} = {y:.3} from the atlas: the diagram (a) and the analysis follow"
+                        ),
+                        false,
+                    );
+                    cmds
+                }
+                Err(e) => {
+                    self.say(e, true);
+                    Vec::new()
+                }
+            },
+            Action::AtlasNextY => {
+                self.atlas_view.next_y();
+                self.sync_atlas()
+            }
+            Action::AtlasLyapunov => {
+                self.atlas_view.lyapunov = !self.atlas_view.lyapunov;
+                let text = if self.atlas_view.lyapunov {
+                    "atlas with λ in every cell: chaotic and quasi-periodic told apart (slower)"
+                } else {
+                    "atlas without λ: periods only, the rest aperiodic"
+                };
+                self.say(text, false);
+                self.sync_atlas()
+            }
+            _ => Vec::new(),
+        }
     }
 
     /// Move the cursor by `n` grid steps of the shown level, snapping to the grid.
@@ -925,6 +1028,7 @@ impl App {
                 let mut cmds = self.restart_analysis();
                 cmds.push(self.cancel_k_omega());
                 cmds.extend(self.start_k_omega());
+                cmds.extend(self.sync_atlas());
                 cmds
             }
             Action::OpenPresets => {
@@ -981,12 +1085,24 @@ impl App {
             Action::NextBifurcation => self.jump_to_bifurcation(true),
             Action::PrevBifurcation => self.jump_to_bifurcation(false),
             Action::ExportFigures => vec![Command::ExportFigures],
+            Action::ToggleAtlas => self.toggle_atlas(),
+            Action::AtlasMove(..)
+            | Action::AtlasApply
+            | Action::AtlasNextY
+            | Action::AtlasLyapunov => self.atlas_action(action),
             Action::ZoomIn => self.zoom_in(),
             Action::ZoomOut => self.zoom_out(),
             Action::Recompute => {
                 // The computation is deterministic: with every job done and nothing changed, a
                 // recomputation would draw the same pixels after a minute of work.
-                if self.jobs.iter().all(|j| *j == JobState::Done) {
+                // (The atlas counts only while shown: it is not computed otherwise.)
+                let current = |(kind, j): (JobKind, &JobState)| {
+                    *j == JobState::Done
+                        || (kind == JobKind::Atlas
+                            && !self.atlas_view.shown
+                            && *j == JobState::Idle)
+                };
+                if JobKind::ALL.into_iter().zip(&self.jobs).all(current) {
                     self.say(
                         "nothing changed: the results on screen are current (change a parameter to recompute)",
                         false,
@@ -994,7 +1110,10 @@ impl App {
                     return Vec::new();
                 }
                 self.results.clear();
-                self.start()
+                self.results.atlas = None;
+                let mut cmds = self.start();
+                cmds.extend(self.sync_atlas());
+                cmds
             }
         }
     }
@@ -1026,7 +1145,8 @@ impl App {
         }
         self.results.reset(preset.sweep);
         self.preset = preset;
-        let cmds = self.start();
+        let mut cmds = self.start();
+        cmds.extend(self.sync_atlas());
         self.say(format!("loaded preset {name}"), false);
         cmds
     }
@@ -1916,12 +2036,8 @@ mod tests {
     #[test]
     fn recompute_with_nothing_changed_says_so_instead_of_working() {
         let mut a = app();
-        a.jobs = PerJob([
-            JobState::Done,
-            JobState::Done,
-            JobState::Done,
-            JobState::Done,
-        ]);
+        a.jobs = PerJob(std::array::from_fn(|_| JobState::Done));
+        a.jobs[JobKind::Atlas] = JobState::Idle; // never opened
         assert!(a.update(Action::Recompute).is_empty());
         assert!(a.message.as_ref().unwrap().text.contains("nothing changed"));
         a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());

@@ -24,6 +24,9 @@ pub struct Completeness {
     pub k_omega: (usize, usize),
     /// Whether the orbit, spectrum, Lyapunov exponent and 0-1 test at the cursor are all in.
     pub analysis: bool,
+    /// (atlas rows done, rows in its grid), when the atlas is part of the export: it has been
+    /// shown or has rows.
+    pub atlas: Option<(usize, usize)>,
 }
 
 impl Completeness {
@@ -45,6 +48,12 @@ impl Completeness {
                 && a.spectrum.is_some()
                 && a.lambda.is_some()
                 && a.zero_one.is_some(),
+            atlas: app
+                .results
+                .atlas
+                .as_ref()
+                .filter(|d| app.atlas_view.shown || d.rows_done() > 0)
+                .map(|d| (d.rows_done(), d.grid().y.count)),
         }
     }
 
@@ -53,6 +62,7 @@ impl Completeness {
         self.sweeps.iter().all(|&(_, done, total)| done == total)
             && self.k_omega.0 == self.k_omega.1
             && self.analysis
+            && self.atlas.is_none_or(|(done, total)| done == total)
     }
 
     /// What is missing, e.g. "sweep up 107/451, K–ω 0/91, analysis running"; empty if complete.
@@ -68,6 +78,11 @@ impl Completeness {
         }
         if !self.analysis {
             parts.push("analysis running".to_string());
+        }
+        if let Some((done, total)) = self.atlas
+            && done < total
+        {
+            parts.push(format!("atlas rows {done}/{total}"));
         }
         parts.join(", ")
     }
@@ -204,6 +219,22 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
     let c = completeness;
+    if c.atlas.is_some()
+        && let Some(data) = &app.results.atlas
+    {
+        // The command line's atlas file and sidecar, by its writer: `rubscope atlas` with the
+        // same grid and preset would resume a partial one.
+        let rows: Vec<_> = data.rows().collect();
+        crate::cli::atlas::write_csv_with_sidecar(
+            &dir.join("atlas.csv"),
+            data.atlas(),
+            &app.preset,
+            &rows,
+        )
+        .map_err(|e| std::io::Error::other(e.message))?;
+        files.push("atlas.csv".into());
+        files.push("atlas.csv.meta.json".into());
+    }
     let mut listed = files.clone();
     listed.push("manifest.json".into());
     let manifest = serde_json::json!({
@@ -218,6 +249,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         })).collect::<Vec<_>>(),
         "k_omega": {"done": c.k_omega.0, "total": c.k_omega.1},
         "analysis_complete": c.analysis,
+        "atlas": c.atlas.map(|(done, total)| serde_json::json!({"rows_done": done, "rows": total})),
         "files": listed,
     });
     let text = serde_json::to_string_pretty(&manifest).map_err(std::io::Error::other)?;
@@ -338,6 +370,7 @@ mod tests {
             sweeps: vec![(Direction::Up, 451, 451), (Direction::Down, 451, 451)],
             k_omega: (91, 91),
             analysis: true,
+            atlas: None,
         };
         assert!(c.complete());
         assert_eq!(c.missing(), "");

@@ -30,6 +30,16 @@ pub enum Action {
     CycleShownBranches,
     NextBifurcation,
     PrevBifurcation,
+    /// Show the chaos atlas instead of the bifurcation diagram, or back.
+    ToggleAtlas,
+    /// Move the atlas cursor by (columns in ω, rows in y; up is +).
+    AtlasMove(i8, i8),
+    /// Set ω and the y parameter to the cell under the atlas cursor.
+    AtlasApply,
+    /// The next y parameter of the atlas.
+    AtlasNextY,
+    /// λ in every atlas cell, or not.
+    AtlasLyapunov,
     // Text entry (exact value).
     InputChar(char),
     InputBackspace,
@@ -46,6 +56,8 @@ pub enum Action {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
     Normal,
+    /// The atlas is shown: the arrows move its cursor.
+    Atlas,
     Editing,
     Picker,
     Help,
@@ -221,6 +233,13 @@ pub const NORMAL: &[Binding] = &[
         None,
     ),
     b(
+        &[c('a')],
+        "a",
+        Action::ToggleAtlas,
+        "chaos atlas ω × μ (and back)",
+        Some("atlas"),
+    ),
+    b(
         &[c('p')],
         "p",
         Action::OpenPresets,
@@ -260,7 +279,7 @@ pub const NORMAL: &[Binding] = &[
         "B",
         Action::CycleShownBranches,
         "diagram shows both, up or down",
-        Some("shown"),
+        None,
     ),
     b(
         &[c('r')],
@@ -268,6 +287,143 @@ pub const NORMAL: &[Binding] = &[
         Action::Recompute,
         "recompute everything",
         None,
+    ),
+    b(
+        &[c('?')],
+        "?",
+        Action::ToggleHelp,
+        "show or hide this help",
+        Some("help"),
+    ),
+    b(
+        &[c('q'), ctrl('c')],
+        "q ^C",
+        Action::Quit,
+        "quit",
+        Some("quit"),
+    ),
+];
+
+/// Keys with the chaos atlas shown (instead of the bifurcation diagram).
+pub const ATLAS: &[Binding] = &[
+    b(
+        &[k(KeyCode::Left), c('h')],
+        "← h",
+        Action::AtlasMove(-1, 0),
+        "atlas cursor left in ω",
+        Some("ω"),
+    ),
+    b(
+        &[k(KeyCode::Right), c('l')],
+        "→ l",
+        Action::AtlasMove(1, 0),
+        "atlas cursor right in ω",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Up), c('k')],
+        "↑ k",
+        Action::AtlasMove(0, 1),
+        "atlas cursor up in y",
+        Some("y"),
+    ),
+    b(
+        &[k(KeyCode::Down), c('j')],
+        "↓ j",
+        Action::AtlasMove(0, -1),
+        "atlas cursor down in y",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Left), c('H')],
+        "⇧← H",
+        Action::AtlasMove(-10, 0),
+        "ten columns left",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Right), c('L')],
+        "⇧→ L",
+        Action::AtlasMove(10, 0),
+        "ten columns right",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Up), c('K')],
+        "⇧↑ K",
+        Action::AtlasMove(0, 8),
+        "eight rows up",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Down), c('J')],
+        "⇧↓ J",
+        Action::AtlasMove(0, -8),
+        "eight rows down",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Enter)],
+        "Enter",
+        Action::AtlasApply,
+        "set ω and y to the cell",
+        Some("apply"),
+    ),
+    b(
+        &[c('y')],
+        "y",
+        Action::AtlasNextY,
+        "y parameter: μ γ u ζ g′",
+        Some("param"),
+    ),
+    b(
+        &[c('c')],
+        "c",
+        Action::AtlasLyapunov,
+        "λ per cell: chaos vs quasi-periodic",
+        Some("λ"),
+    ),
+    b(
+        &[k(KeyCode::Tab)],
+        "Tab",
+        Action::NextView,
+        "next analysis view",
+        None,
+    ),
+    b(
+        &[k(KeyCode::BackTab)],
+        "⇧Tab",
+        Action::PrevView,
+        "previous analysis view",
+        None,
+    ),
+    b(
+        &[c('b')],
+        "b",
+        Action::ToggleBranch,
+        "rows follow up or down sweeps",
+        None,
+    ),
+    b(
+        &[c('e')],
+        "e",
+        Action::Export,
+        "export the data (with the atlas)",
+        Some("export"),
+    ),
+    b(
+        &[c('E')],
+        "E",
+        Action::ExportFigures,
+        "diagrams on screen as SVG files",
+        None,
+    ),
+    b(
+        &[c('a'), k(KeyCode::Esc)],
+        "a Esc",
+        Action::ToggleAtlas,
+        "back to the bifurcation diagram",
+        Some("back"),
     ),
     b(
         &[c('?')],
@@ -360,6 +516,7 @@ pub const HELP: &[Binding] = &[
 pub fn table(mode: Mode) -> &'static [Binding] {
     match mode {
         Mode::Normal => NORMAL,
+        Mode::Atlas => ATLAS,
         Mode::Editing => EDITING,
         Mode::Picker => PICKER,
         Mode::Help => HELP,
@@ -422,6 +579,8 @@ fn short_label(bind: &Binding, mode: Mode) -> String {
         Action::CursorLeft => paired(Action::CursorRight),
         Action::NextBifurcation => paired(Action::PrevBifurcation),
         Action::ListUp => paired(Action::ListDown),
+        Action::AtlasMove(-1, 0) => paired(Action::AtlasMove(1, 0)),
+        Action::AtlasMove(0, 1) => paired(Action::AtlasMove(0, -1)),
         _ => None,
     };
     match partner {
@@ -506,7 +665,13 @@ mod tests {
 
     #[test]
     fn every_listed_key_does_what_the_table_says_as_the_terminal_reports_it() {
-        for mode in [Mode::Normal, Mode::Editing, Mode::Picker, Mode::Help] {
+        for mode in [
+            Mode::Normal,
+            Mode::Atlas,
+            Mode::Editing,
+            Mode::Picker,
+            Mode::Help,
+        ] {
             for bind in table(mode) {
                 for key in bind.keys {
                     assert_eq!(
@@ -527,7 +692,13 @@ mod tests {
 
     #[test]
     fn no_key_is_bound_twice_in_a_mode() {
-        for mode in [Mode::Normal, Mode::Editing, Mode::Picker, Mode::Help] {
+        for mode in [
+            Mode::Normal,
+            Mode::Atlas,
+            Mode::Editing,
+            Mode::Picker,
+            Mode::Help,
+        ] {
             let keys: Vec<&Key> = table(mode).iter().flat_map(|b| b.keys).collect();
             for (i, a) in keys.iter().enumerate() {
                 assert!(!keys[i + 1..].contains(a), "{a:?} bound twice in {mode:?}");

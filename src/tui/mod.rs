@@ -116,6 +116,7 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
         .map_err(|e| format!("cannot start the input thread: {e}"))?;
 
     let mut app = App::new(preset, theme);
+    app.screen = terminal.size().ok().map(|s| (s.width, s.height));
     let cmds = app.start();
     execute(&mut app, &worker, cmds);
     let frame_interval = Duration::from_millis(33);
@@ -181,7 +182,10 @@ fn handle(app: &mut App, worker: &Worker, ev: Event) -> bool {
             }
             true
         }
-        Event::Input(ct::Event::Resize(_, _)) => true,
+        Event::Input(ct::Event::Resize(w, h)) => {
+            app.screen = Some((w, h));
+            true
+        }
         Event::Input(_) | Event::Signal(_) => false,
         Event::Sim(update) => {
             let cmds = app.apply(update);

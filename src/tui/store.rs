@@ -12,6 +12,8 @@ use rubscope::model::State;
 use rubscope::orbit::Family;
 use rubscope::worker::{FloquetAtPoint, OrbitData, Report, SpectrumData, ZeroOneData};
 
+use super::atlas::AtlasData;
+
 /// One sweep step as the view needs it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepInfo {
@@ -212,7 +214,8 @@ fn distinct_r(points: &[(f64, f64)]) -> impl Iterator<Item = f64> {
     r.into_iter()
 }
 
-/// Everything computed: the zoom levels, outermost first, and the analysis at the cursor.
+/// Everything computed: the zoom levels, outermost first, the analysis at the cursor and the
+/// chaos atlas.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Results {
     /// The outermost level: the preset's sweep range.
@@ -220,6 +223,8 @@ pub struct Results {
     /// The zoomed levels inside `root`, outermost first; the last one (else `root`) is shown.
     pub zoomed: Vec<Level>,
     pub analysis: Analysis,
+    /// The chaos atlas's rows (once the atlas has been asked for), whatever level is shown.
+    pub atlas: Option<AtlasData>,
 }
 
 impl Results {
@@ -232,6 +237,7 @@ impl Results {
                 omega,
                 ..Default::default()
             },
+            atlas: None,
         }
     }
 
@@ -344,6 +350,11 @@ impl Results {
                 // `grid_index` is the K-grid position the request listed for this point.
                 if let Some(slot) = self.level_mut().k_omega.get_mut(grid_index) {
                     *slot = Some(point);
+                }
+            }
+            Report::AtlasRow(row) => {
+                if let Some(atlas) = &mut self.atlas {
+                    atlas.insert(*row);
                 }
             }
             Report::SweepFinished { .. }

@@ -128,7 +128,11 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         render_panel(Panel::Params, app, s.params, buf);
     }
-    render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
+    if app.atlas_view.shown {
+        render_atlas(app, s.bifurcation, buf);
+    } else {
+        render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
+    }
     render_panel(Panel::of_view(app.view), app, s.analysis, buf);
     render_panel(Panel::KOmega, app, s.k_omega, buf);
     for (i, line) in footer.iter().enumerate() {
@@ -148,6 +152,44 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
             overlay::picker(app.theme, entries, *selected, s.body, buf);
         }
     }
+}
+
+/// Where the atlas panel goes on a screen of `area` (the bifurcation diagram's place).
+pub fn atlas_area(area: Rect) -> Rect {
+    let footer = footer_lines(&keys::footer(keys::Mode::Atlas), area.width);
+    Screen::of(area, footer.len() as u16).bifurcation
+}
+
+/// The atlas panel with the data of the store and the view state of the app.
+fn render_atlas(app: &App, area: Rect, buf: &mut Buffer) {
+    use crate::tui::app::JobState;
+    use rubscope::worker::JobKind;
+    let Some(data) = &app.results.atlas else {
+        return;
+    };
+    let view = &app.atlas_view;
+    let (i, j) = view.cursor;
+    let direction = data.atlas().direction.to_string();
+    let panel = atlas::AtlasPanel {
+        map: atlas::AtlasMap {
+            grid: data.grid(),
+            cells: data.classes(),
+            cursor: Some(view.cursor),
+            color: app.theme.color,
+            symbols: true,
+        },
+        rows_done: data.rows_done(),
+        direction: &direction,
+        lyapunov: data.atlas().lyapunov.is_some(),
+        progress: match &app.jobs[JobKind::Atlas] {
+            JobState::Running { .. } => atlas::Progress::Running,
+            JobState::Done => atlas::Progress::Done,
+            JobState::Failed(m) => atlas::Progress::Failed(m),
+            JobState::Idle => atlas::Progress::Idle,
+        },
+        cursor_cell: data.cell(i, j),
+    };
+    panel.render(area, buf);
 }
 
 /// Rows the parameter panel needs with its status and extras (on a tall screen the rest of the

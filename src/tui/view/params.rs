@@ -14,7 +14,7 @@ use rubscope::analysis::sweep::Direction;
 use rubscope::preset::Preset;
 
 /// The job kinds in `jobs` order, as the status area names them.
-const JOB_NAMES: [&str; 4] = ["sweep", "analysis", "K–ω", "orbits"];
+const JOB_NAMES: [&str; 5] = ["sweep", "analysis", "K–ω", "orbits", "atlas"];
 /// Width of the job name column.
 const NAME_W: u16 = 9;
 

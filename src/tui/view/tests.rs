@@ -121,6 +121,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
             total: 91,
         },
         JobState::Idle,
+        JobState::Idle,
     ]);
     app.message = Some(Message {
         text: "loaded preset paper".into(),
@@ -251,6 +252,7 @@ fn nothing_panics_at_any_size() {
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
+        JobState::Idle,
     ]);
     failed.results.analysis.orbit = None;
     apps.extend([
