@@ -1412,6 +1412,7 @@ pub fn picker_entries() -> Vec<PickerEntry> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rubscope::analysis::atlas::AtlasRow;
     use rubscope::analysis::k_sweep::KPoint;
     use rubscope::analysis::poincare::PoincareSection;
     use rubscope::analysis::sweep::SweepStep;
@@ -1449,6 +1450,10 @@ mod tests {
                     job: Job::Orbits { .. },
                     ..
                 }) => Some("orbits"),
+                Command::Worker(Request {
+                    job: Job::Atlas { .. },
+                    ..
+                }) => Some("atlas"),
                 _ => None,
             })
             .collect()
@@ -2083,5 +2088,134 @@ mod tests {
         assert!(matches!(&a.update(Action::Export)[..], [Command::Export]));
         a.update(Action::Quit);
         assert!(a.quit);
+    }
+
+    /// The atlas request among `cmds`: (its atlas, its rows).
+    fn atlas_request(cmds: &[Command]) -> Option<(&rubscope::analysis::atlas::Atlas, &[usize])> {
+        cmds.iter().find_map(|c| match c {
+            Command::Worker(Request {
+                job: Job::Atlas { atlas, rows, .. },
+                ..
+            }) => Some((&**atlas, rows.as_slice())),
+            _ => None,
+        })
+    }
+
+    fn atlas_row(atlas: &rubscope::analysis::atlas::Atlas, j: usize) -> AtlasRow {
+        use rubscope::analysis::atlas::{Cell, CellClass};
+        AtlasRow {
+            index: j,
+            y: atlas.grid.y.value_at(j),
+            cells: (0..atlas.grid.x.count)
+                .map(|i| Cell {
+                    x: atlas.grid.x.value_at(i),
+                    class: CellClass::Periodic(1 + i % 3),
+                    r_range: Some((1.0, 1.01)),
+                    lambda: None,
+                    k: None,
+                    failure: None,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_atlas_runs_while_shown_fitted_to_its_panel_and_its_rows_land_in_the_store() {
+        let mut a = app();
+        a.screen = Some((80, 24));
+        assert_eq!(a.mode(), Mode::Normal);
+        let cmds = a.update(Action::ToggleAtlas);
+        assert_eq!(a.mode(), Mode::Atlas);
+        let (atlas, rows) = atlas_request(&cmds).expect("opening the atlas starts it");
+        let atlas = atlas.clone();
+        // Fitted to the panel at 80×24: one cell per column, two rows per character (colour).
+        let area = crate::tui::view::atlas_area(ratatui::layout::Rect::new(0, 0, 80, 24));
+        let fitted = crate::tui::view::atlas::fit_panel(&atlas.grid, area, true);
+        assert_eq!((atlas.grid.x.count, atlas.grid.y.count), fitted);
+        assert!(fitted.0 > 30 && fitted.1 >= 8, "{fitted:?}");
+        assert_eq!((atlas.grid.x.from, atlas.grid.x.to), (2.0, 6.5));
+        assert_eq!(
+            (
+                atlas.grid.y.name.as_str(),
+                atlas.grid.y.from,
+                atlas.grid.y.to
+            ),
+            ("mu", 0.0, 0.4)
+        );
+        assert_eq!(rows[..2], [0, 8], "coarse to fine");
+        // Its rows land in the store; a stale generation's do not.
+        a.apply(update(
+            &a,
+            JobKind::Atlas,
+            Report::AtlasRow(Box::new(atlas_row(&atlas, 8))),
+        ));
+        let stale = Update {
+            ticket: Ticket {
+                kind: JobKind::Atlas,
+                generation: a.generations[JobKind::Atlas] - 1,
+            },
+            report: Report::AtlasRow(Box::new(atlas_row(&atlas, 0))),
+        };
+        a.apply(stale);
+        let data = a.results.atlas.as_ref().unwrap();
+        assert_eq!(data.rows_done(), 1);
+        assert!(data.cell(0, 8).is_some() && data.cell(0, 0).is_none());
+        // Closing stops it (idle: no CPU); reopening asks only for the missing rows.
+        let cmds = a.update(Action::ToggleAtlas);
+        assert_eq!(a.mode(), Mode::Normal);
+        assert!(cmds.iter().any(|c| matches!(
+            c,
+            Command::Worker(Request {
+                job: Job::Cancel(JobKind::Atlas),
+                ..
+            })
+        )));
+        let cmds = a.update(Action::ToggleAtlas);
+        let (_, rows) = atlas_request(&cmds).unwrap();
+        assert_eq!(rows.len(), atlas.grid.y.count - 1);
+        assert!(!rows.contains(&8));
+    }
+
+    #[test]
+    fn the_atlas_cursor_moves_in_omega_and_y_and_enter_sets_both() {
+        let mut a = app();
+        a.screen = Some((80, 24));
+        a.update(Action::ToggleAtlas);
+        let grid = a.results.atlas.as_ref().unwrap().grid().clone();
+        // It opens on the cell of the current parameters (ω = 3.6, μ = 0.2).
+        let (i, j) = a.atlas_view.cursor;
+        assert!(
+            (grid.x.value_at(i) - 3.6).abs()
+                <= (grid.x.to - grid.x.from) / (grid.x.count - 1) as f64
+        );
+        assert!((grid.y.value_at(j) - 0.2).abs() <= 0.4 / (grid.y.count - 1) as f64);
+        a.update(Action::AtlasMove(3, 0));
+        a.update(Action::AtlasMove(0, -2));
+        assert_eq!(a.atlas_view.cursor, (i + 3, j - 2));
+        let (x, y) = (grid.x.value_at(i + 3), grid.y.value_at(j - 2));
+        let cmds = a.update(Action::AtlasApply);
+        assert_eq!((a.preset.model.omega, a.preset.model.mu), (x, y));
+        // μ changed: new sweeps and analysis on the cell's row; the atlas keeps running.
+        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        assert!(a.message.as_ref().unwrap().text.contains("from the atlas"));
+        // Another y parameter: γ, a new atlas.
+        let cmds = a.update(Action::AtlasNextY);
+        let (atlas, _) = atlas_request(&cmds).expect("a new atlas over γ");
+        assert_eq!(atlas.grid.y.name, "gamma");
+        assert!(
+            atlas.grid.y.from <= a.preset.model.gamma && a.preset.model.gamma <= atlas.grid.y.to
+        );
+        // λ per cell: another atlas again.
+        let cmds = a.update(Action::AtlasLyapunov);
+        assert!(atlas_request(&cmds).unwrap().0.lyapunov.is_some());
+        // A parameter it does not vary (ζ) makes it stale: restarted, rows dropped.
+        a.update(Action::ToggleAtlas);
+        select(&mut a, "model.zeta");
+        a.update(Action::Increase);
+        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        assert_eq!(
+            a.results.atlas.as_ref().unwrap().atlas().params.zeta,
+            a.preset.model.zeta
+        );
     }
 }

@@ -365,6 +365,69 @@ mod tests {
     }
 
     #[test]
+    fn the_atlas_is_exported_in_the_command_lines_format_and_partial_when_rows_are_missing() {
+        use crate::tui::keys::Action;
+        use rubscope::analysis::atlas::{AtlasRow, CSV_HEADER, Cell, CellClass};
+        let mut app = App::new(Preset::default(), THEME);
+        // Not opened: no atlas in the export, and it does not make the export partial.
+        assert_eq!(Completeness::of(&app).atlas, None);
+        app.screen = Some((80, 24));
+        app.update(Action::ToggleAtlas);
+        let data = app.results.atlas.as_mut().unwrap();
+        let grid = data.grid().clone();
+        let row = |j: usize| AtlasRow {
+            index: j,
+            y: grid.y.value_at(j),
+            cells: (0..grid.x.count)
+                .map(|i| Cell {
+                    x: grid.x.value_at(i),
+                    class: CellClass::Periodic(2),
+                    r_range: Some((0.9, 1.1)),
+                    lambda: None,
+                    k: None,
+                    failure: None,
+                })
+                .collect(),
+        };
+        let (r3, r0) = (row(3), row(0));
+        data.insert(r3.clone());
+        data.insert(r0.clone());
+        let c = Completeness::of(&app);
+        let ny = grid.y.count;
+        assert_eq!(c.atlas, Some((2, ny)));
+        assert!(
+            c.missing().contains(&format!("atlas rows 2/{ny}")),
+            "{}",
+            c.missing()
+        );
+        let root = scratch("atlas");
+        let dir = root.join("out");
+        let files = export(&app, &dir, &c).unwrap();
+        assert!(files.contains(&dir.join("atlas.csv")));
+        assert!(files.contains(&dir.join("atlas.csv.meta.json")));
+        // The rows in row order under the CLI's header, by the CLI's row writer.
+        let csv = std::fs::read_to_string(dir.join("atlas.csv")).unwrap();
+        assert_eq!(csv, format!("{CSV_HEADER}\n{}{}", r0.to_csv(), r3.to_csv()));
+        assert!(
+            csv.starts_with("x,y,class,period,r_min,r_max,lambda,k\n2,0,periodic,2,0.9,1.1,,\n")
+        );
+        let side: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("atlas.csv.meta.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(side["complete"], false);
+        assert_eq!(side["rows_done"], serde_json::json!([0, 3]));
+        assert_eq!(side["rows_total"], ny);
+        assert_eq!(side["grid"]["y"]["name"], "mu");
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["atlas"]["rows_done"], 2);
+        assert_eq!(manifest["complete"], false);
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
     fn a_complete_export_says_so() {
         let c = Completeness {
             sweeps: vec![(Direction::Up, 451, 451), (Direction::Down, 451, 451)],

@@ -147,7 +147,7 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     match &app.overlay {
         Overlay::None => {}
-        Overlay::Help => overlay::help(app.theme, s.body, buf),
+        Overlay::Help => overlay::help(app.theme, app.atlas_view.shown, s.body, buf),
         Overlay::Picker { entries, selected } => {
             overlay::picker(app.theme, entries, *selected, s.body, buf);
         }

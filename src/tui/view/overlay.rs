@@ -57,12 +57,19 @@ enum Item<'a> {
     Blank,
 }
 
-/// The help: every binding of the main screen, then typing a value and the preset list, in
+/// The help: every binding of the main screen (or of the atlas, when `atlas` is shown), then
+/// typing a value and the preset list, in
 /// newspaper columns (as many as it takes to fit, up to three).
-pub(super) fn help(theme: Theme, area: Rect, buf: &mut Buffer) {
+pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(theme);
+    // The keys of the screen the help was opened on: the main screen's or the atlas's.
+    let screen = if atlas {
+        ("Chaos atlas", keys::ATLAS)
+    } else {
+        ("Main screen", keys::NORMAL)
+    };
     let sections: [(&'static str, &[Binding]); 3] = [
-        ("Main screen", keys::NORMAL),
+        screen,
         ("Typing a value", keys::EDITING),
         ("Preset list", keys::PICKER),
     ];

@@ -814,6 +814,17 @@ fn help_lists_every_binding() {
         for b in keys::NORMAL.iter().chain(keys::EDITING).chain(keys::PICKER) {
             assert!(t.contains(b.label), "{} at {w}×{h}:\n{t}", b.label);
         }
+        // Opened on the atlas: the atlas's keys.
+        let mut on_atlas = a.clone();
+        on_atlas.atlas_view.shown = true;
+        let ta = text(&screen(&on_atlas, w, h));
+        for b in keys::ATLAS.iter().chain(keys::EDITING) {
+            assert!(ta.contains(b.label), "{} at {w}×{h}:\n{ta}", b.label);
+            for word in b.help.split_whitespace() {
+                assert!(ta.contains(word), "{word} at {w}×{h}:\n{ta}");
+            }
+        }
+        assert!(ta.contains("Chaos atlas") && !ta.contains("Main screen"));
         for s in [
             "Main screen",
             "Typing a value",
@@ -1212,4 +1223,105 @@ fn the_parameter_panel_names_the_orbit_and_the_class_at_the_cursor() {
     }
     let t = text(&screen(&a, 120, 40));
     assert!(t.contains("ω = 4.550  quasi-periodic"), "{t}");
+}
+
+/// The explorer with the atlas open at `w`×`h` and its lower half of rows computed: period 1
+/// in the left half of ω, chaotic in the right.
+fn app_with_atlas(color: bool, w: u16, h: u16) -> App {
+    use crate::tui::keys::Action;
+    use rubscope::analysis::atlas::{AtlasRow, Cell, CellClass};
+    let mut a = app_with(color, PlotMarker::Braille);
+    a.screen = Some((w, h));
+    a.update(Action::ToggleAtlas);
+    let data = a.results.atlas.as_mut().unwrap();
+    let grid = data.grid().clone();
+    for j in 0..grid.y.count / 2 {
+        data.insert(AtlasRow {
+            index: j,
+            y: grid.y.value_at(j),
+            cells: (0..grid.x.count)
+                .map(|i| Cell {
+                    x: grid.x.value_at(i),
+                    class: if 2 * i < grid.x.count {
+                        CellClass::Periodic(1)
+                    } else {
+                        CellClass::Chaotic
+                    },
+                    r_range: Some((1.0, 1.02)),
+                    lambda: None,
+                    k: None,
+                    failure: None,
+                })
+                .collect(),
+        });
+    }
+    a
+}
+
+#[test]
+fn the_atlas_view_shows_classes_where_rows_are_done_and_not_computed_elsewhere() {
+    for (w, h) in [(80, 24), (120, 40), (200, 60)] {
+        // NO_COLOR: letters, as `atlas show` prints them.
+        let a = app_with_atlas(false, w, h);
+        let ny = a.results.atlas.as_ref().unwrap().grid().y.count;
+        let t = text(&screen(&a, w, h));
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(
+            lines[0].contains("Chaos atlas ω × μ")
+                && lines[0].contains(&format!("rows {}/{ny}", ny / 2)),
+            "{w}×{h}:\n{t}"
+        );
+        let top = lines.iter().find(|l| l.contains("μ 0.4")).unwrap();
+        let map_top = top.split("μ 0.4").nth(1).unwrap().trim_start();
+        assert!(
+            map_top.trim_end_matches('│').chars().all(|c| c == '·'),
+            "{top}"
+        );
+        let bottom = lines.iter().position(|l| l.contains("ω 2")).unwrap() - 1;
+        assert!(
+            lines[bottom].contains("1111") && lines[bottom].contains("cccc"),
+            "{w}×{h}:\n{t}"
+        );
+        assert!(
+            t.contains("1-9 period") && t.contains("· not computed"),
+            "{t}"
+        );
+        assert!(t.contains("Enter apply") && t.contains("a back"), "{t}");
+        assert!(
+            !t.contains("Bifurcation diagram"),
+            "the atlas takes its place"
+        );
+        // Colour: half blocks of the classes' colours, pending rows as dots, never a half
+        // block in the terminal's default colour; the legend has swatches.
+        let a = app_with_atlas(true, w, h);
+        let buf = screen(&a, w, h);
+        let cells = buf.content();
+        let half = |fg: Color| {
+            cells
+                .iter()
+                .any(|c| (c.symbol() == "▀" || c.symbol() == "▄") && c.fg == fg)
+        };
+        assert!(half(Color::Blue) && half(Color::Red), "{w}×{h}");
+        assert!(!half(Color::Reset));
+        assert!(cells.iter().filter(|c| c.symbol() == "·").count() > 20);
+        let t = text(&buf);
+        assert!(t.contains("period 1") && t.contains("not computed"), "{t}");
+    }
+}
+
+#[test]
+fn the_atlas_panel_names_the_cell_under_the_cursor() {
+    let a = app_with_atlas(false, 120, 40);
+    let data = a.results.atlas.as_ref().unwrap();
+    let (i, j) = a.atlas_view.cursor;
+    let t = text(&screen(&a, 120, 40));
+    let (x, y) = (data.grid().x.value_at(i), data.grid().y.value_at(j));
+    let at = format!("ω {x:.3}  μ {y:.3}: ");
+    assert!(t.contains(&at), "{at}\n{t}");
+    let class = if data.cell(i, j).is_some() {
+        "period-1"
+    } else {
+        "not computed yet"
+    };
+    assert!(t.contains(&format!("{at}{class}")), "{t}");
 }
