@@ -667,3 +667,27 @@ fn the_explorers_atlas_job_computes_the_command_lines_rows() {
     assert_eq!(rows.len(), 8);
     assert_eq!(csv, std::fs::read_to_string(&out).unwrap());
 }
+
+#[test]
+fn render_atlas_draws_the_explorers_atlas_as_letters_with_its_legend() {
+    let map = ok(&["render", "atlas", "--width", "60", "--height", "14"]);
+    println!("{map}");
+    let lines: Vec<&str> = map.lines().collect();
+    assert!(lines[0].contains("Chaos atlas ω × μ · up branch"), "{map}");
+    assert!(
+        lines[1].starts_with("│ω ") && lines[1].contains("μ "),
+        "{map}"
+    );
+    assert!(
+        map.contains("1-9 period") && map.contains("· not computed"),
+        "{map}"
+    );
+    // Complete: every cell a class (the period-1 orbit of low ω at the left edge).
+    let bottom = lines.iter().find(|l| l.contains("│  0 ")).unwrap();
+    assert!(bottom.contains("111") && !bottom.contains('·'), "{map}");
+    fails(
+        &["render", "atlas", "--branch", "rest"],
+        1,
+        "use --branch up or down",
+    );
+}

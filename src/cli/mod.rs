@@ -180,7 +180,7 @@ pub enum Command {
 pub struct RenderArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
-    /// bifurcation, phase, spectrum, pq, orbit, k-omega or params.
+    /// bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params or atlas.
     pub view: String,
     /// Width in terminal columns.
     #[arg(long, default_value_t = 100)]
@@ -444,7 +444,7 @@ pub fn explore(cli: &Cli) -> CliResult {
 fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
     let panel: crate::tui::view::Panel = args.view.parse().map_err(|_| CliError {
         message: format!(
-            "unknown view `{}` (expected bifurcation, phase, spectrum, pq, orbit, k-omega or params)",
+            "unknown view `{}` (expected bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params or atlas)",
             args.view
         ),
         code: 2,

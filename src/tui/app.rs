@@ -853,21 +853,31 @@ impl App {
         }
     }
 
-    /// `a`: show the atlas (fitted to its panel, from the cell of the current parameters) or
-    /// go back to the bifurcation diagram.
+    /// `a`: show the atlas (fitted to its panel on the terminal, when its size is known) or go
+    /// back to the bifurcation diagram.
     fn toggle_atlas(&mut self) -> Vec<Command> {
+        if self.atlas_view.shown {
+            self.atlas_view.shown = false;
+            return self.sync_atlas();
+        }
+        let panel = self
+            .screen
+            .map(|(w, h)| super::view::atlas_area(ratatui::layout::Rect::new(0, 0, w, h)));
+        self.show_atlas(panel)
+    }
+
+    /// Show the atlas in a panel of `area` (its grid fitted to it; `None` keeps the last size),
+    /// its cursor on the cell of the current parameters, and start or resume it.
+    pub fn show_atlas(&mut self, area: Option<ratatui::layout::Rect>) -> Vec<Command> {
         let view = &mut self.atlas_view;
-        view.shown = !view.shown;
-        if view.shown {
-            if let Some((w, h)) = self.screen {
-                let area = super::view::atlas_area(ratatui::layout::Rect::new(0, 0, w, h));
-                let grid = view.wanted(&self.preset, self.follow).grid;
-                view.size = super::view::atlas::fit_panel(&grid, area, self.theme.color);
-            }
-            if let Some(data) = &self.results.atlas {
-                let grid = data.grid().clone();
-                view.place_cursor(&grid, &self.preset);
-            }
+        view.shown = true;
+        if let Some(area) = area {
+            let grid = view.wanted(&self.preset, self.follow).grid;
+            view.size = super::view::atlas::fit_panel(&grid, area, self.theme.color);
+        }
+        if let Some(data) = &self.results.atlas {
+            let grid = data.grid().clone();
+            view.place_cursor(&grid, &self.preset);
         }
         self.sync_atlas()
     }

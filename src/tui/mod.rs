@@ -271,6 +271,8 @@ pub struct Needs {
     pub k_omega: bool,
     /// The periodic-orbit family over the range (after both sweeps; the slowest job).
     pub orbits: bool,
+    /// The chaos atlas (on its own: it needs no sweep).
+    pub atlas: bool,
 }
 
 impl Needs {
@@ -288,6 +290,7 @@ impl Needs {
             ),
             k_omega: panel == Panel::KOmega,
             orbits: panel == Panel::Floquet,
+            atlas: panel == Panel::Atlas,
         }
     }
 }
@@ -393,7 +396,7 @@ fn drive(
             Job::Analysis { .. } => needs.analysis,
             Job::KOmega { .. } => needs.k_omega,
             Job::Orbits { .. } => needs.orbits,
-            Job::Atlas { .. } => false,
+            Job::Atlas { .. } => needs.atlas,
             Job::Cancel(_) => false,
         };
         if !wanted {
@@ -474,7 +477,27 @@ pub fn render(
     height: u16,
 ) -> Result<String, String> {
     use view::Panel;
-    let mut app = compute(preset, theme, branch, Needs::of(panel))?;
+    let area = ratatui::layout::Rect::new(0, 0, width, height);
+    let mut app = if panel == Panel::Atlas {
+        // The atlas alone, fitted to the area, on the branch (its rows are continuations).
+        let Some(direction) = branch else {
+            return Err(
+                "the atlas's rows follow a continuation branch: use --branch up or down".into(),
+            );
+        };
+        // Text has no colours: the map is drawn in letters, as under NO_COLOR.
+        let theme = Theme {
+            color: false,
+            ..theme
+        };
+        let mut app = App::new(preset, theme);
+        app.follow = direction;
+        let cmds = app.show_atlas(Some(area));
+        drive(&mut app, cmds, branch, Needs::of(panel))?;
+        app
+    } else {
+        compute(preset, theme, branch, Needs::of(panel))?
+    };
     app.view = match panel {
         Panel::Spectrum => app::AnalysisView::Spectrum,
         Panel::ZeroOne => app::AnalysisView::ZeroOne,
@@ -482,7 +505,6 @@ pub fn render(
         Panel::Floquet => app::AnalysisView::Floquet,
         _ => app::AnalysisView::Phase,
     };
-    let area = ratatui::layout::Rect::new(0, 0, width, height);
     let mut buf = ratatui::buffer::Buffer::empty(area);
     view::render_panel(panel, &app, area, &mut buf);
     Ok(view::buffer_to_text(&buf))

@@ -58,6 +58,8 @@ pub enum Panel {
     Floquet,
     #[strum(serialize = "k-omega")]
     KOmega,
+    /// The chaos atlas (in the bifurcation diagram's place, `a`).
+    Atlas,
 }
 
 /// Hand-written rather than derived: the error lists the names (strum's `ParseError` does not).
@@ -88,7 +90,7 @@ impl Panel {
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
             Panel::Floquet => Some(AnalysisView::Floquet),
-            Panel::Params | Panel::Bifurcation | Panel::KOmega => None,
+            Panel::Params | Panel::Bifurcation | Panel::KOmega | Panel::Atlas => None,
         }
     }
 
@@ -128,11 +130,12 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         render_panel(Panel::Params, app, s.params, buf);
     }
-    if app.atlas_view.shown {
-        render_atlas(app, s.bifurcation, buf);
+    let top = if app.atlas_view.shown {
+        Panel::Atlas
     } else {
-        render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
-    }
+        Panel::Bifurcation
+    };
+    render_panel(top, app, s.bifurcation, buf);
     render_panel(Panel::of_view(app.view), app, s.analysis, buf);
     render_panel(Panel::KOmega, app, s.k_omega, buf);
     for (i, line) in footer.iter().enumerate() {
@@ -280,6 +283,7 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
             };
             bifurcation::render(&data, area, buf);
         }
+        Panel::Atlas => render_atlas(app, area, buf),
         Panel::KOmega => {
             let data = k_omega::KOmegaPanel {
                 level,

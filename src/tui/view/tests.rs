@@ -211,13 +211,14 @@ fn panel_names_parse() {
         ("floquet", Panel::Floquet),
         ("k-omega", Panel::KOmega),
         (" K-Omega ", Panel::KOmega),
+        ("atlas", Panel::Atlas),
     ] {
         assert_eq!(s.parse::<Panel>(), Ok(p));
     }
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, pq, orbit, floquet, k-omega)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, atlas)"
     );
 }
 
