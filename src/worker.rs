@@ -526,14 +526,14 @@ fn atlas_job(
 ) -> Result<(), crate::simulate::SimError> {
     let total = rows.len();
     report(Report::Progress {
-        label: "atlas rows",
+        label: "rows",
         done: 0,
         total,
     });
     atlas::run(atlas, rows, threads, cancel, &|row, done| {
         report(Report::AtlasRow(Box::new(row)));
         report(Report::Progress {
-            label: "atlas rows",
+            label: "rows",
             done,
             total,
         });

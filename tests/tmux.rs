@@ -1,6 +1,6 @@
 //! The real explorer end to end, in a tmux pane of 120×40: wait for the diagram, load a preset,
-//! change a parameter, open and close the help, quit — then check the exit status and that the
-//! terminal left the alternate screen. Skipped (with a note) where tmux is not installed.
+//! change a parameter, open and close the help, open the atlas and apply a cell, quit — then
+//! check the exit status and that the terminal left the alternate screen. Skipped (with a note) where tmux is not installed.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -202,6 +202,19 @@ fn explorer_in_tmux() {
     pane.wait_for("the help to close", |s| {
         !s.contains("show or hide this help")
     });
+
+    // The atlas in the diagram's place, with its legend; Enter sets ω and μ to its cursor's
+    // cell; a goes back to the diagram.
+    pane.keys(&["a"]);
+    let s = pane.wait_for("the atlas", |s| {
+        s.contains("Chaos atlas ω × μ") && s.contains("not computed")
+    });
+    assert!(s.contains("period 1") && s.contains("Enter apply"), "{s}");
+    assert!(!s.contains("Bifurcation diagram"), "{s}");
+    pane.keys(&["Right", "Enter"]);
+    pane.wait_for("the cell applied", |s| s.contains("the atlas:"));
+    pane.keys(&["a"]);
+    pane.wait_for("the diagram again", |s| s.contains("Bifurcation diagram"));
 
     // Keys as the terminal really sends them (crossterm's decoder, not a constructed event):
     // ⇧Tab goes back from the phase portrait to the last view of the cycle, Tab forward again.
