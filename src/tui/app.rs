@@ -917,7 +917,7 @@ impl App {
             Action::AtlasLyapunov => {
                 self.atlas_view.lyapunov = !self.atlas_view.lyapunov;
                 let text = if self.atlas_view.lyapunov {
-                    "atlas with λ in every cell: chaotic and quasi-periodic told apart (slower)"
+                    "atlas with λ in every cell: chaotic and quasi-periodic told apart (some 15× slower)"
                 } else {
                     "atlas without λ: periods only, the rest aperiodic"
                 };

@@ -107,8 +107,8 @@ pub struct AtlasView {
     pub shown: bool,
     /// Index of the y parameter in [`Y_CHOICES`].
     pub y: usize,
-    /// Estimate λ in every cell, so chaotic and quasi-periodic cells are told apart (about three
-    /// times the work of the classes alone).
+    /// Estimate λ in every cell, so chaotic and quasi-periodic cells are told apart (1000
+    /// periods of two trajectories per cell: some fifteen times the work of the classes alone).
     pub lyapunov: bool,
     /// (x index, y index) of the cursor.
     pub cursor: (usize, usize),
