@@ -535,8 +535,10 @@ fn show_prints_one_letter_per_cell_bottom_row_first_in_y() {
     let map = ok(&["atlas", "show", s(&out), "--width", "60", "--height", "12"]);
     let lines: Vec<&str> = map.lines().collect();
     println!("{map}");
-    // 8 rows of y (μ = 0.35 at the top, 0 at the bottom), the x axis, the legend.
-    assert_eq!(lines.len(), 10, "{map}");
+    // 8 rows of y (μ = 0.35 at the top, 0 at the bottom), the x axis, the legend (wrapped on two
+    // lines at 60 columns, not cut).
+    assert_eq!(lines.len(), 11, "{map}");
+    assert!(lines[10].ends_with("· not computed"), "{map}");
     assert!(
         lines[0].starts_with("mu 0.35") && lines[0].ends_with(&letters("0.35")),
         "{map}"

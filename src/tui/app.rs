@@ -1119,8 +1119,9 @@ impl App {
                     );
                     return Vec::new();
                 }
+                // The atlas's rows are kept (they are as deterministic as the rest); a failed
+                // or paused atlas resumes its missing rows if it is shown.
                 self.results.clear();
-                self.results.atlas = None;
                 let mut cmds = self.start();
                 cmds.extend(self.sync_atlas());
                 cmds
