@@ -535,8 +535,10 @@ fn show_prints_one_letter_per_cell_bottom_row_first_in_y() {
     let map = ok(&["atlas", "show", s(&out), "--width", "60", "--height", "12"]);
     let lines: Vec<&str> = map.lines().collect();
     println!("{map}");
-    // 8 rows of y (μ = 0.35 at the top, 0 at the bottom), the x axis, the legend.
-    assert_eq!(lines.len(), 10, "{map}");
+    // 8 rows of y (μ = 0.35 at the top, 0 at the bottom), the x axis, the legend (wrapped on two
+    // lines at 60 columns, not cut).
+    assert_eq!(lines.len(), 11, "{map}");
+    assert!(lines[10].ends_with("· not computed"), "{map}");
     assert!(
         lines[0].starts_with("mu 0.35") && lines[0].ends_with(&letters("0.35")),
         "{map}"
@@ -616,5 +618,78 @@ fn lyapunov_and_k_classify_the_papers_chaotic_case() {
         ],
         2,
         "--lyapunov-intervals must be in 1..=",
+    );
+}
+
+#[test]
+fn the_explorers_atlas_job_computes_the_command_lines_rows() {
+    use rubscope::analysis::atlas::{AtlasGrid, AtlasRow, Axis, CSV_HEADER};
+    use rubscope::analysis::sweep::Direction;
+    use rubscope::simulate::CancelToken;
+    use rubscope::worker::{Job, Report, Request, atlas::explorer_atlas, run_job};
+    let dir = scratch("explorer");
+    let out = dir.join("cli.csv");
+    ok(&atlas_args(&[], s(&out)));
+    // The explorer's parameters: the paper's, with the QUICK transients; its cursor elsewhere
+    // (the atlas does not depend on it).
+    let mut preset = rubscope::preset::Preset::default();
+    preset.sweep.transient_periods = 40;
+    preset.sweep.record_periods = 16;
+    preset.model.omega = 4.9;
+    preset.model.mu = 0.3;
+    let grid = AtlasGrid {
+        x: Axis::parse("--x", GRID[1]).unwrap(),
+        y: Axis::parse("--y", GRID[3]).unwrap(),
+    };
+    let atlas = explorer_atlas(&preset, grid, Direction::Up, false);
+    let rows = std::sync::Mutex::new(Vec::<AtlasRow>::new());
+    run_job(
+        Request {
+            generation: 1,
+            job: Job::Atlas {
+                atlas: Box::new(atlas),
+                rows: vec![0, 4, 2, 6, 1, 3, 5, 7],
+                threads: 2,
+            },
+        },
+        &CancelToken::new(),
+        &|u| {
+            match u.report {
+                Report::AtlasRow(row) => rows.lock().unwrap().push(*row),
+                Report::Failed { message } => panic!("{message}"),
+                _ => {}
+            }
+            true
+        },
+    );
+    let mut rows = rows.into_inner().unwrap();
+    rows.sort_by_key(|r| r.index);
+    let mut csv = format!("{CSV_HEADER}\n");
+    rows.iter().for_each(|r| csv.push_str(&r.to_csv()));
+    assert_eq!(rows.len(), 8);
+    assert_eq!(csv, std::fs::read_to_string(&out).unwrap());
+}
+
+#[test]
+fn render_atlas_draws_the_explorers_atlas_as_letters_with_its_legend() {
+    let map = ok(&["render", "atlas", "--width", "60", "--height", "14"]);
+    println!("{map}");
+    let lines: Vec<&str> = map.lines().collect();
+    assert!(lines[0].contains("Chaos atlas ω × μ · up branch"), "{map}");
+    assert!(
+        lines[1].starts_with("│ω ") && lines[1].contains("μ "),
+        "{map}"
+    );
+    assert!(
+        map.contains("1-9 period") && map.contains("· not computed"),
+        "{map}"
+    );
+    // Complete: every cell a class (the period-1 orbit of low ω at the left edge).
+    let bottom = lines.iter().find(|l| l.contains("│  0 ")).unwrap();
+    assert!(bottom.contains("111") && !bottom.contains('·'), "{map}");
+    fails(
+        &["render", "atlas", "--branch", "rest"],
+        1,
+        "use --branch up or down",
     );
 }

@@ -10,6 +10,7 @@ use rubscope::model::Rotor;
 use rubscope::preset::Preset;
 use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
 
+use super::atlas::{AtlasView, Plan};
 use super::keys::{Action, Mode};
 use super::store::{Branch, Level, Results, StepInfo};
 // The K–ω grid size is the store's; `rubscope k-omega` reads it from here.
@@ -379,7 +380,7 @@ pub enum Overlay {
 
 /// One value per job kind, indexed by [`JobKind`] (in [`JobKind::ALL`] order).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PerJob<T>(pub [T; 4]);
+pub struct PerJob<T>(pub [T; JobKind::ALL.len()]);
 
 impl<T> std::ops::Index<JobKind> for PerJob<T> {
     type Output = T;
@@ -498,8 +499,12 @@ pub struct App {
     pub message: Option<Message>,
     pub theme: Theme,
     pub quit: bool,
-    /// Number of worker threads for the K–ω sweep.
+    /// Number of worker threads for the K–ω sweep and the atlas.
     pub threads: usize,
+    /// What the atlas view shows (open or not, y parameter, cursor, size).
+    pub atlas_view: AtlasView,
+    /// The terminal's size (columns, rows), when known: the atlas is fitted to its panel.
+    pub screen: Option<(u16, u16)>,
 }
 
 impl App {
@@ -515,17 +520,14 @@ impl App {
             overlay: Overlay::None,
             follow: Direction::Up,
             shown: ShownBranches::Both,
-            jobs: PerJob([
-                JobState::Idle,
-                JobState::Idle,
-                JobState::Idle,
-                JobState::Idle,
-            ]),
-            generations: PerJob([0; 4]),
+            jobs: PerJob(std::array::from_fn(|_| JobState::Idle)),
+            generations: PerJob([0; JobKind::ALL.len()]),
             message: None,
             theme,
             quit: false,
             threads: rubscope::analysis::zero_one::default_threads(),
+            atlas_view: AtlasView::default(),
+            screen: None,
         }
     }
 
@@ -600,6 +602,7 @@ impl App {
             (Overlay::Help, _) => Mode::Help,
             (Overlay::Picker { .. }, _) => Mode::Picker,
             (Overlay::None, Some(_)) => Mode::Editing,
+            (Overlay::None, None) if self.atlas_view.shown => Mode::Atlas,
             (Overlay::None, None) => Mode::Normal,
         }
     }
@@ -800,6 +803,13 @@ impl App {
             self.preset = new;
             return self.restart_analysis();
         }
+        let mut cmds = self.restart_all(new);
+        cmds.extend(self.sync_atlas());
+        cmds
+    }
+
+    /// [`App::set_preset`] for anything but the cursor: new sweeps and analysis.
+    fn restart_all(&mut self, new: Preset) -> Vec<Command> {
         let grid_changed = new.sweep != self.preset.sweep;
         self.preset = new;
         if grid_changed {
@@ -813,6 +823,109 @@ impl App {
         let mut cmds = self.restart_sweep();
         cmds.extend(self.restart_analysis());
         cmds
+    }
+
+    /// Bring the atlas in line with the parameters, the followed branch and whether its view is
+    /// shown: start, resume, restart or stop its job ([`AtlasView::plan`]).
+    fn sync_atlas(&mut self) -> Vec<Command> {
+        let running = matches!(self.jobs[JobKind::Atlas], JobState::Running { .. });
+        match self
+            .atlas_view
+            .plan(&mut self.results.atlas, &self.preset, self.follow, running)
+        {
+            Plan::Keep => Vec::new(),
+            Plan::Stop => {
+                self.generations[JobKind::Atlas] += 1;
+                self.jobs[JobKind::Atlas] = JobState::Idle;
+                vec![Command::Worker(Request::cancel(JobKind::Atlas))]
+            }
+            Plan::Start { atlas, rows } => {
+                let generation = self.next_generation(JobKind::Atlas);
+                vec![Command::Worker(Request {
+                    generation,
+                    job: Job::Atlas {
+                        atlas,
+                        rows,
+                        threads: self.threads,
+                    },
+                })]
+            }
+        }
+    }
+
+    /// `a`: show the atlas (fitted to its panel on the terminal, when its size is known) or go
+    /// back to the bifurcation diagram.
+    fn toggle_atlas(&mut self) -> Vec<Command> {
+        if self.atlas_view.shown {
+            self.atlas_view.shown = false;
+            return self.sync_atlas();
+        }
+        let panel = self
+            .screen
+            .map(|(w, h)| super::view::atlas_area(ratatui::layout::Rect::new(0, 0, w, h)));
+        self.show_atlas(panel)
+    }
+
+    /// Show the atlas in a panel of `area` (its grid fitted to it; `None` keeps the last size),
+    /// its cursor on the cell of the current parameters, and start or resume it.
+    pub fn show_atlas(&mut self, area: Option<ratatui::layout::Rect>) -> Vec<Command> {
+        let view = &mut self.atlas_view;
+        view.shown = true;
+        if let Some(area) = area {
+            let grid = view.wanted(&self.preset, self.follow).grid;
+            view.size = super::view::atlas::fit_panel(&grid, area, self.theme.color);
+        }
+        if let Some(data) = &self.results.atlas {
+            let grid = data.grid().clone();
+            view.place_cursor(&grid, &self.preset);
+        }
+        self.sync_atlas()
+    }
+
+    /// The atlas action `action` (the atlas is shown).
+    fn atlas_action(&mut self, action: Action) -> Vec<Command> {
+        let Some(grid) = self.results.atlas.as_ref().map(|d| d.grid().clone()) else {
+            return Vec::new();
+        };
+        match action {
+            Action::AtlasMove(dx, dy) => {
+                self.atlas_view.move_cursor(&grid, dx.into(), dy.into());
+                Vec::new()
+            }
+            Action::AtlasApply => match self.atlas_view.apply(&grid, &self.preset) {
+                Ok(p) => {
+                    let (x, y) = self.atlas_view.at_cursor(&grid);
+                    let sym = super::view::atlas::symbol(&grid.y.name);
+                    let cmds = self.set_preset(p);
+                    self.say(
+                        format!(
+                            "ω = {x:.3}, {sym} = {y:.3} from the atlas: the diagram (a) and the analysis follow"
+                        ),
+                        false,
+                    );
+                    cmds
+                }
+                Err(e) => {
+                    self.say(e, true);
+                    Vec::new()
+                }
+            },
+            Action::AtlasNextY => {
+                self.atlas_view.next_y();
+                self.sync_atlas()
+            }
+            Action::AtlasLyapunov => {
+                self.atlas_view.lyapunov = !self.atlas_view.lyapunov;
+                let text = if self.atlas_view.lyapunov {
+                    "atlas with λ in every cell: chaotic and quasi-periodic told apart (some 15× slower)"
+                } else {
+                    "atlas without λ: periods only, the rest aperiodic"
+                };
+                self.say(text, false);
+                self.sync_atlas()
+            }
+            _ => Vec::new(),
+        }
     }
 
     /// Move the cursor by `n` grid steps of the shown level, snapping to the grid.
@@ -925,6 +1038,7 @@ impl App {
                 let mut cmds = self.restart_analysis();
                 cmds.push(self.cancel_k_omega());
                 cmds.extend(self.start_k_omega());
+                cmds.extend(self.sync_atlas());
                 cmds
             }
             Action::OpenPresets => {
@@ -981,20 +1095,36 @@ impl App {
             Action::NextBifurcation => self.jump_to_bifurcation(true),
             Action::PrevBifurcation => self.jump_to_bifurcation(false),
             Action::ExportFigures => vec![Command::ExportFigures],
+            Action::ToggleAtlas => self.toggle_atlas(),
+            Action::AtlasMove(..)
+            | Action::AtlasApply
+            | Action::AtlasNextY
+            | Action::AtlasLyapunov => self.atlas_action(action),
             Action::ZoomIn => self.zoom_in(),
             Action::ZoomOut => self.zoom_out(),
             Action::Recompute => {
                 // The computation is deterministic: with every job done and nothing changed, a
                 // recomputation would draw the same pixels after a minute of work.
-                if self.jobs.iter().all(|j| *j == JobState::Done) {
+                // (The atlas counts only while shown: it is not computed otherwise.)
+                let current = |(kind, j): (JobKind, &JobState)| {
+                    *j == JobState::Done
+                        || (kind == JobKind::Atlas
+                            && !self.atlas_view.shown
+                            && *j == JobState::Idle)
+                };
+                if JobKind::ALL.into_iter().zip(&self.jobs).all(current) {
                     self.say(
                         "nothing changed: the results on screen are current (change a parameter to recompute)",
                         false,
                     );
                     return Vec::new();
                 }
+                // The atlas's rows are kept (they are as deterministic as the rest); a failed
+                // or paused atlas resumes its missing rows if it is shown.
                 self.results.clear();
-                self.start()
+                let mut cmds = self.start();
+                cmds.extend(self.sync_atlas());
+                cmds
             }
         }
     }
@@ -1026,7 +1156,8 @@ impl App {
         }
         self.results.reset(preset.sweep);
         self.preset = preset;
-        let cmds = self.start();
+        let mut cmds = self.start();
+        cmds.extend(self.sync_atlas());
         self.say(format!("loaded preset {name}"), false);
         cmds
     }
@@ -1292,6 +1423,7 @@ pub fn picker_entries() -> Vec<PickerEntry> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rubscope::analysis::atlas::AtlasRow;
     use rubscope::analysis::k_sweep::KPoint;
     use rubscope::analysis::poincare::PoincareSection;
     use rubscope::analysis::sweep::SweepStep;
@@ -1329,6 +1461,10 @@ mod tests {
                     job: Job::Orbits { .. },
                     ..
                 }) => Some("orbits"),
+                Command::Worker(Request {
+                    job: Job::Atlas { .. },
+                    ..
+                }) => Some("atlas"),
                 _ => None,
             })
             .collect()
@@ -1916,12 +2052,8 @@ mod tests {
     #[test]
     fn recompute_with_nothing_changed_says_so_instead_of_working() {
         let mut a = app();
-        a.jobs = PerJob([
-            JobState::Done,
-            JobState::Done,
-            JobState::Done,
-            JobState::Done,
-        ]);
+        a.jobs = PerJob(std::array::from_fn(|_| JobState::Done));
+        a.jobs[JobKind::Atlas] = JobState::Idle; // never opened
         assert!(a.update(Action::Recompute).is_empty());
         assert!(a.message.as_ref().unwrap().text.contains("nothing changed"));
         a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
@@ -1967,5 +2099,134 @@ mod tests {
         assert!(matches!(&a.update(Action::Export)[..], [Command::Export]));
         a.update(Action::Quit);
         assert!(a.quit);
+    }
+
+    /// The atlas request among `cmds`: (its atlas, its rows).
+    fn atlas_request(cmds: &[Command]) -> Option<(&rubscope::analysis::atlas::Atlas, &[usize])> {
+        cmds.iter().find_map(|c| match c {
+            Command::Worker(Request {
+                job: Job::Atlas { atlas, rows, .. },
+                ..
+            }) => Some((&**atlas, rows.as_slice())),
+            _ => None,
+        })
+    }
+
+    fn atlas_row(atlas: &rubscope::analysis::atlas::Atlas, j: usize) -> AtlasRow {
+        use rubscope::analysis::atlas::{Cell, CellClass};
+        AtlasRow {
+            index: j,
+            y: atlas.grid.y.value_at(j),
+            cells: (0..atlas.grid.x.count)
+                .map(|i| Cell {
+                    x: atlas.grid.x.value_at(i),
+                    class: CellClass::Periodic(1 + i % 3),
+                    r_range: Some((1.0, 1.01)),
+                    lambda: None,
+                    k: None,
+                    failure: None,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_atlas_runs_while_shown_fitted_to_its_panel_and_its_rows_land_in_the_store() {
+        let mut a = app();
+        a.screen = Some((80, 24));
+        assert_eq!(a.mode(), Mode::Normal);
+        let cmds = a.update(Action::ToggleAtlas);
+        assert_eq!(a.mode(), Mode::Atlas);
+        let (atlas, rows) = atlas_request(&cmds).expect("opening the atlas starts it");
+        let atlas = atlas.clone();
+        // Fitted to the panel at 80×24: one cell per column, two rows per character (colour).
+        let area = crate::tui::view::atlas_area(ratatui::layout::Rect::new(0, 0, 80, 24));
+        let fitted = crate::tui::view::atlas::fit_panel(&atlas.grid, area, true);
+        assert_eq!((atlas.grid.x.count, atlas.grid.y.count), fitted);
+        assert!(fitted.0 > 30 && fitted.1 >= 8, "{fitted:?}");
+        assert_eq!((atlas.grid.x.from, atlas.grid.x.to), (2.0, 6.5));
+        assert_eq!(
+            (
+                atlas.grid.y.name.as_str(),
+                atlas.grid.y.from,
+                atlas.grid.y.to
+            ),
+            ("mu", 0.0, 0.4)
+        );
+        assert_eq!(rows[..2], [0, 8], "coarse to fine");
+        // Its rows land in the store; a stale generation's do not.
+        a.apply(update(
+            &a,
+            JobKind::Atlas,
+            Report::AtlasRow(Box::new(atlas_row(&atlas, 8))),
+        ));
+        let stale = Update {
+            ticket: Ticket {
+                kind: JobKind::Atlas,
+                generation: a.generations[JobKind::Atlas] - 1,
+            },
+            report: Report::AtlasRow(Box::new(atlas_row(&atlas, 0))),
+        };
+        a.apply(stale);
+        let data = a.results.atlas.as_ref().unwrap();
+        assert_eq!(data.rows_done(), 1);
+        assert!(data.cell(0, 8).is_some() && data.cell(0, 0).is_none());
+        // Closing stops it (idle: no CPU); reopening asks only for the missing rows.
+        let cmds = a.update(Action::ToggleAtlas);
+        assert_eq!(a.mode(), Mode::Normal);
+        assert!(cmds.iter().any(|c| matches!(
+            c,
+            Command::Worker(Request {
+                job: Job::Cancel(JobKind::Atlas),
+                ..
+            })
+        )));
+        let cmds = a.update(Action::ToggleAtlas);
+        let (_, rows) = atlas_request(&cmds).unwrap();
+        assert_eq!(rows.len(), atlas.grid.y.count - 1);
+        assert!(!rows.contains(&8));
+    }
+
+    #[test]
+    fn the_atlas_cursor_moves_in_omega_and_y_and_enter_sets_both() {
+        let mut a = app();
+        a.screen = Some((80, 24));
+        a.update(Action::ToggleAtlas);
+        let grid = a.results.atlas.as_ref().unwrap().grid().clone();
+        // It opens on the cell of the current parameters (ω = 3.6, μ = 0.2).
+        let (i, j) = a.atlas_view.cursor;
+        assert!(
+            (grid.x.value_at(i) - 3.6).abs()
+                <= (grid.x.to - grid.x.from) / (grid.x.count - 1) as f64
+        );
+        assert!((grid.y.value_at(j) - 0.2).abs() <= 0.4 / (grid.y.count - 1) as f64);
+        a.update(Action::AtlasMove(3, 0));
+        a.update(Action::AtlasMove(0, -2));
+        assert_eq!(a.atlas_view.cursor, (i + 3, j - 2));
+        let (x, y) = (grid.x.value_at(i + 3), grid.y.value_at(j - 2));
+        let cmds = a.update(Action::AtlasApply);
+        assert_eq!((a.preset.model.omega, a.preset.model.mu), (x, y));
+        // μ changed: new sweeps and analysis on the cell's row; the atlas keeps running.
+        assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
+        assert!(a.message.as_ref().unwrap().text.contains("from the atlas"));
+        // Another y parameter: γ, a new atlas.
+        let cmds = a.update(Action::AtlasNextY);
+        let (atlas, _) = atlas_request(&cmds).expect("a new atlas over γ");
+        assert_eq!(atlas.grid.y.name, "gamma");
+        assert!(
+            atlas.grid.y.from <= a.preset.model.gamma && a.preset.model.gamma <= atlas.grid.y.to
+        );
+        // λ per cell: another atlas again.
+        let cmds = a.update(Action::AtlasLyapunov);
+        assert!(atlas_request(&cmds).unwrap().0.lyapunov.is_some());
+        // A parameter it does not vary (ζ) makes it stale: restarted, rows dropped.
+        a.update(Action::ToggleAtlas);
+        select(&mut a, "model.zeta");
+        a.update(Action::Increase);
+        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        assert_eq!(
+            a.results.atlas.as_ref().unwrap().atlas().params.zeta,
+            a.preset.model.zeta
+        );
     }
 }

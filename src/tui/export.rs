@@ -24,6 +24,9 @@ pub struct Completeness {
     pub k_omega: (usize, usize),
     /// Whether the orbit, spectrum, Lyapunov exponent and 0-1 test at the cursor are all in.
     pub analysis: bool,
+    /// (atlas rows done, rows in its grid), when the atlas is part of the export: it has been
+    /// shown or has rows.
+    pub atlas: Option<(usize, usize)>,
 }
 
 impl Completeness {
@@ -45,6 +48,12 @@ impl Completeness {
                 && a.spectrum.is_some()
                 && a.lambda.is_some()
                 && a.zero_one.is_some(),
+            atlas: app
+                .results
+                .atlas
+                .as_ref()
+                .filter(|d| app.atlas_view.shown || d.rows_done() > 0)
+                .map(|d| (d.rows_done(), d.grid().y.count)),
         }
     }
 
@@ -53,6 +62,7 @@ impl Completeness {
         self.sweeps.iter().all(|&(_, done, total)| done == total)
             && self.k_omega.0 == self.k_omega.1
             && self.analysis
+            && self.atlas.is_none_or(|(done, total)| done == total)
     }
 
     /// What is missing, e.g. "sweep up 107/451, K–ω 0/91, analysis running"; empty if complete.
@@ -68,6 +78,11 @@ impl Completeness {
         }
         if !self.analysis {
             parts.push("analysis running".to_string());
+        }
+        if let Some((done, total)) = self.atlas
+            && done < total
+        {
+            parts.push(format!("atlas rows {done}/{total}"));
         }
         parts.join(", ")
     }
@@ -204,6 +219,22 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
     let c = completeness;
+    if c.atlas.is_some()
+        && let Some(data) = &app.results.atlas
+    {
+        // The command line's atlas file and sidecar, by its writer: `rubscope atlas` with the
+        // same grid and preset would resume a partial one.
+        let rows: Vec<_> = data.rows().collect();
+        crate::cli::atlas::write_csv_with_sidecar(
+            &dir.join("atlas.csv"),
+            data.atlas(),
+            &app.preset,
+            &rows,
+        )
+        .map_err(|e| std::io::Error::other(e.message))?;
+        files.push("atlas.csv".into());
+        files.push("atlas.csv.meta.json".into());
+    }
     let mut listed = files.clone();
     listed.push("manifest.json".into());
     let manifest = serde_json::json!({
@@ -218,6 +249,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         })).collect::<Vec<_>>(),
         "k_omega": {"done": c.k_omega.0, "total": c.k_omega.1},
         "analysis_complete": c.analysis,
+        "atlas": c.atlas.map(|(done, total)| serde_json::json!({"rows_done": done, "rows": total})),
         "files": listed,
     });
     let text = serde_json::to_string_pretty(&manifest).map_err(std::io::Error::other)?;
@@ -333,11 +365,75 @@ mod tests {
     }
 
     #[test]
+    fn the_atlas_is_exported_in_the_command_lines_format_and_partial_when_rows_are_missing() {
+        use crate::tui::keys::Action;
+        use rubscope::analysis::atlas::{AtlasRow, CSV_HEADER, Cell, CellClass};
+        let mut app = App::new(Preset::default(), THEME);
+        // Not opened: no atlas in the export, and it does not make the export partial.
+        assert_eq!(Completeness::of(&app).atlas, None);
+        app.screen = Some((80, 24));
+        app.update(Action::ToggleAtlas);
+        let data = app.results.atlas.as_mut().unwrap();
+        let grid = data.grid().clone();
+        let row = |j: usize| AtlasRow {
+            index: j,
+            y: grid.y.value_at(j),
+            cells: (0..grid.x.count)
+                .map(|i| Cell {
+                    x: grid.x.value_at(i),
+                    class: CellClass::Periodic(2),
+                    r_range: Some((0.9, 1.1)),
+                    lambda: None,
+                    k: None,
+                    failure: None,
+                })
+                .collect(),
+        };
+        let (r3, r0) = (row(3), row(0));
+        data.insert(r3.clone());
+        data.insert(r0.clone());
+        let c = Completeness::of(&app);
+        let ny = grid.y.count;
+        assert_eq!(c.atlas, Some((2, ny)));
+        assert!(
+            c.missing().contains(&format!("atlas rows 2/{ny}")),
+            "{}",
+            c.missing()
+        );
+        let root = scratch("atlas");
+        let dir = root.join("out");
+        let files = export(&app, &dir, &c).unwrap();
+        assert!(files.contains(&dir.join("atlas.csv")));
+        assert!(files.contains(&dir.join("atlas.csv.meta.json")));
+        // The rows in row order under the CLI's header, by the CLI's row writer.
+        let csv = std::fs::read_to_string(dir.join("atlas.csv")).unwrap();
+        assert_eq!(csv, format!("{CSV_HEADER}\n{}{}", r0.to_csv(), r3.to_csv()));
+        assert!(
+            csv.starts_with("x,y,class,period,r_min,r_max,lambda,k\n2,0,periodic,2,0.9,1.1,,\n")
+        );
+        let side: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("atlas.csv.meta.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(side["complete"], false);
+        assert_eq!(side["rows_done"], serde_json::json!([0, 3]));
+        assert_eq!(side["rows_total"], ny);
+        assert_eq!(side["grid"]["y"]["name"], "mu");
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["atlas"]["rows_done"], 2);
+        assert_eq!(manifest["complete"], false);
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
     fn a_complete_export_says_so() {
         let c = Completeness {
             sweeps: vec![(Direction::Up, 451, 451), (Direction::Down, 451, 451)],
             k_omega: (91, 91),
             analysis: true,
+            atlas: None,
         };
         assert!(c.complete());
         assert_eq!(c.missing(), "");

@@ -58,6 +58,8 @@ pub enum Panel {
     Floquet,
     #[strum(serialize = "k-omega")]
     KOmega,
+    /// The chaos atlas (in the bifurcation diagram's place, `a`).
+    Atlas,
 }
 
 /// Hand-written rather than derived: the error lists the names (strum's `ParseError` does not).
@@ -88,7 +90,7 @@ impl Panel {
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
             Panel::Floquet => Some(AnalysisView::Floquet),
-            Panel::Params | Panel::Bifurcation | Panel::KOmega => None,
+            Panel::Params | Panel::Bifurcation | Panel::KOmega | Panel::Atlas => None,
         }
     }
 
@@ -128,7 +130,12 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         render_panel(Panel::Params, app, s.params, buf);
     }
-    render_panel(Panel::Bifurcation, app, s.bifurcation, buf);
+    let top = if app.atlas_view.shown {
+        Panel::Atlas
+    } else {
+        Panel::Bifurcation
+    };
+    render_panel(top, app, s.bifurcation, buf);
     render_panel(Panel::of_view(app.view), app, s.analysis, buf);
     render_panel(Panel::KOmega, app, s.k_omega, buf);
     for (i, line) in footer.iter().enumerate() {
@@ -143,11 +150,49 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     match &app.overlay {
         Overlay::None => {}
-        Overlay::Help => overlay::help(app.theme, s.body, buf),
+        Overlay::Help => overlay::help(app.theme, app.atlas_view.shown, s.body, buf),
         Overlay::Picker { entries, selected } => {
             overlay::picker(app.theme, entries, *selected, s.body, buf);
         }
     }
+}
+
+/// Where the atlas panel goes on a screen of `area` (the bifurcation diagram's place).
+pub fn atlas_area(area: Rect) -> Rect {
+    let footer = footer_lines(&keys::footer(keys::Mode::Atlas), area.width);
+    Screen::of(area, footer.len() as u16).bifurcation
+}
+
+/// The atlas panel with the data of the store and the view state of the app.
+fn render_atlas(app: &App, area: Rect, buf: &mut Buffer) {
+    use crate::tui::app::JobState;
+    use rubscope::worker::JobKind;
+    let Some(data) = &app.results.atlas else {
+        return;
+    };
+    let view = &app.atlas_view;
+    let (i, j) = view.cursor;
+    let direction = data.atlas().direction.to_string();
+    let panel = atlas::AtlasPanel {
+        map: atlas::AtlasMap {
+            grid: data.grid(),
+            cells: data.classes(),
+            cursor: Some(view.cursor),
+            color: app.theme.color,
+            symbols: true,
+        },
+        rows_done: data.rows_done(),
+        direction: &direction,
+        lyapunov: data.atlas().lyapunov.is_some(),
+        progress: match &app.jobs[JobKind::Atlas] {
+            JobState::Running { .. } => atlas::Progress::Running,
+            JobState::Done => atlas::Progress::Done,
+            JobState::Failed(m) => atlas::Progress::Failed(m),
+            JobState::Idle => atlas::Progress::Idle,
+        },
+        cursor_cell: data.cell(i, j),
+    };
+    panel.render(area, buf);
 }
 
 /// Rows the parameter panel needs with its status and extras (on a tall screen the rest of the
@@ -238,6 +283,7 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
             };
             bifurcation::render(&data, area, buf);
         }
+        Panel::Atlas => render_atlas(app, area, buf),
         Panel::KOmega => {
             let data = k_omega::KOmegaPanel {
                 level,
