@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 use serde_json::json;
 
-use rubscope::model::Params;
+use rubscope::model::{Params, State};
 use rubscope::orbit::{
-    Branch as OrbitBranch, ContinuationSettings, FixedPoint, MAX_ORBIT_PERIOD, OrbitError,
+    Branch as OrbitBranch, ContinuationSettings, Family, FixedPoint, MAX_ORBIT_PERIOD, OrbitError,
     OrbitSettings, Param, find_orbit, run_family,
 };
 use rubscope::preset::Preset;
@@ -208,69 +208,9 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     .map_err(orbit_error)?;
     progress.done();
     let text = match args.out.format {
-        Format::Csv => {
-            let mut s = String::from("param,period,stable,point,x,y,xdot,ydot,r,mu_max\n");
-            for b in &family.branches {
-                for p in &b.points {
-                    for (i, x) in p.points.iter().enumerate() {
-                        let _ = writeln!(
-                            s,
-                            "{},{},{},{i},{},{},{},{},{},{}",
-                            p.param,
-                            b.period,
-                            p.stable,
-                            x[0],
-                            x[1],
-                            x[2],
-                            x[3],
-                            x[0].hypot(x[1]),
-                            p.mu_max
-                        );
-                    }
-                }
-            }
-            s
-        }
+        Format::Csv => family_csv(&family),
         Format::Json => {
-            let branch = |b: &OrbitBranch| {
-                json!({
-                    "period": b.period,
-                    "parent": b.parent,
-                    "points": b.points.iter().map(|p| json!({
-                        "param": p.param,
-                        "state": p.state,
-                        "points": p.points,
-                        "r": p.r,
-                        "stable": p.stable,
-                        "mu_max": p.mu_max,
-                        "multipliers": multipliers_json(&p.multipliers),
-                        "min_r": p.min_r,
-                        "max_r": p.max_r,
-                        "contact_intervals": p.contact_intervals,
-                    })).collect::<Vec<_>>(),
-                    "end": b.end.reason(),
-                    "end_detail": b.end.to_string(),
-                })
-            };
-            let v = json!({
-                "param": param.name(),
-                "from": from,
-                "to": to,
-                "tolerance": args.tolerance,
-                "preset": super::preset_json(preset, None),
-                "branches": family.branches.iter().map(branch).collect::<Vec<_>>(),
-                "bifurcations": family.bifurcations.iter().map(|b| json!({
-                    "type": b.kind.name(),
-                    "param": b.param,
-                    "accuracy": b.accuracy,
-                    "period": b.period,
-                    "branch": b.branch,
-                    "state": b.state,
-                    "multipliers": multipliers_json(&b.multipliers),
-                    "angle": b.angle,
-                    "detail": b.detail,
-                })).collect::<Vec<_>>(),
-            });
+            let v = family_json(&family, param, from, to, args.tolerance, preset);
             let mut s = serde_json::to_string(&v).map_err(|e| CliError {
                 message: format!("cannot encode JSON: {e}"),
                 code: 1,
@@ -280,6 +220,98 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         }
     };
     write_output(args.out.output.as_deref(), &text)
+}
+
+/// The columns of `rubscope continue --format csv`: one row per stroboscopic point.
+pub const FAMILY_CSV_HEADER: &str = "param,period,stable,point,x,y,xdot,ydot,r,mu_max\n";
+
+/// The columns of `rubscope orbit --floquet --format csv` (and the explorer's `floquet.csv`).
+pub const FLOQUET_CSV_HEADER: &str = "omega,period,stable,point,x,y,xdot,ydot,r,mu_max\n";
+
+/// The rows of a period-k orbit at parameter value `param`, one per stroboscopic point x_i:
+/// param, k, stable, i, x, y, ẋ, ẏ, r = √(x² + y²), |μ|max.
+pub fn orbit_csv_rows(
+    out: &mut String,
+    param: f64,
+    period: usize,
+    stable: bool,
+    points: &[State],
+    mu_max: f64,
+) {
+    for (i, x) in points.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{param},{period},{stable},{i},{},{},{},{},{},{mu_max}",
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            x[0].hypot(x[1]),
+        );
+    }
+}
+
+/// A family as `rubscope continue --format csv` writes it ([`FAMILY_CSV_HEADER`]).
+pub fn family_csv(family: &Family) -> String {
+    let mut s = String::from(FAMILY_CSV_HEADER);
+    for b in &family.branches {
+        for p in &b.points {
+            orbit_csv_rows(&mut s, p.param, b.period, p.stable, &p.points, p.mu_max);
+        }
+    }
+    s
+}
+
+/// A family as `rubscope continue --format json` writes it: the branches with their points and
+/// multipliers and why each ended, the located bifurcations, and the settings (`param` over
+/// [`from`, `to`] at `tolerance`, the preset).
+pub fn family_json(
+    family: &Family,
+    param: Param,
+    from: f64,
+    to: f64,
+    tolerance: f64,
+    preset: &Preset,
+) -> serde_json::Value {
+    let branch = |b: &OrbitBranch| {
+        json!({
+            "period": b.period,
+            "parent": b.parent,
+            "points": b.points.iter().map(|p| json!({
+                "param": p.param,
+                "state": p.state,
+                "points": p.points,
+                "r": p.r,
+                "stable": p.stable,
+                "mu_max": p.mu_max,
+                "multipliers": multipliers_json(&p.multipliers),
+                "min_r": p.min_r,
+                "max_r": p.max_r,
+                "contact_intervals": p.contact_intervals,
+            })).collect::<Vec<_>>(),
+            "end": b.end.reason(),
+            "end_detail": b.end.to_string(),
+        })
+    };
+    json!({
+        "param": param.name(),
+        "from": from,
+        "to": to,
+        "tolerance": tolerance,
+        "preset": super::preset_json(preset, None),
+        "branches": family.branches.iter().map(branch).collect::<Vec<_>>(),
+        "bifurcations": family.bifurcations.iter().map(|b| json!({
+            "type": b.kind.name(),
+            "param": b.param,
+            "accuracy": b.accuracy,
+            "period": b.period,
+            "branch": b.branch,
+            "state": b.state,
+            "multipliers": multipliers_json(&b.multipliers),
+            "angle": b.angle,
+            "detail": b.detail,
+        })).collect::<Vec<_>>(),
+    })
 }
 
 /// `rubscope orbit --floquet`: the periodic orbit reached from the start (rest or a sweep branch)
@@ -346,21 +378,15 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
             s
         }
         FloquetFormat::Csv => {
-            let mut s = String::from("omega,period,stable,point,x,y,xdot,ydot,r,mu_max\n");
-            for (i, x) in fp.points.iter().enumerate() {
-                let _ = writeln!(
-                    s,
-                    "{},{},{stable},{i},{},{},{},{},{},{}",
-                    params.omega,
-                    fp.period,
-                    x[0],
-                    x[1],
-                    x[2],
-                    x[3],
-                    x[0].hypot(x[1]),
-                    fp.mu_max()
-                );
-            }
+            let mut s = String::from(FLOQUET_CSV_HEADER);
+            orbit_csv_rows(
+                &mut s,
+                params.omega,
+                fp.period,
+                stable,
+                &fp.points,
+                fp.mu_max(),
+            );
             s
         }
         FloquetFormat::Json => {

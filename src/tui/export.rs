@@ -13,7 +13,11 @@ use std::path::{Path, PathBuf};
 use rubscope::analysis::point;
 use rubscope::analysis::sweep::Direction;
 
-use super::app::App;
+use rubscope::orbit::{OrbitSettings, Param};
+use rubscope::worker::{FloquetAtPoint, JobKind};
+
+use super::app::{App, JobState};
+use crate::cli::continuation;
 
 /// How much of what the explorer computes for the screen had arrived when it was exported.
 #[derive(Clone, Debug, PartialEq)]
@@ -22,8 +26,11 @@ pub struct Completeness {
     pub sweeps: Vec<(Direction, usize, usize)>,
     /// (K–ω points done, points in the K grid).
     pub k_omega: (usize, usize),
-    /// Whether the orbit, spectrum, Lyapunov exponent and 0-1 test at the cursor are all in.
+    /// Whether the orbit, its Floquet solve, spectrum, Lyapunov exponent and 0-1 test at the
+    /// cursor are all in.
     pub analysis: bool,
+    /// Whether the periodic-orbit family is in (or its job failed: nothing more will come).
+    pub orbits: bool,
     /// (atlas rows done, rows in its grid), when the atlas is part of the export: it has been
     /// shown or has rows.
     pub atlas: Option<(usize, usize)>,
@@ -45,9 +52,12 @@ impl Completeness {
                 level.k_omega.len(),
             ),
             analysis: a.orbit.is_some()
+                && a.floquet.is_some()
                 && a.spectrum.is_some()
                 && a.lambda.is_some()
                 && a.zero_one.is_some(),
+            orbits: level.family.is_some()
+                || matches!(app.jobs[JobKind::Orbits], JobState::Failed(_)),
             atlas: app
                 .results
                 .atlas
@@ -62,6 +72,7 @@ impl Completeness {
         self.sweeps.iter().all(|&(_, done, total)| done == total)
             && self.k_omega.0 == self.k_omega.1
             && self.analysis
+            && self.orbits
             && self.atlas.is_none_or(|(done, total)| done == total)
     }
 
@@ -78,6 +89,9 @@ impl Completeness {
         }
         if !self.analysis {
             parts.push("analysis running".to_string());
+        }
+        if !self.orbits {
+            parts.push("orbits running".to_string());
         }
         if let Some((done, total)) = self.atlas
             && done < total
@@ -215,6 +229,33 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         }
         write("zero_one_mc.csv", csv)?;
     }
+    // The periodic orbits in the command line's formats: the cursor's solved orbit as
+    // `rubscope orbit --floquet --format csv`, the family as `rubscope continue`.
+    if let Some(FloquetAtPoint::Orbit { period, point }) = &a.floquet {
+        let mut csv = String::from(continuation::FLOQUET_CSV_HEADER);
+        continuation::orbit_csv_rows(
+            &mut csv,
+            point.param,
+            *period,
+            point.stable,
+            &point.points,
+            point.mu_max,
+        );
+        write("floquet.csv", csv)?;
+    }
+    if let Some(family) = &level.family {
+        write("orbits.csv", continuation::family_csv(family))?;
+        let (from, to) = level.range();
+        let json = continuation::family_json(
+            family,
+            Param::Omega,
+            from,
+            to,
+            OrbitSettings::default().rtol,
+            &app.preset,
+        );
+        write("orbits.json", json.to_string() + "\n")?;
+    }
     let mut preset = app.preset.clone();
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
@@ -249,6 +290,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         })).collect::<Vec<_>>(),
         "k_omega": {"done": c.k_omega.0, "total": c.k_omega.1},
         "analysis_complete": c.analysis,
+        "orbits_complete": c.orbits,
         "atlas": c.atlas.map(|(done, total)| serde_json::json!({"rows_done": done, "rows": total})),
         "files": listed,
     });
@@ -428,11 +470,69 @@ mod tests {
     }
 
     #[test]
+    fn the_orbits_are_exported_in_the_command_lines_formats() {
+        let mut app = App::new(Preset::default(), THEME);
+        let root = scratch("orbits");
+        let dir = root.join("out");
+        // Before the family: no orbit files, and the export says the orbits are missing.
+        let c = Completeness::of(&app);
+        assert!(!c.orbits && c.missing().contains("orbits running"), "{c:?}");
+        let family = crate::tui::view::orbits::first_doubling_family().clone();
+        let point = family.branches[0].points[0].clone();
+        app.results.root.family = Some(family.clone());
+        app.results.analysis.floquet = Some(FloquetAtPoint::Orbit {
+            period: 1,
+            point: point.clone(),
+        });
+        let c = Completeness::of(&app);
+        assert!(c.orbits, "{c:?}");
+        export(&app, &dir, &c).unwrap();
+        let csv = std::fs::read_to_string(dir.join("orbits.csv")).unwrap();
+        assert_eq!(csv, continuation::family_csv(&family));
+        let rows: usize = family
+            .branches
+            .iter()
+            .flat_map(|b| &b.points)
+            .map(|p| p.points.len())
+            .sum();
+        assert_eq!(csv.lines().count(), 1 + rows);
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("orbits.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["param"], "omega");
+        assert_eq!(
+            json["branches"].as_array().map(Vec::len),
+            Some(family.branches.len())
+        );
+        assert_eq!(
+            json["bifurcations"].as_array().map(Vec::len),
+            Some(family.bifurcations.len())
+        );
+        let floquet = std::fs::read_to_string(dir.join("floquet.csv")).unwrap();
+        let mut want = String::from(continuation::FLOQUET_CSV_HEADER);
+        continuation::orbit_csv_rows(
+            &mut want,
+            point.param,
+            1,
+            point.stable,
+            &point.points,
+            point.mu_max,
+        );
+        assert_eq!(floquet, want);
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["orbits_complete"], true);
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
     fn a_complete_export_says_so() {
         let c = Completeness {
             sweeps: vec![(Direction::Up, 451, 451), (Direction::Down, 451, 451)],
             k_omega: (91, 91),
             analysis: true,
+            orbits: true,
             atlas: None,
         };
         assert!(c.complete());
