@@ -899,43 +899,106 @@ fn cpu_seconds() -> f64 {
 /// reported too: on a loaded machine wall-clock speed-ups say little, CPU seconds per cell do.
 fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
     let atlas = build_atlas(args, preset, true)?;
-    let rows: Vec<usize> = (0..atlas.grid.y.count).collect();
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = if args.threads == 0 {
-        cores
+        std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         args.threads
-    };
-    let cells = atlas.grid.cells() as f64;
-    let time = |threads: usize| -> CliResult<(f64, f64)> {
-        let (t, cpu) = (Instant::now(), cpu_seconds());
-        atlas.run_rows(&rows, threads, &CancelToken::new(), &|_| {})?;
-        Ok((t.elapsed().as_secs_f64(), cpu_seconds() - cpu))
     };
     eprintln!(
         "rubscope: atlas bench {} × {} on 1 thread, then on {threads}",
         atlas.grid.x.spec(),
         atlas.grid.y.spec()
     );
+    let b = timings(&atlas, threads)?;
+    println!("{}", b.lines().join("\n"));
+    Ok(())
+}
+
+/// The atlas benchmark: one atlas computed on one thread, then on `threads`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AtlasBench {
+    /// The grid, as `NAME=FROM:TO:COUNT` × `NAME=FROM:TO:COUNT`.
+    pub grid: String,
+    pub cells: usize,
+    pub one_thread_s: f64,
+    pub one_thread_cpu_s: f64,
+    /// Cells per second on one thread: the rate per core.
+    pub cells_per_s_per_core: f64,
+    pub threads: usize,
+    pub threads_s: f64,
+    pub threads_cpu_s: f64,
+    /// one_thread_s / threads_s.
+    pub speedup: f64,
+    /// Cores the machine reports.
+    pub cores: usize,
+}
+
+impl AtlasBench {
+    /// The text lines `rubscope atlas --bench` and `rubscope bench --atlas` print.
+    pub fn lines(&self) -> Vec<String> {
+        let cells = self.cells as f64;
+        vec![
+            format!("atlas {} ({} cells)", self.grid, self.cells),
+            format!(
+                "  1 thread:  {:.2} s wall, {:.2} s CPU: {:.1} cells/s/core ({:.1} per CPU second)",
+                self.one_thread_s,
+                self.one_thread_cpu_s,
+                self.cells_per_s_per_core,
+                cells / self.one_thread_cpu_s
+            ),
+            format!(
+                "  {} threads: {:.2} s wall, {:.2} s CPU: {:.1} cells/s, speed-up {:.2}× ({} cores seen)",
+                self.threads,
+                self.threads_s,
+                self.threads_cpu_s,
+                cells / self.threads_s,
+                self.speedup,
+                self.cores
+            ),
+        ]
+    }
+}
+
+/// Time `atlas` on one thread, then on `threads` (every row, nothing written).
+pub fn timings(atlas: &Atlas, threads: usize) -> CliResult<AtlasBench> {
+    let rows: Vec<usize> = (0..atlas.grid.y.count).collect();
+    let time = |threads: usize| -> CliResult<(f64, f64)> {
+        let (t, cpu) = (Instant::now(), cpu_seconds());
+        atlas.run_rows(&rows, threads, &CancelToken::new(), &|_| {})?;
+        Ok((t.elapsed().as_secs_f64(), cpu_seconds() - cpu))
+    };
     let (one, one_cpu) = time(1)?;
     let (many, many_cpu) = time(threads)?;
-    println!(
-        "atlas {} × {} ({cells} cells, direction {})",
-        atlas.grid.x.spec(),
-        atlas.grid.y.spec(),
-        atlas.direction
-    );
-    println!(
-        "  1 thread:  {one:.2} s wall, {one_cpu:.2} s CPU: {:.1} cells/s/core ({:.1} per CPU second)",
-        cells / one,
-        cells / one_cpu
-    );
-    println!(
-        "  {threads} threads: {many:.2} s wall, {many_cpu:.2} s CPU: {:.1} cells/s, speed-up {:.2}× ({cores} cores seen)",
-        cells / many,
-        one / many
-    );
-    Ok(())
+    let cells = atlas.grid.cells();
+    Ok(AtlasBench {
+        grid: format!(
+            "{} × {}, direction {}",
+            atlas.grid.x.spec(),
+            atlas.grid.y.spec(),
+            atlas.direction
+        ),
+        cells,
+        one_thread_s: one,
+        one_thread_cpu_s: one_cpu,
+        cells_per_s_per_core: cells as f64 / one,
+        threads,
+        threads_s: many,
+        threads_cpu_s: many_cpu,
+        speedup: one / many,
+        cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    })
+}
+
+/// The atlas of `rubscope bench --atlas`: the paper's ω 2:6.5:91 × μ 0:0.4:21 upward, with
+/// `preset`'s other parameters and transient settings.
+pub fn bench_atlas(preset: &Preset) -> CliResult<Atlas> {
+    let grid = AtlasGrid {
+        x: Axis::parse("--x", "omega=2:6.5:91").map_err(usage)?,
+        y: Axis::parse("--y", "mu=0:0.4:21").map_err(usage)?,
+    };
+    let atlas = Atlas::of_preset(preset, grid, Direction::Up, None, false);
+    atlas.validate().map_err(usage)?;
+    Ok(atlas)
 }
 
 /// The class of every cell of an atlas file (`None` where the row is not there yet).

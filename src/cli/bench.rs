@@ -200,6 +200,13 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
     } else {
         None
     };
+    let atlas = if args.atlas {
+        say("atlas (91 × 21 cells, one thread then all)");
+        let atlas = super::atlas::bench_atlas(preset)?;
+        Some(super::atlas::timings(&atlas, threads)?)
+    } else {
+        None
+    };
     progress.done();
 
     let mut out = Output::open(&OutputArgs {
@@ -234,6 +241,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
             "threads": threads,
             "quick": args.quick,
             "orbits": orbits,
+            "atlas": atlas,
         }))?,
         BenchFormat::Text => {
             let mut t = String::new();
@@ -296,6 +304,9 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
             }
             if let Some(o) = &orbits {
                 orbit_lines(o).into_iter().for_each(&mut line);
+            }
+            if let Some(a) = &atlas {
+                a.lines().into_iter().for_each(|l| line(format!("  {l}")));
             }
             out.write_str(&t)?;
         }

@@ -321,6 +321,10 @@ pub struct BenchArgs {
     /// the whole family over [2, 6.5] (all cores; tens of seconds).
     #[arg(long)]
     pub orbits: bool,
+    /// Also time the chaos atlas: the paper's ω 2:6.5:91 × μ 0:0.4:21 on one thread, then on
+    /// all cores (cells per second per core and the speed-up; tens of seconds).
+    #[arg(long)]
+    pub atlas: bool,
     /// Output format: human-readable text or JSON.
     #[arg(long, value_enum, default_value_t = BenchFormat::Text)]
     pub format: BenchFormat,
