@@ -544,7 +544,7 @@ fn show_prints_one_letter_per_cell_bottom_row_first_in_y() {
         "{map}"
     );
     assert!(lines[7].ends_with(&letters("0")), "{map}");
-    assert!(lines[9].starts_with("1-9 period"));
+    assert!(lines[9].starts_with("period 1-9"));
     fails(&["atlas", "show", s(&dir.join("none.csv"))], 1, "sidecar");
 }
 
@@ -681,7 +681,7 @@ fn render_atlas_draws_the_explorers_atlas_as_letters_with_its_legend() {
         "{map}"
     );
     assert!(
-        map.contains("1-9 period") && map.contains("· not computed"),
+        map.contains("period 1-9") && map.contains("· not computed"),
         "{map}"
     );
     // Complete: every cell a class (the period-1 orbit of low ω at the left edge).

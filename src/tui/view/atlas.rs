@@ -5,7 +5,7 @@
 //!         cccc11112222      NO_COLOR: one letter per cell (digits = period)
 //!     0   1111+111qqaa      + is the cursor
 //!         omega 2 3 4 6.5
-//!  1-9 period (p ≥ 10)  q quasi-periodic  c chaotic  a aperiodic  …  · not computed
+//!  period 1-9, p ≥ 10  q quasi-periodic  c chaotic  a aperiodic  …  · not computed
 //! ```
 //!
 //! When the grid has more cells than the area, each character shows the cell nearest to its
@@ -66,7 +66,7 @@ pub fn colour(class: CellClass) -> Color {
 }
 
 /// The legend without colour, in the order it is shown (wrapped at the two-space gaps).
-pub const LEGEND: &str = "1-9 period (p ≥ 10)  q quasi-periodic  c chaotic  a aperiodic  x diverged  ! failed  · not computed";
+pub const LEGEND: &str = "period 1-9, p ≥ 10  q quasi-periodic  c chaotic  a aperiodic  x diverged  ! failed  · not computed";
 
 /// The legend with colour: a swatch per colour, then what it means.
 const COLOUR_LEGEND: [(Option<CellClass>, &str); 10] = [

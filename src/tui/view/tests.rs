@@ -1304,7 +1304,7 @@ fn the_atlas_view_shows_classes_where_rows_are_done_and_not_computed_elsewhere()
             "{w}×{h}:\n{t}"
         );
         assert!(
-            t.contains("1-9 period") && t.contains("· not computed"),
+            t.contains("period 1-9") && t.contains("· not computed"),
             "{t}"
         );
         assert!(t.contains("Enter apply") && t.contains("a back"), "{t}");
