@@ -213,7 +213,7 @@ fn write(fig: &Figure, path: &Path, format: FileFormat) -> CliResult {
 }
 
 fn bifurcation(app: &App, provenance: &[String]) -> Figure {
-    let level = app.level();
+    let level = app.results.level();
     paper::bifurcation(
         &level.branches[Direction::Up].points,
         &level.branches[Direction::Down].points,
@@ -223,7 +223,7 @@ fn bifurcation(app: &App, provenance: &[String]) -> Figure {
 }
 
 fn k_omega(app: &App, branch: Branch, provenance: &[String]) -> Figure {
-    let level = app.level();
+    let level = app.results.level();
     let points: Vec<(f64, f64)> = level
         .k_omega
         .iter()

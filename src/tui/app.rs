@@ -12,9 +12,8 @@ use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Up
 
 use super::atlas::{AtlasView, Plan};
 use super::keys::{Action, Mode};
-use super::store::{Branch, Level, Results, StepInfo};
+use super::store::{Branch, Results, StepInfo};
 // The K–ω grid size is the store's; `rubscope k-omega` reads it from here.
-pub use super::store::K_POINTS;
 use super::view::orbits::{self, CursorOrbit, Mark, next_mark, orbit_at};
 
 /// What the runtime must do after an update.
@@ -529,11 +528,6 @@ impl App {
             atlas_view: AtlasView::default(),
             screen: None,
         }
-    }
-
-    /// The shown level (of [`App::results`]).
-    pub fn level(&self) -> &Level {
-        self.results.level()
     }
 
     /// The cursor's ω.
@@ -1731,7 +1725,7 @@ mod tests {
         else {
             panic!("expected a K–ω request, got {cmds:?}");
         };
-        assert_eq!(points.len(), K_POINTS);
+        assert_eq!(points.len(), crate::tui::store::K_POINTS);
         assert!(points[..12].iter().all(|p| p.0 % 8 == 0), "coarse first");
         let (pos, omega, _) = points[3];
         a.apply(update(
