@@ -156,7 +156,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     };
     if !(args.tolerance.is_finite() && (1e-13..=1e-4).contains(&args.tolerance)) {
         return Err(usage(format!(
-            "--tolerance must be in [1e-13, 1e-4] (got {})",
+            "--tolerance must be in [1e-13, 1e-4] (got {:e})",
             args.tolerance
         )));
     }

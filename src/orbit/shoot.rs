@@ -624,12 +624,50 @@ pub fn find_orbit(
                 .unwrap_or(1)
         }
     };
-    newton_fixed_point(params, &guess, k, settings, cancel)
+    let fp = newton_fixed_point(params, &guess, k, settings, cancel)?;
+    if period.is_some()
+        && let Some(d) = shorter_period(&fp)
+    {
+        return Err(OrbitError::Input(format!(
+            "no period-{k} orbit is reached from this start: Newton converged to a period-{d} orbit gone round {} times (use period {d})",
+            k / d
+        )));
+    }
+    Ok(fp)
+}
+
+/// The least period d < k of a period-k fixed point whose points repeat after d periods
+/// (x_d = x_0 within 1e-6 (1 + |x_0|)): a period-d orbit gone round k/d times, which solves
+/// P^k(x) = x as well. `None` when k is its least period.
+pub fn shorter_period(fp: &FixedPoint) -> Option<usize> {
+    let k = fp.points.len();
+    let x0 = fp.points.first()?;
+    let scale = 1e-6 * (1.0 + x0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    (1..k)
+        .filter(|&d| k.is_multiple_of(d))
+        .find(|&d| max_norm_diff(&fp.points[d], x0) <= scale)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Asked for period 2 at ω = 3.6, where the motion is period 1 (the paper's Fig. 3a), Newton
+    /// converges to the period-1 orbit gone round twice: that is said, not reported as a
+    /// period-2 orbit; period 1 there is its least period.
+    #[test]
+    fn a_requested_period_that_is_a_multiple_of_the_true_one_is_refused() {
+        let p = Params::PAPER.with_omega(3.6);
+        let s = OrbitSettings::default();
+        let c = CancelToken::new();
+        let start = crate::model::Rotor::initial_state();
+        match find_orbit(&p, &start, Some(2), 300, &s, &c) {
+            Err(OrbitError::Input(m)) => assert!(m.contains("period-1 orbit gone round 2"), "{m}"),
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+        let one = find_orbit(&p, &start, Some(1), 300, &s, &c).unwrap();
+        assert_eq!(shorter_period(&one), None);
+    }
 
     #[test]
     fn the_monodromy_of_the_free_rotor_is_the_damped_oscillator_s() {
