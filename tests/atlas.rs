@@ -308,6 +308,22 @@ fn bad_grids_and_foreign_shards_are_one_line_errors() {
         2,
         "--y: FROM must be below TO",
     );
+    // A thread count far beyond any machine's (a typo) is refused before any thread starts.
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:3",
+            "--y",
+            "mu=0:0.4:3",
+            "--threads",
+            "100000",
+            "-o",
+            o,
+        ],
+        2,
+        "--threads must be in 0..=1024",
+    );
     fails(
         &[
             "atlas",
@@ -443,6 +459,11 @@ fn bad_grids_and_foreign_shards_are_one_line_errors() {
         &["atlas", "merge", s(&a0), s(&a1), s(&a1), "-o", s(&m)],
         1,
         "is in both",
+    );
+    fails(
+        &["atlas", "merge", s(&a0), s(&a1), "-o", s(&a0)],
+        2,
+        "is one of the shards being merged",
     );
     fails(
         &[

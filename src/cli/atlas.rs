@@ -497,6 +497,10 @@ pub fn write_csv_with_sidecar(
 }
 
 /// Run the `atlas` command.
+/// Most threads `--threads` may ask for: more than any node's cores, and few enough that a typo
+/// (100000) cannot exhaust the machine's threads before the first row.
+pub const MAX_THREADS: usize = 1024;
+
 pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     match &args.action {
         Some(AtlasAction::Merge { files, output }) => return merge(files, output),
@@ -506,6 +510,12 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
             height,
         }) => return show(file, *width, *height),
         None => {}
+    }
+    if args.threads > MAX_THREADS {
+        return Err(usage(format!(
+            "--threads must be in 0..={MAX_THREADS} (0: all cores; got {})",
+            args.threads
+        )));
     }
     let (preset, _) = load_preset(preset_args)?;
     if args.bench {
@@ -691,6 +701,17 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
 
 /// `atlas merge FILES -o OUT`.
 fn merge(files: &[PathBuf], output: &Path) -> CliResult {
+    // Writing over a shard would lose the rows it holds (and its sidecar) if anything failed.
+    if let Ok(target) = output.canonicalize()
+        && files
+            .iter()
+            .any(|f| f.canonicalize().is_ok_and(|f| f == target))
+    {
+        return Err(usage(format!(
+            "-o {} is one of the shards being merged: refusing to overwrite it",
+            output.display()
+        )));
+    }
     let first = &files[0];
     let first_side = read_sidecar(first)?;
     let reference = comparable(&first_side, false);
