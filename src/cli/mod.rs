@@ -545,8 +545,9 @@ pub fn remove_temporary_files() {
 /// existing target stays as it was) and exit with 128 + the signal's number, as the default
 /// action would.
 pub fn remove_temporary_files_on_signals() {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT]) else {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGQUIT])
+    else {
         return;
     };
     let _ = std::thread::Builder::new()

@@ -854,10 +854,29 @@ impl App {
             self.atlas_view.shown = false;
             return self.sync_atlas();
         }
-        let panel = self
-            .screen
-            .map(|(w, h)| super::view::atlas_area(ratatui::layout::Rect::new(0, 0, w, h)));
-        self.show_atlas(panel)
+        self.show_atlas(self.atlas_panel())
+    }
+
+    /// The atlas's panel on the terminal, when its size is known and the screen is drawn (a
+    /// terminal below the minimum size shows only its "too small" message: no panel to fit).
+    fn atlas_panel(&self) -> Option<ratatui::layout::Rect> {
+        let (w, h) = self.screen?;
+        (w >= super::view::MIN_WIDTH && h >= super::view::MIN_HEIGHT)
+            .then(|| super::view::atlas_area(ratatui::layout::Rect::new(0, 0, w, h)))
+    }
+
+    /// The terminal is now `w` × `h`: a shown atlas is fitted to its new panel (its rows are
+    /// computed again at the new size; the same size keeps them).
+    pub fn resize(&mut self, w: u16, h: u16) -> Vec<Command> {
+        self.screen = Some((w, h));
+        let Some(panel) = self.atlas_panel().filter(|_| self.atlas_view.shown) else {
+            return Vec::new();
+        };
+        let grid = self.atlas_view.wanted(&self.preset, self.follow).grid;
+        if super::view::atlas::fit_panel(&grid, panel, self.theme.color) == self.atlas_view.size {
+            return Vec::new();
+        }
+        self.show_atlas(Some(panel))
     }
 
     /// Show the atlas in a panel of `area` (its grid fitted to it; `None` keeps the last size),
@@ -2179,6 +2198,30 @@ mod tests {
         let (_, rows) = atlas_request(&cmds).unwrap();
         assert_eq!(rows.len(), atlas.grid.y.count - 1);
         assert!(!rows.contains(&8));
+    }
+
+    #[test]
+    fn a_resize_refits_a_shown_atlas_and_a_too_small_terminal_fits_nothing() {
+        let mut a = app();
+        // Opened while the terminal is below the minimum: no 1-column atlas.
+        a.screen = Some((20, 8));
+        a.update(Action::ToggleAtlas);
+        let tiny = a.results.atlas.as_ref().unwrap().grid().clone();
+        assert!(tiny.x.count > 10 && tiny.y.count > 4, "{tiny:?}");
+        // Back at 80 × 24: fitted to the panel, and a new atlas job at that size.
+        let cmds = a.resize(80, 24);
+        let (atlas, rows) = atlas_request(&cmds).expect("a refitted atlas");
+        let panel = crate::tui::view::atlas_area(ratatui::layout::Rect::new(0, 0, 80, 24));
+        let fitted = crate::tui::view::atlas::fit_panel(&atlas.grid, panel, true);
+        assert_eq!((atlas.grid.x.count, atlas.grid.y.count), fitted);
+        assert_eq!(rows.len(), atlas.grid.y.count);
+        // The same size again keeps it; a larger one refits; hidden, nothing happens.
+        assert!(a.resize(80, 24).is_empty());
+        let cmds = a.resize(200, 60);
+        let (big, _) = atlas_request(&cmds).expect("refitted at 200 × 60");
+        assert!(big.grid.x.count > atlas.grid.x.count && big.grid.y.count > atlas.grid.y.count);
+        a.update(Action::ToggleAtlas);
+        assert!(a.resize(120, 40).is_empty());
     }
 
     #[test]

@@ -53,11 +53,11 @@ fn restore_terminal() -> std::io::Result<()> {
     ratatui::try_restore()
 }
 
-/// Forward SIGTERM, SIGHUP and SIGINT into the UI's channel; if the UI has not restored the
+/// Forward SIGTERM, SIGHUP, SIGINT and SIGQUIT into the UI's channel; if the UI has not restored the
 /// terminal within [`SIGNAL_GRACE`], restore it here and exit with 128 + the signal.
 fn forward_signals(tx: mpsc::Sender<Event>) -> Result<(), String> {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT])
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGQUIT])
         .map_err(|e| format!("cannot handle signals: {e}"))?;
     std::thread::Builder::new()
         .name("rubscope-signals".into())
@@ -176,14 +176,22 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
 fn handle(app: &mut App, worker: &Worker, ev: Event) -> bool {
     match ev {
         Event::Input(ct::Event::Key(key)) if key.kind == KeyEventKind::Press => {
-            if let Some(action) = keys::action_for(app.mode(), key) {
+            // Behind the "terminal too small" screen only quitting acts: nothing else can be
+            // seen to happen there.
+            let too_small = app
+                .screen
+                .is_some_and(|(w, h)| w < view::MIN_WIDTH || h < view::MIN_HEIGHT);
+            if let Some(action) = keys::action_for(app.mode(), key)
+                && (!too_small || action == keys::Action::Quit)
+            {
                 let cmds = app.update(action);
                 execute(app, worker, cmds);
             }
             true
         }
         Event::Input(ct::Event::Resize(w, h)) => {
-            app.screen = Some((w, h));
+            let cmds = app.resize(w, h);
+            execute(app, worker, cmds);
             true
         }
         Event::Input(_) | Event::Signal(_) => false,
