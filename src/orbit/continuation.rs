@@ -468,6 +468,12 @@ impl Ctx<'_> {
 
     /// Newton on [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred.
     fn correct(&self, pred: &U, tau: &U) -> Result<Solved, OrbitError> {
+        self.correct_with(pred, tau, true)
+    }
+
+    /// [`Ctx::correct`]; without `with_dpdq` the solution's ∂P^k/∂q (two integrations, needed
+    /// only for its tangent) is not computed and is NaN.
+    fn correct_with(&self, pred: &U, tau: &U, with_dpdq: bool) -> Result<Solved, OrbitError> {
         let ftol = self.os.effective_newton_tolerance();
         let mut u = *pred;
         let mut last_res = f64::INFINITY;
@@ -496,7 +502,11 @@ impl Ctx<'_> {
                     iterations: it,
                     residual: res,
                 };
-                let dpdq = self.dpdq(&x, u[4])?;
+                let dpdq = if with_dpdq {
+                    self.dpdq(&x, u[4])?
+                } else {
+                    [f64::NAN; DIM]
+                };
                 return Ok(Solved {
                     u,
                     fp,
@@ -930,10 +940,17 @@ fn locate_all(
         ));
     }
     let scale = ctx.scale();
-    let eval = |s: f64| -> Option<(Solved, Tests)> {
+    // A trial point's tangent (two more integrations for ∂P^k/∂q) is needed only for the fold
+    // test; the other tests depend on the orbit alone (their `fold` value is then not used).
+    let eval = |s: f64, kind: Option<BifurcationKind>| -> Option<(Solved, Tests)> {
         let pred = a.u + ta * s;
-        let sol = ctx.correct(&pred, ta).ok()?;
-        let t = ctx.tangent(&sol.fp, &sol.dpdq, ta)?;
+        let fold = kind == Some(BifurcationKind::Fold);
+        let sol = ctx.correct_with(&pred, ta, fold).ok()?;
+        let t = if fold {
+            ctx.tangent(&sol.fp, &sol.dpdq, ta)?
+        } else {
+            *ta
+        };
         let tests = tests_of(&sol.fp, &t);
         Some((sol, tests))
     };
@@ -951,7 +968,9 @@ fn locate_all(
             if !(m > lo && m < hi && m.is_finite()) {
                 m = 0.5 * (lo + hi);
             }
-            let Some((sol, t)) = eval(m) else { break };
+            let Some((sol, t)) = eval(m, Some(kind)) else {
+                break;
+            };
             let fm = pick(&t);
             let pm = sol.u[4] * scale;
             if (fm > 0.0) == (flo > 0.0) {
@@ -1033,7 +1052,9 @@ fn locate_all(
                 break;
             }
             let m = 0.5 * (lo + hi);
-            let Some((sol, t)) = eval(m) else { break };
+            let Some((sol, t)) = eval(m, None) else {
+                break;
+            };
             let pm = sol.u[4] * scale;
             if t.contacts == fa.contacts {
                 lo = m;
@@ -1282,9 +1303,7 @@ pub fn run_family(
         sweep_seeds(base, cs, os, cancel)?
     } else {
         Vec::new()
-    }
-    .into_iter()
-    .peekable();
+    };
     // A seed is within 1e-4 of periodic: Newton polishes a true orbit in a few iterations, and
     // one that needs more is a slow quasi-periodic return, not worth the budget.
     let seed_os = OrbitSettings {
@@ -1298,13 +1317,17 @@ pub fn run_family(
         // The next seed that no branch has found yet, continued both ways, joins the wave of the
         // branches waiting (so both cores have work); it is checked again after the wave
         // against the branches computed in it before it.
-        // A seed of a period that a branch waiting has too waits for the next wave (it may lie
-        // on that branch, and a branch cannot see the others of its wave as it goes).
-        while let Some(&(seed_p, state, k)) = seeds.peek() {
-            if queue.iter().any(|q| q.start.period == k) {
-                break;
+        // A seed of period k waits while a branch waiting has a period j with k = j·2ⁿ (n ≥ 0):
+        // it may lie on that branch or on the period-doubling cascade switched from it, and a
+        // branch cannot see the others of its wave as it goes. The seeds after it in sweep
+        // order do not wait for it (a period-3 window need not wait for the period-1 cascade).
+        let mut next = 0;
+        while let Some(&(seed_p, state, k)) = seeds.get(next) {
+            if queue.iter().any(|q| in_cascade_of(q.start.period, k)) {
+                next += 1;
+                continue;
             }
-            seeds.next();
+            seeds.remove(next);
             let params = cs.param.with(base, seed_p);
             let Ok(mut fp) = newton_fixed_point(&params, &state, k, &seed_os, cancel) else {
                 continue;
@@ -1351,11 +1374,16 @@ pub fn run_family(
         let wave_start = family.branches.len();
         let done = family.branches.len();
         let existing = &family.branches;
-        let results: Vec<Result<Continued, OrbitError>> = wave
+        // Longest first, so the last branch to start is a short one: a point costs about k
+        // periods of integration, so the period is the estimate. The results are put back in
+        // queue order, so the order of work changes nothing else.
+        let mut by_cost: Vec<usize> = (0..wave.len()).collect();
+        by_cost.sort_by_key(|&n| std::cmp::Reverse(wave[n].start.period));
+        let mut results: Vec<(usize, Result<Continued, OrbitError>)> = by_cost
             .par_iter()
-            .enumerate()
-            .map(|(n, job)| {
-                continue_pending(
+            .map(|&n| {
+                let job = &wave[n];
+                let result = continue_pending(
                     base,
                     job,
                     cs,
@@ -1373,9 +1401,12 @@ pub fn run_family(
                             });
                         }
                     },
-                )
+                );
+                (n, result)
             })
             .collect();
+        results.sort_by_key(|r| r.0);
+        let results = results.into_iter().map(|r| r.1);
         // In queue order: drop a branch whose start lies on one computed before it (a seed
         // found by a branch of the same wave), cut one short where it runs onto one.
         let mut kept_previous = true;
@@ -1447,6 +1478,11 @@ pub fn run_family(
         .bifurcations
         .sort_by(|x, y| x.branch.cmp(&y.branch).then(x.param.total_cmp(&y.param)));
     Ok(family)
+}
+
+/// Whether period k is in the period-doubling cascade of period j: k = j·2ⁿ, n ≥ 0.
+fn in_cascade_of(j: usize, k: usize) -> bool {
+    j > 0 && k.is_multiple_of(j) && (k / j).is_power_of_two()
 }
 
 /// Settled periodic states of a coarse sweep up and down the range: (p, state, period).
@@ -1765,6 +1801,13 @@ mod tests {
                 (BifurcationKind::Fold, 9)
             ]
         );
+    }
+
+    #[test]
+    fn a_cascade_holds_the_period_and_its_doublings_only() {
+        assert!(in_cascade_of(1, 1) && in_cascade_of(1, 16) && in_cascade_of(3, 12));
+        assert!(in_cascade_of(2, 8) && !in_cascade_of(2, 6) && !in_cascade_of(1, 3));
+        assert!(!in_cascade_of(4, 2) && !in_cascade_of(3, 9) && !in_cascade_of(0, 4));
     }
 
     #[test]
