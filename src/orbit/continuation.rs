@@ -38,7 +38,9 @@
 use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
 
-use super::shoot::{FixedPoint, max_norm_diff, newton_fixed_point, period_map, real_eigenvector};
+use super::shoot::{
+    FixedPoint, max_norm_diff, newton_fixed_point, period_map, real_eigenvector, shorter_period,
+};
 use super::{MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param, check_period, find_orbit};
 use crate::model::{DIM, Params, State};
 use crate::simulate::{CancelToken, Simulation};
@@ -802,15 +804,6 @@ fn orbit_distance(a: &[State], b: &[State], shifted_only: bool) -> f64 {
     (usize::from(shifted_only)..k)
         .map(|s| (0..k).fold(0.0f64, |m, i| m.max(max_norm_diff(&a[i], &b[(i + s) % k]))))
         .fold(f64::INFINITY, f64::min)
-}
-
-/// The shortest period j < k (a divisor of k) after which the orbit's k points repeat within
-/// `tol`, if any: the orbit is then a period-j orbit traversed k/j times.
-fn shorter_period(points: &[State], tol: f64) -> Option<usize> {
-    let k = points.len();
-    (1..k)
-        .filter(|&j| k.is_multiple_of(j))
-        .find(|&j| (0..k).all(|i| max_norm_diff(&points[i], &points[(i + j) % k]) <= tol))
 }
 
 /// Where orbits are compared, and how.

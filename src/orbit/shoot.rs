@@ -625,8 +625,9 @@ pub fn find_orbit(
         }
     };
     let fp = newton_fixed_point(params, &guess, k, settings, cancel)?;
+    let scale = 1e-6 * (1.0 + fp.state().iter().fold(0.0f64, |m, v| m.max(v.abs())));
     if period.is_some()
-        && let Some(d) = shorter_period(&fp)
+        && let Some(d) = shorter_period(&fp.points, scale)
     {
         return Err(OrbitError::Input(format!(
             "no period-{k} orbit is reached from this start: Newton converged to a period-{d} orbit gone round {} times (use period {d})",
@@ -636,16 +637,14 @@ pub fn find_orbit(
     Ok(fp)
 }
 
-/// The least period d < k of a period-k fixed point whose points repeat after d periods
-/// (x_d = x_0 within 1e-6 (1 + |x_0|)): a period-d orbit gone round k/d times, which solves
-/// P^k(x) = x as well. `None` when k is its least period.
-pub fn shorter_period(fp: &FixedPoint) -> Option<usize> {
-    let k = fp.points.len();
-    let x0 = fp.points.first()?;
-    let scale = 1e-6 * (1.0 + x0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+/// The shortest period j < k (a divisor of k) after which an orbit's k points repeat within
+/// `tol`, if any: the orbit is then a period-j orbit traversed k/j times (which solves
+/// P^k(x) = x as well).
+pub(crate) fn shorter_period(points: &[State], tol: f64) -> Option<usize> {
+    let k = points.len();
     (1..k)
-        .filter(|&d| k.is_multiple_of(d))
-        .find(|&d| max_norm_diff(&fp.points[d], x0) <= scale)
+        .filter(|&j| k.is_multiple_of(j))
+        .find(|&j| (0..k).all(|i| max_norm_diff(&points[i], &points[(i + j) % k]) <= tol))
 }
 
 #[cfg(test)]
@@ -666,7 +665,7 @@ mod tests {
             other => panic!("expected a refusal, got {other:?}"),
         }
         let one = find_orbit(&p, &start, Some(1), 300, &s, &c).unwrap();
-        assert_eq!(shorter_period(&one), None);
+        assert_eq!(shorter_period(&one.points, 1e-6), None);
     }
 
     #[test]
