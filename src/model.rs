@@ -433,6 +433,55 @@ impl Rotor {
         }
         j
     }
+    /// The right-hand side ([`System::rhs`]) and the Jacobian's coupling rows
+    /// ∂(ẍ, ÿ)/∂(x, y, ẋ, ẏ) ([`Rotor::jacobian`], rows 2 and 3) at once, for the variational
+    /// equations: r and the power (r − 1)^γ are evaluated once instead of three times. Each
+    /// value is computed by the same operations as in those two functions, so the results are
+    /// bit for bit theirs.
+    #[inline(always)]
+    pub fn rhs_and_coupling(&self, t: f64, s: &State, ds: &mut State) -> [[f64; DIM]; 2] {
+        let [x, y, vx, vy] = *s;
+        let p = &self.params;
+        let (sin, cos) = crate::fastmath::sin_cos(p.omega * t);
+        let r2 = x * x + y * y;
+        let (mut fx, mut fy) = (0.0, 0.0);
+        let mut j = [
+            [-1.0, 0.0, -2.0 * p.zeta, 0.0],
+            [0.0, -1.0, 0.0, -2.0 * p.zeta],
+        ];
+        if r2 > 1.0 {
+            let r = r2.sqrt();
+            let pen = r - 1.0;
+            let power = self.law.eval(pen);
+            let fr = p.omega_s * power;
+            let inv_r = 1.0 / r;
+            let k = fr * inv_r;
+            fx = k * (-x + p.mu * y);
+            fy = k * (-y - p.mu * x);
+            if p.omega_s != 0.0 {
+                let kappa = fr / r;
+                let clamped = pen.max(JACOBIAN_SURFACE_CLAMP);
+                let power_c = if clamped == pen {
+                    power
+                } else {
+                    self.law.eval(clamped)
+                };
+                let dfr = p.omega_s * p.gamma * power_c / clamped;
+                let dkappa = (dfr - kappa) / r;
+                let (gx, gy) = (-x + p.mu * y, -y - p.mu * x);
+                let (ex, ey) = (x / r, y / r);
+                j[0][0] += dkappa * ex * gx - kappa;
+                j[0][1] += dkappa * ey * gx + p.mu * kappa;
+                j[1][0] += dkappa * ex * gy - p.mu * kappa;
+                j[1][1] += dkappa * ey * gy - kappa;
+            }
+        }
+        ds[0] = vx;
+        ds[1] = vy;
+        ds[2] = -2.0 * p.zeta * vx - x + self.forcing * cos + fx;
+        ds[3] = -2.0 * p.zeta * vy - y + self.forcing * sin - p.g + fy;
+        j
+    }
 }
 
 /// The smallest penetration r − 1 at which [`Rotor::jacobian`] evaluates the contact stiffness
@@ -651,6 +700,61 @@ mod tests {
         for r in [1.0, 1.0 + 1e-16, 1.0 + 1e-13, 1.0 - 1e-16] {
             let j = rotor.jacobian(&[r, 0.0, 0.1, 0.0]);
             assert!(j.iter().flatten().all(|v| v.is_finite()), "r = {r}: {j:?}");
+        }
+    }
+
+    #[test]
+    fn fused_rhs_and_coupling_are_bit_for_bit_the_separate_ones() {
+        let mut rng = StdRng::seed_from_u64(12);
+        for (gamma, omega_s) in [
+            (0.75, 250.0),
+            (0.5, 250.0),
+            (1.0, 1.0),
+            (0.6, 3.0),
+            (0.75, 0.0),
+        ] {
+            let p = Params {
+                gamma,
+                omega_s,
+                mu: 0.3,
+                ..Params::PAPER
+            };
+            let rotor = Rotor::new(&p);
+            // Inside, in contact, and within the Jacobian's clamp of the surface.
+            let radii = (0..200).map(|_| rng.random_range(0.3..1.3)).chain([
+                1.0,
+                1.0 + 1e-16,
+                1.0 + 1e-13,
+                1.0 + 2e-12,
+                1.0 - 1e-16,
+            ]);
+            for r in radii.collect::<Vec<f64>>() {
+                let th: f64 = rng.random_range(-3.1..3.1);
+                let s = [
+                    r * th.cos(),
+                    r * th.sin(),
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                ];
+                let t = rng.random_range(0.0..2.0);
+                let (mut want, mut got) = ([0.0; DIM], [0.0; DIM]);
+                rotor.rhs(t, &s, &mut want);
+                let j = rotor.jacobian(&s);
+                let rows = rotor.rhs_and_coupling(t, &s, &mut got);
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "rhs at {s:?}"
+                );
+                for (row, fused) in rows.iter().enumerate() {
+                    assert_eq!(
+                        fused.map(f64::to_bits),
+                        j[2 + row].map(f64::to_bits),
+                        "γ {gamma}, ω_s {omega_s}: row {} at {s:?}",
+                        2 + row
+                    );
+                }
+            }
         }
     }
 

@@ -60,15 +60,14 @@ impl System<VAR_DIM> for Variational {
     fn rhs(&self, t: f64, z: &[f64; VAR_DIM], dz: &mut [f64; VAR_DIM]) {
         let y = [z[0], z[1], z[2], z[3]];
         let mut dy = [0.0; DIM];
-        self.rotor.rhs(t, &y, &mut dy);
+        let j = self.rotor.rhs_and_coupling(t, &y, &mut dy);
         dz[..DIM].copy_from_slice(&dy);
-        let j = self.rotor.jacobian(&y);
         for c in 0..DIM {
             let (p0, p1, p2, p3) = (z[4 + c], z[8 + c], z[12 + c], z[16 + c]);
             dz[4 + c] = p2;
             dz[8 + c] = p3;
-            dz[12 + c] = j[2][0] * p0 + j[2][1] * p1 + j[2][2] * p2;
-            dz[16 + c] = j[3][0] * p0 + j[3][1] * p1 + j[3][3] * p3;
+            dz[12 + c] = j[0][0] * p0 + j[0][1] * p1 + j[0][2] * p2;
+            dz[16 + c] = j[1][0] * p0 + j[1][1] * p1 + j[1][3] * p3;
         }
     }
 
