@@ -39,7 +39,8 @@ use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
 
 use super::shoot::{
-    FixedPoint, max_norm_diff, newton_fixed_point, period_map, real_eigenvector, shorter_period,
+    FixedPoint, Matrix, max_norm_diff, newton_fixed_point, period_map, real_eigenvector,
+    shorter_period,
 };
 use super::{MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param, check_period, find_orbit};
 use crate::model::{DIM, Params, State};
@@ -468,18 +469,114 @@ impl Ctx<'_> {
         Some(if t.dot(orient) < 0.0 { -t } else { t })
     }
 
-    /// Newton on [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred.
-    fn correct(&self, pred: &U, tau: &U) -> Result<Solved, OrbitError> {
-        self.correct_with(pred, tau, true)
+    /// Newton on [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred, starting with Broyden
+    /// iterations from the Jacobian of `near` (see [`Ctx::correct_with`]).
+    fn correct(&self, pred: &U, tau: &U, near: &Solved) -> Result<Solved, OrbitError> {
+        self.correct_with(pred, tau, true, near)
     }
 
-    /// [`Ctx::correct`]; without `with_dpdq` the solution's ∂P^k/∂q (two integrations, needed
-    /// only for its tangent) is not computed and is NaN.
-    fn correct_with(&self, pred: &U, tau: &U, with_dpdq: bool) -> Result<Solved, OrbitError> {
+    /// The corrector for F(u) = [P^k(x; q) − x; τ·(u − u_pred)] = 0. It starts with Broyden's
+    /// method: Newton steps −A⁻¹F with A first the Jacobian [DP^k − I, ∂P^k/∂q; τᵀ] of the nearby
+    /// solved point `near` (the previous point of the branch), then updated by each step's
+    /// secant condition, so each iterate needs only the plain map P^k — about a fifth of the cost
+    /// of P^k with its monodromy and the two integrations for ∂P^k/∂q. Once the residual is
+    /// below Newton's tolerance, or as soon as it falls by less than half, Newton's method with
+    /// the monodromy at every iterate takes over; its first integration at a converged iterate
+    /// gives the solution's monodromy, so a point costs one monodromy instead of one per
+    /// iteration. Without `with_dpdq` the solution's ∂P^k/∂q (two integrations, needed only for
+    /// its tangent) is not computed and is NaN.
+    fn correct_with(
+        &self,
+        pred: &U,
+        tau: &U,
+        with_dpdq: bool,
+        near: &Solved,
+    ) -> Result<Solved, OrbitError> {
         let ftol = self.os.effective_newton_tolerance();
         let mut u = *pred;
+        let broyden_iterations = self.broyden(&mut u, pred, tau, near, ftol)?;
+        self.newton(u, pred, tau, with_dpdq, ftol, broyden_iterations)
+    }
+
+    /// Broyden iterations from `u` (see [`Ctx::correct_with`]); leaves `u` at the best iterate
+    /// and returns how many steps were taken.
+    fn broyden(
+        &self,
+        u: &mut U,
+        pred: &U,
+        tau: &U,
+        near: &Solved,
+        ftol: f64,
+    ) -> Result<usize, OrbitError> {
+        if !near.dpdq.iter().all(|v| v.is_finite()) {
+            return Ok(0);
+        }
+        let mut a = newton_matrix(&near.fp.monodromy, &near.dpdq, tau);
+        let mut last: Option<(U, U)> = None;
         let mut last_res = f64::INFINITY;
-        for it in 0..=self.cs.max_corrector_iterations {
+        let mut best = (*u, f64::INFINITY);
+        let mut steps = 0;
+        for _ in 0..BROYDEN_ITERATIONS {
+            let x: State = std::array::from_fn(|i| u[i]);
+            let params = self.params_at(u[4]);
+            params
+                .validate()
+                .map_err(|e| OrbitError::Input(e.to_string()))?;
+            let end = match period_map(&params, &x, self.k, false, self.os, self.cancel) {
+                Ok(map) => map.end(),
+                Err(OrbitError::Cancelled) => return Err(OrbitError::Cancelled),
+                Err(_) => break,
+            };
+            let res = max_norm_diff(&end, &x);
+            if res < best.1 {
+                best = (*u, res);
+            }
+            if res <= ftol || res > BROYDEN_CONTRACTION * last_res {
+                break;
+            }
+            last_res = res;
+            // F(u) = [P^k(x) − x; τ·(u − u_pred)].
+            let mut f = U::zeros();
+            for i in 0..DIM {
+                f[i] = end[i] - x[i];
+            }
+            f[4] = tau.dot(&(*u - pred));
+            // Broyden's update: A ← A + (ΔF − A δ) δᵀ / δᵀδ for the last step δ.
+            if let Some((delta, f_old)) = last {
+                let dd = delta.dot(&delta);
+                if dd > 0.0 {
+                    let y = f - f_old - a * delta;
+                    a += y * delta.transpose() / dd;
+                }
+            }
+            let Some(delta) = a.lu().solve(&(-f)) else {
+                break;
+            };
+            if !delta.iter().all(|v| v.is_finite()) || delta.amax() > 0.5 {
+                break;
+            }
+            *u += delta;
+            last = Some((delta, f));
+            steps += 1;
+        }
+        *u = best.0;
+        Ok(steps)
+    }
+
+    /// Newton's method with the monodromy at every iterate, from `u`; `done` iterations were
+    /// taken before (they count towards the limit and the reported iterations).
+    fn newton(
+        &self,
+        mut u: U,
+        pred: &U,
+        tau: &U,
+        with_dpdq: bool,
+        ftol: f64,
+        done: usize,
+    ) -> Result<Solved, OrbitError> {
+        let mut last_res = f64::INFINITY;
+        let limit = done + self.cs.max_corrector_iterations;
+        for it in done..=limit {
             let x: State = std::array::from_fn(|i| u[i]);
             let params = self.params_at(u[4]);
             params
@@ -516,7 +613,7 @@ impl Ctx<'_> {
                     iterations: it,
                 });
             }
-            if it == self.cs.max_corrector_iterations || (it >= 2 && res > last_res) {
+            if it == limit || (it >= done + 2 && res > last_res) {
                 return Err(OrbitError::NotConverged {
                     iterations: it,
                     residual: res,
@@ -524,11 +621,7 @@ impl Ctx<'_> {
             }
             last_res = res;
             let dpdq = self.dpdq(&x, u[4])?;
-            let a = SMatrix::<f64, 5, 5>::from_fn(|i, j| match (i, j) {
-                (4, _) => tau[j],
-                (_, 4) => dpdq[i],
-                _ => m[i][j] - if i == j { 1.0 } else { 0.0 },
-            });
+            let a = newton_matrix(&m, &dpdq, tau);
             let mut g = U::zeros();
             for i in 0..DIM {
                 g[i] = x[i] - end[i];
@@ -547,10 +640,25 @@ impl Ctx<'_> {
             u += delta;
         }
         Err(OrbitError::NotConverged {
-            iterations: self.cs.max_corrector_iterations,
+            iterations: limit,
             residual: last_res,
         })
     }
+}
+
+/// Broyden iterations at most per corrector (see [`Ctx::correct_with`]).
+const BROYDEN_ITERATIONS: usize = 8;
+
+/// Broyden's iterations give way to Newton's when the residual falls by less than this factor.
+const BROYDEN_CONTRACTION: f64 = 0.5;
+
+/// The Jacobian of [P^k(x; q) − x; τ·u] in u = (x, q): [DP^k − I, ∂P^k/∂q; τᵀ].
+fn newton_matrix(m: &Matrix, dpdq: &State, tau: &U) -> SMatrix<f64, 5, 5> {
+    SMatrix::<f64, 5, 5>::from_fn(|i, j| match (i, j) {
+        (4, _) => tau[j],
+        (_, 4) => dpdq[i],
+        _ => m[i][j] - if i == j { 1.0 } else { 0.0 },
+    })
 }
 
 /// Continue the branch through `start` (a converged period-k orbit, with the parameter at its
@@ -649,7 +757,7 @@ fn continue_branch_beside(
             }
         }
         let pred = u + tau * step;
-        let attempt = ctx.correct(&pred, &tau);
+        let attempt = ctx.correct(&pred, &tau, &cur);
         let accepted = match attempt {
             Ok(s) => {
                 let ntau = ctx.tangent(&s.fp, &s.dpdq, &tau);
@@ -738,9 +846,12 @@ fn continue_branch_beside(
                 ),
             };
         }
-        ds = if next.iterations <= 3 {
+        // Grow the step while the corrector needs few iterations (Broyden's and Newton's
+        // together: a point typically takes four, most of them Broyden's), shrink it when it
+        // needs many.
+        ds = if next.iterations <= 5 {
             (ds * 1.3).min(cs.ds_max)
-        } else if next.iterations > 5 {
+        } else if next.iterations > 7 {
             (ds * 0.7).max(cs.ds_min)
         } else {
             ds
@@ -938,7 +1049,7 @@ fn locate_all(
     let eval = |s: f64, kind: Option<BifurcationKind>| -> Option<(Solved, Tests)> {
         let pred = a.u + ta * s;
         let fold = kind == Some(BifurcationKind::Fold);
-        let sol = ctx.correct_with(&pred, ta, fold).ok()?;
+        let sol = ctx.correct_with(&pred, ta, fold, a).ok()?;
         let t = if fold {
             ctx.tangent(&sol.fp, &sol.dpdq, ta)?
         } else {
