@@ -427,5 +427,31 @@ mod cli {
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         assert_eq!(v["stable"], true);
         assert_eq!(v["multipliers"].as_array().unwrap().len(), 4);
+        // The CSV carries the same multipliers as the JSON, largest modulus first, on every row.
+        let want: Vec<f64> = v["multipliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|m| [m[0].as_f64().unwrap(), m[1].as_f64().unwrap()])
+            .collect();
+        let (code, out, _) = rubscope(&["orbit", "--omega", "3.6", "--floquet=csv"]);
+        assert_eq!(code, 0);
+        let mut lines = out.lines();
+        let header = lines.next().unwrap();
+        assert!(
+            header.ends_with(",mu_max,mu1_re,mu1_im,mu2_re,mu2_im,mu3_re,mu3_im,mu4_re,mu4_im"),
+            "{header}"
+        );
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), v["period"].as_u64().unwrap() as usize);
+        for row in rows {
+            let cells: Vec<f64> = row.split(',').skip(9).map(|c| c.parse().unwrap()).collect();
+            assert_eq!(cells.len(), 9, "{row}");
+            assert_eq!(cells[1..], want[..], "{row}");
+            assert_eq!(cells[0], v["mu_max"].as_f64().unwrap());
+            let modulus: Vec<f64> = want.chunks(2).map(|m| m[0].hypot(m[1])).collect();
+            assert!(modulus.windows(2).all(|w| w[0] >= w[1]), "{modulus:?}");
+            assert_eq!(modulus[0], cells[0], "mu1 is the largest");
+        }
     }
 }

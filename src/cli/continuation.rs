@@ -225,8 +225,32 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
 /// The columns of `rubscope continue --format csv`: one row per stroboscopic point.
 pub const FAMILY_CSV_HEADER: &str = "param,period,stable,point,x,y,xdot,ydot,r,mu_max\n";
 
-/// The columns of `rubscope orbit --floquet --format csv` (and the explorer's `floquet.csv`).
-pub const FLOQUET_CSV_HEADER: &str = "omega,period,stable,point,x,y,xdot,ydot,r,mu_max\n";
+/// The columns of `rubscope orbit --floquet --format csv` (and the explorer's `floquet.csv`): the
+/// family's columns and the four Floquet multipliers μ_j = re + i·im, largest modulus first, on
+/// every row of the orbit.
+pub const FLOQUET_CSV_HEADER: &str = "omega,period,stable,point,x,y,xdot,ydot,r,mu_max,\
+    mu1_re,mu1_im,mu2_re,mu2_im,mu3_re,mu3_im,mu4_re,mu4_im\n";
+
+/// A solved period-k orbit at ω as `rubscope orbit --floquet --format csv` writes it
+/// ([`FLOQUET_CSV_HEADER`]): one row per stroboscopic point x_i, ω, k, stable, i, x, y, ẋ, ẏ,
+/// r = √(x² + y²), |μ|max, then the multipliers `multipliers` (as
+/// [`rubscope::orbit::shoot::FixedPoint::multipliers`]: (re, im), largest modulus first).
+pub fn floquet_csv(
+    omega: f64,
+    period: usize,
+    stable: bool,
+    points: &[State],
+    mu_max: f64,
+    multipliers: &[[f64; 2]; 4],
+) -> String {
+    let mut mu = String::new();
+    for m in multipliers {
+        let _ = write!(mu, ",{},{}", m[0], m[1]);
+    }
+    let mut out = String::from(FLOQUET_CSV_HEADER);
+    orbit_csv_rows_ending(&mut out, omega, period, stable, points, mu_max, &mu);
+    out
+}
 
 /// The rows of a period-k orbit at parameter value `param`, one per stroboscopic point x_i:
 /// param, k, stable, i, x, y, ẋ, ẏ, r = √(x² + y²), |μ|max.
@@ -238,10 +262,23 @@ pub fn orbit_csv_rows(
     points: &[State],
     mu_max: f64,
 ) {
+    orbit_csv_rows_ending(out, param, period, stable, points, mu_max, "");
+}
+
+/// [`orbit_csv_rows`] with `ending` (already comma-led) appended to every row.
+fn orbit_csv_rows_ending(
+    out: &mut String,
+    param: f64,
+    period: usize,
+    stable: bool,
+    points: &[State],
+    mu_max: f64,
+    ending: &str,
+) {
     for (i, x) in points.iter().enumerate() {
         let _ = writeln!(
             out,
-            "{param},{period},{stable},{i},{},{},{},{},{},{mu_max}",
+            "{param},{period},{stable},{i},{},{},{},{},{},{mu_max}{ending}",
             x[0],
             x[1],
             x[2],
@@ -377,18 +414,14 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
             );
             s
         }
-        FloquetFormat::Csv => {
-            let mut s = String::from(FLOQUET_CSV_HEADER);
-            orbit_csv_rows(
-                &mut s,
-                params.omega,
-                fp.period,
-                stable,
-                &fp.points,
-                fp.mu_max(),
-            );
-            s
-        }
+        FloquetFormat::Csv => floquet_csv(
+            params.omega,
+            fp.period,
+            stable,
+            &fp.points,
+            fp.mu_max(),
+            &fp.multipliers,
+        ),
         FloquetFormat::Json => {
             let v = json!({
                 "omega": params.omega,

@@ -232,14 +232,13 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     // The periodic orbits in the command line's formats: the cursor's solved orbit as
     // `rubscope orbit --floquet --format csv`, the family as `rubscope continue`.
     if let Some(FloquetAtPoint::Orbit { period, point }) = &a.floquet {
-        let mut csv = String::from(continuation::FLOQUET_CSV_HEADER);
-        continuation::orbit_csv_rows(
-            &mut csv,
+        let csv = continuation::floquet_csv(
             point.param,
             *period,
             point.stable,
             &point.points,
             point.mu_max,
+            &point.multipliers,
         );
         write("floquet.csv", csv)?;
     }
@@ -508,17 +507,41 @@ mod tests {
             json["bifurcations"].as_array().map(Vec::len),
             Some(family.bifurcations.len())
         );
+        // `floquet.csv` is what `rubscope orbit --floquet --format csv` writes for this orbit
+        // (the CLI's writer), and every row carries the orbit's four multipliers.
         let floquet = std::fs::read_to_string(dir.join("floquet.csv")).unwrap();
-        let mut want = String::from(continuation::FLOQUET_CSV_HEADER);
-        continuation::orbit_csv_rows(
-            &mut want,
+        let want = continuation::floquet_csv(
             point.param,
             1,
             point.stable,
             &point.points,
             point.mu_max,
+            &point.multipliers,
         );
         assert_eq!(floquet, want);
+        let mut lines = floquet.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header.len(), 18);
+        assert_eq!(&header[10..12], ["mu1_re", "mu1_im"]);
+        assert_eq!(header[17], "mu4_im");
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| *i != 2)
+                    .map(|(_, v)| v.parse().unwrap())
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows.len(), point.points.len());
+        for row in &rows {
+            assert_eq!(row[0], point.param);
+            // Columns after dropping `stable`: mu_max at 8, the multipliers from 9.
+            assert_eq!(row[8], point.mu_max);
+            for (j, m) in point.multipliers.iter().enumerate() {
+                assert_eq!([row[9 + 2 * j], row[10 + 2 * j]], *m, "multiplier {j}");
+            }
+        }
         let manifest: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
                 .unwrap();
