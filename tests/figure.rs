@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use resvg::usvg::roxmltree;
-use rubscope::figure::colour::{BLACK, BLUE, VERMILION};
+use rubscope::figure::colour::{BLACK, BLUE, GREY, VERMILION};
 use rubscope::figure::paper;
 use rubscope::figure::{Axis, Figure, FileFormat, LegendAt, Mark, Marker, Panel, Rgb, Series};
 
@@ -75,6 +75,37 @@ impl Svg {
         v
     }
 
+    /// (cx, cy) of the circles filled with `colour`.
+    fn dot_centres(&self, colour: Rgb) -> Vec<(f64, f64)> {
+        let c = hex(colour);
+        let num = |n: &roxmltree::Node, a| n.attribute(a).and_then(|v| v.parse().ok()).unwrap();
+        self.doc()
+            .descendants()
+            .filter(|n| n.has_tag_name("circle") && n.attribute("fill") == Some(c.as_str()))
+            .map(|n| (num(&n, "cx"), num(&n, "cy")))
+            .collect()
+    }
+
+    /// The vertices of the longest polyline stroked with `colour`.
+    fn longest_polyline(&self, colour: Rgb) -> Vec<(f64, f64)> {
+        let c = hex(colour);
+        self.doc()
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(c.as_str()))
+            .map(|n| {
+                n.attribute("points")
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .map(|p| {
+                        let (x, y) = p.split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect::<Vec<(f64, f64)>>()
+            })
+            .max_by_key(Vec::len)
+            .unwrap_or_default()
+    }
+
     /// All text, one string per text element.
     fn texts(&self) -> Vec<String> {
         self.doc()
@@ -128,6 +159,7 @@ fn lattice_and_line(n: usize, m: usize) -> Figure {
                 },
             ],
             legend: LegendAt::UpperRight,
+            equal_scale: false,
         }],
         columns: 1,
         size: (1200, 900),
@@ -295,6 +327,117 @@ fn the_msd_figure_has_its_least_squares_lines_and_k_prime() {
     // Panel (a): M_c curves and two fit lines; panel (b): K′_c from n = 2 on.
     assert_eq!(drawn.counts.len(), 2);
     assert_eq!(drawn.counts[1], vec![399, 399]);
+}
+
+/// The centre and radius (canvas units) of a closed polyline meant as a circle, and the largest
+/// deviation of a vertex from that radius: a circle drawn with x and y at different scales is an
+/// ellipse, and its deviation is a sizeable fraction of the radius.
+fn as_circle(vertices: &[(f64, f64)]) -> ((f64, f64), f64, f64) {
+    let (xs, ys): (Vec<f64>, Vec<f64>) = vertices.iter().copied().unzip();
+    let mid = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (lo + hi)
+    };
+    let c = (mid(&xs), mid(&ys));
+    let radii: Vec<f64> = vertices
+        .iter()
+        .map(|p| (p.0 - c.0).hypot(p.1 - c.1))
+        .collect();
+    let r = radii.iter().sum::<f64>() / radii.len() as f64;
+    let off = radii.iter().map(|d| (d - r).abs()).fold(0.0, f64::max);
+    (c, r, off)
+}
+
+#[test]
+fn the_x_y_orbit_has_a_round_clearance_circle_the_orbit_and_its_section() {
+    // An ellipse of semi-axes 1.3 and 0.9 sampled 480 times, and three stroboscopic points.
+    let xy: Vec<(f64, f64)> = (0..480)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / 480.0;
+            (1.3 * t.cos(), 0.9 * t.sin())
+        })
+        .collect();
+    let section = [(1.3, 0.0), (-0.65, 0.78), (-0.65, -0.78)];
+    let o = paper::OrbitXyData {
+        omega: 3.6,
+        xy: &xy,
+        section: &section,
+        periods: 10,
+        periodicity: "period-3".into(),
+    };
+    let (text, drawn) = paper::orbit_xy(&o, &["from a test".into()])
+        .to_svg()
+        .unwrap();
+    let svg = Svg::parse(text);
+    assert_eq!(drawn.counts, vec![vec![241, 480, 3]]);
+    // The clearance circle is round: x and y are to the same scale.
+    let (c, r, off) = as_circle(&svg.longest_polyline(GREY));
+    assert!(r > 200.0 && off < 1.5, "radius {r}, off by {off}");
+    // The section's points sit where the circle's scale puts them (canvas y points down).
+    let dots = svg.dot_centres(BLACK);
+    assert_eq!(dots.len(), 3 + 1, "three points and the legend's");
+    for (x, y) in section {
+        let want = (c.0 + x * r, c.1 - y * r);
+        assert!(
+            dots.iter()
+                .any(|d| (d.0 - want.0).abs() < 1.5 && (d.1 - want.1).abs() < 1.5),
+            "({x}, {y}) not at {want:?}: {dots:?}"
+        );
+    }
+    assert_eq!(svg.polylines(VERMILION)[0], 480);
+    for t in [
+        "ω = 3.6 · period-3",
+        "clearance r = 1",
+        "at t₀ + kT",
+        "from a test",
+    ] {
+        assert!(svg.all_text().contains(t), "{t}: {:?}", svg.texts());
+    }
+}
+
+#[test]
+fn the_floquet_figure_marks_each_multiplier_against_the_unit_circle() {
+    // A real multiplier at −5 (beyond the plot's reach of 3), a complex pair inside the unit
+    // circle and a small real one.
+    let mu = [[-5.0, 0.0], [0.5, 0.3], [0.5, -0.3], [0.2, 0.0]];
+    let f = paper::FloquetData {
+        omega: 4.8,
+        period: 2,
+        multipliers: &mu,
+        stable: false,
+        mu_max: 5.0,
+        source: "solved by Newton on P^2 at this ω".into(),
+    };
+    let (text, drawn) = paper::floquet(&f, &["from a test".into()])
+        .to_svg()
+        .unwrap();
+    let svg = Svg::parse(text);
+    // The axes Re = 0 and Im = 0, the unit circle, four marks.
+    assert_eq!(drawn.counts[0][2..], [241, 4]);
+    let (c, r, off) = as_circle(&svg.longest_polyline(BLACK));
+    assert!(r > 100.0 && off < 1.5, "radius {r}, off by {off}");
+    let dots = svg.dot_centres(VERMILION);
+    assert_eq!(dots.len(), 4 + 1, "four multipliers and the legend's");
+    // −5 is drawn scaled back to the reach, 3, in its direction.
+    for (re, im) in [(-3.0, 0.0), (0.5, 0.3), (0.5, -0.3), (0.2, 0.0)] {
+        let want = (c.0 + re * r, c.1 - im * r);
+        assert!(
+            dots.iter()
+                .any(|d| (d.0 - want.0).abs() < 1.5 && (d.1 - want.1).abs() < 1.5),
+            "μ = {re} + {im}i not at {want:?}: {dots:?}"
+        );
+    }
+    let all = svg.all_text();
+    for t in [
+        "ω = 4.8 · period-2 · unstable · |μ|max 5.000",
+        "−5.0000",
+        "0.5000 − 0.3000i",
+        "scaled back",
+        "solved by Newton",
+    ] {
+        assert!(all.contains(t), "{t}: {:?}", svg.texts());
+    }
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
@@ -500,6 +643,77 @@ fn figure_paper_writes_figs_2_to_5_from_one_sweep() {
     assert_eq!(rows, 46);
     assert_eq!(fig(5).dots(BLUE), rows);
     assert!(fig(2).dots(BLUE) > 46);
+}
+
+#[test]
+fn figure_orbit_xy_and_floquet_draw_the_explorers_x_y_and_floquet_views() {
+    let dir = temp_dir("orbit-floquet");
+    let xy = dir.join("xy.svg");
+    // ω = 3.3 on the up branch: not periodic, 8 distinct stroboscopic points (as for phase).
+    ok(&[
+        "--set",
+        "omega=3.3",
+        "figure",
+        "orbit-xy",
+        "-o",
+        xy.to_str().unwrap(),
+    ]);
+    let svg = Svg::read(&xy);
+    // The 8 stroboscopic points (those on one canvas unit drawn once) and the legend's, each a
+    // sample of the orbit drawn: on its line.
+    let dots = svg.dot_centres(BLACK);
+    assert!(dots.len() > 2 && dots.len() <= 8 + 1, "{dots:?}");
+    let orbit = svg.longest_polyline(VERMILION);
+    assert!(orbit.len() > 200, "{}", orbit.len());
+    let on_orbit = dots
+        .iter()
+        .filter(|d| orbit.iter().any(|v| (v.0 - d.0).hypot(v.1 - d.1) <= 1.5))
+        .count();
+    assert_eq!(on_orbit, dots.len() - 1, "all but the legend's: {dots:?}");
+    let (_, r, off) = as_circle(&svg.longest_polyline(GREY));
+    assert!(
+        off < 1.5,
+        "the clearance circle is round: radius {r}, off by {off}"
+    );
+    assert!(svg.has_text("ω = 3.3 · not periodic"), "{:?}", svg.texts());
+    // Period 1 at ω = 4.5 on the up branch: stable, solved at the cursor.
+    let fl = dir.join("floquet.svg");
+    ok(&[
+        "--set",
+        "omega=4.5",
+        "figure",
+        "floquet",
+        "-o",
+        fl.to_str().unwrap(),
+    ]);
+    let svg = Svg::read(&fl);
+    assert!(
+        svg.has_text("ω = 4.5 · period-1 · stable · |μ|max"),
+        "{:?}",
+        svg.texts()
+    );
+    assert!(svg.all_text().contains("solved by Newton"));
+    // The marks are the multipliers `orbit --floquet` finds there (the same orbit, solved by
+    // the same Newton from the same branch), placed by the unit circle's centre and radius.
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["orbit", "--omega", "4.5", "--floquet=json"])).unwrap();
+    let (c, r, off) = as_circle(&svg.longest_polyline(BLACK));
+    assert!(
+        off < 1.5,
+        "the unit circle is round: radius {r}, off by {off}"
+    );
+    let dots = svg.dot_centres(VERMILION);
+    assert!(dots.len() <= 4 + 1, "{dots:?}");
+    for m in v["multipliers"].as_array().unwrap() {
+        let (re, im) = (m[0].as_f64().unwrap(), m[1].as_f64().unwrap());
+        assert!(re.hypot(im) < 1.0, "stable at ω = 4.5: {m}");
+        let want = (c.0 + re * r, c.1 - im * r);
+        assert!(
+            dots.iter()
+                .any(|d| (d.0 - want.0).abs() < 1.5 && (d.1 - want.1).abs() < 1.5),
+            "μ = {m} not at {want:?}: {dots:?}"
+        );
+    }
 }
 
 #[test]

@@ -36,6 +36,8 @@ pub struct OrbitData {
     pub phase: Vec<(f64, f64)>,
     /// (r, ṙ) at t = t₀ + kT.
     pub poincare: Vec<(f64, f64)>,
+    /// (x, y) at t = t₀ + kT (the points of `poincare`).
+    pub poincare_xy: Vec<(f64, f64)>,
     /// (x, y) samples along the orbit.
     pub xy: Vec<(f64, f64)>,
     /// (absolute time, state) of the samples of `phase` and `xy`, for export.
@@ -266,6 +268,12 @@ pub fn analyse_at(
         .step_by(m)
         .map(|(p, ..)| (p.r, p.rdot))
         .collect();
+    let poincare_xy: Vec<(f64, f64)> = samples
+        .iter()
+        .skip(m - 1)
+        .step_by(m)
+        .map(|&(_, x, y, ..)| (x, y))
+        .collect();
     let periodicity = PoincareSection {
         points: poincare.clone(),
     }
@@ -277,6 +285,7 @@ pub fn analyse_at(
             .map(|(p, ..)| (p.r, p.rdot))
             .collect(),
         poincare,
+        poincare_xy,
         xy: samples[tail..]
             .iter()
             .map(|&(_, x, y, ..)| (x, y))
@@ -452,6 +461,11 @@ mod tests {
             ]
         );
         assert_eq!(all.orbit.poincare.len(), 5, "one point per recorded period");
+        // The section in (x, y) is the same points: r = √(x² + y²).
+        assert_eq!(all.orbit.poincare_xy.len(), 5);
+        for (&(r, _), &(x, y)) in all.orbit.poincare.iter().zip(&all.orbit.poincare_xy) {
+            assert!((x.hypot(y) - r).abs() < 1e-12, "r {r} against ({x}, {y})");
+        }
         assert_eq!(all.orbit.phase.len(), 5 * ORBIT_SAMPLES_PER_PERIOD);
         assert!(all.lambda < 0.0, "ω = 3.6 is regular: λ = {}", all.lambda);
         // The spectrum is in multiples of the forcing frequency: the first bins are k/periods.

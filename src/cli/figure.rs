@@ -23,7 +23,8 @@ pub const PAPER_OMEGAS: [f64; 3] = [3.6, 4.5, 5.5];
 #[derive(Debug, Args)]
 pub struct FigureArgs {
     /// bifurcation, phase, spectrum, pq, msd (M_c(n) with its least-squares line, and K′c(n)),
-    /// k-omega, or paper (Figs. 2–5 into the folder -o names).
+    /// orbit-xy (the orbit in the x–y plane with the clearance circle), floquet (the Floquet
+    /// multipliers with the unit circle), k-omega, or paper (Figs. 2–5 into the folder -o names).
     #[arg(value_enum)]
     pub name: FigureName,
     /// The file to write, .svg or .png (for paper: a folder, created if missing).
@@ -45,6 +46,9 @@ pub enum FigureName {
     Spectrum,
     Pq,
     Msd,
+    #[value(name = "orbit-xy")]
+    OrbitXy,
+    Floquet,
     #[value(name = "k-omega")]
     KOmega,
     Paper,
@@ -124,7 +128,26 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             "--branch rest: K–ω follows a continuation branch (use up or down)",
         ));
     }
-    let app = compute(preset.clone(), THEME, direction(branch), needs).map_err(failed)?;
+    let mut app = compute(preset.clone(), THEME, direction(branch), needs).map_err(failed)?;
+    if args.name == FigureName::Floquet && !app.orbit_at_cursor().is_some_and(|o| o.solved) {
+        // The motion at ω is not periodic (or Newton failed there): the explorer then shows
+        // the nearest continued orbit, from the family over the sweep range (the slowest job).
+        if branch == Branch::Rest {
+            return Err(failed(format!(
+                "no periodic orbit was solved at ω = {} from rest ({}); --branch up or down \
+                 also draws the nearest continued orbit",
+                app.cursor(),
+                floquet_failure(&app)
+            )));
+        }
+        let needs = Needs {
+            sweeps: true,
+            analysis: true,
+            orbits: true,
+            ..Needs::default()
+        };
+        app = compute(preset.clone(), THEME, direction(branch), needs).map_err(failed)?;
+    }
     let provenance = provenance(&preset, preset_args, branch, args.name);
     let fig = match args.name {
         FigureName::Bifurcation => bifurcation(&app, &provenance),
@@ -132,6 +155,8 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
         FigureName::Spectrum => paper::spectrum(&spectrum(&app)?, &provenance),
         FigureName::Pq => paper::pq(&[zero_one(&app)?], &provenance),
         FigureName::Msd => paper::msd(&[zero_one(&app)?], &provenance),
+        FigureName::OrbitXy => paper::orbit_xy(&orbit_xy(&app)?, &provenance),
+        FigureName::Floquet => paper::floquet(&floquet(&app)?, &provenance),
         FigureName::KOmega => k_omega(&app, branch, &provenance),
         FigureName::Paper => unreachable!("handled above"),
     };
@@ -139,8 +164,8 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
 }
 
 /// The figures of what the explorer shows now (`E`): the bifurcation diagram, the analysis
-/// view at the cursor (phase, spectrum, or the 0-1 test's walk and M_c; the x–y orbit has no
-/// figure) and K–ω, each named with its panel, or why it cannot be drawn yet.
+/// view at the cursor (phase, spectrum, the 0-1 test's walk and M_c, the x–y orbit, or the
+/// Floquet multipliers) and K–ω, each named with its panel, or why it cannot be drawn yet.
 pub fn screen_figures(app: &App) -> Vec<(&'static str, Result<Figure, String>)> {
     use crate::tui::app::AnalysisView;
     let branch = match app.follow {
@@ -184,15 +209,18 @@ pub fn screen_figures(app: &App) -> Vec<(&'static str, Result<Figure, String>)> 
                     .map_err(text),
             ));
         }
-        AnalysisView::Orbit => {
-            out.push(("orbit", Err("the x–y orbit has no figure (yet)".into())));
-        }
-        AnalysisView::Floquet => {
-            out.push((
-                "floquet",
-                Err("the Floquet multipliers have no figure (yet)".into()),
-            ));
-        }
+        AnalysisView::Orbit => out.push((
+            "orbit-xy",
+            orbit_xy(app)
+                .map(|o| paper::orbit_xy(&o, &prov(FigureName::OrbitXy)))
+                .map_err(text),
+        )),
+        AnalysisView::Floquet => out.push((
+            "floquet",
+            floquet(app)
+                .map(|f| paper::floquet(&f, &prov(FigureName::Floquet)))
+                .map_err(text),
+        )),
     }
     out.push((
         "k-omega",
@@ -259,6 +287,61 @@ fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
         section: &o.poincare,
         periods: o.phase.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
         periodicity: o.periodicity.to_string(),
+    })
+}
+
+fn orbit_xy(app: &App) -> CliResult<paper::OrbitXyData<'_>> {
+    let o = app
+        .results
+        .analysis
+        .orbit
+        .as_ref()
+        .ok_or_else(|| missing("orbit", app))?;
+    Ok(paper::OrbitXyData {
+        omega: o.omega,
+        xy: &o.xy,
+        section: &o.poincare_xy,
+        periods: o.xy.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
+        periodicity: o.periodicity.to_string(),
+    })
+}
+
+/// Why the analysis solved no orbit at the cursor, in a few words.
+fn floquet_failure(app: &App) -> String {
+    use rubscope::analysis::point::FloquetAtPoint;
+    match &app.results.analysis.floquet {
+        Some(FloquetAtPoint::NotPeriodic) => "the motion there is not periodic".into(),
+        Some(FloquetAtPoint::Failed(why)) => why.clone(),
+        Some(FloquetAtPoint::Orbit { .. }) | None => "the analysis has not solved it".into(),
+    }
+}
+
+/// The periodic orbit the explorer's Floquet view shows at the cursor: solved there, else the
+/// nearest continued one ([`App::orbit_at_cursor`]).
+fn floquet(app: &App) -> CliResult<paper::FloquetData<'_>> {
+    let o = app.orbit_at_cursor().ok_or_else(|| {
+        failed(format!(
+            "no periodic orbit at ω = {}: {}, and no continued orbit is there",
+            app.cursor(),
+            floquet_failure(app)
+        ))
+    })?;
+    let p = o.point;
+    let source = if o.solved {
+        format!("solved by Newton on P^{} at this ω", o.period)
+    } else {
+        format!(
+            "the continued orbit nearest the cursor's ω = {}",
+            paper::short(app.cursor(), 6)
+        )
+    };
+    Ok(paper::FloquetData {
+        omega: p.param,
+        period: o.period,
+        multipliers: &p.multipliers,
+        stable: p.stable,
+        mu_max: p.mu_max,
+        source,
     })
 }
 
@@ -454,5 +537,68 @@ mod screen_tests {
         assert_eq!(names(&app), vec!["bifurcation", "pq", "msd", "k-omega"]);
         app.view = AnalysisView::Spectrum;
         assert_eq!(names(&app), vec!["bifurcation", "spectrum", "k-omega"]);
+        // The x–y orbit and the Floquet view: drawn once their data is there.
+        app.view = AnalysisView::Orbit;
+        assert_eq!(names(&app), vec!["bifurcation", "orbit-xy", "k-omega"]);
+        assert!(screen_figures(&app)[1].1.is_err());
+        app.view = AnalysisView::Floquet;
+        assert_eq!(names(&app), vec!["bifurcation", "floquet", "k-omega"]);
+        let why = screen_figures(&app)[1].1.as_ref().err().cloned();
+        assert!(why.is_some_and(|w| w.contains("no periodic orbit")));
+    }
+
+    #[test]
+    fn e_draws_the_x_y_orbit_and_the_floquet_multipliers_at_the_cursor() {
+        use rubscope::analysis::poincare::Periodicity;
+        use rubscope::analysis::point::{FloquetAtPoint, OrbitData};
+        let mut app = App::new(Preset::default(), THEME);
+        let w = app.cursor();
+        app.results.analysis.omega = w;
+        app.results.analysis.orbit = Some(OrbitData {
+            omega: w,
+            phase: vec![(1.0, 0.0); 3],
+            poincare: vec![(1.0, 0.0)],
+            poincare_xy: vec![(0.6, -0.8)],
+            xy: vec![(0.6, -0.8), (0.0, 1.0), (-0.6, -0.8)],
+            trajectory: Vec::new(),
+            periodicity: Periodicity::Period(1),
+        });
+        app.view = AnalysisView::Orbit;
+        let fig = screen_figures(&app).remove(1).1.unwrap();
+        let series = &fig.panels[0].series;
+        assert_eq!(series[1].points.len(), 3, "the orbit");
+        assert_eq!(series[2].points, vec![(0.6, -0.8)], "the section in (x, y)");
+        assert!(fig.panels[0].equal_scale);
+        let point = rubscope::orbit::BranchPoint {
+            param: w,
+            state: [0.6, -0.8, 0.0, 0.0],
+            points: vec![[0.6, -0.8, 0.0, 0.0]],
+            r: 1.0,
+            stable: true,
+            multipliers: [[-0.5, 0.0], [0.2, 0.4], [0.2, -0.4], [0.1, 0.0]],
+            mu_max: 0.5,
+            min_r: 0.9,
+            max_r: 1.0,
+            contact_intervals: 1,
+        };
+        app.results.analysis.floquet = Some(FloquetAtPoint::Orbit {
+            period: 1,
+            point: point.clone(),
+        });
+        app.view = AnalysisView::Floquet;
+        let fig = screen_figures(&app).remove(1).1.unwrap();
+        let panel = &fig.panels[0];
+        assert!(panel.title.contains("period-1"), "{}", panel.title);
+        let marks = &panel.series.last().unwrap().points;
+        let want: Vec<(f64, f64)> = point.multipliers.iter().map(|m| (m[0], m[1])).collect();
+        assert_eq!(
+            *marks, want,
+            "the multipliers (all within the plot's reach)"
+        );
+        assert!(
+            fig.caption[0].contains("solved by Newton"),
+            "{:?}",
+            fig.caption
+        );
     }
 }

@@ -327,11 +327,21 @@ fn px((x, y): (f64, f64)) -> (i32, i32) {
     (x.round() as i32, y.round() as i32)
 }
 
-fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, FigureError> {
+/// Where a panel's plot goes in its cell and its ticks, for axes `x` and `y`.
+struct PanelLayout {
+    xt: Vec<Tick>,
+    xminor: Vec<f64>,
+    yt: Vec<Tick>,
+    yminor: Vec<f64>,
+    plot: Rect,
+    tick_h: i32,
+}
+
+fn layout(root: &Area, x: &Axis, y: &Axis, cell: Rect) -> Result<PanelLayout, FigureError> {
     let width = f64::from(cell.x1 - cell.x0);
     let height = f64::from(cell.y1 - cell.y0);
-    let (xt, xminor) = ticks(&panel.x, (width / 170.0).round().clamp(3.0, 10.0) as usize);
-    let (yt, yminor) = ticks(&panel.y, (height / 120.0).round().clamp(3.0, 8.0) as usize);
+    let (xt, xminor) = ticks(x, (width / 170.0).round().clamp(3.0, 10.0) as usize);
+    let (yt, yminor) = ticks(y, (height / 120.0).round().clamp(3.0, 8.0) as usize);
     let label_w = yt
         .iter()
         .map(|t| measure(root, &t.label, TICK_FONT).0)
@@ -354,10 +364,62 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
     if plot.x1 - plot.x0 < 40 || plot.y1 - plot.y0 < 40 {
         return Err(FigureError("the figure is too small for its panels".into()));
     }
+    Ok(PanelLayout {
+        xt,
+        xminor,
+        yt,
+        yminor,
+        plot,
+        tick_h,
+    })
+}
+
+/// `x` and `y` widened about their centres so that a data unit is as long across as up on
+/// `plot`: with s = max(Δx / w, Δy / h), the ranges become s·w and s·h (linear axes only; a log
+/// axis is returned as it is).
+fn equal_scale(x: &Axis, y: &Axis, plot: Rect) -> (Axis, Axis) {
+    if x.scale != Scale::Linear || y.scale != Scale::Linear {
+        return (x.clone(), y.clone());
+    }
+    let ((x0, x1), (y0, y1)) = (x.draw_range(), y.draw_range());
+    let s = ((x1 - x0) / plot.w()).max((y1 - y0) / plot.h());
+    let widen = |a: &Axis, (lo, hi): (f64, f64), len: f64| {
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * s * len);
+        Axis::linear(a.label.clone(), mid - half, mid + half)
+    };
+    (widen(x, (x0, x1), plot.w()), widen(y, (y0, y1), plot.h()))
+}
+
+fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, FigureError> {
+    let (mut xa, mut ya) = (panel.x.clone(), panel.y.clone());
+    let mut lay = layout(root, &xa, &ya, cell)?;
+    if panel.equal_scale {
+        // The ranges depend on the plot's shape, the plot's margins on the tick labels of the
+        // ranges: until the plot stops moving (the labels settle at once in practice).
+        for _ in 0..4 {
+            let before = lay.plot;
+            (xa, ya) = equal_scale(&panel.x, &panel.y, before);
+            lay = layout(root, &xa, &ya, cell)?;
+            if (lay.plot.x0, lay.plot.y0, lay.plot.x1, lay.plot.y1)
+                == (before.x0, before.y0, before.x1, before.y1)
+            {
+                break;
+            }
+        }
+    }
+    let PanelLayout {
+        xt,
+        xminor,
+        yt,
+        yminor,
+        plot,
+        tick_h,
+    } = lay;
+    let (xa, ya) = (&xa, &ya);
     let map = Map {
         plot,
-        x: panel.x.draw_range(),
-        y: panel.y.draw_range(),
+        x: xa.draw_range(),
+        y: ya.draw_range(),
     };
 
     // The data first, under the frame and ticks.
@@ -370,7 +432,7 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
             .points
             .iter()
             .filter_map(|&(x, y)| {
-                let (x, y) = (panel.x.to_draw(x)?, panel.y.to_draw(y)?);
+                let (x, y) = (xa.to_draw(x)?, ya.to_draw(y)?);
                 Some((map.x(x), map.y(y)))
             })
             .collect();

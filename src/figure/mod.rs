@@ -156,6 +156,9 @@ pub struct Panel {
     /// Drawn in order (later on top).
     pub series: Vec<Series>,
     pub legend: LegendAt,
+    /// x and y to the same scale (a circle is drawn round): both linear ranges are widened
+    /// about their centres to the plot's shape.
+    pub equal_scale: bool,
 }
 
 /// A figure: panels on a grid (row by row) over a caption.

@@ -46,6 +46,54 @@ pub struct ZeroOneData<'a> {
     pub k: f64,
 }
 
+/// The orbit in the (x, y) plane at one ω, with its stroboscopic points (the explorer's x–y view).
+#[derive(Clone, Debug)]
+pub struct OrbitXyData<'a> {
+    pub omega: f64,
+    /// (x, y) along the orbit.
+    pub xy: &'a [(f64, f64)],
+    /// (x, y) at t = t₀ + kT.
+    pub section: &'a [(f64, f64)],
+    /// How many forcing periods `xy` covers.
+    pub periods: usize,
+    /// "period-1", "not periodic", …
+    pub periodicity: String,
+}
+
+/// The Floquet multipliers of a period-k orbit (the explorer's Floquet view).
+#[derive(Clone, Debug)]
+pub struct FloquetData<'a> {
+    /// The ω the orbit is at.
+    pub omega: f64,
+    /// The period k (in forcing periods).
+    pub period: usize,
+    /// The eigenvalues of the monodromy DP^k as (re, im), largest modulus first.
+    pub multipliers: &'a [[f64; 2]; 4],
+    /// Every |μ| < 1.
+    pub stable: bool,
+    /// The largest |μ|.
+    pub mu_max: f64,
+    /// Where the orbit comes from ("solved by Newton at ω = 4.5", "the nearest continued
+    /// orbit, at ω = 4.51").
+    pub source: String,
+}
+
+/// The Floquet plot reaches at least this far from 0 (the unit circle with a margin) …
+pub const FLOQUET_MIN_REACH: f64 = 1.25;
+/// … and at most this far: a multiplier beyond is scaled back to it in its direction (the
+/// caption gives its value), so one strongly unstable direction does not shrink the circle.
+pub const FLOQUET_MAX_REACH: f64 = 3.0;
+
+/// `n` + 1 points on the circle of radius `r` about 0, the last equal to the first.
+pub fn circle(r: f64, n: usize) -> Vec<(f64, f64)> {
+    (0..=n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            (r * t.cos(), r * t.sin())
+        })
+        .collect()
+}
+
 /// Colours of the cases (ω values) in one panel: dark and light, apart in greyscale too.
 const CASES: [Rgb; 3] = [BLUE, ORANGE, VERMILION];
 
@@ -171,6 +219,7 @@ pub fn bifurcation_panel(up: &[(f64, f64)], down: &[(f64, f64)], omega_range: (f
             },
         ],
         legend: LegendAt::LowerLeft,
+        equal_scale: false,
     }
 }
 
@@ -225,6 +274,7 @@ pub fn phase_panel(tag: &str, o: &OrbitData) -> Panel {
             },
         ],
         legend: LegendAt::UpperRight,
+        equal_scale: false,
     }
 }
 
@@ -240,6 +290,189 @@ pub fn phase(o: &OrbitData, provenance: &[String]) -> Figure {
                  the stroboscopic points at t₀ + kT over every recorded period (dots).",
                 short(o.omega, 4),
                 o.periods
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// The orbit in the (x, y) plane, x and y to the same scale, with the clearance circle r = 1
+/// (contact with the stator outside it) and the stroboscopic points on top.
+pub fn orbit_xy_panel(tag: &str, o: &OrbitXyData) -> Panel {
+    let reach =
+        o.xy.iter()
+            .chain(o.section)
+            .map(|p| p.0.abs().max(p.1.abs()))
+            .filter(|v| v.is_finite())
+            .fold(1.0, f64::max)
+            * 1.08;
+    Panel {
+        title: format!("{tag}ω = {} · {}", short(o.omega, 3), o.periodicity),
+        x: Axis::linear("x", -reach, reach),
+        y: Axis::linear("y", -reach, reach),
+        series: vec![
+            Series {
+                label: Some("clearance r = 1".into()),
+                points: circle(1.0, 240),
+                mark: Mark::Line {
+                    width: 2,
+                    dashed: false,
+                },
+                colour: GREY,
+            },
+            Series {
+                label: Some(format!("orbit, last {} periods", o.periods)),
+                points: o.xy.to_vec(),
+                mark: Mark::Line {
+                    width: 2,
+                    dashed: false,
+                },
+                colour: VERMILION,
+            },
+            Series {
+                label: Some("at t₀ + kT".into()),
+                points: o.section.to_vec(),
+                mark: Mark::Points {
+                    marker: Marker::Dot,
+                    radius: 5,
+                },
+                colour: BLACK,
+            },
+        ],
+        legend: LegendAt::UpperRight,
+        equal_scale: true,
+    }
+}
+
+/// The x–y orbit alone.
+pub fn orbit_xy(o: &OrbitXyData, provenance: &[String]) -> Figure {
+    Figure {
+        panels: vec![orbit_xy_panel("", o)],
+        columns: 1,
+        size: (1400, 1200),
+        caption: caption(
+            format!(
+                "The rotor centre (x, y) at ω = {} over its last {} forcing periods (line), the \
+                 stroboscopic points at t₀ + kT over every recorded period (dots), and the \
+                 clearance circle r = 1 (grey): outside it the rotor touches the stator.",
+                short(o.omega, 4),
+                o.periods
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// A multiplier as text: "−0.5320", "0.2100 + 0.3050i".
+fn complex(m: [f64; 2]) -> String {
+    if m[1] == 0.0 {
+        fixed(m[0], 4)
+    } else {
+        let sign = if m[1] < 0.0 { "−" } else { "+" };
+        format!("{} {sign} {}i", fixed(m[0], 4), fixed(m[1].abs(), 4))
+    }
+}
+
+/// The Floquet multipliers in the complex plane, Re and Im to the same scale, with the unit
+/// circle |μ| = 1 (the orbit is stable when every μ lies inside) and the axes Re = 0, Im = 0.
+/// The plot reaches max(1.25, 1.1·|μ|max) up to 3; a multiplier with a part beyond is scaled
+/// back to it, in its direction.
+pub fn floquet_panel(tag: &str, f: &FloquetData) -> Panel {
+    let biggest = f
+        .multipliers
+        .iter()
+        .map(|m| m[0].hypot(m[1]))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let reach = (1.1 * biggest).clamp(FLOQUET_MIN_REACH, FLOQUET_MAX_REACH);
+    let marks: Vec<(f64, f64)> = f
+        .multipliers
+        .iter()
+        .filter(|m| m[0].is_finite() && m[1].is_finite())
+        .map(|m| {
+            let s = [m[0], m[1]]
+                .iter()
+                .filter(|v| v.abs() > reach)
+                .fold(1.0, |s: f64, v| s.min(reach / v.abs()));
+            (m[0] * s, m[1] * s)
+        })
+        .collect();
+    let axis_line = |points| Series {
+        label: None,
+        points,
+        mark: Mark::Line {
+            width: 1,
+            dashed: false,
+        },
+        colour: GREY,
+    };
+    Panel {
+        title: format!(
+            "{tag}ω = {} · period-{} · {} · |μ|max {}",
+            short(f.omega, 4),
+            f.period,
+            if f.stable { "stable" } else { "unstable" },
+            fixed(f.mu_max, 3)
+        ),
+        x: Axis::linear("Re μ", -reach, reach),
+        y: Axis::linear("Im μ", -reach, reach),
+        series: vec![
+            axis_line(vec![(-2.0 * reach, 0.0), (2.0 * reach, 0.0)]),
+            axis_line(vec![(0.0, -2.0 * reach), (0.0, 2.0 * reach)]),
+            Series {
+                label: Some("|μ| = 1".into()),
+                points: circle(1.0, 240),
+                mark: Mark::Line {
+                    width: 2,
+                    dashed: false,
+                },
+                colour: BLACK,
+            },
+            Series {
+                label: Some("Floquet multipliers".into()),
+                points: marks,
+                mark: Mark::Points {
+                    marker: Marker::Dot,
+                    radius: 9,
+                },
+                colour: VERMILION,
+            },
+        ],
+        legend: LegendAt::UpperRight,
+        equal_scale: true,
+    }
+}
+
+/// The Floquet multipliers alone, their values in the caption.
+pub fn floquet(f: &FloquetData, provenance: &[String]) -> Figure {
+    let values: Vec<String> = f.multipliers.iter().map(|&m| complex(m)).collect();
+    let beyond = f
+        .multipliers
+        .iter()
+        .any(|m| m[0].abs().max(m[1].abs()) > FLOQUET_MAX_REACH);
+    Figure {
+        panels: vec![floquet_panel("", f)],
+        columns: 1,
+        size: (1400, 1200),
+        caption: caption(
+            format!(
+                "Floquet multipliers of the period-{} orbit at ω = {} ({}): the eigenvalues of \
+                 the monodromy matrix DP^{} in the complex plane with the unit circle; the orbit \
+                 is stable when all lie inside. μ = {}{}.",
+                f.period,
+                short(f.omega, 6),
+                f.source,
+                f.period,
+                values.join(", "),
+                if beyond {
+                    format!(
+                        "; a multiplier with a part beyond ±{} is drawn scaled back to it, in \
+                         its direction",
+                        short(FLOQUET_MAX_REACH, 1)
+                    )
+                } else {
+                    String::new()
+                }
             ),
             provenance,
         ),
@@ -289,6 +522,7 @@ pub fn spectrum_panel(tag: &str, s: &SpectrumData) -> Panel {
             colour: BLUE,
         }],
         legend: LegendAt::UpperRight,
+        equal_scale: false,
     }
 }
 
@@ -333,6 +567,7 @@ pub fn pq_panel(tag: &str, z: &ZeroOneData, colour: Rgb) -> Panel {
             colour,
         }],
         legend: LegendAt::UpperRight,
+        equal_scale: false,
     }
 }
 
@@ -409,6 +644,7 @@ pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
         y: Axis::linear("Mc(n)", 0.0, m1.max(1e-9)),
         series,
         legend: LegendAt::UpperLeft,
+        equal_scale: false,
     }
 }
 
@@ -453,6 +689,7 @@ pub fn k_prime_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
         y: Axis::linear("K′c(n)", y0, y1),
         series,
         legend: LegendAt::LowerRight,
+        equal_scale: false,
     }
 }
 
@@ -507,6 +744,7 @@ pub fn k_omega_panel(points: &[(f64, f64)], omega_range: (f64, f64), branch: &st
             },
         ],
         legend: LegendAt::UpperLeft,
+        equal_scale: false,
     }
 }
 

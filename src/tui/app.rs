@@ -1995,6 +1995,7 @@ mod tests {
             omega: 3.6,
             phase: vec![],
             poincare: vec![],
+            poincare_xy: vec![],
             xy: vec![],
             trajectory: vec![],
             periodicity: np,

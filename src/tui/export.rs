@@ -374,6 +374,7 @@ mod tests {
             omega: 3.6,
             phase: vec![(1.0, 0.0); 2],
             poincare: vec![(1.0, 0.0)],
+            poincare_xy: vec![(0.6, 0.8)],
             xy: vec![(0.6, 0.8); 2],
             trajectory: vec![(10.0, s), (10.5, s)],
             periodicity: Periodicity::Period(1),

@@ -67,6 +67,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         omega: CURSOR,
         phase: loop_(400, &|t| (0.5 + 0.1 * t.cos(), 0.2 * t.sin())),
         poincare: vec![(0.6, 0.0)],
+        poincare_xy: vec![(0.6, 0.0)],
         xy: loop_(400, &|t| (0.5 * t.cos(), 0.5 * t.sin())),
         trajectory: Vec::new(),
         periodicity: Periodicity::Period(1),
