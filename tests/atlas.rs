@@ -308,6 +308,21 @@ fn bad_grids_and_foreign_shards_are_one_line_errors() {
         2,
         "--y: FROM must be below TO",
     );
+    // A grid above the cap (each axis within its own limit) is refused before anything starts.
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=2:6.5:100000",
+            "--y",
+            "mu=0:0.4:100000",
+            "-o",
+            o,
+        ],
+        2,
+        "--x/--y: the grid has 100000 × 100000 = 10000000000 cells, above the cap of 100000000",
+    );
+    assert!(!out.exists(), "nothing written for a refused grid");
     // A thread count far beyond any machine's (a typo) is refused before any thread starts.
     fails(
         &[
@@ -498,6 +513,80 @@ fn bad_grids_and_foreign_shards_are_one_line_errors() {
     );
     // ... and merged correct shards still merge.
     ok(&["atlas", "merge", s(&a0), s(&a1), "-o", s(&m)]);
+}
+
+/// The estimate line on stderr (the first line it prints), then the run is killed.
+fn first_stderr_line_then_kill(args: &[&str]) -> String {
+    use std::io::BufRead;
+    let mut child = rubscope_command(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stderr.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    line
+}
+
+#[test]
+fn a_long_atlas_says_what_it_will_cost_before_it_starts() {
+    let dir = scratch("estimate");
+    // 1000 × 1000 cells of 40 + 16 periods (QUICK) on 2 threads: 5.6e7 periods, some 47 min
+    // CPU at the estimate's rate; a tenth of the rows for shard 3/10.
+    let whole = dir.join("whole.csv");
+    let line = first_stderr_line_then_kill(&[
+        "atlas",
+        "--x",
+        "omega=2:6.5:1000",
+        "--y",
+        "mu=0:0.4:1000",
+        "--threads",
+        "2",
+        "-o",
+        s(&whole),
+    ]);
+    assert!(
+        line.starts_with("rubscope: atlas 1000000 cells on 2 threads, up to 56 periods a cell"),
+        "{line}"
+    );
+    assert!(line.contains("CPU") && line.contains("wall"), "{line}");
+    let shard = dir.join("shard.csv");
+    let line = first_stderr_line_then_kill(&[
+        "atlas",
+        "--x",
+        "omega=2:6.5:1000",
+        "--y",
+        "mu=0:0.4:1000",
+        "--threads",
+        "2",
+        "--shard",
+        "3/10",
+        "-o",
+        s(&shard),
+    ]);
+    assert!(
+        line.starts_with("rubscope: atlas shard 3/10: 100000 cells on 2 threads"),
+        "{line}"
+    );
+    // A small atlas says nothing of its cost.
+    let small = dir.join("small.csv");
+    let out = rubscope(&atlas_args(&[], s(&small)));
+    assert!(out.status.success());
+    assert!(
+        !String::from_utf8_lossy(&out.stderr).contains("at most about"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The Slurm script names the estimate of its largest task (⌈8 / 3⌉ rows of 6 cells).
+    let script = ok(&atlas_args(&["--slurm", "3"], s(&dir.join("s.csv"))));
+    assert!(
+        script.contains("# Estimate for the largest task: 18 cells on 1 thread, up to 56 periods"),
+        "{script}"
+    );
 }
 
 #[test]

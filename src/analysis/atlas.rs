@@ -397,6 +397,27 @@ impl Atlas {
         }
     }
 
+    /// Forcing periods one cell integrates at most, the measure of its cost:
+    ///
+    /// ```text
+    /// P = transient + recorded                                the class (the transient ends
+    ///                                                         early once settled)
+    ///   + analysis_transient + 2 (λ transient + λ intervals)  with λ (two trajectories)
+    ///   + zero_one.transient_periods + samples / 4            with K (r sampled every T/4)
+    /// ```
+    pub fn periods_per_cell(&self) -> usize {
+        let class = self.sweep.transient_periods + self.sweep.record_periods;
+        let lambda = self.lyapunov.as_ref().map_or(0, |l| {
+            self.analysis_transient + 2 * (l.transient_intervals + l.intervals)
+        });
+        let k = self.zero_one.as_ref().map_or(0, |z| {
+            z.transient_periods
+                + z.samples
+                    .div_ceil(crate::analysis::rotor::ZERO_ONE_SAMPLES_PER_PERIOD)
+        });
+        class + lambda + k
+    }
+
     /// Check the grid and the per-cell settings.
     pub fn validate(&self) -> Result<(), String> {
         self.grid.validate()?;

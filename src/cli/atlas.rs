@@ -33,6 +33,90 @@ use super::{
 /// At most this many Slurm array tasks.
 pub const MAX_SLURM_TASKS: usize = 10_000;
 
+/// The largest grid `rubscope atlas` accepts, in cells (--x COUNT × --y COUNT): with the
+/// paper's 500 periods a cell, 5·10¹⁰ forcing periods, about a CPU month at
+/// [`PERIODS_PER_CORE_SECOND`].
+pub const MAX_CELLS: usize = 100_000_000;
+
+/// Forcing periods one core integrates per second, for the cost estimate: `rubscope bench`
+/// measured 20 053 periods/s per core at rtol 1e-8 over the paper's sweep on the two-core
+/// development machine (while it was loaded by other builds, so on the low side). Cells whose
+/// transient settles early cost less than [`Atlas::periods_per_cell`] says (the paper's ω × μ
+/// atlas ran at 95 cells per CPU second, 2.4 times the estimate's 40), cells with λ about the
+/// same per period (at λ's tighter tolerance, 16 000 periods/s were measured): the estimate is
+/// an upper bound, within a factor of about 2.5.
+pub const PERIODS_PER_CORE_SECOND: f64 = 20_000.0;
+
+/// Above this estimated wall time (seconds) the atlas says what it is about to cost.
+pub const ANNOUNCE_ABOVE_S: f64 = 60.0;
+
+/// What an atlas run is estimated to cost, at most.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostEstimate {
+    pub cells: usize,
+    /// Threads that work at once: the threads asked for, at most one per row.
+    pub threads: usize,
+    pub periods_per_cell: usize,
+    /// cells · periods_per_cell / [`PERIODS_PER_CORE_SECOND`].
+    pub cpu_s: f64,
+    /// cpu_s / threads (rows are independent and shared out one at a time).
+    pub wall_s: f64,
+}
+
+impl CostEstimate {
+    /// `rows` rows of `columns` cells, `periods_per_cell` periods each, on `threads` threads.
+    pub fn new(rows: usize, columns: usize, periods_per_cell: usize, threads: usize) -> Self {
+        let cells = rows * columns;
+        let threads = threads.min(rows).max(1);
+        let cpu_s = cells as f64 * periods_per_cell as f64 / PERIODS_PER_CORE_SECOND;
+        CostEstimate {
+            cells,
+            threads,
+            periods_per_cell,
+            cpu_s,
+            wall_s: cpu_s / threads as f64,
+        }
+    }
+
+    /// One line: "1000000 cells on 2 threads, up to 500 periods a cell: at most about 6.9 h CPU,
+    /// 3.5 h wall (at 20000 periods/s per core)".
+    pub fn line(&self) -> String {
+        format!(
+            "{} cells on {} thread{}, up to {} periods a cell: at most about {} CPU, {} wall \
+             (at {} periods/s per core)",
+            self.cells,
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
+            self.periods_per_cell,
+            duration(self.cpu_s),
+            duration(self.wall_s),
+            PERIODS_PER_CORE_SECOND
+        )
+    }
+}
+
+/// A duration in the unit that reads best: "45 s", "12 min", "3.5 h", "41 days".
+pub fn duration(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 90.0 * 60.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if seconds < 48.0 * 3600.0 {
+        format!("{:.1} h", seconds / 3600.0)
+    } else {
+        format!("{:.0} days", seconds / 86_400.0)
+    }
+}
+
+/// The threads `--threads N` means (0: all cores).
+fn thread_count(threads: usize) -> usize {
+    if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    }
+}
+
 #[derive(Debug, Args)]
 #[command(args_conflicts_with_subcommands = true, allow_negative_numbers = true)]
 pub struct AtlasArgs {
@@ -174,6 +258,15 @@ fn build_atlas(args: &AtlasArgs, preset: &Preset, default_grid: bool) -> CliResu
         x: axis("--x", &args.x, "omega=2:6.5:91")?,
         y: axis("--y", &args.y, "mu=0:0.4:21")?,
     };
+    if grid.cells() > MAX_CELLS {
+        return Err(usage(format!(
+            "--x/--y: the grid has {} × {} = {} cells, above the cap of {MAX_CELLS} (10⁸); \
+             use fewer points on --x or --y",
+            grid.x.count,
+            grid.y.count,
+            grid.cells()
+        )));
+    }
     let direction = match args.direction {
         DirectionArg::Up => Direction::Up,
         DirectionArg::Down => Direction::Down,
@@ -603,6 +696,25 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
         v
     };
     let todo: Vec<usize> = rows.iter().copied().filter(|&j| !is_done[j]).collect();
+    // A run of more than a minute says first what it will cost (this shard's missing rows).
+    let cost = CostEstimate::new(
+        todo.len(),
+        atlas.grid.x.count,
+        atlas.periods_per_cell(),
+        thread_count(args.threads),
+    );
+    if cost.wall_s > ANNOUNCE_ABOVE_S {
+        let share = match shard {
+            Some((i, n)) => format!("shard {i}/{n}: "),
+            None => String::new(),
+        };
+        let resumed = if done.is_empty() {
+            String::new()
+        } else {
+            format!(" ({} rows already done)", done.len())
+        };
+        eprintln!("rubscope: atlas {share}{}{resumed}", cost.line());
+    }
 
     let mut file = std::fs::OpenOptions::new()
         .append(true)
@@ -835,12 +947,20 @@ fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> C
     let shard_list: Vec<String> = (0..n)
         .map(|i| shell_quote(&format!("{}/shard-{i}.{ext}", shards.display())))
         .collect();
+    // The largest task: ⌈rows / n⌉ rows on its one CPU.
+    let per_task = CostEstimate::new(
+        rows.div_ceil(n),
+        atlas.grid.x.count,
+        atlas.periods_per_cell(),
+        1,
+    );
     let mut s = String::new();
     let _ = write!(
         s,
         r#"#!/usr/bin/env bash
 # rubscope atlas on Slurm, generated by `rubscope atlas --slurm {n}` (rubscope {version}).
 # Grid: x {x}, y {y} ({cells} cells), direction {direction}; {n} array tasks.
+# Estimate for the largest task: {estimate}.
 #
 # Run it where you submit jobs (it calls sbatch itself):   bash THIS_FILE
 # Extra sbatch options for both jobs (partition, account, time limit), e.g.
@@ -881,6 +1001,7 @@ echo "$array $merge" >"$shards/jobs"
         x = atlas.grid.x.spec(),
         y = atlas.grid.y.spec(),
         cells = atlas.grid.cells(),
+        estimate = per_task.line(),
         direction = atlas.direction,
         shards = shards.display(),
         out = out.display(),
@@ -920,11 +1041,7 @@ fn cpu_seconds() -> f64 {
 /// reported too: on a loaded machine wall-clock speed-ups say little, CPU seconds per cell do.
 fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
     let atlas = build_atlas(args, preset, true)?;
-    let threads = if args.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        args.threads
-    };
+    let threads = thread_count(args.threads);
     eprintln!(
         "rubscope: atlas bench {} × {} on 1 thread, then on {threads}",
         atlas.grid.x.spec(),
@@ -1116,6 +1233,60 @@ fn show(path: &Path, width: u16, height: u16) -> CliResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_cost_estimate_scales_with_cells_and_periods_and_divides_by_threads() {
+        let base = CostEstimate::new(100, 50, 500, 2);
+        assert_eq!(base.cells, 5000);
+        assert!((base.cpu_s - 5000.0 * 500.0 / PERIODS_PER_CORE_SECOND).abs() < 1e-9);
+        assert!((base.wall_s - base.cpu_s / 2.0).abs() < 1e-9);
+        // Linear in the rows, the columns and the periods a cell.
+        let ratio = |e: CostEstimate| e.cpu_s / base.cpu_s;
+        assert!((ratio(CostEstimate::new(300, 50, 500, 2)) - 3.0).abs() < 1e-12);
+        assert!((ratio(CostEstimate::new(100, 500, 500, 2)) - 10.0).abs() < 1e-12);
+        assert!((ratio(CostEstimate::new(100, 50, 2000, 2)) - 4.0).abs() < 1e-12);
+        // Wall time: the CPU time over the threads that can work at once (one per row).
+        assert!((CostEstimate::new(100, 50, 500, 8).wall_s - base.cpu_s / 8.0).abs() < 1e-9);
+        let few_rows = CostEstimate::new(3, 50, 500, 8);
+        assert_eq!(few_rows.threads, 3);
+        assert!((few_rows.wall_s - few_rows.cpu_s / 3.0).abs() < 1e-9);
+        assert_eq!(CostEstimate::new(0, 50, 500, 8).threads, 1);
+    }
+
+    #[test]
+    fn the_periods_a_cell_count_the_class_lambda_and_k() {
+        let preset = Preset::default();
+        let grid = AtlasGrid {
+            x: Axis::parse("--x", "omega=2:6.5:10").unwrap(),
+            y: Axis::parse("--y", "mu=0:0.4:3").unwrap(),
+        };
+        let (s, z) = (preset.sweep, preset.zero_one);
+        let class = s.transient_periods + s.record_periods;
+        let at = |lyapunov, zero_one| {
+            Atlas::of_preset(&preset, grid.clone(), Direction::Up, lyapunov, zero_one)
+                .periods_per_cell()
+        };
+        assert_eq!(at(None, false), class);
+        let l = LyapunovSettings {
+            intervals: 1000,
+            ..LyapunovSettings::default()
+        };
+        // λ: its transient, then two trajectories over the discarded and averaged intervals.
+        assert_eq!(
+            at(Some(l), false),
+            class + z.transient_periods + 2 * (l.transient_intervals + 1000)
+        );
+        // K: its transient and L samples four a period.
+        assert_eq!(at(None, true), class + z.transient_periods + z.samples / 4);
+    }
+
+    #[test]
+    fn durations_read_in_their_unit() {
+        assert_eq!(duration(45.0), "45 s");
+        assert_eq!(duration(12.0 * 60.0), "12 min");
+        assert_eq!(duration(3.5 * 3600.0), "3.5 h");
+        assert_eq!(duration(41.0 * 86_400.0), "41 days");
+    }
 
     #[test]
     fn rows_in_memory_are_written_as_a_resumable_atlas_file() {
