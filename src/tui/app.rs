@@ -823,11 +823,24 @@ impl App {
     /// shown: start, resume, restart or stop its job ([`AtlasView::plan`]).
     fn sync_atlas(&mut self) -> Vec<Command> {
         let running = matches!(self.jobs[JobKind::Atlas], JobState::Running { .. });
-        match self
-            .atlas_view
-            .plan(&mut self.results.atlas, &self.preset, self.follow, running)
-        {
+        match self.atlas_view.plan(
+            &mut self.results.atlas,
+            &mut self.results.atlas_kept,
+            &self.preset,
+            self.follow,
+            running,
+        ) {
             Plan::Keep => Vec::new(),
+            Plan::Complete => {
+                // The atlas shown was computed before: done, and a job on another one stops.
+                self.jobs[JobKind::Atlas] = JobState::Done;
+                if running {
+                    self.generations[JobKind::Atlas] += 1;
+                    vec![Command::Worker(Request::cancel(JobKind::Atlas))]
+                } else {
+                    Vec::new()
+                }
+            }
             Plan::Stop => {
                 self.generations[JobKind::Atlas] += 1;
                 self.jobs[JobKind::Atlas] = JobState::Idle;
@@ -2199,6 +2212,82 @@ mod tests {
         let (_, rows) = atlas_request(&cmds).unwrap();
         assert_eq!(rows.len(), atlas.grid.y.count - 1);
         assert!(!rows.contains(&8));
+    }
+
+    #[test]
+    fn switching_the_atlas_y_or_lambda_back_shows_the_rows_computed_before() {
+        let mut a = app();
+        a.screen = Some((80, 24));
+        let cmds = a.update(Action::ToggleAtlas);
+        let mu = atlas_request(&cmds).unwrap().0.clone();
+        let ny = mu.grid.y.count;
+        for j in [0, 8] {
+            a.apply(update(
+                &a,
+                JobKind::Atlas,
+                Report::AtlasRow(Box::new(atlas_row(&mu, j))),
+            ));
+        }
+        // `y`: γ, a new atlas with nothing in; one row of it arrives.
+        let cmds = a.update(Action::AtlasNextY);
+        let (gamma, rows) = atlas_request(&cmds).unwrap();
+        let gamma = gamma.clone();
+        assert_eq!((gamma.grid.y.name.as_str(), rows.len()), ("gamma", ny));
+        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        a.apply(update(
+            &a,
+            JobKind::Atlas,
+            Report::AtlasRow(Box::new(atlas_row(&gamma, 0))),
+        ));
+        // Round the other y parameters back to μ: its rows at once, only the missing asked for.
+        let mut cmds = Vec::new();
+        for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+            cmds = a.update(Action::AtlasNextY);
+        }
+        let data = a.results.atlas.as_ref().unwrap();
+        assert_eq!((data.atlas(), data.rows_done()), (&mu, 2));
+        let (atlas, rows) = atlas_request(&cmds).expect("the missing rows of μ");
+        assert_eq!(atlas, &mu);
+        assert_eq!(rows.len(), ny - 2);
+        assert!(!rows.contains(&0) && !rows.contains(&8));
+        // `c` twice: λ per cell and back, the same.
+        a.update(Action::AtlasLyapunov);
+        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        let cmds = a.update(Action::AtlasLyapunov);
+        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 2);
+        assert_eq!(atlas_request(&cmds).unwrap().1.len(), ny - 2);
+        // γ kept its row too.
+        a.update(Action::AtlasNextY);
+        assert_eq!(a.results.atlas.as_ref().unwrap().atlas(), &gamma);
+        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 1);
+        // A complete atlas switched back to: shown whole, its job done, the running one stopped.
+        for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+            a.update(Action::AtlasNextY);
+        }
+        for j in 0..ny {
+            a.apply(update(
+                &a,
+                JobKind::Atlas,
+                Report::AtlasRow(Box::new(atlas_row(&mu, j))),
+            ));
+        }
+        assert!(a.results.atlas.as_ref().unwrap().complete());
+        a.update(Action::AtlasNextY);
+        assert!(matches!(a.jobs[JobKind::Atlas], JobState::Running { .. }));
+        let mut cmds = Vec::new();
+        for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+            cmds = a.update(Action::AtlasNextY);
+        }
+        assert!(a.results.atlas.as_ref().unwrap().complete());
+        assert!(atlas_request(&cmds).is_none(), "nothing to compute");
+        assert!(cmds.iter().any(|c| matches!(
+            c,
+            Command::Worker(Request {
+                job: Job::Cancel(JobKind::Atlas),
+                ..
+            })
+        )));
+        assert_eq!(a.jobs[JobKind::Atlas], JobState::Done);
     }
 
     #[test]

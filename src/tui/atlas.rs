@@ -8,8 +8,10 @@
 //! the costliest job, and nobody should pay for a map they are not looking at). Its rows are
 //! kept when the view closes, and reopening it computes only the missing ones. Moving the cursor
 //! or applying a cell (ω and y from the cell) does not change what the atlas computes
-//! ([`explorer_atlas`] ignores the two parameters it varies); any other change does, and the
-//! rows start over.
+//! ([`explorer_atlas`] ignores the two parameters it varies); any other change does (another y
+//! parameter, λ on or off, another size, branch or parameter), and the rows of the atlas it
+//! asks for are shown instead: none for a new one, those computed before for one seen earlier
+//! ([`AtlasCache`] keeps the last few), of which only the missing rows are computed.
 
 use rubscope::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, Cell, CellClass};
 use rubscope::analysis::atlas::{parameter, set_parameter};
@@ -100,6 +102,39 @@ impl AtlasData {
     }
 }
 
+/// The rows of the atlases shown before the current one, most recent last, at most
+/// [`AtlasCache::CAPACITY`] of them: switching back to one (its y parameter, λ, grid, branch
+/// and parameters, i.e. the same [`Atlas`]) shows its rows at once.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AtlasCache {
+    kept: Vec<AtlasData>,
+}
+
+impl AtlasCache {
+    /// Every y parameter with λ on and off: a session's switching back and forth fits (each
+    /// entry is a panel's worth of cells, some 10⁴ at most).
+    pub const CAPACITY: usize = 2 * Y_CHOICES.len();
+
+    /// Keep `data` for later (if it has rows), replacing an earlier copy of the same atlas; the
+    /// oldest goes beyond [`Self::CAPACITY`].
+    pub fn keep(&mut self, data: AtlasData) {
+        if data.rows_done() == 0 {
+            return;
+        }
+        self.kept.retain(|d| d.atlas() != data.atlas());
+        self.kept.push(data);
+        if self.kept.len() > Self::CAPACITY {
+            self.kept.remove(0);
+        }
+    }
+
+    /// Take out the rows kept of `atlas`, if any.
+    pub fn take(&mut self, atlas: &Atlas) -> Option<AtlasData> {
+        let i = self.kept.iter().position(|d| d.atlas() == atlas)?;
+        Some(self.kept.remove(i))
+    }
+}
+
 /// What the atlas view shows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AtlasView {
@@ -137,6 +172,9 @@ pub enum Plan {
     Start { atlas: Box<Atlas>, rows: Vec<usize> },
     /// Stop the running job (the view closed); the rows in are kept.
     Stop,
+    /// Every row of the atlas shown is in (kept from before): stop a job still running on
+    /// another, and compute nothing.
+    Complete,
 }
 
 /// The index of the grid value of `axis` nearest `v`.
@@ -165,13 +203,14 @@ impl AtlasView {
         )
     }
 
-    /// Bring `data` in line with what the view asks for on `preset` and `direction` (rows of
-    /// another atlas are dropped; the cursor then goes to the cell of the current parameters),
-    /// and say what the job must do, `running` telling whether it runs now. The atlas runs only
-    /// while the view is shown.
+    /// Bring `data` in line with what the view asks for on `preset` and `direction` (the rows
+    /// of another atlas go into `kept`, and those kept of the wanted one come out of it; the
+    /// cursor then goes to the cell of the current parameters), and say what the job must do,
+    /// `running` telling whether it runs now. The atlas runs only while the view is shown.
     pub fn plan(
         &mut self,
         data: &mut Option<AtlasData>,
+        kept: &mut AtlasCache,
         preset: &Preset,
         direction: Direction,
         running: bool,
@@ -180,7 +219,10 @@ impl AtlasView {
         let stale = data.as_ref().is_none_or(|d| d.atlas() != &wanted);
         if stale {
             self.place_cursor(&wanted.grid, preset);
-            *data = Some(AtlasData::new(wanted));
+            let now = kept.take(&wanted).unwrap_or_else(|| AtlasData::new(wanted));
+            if let Some(before) = data.replace(now) {
+                kept.keep(before);
+            }
         }
         let Some(d) = data.as_ref() else {
             return Plan::Keep;
@@ -189,7 +231,8 @@ impl AtlasView {
             (false, true) => Plan::Stop,
             (false, false) => Plan::Keep,
             (true, true) if !stale => Plan::Keep,
-            (true, _) if d.complete() => Plan::Keep,
+            (true, false) if !stale && d.complete() => Plan::Keep,
+            (true, _) if d.complete() => Plan::Complete,
             (true, _) => Plan::Start {
                 atlas: Box::new(d.atlas().clone()),
                 rows: d.missing_rows(),
@@ -340,12 +383,17 @@ mod tests {
         let p = Preset::default();
         let mut v = view(6, 12);
         let mut data = None;
+        let mut kept = AtlasCache::default();
         // Closed: nothing runs, but the data is ready for the view (and the cursor placed).
-        assert_eq!(v.plan(&mut data, &p, Direction::Up, false), Plan::Keep);
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &p, Direction::Up, false),
+            Plan::Keep
+        );
         assert_eq!(data.as_ref().unwrap().rows_done(), 0);
         assert_eq!(v.cursor, (2, 6)); // ω 3.6 → 3.8 of 2, 2.9, 3.8, …; μ 0.2 → 0.218
         v.shown = true;
-        let Plan::Start { atlas, rows } = v.plan(&mut data, &p, Direction::Up, false) else {
+        let Plan::Start { atlas, rows } = v.plan(&mut data, &mut kept, &p, Direction::Up, false)
+        else {
             panic!("opening starts the atlas");
         };
         assert_eq!(rows[..2], [0, 8]);
@@ -354,7 +402,10 @@ mod tests {
         let mut q = p.clone();
         q.model.omega = 5.0;
         q.model.mu = 0.1;
-        assert_eq!(v.plan(&mut data, &q, Direction::Up, true), Plan::Keep);
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &q, Direction::Up, true),
+            Plan::Keep
+        );
         data.as_mut()
             .unwrap()
             .insert(row(&atlas, 0, CellClass::Chaotic));
@@ -363,9 +414,13 @@ mod tests {
             .insert(row(&atlas, 8, CellClass::Chaotic));
         // Closing stops it, keeping the rows; reopening asks only for the missing ones.
         v.shown = false;
-        assert_eq!(v.plan(&mut data, &q, Direction::Up, true), Plan::Stop);
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &q, Direction::Up, true),
+            Plan::Stop
+        );
         v.shown = true;
-        let Plan::Start { rows, .. } = v.plan(&mut data, &q, Direction::Up, false) else {
+        let Plan::Start { rows, .. } = v.plan(&mut data, &mut kept, &q, Direction::Up, false)
+        else {
             panic!("reopening resumes");
         };
         assert_eq!(rows.len(), 10);
@@ -373,7 +428,8 @@ mod tests {
         // Another γ: a new atlas from scratch, which replaces the running job.
         let mut g = q.clone();
         g.model.gamma = 1.1;
-        let Plan::Start { atlas, rows } = v.plan(&mut data, &g, Direction::Up, true) else {
+        let Plan::Start { atlas, rows } = v.plan(&mut data, &mut kept, &g, Direction::Up, true)
+        else {
             panic!("a stale atlas restarts");
         };
         assert_eq!(rows.len(), 12);
@@ -385,7 +441,108 @@ mod tests {
                 .unwrap()
                 .insert(row(&atlas, j, CellClass::Periodic(1)));
         }
-        assert_eq!(v.plan(&mut data, &g, Direction::Up, false), Plan::Keep);
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &g, Direction::Up, false),
+            Plan::Keep
+        );
+    }
+
+    #[test]
+    fn the_cache_keeps_the_last_atlases_with_rows_once_each() {
+        let p = Preset::default();
+        let mut kept = AtlasCache::default();
+        // One atlas per γ: different parameters, so different atlases of one grid.
+        let atlas = |k: usize| {
+            let mut q = p.clone();
+            q.model.gamma = 0.5 + 0.05 * k as f64;
+            view(4, 6).wanted(&q, Direction::Up)
+        };
+        let with_row = |k: usize, j: usize| {
+            let a = atlas(k);
+            let mut d = AtlasData::new(a.clone());
+            d.insert(row(&a, j, CellClass::Chaotic));
+            d
+        };
+        kept.keep(AtlasData::new(atlas(0)));
+        assert!(kept.take(&atlas(0)).is_none(), "no rows: nothing to keep");
+        kept.keep(with_row(0, 1));
+        kept.keep(with_row(0, 2)); // the same atlas again: replaces the first copy
+        let back = kept.take(&atlas(0)).unwrap();
+        assert_eq!(back.rows().map(|r| r.index).collect::<Vec<_>>(), [2]);
+        assert!(kept.take(&atlas(0)).is_none(), "taken out");
+        // Beyond the capacity the oldest goes.
+        for k in 0..=AtlasCache::CAPACITY {
+            kept.keep(with_row(k, 0));
+        }
+        assert!(kept.take(&atlas(0)).is_none(), "the oldest was dropped");
+        for k in 1..=AtlasCache::CAPACITY {
+            assert!(kept.take(&atlas(k)).is_some(), "atlas {k} is kept");
+        }
+    }
+
+    #[test]
+    fn switching_back_to_an_atlas_shows_its_rows_and_computes_only_the_missing() {
+        let p = Preset::default();
+        let mut v = view(6, 12);
+        v.shown = true;
+        let (mut data, mut kept) = (None, AtlasCache::default());
+        let Plan::Start { atlas: mu, .. } = v.plan(&mut data, &mut kept, &p, Direction::Up, false)
+        else {
+            panic!("opening starts the atlas");
+        };
+        for j in [0, 8] {
+            data.as_mut()
+                .unwrap()
+                .insert(row(&mu, j, CellClass::Chaotic));
+        }
+        // γ while μ's job runs: a new atlas, from scratch.
+        v.next_y();
+        let Plan::Start { atlas: gamma, rows } =
+            v.plan(&mut data, &mut kept, &p, Direction::Up, true)
+        else {
+            panic!("another y parameter starts another atlas");
+        };
+        assert_eq!((gamma.grid.y.name.as_str(), rows.len()), ("gamma", 12));
+        // Back to μ: its two rows at once, the ten others to compute.
+        while v.choice().name != "mu" {
+            v.next_y();
+        }
+        let Plan::Start { atlas, rows } = v.plan(&mut data, &mut kept, &p, Direction::Up, true)
+        else {
+            panic!("the missing rows of μ's atlas");
+        };
+        assert_eq!(atlas, mu);
+        assert_eq!(data.as_ref().unwrap().rows_done(), 2);
+        assert_eq!(rows.len(), 10);
+        assert!(!rows.contains(&0) && !rows.contains(&8));
+        // Complete, then λ on and off again: nothing to compute, a running job is stopped.
+        for j in rows {
+            data.as_mut()
+                .unwrap()
+                .insert(row(&mu, j, CellClass::Chaotic));
+        }
+        v.lyapunov = true;
+        assert!(matches!(
+            v.plan(&mut data, &mut kept, &p, Direction::Up, false),
+            Plan::Start { .. }
+        ));
+        v.lyapunov = false;
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &p, Direction::Up, true),
+            Plan::Complete
+        );
+        assert!(data.as_ref().unwrap().complete());
+        // Another parameter and back: the same.
+        let mut q = p.clone();
+        q.model.zeta = 0.5;
+        assert!(matches!(
+            v.plan(&mut data, &mut kept, &q, Direction::Up, false),
+            Plan::Start { .. }
+        ));
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &p, Direction::Up, false),
+            Plan::Complete
+        );
     }
 
     #[test]

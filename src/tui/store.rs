@@ -12,7 +12,7 @@ use rubscope::model::State;
 use rubscope::orbit::Family;
 use rubscope::worker::{FloquetAtPoint, OrbitData, Report, SpectrumData, ZeroOneData};
 
-use super::atlas::AtlasData;
+use super::atlas::{AtlasCache, AtlasData};
 
 /// One sweep step as the view needs it.
 #[derive(Clone, Debug, PartialEq)]
@@ -225,6 +225,8 @@ pub struct Results {
     pub analysis: Analysis,
     /// The chaos atlas's rows (once the atlas has been asked for), whatever level is shown.
     pub atlas: Option<AtlasData>,
+    /// The rows of the atlases shown before it (another y parameter, λ, size or parameters).
+    pub atlas_kept: AtlasCache,
 }
 
 impl Results {
@@ -238,6 +240,7 @@ impl Results {
                 ..Default::default()
             },
             atlas: None,
+            atlas_kept: AtlasCache::default(),
         }
     }
 

@@ -1332,6 +1332,35 @@ fn the_atlas_view_shows_classes_where_rows_are_done_and_not_computed_elsewhere()
 }
 
 #[test]
+fn switching_the_atlas_y_and_back_draws_the_rows_computed_before_at_once() {
+    use crate::tui::keys::Action;
+    let (w, h) = (80, 24);
+    let mut a = app_with_atlas(false, w, h);
+    let ny = a.results.atlas.as_ref().unwrap().grid().y.count;
+    a.update(Action::AtlasNextY);
+    let t = text(&screen(&a, w, h));
+    assert!(
+        t.contains("Chaos atlas ω × γ") && t.contains("rows 0/"),
+        "{t}"
+    );
+    for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+        a.update(Action::AtlasNextY);
+    }
+    let t = text(&screen(&a, w, h));
+    let lines: Vec<&str> = t.lines().collect();
+    assert!(
+        lines[0].contains("Chaos atlas ω × μ")
+            && lines[0].contains(&format!("rows {}/{ny}", ny / 2)),
+        "{t}"
+    );
+    let bottom = lines.iter().position(|l| l.contains("ω 2")).unwrap() - 1;
+    assert!(
+        lines[bottom].contains("1111") && lines[bottom].contains("cccc"),
+        "{t}"
+    );
+}
+
+#[test]
 fn the_atlas_panel_names_the_cell_under_the_cursor() {
     let a = app_with_atlas(false, 120, 40);
     let data = a.results.atlas.as_ref().unwrap();
