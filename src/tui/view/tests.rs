@@ -67,6 +67,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         omega: CURSOR,
         phase: loop_(400, &|t| (0.5 + 0.1 * t.cos(), 0.2 * t.sin())),
         poincare: vec![(0.6, 0.0)],
+        poincare_xy: vec![(0.6, 0.0)],
         xy: loop_(400, &|t| (0.5 * t.cos(), 0.5 * t.sin())),
         trajectory: Vec::new(),
         periodicity: Periodicity::Period(1),
@@ -1328,6 +1329,35 @@ fn the_atlas_view_shows_classes_where_rows_are_done_and_not_computed_elsewhere()
         let t = text(&buf);
         assert!(t.contains("period 1") && t.contains("not computed"), "{t}");
     }
+}
+
+#[test]
+fn switching_the_atlas_y_and_back_draws_the_rows_computed_before_at_once() {
+    use crate::tui::keys::Action;
+    let (w, h) = (80, 24);
+    let mut a = app_with_atlas(false, w, h);
+    let ny = a.results.atlas.as_ref().unwrap().grid().y.count;
+    a.update(Action::AtlasNextY);
+    let t = text(&screen(&a, w, h));
+    assert!(
+        t.contains("Chaos atlas ω × γ") && t.contains("rows 0/"),
+        "{t}"
+    );
+    for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+        a.update(Action::AtlasNextY);
+    }
+    let t = text(&screen(&a, w, h));
+    let lines: Vec<&str> = t.lines().collect();
+    assert!(
+        lines[0].contains("Chaos atlas ω × μ")
+            && lines[0].contains(&format!("rows {}/{ny}", ny / 2)),
+        "{t}"
+    );
+    let bottom = lines.iter().position(|l| l.contains("ω 2")).unwrap() - 1;
+    assert!(
+        lines[bottom].contains("1111") && lines[bottom].contains("cccc"),
+        "{t}"
+    );
 }
 
 #[test]
