@@ -39,8 +39,8 @@ use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
 
 use super::shoot::{
-    FixedPoint, Matrix, max_norm_diff, newton_fixed_point, period_map, real_eigenvector,
-    shorter_period,
+    FixedPoint, Matrix, PeriodMap, max_norm_diff, newton_fixed_point, period_map,
+    period_map_with_sensitivity, real_eigenvector, shorter_period,
 };
 use super::{MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param, check_period, find_orbit};
 use crate::model::{DIM, Params, State};
@@ -423,31 +423,16 @@ impl Ctx<'_> {
         self.cs.param.with(self.base, q * self.scale())
     }
 
-    /// ∂P^k/∂q by central differences in p.
-    fn dpdq(&self, x: &State, q: f64) -> Result<State, OrbitError> {
-        let p = q * self.scale();
-        let h = self.os.rtol.max(self.os.atol).cbrt() * p.abs().max(0.01);
-        let a = period_map(
-            &self.cs.param.with(self.base, p + h),
-            x,
-            self.k,
-            false,
-            self.os,
-            self.cancel,
-        )?
-        .end();
-        let b = period_map(
-            &self.cs.param.with(self.base, p - h),
-            x,
-            self.k,
-            false,
-            self.os,
-            self.cancel,
-        )?
-        .end();
-        Ok(std::array::from_fn(|i| {
-            (a[i] - b[i]) / (2.0 * h) * self.scale()
-        }))
+    /// P^k at (x, q) with its monodromy and ∂P^k/∂q (in the scaled parameter q), from one
+    /// integration of the variational equations with the parameter sensitivity.
+    fn map_with_dpdq(&self, x: &State, q: f64) -> Result<(PeriodMap, State), OrbitError> {
+        let params = self.params_at(q);
+        params
+            .validate()
+            .map_err(|e| OrbitError::Input(e.to_string()))?;
+        let (map, dpdq) =
+            period_map_with_sensitivity(&params, x, self.k, self.cs.param, self.os, self.cancel)?;
+        Ok((map, dpdq.map(|v| v * self.scale())))
     }
 
     /// The unit tangent at a solved point, oriented along `orient`.
@@ -469,36 +454,23 @@ impl Ctx<'_> {
         Some(if t.dot(orient) < 0.0 { -t } else { t })
     }
 
-    /// Newton on [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred, starting with Broyden
-    /// iterations from the Jacobian of `near` (see [`Ctx::correct_with`]).
+    /// The corrector for F(u) = [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred. It starts
+    /// with Broyden's method: Newton steps −A⁻¹F with A first the Jacobian
+    /// [DP^k − I, ∂P^k/∂q; τᵀ] of the nearby solved point `near` (the previous point of the
+    /// branch), then updated by each step's secant condition, so each iterate needs only the
+    /// plain map P^k, about a fifth of the cost of P^k with its monodromy and parameter
+    /// sensitivity. Once the residual is below Newton's tolerance, or as soon as it falls by less
+    /// than half, Newton's method with the monodromy and ∂P^k/∂q at every iterate takes over; its
+    /// first integration at a converged iterate gives the solution's monodromy and ∂P^k/∂q (for
+    /// its tangent), so a point costs one such integration instead of one per iteration.
     fn correct(&self, pred: &U, tau: &U, near: &Solved) -> Result<Solved, OrbitError> {
-        self.correct_with(pred, tau, true, near)
-    }
-
-    /// The corrector for F(u) = [P^k(x; q) − x; τ·(u − u_pred)] = 0. It starts with Broyden's
-    /// method: Newton steps −A⁻¹F with A first the Jacobian [DP^k − I, ∂P^k/∂q; τᵀ] of the nearby
-    /// solved point `near` (the previous point of the branch), then updated by each step's
-    /// secant condition, so each iterate needs only the plain map P^k — about a fifth of the cost
-    /// of P^k with its monodromy and the two integrations for ∂P^k/∂q. Once the residual is
-    /// below Newton's tolerance, or as soon as it falls by less than half, Newton's method with
-    /// the monodromy at every iterate takes over; its first integration at a converged iterate
-    /// gives the solution's monodromy, so a point costs one monodromy instead of one per
-    /// iteration. Without `with_dpdq` the solution's ∂P^k/∂q (two integrations, needed only for
-    /// its tangent) is not computed and is NaN.
-    fn correct_with(
-        &self,
-        pred: &U,
-        tau: &U,
-        with_dpdq: bool,
-        near: &Solved,
-    ) -> Result<Solved, OrbitError> {
         let ftol = self.os.effective_newton_tolerance();
         let mut u = *pred;
         let broyden_iterations = self.broyden(&mut u, pred, tau, near, ftol)?;
-        self.newton(u, pred, tau, with_dpdq, ftol, broyden_iterations)
+        self.newton(u, pred, tau, ftol, broyden_iterations)
     }
 
-    /// Broyden iterations from `u` (see [`Ctx::correct_with`]); leaves `u` at the best iterate
+    /// Broyden iterations from `u` (see [`Ctx::correct`]); leaves `u` at the best iterate
     /// and returns how many steps were taken.
     fn broyden(
         &self,
@@ -570,7 +542,6 @@ impl Ctx<'_> {
         mut u: U,
         pred: &U,
         tau: &U,
-        with_dpdq: bool,
         ftol: f64,
         done: usize,
     ) -> Result<Solved, OrbitError> {
@@ -578,17 +549,13 @@ impl Ctx<'_> {
         let limit = done + self.cs.max_corrector_iterations;
         for it in done..=limit {
             let x: State = std::array::from_fn(|i| u[i]);
-            let params = self.params_at(u[4]);
-            params
-                .validate()
-                .map_err(|e| OrbitError::Input(e.to_string()))?;
-            let map = period_map(&params, &x, self.k, true, self.os, self.cancel)?;
+            let (map, dpdq) = self.map_with_dpdq(&x, u[4])?;
             let end = map.end();
             let res = max_norm_diff(&end, &x);
             let m = map.monodromy.unwrap_or([[f64::NAN; DIM]; DIM]);
             if res <= ftol {
                 let fp = FixedPoint {
-                    params,
+                    params: self.params_at(u[4]),
                     period: self.k,
                     points: std::iter::once(x)
                         .chain(map.images.iter().take(self.k - 1).copied())
@@ -600,11 +567,6 @@ impl Ctx<'_> {
                     contact_intervals: map.contact_intervals,
                     iterations: it,
                     residual: res,
-                };
-                let dpdq = if with_dpdq {
-                    self.dpdq(&x, u[4])?
-                } else {
-                    [f64::NAN; DIM]
                 };
                 return Ok(Solved {
                     u,
@@ -620,7 +582,6 @@ impl Ctx<'_> {
                 });
             }
             last_res = res;
-            let dpdq = self.dpdq(&x, u[4])?;
             let a = newton_matrix(&m, &dpdq, tau);
             let mut g = U::zeros();
             for i in 0..DIM {
@@ -646,7 +607,7 @@ impl Ctx<'_> {
     }
 }
 
-/// Broyden iterations at most per corrector (see [`Ctx::correct_with`]).
+/// Broyden iterations at most per corrector (see [`Ctx::correct`]).
 const BROYDEN_ITERATIONS: usize = 8;
 
 /// Broyden's iterations give way to Newton's when the residual falls by less than this factor.
@@ -716,7 +677,7 @@ fn continue_branch_beside(
     let dir = if towards >= p0 { 1.0 } else { -1.0 };
     let x0 = start.state();
     let mut u = U::from_fn(|i, _| if i < DIM { x0[i] } else { p0 / scale });
-    let dpdq = ctx.dpdq(&x0, u[4])?;
+    let dpdq = ctx.map_with_dpdq(&x0, u[4])?.1;
     let mut orient = U::zeros();
     orient[4] = dir;
     let mut tau = ctx
@@ -1044,12 +1005,12 @@ fn locate_all(
         ));
     }
     let scale = ctx.scale();
-    // A trial point's tangent (two more integrations for ∂P^k/∂q) is needed only for the fold
-    // test; the other tests depend on the orbit alone (their `fold` value is then not used).
+    // A trial point's tangent is needed only for the fold test; the other tests depend on the
+    // orbit alone (their `fold` value is then not used).
     let eval = |s: f64, kind: Option<BifurcationKind>| -> Option<(Solved, Tests)> {
         let pred = a.u + ta * s;
         let fold = kind == Some(BifurcationKind::Fold);
-        let sol = ctx.correct_with(&pred, ta, fold, a).ok()?;
+        let sol = ctx.correct(&pred, ta, a).ok()?;
         let t = if fold {
             ctx.tangent(&sol.fp, &sol.dpdq, ta)?
         } else {
@@ -1722,6 +1683,46 @@ pub fn bench_orbit(base: &Params, cancel: &CancelToken) -> Result<OrbitBench, Or
 mod tests {
     use super::*;
     use crate::model::Rotor;
+
+    /// The period-2 orbit of the paper's down branch near ω = 3.229 changes fast with ω (its
+    /// multiplier goes from −0.70 to −1.06 between 3.226 and 3.230): ∂P²/∂ω by central
+    /// differences over ±1.5e-3 gave a tangent so wrong that the corrector converged at rate ½
+    /// and the branch ended at 3.22904, just short of its period doubling. With ∂P²/∂ω from the
+    /// variational equations it goes through.
+    #[test]
+    fn a_fast_changing_branch_is_continued_through_its_period_doubling() {
+        let base = Params::PAPER;
+        let os = OrbitSettings::default();
+        let cancel = CancelToken::new();
+        // A guess near the period-2 orbit there (from the down sweep), not a result.
+        let guess = [-0.2165, -0.9758, 0.1455, -0.3102];
+        let start = newton_fixed_point(&base.with_omega(3.2285), &guess, 2, &os, &cancel).unwrap();
+        let cs = ContinuationSettings {
+            from: 3.2285,
+            to: 3.24,
+            switch_branches: false,
+            ..Default::default()
+        };
+        let (branch, bifs) =
+            continue_branch(&base, &start, 3.24, &cs, &os, 0, &cancel, &mut |_| {}).unwrap();
+        assert!(
+            matches!(branch.end, BranchEnd::RangeEnd { .. }),
+            "ended {:?}",
+            branch.end
+        );
+        let pd: Vec<f64> = bifs
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+            .map(|b| b.param)
+            .collect();
+        assert_eq!(pd.len(), 1, "{bifs:?}");
+        // Where the multiplier passes −1 between the orbits solved at 3.229 and 3.2295.
+        assert!(pd[0] > 3.229 && pd[0] < 3.2295, "{pd:?}");
+        assert!(
+            bifs.iter().all(|b| b.kind != BifurcationKind::Fold),
+            "{bifs:?}"
+        );
+    }
 
     /// The paper's family over ω ∈ [4.5, 5] (the period-doubling cascade from period 1, where
     /// the coarse sweep also finds period-2, period-4 and period-8 orbits that the cascade's

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix4, Vector4};
 use serde::Serialize;
 
-use super::{OrbitError, OrbitSettings, check_period};
+use super::{OrbitError, OrbitSettings, Param, check_period};
 use crate::integrate::{Dopri5, IntegrationError, Stats};
 use crate::model::{DIM, Params, Rotor, State, System};
 use crate::simulate::{CancelToken, SETTLE_MAX_PERIOD, Simulation};
@@ -79,6 +79,127 @@ impl System<VAR_DIM> for Variational {
 
     #[inline(always)]
     fn switching_rate(&self, z: &[f64; VAR_DIM], dz: &[f64; VAR_DIM]) -> Option<f64> {
+        Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
+    }
+}
+
+/// Dimension of the state with its variational matrix, its sensitivity to a parameter and the
+/// elapsed time (see [`ParamVariational`]).
+pub const PARAM_VAR_DIM: usize = VAR_DIM + DIM + 1;
+
+/// The rotor's variational equations ([`Variational`]) with the sensitivity w = σ ∂y/∂q to one
+/// model parameter q and the time θ since the start:
+///
+/// ```text
+///     ẇ = J(y) w + σ ∂f/∂q(t, y),   w(0) = 0,     θ̇ = 1,   θ(0) = 0
+///     ∂P^k/∂q = w(kT)/σ + f(kT, y(kT)) · k dT/dq,   dT/dω = −T/ω (0 for the other parameters)
+/// ```
+///
+/// with ∂f/∂q zero in the velocity rows and, in the acceleration rows (κ = f_r/r,
+/// g = (−x + μy, −y − μx), s = r − 1 > 0 in contact, else the contact terms vanish):
+///
+/// ```text
+///     ω:  uω(2cos ωt − ωθ sin ωt),  uω(2sin ωt + ωθ cos ωt)      u:  ω² cos ωt,  ω² sin ωt
+///     ζ:  −2ẋ, −2ẏ      g′: 0, −1      μ: κ (y, −x)      ω_s: (κ/ω_s) g      γ: κ ln s · g
+/// ```
+///
+/// θ is needed because the stepper's own time restarts every forcing period (the forcing is
+/// periodic, its ω-derivative is not). It is integrated exactly (its error estimate vanishes),
+/// and w is error controlled with the same scale σ as Ψ.
+#[derive(Clone, Debug)]
+pub struct ParamVariational {
+    rotor: Rotor,
+    param: Param,
+    sigma: f64,
+}
+
+impl ParamVariational {
+    /// The variational system of the rotor with parameters `params` and its sensitivity to
+    /// `param`, scaled by `sigma`.
+    pub fn new(params: &Params, param: Param, sigma: f64) -> Self {
+        ParamVariational {
+            rotor: Rotor::new(params),
+            param,
+            sigma,
+        }
+    }
+
+    /// ∂(ẍ, ÿ)/∂q at local time t, elapsed time θ and state y.
+    #[inline(always)]
+    fn dfdq(&self, t: f64, theta: f64, y: &State) -> [f64; 2] {
+        let p = self.rotor.params();
+        let [x, yy, vx, vy] = *y;
+        let contact = |scale: &dyn Fn(f64, f64) -> f64| -> [f64; 2] {
+            let r2 = x * x + yy * yy;
+            if r2 <= 1.0 {
+                return [0.0, 0.0];
+            }
+            let r = r2.sqrt();
+            let kappa = self.rotor.radial_force(r) / r;
+            let c = scale(kappa, r - 1.0);
+            [c * (-x + p.mu * yy), c * (-yy - p.mu * x)]
+        };
+        match self.param {
+            Param::Omega => {
+                let (sin, cos) = crate::fastmath::sin_cos(p.omega * t);
+                let w = p.omega;
+                [
+                    p.u * w * (2.0 * cos - w * theta * sin),
+                    p.u * w * (2.0 * sin + w * theta * cos),
+                ]
+            }
+            Param::U => {
+                let (sin, cos) = crate::fastmath::sin_cos(p.omega * t);
+                [p.omega * p.omega * cos, p.omega * p.omega * sin]
+            }
+            Param::Zeta => [-2.0 * vx, -2.0 * vy],
+            Param::G => [0.0, -1.0],
+            Param::Mu => {
+                let r2 = x * x + yy * yy;
+                if r2 <= 1.0 {
+                    return [0.0, 0.0];
+                }
+                let r = r2.sqrt();
+                let kappa = self.rotor.radial_force(r) / r;
+                [kappa * yy, -kappa * x]
+            }
+            Param::OmegaS => contact(&|kappa, _| kappa / p.omega_s),
+            Param::Gamma => contact(&|kappa, s| if s > 0.0 { kappa * s.ln() } else { 0.0 }),
+        }
+    }
+}
+
+impl System<PARAM_VAR_DIM> for ParamVariational {
+    /// ẏ = f, Ψ̇ = JΨ as [`Variational`], ẇ = Jw + σ ∂f/∂q, θ̇ = 1.
+    #[inline(always)]
+    fn rhs(&self, t: f64, z: &[f64; PARAM_VAR_DIM], dz: &mut [f64; PARAM_VAR_DIM]) {
+        let y = [z[0], z[1], z[2], z[3]];
+        let mut dy = [0.0; DIM];
+        let j = self.rotor.rhs_and_coupling(t, &y, &mut dy);
+        dz[..DIM].copy_from_slice(&dy);
+        for c in 0..DIM {
+            let (p0, p1, p2, p3) = (z[4 + c], z[8 + c], z[12 + c], z[16 + c]);
+            dz[4 + c] = p2;
+            dz[8 + c] = p3;
+            dz[12 + c] = j[0][0] * p0 + j[0][1] * p1 + j[0][2] * p2;
+            dz[16 + c] = j[1][0] * p0 + j[1][1] * p1 + j[1][3] * p3;
+        }
+        let w = [z[20], z[21], z[22], z[23]];
+        let d = self.dfdq(t, z[24], &y);
+        dz[20] = w[2];
+        dz[21] = w[3];
+        dz[22] = j[0][0] * w[0] + j[0][1] * w[1] + j[0][2] * w[2] + self.sigma * d[0];
+        dz[23] = j[1][0] * w[0] + j[1][1] * w[1] + j[1][3] * w[3] + self.sigma * d[1];
+        dz[24] = 1.0;
+    }
+
+    #[inline(always)]
+    fn switching(&self, z: &[f64; PARAM_VAR_DIM]) -> Option<f64> {
+        self.rotor.switching(&[z[0], z[1], z[2], z[3]])
+    }
+
+    #[inline(always)]
+    fn switching_rate(&self, z: &[f64; PARAM_VAR_DIM], dz: &[f64; PARAM_VAR_DIM]) -> Option<f64> {
         Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
     }
 }
@@ -353,6 +474,101 @@ fn variational_map(
             stats,
         })
     }
+}
+
+/// P^k(x) at `params` with DP^k(x) and ∂P^k/∂q(x) for the parameter `param`, from one
+/// integration of [`ParamVariational`] (with the fallbacks of [`period_map`]: the tolerance on Φ
+/// and w loosened by 100 at most twice where the stepper cannot meet it next to the contact
+/// surface, then central differences).
+pub fn period_map_with_sensitivity(
+    params: &Params,
+    x: &State,
+    k: usize,
+    param: Param,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<(PeriodMap, State), OrbitError> {
+    let mut phi_atol = settings.monodromy_atol.max(settings.atol);
+    loop {
+        match sensitivity_map(params, x, k, param, phi_atol, settings, cancel) {
+            Err(OrbitError::Integration(IntegrationError::StepSizeUnderflow { .. }))
+                if phi_atol < 1e-4 =>
+            {
+                phi_atol = (phi_atol * 100.0).min(1e-4);
+            }
+            Err(OrbitError::Integration(IntegrationError::StepSizeUnderflow { .. })) => {
+                let map = period_map(params, x, k, true, settings, cancel)?;
+                let dpdq = sensitivity_by_differences(params, x, k, param, settings, cancel)?;
+                return Ok((map, dpdq));
+            }
+            other => return other,
+        }
+    }
+}
+
+/// [`period_map_with_sensitivity`] at absolute tolerance `phi_atol` on Φ and w.
+fn sensitivity_map(
+    params: &Params,
+    x: &State,
+    k: usize,
+    param: Param,
+    phi_atol: f64,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<(PeriodMap, State), OrbitError> {
+    let period = params.period();
+    let sigma = settings.atol / phi_atol;
+    let mut z0 = [0.0; PARAM_VAR_DIM];
+    z0[..DIM].copy_from_slice(x);
+    for i in 0..DIM {
+        z0[4 + 5 * i] = sigma;
+    }
+    let sys = ParamVariational::new(params, param, sigma);
+    let (images, ext, intervals, stats) =
+        integrate(&sys, z0, period, k, settings, settings.atol, cancel)?;
+    let z = images.last().copied().unwrap_or(z0);
+    let m: Matrix = std::array::from_fn(|i| std::array::from_fn(|j| z[4 + 4 * i + j] / sigma));
+    let end = [z[0], z[1], z[2], z[3]];
+    let mut dpdq: State = std::array::from_fn(|i| z[20 + i] / sigma);
+    if param == Param::Omega {
+        // The end time kT moves with ω: add f(kT, y(kT)) · k dT/dω, dT/dω = −T/ω.
+        let mut f = [0.0; DIM];
+        Rotor::new(params).rhs(period, &end, &mut f);
+        let dt = -(k as f64) * period / params.omega;
+        for i in 0..DIM {
+            dpdq[i] += f[i] * dt;
+        }
+    }
+    Ok((
+        PeriodMap {
+            images: images.iter().map(|z| [z[0], z[1], z[2], z[3]]).collect(),
+            monodromy: Some(m),
+            monodromy_atol: Some(phi_atol),
+            min_r: ext.min_r2.sqrt(),
+            max_r: ext.max_r2.sqrt(),
+            contact_intervals: intervals,
+            stats,
+        },
+        dpdq,
+    ))
+}
+
+/// ∂P^k/∂q(x) by central differences, (P^k(x; q + h) − P^k(x; q − h))/(2h) with
+/// h = 0.1 tol^(1/3) max(|q|, 0.01): the fallback of [`period_map_with_sensitivity`], and its
+/// cross-check.
+pub fn sensitivity_by_differences(
+    params: &Params,
+    x: &State,
+    k: usize,
+    param: Param,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<State, OrbitError> {
+    let q = param.get(params);
+    let h = 0.1 * settings.rtol.max(settings.atol).cbrt() * q.abs().max(0.01);
+    let a = period_map(&param.with(params, q + h), x, k, false, settings, cancel)?.end();
+    let b = period_map(&param.with(params, q - h), x, k, false, settings, cancel)?.end();
+    Ok(std::array::from_fn(|i| (a[i] - b[i]) / (2.0 * h)))
 }
 
 /// DP^k(x) by central differences, column j = (P^k(x + h e_j) − P^k(x − h e_j))/(2h), for
@@ -696,6 +912,43 @@ mod tests {
             assert!((m[i + 1][j + 1] - want).abs() < 1e-9);
         }
         assert!(m[0][1].abs() < 1e-12 && m[1][0].abs() < 1e-12);
+    }
+
+    /// ∂P^k/∂q from the variational equations against central differences, for every parameter,
+    /// on the paper's period-1 orbit at ω = 3.6 (in contact for part of each period) taken
+    /// round twice: the elapsed-time term of ∂f/∂ω matters from the second period on.
+    #[test]
+    fn parameter_sensitivity_matches_central_differences() {
+        let params = Params::PAPER.with_omega(3.6);
+        let s = OrbitSettings::default();
+        let cancel = CancelToken::new();
+        let fp = find_orbit(&params, &Rotor::initial_state(), Some(1), 300, &s, &cancel).unwrap();
+        assert!(fp.max_r > 1.0, "the orbit touches the stator");
+        let x = fp.state();
+        let fine = OrbitSettings::with_tolerance(1e-12);
+        for param in Param::ALL {
+            for k in [1, 2] {
+                let (map, dpdq) =
+                    period_map_with_sensitivity(&params, &x, k, param, &s, &cancel).unwrap();
+                let fd = sensitivity_by_differences(&params, &x, k, param, &fine, &cancel).unwrap();
+                let size = fd.iter().fold(1e-3f64, |m, v| m.max(v.abs()));
+                let err = max_norm_diff(&dpdq, &fd);
+                assert!(
+                    err < 1e-5 * size,
+                    "{param}, k = {k}: {dpdq:?} vs differences {fd:?}"
+                );
+                let plain = period_map(&params, &x, k, true, &s, &cancel).unwrap();
+                let (m1, m2) = (map.monodromy.unwrap(), plain.monodromy.unwrap());
+                for i in 0..DIM {
+                    // The two integrations take different steps: they agree to the
+                    // monodromy's own accuracy next to the contact surface.
+                    let d = max_norm_diff(&m1[i], &m2[i]);
+                    let size = m2[i].iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                    assert!(d < 1e-5 * size, "{param}: DP^{k} row {i} differs by {d:e}");
+                }
+                assert!(max_norm_diff(&map.end(), &plain.end()) < 1e-9);
+            }
+        }
     }
 
     #[test]
