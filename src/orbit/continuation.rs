@@ -1217,6 +1217,24 @@ struct Pending {
     towards: f64,
     parent: Option<usize>,
     seed: SeedHalf,
+    /// The period of the orbit that its cascade started from (its own, if not switched).
+    root_period: usize,
+}
+
+impl Pending {
+    /// Which branches the branch budget goes to first (smallest first): the period-1 branches
+    /// with their period-doubling cascades, then the other branches found directly (the first
+    /// orbit, the seeds), then their cascades; shorter periods first within each.
+    fn rank(&self) -> (u8, usize) {
+        let class = if self.root_period == 1 {
+            0
+        } else if self.start.period == self.root_period {
+            1
+        } else {
+            2
+        };
+        (class, self.start.period)
+    }
 }
 
 /// Whether a pending branch is half of a seed continued both ways.
@@ -1358,11 +1376,13 @@ pub fn run_family(
         os,
         cancel,
     )?;
+    let first_period = first.period;
     let mut queue: Vec<Pending> = vec![Pending {
         start: first,
         towards: cs.to,
         parent: None,
         seed: SeedHalf::No,
+        root_period: first_period,
     }];
     let mut seeds = if cs.seed_steps > 0 {
         sweep_seeds(base, cs, os, cancel)?
@@ -1408,17 +1428,20 @@ pub fn run_family(
             if overlap.lies_on(&family.branches, 0, &point).is_some() {
                 continue;
             }
+            let k_seed = fp.period;
             queue.push(Pending {
                 start: fp.clone(),
                 towards: cs.range().0,
                 parent: None,
                 seed: SeedHalf::First,
+                root_period: k_seed,
             });
             queue.push(Pending {
                 start: fp,
                 towards: cs.range().1,
                 parent: None,
                 seed: SeedHalf::Second,
+                root_period: k_seed,
             });
             break;
         }
@@ -1426,16 +1449,18 @@ pub fn run_family(
             break;
         }
         let room = cs.max_branches - family.branches.len();
-        let mut wave: Vec<Pending> = std::mem::take(&mut queue);
-        // Never split a seed's two halves.
-        let mut take = wave.len().min(room);
-        if take < wave.len() && take > 0 && wave[take].seed == SeedHalf::Second {
-            take -= 1;
+        // Where the budget runs out, the branches of [`Pending::rank`] come first; the cascades
+        // of branches that are not period 1 wait while anything else can run (seeds included),
+        // so they get only the budget left over.
+        let defer = !seeds.is_empty() || queue.iter().any(|p| p.rank().0 < 2);
+        let (mut wave, mut rest) = select_wave(std::mem::take(&mut queue), room, defer);
+        if wave.is_empty() && defer {
+            (wave, rest) = select_wave(rest, room, false);
         }
-        if take == 0 {
+        queue = rest;
+        if wave.is_empty() {
             break;
         }
-        wave.truncate(take);
         let wave_start = family.branches.len();
         let done = family.branches.len();
         let existing = &family.branches;
@@ -1483,7 +1508,8 @@ pub fn run_family(
                 mut children,
             } = result?;
             let keep = match job.seed {
-                SeedHalf::Second => kept_previous,
+                // A second half that could not take a step repeats the first half's start.
+                SeedHalf::Second => kept_previous && branch.points.len() > 1,
                 _ => {
                     let start = &branch.points[0];
                     overlap.lies_on(&family.branches, 0, start).is_none()
@@ -1534,6 +1560,7 @@ pub fn run_family(
                         towards,
                         parent: Some(index),
                         seed: SeedHalf::No,
+                        root_period: job.root_period,
                     });
                 }
             }
@@ -1543,6 +1570,33 @@ pub fn run_family(
         .bifurcations
         .sort_by(|x, y| x.branch.cmp(&y.branch).then(x.param.total_cmp(&y.param)));
     Ok(family)
+}
+
+/// The branches of the next wave, at most `room`, in [`Pending::rank`] order (stable, so a
+/// seed's two halves stay together; they are taken both or neither), and the rest. With
+/// `defer_cascades`, the cascades of branches that are not period 1 are left for later.
+fn select_wave(
+    mut queue: Vec<Pending>,
+    room: usize,
+    defer_cascades: bool,
+) -> (Vec<Pending>, Vec<Pending>) {
+    queue.sort_by_key(|p| p.rank());
+    let (mut wave, mut rest) = (Vec::new(), Vec::new());
+    let mut jobs = queue.into_iter();
+    while let Some(job) = jobs.next() {
+        let deferred = defer_cascades && job.rank().0 == 2;
+        let pair: Vec<Pending> = if job.seed == SeedHalf::First {
+            std::iter::once(job).chain(jobs.next()).collect()
+        } else {
+            vec![job]
+        };
+        if !deferred && wave.len() + pair.len() <= room {
+            wave.extend(pair);
+        } else {
+            rest.extend(pair);
+        }
+    }
+    (wave, rest)
 }
 
 /// Whether period k is in the period-doubling cascade of period j: k = j·2ⁿ, n ≥ 0.
@@ -1906,6 +1960,55 @@ mod tests {
                 (BifurcationKind::Fold, 9)
             ]
         );
+    }
+
+    fn pending(period: usize, root_period: usize, seed: SeedHalf) -> Pending {
+        let fp = FixedPoint {
+            params: Params::PAPER,
+            period,
+            points: vec![[0.0; DIM]; period],
+            monodromy: [[0.0; DIM]; DIM],
+            multipliers: [[0.0; 2]; DIM],
+            min_r: 0.5,
+            max_r: 0.5,
+            contact_intervals: 0,
+            iterations: 0,
+            residual: 0.0,
+        };
+        Pending {
+            start: fp,
+            towards: 6.5,
+            parent: None,
+            seed,
+            root_period,
+        }
+    }
+
+    #[test]
+    fn the_branch_budget_goes_to_the_period_1_cascade_then_seeds_then_their_cascades() {
+        use SeedHalf::{First, No, Second};
+        let queue = vec![
+            pending(6, 3, No),
+            pending(2, 2, First),
+            pending(2, 2, Second),
+            pending(8, 1, No),
+            pending(3, 3, First),
+            pending(3, 3, Second),
+        ];
+        let periods = |v: &[Pending]| v.iter().map(|p| p.start.period).collect::<Vec<_>>();
+        // Room for three: the period-1 cascade's period-8 branch and one whole seed.
+        let (wave, rest) = select_wave(queue, 3, false);
+        assert_eq!(periods(&wave), [8, 2, 2]);
+        assert_eq!(periods(&rest), [3, 3, 6]);
+        // A seed's halves are never split, and deferred cascades wait.
+        let (wave, rest) = select_wave(rest, 1, true);
+        assert!(wave.is_empty());
+        assert_eq!(periods(&rest), [3, 3, 6]);
+        let (wave, rest) = select_wave(rest, 4, true);
+        assert_eq!(periods(&wave), [3, 3]);
+        assert_eq!(periods(&rest), [6]);
+        let (wave, _) = select_wave(rest, 4, false);
+        assert_eq!(periods(&wave), [6]);
     }
 
     #[test]
