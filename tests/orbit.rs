@@ -454,4 +454,74 @@ mod cli {
             assert_eq!(modulus[0], cells[0], "mu1 is the largest");
         }
     }
+
+    /// `continue -o` and `orbit --floquet -o` go through the command line's one output: an
+    /// input of the run (the preset file) is refused and left as it was, a missing folder fails
+    /// before the computation, and a target that is not a regular file is written, not replaced.
+    #[test]
+    fn continue_and_floquet_output_refuses_the_input_and_keeps_special_files() {
+        let dir = std::env::temp_dir().join(format!("rubscope-orbit-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let preset = dir.join("p.toml");
+        let text = "name = \"p\"\n";
+        std::fs::write(&preset, text).unwrap();
+        let p = preset.to_str().unwrap();
+        for args in [
+            &[
+                "--preset", p, "continue", "--from", "4.4", "--to", "4.45", "-o", p,
+            ][..],
+            &[
+                "--preset",
+                p,
+                "orbit",
+                "--omega",
+                "4.5",
+                "--floquet",
+                "-o",
+                p,
+            ][..],
+        ] {
+            let (code, out, err) = rubscope(args);
+            assert_eq!(code, 2, "{args:?}: {err}");
+            assert!(out.is_empty());
+            assert_eq!(err.lines().count(), 1, "{err}");
+            assert!(err.contains("also an input"), "{err}");
+            assert_eq!(std::fs::read_to_string(&preset).unwrap(), text, "{args:?}");
+        }
+        let missing = dir.join("no-such-folder").join("x.csv");
+        let (code, _, err) = rubscope(&[
+            "orbit",
+            "--omega",
+            "4.5",
+            "--transient",
+            "100000000",
+            "--floquet",
+            "-o",
+            missing.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            code, 1,
+            "fails at once, before a 1e8-period transient: {err}"
+        );
+        assert!(err.contains("no-such-folder"), "{err}");
+        // /dev/null stays the character device it is.
+        let (code, _, err) = rubscope(&[
+            "continue",
+            "--from",
+            "4.4",
+            "--to",
+            "4.41",
+            "-o",
+            "/dev/null",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let kind = std::fs::metadata("/dev/null").unwrap().file_type();
+        assert!(!kind.is_file(), "/dev/null was replaced by a file");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "nothing left beside it"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

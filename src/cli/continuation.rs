@@ -2,8 +2,6 @@
 //! `rubscope orbit --floquet` (one periodic orbit with its Floquet multipliers).
 
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use serde_json::json;
@@ -16,7 +14,9 @@ use rubscope::orbit::{
 use rubscope::preset::Preset;
 use rubscope::simulate::CancelToken;
 
-use super::{Branch, CliError, CliResult, Format, OrbitArgs, OutputArgs, Progress, start_state};
+use super::{
+    Branch, CliError, CliResult, Format, OrbitArgs, Output, OutputArgs, Progress, start_state,
+};
 
 /// `rubscope continue`.
 #[derive(Debug, Args)]
@@ -97,36 +97,13 @@ fn check_period_flag(period: Option<usize>) -> CliResult {
     }
 }
 
-/// Write `text` to stdout, or to FILE through a temporary file beside it that is renamed over it
-/// on success (so FILE is never left half written).
-fn write_output(path: Option<&Path>, text: &str) -> CliResult {
-    let Some(path) = path else {
-        let mut out = std::io::stdout().lock();
-        return match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-            Ok(()) => Ok(()),
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(CliError {
-                message: String::new(),
-                code: 0,
-            }),
-            Err(e) => Err(CliError {
-                message: format!("cannot write to stdout: {e}"),
-                code: 1,
-            }),
-        };
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let result = std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, path));
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        CliError {
-            message: format!("cannot write {}: {e}", path.display()),
-            code: 1,
-        }
-    })
+/// Write `text` to the output opened by [`Output::open`] and move it into place. The output is
+/// opened before the computation, so `-o` onto an input of the run, into a missing folder or onto
+/// a folder fails at once, and a target that is not a regular file (/dev/null, a FIFO) is written
+/// directly instead of being replaced by a rename.
+fn write_output(mut out: Output, text: &str) -> CliResult {
+    out.write_str(text)?;
+    out.finish()
 }
 
 fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
@@ -136,9 +113,10 @@ fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
 /// `rubscope continue`.
 pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     if args.bench {
+        let out = Output::open(&args.out)?;
         let mut text = bench(preset)?.to_string();
         text.push('\n');
-        return write_output(args.out.output.as_deref(), &text);
+        return write_output(out, &text);
     }
     let param: Param = args
         .param
@@ -185,6 +163,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
                 .replace("the range", "--from/--to: the range"),
         )
     })?;
+    let out = Output::open(&args.out)?;
     let os = OrbitSettings::with_tolerance(args.tolerance);
     let cancel = CancelToken::new();
     let omega = if param == Param::Omega {
@@ -219,7 +198,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
             s
         }
     };
-    write_output(args.out.output.as_deref(), &text)
+    write_output(out, &text)
 }
 
 /// The columns of `rubscope continue --format csv`: one row per stroboscopic point.
@@ -370,6 +349,7 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
         format
     };
     let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let start = start_state(preset, params.omega, args.branch, &cancel)?;
     let os = OrbitSettings::default();
@@ -443,7 +423,7 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
             s
         }
     };
-    write_output(args.out.output.as_deref(), &text)
+    write_output(out, &text)
 }
 
 /// The orbit benchmark (`rubscope continue --bench`): seconds for the period-1
