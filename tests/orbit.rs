@@ -524,4 +524,23 @@ mod cli {
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    /// The Floquet JSON records what was computed, as `orbit --format json` does: the branch,
+    /// and the preset with model.omega the orbit's ω (not the preset's cursor, 3.6).
+    #[test]
+    fn floquet_json_records_the_branch_and_the_omega_computed() {
+        let (code, out, err) = rubscope(&[
+            "orbit",
+            "--omega",
+            "4.5",
+            "--branch",
+            "down",
+            "--floquet=json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["omega"], 4.5);
+        assert_eq!(v["branch"], "down");
+        assert_eq!(v["preset"]["model"]["omega"], 4.5);
+    }
 }

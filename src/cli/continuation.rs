@@ -416,7 +416,10 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
                 "contact_intervals": fp.contact_intervals,
                 "newton_iterations": fp.iterations,
                 "residual": fp.residual,
-                "preset": super::preset_json(preset, None),
+                "branch": super::analysis::branch_name(args.branch),
+                // The preset as computed: its model.omega is the ω of this orbit (as `orbit`'s
+                // JSON), not the preset's cursor.
+                "preset": super::preset_json(&super::analysis::computed_preset(preset, &params), None),
             });
             let mut s = v.to_string();
             s.push('\n');
