@@ -543,4 +543,39 @@ mod cli {
         assert_eq!(v["branch"], "down");
         assert_eq!(v["preset"]["model"]["omega"], 4.5);
     }
+
+    /// A family cut short by its branch cap says so (it was silent: `continue --seeds 10000`
+    /// spent the 24 branches on seeds in the lift-off layer near ω = 3 and returned no orbit
+    /// above 3.03, without a word), and --max-branches sets the cap within its range.
+    #[test]
+    fn continue_warns_when_the_family_reaches_its_branch_cap() {
+        let (code, out, err) = rubscope(&[
+            "continue",
+            "--from",
+            "4.5",
+            "--to",
+            "4.9",
+            "--max-branches",
+            "2",
+            "--format",
+            "json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert!(v["branches"].as_array().unwrap().len() <= 2);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("cap of 2 branches"), "{err}");
+        assert!(err.contains("--max-branches"), "{err}");
+        // Period 1 and 2 over [4.5, 4.6]: far from the default cap, no warning.
+        let (code, _, err) = rubscope(&["continue", "--from", "4.5", "--to", "4.6"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.is_empty(), "{err}");
+        for bad in ["0", "1001"] {
+            let (code, out, err) = rubscope(&["continue", "--max-branches", bad]);
+            assert_eq!(code, 2, "{bad}: {err}");
+            assert!(out.is_empty());
+            assert_eq!(err.lines().count(), 1, "{err}");
+            assert!(err.contains("--max-branches must be in 1..=1000"), "{err}");
+        }
+    }
 }

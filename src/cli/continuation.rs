@@ -54,6 +54,9 @@ pub struct ContinueArgs {
     /// Points per branch.
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
+    /// Branches in the family at most (each seed takes two, one per direction).
+    #[arg(long, default_value_t = DEFAULT_MAX_BRANCHES)]
+    pub max_branches: usize,
     /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
     /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds; the same as
     /// `rubscope bench --orbits`.
@@ -69,6 +72,25 @@ pub enum FloquetFormat {
     Text,
     Csv,
     Json,
+}
+
+/// The family's branch cap unless `--max-branches` says otherwise (the explorer's too).
+const DEFAULT_MAX_BRANCHES: usize = 24;
+/// The largest `--max-branches` (each branch is bounded by `--max-points`).
+const MAX_BRANCHES_LIMIT: usize = 1000;
+
+/// The warning for a family that ended at its branch cap: `branches` continued of at most
+/// `cap`. The family stops when a seed's two halves no longer fit, so `cap − 1` counts as
+/// reached too; what was still waiting (branches switched at period doublings, seeds in the
+/// coarse sweep's order, so mostly the far end of the range) was not continued.
+fn branch_cap_warning(branches: usize, cap: usize) -> Option<String> {
+    (branches + 1 >= cap).then(|| {
+        format!(
+            "rubscope: warning: the family stopped at its cap of {cap} branches ({branches} continued): \
+             branches switched at doublings or seeded further along the range may be missing; raise --max-branches, or use \
+             fewer --seeds or a shorter --from/--to"
+        )
+    })
 }
 
 fn usage(message: impl Into<String>) -> CliError {
@@ -144,6 +166,12 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
             args.max_period
         )));
     }
+    if args.max_branches == 0 || args.max_branches > MAX_BRANCHES_LIMIT {
+        return Err(usage(format!(
+            "--max-branches must be in 1..={MAX_BRANCHES_LIMIT} (got {})",
+            args.max_branches
+        )));
+    }
     let cs = ContinuationSettings {
         param,
         from,
@@ -152,6 +180,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         max_period: args.max_period,
         switch_branches: !args.no_switch,
         seed_steps: args.seeds,
+        max_branches: args.max_branches,
         ..Default::default()
     };
     let base: Params = preset.model;
@@ -186,6 +215,9 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     })
     .map_err(orbit_error)?;
     progress.done();
+    if let Some(w) = branch_cap_warning(family.branches.len(), cs.max_branches) {
+        super::say(&w);
+    }
     let text = match args.out.format {
         Format::Csv => family_csv(&family),
         Format::Json => {
