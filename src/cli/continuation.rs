@@ -2,8 +2,6 @@
 //! `rubscope orbit --floquet` (one periodic orbit with its Floquet multipliers).
 
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use serde_json::json;
@@ -16,7 +14,9 @@ use rubscope::orbit::{
 use rubscope::preset::Preset;
 use rubscope::simulate::CancelToken;
 
-use super::{Branch, CliError, CliResult, Format, OrbitArgs, OutputArgs, Progress, start_state};
+use super::{
+    Branch, CliError, CliResult, Format, OrbitArgs, Output, OutputArgs, Progress, start_state,
+};
 
 /// `rubscope continue`.
 #[derive(Debug, Args)]
@@ -54,6 +54,9 @@ pub struct ContinueArgs {
     /// Points per branch.
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
+    /// Branches in the family at most (each seed takes two, one per direction).
+    #[arg(long, default_value_t = DEFAULT_MAX_BRANCHES)]
+    pub max_branches: usize,
     /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
     /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds; the same as
     /// `rubscope bench --orbits`.
@@ -69,6 +72,25 @@ pub enum FloquetFormat {
     Text,
     Csv,
     Json,
+}
+
+/// The family's branch cap unless `--max-branches` says otherwise (the explorer's too).
+const DEFAULT_MAX_BRANCHES: usize = 24;
+/// The largest `--max-branches` (each branch is bounded by `--max-points`).
+const MAX_BRANCHES_LIMIT: usize = 1000;
+
+/// The warning for a family that ended at its branch cap: `branches` continued of at most
+/// `cap`. The family stops when a seed's two halves no longer fit, so `cap − 1` counts as
+/// reached too; what was still waiting (branches switched at period doublings, seeds in the
+/// coarse sweep's order, so mostly the far end of the range) was not continued.
+fn branch_cap_warning(branches: usize, cap: usize) -> Option<String> {
+    (branches + 1 >= cap).then(|| {
+        format!(
+            "rubscope: warning: the family stopped at its cap of {cap} branches ({branches} continued): \
+             branches switched at doublings or seeded further along the range may be missing; raise --max-branches, or use \
+             fewer --seeds or a shorter --from/--to"
+        )
+    })
 }
 
 fn usage(message: impl Into<String>) -> CliError {
@@ -97,36 +119,13 @@ fn check_period_flag(period: Option<usize>) -> CliResult {
     }
 }
 
-/// Write `text` to stdout, or to FILE through a temporary file beside it that is renamed over it
-/// on success (so FILE is never left half written).
-fn write_output(path: Option<&Path>, text: &str) -> CliResult {
-    let Some(path) = path else {
-        let mut out = std::io::stdout().lock();
-        return match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-            Ok(()) => Ok(()),
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(CliError {
-                message: String::new(),
-                code: 0,
-            }),
-            Err(e) => Err(CliError {
-                message: format!("cannot write to stdout: {e}"),
-                code: 1,
-            }),
-        };
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
-    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let result = std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, path));
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        CliError {
-            message: format!("cannot write {}: {e}", path.display()),
-            code: 1,
-        }
-    })
+/// Write `text` to the output opened by [`Output::open`] and move it into place. The output is
+/// opened before the computation, so `-o` onto an input of the run, into a missing folder or onto
+/// a folder fails at once, and a target that is not a regular file (/dev/null, a FIFO) is written
+/// directly instead of being replaced by a rename.
+fn write_output(mut out: Output, text: &str) -> CliResult {
+    out.write_str(text)?;
+    out.finish()
 }
 
 fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
@@ -136,9 +135,10 @@ fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
 /// `rubscope continue`.
 pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     if args.bench {
+        let out = Output::open(&args.out)?;
         let mut text = bench(preset)?.to_string();
         text.push('\n');
-        return write_output(args.out.output.as_deref(), &text);
+        return write_output(out, &text);
     }
     let param: Param = args
         .param
@@ -166,6 +166,12 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
             args.max_period
         )));
     }
+    if args.max_branches == 0 || args.max_branches > MAX_BRANCHES_LIMIT {
+        return Err(usage(format!(
+            "--max-branches must be in 1..={MAX_BRANCHES_LIMIT} (got {})",
+            args.max_branches
+        )));
+    }
     let cs = ContinuationSettings {
         param,
         from,
@@ -174,6 +180,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         max_period: args.max_period,
         switch_branches: !args.no_switch,
         seed_steps: args.seeds,
+        max_branches: args.max_branches,
         ..Default::default()
     };
     let base: Params = preset.model;
@@ -185,6 +192,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
                 .replace("the range", "--from/--to: the range"),
         )
     })?;
+    let out = Output::open(&args.out)?;
     let os = OrbitSettings::with_tolerance(args.tolerance);
     let cancel = CancelToken::new();
     let omega = if param == Param::Omega {
@@ -207,6 +215,9 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     })
     .map_err(orbit_error)?;
     progress.done();
+    if let Some(w) = branch_cap_warning(family.branches.len(), cs.max_branches) {
+        super::say(&w);
+    }
     let text = match args.out.format {
         Format::Csv => family_csv(&family),
         Format::Json => {
@@ -219,7 +230,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
             s
         }
     };
-    write_output(args.out.output.as_deref(), &text)
+    write_output(out, &text)
 }
 
 /// The columns of `rubscope continue --format csv`: one row per stroboscopic point.
@@ -370,6 +381,7 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
         format
     };
     let transient = args.transient.unwrap_or(preset.sweep.transient_periods);
+    let out = Output::open(&args.out)?;
     let cancel = CancelToken::new();
     let start = start_state(preset, params.omega, args.branch, &cancel)?;
     let os = OrbitSettings::default();
@@ -436,14 +448,17 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
                 "contact_intervals": fp.contact_intervals,
                 "newton_iterations": fp.iterations,
                 "residual": fp.residual,
-                "preset": super::preset_json(preset, None),
+                "branch": super::analysis::branch_name(args.branch),
+                // The preset as computed: its model.omega is the ω of this orbit (as `orbit`'s
+                // JSON), not the preset's cursor.
+                "preset": super::preset_json(&super::analysis::computed_preset(preset, &params), None),
             });
             let mut s = v.to_string();
             s.push('\n');
             s
         }
     };
-    write_output(args.out.output.as_deref(), &text)
+    write_output(out, &text)
 }
 
 /// The orbit benchmark (`rubscope continue --bench`): seconds for the period-1
