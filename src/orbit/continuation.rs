@@ -115,10 +115,12 @@ impl ContinuationSettings {
             ));
         }
         for v in [self.from, self.to] {
-            self.param
-                .with(base, v)
-                .validate()
-                .map_err(|e| OrbitError::Input(format!("the range end {v}: {e}")))?;
+            self.param.with(base, v).validate().map_err(|e| {
+                OrbitError::Input(format!(
+                    "the range end {}: {e}",
+                    crate::model::short_number(v)
+                ))
+            })?;
         }
         if !(self.ds_min > 0.0
             && self.ds_min <= self.ds
