@@ -362,7 +362,10 @@ mod cli {
             ),
             (&["orbit", "--floquet", "--period", "0"][..], "--period"),
             // A tiny range end is named in scientific notation, not 300 digits.
-            (&["continue", "--from", "1e-300", "--to", "4"][..], "range end 1e-300:"),
+            (
+                &["continue", "--from", "1e-300", "--to", "4"][..],
+                "range end 1e-300:",
+            ),
         ] {
             let (code, out, err) = rubscope(args);
             assert_ne!(code, 0, "{args:?}");
