@@ -4,18 +4,22 @@
 //! A branch of period-k orbits is the curve G(x, p) = P^k(x; p) − x = 0 in (x, q), q = p/s with
 //! s = |to − from| (so the whole parameter range is one unit of arclength, on the scale of the
 //! state). From a point u = (x, q) with unit tangent τ, the predictor is u + Δs·τ and the
-//! corrector is Newton's method on
+//! corrector solves
 //!
 //! ```text
 //!     P^k(x; p) − x = 0,    τ·(u − u_pred) = 0
 //! ```
 //!
-//! with the bordered Jacobian [[DP^k − I, ∂P^k/∂q], [τᵀ]] (DP^k from the variational equations,
-//! ∂P^k/∂q by central differences in p with step tol^(1/3)·max(|p|, 0.01)). Because the extended
-//! system stays regular at a fold, the branch passes folds and turns back. The step Δs grows by
-//! 1.3 after a corrector that converged in ≤ 3 iterations and halves after one that failed (or
-//! turned the tangent by more than ~37°, or moved the state by more than 0.2): near contact
-//! changes the map is only piecewise smooth and Newton struggles, and the step shrinks there. A
+//! whose bordered Jacobian is [[DP^k − I, ∂P^k/∂q], [τᵀ]], DP^k and ∂P^k/∂q from one integration
+//! of the variational equations with the parameter sensitivity ([`ParamVariational`]). The
+//! corrector takes up to 8 Broyden steps from the previous point's Jacobian (each needs only
+//! P^k), then up to `max_corrector_iterations` Newton steps with that integration at every
+//! iterate ([`Ctx::correct`]). Because the extended system stays regular at a fold, the branch
+//! passes folds and turns back. The step Δs grows by 1.3 after a corrector that converged in ≤ 5
+//! iterations (Broyden's and Newton's together), shrinks by 0.7 after one that took more than 7,
+//! and halves after one that failed (or turned the tangent by more than ~37°, or moved the state
+//! by more than 0.2): near contact changes the map is only piecewise smooth and the corrector
+//! struggles, and the step shrinks there. A
 //! branch ends with a stated reason: the range end, the point budget, Newton failing at the
 //! smallest step, or cancellation; a point that did not converge is never recorded.
 //!
@@ -63,7 +67,7 @@ pub struct ContinuationSettings {
     pub ds_max: f64,
     /// Points per branch.
     pub max_points: usize,
-    /// Corrector iterations per point.
+    /// Newton iterations per point, after the corrector's Broyden steps (at most 8).
     pub max_corrector_iterations: usize,
     /// Width (in the parameter) to which bifurcations are located.
     pub locate_tolerance: f64,
@@ -493,9 +497,10 @@ impl Ctx<'_> {
         for _ in 0..BROYDEN_ITERATIONS {
             let x: State = std::array::from_fn(|i| u[i]);
             let params = self.params_at(u[4]);
-            params
-                .validate()
-                .map_err(|e| OrbitError::Input(e.to_string()))?;
+            // Outside the admissible parameters: Newton (from the best iterate) says so.
+            if params.validate().is_err() {
+                break;
+            }
             let end = match period_map(&params, &x, self.k, false, self.os, self.cancel) {
                 Ok(map) => map.end(),
                 Err(OrbitError::Cancelled) => return Err(OrbitError::Cancelled),
@@ -537,8 +542,9 @@ impl Ctx<'_> {
         Ok(steps)
     }
 
-    /// Newton's method with the monodromy at every iterate, from `u`; `done` iterations were
-    /// taken before (they count towards the limit and the reported iterations).
+    /// Newton's method with the monodromy and ∂P^k/∂q at every iterate, from `u`, for at most
+    /// `max_corrector_iterations` steps; `done` Broyden steps were taken before (they count in the
+    /// reported iterations, not in that limit).
     fn newton(
         &self,
         mut u: U,
@@ -1454,7 +1460,8 @@ pub fn run_family(
         // Where the budget runs out, the branches of [`Pending::rank`] come first; the cascades
         // of branches that are not period 1 wait while anything else can run (seeds included),
         // so they get only the budget left over.
-        let defer = !seeds.is_empty() || queue.iter().any(|p| p.rank().0 < 2);
+        let demand = queue.len() + 2 * seeds.len();
+        let defer = demand > room && (!seeds.is_empty() || queue.iter().any(|p| p.rank().0 < 2));
         let (mut wave, mut rest) = select_wave(std::mem::take(&mut queue), room, defer);
         if wave.is_empty() && defer {
             (wave, rest) = select_wave(rest, room, false);
@@ -1498,26 +1505,37 @@ pub fn run_family(
             })
             .collect();
         results.sort_by_key(|r| r.0);
+        let lengths: Vec<usize> = results
+            .iter()
+            .map(|r| r.1.as_ref().map_or(0, |c| c.branch.points.len()))
+            .collect();
         let results = results.into_iter().map(|r| r.1);
         // In queue order: drop a branch whose start lies on one computed before it (a seed
-        // found by a branch of the same wave), cut one short where it runs onto one.
-        let mut kept_previous = true;
+        // found by a branch of the same wave), cut one short where it runs onto one. Of a seed's
+        // halves, one that could not take a step only repeats the seed: it is kept only if the
+        // other could not either (then the first half is the seed's one-point branch).
+        let mut seed_free = true;
         let mut renumber: Vec<Option<usize>> = Vec::with_capacity(wave.len());
-        for (job, result) in wave.iter().zip(results) {
+        for (n, (job, result)) in wave.iter().zip(results).enumerate() {
             let Continued {
                 mut branch,
                 mut bifs,
                 mut children,
             } = result?;
-            let keep = match job.seed {
-                // A second half that could not take a step repeats the first half's start.
-                SeedHalf::Second => kept_previous && branch.points.len() > 1,
-                _ => {
-                    let start = &branch.points[0];
-                    overlap.lies_on(&family.branches, 0, start).is_none()
-                }
+            let free = || {
+                overlap
+                    .lies_on(&family.branches, 0, &branch.points[0])
+                    .is_none()
             };
-            kept_previous = keep;
+            let keep = match job.seed {
+                SeedHalf::No => free(),
+                SeedHalf::First => {
+                    seed_free = free();
+                    let other = lengths.get(n + 1).copied().unwrap_or(0);
+                    seed_free && (lengths[n] > 1 || other <= 1)
+                }
+                SeedHalf::Second => seed_free && lengths[n] > 1,
+            };
             if !keep {
                 renumber.push(None);
                 continue;
@@ -1588,7 +1606,9 @@ fn select_wave(
     while let Some(job) = jobs.next() {
         let deferred = defer_cascades && job.rank().0 == 2;
         let pair: Vec<Pending> = if job.seed == SeedHalf::First {
-            std::iter::once(job).chain(jobs.next()).collect()
+            let second = jobs.next();
+            debug_assert!(second.as_ref().is_some_and(|s| s.seed == SeedHalf::Second));
+            std::iter::once(job).chain(second).collect()
         } else {
             vec![job]
         };

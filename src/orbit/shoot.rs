@@ -163,7 +163,9 @@ impl ParamVariational {
                 let kappa = self.rotor.radial_force(r) / r;
                 [kappa * yy, -kappa * x]
             }
-            Param::OmegaS => contact(&|kappa, _| kappa / p.omega_s),
+            // f_r/ω_s = (r − 1)^γ, without dividing by ω_s (0 is not admissible, but this is
+            // public).
+            Param::OmegaS => contact(&|_, s| s.powf(p.gamma) / (1.0 + s)),
             Param::Gamma => contact(&|kappa, s| if s > 0.0 { kappa * s.ln() } else { 0.0 }),
         }
     }
@@ -405,7 +407,7 @@ pub fn period_map(
     if monodromy {
         // Where the stepper cannot meet the tolerance on Φ next to the contact surface within
         // the resolution of t (a crossing with a small ṙ makes the singular increment large),
-        // loosen the tolerance on Φ (never on the state) by 100, at most twice.
+        // loosen the tolerance on Φ (never on the state) ×100 at a time, up to 1e-4.
         // Where even 1e-4 is out of reach (γ well below 3/4), fall back to central differences
         // with step tol^(1/3).
         let mut phi_atol = settings.monodromy_atol.max(settings.atol);
@@ -477,9 +479,9 @@ fn variational_map(
 }
 
 /// P^k(x) at `params` with DP^k(x) and ∂P^k/∂q(x) for the parameter `param`, from one
-/// integration of [`ParamVariational`] (with the fallbacks of [`period_map`]: the tolerance on Φ
-/// and w loosened by 100 at most twice where the stepper cannot meet it next to the contact
-/// surface, then central differences).
+/// integration of [`ParamVariational`]. Where the stepper cannot meet the tolerance on Φ and w
+/// next to the contact surface, it is loosened ×100 at a time up to 1e-4 (1e-9 → 1e-7 → 1e-5 →
+/// 1e-4 by default); where even that fails, both come from central differences.
 pub fn period_map_with_sensitivity(
     params: &Params,
     x: &State,
@@ -497,7 +499,9 @@ pub fn period_map_with_sensitivity(
                 phi_atol = (phi_atol * 100.0).min(1e-4);
             }
             Err(OrbitError::Integration(IntegrationError::StepSizeUnderflow { .. })) => {
-                let map = period_map(params, x, k, true, settings, cancel)?;
+                let mut map = period_map(params, x, k, false, settings, cancel)?;
+                let h = settings.rtol.max(settings.atol).cbrt() * 0.1;
+                map.monodromy = Some(monodromy_by_differences(params, x, k, h, settings, cancel)?);
                 let dpdq = sensitivity_by_differences(params, x, k, param, settings, cancel)?;
                 return Ok((map, dpdq));
             }
