@@ -361,6 +361,10 @@ mod cli {
                 "gamma",
             ),
             (&["orbit", "--floquet", "--period", "0"][..], "--period"),
+            (
+                &["orbit", "--floquet=csv", "--format", "json"][..],
+                "two formats",
+            ),
             // A tiny range end is named in scientific notation, not 300 digits.
             (
                 &["continue", "--from", "1e-300", "--to", "4"][..],

@@ -374,6 +374,11 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
         message: e.to_string().replace("model.omega", "--omega"),
         code: 2,
     })?;
+    if format == FloquetFormat::Csv && args.out.format == Format::Json {
+        return Err(usage(
+            "--floquet=csv and --format json ask for two formats: give one (--floquet=json for JSON)",
+        ));
+    }
     // `--floquet --format json` selects JSON too.
     let format = if format == FloquetFormat::Text && args.out.format == Format::Json {
         FloquetFormat::Json
