@@ -753,3 +753,23 @@ fn figure_refuses_bad_names_formats_and_branches_in_one_line() {
     }
     assert!(!txt.exists());
 }
+
+#[test]
+fn an_output_into_a_missing_folder_is_refused_before_computing() {
+    let missing = std::env::temp_dir().join(format!("rubscope-no-such-dir-{}", std::process::id()));
+    let target = missing.join("phase.svg");
+    // A transient this long would run for minutes: the refusal must come first.
+    let out = rubscope(&[
+        "--set",
+        "sweep.transient_periods=1000000",
+        "figure",
+        "phase",
+        "-o",
+        target.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("does not exist"), "{err}");
+    assert!(!missing.exists());
+}

@@ -108,6 +108,24 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             args.output.display()
         ))
     })?;
+    // Say so before computing, not after.
+    let folder = match args.output.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(usage(format!(
+            "-o {}: the folder {} does not exist",
+            args.output.display(),
+            folder.display()
+        )));
+    }
+    if args.output.is_dir() {
+        return Err(usage(format!(
+            "-o {}: is a folder; give a file name ending in .svg or .png",
+            args.output.display()
+        )));
+    }
     let needs = match args.name {
         FigureName::Bifurcation => Needs {
             sweeps: true,
