@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+
 /// Short transients so each atlas takes a fraction of a second.
 const QUICK: &[&str] = &[
     "--set",
@@ -14,13 +16,8 @@ const QUICK: &[&str] = &[
 ];
 
 fn rubscope_command(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_rubscope"));
-    c.env(
-        "XDG_CONFIG_HOME",
-        std::env::temp_dir().join("rubscope-test-no-config"),
-    )
-    .args(QUICK)
-    .args(args);
+    let mut c = common::binary();
+    c.args(QUICK).args(args);
     c
 }
 

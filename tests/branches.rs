@@ -3,7 +3,9 @@
 //! branch that were computed, `k-sweep` follows the preset's range and both directions, and the
 //! built-in presets describe what the program finds. (Issue 10.)
 
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
 
 /// Small sizes so each run takes about a second.
 const QUICK: &[&str] = &[
@@ -22,11 +24,7 @@ const QUICK: &[&str] = &[
 ];
 
 fn rubscope(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rubscope"))
-        .env(
-            "XDG_CONFIG_HOME",
-            std::env::temp_dir().join("rubscope-test-no-config"),
-        )
+    common::binary()
         .args(args)
         .output()
         .expect("the binary runs")

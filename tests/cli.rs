@@ -3,6 +3,8 @@
 
 use std::process::{Command, Output};
 
+mod common;
+
 /// Small sizes so each run takes a fraction of a second.
 const QUICK: &[&str] = &[
     "--set",
@@ -20,11 +22,7 @@ const QUICK: &[&str] = &[
 ];
 
 fn rubscope(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rubscope"))
-        .env(
-            "XDG_CONFIG_HOME",
-            std::env::temp_dir().join("rubscope-test-no-config"),
-        )
+    common::binary()
         .env_remove("NO_COLOR")
         .args(args)
         .output()
@@ -458,11 +456,7 @@ fn the_explorer_without_a_terminal_says_what_to_do() {
 
 /// Run with a deadline: a run that does not end in time is killed and the test fails ("hung").
 fn within(args: &[&str], seconds: u64) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rubscope"))
-        .env(
-            "XDG_CONFIG_HOME",
-            std::env::temp_dir().join("rubscope-test-no-config"),
-        )
+    let mut child = common::binary()
         .args(args)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::piped())
@@ -868,7 +862,7 @@ fn a_full_stderr_ends_quietly_with_a_non_zero_exit() {
         (&["--set", "zeta=-1", "orbit"], 1),
         (&["zero-one", "--input", "/no/such/file"], 1),
     ] {
-        let status = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+        let status = common::binary()
             .args(args)
             .stdout(std::process::Stdio::null())
             .stderr(full())
@@ -950,7 +944,7 @@ fn progress_lines_on_request_when_stderr_is_not_a_terminal() {
 #[test]
 fn a_closed_pipe_ends_the_run_successfully() {
     use std::io::{BufRead, BufReader};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+    let mut child = common::binary()
         .args(["orbit", "--transient", "0", "--periods", "5000"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())

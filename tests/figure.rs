@@ -4,12 +4,14 @@
 //! explorer computes, on the explorer's branch.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use resvg::usvg::roxmltree;
 use rubscope::figure::colour::{BLACK, BLUE, GREY, VERMILION};
 use rubscope::figure::paper;
 use rubscope::figure::{Axis, Figure, FileFormat, LegendAt, Mark, Marker, Panel, Rgb, Series};
+
+mod common;
 
 fn hex(c: Rgb) -> String {
     format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
@@ -464,11 +466,7 @@ const QUICK: &[&str] = &[
 ];
 
 fn rubscope(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rubscope"))
-        .env(
-            "XDG_CONFIG_HOME",
-            std::env::temp_dir().join("rubscope-test-no-config"),
-        )
+    common::binary()
         .args(QUICK)
         .args(args)
         .output()

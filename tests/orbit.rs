@@ -12,6 +12,8 @@ use rubscope::orbit::{
 };
 use rubscope::simulate::{CancelToken, IntegratorSettings, Simulation};
 
+mod common;
+
 fn cancel() -> CancelToken {
     CancelToken::new()
 }
@@ -331,13 +333,10 @@ fn continuation_in_friction_reaches_the_range_end() {
 
 /// The command line, through the built binary.
 mod cli {
-    use std::process::Command;
+    use super::common;
 
     fn rubscope(args: &[&str]) -> (i32, String, String) {
-        let out = Command::new(env!("CARGO_BIN_EXE_rubscope"))
-            .args(args)
-            .output()
-            .expect("run rubscope");
+        let out = common::binary().args(args).output().expect("run rubscope");
         (
             out.status.code().unwrap_or(-1),
             String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -5,14 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 fn rubscope() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_rubscope"));
-    // Keep the user's own preset folder out of the tests.
-    c.env(
-        "XDG_CONFIG_HOME",
-        std::env::temp_dir().join("rubscope-test-no-config"),
-    );
-    c
+    common::binary()
 }
 
 fn files(dir: &str) -> Vec<PathBuf> {

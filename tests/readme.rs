@@ -1,7 +1,8 @@
 //! The README's screens are what the program prints: every code block followed by a caption
 //! ``*`rubscope …`: …*`` is compared, line by line, with the output of that command.
 
-use std::process::Command;
+
+mod common;
 
 /// (command, block) for every captioned screen of the README.
 fn captioned_screens(readme: &str) -> Vec<(String, String)> {
@@ -36,7 +37,7 @@ fn the_readme_screens_are_what_rubscope_prints() {
         "no captioned screen found in the README"
     );
     for (args, block) in screens {
-        let out = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+        let out = common::binary()
             .args(args.split_whitespace())
             .env_remove("NO_COLOR")
             .output()

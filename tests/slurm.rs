@@ -8,6 +8,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+mod common;
+
 const QUICK: &[&str] = &[
     "--set",
     "sweep.transient_periods=40",
@@ -17,7 +19,7 @@ const QUICK: &[&str] = &[
 const GRID: &[&str] = &["--x", "omega=3.5:5.5:6", "--y", "mu=0:0.35:8"];
 
 fn rubscope(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+    let out = common::binary()
         .args(QUICK)
         .args(args)
         .output()
