@@ -1,7 +1,6 @@
 //! The README's screens are what the program prints: every code block followed by a caption
 //! ``*`rubscope …`: …*`` is compared, line by line, with the output of that command.
 
-
 mod common;
 
 /// (command, block) for every captioned screen of the README.

@@ -62,13 +62,7 @@ impl System<VAR_DIM> for Variational {
         let mut dy = [0.0; DIM];
         let j = self.rotor.rhs_and_coupling(t, &y, &mut dy);
         dz[..DIM].copy_from_slice(&dy);
-        for c in 0..DIM {
-            let (p0, p1, p2, p3) = (z[4 + c], z[8 + c], z[12 + c], z[16 + c]);
-            dz[4 + c] = p2;
-            dz[8 + c] = p3;
-            dz[12 + c] = j[0][0] * p0 + j[0][1] * p1 + j[0][2] * p2;
-            dz[16 + c] = j[1][0] * p0 + j[1][1] * p1 + j[1][3] * p3;
-        }
+        psi_rhs(&j, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
     }
 
     /// The rotor's switching function r² − 1 on the state components.
@@ -179,13 +173,7 @@ impl System<PARAM_VAR_DIM> for ParamVariational {
         let mut dy = [0.0; DIM];
         let j = self.rotor.rhs_and_coupling(t, &y, &mut dy);
         dz[..DIM].copy_from_slice(&dy);
-        for c in 0..DIM {
-            let (p0, p1, p2, p3) = (z[4 + c], z[8 + c], z[12 + c], z[16 + c]);
-            dz[4 + c] = p2;
-            dz[8 + c] = p3;
-            dz[12 + c] = j[0][0] * p0 + j[0][1] * p1 + j[0][2] * p2;
-            dz[16 + c] = j[1][0] * p0 + j[1][1] * p1 + j[1][3] * p3;
-        }
+        psi_rhs(&j, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
         let w = [z[20], z[21], z[22], z[23]];
         let d = self.dfdq(t, z[24], &y);
         dz[20] = w[2];
@@ -203,6 +191,20 @@ impl System<PARAM_VAR_DIM> for ParamVariational {
     #[inline(always)]
     fn switching_rate(&self, z: &[f64; PARAM_VAR_DIM], dz: &[f64; PARAM_VAR_DIM]) -> Option<f64> {
         Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
+    }
+}
+
+/// Ψ̇ = JΨ for Ψ stored row-major in `psi` (16 entries), using the structure of J: rows 0, 1 are
+/// the velocities, rows 2, 3 (`j`, from [`Rotor::rhs_and_coupling`]) couple to x, y and their own
+/// velocity only.
+#[inline(always)]
+fn psi_rhs(j: &[[f64; DIM]; 2], psi: &[f64], dpsi: &mut [f64]) {
+    for c in 0..DIM {
+        let (p0, p1, p2, p3) = (psi[c], psi[4 + c], psi[8 + c], psi[12 + c]);
+        dpsi[c] = p2;
+        dpsi[4 + c] = p3;
+        dpsi[8 + c] = j[0][0] * p0 + j[0][1] * p1 + j[0][2] * p2;
+        dpsi[12 + c] = j[1][0] * p0 + j[1][1] * p1 + j[1][3] * p3;
     }
 }
 
