@@ -510,7 +510,11 @@ impl Ctx<'_> {
             if res < best.1 {
                 best = (*u, res);
             }
-            if res <= ftol || res > BROYDEN_CONTRACTION * last_res {
+            // Newton's quadratic steps used to end far below its tolerance, near the level at
+            // which the map is defined; the located bifurcations depend on that accuracy, so
+            // Broyden's cheap steps go on to 10·tol (or until they stall) before handing over.
+            let target = ftol.min(self.os.rtol.max(self.os.atol));
+            if res <= target || res > BROYDEN_CONTRACTION * last_res {
                 break;
             }
             last_res = res;
