@@ -455,29 +455,42 @@ fn variational_map(
     settings: &OrbitSettings,
     cancel: &CancelToken,
 ) -> Result<PeriodMap, OrbitError> {
-    let period = params.period();
-    {
-        let sigma = settings.atol / phi_atol;
-        let mut z0 = [0.0; VAR_DIM];
-        z0[..DIM].copy_from_slice(x);
-        for i in 0..DIM {
-            z0[4 + 5 * i] = sigma;
-        }
-        let sys = Variational::new(params);
-        let (images, ext, intervals, stats) =
-            integrate(&sys, z0, period, k, settings, settings.atol, cancel)?;
-        let z = images.last().copied().unwrap_or(z0);
-        let m: Matrix = std::array::from_fn(|i| std::array::from_fn(|j| z[4 + 4 * i + j] / sigma));
-        Ok(PeriodMap {
-            images: images.iter().map(|z| [z[0], z[1], z[2], z[3]]).collect(),
-            monodromy: Some(m),
-            monodromy_atol: Some(phi_atol),
-            min_r: ext.min_r2.sqrt(),
-            max_r: ext.max_r2.sqrt(),
-            contact_intervals: intervals,
-            stats,
-        })
+    let sys = Variational::new(params);
+    Ok(variational_run(&sys, params, x, k, phi_atol, settings, cancel)?.0)
+}
+
+/// Integrate a variational system `sys` (the state in z[0..4], Ψ = σΦ in z[4..20], any further
+/// components starting at 0) over k periods from x with σ = atol / `phi_atol`: the map with its
+/// monodromy, and the final z (for the further components; they carry the same σ).
+fn variational_run<const N: usize, S: System<N>>(
+    sys: &S,
+    params: &Params,
+    x: &State,
+    k: usize,
+    phi_atol: f64,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<(PeriodMap, [f64; N]), OrbitError> {
+    let sigma = settings.atol / phi_atol;
+    let mut z0 = [0.0; N];
+    z0[..DIM].copy_from_slice(x);
+    for i in 0..DIM {
+        z0[4 + 5 * i] = sigma;
     }
+    let (images, ext, intervals, stats) =
+        integrate(sys, z0, params.period(), k, settings, settings.atol, cancel)?;
+    let z = images.last().copied().unwrap_or(z0);
+    let m: Matrix = std::array::from_fn(|i| std::array::from_fn(|j| z[4 + 4 * i + j] / sigma));
+    let map = PeriodMap {
+        images: images.iter().map(|z| [z[0], z[1], z[2], z[3]]).collect(),
+        monodromy: Some(m),
+        monodromy_atol: Some(phi_atol),
+        min_r: ext.min_r2.sqrt(),
+        max_r: ext.max_r2.sqrt(),
+        contact_intervals: intervals,
+        stats,
+    };
+    Ok((map, z))
 }
 
 /// P^k(x) at `params` with DP^k(x) and ∂P^k/∂q(x) for the parameter `param`, from one
@@ -524,16 +537,8 @@ fn sensitivity_map(
 ) -> Result<(PeriodMap, State), OrbitError> {
     let period = params.period();
     let sigma = settings.atol / phi_atol;
-    let mut z0 = [0.0; PARAM_VAR_DIM];
-    z0[..DIM].copy_from_slice(x);
-    for i in 0..DIM {
-        z0[4 + 5 * i] = sigma;
-    }
     let sys = ParamVariational::new(params, param, sigma);
-    let (images, ext, intervals, stats) =
-        integrate(&sys, z0, period, k, settings, settings.atol, cancel)?;
-    let z = images.last().copied().unwrap_or(z0);
-    let m: Matrix = std::array::from_fn(|i| std::array::from_fn(|j| z[4 + 4 * i + j] / sigma));
+    let (map, z) = variational_run(&sys, params, x, k, phi_atol, settings, cancel)?;
     let end = [z[0], z[1], z[2], z[3]];
     let mut dpdq: State = std::array::from_fn(|i| z[20 + i] / sigma);
     if param == Param::Omega {
@@ -545,18 +550,7 @@ fn sensitivity_map(
             dpdq[i] += f[i] * dt;
         }
     }
-    Ok((
-        PeriodMap {
-            images: images.iter().map(|z| [z[0], z[1], z[2], z[3]]).collect(),
-            monodromy: Some(m),
-            monodromy_atol: Some(phi_atol),
-            min_r: ext.min_r2.sqrt(),
-            max_r: ext.max_r2.sqrt(),
-            contact_intervals: intervals,
-            stats,
-        },
-        dpdq,
-    ))
+    Ok((map, dpdq))
 }
 
 /// ∂P^k/∂q(x) by central differences, (P^k(x; q + h) − P^k(x; q − h))/(2h) with
