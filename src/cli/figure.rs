@@ -292,13 +292,17 @@ fn missing(what: &str, app: &App) -> CliError {
     ))
 }
 
-fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
-    let o = app
-        .results
+/// The analysis's orbit at the cursor, or the error saying it was not computed.
+fn computed_orbit(app: &App) -> CliResult<&rubscope::analysis::point::OrbitData> {
+    app.results
         .analysis
         .orbit
         .as_ref()
-        .ok_or_else(|| missing("orbit", app))?;
+        .ok_or_else(|| missing("orbit", app))
+}
+
+fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
+    let o = computed_orbit(app)?;
     Ok(paper::OrbitData {
         omega: o.omega,
         phase: &o.phase,
@@ -309,12 +313,7 @@ fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
 }
 
 fn orbit_xy(app: &App) -> CliResult<paper::OrbitXyData<'_>> {
-    let o = app
-        .results
-        .analysis
-        .orbit
-        .as_ref()
-        .ok_or_else(|| missing("orbit", app))?;
+    let o = computed_orbit(app)?;
     Ok(paper::OrbitXyData {
         omega: o.omega,
         xy: &o.xy,

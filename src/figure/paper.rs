@@ -253,26 +253,7 @@ pub fn phase_panel(tag: &str, o: &OrbitData) -> Panel {
         title: format!("{tag}ω = {} · {}", short(o.omega, 3), o.periodicity),
         x: Axis::linear("r", x0, x1),
         y: Axis::linear("ṙ", y0, y1),
-        series: vec![
-            Series {
-                label: Some(format!("orbit, last {} periods", o.periods)),
-                points: o.phase.to_vec(),
-                mark: Mark::Line {
-                    width: 2,
-                    dashed: false,
-                },
-                colour: VERMILION,
-            },
-            Series {
-                label: Some("at t₀ + kT".into()),
-                points: o.section.to_vec(),
-                mark: Mark::Points {
-                    marker: Marker::Dot,
-                    radius: 5,
-                },
-                colour: BLACK,
-            },
-        ],
+        series: orbit_series(o.periods, o.phase, o.section).to_vec(),
         legend: LegendAt::UpperRight,
         equal_scale: false,
     }
@@ -310,38 +291,46 @@ pub fn orbit_xy_panel(tag: &str, o: &OrbitXyData) -> Panel {
         title: format!("{tag}ω = {} · {}", short(o.omega, 3), o.periodicity),
         x: Axis::linear("x", -reach, reach),
         y: Axis::linear("y", -reach, reach),
-        series: vec![
-            Series {
-                label: Some("clearance r = 1".into()),
-                points: circle(1.0, 240),
-                mark: Mark::Line {
-                    width: 2,
-                    dashed: false,
-                },
-                colour: GREY,
+        series: vec![Series {
+            label: Some("clearance r = 1".into()),
+            points: circle(1.0, 240),
+            mark: Mark::Line {
+                width: 2,
+                dashed: false,
             },
-            Series {
-                label: Some(format!("orbit, last {} periods", o.periods)),
-                points: o.xy.to_vec(),
-                mark: Mark::Line {
-                    width: 2,
-                    dashed: false,
-                },
-                colour: VERMILION,
-            },
-            Series {
-                label: Some("at t₀ + kT".into()),
-                points: o.section.to_vec(),
-                mark: Mark::Points {
-                    marker: Marker::Dot,
-                    radius: 5,
-                },
-                colour: BLACK,
-            },
-        ],
+            colour: GREY,
+        }]
+        .into_iter()
+        .chain(orbit_series(o.periods, o.xy, o.section))
+        .collect(),
         legend: LegendAt::UpperRight,
         equal_scale: true,
     }
+}
+
+/// An orbit over its last `periods` forcing periods as a line and its stroboscopic points as
+/// dots: the two series of the phase portrait and of the x–y orbit.
+fn orbit_series(periods: usize, line: &[(f64, f64)], section: &[(f64, f64)]) -> [Series; 2] {
+    [
+        Series {
+            label: Some(format!("orbit, last {periods} periods")),
+            points: line.to_vec(),
+            mark: Mark::Line {
+                width: 2,
+                dashed: false,
+            },
+            colour: VERMILION,
+        },
+        Series {
+            label: Some("at t₀ + kT".into()),
+            points: section.to_vec(),
+            mark: Mark::Points {
+                marker: Marker::Dot,
+                radius: 5,
+            },
+            colour: BLACK,
+        },
+    ]
 }
 
 /// The x–y orbit alone.
