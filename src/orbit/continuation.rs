@@ -443,21 +443,7 @@ impl Ctx<'_> {
 
     /// The unit tangent at a solved point, oriented along `orient`.
     fn tangent(&self, fp: &FixedPoint, dpdq: &State, orient: &U) -> Option<U> {
-        let m = fp.monodromy;
-        let a = SMatrix::<f64, 5, 5>::from_fn(|i, j| match (i, j) {
-            (4, _) => orient[j],
-            (_, 4) => dpdq[i],
-            _ => m[i][j] - if i == j { 1.0 } else { 0.0 },
-        });
-        let mut rhs = U::zeros();
-        rhs[4] = 1.0;
-        let t = a.lu().solve(&rhs)?;
-        let n = t.norm();
-        if !(n.is_finite() && n > 0.0) {
-            return None;
-        }
-        let t = t / n;
-        Some(if t.dot(orient) < 0.0 { -t } else { t })
+        tangent_of(&fp.monodromy, dpdq, orient)
     }
 
     /// The corrector for F(u) = [P^k(x; q) − x; τ·(u − u_pred)] = 0 from u_pred. It starts
@@ -472,12 +458,12 @@ impl Ctx<'_> {
     fn correct(&self, pred: &U, tau: &U, near: &Solved) -> Result<Solved, OrbitError> {
         let ftol = self.os.effective_newton_tolerance();
         let mut u = *pred;
-        let broyden_iterations = self.broyden(&mut u, pred, tau, near, ftol)?;
+        let (broyden_iterations, _) = self.broyden(&mut u, pred, tau, near, ftol)?;
         self.newton(u, pred, tau, ftol, broyden_iterations)
     }
 
-    /// Broyden iterations from `u` (see [`Ctx::correct`]); leaves `u` at the best iterate
-    /// and returns how many steps were taken.
+    /// Broyden iterations from `u` (see [`Ctx::correct`]); leaves `u` at the best iterate and
+    /// returns how many steps were taken, with the best iterate's residual and plain map.
     fn broyden(
         &self,
         u: &mut U,
@@ -485,14 +471,15 @@ impl Ctx<'_> {
         tau: &U,
         near: &Solved,
         ftol: f64,
-    ) -> Result<usize, OrbitError> {
+    ) -> Result<(usize, Option<(f64, PeriodMap)>), OrbitError> {
         if !near.dpdq.iter().all(|v| v.is_finite()) {
-            return Ok(0);
+            return Ok((0, None));
         }
         let mut a = newton_matrix(&near.fp.monodromy, &near.dpdq, tau);
         let mut last: Option<(U, U)> = None;
         let mut last_res = f64::INFINITY;
         let mut best = (*u, f64::INFINITY);
+        let mut best_map = None;
         let mut steps = 0;
         for _ in 0..BROYDEN_ITERATIONS {
             let x: State = std::array::from_fn(|i| u[i]);
@@ -501,14 +488,16 @@ impl Ctx<'_> {
             if params.validate().is_err() {
                 break;
             }
-            let end = match period_map(&params, &x, self.k, false, self.os, self.cancel) {
-                Ok(map) => map.end(),
+            let map = match period_map(&params, &x, self.k, false, self.os, self.cancel) {
+                Ok(map) => map,
                 Err(OrbitError::Cancelled) => return Err(OrbitError::Cancelled),
                 Err(_) => break,
             };
+            let end = map.end();
             let res = max_norm_diff(&end, &x);
             if res < best.1 {
                 best = (*u, res);
+                best_map = Some((res, map));
             }
             // Newton's quadratic steps used to end far below its tolerance, near the level at
             // which the map is defined; the located bifurcations depend on that accuracy, so
@@ -543,7 +532,22 @@ impl Ctx<'_> {
             steps += 1;
         }
         *u = best.0;
-        Ok(steps)
+        Ok((steps, best_map))
+    }
+
+    /// The orbit alone at the corrector's solution from `pred` (see [`Ctx::correct`]): Broyden's
+    /// iterations only, so no monodromy; the plain map at the solution gives the orbit's extremes
+    /// of r and its contact intervals. `None` where Broyden does not reach Newton's tolerance.
+    fn correct_orbit(
+        &self,
+        pred: &U,
+        tau: &U,
+        near: &Solved,
+    ) -> Result<Option<(U, PeriodMap)>, OrbitError> {
+        let ftol = self.os.effective_newton_tolerance();
+        let mut u = *pred;
+        let (_, best) = self.broyden(&mut u, pred, tau, near, ftol)?;
+        Ok(best.and_then(|(res, map)| (res <= ftol).then_some((u, map))))
     }
 
     /// Newton's method with the monodromy and ∂P^k/∂q at every iterate, from `u`, for at most
@@ -617,6 +621,25 @@ impl Ctx<'_> {
             residual: last_res,
         })
     }
+}
+
+/// The unit tangent of the branch at a solved point with monodromy `m` and ∂P^k/∂q `dpdq`:
+/// the null vector of [DP^k − I, ∂P^k/∂q], oriented along `orient`.
+fn tangent_of(m: &Matrix, dpdq: &State, orient: &U) -> Option<U> {
+    let a = SMatrix::<f64, 5, 5>::from_fn(|i, j| match (i, j) {
+        (4, _) => orient[j],
+        (_, 4) => dpdq[i],
+        _ => m[i][j] - if i == j { 1.0 } else { 0.0 },
+    });
+    let mut rhs = U::zeros();
+    rhs[4] = 1.0;
+    let t = a.lu().solve(&rhs)?;
+    let n = t.norm();
+    if !(n.is_finite() && n > 0.0) {
+        return None;
+    }
+    let t = t / n;
+    Some(if t.dot(orient) < 0.0 { -t } else { t })
 }
 
 /// Broyden iterations at most per corrector (see [`Ctx::correct`]).
@@ -735,8 +758,13 @@ fn continue_branch_beside(
             Ok(s) => {
                 let ntau = ctx.tangent(&s.fp, &s.dpdq, &tau);
                 let dx = (0..DIM).fold(0.0f64, |m, i| m.max((s.u[i] - u[i]).abs()));
+                // The corrector moves on the hyperplane through the predictor, and on a smooth
+                // branch only by about κ·step²/2; a correction longer than the step itself has
+                // slid along the hyperplane onto another part of the branch (where the branch
+                // is nearly vertical the hyperplane is nearly parallel to the parameter axis).
+                let slid = (s.u - pred).norm() > step.max(10.0 * cs.ds_min);
                 match ntau {
-                    Some(nt) if nt.dot(&tau) > 0.8 && dx < 0.2 => Some((s, nt)),
+                    Some(nt) if nt.dot(&tau) > 0.8 && dx < 0.2 && !slid => Some((s, nt)),
                     _ => None,
                 }
             }
@@ -1017,62 +1045,109 @@ fn locate_all(
         ));
     }
     let scale = ctx.scale();
-    // A trial point's tangent is needed only for the fold test; the other tests depend on the
-    // orbit alone (their `fold` value is then not used).
-    let eval = |s: f64, kind: Option<BifurcationKind>| -> Option<(Solved, Tests)> {
-        let pred = a.u + ta * s;
-        let fold = kind == Some(BifurcationKind::Fold);
-        let sol = ctx.correct(&pred, ta, a).ok()?;
-        let t = if fold {
+    // Every trial point lies on a hyperplane s = const orthogonal to `ta` (as `b` does at s = ds);
+    // the corrector starts on the chord between the bracket's ends, which is on that hyperplane
+    // too and, as the bracket shrinks, within O(width²) of the branch, so Broyden's steps from the
+    // nearer end's Jacobian converge in one or two.
+    let chord = |s: f64, lo: &(f64, U), hi: &(f64, U)| -> U {
+        let w = if hi.0 > lo.0 {
+            ((s - lo.0) / (hi.0 - lo.0)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        lo.1 + (hi.1 - lo.1) * w
+    };
+    let near = |s: f64| if s <= 0.5 * ds { a } else { b };
+    // Located: the bracket's ends are within the tolerance in the parameter, or in arclength
+    // (|dq/ds| ≤ 1): where the corrector's solutions still differ then, the map jumps there
+    // (a non-smooth point), and halving the bracket further resolves nothing.
+    let resolved = |lo: &(f64, U), hi: &(f64, U)| {
+        let tol = ctx.cs.locate_tolerance;
+        ((hi.1[4] - lo.1[4]) * scale).abs() <= tol || (hi.0 - lo.0) * scale <= tol
+    };
+    // A trial point's tangent is needed only for the fold test; the grazing and contact tests
+    // depend on the orbit alone (no monodromy), the others on its multipliers.
+    // A trial solution beyond the bracket's reach is another part of the branch (the corrector
+    // jumped): the bracket is not resolved by the points it holds, and the location stops.
+    let reach = |lo: &(f64, U), hi: &(f64, U)| (hi.1 - lo.1).amax() + 1e-9;
+    let eval = |s: f64, lo: &(f64, U), hi: &(f64, U), kind: Option<BifurcationKind>| {
+        let pred = chord(s, lo, hi);
+        let within = |u: &U| (u - pred).amax() <= reach(lo, hi);
+        if matches!(kind, None | Some(BifurcationKind::Grazing))
+            && let Ok(Some((u, map))) = ctx.correct_orbit(&pred, ta, near(s))
+            && within(&u)
+        {
+            let tests = Tests {
+                pd: f64::NAN,
+                fold: f64::NAN,
+                ns: f64::NAN,
+                graze_max: map.max_r - 1.0,
+                graze_min: map.min_r - 1.0,
+                contacts: map.contact_intervals,
+            };
+            return Some((u, None, tests));
+        }
+        let sol = ctx.correct(&pred, ta, near(s)).ok()?;
+        if !within(&sol.u) {
+            return None;
+        }
+        let t = if kind == Some(BifurcationKind::Fold) {
             ctx.tangent(&sol.fp, &sol.dpdq, ta)?
         } else {
             *ta
         };
         let tests = tests_of(&sol.fp, &t);
-        Some((sol, tests))
+        Some((sol.u, Some(sol), tests))
     };
+    // The orbit with its monodromy at a located point found by orbit-only trials.
+    let solve_at =
+        |s: f64, lo: &(f64, U), hi: &(f64, U)| ctx.correct(&chord(s, lo, hi), ta, near(s));
     for (kind, pick, detail) in todo {
-        let (mut lo, mut hi) = (0.0, ds);
+        let (mut lo, mut hi) = ((0.0, a.u), (ds, b.u));
         let (mut flo, mut fhi) = (pick(fa), pick(fb));
-        let (mut plo, mut phi) = (a.u[4] * scale, b.u[4] * scale);
-        let mut best: Option<Solved> = None;
+        let mut best: Option<(f64, U, Option<Solved>)> = None;
         let mut side = 0i8;
         for _ in 0..40 {
-            if (phi - plo).abs() <= ctx.cs.locate_tolerance {
+            if resolved(&lo, &hi) {
                 break;
             }
-            let mut m = (lo * fhi - hi * flo) / (fhi - flo);
-            if !(m > lo && m < hi && m.is_finite()) {
-                m = 0.5 * (lo + hi);
+            let mut m = (lo.0 * fhi - hi.0 * flo) / (fhi - flo);
+            if !(m > lo.0 && m < hi.0 && m.is_finite()) {
+                m = 0.5 * (lo.0 + hi.0);
             }
-            let Some((sol, t)) = eval(m, Some(kind)) else {
+            let Some((um, sol, t)) = eval(m, &lo, &hi, Some(kind)) else {
                 break;
             };
             let fm = pick(&t);
-            let pm = sol.u[4] * scale;
             if (fm > 0.0) == (flo > 0.0) {
-                lo = m;
+                lo = (m, um);
                 flo = fm;
-                plo = pm;
                 if side == 1 {
                     fhi *= 0.5;
                 }
                 side = 1;
             } else {
-                hi = m;
+                hi = (m, um);
                 fhi = fm;
-                phi = pm;
                 if side == -1 {
                     flo *= 0.5;
                 }
                 side = -1;
             }
-            best = Some(sol);
+            best = Some((m, um, sol));
             if fm == 0.0 {
                 break;
             }
         }
-        let sol = best.unwrap_or_else(|| if flo.abs() < fhi.abs() { a } else { b }.clone());
+        let (plo, phi) = (lo.1[4] * scale, hi.1[4] * scale);
+        let sol = match best {
+            Some((_, _, Some(sol))) => sol,
+            Some((m, _, None)) => match solve_at(m, &lo, &hi) {
+                Ok(sol) => sol,
+                Err(_) => continue,
+            },
+            None => if flo.abs() < fhi.abs() { a } else { b }.clone(),
+        };
         let mu = sol.fp.multipliers;
         let mut angle = None;
         let mut note = detail.to_string();
@@ -1119,29 +1194,30 @@ fn locate_all(
             segment: 0,
         });
     }
-    // A change of the contact pattern that no grazing explains.
+    // A change of the contact pattern that no grazing explains: bisection on the count.
     if fa.contacts != fb.contacts && !graze_max && !graze_min {
-        let (mut lo, mut hi) = (0.0, ds);
-        let (mut plo, mut phi) = (a.u[4] * scale, b.u[4] * scale);
-        let mut best = b.clone();
+        let (mut lo, mut hi) = ((0.0, a.u), (ds, b.u));
         for _ in 0..40 {
-            if (phi - plo).abs() <= ctx.cs.locate_tolerance {
+            if resolved(&lo, &hi) {
                 break;
             }
-            let m = 0.5 * (lo + hi);
-            let Some((sol, t)) = eval(m, None) else {
+            let m = 0.5 * (lo.0 + hi.0);
+            let Some((um, _, t)) = eval(m, &lo, &hi, None) else {
                 break;
             };
-            let pm = sol.u[4] * scale;
             if t.contacts == fa.contacts {
-                lo = m;
-                plo = pm;
+                lo = (m, um);
             } else {
-                hi = m;
-                phi = pm;
-                best = sol;
+                hi = (m, um);
             }
         }
+        let (plo, phi) = (lo.1[4] * scale, hi.1[4] * scale);
+        // The located point on the far side (the new pattern), with its multipliers.
+        let best = if hi.0 < ds {
+            solve_at(hi.0, &hi, &hi).unwrap_or_else(|_| b.clone())
+        } else {
+            b.clone()
+        };
         out.push(Bifurcation {
             kind: BifurcationKind::ContactChange,
             param: 0.5 * (plo + phi),
@@ -1463,8 +1539,17 @@ pub fn run_family(
         let room = cs.max_branches - family.branches.len();
         // Where the budget runs out, the branches of [`Pending::rank`] come first; the cascades
         // of branches that are not period 1 wait while anything else can run (seeds included),
-        // so they get only the budget left over.
-        let demand = queue.len() + 2 * seeds.len();
+        // so they get only the budget left over. The demand counts the doublings a period-1
+        // cascade waiting may still switch onto (up to `max_period`), so its later branches,
+        // found only when their parents end, find the budget still there.
+        let cascade_room = |k: usize| (1..).take_while(|&n| k << n <= cs.max_period).count();
+        let demand = queue.len()
+            + 2 * seeds.len()
+            + queue
+                .iter()
+                .filter(|p| p.rank().0 == 0)
+                .map(|p| cascade_room(p.start.period))
+                .sum::<usize>();
         let defer = demand > room && (!seeds.is_empty() || queue.iter().any(|p| p.rank().0 < 2));
         let (mut wave, mut rest) = select_wave(std::mem::take(&mut queue), room, defer);
         if wave.is_empty() && defer {
