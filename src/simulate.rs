@@ -40,7 +40,12 @@ const COLLAPSE_MIN_STEPS: u64 = 4096;
 
 /// A cheap, shareable cancellation flag, polled inside long loops.
 #[derive(Clone, Debug, Default)]
-pub struct CancelToken(Arc<AtomicBool>);
+pub struct CancelToken {
+    flag: Arc<AtomicBool>,
+    /// The tokens this one was made from ([`CancelToken::child`], and theirs): cancelling
+    /// one of them cancels this.
+    parents: Vec<Arc<AtomicBool>>,
+}
 
 impl CancelToken {
     /// A token that is not cancelled.
@@ -48,15 +53,26 @@ impl CancelToken {
         Self::default()
     }
 
+    /// A token cancelled by its own [`CancelToken::cancel`] or by this one's (work that must
+    /// stop when its owner's does, and can also be stopped alone).
+    pub fn child(&self) -> Self {
+        let mut parents = self.parents.clone();
+        parents.push(self.flag.clone());
+        CancelToken {
+            flag: Arc::new(AtomicBool::new(false)),
+            parents,
+        }
+    }
+
     /// Ask every holder to stop.
     pub fn cancel(&self) {
-        self.0.store(true, Ordering::Relaxed);
+        self.flag.store(true, Ordering::Relaxed);
     }
 
     /// Whether cancellation was requested.
     #[inline]
     pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
+        self.flag.load(Ordering::Relaxed) || self.parents.iter().any(|p| p.load(Ordering::Relaxed))
     }
 
     /// `Err(SimError::Cancelled)` once cancelled.
@@ -483,6 +499,18 @@ impl Simulation {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_child_token_is_cancelled_by_its_parents_and_alone() {
+        let root = super::CancelToken::new();
+        let child = root.child();
+        let grandchild = child.child();
+        grandchild.cancel();
+        assert!(grandchild.is_cancelled() && !child.is_cancelled() && !root.is_cancelled());
+        let other = child.child();
+        root.cancel();
+        assert!(child.is_cancelled() && other.is_cancelled());
+    }
+
     use super::*;
     use crate::model::radius_and_rate;
 

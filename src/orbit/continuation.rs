@@ -1405,6 +1405,7 @@ pub struct FamilyProgress {
 
 /// A branch waiting to be continued: its first orbit, the range end it heads for, and the
 /// branch it was switched from.
+#[derive(Clone)]
 struct Pending {
     start: FixedPoint,
     towards: f64,
@@ -1412,7 +1413,18 @@ struct Pending {
     seed: SeedHalf,
     /// The period of the orbit that its cascade started from (its own, if not switched).
     root_period: usize,
+    /// Which job this is, the same on any number of threads (see [`JobKey`]).
+    key: JobKey,
 }
+
+/// A job's name in a family run: `[0]` the first orbit, `[1, n, h]` half h of the n-th seed of
+/// the sweep, `K ++ [2, c]` the c-th orbit switched onto from job K. A result computed ahead
+/// of its wave (see [`run_family`]) is found again under it.
+type JobKey = Vec<u32>;
+
+/// The branch index a job computed ahead of its wave names itself by (in a self-join), until
+/// its place is known.
+const AHEAD: usize = usize::MAX;
 
 impl Pending {
     /// Which branches the branch budget goes to first (smallest first): the period-1 branches
@@ -1539,7 +1551,9 @@ fn continue_pending(
 /// The branches waiting are continued in waves, in parallel (rayon, in the current thread
 /// pool); each compares its points with the branches of the earlier waves as it goes, and
 /// after the wave, in queue order, with those earlier in the same wave (cut short where it
-/// joins one), so the family does not depend on the number of threads.
+/// joins one), so the family does not depend on the number of threads. The wave waits for its
+/// last branch only; meanwhile the threads with nothing left of it continue, ahead of their
+/// wave, the orbits switched onto in the period-1 cascades and the next seed (see [`Exec`]).
 pub fn run_family(
     base: &Params,
     start: &State,
@@ -1549,9 +1563,21 @@ pub fn run_family(
     cancel: &CancelToken,
     progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<Family, OrbitError> {
-    use rayon::prelude::*;
-    use std::sync::Mutex;
+    run_family_counting(base, start, period, cs, os, cancel, progress).map(|(f, _)| f)
+}
+
+/// [`run_family`], with how many of its jobs ran ahead of their wave and were used.
+fn run_family_counting(
+    base: &Params,
+    start: &State,
+    period: Option<usize>,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    cancel: &CancelToken,
+    progress: &mut (dyn FnMut(FamilyProgress) + Send),
+) -> Result<(Family, usize), OrbitError> {
     use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{Arc, Mutex};
 
     cs.validate(base)?;
     os.validate()?;
@@ -1579,9 +1605,15 @@ pub fn run_family(
         parent: None,
         seed: SeedHalf::No,
         root_period: first_period,
+        key: vec![0],
     }];
-    let mut seeds = if cs.seed_steps > 0 {
+    let mut used_ahead = 0usize;
+    let mut seeds: Vec<Seed> = if cs.seed_steps > 0 {
         sweep_seeds(base, cs, os, cancel)?
+            .into_iter()
+            .enumerate()
+            .map(|(n, (p, x, k))| (n as u32, p, x, k))
+            .collect()
     } else {
         Vec::new()
     };
@@ -1591,202 +1623,546 @@ pub fn run_family(
         max_newton_iterations: os.max_newton_iterations.min(8),
         ..*os
     };
-    loop {
-        if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
-            break;
-        }
-        // The next seed that no branch has found yet, continued both ways, joins the wave of the
-        // branches waiting (so both cores have work); it is checked again after the wave
-        // against the branches computed in it before it.
-        // A seed of period k waits while a branch waiting has a period j with k = j·2ⁿ (n ≥ 0):
-        // it may lie on that branch or on the period-doubling cascade switched from it, and a
-        // branch cannot see the others of its wave as it goes. The seeds after it in sweep
-        // order do not wait for it (a period-3 window need not wait for the period-1 cascade).
-        let mut next = 0;
-        while let Some(&(seed_p, state, k)) = seeds.get(next) {
-            if queue.iter().any(|q| in_cascade_of(q.start.period, k)) {
-                next += 1;
-                continue;
-            }
-            seeds.remove(next);
-            let params = cs.param.with(base, seed_p);
-            let Ok(mut fp) = newton_fixed_point(&params, &state, k, &seed_os, cancel) else {
-                continue;
-            };
-            // Near a period doubling the sweep's transient decays slowly and a period-j orbit
-            // can pass for period k = 2j: continue it as the period-j orbit it is.
-            if let Some(j) = shorter_period(&fp.points, 1e-3)
-                && let Ok(short) = newton_fixed_point(&params, &fp.points[0], j, &seed_os, cancel)
-            {
-                fp = short;
-            }
-            let point = BranchPoint::new(seed_p, &fp);
-            if overlap.lies_on(&family.branches, 0, &point).is_some() {
-                continue;
-            }
-            let k_seed = fp.period;
-            queue.push(Pending {
-                start: fp.clone(),
-                towards: cs.range().0,
-                parent: None,
-                seed: SeedHalf::First,
-                root_period: k_seed,
+    let exec = Exec::new(rayon::current_num_threads().max(1));
+    let branches_done = AtomicUsize::new(0);
+    let report = |p: &BranchPoint| {
+        let points = points.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Ok(mut f) = progress.lock() {
+            f(FamilyProgress {
+                branches: branches_done.load(Ordering::Relaxed),
+                points,
+                param: p.param,
             });
-            queue.push(Pending {
-                start: fp,
-                towards: cs.range().1,
-                parent: None,
-                seed: SeedHalf::Second,
-                root_period: k_seed,
-            });
-            break;
         }
-        if queue.is_empty() {
-            break;
+    };
+    // Work run ahead of its wave stops when the family does.
+    let ahead_cancel = cancel.child();
+    let run = |job: &Pending, index: usize, existing: &[Branch], ahead: bool| {
+        let token = if ahead { &ahead_cancel } else { cancel };
+        continue_pending(base, job, cs, os, index, token, existing, &mut |p| {
+            report(p)
+        })
+    };
+    let polish = |seed: &Seed| polish_seed(base, cs, seed, &seed_os, &ahead_cancel);
+    let outcome = std::thread::scope(|scope| -> Result<(), OrbitError> {
+        for _ in 0..exec.threads {
+            scope.spawn(|| exec.work(&run, &polish, cs));
         }
-        let room = cs.max_branches - family.branches.len();
-        // Where the budget runs out, the branches of [`Pending::rank`] come first; the cascades
-        // of branches that are not period 1 wait while anything else can run (seeds included),
-        // so they get only the budget left over. The demand counts the doublings a period-1
-        // cascade waiting may still switch onto (up to `max_period`), so its later branches,
-        // found only when their parents end, find the budget still there.
-        let cascade_room = |k: usize| (1..).take_while(|&n| k << n <= cs.max_period).count();
-        let demand = queue.len()
-            + 2 * seeds.len()
-            + queue
-                .iter()
-                .filter(|p| p.rank().0 == 0)
-                .map(|p| cascade_room(p.start.period))
-                .sum::<usize>();
-        let defer = demand > room && (!seeds.is_empty() || queue.iter().any(|p| p.rank().0 < 2));
-        let (mut wave, mut rest) = select_wave(std::mem::take(&mut queue), room, defer);
-        if wave.is_empty() && defer {
-            (wave, rest) = select_wave(rest, room, false);
-        }
-        queue = rest;
-        if wave.is_empty() {
-            break;
-        }
-        let wave_start = family.branches.len();
-        let done = family.branches.len();
-        let existing = &family.branches;
-        // Longest first, so the last branch to start is a short one: a point costs about k
-        // periods of integration, so the period is the estimate. The results are put back in
-        // queue order, so the order of work changes nothing else.
-        let mut by_cost: Vec<usize> = (0..wave.len()).collect();
-        by_cost.sort_by_key(|&n| std::cmp::Reverse(wave[n].start.period));
-        let mut results: Vec<(usize, Result<Continued, OrbitError>)> = by_cost
-            .par_iter()
-            .map(|&n| {
-                let job = &wave[n];
-                let result = continue_pending(
-                    base,
-                    job,
-                    cs,
-                    os,
-                    wave_start + n,
-                    cancel,
-                    existing,
-                    &mut |p| {
-                        let points = points.fetch_add(1, Ordering::Relaxed) + 1;
-                        if let Ok(mut f) = progress.lock() {
-                            f(FamilyProgress {
-                                branches: done,
-                                points,
-                                param: p.param,
-                            });
-                        }
-                    },
-                );
-                (n, result)
-            })
-            .collect();
-        results.sort_by_key(|r| r.0);
-        let lengths: Vec<usize> = results
-            .iter()
-            .map(|r| r.1.as_ref().map_or(0, |c| c.branch.points.len()))
-            .collect();
-        let results = results.into_iter().map(|r| r.1);
-        // In queue order: drop a branch whose start lies on one computed before it (a seed
-        // found by a branch of the same wave), cut one short where it runs onto one. Of a seed's
-        // halves, one that could not take a step only repeats the seed: it is kept only if the
-        // other could not either (then the first half is the seed's one-point branch).
-        let mut seed_free = true;
-        let mut renumber: Vec<Option<usize>> = Vec::with_capacity(wave.len());
-        for (n, (job, result)) in wave.iter().zip(results).enumerate() {
-            let Continued {
-                mut branch,
-                mut bifs,
-                mut children,
-            } = result?;
-            let free = || {
-                overlap
-                    .lies_on(&family.branches, 0, &branch.points[0])
-                    .is_none()
-            };
-            let keep = match job.seed {
-                SeedHalf::No => free(),
-                SeedHalf::First => {
-                    seed_free = free();
-                    let other = lengths.get(n + 1).copied().unwrap_or(0);
-                    seed_free && (lengths[n] > 1 || other <= 1)
+        // However the waves end (an error, a panic), the threads stop, so the scope can end.
+        let _stop = StopOnDrop(|| {
+            ahead_cancel.cancel();
+            exec.finish();
+        });
+        loop {
+            if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
+                break;
+            }
+            // The next seed that no branch has found yet, continued both ways, joins the wave of
+            // the branches waiting (so both cores have work); it is checked again after the wave
+            // against the branches computed in it before it. A seed of period k waits while a
+            // branch waiting has a period j with k = j·2ⁿ (n ≥ 0): it may lie on that branch or on
+            // the period-doubling cascade switched from it, and a branch cannot see the others of
+            // its wave as it goes. The seeds after it in sweep order do not wait for it (a period-3
+            // window need not wait for the period-1 cascade).
+            let mut next = 0;
+            while let Some(seed) = seeds.get(next).copied() {
+                if queue.iter().any(|q| in_cascade_of(q.start.period, seed.3)) {
+                    next += 1;
+                    continue;
                 }
-                SeedHalf::Second => seed_free && lengths[n] > 1,
-            };
-            if !keep {
-                renumber.push(None);
-                continue;
-            }
-            let index = family.branches.len();
-            renumber.push(Some(index));
-            let same_wave = &family.branches[wave_start..];
-            let cut = (1..branch.points.len()).find_map(|i| {
-                overlap
-                    .lies_on(same_wave, wave_start, &branch.points[i])
-                    .map(|n| (i, n))
-            });
-            if let Some((i, n)) = cut {
-                branch.points.truncate(i + 1);
-                branch.end = BranchEnd::Joins {
-                    param: branch.points[i].param,
-                    branch: n,
+                seeds.remove(next);
+                let Some(fp) = polish_seed(base, cs, &seed, &seed_os, cancel) else {
+                    continue;
                 };
-                bifs.retain(|b| b.segment < i);
-                children.retain(|c| c.0 < i);
+                let point = BranchPoint::new(seed.1, &fp);
+                if overlap.lies_on(&family.branches, 0, &point).is_some() {
+                    continue;
+                }
+                queue.extend(seed_halves(fp, seed.0, cs));
+                break;
             }
-            for b in &mut bifs {
-                b.branch = index;
+            if queue.is_empty() {
+                break;
             }
-            if let BranchEnd::Joins { branch: n, .. } = &mut branch.end
-                && *n >= wave_start
-            {
-                // The in-flight self-join names the branch by its place in the wave.
-                *n = renumber
-                    .get(*n - wave_start)
-                    .copied()
-                    .flatten()
-                    .unwrap_or(index);
+            let room = cs.max_branches - family.branches.len();
+            // Where the budget runs out, the branches of [`Pending::rank`] come first; the cascades
+            // of branches that are not period 1 wait while anything else can run (seeds included),
+            // so they get only the budget left over. The demand counts the doublings a period-1
+            // cascade waiting may still switch onto (up to `max_period`), so its later branches,
+            // found only when their parents end, find the budget still there.
+            let cascade_room = |k: usize| (1..).take_while(|&n| k << n <= cs.max_period).count();
+            let demand = queue.len()
+                + 2 * seeds.len()
+                + queue
+                    .iter()
+                    .filter(|p| p.rank().0 == 0)
+                    .map(|p| cascade_room(p.start.period))
+                    .sum::<usize>();
+            let defer =
+                demand > room && (!seeds.is_empty() || queue.iter().any(|p| p.rank().0 < 2));
+            let (mut wave, mut rest) = select_wave(std::mem::take(&mut queue), room, defer);
+            if wave.is_empty() && defer {
+                (wave, rest) = select_wave(rest, room, false);
             }
-            family.bifurcations.extend(bifs);
-            family.branches.push(branch);
-            for (_, child, towards) in children {
-                let point = BranchPoint::new(cs.param.get(&child.params), &child);
-                if overlap.lies_on(&family.branches, 0, &point).is_none() {
-                    queue.push(Pending {
-                        start: child,
-                        towards,
-                        parent: Some(index),
-                        seed: SeedHalf::No,
-                        root_period: job.root_period,
-                    });
+            queue = rest;
+            if wave.is_empty() {
+                break;
+            }
+            let wave_start = family.branches.len();
+            branches_done.store(wave_start, Ordering::Relaxed);
+            let existing = Arc::new(family.branches.clone());
+            // Longest first, so the last branch to start is a short one: a point costs about k
+            // periods of integration, so the period is the estimate. The results are put back in
+            // queue order, so the order of work changes nothing else.
+            let mut by_cost: Vec<usize> = (0..wave.len()).collect();
+            by_cost.sort_by_key(|&n| std::cmp::Reverse(wave[n].start.period));
+            let mut results: Vec<(usize, Result<Continued, OrbitError>)> = exec
+                .run_wave(&wave, &by_cost, wave_start, &existing, &seeds)
+                .into_iter()
+                .enumerate()
+                .map(|(n, (result, ahead))| {
+                    let result = if ahead {
+                        used_ahead += 1;
+                        result.map(|c| {
+                            settle_ahead(c, &overlap, &existing, wave_start + n, wave[n].parent)
+                        })
+                    } else {
+                        result
+                    };
+                    (n, result)
+                })
+                .collect();
+            results.sort_by_key(|r| r.0);
+            let lengths: Vec<usize> = results
+                .iter()
+                .map(|r| r.1.as_ref().map_or(0, |c| c.branch.points.len()))
+                .collect();
+            let results = results.into_iter().map(|r| r.1);
+            // In queue order: drop a branch whose start lies on one computed before it (a seed
+            // found by a branch of the same wave), cut one short where it runs onto one. Of a
+            // seed's halves, one that could not take a step only repeats the seed: it is kept only
+            // if the other could not either (then the first half is the seed's one-point branch).
+            let mut seed_free = true;
+            let mut renumber: Vec<Option<usize>> = Vec::with_capacity(wave.len());
+            for (n, (job, result)) in wave.iter().zip(results).enumerate() {
+                let Continued {
+                    mut branch,
+                    mut bifs,
+                    children,
+                } = result?;
+                let mut children: Vec<(usize, (usize, FixedPoint, f64))> =
+                    children.into_iter().enumerate().collect();
+                let free = || {
+                    overlap
+                        .lies_on(&family.branches, 0, &branch.points[0])
+                        .is_none()
+                };
+                let keep = match job.seed {
+                    SeedHalf::No => free(),
+                    SeedHalf::First => {
+                        seed_free = free();
+                        let other = lengths.get(n + 1).copied().unwrap_or(0);
+                        seed_free && (lengths[n] > 1 || other <= 1)
+                    }
+                    SeedHalf::Second => seed_free && lengths[n] > 1,
+                };
+                if !keep {
+                    renumber.push(None);
+                    continue;
+                }
+                let index = family.branches.len();
+                renumber.push(Some(index));
+                let same_wave = &family.branches[wave_start..];
+                let cut = (1..branch.points.len()).find_map(|i| {
+                    overlap
+                        .lies_on(same_wave, wave_start, &branch.points[i])
+                        .map(|n| (i, n))
+                });
+                if let Some((i, n)) = cut {
+                    branch.points.truncate(i + 1);
+                    branch.end = BranchEnd::Joins {
+                        param: branch.points[i].param,
+                        branch: n,
+                    };
+                    bifs.retain(|b| b.segment < i);
+                    children.retain(|c| c.1.0 < i);
+                }
+                for b in &mut bifs {
+                    b.branch = index;
+                }
+                if let BranchEnd::Joins { branch: n, .. } = &mut branch.end
+                    && *n >= wave_start
+                {
+                    // The in-flight self-join names the branch by its place in the wave.
+                    *n = renumber
+                        .get(*n - wave_start)
+                        .copied()
+                        .flatten()
+                        .unwrap_or(index);
+                }
+                family.bifurcations.extend(bifs);
+                family.branches.push(branch);
+                for (c, (_, child, towards)) in children {
+                    let point = BranchPoint::new(cs.param.get(&child.params), &child);
+                    if overlap.lies_on(&family.branches, 0, &point).is_none() {
+                        queue.push(Pending {
+                            start: child,
+                            towards,
+                            parent: Some(index),
+                            seed: SeedHalf::No,
+                            root_period: job.root_period,
+                            key: child_key(&job.key, c),
+                        });
+                    }
                 }
             }
         }
-    }
+        Ok(())
+    });
+    outcome?;
     family
         .bifurcations
         .sort_by(|x, y| x.branch.cmp(&y.branch).then(x.param.total_cmp(&y.param)));
-    Ok(family)
+    Ok((family, used_ahead))
+}
+
+/// A periodic state of the coarse sweep: its place in the sweep's list, the parameter, the
+/// state and its period.
+type Seed = (u32, f64, State, usize);
+
+/// The orbit through a seed, polished by Newton's method (`None` where it does not converge).
+/// Near a period doubling the sweep's transient decays slowly and a period-j orbit can pass for
+/// period k = 2j: it is then the period-j orbit it is.
+fn polish_seed(
+    base: &Params,
+    cs: &ContinuationSettings,
+    seed: &Seed,
+    seed_os: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Option<FixedPoint> {
+    let &(_, p, state, k) = seed;
+    let params = cs.param.with(base, p);
+    let mut fp = newton_fixed_point(&params, &state, k, seed_os, cancel).ok()?;
+    if let Some(j) = shorter_period(&fp.points, 1e-3)
+        && let Ok(short) = newton_fixed_point(&params, &fp.points[0], j, seed_os, cancel)
+    {
+        fp = short;
+    }
+    Some(fp)
+}
+
+/// The two halves of seed `n` (the orbit `fp`), continued towards either end of the range.
+fn seed_halves(fp: FixedPoint, n: u32, cs: &ContinuationSettings) -> [Pending; 2] {
+    let k = fp.period;
+    [
+        Pending {
+            start: fp.clone(),
+            towards: cs.range().0,
+            parent: None,
+            seed: SeedHalf::First,
+            root_period: k,
+            key: vec![1, n, 0],
+        },
+        Pending {
+            start: fp,
+            towards: cs.range().1,
+            parent: None,
+            seed: SeedHalf::Second,
+            root_period: k,
+            key: vec![1, n, 1],
+        },
+    ]
+}
+
+/// Runs its closure when dropped.
+struct StopOnDrop<F: FnMut()>(F);
+
+impl<F: FnMut()> Drop for StopOnDrop<F> {
+    fn drop(&mut self) {
+        (self.0)()
+    }
+}
+
+/// The key of the c-th orbit switched onto from job `parent`.
+fn child_key(parent: &JobKey, c: usize) -> JobKey {
+    let mut key = parent.clone();
+    key.extend([2, c as u32]);
+    key
+}
+
+/// The family's threads and the work they share (see [`run_family`]): the jobs of the current
+/// wave, and the orbits switched onto from the period-1 cascades' branches, which a thread with
+/// nothing of the wave left to start runs ahead of their wave instead of waiting at its end (the
+/// next wave would run them anyway, unless the budget or a join drops them). A result computed
+/// ahead saw only the branches before the wave it was started in, and is settled against those
+/// of its own wave ([`settle_ahead`]), so the family is the same on any number of threads. On one
+/// thread nothing runs ahead.
+struct Exec {
+    threads: usize,
+    shared: std::sync::Mutex<Shared>,
+    changed: std::sync::Condvar,
+}
+
+/// What [`Exec`]'s threads share.
+struct Shared {
+    /// Jobs of the current wave not yet started: place in the wave, the job, the wave's first
+    /// branch index and the branches before it.
+    wave: std::collections::VecDeque<(usize, Pending, usize, std::sync::Arc<Vec<Branch>>)>,
+    /// Orbits that may run ahead, the most important first ([`Pending::rank`]).
+    candidates: Vec<Pending>,
+    /// The seeds not yet admitted, in the order they would be: they may run ahead after the
+    /// candidates.
+    seeds: Vec<Seed>,
+    /// Jobs started (in a wave or ahead).
+    started: std::collections::HashSet<JobKey>,
+    /// Results by job, with whether the job ran ahead.
+    done: std::collections::HashMap<JobKey, (Result<Continued, OrbitError>, bool)>,
+    /// The branches of the family now (for a job run ahead).
+    branches: std::sync::Arc<Vec<Branch>>,
+    finished: bool,
+}
+
+/// A job for a thread of [`Exec`].
+enum Task {
+    /// A job of the wave: its place, the job, the wave's first index, its branches.
+    Wave(usize, Pending, usize, std::sync::Arc<Vec<Branch>>),
+    /// A job run ahead of its wave, with the branches known now.
+    Ahead(Pending, std::sync::Arc<Vec<Branch>>),
+    /// A seed's two halves run ahead, with the branches known now.
+    AheadSeed(Seed, std::sync::Arc<Vec<Branch>>),
+}
+
+impl Exec {
+    fn new(threads: usize) -> Self {
+        Exec {
+            threads,
+            shared: std::sync::Mutex::new(Shared {
+                wave: Default::default(),
+                candidates: Vec::new(),
+                seeds: Vec::new(),
+                started: Default::default(),
+                done: Default::default(),
+                branches: Default::default(),
+                finished: false,
+            }),
+            changed: std::sync::Condvar::new(),
+        }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Shared> {
+        self.shared.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// A thread's loop: jobs of the wave first, then (on more than one thread) jobs ahead, else
+    /// wait; until [`Exec::finish`].
+    fn work<F, P>(&self, run: &F, polish: &P, cs: &ContinuationSettings)
+    where
+        F: Fn(&Pending, usize, &[Branch], bool) -> Result<Continued, OrbitError>,
+        P: Fn(&Seed) -> Option<FixedPoint>,
+    {
+        let mut sh = self.lock();
+        loop {
+            if sh.finished {
+                return;
+            }
+            let task = if let Some((n, job, start, existing)) = sh.wave.pop_front() {
+                Some(Task::Wave(n, job, start, existing))
+            } else if self.threads > 1 {
+                let next = sh
+                    .candidates
+                    .iter()
+                    .position(|p| !sh.started.contains(&p.key));
+                let job = next.map(|i| {
+                    let job = sh.candidates.remove(i);
+                    sh.started.insert(job.key.clone());
+                    Task::Ahead(job, sh.branches.clone())
+                });
+                job.or_else(|| {
+                    // Only the next seed: the later ones mostly lie on the branches it and
+                    // the waves before it find, and would be continued for nothing.
+                    let seed = *sh
+                        .seeds
+                        .first()
+                        .filter(|s| !sh.started.contains(&vec![1, s.0, 0]))?;
+                    sh.started.insert(vec![1, seed.0, 0]);
+                    sh.started.insert(vec![1, seed.0, 1]);
+                    Some(Task::AheadSeed(seed, sh.branches.clone()))
+                })
+            } else {
+                None
+            };
+            let Some(task) = task else {
+                sh = self.changed.wait(sh).unwrap_or_else(|e| e.into_inner());
+                continue;
+            };
+            drop(sh);
+            let (job, result, ahead) = match task {
+                Task::Wave(n, job, start, existing) => {
+                    let result = run(&job, start + n, &existing, false);
+                    (job, result, false)
+                }
+                Task::Ahead(job, existing) => {
+                    let result = run(&job, AHEAD, &existing, true);
+                    (job, result, true)
+                }
+                Task::AheadSeed(seed, existing) => {
+                    let halves = polish(&seed).map(|fp| seed_halves(fp, seed.0, cs));
+                    let results = halves.map(|[first, second]| {
+                        let r = run(&first, AHEAD, &existing, true);
+                        [
+                            (first, r),
+                            (second.clone(), run(&second, AHEAD, &existing, true)),
+                        ]
+                    });
+                    sh = self.lock();
+                    let [first, second] = [vec![1, seed.0, 0], vec![1, seed.0, 1]];
+                    match results {
+                        Some(halves) => {
+                            for (job, r) in halves {
+                                match r {
+                                    Ok(c) => {
+                                        sh.done.insert(job.key, (Ok(c), true));
+                                    }
+                                    Err(_) => {
+                                        sh.started.remove(&job.key);
+                                    }
+                                }
+                            }
+                        }
+                        None => {
+                            sh.started.remove(&first);
+                            sh.started.remove(&second);
+                        }
+                    }
+                    self.changed.notify_all();
+                    continue;
+                }
+            };
+            sh = self.lock();
+            match &result {
+                Ok(c) if job.root_period == 1 => {
+                    for (c, (_, child, towards)) in c.children.iter().enumerate() {
+                        let key = child_key(&job.key, c);
+                        if !sh.started.contains(&key) {
+                            sh.candidates.push(Pending {
+                                start: child.clone(),
+                                towards: *towards,
+                                parent: None,
+                                seed: SeedHalf::No,
+                                root_period: job.root_period,
+                                key,
+                            });
+                        }
+                    }
+                    sh.candidates.sort_by_key(|p| p.rank());
+                }
+                _ => {}
+            }
+            if ahead && result.is_err() {
+                // Stopped (the family ended) or failed: the wave runs it again if it needs it.
+                sh.started.remove(&job.key);
+            } else {
+                sh.done.insert(job.key, (result, ahead));
+            }
+            self.changed.notify_all();
+        }
+    }
+
+    /// Run the jobs of a wave (`order`: their places, the longest first) whose first branch is
+    /// `start`, against `existing`, waiting for those already running ahead; their results in
+    /// wave order, with whether each ran ahead.
+    fn run_wave(
+        &self,
+        wave: &[Pending],
+        order: &[usize],
+        start: usize,
+        existing: &std::sync::Arc<Vec<Branch>>,
+        seeds: &[Seed],
+    ) -> Vec<(Result<Continued, OrbitError>, bool)> {
+        let mut sh = self.lock();
+        sh.branches = existing.clone();
+        sh.seeds = seeds.to_vec();
+        for &n in order {
+            if !sh.started.contains(&wave[n].key) {
+                sh.started.insert(wave[n].key.clone());
+                sh.wave
+                    .push_back((n, wave[n].clone(), start, existing.clone()));
+            }
+        }
+        self.changed.notify_all();
+        loop {
+            // A job run ahead that failed is started again here.
+            for &n in order {
+                let key = &wave[n].key;
+                if !sh.started.contains(key) && !sh.done.contains_key(key) {
+                    sh.started.insert(key.clone());
+                    sh.wave
+                        .push_back((n, wave[n].clone(), start, existing.clone()));
+                    self.changed.notify_all();
+                }
+            }
+            if wave.iter().all(|j| sh.done.contains_key(&j.key)) {
+                break;
+            }
+            sh = self.changed.wait(sh).unwrap_or_else(|e| e.into_inner());
+        }
+        wave.iter()
+            .map(|j| {
+                sh.done
+                    .remove(&j.key)
+                    .unwrap_or((Err(OrbitError::Cancelled), false))
+            })
+            .collect()
+    }
+
+    /// Stop the threads (after their current job).
+    fn finish(&self) {
+        self.lock().finished = true;
+        self.changed.notify_all();
+    }
+}
+
+/// A result computed ahead of its wave, as the wave would have computed it: that run saw only
+/// the branches before the wave it was started in, and ran on where it now joins one of
+/// `existing`. The continuation depends on the branches it is compared with only through where
+/// it stops, so cutting it at its first point on one of `existing` (as [`continue_branch_beside`]
+/// stops, a shorter period taking precedence) gives the same branch, events and switches.
+/// `index` is its place in the family; `parent` the branch it was switched from.
+fn settle_ahead(
+    mut c: Continued,
+    overlap: &Overlap,
+    existing: &[Branch],
+    index: usize,
+    parent: Option<usize>,
+) -> Continued {
+    let branch = &mut c.branch;
+    branch.parent = parent;
+    let last = branch.points.len().saturating_sub(1);
+    let cut = (1..branch.points.len()).find_map(|i| {
+        overlap
+            .lies_on(existing, 0, &branch.points[i])
+            .map(|n| (i, n))
+    });
+    if let Some((i, n)) = cut
+        && !(i == last && matches!(branch.end, BranchEnd::ShorterPeriod { .. }))
+    {
+        branch.points.truncate(i + 1);
+        branch.end = BranchEnd::Joins {
+            param: branch.points[i].param,
+            branch: n,
+        };
+        c.bifs.retain(|b| b.segment < i);
+        c.children.retain(|ch| ch.0 < i);
+    }
+    if let BranchEnd::Joins { branch: n, .. } = &mut c.branch.end
+        && *n == AHEAD
+    {
+        *n = index;
+    }
+    for b in &mut c.bifs {
+        b.branch = index;
+    }
+    c
 }
 
 /// The branches of the next wave, at most `room`, in [`Pending::rank`] order (stable, so a
@@ -2002,6 +2378,10 @@ mod tests {
     /// branches cover, and the period-1 orbit at 4.55 looks like period 2 to it), on `threads`
     /// threads.
     fn cascade_family(threads: usize) -> Family {
+        cascade_family_counting(threads).0
+    }
+
+    fn cascade_family_counting(threads: usize) -> (Family, usize) {
         let cs = ContinuationSettings {
             from: 4.5,
             to: 5.0,
@@ -2014,7 +2394,7 @@ mod tests {
             .build()
             .unwrap()
             .install(|| {
-                run_family(
+                run_family_counting(
                     &Params::PAPER,
                     &Rotor::initial_state(),
                     None,
@@ -2055,8 +2435,12 @@ mod tests {
     #[test]
     fn the_family_is_the_same_on_one_and_two_threads() {
         let one = serde_json::to_string(one_thread_family()).unwrap();
-        let two = serde_json::to_string(&cascade_family(2)).unwrap();
+        let (two, ahead) = cascade_family_counting(2);
+        let two = serde_json::to_string(&two).unwrap();
         assert!(one == two, "the family depends on the number of threads");
+        // Which jobs run ahead depends on timing; on two threads the idle one takes the next
+        // seed or a cascade's orbit at once, and the wave after uses it.
+        assert!(ahead > 0, "no job ran ahead of its wave on two threads");
     }
 
     #[test]
@@ -2200,6 +2584,7 @@ mod tests {
             parent: None,
             seed,
             root_period,
+            key: vec![period as u32, root_period as u32],
         }
     }
 
