@@ -1553,7 +1553,7 @@ fn continue_pending(
 /// after the wave, in queue order, with those earlier in the same wave (cut short where it
 /// joins one), so the family does not depend on the number of threads. The wave waits for its
 /// last branch only; meanwhile the threads with nothing left of it continue, ahead of their
-/// wave, the orbits switched onto in the period-1 cascades and the next seed (see [`Exec`]).
+/// wave, the orbits switched onto in the cascades and the next seed (see [`Exec`]).
 pub fn run_family(
     base: &Params,
     start: &State,
@@ -1644,9 +1644,18 @@ fn run_family_counting(
         })
     };
     let polish = |seed: &Seed| polish_seed(base, cs, seed, &seed_os, &ahead_cancel);
+    let ahead_overlap = Overlap {
+        base,
+        param: cs.param,
+        os,
+        cancel: &ahead_cancel,
+    };
+    let known = |point: &BranchPoint, branches: &[Branch]| {
+        ahead_overlap.lies_on(branches, 0, point).is_some()
+    };
     let outcome = std::thread::scope(|scope| -> Result<(), OrbitError> {
         for _ in 0..exec.threads {
-            scope.spawn(|| exec.work(&run, &polish, cs));
+            scope.spawn(|| exec.work(&run, &polish, &known, cs));
         }
         // However the waves end (an error, a panic), the threads stop, so the scope can end.
         let _stop = StopOnDrop(|| {
@@ -1891,9 +1900,10 @@ fn child_key(parent: &JobKey, c: usize) -> JobKey {
 }
 
 /// The family's threads and the work they share (see [`run_family`]): the jobs of the current
-/// wave, and the orbits switched onto from the period-1 cascades' branches, which a thread with
-/// nothing of the wave left to start runs ahead of their wave instead of waiting at its end (the
-/// next wave would run them anyway, unless the budget or a join drops them). A result computed
+/// wave, and work that a thread with nothing of the wave left to start runs ahead of its wave
+/// instead of waiting at the wave's end: the orbits switched onto in the period-1 cascades, then
+/// the next seed that lies on no branch known then, then the orbits switched onto in the other
+/// cascades (a later wave runs them anyway, unless the budget or a join drops them). A result computed
 /// ahead saw only the branches before the wave it was started in, and is settled against those
 /// of its own wave ([`settle_ahead`]), so the family is the same on any number of threads. On one
 /// thread nothing runs ahead.
@@ -1913,6 +1923,8 @@ struct Shared {
     /// The seeds not yet admitted, in the order they would be: they may run ahead after the
     /// candidates.
     seeds: Vec<Seed>,
+    /// Seeds found on a known branch when about to run ahead (not tried again).
+    skipped: std::collections::HashSet<u32>,
     /// Jobs started (in a wave or ahead).
     started: std::collections::HashSet<JobKey>,
     /// Results by job, with whether the job ran ahead.
@@ -1928,8 +1940,8 @@ enum Task {
     Wave(usize, Pending, usize, std::sync::Arc<Vec<Branch>>),
     /// A job run ahead of its wave, with the branches known now.
     Ahead(Pending, std::sync::Arc<Vec<Branch>>),
-    /// A seed's two halves run ahead, with the branches known now.
-    AheadSeed(Seed, std::sync::Arc<Vec<Branch>>),
+    /// A seed's two halves run ahead, with the branches before the wave and those of it ended.
+    AheadSeed(Seed, std::sync::Arc<Vec<Branch>>, Vec<Branch>),
 }
 
 impl Exec {
@@ -1940,6 +1952,7 @@ impl Exec {
                 wave: Default::default(),
                 candidates: Vec::new(),
                 seeds: Vec::new(),
+                skipped: Default::default(),
                 started: Default::default(),
                 done: Default::default(),
                 branches: Default::default(),
@@ -1955,10 +1968,11 @@ impl Exec {
 
     /// A thread's loop: jobs of the wave first, then (on more than one thread) jobs ahead, else
     /// wait; until [`Exec::finish`].
-    fn work<F, P>(&self, run: &F, polish: &P, cs: &ContinuationSettings)
+    fn work<F, P, K>(&self, run: &F, polish: &P, known: &K, cs: &ContinuationSettings)
     where
         F: Fn(&Pending, usize, &[Branch], bool) -> Result<Continued, OrbitError>,
         P: Fn(&Seed) -> Option<FixedPoint>,
+        K: Fn(&BranchPoint, &[Branch]) -> bool,
     {
         let mut sh = self.lock();
         loop {
@@ -1968,26 +1982,37 @@ impl Exec {
             let task = if let Some((n, job, start, existing)) = sh.wave.pop_front() {
                 Some(Task::Wave(n, job, start, existing))
             } else if self.threads > 1 {
-                let next = sh
-                    .candidates
-                    .iter()
-                    .position(|p| !sh.started.contains(&p.key));
-                let job = next.map(|i| {
+                // Period-1 cascades first, then the next seed, then the other cascades (which
+                // the budget may defer or drop).
+                let candidate = |sh: &mut Shared, ranks: u8| {
+                    let i = sh
+                        .candidates
+                        .iter()
+                        .position(|p| p.rank().0 <= ranks && !sh.started.contains(&p.key))?;
                     let job = sh.candidates.remove(i);
                     sh.started.insert(job.key.clone());
-                    Task::Ahead(job, sh.branches.clone())
-                });
-                job.or_else(|| {
-                    // Only the next seed: the later ones mostly lie on the branches it and
-                    // the waves before it find, and would be continued for nothing.
-                    let seed = *sh
-                        .seeds
-                        .first()
-                        .filter(|s| !sh.started.contains(&vec![1, s.0, 0]))?;
-                    sh.started.insert(vec![1, seed.0, 0]);
-                    sh.started.insert(vec![1, seed.0, 1]);
-                    Some(Task::AheadSeed(seed, sh.branches.clone()))
-                })
+                    Some(Task::Ahead(job, sh.branches.clone()))
+                };
+                candidate(&mut sh, 0)
+                    .or_else(|| {
+                        // The next seed that does not lie on a branch known now (before the
+                        // wave, or of it and ended): the later ones mostly lie on the branches
+                        // it and the waves before it find.
+                        let seed = *sh.seeds.iter().find(|s| !sh.skipped.contains(&s.0))?;
+                        if sh.started.contains(&vec![1, seed.0, 0]) {
+                            return None;
+                        }
+                        sh.started.insert(vec![1, seed.0, 0]);
+                        sh.started.insert(vec![1, seed.0, 1]);
+                        let recent: Vec<Branch> = sh
+                            .done
+                            .values()
+                            .filter_map(|r| r.0.as_ref().ok())
+                            .map(|c| c.branch.clone())
+                            .collect();
+                        Some(Task::AheadSeed(seed, sh.branches.clone(), recent))
+                    })
+                    .or_else(|| candidate(&mut sh, 2))
             } else {
                 None
             };
@@ -2005,8 +2030,19 @@ impl Exec {
                     let result = run(&job, AHEAD, &existing, true);
                     (job, result, true)
                 }
-                Task::AheadSeed(seed, existing) => {
-                    let halves = polish(&seed).map(|fp| seed_halves(fp, seed.0, cs));
+                Task::AheadSeed(seed, existing, recent) => {
+                    let fp = polish(&seed);
+                    if fp.as_ref().is_some_and(|fp| {
+                        let point = BranchPoint::new(seed.1, fp);
+                        known(&point, &existing) || known(&point, &recent)
+                    }) {
+                        sh = self.lock();
+                        sh.skipped.insert(seed.0);
+                        sh.started.remove(&vec![1, seed.0, 0]);
+                        sh.started.remove(&vec![1, seed.0, 1]);
+                        continue;
+                    }
+                    let halves = fp.map(|fp| seed_halves(fp, seed.0, cs));
                     let results = halves.map(|[first, second]| {
                         let r = run(&first, AHEAD, &existing, true);
                         [
@@ -2039,24 +2075,21 @@ impl Exec {
                 }
             };
             sh = self.lock();
-            match &result {
-                Ok(c) if job.root_period == 1 => {
-                    for (c, (_, child, towards)) in c.children.iter().enumerate() {
-                        let key = child_key(&job.key, c);
-                        if !sh.started.contains(&key) {
-                            sh.candidates.push(Pending {
-                                start: child.clone(),
-                                towards: *towards,
-                                parent: None,
-                                seed: SeedHalf::No,
-                                root_period: job.root_period,
-                                key,
-                            });
-                        }
+            if let Ok(c) = &result {
+                for (c, (_, child, towards)) in c.children.iter().enumerate() {
+                    let key = child_key(&job.key, c);
+                    if !sh.started.contains(&key) {
+                        sh.candidates.push(Pending {
+                            start: child.clone(),
+                            towards: *towards,
+                            parent: None,
+                            seed: SeedHalf::No,
+                            root_period: job.root_period,
+                            key,
+                        });
                     }
-                    sh.candidates.sort_by_key(|p| p.rank());
                 }
-                _ => {}
+                sh.candidates.sort_by_key(|p| p.rank());
             }
             if ahead && result.is_err() {
                 // Stopped (the family ended) or failed: the wave runs it again if it needs it.
