@@ -1292,15 +1292,7 @@ fn switch_at_fixed_parameter(
 ) -> Result<FixedPoint, OrbitError> {
     let k = pd.period;
     check_period(2 * k)?;
-    let m = pd.monodromy.ok_or(OrbitError::Singular)?;
-    let mu = pd
-        .multipliers
-        .iter()
-        .filter(|m| m[1].abs() < 1e-8)
-        .map(|m| m[0])
-        .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()))
-        .unwrap_or(-1.0);
-    let v = real_eigenvector(&m, mu);
+    let (_, v) = doubling_eigenvector(pd)?;
     let ps = pd.param + dir * offset;
     let params = param.with(base, ps);
     let parent = newton_fixed_point(&params, &pd.state, k, os, cancel)?;
@@ -1326,6 +1318,19 @@ fn switch_at_fixed_parameter(
     Err(last)
 }
 
+/// The monodromy at a period doubling and the unit eigenvector of its real multiplier nearest −1.
+fn doubling_eigenvector(pd: &Bifurcation) -> Result<(Matrix, State), OrbitError> {
+    let m = pd.monodromy.ok_or(OrbitError::Singular)?;
+    let mu = pd
+        .multipliers
+        .iter()
+        .filter(|m| m[1].abs() < 1e-8)
+        .map(|m| m[0])
+        .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()))
+        .unwrap_or(-1.0);
+    Ok((m, real_eigenvector(&m, mu)))
+}
+
 /// The arclength switch of [`switch_at_period_doubling`].
 fn switch_by_arclength(
     base: &Params,
@@ -1336,15 +1341,7 @@ fn switch_by_arclength(
 ) -> Result<(FixedPoint, f64), OrbitError> {
     let k = pd.period;
     check_period(2 * k)?;
-    let m = pd.monodromy.ok_or(OrbitError::Singular)?;
-    let mu = pd
-        .multipliers
-        .iter()
-        .filter(|m| m[1].abs() < 1e-8)
-        .map(|m| m[0])
-        .min_by(|x, y| (x + 1.0).abs().total_cmp(&(y + 1.0).abs()))
-        .unwrap_or(-1.0);
-    let v = real_eigenvector(&m, mu);
+    let (m, v) = doubling_eigenvector(pd)?;
     let at = |k| Ctx {
         base,
         cs,
@@ -1458,7 +1455,18 @@ enum SeedHalf {
 struct Continued {
     branch: Branch,
     bifs: Vec<Bifurcation>,
-    children: Vec<(usize, FixedPoint, f64)>,
+    children: Vec<Child>,
+}
+
+/// An orbit switched onto at a period doubling of a branch: its number among the branch's
+/// switches (part of its [`JobKey`], the same however the branch is cut later), the branch point
+/// index after which its doubling lies, the orbit, and the range end it heads for.
+#[derive(Clone)]
+struct Child {
+    ordinal: usize,
+    segment: usize,
+    start: FixedPoint,
+    towards: f64,
 }
 
 /// Continue one pending branch (ending where it joins one of `existing`) and switch at its
@@ -1529,7 +1537,12 @@ fn continue_pending(
                 } else {
                     cs.range().0
                 };
-                children.push((pd.segment, child, target));
+                children.push(Child {
+                    ordinal: children.len(),
+                    segment: pd.segment,
+                    start: child,
+                    towards: target,
+                });
             }
         }
     }
@@ -1548,8 +1561,8 @@ fn continue_pending(
 ///
 /// No orbit is continued twice: a seed or a switched orbit that lies on a branch already
 /// computed is not continued, and a branch ends ([`BranchEnd::Joins`]) where it runs onto one.
-/// The branches waiting are continued in waves, in parallel (rayon, in the current thread
-/// pool); each compares its points with the branches of the earlier waves as it goes, and
+/// The branches waiting are continued in waves, in parallel (on as many threads as the current
+/// rayon pool has); each compares its points with the branches of the earlier waves as it goes, and
 /// after the wave, in queue order, with those earlier in the same wave (cut short where it
 /// joins one), so the family does not depend on the number of threads. The wave waits for its
 /// last branch only; meanwhile the threads with nothing left of it continue, ahead of their
@@ -1654,14 +1667,14 @@ fn run_family_counting(
         ahead_overlap.lies_on(branches, 0, point).is_some()
     };
     let outcome = std::thread::scope(|scope| -> Result<(), OrbitError> {
-        for _ in 0..exec.threads {
-            scope.spawn(|| exec.work(&run, &polish, &known, cs));
-        }
         // However the waves end (an error, a panic), the threads stop, so the scope can end.
         let _stop = StopOnDrop(|| {
             ahead_cancel.cancel();
             exec.finish();
         });
+        for _ in 0..exec.threads {
+            scope.spawn(|| exec.work(&run, &polish, &known, cs));
+        }
         loop {
             if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
                 break;
@@ -1757,10 +1770,8 @@ fn run_family_counting(
                 let Continued {
                     mut branch,
                     mut bifs,
-                    children,
+                    mut children,
                 } = result?;
-                let mut children: Vec<(usize, (usize, FixedPoint, f64))> =
-                    children.into_iter().enumerate().collect();
                 let free = || {
                     overlap
                         .lies_on(&family.branches, 0, &branch.points[0])
@@ -1794,7 +1805,7 @@ fn run_family_counting(
                         branch: n,
                     };
                     bifs.retain(|b| b.segment < i);
-                    children.retain(|c| c.1.0 < i);
+                    children.retain(|c| c.segment < i);
                 }
                 for b in &mut bifs {
                     b.branch = index;
@@ -1811,7 +1822,13 @@ fn run_family_counting(
                 }
                 family.bifurcations.extend(bifs);
                 family.branches.push(branch);
-                for (c, (_, child, towards)) in children {
+                for Child {
+                    ordinal: c,
+                    start: child,
+                    towards,
+                    ..
+                } in children
+                {
                     let point = BranchPoint::new(cs.param.get(&child.params), &child);
                     if overlap.lies_on(&family.branches, 0, &point).is_none() {
                         queue.push(Pending {
@@ -1932,6 +1949,8 @@ struct Shared {
     /// The branches of the family now (for a job run ahead).
     branches: std::sync::Arc<Vec<Branch>>,
     finished: bool,
+    /// A thread panicked.
+    panicked: bool,
 }
 
 /// A job for a thread of [`Exec`].
@@ -1957,6 +1976,7 @@ impl Exec {
                 done: Default::default(),
                 branches: Default::default(),
                 finished: false,
+                panicked: false,
             }),
             changed: std::sync::Condvar::new(),
         }
@@ -1974,6 +1994,16 @@ impl Exec {
         P: Fn(&Seed) -> Option<FixedPoint>,
         K: Fn(&BranchPoint, &[Branch]) -> bool,
     {
+        // A thread that panics ends the family: the wave stops waiting, the others stop, and
+        // the scope passes the panic on.
+        let _panic = StopOnDrop(|| {
+            if std::thread::panicking() {
+                let mut sh = self.lock();
+                sh.finished = true;
+                sh.panicked = true;
+                self.changed.notify_all();
+            }
+        });
         let mut sh = self.lock();
         loop {
             if sh.finished {
@@ -2040,6 +2070,8 @@ impl Exec {
                         sh.skipped.insert(seed.0);
                         sh.started.remove(&vec![1, seed.0, 0]);
                         sh.started.remove(&vec![1, seed.0, 1]);
+                        // The wave may be waiting for these halves: it runs them itself now.
+                        self.changed.notify_all();
                         continue;
                     }
                     let halves = fp.map(|fp| seed_halves(fp, seed.0, cs));
@@ -2060,12 +2092,15 @@ impl Exec {
                                         sh.done.insert(job.key, (Ok(c), true));
                                     }
                                     Err(_) => {
+                                        sh.skipped.insert(seed.0);
                                         sh.started.remove(&job.key);
                                     }
                                 }
                             }
                         }
                         None => {
+                            // Not tried again ahead; the wave polishes it itself if it comes.
+                            sh.skipped.insert(seed.0);
                             sh.started.remove(&first);
                             sh.started.remove(&second);
                         }
@@ -2076,12 +2111,12 @@ impl Exec {
             };
             sh = self.lock();
             if let Ok(c) = &result {
-                for (c, (_, child, towards)) in c.children.iter().enumerate() {
-                    let key = child_key(&job.key, c);
+                for child in &c.children {
+                    let key = child_key(&job.key, child.ordinal);
                     if !sh.started.contains(&key) {
                         sh.candidates.push(Pending {
-                            start: child.clone(),
-                            towards: *towards,
+                            start: child.start.clone(),
+                            towards: child.towards,
                             parent: None,
                             seed: SeedHalf::No,
                             root_period: job.root_period,
@@ -2134,7 +2169,7 @@ impl Exec {
                     self.changed.notify_all();
                 }
             }
-            if wave.iter().all(|j| sh.done.contains_key(&j.key)) {
+            if sh.panicked || wave.iter().all(|j| sh.done.contains_key(&j.key)) {
                 break;
             }
             sh = self.changed.wait(sh).unwrap_or_else(|e| e.into_inner());
@@ -2185,7 +2220,7 @@ fn settle_ahead(
             branch: n,
         };
         c.bifs.retain(|b| b.segment < i);
-        c.children.retain(|ch| ch.0 < i);
+        c.children.retain(|ch| ch.segment < i);
     }
     if let BranchEnd::Joins { branch: n, .. } = &mut c.branch.end
         && *n == AHEAD
