@@ -34,10 +34,16 @@
 //! * contact changes: the number of contact intervals per orbit changes with neither of the above.
 //!
 //! Each is located by the Illinois variant of regula falsi (bisection for the contact count) on the
-//! arclength between the two points, every trial point being a corrected branch point, until the
-//! bracket is at most `locate_tolerance` wide in the parameter or 40 trials were spent. The
-//! reported `accuracy` is the final bracket's half-width (never better than the integration
-//! tolerance allows: near the zero the test function is as noisy as the map).
+//! arclength between the two points, every trial point being a corrected branch point (started on
+//! the bracket's chord; for grazing and contact changes without its monodromy), until the bracket
+//! is at most `locate_tolerance` wide in the parameter or in arclength (where the map jumps) or 40
+//! trials were spent. The reported `accuracy` is the final bracket's half-width in the parameter
+//! (never better than the integration tolerance allows: near the zero the test function is as
+//! noisy as the map; two branches through different points can place the same doubling 1e-7
+//! apart at the default tolerance).
+//!
+//! At a period doubling the period-2k branch is switched onto by pseudo-arclength along the
+//! eigenvector of the multiplier −1 with the parameter free ([`switch_at_period_doubling`]).
 
 use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
