@@ -248,8 +248,9 @@ impl Controller {
 }
 
 /// The first crossing of a switching function along a step: the smallest θ ∈ (0, 1] (to within
-/// `theta_tol`, from the far side) at which `s(θ)` has left the side the step starts on (s > 0
-/// when `positive`, s ≤ 0 otherwise), `s_start` = s(0).
+/// `theta_tol`, from the far side, or exactly where an iterate finds s(θ) = 0) at which `s(θ)`
+/// has left the side the step starts on (s > 0 when `positive`, s ≤ 0 otherwise),
+/// `s_start` = s(0).
 ///
 /// s is sampled at θ = ¼, ½, ¾, 1; the first sample on the other side brackets the crossing, which
 /// is then refined by the Illinois variant of regula falsi (at most 60 evaluations, superlinear on
@@ -286,6 +287,11 @@ pub fn first_crossing(
             m = 0.5 * (lo + hi);
         }
         let v = s(m);
+        if v == 0.0 {
+            // On the surface exactly: that is the crossing (the far end of the bracket may be
+            // anywhere past it).
+            return Some(m);
+        }
         if on_other_side(v) {
             hi = m;
             s_hi = v;
@@ -301,7 +307,7 @@ pub fn first_crossing(
             }
             last_side = 1;
         }
-        if hi - lo <= theta_tol || v == 0.0 {
+        if hi - lo <= theta_tol {
             break;
         }
     }
@@ -560,6 +566,19 @@ impl<const N: usize> Dopri5<N> {
         first_crossing(s_of, s_start, contact, theta_tol)
     }
 
+    /// Whether the trial step of size h (starting on the side `contact`) ends closer to the
+    /// switching surface, and moving towards it, than the resolution of t: |s| ≤ |ṡ|·1e-13·max(|t|, 1).
+    fn ends_at_surface<S: System<N>>(&self, sys: &S, contact: bool, h: f64) -> bool {
+        let (Some(s), Some(rate)) = (
+            sys.switching(&self.y_new),
+            sys.switching_rate(&self.y_new, &self.k[6]),
+        ) else {
+            return false;
+        };
+        let toward = if contact { rate < 0.0 } else { rate > 0.0 };
+        toward && s.abs() <= rate.abs() * 1e-13 * (self.t + h).abs().max(1.0)
+    }
+
     /// Take one accepted step, ending no later than `t_limit` and on the switching surface if the
     /// solution reaches it, and say where it ended. Returns the error if the step cannot be taken.
     ///
@@ -692,6 +711,14 @@ impl<const N: usize> Dopri5<N> {
             return Ok(false);
         };
         let Some(theta) = self.find_crossing(sys, contact, 1e-15) else {
+            if matches!(target, Target::Estimated(_)) && self.ends_at_surface(sys, contact, h) {
+                // A retry aimed at an estimated crossing that stops short of it by less than
+                // the resolution of t has reached it: the next step starts from the surface
+                // (and is judged as such).
+                self.side = Some(!contact);
+                self.stats.events += 1;
+                return Ok(true);
+            }
             return Ok(false);
         };
         let he = theta * h;
@@ -1176,6 +1203,16 @@ mod tests {
         assert_eq!(first_crossing(brief, brief(0.0), true, 1e-12), None);
         // Starting on the surface and leaving it to the other side at once: a graze at θ = 0.
         assert_eq!(first_crossing(|t| -t, 0.0, true, 1e-12), Some(0.0));
+        // Landing on the surface exactly is the crossing, from either side (regula falsi lands
+        // on the root of a linear s at once; the far end of the bracket is 0.25).
+        assert_eq!(
+            first_crossing(|t| t - 0.125, -0.125, false, 1e-3),
+            Some(0.125)
+        );
+        assert_eq!(
+            first_crossing(|t| 0.125 - t, 0.125, true, 1e-3),
+            Some(0.125)
+        );
         // The tolerance bounds the bracket: the reported θ is at most tol past the root.
         let theta = first_crossing(|t| 0.55 - t, 0.55, true, 1e-3).unwrap();
         assert!((0.55..0.55 + 1e-3).contains(&theta), "{theta}");

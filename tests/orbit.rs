@@ -72,6 +72,48 @@ fn linear_rotor_orbit_is_the_analytic_circle_with_the_damped_oscillator_s_multip
     }
 }
 
+/// The largest second difference |g(s + h) − 2g(s) + g(s − h)| of `g` over `n` points s = ih.
+fn second_difference_noise<const M: usize>(n: usize, h: f64, g: impl Fn(f64) -> [f64; M]) -> f64 {
+    let v: Vec<[f64; M]> = (0..n).map(|i| g(i as f64 * h)).collect();
+    let mut worst = 0.0f64;
+    for w in v.windows(3) {
+        for ((a, b), c) in w[0].iter().zip(&w[1]).zip(&w[2]) {
+            worst = worst.max((c - 2.0 * b + a).abs());
+        }
+    }
+    worst
+}
+
+/// P and DP are smooth functions of the state along a line through the period-1 orbit at
+/// ω = 3.6 (one contact per period): at steps of 1e-7 a smooth map's second differences are
+/// ~1e-14·|P''|, so what they show is the integrator's noise: how its step sequence and located
+/// crossings jump as the start moves. Newton and the located bifurcations see that noise. Before
+/// the crossing search returned the root when it hit the surface exactly (it returned the far end
+/// of its bracket), the noise was 1.3e-8 in P and 6e-5 in DP here.
+#[test]
+fn the_period_map_and_its_monodromy_are_smooth_in_the_state() {
+    let os = OrbitSettings::default();
+    let p = Params::PAPER.with_omega(3.6);
+    let fp = find_orbit(&p, &Rotor::initial_state(), Some(1), 300, &os, &cancel()).unwrap();
+    assert!(fp.max_r > 1.0, "in contact");
+    let x = fp.state();
+    let v = [0.6, -0.3, 0.5, 0.55];
+    let at = |s: f64| -> [f64; 4] { std::array::from_fn(|j| x[j] + s * v[j]) };
+    let p_noise = second_difference_noise(100, 1e-7, |s| {
+        period_map(&p, &at(s), 1, false, &os, &cancel())
+            .unwrap()
+            .end()
+    });
+    let dp_noise = second_difference_noise(30, 1e-7, |s| {
+        let m = period_map(&p, &at(s), 1, true, &os, &cancel()).unwrap();
+        let m = m.monodromy.unwrap();
+        std::array::from_fn::<f64, 16, _>(|i| m[i / 4][i % 4])
+    });
+    println!("second differences: P {p_noise:.1e}, DP {dp_noise:.1e}");
+    assert!(p_noise < 1e-9, "P is noisy: {p_noise:e}");
+    assert!(dp_noise < 5e-6, "DP is noisy: {dp_noise:e}");
+}
+
 fn max_diff(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> f64 {
     let mut m = 0.0f64;
     for i in 0..4 {
@@ -91,7 +133,19 @@ fn variational_monodromy_agrees_with_central_differences_in_contact() {
     let fine = OrbitSettings::with_tolerance(1e-13);
     for omega in [4.5, 5.0] {
         let p = Params::PAPER.with_omega(omega);
-        let fp = find_orbit(&p, &Rotor::initial_state(), Some(1), 300, &os, &cancel()).unwrap();
+        // At ω = 5 the period-1 orbit is unstable inside a chaotic attractor, so where a
+        // transient from rest ends depends on every rounding: Newton starts from the stable
+        // period-1 orbit at ω = 4.5 instead (the branch is smooth in between).
+        let stable = Params::PAPER.with_omega(4.5);
+        let start = find_orbit(
+            &stable,
+            &Rotor::initial_state(),
+            Some(1),
+            300,
+            &os,
+            &cancel(),
+        );
+        let fp = find_orbit(&p, &start.unwrap().state(), Some(1), 0, &os, &cancel()).unwrap();
         assert!(fp.max_r > 1.0 && fp.contact_intervals == 1, "in contact");
         let map = period_map(&p, &fp.state(), 1, true, &os, &cancel()).unwrap();
         let var = map.monodromy.unwrap();
