@@ -1864,7 +1864,8 @@ type Seed = (u32, f64, State, usize);
 
 /// The orbit through a seed, polished by Newton's method (`None` where it does not converge).
 /// Near a period doubling the sweep's transient decays slowly and a period-j orbit can pass for
-/// period k = 2j: it is then the period-j orbit it is.
+/// period k = 2j: it is then the period-j orbit it is. The orbit is returned through its
+/// stroboscopic point nearest the stator's centre (see the comment in the body).
 fn polish_seed(
     base: &Params,
     cs: &ContinuationSettings,
@@ -1879,6 +1880,23 @@ fn polish_seed(
         && let Ok(short) = newton_fixed_point(&params, &fp.points[0], j, seed_os, cancel)
     {
         fp = short;
+    }
+    // Continue the orbit through its stroboscopic point farthest from the stator: which of the
+    // k points the sweep's state happened to be depends on the parity of its transient, and one
+    // in contact can move several times farther per unit of the parameter (a period-2 branch
+    // from ω = 6 was 4.2 long in the state through one point, 0.64 through the other), so its
+    // branch takes that many times more points.
+    let inner = (0..fp.period)
+        .min_by(|&i, &j| {
+            let r2 = |s: &State| s[0] * s[0] + s[1] * s[1];
+            r2(&fp.points[i]).total_cmp(&r2(&fp.points[j]))
+        })
+        .unwrap_or(0);
+    if inner != 0
+        && let Ok(shifted) =
+            newton_fixed_point(&params, &fp.points[inner], fp.period, seed_os, cancel)
+    {
+        fp = shifted;
     }
     Some(fp)
 }
@@ -2694,6 +2712,35 @@ mod tests {
         assert!(in_cascade_of(1, 1) && in_cascade_of(1, 16) && in_cascade_of(3, 12));
         assert!(in_cascade_of(2, 8) && !in_cascade_of(2, 6) && !in_cascade_of(1, 3));
         assert!(!in_cascade_of(4, 2) && !in_cascade_of(3, 9) && !in_cascade_of(0, 4));
+    }
+
+    /// The period-2 orbit at ω = 6 (a seed of the paper's family) has one stroboscopic point in
+    /// contact and one well inside the clearance; from either, the seed is the orbit through the
+    /// inner one.
+    #[test]
+    fn a_seed_is_the_orbit_through_its_point_nearest_the_centre() {
+        let base = Params::PAPER;
+        let os = OrbitSettings::default();
+        let cancel = CancelToken::new();
+        let params = base.with_omega(6.0);
+        let fp = find_orbit(&params, &Rotor::initial_state(), Some(2), 300, &os, &cancel).unwrap();
+        let r = |s: &State| s[0].hypot(s[1]);
+        let (inner, outer) = if r(&fp.points[0]) < r(&fp.points[1]) {
+            (fp.points[0], fp.points[1])
+        } else {
+            (fp.points[1], fp.points[0])
+        };
+        assert!(r(&outer) > 1.0 && r(&inner) < 0.5, "{inner:?} {outer:?}");
+        let cs = ContinuationSettings::default();
+        for start in [inner, outer] {
+            let seed = (0, 6.0, start, 2);
+            let polished = polish_seed(&base, &cs, &seed, &os, &cancel).unwrap();
+            assert_eq!(polished.period, 2);
+            assert!(
+                max_norm_diff(&polished.points[0], &inner) < 1e-7,
+                "{polished:?}"
+            );
+        }
     }
 
     #[test]
