@@ -77,7 +77,8 @@ pub struct ContinuationSettings {
     pub max_corrector_iterations: usize,
     /// Width (in the parameter) to which bifurcations are located.
     pub locate_tolerance: f64,
-    /// Longest period followed through the period-doubling cascade (branch switching stops there).
+    /// Longest period followed through the period-doubling cascade (branch switching stops there,
+    /// and a branch whose doubling would exceed it ends at that doubling: [`BranchEnd::CascadeEnd`]).
     pub max_period: usize,
     /// Switch onto the period-2k branch at every period doubling.
     pub switch_branches: bool,
@@ -237,6 +238,11 @@ pub enum BranchEnd {
     /// forcing periods): the branch has reached the period doubling of that orbit it was born at,
     /// where it meets the shorter-period branch.
     ShorterPeriod { param: f64, period: usize },
+    /// The branch doubled at `param` onto period `period`, beyond the longest period the cascade
+    /// is followed to: past it the orbit is unstable and nothing more of the cascade can be
+    /// switched onto, so the branch (of that longest period, whose points each cost k forcing
+    /// periods of the variational equations) ends there. Only when branches are switched.
+    CascadeEnd { param: f64, period: usize },
     /// The job was cancelled.
     Cancelled,
 }
@@ -250,6 +256,7 @@ impl BranchEnd {
             BranchEnd::NewtonFailed { .. } => "newton-failed",
             BranchEnd::Joins { .. } => "joins-branch",
             BranchEnd::ShorterPeriod { .. } => "shorter-period",
+            BranchEnd::CascadeEnd { .. } => "cascade-end",
             BranchEnd::Cancelled => "cancelled",
         }
     }
@@ -267,6 +274,10 @@ impl std::fmt::Display for BranchEnd {
             BranchEnd::ShorterPeriod { param, period } => write!(
                 f,
                 "the orbit becomes period-{period} at {param} (the period doubling it was born at)"
+            ),
+            BranchEnd::CascadeEnd { param, period } => write!(
+                f,
+                "doubles at {param} onto period {period}, beyond the longest period followed"
             ),
             BranchEnd::Cancelled => f.write_str("cancelled"),
         }
@@ -835,6 +846,17 @@ fn continue_branch_beside(
             break BranchEnd::Joins {
                 param: p_next,
                 branch,
+            };
+        }
+        if cs.switch_branches
+            && 2 * ctx.k > cs.max_period
+            && let Some(pd) = bifs[located..]
+                .iter()
+                .find(|b| b.kind == BifurcationKind::PeriodDoubling)
+        {
+            break BranchEnd::CascadeEnd {
+                param: pd.param,
+                period: 2 * ctx.k,
             };
         }
         // Creeping at the smallest steps through a run of non-smooth points (contact changes
@@ -2712,6 +2734,47 @@ mod tests {
         assert!(in_cascade_of(1, 1) && in_cascade_of(1, 16) && in_cascade_of(3, 12));
         assert!(in_cascade_of(2, 8) && !in_cascade_of(2, 6) && !in_cascade_of(1, 3));
         assert!(!in_cascade_of(4, 2) && !in_cascade_of(3, 9) && !in_cascade_of(0, 4));
+    }
+
+    /// A branch whose doubling leads beyond the longest period followed ends there, just past
+    /// it, saying so; with switching off the same branch is followed to the range end.
+    #[test]
+    fn a_branch_of_the_longest_period_ends_at_its_doubling() {
+        let base = Params::PAPER;
+        let os = OrbitSettings::default();
+        let cancel = CancelToken::new();
+        let start = find_orbit(
+            &base.with_omega(4.4),
+            &Rotor::initial_state(),
+            Some(1),
+            300,
+            &os,
+            &cancel,
+        )
+        .unwrap();
+        let cs = ContinuationSettings {
+            from: 4.4,
+            to: 4.7,
+            max_period: 1,
+            ..Default::default()
+        };
+        let (branch, bifs) =
+            continue_branch(&base, &start, 4.7, &cs, &os, 0, &cancel, &mut |_| {}).unwrap();
+        let BranchEnd::CascadeEnd { param, period } = branch.end else {
+            panic!("{}", branch.end);
+        };
+        assert_eq!(period, 2);
+        assert!((param - 4.5563251).abs() < 1e-6, "{param}");
+        assert!(bifs.iter().any(|b| b.kind == BifurcationKind::PeriodDoubling));
+        let last = branch.points.last().unwrap().param;
+        assert!(last > param && last < 4.6, "ends just past the doubling: {last}");
+        let whole = ContinuationSettings {
+            switch_branches: false,
+            ..cs
+        };
+        let (branch, _) =
+            continue_branch(&base, &start, 4.7, &whole, &os, 0, &cancel, &mut |_| {}).unwrap();
+        assert_eq!(branch.end.reason(), "range-end", "{}", branch.end);
     }
 
     /// The period-2 orbit at ω = 6 (a seed of the paper's family) has one stroboscopic point in
