@@ -528,6 +528,18 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
+    /// The first M components of the dense output at t ∈ [t_prev, t] of the last accepted step
+    /// (M ≤ N): what a caller tracking a few components pays for those only.
+    pub fn dense_prefix<const M: usize>(&self, t: f64) -> [f64; M] {
+        let h = self.t - self.t_old;
+        let theta = if h > 0.0 { (t - self.t_old) / h } else { 1.0 };
+        let t1 = 1.0 - theta;
+        let c = &self.cont;
+        std::array::from_fn(|i| {
+            c[0][i] + theta * (c[1][i] + t1 * (c[2][i] + theta * (c[3][i] + t1 * c[4][i])))
+        })
+    }
+
     /// Dense output at t ∈ [t_prev, t] of the last accepted step.
     pub fn dense(&self, t: f64, out: &mut [f64; N]) {
         let h = self.t - self.t_old;

@@ -2765,9 +2765,15 @@ mod tests {
         };
         assert_eq!(period, 2);
         assert!((param - 4.5563251).abs() < 1e-6, "{param}");
-        assert!(bifs.iter().any(|b| b.kind == BifurcationKind::PeriodDoubling));
+        assert!(
+            bifs.iter()
+                .any(|b| b.kind == BifurcationKind::PeriodDoubling)
+        );
         let last = branch.points.last().unwrap().param;
-        assert!(last > param && last < 4.6, "ends just past the doubling: {last}");
+        assert!(
+            last > param && last < 4.6,
+            "ends just past the doubling: {last}"
+        );
         let whole = ContinuationSettings {
             switch_branches: false,
             ..cs

@@ -261,9 +261,10 @@ impl Extremes {
         if t1 <= t0 {
             return;
         }
-        let mut buf = [0.0; N];
-        let r2_at = |t: f64, buf: &mut [f64; N]| {
-            s.dense(t, buf);
+        // Only x and y are interpolated (of the 25 components of a variational run).
+        let mut buf = [0.0; 2];
+        let r2_at = |t: f64, buf: &mut [f64; 2]| {
+            *buf = s.dense_prefix::<2>(t);
             buf[0] * buf[0] + buf[1] * buf[1]
         };
         let samples: [f64; 5] = std::array::from_fn(|i| {
@@ -293,18 +294,18 @@ impl Extremes {
         }
     }
 
-    fn golden<const N: usize>(
+    fn golden(
         &self,
         t0: f64,
         t1: f64,
         i: usize,
         maximise: bool,
-        f: &impl Fn(f64, &mut [f64; N]) -> f64,
-        buf: &mut [f64; N],
+        f: &impl Fn(f64, &mut [f64; 2]) -> f64,
+        buf: &mut [f64; 2],
     ) -> f64 {
         let q = (t1 - t0) / 4.0;
         let (mut a, mut b) = (t0 + q * (i - 1) as f64, t0 + q * (i + 1) as f64);
-        let g = |t: f64, buf: &mut [f64; N]| if maximise { -f(t, buf) } else { f(t, buf) };
+        let g = |t: f64, buf: &mut [f64; 2]| if maximise { -f(t, buf) } else { f(t, buf) };
         const R: f64 = 0.618_033_988_749_895;
         let mut c = b - R * (b - a);
         let mut d = a + R * (b - a);
