@@ -591,6 +591,32 @@ impl<const N: usize> Dopri5<N> {
         toward && s.abs() <= rate.abs() * 1e-13 * (self.t + h).abs().max(1.0)
     }
 
+    /// The time until the state (y, ẏ = dy) reaches the switching surface from its positive side,
+    /// s/|ṡ| by linear extrapolation; `None` off that side or moving away from the surface.
+    fn time_to_surface<S: System<N>>(&self, sys: &S, y: &[f64; N], dy: &[f64; N]) -> Option<f64> {
+        if self.side != Some(true) {
+            return None;
+        }
+        let (s, rate) = (sys.switching(y)?, sys.switching_rate(y, dy)?);
+        (s > 0.0 && rate < 0.0).then(|| s / -rate)
+    }
+
+    /// After an accepted step that brought the time to the surface from `before` down to τ:
+    /// where the derivative of the right-hand side is singular on the surface, the local error
+    /// constant of a step grows like τ^(γ−6) as τ shrinks, faster than the controller (which takes
+    /// it for constant) can follow, so every other trial was rejected on the way in. Scaling the
+    /// controller's next step by τ/`before` keeps h/τ from growing there. Only within 20 steps of
+    /// the surface.
+    fn approach_singular_surface<S: System<N>>(&mut self, sys: &S, before: Option<f64>) {
+        let (Some(before), Some(tau)) = (before, self.time_to_surface(sys, &self.y, &self.k[0]))
+        else {
+            return;
+        };
+        if tau < before && tau < 20.0 * self.h {
+            self.h *= tau / before;
+        }
+    }
+
     /// Take one accepted step, ending no later than `t_limit` and on the switching surface if the
     /// solution reaches it, and say where it ended. Returns the error if the step cannot be taken.
     ///
@@ -640,7 +666,12 @@ impl<const N: usize> Dopri5<N> {
                 Err(located) => target = located,
                 Ok(on_surface) => {
                     let end = if clipped { t_limit } else { self.t + h };
-                    return Ok(self.accept(err, h, end, clipped, on_surface));
+                    let before = self.time_to_surface(sys, &self.y, &self.k[0]);
+                    let outcome = self.accept(err, h, end, clipped, on_surface);
+                    if !on_surface && sys.singular_at_surface() {
+                        self.approach_singular_surface(sys, before);
+                    }
+                    return Ok(outcome);
                 }
             }
         }

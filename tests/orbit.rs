@@ -326,6 +326,45 @@ fn period_doubling_cascade_is_followed_by_branch_switching() {
     assert!((3.5..7.0).contains(&r1) && (3.5..7.0).contains(&r2));
 }
 
+/// The cascade of the period-1 branch near ω = 3.2 is followed to its 16 → 32 doubling. Its
+/// doublings crowd together (8 → 16 and 16 → 32 are 2.5e-4 apart): in the paper's 46-seed
+/// family the period-16 orbit switched onto had a split of 9e-4 in its first point, a first
+/// step of the default 5e-3 went through the vertex of the doubling onto the period-8 orbit, and
+/// the branch ended there (this smaller family did not hit that; it guards the cascade).
+#[test]
+fn the_cascade_near_3_2_is_followed_to_period_16() {
+    let cs = ContinuationSettings {
+        from: 3.15,
+        to: 3.3,
+        max_period: 16,
+        ..Default::default()
+    };
+    let fam = run_family(
+        &Params::PAPER,
+        &Rotor::initial_state(),
+        Some(1),
+        &cs,
+        &OrbitSettings::default(),
+        &cancel(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let mut pd: Vec<(usize, f64)> = fam
+        .bifurcations
+        .iter()
+        .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+        .map(|b| (b.period, b.param))
+        .collect();
+    pd.sort_by(|a, b| a.1.total_cmp(&b.1));
+    println!("period doublings: {pd:?}");
+    assert_eq!(
+        pd.iter().map(|x| x.0).collect::<Vec<_>>(),
+        [1, 2, 4, 8, 16],
+        "one doubling per period"
+    );
+    assert!(pd.iter().all(|x| (3.19..3.24).contains(&x.1)), "{pd:?}");
+}
+
 #[test]
 fn bad_input_is_an_error_not_a_panic() {
     let p = Params::PAPER;

@@ -689,7 +689,18 @@ pub fn continue_branch(
     cancel: &CancelToken,
     on_point: &mut dyn FnMut(&BranchPoint),
 ) -> Result<(Branch, Vec<Bifurcation>), OrbitError> {
-    continue_branch_beside(base, start, towards, cs, os, index, cancel, on_point, &[])
+    continue_branch_beside(
+        base,
+        start,
+        towards,
+        false,
+        cs,
+        os,
+        index,
+        cancel,
+        on_point,
+        &[],
+    )
 }
 
 /// [`continue_branch`], ending the branch (with [`BranchEnd::Joins`]) at the first point after
@@ -700,6 +711,7 @@ fn continue_branch_beside(
     base: &Params,
     start: &FixedPoint,
     towards: f64,
+    doubled: bool,
     cs: &ContinuationSettings,
     os: &OrbitSettings,
     index: usize,
@@ -732,6 +744,24 @@ fn continue_branch_beside(
     let dpdq = ctx.map_with_dpdq(&x0, u[4])?.1;
     let mut orient = U::zeros();
     orient[4] = dir;
+    let mut ds = cs.ds;
+    if doubled && start.period.is_multiple_of(2) {
+        // Switched onto at a period doubling: start away from it, the way the orbit's split
+        // x − P^{k/2}(x) grows. Next to the doubling the period-k branch is a parabola with its
+        // vertex there, nearly parallel to the state axes, so the sign of the tangent's
+        // parameter component is noise; oriented by it, a first step of the size of the split
+        // could go through the vertex onto the period-k/2 orbit (a fixed point of P^k too).
+        let half = &start.points[start.period / 2];
+        let split = U::from_fn(|i, _| if i < DIM { x0[i] - half[i] } else { 0.0 });
+        if split.norm() > 0.0 {
+            orient = split;
+            // The vertex's radius of curvature is of the order of the split: a first step
+            // larger than that leaves Newton's basin of the branch (at the paper's 8 → 16
+            // doubling near ω = 3.2356 a step of 5e-3 from a split of 9e-4 landed on the
+            // period-8 orbit).
+            ds = ds.min(split.norm()).max(cs.ds_min);
+        }
+    }
     let mut tau = ctx
         .tangent(start, &dpdq, &orient)
         .ok_or(OrbitError::Singular)?;
@@ -745,7 +775,6 @@ fn continue_branch_beside(
     let mut points = vec![BranchPoint::new(p0, &cur.fp)];
     on_point(&points[0]);
     let mut bifs = Vec::new();
-    let mut ds = cs.ds;
     let mut creeping = 0usize;
     let mut failed_in_a_row = 0usize;
     let end = loop {
@@ -1434,6 +1463,8 @@ pub struct FamilyProgress {
 struct Pending {
     start: FixedPoint,
     towards: f64,
+    /// Switched onto at a period doubling.
+    doubled: bool,
     parent: Option<usize>,
     seed: SeedHalf,
     /// The period of the orbit that its cascade started from (its own, if not switched).
@@ -1514,6 +1545,7 @@ fn continue_pending(
         base,
         &job.start,
         job.towards,
+        job.doubled,
         cs,
         os,
         index,
@@ -1643,6 +1675,7 @@ fn run_family_counting(
     let mut queue: Vec<Pending> = vec![Pending {
         start: first,
         towards: cs.to,
+        doubled: false,
         parent: None,
         seed: SeedHalf::No,
         root_period: first_period,
@@ -1862,6 +1895,7 @@ fn run_family_counting(
                         queue.push(Pending {
                             start: child,
                             towards,
+                            doubled: true,
                             parent: Some(index),
                             seed: SeedHalf::No,
                             root_period: job.root_period,
@@ -1930,6 +1964,7 @@ fn seed_halves(fp: FixedPoint, n: u32, cs: &ContinuationSettings) -> [Pending; 2
         Pending {
             start: fp.clone(),
             towards: cs.range().0,
+            doubled: false,
             parent: None,
             seed: SeedHalf::First,
             root_period: k,
@@ -1938,6 +1973,7 @@ fn seed_halves(fp: FixedPoint, n: u32, cs: &ContinuationSettings) -> [Pending; 2
         Pending {
             start: fp,
             towards: cs.range().1,
+            doubled: false,
             parent: None,
             seed: SeedHalf::Second,
             root_period: k,
@@ -2163,6 +2199,7 @@ impl Exec {
                         sh.candidates.push(Pending {
                             start: child.start.clone(),
                             towards: child.towards,
+                            doubled: true,
                             parent: None,
                             seed: SeedHalf::No,
                             root_period: job.root_period,
@@ -2695,6 +2732,7 @@ mod tests {
         Pending {
             start: fp,
             towards: 6.5,
+            doubled: false,
             parent: None,
             seed,
             root_period,
