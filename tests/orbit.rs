@@ -286,15 +286,13 @@ fn first_period_doubling_at_tolerance_1e_12() {
     assert!((b - c).abs() < 1e-7, "{b} vs {c}");
 }
 
-/// The cascade after ω ≈ 4.5: each doubling found by switching branches, the ratios of the
-/// intervals approaching Feigenbaum's δ ≈ 4.669.
-#[test]
-#[ignore]
-fn period_doubling_cascade_is_followed_by_branch_switching() {
+/// The period doublings (period, parameter), in parameter order, of the family from the
+/// period-1 orbit at `from` (no seeds), followed up to `max_period`.
+fn cascade_doublings(from: f64, to: f64, max_period: usize) -> Vec<(usize, f64)> {
     let cs = ContinuationSettings {
-        from: 4.5,
-        to: 4.9,
-        max_period: 8,
+        from,
+        to,
+        max_period,
         ..Default::default()
     };
     let fam = run_family(
@@ -315,6 +313,15 @@ fn period_doubling_cascade_is_followed_by_branch_switching() {
         .collect();
     pd.sort_by(|a, b| a.1.total_cmp(&b.1));
     println!("period doublings: {pd:?}");
+    pd
+}
+
+/// The cascade after ω ≈ 4.5: each doubling found by switching branches, the ratios of the
+/// intervals approaching Feigenbaum's δ ≈ 4.669.
+#[test]
+#[ignore]
+fn period_doubling_cascade_is_followed_by_branch_switching() {
+    let pd = cascade_doublings(4.5, 4.9, 8);
     assert_eq!(
         pd.iter().map(|x| x.0).collect::<Vec<_>>(),
         [1, 2, 4, 8],
@@ -333,30 +340,7 @@ fn period_doubling_cascade_is_followed_by_branch_switching() {
 /// the branch ended there (this smaller family did not hit that; it guards the cascade).
 #[test]
 fn the_cascade_near_3_2_is_followed_to_period_16() {
-    let cs = ContinuationSettings {
-        from: 3.15,
-        to: 3.3,
-        max_period: 16,
-        ..Default::default()
-    };
-    let fam = run_family(
-        &Params::PAPER,
-        &Rotor::initial_state(),
-        Some(1),
-        &cs,
-        &OrbitSettings::default(),
-        &cancel(),
-        &mut |_| {},
-    )
-    .unwrap();
-    let mut pd: Vec<(usize, f64)> = fam
-        .bifurcations
-        .iter()
-        .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
-        .map(|b| (b.period, b.param))
-        .collect();
-    pd.sort_by(|a, b| a.1.total_cmp(&b.1));
-    println!("period doublings: {pd:?}");
+    let pd = cascade_doublings(3.15, 3.3, 16);
     assert_eq!(
         pd.iter().map(|x| x.0).collect::<Vec<_>>(),
         [1, 2, 4, 8, 16],
