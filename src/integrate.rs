@@ -278,7 +278,9 @@ pub fn first_crossing(
     }
     let (mut hi, mut s_hi) = hi?;
     if on_other_side(s_lo) || s_lo == 0.0 {
-        return Some(0.0);
+        // At the start (a graze from the surface or beyond it), or a sample exactly on the
+        // surface: the crossing is there.
+        return Some(lo);
     }
     let mut last_side = 0i8;
     for _ in 0..60 {
@@ -531,6 +533,7 @@ impl<const N: usize> Dopri5<N> {
     /// The first M components of the dense output at t ∈ [t_prev, t] of the last accepted step
     /// (M ≤ N): what a caller tracking a few components pays for those only.
     pub fn dense_prefix<const M: usize>(&self, t: f64) -> [f64; M] {
+        const { assert!(M <= N, "dense_prefix: M > N") };
         let h = self.t - self.t_old;
         let theta = if h > 0.0 { (t - self.t_old) / h } else { 1.0 };
         let t1 = 1.0 - theta;
@@ -591,32 +594,6 @@ impl<const N: usize> Dopri5<N> {
         toward && s.abs() <= rate.abs() * 1e-13 * (self.t + h).abs().max(1.0)
     }
 
-    /// The time until the state (y, ẏ = dy) reaches the switching surface from its positive side,
-    /// s/|ṡ| by linear extrapolation; `None` off that side or moving away from the surface.
-    fn time_to_surface<S: System<N>>(&self, sys: &S, y: &[f64; N], dy: &[f64; N]) -> Option<f64> {
-        if self.side != Some(true) {
-            return None;
-        }
-        let (s, rate) = (sys.switching(y)?, sys.switching_rate(y, dy)?);
-        (s > 0.0 && rate < 0.0).then(|| s / -rate)
-    }
-
-    /// After an accepted step that brought the time to the surface from `before` down to τ:
-    /// where the derivative of the right-hand side is singular on the surface, the local error
-    /// constant of a step grows like τ^(γ−6) as τ shrinks, faster than the controller (which takes
-    /// it for constant) can follow, so every other trial was rejected on the way in. Scaling the
-    /// controller's next step by τ/`before` keeps h/τ from growing there. Only within 20 steps of
-    /// the surface.
-    fn approach_singular_surface<S: System<N>>(&mut self, sys: &S, before: Option<f64>) {
-        let (Some(before), Some(tau)) = (before, self.time_to_surface(sys, &self.y, &self.k[0]))
-        else {
-            return;
-        };
-        if tau < before && tau < 20.0 * self.h {
-            self.h *= tau / before;
-        }
-    }
-
     /// Take one accepted step, ending no later than `t_limit` and on the switching surface if the
     /// solution reaches it, and say where it ended. Returns the error if the step cannot be taken.
     ///
@@ -666,12 +643,7 @@ impl<const N: usize> Dopri5<N> {
                 Err(located) => target = located,
                 Ok(on_surface) => {
                     let end = if clipped { t_limit } else { self.t + h };
-                    let before = self.time_to_surface(sys, &self.y, &self.k[0]);
-                    let outcome = self.accept(err, h, end, clipped, on_surface);
-                    if !on_surface && sys.singular_at_surface() {
-                        self.approach_singular_surface(sys, before);
-                    }
-                    return Ok(outcome);
+                    return Ok(self.accept(err, h, end, clipped, on_surface));
                 }
             }
         }
@@ -1256,6 +1228,8 @@ mod tests {
             first_crossing(|t| 0.125 - t, 0.125, true, 1e-3),
             Some(0.125)
         );
+        // A sample exactly on the surface (θ = ¼) is the crossing, not a graze at θ = 0.
+        assert_eq!(first_crossing(|t| t - 0.25, -0.25, false, 1e-3), Some(0.25));
         // The tolerance bounds the bracket: the reported θ is at most tol past the root.
         let theta = first_crossing(|t| 0.55 - t, 0.55, true, 1e-3).unwrap();
         assert!((0.55..0.55 + 1e-3).contains(&theta), "{theta}");

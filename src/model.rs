@@ -52,14 +52,6 @@ pub trait System<const N: usize> {
     fn switching_rate(&self, _y: &[f64; N], _dy: &[f64; N]) -> Option<f64> {
         None
     }
-
-    /// Whether some components' right-hand side has a singular derivative on the surface's
-    /// positive side as it is approached (the variational equations of the contact force
-    /// (r − 1)^γ with γ < 1: J ∝ (r − 1)^(γ−1)). The integrator then shrinks its steps in
-    /// proportion to the time left to the surface as it approaches it from that side.
-    fn singular_at_surface(&self) -> bool {
-        false
-    }
 }
 
 /// The model's physical parameters (the `[model]` section of a preset).

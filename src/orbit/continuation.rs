@@ -746,20 +746,16 @@ fn continue_branch_beside(
     orient[4] = dir;
     let mut ds = cs.ds;
     if doubled && start.period.is_multiple_of(2) {
-        // Switched onto at a period doubling: start away from it, the way the orbit's split
-        // x − P^{k/2}(x) grows. Next to the doubling the period-k branch is a parabola with its
-        // vertex there, nearly parallel to the state axes, so the sign of the tangent's
-        // parameter component is noise; oriented by it, a first step of the size of the split
-        // could go through the vertex onto the period-k/2 orbit (a fixed point of P^k too).
+        // Switched onto at a period doubling. Next to the doubling the period-k branch is a
+        // parabola with its vertex there, whose radius of curvature is of the order of the
+        // orbit's split x − P^{k/2}(x): a first step larger than that leaves Newton's basin of
+        // the branch (at the paper's 8 → 16 doubling near ω = 3.2356 a first step of 5e-3 from a
+        // split of 9e-4 went through the vertex onto the period-8 orbit, a fixed point of P^16
+        // too). The step control grows it from there.
         let half = &start.points[start.period / 2];
-        let split = U::from_fn(|i, _| if i < DIM { x0[i] - half[i] } else { 0.0 });
-        if split.norm() > 0.0 {
-            orient = split;
-            // The vertex's radius of curvature is of the order of the split: a first step
-            // larger than that leaves Newton's basin of the branch (at the paper's 8 → 16
-            // doubling near ω = 3.2356 a step of 5e-3 from a split of 9e-4 landed on the
-            // period-8 orbit).
-            ds = ds.min(split.norm()).max(cs.ds_min);
+        let split = (0..DIM).fold(0.0f64, |m, i| m.max((x0[i] - half[i]).abs()));
+        if split > 0.0 {
+            ds = ds.min(split).max(4.0 * cs.ds_min);
         }
     }
     let mut tau = ctx
@@ -877,8 +873,11 @@ fn continue_branch_beside(
                 branch,
             };
         }
+        // Only where the orbit is unstable past the doubling: a branch that regains stability
+        // there goes on.
         if cs.switch_branches
             && 2 * ctx.k > cs.max_period
+            && !next.fp.stable()
             && let Some(pd) = bifs[located..]
                 .iter()
                 .find(|b| b.kind == BifurcationKind::PeriodDoubling)

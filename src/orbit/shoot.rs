@@ -75,12 +75,6 @@ impl System<VAR_DIM> for Variational {
     fn switching_rate(&self, z: &[f64; VAR_DIM], dz: &[f64; VAR_DIM]) -> Option<f64> {
         Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
     }
-
-    /// Ψ̇ = JΨ with J ∝ (r − 1)^(γ−1) in contact: singular at the surface for γ < 1.
-    #[inline(always)]
-    fn singular_at_surface(&self) -> bool {
-        self.rotor.params().gamma < 1.0
-    }
 }
 
 /// Dimension of the state with its variational matrix, its sensitivity to a parameter and the
@@ -197,12 +191,6 @@ impl System<PARAM_VAR_DIM> for ParamVariational {
     #[inline(always)]
     fn switching_rate(&self, z: &[f64; PARAM_VAR_DIM], dz: &[f64; PARAM_VAR_DIM]) -> Option<f64> {
         Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
-    }
-
-    /// Ψ̇ = JΨ with J ∝ (r − 1)^(γ−1) in contact: singular at the surface for γ < 1.
-    #[inline(always)]
-    fn singular_at_surface(&self) -> bool {
-        self.rotor.params().gamma < 1.0
     }
 }
 
