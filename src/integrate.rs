@@ -522,12 +522,17 @@ impl<const N: usize> Dopri5<N> {
     /// The dense interpolant at fraction θ ∈ [0, 1] of the step held in `cont`.
     #[inline(always)]
     fn interpolate(&self, theta: f64, out: &mut [f64; N]) {
+        for i in 0..N {
+            out[i] = self.interpolate_component(i, theta);
+        }
+    }
+
+    /// Component i of the dense interpolant at fraction θ of the step held in `cont`.
+    #[inline(always)]
+    fn interpolate_component(&self, i: usize, theta: f64) -> f64 {
         let t1 = 1.0 - theta;
         let c = &self.cont;
-        for i in 0..N {
-            out[i] =
-                c[0][i] + theta * (c[1][i] + t1 * (c[2][i] + theta * (c[3][i] + t1 * c[4][i])));
-        }
+        c[0][i] + theta * (c[1][i] + t1 * (c[2][i] + theta * (c[3][i] + t1 * c[4][i])))
     }
 
     /// The first M components of the dense output at t ∈ [t_prev, t] of the last accepted step
@@ -536,11 +541,7 @@ impl<const N: usize> Dopri5<N> {
         const { assert!(M <= N, "dense_prefix: M > N") };
         let h = self.t - self.t_old;
         let theta = if h > 0.0 { (t - self.t_old) / h } else { 1.0 };
-        let t1 = 1.0 - theta;
-        let c = &self.cont;
-        std::array::from_fn(|i| {
-            c[0][i] + theta * (c[1][i] + t1 * (c[2][i] + theta * (c[3][i] + t1 * c[4][i])))
-        })
+        std::array::from_fn(|i| self.interpolate_component(i, theta))
     }
 
     /// Dense output at t ∈ [t_prev, t] of the last accepted step.
@@ -582,7 +583,8 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Whether the trial step of size h (starting on the side `contact`) ends closer to the
-    /// switching surface, and moving towards it, than the resolution of t: |s| ≤ |ṡ|·1e-13·max(|t|, 1).
+    /// switching surface, and moving towards it, than the resolution of t:
+    /// |s| ≤ |ṡ|·1e-13·max(|t|, 1).
     fn ends_at_surface<S: System<N>>(&self, sys: &S, contact: bool, h: f64) -> bool {
         let (Some(s), Some(rate)) = (
             sys.switching(&self.y_new),

@@ -43,7 +43,8 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 1e-10)]
     pub tolerance: f64,
     /// Longest period followed through period-doubling cascades: a branch whose doubling would
-    /// exceed it ends at that doubling (with --no-switch branches are followed whole).
+    /// exceed it, and that is unstable past it, ends there (with --no-switch branches are
+    /// followed whole).
     #[arg(long, default_value_t = 16)]
     pub max_period: usize,
     /// Do not switch onto period-doubled branches.
