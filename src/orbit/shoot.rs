@@ -797,7 +797,8 @@ pub fn newton_fixed_point(
 
 /// A periodic orbit reached from `start`: up to `transient` forcing periods of the plain rotor
 /// (ending early once the motion repeats with some period ≤ 16, see [`Simulation::settle`]), then
-/// Newton on P^k, with k the settled period or `period` if given.
+/// Newton on P^k, with k the settled period or `period` if given; where Newton from the settled
+/// state fails, from other starts the settled motion offers ([`other_starts`]).
 pub fn find_orbit(
     params: &Params,
     start: &State,
@@ -840,7 +841,12 @@ pub fn find_orbit(
                 .unwrap_or(1)
         }
     };
-    let fp = newton_fixed_point(params, &guess, k, settings, cancel)?;
+    let fp = match newton_fixed_point(params, &guess, k, settings, cancel) {
+        Err(e @ (OrbitError::NotConverged { .. } | OrbitError::Singular)) => {
+            other_starts(params, &integ, &guess, k, settings, cancel)?.ok_or(e)?
+        }
+        other => other?,
+    };
     let scale = 1e-6 * (1.0 + fp.state().iter().fold(0.0f64, |m, v| m.max(v.abs())));
     if period.is_some()
         && let Some(d) = shorter_period(&fp.points, scale)
@@ -851,6 +857,64 @@ pub fn find_orbit(
         )));
     }
     Ok(fp)
+}
+
+/// Newton for a period-k orbit from other starts taken from the settled motion through x, when
+/// Newton from x itself failed: the centroids of its visits at multiples of k,
+/// x̄_n = (1/n) Σ_{j<n} P^{jk}(x), and those visits themselves, in the order x̄_2, P^k(x), x̄_4,
+/// P^{2k}(x), x̄_8, x̄_16. The settled motion may be another attractor around the orbit sought: a
+/// period-2k orbit past the doubling straddles the period-k orbit (its multiplier near −1 sends
+/// the two points to either side), and chaos after a cascade visits its neighbourhood; Newton's
+/// basin is small in the unstable directions, so where one start misses another often lands.
+/// `Ok(None)` when every start fails.
+fn other_starts(
+    params: &Params,
+    integ: &crate::simulate::IntegratorSettings,
+    x: &State,
+    k: usize,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<Option<FixedPoint>, OrbitError> {
+    let mut sim = Simulation::new(params, integ, *x);
+    let mut visits = vec![*x];
+    let visit = |sim: &mut Simulation, visits: &mut Vec<State>, n: usize| {
+        while visits.len() <= n {
+            sim.run_periods(k, cancel)?;
+            visits.push(*sim.state());
+        }
+        Ok::<_, OrbitError>(())
+    };
+    let centroid = |visits: &[State], n: usize| -> State {
+        let mut sum = [0.0; DIM];
+        for v in &visits[..n] {
+            for (s, c) in sum.iter_mut().zip(v) {
+                *s += c;
+            }
+        }
+        sum.map(|s| s / n as f64)
+    };
+    // (n, whether the start is the centroid of the first n visits or visit n itself)
+    for (n, mean) in [
+        (2, true),
+        (1, false),
+        (4, true),
+        (2, false),
+        (8, true),
+        (16, true),
+    ] {
+        visit(&mut sim, &mut visits, n)?;
+        let start = if mean {
+            centroid(&visits, n)
+        } else {
+            visits[n]
+        };
+        match newton_fixed_point(params, &start, k, settings, cancel) {
+            Ok(fp) => return Ok(Some(fp)),
+            Err(OrbitError::NotConverged { .. } | OrbitError::Singular) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(None)
 }
 
 /// The shortest period j < k (a divisor of k) after which an orbit's k points repeat within
@@ -882,6 +946,34 @@ mod tests {
         }
         let one = find_orbit(&p, &start, Some(1), 300, &s, &c).unwrap();
         assert_eq!(shorter_period(&one.points, 1e-6), None);
+    }
+
+    /// The unstable period-1 orbit is found from every point of the motion around it: past its
+    /// doubling (ω = 4.7, a stable period-2 orbit) and in the chaos after the cascade (ω = 5.2).
+    /// Newton from the settled state alone misses from half of these points (its basin is small
+    /// in the unstable direction); the centroids of the visits and the later visits reach it.
+    #[test]
+    fn an_unstable_orbit_is_found_from_every_point_of_the_motion_around_it() {
+        let s = OrbitSettings::default();
+        let c = CancelToken::new();
+        for omega in [4.7, 5.2] {
+            let p = Params::PAPER.with_omega(omega);
+            let integ = crate::simulate::IntegratorSettings::default();
+            let mut sim = Simulation::new(&p, &integ, Rotor::initial_state());
+            sim.run_periods(300, &c).unwrap();
+            let mut found: Vec<State> = Vec::new();
+            for _ in 0..4 {
+                let fp = find_orbit(&p, sim.state(), Some(1), 0, &s, &c)
+                    .unwrap_or_else(|e| panic!("ω = {omega}: {e}"));
+                assert!(!fp.stable(), "ω = {omega}: period 1 is unstable there");
+                found.push(fp.state());
+                sim.run_periods(1, &c).unwrap();
+            }
+            assert!(
+                found.iter().all(|x| max_norm_diff(x, &found[0]) < 1e-7),
+                "ω = {omega}: one orbit from every start: {found:?}"
+            );
+        }
     }
 
     #[test]
