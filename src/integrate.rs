@@ -9,8 +9,13 @@
 //! locates every sign change of the switching function s(y) (after each accepted step, on the dense
 //! output at the step's end and at three interior points, so brief contacts inside one step are seen
 //! too), then retakes the step so that it ends exactly on the surface. Every step then lies on one
-//! side of the surface; the singular derivative at the step's start or end is handled by the error
-//! control, which grades the steps geometrically towards it.
+//! side of the surface. From the free side the step that reaches the surface is aimed at it (the
+//! motion is smooth up to it). Inside, the boundary layers next to the surface, where the force
+//! behaves like (r − 1)^γ and no step in t is smooth, are stepped on the system's layer clock
+//! ρ = (r − 1)^(1/q), in which the motion is analytic ([`System::layer_rhs`]); elsewhere, and for
+//! systems without a clock, the error control grades the steps geometrically towards the surface.
+//!
+//! [`System::layer_rhs`]: crate::model::System::layer_rhs
 //!
 //! The steppers own their scratch buffers: a step allocates nothing.
 
@@ -342,7 +347,58 @@ pub struct Dopri5<const N: usize> {
     /// Whether the state lies on the switching surface (the last step ended there).
     at_surface: bool,
     stats: Stats,
+    /// The boundary layer being stepped on the system's layer clock, if any.
+    layer: Option<Layer>,
+    /// Whether the layer clock may not be started before the next crossing of the surface (it
+    /// failed in this contact).
+    layer_blocked: bool,
+    /// dt/dρ at the stages of a step on the layer clock (kt[0] at its start).
+    kt: [f64; 7],
+    /// The time at the end of a trial step on the layer clock.
+    t_new: f64,
+    /// Dense-output coefficients of t over the last accepted step on the layer clock.
+    cont_t: [f64; 5],
+    /// Whether the last accepted step was on the layer clock (its dense output is in ρ).
+    dense_on_clock: bool,
+    /// Whether boundary layers are stepped on the system's layer clock (see [`Layer`]).
+    clock: bool,
 }
+
+/// A contact's boundary layer stepped on the system's layer clock ρ = d^(1/q), d the depth
+/// beyond the switching surface (see [`System::layer_rhs`]).
+///
+/// Next to the surface a contact force ∝ d^γ (γ < 1) is not smooth in t: the increment of a
+/// step from the surface holds a term ∝ h^(1+γ), error estimates are unreliable, and a stepper in
+/// t grades its steps geometrically towards the surface on both sides of every contact. In ρ the
+/// motion is analytic (d^γ = ρ^(qγ) with qγ an integer) as long as the depth changes
+/// monotonically, so the layer is crossed in a few full-order steps, and the exit lands on the
+/// surface exactly (ρ = 0) with no root finding. t becomes a component of the state
+/// (dt/dρ = qρ^(q−1)/ḋ). The clock starts where a step has landed on the surface going in, or
+/// inside contact when the depth falls fast enough; it is left where the depth's motion turns
+/// (ḋ² < [`LAYER_TURN`]·|d̈|·d with d̈ against ḋ), or if it cannot be stepped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Layer {
+    /// The clock's exponent q.
+    q: f64,
+    /// ρ at the current point.
+    rho: f64,
+    /// +1 going in (ρ grows from 0), −1 coming out (ρ falls to 0).
+    dir: f64,
+    /// The next trial step |Δρ|.
+    h: f64,
+    /// Whether k[0] and kt[0] hold dy/dρ and dt/dρ at the current point.
+    fsal: bool,
+    /// The step size in t when the clock started (the first step in t after it).
+    h_t: f64,
+}
+
+/// The clock is kept (or started, coming out) while the depth's turning point is far in ρ:
+/// ḋ² ≥ LAYER_TURN·|d̈|·d, i.e. (ḋ²/2|d̈|, the depth left to a turn at constant d̈) ≥ 2d.
+const LAYER_TURN: f64 = 4.0;
+
+/// The clock starts at the surface only when the depth could grow to at least this before its
+/// motion turns (not for a graze).
+const LAYER_MIN_DEPTH: f64 = 1e-9;
 
 impl<const N: usize> Dopri5<N> {
     /// A stepper starting at (t0, y0) with relative and absolute tolerances.
@@ -363,7 +419,21 @@ impl<const N: usize> Dopri5<N> {
             side: None,
             at_surface: false,
             stats: Stats::default(),
+            layer: None,
+            layer_blocked: false,
+            kt: [0.0; 7],
+            t_new: t0,
+            cont_t: [t0, 0.0, 0.0, 0.0, 0.0],
+            dense_on_clock: false,
+            clock: true,
         }
+    }
+
+    /// The same stepper stepping in t only, also through boundary layers (the reference the
+    /// layer clock is checked against).
+    pub fn without_layer_clock(mut self) -> Self {
+        self.clock = false;
+        self
     }
 
     /// Restart from (t, y), e.g. after the system changed; the step-size estimate is kept.
@@ -377,6 +447,9 @@ impl<const N: usize> Dopri5<N> {
         self.controller = Controller::new();
         self.cont = [[0.0; N]; 5];
         self.cont[0] = y;
+        self.layer = None;
+        self.layer_blocked = false;
+        self.dense_on_clock = false;
     }
 
     /// Current time.
@@ -403,6 +476,8 @@ impl<const N: usize> Dopri5<N> {
     pub fn rebase(&mut self, dt: f64) {
         self.t -= dt;
         self.t_old -= dt;
+        self.t_new -= dt;
+        self.cont_t[0] -= dt;
     }
 
     fn weighted_rms(&self, e: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
@@ -447,25 +522,67 @@ impl<const N: usize> Dopri5<N> {
     /// One trial step of size h from (t, y): fills the stages and `y_new`, returns the error norm.
     #[inline(always)]
     fn attempt<S: System<N>>(&mut self, sys: &S, h: f64) -> f64 {
+        self.trial::<S, false>(sys, h, 0.0).0
+    }
+
+    /// One trial step of the Dormand–Prince pair of size h: in t from (t, y) (`CLOCK` false),
+    /// or, on the layer clock (`CLOCK` true), in ρ from (ρ, t, y) with t a component (h signed;
+    /// kt holds dt/dρ at the stages, `t_new` the end's t). Fills the stages and `y_new`, and
+    /// returns the error norm (of (y, t) on the clock) and whether every stage was valid: on the
+    /// clock, dt/dρ of the step's sign (or 0 at ρ = 0); in t, always.
+    #[inline(always)]
+    fn trial<S: System<N>, const CLOCK: bool>(&mut self, sys: &S, h: f64, rho: f64) -> (f64, bool) {
         let (t, y) = (self.t, &self.y);
         let k = &mut self.k;
+        // dt/dρ at the stages, in a local the optimiser drops for steps in t.
+        let mut kt = [0.0; 7];
+        kt[0] = if CLOCK { self.kt[0] } else { 0.0 };
         let s = &mut self.stage;
+        let sign = h.signum();
+        let mut valid = true;
+        // The stage derivative at fraction c of the step, at (t_s, y_s): f in t, (dy/dρ, dt/dρ)
+        // on the clock.
+        let mut eval = |c: f64, ts: f64, ys: &[f64; N], out: &mut [f64; N]| -> f64 {
+            if !CLOCK {
+                sys.rhs(t + c * h, ys, out);
+                return 1.0;
+            }
+            let r = if c == 1.0 { rho + h } else { rho + c * h };
+            let r = if r.abs() < 1e-300 || (sign < 0.0 && r < 0.0) {
+                0.0
+            } else {
+                r
+            };
+            match sys.layer_rhs(ts, ys, r, out) {
+                Some(tau) if tau.is_finite() && (tau * sign > 0.0 || (r == 0.0 && tau == 0.0)) => {
+                    tau
+                }
+                _ => {
+                    valid = false;
+                    0.0
+                }
+            }
+        };
         for i in 0..N {
             s[i] = y[i] + h * A21 * k[0][i];
         }
-        sys.rhs(t + C2 * h, s, &mut k[1]);
+        let ts = t + h * A21 * kt[0];
+        kt[1] = eval(C2, ts, s, &mut k[1]);
         for i in 0..N {
             s[i] = y[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
         }
-        sys.rhs(t + C3 * h, s, &mut k[2]);
+        let ts = t + h * (A31 * kt[0] + A32 * kt[1]);
+        kt[2] = eval(C3, ts, s, &mut k[2]);
         for i in 0..N {
             s[i] = y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
         }
-        sys.rhs(t + C4 * h, s, &mut k[3]);
+        let ts = t + h * (A41 * kt[0] + A42 * kt[1] + A43 * kt[2]);
+        kt[3] = eval(C4, ts, s, &mut k[3]);
         for i in 0..N {
             s[i] = y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
         }
-        sys.rhs(t + C5 * h, s, &mut k[4]);
+        let ts = t + h * (A51 * kt[0] + A52 * kt[1] + A53 * kt[2] + A54 * kt[3]);
+        kt[4] = eval(C5, ts, s, &mut k[4]);
         for i in 0..N {
             s[i] = y[i]
                 + h * (A61 * k[0][i]
@@ -474,7 +591,8 @@ impl<const N: usize> Dopri5<N> {
                     + A64 * k[3][i]
                     + A65 * k[4][i]);
         }
-        sys.rhs(t + h, s, &mut k[5]);
+        let ts = t + h * (A61 * kt[0] + A62 * kt[1] + A63 * kt[2] + A64 * kt[3] + A65 * kt[4]);
+        kt[5] = eval(1.0, ts, s, &mut k[5]);
         for i in 0..N {
             self.y_new[i] = y[i]
                 + h * (A71 * k[0][i]
@@ -483,7 +601,12 @@ impl<const N: usize> Dopri5<N> {
                     + A75 * k[4][i]
                     + A76 * k[5][i]);
         }
-        sys.rhs(t + h, &self.y_new, &mut k[6]);
+        self.t_new = if CLOCK {
+            t + h * (A71 * kt[0] + A73 * kt[2] + A74 * kt[3] + A75 * kt[4] + A76 * kt[5])
+        } else {
+            t + h
+        };
+        kt[6] = eval(1.0, self.t_new, &self.y_new, &mut k[6]);
         self.stats.rhs_evals += 6;
         let mut e = [0.0; N];
         for i in 0..N {
@@ -495,7 +618,19 @@ impl<const N: usize> Dopri5<N> {
                     + E6 * k[5][i]
                     + E7 * k[6][i]);
         }
-        self.weighted_rms(&e, &self.y, &self.y_new)
+        let et = if CLOCK {
+            h * (E1 * kt[0] + E3 * kt[2] + E4 * kt[3] + E5 * kt[4] + E6 * kt[5] + E7 * kt[6])
+        } else {
+            0.0
+        };
+        let err_y = self.weighted_rms(&e, &self.y, &self.y_new);
+        if !CLOCK {
+            return (err_y, true);
+        }
+        self.kt = kt;
+        let qt = et / (self.atol + self.rtol * t.abs().max(self.t_new.abs()));
+        let err = ((N as f64 * err_y * err_y + qt * qt) / (N as f64 + 1.0)).sqrt();
+        (err, valid)
     }
 
     /// Dense-output coefficients of the trial step (y → y_new over h).
@@ -539,16 +674,84 @@ impl<const N: usize> Dopri5<N> {
     /// (M ≤ N): what a caller tracking a few components pays for those only.
     pub fn dense_prefix<const M: usize>(&self, t: f64) -> [f64; M] {
         const { assert!(M <= N, "dense_prefix: M > N") };
-        let h = self.t - self.t_old;
-        let theta = if h > 0.0 { (t - self.t_old) / h } else { 1.0 };
+        let theta = self.dense_fraction(t);
         std::array::from_fn(|i| self.interpolate_component(i, theta))
     }
 
     /// Dense output at t ∈ [t_prev, t] of the last accepted step.
     pub fn dense(&self, t: f64, out: &mut [f64; N]) {
-        let h = self.t - self.t_old;
-        let theta = if h > 0.0 { (t - self.t_old) / h } else { 1.0 };
+        let theta = self.dense_fraction(t);
         self.interpolate(theta, out);
+    }
+
+    /// The fraction θ of the last accepted step at which it passes time t: (t − t_prev)/h for a
+    /// step in t, the root of the dense output of t for a step on the layer clock.
+    fn dense_fraction(&self, t: f64) -> f64 {
+        let h = self.t - self.t_old;
+        if h.is_nan() || h <= 0.0 {
+            return 1.0;
+        }
+        let linear = ((t - self.t_old) / h).clamp(0.0, 1.0);
+        if self.dense_on_clock {
+            self.clock_fraction_at(t, linear)
+        } else {
+            linear
+        }
+    }
+
+    /// dense output of t over the step held in `cont_t`, at fraction θ.
+    #[inline(always)]
+    fn interpolate_t(&self, theta: f64) -> f64 {
+        let t1 = 1.0 - theta;
+        let c = &self.cont_t;
+        c[0] + theta * (c[1] + t1 * (c[2] + theta * (c[3] + t1 * c[4])))
+    }
+
+    /// The fraction θ ∈ [0, 1] of the clock step held in `cont_t` at which its dense output of t
+    /// equals `target` (Illinois regula falsi from `guess`; t is monotone along the step).
+    fn clock_fraction_at(&self, target: f64, guess: f64) -> f64 {
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let (mut f_lo, mut f_hi) = (
+            self.interpolate_t(0.0) - target,
+            self.interpolate_t(1.0) - target,
+        );
+        if f_lo >= 0.0 {
+            return 0.0;
+        }
+        if f_hi <= 0.0 {
+            return 1.0;
+        }
+        let mut m = guess.clamp(0.0, 1.0);
+        let mut last = 0i8;
+        for _ in 0..100 {
+            if !(m > lo && m < hi) {
+                m = 0.5 * (lo + hi);
+            }
+            let f = self.interpolate_t(m) - target;
+            if f == 0.0 {
+                return m;
+            }
+            if f > 0.0 {
+                hi = m;
+                f_hi = f;
+                if last == 1 {
+                    f_lo *= 0.5;
+                }
+                last = 1;
+            } else {
+                lo = m;
+                f_lo = f;
+                if last == -1 {
+                    f_hi *= 0.5;
+                }
+                last = -1;
+            }
+            if hi - lo <= 1e-15 {
+                break;
+            }
+            m = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        }
+        0.5 * (lo + hi)
     }
 
     /// The first crossing of the switching surface inside the trial step held in `cont` and
@@ -607,6 +810,9 @@ impl<const N: usize> Dopri5<N> {
         sys: &S,
         t_limit: f64,
     ) -> Result<StepOutcome, IntegrationError> {
+        if self.layer.is_some() {
+            return self.clock_step(sys, t_limit);
+        }
         if !self.fsal_valid {
             sys.rhs(self.t, &self.y, &mut self.k[0]);
             self.stats.rhs_evals += 1;
@@ -616,11 +822,11 @@ impl<const N: usize> Dopri5<N> {
                 self.h = self.initial_step(sys);
             }
         }
-        let mut target = Target::Natural;
+        let mut target = self.approach(sys, t_limit).unwrap_or(Target::Natural);
         loop {
             let remaining = t_limit - self.t;
             let (h, clipped) = match target {
-                Target::Located(he) | Target::Estimated(he) => (he, false),
+                Target::Located(he) | Target::Estimated(he) | Target::Aimed(he) => (he, false),
                 Target::Natural if self.t + 1.01 * self.h >= t_limit => (remaining, true),
                 Target::Natural => (self.h, false),
             };
@@ -631,6 +837,7 @@ impl<const N: usize> Dopri5<N> {
                     self.t = t_limit;
                     self.cont = [[0.0; N]; 5];
                     self.cont[0] = self.y;
+                    self.dense_on_clock = false;
                     return Ok(StepOutcome::AtLimit);
                 }
                 return Err(IntegrationError::StepSizeUnderflow { t: self.t, h });
@@ -645,7 +852,9 @@ impl<const N: usize> Dopri5<N> {
                 Err(located) => target = located,
                 Ok(on_surface) => {
                     let end = if clipped { t_limit } else { self.t + h };
-                    return Ok(self.accept(err, h, end, clipped, on_surface));
+                    let outcome = self.accept(err, h, end, clipped, on_surface);
+                    self.start_clock(sys, outcome);
+                    return Ok(outcome);
                 }
             }
         }
@@ -678,7 +887,7 @@ impl<const N: usize> Dopri5<N> {
         // the error of the step: a step that ends on or starts from the surface must meet a
         // thousand times tighter estimate. Its error then scales like a low power of h, so
         // the retry shrinks by the square root of the excess rather than its fifth root.
-        let surface_step = self.at_surface || !matches!(target, Target::Natural);
+        let surface_step = self.at_surface || !matches!(target, Target::Natural | Target::Aimed(_));
         if surface_step && err > SURFACE_ERR {
             self.stats.rejected += 1;
             self.h = self
@@ -694,7 +903,7 @@ impl<const N: usize> Dopri5<N> {
         // A step that straddles the surface is rejected because of the kink it contains;
         // aim the retry at the crossing instead of merely shrinking it.
         let crossing = match self.side {
-            Some(contact) if matches!(target, Target::Natural) => {
+            Some(contact) if matches!(target, Target::Natural | Target::Aimed(_)) => {
                 self.build_dense(h);
                 self.find_crossing(sys, contact, 1e-3)
             }
@@ -728,7 +937,9 @@ impl<const N: usize> Dopri5<N> {
             return Ok(false);
         };
         let Some(theta) = self.find_crossing(sys, contact, 1e-15) else {
-            if matches!(target, Target::Estimated(_)) && self.ends_at_surface(sys, contact, h) {
+            if matches!(target, Target::Estimated(_) | Target::Aimed(_))
+                && self.ends_at_surface(sys, contact, h)
+            {
                 // A retry aimed at an estimated crossing that stops short of it by less than
                 // the resolution of t has reached it: the next step starts from the surface
                 // (and is judged as such).
@@ -765,6 +976,10 @@ impl<const N: usize> Dopri5<N> {
             h_new = h_new.max(natural);
         }
         self.at_surface = on_surface;
+        self.dense_on_clock = false;
+        if on_surface {
+            self.layer_blocked = false;
+        }
         self.h = h_new;
         self.t_old = self.t;
         self.t = end;
@@ -779,6 +994,210 @@ impl<const N: usize> Dopri5<N> {
     }
 }
 
+impl<const N: usize> Dopri5<N> {
+    /// Start the layer clock after an accepted step in t that ended as `outcome`, when the system
+    /// has one and the state is at the start of a boundary layer: on the surface going in, or in
+    /// contact with the depth falling and its turning point far behind (see [`Layer`]).
+    fn start_clock<S: System<N>>(&mut self, sys: &S, outcome: StepOutcome) {
+        if !self.clock || self.layer_blocked || self.side != Some(true) {
+            return;
+        }
+        let Some(q) = sys.layer_exponent() else {
+            return;
+        };
+        let Some([d, rd, rdd]) = sys.layer_coordinates(&self.y, &self.k[0]) else {
+            return;
+        };
+        let h_t = self.h;
+        let (rho, dir, h) = if outcome == StepOutcome::OnSurface {
+            if !(rd > 0.0 && rd * rd >= LAYER_TURN * rdd.abs() * LAYER_MIN_DEPTH) {
+                return;
+            }
+            // The clock step covering about the next step in t: Δt ≈ Δρ^q/ḋ.
+            (0.0, 1.0, (rd * h_t).powf(1.0 / q))
+        } else {
+            if !(d > 0.0 && rd < 0.0 && rd * rd >= LAYER_TURN * rdd.abs() * d) {
+                return;
+            }
+            let rho = d.powf(1.0 / q);
+            let below = (d + rd * h_t).max(0.0).powf(1.0 / q);
+            (rho, -1.0, (rho - below).max(1e-3 * rho))
+        };
+        if !(h.is_finite() && h > 0.0) {
+            return;
+        }
+        self.layer = Some(Layer {
+            q,
+            rho,
+            dir,
+            h,
+            fsal: false,
+            h_t,
+        });
+    }
+
+    /// The step to aim at the surface from the free side, when the natural step would reach it:
+    /// the first root τ of d + ḋτ + d̈τ²/2 (the system's layer coordinates, d < 0, ḋ > 0), if it is
+    /// shorter than the natural step and ends before `t_limit`. The motion is smooth up to the
+    /// surface, so this lands on it or just short of it, where a trial step that straddles the
+    /// kink would be rejected and its crossing estimated from a spoiled dense output.
+    fn approach<S: System<N>>(&self, sys: &S, t_limit: f64) -> Option<Target> {
+        if self.side != Some(false) || self.at_surface {
+            return None;
+        }
+        let [d, rd, rdd] = sys.layer_coordinates(&self.y, &self.k[0])?;
+        if !(d < 0.0 && rd > 0.0) {
+            return None;
+        }
+        let disc = rd * rd - 2.0 * rdd * d;
+        if disc.is_nan() || disc < 0.0 {
+            return None;
+        }
+        let tau = -2.0 * d / (rd + disc.sqrt());
+        (tau.is_finite()
+            && tau < self.h
+            && self.t + tau < t_limit
+            && tau > 1e-13 * self.t.abs().max(1.0))
+        .then_some(Target::Aimed(tau))
+    }
+
+    /// Leave the layer clock for steps in t (of size `h_t`), blocking it for the rest of this
+    /// contact when it `failed`.
+    fn stop_clock(&mut self, h_t: f64, failed: bool) {
+        self.layer = None;
+        self.layer_blocked |= failed;
+        self.fsal_valid = false;
+        self.at_surface = false;
+        if h_t.is_finite() && h_t > 0.0 {
+            self.h = h_t;
+        }
+    }
+
+    /// One accepted step on the layer clock (see [`Layer`]), ending no later than `t_limit`
+    /// (exactly on it if it is reached) and exactly on the surface coming out.
+    fn clock_step<S: System<N>>(
+        &mut self,
+        sys: &S,
+        t_limit: f64,
+    ) -> Result<StepOutcome, IntegrationError> {
+        let Some(mut l) = self.layer else {
+            return self.step(sys, t_limit);
+        };
+        if !l.fsal {
+            match sys.layer_rhs(self.t, &self.y, l.rho, &mut self.k[0]) {
+                Some(tau) if tau.is_finite() => {
+                    self.kt[0] = tau;
+                    self.stats.rhs_evals += 1;
+                    l.fsal = true;
+                }
+                _ => {
+                    self.stop_clock(l.h_t, true);
+                    return self.step(sys, t_limit);
+                }
+            }
+        }
+        let t_eps = 1e-14 * t_limit.abs().max(1.0);
+        let mut aimed = false;
+        loop {
+            if l.h < 1e-12 * l.rho.max(1e-3) {
+                // The clock cannot be stepped here: go on in t.
+                self.stop_clock(l.h_t, true);
+                return self.step(sys, t_limit);
+            }
+            let mut h = l.dir * l.h;
+            let landing = !aimed && l.dir < 0.0 && l.rho + 1.1 * h <= 0.0;
+            if landing {
+                h = -l.rho;
+            }
+            let (err, valid) = self.trial::<S, true>(sys, h, l.rho);
+            if !valid || !err.is_finite() || finite_and_bounded(&self.y_new).is_err() {
+                self.stats.rejected += 1;
+                l.h *= 0.25;
+                aimed = false;
+                continue;
+            }
+            if err > 1.0 {
+                self.stats.rejected += 1;
+                l.h = self.controller.reject(err, h.abs());
+                aimed = false;
+                continue;
+            }
+            self.build_dense(h);
+            self.build_dense_t(h);
+            if self.t_new > t_limit + t_eps {
+                // Past the limit: retake the step to end on it.
+                self.stats.rejected += 1;
+                let theta = self.clock_fraction_at(t_limit, 0.5);
+                l.h = h.abs() * theta;
+                aimed = true;
+                continue;
+            }
+            let at_limit = self.t_new >= t_limit - t_eps;
+            let h_next = self.controller.accept(err, h.abs());
+            self.t_old = self.t;
+            self.t = if at_limit { t_limit } else { self.t_new };
+            self.cont_t[1] += self.t - self.t_new;
+            self.y = self.y_new;
+            self.k[0] = self.k[6];
+            self.kt[0] = self.kt[6];
+            self.stats.accepted += 1;
+            self.dense_on_clock = true;
+            let dt = self.t - self.t_old;
+            l.rho = if landing { 0.0 } else { l.rho + h };
+            l.h = if aimed { h_next.max(h.abs()) } else { h_next };
+            if landing {
+                // On the surface, coming out: free flight from here.
+                sys.to_free_side(&mut self.y);
+                self.side = Some(false);
+                self.stats.events += 1;
+                self.stop_clock(l.h_t.max(dt), false);
+                return Ok(StepOutcome::OnSurface);
+            }
+            let outcome = if at_limit {
+                StepOutcome::AtLimit
+            } else {
+                StepOutcome::Interior
+            };
+            if !self.clock_usable(sys, l.dir) {
+                self.stop_clock(dt, false);
+                return Ok(outcome);
+            }
+            self.layer = Some(l);
+            return Ok(outcome);
+        }
+    }
+
+    /// Whether the clock can go on from the current point (kt[0] ≠ 0): the depth still moves in
+    /// the clock's direction and its turning point is far ahead (see [`LAYER_TURN`]).
+    fn clock_usable<S: System<N>>(&self, sys: &S, dir: f64) -> bool {
+        let tau = self.kt[0];
+        let along = tau * dir;
+        if along.is_nan() || along <= 0.0 {
+            return false;
+        }
+        let dy: [f64; N] = std::array::from_fn(|i| self.k[0][i] / tau);
+        let Some([d, rd, rdd]) = sys.layer_coordinates(&self.y, &dy) else {
+            return false;
+        };
+        rd * dir > 0.0 && (rdd * rd >= 0.0 || rd * rd >= LAYER_TURN * rdd.abs() * d.max(0.0))
+    }
+
+    /// Dense-output coefficients of t over the trial step of size h on the layer clock.
+    #[inline(always)]
+    fn build_dense_t(&mut self, h: f64) {
+        let kt = &self.kt;
+        let tdiff = self.t_new - self.t;
+        let bspl = h * kt[0] - tdiff;
+        self.cont_t = [
+            self.t,
+            tdiff,
+            bspl,
+            tdiff - h * kt[6] - bspl,
+            h * (D1 * kt[0] + D3 * kt[2] + D4 * kt[3] + D5 * kt[4] + D6 * kt[5] + D7 * kt[6]),
+        ];
+    }
+}
+
 /// What the next trial step aims at.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Target {
@@ -789,6 +1208,9 @@ enum Target {
     /// An estimated crossing (from a trial rejected because it straddled the surface): the retry
     /// ends near it, and the crossing is then located on that retry or the next step.
     Estimated(f64),
+    /// A crossing predicted from the free side ([`Dopri5::approach`]), judged like a natural
+    /// step: the step ends near it, and the crossing is then located as for `Estimated`.
+    Aimed(f64),
 }
 
 /// Classical Runge–Kutta 4 with a fixed step h (the last step before `t_limit` is shortened), with
@@ -1183,6 +1605,147 @@ mod tests {
             assert!(dw * 20.0 < dn, "events must pay: {dw} vs {dn}");
             assert!(sw.rhs_evals < sn.rhs_evals * 3 / 2, "at a modest price");
         }
+    }
+
+    /// [`SoftFloor`] with its layer clock ρ = (−x)^(1/q) (see [`Layer`]): on it the floor's force
+    /// is kρ^(qγ), a polynomial in ρ for qγ an integer.
+    struct ClockedFloor {
+        floor: SoftFloor,
+        q: f64,
+    }
+    impl System<2> for ClockedFloor {
+        fn rhs(&self, t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+            self.floor.rhs(t, y, dy);
+        }
+        fn switching(&self, y: &[f64; 2]) -> Option<f64> {
+            self.floor.switching(y)
+        }
+        fn switching_rate(&self, _y: &[f64; 2], dy: &[f64; 2]) -> Option<f64> {
+            Some(-dy[0])
+        }
+        fn layer_exponent(&self) -> Option<f64> {
+            Some(self.q)
+        }
+        fn layer_rhs(&self, _t: f64, y: &[f64; 2], rho: f64, dy: &mut [f64; 2]) -> Option<f64> {
+            let rate = -y[1];
+            if rate == 0.0 || !rate.is_finite() {
+                return None;
+            }
+            let tau = self.q * rho.powf(self.q - 1.0) / rate;
+            dy[0] = tau * y[1];
+            dy[1] = tau * (-1.0 + self.floor.k * rho.powf(self.q * self.floor.gamma));
+            Some(tau)
+        }
+        fn layer_coordinates(&self, y: &[f64; 2], dy: &[f64; 2]) -> Option<[f64; 3]> {
+            Some([-y[0], -y[1], -dy[1]])
+        }
+        fn to_free_side(&self, y: &mut [f64; 2]) {
+            y[0] = 0.0;
+        }
+    }
+
+    /// Energy drift after 30 time units from rest at height 1, and the work, with the layer
+    /// clock or (`clock` false) stepping in t with event location only.
+    fn clocked_drift(sys: &ClockedFloor, tol: f64, clock: bool) -> (f64, Stats) {
+        let mut s = Dopri5::new(0.0, [1.0, 0.0], tol, 1e-2 * tol);
+        if !clock {
+            s = s.without_layer_clock();
+        }
+        while s.t() < 30.0 {
+            s.step(sys, 30.0).unwrap();
+        }
+        ((sys.floor.energy(s.y()) - 1.0).abs(), s.stats())
+    }
+
+    /// The layer clock crosses each boundary layer of the soft contact (force ∝ depth^(3/4),
+    /// singular stiffness at the floor) in a few full-order steps and lands on the floor exactly
+    /// coming out (to rounding: no event is counted twice): the energy is conserved to the
+    /// tolerance, with at least a fifth less work than steps in t, which grade their steps
+    /// towards the floor on both sides of every contact (this contact is long, and its inside
+    /// takes the same steps either way).
+    #[test]
+    fn the_layer_clock_crosses_the_contact_layers_in_few_steps() {
+        let sys = ClockedFloor {
+            floor: SoftFloor {
+                k: 100.0,
+                gamma: 0.75,
+                locate_events: true,
+            },
+            q: 4.0,
+        };
+        for tol in [1e-8, 1e-10] {
+            let ((dc, sc), (dt, st)) = (
+                clocked_drift(&sys, tol, true),
+                clocked_drift(&sys, tol, false),
+            );
+            println!("tol {tol:e}: drift on the clock {dc:.3e} ({sc:?}), in t {dt:.3e} ({st:?})");
+            assert!(sc.events >= 18 && sc.events == st.events, "{sc:?} {st:?}");
+            assert!(dc < 50.0 * tol, "drift {dc} at tol {tol}");
+            assert!(
+                5 * sc.rhs_evals < 4 * st.rhs_evals,
+                "the clock must pay: {sc:?} vs {st:?}"
+            );
+        }
+    }
+
+    /// On the rotor (the paper's ω = 3.6, whose period starts in contact): one period stepped on
+    /// the layer clock gives the state, and the dense output in between, that steps in t give at
+    /// a tolerance 10⁴ times tighter, as closely as steps in t at the same tolerance do (within
+    /// 3×); at the tight tolerance the two agree to its level.
+    #[test]
+    fn the_layer_clock_gives_the_rotor_s_motion_and_its_dense_output() {
+        use crate::model::{Params, Rotor};
+        use crate::simulate::{CancelToken, IntegratorSettings, Simulation};
+        let p = Params::PAPER.with_omega(3.6);
+        let mut sim = Simulation::new(&p, &IntegratorSettings::default(), Rotor::initial_state());
+        sim.run_periods(300, &CancelToken::new()).unwrap();
+        let x0 = *sim.state();
+        assert!(x0[0].hypot(x0[1]) > 1.0, "the period starts in contact");
+        let rotor = Rotor::new(&p);
+        let period = p.period();
+        // The state at 16 times of the period (from the dense output) and at its end.
+        let run = |tol: f64, clock: bool| -> (Vec<[f64; 4]>, Stats) {
+            let mut s = Dopri5::new(0.0, x0, tol, tol);
+            if !clock {
+                s = s.without_layer_clock();
+            }
+            let mut out = Vec::new();
+            let mut next = 1;
+            while s.t() < period {
+                s.step(&rotor, period).unwrap();
+                while next < 16 && period * next as f64 / 16.0 <= s.t() {
+                    let mut y = [0.0; 4];
+                    s.dense(period * next as f64 / 16.0, &mut y);
+                    out.push(y);
+                    next += 1;
+                }
+            }
+            out.push(*s.y());
+            (out, s.stats())
+        };
+        let worst = |a: &[[f64; 4]], b: &[[f64; 4]]| {
+            a.iter()
+                .zip(b)
+                .flat_map(|(u, v)| u.iter().zip(v).map(|(x, y)| (x - y).abs()))
+                .fold(0.0f64, f64::max)
+        };
+        let (reference, _) = run(1e-12, false);
+        let (fine, _) = run(1e-12, true);
+        let (coarse, sc) = run(1e-8, true);
+        let (coarse_t, st) = run(1e-8, false);
+        println!(
+            "clock at 1e-12 {:.1e}, at 1e-8 {:.1e} ({sc:?}); t at 1e-8 {:.1e} ({st:?})",
+            worst(&fine, &reference),
+            worst(&coarse, &reference),
+            worst(&coarse_t, &reference)
+        );
+        assert_eq!(reference.len(), 16);
+        assert!(worst(&fine, &reference) < 1e-10);
+        assert!(worst(&coarse, &reference) < 3.0 * worst(&coarse_t, &reference).max(1e-8));
+        assert!(
+            sc.events == 2 && st.events == 2,
+            "one contact: {sc:?} {st:?}"
+        );
     }
 
     #[test]

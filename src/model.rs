@@ -52,6 +52,30 @@ pub trait System<const N: usize> {
     fn switching_rate(&self, _y: &[f64; N], _dy: &[f64; N]) -> Option<f64> {
         None
     }
+
+    /// The exponent q of the system's boundary-layer clock ρ = d^(1/q), d the depth beyond the
+    /// switching surface (s > 0), if it has one (see [`System::layer_rhs`]).
+    fn layer_exponent(&self) -> Option<f64> {
+        None
+    }
+
+    /// The right-hand side on the layer clock: dy/dρ = f(t, y)·dt/dρ written into `dy`, with the
+    /// depth taken as d = ρ^q rather than from y (the two agree along the solution, and ρ^q keeps
+    /// a right-hand side of the form d^γ smooth in ρ where it is not smooth in t). Returns
+    /// dt/dρ = qρ^(q−1)/ḋ, or `None` where the clock is not usable (ḋ = 0, or no clock).
+    fn layer_rhs(&self, _t: f64, _y: &[f64; N], _rho: f64, _dy: &mut [f64; N]) -> Option<f64> {
+        None
+    }
+
+    /// The depth d beyond the switching surface, its rate ḋ and acceleration d̈, from the state
+    /// and its time derivative, for the systems with a layer clock.
+    fn layer_coordinates(&self, _y: &[f64; N], _dy: &[f64; N]) -> Option<[f64; 3]> {
+        None
+    }
+
+    /// Move a state that a layer clock has brought to depth 0 onto the free side of the surface
+    /// (by a relative amount of rounding), so that the free side is where the state is.
+    fn to_free_side(&self, _y: &mut [f64; N]) {}
 }
 
 /// The model's physical parameters (the `[model]` section of a preset).
@@ -361,6 +385,8 @@ pub struct Rotor {
     params: Params,
     forcing: f64,
     law: PowerLaw,
+    /// The exponent of the layer clock ([`Rotor::layer_exponent_for`]).
+    layer_q: f64,
 }
 
 impl Rotor {
@@ -370,12 +396,34 @@ impl Rotor {
             params: *params,
             forcing: params.u * params.omega * params.omega,
             law: PowerLaw::new(params.gamma),
+            layer_q: Rotor::layer_exponent_for(params.gamma),
         }
     }
 
     /// The parameters this rotor was built from.
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// Radial contact force at depth d = r − 1: ω_s d^γ for d > 0, else 0.
+    #[inline(always)]
+    pub fn radial_force_at_depth(&self, d: f64) -> f64 {
+        if d > 0.0 {
+            self.params.omega_s * self.law.eval(d)
+        } else {
+            0.0
+        }
+    }
+
+    /// The depth ρ^q on the layer clock ρ (see [`Rotor::layer_exponent_for`]).
+    #[inline(always)]
+    pub fn layer_depth(&self, rho: f64) -> f64 {
+        if self.layer_q == 4.0 {
+            let r2 = rho * rho;
+            r2 * r2
+        } else {
+            rho.powf(self.layer_q)
+        }
     }
 
     /// Radial contact force f_r = ω_s (r − 1)^γ for r ≥ 1, else 0.
@@ -484,6 +532,116 @@ impl Rotor {
     }
 }
 
+impl Rotor {
+    /// The exponent q of the layer clock ρ = (r − 1)^(1/q): the smallest q ≤ 8 with qγ an
+    /// integer ≥ 2, so that the contact force ω_s ρ^(qγ) is a polynomial in ρ and the motion
+    /// through the contact's boundary layers is analytic in ρ (γ = 3/4: q = 4, f_r = ω_s ρ³);
+    /// for other γ, q = ⌈6/γ⌉ (capped at 16), which makes the force at least five times
+    /// differentiable in ρ.
+    pub fn layer_exponent_for(gamma: f64) -> f64 {
+        (1..=8)
+            .map(f64::from)
+            .find(|q| {
+                let m = q * gamma;
+                m >= 2.0 - 1e-12 && (m - m.round()).abs() <= 1e-12
+            })
+            .unwrap_or_else(|| (6.0 / gamma).ceil().clamp(1.0, 16.0))
+    }
+
+    /// The rotor on the layer clock ρ = (r − 1)^(1/q) (see [`System::layer_rhs`]), with the
+    /// coupling rows of the Jacobian scaled by dt/dρ when `coupling`:
+    ///
+    /// ```text
+    ///     dt/dρ = τ = qρ^(q−1)/ṙ,   ṙ = (xẋ + yẏ)/r,   f_r = ω_s (ρ^q)^γ,
+    ///     τ f_r′ = qγ ω_s ρ^(qγ−1)/ṙ   (finite at ρ = 0 for qγ ≥ 1)
+    /// ```
+    ///
+    /// Returns (τ f(t, y), τ·rows 2–3 of ∂f/∂y, τ), `None` where ṙ is 0 or not finite.
+    #[inline(always)]
+    pub fn layer_rhs_and_coupling(
+        &self,
+        t: f64,
+        s: &State,
+        rho: f64,
+        coupling: bool,
+    ) -> Option<(State, [[f64; DIM]; 2], f64)> {
+        let [x, y, vx, vy] = *s;
+        let p = &self.params;
+        let q = self.layer_q;
+        let r = (x * x + y * y).sqrt();
+        let inv_r = 1.0 / r;
+        let rdot = (x * vx + y * vy) * inv_r;
+        if rdot == 0.0 || !rdot.is_finite() {
+            return None;
+        }
+        let rho_q1 = if q == 4.0 {
+            rho * rho * rho
+        } else {
+            rho.powf(q - 1.0)
+        };
+        let tau = q * rho_q1 / rdot;
+        let pen = rho_q1 * rho;
+        let power = self.law.eval(pen);
+        let fr = p.omega_s * power;
+        let kappa = fr * inv_r;
+        let (gx, gy) = (-x + p.mu * y, -y - p.mu * x);
+        let (sin, cos) = crate::fastmath::sin_cos(p.omega * t);
+        let ds = [
+            tau * vx,
+            tau * vy,
+            tau * (-2.0 * p.zeta * vx - x + self.forcing * cos + kappa * gx),
+            tau * (-2.0 * p.zeta * vy - y + self.forcing * sin - p.g + kappa * gy),
+        ];
+        let mut j = [[0.0; DIM]; 2];
+        if coupling {
+            // τ f_r′ = τ ω_s γ d^(γ−1) = qγ ω_s (power/ρ)/ṙ, with power/ρ = ρ^(qγ−1) → 0 at ρ = 0.
+            let power_over_rho = if rho > 0.0 { power / rho } else { 0.0 };
+            let tau_dfr = q * p.gamma * p.omega_s * power_over_rho / rdot;
+            let tau_kappa = tau * kappa;
+            let tau_dkappa = (tau_dfr - tau_kappa) * inv_r;
+            let (ex, ey) = (x * inv_r, y * inv_r);
+            let zeta2 = -2.0 * p.zeta * tau;
+            j = [
+                [
+                    -tau + tau_dkappa * ex * gx - tau_kappa,
+                    tau_dkappa * ey * gx + p.mu * tau_kappa,
+                    zeta2,
+                    0.0,
+                ],
+                [
+                    tau_dkappa * ex * gy - p.mu * tau_kappa,
+                    -tau + tau_dkappa * ey * gy - tau_kappa,
+                    0.0,
+                    zeta2,
+                ],
+            ];
+        }
+        Some((ds, j, tau))
+    }
+
+    /// The contact's depth r − 1, rate ṙ and acceleration r̈ = (|v|² + x·a)/r − ṙ²/r from the
+    /// state and its time derivative.
+    #[inline(always)]
+    pub fn radial_coordinates(s: &[f64], ds: &[f64]) -> [f64; 3] {
+        let (x, y, vx, vy) = (s[0], s[1], s[2], s[3]);
+        let r = (x * x + y * y).sqrt();
+        let rdot = (x * vx + y * vy) / r;
+        let rddot = (vx * vx + vy * vy + x * ds[2] + y * ds[3] - rdot * rdot) / r;
+        [r - 1.0, rdot, rddot]
+    }
+
+    /// (x, y) scaled onto r = 1 − 4ε (ε the machine epsilon): the free side, by rounding.
+    #[inline(always)]
+    pub fn onto_free_side(s: &mut [f64]) {
+        let r = (s[0] * s[0] + s[1] * s[1]).sqrt();
+        if r > 0.0 {
+            let f = (1.0 - 4.0 * f64::EPSILON) / r;
+            s[0] *= f;
+            s[1] *= f;
+        }
+    }
+}
+
 /// The smallest penetration r − 1 at which [`Rotor::jacobian`] evaluates the contact stiffness
 /// f_r′ (see there). A located contact event leaves the state on the surface only to the local
 /// error of the step (≥ 1e-12 at the tolerances rubscope uses), so r − 1 below this is "on the
@@ -529,6 +687,25 @@ impl System<DIM> for Rotor {
     #[inline(always)]
     fn switching_rate(&self, y: &State, dy: &State) -> Option<f64> {
         Some(2.0 * (y[0] * dy[0] + y[1] * dy[1]))
+    }
+
+    fn layer_exponent(&self) -> Option<f64> {
+        (self.params.omega_s > 0.0).then_some(self.layer_q)
+    }
+
+    #[inline(always)]
+    fn layer_rhs(&self, t: f64, y: &State, rho: f64, dy: &mut State) -> Option<f64> {
+        let (ds, _, tau) = self.layer_rhs_and_coupling(t, y, rho, false)?;
+        *dy = ds;
+        Some(tau)
+    }
+
+    fn layer_coordinates(&self, y: &State, dy: &State) -> Option<[f64; 3]> {
+        Some(Rotor::radial_coordinates(y, dy))
+    }
+
+    fn to_free_side(&self, y: &mut State) {
+        Rotor::onto_free_side(y);
     }
 }
 

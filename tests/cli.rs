@@ -82,13 +82,28 @@ fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
     let out = ok(&["sweep", "--from", "3.6", "--to", "3.8", "--steps", "3"]);
     let rows = csv(&out, "direction,omega,r,rdot,ending");
     assert_eq!(rows.len(), 2 * 3 * 8);
-    // How each step ended (the JSON's `ended`): 30 transient periods from rest are too few to
-    // settle at ω = 3.6; the same value on every row of a step.
+    // How each step ended (the JSON's `ended`), the same value on every row of a step; with
+    // settling switched off every transient runs in full.
     assert!(
         rows.iter()
             .all(|r| ["settled", "settled-early", "full-transient"].contains(&r[4].as_str()))
     );
-    assert_eq!(rows[0][4], "full-transient");
+    let full = ok(&[
+        "sweep",
+        "--from",
+        "3.6",
+        "--to",
+        "3.8",
+        "--steps",
+        "3",
+        "--set",
+        "settle_tolerance=0",
+    ]);
+    assert!(
+        csv(&full, "direction,omega,r,rdot,ending")
+            .iter()
+            .all(|r| r[4] == "full-transient")
+    );
     assert!(
         rows.chunks(8)
             .all(|step| step.iter().all(|r| r[4] == step[0][4]))

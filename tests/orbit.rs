@@ -171,9 +171,11 @@ fn variational_monodromy_agrees_with_central_differences_in_contact() {
     }
 }
 
-/// A stronger singularity, γ = 1/2: the singular increment of a step of length h next to the
-/// surface is O(h^(1/2)), so the tolerance on Φ that the stepper can meet above the resolution of
-/// t is about 1e-5 (period_map loosens it to that): the monodromy is good to ~1e-4, not better.
+/// A stronger singularity, γ = 1/2: the singular increment of a step of length h in t next to the
+/// surface is O(h^(1/2)), so steps in t can meet a tolerance on Φ of only about 1e-5 above the
+/// resolution of t (period_map loosened it to that, and the monodromy was good to ~1e-4). On the
+/// layer clock ρ = (r − 1)^(1/4) the force is ω_s ρ² and (dt/dρ)·J ∝ ρ: the boundary layers are
+/// smooth, and the monodromy is good to the tolerance.
 #[test]
 fn variational_monodromy_is_accurate_for_a_stronger_singularity() {
     let p = Params {
@@ -196,7 +198,7 @@ fn variational_monodromy_is_accurate_for_a_stronger_singularity() {
     .unwrap();
     let d = max_diff(&var, &fd);
     println!("γ = 0.5: |variational − differences| = {d:.2e}");
-    assert!(d < 5e-4, "{d:e}");
+    assert!(d < 1e-7, "{d:e}");
 }
 
 /// For a stable periodic orbit the largest Lyapunov exponent is ln|μ|max/(kT).

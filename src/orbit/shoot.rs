@@ -26,12 +26,16 @@ pub const VAR_DIM: usize = DIM + DIM * DIM;
 /// monodromy_atol (the relative tolerance stays rtol). All 20 components are error controlled:
 /// next to the contact surface Φ behaves like τ^γ (τ the time since the crossing, because
 /// J ∝ (r − 1)^(γ−1) ∝ τ^(γ−1) there) while the state behaves like τ^(2+γ), so error control on
-/// the state alone would let the steps that start or end on the surface be far too long for Φ.
-/// With Φ controlled, the stepper grades those steps geometrically towards the surface (the
-/// singular part of the increment of a step of length h is O(h^γ)), and the monodromy error tracks
-/// monodromy_atol. A looser tolerance on Φ than on the state is what keeps that grading above the
-/// resolution of t: the surface steps must meet a 1000× tighter estimate, which for Φ would ask
-/// for h ≈ (1e-3·tol)^(1/γ).
+/// the state alone would let the steps next to the surface be far too long for Φ.
+///
+/// Those boundary layers are stepped on the rotor's layer clock ρ = (r − 1)^(1/q)
+/// ([`Variational::layer_rhs`]): dΨ/dρ = (dt/dρ)·JΨ is the same equation along the same solution,
+/// and (dt/dρ)·J ∝ ρ^(qγ−1) is smooth where J is not, so Φ is integrated there at full order.
+/// Where the clock is not used (a graze, permanent contact, a turn of the depth next to the
+/// surface) the stepper grades its steps geometrically towards the surface (the singular part of
+/// the increment of a step of length h is O(h^γ)); a looser tolerance on Φ than on the state keeps
+/// that grading above the resolution of t: the surface steps must meet a 1000× tighter estimate,
+/// which for Φ would ask for h ≈ (1e-3·tol)^(1/γ).
 ///
 /// The singular stiffness is evaluated with r − 1 clamped ≥ [`JACOBIAN_SURFACE_CLAMP`]
 /// (crate::model), so a stage on the surface (the first stage of a step that starts there, the
@@ -62,7 +66,7 @@ impl System<VAR_DIM> for Variational {
         let mut dy = [0.0; DIM];
         let j = self.rotor.rhs_and_coupling(t, &y, &mut dy);
         dz[..DIM].copy_from_slice(&dy);
-        psi_rhs(&j, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
+        psi_rhs(&j, 1.0, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
     }
 
     /// The rotor's switching function r² − 1 on the state components.
@@ -74,6 +78,32 @@ impl System<VAR_DIM> for Variational {
     #[inline(always)]
     fn switching_rate(&self, z: &[f64; VAR_DIM], dz: &[f64; VAR_DIM]) -> Option<f64> {
         Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
+    }
+
+    fn layer_exponent(&self) -> Option<f64> {
+        self.rotor.layer_exponent()
+    }
+
+    /// dy/dρ = τf and dΨ/dρ = τJΨ on the rotor's layer clock (τ = dt/dρ): the variational
+    /// equations along the same solution in another parametrisation, with τJ finite at the
+    /// surface where J is not ([`Rotor::layer_rhs_and_coupling`]).
+    #[inline(always)]
+    fn layer_rhs(
+        &self,
+        t: f64,
+        z: &[f64; VAR_DIM],
+        rho: f64,
+        dz: &mut [f64; VAR_DIM],
+    ) -> Option<f64> {
+        state_and_psi_on_clock(&self.rotor, t, z, rho, dz).map(|(_, tau)| tau)
+    }
+
+    fn layer_coordinates(&self, z: &[f64; VAR_DIM], dz: &[f64; VAR_DIM]) -> Option<[f64; 3]> {
+        Some(Rotor::radial_coordinates(z, dz))
+    }
+
+    fn to_free_side(&self, z: &mut [f64; VAR_DIM]) {
+        Rotor::onto_free_side(z);
     }
 }
 
@@ -118,19 +148,29 @@ impl ParamVariational {
         }
     }
 
-    /// ∂(ẍ, ÿ)/∂q at local time t, elapsed time θ and state y.
+    /// ∂(ẍ, ÿ)/∂q at local time t, elapsed time θ and state y, with the contact's depth r − 1
+    /// from y, or `depth` on the layer clock.
     #[inline(always)]
-    fn dfdq(&self, t: f64, theta: f64, y: &State) -> [f64; 2] {
+    fn dfdq(&self, t: f64, theta: f64, y: &State, depth: Option<f64>) -> [f64; 2] {
         let p = self.rotor.params();
         let [x, yy, vx, vy] = *y;
-        let contact = |scale: &dyn Fn(f64, f64) -> f64| -> [f64; 2] {
+        // (r, r − 1) in contact, None outside.
+        let contact_at = || -> Option<(f64, f64)> {
             let r2 = x * x + yy * yy;
-            if r2 <= 1.0 {
-                return [0.0, 0.0];
+            match depth {
+                Some(d) => (d > 0.0).then(|| (r2.sqrt(), d)),
+                None => (r2 > 1.0).then(|| {
+                    let r = r2.sqrt();
+                    (r, r - 1.0)
+                }),
             }
-            let r = r2.sqrt();
-            let kappa = self.rotor.radial_force(r) / r;
-            let c = scale(kappa, r - 1.0);
+        };
+        let contact = |scale: &dyn Fn(f64, f64) -> f64| -> [f64; 2] {
+            let Some((r, d)) = contact_at() else {
+                return [0.0, 0.0];
+            };
+            let kappa = self.rotor.radial_force_at_depth(d) / r;
+            let c = scale(kappa, d);
             [c * (-x + p.mu * yy), c * (-yy - p.mu * x)]
         };
         match self.param {
@@ -149,12 +189,10 @@ impl ParamVariational {
             Param::Zeta => [-2.0 * vx, -2.0 * vy],
             Param::G => [0.0, -1.0],
             Param::Mu => {
-                let r2 = x * x + yy * yy;
-                if r2 <= 1.0 {
+                let Some((r, d)) = contact_at() else {
                     return [0.0, 0.0];
-                }
-                let r = r2.sqrt();
-                let kappa = self.rotor.radial_force(r) / r;
+                };
+                let kappa = self.rotor.radial_force_at_depth(d) / r;
                 [kappa * yy, -kappa * x]
             }
             // f_r/ω_s = (r − 1)^γ, without dividing by ω_s (0 is not admissible, but this is
@@ -173,9 +211,9 @@ impl System<PARAM_VAR_DIM> for ParamVariational {
         let mut dy = [0.0; DIM];
         let j = self.rotor.rhs_and_coupling(t, &y, &mut dy);
         dz[..DIM].copy_from_slice(&dy);
-        psi_rhs(&j, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
+        psi_rhs(&j, 1.0, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
         let w = [z[20], z[21], z[22], z[23]];
-        let d = self.dfdq(t, z[24], &y);
+        let d = self.dfdq(t, z[24], &y, None);
         dz[20] = w[2];
         dz[21] = w[3];
         dz[22] = j[0][0] * w[0] + j[0][1] * w[1] + j[0][2] * w[2] + self.sigma * d[0];
@@ -192,17 +230,74 @@ impl System<PARAM_VAR_DIM> for ParamVariational {
     fn switching_rate(&self, z: &[f64; PARAM_VAR_DIM], dz: &[f64; PARAM_VAR_DIM]) -> Option<f64> {
         Some(2.0 * (z[0] * dz[0] + z[1] * dz[1]))
     }
+
+    fn layer_exponent(&self) -> Option<f64> {
+        self.rotor.layer_exponent()
+    }
+
+    /// [`Variational::layer_rhs`], with dw/dρ = τ(Jw + σ ∂f/∂q) (∂f/∂q at the clock's depth) and
+    /// dθ/dρ = τ.
+    #[inline(always)]
+    fn layer_rhs(
+        &self,
+        t: f64,
+        z: &[f64; PARAM_VAR_DIM],
+        rho: f64,
+        dz: &mut [f64; PARAM_VAR_DIM],
+    ) -> Option<f64> {
+        let (j, tau) = state_and_psi_on_clock(&self.rotor, t, z, rho, dz)?;
+        let y = [z[0], z[1], z[2], z[3]];
+        let w = [z[20], z[21], z[22], z[23]];
+        let d = self.dfdq(t, z[24], &y, Some(self.rotor.layer_depth(rho)));
+        let ts = tau * self.sigma;
+        dz[20] = tau * w[2];
+        dz[21] = tau * w[3];
+        dz[22] = j[0][0] * w[0] + j[0][1] * w[1] + j[0][2] * w[2] + ts * d[0];
+        dz[23] = j[1][0] * w[0] + j[1][1] * w[1] + j[1][3] * w[3] + ts * d[1];
+        dz[24] = tau;
+        Some(tau)
+    }
+
+    fn layer_coordinates(
+        &self,
+        z: &[f64; PARAM_VAR_DIM],
+        dz: &[f64; PARAM_VAR_DIM],
+    ) -> Option<[f64; 3]> {
+        Some(Rotor::radial_coordinates(z, dz))
+    }
+
+    fn to_free_side(&self, z: &mut [f64; PARAM_VAR_DIM]) {
+        Rotor::onto_free_side(z);
+    }
+}
+
+/// The state and Ψ rows (the first [`VAR_DIM`] components of z) on the rotor's layer clock:
+/// dy/dρ = τf, dΨ/dρ = τJΨ (τ = dt/dρ). Returns τ·(rows 2–3 of J) and τ for the rows that follow.
+#[inline(always)]
+fn state_and_psi_on_clock(
+    rotor: &Rotor,
+    t: f64,
+    z: &[f64],
+    rho: f64,
+    dz: &mut [f64],
+) -> Option<([[f64; DIM]; 2], f64)> {
+    let y = [z[0], z[1], z[2], z[3]];
+    let (dy, j, tau) = rotor.layer_rhs_and_coupling(t, &y, rho, true)?;
+    dz[..DIM].copy_from_slice(&dy);
+    psi_rhs(&j, tau, &z[DIM..VAR_DIM], &mut dz[DIM..VAR_DIM]);
+    Some((j, tau))
 }
 
 /// Ψ̇ = JΨ for Ψ stored row-major in `psi` (16 entries), using the structure of J: rows 0, 1 are
-/// the velocities, rows 2, 3 (`j`, from [`Rotor::rhs_and_coupling`]) couple to x, y and their own
-/// velocity only.
+/// `scale` × the velocities (1 in t, dt/dρ on the layer clock), rows 2, 3 (`j`, from
+/// [`Rotor::rhs_and_coupling`], or scaled as the rows 0, 1 from
+/// [`Rotor::layer_rhs_and_coupling`]) couple to x, y and their own velocity only.
 #[inline(always)]
-fn psi_rhs(j: &[[f64; DIM]; 2], psi: &[f64], dpsi: &mut [f64]) {
+fn psi_rhs(j: &[[f64; DIM]; 2], scale: f64, psi: &[f64], dpsi: &mut [f64]) {
     for c in 0..DIM {
         let (p0, p1, p2, p3) = (psi[c], psi[4 + c], psi[8 + c], psi[12 + c]);
-        dpsi[c] = p2;
-        dpsi[4 + c] = p3;
+        dpsi[c] = scale * p2;
+        dpsi[4 + c] = scale * p3;
         dpsi[8 + c] = j[0][0] * p0 + j[0][1] * p1 + j[0][2] * p2;
         dpsi[12 + c] = j[1][0] * p0 + j[1][1] * p1 + j[1][3] * p3;
     }
