@@ -96,6 +96,8 @@ fn the_mu_0_2_row_is_the_sweeps_branch() {
         let sweep: serde_json::Value = serde_json::from_str(&ok(&[
             "--set",
             "mu=0.2",
+            "--set",
+            "recording=every-period",
             "sweep",
             "--direction",
             direction,

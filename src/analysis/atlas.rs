@@ -361,7 +361,9 @@ pub struct Atlas {
     pub params: Params,
     pub integrator: IntegratorSettings,
     /// `transient_periods`, `record_periods` and `settle_tolerance` are used (the grid replaces
-    /// from/to/steps).
+    /// from/to/steps). Every cell's recorded periods are integrated: a row is the sweep recorded
+    /// with [`Recording::EveryPeriod`](crate::analysis::sweep::Recording), whatever `recording`
+    /// says (a row's x need not be ω, and a failed cell restarts the row from rest).
     pub sweep: SweepSettings,
     pub grid: AtlasGrid,
     /// The direction of each row's continuation in x.
@@ -716,6 +718,8 @@ mod tests {
         }
     }
 
+    /// A row of the atlas is the sweep recorded with every period integrated (the atlas does not
+    /// speculate), bit for bit.
     #[test]
     fn an_omega_row_is_the_sweeps_branch_bit_for_bit() {
         for direction in Direction::BOTH {
@@ -732,6 +736,7 @@ mod tests {
                     from: 3.4,
                     to: 6.0,
                     steps: 6,
+                    recording: crate::analysis::sweep::Recording::EveryPeriod,
                     ..atlas.sweep
                 },
             };

@@ -38,6 +38,8 @@ pub struct SweepSettings {
     /// The transient ends early once the stroboscopic state repeats with a period ≤ 16 to within
     /// this (see [`Simulation::settle`]); 0 runs every transient period.
     pub settle_tolerance: f64,
+    /// How each ω's section is recorded once its transient has settled ([`Recording`]).
+    pub recording: Recording,
 }
 
 impl Default for SweepSettings {
@@ -49,6 +51,7 @@ impl Default for SweepSettings {
             transient_periods: 300,
             record_periods: 200,
             settle_tolerance: 1e-9,
+            recording: DEFAULT_RECORDING,
         }
     }
 }
@@ -246,30 +249,34 @@ impl StepEnding {
     }
 }
 
-/// How a sweep records the section at each ω (after the same transient).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// How a sweep records the section at each ω (after the same transient): `sweep.recording`,
+/// `"speculative"` (the default) or `"every-period"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Recording {
     /// Every recorded period integrated (the reference the others are checked against).
     EveryPeriod,
     /// Once settled on a stable period-k orbit, one more cycle integrated and repeated
     /// ([`StepEnding::Settled`]), unconditionally: the hand-off then differs from
     /// [`Recording::EveryPeriod`]'s at the settling tolerance, which changes the attractor
-    /// reached where the next ω's transient is chaotic (13 of the paper's 902 ω).
+    /// reached where the next ω's transient is chaotic (13 of the paper's 902 ω). Not a setting.
+    #[serde(skip)]
     OneCycle,
     /// [`Recording::OneCycle`] as a speculation that the next ω checks (see
-    /// [`Sweep::run_recording`] and [`DEFAULT_RECORDING`]): where the next ω's transient does not settle within
+    /// [`Sweep::run_recording`]; the default, [`DEFAULT_RECORDING`]): where the next ω's transient
+    /// does not settle within
     /// [`QUICK_SETTLE_PERIODS`], the one-cycle ω is recorded again from its settle point with
     /// every period integrated, and the next ω starts again from that hand-off.
     Speculative,
 }
 
-/// How [`Sweep::run`] and the other run methods record: every period, today's sweep bit for
-/// bit. [`Recording::Speculative`] integrates about 20% fewer periods on the paper's sweeps but
-/// changes the class at 8 of its 902 ω (in the multistable windows, where moving the start by
-/// 1e-12 changes most of them too; see the test
-/// `speculative_sweep_changes_fewer_classes_than_one_cycle_recording`), so it is not the default
-/// while the paper's classes must stay as they are; switching is this one line.
-pub const DEFAULT_RECORDING: Recording = Recording::EveryPeriod;
+/// How a sweep records by default ([`SweepSettings::recording`]): speculatively. On the paper's
+/// sweeps it integrates 1.3× fewer periods than [`Recording::EveryPeriod`] and changes the class
+/// only at ω whose class the every-period sweep cannot reproduce itself: where a relative nudge
+/// of 1e-12 to g′, u, ζ or atol already changes it (a chaotic transient decides between
+/// coexisting attractors by rounding; see the ignored test
+/// `speculative_sweep_changes_only_classes_a_nudge_changes`).
+pub const DEFAULT_RECORDING: Recording = Recording::Speculative;
 
 /// The longest transient after which a speculative one-cycle hand-off is kept (see
 /// [`Sweep::run_recording`]). A transient that contracts onto a stable orbit from the previous
@@ -488,7 +495,7 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: impl FnMut(SweepStep, StepEnding),
     ) -> Result<SweepSummary, SimError> {
-        self.run_recording(direction, start, DEFAULT_RECORDING, cancel, on_step)
+        self.run_recording(direction, start, self.settings.recording, cancel, on_step)
     }
 
     /// The unconditional one-cycle sweep ([`Recording::OneCycle`]), kept to show what the
@@ -505,7 +512,7 @@ impl Sweep {
     }
 
     /// The sweep with each section recorded as `recording` says; the other `run` methods use
-    /// [`DEFAULT_RECORDING`].
+    /// the settings' [`SweepSettings::recording`].
     ///
     /// The speculation: once ω_n's transient has settled on a stable period-k orbit, its section
     /// is recorded from one cycle (about 200 periods fewer) and its hand-off y_{R mod k} differs
@@ -696,7 +703,7 @@ impl Sweep {
         cancel: &CancelToken,
         progress: impl FnMut(usize, usize),
     ) -> Result<State, SimError> {
-        self.state_at_recording(direction, omega, DEFAULT_RECORDING, cancel, progress)
+        self.state_at_recording(direction, omega, self.settings.recording, cancel, progress)
     }
 
     /// [`Sweep::state_at`] for a sweep recorded as `recording` says.
@@ -754,7 +761,7 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: &(dyn Fn(SweepStep, StepEnding) + Sync),
     ) -> Vec<Result<SweepSummary, SimError>> {
-        self.run_concurrently_recording(directions, DEFAULT_RECORDING, cancel, on_step)
+        self.run_concurrently_recording(directions, self.settings.recording, cancel, on_step)
     }
 
     /// [`Sweep::run_concurrently_detailed`] with the sections recorded as `recording` says.
@@ -1073,30 +1080,46 @@ mod tests {
         }
     }
 
-    /// The paper's up and down sweeps (902 ω), against the sweep that integrates every recorded
-    /// period. Not every class can be kept: at a few ω the reference's own class is not
-    /// reproducible — starting the whole sweep from rest moved by 1e-12, or the step at ω or the
-    /// one before from a state moved by rtol (1e-8, the scatter of the numerical stroboscopic map
-    /// itself from one period to the next), already changes it (a chaotic transient deciding
-    /// between coexisting attractors), so any hand-off that is not bit for bit the reference's
-    /// may change it. The speculation must change fewer classes than recording every settled
-    /// ω from one cycle unconditionally; each run of differing ω is printed with whether the
-    /// reference's class there is reproducible, and the periods and times.
+    /// The paper's up and down sweeps (902 ω) recorded speculatively (the default), against the
+    /// sweep that integrates every recorded period. Not every class can be kept: at some ω the
+    /// reference's own class is decided by rounding (a chaotic transient chooses between
+    /// coexisting attractors), so any hand-off that is not bit for bit the reference's may change
+    /// it. Those ω are found by running the reference again with g′, u, ζ or atol moved by a
+    /// relative 1e-12 (24 ω of 902); the speculative sweep may differ from the reference only
+    /// there (at 6 of them). About a minute: `cargo test --release -- --ignored
+    /// speculative_sweep_changes_only`.
     #[test]
     #[ignore]
-    fn speculative_sweep_changes_fewer_classes_than_one_cycle_recording() {
-        let sweep = Sweep {
+    fn speculative_sweep_changes_only_classes_a_nudge_changes() {
+        let base = Sweep {
             params: Params::PAPER,
             integrator: IntegratorSettings::default(),
             settings: SweepSettings::default(),
         };
-        let (mut speculative_changes, mut one_cycle_changes) = (0, 0);
+        let nudged = |name: &str, f: f64| {
+            let mut s = base.clone();
+            match name {
+                "g" => s.params.g *= f,
+                "u" => s.params.u *= f,
+                "zeta" => s.params.zeta *= f,
+                _ => s.integrator.atol *= f,
+            }
+            s
+        };
+        let nudges = [
+            ("g", 1.0 + 1e-12),
+            ("g", 1.0 - 1e-12),
+            ("u", 1.0 + 1e-12),
+            ("zeta", 1.0 + 1e-12),
+            ("atol", 1.0 + 1e-12),
+        ];
         for d in Direction::BOTH {
+            let rest = Rotor::initial_state();
             let t = std::time::Instant::now();
-            let (reference, r) = classes(&sweep, d, Rotor::initial_state(), Recording::EveryPeriod);
+            let (reference, r) = classes(&base, d, rest, Recording::EveryPeriod);
             let t_ref = t.elapsed();
             let t = std::time::Instant::now();
-            let (fast, f) = classes(&sweep, d, Rotor::initial_state(), Recording::Speculative);
+            let (fast, f) = classes(&base, d, rest, Recording::Speculative);
             let t_fast = t.elapsed();
             println!(
                 "{d}: {} → {} periods ({:.2}×), {t_ref:.2?} → {t_fast:.2?}, {} from the cycle, {} undone",
@@ -1106,67 +1129,46 @@ mod tests {
                 f.from_cycle,
                 f.undone
             );
-            let differ: Vec<usize> = (0..reference.len())
-                .filter(|&i| reference[i].periodicity != fast[i].periodicity)
-                .collect();
-            println!("{d}: {} ω classed otherwise: {differ:?}", differ.len());
-            let (one_cycle, _) = classes(&sweep, d, Rotor::initial_state(), Recording::OneCycle);
-            let one_cycle_differ = (0..reference.len())
-                .filter(|&i| reference[i].periodicity != one_cycle[i].periodicity)
-                .count();
-            println!("{d}: {one_cycle_differ} ω classed otherwise recording from one cycle always");
-            speculative_changes += differ.len();
-            one_cycle_changes += one_cycle_differ;
-            // The class at step i when step j (j = i − 1 or i) starts from a nudged state.
-            let nudged_class = |i: usize, j: usize, nudge: [f64; 4]| {
-                let from = &reference[j];
-                let grid = SweepSettings {
-                    from: from.omega.min(reference[i].omega),
-                    to: from.omega.max(reference[i].omega) + if i == j { 1e-3 } else { 0.0 },
-                    steps: 2,
-                    ..sweep.settings
-                };
-                let sub = Sweep {
-                    settings: grid,
-                    ..sweep.clone()
-                };
-                let mut start = from.start;
-                for c in 0..4 {
-                    start[c] += nudge[c] * sweep.integrator.rtol * (1.0 + start[c].abs());
-                }
-                let dir = if i == j { Direction::Up } else { d };
-                let (steps, _) = classes(&sub, dir, start, Recording::EveryPeriod);
-                steps[if i == j { 0 } else { 1 }].periodicity
+            let differ = |other: &[SweepStep]| -> Vec<usize> {
+                (0..reference.len())
+                    .filter(|&i| reference[i].periodicity != other[i].periodicity)
+                    .collect()
             };
-            // The whole reference sweep again from rest moved by 1e-12 in x.
-            let (moved, _) = classes(&sweep, d, [1e-12, 0.0, 0.0, 0.0], Recording::EveryPeriod);
-            for (n, &i) in differ.iter().enumerate() {
-                if n > 0 && differ[n - 1] + 1 == i {
-                    continue; // the same run: the branch follows another attractor
-                }
-                let nudges = [
-                    [1.0, 0.0, 0.0, 0.0],
-                    [-1.0, 0.0, 0.0, 0.0],
-                    [0.0, 1.0, 0.0, 0.0],
-                    [0.0, -1.0, 0.0, 0.0],
-                    [0.0, 0.0, 1.0, 0.0],
-                    [0.0, 0.0, 0.0, 1.0],
-                ];
-                let fragile = moved[i].periodicity != reference[i].periodicity
-                    || (i.saturating_sub(1)..=i).any(|j| {
-                        nudges
-                            .iter()
-                            .any(|&e| nudged_class(i, j, e) != reference[i].periodicity)
-                    });
-                println!(
-                    "{d} ω = {:.2}: {} (reference) vs {}, reproducible: {}",
-                    reference[i].omega, reference[i].periodicity, fast[i].periodicity, !fragile
-                );
+            let mut fragile = std::collections::BTreeSet::new();
+            for (name, factor) in nudges {
+                let (moved, _) = classes(&nudged(name, factor), d, rest, Recording::EveryPeriod);
+                let changed = differ(&moved);
+                println!("{d}: {name} × {factor}: {} ω change class", changed.len());
+                fragile.extend(changed);
             }
+            let changed = differ(&fast);
+            let omega = |i: &usize| format!("{:.2}", reference[*i].omega);
+            println!(
+                "{d}: {} ω decided by rounding: {:?}",
+                fragile.len(),
+                fragile.iter().map(omega).collect::<Vec<_>>()
+            );
+            println!(
+                "{d}: recorded speculatively, {} ω change class: {:?}",
+                changed.len(),
+                changed.iter().map(omega).collect::<Vec<_>>()
+            );
+            let kept: Vec<String> = changed
+                .iter()
+                .filter(|i| !fragile.contains(i))
+                .map(|i| {
+                    format!(
+                        "ω = {}: {} → {}",
+                        omega(i),
+                        reference[*i].periodicity,
+                        fast[*i].periodicity
+                    )
+                })
+                .collect();
+            assert!(
+                kept.is_empty(),
+                "{d}: reproducible classes changed: {kept:?}"
+            );
         }
-        assert!(
-            speculative_changes < one_cycle_changes,
-            "{speculative_changes} vs {one_cycle_changes}"
-        );
     }
 }

@@ -67,8 +67,8 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
         integrator: preset.integrator,
         settings,
     };
-    // The default sweep, which integrates every recorded period, against the speculative one
-    // (one-cycle records checked by the next ω), both up and down at once.
+    // The sweep that integrates every recorded period against the speculative one (the default:
+    // one-cycle records checked by the next ω), both up and down at once.
     let time_both = |recording: Recording| -> CliResult<(f64, SweepSummary)> {
         say(&format!("bifurcation sweep up + down ({recording:?})"));
         let t0 = Instant::now();
@@ -263,7 +263,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 preset.integrator.rtol, periods_per_s, evals_per_period
             ));
             line(format!(
-                "  bifurcation sweep          {:>10.2} s for up + down ({} ω × up to {} + {} periods each way, {} integrated; every recorded period, the default)",
+                "  bifurcation sweep          {:>10.2} s for up + down ({} ω × up to {} + {} periods each way, {} integrated; every recorded period)",
                 reference_s,
                 settings.steps,
                 settings.transient_periods,
@@ -271,7 +271,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
                 reference.periods
             ));
             line(format!(
-                "  speculative sweep          {:>10.2} s ({:.2}× faster; {} periods integrated, {:.2}× fewer; {} ω recorded from the settled cycle, {} speculations undone)",
+                "  speculative sweep          {:>10.2} s ({:.2}× faster; {} periods integrated, {:.2}× fewer; {} ω recorded from the settled cycle, {} speculations undone; the default)",
                 sweep_s,
                 reference_s / sweep_s,
                 periods,

@@ -502,7 +502,7 @@ fn provenance(preset: &Preset, args: &PresetArgs, branch: Branch, name: FigureNa
     let mut lines = vec![format!(
         "rubscope {}, preset {}{sets}: u = {}, ζ = {}, g′ = {}, μ = {}, ω_s = {}, γ = {}; \
              sweep ω {}–{} in {} steps, {} transient (ended early once periodic to {:e}) and {} \
-             recorded periods at each ω; {} rtol = {:e}, atol = {:e}; {start}.",
+             recorded periods at each ω ({}); {} rtol = {:e}, atol = {:e}; {start}.",
         env!("CARGO_PKG_VERSION"),
         preset.name,
         g(m.u, 6),
@@ -517,6 +517,10 @@ fn provenance(preset: &Preset, args: &PresetArgs, branch: Branch, name: FigureNa
         s.transient_periods,
         s.settle_tolerance,
         s.record_periods,
+        match s.recording {
+            rubscope::analysis::sweep::Recording::EveryPeriod => "every one integrated",
+            _ => "a settled stable cycle repeated",
+        },
         format!("{:?}", i.method).to_lowercase(),
         i.rtol,
         i.atol,
