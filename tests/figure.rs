@@ -501,9 +501,10 @@ fn figure_phase_draws_the_explorers_up_branch_as_svg_and_png() {
     }
     let svg = Svg::read(&svg_path);
     let shown = ok(&["--set", "omega=3.3", "render", "phase", "--height", "8"]);
-    // The explorer tells the not-periodic section apart by λ: chaotic here.
+    // The explorer tells the not-periodic section apart by λ: chaotic here, and so does the
+    // figure's title.
     assert!(shown.contains("chaotic"), "{shown}");
-    assert!(svg.has_text("ω = 3.3 · not periodic"), "{:?}", svg.texts());
+    assert!(svg.has_text("ω = 3.3 · chaotic"), "{:?}", svg.texts());
     // The orbit: 25 periods × 48 samples at most, thinned; the section: the 8 recorded points.
     let orbit = svg.polylines(VERMILION);
     assert!(orbit[0] > 200 && orbit[0] <= 25 * 48, "{orbit:?}");
@@ -673,7 +674,7 @@ fn figure_orbit_xy_and_floquet_draw_the_explorers_x_y_and_floquet_views() {
         off < 1.5,
         "the clearance circle is round: radius {r}, off by {off}"
     );
-    assert!(svg.has_text("ω = 3.3 · not periodic"), "{:?}", svg.texts());
+    assert!(svg.has_text("ω = 3.3 · chaotic"), "{:?}", svg.texts());
     // Period 1 at ω = 4.5 on the up branch: stable, solved at the cursor.
     let fl = dir.join("floquet.svg");
     ok(&[

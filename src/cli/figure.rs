@@ -301,6 +301,13 @@ fn computed_orbit(app: &App) -> CliResult<&rubscope::analysis::point::OrbitData>
         .ok_or_else(|| missing("orbit", app))
 }
 
+/// The motion of the analysis's orbit as the explorer names it: "period-k", or, when it is not
+/// periodic, "chaotic" or "quasi-periodic" where λ or K tell them apart (else "not periodic").
+fn orbit_motion(app: &App, o: &rubscope::analysis::point::OrbitData) -> String {
+    let a = &app.results.analysis;
+    crate::tui::app::motion(o.periodicity, a.lambda, a.zero_one.as_ref().map(|z| z.k))
+}
+
 fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
     let o = computed_orbit(app)?;
     Ok(paper::OrbitData {
@@ -308,7 +315,7 @@ fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
         phase: &o.phase,
         section: &o.poincare,
         periods: o.phase.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
-        periodicity: o.periodicity.to_string(),
+        periodicity: orbit_motion(app, o),
     })
 }
 
@@ -319,7 +326,7 @@ fn orbit_xy(app: &App) -> CliResult<paper::OrbitXyData<'_>> {
         xy: &o.xy,
         section: &o.poincare_xy,
         periods: o.xy.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
-        periodicity: o.periodicity.to_string(),
+        periodicity: orbit_motion(app, o),
     })
 }
 
@@ -586,10 +593,25 @@ mod screen_tests {
         });
         app.view = AnalysisView::Orbit;
         let fig = screen_figures(&app).remove(1).1.unwrap();
+        assert!(
+            fig.panels[0].title.contains("period-1"),
+            "{}",
+            fig.panels[0].title
+        );
         let series = &fig.panels[0].series;
         assert_eq!(series[1].points.len(), 3, "the orbit");
         assert_eq!(series[2].points, vec![(0.6, -0.8)], "the section in (x, y)");
         assert!(fig.panels[0].equal_scale);
+        // Not periodic, with λ > 0: named as the explorer names it, not "not periodic".
+        let mut chaotic = app.results.analysis.orbit.clone().unwrap();
+        chaotic.periodicity = Periodicity::NotPeriodic;
+        app.results.analysis.orbit = Some(chaotic);
+        app.results.analysis.lambda = Some(0.4);
+        let title = screen_figures(&app).remove(1).1.unwrap().panels[0]
+            .title
+            .clone();
+        assert!(title.ends_with("chaotic"), "{title}");
+        assert_eq!(app.motion_at_cursor().as_deref(), Some("chaotic"));
         let point = rubscope::orbit::BranchPoint {
             param: w,
             state: [0.6, -0.8, 0.0, 0.0],
