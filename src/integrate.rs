@@ -396,9 +396,14 @@ struct Layer {
 /// ḋ² ≥ LAYER_TURN·|d̈|·d, i.e. (ḋ²/2|d̈|, the depth left to a turn at constant d̈) ≥ 2d.
 const LAYER_TURN: f64 = 4.0;
 
-/// The clock starts at the surface only when the depth could grow to at least this before its
-/// motion turns (not for a graze).
+/// The clock starts at the surface only when the depth could grow to at least twice this before
+/// its motion turns (ḋ²/2|d̈| ≥ 2·LAYER_MIN_DEPTH; not for a graze).
 const LAYER_MIN_DEPTH: f64 = 1e-9;
+
+/// A step on the clock coming out lands on the surface (ρ = 0) when it would leave less than this
+/// fraction of the current depth: for large q the remaining ρ is worth (ρ + h)^q in depth and
+/// next to nothing in t.
+const LAYER_LAND_DEPTH: f64 = 1e-6;
 
 impl<const N: usize> Dopri5<N> {
     /// A stepper starting at (t0, y0) with relative and absolute tolerances.
@@ -429,8 +434,9 @@ impl<const N: usize> Dopri5<N> {
         }
     }
 
-    /// The same stepper stepping in t only, also through boundary layers (the reference the
-    /// layer clock is checked against).
+    /// The same stepper stepping in t also through boundary layers (the reference the layer
+    /// clock is checked against; the free flight is still aimed at the surface, see
+    /// `Target::Aimed`).
     pub fn without_layer_clock(mut self) -> Self {
         self.clock = false;
         self
@@ -691,9 +697,9 @@ impl<const N: usize> Dopri5<N> {
         if h.is_nan() || h <= 0.0 {
             return 1.0;
         }
-        let linear = ((t - self.t_old) / h).clamp(0.0, 1.0);
+        let linear = (t - self.t_old) / h;
         if self.dense_on_clock {
-            self.clock_fraction_at(t, linear)
+            self.clock_fraction_at(t, linear.clamp(0.0, 1.0))
         } else {
             linear
         }
@@ -1105,7 +1111,10 @@ impl<const N: usize> Dopri5<N> {
                 return self.step(sys, t_limit);
             }
             let mut h = l.dir * l.h;
-            let landing = !aimed && l.dir < 0.0 && l.rho + 1.1 * h <= 0.0;
+            let landing = !aimed
+                && l.dir < 0.0
+                && (l.rho + 1.1 * h <= 0.0
+                    || l.rho + h <= l.rho * LAYER_LAND_DEPTH.powf(1.0 / l.q));
             if landing {
                 h = -l.rho;
             }
@@ -1125,7 +1134,7 @@ impl<const N: usize> Dopri5<N> {
             self.build_dense(h);
             self.build_dense_t(h);
             if self.t_new > t_limit + t_eps {
-                // Past the limit: retake the step to end on it.
+                // Past the limit: retake the step to end on it (counted as a rejected trial).
                 self.stats.rejected += 1;
                 let theta = self.clock_fraction_at(t_limit, 0.5);
                 l.h = h.abs() * theta;
@@ -1146,8 +1155,13 @@ impl<const N: usize> Dopri5<N> {
             l.rho = if landing { 0.0 } else { l.rho + h };
             l.h = if aimed { h_next.max(h.abs()) } else { h_next };
             if landing {
-                // On the surface, coming out: free flight from here.
+                // On the surface, coming out: free flight from here (the dense output ends where
+                // the state is moved to).
+                let before = self.y;
                 sys.to_free_side(&mut self.y);
+                for i in 0..N {
+                    self.cont[1][i] += self.y[i] - before[i];
+                }
                 self.side = Some(false);
                 self.stats.events += 1;
                 self.stop_clock(l.h_t.max(dt), false);

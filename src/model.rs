@@ -74,7 +74,8 @@ pub trait System<const N: usize> {
     }
 
     /// Move a state that a layer clock has brought to depth 0 onto the free side of the surface
-    /// (by a relative amount of rounding), so that the free side is where the state is.
+    /// (it is there to within the clock's drift of the depth from ρ^q, a fraction of the local
+    /// error), so that the free side is where the state is.
     fn to_free_side(&self, _y: &mut [f64; N]) {}
 }
 
@@ -533,19 +534,20 @@ impl Rotor {
 }
 
 impl Rotor {
-    /// The exponent q of the layer clock ρ = (r − 1)^(1/q): the smallest q ≤ 8 with qγ an
+    /// The exponent q of the layer clock ρ = (r − 1)^(1/q): the smallest q ≤ 20 with qγ an
     /// integer ≥ 2, so that the contact force ω_s ρ^(qγ) is a polynomial in ρ and the motion
-    /// through the contact's boundary layers is analytic in ρ (γ = 3/4: q = 4, f_r = ω_s ρ³);
-    /// for other γ, q = ⌈6/γ⌉ (capped at 16), which makes the force at least five times
-    /// differentiable in ρ.
+    /// through the contact's boundary layers is analytic in ρ (γ = 3/4: q = 4, f_r = ω_s ρ³;
+    /// every γ with at most one decimal digit down to the admissible 0.1 has one); for other γ,
+    /// q = ⌈6/γ⌉ (capped at 20), which makes the force at least five times differentiable in ρ
+    /// for γ ≥ 0.3.
     pub fn layer_exponent_for(gamma: f64) -> f64 {
-        (1..=8)
+        (1..=20)
             .map(f64::from)
             .find(|q| {
                 let m = q * gamma;
                 m >= 2.0 - 1e-12 && (m - m.round()).abs() <= 1e-12
             })
-            .unwrap_or_else(|| (6.0 / gamma).ceil().clamp(1.0, 16.0))
+            .unwrap_or_else(|| (6.0 / gamma).ceil().clamp(1.0, 20.0))
     }
 
     /// The rotor on the layer clock ρ = (r − 1)^(1/q) (see [`System::layer_rhs`]), with the
@@ -630,7 +632,9 @@ impl Rotor {
         [r - 1.0, rdot, rddot]
     }
 
-    /// (x, y) scaled onto r = 1 − 4ε (ε the machine epsilon): the free side, by rounding.
+    /// (x, y) scaled onto r = 1 − 4ε (ε the machine epsilon): the free side. A layer clock's
+    /// landing leaves r − 1 at the drift of r(y) − 1 from ρ^q, below the local error (≤ 0.1·tol
+    /// measured), so this moves the state by no more than that.
     #[inline(always)]
     pub fn onto_free_side(s: &mut [f64]) {
         let r = (s[0] * s[0] + s[1] * s[1]).sqrt();
@@ -689,8 +693,11 @@ impl System<DIM> for Rotor {
         Some(2.0 * (y[0] * dy[0] + y[1] * dy[1]))
     }
 
+    /// The layer clock where the contact is singular (γ < 1). For γ ≥ 1 the force is C¹ at the
+    /// surface, steps in t are accurate there, and a clock run through a deep contact is less
+    /// accurate than steps in t (it is analytic only while the depth moves one way).
     fn layer_exponent(&self) -> Option<f64> {
-        (self.params.omega_s > 0.0).then_some(self.layer_q)
+        (self.params.omega_s > 0.0 && self.params.gamma < 1.0).then_some(self.layer_q)
     }
 
     #[inline(always)]
