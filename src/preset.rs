@@ -5,7 +5,8 @@
 //! name = "paper"
 //! description = "…"
 //! [model]       # u, zeta, g, mu, omega_s, gamma, omega
-//! [sweep]       # from, to, steps, transient_periods, record_periods
+//! [sweep]       # from, to, steps, transient_periods, record_periods, settle_tolerance,
+//!               # recording
 //! [integrator]  # method, rtol, atol, steps_per_period
 //! [zero_one]    # samples, n_cut, c_count, c_range, seed, transient_periods
 //! ```

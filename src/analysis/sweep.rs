@@ -231,7 +231,7 @@ pub enum StepEnding {
 }
 
 impl StepEnding {
-    /// The name in the JSON's `ended` and the CSV's `ending` column.
+    /// The name in the JSON's `ending.ended` and the CSV's `ending` column.
     pub fn name(&self) -> &'static str {
         match self {
             StepEnding::Settled { .. } => "settled",

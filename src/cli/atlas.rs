@@ -305,10 +305,16 @@ fn identity(
     format: Format,
     shard: Option<(usize, usize)>,
 ) -> Value {
+    // The atlas integrates every period whatever `sweep.recording` says: the key is left out, so
+    // shards and sidecars that differ only there (or predate it) are the same atlas.
+    let mut preset_value = preset_json(preset, None);
+    if let Some(sweep) = preset_value.get_mut("sweep").and_then(Value::as_object_mut) {
+        sweep.remove("recording");
+    }
     let v = json!({
         "rubscope": "atlas",
         "version": env!("CARGO_PKG_VERSION"),
-        "preset": preset_json(preset, None),
+        "preset": preset_value,
         "grid": atlas.grid,
         "direction": atlas.direction.to_string(),
         "lyapunov": atlas.lyapunov.map(|l| json!({

@@ -1004,7 +1004,8 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
     }
     match args.out.format {
         Format::Csv => {
-            // `ending`: how the step ended (settled, settled-early, full-transient; JSON's `ended`).
+            // `ending`: how the step ended (settled, settled-early, full-transient; the JSON's
+            // `ending.ended`).
             let mut buf = String::from("direction,omega,r,rdot,ending\n");
             let endings = endings.lock().map(|e| e.clone()).unwrap_or_default();
             for s in &steps {

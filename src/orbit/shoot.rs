@@ -936,22 +936,35 @@ pub fn find_orbit(
                 .unwrap_or(1)
         }
     };
-    let fp = match newton_fixed_point(params, &guess, k, settings, cancel) {
-        Err(e @ (OrbitError::NotConverged { .. } | OrbitError::Singular)) => {
-            other_starts(params, &integ, &guess, k, settings, cancel)?.ok_or(e)?
-        }
-        other => other?,
+    // With a period asked for, a converged orbit of a shorter least period is not the answer:
+    // the other starts may still reach a period-k orbit.
+    let least = |fp: &FixedPoint| {
+        let scale = 1e-6 * (1.0 + fp.state().iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        period.and(shorter_period(&fp.points, scale))
     };
-    let scale = 1e-6 * (1.0 + fp.state().iter().fold(0.0f64, |m, v| m.max(v.abs())));
-    if period.is_some()
-        && let Some(d) = shorter_period(&fp.points, scale)
-    {
+    let (first_error, shorter) = match newton_fixed_point(params, &guess, k, settings, cancel) {
+        Ok(fp) => match least(&fp) {
+            None => return Ok(fp),
+            Some(_) => (None, Some(fp)),
+        },
+        Err(e @ (OrbitError::NotConverged { .. } | OrbitError::Singular)) => (Some(e), None),
+        Err(e) => return Err(e),
+    };
+    let accept = |fp: &FixedPoint| least(fp).is_none();
+    let (found, other_shorter) =
+        other_starts(params, &integ, &guess, k, settings, cancel, &accept)?;
+    if let Some(fp) = found {
+        return Ok(fp);
+    }
+    if let Some(fp) = shorter.or(other_shorter) {
+        let d = least(&fp).unwrap_or(k);
         return Err(OrbitError::Input(format!(
             "no period-{k} orbit is reached from this start: Newton converged to a period-{d} orbit gone round {} times (use period {d})",
             k / d
         )));
     }
-    Ok(fp)
+    // Every start failed: the first attempt's error says how.
+    Err(first_error.unwrap_or(OrbitError::Singular))
 }
 
 /// Newton for a period-k orbit from other starts taken from the settled motion through x, when
@@ -961,7 +974,8 @@ pub fn find_orbit(
 /// period-2k orbit past the doubling straddles the period-k orbit (its multiplier near −1 sends
 /// the two points to either side), and chaos after a cascade visits its neighbourhood; Newton's
 /// basin is small in the unstable directions, so where one start misses another often lands.
-/// `Ok(None)` when every start fails.
+/// Returns the first orbit `accept` takes (a period asked for must be its least period), and the
+/// first converged orbit it refused. At most six Newton runs more than the first.
 fn other_starts(
     params: &Params,
     integ: &crate::simulate::IntegratorSettings,
@@ -969,9 +983,11 @@ fn other_starts(
     k: usize,
     settings: &OrbitSettings,
     cancel: &CancelToken,
-) -> Result<Option<FixedPoint>, OrbitError> {
+    accept: &dyn Fn(&FixedPoint) -> bool,
+) -> Result<(Option<FixedPoint>, Option<FixedPoint>), OrbitError> {
     let mut sim = Simulation::new(params, integ, *x);
     let mut visits = vec![*x];
+    let mut rejected = None;
     let visit = |sim: &mut Simulation, visits: &mut Vec<State>, n: usize| {
         while visits.len() <= n {
             sim.run_periods(k, cancel)?;
@@ -1004,12 +1020,15 @@ fn other_starts(
             visits[n]
         };
         match newton_fixed_point(params, &start, k, settings, cancel) {
-            Ok(fp) => return Ok(Some(fp)),
+            Ok(fp) if accept(&fp) => return Ok((Some(fp), rejected)),
+            Ok(fp) => {
+                rejected.get_or_insert(fp);
+            }
             Err(OrbitError::NotConverged { .. } | OrbitError::Singular) => {}
             Err(e) => return Err(e),
         }
     }
-    Ok(None)
+    Ok((None, rejected))
 }
 
 /// The shortest period j < k (a divisor of k) after which an orbit's k points repeat within
