@@ -182,6 +182,33 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// Hairer's dense-output coefficients of one component over a step of size h from y0 to y1,
+/// k(j) its stage derivatives (j = 0 … 6; k(1) is not used):
+///
+/// ```text
+///     c = (y0, Δ, hk₀ − Δ, Δ − hk₆ − (hk₀ − Δ), h Σ dⱼkⱼ),   Δ = y1 − y0
+/// ```
+#[inline(always)]
+fn dense_coefficients(y0: f64, y1: f64, h: f64, k: impl Fn(usize) -> f64) -> [f64; 5] {
+    let diff = y1 - y0;
+    let bspl = h * k(0) - diff;
+    [
+        y0,
+        diff,
+        bspl,
+        diff - h * k(6) - bspl,
+        h * (D1 * k(0) + D3 * k(2) + D4 * k(3) + D5 * k(4) + D6 * k(5) + D7 * k(6)),
+    ]
+}
+
+/// The dense output at fraction θ of a step with coefficients c ([`dense_coefficients`]):
+/// c₀ + θ(c₁ + (1 − θ)(c₂ + θ(c₃ + (1 − θ)c₄))).
+#[inline(always)]
+fn dense_value(c: [f64; 5], theta: f64) -> f64 {
+    let t1 = 1.0 - theta;
+    c[0] + theta * (c[1] + t1 * (c[2] + theta * (c[3] + t1 * c[4])))
+}
+
 /// Where an accepted step ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StepOutcome {
@@ -644,19 +671,10 @@ impl<const N: usize> Dopri5<N> {
     fn build_dense(&mut self, h: f64) {
         let k = &self.k;
         for i in 0..N {
-            let ydiff = self.y_new[i] - self.y[i];
-            let bspl = h * k[0][i] - ydiff;
-            self.cont[0][i] = self.y[i];
-            self.cont[1][i] = ydiff;
-            self.cont[2][i] = bspl;
-            self.cont[3][i] = ydiff - h * k[6][i] - bspl;
-            self.cont[4][i] = h
-                * (D1 * k[0][i]
-                    + D3 * k[2][i]
-                    + D4 * k[3][i]
-                    + D5 * k[4][i]
-                    + D6 * k[5][i]
-                    + D7 * k[6][i]);
+            let c = dense_coefficients(self.y[i], self.y_new[i], h, |j| k[j][i]);
+            for (row, v) in self.cont.iter_mut().zip(c) {
+                row[i] = v;
+            }
         }
     }
 
@@ -671,9 +689,8 @@ impl<const N: usize> Dopri5<N> {
     /// Component i of the dense interpolant at fraction θ of the step held in `cont`.
     #[inline(always)]
     fn interpolate_component(&self, i: usize, theta: f64) -> f64 {
-        let t1 = 1.0 - theta;
         let c = &self.cont;
-        c[0][i] + theta * (c[1][i] + t1 * (c[2][i] + theta * (c[3][i] + t1 * c[4][i])))
+        dense_value([c[0][i], c[1][i], c[2][i], c[3][i], c[4][i]], theta)
     }
 
     /// The first M components of the dense output at t ∈ [t_prev, t] of the last accepted step
@@ -708,9 +725,7 @@ impl<const N: usize> Dopri5<N> {
     /// dense output of t over the step held in `cont_t`, at fraction θ.
     #[inline(always)]
     fn interpolate_t(&self, theta: f64) -> f64 {
-        let t1 = 1.0 - theta;
-        let c = &self.cont_t;
-        c[0] + theta * (c[1] + t1 * (c[2] + theta * (c[3] + t1 * c[4])))
+        dense_value(self.cont_t, theta)
     }
 
     /// The fraction θ ∈ [0, 1] of the clock step held in `cont_t` at which its dense output of t
@@ -1200,15 +1215,7 @@ impl<const N: usize> Dopri5<N> {
     #[inline(always)]
     fn build_dense_t(&mut self, h: f64) {
         let kt = &self.kt;
-        let tdiff = self.t_new - self.t;
-        let bspl = h * kt[0] - tdiff;
-        self.cont_t = [
-            self.t,
-            tdiff,
-            bspl,
-            tdiff - h * kt[6] - bspl,
-            h * (D1 * kt[0] + D3 * kt[2] + D4 * kt[3] + D5 * kt[4] + D6 * kt[5] + D7 * kt[6]),
-        ];
+        self.cont_t = dense_coefficients(self.t, self.t_new, h, |j| kt[j]);
     }
 }
 
