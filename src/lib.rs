@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod fastmath;
 pub mod figure;
 pub mod integrate;
+pub mod io;
 pub mod model;
 pub mod orbit;
 pub mod preset;

@@ -439,6 +439,15 @@ fn bad_grids_and_foreign_shards_are_one_line_errors() {
         2,
         "--slurm N must be in 1..=3",
     );
+    // --slurm -o must name a file: a folder is refused up front, not by the merge at the end.
+    let folder = format!("{}/", s(&dir));
+    for o in ["/", "..", ".", folder.as_str(), s(&dir)] {
+        fails(
+            &atlas_args(&["--slurm", "2"], o),
+            2,
+            "--slurm needs a file name for the merged atlas",
+        );
+    }
     assert!(!out.exists(), "a failed command left a file");
 
     // Shards of different grids do not merge; a missing shard is named as such.
@@ -597,18 +606,27 @@ fn the_slurm_script_chains_an_array_and_a_merge() {
         "sbatch --parsable --array=0-3",
         "--dependency=afterok:\"$array\"",
         "--shard \"$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT\"",
-        "atlas merge",
-        "shard-0.csv",
-        "shard-3.csv",
+        "atlas merge --list",
+        "shards.list",
+        "preset.toml",
         "--x 'omega=3.5:5.5:6' --y 'mu=0:0.35:8' --direction up",
-        "transient_periods = 40",
     ] {
         assert!(
             script.contains(needle),
             "the script lacks {needle:?}:\n{script}"
         );
     }
-    assert!(!script.contains("shard-4.csv"));
+    // The preset (with the --set values) and the list of the 4 shards are files beside the
+    // output, which the script names.
+    let shards = dir.join("atlas.csv.shards");
+    let preset = std::fs::read_to_string(shards.join("preset.toml")).unwrap();
+    assert!(preset.contains("transient_periods = 40"), "{preset}");
+    assert!(!script.contains("transient_periods"), "{script}");
+    let list = std::fs::read_to_string(shards.join("shards.list")).unwrap();
+    let expected: String = (0..4)
+        .map(|i| format!("{}/shard-{i}.csv\n", shards.display()))
+        .collect();
+    assert_eq!(list, expected);
     let path = dir.join("submit.sh");
     std::fs::write(&path, &script).unwrap();
     let check = Command::new("bash").arg("-n").arg(&path).output().unwrap();
@@ -617,7 +635,7 @@ fn the_slurm_script_chains_an_array_and_a_merge() {
         "{}",
         String::from_utf8_lossy(&check.stderr)
     );
-    assert!(!out.exists(), "--slurm only prints the script");
+    assert!(!out.exists(), "--slurm computes nothing");
 }
 
 #[test]

@@ -167,8 +167,13 @@ pub enum AtlasAction {
     /// Merge the shard files of one atlas into one file (every row exactly once).
     Merge {
         /// The shard files (each with its FILE.meta.json).
-        #[arg(required = true)]
+        #[arg(required_unless_present = "list")]
         files: Vec<PathBuf>,
+        /// Also merge the shard files listed in FILE, one path a line (relative paths from
+        /// FILE's folder): what the Slurm script's merge job reads, as thousands of long paths
+        /// would not fit on one command line.
+        #[arg(long, value_name = "FILE")]
+        list: Option<PathBuf>,
         /// The merged atlas (written beside and renamed; sidecar FILE.meta.json).
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
@@ -602,7 +607,17 @@ pub const MAX_THREADS: usize = 1024;
 
 pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     match &args.action {
-        Some(AtlasAction::Merge { files, output }) => return merge(files, output),
+        Some(AtlasAction::Merge {
+            files,
+            list,
+            output,
+        }) => {
+            let mut files = files.clone();
+            if let Some(list) = list {
+                files.extend(read_list(list)?);
+            }
+            return merge(&files, output);
+        }
         Some(AtlasAction::Show {
             file,
             width,
@@ -817,6 +832,26 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     )
 }
 
+/// The shard files named in `atlas merge --list FILE`: one path a line, blank lines skipped,
+/// relative paths taken from FILE's folder.
+fn read_list(list: &Path) -> CliResult<Vec<PathBuf>> {
+    let text = rubscope::preset::read_regular_file(list, MAX_LIST_BYTES)
+        .map_err(|e| io_error("read the list", list, e))?;
+    let dir = list.parent().unwrap_or(Path::new(""));
+    let files: Vec<PathBuf> = text
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| dir.join(l))
+        .collect();
+    if files.is_empty() {
+        return Err(usage(format!(
+            "--list {}: the list names no shard file",
+            list.display()
+        )));
+    }
+    Ok(files)
+}
+
 /// `atlas merge FILES -o OUT`.
 fn merge(files: &[PathBuf], output: &Path) -> CliResult {
     // Writing over a shard would lose the rows it holds (and its sidecar) if anything failed.
@@ -889,23 +924,59 @@ fn merge(files: &[PathBuf], output: &Path) -> CliResult {
     )
 }
 
-/// `'…'` for the shell.
+/// `'…'` for the shell: the text between single quotes, each `'` written `'\''`, so the shell
+/// takes every other character (`$`, `` ` ``, `"`, `\`) literally.
 fn shell_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
 }
 
-fn absolute(path: &Path) -> CliResult<PathBuf> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let dir = dir
-        .canonicalize()
-        .map_err(|e| io_error("find the directory of", path, e))?;
-    Ok(dir.join(path.file_name().unwrap_or_default()))
+/// The absolute form of a path the Slurm script names (its folder resolved), as UTF-8 text
+/// without control characters, so it can be quoted for the shell and printed in a comment:
+/// anything else is a one-line error naming `flag`.
+fn script_path(flag: &str, path: &Path) -> CliResult<String> {
+    let text = path.to_str().ok_or_else(|| {
+        usage(format!(
+            "{flag} {}: the path is not UTF-8, which the Slurm script cannot name",
+            path.display()
+        ))
+    })?;
+    if text.chars().any(char::is_control) {
+        return Err(usage(format!(
+            "{flag} {}: the path holds a control character (a newline, a tab, an escape), which \
+             the Slurm script cannot name",
+            super::printable(text)
+        )));
+    }
+    Ok(text.to_string())
 }
 
-/// The submission script for `n` array tasks (see the README's Slurm section).
+/// The merged atlas of `--slurm -o OUT`: a file name (not `/`, `.`, `..` nor a path ending in
+/// `/`), not a folder, made absolute. Refused up front, not by the merge after the whole array.
+fn slurm_output(output: &Path) -> CliResult<PathBuf> {
+    let text = script_path("-o", output)?;
+    let last = text.rsplit('/').next().unwrap_or_default();
+    if last.is_empty() || last == "." || last == ".." {
+        return Err(usage(format!(
+            "-o {text}: --slurm needs a file name for the merged atlas, not a folder"
+        )));
+    }
+    let out =
+        rubscope::io::resolved(output).map_err(|e| io_error("find the folder of", output, e))?;
+    if out.is_dir() {
+        return Err(usage(format!(
+            "-o {text} is a folder: --slurm needs a file name for the merged atlas"
+        )));
+    }
+    script_path("-o", &out)?;
+    Ok(out)
+}
+
+/// The list file of `atlas merge --list`: one shard path a line.
+const MAX_LIST_BYTES: u64 = (MAX_SLURM_TASKS as u64) * 4097;
+
+/// The submission script for `n` array tasks (see the README's Slurm section). The preset and
+/// the list of shard files are written beside the output, into `OUT.shards/`, and the script
+/// names them: it carries no user text but paths and grid specs, each quoted by [`shell_quote`].
 fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> CliResult {
     let rows = atlas.grid.y.count;
     if n == 0 || n > MAX_SLURM_TASKS.min(rows) {
@@ -923,17 +994,30 @@ fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> C
         .output
         .as_deref()
         .ok_or_else(|| usage("--slurm needs -o FILE: where the merge job writes the atlas"))?;
-    let out = absolute(output)?;
+    let out = slurm_output(output)?;
     let exe = std::env::current_exe()
         .and_then(|p| p.canonicalize())
         .map_err(|e| CliError {
             message: format!("cannot find the rubscope executable: {e}"),
             code: 1,
         })?;
-    let shards = PathBuf::from(format!("{}.shards", out.display()));
+    let exe = script_path("the rubscope executable", &exe)?;
+    let out = out.display().to_string();
+    let shards = format!("{out}.shards");
     let ext = format_name(args.format);
-    let q = |p: &Path| shell_quote(&p.display().to_string());
-    let (exe_q, out_q, shards_q) = (q(&exe), q(&out), q(&shards));
+    let preset_file = format!("{shards}/preset.toml");
+    let list_file = format!("{shards}/shards.list");
+    std::fs::create_dir_all(&shards).map_err(|e| io_error("create", Path::new(&shards), e))?;
+    let mut preset_toml = preset.to_toml();
+    if !preset_toml.ends_with('\n') {
+        preset_toml.push('\n');
+    }
+    write_atomically(Path::new(&preset_file), preset_toml.as_bytes())?;
+    let list: String = (0..n)
+        .map(|i| format!("{shards}/shard-{i}.{ext}\n"))
+        .collect();
+    write_atomically(Path::new(&list_file), list.as_bytes())?;
+
     let mut flags = format!(
         "--x {} --y {} --direction {} --format {ext}",
         shell_quote(&atlas.grid.x.spec()),
@@ -950,9 +1034,6 @@ fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> C
     if args.zero_one {
         flags.push_str(" --zero-one");
     }
-    let shard_list: Vec<String> = (0..n)
-        .map(|i| shell_quote(&format!("{}/shard-{i}.{ext}", shards.display())))
-        .collect();
     // The largest task: ⌈rows / n⌉ rows on its one CPU.
     let per_task = CostEstimate::new(
         rows.div_ceil(n),
@@ -971,16 +1052,15 @@ fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> C
 # Run it where you submit jobs (it calls sbatch itself):   bash THIS_FILE
 # Extra sbatch options for both jobs (partition, account, time limit), e.g.
 #   SBATCH_OPTS="--partition=long --time=04:00:00" bash THIS_FILE
-# Task I computes rows I, I+{n}, … into {shards}/shard-I.{ext}; a pre-empted or requeued task
-# resumes where it stopped. The merge job starts when every task has succeeded (afterok) and
-# writes {out} (atomically), checking that every row is there exactly once.
+# Task I computes rows I, I+{n}, … into $shards/shard-I.{ext} with the preset $shards/preset.toml
+# (written by `--slurm`, with every --set applied); a pre-empted or requeued task resumes where it
+# stopped. The merge job starts when every task has succeeded (afterok), reads the shards listed
+# in $shards/shards.list and writes $out (atomically), checking that every row is there once.
 set -euo pipefail
 rubscope={exe_q}
 shards={shards_q}
+out={out_q}
 mkdir -p "$shards"
-# The preset, exactly as given to --slurm (with every --set applied).
-cat >"$shards/preset.toml" <<'RUBSCOPE_PRESET'
-{preset_toml}RUBSCOPE_PRESET
 
 array=$(sbatch --parsable --array=0-{last} --job-name=rubscope-atlas --cpus-per-task=1 --requeue \
   --chdir="$shards" --output="$shards/slurm-%A_%a.out" ${{SBATCH_OPTS:-}} <<'RUBSCOPE_TASK'
@@ -996,12 +1076,13 @@ merge=$(sbatch --parsable --dependency=afterok:"$array" --kill-on-invalid-dep=ye
   --job-name=rubscope-atlas-merge --chdir="$shards" --output="$shards/slurm-merge-%j.out" \
   ${{SBATCH_OPTS:-}} <<'RUBSCOPE_MERGE'
 #!/usr/bin/env bash
-exec {exe_q} atlas merge {shard_list} -o {out_q}
+exec {exe_q} atlas merge --list {list_q} -o {out_q}
 RUBSCOPE_MERGE
 )
 merge=${{merge%%;*}}
-echo "submitted array job $array ({n} tasks) and merge job $merge (runs after all succeed): {out}"
-echo "$array $merge" >"$shards/jobs"
+printf 'submitted array job %s ({n} tasks) and merge job %s (runs after all succeed): %s\n' \
+  "$array" "$merge" "$out"
+printf '%s %s\n' "$array" "$merge" >"$shards/jobs"
 "#,
         version = env!("CARGO_PKG_VERSION"),
         x = atlas.grid.x.spec(),
@@ -1009,18 +1090,12 @@ echo "$array $merge" >"$shards/jobs"
         cells = atlas.grid.cells(),
         estimate = per_task.line(),
         direction = atlas.direction,
-        shards = shards.display(),
-        out = out.display(),
-        preset_toml = {
-            let mut t = preset.to_toml();
-            if !t.ends_with('\n') {
-                t.push('\n');
-            }
-            t
-        },
+        exe_q = shell_quote(&exe),
+        out_q = shell_quote(&out),
+        shards_q = shell_quote(&shards),
         last = n - 1,
-        preset_q = shell_quote(&format!("{}/preset.toml", shards.display())),
-        shard_list = shard_list.join(" "),
+        preset_q = shell_quote(&preset_file),
+        list_q = shell_quote(&list_file),
     );
     let mut stdout = std::io::stdout().lock();
     stdout
