@@ -426,17 +426,8 @@ impl Preset {
         std::fs::create_dir_all(dir)
             .map_err(|e| PresetError(format!("cannot create {}: {e}", dir.display())))?;
         let path = dir.join(format!("{}.toml", self.name));
-        let temp = dir.join(format!(
-            ".{}.toml.rubscope-{}.tmp",
-            self.name,
-            std::process::id()
-        ));
-        let written =
-            std::fs::write(&temp, self.to_toml()).and_then(|()| std::fs::rename(&temp, &path));
-        if let Err(e) = written {
-            let _ = std::fs::remove_file(&temp);
-            return Err(PresetError(format!("cannot write {}: {e}", path.display())));
-        }
+        crate::io::write_regular(&path, self.to_toml().as_bytes())
+            .map_err(|e| PresetError(format!("cannot write {}: {e}", path.display())))?;
         Ok(path)
     }
 }

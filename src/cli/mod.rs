@@ -528,17 +528,9 @@ pub fn note_input(path: &Path) {
     }
 }
 
-/// Temporary output files not yet renamed into place (removed on a signal; see
-/// [`remove_temporary_files`]).
-static TEMP_FILES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-
 /// Remove every temporary output file of this run (the targets stay untouched).
 pub fn remove_temporary_files() {
-    if let Ok(v) = TEMP_FILES.lock() {
-        for p in v.iter() {
-            let _ = std::fs::remove_file(p);
-        }
-    }
+    rubscope::io::remove_temporary_files();
 }
 
 /// On SIGTERM, SIGHUP or SIGINT during a subcommand: remove the temporary output files (an
@@ -577,39 +569,32 @@ pub fn one_line_clap_error(rendered: &str) -> String {
     }
 }
 
-/// `path` made absolute with its folder's symbolic links resolved (the file need not exist).
-fn resolved(path: &Path) -> Option<PathBuf> {
-    if let Ok(p) = path.canonicalize() {
-        return Some(p);
-    }
-    let name = path.file_name()?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.canonicalize().ok()?,
-        _ => std::env::current_dir().ok()?,
-    };
-    Some(dir.join(name))
-}
-
-/// The data sink: stdout or a file, buffered. A file is written beside the target under a
-/// temporary name and renamed into place by [`Output::finish`], so an error or an interruption
-/// leaves an existing file as it was (a target that is not a regular file, such as /dev/null or a
-/// FIFO, is written directly).
+/// The data sink: stdout or a file, buffered. A file is written by [`rubscope::io::Sink`]: beside
+/// the target under a temporary name created exclusively and renamed into place by
+/// [`Output::finish`], so an error or an interruption leaves an existing file as it was; a
+/// target that is a character device or a FIFO (/dev/null, a pipe) is written directly, and a
+/// folder, a socket or a block device is refused.
 pub struct Output {
-    sink: std::io::BufWriter<Box<dyn Write>>,
+    sink: Destination,
     path: Option<PathBuf>,
-    /// The temporary file, and a handle to it for syncing before the rename.
-    temp: Option<(PathBuf, std::fs::File)>,
     /// The reader closed the pipe.
     closed: bool,
+}
+
+enum Destination {
+    Stdout(std::io::BufWriter<std::io::Stdout>),
+    File(rubscope::io::Sink),
 }
 
 impl Output {
     pub fn open(args: &OutputArgs) -> CliResult<Output> {
         let Some(path) = &args.output else {
             return Ok(Output {
-                sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(std::io::stdout())),
+                sink: Destination::Stdout(std::io::BufWriter::with_capacity(
+                    1 << 16,
+                    std::io::stdout(),
+                )),
                 path: None,
-                temp: None,
                 closed: false,
             });
         };
@@ -617,12 +602,7 @@ impl Output {
             message: format!("cannot create {}: {e}", path.display()),
             code: 1,
         };
-        let target = resolved(path).ok_or_else(|| {
-            cannot(std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                "no such folder",
-            ))
-        })?;
+        let target = rubscope::io::resolved(path).map_err(cannot)?;
         if INPUT_FILES.lock().is_ok_and(|v| v.contains(&target)) {
             return Err(CliError {
                 message: format!(
@@ -632,34 +612,9 @@ impl Output {
                 code: 2,
             });
         }
-        let special = std::fs::metadata(&target).is_ok_and(|m| !m.is_file());
-        if special {
-            let file = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&target)
-                .map_err(cannot)?;
-            return Ok(Output {
-                sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(file)),
-                path: Some(path.clone()),
-                temp: None,
-                closed: false,
-            });
-        }
-        let name = target.file_name().unwrap_or_default().to_string_lossy();
-        let temp = target.with_file_name(format!(".{name}.rubscope-{}.tmp", std::process::id()));
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&temp)
-            .map_err(cannot)?;
-        if let Ok(mut v) = TEMP_FILES.lock() {
-            v.push(temp.clone());
-        }
-        let handle = file.try_clone().map_err(cannot)?;
         Ok(Output {
-            sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(file)),
+            sink: Destination::File(rubscope::io::Sink::open(path).map_err(cannot)?),
             path: Some(path.clone()),
-            temp: Some((temp, handle)),
             closed: false,
         })
     }
@@ -675,6 +630,13 @@ impl Output {
         }
     }
 
+    fn writer(&mut self) -> &mut dyn Write {
+        match &mut self.sink {
+            Destination::Stdout(w) => w,
+            Destination::File(w) => w,
+        }
+    }
+
     /// Whether the reader has gone (`rubscope sweep | head`): the rest of the data is not
     /// wanted, which is not an error.
     pub fn is_closed(&self) -> bool {
@@ -685,7 +647,7 @@ impl Output {
         if self.closed {
             return Ok(());
         }
-        match self.sink.write_all(s.as_bytes()) {
+        match self.writer().write_all(s.as_bytes()) {
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
                 self.closed = true;
                 Ok(())
@@ -703,37 +665,23 @@ impl Output {
         self.write_str("\n")
     }
 
-    /// Flush, and move a file into place.
+    /// Flush, and move a file into place (dropped unfinished, an error or a panic, the
+    /// temporary file goes and the target stays as it was).
     pub fn finish(mut self) -> CliResult {
-        match self.sink.flush() {
+        match self.writer().flush() {
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
             r => r.map_err(|e| self.error(e))?,
         }
-        if let Some((temp, file)) = self.temp.take() {
-            let target = self.path.clone().unwrap_or_default();
-            let outcome = file
-                .sync_all()
-                .and_then(|()| std::fs::rename(&temp, &target));
-            if let Err(e) = outcome {
-                let _ = std::fs::remove_file(&temp);
-                return Err(self.error(e));
-            }
-            if let Ok(mut v) = TEMP_FILES.lock() {
-                v.retain(|p| *p != temp);
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Drop for Output {
-    /// Not finished: an error or a panic. The temporary file goes; the target stays as it was.
-    fn drop(&mut self) {
-        if let Some((temp, _)) = self.temp.take() {
-            let _ = std::fs::remove_file(&temp);
-            if let Ok(mut v) = TEMP_FILES.lock() {
-                v.retain(|p| *p != temp);
-            }
+        let path = self.path.take();
+        match self.sink {
+            Destination::Stdout(_) => Ok(()),
+            Destination::File(f) => f.finish().map_err(|e| CliError {
+                message: format!(
+                    "cannot write to {}: {e}",
+                    path.unwrap_or_default().display()
+                ),
+                code: 1,
+            }),
         }
     }
 }

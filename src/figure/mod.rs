@@ -264,29 +264,9 @@ impl Figure {
     }
 }
 
-/// Write `bytes` to `path` through a temporary file in the same folder and a rename.
+/// Write `bytes` to `path` with [`crate::io::write`]: a regular file through a temporary file
+/// beside it (created exclusively) and a rename; /dev/null or a FIFO directly, never replaced.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), FigureError> {
-    let fail = |what: &str, e: std::io::Error| {
-        FigureError(format!("cannot {what} {}: {e}", path.display()))
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| FigureError(format!("{} is not a file name", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail("write", e)
-    })?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail("write", e)
-    })
+    crate::io::write(path, bytes)
+        .map_err(|e| FigureError(format!("cannot write {}: {e}", path.display())))
 }

@@ -53,11 +53,9 @@ pub enum Target {
     Stream(PathBuf),
 }
 
-fn refused(path: &Path, what: &str) -> io::Error {
-    io::Error::new(
-        io::ErrorKind::InvalidInput,
-        format!("{} is {what}", path.display()),
-    )
+/// The error for a target that cannot be written: "it is a folder".
+fn refused(what: &str) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidInput, format!("it is {what}"))
 }
 
 /// `path` made absolute with its folder's symbolic links resolved (the file need not exist).
@@ -65,9 +63,7 @@ pub fn resolved(path: &Path) -> io::Result<PathBuf> {
     if let Ok(p) = path.canonicalize() {
         return Ok(p);
     }
-    let name = path
-        .file_name()
-        .ok_or_else(|| refused(path, "not a file name"))?;
+    let name = path.file_name().ok_or_else(|| refused("not a file name"))?;
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d
             .canonicalize()
@@ -91,13 +87,13 @@ pub fn target(path: &Path) -> io::Result<Target> {
     } else if kind.is_char_device() || kind.is_fifo() {
         Ok(Target::Stream(resolved))
     } else if kind.is_dir() {
-        Err(refused(path, "a folder"))
+        Err(refused("a folder"))
     } else if kind.is_symlink() {
-        Err(refused(path, "a symbolic link to nothing"))
+        Err(refused("a symbolic link to nothing"))
     } else if kind.is_socket() {
-        Err(refused(path, "a socket"))
+        Err(refused("a socket"))
     } else {
-        Err(refused(path, "a block device"))
+        Err(refused("a block device"))
     }
 }
 
@@ -124,7 +120,7 @@ impl AtomicFile {
     pub fn create(path: &Path) -> io::Result<AtomicFile> {
         match target(path)? {
             Target::File(target) => AtomicFile::beside(target),
-            Target::Stream(_) => Err(refused(path, "not a regular file (a device or a FIFO)")),
+            Target::Stream(_) => Err(refused("not a regular file (a device or a FIFO)")),
         }
     }
 
@@ -260,7 +256,11 @@ pub struct AtomicFolder {
 }
 
 impl AtomicFolder {
+    /// Start the folder `path`, creating the folders above it if missing.
     pub fn create(path: &Path) -> io::Result<AtomicFolder> {
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)?;
+        }
         let target = resolved(path)?;
         if std::fs::symlink_metadata(&target).is_ok() {
             return Err(io::Error::new(
@@ -282,19 +282,9 @@ impl AtomicFolder {
         }
     }
 
-    /// The temporary folder, to write into (with [`AtomicFolder::write`]).
+    /// The temporary folder, to write into.
     pub fn path(&self) -> &Path {
         &self.temp
-    }
-
-    /// Write the file `name` in the folder, created exclusively.
-    pub fn write(&self, name: &str, bytes: &[u8]) -> io::Result<()> {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(self.temp.join(name))?;
-        f.write_all(bytes)?;
-        f.sync_all()
     }
 
     /// Rename into place; refused if the target has appeared meanwhile.
@@ -318,5 +308,125 @@ impl Drop for AtomicFolder {
             let _ = std::fs::remove_dir_all(&self.temp);
             unregister(&self.temp);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::FileTypeExt;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("rubscope-io-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_regular_file_is_replaced_and_nothing_is_left_beside_it() {
+        let dir = scratch("replace");
+        let path = dir.join("a.txt");
+        write_regular(&path, b"old").unwrap();
+        write_regular(&path, b"new").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
+        assert_eq!(entries(&dir), ["a.txt"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_unfinished_file_leaves_the_target_as_it_was() {
+        let dir = scratch("unfinished");
+        let path = dir.join("a.txt");
+        write_regular(&path, b"old").unwrap();
+        let mut f = AtomicFile::create(&path).unwrap();
+        f.write_all(b"half").unwrap();
+        f.flush().unwrap();
+        assert_eq!(
+            entries(&dir).len(),
+            2,
+            "the temporary file is beside the target"
+        );
+        drop(f);
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(entries(&dir), ["a.txt"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn temporary_names_are_unpredictable() {
+        let t = Path::new("/x/a.csv");
+        let (a, b) = (temporary_name(t), temporary_name(t));
+        assert_ne!(a, b);
+        assert!(a.starts_with("/x/") && a.to_string_lossy().ends_with(".tmp"));
+    }
+
+    #[test]
+    fn a_link_is_followed_and_kept_other_kinds_are_refused() {
+        let dir = scratch("kinds");
+        let real = dir.join("real.txt");
+        let link = dir.join("link.txt");
+        std::fs::write(&real, b"old").unwrap();
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        write(&link, b"new").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read(&real).unwrap(), b"new");
+        // A link to nothing, a folder: refused by both writers, nothing created.
+        let dangling = dir.join("dangling.txt");
+        std::os::unix::fs::symlink(dir.join("nothing"), &dangling).unwrap();
+        for bad in [&dangling, &dir] {
+            assert!(write(bad, b"x").is_err(), "{}", bad.display());
+            assert!(AtomicFile::create(bad).is_err(), "{}", bad.display());
+        }
+        assert!(!dir.join("nothing").exists());
+        // A device: written directly by `write`, refused by AtomicFile; it stays a device.
+        write(Path::new("/dev/null"), b"x").unwrap();
+        let e = AtomicFile::create(Path::new("/dev/null")).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        assert!(
+            std::fs::symlink_metadata("/dev/null")
+                .unwrap()
+                .file_type()
+                .is_char_device()
+        );
+        // A missing folder is named.
+        let e = write(&dir.join("no-such/a.txt"), b"x").unwrap_err();
+        assert!(e.to_string().contains("no-such"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_folder_appears_whole_or_not_at_all() {
+        let root = scratch("folder");
+        // The folders above the target are created.
+        let target = root.join("above").join("export");
+        let folder = AtomicFolder::create(&target).unwrap();
+        std::fs::write(folder.path().join("a.csv"), b"1").unwrap();
+        assert!(!target.exists());
+        assert_eq!(folder.commit().unwrap(), target);
+        assert_eq!(std::fs::read(target.join("a.csv")).unwrap(), b"1");
+        // An existing target is refused; a dropped folder goes.
+        assert!(AtomicFolder::create(&target).is_err());
+        let other = AtomicFolder::create(&root.join("other")).unwrap();
+        std::fs::write(other.path().join("b.csv"), b"2").unwrap();
+        drop(other);
+        assert_eq!(entries(&root), ["above"]);
+        assert_eq!(entries(&root.join("above")), ["export"]);
+        let _ = std::fs::remove_dir_all(&root);
     }
 }

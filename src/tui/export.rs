@@ -150,22 +150,14 @@ pub fn utc_stamp(secs: u64) -> String {
 }
 
 /// Write every dataset the explorer holds, and `manifest.json`, into the new folder `dir`;
-/// returns the files written (their final paths). The files are written into `dir` + `.tmp`, which
+/// returns the files written (their final paths). The files are written into a temporary folder
+/// beside `dir` ([`rubscope::io::AtomicFolder`]: created exclusively, under a random name), which
 /// is renamed to `dir` at the end; on an error it is removed.
 pub fn export(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Result<Vec<PathBuf>> {
-    let mut tmp = dir.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp)?;
-    let result = write_all(app, &tmp, completeness).and_then(|names| {
-        std::fs::rename(&tmp, dir)?;
-        Ok(names.iter().map(|n| dir.join(n)).collect())
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    result
+    let folder = rubscope::io::AtomicFolder::create(dir)?;
+    let names = write_all(app, folder.path(), completeness)?;
+    folder.commit()?;
+    Ok(names.iter().map(|n| dir.join(n)).collect())
 }
 
 fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Result<Vec<String>> {
@@ -580,7 +572,11 @@ mod tests {
         let dir = root.join("taken");
         std::fs::write(&dir, "not a folder").unwrap();
         assert!(export(&app, &dir, &c).is_err());
-        assert!(!root.join("taken.tmp").exists());
+        assert_eq!(
+            std::fs::read_dir(&root).unwrap().count(),
+            1,
+            "a temporary folder is left"
+        );
         assert_eq!(std::fs::read_to_string(&dir).unwrap(), "not a folder");
         let _ = std::fs::remove_dir_all(&root);
     }
