@@ -483,11 +483,15 @@ fn bad_grids_and_foreign_shards_are_one_line_errors() {
         1,
         "is in both",
     );
-    fails(
-        &["atlas", "merge", s(&a0), s(&a1), "-o", s(&a0)],
-        2,
-        "is one of the shards being merged",
-    );
+    // Neither a shard nor a shard's sidecar is overwritten by the merged file or its sidecar.
+    let a0_side = format!("{}.meta.json", s(&a0));
+    for o in [s(&a0), a0_side.as_str()] {
+        fails(
+            &["atlas", "merge", s(&a0), s(&a1), "-o", o],
+            2,
+            "a shard being merged or its sidecar",
+        );
+    }
     fails(
         &[
             "atlas",
@@ -819,4 +823,328 @@ fn render_atlas_draws_the_explorers_atlas_as_letters_with_its_legend() {
         1,
         "use --branch up or down",
     );
+}
+
+/// The kind of file at `path` (not following a symbolic link).
+fn kind(path: &Path) -> std::fs::FileType {
+    std::fs::symlink_metadata(path).unwrap().file_type()
+}
+
+/// `atlas merge -o` and `figure -o` never replace a device, a FIFO or a symbolic link with a
+/// regular file: /dev/null stays a device (figure writes into it, an atlas refuses it), a
+/// symbolic link stays a link to the file written, a FIFO is refused as an atlas file (without
+/// blocking on it), a folder is refused; and a failed write leaves no temporary file behind.
+#[test]
+fn atlas_and_figure_outputs_are_written_by_the_one_atomic_writer() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = scratch("writers");
+    let a0 = dir.join("a0.csv");
+    let a1 = dir.join("a1.csv");
+    ok(&atlas_args(&["--shard", "0/2"], s(&a0)));
+    ok(&atlas_args(&["--shard", "1/2"], s(&a1)));
+    let merge = |o: &str| rubscope(&["atlas", "merge", s(&a0), s(&a1), "-o", o]);
+    // The atlas must be a regular file: /dev/null is refused, and stays a device.
+    let out = merge("/dev/null");
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("/dev/null") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    assert!(kind(Path::new("/dev/null")).is_char_device());
+    // A FIFO as the merged atlas: refused at once, not waited on, and still a FIFO.
+    let fifo = dir.join("fifo.csv");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let mut child = rubscope_command(&["atlas", "merge", s(&a0), s(&a1), "-o", s(&fifo)])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("atlas merge -o FIFO hangs");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(status.code(), Some(1));
+    assert!(kind(&fifo).is_fifo(), "the FIFO was replaced");
+    // A symbolic link: the file it points to is written, the link stays.
+    let real = dir.join("real.csv");
+    let link = dir.join("link.csv");
+    std::fs::write(&real, "an older file\n").unwrap();
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    assert!(merge(s(&link)).status.success());
+    assert!(kind(&link).is_symlink(), "the link was replaced");
+    let whole = dir.join("whole.csv");
+    ok(&atlas_args(&[], s(&whole)));
+    assert_eq!(
+        std::fs::read(&real).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
+    // A folder is refused.
+    let out = merge(s(&dir));
+    assert_eq!(out.status.code(), Some(1));
+    // figure -o a link to /dev/null writes into the device; -o a link to a file writes the
+    // file it points to. Both links stay links.
+    let fig = |o: &str| rubscope(&["figure", "phase", "-o", o]);
+    let null_link = dir.join("null.svg");
+    std::os::unix::fs::symlink("/dev/null", &null_link).unwrap();
+    let out = fig(s(&null_link));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(kind(&null_link).is_symlink());
+    assert!(kind(Path::new("/dev/null")).is_char_device());
+    let svg = dir.join("fig.svg");
+    let svg_link = dir.join("fig-link.svg");
+    std::fs::write(&svg, "an older file\n").unwrap();
+    std::os::unix::fs::symlink(&svg, &svg_link).unwrap();
+    let out = fig(s(&svg_link));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(kind(&svg_link).is_symlink());
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // Nothing but what was asked for: no temporary file is left.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(names.is_empty(), "{names:?}");
+}
+
+/// Two runs on one -o at once: the second is refused with a one-line error while the first
+/// holds the file's lock, and the first ends with the file an uninterrupted run writes, its
+/// sidecar complete.
+#[test]
+fn a_second_writer_of_one_atlas_file_is_refused() {
+    let dir = scratch("lock");
+    let out = dir.join("a.csv");
+    let reference = dir.join("reference.csv");
+    // About a second or more on one thread: long enough to start a second run meanwhile.
+    let grid = [
+        "--x",
+        "omega=3.5:5.5:24",
+        "--y",
+        "mu=0:0.35:16",
+        "--threads",
+        "1",
+    ];
+    let args = |o: &Path| {
+        let mut a = vec!["atlas"];
+        a.extend_from_slice(&grid);
+        a.extend(["-o", s(o)]);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let first_args = args(&out);
+    let first_args: Vec<&str> = first_args.iter().map(String::as_str).collect();
+    let mut first = rubscope_command(&first_args)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The sidecar is written once the lock is held.
+    let side = dir.join("a.csv.meta.json");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !side.exists() {
+        assert!(Instant::now() < deadline, "no sidecar after 30 s");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let second = rubscope(&first_args);
+    let first_status = first.wait().unwrap();
+    assert!(first_status.success(), "the first run failed");
+    let err = String::from_utf8_lossy(&second.stderr);
+    if second.status.success() {
+        // The first run ended before the second started: it found the atlas finished.
+        eprintln!("the first run ended before the second began; the lock was not exercised");
+    } else {
+        assert_eq!(second.status.code(), Some(1), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("is being written by another rubscope atlas run"),
+            "{err}"
+        );
+    }
+    let reference_args = args(&reference);
+    ok(&reference_args
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>());
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        std::fs::read(&reference).unwrap()
+    );
+    let meta = std::fs::read_to_string(&side).unwrap();
+    assert!(meta.contains("\"complete\":true"), "{meta}");
+}
+
+/// A finished atlas file and sidecar, for the corrupted variants below.
+fn finished_atlas(dir: &Path) -> (PathBuf, String, String) {
+    let path = dir.join("a.csv");
+    ok(&atlas_args(&[], s(&path)));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let side = std::fs::read_to_string(dir.join("a.csv.meta.json")).unwrap();
+    (path, text, side)
+}
+
+/// Atlas files and sidecars are read as any input: a sidecar whose grid breaks a new run's rules
+/// (x count 0, y count 2⁶³, 10¹², 10⁸), a FIFO or /dev/zero (behind a link) as atlas file or
+/// sidecar, and edited cells (class "garbage", period −1, NaN or inf in r) are each refused by
+/// `atlas show`, `atlas merge` and a resumed run with a one-line error, at once.
+#[test]
+fn corrupted_atlas_files_and_sidecars_are_one_line_errors() {
+    let dir = scratch("corrupt");
+    let (path, text, side) = finished_atlas(&dir);
+    let side_path = dir.join("a.csv.meta.json");
+    let merged = dir.join("m.csv");
+    let check = |what: &str, needle: &str| {
+        for args in [
+            vec!["atlas", "show", s(&path)],
+            vec!["atlas", "merge", s(&path), "-o", s(&merged)],
+            atlas_args(&[], s(&path)),
+        ] {
+            let started = Instant::now();
+            let out = rubscope(&args);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{what}: {args:?}: {err}");
+            assert_eq!(err.trim().lines().count(), 1, "{what}: {args:?}: {err}");
+            // A resumed run compares the sidecar with its own command first.
+            assert!(
+                err.contains(needle)
+                    || (args[1] != "show"
+                        && args[1] != "merge"
+                        && err.contains("holds another atlas")),
+                "{what}: {args:?}: {err:?} lacks {needle:?}"
+            );
+            assert!(
+                started.elapsed() < Duration::from_secs(20),
+                "{what}: {args:?} took {:?}",
+                started.elapsed()
+            );
+        }
+        assert!(!merged.exists(), "{what}: a merged file was written");
+    };
+    let count = "\"count\":8";
+    assert!(side.contains(count), "{side}");
+    for bad in ["0", "9223372036854775808", "1000000000000", "100000000"] {
+        std::fs::write(
+            &side_path,
+            side.replacen(count, &format!("\"count\":{bad}"), 1),
+        )
+        .unwrap();
+        check(&format!("y count {bad}"), "the sidecar has no valid grid");
+    }
+    std::fs::write(&side_path, side.replacen("\"count\":6", "\"count\":0", 1)).unwrap();
+    check("x count 0", "the sidecar has no valid grid");
+    // A FIFO or /dev/zero behind a link as the sidecar, then as the atlas file.
+    std::fs::remove_file(&side_path).unwrap();
+    assert!(
+        Command::new("mkfifo")
+            .arg(&side_path)
+            .status()
+            .unwrap()
+            .success()
+    );
+    check("a FIFO sidecar", "not a regular file");
+    std::fs::remove_file(&side_path).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", &side_path).unwrap();
+    check("/dev/zero as the sidecar", "not a regular file");
+    std::fs::remove_file(&side_path).unwrap();
+    std::fs::write(&side_path, &side).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", &path).unwrap();
+    check("/dev/zero as the atlas", "not a regular file");
+    std::fs::remove_file(&path).unwrap();
+    // Edited cells in a "complete" file.
+    let line = text.lines().nth(1).unwrap().to_string();
+    let fields: Vec<&str> = line.split(',').collect();
+    let edit = |i: usize, v: &str| {
+        let mut f = fields.clone();
+        f[i] = v;
+        text.replacen(&line, &f.join(","), 1)
+    };
+    for (edited, what) in [
+        (edit(2, "garbage"), "class garbage"),
+        (edit(3, "-1"), "period -1"),
+        (edit(4, "NaN"), "r_min NaN"),
+        (edit(5, "inf"), "r_max inf"),
+    ] {
+        std::fs::write(&path, edited).unwrap();
+        check(what, "not a row of this atlas");
+    }
+}
+
+/// Smaller atlas items: y values that print the same are refused before the run; `--bench` and
+/// `--slurm` with a failing stdout end with a one-line error, not a panic; a half-written row's
+/// path is printed without raw control characters.
+#[test]
+fn colliding_values_failing_streams_and_hostile_paths_are_handled() {
+    let dir = scratch("small");
+    let out = dir.join("a.csv");
+    fails(
+        &[
+            "atlas",
+            "--x",
+            "omega=3.5:5.5:6",
+            "--y",
+            "mu=0.3:0.30000000000000004:5",
+            "-o",
+            s(&out),
+        ],
+        2,
+        "two of its values are both written",
+    );
+    assert!(!out.exists());
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    for args in [
+        vec![
+            "atlas",
+            "--bench",
+            "--x",
+            "omega=3.5:5.5:3",
+            "--y",
+            "mu=0:0.35:2",
+        ],
+        atlas_args(&["--slurm", "2"], s(&out)),
+    ] {
+        let o = rubscope_command(&args).stdout(full()).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("No space left on device"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // A half-written last row in a file whose name holds an escape sequence.
+    let hostile = dir.join("a\u{1b}[2J.csv");
+    ok(&atlas_args(&["--shard", "0/2"], s(&hostile)));
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&hostile)
+        .unwrap();
+    std::io::Write::write_all(&mut f, b"3.5,0.05,peri").unwrap();
+    drop(f);
+    let o = rubscope(&atlas_args(&["--shard", "0/2"], s(&hostile)));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("dropped a half-written row"), "{err}");
+    assert!(!err.contains('\u{1b}'), "{err:?}");
 }

@@ -4,6 +4,9 @@
 //! deadline, with exit 0 and data, or a one-line error and exit 1 or 2 — never a panic, a hang,
 //! a multi-line message or a raw control character.
 //!
+//! The same holds for corrupted atlas files and sidecars, read by `atlas show`, `atlas merge` and
+//! a resumed run.
+//!
 //! The default test runs a few hundred cases in seconds; `cargo test --release --test fuzz --
 //! --ignored` runs the long one.
 
@@ -255,4 +258,203 @@ fn long_fuzzing_run_of_mutated_presets() {
     for seed in 100..110 {
         fuzz(seed, 1000);
     }
+}
+
+/// JSON values that have broken the atlas's sidecar readers: counts of 0, 2⁶³, 10¹², 10⁸,
+/// non-numbers where numbers belong, and the reverse.
+const NASTY_JSON: &[&str] = &[
+    "0",
+    "-1",
+    "1",
+    "100000000",
+    "1000000000000",
+    "9223372036854775808",
+    "18446744073709551615",
+    "1e308",
+    "-1e308",
+    "null",
+    "true",
+    "\"garbage\"",
+    "\"\"",
+    "[]",
+    "{}",
+    "\"\\u001b[2J\"",
+];
+
+/// Cell fields that have been accepted into a "complete" file.
+const NASTY_FIELDS: &[&str] = &[
+    "garbage",
+    "-1",
+    "0",
+    "17",
+    "NaN",
+    "inf",
+    "-inf",
+    "",
+    "1e999",
+    "periodic",
+    "\u{1b}[2J",
+];
+
+/// The JSON pointers of every leaf of `v`.
+fn leaves(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(m) => m
+            .iter()
+            .for_each(|(k, v)| leaves(v, format!("{at}/{k}"), out)),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| leaves(v, format!("{at}/{i}"), out)),
+        _ => out.push(at),
+    }
+}
+
+/// The sidecar with one to three leaves replaced by nasty values, or cut short.
+fn mutate_sidecar(text: &str, rng: &mut StdRng) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    if rng.random_range(0..8) == 0 {
+        let cut = rng.random_range(0..text.len());
+        return text[..cut].to_string();
+    }
+    let mut paths = Vec::new();
+    leaves(&v, String::new(), &mut paths);
+    // The grid's leaves are the ones that broke the readers: pick them more often.
+    let grid: Vec<&String> = paths.iter().filter(|p| p.starts_with("/grid")).collect();
+    for _ in 0..rng.random_range(1..=3) {
+        let path = if rng.random_bool(0.5) {
+            grid[rng.random_range(0..grid.len())]
+        } else {
+            &paths[rng.random_range(0..paths.len())]
+        };
+        let nasty = NASTY_JSON[rng.random_range(0..NASTY_JSON.len())];
+        if let Some(leaf) = v.pointer_mut(path) {
+            *leaf = serde_json::from_str(nasty).unwrap();
+        }
+    }
+    v.to_string()
+}
+
+/// The atlas file with one to three CSV fields replaced by nasty ones, a line duplicated or
+/// removed, or the file cut at a random byte.
+fn mutate_atlas(text: &str, rng: &mut StdRng) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for _ in 0..rng.random_range(1..=3) {
+        let i = rng.random_range(0..lines.len());
+        match rng.random_range(0..6) {
+            0..=3 => {
+                let mut f: Vec<String> = lines[i].split(',').map(str::to_string).collect();
+                let k = rng.random_range(0..f.len());
+                f[k] = NASTY_FIELDS[rng.random_range(0..NASTY_FIELDS.len())].to_string();
+                lines[i] = f.join(",");
+            }
+            4 => {
+                let line = lines[i].clone();
+                lines.insert(i, line);
+            }
+            _ => {
+                lines.remove(i);
+            }
+        }
+    }
+    let mut out = lines.join("\n") + "\n";
+    if rng.random_range(0..6) == 0 {
+        out.truncate(rng.random_range(0..out.len()));
+    }
+    out
+}
+
+/// Corrupted atlas files and sidecars (issue 19's hostile run: panics on x count 0 and y count
+/// 2⁶³, aborts on 10¹², a 5.9 GB allocation on 10⁸, garbage cells accepted): `atlas show`,
+/// `atlas merge` and a resumed run end each case under a deadline with exit 0, or a one-line
+/// error and exit 1 or 2 — never a panic, a hang or a raw control character.
+#[test]
+fn corrupted_atlas_files_and_sidecars_end_with_a_one_line_error() {
+    let dir = std::env::temp_dir().join(format!("rubscope-fuzz-atlas-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let quick = [
+        "--set",
+        "sweep.transient_periods=20",
+        "--set",
+        "sweep.record_periods=8",
+    ];
+    let grid = ["--x", "omega=3.5:5.5:4", "--y", "mu=0:0.35:4"];
+    let good = dir.join("good.csv");
+    let run = |args: &[&str]| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_rubscope"))
+            .env("XDG_CONFIG_HOME", dir.join("no-config"))
+            .args(quick)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the binary runs");
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            if child.try_wait().expect("wait").is_some() {
+                break child.wait_with_output().expect("output");
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("{args:?} hung");
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    };
+    let mut args: Vec<&str> = vec!["atlas"];
+    args.extend(grid);
+    args.extend(["-o", good.to_str().unwrap()]);
+    assert!(run(&args).status.success());
+    let text = std::fs::read_to_string(&good).unwrap();
+    let side = std::fs::read_to_string(dir.join("good.csv.meta.json")).unwrap();
+    let mut rng = StdRng::seed_from_u64(19);
+    let case_path = dir.join("case.csv");
+    let merged = dir.join("merged.csv");
+    for case in 0..90 {
+        let (t, s) = if case % 2 == 0 {
+            (text.clone(), mutate_sidecar(&side, &mut rng))
+        } else {
+            (mutate_atlas(&text, &mut rng), side.clone())
+        };
+        std::fs::write(&case_path, &t).unwrap();
+        std::fs::write(dir.join("case.csv.meta.json"), &s).unwrap();
+        let c = case_path.to_str().unwrap();
+        let m = merged.to_str().unwrap();
+        let mut resume: Vec<&str> = vec!["atlas"];
+        resume.extend(grid);
+        resume.extend(["-o", c]);
+        let commands: [&[&str]; 3] = [
+            &["atlas", "show", c],
+            &["atlas", "merge", c, "-o", m],
+            &resume,
+        ];
+        for args in commands {
+            let out = run(args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let context = || format!("case {case} {args:?}: {stderr:?}\nfile:\n{t}\nsidecar:\n{s}");
+            match out.status.code() {
+                Some(0) => {}
+                Some(1 | 2) => {
+                    assert_eq!(stderr.trim().lines().count(), 1, "{}", context());
+                    assert!(stderr.starts_with("rubscope: "), "{}", context());
+                }
+                other => panic!("exit {other:?}: {}", context()),
+            }
+            assert!(!stderr.contains("panicked"), "{}", context());
+            assert!(
+                !stderr.chars().any(|c| c.is_control() && c != '\n'),
+                "raw control character: {}",
+                context()
+            );
+            // A resumed run rewrites the case: put it back for the next command.
+            std::fs::write(&case_path, &t).unwrap();
+            std::fs::write(dir.join("case.csv.meta.json"), &s).unwrap();
+        }
+        let _ = std::fs::remove_file(&merged);
+        let _ = std::fs::remove_file(dir.join("merged.csv.meta.json"));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -27,7 +27,8 @@ use rubscope::preset::Preset;
 use rubscope::simulate::CancelToken;
 
 use super::{
-    CliError, CliResult, DirectionArg, Format, PresetArgs, Progress, load_preset, preset_json,
+    CliError, CliResult, DirectionArg, Format, Output, OutputArgs, PresetArgs, Progress,
+    load_preset, preset_json,
 };
 
 /// At most this many Slurm array tasks.
@@ -212,26 +213,9 @@ pub fn sidecar_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// A path beside `path` for writing before the rename.
-fn temp_beside(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(format!(".tmp-{}", std::process::id()));
-    PathBuf::from(s)
-}
-
-/// Write `bytes` to `path` atomically: into a file beside it, synced, then renamed over it.
+/// Write `bytes` to the regular file `path` atomically ([`rubscope::io::write_regular`]).
 fn write_atomically(path: &Path, bytes: &[u8]) -> CliResult {
-    let tmp = temp_beside(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_error("write", path, e)
-    })
+    rubscope::io::write_regular(path, bytes).map_err(|e| io_error("write", path, e))
 }
 
 /// `I/N` with 0 ≤ I < N.
@@ -263,15 +247,7 @@ fn build_atlas(args: &AtlasArgs, preset: &Preset, default_grid: bool) -> CliResu
         x: axis("--x", &args.x, "omega=2:6.5:91")?,
         y: axis("--y", &args.y, "mu=0:0.4:21")?,
     };
-    if grid.cells() > MAX_CELLS {
-        return Err(usage(format!(
-            "--x/--y: the grid has {} × {} = {} cells, above the cap of {MAX_CELLS} (10⁸); \
-             use fewer points on --x or --y",
-            grid.x.count,
-            grid.y.count,
-            grid.cells()
-        )));
-    }
+    check_grid(&grid).map_err(usage)?;
     let direction = match args.direction {
         DirectionArg::Up => Direction::Up,
         DirectionArg::Down => Direction::Down,
@@ -351,41 +327,95 @@ fn comparable(sidecar: &Value, with_shard: bool) -> Value {
     v
 }
 
-fn sidecar_value(identity: &Value, done: &[usize], total: usize) -> Value {
+/// The sidecar: the identity, the rows done, and `complete` = `verified` and every row done.
+/// Only a file read back and checked (every row once) is `verified`: a sidecar written while
+/// rows are still being appended never says complete.
+fn sidecar_value(identity: &Value, done: &[usize], total: usize, verified: bool) -> Value {
     let mut v = identity.clone();
     if let Some(m) = v.as_object_mut() {
         let mut done = done.to_vec();
         done.sort_unstable();
         m.insert("rows_total".into(), json!(total));
-        m.insert("complete".into(), json!(done.len() == total));
+        m.insert("complete".into(), json!(verified && done.len() == total));
         m.insert("rows_done".into(), json!(done));
     }
     v
 }
 
+/// The largest sidecar read: the preset, the grid and up to 10⁵ row indices (`rows_done`) take
+/// well under a megabyte.
+const MAX_SIDECAR_BYTES: u64 = 4 << 20;
+
+/// The sidecar of the atlas file `path`, read as any input: a regular file of at most
+/// [`MAX_SIDECAR_BYTES`] (a FIFO or a device is refused, never waited on), holding a JSON object.
 fn read_sidecar(path: &Path) -> CliResult<Value> {
     let side = sidecar_path(path);
-    let text = std::fs::read_to_string(&side).map_err(|e| CliError {
-        message: format!(
-            "{}: cannot read its sidecar {}: {e} (not an atlas file, or the sidecar was removed)",
-            path.display(),
-            side.display()
-        ),
-        code: 1,
+    let text = rubscope::preset::read_regular_file(&side, MAX_SIDECAR_BYTES).map_err(|e| {
+        CliError {
+            message: format!(
+                "{}: cannot read its sidecar {}: {e} (not an atlas file, or the sidecar was removed)",
+                path.display(),
+                side.display()
+            ),
+            code: 1,
+        }
     })?;
-    serde_json::from_str(&text).map_err(|e| CliError {
-        message: format!("{}: not an atlas sidecar: {e}", side.display()),
-        code: 1,
-    })
+    serde_json::from_str::<Value>(&text)
+        .map_err(|e| e.to_string())
+        .and_then(|v| {
+            if v.is_object() {
+                Ok(v)
+            } else {
+                Err("not a JSON object".into())
+            }
+        })
+        .map_err(|e| CliError {
+            message: format!("{}: not an atlas sidecar: {e}", side.display()),
+            code: 1,
+        })
 }
 
-/// The grid and format recorded in a sidecar.
+/// The rules every atlas grid meets, from the command line or from a sidecar: each axis valid
+/// ([`AtlasGrid::validate`]: a known parameter, 1..=10⁵ values over an admissible range), at most
+/// [`MAX_CELLS`] cells, and every value distinct as the text the file records (two values that
+/// print the same would make two rows with one y).
+fn check_grid(grid: &AtlasGrid) -> Result<(), String> {
+    grid.validate()?;
+    if grid.cells() > MAX_CELLS {
+        return Err(format!(
+            "--x/--y: the grid has {} × {} = {} cells, above the cap of {MAX_CELLS} (10⁸); \
+             use fewer points on --x or --y",
+            grid.x.count,
+            grid.y.count,
+            grid.cells()
+        ));
+    }
+    for (flag, axis) in [("--x", &grid.x), ("--y", &grid.y)] {
+        let mut seen = std::collections::HashSet::with_capacity(axis.count);
+        for i in 0..axis.count {
+            let v = axis.value_at(i);
+            if !seen.insert(v.to_string()) {
+                return Err(format!(
+                    "{flag} {}: two of its values are both written {v} (the range is too narrow \
+                     for {} values at f64 precision); use fewer values or a wider range",
+                    axis.spec(),
+                    axis.count
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The grid and format recorded in a sidecar, checked as a new run's grid is ([`check_grid`]).
 fn sidecar_grid(path: &Path, sidecar: &Value) -> CliResult<(AtlasGrid, Format)> {
+    let invalid = |e: String| CliError {
+        message: format!("{}: the sidecar has no valid grid: {e}", path.display()),
+        code: 1,
+    };
     let grid: AtlasGrid =
-        serde_json::from_value(sidecar["grid"].clone()).map_err(|e| CliError {
-            message: format!("{}: the sidecar has no valid grid: {e}", path.display()),
-            code: 1,
-        })?;
+        serde_json::from_value(sidecar["grid"].clone()).map_err(|e| invalid(e.to_string()))?;
+    check_grid(&grid).map_err(invalid)?;
     let format = match sidecar["format"].as_str() {
         Some("csv") => Format::Csv,
         Some("json") => Format::Json,
@@ -414,13 +444,22 @@ struct Scan {
 /// Read an atlas file back: every complete row, checked against the grid; a half-written last
 /// row (no final newline, or fewer lines than the grid has x values) is left out. Anything else
 /// that is not a row of this grid is an error naming the line.
+///
+/// The file is read as any input: a regular file (a FIFO or a device is refused, not waited on),
+/// read up to the length it had when opened, line by line with each line bounded by the longest a
+/// row of this grid can have; every field of every cell is checked ([`check_cell`]).
 fn scan(path: &Path, grid: &AtlasGrid, format: Format) -> CliResult<Scan> {
-    let file = std::fs::File::open(path).map_err(|e| io_error("read", path, e))?;
+    let file = rubscope::preset::open_regular_file(path, u64::MAX)
+        .map_err(|e| io_error("read", path, e))?;
     let len = file
         .metadata()
         .map_err(|e| io_error("read", path, e))?
         .len();
-    let mut reader = BufReader::new(file);
+    let max_line = match format {
+        Format::Csv => MAX_CSV_LINE,
+        Format::Json => MAX_JSON_CELL * grid.x.count as u64 + MAX_CSV_LINE,
+    };
+    let mut reader = BufReader::new(file.take(len));
     let nx = grid.x.count;
     let xs: Vec<String> = (0..nx).map(|i| grid.x.value_at(i).to_string()).collect();
     let ys: HashMap<String, usize> = (0..grid.y.count)
@@ -447,9 +486,13 @@ fn scan(path: &Path, grid: &AtlasGrid, format: Format) -> CliResult<Scan> {
     };
     loop {
         line.clear();
-        let n = reader
+        let n = (&mut reader)
+            .take(max_line + 1)
             .read_until(b'\n', &mut line)
             .map_err(|e| io_error("read", path, e))? as u64;
+        if n > max_line {
+            return Err(foreign(line_no + 1, "a line longer than any row's"));
+        }
         if n == 0 || line.last() != Some(&b'\n') {
             break; // the end, or a half-written last line
         }
@@ -500,6 +543,20 @@ fn scan(path: &Path, grid: &AtlasGrid, format: Format) -> CliResult<Scan> {
                 if fields[0] != xs[k] {
                     return Err(foreign(line_no, "x is not the grid's next value"));
                 }
+                let number = |f: &str| match f {
+                    "" => Ok(None),
+                    f => f.parse::<f64>().map(Some).map_err(|_| ()),
+                };
+                let period = match fields[3] {
+                    "" => Ok(None),
+                    f => f.parse::<u64>().map(Some).map_err(|_| ()),
+                };
+                check_cell(
+                    fields[2],
+                    period,
+                    [fields[4], fields[5], fields[6], fields[7]].map(number),
+                )
+                .map_err(|why| foreign(line_no, &why))?;
                 if k + 1 == nx {
                     block = None;
                     finish(j, bstart, offset, &mut scan)?;
@@ -524,11 +581,81 @@ fn scan(path: &Path, grid: &AtlasGrid, format: Format) -> CliResult<Scan> {
                 {
                     return Err(foreign(line_no, "y or the number of cells differ"));
                 }
+                let number = |v: &Value| match v {
+                    Value::Null => Ok(None),
+                    v => v.as_f64().map(Some).ok_or(()),
+                };
+                for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate() {
+                    let x = grid.x.value_at(i);
+                    if c["x"]
+                        .as_f64()
+                        .is_none_or(|v| (v - x).abs() > 1e-12 * x.abs().max(1.0))
+                    {
+                        return Err(foreign(line_no, "x is not the grid's next value"));
+                    }
+                    let period = match &c["period"] {
+                        Value::Null => Ok(None),
+                        p => p.as_u64().map(Some).ok_or(()),
+                    };
+                    check_cell(
+                        c["class"].as_str().unwrap_or(""),
+                        period,
+                        ["r_min", "r_max", "lambda", "k"].map(|key| number(&c[key])),
+                    )
+                    .map_err(|why| foreign(line_no, &why))?;
+                }
                 finish(j, start, offset, &mut scan)?;
             }
         }
     }
     Ok(scan)
+}
+
+/// The longest CSV line of an atlas file: x, y, class, period and four numbers in Rust's
+/// shortest round-trip form take under 200 bytes.
+const MAX_CSV_LINE: u64 = 1024;
+
+/// The most one cell adds to a JSON row line, with its `failure` message.
+const MAX_JSON_CELL: u64 = 4096;
+
+/// Check one cell read back from an atlas file: `class` a known class name with a period k in
+/// 1..=16 exactly when periodic ([`CellClass::from_name`]); `numbers` = [r_min, r_max, λ, K],
+/// each absent (`None`) or finite, with r_min ≤ r_max. `Err(())` marks a field that is not a
+/// number at all. Returns why the cell is not one the atlas writes.
+fn check_cell(
+    class: &str,
+    period: Result<Option<u64>, ()>,
+    numbers: [Result<Option<f64>, ()>; 4],
+) -> Result<(), String> {
+    let period = period.map_err(|()| "the period is not a whole number".to_string())?;
+    let period = period
+        .map(|k| usize::try_from(k).map_err(|_| "the period is too large".to_string()))
+        .transpose()?;
+    if CellClass::from_name(class, period).is_none() {
+        return Err(format!(
+            "a cell of no known class and period ({}, {})",
+            super::printable(class),
+            period.map_or("none".into(), |k| k.to_string())
+        ));
+    }
+    let mut values = [None; 4];
+    for (i, (name, v)) in ["r_min", "r_max", "lambda", "k"]
+        .iter()
+        .zip(numbers)
+        .enumerate()
+    {
+        match v {
+            Ok(Some(v)) if !v.is_finite() => return Err(format!("{name} is not finite")),
+            Ok(v) => values[i] = v,
+            Err(()) => return Err(format!("{name} is not a number")),
+        }
+    }
+    if let [Some(lo), Some(hi), _, _] = values
+        && lo > hi
+    {
+        return Err("r_min is above r_max".into());
+    }
+    Ok(())
 }
 
 /// Rewrite an atlas file with its rows in row order (header first), beside it, then renamed.
@@ -545,13 +672,12 @@ fn write_in_row_order(
             at[j] = Some((s, off, len));
         }
     }
-    let tmp = temp_beside(out);
     let result = (|| -> std::io::Result<()> {
         let mut files = sources
             .iter()
             .map(|(p, _)| std::fs::File::open(p))
             .collect::<std::io::Result<Vec<_>>>()?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+        let mut w = rubscope::io::AtomicFile::create(out)?;
         if format == Format::Csv {
             writeln!(w, "{CSV_HEADER}")?;
         }
@@ -563,14 +689,9 @@ fn write_in_row_order(
             f.read_exact(&mut buf)?;
             w.write_all(&buf)?;
         }
-        let f = w.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, out)
+        w.commit()
     })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_error("write", out, e)
-    })
+    result.map_err(|e| io_error("write", out, e))
 }
 
 /// Write the rows of `atlas` held in memory (the explorer's export) as `rubscope atlas` writes
@@ -593,7 +714,7 @@ pub fn write_csv_with_sidecar(
     let id = identity(atlas, preset, Format::Csv, None);
     write_atomically(
         &sidecar_path(path),
-        sidecar_value(&id, &done, atlas.grid.y.count)
+        sidecar_value(&id, &done, atlas.grid.y.count, true)
             .to_string()
             .as_bytes(),
     )?;
@@ -648,10 +769,19 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     let id = identity(&atlas, &preset, args.format, shard);
     let side = sidecar_path(output);
 
+    // Held until the run ends: a second run on the same -o (a rerun script, a requeued task) is
+    // refused instead of appending the same rows.
+    let mut file = lock_output(output)?;
     // Resume: the rows already in the file (dropping a half-written last one).
     let mut done: Vec<usize> = Vec::new();
     let mut resumed_from = 0;
-    if output.exists() {
+    let fresh = file
+        .metadata()
+        .map_err(|e| io_error("read", output, e))?
+        .len()
+        == 0
+        && !side.exists();
+    if !fresh {
         let recorded = read_sidecar(output)?;
         if comparable(&recorded, true) != comparable(&id, true) {
             return Err(CliError {
@@ -674,40 +804,32 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
             });
         }
         if scan.valid_len < scan.len || !scan.has_header {
-            let f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(output)
-                .map_err(|e| io_error("open", output, e))?;
-            f.set_len(scan.valid_len)
+            file.set_len(scan.valid_len)
                 .map_err(|e| io_error("truncate", output, e))?;
             if scan.len > scan.valid_len {
-                eprintln!(
+                super::say(&format!(
                     "rubscope: dropped a half-written row at the end of {} ({} bytes)",
-                    output.display(),
+                    super::printable(&output.display().to_string()),
                     scan.len - scan.valid_len
-                );
+                ));
             }
         }
         if !scan.has_header {
-            let mut f = std::fs::OpenOptions::new()
-                .append(true)
-                .open(output)
-                .map_err(|e| io_error("open", output, e))?;
-            writeln!(f, "{CSV_HEADER}").map_err(|e| io_error("write", output, e))?;
+            writeln!(file, "{CSV_HEADER}").map_err(|e| io_error("write", output, e))?;
         }
         done = scan.rows.iter().map(|r| r.0).collect();
         resumed_from = done.len();
     } else {
-        let header = match args.format {
-            Format::Csv => format!("{CSV_HEADER}\n"),
-            Format::Json => String::new(),
-        };
         // The sidecar first: a file without one is never taken for this atlas's.
         write_atomically(
             &side,
-            sidecar_value(&id, &[], rows.len()).to_string().as_bytes(),
+            sidecar_value(&id, &[], rows.len(), false)
+                .to_string()
+                .as_bytes(),
         )?;
-        std::fs::write(output, header).map_err(|e| io_error("create", output, e))?;
+        if args.format == Format::Csv {
+            writeln!(file, "{CSV_HEADER}").map_err(|e| io_error("write", output, e))?;
+        }
     }
     let is_done = {
         let mut v = vec![false; atlas.grid.y.count];
@@ -734,13 +856,9 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
         } else {
             format!(" ({} rows already done)", done.len())
         };
-        eprintln!("rubscope: atlas {share}{}{resumed}", cost.line());
+        super::say(&format!("rubscope: atlas {share}{}{resumed}", cost.line()));
     }
 
-    let mut file = std::fs::OpenOptions::new()
-        .append(true)
-        .open(output)
-        .map_err(|e| io_error("open", output, e))?;
     let progress = Progress::new();
     let started = Instant::now();
     let cancel = CancelToken::new();
@@ -766,7 +884,7 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
                 // The file is the record of what is done; the sidecar follows it at most once
                 // a second (rewriting it per row would cost O(rows²) on tall grids).
                 if last_sidecar.elapsed().as_secs_f64() >= 1.0 || done.len() == total {
-                    write_atomically(&side, sidecar_value(&id, &done, total).to_string().as_bytes())
+                    write_atomically(&side, sidecar_value(&id, &done, total, false).to_string().as_bytes())
                         .inspect_err(|_| cancel.cancel())?;
                     last_sidecar = Instant::now();
                 }
@@ -774,13 +892,13 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
                     failures += 1;
                     if failures <= 5 {
                         progress.done();
-                        eprintln!(
+                        super::say(&format!(
                             "rubscope: atlas cell x = {}, y = {}: {}: {}",
                             c.x,
                             row.y,
                             c.class.name(),
                             c.failure.as_deref().unwrap_or("")
-                        );
+                        ));
                     }
                 }
                 let new = done.len() - resumed_from;
@@ -793,7 +911,9 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
                 });
             }
             if failures > 5 {
-                eprintln!("rubscope: {failures} cells failed in all (class diverged or failed)");
+                super::say(&format!(
+                    "rubscope: {failures} cells failed in all (class diverged or failed)"
+                ));
             }
             Ok(())
         });
@@ -809,7 +929,6 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     });
     progress.done();
     outcome?;
-    drop(file);
 
     // All rows of the shard are in: rewrite in row order, and bring the sidecar up to date
     // (it may lag the file after a kill).
@@ -828,8 +947,70 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     let all: Vec<usize> = scan.rows.iter().map(|r| r.0).collect();
     write_atomically(
         &side,
-        sidecar_value(&id, &all, total).to_string().as_bytes(),
-    )
+        sidecar_value(&id, &all, total, true).to_string().as_bytes(),
+    )?;
+    // The lock goes with the file, once the finished file and its sidecar are in place.
+    drop(file);
+    Ok(())
+}
+
+/// Open the atlas file `output` for appending (created empty if missing) and take an exclusive
+/// `flock` on it, held as long as the file is open. It must be a regular file (it is appended to,
+/// truncated and read back); a second run on the same file, while the first holds the lock, is
+/// refused. If the path was replaced (renamed over) between the open and the lock, the new file
+/// is opened and locked instead.
+fn lock_output(output: &Path) -> CliResult<std::fs::File> {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+    let not_regular = |e: std::io::Error| CliError {
+        message: format!(
+            "-o {}: an atlas file must be a regular file ({e})",
+            output.display()
+        ),
+        code: 1,
+    };
+    loop {
+        if let rubscope::io::Target::Stream(_) =
+            rubscope::io::target(output).map_err(not_regular)?
+        {
+            return Err(not_regular(std::io::Error::other(
+                "it is not a regular file (a device or a FIFO)",
+            )));
+        }
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            // A FIFO swapped in after the check must not block the open.
+            .custom_flags(libc::O_NONBLOCK)
+            .open(output)
+            .map_err(|e| io_error("open", output, e))?;
+        let meta = file.metadata().map_err(|e| io_error("open", output, e))?;
+        if !meta.is_file() {
+            return Err(not_regular(std::io::Error::other(
+                "it is not a regular file",
+            )));
+        }
+        // SAFETY: flock only acts on the open descriptor it is given.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+            let e = std::io::Error::last_os_error();
+            if e.kind() == std::io::ErrorKind::WouldBlock {
+                return Err(CliError {
+                    message: format!(
+                        "{} is being written by another rubscope atlas run (it holds the file's \
+                         lock); wait for it to end, or choose another -o",
+                        output.display()
+                    ),
+                    code: 1,
+                });
+            }
+            return Err(io_error("lock", output, e));
+        }
+        // Still the file at that path (not one renamed away by a run that has just finished)?
+        match std::fs::metadata(output) {
+            Ok(now) if now.dev() == meta.dev() && now.ino() == meta.ino() => return Ok(file),
+            _ => continue,
+        }
+    }
 }
 
 /// The shard files named in `atlas merge --list FILE`: one path a line, blank lines skipped,
@@ -854,16 +1035,23 @@ fn read_list(list: &Path) -> CliResult<Vec<PathBuf>> {
 
 /// `atlas merge FILES -o OUT`.
 fn merge(files: &[PathBuf], output: &Path) -> CliResult {
-    // Writing over a shard would lose the rows it holds (and its sidecar) if anything failed.
-    if let Ok(target) = output.canonicalize()
-        && files
-            .iter()
-            .any(|f| f.canonicalize().is_ok_and(|f| f == target))
-    {
-        return Err(usage(format!(
-            "-o {} is one of the shards being merged: refusing to overwrite it",
-            output.display()
-        )));
+    // Writing over a shard or its sidecar would lose the rows it holds if anything failed; the
+    // merged file's own sidecar must not land on one either.
+    let inputs: Vec<PathBuf> = files
+        .iter()
+        .flat_map(|f| [f.clone(), sidecar_path(f)])
+        .filter_map(|f| f.canonicalize().ok())
+        .collect();
+    for written in [output.to_path_buf(), sidecar_path(output)] {
+        if let Ok(target) = rubscope::io::resolved(&written)
+            && inputs.contains(&target)
+        {
+            return Err(usage(format!(
+                "-o {}: it would overwrite {}, a shard being merged or its sidecar",
+                output.display(),
+                written.display()
+            )));
+        }
     }
     let first = &files[0];
     let first_side = read_sidecar(first)?;
@@ -920,7 +1108,9 @@ fn merge(files: &[PathBuf], output: &Path) -> CliResult {
     let all: Vec<usize> = (0..grid.y.count).collect();
     write_atomically(
         &sidecar_path(output),
-        sidecar_value(&side, &all, all.len()).to_string().as_bytes(),
+        sidecar_value(&side, &all, all.len(), true)
+            .to_string()
+            .as_bytes(),
     )
 }
 
@@ -1097,14 +1287,18 @@ printf '%s %s\n' "$array" "$merge" >"$shards/jobs"
         preset_q = shell_quote(&preset_file),
         list_q = shell_quote(&list_file),
     );
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(s.as_bytes())
-        .and_then(|_| stdout.flush())
-        .map_err(|e| CliError {
-            message: format!("cannot write to stdout: {e}"),
-            code: 1,
-        })
+    print(&s)
+}
+
+/// Write `text` to stdout through the data commands' [`Output`]: a failing stdout
+/// (`>/dev/full`) is a one-line error, a reader that has gone (`| head`) is not an error.
+fn print(text: &str) -> CliResult {
+    let mut out = Output::open(&OutputArgs {
+        format: Format::Csv,
+        output: None,
+    })?;
+    out.write_str(text)?;
+    out.finish()
 }
 
 /// CPU seconds used by this process so far (all threads).
@@ -1123,14 +1317,15 @@ fn cpu_seconds() -> f64 {
 fn bench(args: &AtlasArgs, preset: &Preset) -> CliResult {
     let atlas = build_atlas(args, preset, true)?;
     let threads = thread_count(args.threads);
-    eprintln!(
+    super::say(&format!(
         "rubscope: atlas bench {} × {} on 1 thread, then on {threads}",
         atlas.grid.x.spec(),
         atlas.grid.y.spec()
-    );
+    ));
     let b = timings(&atlas, threads)?;
-    println!("{}", b.lines().join("\n"));
-    Ok(())
+    let mut text = b.lines().join("\n");
+    text.push('\n');
+    print(&text)
 }
 
 /// The atlas benchmark: one atlas computed on one thread, then on `threads`.
@@ -1297,18 +1492,7 @@ fn show(path: &Path, width: u16, height: u16) -> CliResult {
         .trim_end()
         .to_string();
     text.push('\n');
-    let mut stdout = std::io::stdout().lock();
-    match stdout
-        .write_all(text.as_bytes())
-        .and_then(|_| stdout.flush())
-    {
-        // The reader has gone (`| head`): not an error.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => r.map_err(|e| CliError {
-            message: format!("cannot write to stdout: {e}"),
-            code: 1,
-        }),
-    }
+    print(&text)
 }
 
 #[cfg(test)]
