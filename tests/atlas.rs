@@ -186,6 +186,18 @@ fn sharded_and_merged_equals_unsharded_byte_for_byte() {
                 std::fs::read(&merged).unwrap() == expected,
                 "{format}, {n} shards: the merged file differs from the unsharded one"
             );
+            // The same shards named in a list file, by paths relative to the list's folder.
+            let list = dir.join(format!("list-{n}.{format}.txt"));
+            let names: String = (0..n)
+                .map(|i| format!("shard-{n}-{i}.{format}\n"))
+                .collect();
+            std::fs::write(&list, names).unwrap();
+            let listed = dir.join(format!("listed-{n}.{format}"));
+            ok(&["atlas", "merge", "--list", s(&list), "-o", s(&listed)]);
+            assert!(
+                std::fs::read(&listed).unwrap() == expected,
+                "{format}, {n} shards from --list: the merged file differs from the unsharded one"
+            );
         }
     }
     // The unsharded file has every row once, in row order.
