@@ -581,6 +581,7 @@ pub struct Output {
     closed: bool,
 }
 
+/// Where an [`Output`] writes.
 enum Destination {
     Stdout(std::io::BufWriter<std::io::Stdout>),
     File(rubscope::io::Sink),
