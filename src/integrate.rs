@@ -38,6 +38,13 @@ pub struct Stats {
     pub events: u64,
 }
 
+impl Stats {
+    /// Trial steps taken, accepted or rejected.
+    pub fn trials(&self) -> u64 {
+        self.accepted + self.rejected
+    }
+}
+
 impl std::ops::AddAssign for Stats {
     fn add_assign(&mut self, o: Stats) {
         self.rhs_evals += o.rhs_evals;
@@ -56,6 +63,8 @@ pub enum IntegrationError {
     Diverged { t: f64 },
     /// The error control asked for a step below the resolution of t.
     StepSizeUnderflow { t: f64, h: f64 },
+    /// [`MAX_TRIALS_PER_STEP`] trial steps from time t were all rejected.
+    TrialBudget { t: f64 },
 }
 
 impl std::fmt::Display for IntegrationError {
@@ -72,6 +81,10 @@ impl std::fmt::Display for IntegrationError {
                 f,
                 "the step size fell to {h:.3e} at t = {t:.6} (the problem is too stiff or singular)"
             ),
+            IntegrationError::TrialBudget { t } => write!(
+                f,
+                "no step from t = {t:.6} was accepted in {MAX_TRIALS_PER_STEP} trials (the problem is too stiff or singular)"
+            ),
         }
     }
 }
@@ -87,12 +100,19 @@ impl IntegrationError {
             IntegrationError::StepSizeUnderflow { t, h } => {
                 IntegrationError::StepSizeUnderflow { t: t + dt, h }
             }
+            IntegrationError::TrialBudget { t } => IntegrationError::TrialBudget { t: t + dt },
         }
     }
 }
 
 /// The error-estimate bound for steps that start or end on the switching surface (1 elsewhere).
 const SURFACE_ERR: f64 = 0.001;
+
+/// The work budget of one accepted step: trial steps [`Dopri5::step`] may take before it gives
+/// up (in t, with [`IntegrationError::TrialBudget`]; on the layer clock, by going on in t). Each
+/// rejection shrinks the step by at least 10 %, so about 300 trials take a step from a period
+/// down to the resolution of t; the budget only bounds what a fault in that rule would spin.
+pub const MAX_TRIALS_PER_STEP: u32 = 1024;
 
 /// A state component beyond this magnitude counts as divergence.
 pub const DIVERGENCE_BOUND: f64 = 1e8;
@@ -844,7 +864,12 @@ impl<const N: usize> Dopri5<N> {
             }
         }
         let mut target = self.approach(sys, t_limit).unwrap_or(Target::Natural);
+        let mut trials = 0u32;
         loop {
+            trials += 1;
+            if trials > MAX_TRIALS_PER_STEP {
+                return Err(IntegrationError::TrialBudget { t: self.t });
+            }
             let remaining = t_limit - self.t;
             let (h, clipped) = match target {
                 Target::Located(he) | Target::Estimated(he) | Target::Aimed(he) => (he, false),
@@ -1119,14 +1144,21 @@ impl<const N: usize> Dopri5<N> {
         }
         let t_eps = 1e-14 * t_limit.abs().max(1.0);
         let mut aimed = false;
+        // Whether a trial may land (end on ρ = 0): not after a landing was rejected. A landing
+        // is the step −ρ whatever l.h is, so its retry must be a step of the shrunk size, or it
+        // would repeat the rejected trial exactly.
+        let mut may_land = true;
+        let mut trials = 0u32;
         loop {
-            if l.h < 1e-12 * l.rho.max(1e-3) {
+            trials += 1;
+            if l.h < 1e-12 * l.rho.max(1e-3) || trials > MAX_TRIALS_PER_STEP {
                 // The clock cannot be stepped here: go on in t.
                 self.stop_clock(l.h_t, true);
                 return self.step(sys, t_limit);
             }
             let mut h = l.dir * l.h;
-            let landing = !aimed
+            let landing = may_land
+                && !aimed
                 && l.dir < 0.0
                 && (l.rho + 1.1 * h <= 0.0
                     || l.rho + h <= l.rho * LAYER_LAND_DEPTH.powf(1.0 / l.q));
@@ -1134,16 +1166,18 @@ impl<const N: usize> Dopri5<N> {
                 h = -l.rho;
             }
             let (err, valid) = self.trial::<S, true>(sys, h, l.rho);
-            if !valid || !err.is_finite() || finite_and_bounded(&self.y_new).is_err() {
+            let finite = valid && err.is_finite() && finite_and_bounded(&self.y_new).is_ok();
+            if !finite || err > 1.0 {
+                // Rejected: the retry is smaller than the step just tried (not merely than l.h,
+                // which a landing step does not use).
                 self.stats.rejected += 1;
-                l.h *= 0.25;
+                l.h = if finite {
+                    self.controller.reject(err, h.abs())
+                } else {
+                    0.25 * h.abs()
+                };
                 aimed = false;
-                continue;
-            }
-            if err > 1.0 {
-                self.stats.rejected += 1;
-                l.h = self.controller.reject(err, h.abs());
-                aimed = false;
+                may_land &= !landing;
                 continue;
             }
             self.build_dense(h);

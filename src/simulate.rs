@@ -15,9 +15,10 @@ use crate::model::{Params, Rotor, SettingError, State, short_number};
 /// The longest cycle [`Simulation::settle`] recognises.
 pub const SETTLE_MAX_PERIOD: usize = 16;
 
-/// The work budget: accepted steps one forcing period of length T ≤ π (ω ≥ 2) may take; longer
-/// periods get proportionally more, see [`step_budget`]. Over the paper's up and down sweeps (ω
-/// 2 → 6.5, 500 periods at each of 451 ω) a period takes at most 586 steps (the first one, from
+/// The work budget: trial steps (accepted or rejected) one forcing period of length T ≤ π (ω ≥ 2)
+/// may take; longer periods get proportionally more, see [`step_budget`]. Over the paper's up and
+/// down sweeps (ω 2 → 6.5, 500 periods at each of 451 ω) a period takes at most 586 accepted
+/// steps (the first one, from
 /// rest; at ω = 0.01 with the paper's other parameters a period of T = 628 takes 12 400); this is
 /// about a hundred times that, so no ordinary setting reaches it, while settings that make the
 /// equations stiff (ζ, ω_s or the tolerances far beyond the paper's) end in a fraction of a second
@@ -30,8 +31,9 @@ pub fn step_budget(period: f64) -> u64 {
     (STEP_BUDGET as f64 * scale) as u64
 }
 
-/// Accepted steps between two polls of the cancellation token inside a forcing period (a counter
-/// and an atomic load: nothing next to a step).
+/// Trial steps between two polls of the cancellation token inside a forcing period (a counter
+/// and an atomic load: nothing next to a step; one step call is bounded by
+/// [`MAX_TRIALS_PER_STEP`](crate::integrate::MAX_TRIALS_PER_STEP)).
 pub const POLL_STEPS: u64 = 64;
 
 /// Steps into a period after which a collapsed step size (at the mean step size so far, the
@@ -314,7 +316,8 @@ impl Simulation {
             f64::INFINITY
         };
         let budget = step_budget(period);
-        let mut steps: u64 = 0;
+        let trials_before = self.integrator.stats().trials();
+        let mut next_poll = POLL_STEPS;
         while self.integrator.t() < period {
             let omega = self.rotor.params().omega;
             self.integrator
@@ -324,8 +327,11 @@ impl Simulation {
                     error: error.shifted(base),
                 })?;
             let t = self.integrator.t();
-            steps += 1;
-            if steps.is_multiple_of(POLL_STEPS) {
+            // Rejected trials are work too: a period that spends its steps on rejections ends
+            // on the budget as one that accepts too many does.
+            let steps = self.integrator.stats().trials() - trials_before;
+            if steps >= next_poll {
+                next_poll = steps + POLL_STEPS;
                 if let Some(cancel) = cancel {
                     cancel.check()?;
                 }
@@ -558,7 +564,7 @@ mod tests {
         slow.run_periods(2, &CancelToken::new()).unwrap();
     }
 
-    /// A cancelled token stops a period within [`POLL_STEPS`] steps, long before its end.
+    /// A cancelled token stops a period within [`POLL_STEPS`] trial steps, long before its end.
     #[test]
     fn cancellation_reaches_inside_a_forcing_period() {
         // T = 628: about 12 000 steps a period.
@@ -568,7 +574,10 @@ mod tests {
         cancel.cancel();
         let r = sim.run_period_cancellable(0, &cancel, |_, _| {});
         assert_eq!(r, Err(SimError::Cancelled));
-        assert_eq!(sim.stats().accepted, POLL_STEPS);
+        // Polled once POLL_STEPS trials are done; the step that crossed that mark is bounded.
+        let trials = sim.stats().trials();
+        let bound = POLL_STEPS + u64::from(crate::integrate::MAX_TRIALS_PER_STEP);
+        assert!((POLL_STEPS..bound).contains(&trials), "{trials} trials");
         assert!(sim.integrator.t() < 0.1 * sim.period());
     }
 

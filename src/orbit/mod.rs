@@ -148,7 +148,8 @@ pub struct OrbitSettings {
     pub newton_tolerance: f64,
     /// Newton iterations per fixed point (each one integration with the monodromy).
     pub max_newton_iterations: usize,
-    /// Integrator steps per forcing period before the run is abandoned.
+    /// Integrator trial steps (accepted or rejected) per forcing period before the run is
+    /// abandoned.
     pub max_steps_per_period: u64,
 }
 
