@@ -172,3 +172,45 @@ fn the_papers_cases() {
         println!("{line}");
     }
 }
+
+#[test]
+fn the_section_at_the_first_period_doubling_is_not_quasi_periodic() {
+    use rubscope::analysis::atlas::{CellClass, classify};
+    use rubscope::analysis::poincare::SectionShape;
+    // ω = 4.7726237 is where the explorer locates the paper's first period doubling (issue 19:
+    // `render params` called it "quasi-periodic, λ = −0.001"). A multiplier there is ≈ −1, so
+    // the section converges slowly and λ ≈ 0; the section is no invariant curve, so the class
+    // may not be quasi-periodic. The sweep's transient and record (paper preset), from rest.
+    let preset = Preset::builtin("paper").unwrap();
+    let params = preset.model.with_omega(4.7726237);
+    let cancel = CancelToken::new();
+    let mut sim = Simulation::new(&params, &preset.integrator, Rotor::initial_state());
+    sim.settle(
+        preset.sweep.transient_periods,
+        preset.sweep.settle_tolerance,
+        &cancel,
+    )
+    .unwrap();
+    let start = *sim.state();
+    let section =
+        PoincareSection::record(&mut sim, 0, preset.sweep.record_periods, &cancel).unwrap();
+    let periodicity = section.classify(DEFAULT_TOLERANCE);
+    let shape = section.shape();
+    let lambda = lyapunov_of_rotor(
+        &params,
+        &preset.integrator,
+        start,
+        0,
+        &LyapunovSettings::AT_CURSOR,
+        &cancel,
+        |_, _| {},
+    )
+    .unwrap()
+    .lambda;
+    println!("{periodicity}, {shape}, λ = {lambda:.4}");
+    assert!(!matches!(shape, SectionShape::InvariantCurve(_)), "{shape}");
+    assert_ne!(
+        classify(periodicity, Some(shape), Some(lambda), None),
+        CellClass::QuasiPeriodic
+    );
+}

@@ -15,10 +15,14 @@
 //!
 //! - **periodic** (period k ≤ 16): the stroboscopic section repeats with period k within
 //!   [`DEFAULT_TOLERANCE`] ([`PoincareSection::classify`]);
-//! - otherwise, with λ computed: **chaotic** when λ > [`LAMBDA_ZERO`], **quasi-periodic** when
-//!   |λ| ≤ [`LAMBDA_ZERO`], **aperiodic** when λ < −[`LAMBDA_ZERO`] (contracting but no period
-//!   ≤ 16: a longer period or a transient that has not died out);
-//! - otherwise, with K only: **chaotic** when K > [`K_CHAOS`], **quasi-periodic** when not;
+//! - otherwise, with λ computed: **chaotic** when λ > [`LAMBDA_ZERO`]; **quasi-periodic** when
+//!   |λ| ≤ [`LAMBDA_ZERO`] and the section shows a torus — its points on invariant closed curves
+//!   that the map rotates ([`SectionShape::InvariantCurve`]); else **aperiodic** (λ ≈ 0 alone is
+//!   no torus: next to a period doubling a multiplier is close to −1 and the section converges
+//!   slowly, [`SectionShape::Converging`]; λ < −[`LAMBDA_ZERO`] is a longer period or a
+//!   transient that has not died out);
+//! - otherwise, with K only: **chaotic** when K > [`K_CHAOS`], **quasi-periodic** when not and
+//!   the section shows a torus, else **aperiodic**;
 //! - with neither: **aperiodic** — the section alone cannot tell quasi-periodic from chaotic
 //!   motion, and the atlas does not pretend it can;
 //! - **diverged**: the state left every bound or became non-finite; **failed**: the integrator
@@ -34,7 +38,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::lyapunov::LyapunovSettings;
-use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
+use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection, SectionShape};
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
 use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::analysis::zero_one::ZeroOneError;
@@ -209,11 +213,12 @@ pub fn shard_rows(rows: usize, index: usize, count: usize) -> Vec<usize> {
 pub enum CellClass {
     /// The stroboscopic section repeats with this period (1 ≤ k ≤ 16).
     Periodic(usize),
-    /// Not periodic, λ ≈ 0 (or K ≤ [`K_CHAOS`] without λ).
+    /// Not periodic, λ ≈ 0 (or K ≤ [`K_CHAOS`] without λ), on invariant closed curves.
     QuasiPeriodic,
     /// Not periodic, λ > 0 (or K > [`K_CHAOS`] without λ).
     Chaotic,
-    /// Not periodic, and neither λ nor K tells more (or λ < 0: a period > 16 or a long transient).
+    /// Not periodic, and neither λ nor K tells more (or λ < 0: a period > 16 or a long transient;
+    /// or regular by λ or K without a torus in the section, e.g. converging slowly).
     Aperiodic,
     /// The state diverged or became non-finite.
     Diverged,
@@ -259,18 +264,26 @@ impl CellClass {
     }
 }
 
-/// The class of a cell from its section's periodicity and, when computed, λ and K.
-pub fn classify(periodicity: Periodicity, lambda: Option<f64>, k: Option<f64>) -> CellClass {
+/// The class of a cell from its section's periodicity and shape ([`SectionShape`], `None` when
+/// the points are not known) and, when computed, λ and K (the rules of the module
+/// documentation): quasi-periodic needs λ ≈ 0 (or K small) *and* invariant curves.
+pub fn classify(
+    periodicity: Periodicity,
+    shape: Option<SectionShape>,
+    lambda: Option<f64>,
+    k: Option<f64>,
+) -> CellClass {
     if let Periodicity::Period(p) = periodicity {
         return CellClass::Periodic(p);
     }
+    let torus = matches!(shape, Some(SectionShape::InvariantCurve(_)));
     match (lambda, k) {
         (Some(l), _) if l > LAMBDA_ZERO => CellClass::Chaotic,
-        (Some(l), _) if l >= -LAMBDA_ZERO => CellClass::QuasiPeriodic,
+        (Some(l), _) if l >= -LAMBDA_ZERO && torus => CellClass::QuasiPeriodic,
         (Some(_), _) => CellClass::Aperiodic,
         (None, Some(k)) if k > K_CHAOS => CellClass::Chaotic,
-        (None, Some(_)) => CellClass::QuasiPeriodic,
-        (None, None) => CellClass::Aperiodic,
+        (None, Some(_)) if torus => CellClass::QuasiPeriodic,
+        (None, _) => CellClass::Aperiodic,
     }
 }
 
@@ -548,7 +561,7 @@ impl Atlas {
         let class = if failure.is_some() {
             CellClass::Failed
         } else {
-            classify(periodicity, lambda, k)
+            classify(periodicity, Some(section.shape()), lambda, k)
         };
         Ok(Cell {
             x,
@@ -694,19 +707,33 @@ mod tests {
     #[test]
     fn classes_follow_the_stated_rules() {
         let np = Periodicity::NotPeriodic;
+        let torus = Some(SectionShape::InvariantCurve(1));
+        let slow = Some(SectionShape::Converging(1));
+        let cloud = Some(SectionShape::Scattered);
         assert_eq!(
-            classify(Periodicity::Period(3), Some(0.4), Some(0.9)),
+            classify(Periodicity::Period(3), slow, Some(0.4), Some(0.9)),
             CellClass::Periodic(3)
         );
-        assert_eq!(classify(np, None, None), CellClass::Aperiodic);
-        assert_eq!(classify(np, Some(0.3), None), CellClass::Chaotic);
+        assert_eq!(classify(np, torus, None, None), CellClass::Aperiodic);
+        assert_eq!(classify(np, cloud, Some(0.3), None), CellClass::Chaotic);
         assert_eq!(
-            classify(np, Some(0.001), Some(0.9)),
+            classify(np, torus, Some(0.001), Some(0.9)),
             CellClass::QuasiPeriodic
         );
-        assert_eq!(classify(np, Some(-0.2), None), CellClass::Aperiodic);
-        assert_eq!(classify(np, None, Some(0.95)), CellClass::Chaotic);
-        assert_eq!(classify(np, None, Some(0.05)), CellClass::QuasiPeriodic);
+        // λ ≈ 0 without a torus: converging slowly (a period doubling), scattered or unknown.
+        for shape in [slow, cloud, None] {
+            assert_eq!(
+                classify(np, shape, Some(-0.001), None),
+                CellClass::Aperiodic
+            );
+            assert_eq!(classify(np, shape, None, Some(0.05)), CellClass::Aperiodic);
+        }
+        assert_eq!(classify(np, torus, Some(-0.2), None), CellClass::Aperiodic);
+        assert_eq!(classify(np, cloud, None, Some(0.95)), CellClass::Chaotic);
+        assert_eq!(
+            classify(np, torus, None, Some(0.05)),
+            CellClass::QuasiPeriodic
+        );
     }
 
     #[test]
@@ -761,7 +788,7 @@ mod tests {
                     .map(|p| p.0)
                     .fold(f64::NEG_INFINITY, f64::max);
                 assert_eq!(cell.r_range, Some((lo, hi)), "{direction} ω = {}", s.omega);
-                let expected = classify(s.periodicity, None, None);
+                let expected = classify(s.periodicity, None, None, None);
                 assert_eq!(cell.class, expected, "{direction} ω = {}", s.omega);
             }
         }

@@ -75,6 +75,157 @@ impl PoincareSection {
         }
         Periodicity::NotPeriodic
     }
+
+    /// The shape of the section's points ([`section_shape`]).
+    pub fn shape(&self) -> SectionShape {
+        section_shape(&self.points)
+    }
+}
+
+/// What the points of a section that is not periodic show (see [`section_shape`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SectionShape {
+    /// |P_{n+k} − P_n| decays geometrically along the record: a transient converging slowly to
+    /// period-k (next to a period doubling, where a multiplier is close to −1, or any multiplier
+    /// close to the unit circle).
+    Converging(usize),
+    /// The points lie on k smooth closed curves that P^k moves along as a rotation (each curve's
+    /// points keep their cyclic order): the section of an invariant torus.
+    InvariantCurve(usize),
+    /// Neither (chaos, a long or irregular transient, or too few points to tell).
+    Scattered,
+}
+
+impl std::fmt::Display for SectionShape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SectionShape::Converging(k) => write!(f, "converging slowly to period-{k}"),
+            SectionShape::InvariantCurve(1) => f.write_str("an invariant closed curve"),
+            SectionShape::InvariantCurve(k) => write!(f, "{k} invariant closed curves"),
+            SectionShape::Scattered => f.write_str("scattered"),
+        }
+    }
+}
+
+/// Fewest points per curve [`section_shape`] looks for an invariant curve in.
+const MIN_CURVE_POINTS: usize = 48;
+
+/// The shape of the section `points` (r, ṙ), the first test that holds:
+///
+/// 1. **converging to period-k** (smallest k ≤ [`MAX_PERIOD`], at least 4k points): with
+///    dₙ = |P_{n+k} − P_n| (Euclidean) and D_m = max(d_{mk}, …, d_{mk+k−1}) (one value per cycle,
+///    so the points of a cycle that converge at different rates do not spoil the line), the
+///    least-squares line through ln D_m falls, explains at least 80 % of the variance (R² ≥ 0.8)
+///    and loses at least 10 % over the record — geometric decay D_m ∝ |μ|^(mk), however slow;
+/// 2. **k invariant curves** (smallest k ≤ [`MAX_PERIOD`] with at least [`MIN_CURVE_POINTS`]
+///    points a curve): each subsequence P_{j+mk} (m = 0, 1, …) is a closed curve: sorted by
+///    angle about its centroid, its radius ρ(θ) has a total variation around the loop of at
+///    most 12·(max ρ − min ρ) + 1e-6·mean ρ (a star-shaped curve with up to six lobes; a cloud's
+///    grows with the number of points), no gap between successive angles exceeds π/4 (the points
+///    go all the way round; points converging along a line leave a gap of π), and P^k acts on it
+///    as a rotation: the rank (in angle
+///    order) of a point's image minus the point's rank is, modulo the count, one value m or m+1
+///    for at least 95 % of the points (a circle map preserves the cyclic order);
+/// 3. otherwise **scattered**.
+pub fn section_shape(points: &[(f64, f64)]) -> SectionShape {
+    let dist = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+    for k in 1..=MAX_PERIOD.min(points.len() / 4) {
+        let d: Vec<f64> = (0..points.len() - k)
+            .map(|i| dist(points[i], points[i + k]))
+            .collect();
+        let logs: Vec<f64> = d
+            .chunks_exact(k)
+            .map(|block| {
+                block
+                    .iter()
+                    .fold(0.0f64, |m, &v| m.max(v))
+                    .max(f64::MIN_POSITIVE)
+                    .ln()
+            })
+            .collect();
+        if decays_geometrically(&logs) {
+            return SectionShape::Converging(k);
+        }
+    }
+    for k in 1..=MAX_PERIOD.min(points.len() / MIN_CURVE_POINTS) {
+        if (0..k).all(|j| {
+            let curve: Vec<(f64, f64)> = points.iter().skip(j).step_by(k).copied().collect();
+            is_rotated_closed_curve(&curve)
+        }) {
+            return SectionShape::InvariantCurve(k);
+        }
+    }
+    SectionShape::Scattered
+}
+
+/// Whether `logs` (ln D_m) fall along a line: slope < 0, R² ≥ 0.8, a total fall of at least
+/// ln(1/0.9) (see [`section_shape`]).
+fn decays_geometrically(logs: &[f64]) -> bool {
+    let n = logs.len() as f64;
+    if logs.len() < 3 {
+        return false;
+    }
+    let mean_i = (n - 1.0) / 2.0;
+    let mean_y = logs.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (i, y) in logs.iter().enumerate() {
+        let (dx, dy) = (i as f64 - mean_i, y - mean_y);
+        sxy += dx * dy;
+        sxx += dx * dx;
+        syy += dy * dy;
+    }
+    if syy <= 0.0 {
+        return false;
+    }
+    let slope = sxy / sxx;
+    let r2 = sxy * sxy / (sxx * syy);
+    slope < 0.0 && r2 >= 0.8 && slope * (n - 1.0) <= 0.9f64.ln()
+}
+
+/// Whether `curve`, in the order the map visits it, is a smooth closed curve around its centroid
+/// that the map rotates (the rules of [`section_shape`], item 2).
+fn is_rotated_closed_curve(curve: &[(f64, f64)]) -> bool {
+    let n = curve.len();
+    if n < MIN_CURVE_POINTS {
+        return false;
+    }
+    let cx = curve.iter().map(|p| p.0).sum::<f64>() / n as f64;
+    let cy = curve.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    let polar: Vec<(f64, f64)> = curve
+        .iter()
+        .map(|p| ((p.1 - cy).atan2(p.0 - cx), (p.0 - cx).hypot(p.1 - cy)))
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| polar[a].0.total_cmp(&polar[b].0));
+    let angle = |m: usize| polar[order[m % n]].0;
+    let widest_gap = (0..n - 1)
+        .map(|m| angle(m + 1) - angle(m))
+        .fold(angle(0) + std::f64::consts::TAU - angle(n - 1), f64::max);
+    if widest_gap > std::f64::consts::FRAC_PI_4 {
+        return false;
+    }
+    let radius = |m: usize| polar[order[m % n]].1;
+    let variation: f64 = (0..n).map(|m| (radius(m + 1) - radius(m)).abs()).sum();
+    let (lo, hi) = polar.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+        (lo.min(p.1), hi.max(p.1))
+    });
+    let mean = polar.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    if !(mean > 0.0 && variation <= 12.0 * (hi - lo) + 1e-6 * mean) {
+        return false;
+    }
+    let mut rank = vec![0usize; n];
+    for (m, &i) in order.iter().enumerate() {
+        rank[i] = m;
+    }
+    let mut counts = vec![0usize; n];
+    for i in 0..n - 1 {
+        counts[(rank[i + 1] + n - rank[i]) % n] += 1;
+    }
+    let best = (0..n)
+        .map(|m| counts[m] + counts[(m + 1) % n])
+        .max()
+        .unwrap_or(0);
+    best as f64 >= 0.95 * (n - 1) as f64
 }
 
 #[cfg(test)]
@@ -113,5 +264,82 @@ mod tests {
             section(|i| 1.0 + 0.01 * (i % 17) as f64, 200).classify(1e-6),
             Periodicity::NotPeriodic
         );
+    }
+
+    /// A rotation by 2π·α (α irrational) on a closed curve, as P^1 on a torus's section.
+    fn torus(n: usize, alpha: f64) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|i| {
+                let th = std::f64::consts::TAU * alpha * i as f64;
+                // A non-circular, two-lobed curve around (1.1, 0.2).
+                let rho = 0.05 * (1.0 + 0.3 * (2.0 * th).cos());
+                (1.1 + rho * th.cos(), 0.2 + 0.5 * rho * th.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_rotation_on_a_closed_curve_is_an_invariant_curve() {
+        let golden = (5f64.sqrt() - 1.0) / 2.0;
+        assert_eq!(
+            section_shape(&torus(200, golden)),
+            SectionShape::InvariantCurve(1)
+        );
+        assert_eq!(
+            section_shape(&torus(200, 2f64.sqrt() - 1.0)),
+            SectionShape::InvariantCurve(1)
+        );
+        // Two curves visited in turn (the torus of a period-2 orbit): P² rotates each.
+        let two: Vec<(f64, f64)> = torus(100, golden)
+            .into_iter()
+            .flat_map(|(r, v)| [(r, v), (r + 0.4, v - 0.3)])
+            .collect();
+        assert_eq!(section_shape(&two), SectionShape::InvariantCurve(2));
+    }
+
+    #[test]
+    fn a_geometrically_converging_alternation_is_converging_not_a_curve() {
+        // P_n = P* + (−0.995)ⁿ v: a multiplier next to −1, as at a period doubling.
+        let slow: Vec<(f64, f64)> = (0..200)
+            .map(|n| {
+                let a = (-0.995f64).powi(n);
+                (1.05 + 0.02 * a, -0.1 + 0.01 * a)
+            })
+            .collect();
+        assert_eq!(section_shape(&slow), SectionShape::Converging(1));
+        // Towards a period-2 orbit, with its multiplier close to −1 too.
+        let alternation: Vec<(f64, f64)> = (0..200)
+            .map(|n| {
+                let a = (-0.99f64).powi(n / 2);
+                let side = if n % 2 == 0 { 0.03 } else { -0.03 };
+                (1.05 + side + 0.01 * a, 0.2 * side - 0.005 * a)
+            })
+            .collect();
+        assert_eq!(section_shape(&alternation), SectionShape::Converging(2));
+    }
+
+    #[test]
+    fn chaotic_maps_are_scattered() {
+        // The Hénon map (a = 1.4, b = 0.3) and the logistic map at r = 4 (paired with its next
+        // iterate), after a transient.
+        let mut henon = Vec::new();
+        let (mut x, mut y) = (0.1f64, 0.1f64);
+        for i in 0..1200 {
+            (x, y) = (1.0 - 1.4 * x * x + y, 0.3 * x);
+            if i >= 1000 {
+                henon.push((x, y));
+            }
+        }
+        assert_eq!(section_shape(&henon), SectionShape::Scattered);
+        let mut logistic = Vec::new();
+        let mut u = 0.3f64;
+        for i in 0..1200 {
+            let next = 4.0 * u * (1.0 - u);
+            if i >= 1000 {
+                logistic.push((u, next));
+            }
+            u = next;
+        }
+        assert_eq!(section_shape(&logistic), SectionShape::Scattered);
     }
 }

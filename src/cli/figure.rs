@@ -305,7 +305,13 @@ fn computed_orbit(app: &App) -> CliResult<&rubscope::analysis::point::OrbitData>
 /// periodic, "chaotic" or "quasi-periodic" where λ or K tell them apart (else "not periodic").
 fn orbit_motion(app: &App, o: &rubscope::analysis::point::OrbitData) -> String {
     let a = &app.results.analysis;
-    crate::tui::app::motion(o.periodicity, a.lambda, a.zero_one.as_ref().map(|z| z.k))
+    let shape = Some(rubscope::analysis::poincare::section_shape(&o.poincare));
+    crate::tui::app::motion(
+        o.periodicity,
+        shape,
+        a.lambda,
+        a.zero_one.as_ref().map(|z| z.k),
+    )
 }
 
 fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {

@@ -4,9 +4,10 @@
 //! threads.
 
 use rubscope::analysis::atlas::{CellClass, classify};
-use rubscope::analysis::poincare::Periodicity;
+use rubscope::analysis::poincare::{Periodicity, SectionShape, section_shape};
 use rubscope::analysis::sweep::Direction;
 use rubscope::model::Rotor;
+use rubscope::orbit::BifurcationKind;
 use rubscope::preset::Preset;
 use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
 
@@ -730,14 +731,33 @@ impl App {
         })
     }
 
-    /// What the motion at the cursor is: "period-k" from the section, else chaotic (λ > 0) or
-    /// quasi-periodic (λ ≈ 0) from the analysis's λ (or K while λ is not known), else "not
-    /// periodic" (λ < 0 without a period ≤ 16, or nothing known yet beyond the section).
+    /// What the motion at the cursor is ([`motion`] from the section, its shape, λ and K), or
+    /// "at a period doubling" (fold, Neimark–Sacker) where the family has located one at the
+    /// cursor and the section is not periodic: there the section converges slowly and λ ≈ 0.
     pub fn motion_at_cursor(&self) -> Option<String> {
         let p = self.periodicity_at_cursor()?;
         let a = &self.results.analysis;
+        let shape = a.orbit.as_ref().map(|o| section_shape(&o.poincare));
         let k = a.zero_one.as_ref().map(|z| z.k);
-        Some(motion(p, a.lambda, k))
+        let located = || {
+            let family = self.results.level().family.as_ref()?;
+            family.bifurcations.iter().find_map(|b| {
+                let name = match b.kind {
+                    BifurcationKind::PeriodDoubling => "a period doubling",
+                    BifurcationKind::Fold => "a fold",
+                    BifurcationKind::NeimarkSacker => "a Neimark–Sacker bifurcation",
+                    BifurcationKind::Grazing | BifurcationKind::ContactChange => return None,
+                };
+                ((b.param - self.cursor()).abs() <= b.accuracy.max(1e-6))
+                    .then(|| format!("at {name} (period-{})", b.period))
+            })
+        };
+        if classify(p, shape, a.lambda, k) == CellClass::Aperiodic
+            && let Some(at) = located()
+        {
+            return Some(at);
+        }
+        Some(motion(p, shape, a.lambda, k))
     }
 
     /// Stop the K–ω job: its late points must not land in another level or branch.
@@ -1404,15 +1424,23 @@ impl App {
 }
 
 /// The class of the motion as the explorer says it: "period-k", "quasi-periodic" (not periodic,
-/// λ ≈ 0, or K small while λ is not known), "chaotic" (λ > 0, or K ≈ 1), else "not periodic"
-/// (the rules of [`classify`], shared with the chaos atlas).
-pub fn motion(p: Periodicity, lambda: Option<f64>, k: Option<f64>) -> String {
-    match classify(p, lambda, k) {
+/// λ ≈ 0, or K small while λ is not known, and the section on invariant closed curves),
+/// "chaotic" (λ > 0, or K ≈ 1), "converging slowly to period-k" (the section's |P_{n+k} − P_n|
+/// decays geometrically), else "not periodic" (the rules of [`classify`], shared with the chaos
+/// atlas; `shape` is `None` while the section's points are not known).
+pub fn motion(
+    p: Periodicity,
+    shape: Option<SectionShape>,
+    lambda: Option<f64>,
+    k: Option<f64>,
+) -> String {
+    match classify(p, shape, lambda, k) {
         CellClass::Periodic(k) => format!("period-{k}"),
         CellClass::QuasiPeriodic => "quasi-periodic".into(),
         CellClass::Chaotic => "chaotic".into(),
-        _ => match p {
-            Periodicity::Unknown => "unknown".into(),
+        _ => match (p, shape) {
+            (Periodicity::Unknown, _) => "unknown".into(),
+            (_, Some(converging @ SectionShape::Converging(_))) => converging.to_string(),
             _ => "not periodic".into(),
         },
     }
@@ -1990,19 +2018,26 @@ mod tests {
     #[test]
     fn the_class_tells_periodic_quasi_periodic_and_chaotic_apart() {
         let np = Periodicity::NotPeriodic;
+        let torus = Some(SectionShape::InvariantCurve(1));
         assert_eq!(
-            motion(Periodicity::Period(2), Some(0.3), Some(1.0)),
+            motion(Periodicity::Period(2), torus, Some(0.3), Some(1.0)),
             "period-2"
         );
-        assert_eq!(motion(np, Some(0.45), Some(0.99)), "chaotic");
-        assert_eq!(motion(np, Some(0.001), Some(0.02)), "quasi-periodic");
+        assert_eq!(motion(np, torus, Some(0.45), Some(0.99)), "chaotic");
+        assert_eq!(motion(np, torus, Some(0.001), Some(0.02)), "quasi-periodic");
+        // λ ≈ 0 is no torus by itself.
+        assert_eq!(motion(np, None, Some(0.001), Some(0.02)), "not periodic");
         assert_eq!(
-            motion(np, None, Some(0.97)),
+            motion(np, Some(SectionShape::Converging(2)), Some(-0.001), None),
+            "converging slowly to period-2"
+        );
+        assert_eq!(
+            motion(np, None, None, Some(0.97)),
             "chaotic",
             "K alone while λ is computing"
         );
-        assert_eq!(motion(np, None, None), "not periodic");
-        assert_eq!(motion(np, Some(-0.2), None), "not periodic");
+        assert_eq!(motion(np, torus, None, None), "not periodic");
+        assert_eq!(motion(np, torus, Some(-0.2), None), "not periodic");
         let mut a = app();
         a.results.analysis.orbit = Some(OrbitData {
             omega: 3.6,
@@ -2015,6 +2050,37 @@ mod tests {
         });
         a.results.analysis.lambda = Some(0.5);
         assert_eq!(a.motion_at_cursor().as_deref(), Some("chaotic"));
+    }
+
+    #[test]
+    fn at_a_located_period_doubling_the_motion_says_so() {
+        let mut a = app();
+        a.results.root.family = Some(crate::tui::view::orbits::first_doubling_family().clone());
+        a.update(Action::NextBifurcation);
+        // The section there converges slowly (multiplier ≈ −1) and λ ≈ 0.
+        let poincare: Vec<(f64, f64)> = (0..200)
+            .map(|n| (1.02 + 0.01 * (-0.995f64).powi(n), -0.3))
+            .collect();
+        a.results.analysis.orbit = Some(OrbitData {
+            omega: a.cursor(),
+            phase: vec![],
+            poincare,
+            poincare_xy: vec![],
+            xy: vec![],
+            trajectory: vec![],
+            periodicity: Periodicity::NotPeriodic,
+        });
+        a.results.analysis.lambda = Some(-0.001);
+        assert_eq!(
+            a.motion_at_cursor().as_deref(),
+            Some("at a period doubling (period-1)")
+        );
+        // Away from it, the section's own evidence.
+        a.preset.model.omega += 0.01;
+        assert_eq!(
+            a.motion_at_cursor().as_deref(),
+            Some("converging slowly to period-1")
+        );
     }
 
     #[test]
