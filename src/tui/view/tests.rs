@@ -1243,6 +1243,18 @@ fn the_parameter_panel_names_the_orbit_and_the_class_at_the_cursor() {
     if let Some(z) = a.results.analysis.zero_one.as_mut() {
         z.k = 0.01;
     }
+    // λ ≈ 0 alone is no torus: quasi-periodic also needs the section on a closed curve that the
+    // map rotates (here by the golden angle).
+    let t = text(&screen(&a, 120, 40));
+    assert!(t.contains("ω = 4.550  not periodic"), "{t}");
+    if let Some(o) = a.results.analysis.orbit.as_mut() {
+        o.poincare = (0..200)
+            .map(|i| {
+                let th = 2.399963 * i as f64;
+                (1.0 + 0.05 * th.cos(), 0.05 * th.sin())
+            })
+            .collect();
+    }
     let t = text(&screen(&a, 120, 40));
     assert!(t.contains("ω = 4.550  quasi-periodic"), "{t}");
 }
