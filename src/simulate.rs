@@ -36,6 +36,40 @@ pub fn step_budget(period: f64) -> u64 {
 /// [`MAX_TRIALS_PER_STEP`](crate::integrate::MAX_TRIALS_PER_STEP)).
 pub const POLL_STEPS: u64 = 64;
 
+/// The work of one forcing period (or any interval) so far, counted in trial steps (accepted or
+/// rejected: a stepper that spends its steps on rejections is working too) from the stepper's
+/// [`Stats`], and when the next poll of the cancellation token and the budget is due: once
+/// [`POLL_STEPS`] more trials are done.
+#[derive(Clone, Copy, Debug)]
+pub struct WorkMeter {
+    start: u64,
+    next_poll: u64,
+}
+
+impl WorkMeter {
+    /// A meter starting at the work done so far (`stats`).
+    pub fn new(stats: Stats) -> Self {
+        WorkMeter {
+            start: stats.trials(),
+            next_poll: POLL_STEPS,
+        }
+    }
+
+    /// Trial steps since the start.
+    pub fn trials(&self, stats: Stats) -> u64 {
+        stats.trials() - self.start
+    }
+
+    /// Whether a poll is due after `trials` trial steps (and the next one after POLL_STEPS more).
+    pub fn poll_due(&mut self, trials: u64) -> bool {
+        let due = trials >= self.next_poll;
+        if due {
+            self.next_poll = trials + POLL_STEPS;
+        }
+        due
+    }
+}
+
 /// Steps into a period after which a collapsed step size (at the mean step size so far, the
 /// period would need ten budgets) ends the run early.
 const COLLAPSE_MIN_STEPS: u64 = 4096;
@@ -316,8 +350,7 @@ impl Simulation {
             f64::INFINITY
         };
         let budget = step_budget(period);
-        let trials_before = self.integrator.stats().trials();
-        let mut next_poll = POLL_STEPS;
+        let mut meter = WorkMeter::new(self.integrator.stats());
         while self.integrator.t() < period {
             let omega = self.rotor.params().omega;
             self.integrator
@@ -327,11 +360,8 @@ impl Simulation {
                     error: error.shifted(base),
                 })?;
             let t = self.integrator.t();
-            // Rejected trials are work too: a period that spends its steps on rejections ends
-            // on the budget as one that accepts too many does.
-            let steps = self.integrator.stats().trials() - trials_before;
-            if steps >= next_poll {
-                next_poll = steps + POLL_STEPS;
+            let steps = meter.trials(self.integrator.stats());
+            if meter.poll_due(steps) {
                 if let Some(cancel) = cancel {
                     cancel.check()?;
                 }

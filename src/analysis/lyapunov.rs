@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::integrate::Dopri5;
 use crate::model::System;
-use crate::simulate::{CancelToken, SimError, Simulation};
+use crate::simulate::{CancelToken, SimError, Simulation, WorkMeter, step_budget};
 
 /// Settings of a Lyapunov run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -94,9 +94,13 @@ pub struct FixedIntervalFlow<'a, S, const N: usize> {
 }
 
 impl<S: System<N>, const N: usize> Flow<N> for FixedIntervalFlow<'_, S, N> {
+    /// One interval, polling `cancel` inside it and ending with [`SimError::WorkBudget`] past
+    /// [`step_budget`]`(interval)` trial steps, as a forcing period of the rotor does.
     fn advance(&mut self, cancel: &CancelToken) -> Result<f64, SimError> {
         cancel.check()?;
         let end = self.stepper.t() + self.interval;
+        let budget = step_budget(self.interval);
+        let mut meter = WorkMeter::new(self.stepper.stats());
         while self.stepper.t() < end {
             self.stepper
                 .step(self.system, end)
@@ -104,6 +108,17 @@ impl<S: System<N>, const N: usize> Flow<N> for FixedIntervalFlow<'_, S, N> {
                     omega: f64::NAN,
                     error,
                 })?;
+            let steps = meter.trials(self.stepper.stats());
+            if meter.poll_due(steps) {
+                cancel.check()?;
+                if steps >= budget {
+                    return Err(SimError::WorkBudget {
+                        omega: f64::NAN,
+                        budget,
+                        suspect: "the system's stiffness over one interval".into(),
+                    });
+                }
+            }
         }
         Ok(self.interval)
     }
@@ -247,5 +262,53 @@ mod tests {
         let r = largest_lyapunov(&mut a, &mut b, &s, &CancelToken::new(), |_, _| {}).unwrap();
         println!("Lorenz λ = {:.4}", r.lambda);
         assert!(r.lambda > 0.8 && r.lambda < 1.0, "λ = {}", r.lambda);
+    }
+
+    /// ẏ = −λy with λ = 1e7: an explicit stepper is held to h ≈ 3/λ by stability, far more
+    /// steps than a budget allows over an interval of 1. It cancels `token` after `cancel_after`
+    /// right-hand-side evaluations.
+    struct Stiff {
+        evals: std::sync::atomic::AtomicUsize,
+        cancel_after: usize,
+        token: CancelToken,
+    }
+    impl System<1> for Stiff {
+        fn rhs(&self, _t: f64, y: &[f64; 1], dy: &mut [f64; 1]) {
+            dy[0] = -1e7 * y[0];
+            let n = self
+                .evals
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if n == self.cancel_after {
+                self.token.cancel();
+            }
+        }
+    }
+
+    #[test]
+    fn an_interval_ends_on_the_work_budget_and_sees_cancellation_inside() {
+        let stiff = |cancel_after| Stiff {
+            evals: Default::default(),
+            cancel_after,
+            token: CancelToken::new(),
+        };
+        let flow = |system| FixedIntervalFlow {
+            system,
+            stepper: Dopri5::new(0.0, [1.0], 1e-8, 1e-8),
+            interval: 1.0,
+        };
+        let never = stiff(usize::MAX);
+        let mut f = flow(&never);
+        match f.advance(&never.token) {
+            Err(SimError::WorkBudget { budget, .. }) => assert_eq!(budget, step_budget(1.0)),
+            other => panic!("{other:?}"),
+        }
+        let soon = stiff(1000);
+        let mut f = flow(&soon);
+        assert_eq!(f.advance(&soon.token), Err(SimError::Cancelled));
+        assert!(
+            f.stepper.t() < 1e-3,
+            "stopped inside the interval, at {}",
+            f.stepper.t()
+        );
     }
 }

@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::{OrbitError, OrbitSettings, Param, check_period};
 use crate::integrate::{Dopri5, IntegrationError, Stats};
 use crate::model::{DIM, Params, Rotor, State, System};
-use crate::simulate::{CancelToken, POLL_STEPS, SETTLE_MAX_PERIOD, Simulation};
+use crate::simulate::{CancelToken, SETTLE_MAX_PERIOD, Simulation, WorkMeter};
 
 /// A 4×4 matrix, row-major.
 pub type Matrix = [[f64; DIM]; DIM];
@@ -457,22 +457,17 @@ fn integrate<const N: usize, S: System<N>>(
         if cancel.is_cancelled() {
             return Err(OrbitError::Cancelled);
         }
-        // Trial steps (rejected ones are work too) count towards the budget and the polls.
-        let trials_before = stepper.stats().trials();
-        let mut next_poll = POLL_STEPS;
+        let mut meter = WorkMeter::new(stepper.stats());
         while stepper.t() < period {
             advance(&mut stepper, sys, period).map_err(OrbitError::Integration)?;
-            let steps = stepper.stats().trials() - trials_before;
+            let steps = meter.trials(stepper.stats());
             if steps > settings.max_steps_per_period {
                 return Err(OrbitError::StepBudget {
                     steps: settings.max_steps_per_period,
                 });
             }
-            if steps >= next_poll {
-                next_poll = steps + POLL_STEPS;
-                if cancel.is_cancelled() {
-                    return Err(OrbitError::Cancelled);
-                }
+            if meter.poll_due(steps) && cancel.is_cancelled() {
+                return Err(OrbitError::Cancelled);
             }
             ext.observe(&stepper);
             let now_in = r2(stepper.y()) > 1.0;
