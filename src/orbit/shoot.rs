@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::{OrbitError, OrbitSettings, Param, check_period};
 use crate::integrate::{Dopri5, IntegrationError, Stats};
 use crate::model::{DIM, Params, Rotor, State, System};
-use crate::simulate::{CancelToken, SETTLE_MAX_PERIOD, Simulation};
+use crate::simulate::{CancelToken, SETTLE_MAX_PERIOD, Simulation, WorkMeter};
 
 /// A 4×4 matrix, row-major.
 pub type Matrix = [[f64; DIM]; DIM];
@@ -457,16 +457,16 @@ fn integrate<const N: usize, S: System<N>>(
         if cancel.is_cancelled() {
             return Err(OrbitError::Cancelled);
         }
-        let mut steps = 0u64;
+        let mut meter = WorkMeter::new(stepper.stats());
         while stepper.t() < period {
             advance(&mut stepper, sys, period).map_err(OrbitError::Integration)?;
-            steps += 1;
+            let steps = meter.trials(stepper.stats());
             if steps > settings.max_steps_per_period {
                 return Err(OrbitError::StepBudget {
                     steps: settings.max_steps_per_period,
                 });
             }
-            if steps.is_multiple_of(65_536) && cancel.is_cancelled() {
+            if meter.poll_due(steps) && cancel.is_cancelled() {
                 return Err(OrbitError::Cancelled);
             }
             ext.observe(&stepper);
