@@ -293,7 +293,9 @@ fn k_sweep_spectrum_lyapunov() {
 
 #[test]
 fn presets_list_and_show() {
-    let out = ok(&["presets"]);
+    let out = rubscope(&["presets"]);
+    assert!(out.status.success());
+    let out = String::from_utf8(out.stdout).unwrap();
     for name in ["paper", "omega-3.6", "omega-4.5", "omega-5.5"] {
         assert!(out.contains(name));
     }
@@ -643,7 +645,151 @@ fn set_before_and_after_the_subcommand_accumulate_in_order() {
         1,
         "unknown key `nope`",
     );
-    fails(&["--set", "nope=1", "presets"], 1, "unknown key `nope`");
+}
+
+/// Every subcommand takes `--preset` and `--set` before and after its name (the README's
+/// promise): a mistyped key or preset is refused wherever it stands, which shows that the flag
+/// reached the preset; where no preset is used they are refused with the reason.
+#[test]
+fn preset_and_set_are_taken_before_and_after_every_subcommand() {
+    let never = std::env::temp_dir().join("rubscope-test-never-written.svg");
+    let never = never.to_str().unwrap();
+    let commands: &[&[&str]] = &[
+        &["sweep"],
+        &["orbit"],
+        &["zero-one"],
+        &["k-sweep"],
+        &["spectrum"],
+        &["lyapunov"],
+        &["bench"],
+        &["render", "params"],
+        &[
+            "atlas",
+            "--x",
+            "omega=2:3:3",
+            "--y",
+            "mu=0:0.1:2",
+            "--slurm",
+            "2",
+        ],
+        &["figure", "pq", "-o", never],
+        &["continue"],
+        &["presets", "show", "paper"],
+    ];
+    for command in commands {
+        for (flag, value, message) in [
+            ("--set", "nope=1", "unknown key `nope`"),
+            ("--preset", "no-such", "unknown preset `no-such`"),
+        ] {
+            if flag == "--preset" && command[0] == "presets" {
+                continue; // NAME is the preset there (below).
+            }
+            let before: Vec<&str> = [flag, value].iter().chain(*command).copied().collect();
+            let after: Vec<&str> = command.iter().chain(&[flag, value]).copied().collect();
+            fails(&before, 1, message);
+            fails(&after, 1, message);
+        }
+    }
+    assert!(!std::path::Path::new(never).exists());
+    // presets show applies the overrides, and takes the preset as NAME or --preset.
+    for args in [
+        &["presets", "show", "omega-4.5", "--set", "mu=0.3"][..],
+        &["--set", "mu=0.3", "presets", "show", "omega-4.5"],
+        &[
+            "presets",
+            "show",
+            "--preset",
+            "omega-4.5",
+            "--set",
+            "mu=0.3",
+        ],
+    ] {
+        let shown = String::from_utf8(rubscope(args).stdout).unwrap();
+        assert!(
+            shown.contains("omega = 4.5") && shown.contains("mu = 0.3"),
+            "{args:?}: {shown}"
+        );
+    }
+    fails(
+        &["presets", "show", "paper", "--preset", "omega-4.5"],
+        2,
+        "give NAME or --preset, not both",
+    );
+    // Where no preset is computed with, the refusal says why.
+    for (command, why) in [
+        (&["presets"][..], "presets lists every preset"),
+        (
+            &["atlas", "show", "a.csv"],
+            "sidecar FILE.meta.json records",
+        ),
+        (
+            &["atlas", "merge", "a.csv", "-o", "b.csv"],
+            "sidecars record",
+        ),
+    ] {
+        let before: Vec<&str> = ["--set", "mu=0.3"].iter().chain(command).copied().collect();
+        let after: Vec<&str> = command
+            .iter()
+            .chain(&["--preset", "paper"])
+            .copied()
+            .collect();
+        fails(&before, 2, why);
+        fails(&after, 2, "--preset and --set do not apply");
+    }
+}
+
+/// The same flag means the same on every command: `render --omega` as `orbit --omega`,
+/// `continue --branch` as everywhere (`--start` still works), and `--marker`/`--progress` only
+/// where they do something.
+#[test]
+fn flags_mean_the_same_on_every_command() {
+    // The parameter panel shows the ω given (the preset's is 3.6).
+    let panel = ok(&[
+        "render", "params", "--omega", "4.1", "--width", "60", "--height", "14",
+    ]);
+    let omega_line = panel.lines().find(|l| l.contains('ω')).unwrap();
+    assert!(omega_line.contains("4.100"), "{panel}");
+    fails(
+        &["render", "params", "--omega", "-3"],
+        2,
+        "--omega must be in",
+    );
+    let family = |branch_flag: &str| {
+        ok(&[
+            "continue",
+            "--from",
+            "4.5",
+            "--to",
+            "4.51",
+            branch_flag,
+            "up",
+        ])
+    };
+    let by_branch = family("--branch");
+    assert!(by_branch.starts_with("param,period,stable"), "{by_branch}");
+    assert_eq!(
+        by_branch,
+        family("--start"),
+        "--start is an alias of --branch"
+    );
+    fails(
+        &["sweep", "--marker", "dot"],
+        2,
+        "--marker sets the plot marker",
+    );
+    fails(
+        &["--marker", "dot", "presets"],
+        2,
+        "presets draws no terminal plot",
+    );
+    for command in [
+        &["presets"][..],
+        &["render", "params"],
+        &["atlas", "show", "a.csv"],
+    ] {
+        let args: Vec<&str> = command.iter().chain(&["--progress"]).copied().collect();
+        fails(&args, 2, "reports no progress");
+    }
 }
 
 /// Failing runs leave an existing output file byte for byte as it was, and no temporary file.
@@ -978,4 +1124,142 @@ fn a_closed_pipe_ends_the_run_successfully() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// The ranges a help text states: (flag, low, high, the range as written) for every option whose
+/// description says "in [a, b]" or "in a..=b" (clap prints each description on its own lines
+/// below the option).
+fn stated_ranges(help: &str) -> Vec<(String, String, String, String)> {
+    let mut flag = None;
+    let mut ranges = Vec::new();
+    for line in help.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('-') {
+            flag = trimmed
+                .split([',', ' ', '='])
+                .find(|w| w.starts_with("--"))
+                .map(str::to_string);
+            continue;
+        }
+        let Some(flag) = &flag else { continue };
+        for (start, _) in line.match_indices("in ") {
+            let rest = &line[start + 3..];
+            let number = |s: &str| {
+                let end = s
+                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '.' || c == '-'))
+                    .unwrap_or(s.len());
+                s[..end].to_string()
+            };
+            if let Some(inner) = rest.strip_prefix('[')
+                && let Some((lo, tail)) = inner.split_once(", ")
+            {
+                let hi = number(tail);
+                if tail[hi.len()..].starts_with(']') && lo.parse::<f64>().is_ok() {
+                    let text = format!("[{lo}, {hi}]");
+                    ranges.push((flag.clone(), lo.to_string(), hi, text));
+                }
+            } else if let Some((lo, tail)) = rest.split_once("..=") {
+                let hi = number(tail);
+                if lo.parse::<u128>().is_ok() && hi.parse::<u128>().is_ok() {
+                    let text = format!("{lo}..={hi}");
+                    ranges.push((flag.clone(), lo.to_string(), hi, text));
+                }
+            }
+        }
+    }
+    ranges
+}
+
+/// Every range a help text states is the range the command checks: a value just outside either
+/// end is refused (exit 2) by a message that names the flag and quotes the same range.
+#[test]
+fn every_range_in_a_help_text_is_the_range_checked() {
+    let never = std::env::temp_dir().join("rubscope-test-never-written.svg");
+    let never = never.to_str().unwrap();
+    let commands: &[(&str, &[&str])] = &[
+        ("sweep", &[]),
+        ("orbit", &[]),
+        ("zero-one", &[]),
+        ("k-sweep", &[]),
+        ("spectrum", &[]),
+        ("lyapunov", &[]),
+        ("bench", &[]),
+        ("render", &["params"]),
+        (
+            "atlas",
+            &["--x", "omega=2:3:3", "--y", "mu=0:0.1:2", "--slurm", "2"],
+        ),
+        ("figure", &["pq", "-o", never]),
+        ("continue", &[]),
+    ];
+    let mut checked = Vec::new();
+    for (command, rest) in commands {
+        let help = String::from_utf8(rubscope(&[command, "--help"]).stdout).unwrap();
+        for (flag, lo, hi, text) in stated_ranges(&help) {
+            let outside: Vec<String> = match (lo.parse::<u128>(), hi.parse::<u128>()) {
+                (Ok(a), Ok(b)) => [a.checked_sub(1), Some(b + 1)]
+                    .into_iter()
+                    .flatten()
+                    .map(|v| v.to_string())
+                    .collect(),
+                _ => {
+                    let (a, b): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
+                    vec![format!("{:e}", a / 10.0), format!("{:e}", b * 10.0)]
+                }
+            };
+            for value in outside {
+                let mut args = vec![*command];
+                args.extend(*rest);
+                args.extend([flag.as_str(), value.as_str()]);
+                let out = rubscope(&args);
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+                assert!(
+                    stderr.contains(flag.as_str()) && stderr.contains(&text),
+                    "{args:?}: the help says {text}, the check: {stderr}"
+                );
+            }
+            checked.push(format!("{command} {flag}"));
+        }
+    }
+    for expected in [
+        "zero-one --seed",
+        "lyapunov --separation",
+        "lyapunov --intervals",
+        "render --width",
+        "continue --tolerance",
+        "continue --max-period",
+    ] {
+        assert!(
+            checked.iter().any(|c| c == expected),
+            "{expected}: {checked:?}"
+        );
+    }
+    assert!(!std::path::Path::new(never).exists());
+}
+
+/// `atlas --help` offers only the directions an atlas takes (each row is one continuation).
+#[test]
+fn atlas_offers_only_the_directions_it_takes() {
+    let help = String::from_utf8(rubscope(&["atlas", "--help"]).stdout).unwrap();
+    let line = help.lines().find(|l| l.contains("--direction")).unwrap();
+    assert!(line.contains("up|down") && !help.contains("both"), "{help}");
+    fails(&["atlas", "--direction", "both"], 2, "expected up or down");
+}
+
+/// `continue` with its defaults follows only the branches through the first orbit (from rest at
+/// ω = 2 the period-1 branch ends near 2.99): stderr says which part of the range was not
+/// reached and which flag searches it, with the explorer's number of seeds (one per 0.1 in ω
+/// over [2, 6.5]: 46).
+#[test]
+fn continue_says_what_it_did_not_search() {
+    let out = rubscope(&["continue"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("none reached omega ∈ [") && stderr.contains("6.5000]"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("--seeds 46"), "{stderr}");
 }

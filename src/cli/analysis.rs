@@ -22,15 +22,8 @@ use rubscope::simulate::{CancelToken, Simulation};
 use super::{
     Branch, CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
     Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, preset_json, run_transient, say,
-    setting_error, start_state, transient_periods,
+    setting_error, start_state, transient_periods, usage,
 };
-
-fn usage(message: impl Into<String>) -> CliError {
-    CliError {
-        message: message.into(),
-        code: 2,
-    }
-}
 
 /// The model parameters at the requested ω, validated.
 fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
@@ -507,6 +500,26 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
     out.finish()
 }
 
+/// The two trajectories of `lyapunov` are integrated at min(integrator.rtol, integrator.atol,
+/// this) ...
+pub const LYAPUNOV_TOLERANCE: f64 = 1e-10;
+/// ... and `--separation` δ₀ must be at least this many times that tolerance ...
+pub const SEPARATION_OVER_TOLERANCE: f64 = 100.0;
+/// ... and at most this (about the contact penetration r − 1).
+pub const MAX_SEPARATION: f64 = 1e-4;
+/// The most `--intervals`.
+pub const MAX_LYAPUNOV_INTERVALS: usize = 10_000_000;
+
+/// The help of `lyapunov --separation`, from the constants its check uses.
+pub fn separation_help() -> String {
+    format!(
+        "Initial separation δ₀, in [{:e}, {MAX_SEPARATION:e}] ({SEPARATION_OVER_TOLERANCE} × the \
+         tolerance min(integrator.rtol, integrator.atol, {LYAPUNOV_TOLERANCE:e}) at the bottom; see \
+         README: Numerics)",
+        SEPARATION_OVER_TOLERANCE * LYAPUNOV_TOLERANCE
+    )
+}
+
 pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     // The two trajectories are integrated at a tolerance of at most 1e-10: the separation must
     // stay far above it. At ω = 3.6 (λ = −0.36): δ₀ = 1e-9 is 1% off, 1e-10 gives +0.005 and
@@ -515,16 +528,18 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
         .integrator
         .rtol
         .min(preset.integrator.atol)
-        .min(1e-10);
-    let smallest = 100.0 * tolerance;
-    if !(args.separation.is_finite() && (smallest..=1e-4).contains(&args.separation)) {
+        .min(LYAPUNOV_TOLERANCE);
+    let smallest = SEPARATION_OVER_TOLERANCE * tolerance;
+    if !(args.separation.is_finite() && (smallest..=MAX_SEPARATION).contains(&args.separation)) {
         return Err(usage(format!(
-            "--separation must be in [{smallest:e}, 1e-4] (got {}): below, the integration error (tolerance {tolerance:e}) swamps the separation and λ comes out too large; above, it is as large as the contact penetration r − 1",
+            "--separation must be in [{smallest:e}, {MAX_SEPARATION:e}] (got {}): below, the integration error (tolerance {tolerance:e}) swamps the separation and λ comes out too large; above, it is as large as the contact penetration r − 1",
             rubscope::model::short_number(args.separation)
         )));
     }
-    if args.intervals == 0 || args.intervals > 10_000_000 {
-        return Err(usage("--intervals must be in 1..=10000000"));
+    if args.intervals == 0 || args.intervals > MAX_LYAPUNOV_INTERVALS {
+        return Err(usage(format!(
+            "--intervals must be in 1..={MAX_LYAPUNOV_INTERVALS}"
+        )));
     }
     let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();

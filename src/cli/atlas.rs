@@ -120,6 +120,8 @@ fn thread_count(threads: usize) -> usize {
 #[derive(Debug, Args)]
 #[command(args_conflicts_with_subcommands = true, allow_negative_numbers = true)]
 pub struct AtlasArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     #[command(subcommand)]
     pub action: Option<AtlasAction>,
     /// The x axis: a model parameter and its grid, continued along each row (usually omega).
@@ -129,7 +131,7 @@ pub struct AtlasArgs {
     #[arg(long, value_name = "NAME=FROM:TO:COUNT")]
     pub y: Option<String>,
     /// The direction of each row's continuation in x: up or down.
-    #[arg(long, value_enum, default_value_t = DirectionArg::Up)]
+    #[arg(long, value_name = "up|down", default_value = "up", value_parser = super::one_direction)]
     pub direction: DirectionArg,
     /// Also estimate the largest Lyapunov exponent in every cell (column lambda; costly).
     #[arg(long)]
@@ -172,6 +174,9 @@ pub enum AtlasAction {
         /// The merged atlas (written beside and renamed; sidecar FILE.meta.json).
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
+        /// Refused: the shards' sidecars record the preset.
+        #[command(flatten)]
+        preset: PresetArgs,
     },
     /// Print an atlas file (finished or still running) as a map of letters, one per cell.
     Show {
@@ -183,6 +188,9 @@ pub enum AtlasAction {
         /// Height in terminal rows.
         #[arg(long, default_value_t = 30)]
         height: u16,
+        /// Refused: the sidecar records the preset.
+        #[command(flatten)]
+        preset: PresetArgs,
     },
 }
 
@@ -602,11 +610,12 @@ pub const MAX_THREADS: usize = 1024;
 
 pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
     match &args.action {
-        Some(AtlasAction::Merge { files, output }) => return merge(files, output),
+        Some(AtlasAction::Merge { files, output, .. }) => return merge(files, output),
         Some(AtlasAction::Show {
             file,
             width,
             height,
+            ..
         }) => return show(file, *width, *height),
         None => {}
     }

@@ -16,6 +16,7 @@ use rubscope::simulate::CancelToken;
 
 use super::{
     Branch, CliError, CliResult, Format, OrbitArgs, Output, OutputArgs, Progress, start_state,
+    usage,
 };
 
 /// `rubscope continue`.
@@ -36,16 +37,25 @@ pub struct ContinueArgs {
     /// The period k of the first orbit (default: the period its transient settles on).
     #[arg(long)]
     pub period: Option<usize>,
-    /// Where the first orbit's transient starts: at rest, or on the up/down sweep's branch.
-    #[arg(long, value_enum, default_value_t = Branch::Rest)]
-    pub start: Branch,
-    /// Integration tolerance (rtol = atol).
-    #[arg(long, default_value_t = 1e-10)]
+    /// Where the first orbit's transient starts: at rest, or on the up/down sweep's branch at
+    /// --from (the explorer starts on the up branch). `--start` is the old name.
+    #[arg(long, alias = "start", value_enum, default_value_t = Branch::Rest)]
+    pub branch: Branch,
+    // Integration tolerance of the orbit solver.
+    #[arg(long, default_value_t = OrbitSettings::default().rtol, help = format!(
+        "Integration tolerance of the orbit solver (rtol = atol), in [{MIN_TOLERANCE:e}, \
+         {MAX_TOLERANCE:e}]. The default is the explorer's and `orbit --floquet`'s; it is tighter \
+         than the preset's integrator.rtol (for sweeps) because Newton on P^k stops at a residual \
+         of 50 × this tolerance and the multipliers come from the same flow"
+    ))]
     pub tolerance: f64,
-    /// Longest period followed through period-doubling cascades: a branch whose doubling would
-    /// exceed it, and that is unstable past it, ends there (with --no-switch branches are
-    /// followed whole).
-    #[arg(long, default_value_t = 16)]
+    // Longest period followed through period-doubling cascades.
+    #[arg(long, default_value_t = 16, help = format!(
+        "Longest period followed through period-doubling cascades, in 1..={MAX_ORBIT_PERIOD}: a \
+         branch whose doubling would exceed it, and that is unstable past it, ends there (with \
+         --no-switch branches are followed whole). The explorer stops at 8, as a period-16 branch \
+         is a few pixels wide on a terminal; data for a paper wants the cascade further"
+    ))]
     pub max_period: usize,
     /// Do not switch onto period-doubled branches.
     #[arg(long)]
@@ -56,8 +66,11 @@ pub struct ContinueArgs {
     /// Points per branch.
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
-    /// Branches in the family at most (each seed takes two, one per direction).
-    #[arg(long, default_value_t = DEFAULT_MAX_BRANCHES)]
+    // Branches in the family at most.
+    #[arg(long, default_value_t = DEFAULT_MAX_BRANCHES, help = format!(
+        "Branches in the family at most, in 1..={MAX_BRANCHES_LIMIT} (each seed takes two, one \
+         per direction)"
+    ))]
     pub max_branches: usize,
     /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
     /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds; the same as
@@ -78,6 +91,9 @@ pub enum FloquetFormat {
 
 /// The family's branch cap unless `--max-branches` says otherwise (the explorer's too).
 const DEFAULT_MAX_BRANCHES: usize = 24;
+/// The range of `--tolerance`.
+const MIN_TOLERANCE: f64 = 1e-13;
+const MAX_TOLERANCE: f64 = 1e-4;
 /// The largest `--max-branches` (each branch is bounded by `--max-points`).
 const MAX_BRANCHES_LIMIT: usize = 1000;
 
@@ -95,11 +111,41 @@ fn branch_cap_warning(branches: usize, cap: usize) -> Option<String> {
     })
 }
 
-fn usage(message: impl Into<String>) -> CliError {
-    CliError {
-        message: message.into(),
-        code: 2,
+/// The widest part of [min(from, to), max(from, to)] that none of the branches' parameter spans
+/// `(lo, hi)` covers, if it is wider than 10⁻³ of the range (a step of the continuation).
+fn uncovered(mut spans: Vec<(f64, f64)>, from: f64, to: f64) -> Option<(f64, f64)> {
+    let (lo, hi) = (from.min(to), from.max(to));
+    spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut widest = (lo, lo);
+    let mut reached = lo;
+    for (a, b) in spans.into_iter().chain([(hi, hi)]) {
+        if a - reached > widest.1 - widest.0 {
+            widest = (reached, a.min(hi));
+        }
+        reached = reached.max(b);
     }
+    (widest.1 - widest.0 > 1e-3 * (hi - lo)).then_some(widest)
+}
+
+/// What `continue` without `--seeds` did not search: the part `gap` of [from, to] no branch
+/// reached, and the flag that searches it (with the explorer's number of seeds for ω).
+fn unsearched_note(param: Param, gap: (f64, f64), from: f64, to: f64) -> String {
+    let seeds = match param {
+        Param::Omega => rubscope::worker::orbits::seed_steps(from, to).to_string(),
+        _ => "N".into(),
+    };
+    format!(
+        "rubscope: note: only the branches through the first orbit were continued, and none \
+         reached {param} ∈ [{:.4}, {:.4}]: --seeds {seeds} also continues the periodic attractors \
+         of a coarse up-and-down sweep{}",
+        gap.0,
+        gap.1,
+        if param == Param::Omega {
+            " (the explorer's family)"
+        } else {
+            ""
+        }
+    )
 }
 
 fn orbit_error(e: OrbitError) -> CliError {
@@ -156,9 +202,9 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
             )));
         }
     };
-    if !(args.tolerance.is_finite() && (1e-13..=1e-4).contains(&args.tolerance)) {
+    if !(args.tolerance.is_finite() && (MIN_TOLERANCE..=MAX_TOLERANCE).contains(&args.tolerance)) {
         return Err(usage(format!(
-            "--tolerance must be in [1e-13, 1e-4] (got {:e})",
+            "--tolerance must be in [{MIN_TOLERANCE:e}, {MAX_TOLERANCE:e}] (got {:e})",
             args.tolerance
         )));
     }
@@ -202,7 +248,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     } else {
         base.omega
     };
-    let start = start_state(preset, omega, args.start, &cancel)?;
+    let start = start_state(preset, omega, args.branch, &cancel)?;
     if !start.iter().all(|v| v.is_finite()) {
         return Err(usage("the start state is not finite"));
     }
@@ -219,6 +265,15 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     progress.done();
     if let Some(w) = branch_cap_warning(family.branches.len(), cs.max_branches) {
         super::say(&w);
+    }
+    if args.seeds == 0 {
+        let spans = family.branches.iter().filter_map(|b| {
+            let params = b.points.iter().map(|p| p.param);
+            Some((params.clone().reduce(f64::min)?, params.reduce(f64::max)?))
+        });
+        if let Some(gap) = uncovered(spans.collect(), from, to) {
+            super::say(&unsearched_note(param, gap, from, to));
+        }
     }
     let text = match args.out.format {
         Format::Csv => family_csv(&family),
@@ -474,4 +529,28 @@ pub fn bench(preset: &Preset) -> CliResult<serde_json::Value> {
     let r = rubscope::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new())
         .map_err(orbit_error)?;
     Ok(serde_json::to_value(r).unwrap_or(serde_json::Value::Null))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_uncovered_part_is_the_widest_gap_between_the_branches() {
+        // `continue` with defaults: one branch from 2 ending at 2.989 of [2, 6.5].
+        assert_eq!(uncovered(vec![(2.0, 2.989)], 2.0, 6.5), Some((2.989, 6.5)));
+        // Two branches with a hole between them, and the range given downwards.
+        assert_eq!(
+            uncovered(vec![(4.0, 5.0), (2.0, 3.0), (5.5, 6.5)], 6.5, 2.0),
+            Some((3.0, 4.0))
+        );
+        // A hole at the start; overlapping spans cover what they overlap.
+        assert_eq!(
+            uncovered(vec![(2.5, 4.0), (3.0, 6.5)], 2.0, 6.5),
+            Some((2.0, 2.5))
+        );
+        // Covered (within 10⁻³ of the range), and no branch at all.
+        assert_eq!(uncovered(vec![(4.5, 4.59995)], 4.5, 4.6), None);
+        assert_eq!(uncovered(vec![], 4.5, 4.6), Some((4.5, 4.6)));
+    }
 }

@@ -22,6 +22,8 @@ pub const PAPER_OMEGAS: [f64; 3] = [3.6, 4.5, 5.5];
 
 #[derive(Debug, Args)]
 pub struct FigureArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     /// bifurcation, phase, spectrum, pq, msd (M_c(n) with its least-squares line, and K′c(n)),
     /// orbit-xy (the orbit in the x–y plane with the clearance circle), floquet (the Floquet
     /// multipliers with the unit circle), k-omega, or paper (Figs. 2–5 into the folder -o names).

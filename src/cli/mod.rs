@@ -34,13 +34,15 @@ pub struct Cli {
     pub preset: PresetArgs,
 
     /// Progress lines on stderr every five seconds also when it is not a terminal (a log file,
-    /// a pipe); on a terminal progress is always shown.
+    /// a pipe); on a terminal progress is always shown. For the commands that compute: sweep,
+    /// orbit, zero-one, k-sweep, spectrum, lyapunov, bench, atlas and continue.
     #[arg(long, global = true)]
     pub progress: bool,
 
-    /// Plot marker, for fonts without braille: braille, dot or block.
-    #[arg(long, global = true, value_enum, default_value_t = MarkerArg::Braille)]
-    pub marker: MarkerArg,
+    /// Plot marker of the explorer and of render, for fonts without braille: braille, dot or
+    /// block [default: braille].
+    #[arg(long, global = true, value_enum)]
+    pub marker: Option<MarkerArg>,
 
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -59,7 +61,7 @@ impl Cli {
         use crate::tui::app::{PlotMarker, Theme};
         Theme {
             color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
-            marker: match self.marker {
+            marker: match self.marker.unwrap_or(MarkerArg::Braille) {
                 MarkerArg::Braille => PlotMarker::Braille,
                 MarkerArg::Dot => PlotMarker::Dot,
                 MarkerArg::Block => PlotMarker::Block,
@@ -125,6 +127,16 @@ pub enum DirectionArg {
     Both,
 }
 
+/// `up` or `down` for the flags that take one direction (`atlas --direction`: each row is one
+/// continuation).
+pub fn one_direction(text: &str) -> Result<DirectionArg, String> {
+    match text {
+        "up" => Ok(DirectionArg::Up),
+        "down" => Ok(DirectionArg::Down),
+        _ => Err("expected up or down (each atlas row is one continuation)".into()),
+    }
+}
+
 impl DirectionArg {
     fn directions(self) -> &'static [Direction] {
         match self {
@@ -162,7 +174,8 @@ pub enum Command {
     KSweep(KSweepArgs),
     /// Amplitude spectrum of r(t): CSV freq,freq_over_omega,amplitude.
     Spectrum(SpectrumArgs),
-    /// Largest Lyapunov exponent (two-trajectory method): JSON omega, lambda, history.
+    /// Largest Lyapunov exponent (two-trajectory method): CSV t,lambda (the running estimate after
+    /// each interval; JSON adds omega, lambda and the settings).
     Lyapunov(LyapunovArgs),
     /// Measure this machine: RHS rate, periods per second, sweep and 0-1 test times.
     Bench(BenchArgs),
@@ -182,10 +195,10 @@ pub struct RenderArgs {
     pub preset: PresetArgs,
     /// bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params or atlas.
     pub view: String,
-    /// Width in terminal columns.
+    /// Width in terminal columns, in 20..=1000.
     #[arg(long, default_value_t = 100)]
     pub width: u16,
-    /// Height in terminal rows.
+    /// Height in terminal rows, in 8..=500.
     #[arg(long, default_value_t = 30)]
     pub height: u16,
     /// Write to FILE instead of stdout.
@@ -194,6 +207,10 @@ pub struct RenderArgs {
     /// The branch the analysis and K–ω follow, as in the explorer (rest: the analysis from rest).
     #[arg(long, value_enum, default_value_t = Branch::Up)]
     pub branch: Branch,
+    /// Rotation speed of the analysis views and the diagram's cursor (default: the preset's
+    /// model.omega).
+    #[arg(long, allow_hyphen_values = true)]
+    pub omega: Option<f64>,
 }
 
 /// Where a single-ω run starts and at which ω.
@@ -224,7 +241,7 @@ pub struct ZeroOneArgs {
     /// Number of random c (default zero_one.c_count).
     #[arg(long)]
     pub cs: Option<usize>,
-    /// Seed of the random c, in 0..=2^63−1 (default zero_one.seed).
+    /// Seed of the random c, in 0..=9223372036854775807 (2^63 − 1; default zero_one.seed).
     #[arg(long, value_parser = clap::value_parser!(u64).range(0..=rubscope::preset::MAX_SEED))]
     pub seed: Option<u64>,
     /// Range of c: paper (0, π) or gm2009 (π/5, 4π/5).
@@ -297,11 +314,14 @@ pub struct LyapunovArgs {
     /// Forcing periods discarded first (default sweep.transient_periods).
     #[arg(long)]
     pub transient: Option<usize>,
-    /// Renormalisation intervals (one forcing period each) averaged.
-    #[arg(long, default_value_t = 2000)]
+    // Renormalisation intervals averaged.
+    #[arg(long, default_value_t = 2000, help = format!(
+        "Renormalisation intervals (one forcing period each) averaged, in 1..={}",
+        analysis::MAX_LYAPUNOV_INTERVALS
+    ))]
     pub intervals: usize,
-    /// Initial separation δ₀, in [1e-9, 1e-5] (see README: Numerics).
-    #[arg(long, default_value_t = 1e-7, allow_hyphen_values = true)]
+    // Initial separation δ₀.
+    #[arg(long, default_value_t = 1e-7, allow_hyphen_values = true, help = analysis::separation_help())]
     pub separation: f64,
     #[command(flatten)]
     pub out: OutputArgs,
@@ -394,16 +414,21 @@ pub struct OrbitArgs {
 
 #[derive(Debug, Args)]
 pub struct PresetsArgs {
+    /// Refused for the list (it shows every preset); see `presets show`.
+    #[command(flatten)]
+    pub preset: PresetArgs,
     #[command(subcommand)]
     pub action: Option<PresetsAction>,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum PresetsAction {
-    /// Print a preset as TOML (every key, defaults filled in).
+    /// Print a preset as TOML (every key, defaults filled in, the --set overrides applied).
     Show {
-        /// Preset name or path.
-        name: String,
+        /// Preset name or path (default: --preset).
+        name: Option<String>,
+        #[command(flatten)]
+        preset: PresetArgs,
     },
 }
 
@@ -424,6 +449,14 @@ impl<E: std::error::Error> From<E> for CliError {
 }
 
 pub type CliResult<T = ()> = Result<T, CliError>;
+
+/// A usage error (exit 2): the command line asked for something it cannot have.
+pub fn usage(message: impl Into<String>) -> CliError {
+    CliError {
+        message: message.into(),
+        code: 2,
+    }
+}
 
 pub fn fail<T>(message: impl Into<String>) -> CliResult<T> {
     Err(CliError {
@@ -463,7 +496,14 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
             code: 2,
         });
     }
-    let (preset, _) = load_preset(&cli.preset.then(&args.preset))?;
+    let (mut preset, _) = load_preset(&cli.preset.then(&args.preset))?;
+    if let Some(w) = args.omega {
+        preset.model.omega = w;
+        preset
+            .model
+            .validate()
+            .map_err(|e| setting_error(&e.into(), &[("model.omega", true)]))?;
+    }
     let branch = match args.branch {
         Branch::Up => Some(Direction::Up),
         Branch::Down => Some(Direction::Down),
@@ -481,8 +521,53 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
     out.finish()
 }
 
+/// The subcommand's name as it is typed (`atlas show` for the atlas's map).
+fn command_name(command: &Command) -> &'static str {
+    match command {
+        Command::Sweep(_) => "sweep",
+        Command::Orbit(_) => "orbit",
+        Command::Presets(_) => "presets",
+        Command::ZeroOne(_) => "zero-one",
+        Command::KSweep(_) => "k-sweep",
+        Command::Spectrum(_) => "spectrum",
+        Command::Lyapunov(_) => "lyapunov",
+        Command::Bench(_) => "bench",
+        Command::Render(_) => "render",
+        Command::Atlas(a) => match a.action {
+            None => "atlas",
+            Some(atlas::AtlasAction::Show { .. }) => "atlas show",
+            Some(atlas::AtlasAction::Merge { .. }) => "atlas merge",
+        },
+        Command::Figure(_) => "figure",
+        Command::Continue(_) => "continue",
+    }
+}
+
+/// Refuse the global flags where they would do nothing: `--marker` draws only in the explorer
+/// and `render`, `--progress` shows only in the commands that report progress.
+fn check_global_flags(cli: &Cli) -> CliResult {
+    let name = cli.command.as_ref().map_or("the explorer", command_name);
+    if cli.marker.is_some() && !matches!(cli.command, None | Some(Command::Render(_))) {
+        return Err(usage(format!(
+            "--marker sets the plot marker of the explorer and of render: {name} draws no terminal plot"
+        )));
+    }
+    let reports_progress = !matches!(
+        name,
+        "the explorer" | "presets" | "render" | "figure" | "atlas show" | "atlas merge"
+    );
+    if cli.progress && !reports_progress {
+        return Err(usage(format!(
+            "--progress: {name} reports no progress (sweep, orbit, zero-one, k-sweep, spectrum, \
+             lyapunov, bench, atlas and continue do)"
+        )));
+    }
+    Ok(())
+}
+
 /// Run the command line: a headless subcommand, or the explorer.
 pub fn run_cli(cli: &Cli) -> CliResult {
+    check_global_flags(cli)?;
     set_progress_lines(cli.progress);
     match &cli.command {
         None => explore(cli),
@@ -498,24 +583,42 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
         Command::Render(_) => fail("render needs the whole command line"),
         Command::Sweep(a) => sweep(a, &load(&a.preset)?),
         Command::Orbit(a) => orbit(a, &load(&a.preset)?),
-        Command::Presets(a) => {
-            // The list does not use them, but a mistyped key is still an error.
-            if top.preset.is_some() || !top.sets.is_empty() {
-                load_preset(top)?;
-            }
-            presets(a)
-        }
+        Command::Presets(a) => presets(a, top),
         Command::ZeroOne(a) => analysis::zero_one(a, &load(&a.preset)?),
         Command::KSweep(a) => analysis::k_sweep(a, &load(&a.preset)?),
         Command::Spectrum(a) => analysis::spectrum(a, &load(&a.preset)?),
         Command::Lyapunov(a) => analysis::lyapunov(a, &load(&a.preset)?),
         Command::Bench(a) => bench::run(a, &load(&a.preset)?),
         Command::Continue(a) => continuation::run(a, &load(&a.preset)?),
-        // The atlas and figure commands take --preset and --set before their name only (their
-        // arguments are their own).
-        Command::Atlas(a) => atlas::run(a, top),
-        Command::Figure(a) => figure::run(a, top),
+        Command::Atlas(a) => {
+            let given = top.then(&a.preset);
+            let (what, preset) = match &a.action {
+                None => return atlas::run(a, &given),
+                Some(atlas::AtlasAction::Show { preset, .. }) => (
+                    "atlas show reads FILE and the preset its sidecar FILE.meta.json records",
+                    preset,
+                ),
+                Some(atlas::AtlasAction::Merge { preset, .. }) => (
+                    "atlas merge takes the preset the shards' sidecars record",
+                    preset,
+                ),
+            };
+            refuse_preset_args(&given.then(preset), what, "")?;
+            atlas::run(a, &given)
+        }
+        Command::Figure(a) => figure::run(a, &top.then(&a.preset)),
     }
+}
+
+/// Refuse `--preset`/`--set` where no preset is computed with: `what` says why, `hint` (empty,
+/// or led by a space) what to do instead.
+fn refuse_preset_args(given: &PresetArgs, what: &str, hint: &str) -> CliResult {
+    if given.preset.is_some() || !given.sets.is_empty() {
+        return Err(usage(format!(
+            "{what}: --preset and --set do not apply{hint}"
+        )));
+    }
+    Ok(())
 }
 
 /// Files read by this run (preset files, `--input`): `-o` refuses to write over them.
@@ -1186,17 +1289,39 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
     out.finish()
 }
 
-fn presets(args: &PresetsArgs) -> CliResult {
+/// `rubscope presets`: the list, or one preset as TOML with the `--set` overrides applied (`top`:
+/// the preset arguments before the subcommand).
+fn presets(args: &PresetsArgs, top: &PresetArgs) -> CliResult {
+    let given = top.then(&args.preset);
     let mut out = Output::open(&OutputArgs {
         format: Format::Csv,
         output: None,
     })?;
     match &args.action {
-        Some(PresetsAction::Show { name }) => {
-            let (p, _) = Preset::load(name)?;
+        Some(PresetsAction::Show { name, preset }) => {
+            let given = given.then(preset);
+            if name.is_some() && given.preset.is_some() {
+                return Err(usage(
+                    "presets show NAME names the preset: give NAME or --preset, not both",
+                ));
+            }
+            let Some(spec) = name.clone().or(given.preset) else {
+                return Err(usage(
+                    "presets show needs NAME (a preset's name or a TOML file) or --preset",
+                ));
+            };
+            let (p, _) = load_preset(&PresetArgs {
+                preset: Some(spec),
+                sets: given.sets,
+            })?;
             out.write_str(&p.to_toml())?;
         }
         None => {
+            refuse_preset_args(
+                &given,
+                "presets lists every preset",
+                " (to print one with overrides: rubscope presets show NAME --set KEY=VALUE)",
+            )?;
             let list = list_presets();
             let width = list
                 .iter()
