@@ -57,13 +57,31 @@ fn fails(args: &[&str], code: i32, message: &str) {
     assert!(!stderr.contains("panicked"));
 }
 
+/// The fields of one CSV line (RFC 4180: a field in double quotes may hold commas, and `""` is
+/// a quote within it).
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                fields.last_mut().unwrap().push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(String::new()),
+            (c, _) => fields.last_mut().unwrap().push(c),
+        }
+    }
+    fields
+}
+
 /// Parse CSV: header and rows of numbers (the first column may be a word).
 fn csv(text: &str, header: &str) -> Vec<Vec<String>> {
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some(header));
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
+    let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
     let width = header.split(',').count();
     for r in &rows {
         assert_eq!(r.len(), width, "{r:?}");
@@ -208,7 +226,17 @@ fn zero_one_json_and_csv_and_a_users_series() {
     assert_eq!(v["kc"].as_array().unwrap().len(), 12);
     assert!(v["k"].as_f64().unwrap() > 0.5, "ω = 5.5 is chaotic");
     let out = ok(&["zero-one", "--omega", "3.6", "--cs", "5"]);
-    assert_eq!(csv(&out, "c,kc").len(), 5);
+    let rows = csv(&out, "c,kc,k,verdict,warnings");
+    assert_eq!(rows.len(), 5);
+    // K is the median of the five K_c, on every row, with its reading and the warnings (the
+    // QUICK series of 4000 samples is below the 5000 Gottwald and Melbourne ask for).
+    let mut kc: Vec<f64> = rows.iter().map(|r| num(&r[1])).collect();
+    kc.sort_by(f64::total_cmp);
+    for r in &rows {
+        assert_eq!(num(&r[2]), kc[2], "{r:?}");
+        assert_eq!(r[3], "regular", "ω = 3.6 is period-1: {r:?}");
+        assert!(r[4].contains("too short"), "{r:?}");
+    }
     // A measured signal from a file: the logistic map, with a header line.
     let path = std::env::temp_dir().join(format!("rubscope-series-{}.csv", std::process::id()));
     let mut x = 0.3f64;
@@ -219,12 +247,56 @@ fn zero_one_json_and_csv_and_a_users_series() {
     }
     std::fs::write(&path, text).unwrap();
     let p = path.to_str().unwrap();
+    // n_cut defaults to the file's length / 10 (the preset's 4000 needs 8001 numbers), and the
+    // JSON reports the file's length.
     let out = ok(&[
-        "zero-one", "--input", p, "--column", "2", "--ncut", "500", "--format", "json",
+        "zero-one", "--input", p, "--column", "2", "--format", "json",
     ]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(v["k"].as_f64().unwrap() > 0.9, "{v}");
+    assert_eq!(v["verdict"], "chaotic");
+    assert_eq!(
+        (v["samples"].as_u64(), v["n_cut"].as_u64()),
+        (Some(5000), Some(500))
+    );
     assert!(v["omega"].is_null());
+    // The CSV carries the same K.
+    let out = ok(&["zero-one", "--input", p, "--column", "2"]);
+    let rows = csv(&out, "c,kc,k,verdict,warnings");
+    assert_eq!(num(&rows[0][2]), v["k"].as_f64().unwrap());
+    assert_eq!(rows[0][3], "chaotic");
+    // Errors about n_cut name the flag that set it.
+    let out = rubscope(&["zero-one", "--input", p, "--column", "2", "--ncut", "3000"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("the series length must exceed 2·--ncut") && !stderr.contains("n_cut"),
+        "{stderr}"
+    );
+    fails(
+        &["zero-one", "--ncut", "30000"],
+        2,
+        "exceed 2·--ncut (got samples = 50000, --ncut = 30000)",
+    );
+    fails(
+        &["zero-one", "--input", p, "--samples", "100"],
+        2,
+        "with --input the file's length",
+    );
+    // A constant series: no c, one row with K = 0.
+    std::fs::write(&path, "1\n".repeat(100)).unwrap();
+    let rows = csv(&ok(&["zero-one", "--input", p]), "c,kc,k,verdict,warnings");
+    assert_eq!(rows.len(), 1);
+    assert_eq!(
+        (rows[0][0].as_str(), num(&rows[0][2]), rows[0][3].as_str()),
+        ("", 0.0, "regular")
+    );
+    std::fs::write(&path, "0.5\n0.25\n".repeat(7)).unwrap();
+    fails(
+        &["zero-one", "--input", p],
+        2,
+        "the series has 14 numbers, too few",
+    );
     fails(
         &["zero-one", "--input", p, "--column", "3"],
         2,

@@ -14,9 +14,9 @@ use rubscope::analysis::rotor::{
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, MAX_STEPS, Sweep};
-use rubscope::analysis::zero_one::{self, CRange};
+use rubscope::analysis::zero_one::{self, CRange, RECOMMENDED_LEN_PER_NCUT};
 use rubscope::model::Params;
-use rubscope::preset::{MAX_SAMPLES, Preset, ZeroOneSettings};
+use rubscope::preset::{MAX_SAMPLES, Preset};
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
@@ -161,6 +161,35 @@ pub fn read_series(path: &Path, column: usize, max_values: usize) -> CliResult<V
     Ok(out)
 }
 
+/// The columns of `zero-one --format csv`: one row per random c with K_c, and on every row the
+/// result K (the median of K_c), its [`zero_one::verdict`] and the warnings (joined by " | ", as
+/// one quoted field; empty when there are none), so a script reads K from any row. A constant
+/// series, tested with no c, is one row with c and kc empty.
+pub const ZERO_ONE_CSV_HEADER: &str = "c,kc,k,verdict,warnings\n";
+
+/// The result as `zero-one --format csv` writes it ([`ZERO_ONE_CSV_HEADER`]).
+pub fn zero_one_csv(result: &zero_one::ZeroOneResult) -> String {
+    let warnings = result.warnings.join(" | ");
+    let summary = format!(
+        "{},{},{}",
+        result.k,
+        zero_one::verdict(result.k),
+        if warnings.is_empty() {
+            String::new()
+        } else {
+            format!("\"{}\"", warnings.replace('"', "\"\""))
+        }
+    );
+    let mut buf = String::from(ZERO_ONE_CSV_HEADER);
+    for (c, k) in result.c.iter().zip(&result.kc) {
+        let _ = writeln!(buf, "{c},{k},{summary}");
+    }
+    if result.c.is_empty() {
+        let _ = writeln!(buf, ",,{summary}");
+    }
+    buf
+}
+
 pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let mut zo = preset.zero_one;
     zo.samples = args.samples.unwrap_or(zo.samples);
@@ -178,6 +207,11 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
         ("zero_one.c_count", args.cs.is_some()),
         ("zero_one.seed", args.seed.is_some()),
     ];
+    if args.input.is_some() && args.samples.is_some() {
+        return Err(usage(
+            "--samples sets the length of the simulated series: with --input the file's length is used",
+        ));
+    }
     if args.input.is_none() && args.column.is_some() {
         return Err(usage(
             "--column picks the column of the --input FILE: give --input too",
@@ -192,14 +226,25 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let (omega, result) = match &args.input {
         Some(path) => {
             let series = read_series(path, args.column.unwrap_or(1), MAX_SAMPLES)?;
-            ZeroOneSettings {
-                samples: series.len(),
-                ..zo
+            // The series' length plays the part of zero_one.samples, and n_cut follows it.
+            zo.samples = series.len();
+            if args.ncut.is_none() {
+                zo.n_cut = series.len() / RECOMMENDED_LEN_PER_NCUT;
             }
-            .validate()
-            .map_err(|e| match e.key {
-                // The series' length plays the part of zero_one.samples.
-                "samples" => usage(e.message_for("the series length")),
+            zo.validate().map_err(|e| match e.key {
+                "n_cut" if args.ncut.is_none() => usage(format!(
+                    "--input: the series has {} numbers, too few for the 0-1 test: it needs at \
+                     least {} (n_cut = length/{RECOMMENDED_LEN_PER_NCUT} must be at least 2)",
+                    series.len(),
+                    2 * RECOMMENDED_LEN_PER_NCUT
+                )),
+                "samples" => {
+                    let mut e = setting_error(&e, &flags);
+                    e.message =
+                        super::replace_word(&e.message, "zero_one.samples", "the series length");
+                    e.message = super::replace_word(&e.message, "samples", "length");
+                    e
+                }
                 _ => setting_error(&e, &flags),
             })?;
             let cfg = zo.config(zero_one::default_threads());
@@ -225,11 +270,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let result = result?;
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from("c,kc\n");
-            for (c, k) in result.c.iter().zip(&result.kc) {
-                let _ = writeln!(buf, "{c},{k}");
-            }
-            out.write_str(&buf)?;
+            out.write_str(&zero_one_csv(&result))?;
             for w in &result.warnings {
                 say(&format!("rubscope: warning: {w}"));
             }
@@ -239,6 +280,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             out.write_json(&json!({
                 "omega": omega,
                 "k": result.k,
+                "verdict": zero_one::verdict(result.k),
                 "kc": result.kc,
                 "c": result.c,
                 "summary": {

@@ -232,10 +232,11 @@ pub struct ZeroOneArgs {
     pub preset: PresetArgs,
     #[command(flatten)]
     pub point: PointArgs,
-    /// Series length L (r sampled every T/4; default zero_one.samples).
+    /// Series length L (r sampled every T/4; default zero_one.samples; with --input, the file's).
     #[arg(long)]
     pub samples: Option<usize>,
-    /// Largest lag n_cut of M_c(n) (default zero_one.n_cut).
+    /// Largest lag n_cut of M_c(n) (default zero_one.n_cut; with --input, the file's length / 10,
+    /// as Gottwald and Melbourne recommend).
     #[arg(long)]
     pub ncut: Option<usize>,
     /// Number of random c (default zero_one.c_count).
@@ -982,11 +983,16 @@ pub fn setting_error(e: &SettingError, set_by_flag: &[(&str, bool)]) -> CliError
         .then(|| FLAGS.iter().find(|(key, _)| *key == name))
         .flatten();
     let any_flag = set_by_flag.iter().any(|&(_, given)| given);
-    // A rule may name another setting ("be below sweep.to"): by its flag too, if one set it.
+    // A rule or the value shown may name another setting ("be below sweep.to", "exceed 2·n_cut
+    // (got samples = 100, n_cut = 4000)"), in full or by its bare key: by its flag too, if one
+    // set it.
     let mut e = e.clone();
     for (key, flag) in FLAGS {
         if set_by_flag.iter().any(|&(k, given)| given && k == *key) {
-            e.rule = e.rule.replace(key, flag);
+            let bare = key.split_once('.').map_or(*key, |(_, k)| k);
+            for text in [&mut e.rule, &mut e.value] {
+                *text = replace_word(&replace_word(text, key, flag), bare, flag);
+            }
         }
     }
     CliError {
@@ -996,6 +1002,25 @@ pub fn setting_error(e: &SettingError, set_by_flag: &[(&str, bool)]) -> CliError
         },
         code: if any_flag { 2 } else { 1 },
     }
+}
+
+/// `text` with every whole-word `word` (not inside a longer name of letters, digits, `_`, `.`
+/// or `-`) replaced by `by`.
+pub fn replace_word(text: &str, word: &str, by: &str) -> String {
+    let part_of_name = |c: char| c.is_alphanumeric() || matches!(c, '_' | '.' | '-');
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find(word) {
+        let before = rest[..i].chars().next_back();
+        let after = rest[i + word.len()..].chars().next();
+        let whole =
+            before.is_none_or(|c| !part_of_name(c)) && after.is_none_or(|c| !part_of_name(c));
+        out.push_str(&rest[..i]);
+        out.push_str(if whole { by } else { word });
+        rest = &rest[i + word.len()..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// The largest `--transient` (as `sweep.transient_periods`).

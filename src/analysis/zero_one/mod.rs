@@ -218,6 +218,18 @@ pub struct ZeroOneResult {
     pub warnings: Vec<String>,
 }
 
+/// The reading of K: "regular" below [`AMBIGUOUS_BAND`] (K near 0), "chaotic" above it (K near
+/// 1), "ambiguous" within it (closed, as its warning), "undefined" for a K that is not finite.
+pub fn verdict(k: f64) -> &'static str {
+    let (low, high) = AMBIGUOUS_BAND;
+    match k {
+        k if !k.is_finite() => "undefined",
+        k if k < low => "regular",
+        k if k > high => "chaotic",
+        _ => "ambiguous",
+    }
+}
+
 /// What a constant series is reported with (no dynamics at all: regular by definition).
 pub const CONSTANT_SERIES_WARNING: &str = "the series is constant: regular motion, K = 0";
 
