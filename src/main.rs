@@ -18,8 +18,23 @@ fn main() -> ExitCode {
                     | ErrorKind::DisplayVersion
                     | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
             ) {
-                let _ = e.print();
-                return ExitCode::SUCCESS;
+                // Help and version are the output asked for: they must arrive.
+                let stdout_open = if e.use_stderr() {
+                    Ok(())
+                } else {
+                    cli::check_stdout_open()
+                };
+                return match stdout_open.map(|()| e.print()) {
+                    Ok(Ok(())) => ExitCode::SUCCESS,
+                    Ok(Err(io)) => {
+                        cli::say(&format!("rubscope: cannot write to stdout: {io}"));
+                        ExitCode::FAILURE
+                    }
+                    Err(closed) => {
+                        cli::say(&format!("rubscope: {}", closed.message));
+                        ExitCode::FAILURE
+                    }
+                };
             }
             cli::say(&format!(
                 "rubscope: {} (see rubscope --help)",

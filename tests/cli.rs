@@ -1335,3 +1335,85 @@ fn continue_says_what_it_did_not_search() {
     );
     assert!(stderr.contains("--seeds 46"), "{stderr}");
 }
+
+/// The output asked for must arrive: with stdout full (/dev/full) or closed (`>&-`, which the
+/// runtime reopens on /dev/null) a command fails with exit 1 and one line saying so, also when
+/// stderr is full too (no panic, exit 101); stdout on /dev/null is a normal success.
+#[test]
+fn a_failing_stdout_fails_the_run_with_one_line() {
+    let device = |path: &str| {
+        std::process::Stdio::from(std::fs::OpenOptions::new().write(true).open(path).unwrap())
+    };
+    let commands: &[&[&str]] = &[
+        &[
+            "--set",
+            "sweep.steps=3",
+            "--set",
+            "sweep.transient_periods=5",
+            "sweep",
+        ],
+        &[
+            "orbit",
+            "--branch",
+            "rest",
+            "--transient",
+            "0",
+            "--periods",
+            "1",
+        ],
+        &["presets", "show", "paper"],
+        &[
+            "--set",
+            "sweep.steps=3",
+            "--set",
+            "sweep.transient_periods=5",
+            "render",
+            "params",
+        ],
+        &["--help"],
+        &["zero-one", "--help"],
+        &["--version"],
+    ];
+    for args in commands {
+        let null = common::binary()
+            .args(*args)
+            .stdout(device("/dev/null"))
+            .output()
+            .unwrap();
+        assert!(null.status.success(), "{args:?} >/dev/null: {null:?}");
+        let full = common::binary()
+            .args(*args)
+            .stdout(device("/dev/full"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&full.stderr);
+        assert_eq!(full.status.code(), Some(1), "{args:?} >/dev/full: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("cannot write to stdout"),
+            "{args:?}: {stderr}"
+        );
+        let closed = Command::new("sh")
+            .args(["-c", "\"$@\" >&-", "sh", env!("CARGO_BIN_EXE_rubscope")])
+            .args(*args)
+            .env(
+                "XDG_CONFIG_HOME",
+                std::env::temp_dir().join("rubscope-test-no-config"),
+            )
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&closed.stderr);
+        assert_eq!(closed.status.code(), Some(1), "{args:?} >&-: {stderr}");
+        assert!(
+            stderr.contains("stdout: it is closed"),
+            "{args:?}: {stderr}"
+        );
+        let both = common::binary()
+            .args(*args)
+            .stdout(device("/dev/full"))
+            .stderr(device("/dev/full"))
+            .status()
+            .unwrap();
+        assert_eq!(both.code(), Some(1), "{args:?} >/dev/full 2>/dev/full");
+    }
+}

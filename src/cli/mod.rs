@@ -694,6 +694,33 @@ fn resolved(path: &Path) -> Option<PathBuf> {
     Some(dir.join(name))
 }
 
+/// Whether stdout was closed when rubscope started (`rubscope sweep >&-`). The Rust runtime
+/// reopens a closed descriptor 0–2 on /dev/null, read-write, before `main`: so fd 1 on
+/// /dev/null (the character device 1:3) open for reading and writing is taken for a closed
+/// stdout (a shell's `>/dev/null` opens it write-only).
+pub fn stdout_was_closed() -> bool {
+    // SAFETY: fcntl and fstat on fd 1 only read its flags and status into `st`.
+    unsafe {
+        let flags = libc::fcntl(1, libc::F_GETFL);
+        let mut st: libc::stat = std::mem::zeroed();
+        flags >= 0
+            && flags & libc::O_ACCMODE == libc::O_RDWR
+            && libc::fstat(1, &mut st) == 0
+            && st.st_mode & libc::S_IFMT == libc::S_IFCHR
+            && st.st_rdev == libc::makedev(1, 3)
+    }
+}
+
+/// Refuse to write data to a closed stdout ([`stdout_was_closed`]): it would vanish with exit 0.
+pub fn check_stdout_open() -> CliResult {
+    if stdout_was_closed() {
+        return fail(
+            "cannot write to stdout: it is closed (give -o FILE, or redirect it to a file)",
+        );
+    }
+    Ok(())
+}
+
 /// The data sink: stdout or a file, buffered. A file is written beside the target under a
 /// temporary name and renamed into place by [`Output::finish`], so an error or an interruption
 /// leaves an existing file as it was (a target that is not a regular file, such as /dev/null or a
@@ -710,6 +737,7 @@ pub struct Output {
 impl Output {
     pub fn open(args: &OutputArgs) -> CliResult<Output> {
         let Some(path) = &args.output else {
+            check_stdout_open()?;
             return Ok(Output {
                 sink: std::io::BufWriter::with_capacity(1 << 16, Box::new(std::io::stdout())),
                 path: None,
