@@ -492,7 +492,7 @@ fn bad_input_is_one_line_and_a_non_zero_exit() {
     fails(
         &["zero-one", "--ncut", "18446744073709551615"],
         2,
-        "zero_one.samples must exceed 2·n_cut",
+        "zero_one.samples must exceed 2·--ncut",
     );
     fails(&["zero-one", "--cs", "100000000000"], 2, "--cs must be in");
     fails(&["orbit", "--omega", "inf"], 2, "--omega must be finite");
@@ -1301,6 +1301,10 @@ fn every_range_in_a_help_text_is_the_range_checked() {
         "render --width",
         "continue --tolerance",
         "continue --max-period",
+        "continue --max-branches",
+        "continue --max-points",
+        "continue --seeds",
+        "zero-one --cs",
     ] {
         assert!(
             checked.iter().any(|c| c == expected),

@@ -60,10 +60,11 @@ pub struct ContinueArgs {
     /// Do not switch onto period-doubled branches.
     #[arg(long)]
     pub no_switch: bool,
-    /// Also continue the periodic attractors of a coarse up-and-down sweep of N points.
+    /// Also continue the periodic attractors of a coarse up-and-down sweep of N points (0, or
+    /// in 2..=10000; the explorer uses one per 0.1 in ω, 12 to 46).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seeds: usize,
-    /// Points per branch.
+    /// Points per branch, in 1..=1000000.
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
     // Branches in the family at most.

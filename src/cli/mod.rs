@@ -239,7 +239,7 @@ pub struct ZeroOneArgs {
     /// as Gottwald and Melbourne recommend).
     #[arg(long)]
     pub ncut: Option<usize>,
-    /// Number of random c (default zero_one.c_count).
+    /// Number of random c, in 1..=100000 (default zero_one.c_count).
     #[arg(long)]
     pub cs: Option<usize>,
     /// Seed of the random c, in 0..=9223372036854775807 (2^63 − 1; default zero_one.seed).
