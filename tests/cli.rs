@@ -787,26 +787,34 @@ fn preset_and_set_are_taken_before_and_after_every_subcommand() {
         2,
         "give NAME or --preset, not both",
     );
-    // Where no preset is computed with, the refusal says why.
-    for (command, why) in [
-        (&["presets"][..], "presets lists every preset"),
+    // Where no preset is computed with, after the name they are refused with the reason; before
+    // it (a wrapper's or an alias's settings for every command) they are checked, not used.
+    for (command, why, ran) in [
+        (&["presets"][..], "presets lists every preset", "omega-5.5"),
         (
-            &["atlas", "show", "a.csv"],
+            &["atlas", "show", "/no/such.csv"],
             "sidecar FILE.meta.json records",
+            "/no/such.csv",
         ),
         (
-            &["atlas", "merge", "a.csv", "-o", "b.csv"],
+            &["atlas", "merge", "/no/a.csv", "-o", "/no/b.csv"],
             "sidecars record",
+            "/no/a.csv",
         ),
     ] {
-        let before: Vec<&str> = ["--set", "mu=0.3"].iter().chain(command).copied().collect();
-        let after: Vec<&str> = command
-            .iter()
-            .chain(&["--preset", "paper"])
-            .copied()
-            .collect();
-        fails(&before, 2, why);
-        fails(&after, 2, "--preset and --set do not apply");
+        for given in [["--set", "mu=0.3"], ["--preset", "paper"]] {
+            let after: Vec<&str> = command.iter().chain(&given).copied().collect();
+            fails(&after, 2, why);
+            let before: Vec<&str> = given.iter().chain(command).copied().collect();
+            let out = rubscope(&before);
+            let said = [out.stdout, out.stderr].concat();
+            assert!(
+                String::from_utf8_lossy(&said).contains(ran),
+                "{before:?} ran as without {given:?}"
+            );
+        }
+        let before: Vec<&str> = ["--set", "nope=1"].iter().chain(command).copied().collect();
+        fails(&before, 1, "unknown key `nope`");
     }
 }
 
@@ -1320,7 +1328,11 @@ fn atlas_offers_only_the_directions_it_takes() {
     let help = String::from_utf8(rubscope(&["atlas", "--help"]).stdout).unwrap();
     let line = help.lines().find(|l| l.contains("--direction")).unwrap();
     assert!(line.contains("up|down") && !help.contains("both"), "{help}");
-    fails(&["atlas", "--direction", "both"], 2, "expected up or down");
+    fails(
+        &["atlas", "--direction", "both"],
+        2,
+        "--direction must be up or down",
+    );
 }
 
 /// `continue` with its defaults follows only the branches through the first orbit (from rest at

@@ -133,7 +133,9 @@ pub fn one_direction(text: &str) -> Result<DirectionArg, String> {
     match text {
         "up" => Ok(DirectionArg::Up),
         "down" => Ok(DirectionArg::Down),
-        _ => Err("expected up or down (each atlas row is one continuation)".into()),
+        _ => {
+            Err("--direction must be up or down for an atlas (each row is one continuation)".into())
+        }
     }
 }
 
@@ -592,9 +594,8 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
         Command::Bench(a) => bench::run(a, &load(&a.preset)?),
         Command::Continue(a) => continuation::run(a, &load(&a.preset)?),
         Command::Atlas(a) => {
-            let given = top.then(&a.preset);
             let (what, preset) = match &a.action {
-                None => return atlas::run(a, &given),
+                None => return atlas::run(a, &top.then(&a.preset)),
                 Some(atlas::AtlasAction::Show { preset, .. }) => (
                     "atlas show reads FILE and the preset its sidecar FILE.meta.json records",
                     preset,
@@ -604,20 +605,30 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
                     preset,
                 ),
             };
-            refuse_preset_args(&given.then(preset), what, "")?;
-            atlas::run(a, &given)
+            check_unused_preset_args(top, &a.preset.then(preset), what, "")?;
+            atlas::run(a, top)
         }
         Command::Figure(a) => figure::run(a, &top.then(&a.preset)),
     }
 }
 
-/// Refuse `--preset`/`--set` where no preset is computed with: `what` says why, `hint` (empty,
-/// or led by a space) what to do instead.
-fn refuse_preset_args(given: &PresetArgs, what: &str, hint: &str) -> CliResult {
-    if given.preset.is_some() || !given.sets.is_empty() {
+/// `--preset`/`--set` where no preset is computed with: given after the subcommand's name they
+/// are refused (`what` says why, `hint`, empty or led by a space, what to do instead); given
+/// before it, as a wrapper or an alias gives them to every command, they are checked (a mistyped
+/// key is still an error) and not used.
+fn check_unused_preset_args(
+    top: &PresetArgs,
+    after: &PresetArgs,
+    what: &str,
+    hint: &str,
+) -> CliResult {
+    if after.preset.is_some() || !after.sets.is_empty() {
         return Err(usage(format!(
             "{what}: --preset and --set do not apply{hint}"
         )));
+    }
+    if top.preset.is_some() || !top.sets.is_empty() {
+        load_preset(top)?;
     }
     Ok(())
 }
@@ -1370,8 +1381,9 @@ fn presets(args: &PresetsArgs, top: &PresetArgs) -> CliResult {
             out.write_str(&p.to_toml())?;
         }
         None => {
-            refuse_preset_args(
-                &given,
+            check_unused_preset_args(
+                top,
+                &args.preset,
                 "presets lists every preset",
                 " (to print one with overrides: rubscope presets show NAME --set KEY=VALUE)",
             )?;
