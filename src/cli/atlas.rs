@@ -167,6 +167,7 @@ pub struct AtlasArgs {
 #[derive(Debug, Subcommand)]
 pub enum AtlasAction {
     /// Merge the shard files of one atlas into one file (every row exactly once).
+    #[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
     Merge {
         /// The shard files (each with its FILE.meta.json).
         #[arg(required = true)]
@@ -174,11 +175,12 @@ pub enum AtlasAction {
         /// The merged atlas (written beside and renamed; sidecar FILE.meta.json).
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
-        /// Refused: the shards' sidecars record the preset.
+        // Refused (hidden): the shards' sidecars record the preset.
         #[command(flatten)]
         preset: PresetArgs,
     },
     /// Print an atlas file (finished or still running) as a map of letters, one per cell.
+    #[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
     Show {
         /// The atlas file (with its FILE.meta.json).
         file: PathBuf,
@@ -188,7 +190,7 @@ pub enum AtlasAction {
         /// Height in terminal rows.
         #[arg(long, default_value_t = 30)]
         height: u16,
-        /// Refused: the sidecar records the preset.
+        // Refused (hidden): the sidecar records the preset.
         #[command(flatten)]
         preset: PresetArgs,
     },

@@ -416,8 +416,9 @@ pub struct OrbitArgs {
 }
 
 #[derive(Debug, Args)]
+#[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
 pub struct PresetsArgs {
-    /// Refused for the list (it shows every preset); see `presets show`.
+    // Refused (hidden) for the list, which shows every preset; see `presets show`.
     #[command(flatten)]
     pub preset: PresetArgs,
     #[command(subcommand)]
