@@ -264,6 +264,19 @@ pub(super) mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
+    #[test]
+    fn the_verdict_reads_k_against_the_closed_ambiguous_band() {
+        // The band is [0.2, 0.7], the same as the ambiguous-K warning's.
+        assert_eq!(AMBIGUOUS_BAND, (0.2, 0.7));
+        assert_eq!(verdict(0.0), "regular");
+        assert_eq!(verdict(0.199), "regular");
+        assert_eq!(verdict(0.2), "ambiguous");
+        assert_eq!(verdict(0.7), "ambiguous");
+        assert_eq!(verdict(0.701), "chaotic");
+        assert_eq!(verdict(1.0), "chaotic");
+        assert_eq!(verdict(f64::NAN), "undefined");
+    }
+
     pub(crate) fn random_series(len: usize, seed: u64) -> Vec<f64> {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
         (0..len).map(|_| rng.random_range(-1.0..1.0)).collect()
