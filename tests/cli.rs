@@ -57,13 +57,31 @@ fn fails(args: &[&str], code: i32, message: &str) {
     assert!(!stderr.contains("panicked"));
 }
 
+/// The fields of one CSV line (RFC 4180: a field in double quotes may hold commas, and `""` is
+/// a quote within it).
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                fields.last_mut().unwrap().push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(String::new()),
+            (c, _) => fields.last_mut().unwrap().push(c),
+        }
+    }
+    fields
+}
+
 /// Parse CSV: header and rows of numbers (the first column may be a word).
 fn csv(text: &str, header: &str) -> Vec<Vec<String>> {
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some(header));
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
+    let rows: Vec<Vec<String>> = lines.map(csv_fields).collect();
     let width = header.split(',').count();
     for r in &rows {
         assert_eq!(r.len(), width, "{r:?}");
@@ -208,7 +226,17 @@ fn zero_one_json_and_csv_and_a_users_series() {
     assert_eq!(v["kc"].as_array().unwrap().len(), 12);
     assert!(v["k"].as_f64().unwrap() > 0.5, "ω = 5.5 is chaotic");
     let out = ok(&["zero-one", "--omega", "3.6", "--cs", "5"]);
-    assert_eq!(csv(&out, "c,kc").len(), 5);
+    let rows = csv(&out, "c,kc,k,verdict,warnings");
+    assert_eq!(rows.len(), 5);
+    // K is the median of the five K_c, on every row, with its reading and the warnings (the
+    // QUICK series of 4000 samples is below the 5000 Gottwald and Melbourne ask for).
+    let mut kc: Vec<f64> = rows.iter().map(|r| num(&r[1])).collect();
+    kc.sort_by(f64::total_cmp);
+    for r in &rows {
+        assert_eq!(num(&r[2]), kc[2], "{r:?}");
+        assert_eq!(r[3], "regular", "ω = 3.6 is period-1: {r:?}");
+        assert!(r[4].contains("too short"), "{r:?}");
+    }
     // A measured signal from a file: the logistic map, with a header line.
     let path = std::env::temp_dir().join(format!("rubscope-series-{}.csv", std::process::id()));
     let mut x = 0.3f64;
@@ -219,12 +247,56 @@ fn zero_one_json_and_csv_and_a_users_series() {
     }
     std::fs::write(&path, text).unwrap();
     let p = path.to_str().unwrap();
+    // n_cut defaults to the file's length / 10 (the preset's 4000 needs 8001 numbers), and the
+    // JSON reports the file's length.
     let out = ok(&[
-        "zero-one", "--input", p, "--column", "2", "--ncut", "500", "--format", "json",
+        "zero-one", "--input", p, "--column", "2", "--format", "json",
     ]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(v["k"].as_f64().unwrap() > 0.9, "{v}");
+    assert_eq!(v["verdict"], "chaotic");
+    assert_eq!(
+        (v["samples"].as_u64(), v["n_cut"].as_u64()),
+        (Some(5000), Some(500))
+    );
     assert!(v["omega"].is_null());
+    // The CSV carries the same K.
+    let out = ok(&["zero-one", "--input", p, "--column", "2"]);
+    let rows = csv(&out, "c,kc,k,verdict,warnings");
+    assert_eq!(num(&rows[0][2]), v["k"].as_f64().unwrap());
+    assert_eq!(rows[0][3], "chaotic");
+    // Errors about n_cut name the flag that set it.
+    let out = rubscope(&["zero-one", "--input", p, "--column", "2", "--ncut", "3000"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("the series length must exceed 2·--ncut") && !stderr.contains("n_cut"),
+        "{stderr}"
+    );
+    fails(
+        &["zero-one", "--ncut", "30000"],
+        2,
+        "exceed 2·--ncut (got samples = 50000, --ncut = 30000)",
+    );
+    fails(
+        &["zero-one", "--input", p, "--samples", "100"],
+        2,
+        "with --input the file's length",
+    );
+    // A constant series: no c, one row with K = 0.
+    std::fs::write(&path, "1\n".repeat(100)).unwrap();
+    let rows = csv(&ok(&["zero-one", "--input", p]), "c,kc,k,verdict,warnings");
+    assert_eq!(rows.len(), 1);
+    assert_eq!(
+        (rows[0][0].as_str(), num(&rows[0][2]), rows[0][3].as_str()),
+        ("", 0.0, "regular")
+    );
+    std::fs::write(&path, "0.5\n0.25\n".repeat(7)).unwrap();
+    fails(
+        &["zero-one", "--input", p],
+        2,
+        "the series has 14 numbers, too few",
+    );
     fails(
         &["zero-one", "--input", p, "--column", "3"],
         2,
@@ -293,7 +365,9 @@ fn k_sweep_spectrum_lyapunov() {
 
 #[test]
 fn presets_list_and_show() {
-    let out = ok(&["presets"]);
+    let out = rubscope(&["presets"]);
+    assert!(out.status.success());
+    let out = String::from_utf8(out.stdout).unwrap();
     for name in ["paper", "omega-3.6", "omega-4.5", "omega-5.5"] {
         assert!(out.contains(name));
     }
@@ -418,7 +492,7 @@ fn bad_input_is_one_line_and_a_non_zero_exit() {
     fails(
         &["zero-one", "--ncut", "18446744073709551615"],
         2,
-        "zero_one.samples must exceed 2·n_cut",
+        "zero_one.samples must exceed 2·--ncut",
     );
     fails(&["zero-one", "--cs", "100000000000"], 2, "--cs must be in");
     fails(&["orbit", "--omega", "inf"], 2, "--omega must be finite");
@@ -643,7 +717,159 @@ fn set_before_and_after_the_subcommand_accumulate_in_order() {
         1,
         "unknown key `nope`",
     );
-    fails(&["--set", "nope=1", "presets"], 1, "unknown key `nope`");
+}
+
+/// Every subcommand takes `--preset` and `--set` before and after its name (the README's
+/// promise): a mistyped key or preset is refused wherever it stands, which shows that the flag
+/// reached the preset; where no preset is used they are refused with the reason.
+#[test]
+fn preset_and_set_are_taken_before_and_after_every_subcommand() {
+    let never = std::env::temp_dir().join("rubscope-test-never-written.svg");
+    let never = never.to_str().unwrap();
+    let commands: &[&[&str]] = &[
+        &["sweep"],
+        &["orbit"],
+        &["zero-one"],
+        &["k-sweep"],
+        &["spectrum"],
+        &["lyapunov"],
+        &["bench"],
+        &["render", "params"],
+        &[
+            "atlas",
+            "--x",
+            "omega=2:3:3",
+            "--y",
+            "mu=0:0.1:2",
+            "--slurm",
+            "2",
+        ],
+        &["figure", "pq", "-o", never],
+        &["continue"],
+        &["presets", "show", "paper"],
+    ];
+    for command in commands {
+        for (flag, value, message) in [
+            ("--set", "nope=1", "unknown key `nope`"),
+            ("--preset", "no-such", "unknown preset `no-such`"),
+        ] {
+            if flag == "--preset" && command[0] == "presets" {
+                continue; // NAME is the preset there (below).
+            }
+            let before: Vec<&str> = [flag, value].iter().chain(*command).copied().collect();
+            let after: Vec<&str> = command.iter().chain(&[flag, value]).copied().collect();
+            fails(&before, 1, message);
+            fails(&after, 1, message);
+        }
+    }
+    assert!(!std::path::Path::new(never).exists());
+    // presets show applies the overrides, and takes the preset as NAME or --preset.
+    for args in [
+        &["presets", "show", "omega-4.5", "--set", "mu=0.3"][..],
+        &["--set", "mu=0.3", "presets", "show", "omega-4.5"],
+        &[
+            "presets",
+            "show",
+            "--preset",
+            "omega-4.5",
+            "--set",
+            "mu=0.3",
+        ],
+    ] {
+        let shown = String::from_utf8(rubscope(args).stdout).unwrap();
+        assert!(
+            shown.contains("omega = 4.5") && shown.contains("mu = 0.3"),
+            "{args:?}: {shown}"
+        );
+    }
+    fails(
+        &["presets", "show", "paper", "--preset", "omega-4.5"],
+        2,
+        "give NAME or --preset, not both",
+    );
+    // Where no preset is computed with, after the name they are refused with the reason; before
+    // it (a wrapper's or an alias's settings for every command) they are checked, not used.
+    for (command, why, ran) in [
+        (&["presets"][..], "presets lists every preset", "omega-5.5"),
+        (
+            &["atlas", "show", "/no/such.csv"],
+            "sidecar FILE.meta.json records",
+            "/no/such.csv",
+        ),
+        (
+            &["atlas", "merge", "/no/a.csv", "-o", "/no/b.csv"],
+            "sidecars record",
+            "/no/a.csv",
+        ),
+    ] {
+        for given in [["--set", "mu=0.3"], ["--preset", "paper"]] {
+            let after: Vec<&str> = command.iter().chain(&given).copied().collect();
+            fails(&after, 2, why);
+            let before: Vec<&str> = given.iter().chain(command).copied().collect();
+            let out = rubscope(&before);
+            let said = [out.stdout, out.stderr].concat();
+            assert!(
+                String::from_utf8_lossy(&said).contains(ran),
+                "{before:?} ran as without {given:?}"
+            );
+        }
+        let before: Vec<&str> = ["--set", "nope=1"].iter().chain(command).copied().collect();
+        fails(&before, 1, "unknown key `nope`");
+    }
+}
+
+/// The same flag means the same on every command: `render --omega` as `orbit --omega`,
+/// `continue --branch` as everywhere (`--start` still works), and `--marker`/`--progress` only
+/// where they do something.
+#[test]
+fn flags_mean_the_same_on_every_command() {
+    // The parameter panel shows the ω given (the preset's is 3.6).
+    let panel = ok(&[
+        "render", "params", "--omega", "4.1", "--width", "60", "--height", "14",
+    ]);
+    let omega_line = panel.lines().find(|l| l.contains('ω')).unwrap();
+    assert!(omega_line.contains("4.100"), "{panel}");
+    fails(
+        &["render", "params", "--omega", "-3"],
+        2,
+        "--omega must be in",
+    );
+    let family = |branch_flag: &str| {
+        ok(&[
+            "continue",
+            "--from",
+            "4.5",
+            "--to",
+            "4.51",
+            branch_flag,
+            "up",
+        ])
+    };
+    let by_branch = family("--branch");
+    assert!(by_branch.starts_with("param,period,stable"), "{by_branch}");
+    assert_eq!(
+        by_branch,
+        family("--start"),
+        "--start is an alias of --branch"
+    );
+    fails(
+        &["sweep", "--marker", "dot"],
+        2,
+        "--marker sets the plot marker",
+    );
+    fails(
+        &["--marker", "dot", "presets"],
+        2,
+        "presets draws no terminal plot",
+    );
+    for command in [
+        &["presets"][..],
+        &["render", "params"],
+        &["atlas", "show", "a.csv"],
+    ] {
+        let args: Vec<&str> = command.iter().chain(&["--progress"]).copied().collect();
+        fails(&args, 2, "reports no progress");
+    }
 }
 
 /// Failing runs leave an existing output file byte for byte as it was, and no temporary file.
@@ -978,4 +1204,232 @@ fn a_closed_pipe_ends_the_run_successfully() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// The ranges a help text states: (flag, low, high, the range as written) for every option whose
+/// description says "in [a, b]" or "in a..=b" (clap prints each description on its own lines
+/// below the option).
+fn stated_ranges(help: &str) -> Vec<(String, String, String, String)> {
+    let mut flag = None;
+    let mut ranges = Vec::new();
+    for line in help.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('-') {
+            flag = trimmed
+                .split([',', ' ', '='])
+                .find(|w| w.starts_with("--"))
+                .map(str::to_string);
+            continue;
+        }
+        let Some(flag) = &flag else { continue };
+        for (start, _) in line.match_indices("in ") {
+            let rest = &line[start + 3..];
+            let number = |s: &str| {
+                let end = s
+                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '.' || c == '-'))
+                    .unwrap_or(s.len());
+                s[..end].to_string()
+            };
+            if let Some(inner) = rest.strip_prefix('[')
+                && let Some((lo, tail)) = inner.split_once(", ")
+            {
+                let hi = number(tail);
+                if tail[hi.len()..].starts_with(']') && lo.parse::<f64>().is_ok() {
+                    let text = format!("[{lo}, {hi}]");
+                    ranges.push((flag.clone(), lo.to_string(), hi, text));
+                }
+            } else if let Some((lo, tail)) = rest.split_once("..=") {
+                let hi = number(tail);
+                if lo.parse::<u128>().is_ok() && hi.parse::<u128>().is_ok() {
+                    let text = format!("{lo}..={hi}");
+                    ranges.push((flag.clone(), lo.to_string(), hi, text));
+                }
+            }
+        }
+    }
+    ranges
+}
+
+/// Every range a help text states is the range the command checks: a value just outside either
+/// end is refused (exit 2) by a message that names the flag and quotes the same range.
+#[test]
+fn every_range_in_a_help_text_is_the_range_checked() {
+    let never = std::env::temp_dir().join("rubscope-test-never-written.svg");
+    let never = never.to_str().unwrap();
+    let commands: &[(&str, &[&str])] = &[
+        ("sweep", &[]),
+        ("orbit", &[]),
+        ("zero-one", &[]),
+        ("k-sweep", &[]),
+        ("spectrum", &[]),
+        ("lyapunov", &[]),
+        ("bench", &[]),
+        ("render", &["params"]),
+        (
+            "atlas",
+            &["--x", "omega=2:3:3", "--y", "mu=0:0.1:2", "--slurm", "2"],
+        ),
+        ("figure", &["pq", "-o", never]),
+        ("continue", &[]),
+    ];
+    let mut checked = Vec::new();
+    for (command, rest) in commands {
+        let help = String::from_utf8(rubscope(&[command, "--help"]).stdout).unwrap();
+        for (flag, lo, hi, text) in stated_ranges(&help) {
+            let outside: Vec<String> = match (lo.parse::<u128>(), hi.parse::<u128>()) {
+                (Ok(a), Ok(b)) => [a.checked_sub(1), Some(b + 1)]
+                    .into_iter()
+                    .flatten()
+                    .map(|v| v.to_string())
+                    .collect(),
+                _ => {
+                    let (a, b): (f64, f64) = (lo.parse().unwrap(), hi.parse().unwrap());
+                    vec![format!("{:e}", a / 10.0), format!("{:e}", b * 10.0)]
+                }
+            };
+            for value in outside {
+                let mut args = vec![*command];
+                args.extend(*rest);
+                args.extend([flag.as_str(), value.as_str()]);
+                let out = rubscope(&args);
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+                assert!(
+                    stderr.contains(flag.as_str()) && stderr.contains(&text),
+                    "{args:?}: the help says {text}, the check: {stderr}"
+                );
+            }
+            checked.push(format!("{command} {flag}"));
+        }
+    }
+    for expected in [
+        "zero-one --seed",
+        "lyapunov --separation",
+        "lyapunov --intervals",
+        "render --width",
+        "continue --tolerance",
+        "continue --max-period",
+        "continue --max-branches",
+        "continue --max-points",
+        "continue --seeds",
+        "zero-one --cs",
+    ] {
+        assert!(
+            checked.iter().any(|c| c == expected),
+            "{expected}: {checked:?}"
+        );
+    }
+    assert!(!std::path::Path::new(never).exists());
+}
+
+/// `atlas --help` offers only the directions an atlas takes (each row is one continuation).
+#[test]
+fn atlas_offers_only_the_directions_it_takes() {
+    let help = String::from_utf8(rubscope(&["atlas", "--help"]).stdout).unwrap();
+    let line = help.lines().find(|l| l.contains("--direction")).unwrap();
+    assert!(line.contains("up|down") && !help.contains("both"), "{help}");
+    fails(
+        &["atlas", "--direction", "both"],
+        2,
+        "--direction must be up or down",
+    );
+}
+
+/// `continue` with its defaults follows only the branches through the first orbit (from rest at
+/// ω = 2 the period-1 branch ends near 2.99): stderr says which part of the range was not
+/// reached and which flag searches it, with the explorer's number of seeds (one per 0.1 in ω
+/// over [2, 6.5]: 46).
+#[test]
+fn continue_says_what_it_did_not_search() {
+    let out = rubscope(&["continue"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("none reached omega ∈ [") && stderr.contains("6.5000]"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("--seeds 46"), "{stderr}");
+}
+
+/// The output asked for must arrive: with stdout full (/dev/full) or closed (`>&-`, which the
+/// runtime reopens on /dev/null) a command fails with exit 1 and one line saying so, also when
+/// stderr is full too (no panic, exit 101); stdout on /dev/null is a normal success.
+#[test]
+fn a_failing_stdout_fails_the_run_with_one_line() {
+    let device = |path: &str| {
+        std::process::Stdio::from(std::fs::OpenOptions::new().write(true).open(path).unwrap())
+    };
+    let commands: &[&[&str]] = &[
+        &[
+            "--set",
+            "sweep.steps=3",
+            "--set",
+            "sweep.transient_periods=5",
+            "sweep",
+        ],
+        &[
+            "orbit",
+            "--branch",
+            "rest",
+            "--transient",
+            "0",
+            "--periods",
+            "1",
+        ],
+        &["presets", "show", "paper"],
+        &[
+            "--set",
+            "sweep.steps=3",
+            "--set",
+            "sweep.transient_periods=5",
+            "render",
+            "params",
+        ],
+        &["--help"],
+        &["zero-one", "--help"],
+        &["--version"],
+    ];
+    for args in commands {
+        let null = common::binary()
+            .args(*args)
+            .stdout(device("/dev/null"))
+            .output()
+            .unwrap();
+        assert!(null.status.success(), "{args:?} >/dev/null: {null:?}");
+        let full = common::binary()
+            .args(*args)
+            .stdout(device("/dev/full"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&full.stderr);
+        assert_eq!(full.status.code(), Some(1), "{args:?} >/dev/full: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("cannot write to stdout"),
+            "{args:?}: {stderr}"
+        );
+        let closed = Command::new("sh")
+            .args(["-c", "\"$@\" >&-", "sh", env!("CARGO_BIN_EXE_rubscope")])
+            .args(*args)
+            .env(
+                "XDG_CONFIG_HOME",
+                std::env::temp_dir().join("rubscope-test-no-config"),
+            )
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&closed.stderr);
+        assert_eq!(closed.status.code(), Some(1), "{args:?} >&-: {stderr}");
+        assert!(
+            stderr.contains("stdout: it is closed"),
+            "{args:?}: {stderr}"
+        );
+        let both = common::binary()
+            .args(*args)
+            .stdout(device("/dev/full"))
+            .stderr(device("/dev/full"))
+            .status()
+            .unwrap();
+        assert_eq!(both.code(), Some(1), "{args:?} >/dev/full 2>/dev/full");
+    }
 }

@@ -14,23 +14,16 @@ use rubscope::analysis::rotor::{
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, MAX_STEPS, Sweep};
-use rubscope::analysis::zero_one::{self, CRange};
+use rubscope::analysis::zero_one::{self, CRange, RECOMMENDED_LEN_PER_NCUT};
 use rubscope::model::Params;
-use rubscope::preset::{MAX_SAMPLES, Preset, ZeroOneSettings};
+use rubscope::preset::{MAX_SAMPLES, Preset};
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     Branch, CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
     Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, preset_json, run_transient, say,
-    setting_error, start_state, transient_periods,
+    setting_error, start_state, transient_periods, usage,
 };
-
-fn usage(message: impl Into<String>) -> CliError {
-    CliError {
-        message: message.into(),
-        code: 2,
-    }
-}
 
 /// The model parameters at the requested ω, validated.
 fn point_params(preset: &Preset, point: &PointArgs) -> CliResult<Params> {
@@ -168,6 +161,35 @@ pub fn read_series(path: &Path, column: usize, max_values: usize) -> CliResult<V
     Ok(out)
 }
 
+/// The columns of `zero-one --format csv`: one row per random c with K_c, and on every row the
+/// result K (the median of K_c), its [`zero_one::verdict`] and the warnings (joined by " | ", as
+/// one quoted field; empty when there are none), so a script reads K from any row. A constant
+/// series, tested with no c, is one row with c and kc empty.
+pub const ZERO_ONE_CSV_HEADER: &str = "c,kc,k,verdict,warnings\n";
+
+/// The result as `zero-one --format csv` writes it ([`ZERO_ONE_CSV_HEADER`]).
+pub fn zero_one_csv(result: &zero_one::ZeroOneResult) -> String {
+    let warnings = result.warnings.join(" | ");
+    let summary = format!(
+        "{},{},{}",
+        result.k,
+        zero_one::verdict(result.k),
+        if warnings.is_empty() {
+            String::new()
+        } else {
+            format!("\"{}\"", warnings.replace('"', "\"\""))
+        }
+    );
+    let mut buf = String::from(ZERO_ONE_CSV_HEADER);
+    for (c, k) in result.c.iter().zip(&result.kc) {
+        let _ = writeln!(buf, "{c},{k},{summary}");
+    }
+    if result.c.is_empty() {
+        let _ = writeln!(buf, ",,{summary}");
+    }
+    buf
+}
+
 pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let mut zo = preset.zero_one;
     zo.samples = args.samples.unwrap_or(zo.samples);
@@ -185,6 +207,11 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
         ("zero_one.c_count", args.cs.is_some()),
         ("zero_one.seed", args.seed.is_some()),
     ];
+    if args.input.is_some() && args.samples.is_some() {
+        return Err(usage(
+            "--samples sets the length of the simulated series: with --input the file's length is used",
+        ));
+    }
     if args.input.is_none() && args.column.is_some() {
         return Err(usage(
             "--column picks the column of the --input FILE: give --input too",
@@ -199,14 +226,25 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let (omega, result) = match &args.input {
         Some(path) => {
             let series = read_series(path, args.column.unwrap_or(1), MAX_SAMPLES)?;
-            ZeroOneSettings {
-                samples: series.len(),
-                ..zo
+            // The series' length plays the part of zero_one.samples, and n_cut follows it.
+            zo.samples = series.len();
+            if args.ncut.is_none() {
+                zo.n_cut = series.len() / RECOMMENDED_LEN_PER_NCUT;
             }
-            .validate()
-            .map_err(|e| match e.key {
-                // The series' length plays the part of zero_one.samples.
-                "samples" => usage(e.message_for("the series length")),
+            zo.validate().map_err(|e| match e.key {
+                "n_cut" if args.ncut.is_none() => usage(format!(
+                    "--input: the series has {} numbers, too few for the 0-1 test: it needs at \
+                     least {} (n_cut = length/{RECOMMENDED_LEN_PER_NCUT} must be at least 2)",
+                    series.len(),
+                    2 * RECOMMENDED_LEN_PER_NCUT
+                )),
+                "samples" => {
+                    let mut e = setting_error(&e, &flags);
+                    e.message =
+                        super::replace_word(&e.message, "zero_one.samples", "the series length");
+                    e.message = super::replace_word(&e.message, "samples", "length");
+                    e
+                }
                 _ => setting_error(&e, &flags),
             })?;
             let cfg = zo.config(zero_one::default_threads());
@@ -232,11 +270,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let result = result?;
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from("c,kc\n");
-            for (c, k) in result.c.iter().zip(&result.kc) {
-                let _ = writeln!(buf, "{c},{k}");
-            }
-            out.write_str(&buf)?;
+            out.write_str(&zero_one_csv(&result))?;
             for w in &result.warnings {
                 say(&format!("rubscope: warning: {w}"));
             }
@@ -246,6 +280,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             out.write_json(&json!({
                 "omega": omega,
                 "k": result.k,
+                "verdict": zero_one::verdict(result.k),
                 "kc": result.kc,
                 "c": result.c,
                 "summary": {
@@ -507,6 +542,26 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
     out.finish()
 }
 
+/// The two trajectories of `lyapunov` are integrated at min(integrator.rtol, integrator.atol,
+/// this), as `lyapunov_of_rotor` tightens them ...
+pub const LYAPUNOV_TOLERANCE: f64 = 1e-10;
+/// ... and `--separation` δ₀ must be at least this many times that tolerance ...
+pub const SEPARATION_OVER_TOLERANCE: f64 = 100.0;
+/// ... and at most this (about the contact penetration r − 1).
+pub const MAX_SEPARATION: f64 = 1e-4;
+/// The most `--intervals`.
+pub const MAX_LYAPUNOV_INTERVALS: usize = 10_000_000;
+
+/// The help of `lyapunov --separation`, from the constants its check uses.
+pub fn separation_help() -> String {
+    format!(
+        "Initial separation δ₀, in [{:e}, {MAX_SEPARATION:e}] ({SEPARATION_OVER_TOLERANCE} × the \
+         tolerance min(integrator.rtol, integrator.atol, {LYAPUNOV_TOLERANCE:e}) at the bottom; see \
+         README: Numerics)",
+        SEPARATION_OVER_TOLERANCE * LYAPUNOV_TOLERANCE
+    )
+}
+
 pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     // The two trajectories are integrated at a tolerance of at most 1e-10: the separation must
     // stay far above it. At ω = 3.6 (λ = −0.36): δ₀ = 1e-9 is 1% off, 1e-10 gives +0.005 and
@@ -515,16 +570,18 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
         .integrator
         .rtol
         .min(preset.integrator.atol)
-        .min(1e-10);
-    let smallest = 100.0 * tolerance;
-    if !(args.separation.is_finite() && (smallest..=1e-4).contains(&args.separation)) {
+        .min(LYAPUNOV_TOLERANCE);
+    let smallest = SEPARATION_OVER_TOLERANCE * tolerance;
+    if !(args.separation.is_finite() && (smallest..=MAX_SEPARATION).contains(&args.separation)) {
         return Err(usage(format!(
-            "--separation must be in [{smallest:e}, 1e-4] (got {}): below, the integration error (tolerance {tolerance:e}) swamps the separation and λ comes out too large; above, it is as large as the contact penetration r − 1",
+            "--separation must be in [{smallest:e}, {MAX_SEPARATION:e}] (got {}): below, the integration error (tolerance {tolerance:e}) swamps the separation and λ comes out too large; above, it is as large as the contact penetration r − 1",
             rubscope::model::short_number(args.separation)
         )));
     }
-    if args.intervals == 0 || args.intervals > 10_000_000 {
-        return Err(usage("--intervals must be in 1..=10000000"));
+    if args.intervals == 0 || args.intervals > MAX_LYAPUNOV_INTERVALS {
+        return Err(usage(format!(
+            "--intervals must be in 1..={MAX_LYAPUNOV_INTERVALS}"
+        )));
     }
     let mut out = Output::open(&args.out)?;
     let cancel = CancelToken::new();

@@ -121,6 +121,8 @@ fn thread_count(threads: usize) -> usize {
 #[derive(Debug, Args)]
 #[command(args_conflicts_with_subcommands = true, allow_negative_numbers = true)]
 pub struct AtlasArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
     #[command(subcommand)]
     pub action: Option<AtlasAction>,
     /// The x axis: a model parameter and its grid, continued along each row (usually omega).
@@ -130,7 +132,7 @@ pub struct AtlasArgs {
     #[arg(long, value_name = "NAME=FROM:TO:COUNT")]
     pub y: Option<String>,
     /// The direction of each row's continuation in x: up or down.
-    #[arg(long, value_enum, default_value_t = DirectionArg::Up)]
+    #[arg(long, value_name = "up|down", default_value = "up", value_parser = super::one_direction)]
     pub direction: DirectionArg,
     /// Also estimate the largest Lyapunov exponent in every cell (column lambda; costly).
     #[arg(long)]
@@ -166,6 +168,7 @@ pub struct AtlasArgs {
 #[derive(Debug, Subcommand)]
 pub enum AtlasAction {
     /// Merge the shard files of one atlas into one file (every row exactly once).
+    #[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
     Merge {
         /// The shard files (each with its FILE.meta.json).
         #[arg(required_unless_present = "list")]
@@ -178,8 +181,12 @@ pub enum AtlasAction {
         /// The merged atlas (written beside and renamed; sidecar FILE.meta.json).
         #[arg(short, long, value_name = "FILE")]
         output: PathBuf,
+        // Refused (hidden): the shards' sidecars record the preset.
+        #[command(flatten)]
+        preset: PresetArgs,
     },
     /// Print an atlas file (finished or still running) as a map of letters, one per cell.
+    #[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
     Show {
         /// The atlas file (with its FILE.meta.json).
         file: PathBuf,
@@ -189,6 +196,9 @@ pub enum AtlasAction {
         /// Height in terminal rows.
         #[arg(long, default_value_t = 30)]
         height: u16,
+        // Refused (hidden): the sidecar records the preset.
+        #[command(flatten)]
+        preset: PresetArgs,
     },
 }
 
@@ -732,6 +742,7 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
             files,
             list,
             output,
+            ..
         }) => {
             let mut files = files.clone();
             if let Some(list) = list {
@@ -743,6 +754,7 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
             file,
             width,
             height,
+            ..
         }) => return show(file, *width, *height),
         None => {}
     }

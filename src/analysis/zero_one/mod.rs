@@ -218,6 +218,18 @@ pub struct ZeroOneResult {
     pub warnings: Vec<String>,
 }
 
+/// The reading of K: "regular" below [`AMBIGUOUS_BAND`] (K near 0), "chaotic" above it (K near
+/// 1), "ambiguous" within it (closed, as its warning), "undefined" for a K that is not finite.
+pub fn verdict(k: f64) -> &'static str {
+    let (low, high) = AMBIGUOUS_BAND;
+    match k {
+        k if !k.is_finite() => "undefined",
+        k if k < low => "regular",
+        k if k > high => "chaotic",
+        _ => "ambiguous",
+    }
+}
+
 /// What a constant series is reported with (no dynamics at all: regular by definition).
 pub const CONSTANT_SERIES_WARNING: &str = "the series is constant: regular motion, K = 0";
 
@@ -251,6 +263,19 @@ pub fn regular_if_constant(
 pub(super) mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn the_verdict_reads_k_against_the_closed_ambiguous_band() {
+        // The band is [0.2, 0.7], the same as the ambiguous-K warning's.
+        assert_eq!(AMBIGUOUS_BAND, (0.2, 0.7));
+        assert_eq!(verdict(0.0), "regular");
+        assert_eq!(verdict(0.199), "regular");
+        assert_eq!(verdict(0.2), "ambiguous");
+        assert_eq!(verdict(0.7), "ambiguous");
+        assert_eq!(verdict(0.701), "chaotic");
+        assert_eq!(verdict(1.0), "chaotic");
+        assert_eq!(verdict(f64::NAN), "undefined");
+    }
 
     pub(crate) fn random_series(len: usize, seed: u64) -> Vec<f64> {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
