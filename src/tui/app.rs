@@ -7,6 +7,7 @@ use rubscope::analysis::atlas::{CellClass, classify};
 use rubscope::analysis::poincare::Periodicity;
 use rubscope::analysis::sweep::Direction;
 use rubscope::model::Rotor;
+use rubscope::orbit::Bifurcation;
 use rubscope::preset::Preset;
 use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
 
@@ -302,7 +303,8 @@ impl ParamSpec {
         match self.format {
             Format::Whole => format!("{}", v as u64),
             Format::Exponent => format!("{v:.0e}"),
-            Format::Fixed(decimals) => format!("{v:.decimals$}"),
+            // Never "-0.000" (a value stepped down to zero can land a rounding error below).
+            Format::Fixed(decimals) => super::view::fixed(v, decimals),
         }
     }
 }
@@ -504,6 +506,9 @@ pub struct App {
     pub atlas_view: AtlasView,
     /// The terminal's size (columns, rows), when known: the atlas is fitted to its panel.
     pub screen: Option<(u16, u16)>,
+    /// The folder exports (`e`) and figures (`E`) go into (`--export-dir`, else the current
+    /// folder).
+    pub export_dir: std::path::PathBuf,
 }
 
 impl App {
@@ -527,6 +532,7 @@ impl App {
             threads: rubscope::analysis::zero_one::default_threads(),
             atlas_view: AtlasView::default(),
             screen: None,
+            export_dir: std::path::PathBuf::from("."),
         }
     }
 
@@ -562,7 +568,17 @@ impl App {
     pub fn preset_to_save(&self, name: &str) -> Preset {
         let mut p = self.preset.clone();
         p.name = name.to_string();
-        let changes = self.changes();
+        let mut changes = self.changes();
+        // The cursor ω is saved too (it is the preset's ω): say so when it moved with the
+        // other changes, so the description tells the whole change.
+        let (was, now) = (self.baseline.model.omega, self.preset.model.omega);
+        if self.modified() && was != now {
+            let spec = &PARAMS[OMEGA];
+            changes.insert(
+                0,
+                format!("{} {} → {}", spec.label, spec.format(was), spec.format(now)),
+            );
+        }
         p.description = if changes.is_empty() && !self.modified() {
             format!(
                 "saved from the explorer: the parameters of {} at ω = {:.3}",
@@ -727,6 +743,17 @@ impl App {
             period: b.period,
             point,
             solved: false,
+        })
+    }
+
+    /// The located bifurcation the cursor sits on (where `n` / `N` put it: the same ω to 1e-9
+    /// relative), of the shown level's family; of several there, the first marked one.
+    pub fn bifurcation_at_cursor(&self) -> Option<&Bifurcation> {
+        let omega = self.cursor();
+        let family = self.results.level().family.as_ref()?;
+        family.bifurcations.iter().find(|b| {
+            orbits::glyph(b.kind).is_some()
+                && (b.param - omega).abs() <= 1e-9 * omega.abs().max(1.0)
         })
     }
 
@@ -1068,10 +1095,13 @@ impl App {
                 cmds
             }
             Action::OpenPresets => {
-                self.overlay = Overlay::Picker {
-                    entries: picker_entries(),
-                    selected: 0,
-                };
+                let entries = picker_entries();
+                // Open on the preset the parameters came from, not on the first one.
+                let selected = entries
+                    .iter()
+                    .position(|e| e.name == self.baseline.name)
+                    .unwrap_or(0);
+                self.overlay = Overlay::Picker { entries, selected };
                 Vec::new()
             }
             Action::ListUp | Action::ListDown => {
@@ -1327,7 +1357,12 @@ impl App {
             self.jobs[JobKind::Sweep] = JobState::Done;
             let _ = generation;
             cmds.push(Command::Worker(Request::cancel(JobKind::Sweep)));
+            // The outer level's K–ω points are kept: only the missing ones are computed, and
+            // a whole curve is simply done again.
             cmds.extend(self.start_k_omega());
+            if self.results.level().k_omega.iter().all(Option::is_some) {
+                self.jobs[JobKind::KOmega] = JobState::Done;
+            }
             cmds.push(self.cancel_orbits());
             cmds.extend(self.start_orbits());
             if self.results.level().family.is_some() {
@@ -1827,6 +1862,88 @@ mod tests {
     }
 
     #[test]
+    fn zooming_out_reuses_the_outer_k_omega_curve() {
+        let mut a = app();
+        for i in 0..451 {
+            a.apply(step(&a, Direction::Up, i));
+            a.apply(step(&a, Direction::Down, i));
+        }
+        let n = a.results.level().k_omega.len();
+        for pos in 0..n {
+            let omega = a
+                .results
+                .level()
+                .grid
+                .omega_at(a.results.level().k_grid()[pos]);
+            a.apply(update(
+                &a,
+                JobKind::KOmega,
+                Report::KPoint {
+                    grid_index: pos,
+                    point: KPoint {
+                        index: pos,
+                        omega,
+                        k: 0.5,
+                        summary: [0.0; 5],
+                        lambda: None,
+                        warnings: vec![],
+                        from_cycle: None,
+                    },
+                },
+            ));
+        }
+        a.update(Action::ZoomIn);
+        let cmds = a.update(Action::ZoomOut);
+        let k_jobs = cmds
+            .iter()
+            .filter(|c| {
+                matches!(
+                    c,
+                    Command::Worker(Request {
+                        job: Job::KOmega { .. },
+                        ..
+                    })
+                )
+            })
+            .count();
+        assert_eq!(k_jobs, 0, "no K–ω job after zooming back out: {cmds:?}");
+        assert_eq!(a.jobs[JobKind::KOmega], JobState::Done);
+        assert!(a.results.level().k_omega.iter().all(Option::is_some));
+    }
+
+    #[test]
+    fn the_picker_opens_on_the_loaded_preset_and_a_save_names_the_omega_change() {
+        let mut a = app();
+        a.update(Action::OpenPresets);
+        let Overlay::Picker { entries, selected } = &a.overlay else {
+            panic!("no picker");
+        };
+        assert_eq!(entries[*selected].name, "paper");
+        // Loaded from the preset at ω = 5.5: the picker opens there.
+        let mut b = App::new(
+            Preset::builtin("omega-5.5").expect("built-in omega-5.5"),
+            a.theme,
+        );
+        b.update(Action::OpenPresets);
+        let Overlay::Picker { entries, selected } = &b.overlay else {
+            panic!("no picker");
+        };
+        assert_eq!(entries[*selected].name, b.baseline.name);
+        // μ and ω changed together: the saved preset has both, and its description says both.
+        let mut p = a.preset.clone();
+        p.model.mu = 0.3;
+        p.model.omega = 4.5;
+        a.set_preset(p);
+        let saved = a.preset_to_save("mine");
+        assert_eq!((saved.model.mu, saved.model.omega), (0.3, 4.5));
+        assert!(
+            saved.description.contains("ω 3.600 → 4.500") && saved.description.contains("μ"),
+            "{}",
+            saved.description
+        );
+    }
+
+    #[test]
     fn analysis_reruns_on_the_branch_once_the_sweep_reaches_the_cursor() {
         let mut a = app();
         assert!(!a.results.analysis.from_branch);
@@ -2054,7 +2171,10 @@ mod tests {
         let saved = a.preset_to_save("mine");
         assert_eq!(saved.name, "mine");
         assert!(
-            saved.description.contains("paper with μ 0.200 → 0.210"),
+            // The cursor's move is saved too (it is the preset's ω), so it is named.
+            saved
+                .description
+                .contains("paper with ω 3.600 → 3.610, μ 0.200 → 0.210"),
             "{}",
             saved.description
         );

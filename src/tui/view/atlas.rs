@@ -523,7 +523,7 @@ impl AtlasPanel<'_> {
         }
     }
 
-    /// The line about the cursor's cell: its parameters and class.
+    /// The line about the cursor's cell (`+` in the map): its parameters and class.
     fn cursor_line(&self) -> String {
         let g = self.map.grid;
         let Some((i, j)) = self.map.cursor else {
@@ -545,7 +545,8 @@ impl AtlasPanel<'_> {
                 }
             }
         };
-        format!("{at}: {what}")
+        // The `+` names the cursor's mark in the map.
+        format!("+ {at}: {what}")
     }
 
     /// Draw the panel into `area`.

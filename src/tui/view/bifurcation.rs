@@ -79,25 +79,31 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
         Some(f) => (&f.branches, f.bifurcations.iter().map(Mark::from).collect()),
         None => (&[], Vec::new()),
     };
-    let orbit_legend = |short| orbits::legend(branches, &marks, (lo, hi), pal, short);
-    let title = |name: &'static str, with_zoom: bool, orbit: Option<bool>| -> Line<'static> {
+    let orbit_legend = |short, parts| orbits::legend(branches, &marks, (lo, hi), pal, short, parts);
+    // (name, zoom shown, orbit legend: (without "orbits", [line styles, marks])); the first that
+    // fits wins, so a narrow panel drops whole items (the zoom, the line styles, the marks),
+    // never the word of a glyph it keeps (the help names them all).
+    let title = |name: &'static str, with_zoom: bool, orbit: Option<(bool, [bool; 2])>| {
         let mut spans = vec![Span::raw(name)];
         spans.extend(legend(Direction::Up, UP, up));
         spans.extend(legend(Direction::Down, DOWN, down));
-        if let Some(short) = orbit {
-            spans.extend(orbit_legend(short));
+        if let Some((short, parts)) = orbit {
+            spans.extend(orbit_legend(short, parts));
         }
         if with_zoom && let Some(z) = &zoom {
             spans.push(z.clone());
         }
         Line::from(spans)
     };
+    let all = [true, true];
     let titles = [
-        title("Bifurcation diagram r(ω)", true, Some(false)),
-        title("Bifurcation diagram", true, Some(false)),
-        title("Bifurcation", true, Some(false)),
-        title("Bifurcation", true, Some(true)),
-        title("Bifurcation", false, Some(true)),
+        title("Bifurcation diagram r(ω)", true, Some((false, all))),
+        title("Bifurcation diagram", true, Some((false, all))),
+        title("Bifurcation", true, Some((false, all))),
+        title("Bifurcation", true, Some((true, all))),
+        title("Bifurcation", false, Some((true, all))),
+        title("Bifurcation", false, Some((true, [false, true]))),
+        title("Bifurcation", false, Some((true, [true, false]))),
         title("Bifurcation", false, None),
     ];
     let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
@@ -155,8 +161,13 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
         } else {
             ctx.draw(&Points::new(down, c_down));
         }
-        orbits::paint(ctx, branches, pal);
+        if panel.theme.color {
+            orbits::paint(ctx, branches, pal);
+        }
     });
+    if !panel.theme.color {
+        orbits::put_strands(buf, canvas, &plot, branches);
+    }
     orbits::put_marks(buf, canvas, &plot, &marks);
 
     if up.is_empty() && down.is_empty() {

@@ -33,6 +33,8 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Span;
 
+pub(crate) use plot::fixed;
+
 use super::app::{AnalysisView, App, Overlay};
 use super::keys;
 use rubscope::worker::JobKind;
@@ -267,7 +269,9 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
                 cursor: app.cursor(),
                 motion: app.motion_at_cursor(),
                 orbit: app.orbit_at_cursor(),
+                bifurcation: app.bifurcation_at_cursor(),
                 step: app.step_at_cursor(),
+                loaded: (&app.baseline.name, app.preset == app.baseline),
                 theme: app.theme,
             };
             params::render(&data, area, buf);

@@ -242,6 +242,85 @@ pub(super) fn paint(ctx: &mut Context, branches: &[Branch], pal: Palette) {
     ctx.layer();
 }
 
+/// Without colour, braille lines of the orbits would look like the braille sweep points, so the
+/// strands are written as text over the drawn `canvas` instead, one glyph a cell along a cell-grid
+/// line between consecutive points: stable parts `━` (`┃` where the strand climbs a row), on top
+/// of the data, and unstable parts `┄` (`┆`) only in cells the data left empty, so in a chaotic
+/// band the sweep points win and no unstable trail reads as data.
+pub(super) fn put_strands(buf: &mut Buffer, canvas: Rect, plot: &Plot, branches: &[Branch]) {
+    let (dx, dy) = plot::dots(plot.palette.marker);
+    let (xb, yb) = (plot.x.bounds, plot.y.bounds);
+    let cell = |p: (f64, f64)| {
+        Some((
+            plot::cell_of(p.0, xb, canvas.width, dx, false)?,
+            plot::cell_of(p.1, yb, canvas.height, dy, true)?,
+        ))
+    };
+    let empty = |buf: &Buffer, x: u16, y: u16| {
+        buf.cell((x, y))
+            .is_some_and(|c| matches!(c.symbol(), " " | "\u{2800}"))
+    };
+    // Unstable first: the stable strands then overwrite them where the two cross.
+    for want_stable in [false, true] {
+        let (across, up) = if want_stable {
+            ("━", "┃")
+        } else {
+            ("┄", "┆")
+        };
+        for b in branches {
+            for (stable, run) in strands(b) {
+                if stable != want_stable {
+                    continue;
+                }
+                for w in run.windows(2) {
+                    let Some((a, b)) = clip(w[0], w[1], xb, yb) else {
+                        continue;
+                    };
+                    let (Some(a), Some(b)) = (cell(a), cell(b)) else {
+                        continue;
+                    };
+                    for (col, row, climbs) in cell_line(a, b) {
+                        let (x, y) = (canvas.x + col, canvas.y + row);
+                        if want_stable || empty(buf, x, y) {
+                            let g = if climbs { up } else { across };
+                            plot::put(buf, x, y, g, 1, Style::default());
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The cells of a line from cell `a` to cell `b` (Bresenham on the cell grid), each with whether
+/// the line reached it by a step in the row only (it climbs there).
+fn cell_line(a: (u16, u16), b: (u16, u16)) -> Vec<(u16, u16, bool)> {
+    let (mut x, mut y) = (i32::from(a.0), i32::from(a.1));
+    let (x1, y1) = (i32::from(b.0), i32::from(b.1));
+    let (dx, dy) = ((x1 - x).abs(), -(y1 - y).abs());
+    let (sx, sy) = ((x1 - x).signum(), (y1 - y).signum());
+    let mut err = dx + dy;
+    let mut out = Vec::with_capacity((dx - dy + 1) as usize);
+    let mut climbs = false;
+    loop {
+        out.push((x as u16, y as u16, climbs));
+        if x == x1 && y == y1 {
+            return out;
+        }
+        let e2 = 2 * err;
+        climbs = true;
+        if e2 >= dy {
+            err += dy;
+            x += sx;
+            climbs = false;
+        }
+        if e2 <= dx {
+            err += dx;
+            y += sy;
+        }
+    }
+}
+
 /// The marks of the bifurcations in the plot's x range, written over the drawn `canvas` (the
 /// rectangle [`Plot::render`] returned) in exactly the cell where the canvas draws a point of
 /// that (param, r); a mark outside the bounds is left out.
@@ -269,13 +348,16 @@ pub(super) fn mark_style(pal: Palette) -> Style {
 }
 
 /// The title's legend for what the overlay shows in `range`: "orbits ━ stable ┄ unstable
-/// ◆PD ■SN" (`short`: "━ st ┄ unst ◆PD ■SN"); only the kinds that are marked in the range.
+/// ◆PD ■SN" (`short`: without "orbits"; `lines` false: without the line styles; `kinds` false:
+/// without the bifurcation marks); only what is drawn in the range, and never a glyph without
+/// its word.
 pub(super) fn legend(
     branches: &[Branch],
     bifurcations: &[Mark],
     range: (f64, f64),
     pal: Palette,
     short: bool,
+    [lines, kinds]: [bool; 2],
 ) -> Vec<Span<'static>> {
     if branches.is_empty() {
         return Vec::new();
@@ -286,18 +368,17 @@ pub(super) fn legend(
             .flat_map(|b| &b.points)
             .any(|p| p.stable == stable && inside(p.param, range))
     };
-    let mut spans = vec![Span::raw(if short { "  " } else { "  orbits" })];
-    for (stable, mark, long, brief) in [(true, " ━", " stable", ""), (false, " ┄", " unstable", "")]
-    {
-        if any(stable) {
+    let mut spans = vec![Span::raw(if short { " " } else { "  orbits" })];
+    for (stable, mark, word) in [(true, " ━", " stable"), (false, " ┄", " unstable")] {
+        if lines && any(stable) {
             spans.push(Span::raw(mark));
-            spans.push(Span::raw(if short { brief } else { long }));
+            spans.push(Span::raw(word));
         }
     }
     let style = mark_style(pal);
     let present: Vec<BifurcationKind> = MARKED
         .into_iter()
-        .filter(|k| marked(bifurcations, range).any(|b| b.kind == *k))
+        .filter(|k| kinds && marked(bifurcations, range).any(|b| b.kind == *k))
         .collect();
     if !present.is_empty() {
         spans.push(Span::raw(" "));
@@ -543,16 +624,19 @@ pub(super) mod tests {
             marker: PlotMarker::Braille,
         });
         let (branches, bifs) = family();
-        let long: String = legend(&branches, &bifs, (2.0, 6.0), pal, false)
+        let long: String = legend(&branches, &bifs, (2.0, 6.0), pal, false, [true, true])
             .iter()
             .map(|s| s.content.as_ref())
             .collect();
         assert_eq!(long, "  orbits ━ stable ┄ unstable  ◆PD");
-        let none: String = legend(&branches, &bifs, (2.0, 3.0), pal, true)
+        let none: String = legend(&branches, &bifs, (2.0, 3.0), pal, true, [true, true])
             .iter()
             .map(|s| s.content.as_ref())
             .collect();
-        assert_eq!(none, "   ━", "only stable orbits and no marks below ω = 3");
+        assert_eq!(
+            none, "  ━ stable",
+            "only stable orbits and no marks below ω = 3, still in words"
+        );
     }
 
     #[test]

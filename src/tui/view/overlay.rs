@@ -51,15 +51,28 @@ fn boxed(area: Rect, w: u16, h: u16, buf: &mut Buffer) -> Rect {
 }
 
 /// One item of the help flow.
-enum Item<'a> {
+enum Item {
     Header(&'static str),
-    Key(&'a Binding),
+    /// A label (keys or a mark) and what it does or means.
+    Entry(&'static str, &'static str),
     Blank,
 }
 
-/// The help: every binding of the main screen (or of the atlas, when `atlas` is shown), then
-/// typing a value and the preset list, in
-/// newspaper columns (as many as it takes to fit, up to three).
+/// What the marks in the plots mean (the help's "Marks" section): every mark is a glyph, a line
+/// style or a dot density, so they are told apart without colour too.
+pub(super) const MARKS: [(&str, &str); 6] = [
+    ("▲ │", "the ω cursor on the ω axes, its line"),
+    ("━ ┄", "continued orbits: stable, unstable"),
+    ("◆■○×", "period doubling, fold, Neimark–Sacker, grazing"),
+    ("•", "section points; down sweep where ≠ up (no colour)"),
+    ("⣿", "sweep points (braille)"),
+    ("+", "the atlas cursor"),
+];
+
+/// The help: every binding of the main screen (or of the atlas, when `atlas` is shown), what the
+/// marks mean, then typing a value and the preset list, in newspaper columns (as many as it
+/// takes to fit, up to three). Where even three do not fit (80×24), the preset list's and then
+/// the typing section go first: their keys are in the footer while they are open.
 pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(theme);
     // The keys of the screen the help was opened on: the main screen's or the atlas's.
@@ -68,33 +81,34 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
     } else {
         ("Main screen", keys::NORMAL)
     };
-    let sections: [(&'static str, &[Binding]); 3] = [
-        screen,
-        ("Typing a value", keys::EDITING),
-        ("Preset list", keys::PICKER),
+    let all: [(&'static str, Vec<(&'static str, &'static str)>); 4] = [
+        (screen.0, entries(screen.1)),
+        ("Marks", MARKS.to_vec()),
+        ("Typing a value", entries(keys::EDITING)),
+        ("Preset list", entries(keys::PICKER)),
     ];
-    let label_w = sections
+    let label_w = all
         .iter()
         .flat_map(|(_, t)| t.iter())
-        .map(|b| width(b.label))
+        .map(|(label, _)| width(label))
         .max()
         .unwrap_or(0)
         + 1;
-    let items = |blanks: bool| -> Vec<Item> {
+    let items = |sections: usize, blanks: bool| -> Vec<Item> {
         let mut v = Vec::new();
-        for (i, (name, table)) in sections.iter().enumerate() {
+        for (i, (name, table)) in all.iter().take(sections).enumerate() {
             if i > 0 && blanks {
                 v.push(Item::Blank);
             }
             v.push(Item::Header(name));
-            v.extend(table.iter().map(Item::Key));
+            v.extend(table.iter().map(|&(l, h)| Item::Entry(l, h)));
         }
         v
     };
     let height_of = |item: &Item, col_w: u16| -> u16 {
         match item {
-            Item::Key(b) => {
-                let n = wrap(b.help, col_w.saturating_sub(label_w).max(8)).len();
+            Item::Entry(_, help) => {
+                let n = wrap(help, col_w.saturating_sub(label_w).max(8)).len();
                 u16::try_from(n.max(1)).unwrap_or(u16::MAX)
             }
             _ => 1,
@@ -105,13 +119,13 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
     let inner_w = area.width.saturating_sub(2);
     let inner_h = area.height.saturating_sub(2);
     let mut choice = None;
-    'search: for blanks in [true, false] {
+    'search: for (sections, blanks) in [(4, true), (4, false), (3, false), (2, false)] {
         for n in 1..=3u16 {
             let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
             if col_w < 34 && n > 1 {
                 break;
             }
-            let its = items(blanks);
+            let its = items(sections, blanks);
             let cols = flow(&its, col_w, inner_h, n, &height_of);
             if let Some(cols) = cols {
                 choice = Some((its, cols, n, col_w));
@@ -125,7 +139,7 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
             // Does not fit: as many columns as the width allows, cut at the bottom.
             let n = (inner_w / 36).clamp(1, 3);
             let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
-            let its = items(false);
+            let its = items(2, false);
             let cols = flow(&its, col_w, u16::MAX, n, &height_of).unwrap_or_default();
             (its, cols, n, col_w)
         }
@@ -140,7 +154,7 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
     let longest = its
         .iter()
         .map(|it| match it {
-            Item::Key(b) => label_w + width(b.help),
+            Item::Entry(_, help) => label_w + width(help),
             Item::Header(h) => width(h),
             Item::Blank => 0,
         })
@@ -185,17 +199,17 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
                     );
                     y += 1;
                 }
-                Item::Key(b) => {
+                Item::Entry(label, help) => {
                     put(
                         buf,
                         x,
                         y,
-                        b.label,
+                        label,
                         w,
                         pal.fg(plot::UP).add_modifier(Modifier::BOLD),
                     );
                     let help_x = x + label_w.min(w);
-                    for line in wrap(b.help, w.saturating_sub(label_w).max(8)) {
+                    for line in wrap(help, w.saturating_sub(label_w).max(8)) {
                         if y >= inner.bottom() {
                             break;
                         }
@@ -213,6 +227,11 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
             }
         }
     }
+}
+
+/// The (label, help) of each binding of a key table.
+fn entries(table: &'static [Binding]) -> Vec<(&'static str, &'static str)> {
+    table.iter().map(|b| (b.label, b.help)).collect()
 }
 
 /// Distribute the items over columns of height `h` (a header never ends a column, a blank

@@ -11,6 +11,7 @@ use super::plot::{self, Palette, put, width};
 use crate::tui::app::{Input, InputTarget, JobState, Message, PARAMS, PerJob, Theme};
 use crate::tui::store::{Analysis, Level, StepInfo};
 use rubscope::analysis::sweep::Direction;
+use rubscope::orbit::Bifurcation;
 use rubscope::preset::Preset;
 
 /// The job kinds in `jobs` order, as the status area names them.
@@ -39,8 +40,13 @@ pub struct ParamsPanel<'a> {
     pub motion: Option<String>,
     /// The continued periodic orbit at the cursor.
     pub orbit: Option<super::orbits::CursorOrbit<'a>>,
+    /// The located bifurcation the cursor sits on (after `n` / `N`), if any.
+    pub bifurcation: Option<&'a Bifurcation>,
     /// The sweep step at the cursor on the followed branch.
     pub step: Option<&'a StepInfo>,
+    /// The name of the preset the parameters were loaded from (or saved as), and whether they
+    /// are still exactly its parameters (ω included): only then is its description true.
+    pub loaded: (&'a str, bool),
     pub theme: Theme,
 }
 
@@ -94,9 +100,9 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
     let message = message_lines(panel, w, pal);
     let room = usize::from(inner.bottom().saturating_sub(y));
     // Short of room (80×24): the gauges of idle jobs go first, then those of finished ones (the
-    // last first), then the branch line, so the cursor's class, orbit, K and λ and the message
-    // stay.
-    for drop in [Keep::Idle, Keep::Done, Keep::Follow] {
+    // last first), then the branch line, then the gauges of running jobs, so the cursor's
+    // class, orbit, K and λ and the whole message stay.
+    for drop in [Keep::Idle, Keep::Done, Keep::Follow, Keep::Running] {
         while status.len() + message.len() > room {
             let Some(i) = status.iter().rposition(|(_, k)| *k == drop) else {
                 break;
@@ -117,19 +123,28 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
         }
     }
     let status: Vec<Line> = status.into_iter().map(|(l, _)| l).collect();
-    // A blank row before the status and before the extras, when there is room for them.
+    // A blank row before the status, then the status and the message (a bifurcation note, an
+    // error) in a fixed place under it, then, after a blank row, as many whole extras as fit in
+    // the rows left, in their order (a group that does not fit is left out whole).
     let blank = room > status.len() + message.len();
-    let show_extras = room > status.len() + message.len() + usize::from(blank) + extras.len();
     let mut lines: Vec<Line> = Vec::with_capacity(room);
     if blank {
         lines.push(Line::default());
     }
     lines.extend(status);
-    if show_extras {
-        lines.push(Line::default());
-        lines.extend(extras);
-    }
     lines.extend(message);
+    let mut left = room.saturating_sub(lines.len() + 1);
+    let mut shown_extras = Vec::new();
+    for group in extras {
+        if group.len() <= left {
+            left -= group.len();
+            shown_extras.extend(group);
+        }
+    }
+    if !shown_extras.is_empty() {
+        lines.push(Line::default());
+        lines.extend(shown_extras);
+    }
     for line in &lines {
         if y >= inner.bottom() {
             return;
@@ -185,50 +200,76 @@ fn message_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<Line<'static>
         .collect()
 }
 
-/// Shown when there is room: the sweep's progress per branch, the spread of K over c, the
-/// preset's description.
-fn extra_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<Line<'static>> {
+/// Shown when there is room, in groups of lines kept or dropped whole, most useful first: the
+/// sweep's progress per branch, the spread of K over c, where the branches differ, the preset's
+/// description (while the parameters are still the preset's, else "modified from <name>").
+fn extra_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<Vec<Line<'static>>> {
     let l = panel.level;
-    let mut lines = vec![Line::from(format!(
-        "steps up {}/{}  down {}/{}",
-        l.branches[Direction::Up].done,
-        l.branches[Direction::Up].steps.len(),
-        l.branches[Direction::Down].done,
-        l.branches[Direction::Down].steps.len()
-    ))];
+    let count = |d: Direction| format!("{}/{}", l.branches[d].done, l.branches[d].steps.len());
+    let (up, down) = (count(Direction::Up), count(Direction::Down));
+    let mut groups = vec![
+        plot::pack(
+            &[&format!("steps up {up}"), &format!("down {down}")],
+            "  ",
+            w,
+        )
+        .into_iter()
+        .map(Line::from)
+        .collect(),
+    ];
     if let Some(z) = &panel.analysis.zero_one {
-        lines.push(Line::from(format!(
-            "K_c ∈ [{:.3}, {:.3}]",
-            z.summary[0], z.summary[4]
-        )));
+        groups.push(words(
+            &format!(
+                "K_c ∈ [{}, {}]",
+                plot::fixed(z.summary[0], 3),
+                plot::fixed(z.summary[4], 3)
+            ),
+            w,
+            Style::default(),
+        ));
     }
-    let ranges = panel.level.hysteresis();
+    let ranges = hysteresis_text(&panel.level.hysteresis());
     if !ranges.is_empty() {
-        let text = ranges
-            .iter()
-            .map(|(a, b)| {
-                if a == b {
-                    format!("{a:.2}")
-                } else {
-                    format!("{a:.2}–{b:.2}")
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
-        lines.extend(
-            plot::wrap(&format!("up ≠ down at ω {text}"), w)
-                .into_iter()
-                .map(Line::from),
-        );
+        groups.push(words(
+            &format!("up ≠ down at ω {ranges}"),
+            w,
+            Style::default(),
+        ));
     }
-    if !panel.preset.description.is_empty() {
-        lines.extend(
-            plot::wrap(&panel.preset.description, w)
-                .into_iter()
-                .map(|d| Line::styled(d, pal.dim())),
-        );
+    let (name, as_loaded) = panel.loaded;
+    if !as_loaded {
+        groups.push(words(&format!("modified from {name}"), w, pal.dim()));
+    } else if !panel.preset.description.is_empty() {
+        groups.push(words(&panel.preset.description, w, pal.dim()));
     }
-    lines
+    groups
+}
+
+/// `text` wrapped to `w` at spaces, as lines of `style`.
+fn words(text: &str, w: u16, style: Style) -> Vec<Line<'static>> {
+    plot::wrap(text, w)
+        .into_iter()
+        .map(|l| Line::styled(l, style))
+        .collect()
+}
+
+/// The ω ranges where the branches differ at the precision shown (two decimals): a range whose
+/// ends print alike is one ω ("4.98", not "4.98–4.98"), and ranges that touch or overlap once
+/// printed are merged ("5.37–5.38, 5.38–5.40" is "5.37–5.40").
+fn hysteresis_text(ranges: &[(f64, f64)]) -> String {
+    let mut shown: Vec<(String, String)> = Vec::new();
+    for (a, b) in ranges {
+        let (a, b) = (plot::fixed(*a, 2), plot::fixed(*b, 2));
+        match shown.last_mut() {
+            Some(last) if last.1 == a => last.1 = b,
+            _ => shown.push((a, b)),
+        }
+    }
+    shown
+        .into_iter()
+        .map(|(a, b)| if a == b { a } else { format!("{a}–{b}") })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// "label        value", the value right-aligned (the label is cut first when narrow).
@@ -290,6 +331,8 @@ enum Keep {
     Idle,
     /// The gauge of a finished job.
     Done,
+    /// The gauge of a running job.
+    Running,
     /// The branch the analysis follows.
     Follow,
     /// The "ω = … class" line.
@@ -307,23 +350,52 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
             let keep = match job {
                 JobState::Idle => Keep::Idle,
                 JobState::Done => Keep::Done,
-                _ => Keep::Always,
+                _ => Keep::Running,
             };
             (gauge(name, job, w, pal), keep)
         })
         .collect();
     let motion = panel.motion.clone().unwrap_or_else(|| "…".to_string());
-    lines.push((
-        Line::from(format!("ω = {:.3}  {motion}", panel.cursor)),
-        Keep::Cursor,
-    ));
-    if let Some(o) = panel.orbit {
-        let p = o.point;
-        let full = super::floquet::summary(o.period, p);
-        let state = if p.stable { "stable" } else { "unstable" };
-        let short = format!("period-{} {state} |μ| {:.2}", o.period, p.mu_max);
-        let text = if width(&full) <= w { full } else { short };
-        for l in plot::wrap(&text, w) {
+    let at = format!("ω = {}", plot::fixed(panel.cursor, 3));
+    for (i, l) in plot::pack(&[&at, &motion], "  ", w).into_iter().enumerate() {
+        let keep = if i == 0 { Keep::Cursor } else { Keep::Always };
+        lines.push((Line::from(l), keep));
+    }
+    // On a located bifurcation: that orbit's own multipliers there (|μ|max 1 at a doubling),
+    // not those of the nearest discretised branch point. As (period, what, what in short, |μ|).
+    let orbit: Option<(String, String, String, f64)> = match (panel.bifurcation, panel.orbit) {
+        (Some(b), _) => {
+            let mu_max = b
+                .multipliers
+                .iter()
+                .map(|m| m[0].hypot(m[1]))
+                .fold(0.0, f64::max);
+            let what = format!("{} ({})", b.kind.name(), b.kind.mark());
+            Some((b.period.to_string(), what, b.kind.mark().into(), mu_max))
+        }
+        (None, Some(o)) => {
+            let state = if o.point.stable { "stable" } else { "unstable" };
+            Some((
+                o.period.to_string(),
+                state.into(),
+                state.into(),
+                o.point.mu_max,
+            ))
+        }
+        (None, None) => None,
+    };
+    if let Some((period, what, brief, mu)) = orbit {
+        let full = format!("period-{period} · {what} · |μ|max {mu:.2}");
+        let short = format!("period-{period} {brief} |μ| {mu:.2}");
+        let text: Vec<String> = if width(&full) <= w {
+            vec![full]
+        } else if width(&short) <= w {
+            vec![short]
+        } else {
+            let mu = format!("|μ| {mu:.2}");
+            plot::pack(&[&format!("period-{period}"), &brief, &mu], " ", w)
+        };
+        for l in text {
             lines.push((Line::from(l), Keep::Always));
         }
     }
@@ -332,11 +404,11 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
         .analysis
         .zero_one
         .as_ref()
-        .map_or_else(|| "…".to_string(), |z| format!("{:.3}", z.k));
+        .map_or_else(|| "…".to_string(), |z| plot::fixed(z.k, 3));
     let lambda = panel
         .analysis
         .lambda
-        .map_or_else(|| "…".to_string(), |l| format!("{l:.3}").replace('-', "−"));
+        .map_or_else(|| "…".to_string(), |l| plot::fixed(l, 3).replace('-', "−"));
     lines.push((Line::from(format!("K = {k}  λ = {lambda}")), Keep::Always));
     let start = if panel.analysis.from_branch {
         "from branch"
@@ -414,11 +486,11 @@ fn gauge(name: &str, job: &JobState, w: u16, pal: Palette) -> Line<'static> {
             let pct_s = format!(" {pct:>3}%");
             let mut spans = vec![name_span(Style::default().add_modifier(Modifier::BOLD))];
             let mut room = rest.saturating_sub(width(&pct_s));
-            if !label.is_empty() && label != name && room >= 10 {
-                let lw = (room - 6).min(width(label));
-                let shown = truncate(label, lw);
-                room = room.saturating_sub(width(&shown) + 1);
-                spans.push(Span::raw(format!("{shown} ")));
+            // The label only whole, with a bar of at least 6 beside it ("0-1 t…" reads as
+            // nothing).
+            if !label.is_empty() && label != name && width(label) + 1 + 6 <= room {
+                room -= width(label) + 1;
+                spans.push(Span::raw(format!("{label} ")));
             }
             let filled = if *total > 0 {
                 (usize::from(room) * (*done).min(*total)) / total
@@ -434,19 +506,25 @@ fn gauge(name: &str, job: &JobState, w: u16, pal: Palette) -> Line<'static> {
     }
 }
 
-/// At most `w` cells of `s`, with "…" when cut.
-fn truncate(s: &str, w: u16) -> String {
-    if width(s) <= w {
-        return s.to_string();
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_print_as_one_omega_when_their_ends_print_alike_and_merge_when_they_touch() {
+        // By hand at two decimals: 4.981–4.984 is "4.98"; 5.371–5.38 and 5.38–5.40 touch.
+        let got = hysteresis_text(&[(3.05, 3.21), (4.981, 4.984), (5.371, 5.38), (5.38, 5.40)]);
+        assert_eq!(got, "3.05–3.21, 4.98, 5.37–5.40");
+        assert_eq!(hysteresis_text(&[]), "");
     }
-    let mut out = String::new();
-    for ch in s.chars() {
-        out.push(ch);
-        if width(&out) + 1 > w {
-            out.pop();
-            break;
-        }
+
+    #[test]
+    fn packing_never_splits_a_field() {
+        let lines = plot::pack(&["period-4", "unstable", "|μ|max 12.81"], " ", 22);
+        assert_eq!(lines, vec!["period-4 unstable", "|μ|max 12.81"]);
+        assert_eq!(
+            plot::pack(&["steps up 451/451", "down 451/451"], "  ", 30).len(),
+            1
+        );
     }
-    out.push('…');
-    out
 }

@@ -35,6 +35,8 @@ pub(super) const UP: Color = Color::Cyan;
 pub(super) const DOWN: Color = Color::Magenta;
 /// The ω cursor, the stroboscopic points and the clearance circle.
 pub(super) const ACCENT: Color = Color::Red;
+/// The glyph of the ω cursor's line without colour (with colour it is a red canvas line).
+pub(super) const CURSOR_LINE: &str = "│";
 /// K against ω and the spectrum.
 pub(super) const SERIES: Color = Color::Green;
 /// Reference lines.
@@ -349,6 +351,46 @@ pub(super) fn wrap(text: &str, w: u16) -> Vec<String> {
     lines
 }
 
+/// `fields` joined by `sep` into lines of at most `w` cells, a new line where the next field
+/// would not fit, so no field is ever split or cut (a field wider than `w` is wrapped at its
+/// spaces by [`wrap`]).
+pub(super) fn pack(fields: &[&str], sep: &str, w: u16) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for field in fields {
+        let candidate = if cur.is_empty() {
+            field.to_string()
+        } else {
+            format!("{cur}{sep}{field}")
+        };
+        if width(&candidate) <= w {
+            cur = candidate;
+            continue;
+        }
+        if !cur.is_empty() {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if width(field) <= w {
+            cur = field.to_string();
+        } else {
+            lines.extend(wrap(field, w));
+        }
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+/// `v` with `decimals` decimals, never "-0.000": a value that rounds to zero prints unsigned.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
 /// Text centred in `area` (one line, truncated), on its middle row.
 pub(super) fn centred(buf: &mut Buffer, area: Rect, text: &str, style: Style) {
     if area.is_empty() {
@@ -475,12 +517,24 @@ impl Plot<'_> {
             .marker(pal.marker)
             .paint(|ctx| {
                 paint(ctx);
-                if let Some(x) = self.cursor {
+                if let Some(x) = self.cursor
+                    && pal.color
+                {
                     ctx.layer();
                     ctx.draw(&canvas::Line::new(x, y_lo, x, y_hi, cursor_colour));
                 }
             })
             .render(c, buf);
+        // Without colour a braille cursor line would read as data: a column of `│` instead.
+        if !pal.color
+            && let Some(col) = self
+                .cursor
+                .and_then(|x| cell_of(x, self.x.bounds, c.width, dots(pal.marker).0, false))
+        {
+            for row in 0..c.height {
+                put(buf, c.x + col, c.y + row, CURSOR_LINE, 1, Style::default());
+            }
+        }
         if !g.axes {
             return c;
         }

@@ -12,6 +12,7 @@ use crate::tui::app::{
     App, Input, InputTarget, JobState, Message, PARAMS, PickerEntry, PlotMarker, ShownBranches,
     Theme,
 };
+use crate::tui::keys::Binding;
 use rubscope::analysis::k_sweep::KPoint;
 use rubscope::analysis::poincare::Periodicity;
 use rubscope::analysis::sweep::Direction;
@@ -833,26 +834,34 @@ fn help_lists_every_binding() {
     a.overlay = Overlay::Help;
     for (w, h) in [(80, 24), (120, 40), (200, 60)] {
         let t = text(&screen(&a, w, h));
-        for b in keys::NORMAL.iter().chain(keys::EDITING).chain(keys::PICKER) {
+        // At 80×24 the typing and preset sections give way to the marks (their keys are in the
+        // footer while they are open).
+        let others: &[Binding] = if w >= 120 { keys::EDITING } else { &[] };
+        for b in keys::NORMAL.iter().chain(others) {
             assert!(t.contains(b.label), "{} at {w}×{h}:\n{t}", b.label);
+        }
+        if w >= 120 {
+            for b in keys::PICKER {
+                assert!(t.contains(b.label), "{} at {w}×{h}:\n{t}", b.label);
+            }
         }
         // Opened on the atlas: the atlas's keys.
         let mut on_atlas = a.clone();
         on_atlas.atlas_view.shown = true;
         let ta = text(&screen(&on_atlas, w, h));
-        for b in keys::ATLAS.iter().chain(keys::EDITING) {
+        for b in keys::ATLAS.iter().chain(others) {
             assert!(ta.contains(b.label), "{} at {w}×{h}:\n{ta}", b.label);
             for word in b.help.split_whitespace() {
                 assert!(ta.contains(word), "{word} at {w}×{h}:\n{ta}");
             }
         }
         assert!(ta.contains("Chaos atlas") && !ta.contains("Main screen"));
-        for s in [
-            "Main screen",
-            "Typing a value",
-            "Preset list",
-            "select the previous parameter",
-        ] {
+        let sections: &[&str] = if w >= 120 {
+            &["Main screen", "Marks", "Typing a value", "Preset list"]
+        } else {
+            &["Main screen", "Marks"]
+        };
+        for s in sections.iter().chain(&["select the previous parameter"]) {
             assert!(t.contains(s), "{s} at {w}×{h}:\n{t}");
         }
         // Every word of every help text is on screen (wrapping may split them over lines).
@@ -1133,9 +1142,9 @@ fn the_bifurcation_diagram_overlays_the_branches_with_a_legend_and_marks() {
 
 #[test]
 fn the_unstable_branch_is_dotted_where_the_stable_one_was_solid() {
-    // Without colour: beyond the doubling the period-1 strand (r ≈ 0.888) thins to a dot in
-    // four; before it, it is a solid line.
-    let a = app_with_family(false, 4.5);
+    // With colour: beyond the doubling the period-1 strand (r ≈ 0.888) thins to a dot in four;
+    // before it, it is a solid line.
+    let a = app_with_family(true, 4.5);
     let buf = panel(Panel::Bifurcation, &a, 120, 30);
     let c = canvas(&buf);
     let x_pd = column(c, 4.5563, [4.5, 4.6]);
@@ -1168,6 +1177,85 @@ fn the_unstable_branch_is_dotted_where_the_stable_one_was_solid() {
         "the densest row right of the doubling is the period-2 or the dotted one: {after} dots in {na} cells\n{}",
         text(&buf)
     );
+}
+
+/// Cells of `rect` in `buf` whose symbol is one of `glyphs`.
+fn count_glyphs(buf: &Buffer, rect: Rect, glyphs: &[&str]) -> usize {
+    (rect.top()..rect.bottom())
+        .flat_map(|y| (rect.left()..rect.right()).map(move |x| (x, y)))
+        .filter(|&(x, y)| glyphs.contains(&sym(buf, x, y)))
+        .count()
+}
+
+#[test]
+fn without_colour_every_mark_of_the_diagram_is_its_own_glyph_and_is_named() {
+    // The paper's first doubling (ω ≈ 4.556 in [4.5, 4.6]): the sweep at r = 1.05 (braille),
+    // the period-1 orbit stable then unstable, the period-2 branch, the cursor at 4.53.
+    for (w, h) in [(80, 24), (120, 40), (200, 60)] {
+        let a = app_with_family(false, 4.53);
+        let full = screen(&a, w, h);
+        let s = Screen::of(
+            full.area,
+            footer_lines(&keys::footer(a.mode()), w).len() as u16,
+        );
+        let buf = panel(
+            Panel::Bifurcation,
+            &a,
+            s.bifurcation.width,
+            s.bifurcation.height,
+        );
+        let t = text(&buf);
+        let c = canvas(&buf);
+        // The cursor: ▲ on the ω axis and a column of │ above it (no braille line).
+        let tri = (c.left()..c.right())
+            .find(|&x| sym(&buf, x, c.bottom()) == "▲")
+            .unwrap_or_else(|| panic!("no ▲ at {w}×{h}:\n{t}"));
+        let line = (c.top()..c.bottom())
+            .filter(|&y| sym(&buf, tri, y) == "│")
+            .count();
+        assert!(
+            line + 2 >= usize::from(c.height),
+            "the cursor line is │ ({line} of {} rows) at {w}×{h}:\n{t}",
+            c.height
+        );
+        // Orbits are line glyphs: solid before the doubling, dashed after it.
+        let x_pd = column(c, 4.5563, [4.5, 4.6]);
+        // (A segment across the change of stability is drawn unstable: two cells of slack.)
+        let left = Rect::new(c.x, c.y, x_pd.saturating_sub(c.x + 3), c.height);
+        let right = Rect::new(x_pd + 2, c.y, c.right().saturating_sub(x_pd + 2), c.height);
+        assert!(
+            count_glyphs(&buf, left, &["━", "┃"]) >= usize::from(left.width) / 2,
+            "stable ━ left of the doubling at {w}×{h}:\n{t}"
+        );
+        assert!(
+            count_glyphs(&buf, right, &["┄", "┆"]) >= 2,
+            "unstable ┄ right of the doubling at {w}×{h}:\n{t}"
+        );
+        assert_eq!(count_glyphs(&buf, left, &["┄", "┆"]), 0, "{w}×{h}:\n{t}");
+        // The only braille left is the sweep's row (r = 1.05): orbits and cursor draw none.
+        let rows_with_braille: Vec<u16> = (c.top()..c.bottom())
+            .filter(|&y| braille_in(&buf, c.left()..c.right(), y..y + 1) > 0)
+            .collect();
+        assert_eq!(rows_with_braille.len(), 1, "{w}×{h}:\n{t}");
+        // The title names every glyph it shows, in words.
+        let title = t.lines().next().unwrap_or("");
+        for (glyph, word) in [("━", "stable"), ("┄", "unstable"), ("◆", "PD")] {
+            assert!(
+                !title.contains(glyph) || title.contains(word),
+                "{glyph} without {word} at {w}×{h}: {title}"
+            );
+        }
+        // The help explains every mark, in words, at every size.
+        let mut helped = a.clone();
+        helped.overlay = Overlay::Help;
+        let ht = text(&screen(&helped, w, h));
+        for (glyph, words) in overlay::MARKS {
+            assert!(ht.contains(glyph), "{glyph} in the help at {w}×{h}:\n{ht}");
+            for word in words.split_whitespace() {
+                assert!(ht.contains(word), "{word} in the help at {w}×{h}:\n{ht}");
+            }
+        }
+    }
 }
 
 #[test]
@@ -1375,4 +1463,149 @@ fn the_atlas_panel_names_the_cell_under_the_cursor() {
         "not computed yet"
     };
     assert!(t.contains(&format!("{at}{class}")), "{t}");
+}
+
+/// The parameter panel's rows below the parameters, between its borders, of a full screen.
+fn params_rows(buf: &Buffer, w: u16) -> Vec<String> {
+    let s = Screen::of(
+        buf.area,
+        footer_lines(&keys::footer(keys::Mode::Normal), w).len() as u16,
+    );
+    // On a tall screen the parameter panel is the top of the left column.
+    let mut p = s.params;
+    if p.height >= PARAMS_H + 16 {
+        p.height = PARAMS_H;
+    }
+    (p.y + 1 + PARAMS.len() as u16..p.bottom().saturating_sub(1))
+        .map(|y| {
+            (p.x + 1..p.right().saturating_sub(1))
+                .map(|x| sym(buf, x, y).to_string())
+                .collect::<String>()
+        })
+        .collect()
+}
+
+#[test]
+fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
+    // A bifurcation note as `n` writes it, long sweeps (four-digit step counts) and a label
+    // per job: a line cut at the panel's right border reaches it, so a line below the
+    // parameters that reaches it must end in "%" (a gauge) or in a whole word of the text the
+    // panel wraps (the note, the description) or a whole step count.
+    let mut a = app();
+    let level = &mut a.results.root;
+    for d in [Direction::Up, Direction::Down] {
+        level.branches[d].done = 4510;
+        level.branches[d].steps.resize(4510, None);
+    }
+    a.message = Some(Message {
+        text: "ω = 4.813800: period doubling (PD) of the period-4 orbit, ±1e-7".into(),
+        error: false,
+    });
+    a.jobs = PerJob([
+        JobState::Running {
+            label: "branches".into(),
+            done: 3,
+            total: 24,
+        },
+        JobState::Done,
+        JobState::Running {
+            label: "0-1 test".into(),
+            done: 41,
+            total: 91,
+        },
+        JobState::Running {
+            label: "branches".into(),
+            done: 10,
+            total: 24,
+        },
+        JobState::Idle,
+    ]);
+    for (w, h) in [(80, 24), (100, 30), (120, 40), (160, 48), (200, 60)] {
+        let buf = screen(&a, w, h);
+        let t = text(&buf);
+        let whole: Vec<&str> = a
+            .message
+            .iter()
+            .map(|m| m.text.as_str())
+            .chain([a.preset.description.as_str()])
+            .flat_map(str::split_whitespace)
+            .chain(["4510/4510"])
+            .collect();
+        for row in params_rows(&buf, w) {
+            let last = row.chars().last().unwrap_or(' ');
+            let word = row.split_whitespace().last().unwrap_or("");
+            assert!(
+                last == ' ' || last == '%' || whole.contains(&word),
+                "a line reaches the border (cut) at {w}×{h}: {row:?}\n{t}"
+            );
+            assert!(!row.contains('…'), "a cut label at {w}×{h}: {row:?}\n{t}");
+        }
+        assert!(
+            t.contains("period-4 orbit, ±1e-7"),
+            "the whole note at {w}×{h}:\n{t}"
+        );
+        if h >= 40 {
+            for s in [
+                "steps up 4510/4510",
+                "down 4510/4510",
+                "K_c ∈ [0.900, 1.000]",
+            ] {
+                assert!(t.contains(s), "{s} beside the note at {w}×{h}:\n{t}");
+            }
+        }
+    }
+}
+
+#[test]
+fn on_a_located_bifurcation_the_panel_shows_its_own_multipliers() {
+    let f = orbits::first_doubling_family();
+    let pd = f
+        .bifurcations
+        .iter()
+        .find(|b| b.kind == rubscope::orbit::BifurcationKind::PeriodDoubling)
+        .expect("the paper's first doubling");
+    let a = app_with_family(true, pd.param);
+    let t = text(&screen(&a, 120, 40));
+    // At a period doubling a multiplier crosses the unit circle at −1 (the others inside).
+    assert!(t.contains("period-1 PD |μ| 1.00"), "{t}");
+    assert!(t.contains("period-1 PD |μ| 1.00"), "{t}");
+    // Off it, the continued orbit nearest the cursor.
+    let t = text(&screen(&app_with_family(true, 4.52), 120, 40));
+    assert!(
+        !t.contains("PD |μ|") && t.contains("period-1 stable |μ| 0."),
+        "{t}"
+    );
+}
+
+#[test]
+fn the_preset_description_shows_only_while_the_parameters_are_the_preset_s() {
+    let mut a = app();
+    a.message = None;
+    a.preset.model.omega = a.baseline.model.omega;
+    let t = text(&screen(&a, 120, 40));
+    assert!(t.contains("Litak & Sawicki"), "{t}");
+    a.preset.model.mu = 0.3;
+    let t = text(&screen(&a, 120, 40));
+    assert!(
+        !t.contains("Litak & Sawicki") && t.contains("modified from paper"),
+        "{t}"
+    );
+}
+
+#[test]
+fn no_negative_zero_and_no_degenerate_range_is_printed() {
+    assert_eq!(plot::fixed(-0.0001, 3), "0.000");
+    assert_eq!(plot::fixed(-0.0, 2), "0.00");
+    assert_eq!(plot::fixed(-0.0006, 3), "-0.001");
+    let mut a = app();
+    if let Some(z) = a.results.analysis.zero_one.as_mut() {
+        z.k = -0.0002;
+        z.summary[0] = -0.0004;
+    }
+    a.results.analysis.lambda = Some(-0.0001);
+    for (w, h) in [(80, 24), (120, 40)] {
+        let t = text(&screen(&a, w, h));
+        assert!(!t.contains("-0.000") && !t.contains("−0.000"), "{t}");
+        assert!(t.contains("K = 0.000  λ = 0.000"), "{t}");
+    }
 }
