@@ -42,6 +42,11 @@ pub struct Cli {
     #[arg(long, global = true, value_enum, default_value_t = MarkerArg::Braille)]
     pub marker: MarkerArg,
 
+    /// The folder the explorer writes its exports (`e`) and figures (`E`) into; default the
+    /// current folder.
+    #[arg(long, value_name = "FOLDER")]
+    pub export_dir: Option<std::path::PathBuf>,
+
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -446,7 +451,8 @@ pub fn load_preset(args: &PresetArgs) -> CliResult<(Preset, Source)> {
 /// Open the explorer on the chosen preset.
 pub fn explore(cli: &Cli) -> CliResult {
     let (preset, _) = load_preset(&cli.preset)?;
-    crate::tui::run(preset, cli.theme()).map_err(|message| CliError { message, code: 2 })
+    crate::tui::run(preset, cli.theme(), cli.export_dir.clone())
+        .map_err(|message| CliError { message, code: 2 })
 }
 
 fn render(args: &RenderArgs, cli: &Cli) -> CliResult {

@@ -102,7 +102,7 @@ impl Completeness {
     }
 }
 
-/// `./rubscope-export-YYYYMMDD-HHMMSS-w<ω>-<branch>` (UTC, the cursor's ω and the followed
+/// `<export folder>/rubscope-export-YYYYMMDD-HHMMSS-w<ω>-<branch>` (UTC, the cursor's ω and the followed
 /// branch), ending in `-partial` when some data had not arrived yet, with `-2`, `-3`, … if that
 /// exists already.
 pub fn default_dir(app: &App, completeness: &Completeness) -> PathBuf {
@@ -118,13 +118,26 @@ pub fn default_dir(app: &App, completeness: &Completeness) -> PathBuf {
     if !completeness.complete() {
         base.push_str("-partial");
     }
-    let mut dir = PathBuf::from(&base);
+    let mut dir = app.export_dir.join(&base);
     let mut n = 2;
     while dir.exists() {
-        dir = PathBuf::from(format!("{base}-{n}"));
+        dir = app.export_dir.join(format!("{base}-{n}"));
         n += 1;
     }
     dir
+}
+
+/// The preset an export records: the loaded one's name while the parameters are its own (ω
+/// aside), else, as `s` would save it, `<name>-modified` with the changes in its description,
+/// so loading the file gives these parameters under a name that says they are not the original.
+pub fn preset_of(app: &App) -> rubscope::preset::Preset {
+    if app.modified() {
+        app.preset_to_save(&format!("{}-modified", app.baseline.name))
+    } else {
+        let mut p = app.preset.clone();
+        p.name = app.baseline.name.clone();
+        p
+    }
 }
 
 /// `YYYYMMDD-HHMMSS` for seconds since the Unix epoch (proleptic Gregorian calendar).
@@ -255,7 +268,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         );
         write("orbits.json", json.to_string() + "\n")?;
     }
-    let mut preset = app.preset.clone();
+    let mut preset = preset_of(app);
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
     let c = completeness;
@@ -301,6 +314,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
 
 /// The status line after an export.
 pub fn message(files: usize, dir: &Path, completeness: &Completeness) -> String {
+    let dir = full_path(dir);
     if completeness.complete() {
         format!("exported {files} files to {}", dir.display())
     } else {
@@ -310,6 +324,12 @@ pub fn message(files: usize, dir: &Path, completeness: &Completeness) -> String 
             completeness.missing()
         )
     }
+}
+
+/// `path` made absolute (against the current folder), for the status line: the user sees where
+/// the files went whatever folder the explorer was started in.
+pub fn full_path(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
 #[cfg(test)]
@@ -322,6 +342,43 @@ mod tests {
         color: false,
         marker: PlotMarker::Braille,
     };
+
+    #[test]
+    fn the_exported_preset_names_a_change_and_loads_back_to_the_same_parameters() {
+        let mut app = App::new(Preset::default(), THEME);
+        assert_eq!(preset_of(&app).name, "paper", "unchanged: the loaded name");
+        app.preset.model.mu = 0.3;
+        app.preset.model.omega = 4.5;
+        let p = preset_of(&app);
+        assert_eq!(p.name, "paper-modified");
+        assert!(
+            p.description.contains("μ 0.200 → 0.300"),
+            "{}",
+            p.description
+        );
+        let back = Preset::from_toml(&p.to_toml(), "preset.toml").expect("it loads");
+        assert_eq!(back, p, "the file round-trips");
+        assert_eq!((back.model.mu, back.model.omega), (0.3, 4.5));
+    }
+
+    #[test]
+    fn exports_go_into_the_export_folder_and_say_its_full_path() {
+        let root = scratch("folder");
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(&root).expect("scratch folder");
+        let mut app = App::new(Preset::default(), THEME);
+        app.export_dir = root.clone();
+        let c = Completeness::of(&app);
+        let dir = default_dir(&app, &c);
+        assert_eq!(dir.parent(), Some(root.as_path()));
+        let text = message(3, &dir, &c);
+        let full = std::path::absolute(&dir).expect("absolute");
+        assert!(
+            full.is_absolute() && text.contains(&full.display().to_string()),
+            "{text}"
+        );
+        let _ = std::fs::remove_dir_all(&root);
+    }
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!(

@@ -14,6 +14,7 @@ pub mod store;
 pub mod view;
 
 use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -83,7 +84,14 @@ impl From<Update> for Event {
 static PANICKED: AtomicBool = AtomicBool::new(false);
 
 /// Run the explorer until the user quits. Errors are one line for stderr.
-pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
+pub fn run(preset: Preset, theme: Theme, export_dir: Option<PathBuf>) -> Result<(), String> {
+    let export_dir = export_dir.unwrap_or_else(|| PathBuf::from("."));
+    if !export_dir.is_dir() {
+        return Err(format!(
+            "--export-dir {}: not a folder (create it first)",
+            export::full_path(&export_dir).display()
+        ));
+    }
     if !std::io::stdin().is_terminal() || !std::io::stdout().is_terminal() {
         return Err(
             "the explorer needs a terminal (stdin and stdout are not a TTY); use a subcommand instead, e.g. `rubscope render bifurcation` or `rubscope sweep` (see rubscope --help)"
@@ -116,6 +124,7 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
         .map_err(|e| format!("cannot start the input thread: {e}"))?;
 
     let mut app = App::new(preset, theme);
+    app.export_dir = export_dir;
     app.screen = terminal.size().ok().map(|s| (s.width, s.height));
     let cmds = app.start();
     execute(&mut app, &worker, cmds);
@@ -430,7 +439,8 @@ fn drive(
     Ok(())
 }
 
-/// `E`: the panels on screen as SVG files in the current folder, named after the panel, the
+/// `E`: the panels on screen as SVG files in the export folder (`--export-dir`, else the
+/// current folder), named after the panel, the
 /// cursor's ω and the followed branch (`rubscope-phase-w3.600-up.svg`; `-2`, `-3`, … if taken).
 fn export_figures(app: &App) -> app::Message {
     let mut written = Vec::new();
@@ -444,14 +454,14 @@ fn export_figures(app: &App) -> app::Message {
             }
         };
         let base = format!("rubscope-{name}-w{:.3}-{}", app.cursor(), app.follow);
-        let mut path = std::path::PathBuf::from(format!("{base}.svg"));
+        let mut path = app.export_dir.join(format!("{base}.svg"));
         let mut n = 2;
         while path.exists() {
-            path = std::path::PathBuf::from(format!("{base}-{n}.svg"));
+            path = app.export_dir.join(format!("{base}-{n}.svg"));
             n += 1;
         }
         match fig.write(&path, rubscope::figure::FileFormat::Svg) {
-            Ok(_) => written.push(path.display().to_string()),
+            Ok(_) => written.push(export::full_path(&path).display().to_string()),
             Err(e) => skipped.push(format!("{name}: {}", e.0)),
         }
     }
