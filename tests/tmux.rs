@@ -249,15 +249,23 @@ fn explorer_in_tmux() {
     let _ = std::fs::remove_dir_all(&config);
 }
 
-/// SIGTERM, SIGHUP (a dropped SSH connection) and SIGINT restore the terminal and end the
-/// explorer with 128 + the signal's number.
+/// SIGTERM, SIGHUP (a dropped SSH connection), SIGINT, and SIGUSR1, SIGUSR2 and SIGALRM (whose
+/// default action also ends a process) restore the terminal and end the explorer with 128 + the
+/// signal's number (Linux numbering).
 #[test]
 fn signals_restore_the_terminal() {
     if !have_tmux() {
         eprintln!("tmux not installed: skipping the signal test");
         return;
     }
-    for (signal, code) in [("TERM", 143), ("HUP", 129), ("INT", 130)] {
+    for (signal, code) in [
+        ("TERM", 143),
+        ("HUP", 129),
+        ("INT", 130),
+        ("USR1", 138),
+        ("USR2", 140),
+        ("ALRM", 142),
+    ] {
         let pane = Pane::start(&format!("sig{signal}"), QUICK);
         pane.wait_for("the explorer", |s| s.contains("Bifurcation diagram"));
         let pid = pane.explorer_pid();
@@ -303,4 +311,34 @@ fn quitting_while_a_job_computes_is_immediate() {
         .expect("q did not end the explorer within a second");
     assert_eq!(status, "EXIT:0");
     pane.assert_terminal_restored("q");
+}
+
+/// A megabyte pasted into the value editor (bracketed paste, as a terminal sends it) is one
+/// event, refused whole with a message; the explorer stays responsive and `q` then quits with
+/// the terminal restored. Before, each pasted character was a key whose handling grew with the
+/// text: such a paste froze the UI for over ten minutes, Ctrl-C included.
+#[test]
+fn a_huge_paste_is_refused_at_once_and_q_still_quits() {
+    if !have_tmux() {
+        eprintln!("tmux not installed: skipping the paste test");
+        return;
+    }
+    let pane = Pane::start("paste", QUICK);
+    pane.wait_for("the explorer", |s| s.contains("Parameters · paper"));
+    let big = std::env::temp_dir().join(format!("rubscope-paste-{}.txt", std::process::id()));
+    std::fs::write(&big, "9".repeat(1 << 20)).expect("write the paste");
+    pane.keys(&["Enter"]);
+    pane.tmux(&["load-buffer", &big.display().to_string()]);
+    // -p: bracketed, as the application asked for it.
+    pane.tmux(&["paste-buffer", "-p", "-t", "e2e"]);
+    let _ = std::fs::remove_file(&big);
+    pane.wait_for("the paste refused", |s| s.contains("paste refused"));
+    pane.keys(&["Escape"]);
+    pane.tmux(&["send-keys", "-t", "e2e", "q"]);
+    // A liveness bound, not a speed claim: before, the UI stayed frozen for minutes.
+    let status = pane
+        .exit_status(Duration::from_secs(10))
+        .expect("q did not end the explorer after the paste");
+    assert_eq!(status, "EXIT:0");
+    pane.assert_terminal_restored("q after a paste");
 }

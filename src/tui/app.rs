@@ -309,6 +309,10 @@ impl ParamSpec {
     }
 }
 
+/// The longest text the value editor takes (a number or a preset name needs far fewer): more
+/// is refused with a message, so a huge paste costs nothing.
+pub const MAX_INPUT: usize = 64;
+
 /// A typed value in progress.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Input {
@@ -329,12 +333,49 @@ impl Input {
         }
     }
 
-    /// Type one character (replacing a selected pre-fill).
-    pub fn push(&mut self, c: char) {
+    /// Type one character (replacing a selected pre-fill); refused (false) when the text
+    /// would be longer than [`MAX_INPUT`] characters.
+    pub fn push(&mut self, c: char) -> bool {
+        let kept = if self.selected {
+            0
+        } else {
+            self.text.chars().count()
+        };
+        if kept >= MAX_INPUT {
+            return false;
+        }
         if std::mem::take(&mut self.selected) {
             self.text.clear();
         }
         self.text.push(c);
+        true
+    }
+
+    /// Insert pasted text as one edit (replacing a selected pre-fill), its control characters
+    /// (line breaks) dropped; refused whole, with why, when the text would be longer than
+    /// [`MAX_INPUT`] characters.
+    pub fn paste(&mut self, pasted: &str) -> Result<(), String> {
+        let kept = if self.selected {
+            0
+        } else {
+            self.text.chars().count()
+        };
+        // Counting stops past the limit: a megabyte paste costs no more than a short one.
+        let typed = pasted
+            .chars()
+            .filter(|c| !c.is_control())
+            .take(MAX_INPUT + 1 - kept.min(MAX_INPUT))
+            .count();
+        if kept + typed > MAX_INPUT {
+            return Err(format!(
+                "paste refused: a value is at most {MAX_INPUT} characters"
+            ));
+        }
+        if std::mem::take(&mut self.selected) {
+            self.text.clear();
+        }
+        self.text.extend(pasted.chars().filter(|c| !c.is_control()));
+        Ok(())
     }
 
     /// Delete the character before the cursor (or the whole selected pre-fill).
@@ -1007,6 +1048,17 @@ impl App {
         }
     }
 
+    /// Pasted text (one bracketed-paste event): into the value being typed, if any; elsewhere
+    /// it is ignored (a paste is never taken as keys).
+    pub fn paste(&mut self, text: &str) {
+        if let Some(input) = &mut self.input
+            && !matches!(input.target, InputTarget::Overwrite(_))
+            && let Err(why) = input.paste(text)
+        {
+            self.say(why, true);
+        }
+    }
+
     /// Handle one user action.
     pub fn update(&mut self, action: Action) -> Vec<Command> {
         if !matches!(action, Action::InputChar(_) | Action::InputBackspace) {
@@ -1046,8 +1098,10 @@ impl App {
                 Vec::new()
             }
             Action::InputChar(c) => {
-                if let Some(input) = &mut self.input {
-                    input.push(c);
+                if let Some(input) = &mut self.input
+                    && !input.push(c)
+                {
+                    self.say(format!("a value is at most {MAX_INPUT} characters"), true);
                 }
                 Vec::new()
             }
@@ -1859,6 +1913,40 @@ mod tests {
             None,
             "the up branch's late point is dropped"
         );
+    }
+
+    #[test]
+    fn the_value_editor_takes_at_most_max_input_characters_and_a_paste_whole() {
+        let mut a = app();
+        a.update(Action::StartEdit);
+        for _ in 0..MAX_INPUT {
+            a.update(Action::InputChar('1'));
+        }
+        assert_eq!(a.input.as_ref().map(|i| i.text.len()), Some(MAX_INPUT));
+        assert!(a.message.is_none());
+        a.update(Action::InputChar('1'));
+        assert_eq!(a.input.as_ref().map(|i| i.text.len()), Some(MAX_INPUT));
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|m| m.error && m.text.contains("64"))
+        );
+        // A paste replaces the selected pre-fill, without its line break; one too long (a
+        // megabyte) is refused whole and leaves the text as it was.
+        let mut b = app();
+        b.update(Action::StartEdit);
+        b.paste("4.25\n");
+        assert_eq!(b.input.as_ref().map(|i| i.text.as_str()), Some("4.25"));
+        b.paste(&"9".repeat(1 << 20));
+        assert_eq!(b.input.as_ref().map(|i| i.text.as_str()), Some("4.25"));
+        assert!(b.message.as_ref().is_some_and(|m| m.error));
+        b.paste(&"0".repeat(MAX_INPUT - 4));
+        assert_eq!(b.input.as_ref().map(|i| i.text.len()), Some(MAX_INPUT));
+        // Not editing: a paste does nothing.
+        let mut c = app();
+        let before = c.preset.clone();
+        c.paste("q");
+        assert!(!c.quit && c.preset == before && c.input.is_none());
     }
 
     #[test]

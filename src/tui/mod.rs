@@ -32,7 +32,8 @@ use app::{App, Command, Theme};
 pub enum Event {
     Input(ct::Event),
     Sim(Update),
-    /// SIGTERM, SIGHUP (a dropped SSH connection) or SIGINT: restore the terminal and exit.
+    /// One of the [`ENDING_SIGNALS`] (SIGTERM, SIGHUP: a dropped SSH connection, SIGINT,
+    /// SIGUSR1, …): restore the terminal and exit.
     Signal(i32),
 }
 
@@ -44,21 +45,32 @@ const SIGNAL_GRACE: Duration = Duration::from_millis(150);
 /// first; the other then leaves it alone).
 static RESTORED: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
 
-/// Leave the alternate screen and raw mode, once.
+/// Leave bracketed paste, the alternate screen and raw mode, once.
 fn restore_terminal() -> std::io::Result<()> {
     let mut done = RESTORED.lock().unwrap_or_else(|e| e.into_inner());
     if *done {
         return Ok(());
     }
     *done = true;
-    ratatui::try_restore()
+    let paste = ratatui::crossterm::execute!(std::io::stdout(), ct::DisableBracketedPaste);
+    ratatui::try_restore().and(paste)
 }
 
-/// Forward SIGTERM, SIGHUP, SIGINT and SIGQUIT into the UI's channel; if the UI has not restored the
-/// terminal within [`SIGNAL_GRACE`], restore it here and exit with 128 + the signal.
+/// The signals whose default action ends the process (and that a handler may catch): each one
+/// restores the terminal first, so none leaves it raw.
+const ENDING_SIGNALS: [i32; 12] = {
+    use signal_hook::consts::signal::*;
+    [
+        SIGTERM, SIGHUP, SIGINT, SIGQUIT, SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGPROF, SIGIO,
+        SIGXCPU, SIGXFSZ,
+    ]
+};
+
+/// Forward the [`ENDING_SIGNALS`] (SIGTERM, SIGHUP, SIGINT, SIGQUIT, SIGUSR1, …) into the UI's
+/// channel; if the UI has not restored the terminal within [`SIGNAL_GRACE`], restore it here and
+/// exit with 128 + the signal.
 fn forward_signals(tx: mpsc::Sender<Event>) -> Result<(), String> {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
-    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGQUIT])
+    let mut signals = signal_hook::iterator::Signals::new(ENDING_SIGNALS)
         .map_err(|e| format!("cannot handle signals: {e}"))?;
     std::thread::Builder::new()
         .name("rubscope-signals".into())
@@ -105,9 +117,15 @@ pub fn run(preset: Preset, theme: Theme, export_dir: Option<PathBuf>) -> Result<
         let _ = restore_terminal();
         format!("cannot set up the terminal: {e}")
     })?;
+    // A paste arrives as one event (not as keys, one per character).
+    if let Err(e) = ratatui::crossterm::execute!(std::io::stdout(), ct::EnableBracketedPaste) {
+        let _ = restore_terminal();
+        return Err(format!("cannot set up the terminal: {e}"));
+    }
     // After ratatui's hook (which restores the terminal and prints the message): remember it.
     let previous = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
+        let _ = ratatui::crossterm::execute!(std::io::stdout(), ct::DisableBracketedPaste);
         previous(info);
         PANICKED.store(true, Ordering::SeqCst);
     }));
@@ -196,6 +214,10 @@ fn handle(app: &mut App, worker: &Worker, ev: Event) -> bool {
                 let cmds = app.update(action);
                 execute(app, worker, cmds);
             }
+            true
+        }
+        Event::Input(ct::Event::Paste(text)) => {
+            app.paste(&text);
             true
         }
         Event::Input(ct::Event::Resize(w, h)) => {
