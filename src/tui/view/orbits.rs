@@ -369,10 +369,12 @@ pub(super) fn legend(
             .any(|p| p.stable == stable && inside(p.param, range))
     };
     let mut spans = vec![Span::raw(if short { " " } else { "  orbits" })];
+    let mut drawn_lines = !short;
     for (stable, mark, word) in [(true, " ━", " stable"), (false, " ┄", " unstable")] {
         if lines && any(stable) {
             spans.push(Span::raw(mark));
             spans.push(Span::raw(word));
+            drawn_lines = true;
         }
     }
     let style = mark_style(pal);
@@ -380,7 +382,8 @@ pub(super) fn legend(
         .into_iter()
         .filter(|k| kinds && marked(bifurcations, range).any(|b| b.kind == *k))
         .collect();
-    if !present.is_empty() {
+    // Two spaces between title items: after the line styles, or after the short prefix.
+    if !present.is_empty() && drawn_lines {
         spans.push(Span::raw(" "));
     }
     for k in present {
@@ -637,6 +640,11 @@ pub(super) mod tests {
             none, "  ━ stable",
             "only stable orbits and no marks below ω = 3, still in words"
         );
+        let marks_only: String = legend(&branches, &bifs, (2.0, 6.0), pal, true, [false, true])
+            .iter()
+            .map(|s| s.content.as_ref())
+            .collect();
+        assert_eq!(marks_only, "  ◆PD");
     }
 
     #[test]

@@ -101,8 +101,16 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
     let room = usize::from(inner.bottom().saturating_sub(y));
     // Short of room (80×24): the gauges of idle jobs go first, then those of finished ones (the
     // last first), then the branch line, then the gauges of running jobs, so the cursor's
-    // class, orbit, K and λ and the whole message stay.
-    for drop in [Keep::Idle, Keep::Done, Keep::Follow, Keep::Running] {
+    // class, orbit, K and λ and the whole message stay; only a message longer than all that
+    // (a long export path) takes the lines under the cursor's class too, last first, while it
+    // is shown (the next key clears it).
+    for drop in [
+        Keep::Idle,
+        Keep::Done,
+        Keep::Follow,
+        Keep::Running,
+        Keep::AtCursor,
+    ] {
         while status.len() + message.len() > room {
             let Some(i) = status.iter().rposition(|(_, k)| *k == drop) else {
                 break;
@@ -119,7 +127,10 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
                 .iter()
                 .position(|(_, k)| *k == Keep::Cursor)
                 .map_or(status.len(), |i| i + 1);
-            status.splice(at..at, r.into_iter().map(|l| (Line::from(l), Keep::Always)));
+            status.splice(
+                at..at,
+                r.into_iter().map(|l| (Line::from(l), Keep::AtCursor)),
+            );
         }
     }
     let status: Vec<Line> = status.into_iter().map(|(l, _)| l).collect();
@@ -335,9 +346,11 @@ enum Keep {
     Running,
     /// The branch the analysis follows.
     Follow,
-    /// The "ω = … class" line.
+    /// The "ω = … class" line (never dropped).
     Cursor,
-    Always,
+    /// What is known at the cursor (orbit, K and λ, r): dropped only for a message that needs
+    /// the rows.
+    AtCursor,
 }
 
 /// The job gauges, the cursor's class (periodic, quasi-periodic, chaotic), the continued orbit
@@ -358,7 +371,7 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
     let motion = panel.motion.clone().unwrap_or_else(|| "…".to_string());
     let at = format!("ω = {}", plot::fixed(panel.cursor, 3));
     for (i, l) in plot::pack(&[&at, &motion], "  ", w).into_iter().enumerate() {
-        let keep = if i == 0 { Keep::Cursor } else { Keep::Always };
+        let keep = if i == 0 { Keep::Cursor } else { Keep::AtCursor };
         lines.push((Line::from(l), keep));
     }
     // On a located bifurcation: that orbit's own multipliers there (|μ|max 1 at a doubling),
@@ -396,7 +409,7 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
             plot::pack(&[&format!("period-{period}"), &brief, &mu], " ", w)
         };
         for l in text {
-            lines.push((Line::from(l), Keep::Always));
+            lines.push((Line::from(l), Keep::AtCursor));
         }
     }
 
@@ -409,7 +422,7 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
         .analysis
         .lambda
         .map_or_else(|| "…".to_string(), |l| plot::fixed(l, 3).replace('-', "−"));
-    lines.push((Line::from(format!("K = {k}  λ = {lambda}")), Keep::Always));
+    lines.push((Line::from(format!("K = {k}  λ = {lambda}")), Keep::AtCursor));
     let start = if panel.analysis.from_branch {
         "from branch"
     } else {

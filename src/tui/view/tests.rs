@@ -1557,6 +1557,18 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
 }
 
 #[test]
+fn a_long_message_is_shown_whole_at_80_by_24() {
+    // An export's status line names the full path: it takes the rows under the class.
+    let mut a = app();
+    a.message = Some(Message {
+        text: "exported 11 files to /tmp/exp-out/rubscope-export-20261222-055128-w4.773-up-partial — partial: K–ω 79/91 points (the end)".into(),
+        error: false,
+    });
+    let t = text(&screen(&a, 80, 24));
+    assert!(t.contains("(the end)") && t.contains("ω = 5.500"), "{t}");
+}
+
+#[test]
 fn on_a_located_bifurcation_the_panel_shows_its_own_multipliers() {
     let f = orbits::first_doubling_family();
     let pd = f
