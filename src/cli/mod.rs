@@ -451,7 +451,9 @@ pub fn load_preset(args: &PresetArgs) -> CliResult<(Preset, Source)> {
 /// Open the explorer on the chosen preset.
 pub fn explore(cli: &Cli) -> CliResult {
     let (preset, _) = load_preset(&cli.preset)?;
-    crate::tui::run(preset, cli.theme(), cli.export_dir.clone())
+    // The preset as named, before --set: what the explorer compares against ("modified from").
+    let (loaded, _) = Preset::load(cli.preset.spec())?;
+    crate::tui::run(preset, loaded, cli.theme(), cli.export_dir.clone())
         .map_err(|message| CliError { message, code: 2 })
 }
 

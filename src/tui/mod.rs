@@ -95,8 +95,14 @@ impl From<Update> for Event {
 /// Set by the panic hook: a thread panicked (the terminal is already restored).
 static PANICKED: AtomicBool = AtomicBool::new(false);
 
-/// Run the explorer until the user quits. Errors are one line for stderr.
-pub fn run(preset: Preset, theme: Theme, export_dir: Option<PathBuf>) -> Result<(), String> {
+/// Run the explorer on `preset` (the `loaded` one with the command line's `--set`) until the
+/// user quits. Errors are one line for stderr.
+pub fn run(
+    preset: Preset,
+    loaded: Preset,
+    theme: Theme,
+    export_dir: Option<PathBuf>,
+) -> Result<(), String> {
     let export_dir = export_dir.unwrap_or_else(|| PathBuf::from("."));
     if !export_dir.is_dir() {
         return Err(format!(
@@ -142,6 +148,8 @@ pub fn run(preset: Preset, theme: Theme, export_dir: Option<PathBuf>) -> Result<
         .map_err(|e| format!("cannot start the input thread: {e}"))?;
 
     let mut app = App::new(preset, theme);
+    // Parameters set on the command line (--set) are changes from the named preset.
+    app.baseline = loaded;
     app.export_dir = export_dir;
     app.screen = terminal.size().ok().map(|s| (s.width, s.height));
     let cmds = app.start();
