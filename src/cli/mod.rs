@@ -44,6 +44,11 @@ pub struct Cli {
     #[arg(long, global = true, value_enum)]
     pub marker: Option<MarkerArg>,
 
+    /// The folder the explorer writes its exports (`e`) and figures (`E`) into; default the
+    /// current folder.
+    #[arg(long, value_name = "FOLDER")]
+    pub export_dir: Option<std::path::PathBuf>,
+
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -483,7 +488,10 @@ pub fn load_preset(args: &PresetArgs) -> CliResult<(Preset, Source)> {
 /// Open the explorer on the chosen preset.
 pub fn explore(cli: &Cli) -> CliResult {
     let (preset, _) = load_preset(&cli.preset)?;
-    crate::tui::run(preset, cli.theme()).map_err(|message| CliError { message, code: 2 })
+    // The preset as named, before --set: what the explorer compares against ("modified from").
+    let (loaded, _) = Preset::load(cli.preset.spec())?;
+    crate::tui::run(preset, loaded, cli.theme(), cli.export_dir.clone())
+        .map_err(|message| CliError { message, code: 2 })
 }
 
 fn render(args: &RenderArgs, cli: &Cli) -> CliResult {

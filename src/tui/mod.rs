@@ -14,6 +14,7 @@ pub mod store;
 pub mod view;
 
 use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::{Duration, Instant};
@@ -31,7 +32,8 @@ use app::{App, Command, Theme};
 pub enum Event {
     Input(ct::Event),
     Sim(Update),
-    /// SIGTERM, SIGHUP (a dropped SSH connection) or SIGINT: restore the terminal and exit.
+    /// One of the [`ENDING_SIGNALS`] (SIGTERM, SIGHUP: a dropped SSH connection, SIGINT,
+    /// SIGUSR1, …): restore the terminal and exit.
     Signal(i32),
 }
 
@@ -43,21 +45,32 @@ const SIGNAL_GRACE: Duration = Duration::from_millis(150);
 /// first; the other then leaves it alone).
 static RESTORED: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
 
-/// Leave the alternate screen and raw mode, once.
+/// Leave bracketed paste, the alternate screen and raw mode, once.
 fn restore_terminal() -> std::io::Result<()> {
     let mut done = RESTORED.lock().unwrap_or_else(|e| e.into_inner());
     if *done {
         return Ok(());
     }
     *done = true;
-    ratatui::try_restore()
+    let paste = ratatui::crossterm::execute!(std::io::stdout(), ct::DisableBracketedPaste);
+    ratatui::try_restore().and(paste)
 }
 
-/// Forward SIGTERM, SIGHUP, SIGINT and SIGQUIT into the UI's channel; if the UI has not restored the
-/// terminal within [`SIGNAL_GRACE`], restore it here and exit with 128 + the signal.
+/// The signals whose default action ends the process (and that a handler may catch): each one
+/// restores the terminal first, so none leaves it raw.
+const ENDING_SIGNALS: [i32; 12] = {
+    use signal_hook::consts::signal::*;
+    [
+        SIGTERM, SIGHUP, SIGINT, SIGQUIT, SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGPROF, SIGIO,
+        SIGXCPU, SIGXFSZ,
+    ]
+};
+
+/// Forward the [`ENDING_SIGNALS`] (SIGTERM, SIGHUP, SIGINT, SIGQUIT, SIGUSR1, …) into the UI's
+/// channel; if the UI has not restored the terminal within [`SIGNAL_GRACE`], restore it here and
+/// exit with 128 + the signal.
 fn forward_signals(tx: mpsc::Sender<Event>) -> Result<(), String> {
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
-    let mut signals = signal_hook::iterator::Signals::new([SIGTERM, SIGHUP, SIGINT, SIGQUIT])
+    let mut signals = signal_hook::iterator::Signals::new(ENDING_SIGNALS)
         .map_err(|e| format!("cannot handle signals: {e}"))?;
     std::thread::Builder::new()
         .name("rubscope-signals".into())
@@ -82,8 +95,21 @@ impl From<Update> for Event {
 /// Set by the panic hook: a thread panicked (the terminal is already restored).
 static PANICKED: AtomicBool = AtomicBool::new(false);
 
-/// Run the explorer until the user quits. Errors are one line for stderr.
-pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
+/// Run the explorer on `preset` (the `loaded` one with the command line's `--set`) until the
+/// user quits. Errors are one line for stderr.
+pub fn run(
+    preset: Preset,
+    loaded: Preset,
+    theme: Theme,
+    export_dir: Option<PathBuf>,
+) -> Result<(), String> {
+    let export_dir = export_dir.unwrap_or_else(|| PathBuf::from("."));
+    if !export_dir.is_dir() {
+        return Err(format!(
+            "--export-dir {}: not a folder (create it first)",
+            export::full_path(&export_dir).display()
+        ));
+    }
     if !std::io::stdin().is_terminal() || !std::io::stdout().is_terminal() {
         return Err(
             "the explorer needs a terminal (stdin and stdout are not a TTY); use a subcommand instead, e.g. `rubscope render bifurcation` or `rubscope sweep` (see rubscope --help)"
@@ -97,9 +123,15 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
         let _ = restore_terminal();
         format!("cannot set up the terminal: {e}")
     })?;
+    // A paste arrives as one event (not as keys, one per character).
+    if let Err(e) = ratatui::crossterm::execute!(std::io::stdout(), ct::EnableBracketedPaste) {
+        let _ = restore_terminal();
+        return Err(format!("cannot set up the terminal: {e}"));
+    }
     // After ratatui's hook (which restores the terminal and prints the message): remember it.
     let previous = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
+        let _ = ratatui::crossterm::execute!(std::io::stdout(), ct::DisableBracketedPaste);
         previous(info);
         PANICKED.store(true, Ordering::SeqCst);
     }));
@@ -116,6 +148,9 @@ pub fn run(preset: Preset, theme: Theme) -> Result<(), String> {
         .map_err(|e| format!("cannot start the input thread: {e}"))?;
 
     let mut app = App::new(preset, theme);
+    // Parameters set on the command line (--set) are changes from the named preset.
+    app.baseline = loaded;
+    app.export_dir = export_dir;
     app.screen = terminal.size().ok().map(|s| (s.width, s.height));
     let cmds = app.start();
     execute(&mut app, &worker, cmds);
@@ -187,6 +222,10 @@ fn handle(app: &mut App, worker: &Worker, ev: Event) -> bool {
                 let cmds = app.update(action);
                 execute(app, worker, cmds);
             }
+            true
+        }
+        Event::Input(ct::Event::Paste(text)) => {
+            app.paste(&text);
             true
         }
         Event::Input(ct::Event::Resize(w, h)) => {
@@ -430,7 +469,8 @@ fn drive(
     Ok(())
 }
 
-/// `E`: the panels on screen as SVG files in the current folder, named after the panel, the
+/// `E`: the panels on screen as SVG files in the export folder (`--export-dir`, else the
+/// current folder), named after the panel, the
 /// cursor's ω and the followed branch (`rubscope-phase-w3.600-up.svg`; `-2`, `-3`, … if taken).
 fn export_figures(app: &App) -> app::Message {
     let mut written = Vec::new();
@@ -444,14 +484,14 @@ fn export_figures(app: &App) -> app::Message {
             }
         };
         let base = format!("rubscope-{name}-w{:.3}-{}", app.cursor(), app.follow);
-        let mut path = std::path::PathBuf::from(format!("{base}.svg"));
+        let mut path = app.export_dir.join(format!("{base}.svg"));
         let mut n = 2;
         while path.exists() {
-            path = std::path::PathBuf::from(format!("{base}-{n}.svg"));
+            path = app.export_dir.join(format!("{base}-{n}.svg"));
             n += 1;
         }
         match fig.write(&path, rubscope::figure::FileFormat::Svg) {
-            Ok(_) => written.push(path.display().to_string()),
+            Ok(_) => written.push(export::full_path(&path).display().to_string()),
             Err(e) => skipped.push(format!("{name}: {}", e.0)),
         }
     }
