@@ -733,18 +733,20 @@ fn lyapunov_and_k_classify_the_papers_chaotic_case() {
     for l in text.lines().skip(1) {
         let f: Vec<&str> = l.split(',').collect();
         let lambda: f64 = f[6].parse().unwrap();
-        let expected = if f[3].is_empty() {
+        // |λ| ≤ 0.02 is quasi-periodic only with a torus in the section, which the file does not
+        // record: there either class obeys the rule.
+        let expected: &[&str] = if f[3].is_empty() {
             if lambda > 0.02 {
-                "chaotic"
+                &["chaotic"]
             } else if lambda >= -0.02 {
-                "quasi-periodic"
+                &["quasi-periodic", "aperiodic"]
             } else {
-                "aperiodic"
+                &["aperiodic"]
             }
         } else {
-            "periodic"
+            &["periodic"]
         };
-        assert_eq!(f[2], expected, "{l}");
+        assert!(expected.contains(&f[2]), "{l}");
     }
     fails(
         &[
@@ -820,7 +822,7 @@ fn render_atlas_draws_the_explorers_atlas_as_letters_with_its_legend() {
     let lines: Vec<&str> = map.lines().collect();
     assert!(lines[0].contains("Chaos atlas ω × μ · up branch"), "{map}");
     assert!(
-        lines[1].starts_with("│ω ") && lines[1].contains("μ "),
+        lines[1].starts_with("│+ ω ") && lines[1].contains("μ "),
         "{map}"
     );
     assert!(
