@@ -127,10 +127,7 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
         )));
     }
     let needs = match args.name {
-        FigureName::Bifurcation => Needs {
-            sweeps: true,
-            ..Needs::default()
-        },
+        FigureName::Bifurcation => Needs::of(crate::tui::view::Panel::Bifurcation),
         FigureName::KOmega => Needs {
             sweeps: true,
             k_omega: true,
@@ -166,7 +163,12 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
         };
         app = compute(preset.clone(), THEME, direction(branch), needs).map_err(failed)?;
     }
-    let provenance = provenance(&preset, preset_args, branch, args.name);
+    let provenance = provenance(
+        &preset,
+        &from_command_line(&preset, preset_args),
+        branch,
+        args.name,
+    );
     let fig = match args.name {
         FigureName::Bifurcation => bifurcation(&app, &provenance),
         FigureName::Phase => paper::phase(&orbit(&app)?, &provenance),
@@ -190,11 +192,8 @@ pub fn screen_figures(app: &App) -> Vec<(&'static str, Result<Figure, String>)> 
         Direction::Up => Branch::Up,
         Direction::Down => Branch::Down,
     };
-    let args = PresetArgs {
-        preset: None,
-        sets: Vec::new(),
-    };
-    let prov = |name| provenance(&app.preset, &args, branch, name);
+    let origin = from_explorer(app);
+    let prov = |name| provenance(&app.preset, &origin, branch, name);
     let text = |e: CliError| e.message;
     let mut out: Vec<(&'static str, Result<Figure, String>)> = vec![(
         "bifurcation",
@@ -258,12 +257,47 @@ fn write(fig: &Figure, path: &Path, format: FileFormat) -> CliResult {
     Ok(())
 }
 
+/// The bifurcation diagram as the explorer draws it: the shown sweeps, the continued orbits and
+/// their marks (once the family is computed), the cursor.
 fn bifurcation(app: &App, provenance: &[String]) -> Figure {
+    use crate::tui::app::JobState;
+    use crate::tui::view::orbits::{Mark, marked, strands};
+    use rubscope::worker::JobKind;
     let level = app.results.level();
+    let range = level.range();
+    let sweep = |d: Direction| {
+        if app.shown.shows(d) {
+            level.branches[d].points.as_slice()
+        } else {
+            &[]
+        }
+    };
+    let family = level.family.as_ref();
+    let strands: Vec<_> = family
+        .iter()
+        .flat_map(|f| f.branches.iter().flat_map(strands))
+        .collect();
+    let marks: Vec<Mark> = family
+        .iter()
+        .flat_map(|f| f.bifurcations.iter().map(Mark::from))
+        .collect();
+    let marks: Vec<_> = marked(&marks, range)
+        .map(|m| (m.kind, m.param, m.r))
+        .collect();
+    let orbits_missing = match &app.jobs[JobKind::Orbits] {
+        JobState::Failed(why) => Some(format!("their continuation failed ({why})")),
+        _ => None,
+    };
     paper::bifurcation(
-        &level.branches[Direction::Up].points,
-        &level.branches[Direction::Down].points,
-        level.range(),
+        sweep(Direction::Up),
+        sweep(Direction::Down),
+        range,
+        &paper::DiagramOverlay {
+            strands: &strands,
+            marks: &marks,
+            cursor: Some(app.cursor()),
+            orbits_missing,
+        },
         provenance,
     )
 }
@@ -433,14 +467,14 @@ fn paper_figures(args: &FigureArgs, preset: &Preset, preset_args: &PresetArgs) -
         FormatArg::Svg => FileFormat::Svg,
         FormatArg::Png => FileFormat::Png,
     };
+    // Fig. 2 as `figure bifurcation` draws it (with the continued orbits), Fig. 5 on the branch.
     let whole = compute(
         preset.clone(),
         THEME,
         Some(d),
         Needs {
-            sweeps: true,
             k_omega: true,
-            ..Needs::default()
+            ..Needs::of(crate::tui::view::Panel::Bifurcation)
         },
     )
     .map_err(failed)?;
@@ -449,7 +483,8 @@ fn paper_figures(args: &FigureArgs, preset: &Preset, preset_args: &PresetArgs) -
         .map(|&w| compute_analysis_at(&whole, w).map_err(failed))
         .collect::<CliResult<_>>()?;
     let name = |n: u8| dir.join(format!("fig{n}.{}", format.extension()));
-    let prov = |f: FigureName| provenance(preset, preset_args, args.branch, f);
+    let origin = from_command_line(preset, preset_args);
+    let prov = |f: FigureName| provenance(preset, &origin, args.branch, f);
 
     write(
         &bifurcation(&whole, &prov(FigureName::Bifurcation)),
@@ -481,19 +516,44 @@ fn paper_figures(args: &FigureArgs, preset: &Preset, preset_args: &PresetArgs) -
     )
 }
 
-/// The caption lines after the figure's description: the preset and its overrides, the
-/// parameters, the sweep, the branch, and (for the 0-1 figures) the test's settings.
-fn provenance(preset: &Preset, args: &PresetArgs, branch: Branch, name: FigureName) -> Vec<String> {
+/// Where the parameters of a `rubscope figure` come from: "preset paper", "preset paper with
+/// --set mu=0.3".
+fn from_command_line(preset: &Preset, args: &PresetArgs) -> String {
+    if args.sets.is_empty() {
+        format!("preset {}", preset.name)
+    } else {
+        format!(
+            "preset {} with --set {}",
+            preset.name,
+            args.sets.join(" --set ")
+        )
+    }
+}
+
+/// Where the explorer's parameters come from: "preset paper", or once changed there "preset
+/// paper modified in the explorer (μ 0.200 → 0.300)" ([`App::changes`]).
+fn from_explorer(app: &App) -> String {
+    let changes = app.changes();
+    match (changes.is_empty(), app.modified()) {
+        (true, false) => format!("preset {}", app.baseline.name),
+        (true, true) => format!("preset {} modified in the explorer", app.baseline.name),
+        (false, _) => format!(
+            "preset {} modified in the explorer ({})",
+            app.baseline.name,
+            changes.join(", ")
+        ),
+    }
+}
+
+/// The caption lines after the figure's description: where the parameters come from
+/// (`origin`, see [`from_command_line`] and [`from_explorer`]), the parameters, the sweep, the
+/// branch, and (for the 0-1 figures) the test's settings.
+fn provenance(preset: &Preset, origin: &str, branch: Branch, name: FigureName) -> Vec<String> {
     let m = &preset.model;
     let s = &preset.sweep;
     let i = &preset.integrator;
     let z = &preset.zero_one;
     let g = paper::short;
-    let sets = if args.sets.is_empty() {
-        String::new()
-    } else {
-        format!(" with --set {}", args.sets.join(" --set "))
-    };
     let start = match (name, branch) {
         (FigureName::Bifurcation, _) => "both sweeps start at rest at their ends".to_string(),
         (_, Branch::Rest) => format!("started at rest at ω = {}", g(m.omega, 4)),
@@ -507,11 +567,10 @@ fn provenance(preset: &Preset, args: &PresetArgs, branch: Branch, name: FigureNa
         ),
     };
     let mut lines = vec![format!(
-        "rubscope {}, preset {}{sets}: u = {}, ζ = {}, g′ = {}, μ = {}, ω_s = {}, γ = {}; \
+        "rubscope {}, {origin}: u = {}, ζ = {}, g′ = {}, μ = {}, ω_s = {}, γ = {}; \
              sweep ω {}–{} in {} steps, {} transient (ended early once periodic to {:e}) and {} \
              recorded periods at each ω ({}); {} rtol = {:e}, atol = {:e}; {start}.",
         env!("CARGO_PKG_VERSION"),
-        preset.name,
         g(m.u, 6),
         g(m.zeta, 6),
         g(m.g, 6),
@@ -573,6 +632,78 @@ mod screen_tests {
         assert_eq!(names(&app), vec!["bifurcation", "floquet", "k-omega"]);
         let why = screen_figures(&app)[1].1.as_ref().err().cloned();
         assert!(why.is_some_and(|w| w.contains("no periodic orbit")));
+    }
+
+    #[test]
+    fn e_and_figure_bifurcation_draw_the_continued_orbits_their_marks_and_the_cursor() {
+        use rubscope::figure::{Mark as Drawn, Marker};
+        use rubscope::orbit::BifurcationKind;
+        let family = crate::tui::view::orbits::first_doubling_family().clone();
+        // The located period doublings, as (ω, r of the first stroboscopic point there),
+        // straight from the family.
+        let doublings: Vec<(f64, f64)> = family
+            .bifurcations
+            .iter()
+            .filter(|b| b.kind == BifurcationKind::PeriodDoubling)
+            .map(|b| (b.param, b.state[0].hypot(b.state[1])))
+            .collect();
+        assert!(!doublings.is_empty(), "the fixture has its first doubling");
+        let mut app = App::new(Preset::default(), THEME);
+        app.preset.model.omega = 4.55;
+        app.results.root.family = Some(family.clone());
+        let fig = bifurcation(&app, &[]);
+        let series = &fig.panels[0].series;
+        let by_label = |l: &str| series.iter().find(|s| s.label.as_deref() == Some(l));
+        let pd = by_label("period doubling (PD)").expect("a PD legend entry");
+        assert_eq!(pd.points, doublings);
+        assert!(matches!(
+            pd.mark,
+            Drawn::Points {
+                marker: Marker::Diamond,
+                ..
+            }
+        ));
+        // Stable parts solid, unstable dashed, each named once in the legend.
+        let stable = by_label("stable periodic orbit (continued)").expect("stable");
+        let unstable = by_label("unstable periodic orbit (continued)").expect("unstable");
+        assert!(matches!(stable.mark, Drawn::Line { dashed: false, .. }));
+        assert!(matches!(unstable.mark, Drawn::Line { dashed: true, .. }));
+        // Every branch point's r is on some strand (k strands for a period-k branch).
+        let on_strands: usize = series
+            .iter()
+            .filter(|s| s.colour == rubscope::figure::colour::BLACK)
+            .map(|s| s.points.len())
+            .sum();
+        let branch_points: usize = family
+            .branches
+            .iter()
+            .map(|b| b.points.len() * b.period)
+            .sum();
+        assert!(
+            on_strands >= branch_points,
+            "{on_strands} < {branch_points}"
+        );
+        let cursor = by_label("cursor ω = 4.55").expect("the cursor");
+        assert!(cursor.points.iter().all(|p| p.0 == 4.55));
+        assert!(
+            fig.caption[0].contains("dashed where unstable"),
+            "{:?}",
+            fig.caption
+        );
+    }
+
+    #[test]
+    fn e_says_the_preset_was_modified_and_what_changed() {
+        let mut app = App::new(Preset::default(), THEME);
+        let caption = |app: &App| screen_figures(app)[0].1.clone().unwrap().caption[1].clone();
+        assert!(caption(&app).contains("preset paper:"), "{}", caption(&app));
+        app.preset.model.mu = 0.3;
+        let text = caption(&app);
+        assert!(
+            text.contains("preset paper modified in the explorer (μ 0.200 → 0.300)"),
+            "{text}"
+        );
+        assert!(text.contains("μ = 0.3"), "{text}");
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
-use plotters::element::{Circle, DashedPathElement, PathElement, Rectangle, Text};
+use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
 use plotters::prelude::{DrawingArea, IntoDrawingArea, SVGBackend};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{
@@ -591,6 +591,28 @@ fn draw_marker(
             [(at.0 - r, at.1 - r), (at.0 + r, at.1 + r)],
             colour.filled(),
         )),
+        Marker::Diamond => root.draw(&Polygon::new(
+            vec![
+                (at.0, at.1 - r),
+                (at.0 + r, at.1),
+                (at.0, at.1 + r),
+                (at.0 - r, at.1),
+            ],
+            colour.filled(),
+        )),
+        Marker::Cross => {
+            let style = colour.stroke_width((radius / 3).max(2));
+            root.draw(&PathElement::new(
+                vec![(at.0 - r, at.1 - r), (at.0 + r, at.1 + r)],
+                style,
+            ))
+            .and_then(|()| {
+                root.draw(&PathElement::new(
+                    vec![(at.0 - r, at.1 + r), (at.0 + r, at.1 - r)],
+                    style,
+                ))
+            })
+        }
     }
     .map_err(err)
 }

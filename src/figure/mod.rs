@@ -110,6 +110,10 @@ pub enum Marker {
     Ring,
     /// A filled square.
     Square,
+    /// A filled diamond (a square on its corner).
+    Diamond,
+    /// A diagonal cross ×.
+    Cross,
 }
 
 /// How a series is drawn.

@@ -277,14 +277,16 @@ pub struct Needs {
     pub analysis: bool,
     /// K against ω along the followed branch.
     pub k_omega: bool,
-    /// The periodic-orbit family over the range (after both sweeps; the slowest job).
+    /// The periodic-orbit family over the range (after both sweeps; the slowest job): the
+    /// continued branches and bifurcation marks of the diagram, the Floquet view's nearest orbit.
     pub orbits: bool,
     /// The chaos atlas (on its own: it needs no sweep).
     pub atlas: bool,
 }
 
 impl Needs {
-    /// What `panel` draws.
+    /// What `panel` draws: everything the explorer shows in it (the bifurcation diagram with the
+    /// continued orbits and their marks, as on screen once both sweeps are done).
     pub fn of(panel: view::Panel) -> Needs {
         use view::Panel;
         Needs {
@@ -297,7 +299,7 @@ impl Needs {
                 Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
             ),
             k_omega: panel == Panel::KOmega,
-            orbits: panel == Panel::Floquet,
+            orbits: matches!(panel, Panel::Bifurcation | Panel::Floquet),
             atlas: panel == Panel::Atlas,
         }
     }
@@ -408,6 +410,8 @@ fn drive(
             Job::Cancel(_) => false,
         };
         if !wanted {
+            // Never run here: its gauge says so ("–"), not "starting 0%".
+            app.jobs[ticket.kind] = app::JobState::Idle;
             continue;
         }
         let cancel = CancelToken::new();
@@ -421,7 +425,11 @@ fn drive(
             !reached
         });
         for u in updates.into_inner().unwrap_or_default() {
-            if let Report::Failed { message } = &u.report {
+            // The orbit family is drawn over the sweeps: its failure is shown (as the explorer
+            // shows it), the rest stands; any other job's failure ends the run.
+            if let Report::Failed { message } = &u.report
+                && u.ticket.kind != rubscope::worker::JobKind::Orbits
+            {
                 return Err(message.clone());
             }
             queue.extend(app.apply(u));

@@ -183,7 +183,7 @@ impl Shape for Dotted<'_> {
 
 /// The strands of a branch: for each of its k stroboscopic points, the runs of (param, r) with
 /// one stability, as (stable, points); consecutive runs share their end point.
-pub(super) fn strands(branch: &Branch) -> Vec<(bool, Vec<(f64, f64)>)> {
+pub(crate) fn strands(branch: &Branch) -> Vec<(bool, Vec<(f64, f64)>)> {
     let mut out = Vec::new();
     for i in 0..branch.period {
         let at = |p: &BranchPoint| p.points.get(i).map(|s| (p.param, radius(s)));
