@@ -13,7 +13,7 @@ use rubscope::analysis::sweep::Direction;
 use rubscope::figure::{Figure, FileFormat, paper};
 use rubscope::preset::Preset;
 
-use super::{Branch, CliError, CliResult, PresetArgs, load_preset};
+use super::{Branch, CliError, CliResult, PresetArgs, load_preset, setting_error};
 use crate::tui::app::{App, PlotMarker, Theme};
 use crate::tui::{Needs, compute, compute_analysis_at};
 
@@ -34,6 +34,11 @@ pub struct FigureArgs {
     /// starts the analysis views at rest instead. The diagram always shows both sweeps.
     #[arg(long, value_enum, default_value_t = Branch::Up)]
     pub branch: Branch,
+    /// Rotation speed, as for `orbit`: the ω of the analysis figures (phase, spectrum, pq, msd,
+    /// orbit-xy, floquet) and of the bifurcation diagram's cursor (default: the preset's
+    /// model.omega). Refused for k-omega and paper, which draw no single ω.
+    #[arg(long, allow_hyphen_values = true)]
+    pub omega: Option<f64>,
     /// For paper: the format of the four files.
     #[arg(long, value_enum, default_value_t = FormatArg::Svg)]
     pub format: FormatArg,
@@ -97,7 +102,26 @@ const THEME: Theme = Theme {
 };
 
 pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
-    let (preset, _) = load_preset(preset_args)?;
+    let (mut preset, _) = load_preset(preset_args)?;
+    if let Some(w) = args.omega {
+        match args.name {
+            FigureName::KOmega => {
+                return Err(usage(
+                    "--omega: figure k-omega draws K over the sweep range, at no single ω (set sweep.from and sweep.to)",
+                ));
+            }
+            FigureName::Paper => {
+                return Err(usage(
+                    "--omega: figure paper draws ω = 3.6, 4.5 and 5.5 (use figure phase, spectrum, pq or msd --omega W for another ω)",
+                ));
+            }
+            _ => {}
+        }
+        preset.model.omega = w;
+        preset
+            .validate()
+            .map_err(|e| setting_error(&e, &[("model.omega", true)]))?;
+    }
     let branch = args.branch;
     if args.name == FigureName::Paper {
         return paper_figures(args, &preset, preset_args);
