@@ -298,6 +298,29 @@ fn files_are_written_whole_and_named_by_their_extension() {
 }
 
 #[test]
+fn text_with_control_characters_markup_and_bidi_overrides_still_makes_valid_svg_and_png() {
+    // What a preset name or description may hold: control characters, markup, U+202E.
+    let hostile = "evil\u{1}\u{1b}[31m\u{7} <b>&amp; \u{202E}txt.exe\nend";
+    let mut fig = lattice_and_line(3, 3);
+    fig.caption = vec![format!("preset {hostile}")];
+    fig.panels[0].title = hostile.into();
+    fig.panels[0].series[0].label = Some(hostile.into());
+    let (text, _) = fig.to_svg().unwrap();
+    // Parses as XML (roxmltree refuses control characters) …
+    let svg = Svg::parse(text);
+    let all = svg.all_text();
+    // … with the markup as text, and nothing that is not drawable.
+    assert!(all.contains("<b>&amp;"), "{all}");
+    assert!(
+        !all.chars().any(|c| c.is_control() || c == '\u{202E}'),
+        "{all:?}"
+    );
+    assert!(all.contains("evil\u{FFFD}\u{FFFD}[31m\u{FFFD}"), "{all:?}");
+    let (png, _) = fig.to_png().expect("the PNG renders");
+    assert_eq!(decode_png(&png).0, fig.size.0);
+}
+
+#[test]
 fn the_msd_figure_has_its_least_squares_lines_and_k_prime() {
     // M_c(n) = 2 n (diffusion) and M_c(n) bounded: the least-squares slopes are 2 and 0.
     let diffusive: Vec<(f64, f64)> = (1..=400).map(|n| (n as f64, 2.0 * n as f64)).collect();
@@ -323,12 +346,42 @@ fn the_msd_figure_has_its_least_squares_lines_and_k_prime() {
         .to_svg()
         .unwrap();
     let svg = Svg::parse(text);
-    for t in ["slope 2", "slope 0", "K′c(400) = 1.12", "from a test"] {
+    for t in [
+        "ω = 4.5: least squares a·n + b, slope a = 0",
+        "ω = 5.5: least squares a·n + b, slope a = 2",
+        "K′c(400) = 1.12",
+        "from a test",
+    ] {
         assert!(svg.all_text().contains(t), "{t} missing: {:?}", svg.texts());
     }
     // Panel (a): M_c curves and two fit lines; panel (b): K′_c from n = 2 on.
     assert_eq!(drawn.counts.len(), 2);
     assert_eq!(drawn.counts[1], vec![399, 399]);
+    // Both curves are visible: M = 1.5 and M = 2n up to 800 on a log axis (on a linear 0–800
+    // axis the bounded one is a line on the floor), each over a decade or more of the height.
+    let panel = paper::msd_panel("", &cases);
+    assert_eq!(panel.y.scale, rubscope::figure::Scale::Log10);
+    let (lo, hi) = panel.y.range;
+    assert!(lo <= 1.5 && hi >= 800.0 && hi / 1.5 > 100.0);
+    // Each fit line is dashed in its own colour, darker than its curve's, never the same.
+    let fits: Vec<&Series> = panel
+        .series
+        .iter()
+        .filter(|s| matches!(s.mark, Mark::Line { dashed: true, .. }))
+        .collect();
+    assert_eq!(fits.len(), 2);
+    assert_ne!(fits[0].colour, fits[1].colour);
+    for (fit, curve) in fits.iter().zip(panel.series.iter().step_by(2)) {
+        let sum = |c: Rgb| u32::from(c.0) + u32::from(c.1) + u32::from(c.2);
+        assert!(sum(fit.colour) < sum(curve.colour), "darker than its curve");
+    }
+    // The fit of M = 2n lies on it at every drawn vertex.
+    assert!(
+        fits[1]
+            .points
+            .iter()
+            .all(|p| (p.1 - 2.0 * p.0).abs() < 1e-9 * p.0)
+    );
 }
 
 /// The centre and radius (canvas units) of a closed polyline meant as a circle, and the largest
@@ -488,17 +541,24 @@ fn figure_phase_draws_the_explorers_up_branch_as_svg_and_png() {
     let dir = temp_dir("phase");
     let svg_path = dir.join("phase.svg");
     let png_path = dir.join("phase.png");
-    // ω = 3.3: chaotic on the up branch, period-1 from rest.
-    for p in [&svg_path, &png_path] {
-        ok(&[
-            "--set",
-            "omega=3.3",
-            "figure",
-            "phase",
-            "-o",
-            p.to_str().unwrap(),
-        ]);
-    }
+    // ω = 3.3: chaotic on the up branch, period-1 from rest; `--omega` as for `orbit`, and the
+    // same as `--set omega` (the SVG is checked against `render --set omega=3.3`).
+    ok(&[
+        "figure",
+        "phase",
+        "--omega",
+        "3.3",
+        "-o",
+        svg_path.to_str().unwrap(),
+    ]);
+    ok(&[
+        "--set",
+        "omega=3.3",
+        "figure",
+        "phase",
+        "-o",
+        png_path.to_str().unwrap(),
+    ]);
     let svg = Svg::read(&svg_path);
     let shown = ok(&["--set", "omega=3.3", "render", "phase", "--height", "8"]);
     // The explorer tells the not-periodic section apart by λ: chaotic here, and so does the
@@ -514,13 +574,7 @@ fn figure_phase_draws_the_explorers_up_branch_as_svg_and_png() {
         "8 stroboscopic points and the legend's"
     );
     let caption = svg.all_text();
-    for t in [
-        "preset paper",
-        "omega=3.3",
-        "up sweep's state at ω = 3.3",
-        "r",
-        "ṙ",
-    ] {
+    for t in ["preset paper", "up sweep's state at ω = 3.3", "r", "ṙ"] {
         assert!(caption.contains(t), "{t}: {caption}");
     }
     let img = decode_png(&std::fs::read(&png_path).unwrap());
@@ -630,7 +684,7 @@ fn figure_paper_writes_figs_2_to_5_from_one_sweep() {
         "(b) ω = 5.5",
         "(c)",
         "(d)",
-        "least squares, slope",
+        "least squares a·n + b, slope a =",
         "K′c(n)",
     ] {
         assert!(fig4.has_text(t), "{t}: {:?}", fig4.texts());
@@ -742,6 +796,21 @@ fn figure_refuses_bad_names_formats_and_branches_in_one_line() {
             vec!["--set", "sweep.to=5", "figure", "paper", "-o", "x"],
             2,
             "must contain them",
+        ),
+        (
+            vec!["figure", "k-omega", "--omega", "4", "-o", "x.svg"],
+            2,
+            "--omega: figure k-omega draws K over the sweep range",
+        ),
+        (
+            vec!["figure", "paper", "--omega", "4", "-o", "x"],
+            2,
+            "--omega: figure paper draws ω = 3.6, 4.5 and 5.5",
+        ),
+        (
+            vec!["figure", "phase", "--omega", "-1", "-o", "x.svg"],
+            2,
+            "--omega must be in",
         ),
     ] {
         let out = rubscope(&args);

@@ -3,6 +3,7 @@
 //! consistent decimals (decades as 10ⁿ on log axes), the series (clipped to the plot and thinned
 //! to what the canvas shows), and a legend inside the plot.
 
+use std::collections::HashSet;
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
@@ -214,6 +215,7 @@ fn superscript(k: i64) -> String {
 /// Draw the figure; the SVG text and what was drawn.
 pub(super) fn svg(figure: &Figure) -> Result<(String, Drawn), FigureError> {
     register_font()?;
+    let figure = &drawable(figure);
     let (w, h) = figure.size;
     if w < 100 || h < 100 || w > 20_000 || h > 20_000 {
         return Err(FigureError(format!(
@@ -268,6 +270,43 @@ pub(super) fn svg(figure: &Figure) -> Result<(String, Drawn), FigureError> {
     let header = format!("<svg width=\"{w}\" height=\"{h}\"");
     let sized = format!("<svg width=\"{mm_w:.1}mm\" height=\"{mm_h:.1}mm\"");
     Ok((out.replacen(&header, &sized, 1), drawn))
+}
+
+/// Whether `c` may not be drawn as it is: a control character (C0, DEL, C1: not allowed in
+/// XML 1.0 apart from tab and line ends, and never meant as a glyph) or a bidirectional
+/// formatting character (U+061C, U+200E–U+200F, U+202A–U+202E, U+2066–U+2069), which would
+/// reorder the text around it.
+fn undrawable(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{061C}' | '\u{200E}' | '\u{200F}' | '\u{202A}'..='\u{202E}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `text` with every [`undrawable`] character shown as U+FFFD (so that something visibly was
+/// there); `<`, `&` and quotes are escaped by the SVG backend.
+pub(super) fn drawable_text(text: &str) -> String {
+    text.chars()
+        .map(|c| if undrawable(c) { '\u{FFFD}' } else { c })
+        .collect()
+}
+
+/// `figure` with every text it draws (caption, titles, axis labels, legend entries) made
+/// [`drawable_text`].
+fn drawable(figure: &Figure) -> Figure {
+    let mut f = figure.clone();
+    for line in &mut f.caption {
+        *line = drawable_text(line);
+    }
+    for p in &mut f.panels {
+        p.title = drawable_text(&p.title);
+        p.x.label = drawable_text(&p.x.label);
+        p.y.label = drawable_text(&p.y.label);
+        for s in &mut p.series {
+            if let Some(l) = &mut s.label {
+                *l = drawable_text(l);
+            }
+        }
+    }
+    f
 }
 
 /// `text` in lines no wider than `width`, broken at spaces.
@@ -390,7 +429,11 @@ fn equal_scale(x: &Axis, y: &Axis, plot: Rect) -> (Axis, Axis) {
     (widen(x, (x0, x1), plot.w()), widen(y, (y0, y1), plot.h()))
 }
 
-fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, FigureError> {
+/// A panel's axes as drawn and its layout.
+type Fitted = (Axis, Axis, PanelLayout);
+
+/// The axes (widened to one scale for an equal-scale panel) and the layout of `panel` in `cell`.
+fn fit(root: &Area, panel: &Panel, cell: Rect) -> Result<Fitted, FigureError> {
     let (mut xa, mut ya) = (panel.x.clone(), panel.y.clone());
     let mut lay = layout(root, &xa, &ya, cell)?;
     if panel.equal_scale {
@@ -407,6 +450,176 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
             }
         }
     }
+    Ok((xa, ya, lay))
+}
+
+/// The side of a square of the canvas in which [`occupancy`] records what is drawn.
+const OCCUPANCY_CELL: f64 = 6.0;
+
+/// The squares of the canvas ([`OCCUPANCY_CELL`] units a side) that the series of `panel`
+/// draw into on `map`: every square a line passes through (its segments sampled at a third of
+/// a square), every square under a marker.
+fn occupancy(panel: &Panel, xa: &Axis, ya: &Axis, map: &Map) -> HashSet<(i32, i32)> {
+    let mut cells = HashSet::new();
+    let key = |(x, y): (f64, f64)| {
+        (
+            (x / OCCUPANCY_CELL).floor() as i32,
+            (y / OCCUPANCY_CELL).floor() as i32,
+        )
+    };
+    for s in &panel.series {
+        let canvas: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter_map(|&(x, y)| Some((map.x(xa.to_draw(x)?), map.y(ya.to_draw(y)?))))
+            .collect();
+        let (line, marker) = parts(s.mark);
+        if line.is_some() {
+            let clamped: Vec<(f64, f64)> = canvas.iter().map(|&p| map.clamp(p)).collect();
+            for w in clamped.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                let steps = ((b.0 - a.0).hypot(b.1 - a.1) * 3.0 / OCCUPANCY_CELL).ceil() as usize;
+                for k in 0..=steps.min(100_000) {
+                    let t = if steps == 0 {
+                        0.0
+                    } else {
+                        k as f64 / steps as f64
+                    };
+                    cells.insert(key((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))));
+                }
+            }
+            if let [only] = clamped[..] {
+                cells.insert(key(only));
+            }
+        }
+        if let Some((_, radius)) = marker {
+            let r = f64::from(radius.max(1));
+            for &(x, y) in canvas.iter().filter(|&&p| map.inside(p)) {
+                let ((i0, j0), (i1, j1)) = (key((x - r, y - r)), key((x + r, y + r)));
+                for i in i0..=i1 {
+                    for j in j0..=j1 {
+                        cells.insert((i, j));
+                    }
+                }
+            }
+        }
+    }
+    cells
+}
+
+/// A line's (width, dashed).
+type LinePart = (u32, bool);
+/// A marker and its radius.
+type MarkerPart = (Marker, u32);
+
+/// The line and the marker a [`Mark`] draws.
+fn parts(mark: Mark) -> (Option<LinePart>, Option<MarkerPart>) {
+    match mark {
+        Mark::Points { marker, radius } => (None, Some((marker, radius))),
+        Mark::Line { width, dashed } => (Some((width, dashed)), None),
+        Mark::LinePoints {
+            width,
+            marker,
+            radius,
+        } => (Some((width, false)), Some((marker, radius))),
+    }
+}
+
+/// A legend inside the plot may cover at most this fraction of its box's squares of drawn
+/// data; where every corner covers more, the legend goes outside the plot.
+const LEGEND_MAX_COVER: f64 = 0.005;
+
+/// Where the legend of a panel goes: the top-left corner of its box.
+fn place_legend(
+    root: &Area,
+    panel: &Panel,
+    cell: Rect,
+    size: (i32, i32),
+) -> Result<(Fitted, (i32, i32)), FigureError> {
+    let (xa, ya, lay) = fit(root, panel, cell)?;
+    let (bw, bh) = size;
+    let map = Map {
+        plot: lay.plot,
+        x: xa.draw_range(),
+        y: ya.draw_range(),
+    };
+    let cells = occupancy(panel, &xa, &ya, &map);
+    let plot = lay.plot;
+    let inset = 18;
+    let corner = |at: LegendAt| {
+        let x0 = match at {
+            LegendAt::UpperLeft | LegendAt::LowerLeft => plot.x0 + inset,
+            LegendAt::UpperRight | LegendAt::LowerRight => plot.x1 - inset - bw,
+        };
+        let y0 = match at {
+            LegendAt::UpperLeft | LegendAt::UpperRight => plot.y0 + inset,
+            LegendAt::LowerLeft | LegendAt::LowerRight => plot.y1 - inset - bh,
+        };
+        (x0, y0)
+    };
+    // The squares of drawn data under the box (with a margin of 8 units).
+    let covered = |(x0, y0): (i32, i32)| {
+        let lo = (
+            (f64::from(x0 - 8) / OCCUPANCY_CELL).floor() as i32,
+            (f64::from(y0 - 8) / OCCUPANCY_CELL).floor() as i32,
+        );
+        let hi = (
+            (f64::from(x0 + bw + 8) / OCCUPANCY_CELL).floor() as i32,
+            (f64::from(y0 + bh + 8) / OCCUPANCY_CELL).floor() as i32,
+        );
+        cells
+            .iter()
+            .filter(|c| c.0 >= lo.0 && c.0 <= hi.0 && c.1 >= lo.1 && c.1 <= hi.1)
+            .count()
+    };
+    let box_cells = f64::from(bw + 16) * f64::from(bh + 16) / (OCCUPANCY_CELL * OCCUPANCY_CELL);
+    let fits_inside = bw + 2 * inset <= plot.x1 - plot.x0 && bh + 2 * inset <= plot.y1 - plot.y0;
+    let best = [
+        panel.legend,
+        LegendAt::UpperRight,
+        LegendAt::UpperLeft,
+        LegendAt::LowerRight,
+        LegendAt::LowerLeft,
+    ]
+    .into_iter()
+    .map(|at| (covered(corner(at)), corner(at)))
+    .min_by_key(|c| c.0);
+    if let Some((n, at)) = best
+        && fits_inside
+        && n as f64 <= LEGEND_MAX_COVER * box_cells
+    {
+        return Ok(((xa, ya, lay), at));
+    }
+    // Outside: to the right of the plot while the plot keeps most of its width, else below
+    // the x axis's label.
+    let right = Rect {
+        x1: cell.x1 - bw - GAP,
+        ..cell
+    };
+    if let Ok(fitted) = fit(root, panel, right)
+        && f64::from(fitted.2.plot.x1 - fitted.2.plot.x0) >= 0.6 * plot.w()
+    {
+        let at = (right.x1, fitted.2.plot.y0);
+        return Ok((fitted, at));
+    }
+    let below = Rect {
+        y1: cell.y1 - bh - GAP,
+        ..cell
+    };
+    let fitted = fit(root, panel, below)?;
+    let at = (fitted.2.plot.x0, below.y1);
+    Ok((fitted, at))
+}
+
+fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, FigureError> {
+    let legend_size = legend_size(root, panel);
+    let ((xa, ya, lay), legend_at) = match legend_size {
+        Some(size) => {
+            let (fitted, at) = place_legend(root, panel, cell, size)?;
+            (fitted, Some(at))
+        }
+        None => (fit(root, panel, cell)?, None),
+    };
     let PanelLayout {
         xt,
         xminor,
@@ -424,8 +637,6 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
 
     // The data first, under the frame and ticks.
     let mut counts = Vec::with_capacity(panel.series.len());
-    // What the legend should not cover: line vertices (weight 1) and markers (weight 50).
-    let mut occupied: Vec<(f64, f64, usize)> = Vec::new();
     for s in &panel.series {
         let colour = rgb(s.colour);
         let canvas: Vec<(f64, f64)> = s
@@ -437,29 +648,22 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
             })
             .collect();
         let mut count = 0;
-        let (line, marker) = match s.mark {
-            Mark::Points { marker, radius } => (None, Some((marker, radius))),
-            Mark::Line { width, dashed } => (Some((width, dashed)), None),
-            Mark::LinePoints {
-                width,
-                marker,
-                radius,
-            } => (Some((width, false)), Some((marker, radius))),
-        };
+        let (line, marker) = parts(s.mark);
         if let Some((width, dashed)) = line {
             let clamped: Vec<(f64, f64)> = canvas.iter().map(|&p| map.clamp(p)).collect();
             let kept: Vec<(i32, i32)> = thin_path(&clamped, 0.5)
                 .into_iter()
                 .map(|i| px(clamped[i]))
                 .collect();
-            occupied.extend(kept.iter().map(|&(x, y)| (f64::from(x), f64::from(y), 1)));
             let style = colour.stroke_width(width);
-            if dashed {
-                root.draw(&DashedPathElement::new(kept.clone(), 14, 9, style))
-                    .map_err(err)?;
-            } else if kept.len() >= 2 {
+            if kept.len() >= 2 {
                 count = kept.len();
-                root.draw(&PathElement::new(kept, style)).map_err(err)?;
+                if dashed {
+                    root.draw(&DashedPathElement::new(kept, 14, 9, style))
+                        .map_err(err)?;
+                } else {
+                    root.draw(&PathElement::new(kept, style)).map_err(err)?;
+                }
             }
         }
         if let Some((marker, radius)) = marker {
@@ -468,7 +672,6 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
             let kept = thin_scatter(&inside, 1.0);
             count = kept.len();
             for i in kept {
-                occupied.push((inside[i].0, inside[i].1, 50));
                 draw_marker(root, px(inside[i]), marker, radius, colour)?;
             }
         }
@@ -568,7 +771,9 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
     ))
     .map_err(err)?;
 
-    legend(root, panel, plot, &occupied)?;
+    if let (Some(at), Some(size)) = (legend_at, legend_size) {
+        legend(root, panel, at, size)?;
+    }
     Ok(counts)
 }
 
@@ -617,67 +822,45 @@ fn draw_marker(
     .map_err(err)
 }
 
-/// The legend box inside the plot, in the corner that covers the least of what is drawn
-/// (`occupied`: canvas position and weight); ties go to the panel's preferred corner.
-fn legend(
-    root: &Area,
-    panel: &Panel,
-    plot: Rect,
-    occupied: &[(f64, f64, usize)],
-) -> Result<(), FigureError> {
-    let entries: Vec<(&str, &super::Series)> = panel
+/// The legend's entries: the labelled series.
+fn legend_entries(panel: &Panel) -> Vec<(&str, &super::Series)> {
+    panel
         .series
         .iter()
         .filter_map(|s| s.label.as_deref().map(|l| (l, s)))
-        .collect();
-    if entries.is_empty() {
-        return Ok(());
-    }
-    let symbol_w = 56;
-    let (_, text_h) = measure(root, "Mg(ω)", LEGEND_FONT);
-    let row_h = text_h + 10;
+        .collect()
+}
+
+const LEGEND_SYMBOL_W: i32 = 56;
+
+/// The legend box's row height for its font.
+fn legend_row_h(root: &Area) -> i32 {
+    measure(root, "Mg(ω)", LEGEND_FONT).1 + 10
+}
+
+/// Width and height of the legend box; None without labelled series.
+fn legend_size(root: &Area, panel: &Panel) -> Option<(i32, i32)> {
+    let entries = legend_entries(panel);
     let text_w = entries
         .iter()
         .map(|(l, _)| measure(root, l, LEGEND_FONT).0)
-        .max()
-        .unwrap_or(0);
-    let (bw, bh) = (
-        12 + symbol_w + 12 + text_w + 14,
-        12 + row_h * entries.len() as i32,
-    );
-    let inset = 18;
-    let corner = |at: LegendAt| {
-        let x0 = match at {
-            LegendAt::UpperLeft | LegendAt::LowerLeft => plot.x0 + inset,
-            LegendAt::UpperRight | LegendAt::LowerRight => plot.x1 - inset - bw,
-        };
-        let y0 = match at {
-            LegendAt::UpperLeft | LegendAt::UpperRight => plot.y0 + inset,
-            LegendAt::LowerLeft | LegendAt::LowerRight => plot.y1 - inset - bh,
-        };
-        (x0, y0)
-    };
-    let covered = |(x0, y0): (i32, i32)| {
-        let (x0, y0) = (f64::from(x0 - 8), f64::from(y0 - 8));
-        let (x1, y1) = (x0 + f64::from(bw + 16), y0 + f64::from(bh + 16));
-        occupied
-            .iter()
-            .filter(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1)
-            .map(|p| p.2)
-            .sum::<usize>()
-    };
-    let preferred = panel.legend;
-    let (x0, y0) = [
-        preferred,
-        LegendAt::UpperRight,
-        LegendAt::UpperLeft,
-        LegendAt::LowerRight,
-        LegendAt::LowerLeft,
-    ]
-    .into_iter()
-    .map(corner)
-    .min_by_key(|&c| covered(c))
-    .unwrap_or_else(|| corner(preferred));
+        .max()?;
+    Some((
+        12 + LEGEND_SYMBOL_W + 12 + text_w + 14,
+        12 + legend_row_h(root) * entries.len() as i32,
+    ))
+}
+
+/// The legend box of `size` with its top-left corner at `(x0, y0)` (see [`place_legend`]).
+fn legend(
+    root: &Area,
+    panel: &Panel,
+    (x0, y0): (i32, i32),
+    (bw, bh): (i32, i32),
+) -> Result<(), FigureError> {
+    let entries = legend_entries(panel);
+    let symbol_w = LEGEND_SYMBOL_W;
+    let row_h = legend_row_h(root);
     root.draw(&Rectangle::new(
         [(x0, y0), (x0 + bw, y0 + bh)],
         ShapeStyle::from(&WHITE.mix(0.9)).filled(),
@@ -693,15 +876,7 @@ fn legend(
         let cy = y0 + 6 + row_h * k as i32 + row_h / 2;
         let sx = x0 + 12;
         let colour = rgb(s.colour);
-        let (line, marker) = match s.mark {
-            Mark::Points { marker, radius } => (None, Some((marker, radius))),
-            Mark::Line { width, dashed } => (Some((width, dashed)), None),
-            Mark::LinePoints {
-                width,
-                marker,
-                radius,
-            } => (Some((width, false)), Some((marker, radius))),
-        };
+        let (line, marker) = parts(s.mark);
         if let Some((width, dashed)) = line {
             let pts = vec![(sx, cy), (sx + symbol_w, cy)];
             let style = colour.stroke_width(width.max(2));
@@ -746,6 +921,69 @@ mod tests {
         let (major, _) = ticks(&Axis::linear("p", -800.0, 200.0), 4);
         let labels: Vec<&str> = major.iter().map(|t| t.label.as_str()).collect();
         assert_eq!(labels, ["−750", "−500", "−250", "0"]);
+    }
+
+    /// A panel of `points` as dots, with a two-entry legend.
+    fn panel_of(points: Vec<(f64, f64)>) -> Panel {
+        let series = |label: &str, points| super::super::Series {
+            label: Some(label.into()),
+            points,
+            mark: Mark::Points {
+                marker: Marker::Dot,
+                radius: 3,
+            },
+            colour: Rgb(0, 0, 0),
+        };
+        Panel {
+            title: "t".into(),
+            x: Axis::linear("x", 0.0, 1.0),
+            y: Axis::linear("y", 0.0, 1.0),
+            series: vec![series("data", points), series("more data", Vec::new())],
+            legend: LegendAt::UpperLeft,
+            equal_scale: false,
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_data_is_not_or_outside_the_plot() {
+        register_font().unwrap();
+        let mut out = String::new();
+        let root = SVGBackend::with_string(&mut out, (1400, 1000)).into_drawing_area();
+        let cell = Rect {
+            x0: 0,
+            y0: 0,
+            x1: 1400,
+            y1: 1000,
+        };
+        let inside = |(x, y): (i32, i32), size: (i32, i32), p: Rect| {
+            x >= p.x0 && y >= p.y0 && x + size.0 <= p.x1 && y + size.1 <= p.y1
+        };
+        // Data in the left half only: the legend goes in a right-hand corner, inside.
+        let left: Vec<(f64, f64)> = (0..2500)
+            .map(|i| (f64::from(i % 50) / 100.0, f64::from(i / 50) / 50.0))
+            .collect();
+        let panel = panel_of(left);
+        let size = legend_size(&root, &panel).unwrap();
+        let ((_, _, lay), at) = place_legend(&root, &panel, cell, size).unwrap();
+        assert!(inside(at, size, lay.plot), "{at:?} in {:?}", lay.plot);
+        assert!(f64::from(at.0) > f64::from(lay.plot.x0) + 0.5 * lay.plot.w());
+        // Data everywhere: no corner is free, so the legend sits beside the plot.
+        let all: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| (f64::from(i % 100) / 99.0, f64::from(i / 100) / 99.0))
+            .collect();
+        let panel = panel_of(all);
+        let ((_, _, lay), at) = place_legend(&root, &panel, cell, size).unwrap();
+        assert!(at.0 >= lay.plot.x1, "{at:?} right of {:?}", lay.plot);
+        assert!(at.0 + size.0 <= cell.x1, "and within the figure");
+    }
+
+    #[test]
+    fn control_and_bidi_characters_are_never_drawn() {
+        let text = drawable_text("a\u{1}b\u{7f}c\u{9b}d\u{202e}e\u{2066}<&\n");
+        assert_eq!(
+            text,
+            "a\u{FFFD}b\u{FFFD}c\u{FFFD}d\u{FFFD}e\u{FFFD}<&\u{FFFD}"
+        );
     }
 
     #[test]

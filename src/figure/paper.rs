@@ -711,40 +711,72 @@ fn tag(i: usize, n: usize) -> String {
     }
 }
 
-/// M_c(n) of each case with its least-squares line M ≈ a·n + b (Fig. 4c), as the explorer
-/// draws it.
+/// `c` darkened to `f` of its brightness: a fit line over its own curve, same hue, apart.
+fn darker(c: Rgb, f: f64) -> Rgb {
+    let d = |v: u8| (f64::from(v) * f).round() as u8;
+    Rgb(d(c.0), d(c.1), d(c.2))
+}
+
+/// Vertices of the least-squares line M = a·n + b drawn over n ∈ [n0, n1] on a log axis:
+/// this many, evenly spaced in log n (a straight line in n is curved there).
+const FIT_VERTICES: usize = 200;
+
+/// M_c(n) of each case with its least-squares line M ≈ a·n + b (Fig. 4c), on log–log axes: a
+/// bounded (regular) M_c of order one and a diffusive (chaotic) one growing like n, up to 10⁴,
+/// are both visible, the chaotic one as a line of slope 1. Each fit line is dashed in a darker
+/// shade of its curve's colour and named with its ω.
 pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
-    let all = || cases.iter().flat_map(|z| z.mc.iter());
-    let (n0, n1) = extent(all().map(|p| p.0), 0.0).unwrap_or((0.0, 1.0));
-    let (_, m1) = extent(all().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
+    let positive = || {
+        cases
+            .iter()
+            .flat_map(|z| z.mc.iter())
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+    };
+    let (n0, n1) = extent(positive().map(|p| p.0), 0.0).unwrap_or((1.0, 10.0));
+    let (n0, n1) = (n0.max(1.0), n1.max(n0.max(1.0) * 10.0));
+    // Whole decades of M around the data, at most eight below its top.
+    let (m0, m1) = extent(positive().map(|p| p.1.log10()), 0.0).unwrap_or((-1.0, 1.0));
+    let top = m1.ceil().max(m0.floor() + 1.0);
+    let bottom = m0.floor().max(top - 8.0);
     let mut series = Vec::new();
     for (i, z) in cases.iter().enumerate() {
         let colour = CASES[i % CASES.len()];
+        let omega = short(z.omega, 3);
         series.push(Series {
-            label: Some(format!("ω = {}", short(z.omega, 3))),
+            label: Some(format!("ω = {omega}")),
             points: z.mc.to_vec(),
             mark: Mark::Line {
-                width: 3,
+                width: 2,
                 dashed: false,
             },
             colour,
         });
         if let Some((a, b)) = linear_fit(z.mc) {
+            let (l0, l1) = (n0.ln(), n1.ln());
+            let points = (0..FIT_VERTICES)
+                .map(|k| {
+                    let n = (l0 + (l1 - l0) * k as f64 / (FIT_VERTICES - 1) as f64).exp();
+                    (n, a * n + b)
+                })
+                .collect();
             series.push(Series {
-                label: Some(format!("least squares, slope {}", short(a, 3))),
-                points: vec![(n0, a * n0 + b), (n1, a * n1 + b)],
+                label: Some(format!(
+                    "ω = {omega}: least squares a·n + b, slope a = {}",
+                    short(a, 3)
+                )),
+                points,
                 mark: Mark::Line {
-                    width: 2,
+                    width: 3,
                     dashed: true,
                 },
-                colour: BLACK,
+                colour: darker(colour, 0.55),
             });
         }
     }
     Panel {
         title: format!("{tag}mean square displacement"),
-        x: Axis::linear("n", 0.0, n1),
-        y: Axis::linear("Mc(n)", 0.0, m1.max(1e-9)),
+        x: Axis::log10("n", n0, n1),
+        y: Axis::log10("Mc(n)", 10f64.powf(bottom), 10f64.powf(top)),
         series,
         legend: LegendAt::UpperLeft,
         equal_scale: false,
@@ -806,8 +838,8 @@ pub fn msd(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         caption: caption(
             format!(
                 "The 0-1 test at c = {}: (a) the total mean square displacement Mc(n) with its \
-                 least-squares line Mc ≈ a·n + b (dashed; linear growth for chaotic diffusion, \
-                 bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
+                 least-squares line Mc ≈ a·n + b (dashed, darker), on log–log axes (linear growth, \
+                 slope 1 there, for chaotic diffusion; bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
                 short(c, 3)
             ),
             provenance,
@@ -928,7 +960,7 @@ pub fn fig4(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         caption: caption(
             format!(
                 "Fig. 4. The 0-1 test at c = {}: p–q walks (a, b); the mean square displacement \
-                 Mc(n) with least-squares lines Mc ≈ a·n + b (c); K′c(n) = ln Mc(n)/ln n (d).",
+                 Mc(n) with least-squares lines Mc ≈ a·n + b (dashed, darker than their curves; log–log axes) (c); K′c(n) = ln Mc(n)/ln n (d).",
                 short(c, 3)
             ),
             provenance,
