@@ -565,9 +565,10 @@ fn figure_phase_draws_the_explorers_up_branch_as_svg_and_png() {
     // figure's title.
     assert!(shown.contains("chaotic"), "{shown}");
     assert!(svg.has_text("ω = 3.3 · chaotic"), "{:?}", svg.texts());
-    // The orbit: 25 periods × 48 samples at most, thinned; the section: the 8 recorded points.
+    // The orbit: the 8 recorded periods of dense samples (960 a period), kept where the path
+    // turns and thinned to the canvas; the section: the 8 recorded points.
     let orbit = svg.polylines(VERMILION);
-    assert!(orbit[0] > 200 && orbit[0] <= 25 * 48, "{orbit:?}");
+    assert!(orbit[0] > 200 && orbit[0] <= 8 * 960, "{orbit:?}");
     assert_eq!(
         svg.dots(BLACK),
         8 + 1,

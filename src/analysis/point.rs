@@ -19,8 +19,16 @@ use crate::orbit::{BranchPoint, OrbitError, OrbitSettings, newton_fixed_point};
 use crate::preset::Preset;
 use crate::simulate::{CancelToken, SimError, Simulation};
 
-/// Samples per period of the phase portrait and (x, y) orbit.
-pub const ORBIT_SAMPLES_PER_PERIOD: usize = 48;
+/// Samples per period taken from the integrator's dense output for the drawn orbit (the phase
+/// portrait and the (x, y) path); of them, [`sample_orbit`] keeps only those the path's turning
+/// needs (through the contact, where it turns fast), so the drawn line stays within
+/// [`ORBIT_TOLERANCE`] of every one.
+pub const ORBIT_SAMPLES_PER_PERIOD: usize = 960;
+
+/// The drawn orbit departs from the dense samples by at most this fraction of the orbit's extent
+/// in each coordinate (0.02 % of a plot's width or height: a fifth of a pixel of a 1000-pixel
+/// plot, so neither the offset nor the corners at the kept samples show in print).
+pub const ORBIT_TOLERANCE: f64 = 2e-4;
 
 /// Periods of orbit drawn in the phase portrait and the (x, y) view.
 pub const ORBIT_PERIODS: usize = 25;
@@ -255,42 +263,29 @@ pub fn analyse_at(
         preset.sweep.settle_tolerance,
         cancel,
     )?;
-    let m = ORBIT_SAMPLES_PER_PERIOD;
-    let samples = sim.sample(preset.sweep.record_periods.max(1), m, cancel, |t, s| {
-        (Polar::from_state(s), s[0], s[1], t, *s)
-    })?;
-    // The orbit is drawn over the last ORBIT_PERIODS periods only (a chaotic orbit over 200
-    // periods fills the plane and hides its structure); the section keeps every period.
-    let tail = samples.len().saturating_sub(ORBIT_PERIODS * m);
-    let poincare: Vec<(f64, f64)> = samples
-        .iter()
-        .skip(m - 1)
-        .step_by(m)
-        .map(|(p, ..)| (p.r, p.rdot))
-        .collect();
-    let poincare_xy: Vec<(f64, f64)> = samples
-        .iter()
-        .skip(m - 1)
-        .step_by(m)
-        .map(|&(_, x, y, ..)| (x, y))
-        .collect();
+    let (section, drawn) = sample_orbit(
+        &mut sim,
+        preset.sweep.record_periods.max(1),
+        ORBIT_PERIODS,
+        ORBIT_TOLERANCE,
+        cancel,
+    )?;
+    let phase_of = |s: &State| {
+        let p = Polar::from_state(s);
+        (p.r, p.rdot)
+    };
+    let poincare: Vec<(f64, f64)> = section.iter().map(phase_of).collect();
     let periodicity = PoincareSection {
         points: poincare.clone(),
     }
     .classify(DEFAULT_TOLERANCE);
     let orbit = OrbitData {
         omega,
-        phase: samples[tail..]
-            .iter()
-            .map(|(p, ..)| (p.r, p.rdot))
-            .collect(),
+        phase: drawn.iter().map(|(_, s)| phase_of(s)).collect(),
         poincare,
-        poincare_xy,
-        xy: samples[tail..]
-            .iter()
-            .map(|&(_, x, y, ..)| (x, y))
-            .collect(),
-        trajectory: samples[tail..].iter().map(|&(.., t, s)| (t, s)).collect(),
+        poincare_xy: section.iter().map(|s| (s[0], s[1])).collect(),
+        xy: drawn.iter().map(|(_, s)| (s[0], s[1])).collect(),
+        trajectory: drawn,
         periodicity,
     };
     found(Found::Orbit(&orbit));
@@ -342,6 +337,103 @@ pub fn analyse_at(
         lambda,
         zero_one,
     })
+}
+
+/// An absolute time and the state then.
+pub type TimedState = (f64, State);
+
+/// The orbit from `sim`'s state over `periods` forcing periods: the stroboscopic state at the
+/// end of each period (the section), and (absolute time, state) of the orbit drawn over the last
+/// `drawn` of them. The drawn orbit is sampled [`ORBIT_SAMPLES_PER_PERIOD`] times a period from
+/// the dense output and thinned to where the path turns ([`keep_turns`] with `tolerance`); the
+/// periods before are integrated with only their section point taken.
+pub fn sample_orbit(
+    sim: &mut Simulation,
+    periods: usize,
+    drawn: usize,
+    tolerance: f64,
+    cancel: &CancelToken,
+) -> Result<(Vec<State>, Vec<TimedState>), SimError> {
+    let m = ORBIT_SAMPLES_PER_PERIOD;
+    let early = periods.saturating_sub(drawn);
+    let mut section = sim.sample(early, 1, cancel, |_, s| *s)?;
+    let dense = sim.sample(periods - early, m, cancel, |t, s| (t, *s))?;
+    section.extend(dense.iter().skip(m - 1).step_by(m).map(|(_, s)| *s));
+    let planes: Vec<[f64; 4]> = dense
+        .iter()
+        .map(|(_, s)| {
+            let p = Polar::from_state(s);
+            [p.r, p.rdot, s[0], s[1]]
+        })
+        .collect();
+    // A chord spans at most a quarter period (bounding the greedy search's work).
+    let kept = keep_turns(&planes, tolerance, m / 4);
+    Ok((section, kept.into_iter().map(|i| dense[i]).collect()))
+}
+
+/// Distance from `p` to the segment a–b in the plane.
+fn off_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+}
+
+/// The indices of `points` (each two planes, (u₀, u₁) and (u₂, u₃), e.g. (r, ṙ) and (x, y))
+/// that a polyline through them needs to pass within `tolerance` × the extent of each coordinate
+/// of every point: greedily, from the last kept point a, the chord to the next candidate b is
+/// tried; when a point between lies farther from it than the tolerance in either plane (in
+/// coordinates scaled by their extents), b − 1 is kept. A chord spans at most `max_span` points
+/// (bounding the work); the first and last points are always kept.
+pub fn keep_turns(points: &[[f64; 4]], tolerance: f64, max_span: usize) -> Vec<usize> {
+    let n = points.len();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let scale: Vec<f64> = (0..4)
+        .map(|j| {
+            let (lo, hi) = points
+                .iter()
+                .map(|p| p[j])
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                });
+            if hi > lo && (hi - lo).is_finite() {
+                1.0 / (hi - lo)
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let plane = |i: usize, k: usize| {
+        (
+            points[i][2 * k] * scale[2 * k],
+            points[i][2 * k + 1] * scale[2 * k + 1],
+        )
+    };
+    let off = |a: usize, b: usize, i: usize| {
+        (0..2)
+            .map(|k| off_segment(plane(i, k), plane(a, k), plane(b, k)))
+            .fold(0.0, f64::max)
+    };
+    let mut kept = vec![0];
+    let mut a = 0;
+    for b in 2..n {
+        let strays = |i: usize| {
+            let d = off(a, b, i);
+            d.is_nan() || d > tolerance
+        };
+        if b - a > max_span.max(2) || ((a + 1)..b).any(strays) {
+            kept.push(b - 1);
+            a = b - 1;
+        }
+    }
+    kept.push(n - 1);
+    kept
 }
 
 /// The periodic orbit of period k through (near) `state` at `params`, when the section's
@@ -466,13 +558,79 @@ mod tests {
         for (&(r, _), &(x, y)) in all.orbit.poincare.iter().zip(&all.orbit.poincare_xy) {
             assert!((x.hypot(y) - r).abs() < 1e-12, "r {r} against ({x}, {y})");
         }
-        assert_eq!(all.orbit.phase.len(), 5 * ORBIT_SAMPLES_PER_PERIOD);
+        // The drawn orbit: fewer vertices than the dense samples, more than the old 48 a period.
+        let n = all.orbit.phase.len();
+        assert!(
+            n < 5 * ORBIT_SAMPLES_PER_PERIOD && n > 5 * 48,
+            "{n} vertices"
+        );
+        assert_eq!(all.orbit.trajectory.len(), n);
         assert!(all.lambda < 0.0, "ω = 3.6 is regular: λ = {}", all.lambda);
         // The spectrum is in multiples of the forcing frequency: the first bins are k/periods.
         let periods = SpectrumSettings::default().periods as f64;
         assert!((all.spectrum.points[1].0 - 1.0 / periods).abs() < 1e-12);
         assert_eq!(all.zero_one.mc.len(), 300);
         assert_eq!(all.zero_one.pq.len(), 3000);
+    }
+
+    /// The largest distance, as a fraction of the reference's extent in r and in ṙ, between the
+    /// polyline through `drawn` and the dense output `reference` at the times between its
+    /// vertices.
+    fn deviation(drawn: &[(f64, State)], reference: &[(f64, State)]) -> f64 {
+        let rr = |s: &State| {
+            let p = Polar::from_state(s);
+            (p.r, p.rdot)
+        };
+        let extent = |f: fn((f64, f64)) -> f64| {
+            let v: Vec<f64> = reference.iter().map(|(_, s)| f(rr(s))).collect();
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - v.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        let (sr, sv) = (extent(|p| p.0), extent(|p| p.1));
+        let scaled = |s: &State| (rr(s).0 / sr, rr(s).1 / sv);
+        let mut worst = 0.0f64;
+        for w in drawn.windows(2) {
+            let (a, b) = (scaled(&w[0].1), scaled(&w[1].1));
+            for (t, s) in reference.iter().filter(|(t, _)| *t > w[0].0 && *t < w[1].0) {
+                let _ = t;
+                worst = worst.max(off_segment(scaled(s), a, b));
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn the_drawn_orbit_follows_the_dense_output_through_the_contact() {
+        // ω = 3.6, the settled period-1 orbit in contact: the chord between two of 48 uniform
+        // samples cuts the corner of the contact; the adaptive samples follow it.
+        let cancel = CancelToken::new();
+        let preset = Preset::default();
+        let params = preset.model.with_omega(3.6);
+        let mut sim = Simulation::new(&params, &preset.integrator, Rotor::initial_state());
+        sim.settle(300, 1e-9, &cancel).unwrap();
+        let reference = sim
+            .clone()
+            .sample(1, 20 * ORBIT_SAMPLES_PER_PERIOD, &cancel, |t, s| (t, *s))
+            .unwrap();
+        let uniform = sim.clone().sample(1, 48, &cancel, |t, s| (t, *s)).unwrap();
+        let (section, drawn) = sample_orbit(&mut sim, 1, 1, ORBIT_TOLERANCE, &cancel).unwrap();
+        assert_eq!(section.len(), 1);
+        // The tolerance holds at the dense samples; between them (960 a period) the orbit
+        // bends a little more.
+        let bound = 5.0 * ORBIT_TOLERANCE;
+        let (adaptive, coarse) = (
+            deviation(&drawn, &reference),
+            deviation(&uniform, &reference),
+        );
+        assert!(adaptive < bound, "adaptive: {adaptive} of the extent");
+        assert!(coarse > bound, "48 uniform samples: {coarse} of the extent");
+        // Bounded for the terminal: at most the dense samples, and in practice far fewer.
+        assert!(drawn.len() <= ORBIT_SAMPLES_PER_PERIOD, "{}", drawn.len());
+        // Dense where the path turns: a straight run keeps only its ends.
+        let line: Vec<[f64; 4]> = (0..100)
+            .map(|i| [f64::from(i), 1.0, 0.0, f64::from(i)])
+            .collect();
+        assert_eq!(keep_turns(&line, 1e-3, 1000), vec![0, 99]);
     }
 
     #[test]

@@ -372,7 +372,7 @@ fn orbit(app: &App) -> CliResult<paper::OrbitData<'_>> {
         omega: o.omega,
         phase: &o.phase,
         section: &o.poincare,
-        periods: o.phase.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
+        periods: o.poincare.len().min(rubscope::worker::ORBIT_PERIODS),
         periodicity: orbit_motion(app, o),
     })
 }
@@ -383,7 +383,7 @@ fn orbit_xy(app: &App) -> CliResult<paper::OrbitXyData<'_>> {
         omega: o.omega,
         xy: &o.xy,
         section: &o.poincare_xy,
-        periods: o.xy.len() / rubscope::worker::ORBIT_SAMPLES_PER_PERIOD,
+        periods: o.poincare_xy.len().min(rubscope::worker::ORBIT_PERIODS),
         periodicity: orbit_motion(app, o),
     })
 }
