@@ -6,8 +6,9 @@
 //! Every builder takes `provenance`: caption lines naming the preset, the parameters and the
 //! branch the data was computed on; the builder adds a first line saying what is drawn.
 
-use super::colour::{BLACK, BLUE, GREY, ORANGE, VERMILION};
+use super::colour::{BLACK, BLUE, GREEN, GREY, ORANGE, VERMILION};
 use super::{Axis, Figure, LegendAt, Mark, Marker, Panel, Rgb, Series};
+use crate::orbit::BifurcationKind;
 
 /// The orbit at one ω (Fig. 3a–c).
 #[derive(Clone, Debug)]
@@ -182,65 +183,178 @@ fn caption(what: String, provenance: &[String]) -> Vec<String> {
         .collect()
 }
 
-/// The bifurcation diagram (Fig. 2): stroboscopic r against ω of both continuation sweeps.
-pub fn bifurcation_panel(up: &[(f64, f64)], down: &[(f64, f64)], omega_range: (f64, f64)) -> Panel {
+/// What the explorer draws over the sweeps in its bifurcation diagram, as plain data.
+#[derive(Clone, Debug, Default)]
+pub struct DiagramOverlay<'a> {
+    /// The continued periodic orbits: each of a period-k orbit's k stroboscopic points traces a
+    /// strand (ω, r) along its branch, split into runs of one stability, as (stable, points).
+    pub strands: &'a [(bool, Vec<(f64, f64)>)],
+    /// The located bifurcations that get a mark: (kind, ω, r of the orbit's first point there).
+    pub marks: &'a [(BifurcationKind, f64, f64)],
+    /// The cursor's ω (where the analysis views are).
+    pub cursor: Option<f64>,
+    /// Why no continued orbits are drawn (their job failed), for the caption.
+    pub orbits_missing: Option<String>,
+}
+
+/// How a located bifurcation is marked (the explorer's ◆ ■ ○ × as shapes), and its legend.
+fn bifurcation_mark(kind: BifurcationKind) -> Option<(Marker, Rgb, &'static str)> {
+    match kind {
+        BifurcationKind::PeriodDoubling => Some((Marker::Diamond, GREEN, "period doubling (PD)")),
+        BifurcationKind::Fold => Some((Marker::Square, ORANGE, "fold (SN)")),
+        BifurcationKind::NeimarkSacker => Some((Marker::Ring, BLACK, "Neimark–Sacker (NS)")),
+        BifurcationKind::Grazing => Some((Marker::Cross, BLACK, "grazing (G)")),
+        BifurcationKind::ContactChange => None,
+    }
+}
+
+/// The bifurcation diagram (Fig. 2): stroboscopic r against ω of both continuation sweeps, with
+/// what the explorer draws over them: the continued periodic orbits (stable solid, unstable
+/// dashed), their located bifurcations (one shape per kind) and the cursor.
+pub fn bifurcation_panel(
+    up: &[(f64, f64)],
+    down: &[(f64, f64)],
+    omega_range: (f64, f64),
+    overlay: &DiagramOverlay,
+) -> Panel {
     let inside = |p: &&(f64, f64)| p.0 >= omega_range.0 && p.0 <= omega_range.1;
     let (r0, r1) = extent(
         up.iter()
             .filter(inside)
             .chain(down.iter().filter(inside))
+            .chain(
+                overlay
+                    .strands
+                    .iter()
+                    .flat_map(|s| s.1.iter())
+                    .filter(inside),
+            )
             .map(|p| p.1),
         0.04,
     )
     .unwrap_or((0.0, 1.2));
+    let mut series = vec![
+        // Down under up: where both agree a dot sits in a ring.
+        Series {
+            label: Some("down sweep (ω decreasing)".into()),
+            points: down.to_vec(),
+            mark: Mark::Points {
+                marker: Marker::Ring,
+                radius: 5,
+            },
+            colour: VERMILION,
+        },
+        Series {
+            label: Some("up sweep (ω increasing)".into()),
+            points: up.to_vec(),
+            mark: Mark::Points {
+                marker: Marker::Dot,
+                radius: 2,
+            },
+            colour: BLUE,
+        },
+    ];
+    // One legend entry per stability, on its first run.
+    let mut labelled = [false; 2];
+    for (stable, points) in overlay.strands {
+        let first = !std::mem::replace(&mut labelled[usize::from(*stable)], true);
+        series.push(Series {
+            label: first.then(|| {
+                if *stable {
+                    "stable periodic orbit (continued)".into()
+                } else {
+                    "unstable periodic orbit (continued)".into()
+                }
+            }),
+            points: points.clone(),
+            mark: Mark::Line {
+                width: if *stable { 3 } else { 2 },
+                dashed: !*stable,
+            },
+            colour: BLACK,
+        });
+    }
+    if let Some(w) = overlay.cursor {
+        series.push(Series {
+            label: Some(format!("cursor ω = {}", short(w, 4))),
+            points: vec![(w, r0 - (r1 - r0)), (w, r1 + (r1 - r0))],
+            mark: Mark::Line {
+                width: 2,
+                dashed: true,
+            },
+            colour: GREY,
+        });
+    }
+    for kind in MARKED_KINDS {
+        let Some((marker, colour, label)) = bifurcation_mark(kind) else {
+            continue;
+        };
+        let points: Vec<(f64, f64)> = overlay
+            .marks
+            .iter()
+            .filter(|m| m.0 == kind && m.1 >= omega_range.0 && m.1 <= omega_range.1)
+            .map(|m| (m.1, m.2))
+            .collect();
+        if !points.is_empty() {
+            series.push(Series {
+                label: Some(label.into()),
+                points,
+                mark: Mark::Points { marker, radius: 11 },
+                colour,
+            });
+        }
+    }
     Panel {
         title: "Bifurcation diagram".into(),
         x: Axis::linear("ω", omega_range.0, omega_range.1),
         y: Axis::linear("r at t₀ + kT", r0, r1),
-        series: vec![
-            // Down under up: where both agree a dot sits in a ring.
-            Series {
-                label: Some("down sweep (ω decreasing)".into()),
-                points: down.to_vec(),
-                mark: Mark::Points {
-                    marker: Marker::Ring,
-                    radius: 5,
-                },
-                colour: VERMILION,
-            },
-            Series {
-                label: Some("up sweep (ω increasing)".into()),
-                points: up.to_vec(),
-                mark: Mark::Points {
-                    marker: Marker::Dot,
-                    radius: 2,
-                },
-                colour: BLUE,
-            },
-        ],
+        series,
         legend: LegendAt::LowerLeft,
         equal_scale: false,
     }
 }
+
+/// The bifurcation kinds that get a mark, in legend order.
+const MARKED_KINDS: [BifurcationKind; 4] = [
+    BifurcationKind::PeriodDoubling,
+    BifurcationKind::Fold,
+    BifurcationKind::NeimarkSacker,
+    BifurcationKind::Grazing,
+];
 
 /// Fig. 2 alone.
 pub fn bifurcation(
     up: &[(f64, f64)],
     down: &[(f64, f64)],
     omega_range: (f64, f64),
+    overlay: &DiagramOverlay,
     provenance: &[String],
 ) -> Figure {
+    let mut what = "Bifurcation diagram: r at the stroboscopic times t₀ + kT (one point per \
+                    recorded period) of the quasistatic continuation sweeps, up (dots) and down \
+                    (rings) in ω; where they differ the rotor is multistable."
+        .to_string();
+    if !overlay.strands.is_empty() {
+        what.push_str(
+            " Black: the periodic orbits continued from the sweeps (one line per stroboscopic \
+             point of a period-k orbit), solid where stable, dashed where unstable",
+        );
+        what.push_str(if overlay.marks.is_empty() {
+            "."
+        } else {
+            "; the marks are their located bifurcations."
+        });
+    } else if let Some(why) = &overlay.orbits_missing {
+        what.push_str(&format!(" No continued periodic orbits: {why}."));
+    }
+    if let Some(w) = overlay.cursor {
+        what.push_str(&format!(" Grey dashed: the cursor, ω = {}.", short(w, 6)));
+    }
     Figure {
-        panels: vec![bifurcation_panel(up, down, omega_range)],
+        panels: vec![bifurcation_panel(up, down, omega_range, overlay)],
         columns: 1,
         size: (1800, 1150),
-        caption: caption(
-            "Bifurcation diagram: r at the stroboscopic times t₀ + kT (one point per recorded period) \
-             of the quasistatic continuation sweeps, up (dots) and down (rings) in ω; where they differ \
-             the rotor is multistable."
-                .into(),
-            provenance,
-        ),
+        caption: caption(what, provenance),
     }
 }
 
@@ -597,40 +711,72 @@ fn tag(i: usize, n: usize) -> String {
     }
 }
 
-/// M_c(n) of each case with its least-squares line M ≈ a·n + b (Fig. 4c), as the explorer
-/// draws it.
+/// `c` darkened to `f` of its brightness: a fit line over its own curve, same hue, apart.
+fn darker(c: Rgb, f: f64) -> Rgb {
+    let d = |v: u8| (f64::from(v) * f).round() as u8;
+    Rgb(d(c.0), d(c.1), d(c.2))
+}
+
+/// Vertices of the least-squares line M = a·n + b drawn over n ∈ [n0, n1] on a log axis:
+/// this many, evenly spaced in log n (a straight line in n is curved there).
+const FIT_VERTICES: usize = 200;
+
+/// M_c(n) of each case with its least-squares line M ≈ a·n + b (Fig. 4c), on log–log axes: a
+/// bounded (regular) M_c of order one and a diffusive (chaotic) one growing like n, up to 10⁴,
+/// are both visible, the chaotic one as a line of slope 1. Each fit line is dashed in a darker
+/// shade of its curve's colour and named with its ω.
 pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
-    let all = || cases.iter().flat_map(|z| z.mc.iter());
-    let (n0, n1) = extent(all().map(|p| p.0), 0.0).unwrap_or((0.0, 1.0));
-    let (_, m1) = extent(all().map(|p| p.1), 0.05).unwrap_or((0.0, 1.0));
+    let positive = || {
+        cases
+            .iter()
+            .flat_map(|z| z.mc.iter())
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+    };
+    let (n0, n1) = extent(positive().map(|p| p.0), 0.0).unwrap_or((1.0, 10.0));
+    let (n0, n1) = (n0.max(1.0), n1.max(n0.max(1.0) * 10.0));
+    // Whole decades of M around the data, at most eight below its top.
+    let (m0, m1) = extent(positive().map(|p| p.1.log10()), 0.0).unwrap_or((-1.0, 1.0));
+    let top = m1.ceil().max(m0.floor() + 1.0);
+    let bottom = m0.floor().max(top - 8.0);
     let mut series = Vec::new();
     for (i, z) in cases.iter().enumerate() {
         let colour = CASES[i % CASES.len()];
+        let omega = short(z.omega, 3);
         series.push(Series {
-            label: Some(format!("ω = {}", short(z.omega, 3))),
+            label: Some(format!("ω = {omega}")),
             points: z.mc.to_vec(),
             mark: Mark::Line {
-                width: 3,
+                width: 2,
                 dashed: false,
             },
             colour,
         });
         if let Some((a, b)) = linear_fit(z.mc) {
+            let (l0, l1) = (n0.ln(), n1.ln());
+            let points = (0..FIT_VERTICES)
+                .map(|k| {
+                    let n = (l0 + (l1 - l0) * k as f64 / (FIT_VERTICES - 1) as f64).exp();
+                    (n, a * n + b)
+                })
+                .collect();
             series.push(Series {
-                label: Some(format!("least squares, slope {}", short(a, 3))),
-                points: vec![(n0, a * n0 + b), (n1, a * n1 + b)],
+                label: Some(format!(
+                    "ω = {omega}: least squares a·n + b, slope a = {}",
+                    short(a, 3)
+                )),
+                points,
                 mark: Mark::Line {
-                    width: 2,
+                    width: 3,
                     dashed: true,
                 },
-                colour: BLACK,
+                colour: darker(colour, 0.55),
             });
         }
     }
     Panel {
         title: format!("{tag}mean square displacement"),
-        x: Axis::linear("n", 0.0, n1),
-        y: Axis::linear("Mc(n)", 0.0, m1.max(1e-9)),
+        x: Axis::log10("n", n0, n1),
+        y: Axis::log10("Mc(n)", 10f64.powf(bottom), 10f64.powf(top)),
         series,
         legend: LegendAt::UpperLeft,
         equal_scale: false,
@@ -692,8 +838,8 @@ pub fn msd(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         caption: caption(
             format!(
                 "The 0-1 test at c = {}: (a) the total mean square displacement Mc(n) with its \
-                 least-squares line Mc ≈ a·n + b (dashed; linear growth for chaotic diffusion, \
-                 bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
+                 least-squares line Mc ≈ a·n + b (dashed, darker), on log–log axes (linear growth, \
+                 slope 1 there, for chaotic diffusion; bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
                 short(c, 3)
             ),
             provenance,
@@ -814,7 +960,7 @@ pub fn fig4(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         caption: caption(
             format!(
                 "Fig. 4. The 0-1 test at c = {}: p–q walks (a, b); the mean square displacement \
-                 Mc(n) with least-squares lines Mc ≈ a·n + b (c); K′c(n) = ln Mc(n)/ln n (d).",
+                 Mc(n) with least-squares lines Mc ≈ a·n + b (dashed, darker than their curves; log–log axes) (c); K′c(n) = ln Mc(n)/ln n (d).",
                 short(c, 3)
             ),
             provenance,
