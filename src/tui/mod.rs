@@ -534,17 +534,18 @@ pub fn render(
 ) -> Result<String, String> {
     use view::Panel;
     let area = ratatui::layout::Rect::new(0, 0, width, height);
+    // Text has no colours: every mark is drawn as under NO_COLOR (the atlas in letters, the
+    // sweeps and orbits in their own glyphs), so the printed screen tells them apart.
+    let theme = Theme {
+        color: false,
+        ..theme
+    };
     let mut app = if panel == Panel::Atlas {
         // The atlas alone, fitted to the area, on the branch (its rows are continuations).
         let Some(direction) = branch else {
             return Err(
                 "the atlas's rows follow a continuation branch: use --branch up or down".into(),
             );
-        };
-        // Text has no colours: the map is drawn in letters, as under NO_COLOR.
-        let theme = Theme {
-            color: false,
-            ..theme
         };
         let mut app = App::new(preset, theme);
         app.follow = direction;
