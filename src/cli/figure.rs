@@ -275,11 +275,11 @@ pub fn screen_figures(app: &App) -> Vec<(&'static str, Result<Figure, String>)> 
 /// Write one figure and say what it holds (stderr).
 fn write(fig: &Figure, path: &Path, format: FileFormat) -> CliResult {
     let drawn = fig.write(path, format).map_err(|e| failed(e.0))?;
-    eprintln!(
+    super::say(&format!(
         "rubscope: wrote {} ({} points and vertices)",
         path.display(),
         drawn.total()
-    );
+    ));
     Ok(())
 }
 
