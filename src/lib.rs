@@ -3,7 +3,10 @@
 //! The library is the pure simulation and analysis core (no terminal code): [`model`] (the
 //! equations), [`integrate`] (the steppers), [`simulate`] (period-by-period runs of the rotor),
 //! [`analysis`] (Poincaré sections, continuation sweeps, the 0-1 test, spectra, Lyapunov exponents),
-//! [`preset`] (TOML configuration) and [`figure`] (publication figures drawn from computed data).
+//! [`orbit`] (periodic orbits, Floquet multipliers, continuation), [`preset`] (TOML configuration),
+//! [`figure`] (publication figures drawn from computed data), [`io`] (the one atomic file writer
+//! every output goes through) and [`worker`] (jobs run on their own threads, results streamed
+//! over channels).
 
 pub mod analysis;
 pub mod fastmath;
