@@ -805,6 +805,10 @@ fn draw_marker(
             ],
             colour.filled(),
         )),
+        Marker::Triangle => root.draw(&Polygon::new(
+            vec![(at.0, at.1 - r), (at.0 + r, at.1 + r), (at.0 - r, at.1 + r)],
+            colour.filled(),
+        )),
         Marker::Cross => {
             let style = colour.stroke_width((radius / 3).max(2));
             root.draw(&PathElement::new(

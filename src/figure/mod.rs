@@ -114,6 +114,9 @@ pub enum Marker {
     Diamond,
     /// A diagonal cross ×.
     Cross,
+    /// A filled triangle pointing up, its apex `radius` above the point and its base `radius`
+    /// below it.
+    Triangle,
 }
 
 /// How a series is drawn.

@@ -197,12 +197,14 @@ pub struct DiagramOverlay<'a> {
     pub orbits_missing: Option<String>,
 }
 
-/// How a located bifurcation is marked (the explorer's ◆ ■ ○ × as shapes), and its legend.
+/// How a located bifurcation is marked (the explorer's ◆ ■ ○ × as shapes), and its legend. NS
+/// is a filled triangle, not the explorer's ○: the down sweep is drawn as rings, and a black
+/// ring among them cannot be told from them in greyscale.
 fn bifurcation_mark(kind: BifurcationKind) -> Option<(Marker, Rgb, &'static str)> {
     match kind {
         BifurcationKind::PeriodDoubling => Some((Marker::Diamond, GREEN, "period doubling (PD)")),
         BifurcationKind::Fold => Some((Marker::Square, ORANGE, "fold (SN)")),
-        BifurcationKind::NeimarkSacker => Some((Marker::Ring, BLACK, "Neimark–Sacker (NS)")),
+        BifurcationKind::NeimarkSacker => Some((Marker::Triangle, BLACK, "Neimark–Sacker (NS)")),
         BifurcationKind::Grazing => Some((Marker::Cross, BLACK, "grazing (G)")),
         BifurcationKind::ContactChange => None,
     }
@@ -994,6 +996,36 @@ mod tests {
         let k = k_prime(&mc);
         assert_eq!(k.len(), 99, "n = 1 has ln n = 0");
         assert!(k.iter().all(|p| (p.1 - 0.3).abs() < 1e-12));
+    }
+
+    #[test]
+    fn every_scatter_series_of_the_diagram_has_its_own_shape() {
+        // Both sweeps and one located bifurcation of each marked kind: a reader without colour
+        // tells the series apart by shape alone, so no two may share one (an NS ring among the
+        // down sweep's rings was the reported case).
+        let sweep = [(3.0, 0.5), (4.0, 0.6)];
+        let marks: Vec<(BifurcationKind, f64, f64)> =
+            MARKED_KINDS.iter().map(|&kind| (kind, 3.5, 0.55)).collect();
+        let overlay = DiagramOverlay {
+            marks: &marks,
+            ..DiagramOverlay::default()
+        };
+        let panel = bifurcation_panel(&sweep, &sweep, (2.0, 5.0), &overlay);
+        let shapes: Vec<Marker> = panel
+            .series
+            .iter()
+            .filter_map(|s| match s.mark {
+                Mark::Points { marker, .. } | Mark::LinePoints { marker, .. } => Some(marker),
+                Mark::Line { .. } => None,
+            })
+            .collect();
+        assert_eq!(shapes.len(), 2 + MARKED_KINDS.len(), "{shapes:?}");
+        for (i, a) in shapes.iter().enumerate() {
+            assert!(
+                !shapes[i + 1..].contains(a),
+                "{a:?} used twice in {shapes:?}"
+            );
+        }
     }
 
     #[test]
