@@ -785,21 +785,37 @@ pub fn msd_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
     }
 }
 
-/// K′_c(n) = ln M_c(n)/ln n of each case (Fig. 4d).
+/// The share of K′_c values (n ≥ 10) left below the K′_c(n) panel's y axis: the deep, narrow
+/// dips where M_c(n) nearly vanishes (ln M_c → −∞). With them in range the axis spans ~2 while the
+/// curves live in a few tenths, and the curve reads as a block with spikes.
+const K_PRIME_DIPS_CLIPPED: f64 = 0.02;
+
+/// K′_c(n) = ln M_c(n)/ln n of each case (Fig. 4d), a thin line so an oscillating K′_c reads as
+/// a band of its own width. y spans from the K_PRIME_DIPS_CLIPPED quantile of the values with
+/// n ≥ 10 (far from n = 2, where ln n is small) to their maximum, and always [0, 1] (the
+/// regular and chaotic limits); the rarer deeper dips run below the axis.
 pub fn k_prime_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
     let curves: Vec<Vec<(f64, f64)>> = cases.iter().map(|z| k_prime(z.mc)).collect();
     let n_max = cases
         .iter()
         .flat_map(|z| z.mc.iter().map(|p| p.0))
         .fold(2.0, f64::max);
-    // Far from n = 2 (where ln n is small) K′ is of order one; show that range.
-    let (y0, y1) = extent(
-        curves
-            .iter()
-            .flat_map(|c| c.iter().filter(|p| p.0 >= 10.0).map(|p| p.1)),
-        0.08,
-    )
-    .unwrap_or((0.0, 1.5));
+    let mut shown: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| c.iter().filter(|p| p.0 >= 10.0).map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .collect();
+    let range = if shown.is_empty() {
+        None
+    } else {
+        let k = (K_PRIME_DIPS_CLIPPED * (shown.len() - 1) as f64) as usize;
+        let low = *shown.select_nth_unstable_by(k, f64::total_cmp).1;
+        extent(
+            [low, shown.iter().copied().fold(low, f64::max)].into_iter(),
+            0.08,
+        )
+    };
+    let (y0, y1) = range.unwrap_or((0.0, 1.5));
     let (y0, y1) = (y0.min(0.0), y1.max(1.0));
     let series = curves
         .into_iter()
@@ -814,7 +830,7 @@ pub fn k_prime_panel(tag: &str, cases: &[ZeroOneData]) -> Panel {
             )),
             points,
             mark: Mark::Line {
-                width: 3,
+                width: 1,
                 dashed: false,
             },
             colour: CASES[i % CASES.len()],
@@ -841,7 +857,8 @@ pub fn msd(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
             format!(
                 "The 0-1 test at c = {}: (a) the total mean square displacement Mc(n) with its \
                  least-squares line Mc ≈ a·n + b (dashed, darker), on log–log axes (linear growth, \
-                 slope 1 there, for chaotic diffusion; bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n.",
+                 slope 1 there, for chaotic diffusion; bounded for regular motion); (b) the paper's K′c(n) = ln Mc(n) / ln n \
+                 (its rare deepest dips, where Mc(n) nearly vanishes, run below the axis).",
                 short(c, 3)
             ),
             provenance,
@@ -962,7 +979,7 @@ pub fn fig4(cases: &[ZeroOneData], provenance: &[String]) -> Figure {
         caption: caption(
             format!(
                 "Fig. 4. The 0-1 test at c = {}: p–q walks (a, b); the mean square displacement \
-                 Mc(n) with least-squares lines Mc ≈ a·n + b (dashed, darker than their curves; log–log axes) (c); K′c(n) = ln Mc(n)/ln n (d).",
+                 Mc(n) with least-squares lines Mc ≈ a·n + b (dashed, darker than their curves; log–log axes) (c); K′c(n) = ln Mc(n)/ln n (d; its rare deepest dips, where Mc(n) nearly vanishes, run below the axis).",
                 short(c, 3)
             ),
             provenance,
@@ -1026,6 +1043,39 @@ mod tests {
                 "{a:?} used twice in {shapes:?}"
             );
         }
+    }
+
+    #[test]
+    fn k_prime_axis_leaves_the_rare_deep_dips_below_it() {
+        // M_c(n) = 2 n^0.15 (K′ → 0.15) except every 100th n, where M_c = 1e-6: there
+        // K′ = ln(1e-6)/ln n < −1.6 up to n = 4000. 1 % dips: below the axis; [0, 1] (which
+        // holds the rest of the curve, 0.23–0.45 for n ≥ 10) is in range, and the axis spans less than 1.5 (the dips would make it > 2.5).
+        let mc: Vec<(f64, f64)> = (1..=4000)
+            .map(|n| {
+                let n = f64::from(n);
+                (
+                    n,
+                    if n % 100.0 == 0.0 {
+                        1e-6
+                    } else {
+                        2.0 * n.powf(0.15)
+                    },
+                )
+            })
+            .collect();
+        let case = ZeroOneData {
+            omega: 3.6,
+            c: 0.7,
+            pq: &[],
+            mc: &mc,
+            k: 0.0,
+        };
+        let panel = k_prime_panel("", &[case]);
+        let (y0, y1) = panel.y.range;
+        assert!(y0 <= 0.0 && y1 >= 1.0, "{y0} {y1}");
+        assert!(y0 > -0.5, "the dips are not in range: {y0}");
+        assert!(y1 - y0 < 1.5, "{y0} {y1}");
+        assert!(matches!(panel.series[0].mark, Mark::Line { width: 1, .. }));
     }
 
     #[test]
