@@ -110,6 +110,10 @@ impl std::fmt::Display for SectionShape {
 /// Fewest points per curve [`section_shape`] looks for an invariant curve in.
 const MIN_CURVE_POINTS: usize = 48;
 
+/// The points at the end of a section that [`section_shape`] reads: [`MIN_CURVE_POINTS`] for
+/// each of [`MAX_PERIOD`] curves (the tests' cost grows like n log n; a record may be 10⁵ long).
+pub const SHAPE_POINTS: usize = MIN_CURVE_POINTS * MAX_PERIOD;
+
 /// The shape of the section `points` (r, ṙ), the first test that holds:
 ///
 /// 1. **converging to period-k** (smallest k ≤ [`MAX_PERIOD`], at least 4k points): with
@@ -125,9 +129,16 @@ const MIN_CURVE_POINTS: usize = 48;
 ///    go all the way round; points converging along a line leave a gap of π), and P^k acts on it
 ///    as a rotation: the rank (in angle
 ///    order) of a point's image minus the point's rank is, modulo the count, one value m or m+1
-///    for at least 95 % of the points (a circle map preserves the cyclic order);
+///    for at least 95 % of the points (a circle map preserves the cyclic order); for k > 1 the
+///    k curves are also distinct: each two centroids lie farther apart than the sum of the two
+///    curves' mean radii (the loops around the k points of a period-k orbit; k subsequences of
+///    one curve share its centroid, and are one curve, not k);
 /// 3. otherwise **scattered**.
+///
+/// Only the last [`SHAPE_POINTS`] points are read (the settled end of the record), so a call costs
+/// the same at any record length.
 pub fn section_shape(points: &[(f64, f64)]) -> SectionShape {
+    let points = &points[points.len().saturating_sub(SHAPE_POINTS)..];
     let dist = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
     for k in 1..=MAX_PERIOD.min(points.len() / 4) {
         let d: Vec<f64> = (0..points.len() - k)
@@ -148,10 +159,19 @@ pub fn section_shape(points: &[(f64, f64)]) -> SectionShape {
         }
     }
     for k in 1..=MAX_PERIOD.min(points.len() / MIN_CURVE_POINTS) {
-        if (0..k).all(|j| {
-            let curve: Vec<(f64, f64)> = points.iter().skip(j).step_by(k).copied().collect();
-            is_rotated_closed_curve(&curve)
-        }) {
+        let loops: Option<Vec<Loop>> = (0..k)
+            .map(|j| {
+                let curve: Vec<(f64, f64)> = points.iter().skip(j).step_by(k).copied().collect();
+                rotated_closed_curve(&curve)
+            })
+            .collect();
+        let Some(loops) = loops else { continue };
+        let apart = loops.iter().enumerate().all(|(i, a)| {
+            loops[i + 1..]
+                .iter()
+                .all(|b| dist(a.centroid, b.centroid) > a.mean_radius + b.mean_radius)
+        });
+        if apart {
             return SectionShape::InvariantCurve(k);
         }
     }
@@ -182,12 +202,19 @@ fn decays_geometrically(logs: &[f64]) -> bool {
     slope < 0.0 && r2 >= 0.8 && slope * (n - 1.0) <= 0.9f64.ln()
 }
 
-/// Whether `curve`, in the order the map visits it, is a smooth closed curve around its centroid
-/// that the map rotates (the rules of [`section_shape`], item 2).
-fn is_rotated_closed_curve(curve: &[(f64, f64)]) -> bool {
+/// A closed curve of a section: its points' centroid and their mean distance from it.
+#[derive(Clone, Copy, Debug)]
+struct Loop {
+    centroid: (f64, f64),
+    mean_radius: f64,
+}
+
+/// `curve`, in the order the map visits it, as a [`Loop`] when it is a smooth closed curve around
+/// its centroid that the map rotates (the rules of [`section_shape`], item 2), else `None`.
+fn rotated_closed_curve(curve: &[(f64, f64)]) -> Option<Loop> {
     let n = curve.len();
     if n < MIN_CURVE_POINTS {
-        return false;
+        return None;
     }
     let cx = curve.iter().map(|p| p.0).sum::<f64>() / n as f64;
     let cy = curve.iter().map(|p| p.1).sum::<f64>() / n as f64;
@@ -202,7 +229,7 @@ fn is_rotated_closed_curve(curve: &[(f64, f64)]) -> bool {
         .map(|m| angle(m + 1) - angle(m))
         .fold(angle(0) + std::f64::consts::TAU - angle(n - 1), f64::max);
     if widest_gap > std::f64::consts::FRAC_PI_4 {
-        return false;
+        return None;
     }
     let radius = |m: usize| polar[order[m % n]].1;
     let variation: f64 = (0..n).map(|m| (radius(m + 1) - radius(m)).abs()).sum();
@@ -211,7 +238,7 @@ fn is_rotated_closed_curve(curve: &[(f64, f64)]) -> bool {
     });
     let mean = polar.iter().map(|p| p.1).sum::<f64>() / n as f64;
     if !(mean > 0.0 && variation <= 12.0 * (hi - lo) + 1e-6 * mean) {
-        return false;
+        return None;
     }
     let mut rank = vec![0usize; n];
     for (m, &i) in order.iter().enumerate() {
@@ -225,7 +252,10 @@ fn is_rotated_closed_curve(curve: &[(f64, f64)]) -> bool {
         .map(|m| counts[m] + counts[(m + 1) % n])
         .max()
         .unwrap_or(0);
-    best as f64 >= 0.95 * (n - 1) as f64
+    (best as f64 >= 0.95 * (n - 1) as f64).then_some(Loop {
+        centroid: (cx, cy),
+        mean_radius: mean,
+    })
 }
 
 #[cfg(test)]
@@ -295,6 +325,47 @@ mod tests {
             .flat_map(|(r, v)| [(r, v), (r + 0.4, v - 0.3)])
             .collect();
         assert_eq!(section_shape(&two), SectionShape::InvariantCurve(2));
+    }
+
+    /// Uniform noise in [−a/2, a/2] on both coordinates of each point, from a fixed seed.
+    fn jitter(points: &mut [(f64, f64)], a: f64) {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(19);
+        for p in points {
+            p.0 += a * (rng.random::<f64>() - 0.5);
+            p.1 += a * (rng.random::<f64>() - 0.5);
+        }
+    }
+
+    #[test]
+    fn subsequences_of_one_curve_are_not_several_curves() {
+        // One closed curve (golden rotation) with noise of 2 % of its radius: the rotation test
+        // fails on all 200 points, but it passes on each third of them (P³ turns farther, the
+        // noise spoils its order less). Those three "curves" are the same curve (one
+        // centroid), so the section does not show 3 invariant curves.
+        let golden = (5f64.sqrt() - 1.0) / 2.0;
+        let mut noisy: Vec<(f64, f64)> = (0..200)
+            .map(|i| {
+                let th = std::f64::consts::TAU * golden * i as f64;
+                (1.1 + 0.05 * th.cos(), 0.2 + 0.05 * th.sin())
+            })
+            .collect();
+        jitter(&mut noisy, 1e-3);
+        let shape = section_shape(&noisy);
+        assert!(
+            !matches!(shape, SectionShape::InvariantCurve(k) if k > 1),
+            "{shape:?}"
+        );
+    }
+
+    #[test]
+    fn the_shape_is_read_from_the_settled_end_of_a_long_record() {
+        // 4000 scattered transient points, then a torus of 1000: the end of the record shows the
+        // curve (and a call's cost does not grow with the record's length).
+        let mut record = vec![(1.0, 0.0); 4000];
+        jitter(&mut record, 0.5);
+        record.extend(torus(1000, (5f64.sqrt() - 1.0) / 2.0));
+        assert_eq!(section_shape(&record), SectionShape::InvariantCurve(1));
     }
 
     #[test]
