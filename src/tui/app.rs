@@ -804,7 +804,12 @@ impl App {
     pub fn motion_at_cursor(&self) -> Option<String> {
         let p = self.periodicity_at_cursor()?;
         let a = &self.results.analysis;
-        let shape = a.orbit.as_ref().map(|o| section_shape(&o.poincare));
+        // Drawn every frame: the shape (at most SHAPE_POINTS points) only where it is read, for a
+        // section that is not periodic.
+        let shape = match p {
+            Periodicity::Period(_) => None,
+            _ => a.orbit.as_ref().map(|o| section_shape(&o.poincare)),
+        };
         let k = a.zero_one.as_ref().map(|z| z.k);
         let located = || {
             let family = self.results.level().family.as_ref()?;
