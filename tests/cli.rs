@@ -870,6 +870,24 @@ fn flags_mean_the_same_on_every_command() {
         let args: Vec<&str> = command.iter().chain(&["--progress"]).copied().collect();
         fails(&args, 2, "reports no progress");
     }
+    // --export-dir is read only by the explorer: a subcommand given it would silently write
+    // elsewhere (to -o or stdout), so it is refused before anything is computed.
+    for command in [
+        &["render", "params"][..],
+        &["orbit"],
+        &["figure", "phase", "-o", "p.svg"],
+    ] {
+        let args: Vec<&str> = ["--export-dir", "."]
+            .iter()
+            .chain(command)
+            .copied()
+            .collect();
+        fails(
+            &args,
+            2,
+            "--export-dir is the folder of the explorer's exports",
+        );
+    }
 }
 
 /// Failing runs leave an existing output file byte for byte as it was, and no temporary file.

@@ -556,9 +556,16 @@ fn command_name(command: &Command) -> &'static str {
 }
 
 /// Refuse the global flags where they would do nothing: `--marker` draws only in the explorer
-/// and `render`, `--progress` shows only in the commands that report progress.
+/// and `render`, `--progress` shows only in the commands that report progress, `--export-dir`
+/// is where the explorer's `e` and `E` write (a subcommand writes to its own `-o`).
 fn check_global_flags(cli: &Cli) -> CliResult {
     let name = cli.command.as_ref().map_or("the explorer", command_name);
+    if cli.export_dir.is_some() && cli.command.is_some() {
+        return Err(usage(format!(
+            "--export-dir is the folder of the explorer's exports (e) and figures (E): {name} \
+             writes to -o FILE or stdout"
+        )));
+    }
     if cli.marker.is_some() && !matches!(cli.command, None | Some(Command::Render(_))) {
         return Err(usage(format!(
             "--marker sets the plot marker of the explorer and of render: {name} draws no terminal plot"
