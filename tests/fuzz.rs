@@ -162,6 +162,26 @@ fn command(case: usize, path: &Path, set: &str) -> Vec<String> {
     words.into_iter().map(str::to_string).collect()
 }
 
+/// Check how a run ended: exit 0, or exit 1 or 2 with one line `rubscope: …` on stderr; never a
+/// panic or a raw control character. Whether it succeeded.
+fn ends_with_data_or_one_line(out: &std::process::Output, context: &str) -> bool {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{context}");
+    assert!(
+        !stderr.chars().any(|c| c.is_control() && c != '\n'),
+        "raw control character: {context}"
+    );
+    match out.status.code() {
+        Some(0) => true,
+        Some(1 | 2) => {
+            assert_eq!(stderr.trim().lines().count(), 1, "{context}");
+            assert!(stderr.starts_with("rubscope: "), "{context}");
+            false
+        }
+        other => panic!("exit {other:?}: {context}"),
+    }
+}
+
 /// Run `cases` mutated presets from `seed`; returns how many ended with exit 0.
 fn fuzz(seed: u64, cases: usize) -> usize {
     let base = rubscope::preset::Preset::default().to_toml();
@@ -222,23 +242,10 @@ fn fuzz(seed: u64, cases: usize) -> usize {
         };
         let stderr = String::from_utf8_lossy(&out.stderr);
         let context = || format!("case {case} (seed {seed}) {args:?}: {stderr:?}\n{text}");
-        match out.status.code() {
-            Some(0) => {
-                assert!(!out.stdout.is_empty(), "no data: {}", context());
-                successes += 1;
-            }
-            Some(1 | 2) => {
-                assert_eq!(stderr.trim().lines().count(), 1, "{}", context());
-                assert!(stderr.starts_with("rubscope: "), "{}", context());
-            }
-            other => panic!("exit {other:?}: {}", context()),
+        if ends_with_data_or_one_line(&out, &context()) {
+            assert!(!out.stdout.is_empty(), "no data: {}", context());
+            successes += 1;
         }
-        assert!(!stderr.contains("panicked"), "{}", context());
-        assert!(
-            !stderr.chars().any(|c| c.is_control() && c != '\n'),
-            "raw control character: {}",
-            context()
-        );
         let _ = std::fs::remove_file(&path);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -435,20 +442,7 @@ fn corrupted_atlas_files_and_sidecars_end_with_a_one_line_error() {
             let out = run(args);
             let stderr = String::from_utf8_lossy(&out.stderr);
             let context = || format!("case {case} {args:?}: {stderr:?}\nfile:\n{t}\nsidecar:\n{s}");
-            match out.status.code() {
-                Some(0) => {}
-                Some(1 | 2) => {
-                    assert_eq!(stderr.trim().lines().count(), 1, "{}", context());
-                    assert!(stderr.starts_with("rubscope: "), "{}", context());
-                }
-                other => panic!("exit {other:?}: {}", context()),
-            }
-            assert!(!stderr.contains("panicked"), "{}", context());
-            assert!(
-                !stderr.chars().any(|c| c.is_control() && c != '\n'),
-                "raw control character: {}",
-                context()
-            );
+            ends_with_data_or_one_line(&out, &context());
             // A resumed run rewrites the case: put it back for the next command.
             std::fs::write(&case_path, &t).unwrap();
             std::fs::write(dir.join("case.csv.meta.json"), &s).unwrap();
