@@ -759,6 +759,101 @@ pub fn radius_and_rate(s: &State) -> (f64, f64) {
     (r, rdot)
 }
 
+/// A model parameter: the one vocabulary of the continuation, the atlas, the explorer and the
+/// command line (its name is the `[model]` key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Param {
+    /// Rotation speed ω.
+    Omega,
+    /// Dry-friction coefficient μ.
+    Mu,
+    /// Contact exponent γ.
+    Gamma,
+    /// Unbalance u.
+    U,
+    /// Damping ratio ζ.
+    Zeta,
+    /// Stator stiffness ω_s.
+    OmegaS,
+    /// Gravity g′.
+    G,
+}
+
+impl Param {
+    /// Every parameter, in the order of the `[model]` section.
+    pub const ALL: [Param; 7] = [
+        Param::U,
+        Param::Zeta,
+        Param::G,
+        Param::Mu,
+        Param::OmegaS,
+        Param::Gamma,
+        Param::Omega,
+    ];
+
+    /// The `[model]` key.
+    pub fn name(self) -> &'static str {
+        match self {
+            Param::Omega => "omega",
+            Param::Mu => "mu",
+            Param::Gamma => "gamma",
+            Param::U => "u",
+            Param::Zeta => "zeta",
+            Param::OmegaS => "omega_s",
+            Param::G => "g",
+        }
+    }
+
+    /// The parameter's value in `p`.
+    pub fn get(self, p: &Params) -> f64 {
+        match self {
+            Param::Omega => p.omega,
+            Param::Mu => p.mu,
+            Param::Gamma => p.gamma,
+            Param::U => p.u,
+            Param::Zeta => p.zeta,
+            Param::OmegaS => p.omega_s,
+            Param::G => p.g,
+        }
+    }
+
+    /// `p` with this parameter set to `v`.
+    pub fn with(self, p: &Params, v: f64) -> Params {
+        let mut q = *p;
+        match self {
+            Param::Omega => q.omega = v,
+            Param::Mu => q.mu = v,
+            Param::Gamma => q.gamma = v,
+            Param::U => q.u = v,
+            Param::Zeta => q.zeta = v,
+            Param::OmegaS => q.omega_s = v,
+            Param::G => q.g = v,
+        }
+        q
+    }
+}
+
+impl std::fmt::Display for Param {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Param {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Param::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown parameter `{s}` (expected omega, mu, gamma, u, zeta, omega_s or g)"
+                )
+            })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
