@@ -16,5 +16,6 @@ pub mod io;
 pub mod model;
 pub mod orbit;
 pub mod preset;
+pub mod session;
 pub mod simulate;
 pub mod worker;

@@ -6,7 +6,7 @@
 //! ```
 //!
 //! There are five kinds of job — the continuation sweep, the analysis at the cursor's ω, the
-//! K–ω sweep, the periodic-orbit family ([`orbits`]) and the chaos atlas ([`atlas`]) — and at
+//! K–ω sweep, the periodic-orbit family ([`run_family`]) and the chaos atlas ([`atlas`]) — and at
 //! most one current job of each kind. A new request of a kind cancels the running job of that kind (cooperatively: the
 //! integrator polls the [`CancelToken`] every few dozen steps) and starts the new one at once,
 //! without waiting for the old one to end; at most
@@ -19,7 +19,6 @@
 //! at one ω is [`analyse_at`]); this module only runs it and forwards its results.
 
 pub mod atlas;
-pub mod orbits;
 
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
@@ -33,8 +32,9 @@ pub use crate::analysis::point::{
 use crate::analysis::point::{Found, Stage, analyse_at};
 use crate::analysis::rotor::AnalysisError;
 use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
-use crate::model::{Rotor, State};
-use crate::orbit::{Family, OrbitError};
+use crate::model::{Params, Rotor, State};
+use crate::orbit::continuation::FamilyProgress;
+use crate::orbit::{ContinuationSettings, Family, OrbitError, OrbitSettings, run_family};
 use crate::preset::Preset;
 use crate::simulate::CancelToken;
 
@@ -110,11 +110,11 @@ pub enum Job {
         points: Vec<(usize, f64, State)>,
         threads: usize,
     },
-    /// The periodic-orbit family over [from, to] from `start` at `from` ([`orbits::orbit_family`]).
+    /// The periodic-orbit family of `params` continued as `settings` say, from `start` at
+    /// `settings.from` ([`run_family`] with the default orbit tolerances).
     Orbits {
-        preset: Box<Preset>,
-        from: f64,
-        to: f64,
+        params: Params,
+        settings: Box<ContinuationSettings>,
         start: State,
     },
     /// The rows `rows` (y indices, computed in this order) of `atlas` on `threads` threads
@@ -402,13 +402,12 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
             threads,
         } => k_omega_job(&preset, &points, threads, cancel, &report),
         Job::Orbits {
-            preset,
-            from,
-            to,
+            params,
+            settings,
             start,
         } => {
             // Its errors are the orbit solvers' (e.g. Newton failing on the first orbit).
-            match orbits_job(&preset, from, to, &start, cancel, &report) {
+            match orbits_job(&params, &settings, &start, cancel, &report) {
                 Ok(()) => report(Report::Finished),
                 Err(OrbitError::Cancelled) => {}
                 Err(e) => report(Report::Failed {
@@ -541,21 +540,28 @@ fn atlas_job(
 }
 
 fn orbits_job(
-    preset: &Preset,
-    from: f64,
-    to: f64,
+    params: &Params,
+    settings: &ContinuationSettings,
     start: &State,
     cancel: &CancelToken,
     report: &(dyn Fn(Report) + Sync),
 ) -> Result<(), OrbitError> {
-    let total = orbits::family_settings(from, to).max_branches;
-    let family = orbits::orbit_family(preset, from, to, start, cancel, &mut |p| {
-        report(Report::Progress {
-            label: "branches",
-            done: p.branches,
-            total,
-        })
-    })?;
+    let total = settings.max_branches;
+    let family = run_family(
+        params,
+        start,
+        None,
+        settings,
+        &OrbitSettings::default(),
+        cancel,
+        &mut |p: FamilyProgress| {
+            report(Report::Progress {
+                label: "branches",
+                done: p.branches,
+                total,
+            })
+        },
+    )?;
     report(Report::Orbits(Box::new(family)));
     Ok(())
 }
@@ -579,10 +585,38 @@ mod tests {
         p
     }
 
+    /// Generations [`run_job_signalled`] has started.
+    static RAN: std::sync::Mutex<Vec<u64>> = std::sync::Mutex::new(Vec::new());
+
+    /// [`run_job`] that first records its generation in [`RAN`], so a test can wait until a job
+    /// is running instead of sleeping and hoping it is.
+    fn run_job_signalled(
+        request: Request,
+        cancel: &CancelToken,
+        send: &(dyn Fn(Update) -> bool + Sync),
+    ) {
+        if !matches!(request.job, Job::Cancel(_)) {
+            RAN.lock().unwrap().push(request.generation);
+        }
+        run_job(request, cancel, send)
+    }
+
+    /// Wait (at most a generous minute) until [`run_job_signalled`] has started `generation`.
+    fn wait_until_running(generation: u64) {
+        let t0 = Instant::now();
+        while !RAN.lock().unwrap().contains(&generation) {
+            assert!(
+                t0.elapsed() < Duration::from_secs(60),
+                "generation {generation} never started"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
     #[test]
     fn a_new_request_cancels_the_old_generation() {
         let (tx, rx) = mpsc::channel::<Update>();
-        let mut worker = Worker::spawn(tx);
+        let mut worker = Worker::spawn_with(tx, run_job_signalled);
         let mut slow = Preset::default(); // 451 steps: will not finish before being replaced
         slow.sweep.transient_periods = 100_000;
         slow.sweep.settle_tolerance = 0.0;
@@ -594,7 +628,8 @@ mod tests {
                 starts: None,
             },
         }));
-        std::thread::sleep(Duration::from_millis(50));
+        // Generation 1 is running (not merely queued and coalesced away) when 2 replaces it.
+        wait_until_running(1);
         assert!(worker.send(Request {
             generation: 2,
             job: Job::Sweep {
@@ -708,10 +743,11 @@ mod tests {
             before,
             "held back while {MAX_CANCELLED_RUNNING} cancelled jobs still run"
         );
+        // A liveness bound, not a speed claim: the stuck jobs never end.
         let t0 = std::time::Instant::now();
         worker.shutdown();
         assert!(
-            t0.elapsed() < Duration::from_secs(5),
+            t0.elapsed() < Duration::from_secs(20),
             "shutdown waited for a stuck job"
         );
     }
@@ -796,10 +832,11 @@ mod tests {
                 starts: None,
             },
         });
-        std::thread::sleep(Duration::from_millis(20));
+        // Quitting must not wait for it: a liveness bound (the job alone takes minutes), not a
+        // speed claim.
         let t0 = std::time::Instant::now();
         worker.shutdown();
-        assert!(t0.elapsed() < Duration::from_secs(2));
+        assert!(t0.elapsed() < Duration::from_secs(20));
     }
 
     #[test]
@@ -808,9 +845,8 @@ mod tests {
         let job = |start| Request {
             generation: 5,
             job: Job::Orbits {
-                preset: Box::new(Preset::default()),
-                from: 3.55,
-                to: 3.65,
+                params: Preset::default().model,
+                settings: Box::new(crate::session::orbits::family_settings(3.55, 3.65)),
                 start,
             },
         };

@@ -770,8 +770,9 @@ fn lyapunov_and_k_classify_the_papers_chaotic_case() {
 fn the_explorers_atlas_job_computes_the_command_lines_rows() {
     use rubscope::analysis::atlas::{AtlasGrid, AtlasRow, Axis, CSV_HEADER};
     use rubscope::analysis::sweep::Direction;
+    use rubscope::session::atlas::explorer_atlas;
     use rubscope::simulate::CancelToken;
-    use rubscope::worker::{Job, Report, Request, atlas::explorer_atlas, run_job};
+    use rubscope::worker::{Job, Report, Request, run_job};
     let dir = scratch("explorer");
     let out = dir.join("cli.csv");
     ok(&atlas_args(&[], s(&out)));

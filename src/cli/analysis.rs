@@ -308,7 +308,7 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
 /// every ⌈(steps − 1)/(K_POINTS − 1)⌉-th point of the preset's sweep grid (every 5th, Δω = 0.05,
 /// for the paper's 451 steps), so each K starts from exactly the branch state the sweep reached.
 fn explorer_k_grid(sweep: &rubscope::analysis::sweep::SweepSettings) -> Vec<f64> {
-    let k_points = crate::tui::store::K_POINTS;
+    let k_points = rubscope::session::store::K_POINTS;
     let stride = (sweep.steps.saturating_sub(1))
         .div_ceil(k_points - 1)
         .max(1);
@@ -328,7 +328,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     let mut k_grid = preset.sweep;
     k_grid.from = args.from.unwrap_or(s.from);
     k_grid.to = args.to.unwrap_or(s.to);
-    k_grid.steps = args.steps.unwrap_or(crate::tui::store::K_POINTS);
+    k_grid.steps = args.steps.unwrap_or(rubscope::session::store::K_POINTS);
     k_grid.validate().map_err(|e| {
         setting_error(
             &e,

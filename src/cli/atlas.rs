@@ -1490,20 +1490,7 @@ fn show(path: &Path, width: u16, height: u16) -> CliResult {
     let side = read_sidecar(path)?;
     let (grid, format) = sidecar_grid(path, &side)?;
     let cells = read_classes(path, &grid, format)?;
-    let map = crate::tui::view::atlas::AtlasMap {
-        grid: &grid,
-        cells: &cells,
-        cursor: None,
-        color: false,
-        symbols: false,
-    };
-    let area = ratatui::layout::Rect::new(0, 0, width, height);
-    let mut buf = ratatui::buffer::Buffer::empty(area);
-    map.render(area, &mut buf);
-    let mut text = crate::tui::view::buffer_to_text(&buf)
-        .trim_end()
-        .to_string();
-    text.push('\n');
+    let text = crate::tui::render_atlas_map(&grid, &cells, width, height);
     print(&text)
 }
 

@@ -132,7 +132,7 @@ fn uncovered(mut spans: Vec<(f64, f64)>, from: f64, to: f64) -> Option<(f64, f64
 /// reached, and the flag that searches it (with the explorer's number of seeds for ω).
 fn unsearched_note(param: Param, gap: (f64, f64), from: f64, to: f64) -> String {
     let seeds = match param {
-        Param::Omega => rubscope::worker::orbits::seed_steps(from, to).to_string(),
+        Param::Omega => rubscope::session::orbits::seed_steps(from, to).to_string(),
         _ => "N".into(),
     };
     format!(

@@ -61,16 +61,13 @@ pub enum MarkerArg {
 }
 
 impl Cli {
-    /// Colours (off under NO_COLOR, https://no-color.org) and the plot marker.
-    pub fn theme(&self) -> crate::tui::app::Theme {
-        use crate::tui::app::{PlotMarker, Theme};
-        Theme {
-            color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
-            marker: match self.marker.unwrap_or(MarkerArg::Braille) {
-                MarkerArg::Braille => PlotMarker::Braille,
-                MarkerArg::Dot => PlotMarker::Dot,
-                MarkerArg::Block => PlotMarker::Block,
-            },
+    /// The plot marker of the explorer and `render` (`--marker`, default braille).
+    pub fn plot_marker(&self) -> crate::tui::PlotMarker {
+        use crate::tui::PlotMarker;
+        match self.marker.unwrap_or(MarkerArg::Braille) {
+            MarkerArg::Braille => PlotMarker::Braille,
+            MarkerArg::Dot => PlotMarker::Dot,
+            MarkerArg::Block => PlotMarker::Block,
         }
     }
 }
@@ -490,12 +487,12 @@ pub fn explore(cli: &Cli) -> CliResult {
     let (preset, _) = load_preset(&cli.preset)?;
     // The preset as named, before --set: what the explorer compares against ("modified from").
     let (loaded, _) = Preset::load(cli.preset.spec())?;
-    crate::tui::run(preset, loaded, cli.theme(), cli.export_dir.clone())
+    crate::tui::run(preset, loaded, cli.plot_marker(), cli.export_dir.clone())
         .map_err(|message| CliError { message, code: 2 })
 }
 
 fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
-    let panel: crate::tui::view::Panel = args.view.parse().map_err(|_| CliError {
+    let panel: crate::tui::Panel = args.view.parse().map_err(|_| CliError {
         message: format!(
             "unknown view `{}` (expected bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params or atlas)",
             args.view
@@ -525,8 +522,15 @@ fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
         format: Format::Csv,
         output: args.output.clone(),
     })?;
-    let text = crate::tui::render(panel, preset, cli.theme(), branch, args.width, args.height)
-        .map_err(|message| CliError { message, code: 1 })?;
+    let text = crate::tui::render(
+        panel,
+        preset,
+        cli.plot_marker(),
+        branch,
+        args.width,
+        args.height,
+    )
+    .map_err(|message| CliError { message, code: 1 })?;
     let mut out = out;
     out.write_str(&text)?;
     out.write_str("\n")?;

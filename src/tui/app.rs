@@ -1,21 +1,19 @@
-//! The explorer's state and its only mutation, [`App::update`] (actions from keys) and
-//! [`App::apply`] (results from the worker). Both return [`Command`]s for the runtime to carry
-//! out (worker requests, file writes), so the state logic is testable without a terminal or
-//! threads.
+//! The explorer's screen state around its [`Session`] and its only mutation, [`App::update`]
+//! (actions from keys) and [`App::apply`] (results from the worker, handed to the session).
+//! Both return [`Command`]s for the runtime to carry out (worker requests, file writes), so the
+//! state logic is testable without a terminal or threads. What is computed, and which jobs
+//! that needs, is the session's; the app holds the selection, the editor, the overlays, the
+//! view and the theme.
 
-use rubscope::analysis::atlas::{CellClass, classify};
-use rubscope::analysis::poincare::{Periodicity, SectionShape, section_shape};
-use rubscope::analysis::sweep::Direction;
-use rubscope::model::Rotor;
-use rubscope::orbit::{Bifurcation, BifurcationKind};
+use rubscope::analysis::atlas::Atlas;
 use rubscope::preset::Preset;
-use rubscope::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
+use rubscope::session::atlas::AtlasCursor;
+use rubscope::session::figures::FigureName;
+pub use rubscope::session::params::{OMEGA, PARAMS};
+pub use rubscope::session::{JobState, Message, PerJob, Session, ShownBranches};
+use rubscope::worker::{Request, Update};
 
-use super::atlas::{AtlasView, Plan};
 use super::keys::{Action, Mode};
-use super::store::{Branch, Results, StepInfo};
-// The K–ω grid size is the store's; `rubscope k-omega` reads it from here.
-use super::view::orbits::{self, CursorOrbit, Mark, next_mark, orbit_at};
 
 /// What the runtime must do after an update.
 #[derive(Clone, Debug)]
@@ -62,250 +60,6 @@ impl AnalysisView {
         let all = Self::VARIANTS;
         let i = all.iter().position(|v| *v == self).unwrap_or(0) as isize;
         all[(i + by).rem_euclid(all.len() as isize) as usize]
-    }
-}
-
-/// How a parameter steps with ←/→.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Step {
-    /// Add ± this amount.
-    Add(f64),
-    /// Add ± this whole number.
-    Int(f64),
-    /// Multiply or divide by 10^(1/this) (one step per 1/this decade).
-    Log(f64),
-}
-
-/// How a parameter is read from and written into a [`Preset`].
-#[derive(Clone, Copy, Debug)]
-pub enum Field {
-    /// A real number.
-    Real {
-        get: fn(&Preset) -> f64,
-        set: fn(&mut Preset, f64),
-    },
-    /// A count: typed values are rounded, negative ones refused.
-    Whole {
-        get: fn(&Preset) -> usize,
-        set: fn(&mut Preset, usize),
-    },
-}
-
-/// How a parameter's value is written in the panel and the editor.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Format {
-    /// This many decimals.
-    Fixed(usize),
-    /// A whole number.
-    Whole,
-    /// A power of ten, as `1e-8`.
-    Exponent,
-}
-
-/// One editable parameter: the row of the parameter panel, the value editor and the list of
-/// changes all read it, so a parameter is added in one place.
-#[derive(Clone, Copy, Debug)]
-pub struct ParamSpec {
-    /// Shown in the panel.
-    pub label: &'static str,
-    /// The preset key (`section.key`) that `field` reads and writes; the tests check the two
-    /// agree against the saved TOML (nothing else needs it: the panel shows `label`).
-    #[cfg_attr(not(test), allow(dead_code))]
-    pub key: &'static str,
-    pub step: Step,
-    pub format: Format,
-    pub field: Field,
-}
-
-/// The parameter panel, top to bottom.
-pub const PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        label: "ω",
-        key: "model.omega",
-        step: Step::Add(0.01),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.model.omega,
-            set: |p, v| p.model.omega = v,
-        },
-    },
-    ParamSpec {
-        label: "u",
-        key: "model.u",
-        step: Step::Add(0.005),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.model.u,
-            set: |p, v| p.model.u = v,
-        },
-    },
-    ParamSpec {
-        label: "ζ",
-        key: "model.zeta",
-        step: Step::Add(0.01),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.model.zeta,
-            set: |p, v| p.model.zeta = v,
-        },
-    },
-    ParamSpec {
-        label: "g′",
-        key: "model.g",
-        step: Step::Add(0.02),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.model.g,
-            set: |p, v| p.model.g = v,
-        },
-    },
-    ParamSpec {
-        label: "μ",
-        key: "model.mu",
-        step: Step::Add(0.01),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.model.mu,
-            set: |p, v| p.model.mu = v,
-        },
-    },
-    ParamSpec {
-        label: "ω_s",
-        key: "model.omega_s",
-        step: Step::Add(5.0),
-        format: Format::Fixed(1),
-        field: Field::Real {
-            get: |p| p.model.omega_s,
-            set: |p, v| p.model.omega_s = v,
-        },
-    },
-    ParamSpec {
-        label: "γ",
-        key: "model.gamma",
-        step: Step::Add(0.05),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.model.gamma,
-            set: |p, v| p.model.gamma = v,
-        },
-    },
-    ParamSpec {
-        label: "ω from",
-        key: "sweep.from",
-        step: Step::Add(0.1),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.sweep.from,
-            set: |p, v| p.sweep.from = v,
-        },
-    },
-    ParamSpec {
-        label: "ω to",
-        key: "sweep.to",
-        step: Step::Add(0.1),
-        format: Format::Fixed(3),
-        field: Field::Real {
-            get: |p| p.sweep.to,
-            set: |p, v| p.sweep.to = v,
-        },
-    },
-    ParamSpec {
-        label: "steps",
-        key: "sweep.steps",
-        step: Step::Int(10.0),
-        format: Format::Whole,
-        field: Field::Whole {
-            get: |p| p.sweep.steps,
-            set: |p, v| p.sweep.steps = v,
-        },
-    },
-    ParamSpec {
-        label: "transient periods",
-        key: "sweep.transient_periods",
-        step: Step::Int(10.0),
-        format: Format::Whole,
-        field: Field::Whole {
-            get: |p| p.sweep.transient_periods,
-            set: |p, v| p.sweep.transient_periods = v,
-        },
-    },
-    ParamSpec {
-        label: "recorded periods",
-        key: "sweep.record_periods",
-        step: Step::Int(10.0),
-        format: Format::Whole,
-        field: Field::Whole {
-            get: |p| p.sweep.record_periods,
-            set: |p, v| p.sweep.record_periods = v,
-        },
-    },
-    ParamSpec {
-        label: "tolerance",
-        key: "integrator.rtol",
-        step: Step::Log(1.0),
-        format: Format::Exponent,
-        // One tolerance sets both the relative and the absolute one.
-        field: Field::Real {
-            get: |p| p.integrator.rtol,
-            set: |p, v| {
-                p.integrator.rtol = v;
-                p.integrator.atol = v;
-            },
-        },
-    },
-];
-
-/// Index of ω in [`PARAMS`].
-pub const OMEGA: usize = 0;
-
-impl ParamSpec {
-    /// The value in `preset`.
-    pub fn get(&self, p: &Preset) -> f64 {
-        match self.field {
-            Field::Real { get, .. } => get(p),
-            Field::Whole { get, .. } => get(p) as f64,
-        }
-    }
-
-    /// A copy of `preset` with the value set (whole numbers are rounded), or why it is not
-    /// admissible.
-    pub fn set(&self, p: &Preset, v: f64) -> Result<Preset, String> {
-        if !v.is_finite() {
-            return Err(format!("{} must be a finite number", self.label));
-        }
-        let mut q = p.clone();
-        match self.field {
-            Field::Real { set, .. } => set(&mut q, v),
-            Field::Whole { .. } if v < 0.0 => {
-                return Err(format!("{} must not be negative", self.label));
-            }
-            Field::Whole { set, .. } => set(&mut q, v.round() as usize),
-        }
-        q.validate()?;
-        Ok(q)
-    }
-
-    /// The value after `n` steps (negative: down).
-    pub fn stepped(&self, v: f64, n: i32) -> f64 {
-        match self.step {
-            Step::Add(d) => {
-                let x = v + d * n as f64;
-                // Keep decimal steps on the decimal grid (0.1 + 0.2 shows as 0.3).
-                (x / d).round() * d
-            }
-            Step::Int(d) => (v + d * n as f64).max(0.0),
-            Step::Log(per_decade) => v * 10f64.powf(n as f64 / per_decade),
-        }
-    }
-
-    /// The value as shown in the panel.
-    pub fn format(&self, v: f64) -> String {
-        match self.format {
-            Format::Whole => format!("{}", v as u64),
-            Format::Exponent => format!("{v:.0e}"),
-            // Never "-0.000" (a value stepped down to zero can land a rounding error below).
-            Format::Fixed(decimals) => super::view::fixed(v, decimals),
-        }
     }
 }
 
@@ -420,79 +174,6 @@ pub enum Overlay {
     },
 }
 
-/// One value per job kind, indexed by [`JobKind`] (in [`JobKind::ALL`] order).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PerJob<T>(pub [T; JobKind::ALL.len()]);
-
-impl<T> std::ops::Index<JobKind> for PerJob<T> {
-    type Output = T;
-    fn index(&self, kind: JobKind) -> &T {
-        &self.0[kind.index()]
-    }
-}
-
-impl<T> std::ops::IndexMut<JobKind> for PerJob<T> {
-    fn index_mut(&mut self, kind: JobKind) -> &mut T {
-        &mut self.0[kind.index()]
-    }
-}
-
-impl<T> PerJob<T> {
-    /// The values in [`JobKind::ALL`] order.
-    pub fn iter(&self) -> std::slice::Iter<'_, T> {
-        self.0.iter()
-    }
-}
-
-impl<'a, T> IntoIterator for &'a PerJob<T> {
-    type Item = &'a T;
-    type IntoIter = std::slice::Iter<'a, T>;
-    fn into_iter(self) -> Self::IntoIter {
-        self.0.iter()
-    }
-}
-
-/// State of one job kind, for the status area.
-#[derive(Clone, Debug, PartialEq)]
-pub enum JobState {
-    Idle,
-    Running {
-        label: String,
-        done: usize,
-        total: usize,
-    },
-    Done,
-    Failed(String),
-}
-
-/// Which sweep branches the bifurcation diagram draws (`B` cycles).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ShownBranches {
-    #[default]
-    Both,
-    Up,
-    Down,
-}
-
-impl ShownBranches {
-    /// Whether the branch of direction `d` is drawn.
-    pub fn shows(self, d: Direction) -> bool {
-        match self {
-            ShownBranches::Both => true,
-            ShownBranches::Up => d == Direction::Up,
-            ShownBranches::Down => d == Direction::Down,
-        }
-    }
-
-    fn next(self) -> Self {
-        match self {
-            ShownBranches::Both => ShownBranches::Up,
-            ShownBranches::Up => ShownBranches::Down,
-            ShownBranches::Down => ShownBranches::Both,
-        }
-    }
-}
-
 /// Drawing options.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Theme {
@@ -509,42 +190,26 @@ pub enum PlotMarker {
     Block,
 }
 
-/// A transient message in the status area.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Message {
-    pub text: String,
-    pub error: bool,
-}
-
-/// The explorer's state.
+/// The explorer's state: the session (parameters, jobs, results) and what only a screen needs.
 #[derive(Clone, Debug)]
 pub struct App {
-    /// The current parameters; `preset.model.omega` is the cursor.
-    pub preset: Preset,
-    /// The preset as it was loaded or last saved: [`App::changes`] compares against it.
-    pub baseline: Preset,
+    /// The parameters, the jobs and what has been computed: the same engine `render` and
+    /// `figure` drive headless.
+    pub session: Session,
     /// Index into [`PARAMS`].
     pub selected: usize,
     pub input: Option<Input>,
     pub view: AnalysisView,
     pub overlay: Overlay,
-    /// What has been computed: the zoom levels and the analysis at the cursor.
-    pub results: Results,
-    /// Which branch the analysis and the K–ω curve follow.
-    pub follow: Direction,
     /// Which branches the bifurcation diagram draws.
     pub shown: ShownBranches,
-    /// Per job kind (sweep, analysis, K–ω).
-    pub jobs: PerJob<JobState>,
-    /// The current generation per job kind; updates of other generations are dropped.
-    pub generations: PerJob<u64>,
-    pub message: Option<Message>,
     pub theme: Theme,
     pub quit: bool,
-    /// Number of worker threads for the K–ω sweep and the atlas.
-    pub threads: usize,
-    /// What the atlas view shows (open or not, y parameter, cursor, size).
-    pub atlas_view: AtlasView,
+    /// The cursor on the atlas's cells.
+    pub atlas_cursor: AtlasCursor,
+    /// The atlas the cursor was last placed on: a new atlas puts it on the cell of the
+    /// current parameters.
+    atlas_placed: Option<Atlas>,
     /// The terminal's size (columns, rows), when known: the atlas is fitted to its panel.
     pub screen: Option<(u16, u16)>,
     /// The folder exports (`e`) and figures (`E`) go into (`--export-dir`, else the current
@@ -552,99 +217,33 @@ pub struct App {
     pub export_dir: std::path::PathBuf,
 }
 
+/// The worker requests as commands for the runtime.
+fn send(requests: Vec<Request>) -> Vec<Command> {
+    requests.into_iter().map(Command::Worker).collect()
+}
+
 impl App {
     /// A new explorer on `preset`. Call [`App::start`] for the initial jobs.
     pub fn new(preset: Preset, theme: Theme) -> Self {
         App {
-            results: Results::new(preset.sweep, preset.model.omega),
-            baseline: preset.clone(),
-            preset,
+            session: Session::new(preset),
             selected: OMEGA,
             input: None,
             view: AnalysisView::Phase,
             overlay: Overlay::None,
-            follow: Direction::Up,
             shown: ShownBranches::Both,
-            jobs: PerJob(std::array::from_fn(|_| JobState::Idle)),
-            generations: PerJob([0; JobKind::ALL.len()]),
-            message: None,
             theme,
             quit: false,
-            threads: rubscope::analysis::zero_one::default_threads(),
-            atlas_view: AtlasView::default(),
+            atlas_cursor: AtlasCursor::default(),
+            atlas_placed: None,
             screen: None,
             export_dir: std::path::PathBuf::from("."),
         }
     }
 
-    /// The cursor's ω.
-    pub fn cursor(&self) -> f64 {
-        self.preset.model.omega
-    }
-
-    /// The parameters changed since the preset was loaded or saved, as "μ 0.200 → 0.300" (the
-    /// cursor ω does not count: it is where one looks, not what is computed).
-    pub fn changes(&self) -> Vec<String> {
-        PARAMS
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != OMEGA)
-            .filter_map(|(_, spec)| {
-                let (was, now) = (spec.get(&self.baseline), spec.get(&self.preset));
-                (was != now)
-                    .then(|| format!("{} {} → {}", spec.label, spec.format(was), spec.format(now)))
-            })
-            .collect()
-    }
-
-    /// Whether the parameters differ from the loaded preset's in anything but the cursor ω.
-    pub fn modified(&self) -> bool {
-        let mut a = self.preset.clone();
-        a.model.omega = self.baseline.model.omega;
-        a != self.baseline
-    }
-
-    /// The preset `s` writes under `name`: the current parameters, described by where they came
-    /// from and what changed (the loaded preset's description would no longer be true).
-    pub fn preset_to_save(&self, name: &str) -> Preset {
-        let mut p = self.preset.clone();
-        p.name = name.to_string();
-        let mut changes = self.changes();
-        // The cursor ω is saved too (it is the preset's ω): say so when it moved with the
-        // other changes, so the description tells the whole change.
-        let (was, now) = (self.baseline.model.omega, self.preset.model.omega);
-        if self.modified() && was != now {
-            let spec = &PARAMS[OMEGA];
-            changes.insert(
-                0,
-                format!("{} {} → {}", spec.label, spec.format(was), spec.format(now)),
-            );
-        }
-        p.description = if changes.is_empty() && !self.modified() {
-            format!(
-                "saved from the explorer: the parameters of {} at ω = {:.3}",
-                self.baseline.name,
-                self.cursor()
-            )
-        } else if changes.is_empty() {
-            format!(
-                "saved from the explorer: {} with changes",
-                self.baseline.name
-            )
-        } else {
-            format!(
-                "saved from the explorer: {} with {}",
-                self.baseline.name,
-                changes.join(", ")
-            )
-        };
-        p
-    }
-
-    /// After a successful save under `name`: that is now the loaded preset.
-    pub fn saved_as(&mut self, name: &str) {
-        self.preset = self.preset_to_save(name);
-        self.baseline = self.preset.clone();
+    /// The jobs for a fresh start.
+    pub fn start(&mut self) -> Vec<Command> {
+        send(self.session.start())
     }
 
     /// Which key table is active.
@@ -653,311 +252,40 @@ impl App {
             (Overlay::Help, _) => Mode::Help,
             (Overlay::Picker { .. }, _) => Mode::Picker,
             (Overlay::None, Some(_)) => Mode::Editing,
-            (Overlay::None, None) if self.atlas_view.shown => Mode::Atlas,
+            (Overlay::None, None) if self.session.atlas.shown => Mode::Atlas,
             (Overlay::None, None) => Mode::Normal,
         }
     }
 
-    /// The sweep step at the cursor on the followed branch, if computed.
-    pub fn step_at_cursor(&self) -> Option<&StepInfo> {
-        self.results.step_at(self.follow, self.cursor())
+    /// The figures of the screen's analysis view (the 0-1 test has two).
+    pub fn analysis_figures(&self) -> &'static [FigureName] {
+        match self.view {
+            AnalysisView::Phase => &[FigureName::Phase],
+            AnalysisView::Spectrum => &[FigureName::Spectrum],
+            AnalysisView::ZeroOne => &[FigureName::Pq, FigureName::Msd],
+            AnalysisView::Orbit => &[FigureName::OrbitXy],
+            AnalysisView::Floquet => &[FigureName::Floquet],
+        }
     }
 
-    /// The periodicity at the cursor: from the analysis orbit, else from the sweep.
-    pub fn periodicity_at_cursor(&self) -> Option<Periodicity> {
-        self.results
-            .analysis
-            .orbit
-            .as_ref()
-            .map(|o| o.periodicity)
-            .or_else(|| self.step_at_cursor().map(|s| s.periodicity))
-    }
-
-    fn next_generation(&mut self, kind: JobKind) -> u64 {
-        self.generations[kind] += 1;
-        self.jobs[kind] = JobState::Running {
-            label: "starting".into(),
-            done: 0,
-            total: 0,
+    /// A new atlas in the session (other parameters, y, λ or size) puts the cursor on the cell
+    /// of the current parameters.
+    fn place_atlas_cursor(&mut self) {
+        let Some(data) = &self.session.results.atlas else {
+            return;
         };
-        self.generations[kind]
-    }
-
-    /// The jobs for a fresh start: sweeps of the shown level and the analysis at the cursor.
-    pub fn start(&mut self) -> Vec<Command> {
-        let mut cmds = self.restart_sweep();
-        cmds.extend(self.restart_analysis());
-        cmds
-    }
-
-    fn restart_sweep(&mut self) -> Vec<Command> {
-        let generation = self.next_generation(JobKind::Sweep);
-        // The K–ω curve depends on the sweep's states: it restarts when the sweep is done.
-        let cancel_k = self.cancel_k_omega();
-        let cancel_orbits = self.cancel_orbits();
-        let mut preset = self.preset.clone();
-        preset.sweep = self.results.level().grid;
-        let starts = self.results.seed_states();
-        vec![
-            cancel_k,
-            cancel_orbits,
-            Command::Worker(Request {
-                generation,
-                job: Job::Sweep {
-                    preset: Box::new(preset),
-                    directions: Direction::BOTH.to_vec(),
-                    starts,
-                },
-            }),
-        ]
-    }
-
-    fn restart_analysis(&mut self) -> Vec<Command> {
-        let generation = self.next_generation(JobKind::Analysis);
-        let omega = self.cursor();
-        let (start, from_branch) = match self.step_at_cursor() {
-            Some(s) => (s.start, true),
-            None => (Rotor::initial_state(), false),
-        };
-        self.results.begin_analysis(omega, from_branch);
-        vec![Command::Worker(Request {
-            generation,
-            job: Job::Analysis {
-                preset: Box::new(self.preset.clone()),
-                omega,
-                start,
-            },
-        })]
-    }
-
-    /// Stop the orbit family job: its family belongs to the sweeps being replaced.
-    fn cancel_orbits(&mut self) -> Command {
-        self.generations[JobKind::Orbits] += 1;
-        self.jobs[JobKind::Orbits] = JobState::Idle;
-        Command::Worker(Request::cancel(JobKind::Orbits))
-    }
-
-    /// Once both sweeps of the shown level are complete: the periodic-orbit family over its
-    /// range, from the state the up sweep settled in at the range start.
-    fn start_orbits(&mut self) -> Vec<Command> {
-        let level = self.results.level();
-        if level.family.is_some() || !level.branches.iter().all(Branch::complete) {
-            return Vec::new();
-        }
-        let (from, to) = level.range();
-        let start = level
-            .branch(Direction::Up)
-            .steps
-            .first()
-            .and_then(|s| s.as_ref())
-            .map_or(Rotor::initial_state(), |s| s.end);
-        let generation = self.next_generation(JobKind::Orbits);
-        vec![Command::Worker(Request {
-            generation,
-            job: Job::Orbits {
-                preset: Box::new(self.preset.clone()),
-                from,
-                to,
-                start,
-            },
-        })]
-    }
-
-    /// The periodic orbit at the cursor: the one the analysis solved at the cursor's ω (the
-    /// settled motion's orbit, by Newton there), else, while that is not known or the motion is
-    /// not periodic, the continued orbit nearest it: of the branch points nearest the cursor's
-    /// ω, the one nearest the followed sweep's state there (see [`orbit_at`]).
-    pub fn orbit_at_cursor(&self) -> Option<CursorOrbit<'_>> {
-        let analysis = &self.results.analysis;
-        if analysis.omega == self.cursor()
-            && let Some(FloquetAtPoint::Orbit { period, point }) = &analysis.floquet
-        {
-            return Some(CursorOrbit {
-                period: *period,
-                point,
-                solved: true,
-            });
-        }
-        let state = self.step_at_cursor().map(|s| &s.end);
-        let family = self.results.level().family.as_ref()?;
-        orbit_at(&family.branches, self.cursor(), state).map(|(b, point)| CursorOrbit {
-            period: b.period,
-            point,
-            solved: false,
-        })
-    }
-
-    /// The located bifurcation the cursor sits on (where `n` / `N` put it: the same ω to 1e-9
-    /// relative), of the shown level's family; of several there, the first marked one.
-    pub fn bifurcation_at_cursor(&self) -> Option<&Bifurcation> {
-        let omega = self.cursor();
-        let family = self.results.level().family.as_ref()?;
-        family.bifurcations.iter().find(|b| {
-            orbits::glyph(b.kind).is_some()
-                && (b.param - omega).abs() <= 1e-9 * omega.abs().max(1.0)
-        })
-    }
-
-    /// What the motion at the cursor is ([`motion`] from the section, its shape, λ and K), or
-    /// "at a period doubling" (fold, Neimark–Sacker) where the family has located one at the
-    /// cursor and the section is not periodic: there the section converges slowly and λ ≈ 0.
-    pub fn motion_at_cursor(&self) -> Option<String> {
-        let p = self.periodicity_at_cursor()?;
-        let a = &self.results.analysis;
-        // Drawn every frame: the shape (at most SHAPE_POINTS points) only where it is read, for a
-        // section that is not periodic.
-        let shape = match p {
-            Periodicity::Period(_) => None,
-            _ => a.orbit.as_ref().map(|o| section_shape(&o.poincare)),
-        };
-        let k = a.zero_one.as_ref().map(|z| z.k);
-        let located = || {
-            let family = self.results.level().family.as_ref()?;
-            family.bifurcations.iter().find_map(|b| {
-                let name = match b.kind {
-                    BifurcationKind::PeriodDoubling => "a period doubling",
-                    BifurcationKind::Fold => "a fold",
-                    BifurcationKind::NeimarkSacker => "a Neimark–Sacker bifurcation",
-                    BifurcationKind::Grazing | BifurcationKind::ContactChange => return None,
-                };
-                ((b.param - self.cursor()).abs() <= b.accuracy.max(1e-6))
-                    .then(|| format!("at {name} (period-{})", b.period))
-            })
-        };
-        if classify(p, shape, a.lambda, k) == CellClass::Aperiodic
-            && let Some(at) = located()
-        {
-            return Some(at);
-        }
-        Some(motion(p, shape, a.lambda, k))
-    }
-
-    /// Stop the K–ω job: its late points must not land in another level or branch.
-    fn cancel_k_omega(&mut self) -> Command {
-        self.generations[JobKind::KOmega] += 1;
-        self.jobs[JobKind::KOmega] = JobState::Idle;
-        Command::Worker(Request::cancel(JobKind::KOmega))
-    }
-
-    fn start_k_omega(&mut self) -> Vec<Command> {
-        let level = self.results.level();
-        let branch = level.branch(self.follow);
-        let grid = level.k_grid();
-        let mut points = Vec::new();
-        for pos in rubscope::analysis::k_sweep::coarse_to_fine(grid.len()) {
-            if level.k_omega[pos].is_some() {
-                continue;
-            }
-            let Some(step) = branch.steps[grid[pos]].as_ref() else {
-                return Vec::new();
-            };
-            points.push((pos, step.omega, step.start));
-        }
-        if points.is_empty() {
-            return Vec::new();
-        }
-        let generation = self.next_generation(JobKind::KOmega);
-        vec![Command::Worker(Request {
-            generation,
-            job: Job::KOmega {
-                preset: Box::new(self.preset.clone()),
-                points,
-                threads: self.threads,
-            },
-        })]
-    }
-
-    fn say(&mut self, text: impl Into<String>, error: bool) {
-        self.message = Some(Message {
-            text: text.into(),
-            error,
-        });
-    }
-
-    /// Apply a parameter set: ω alone moves the cursor (analysis only); anything else restarts
-    /// the sweeps (clearing every zoom level's data but keeping the ranges).
-    fn set_preset(&mut self, new: Preset) -> Vec<Command> {
-        let only_cursor = {
-            let mut a = new.clone();
-            a.model.omega = self.preset.model.omega;
-            a == self.preset
-        };
-        if only_cursor {
-            if new.model.omega == self.preset.model.omega {
-                return Vec::new();
-            }
-            self.preset = new;
-            return self.restart_analysis();
-        }
-        let mut cmds = self.restart_all(new);
-        cmds.extend(self.sync_atlas());
-        cmds
-    }
-
-    /// [`App::set_preset`] for anything but the cursor: new sweeps and analysis.
-    fn restart_all(&mut self, new: Preset) -> Vec<Command> {
-        let grid_changed = new.sweep != self.preset.sweep;
-        self.preset = new;
-        if grid_changed {
-            // A new grid invalidates the zoom ranges.
-            self.results.reset(self.preset.sweep);
-        } else {
-            self.results.clear();
-            // The outer levels are recomputed when zoomed back out to; the shown one starts now.
-            self.results.level_mut().seeded = false;
-        }
-        let mut cmds = self.restart_sweep();
-        cmds.extend(self.restart_analysis());
-        cmds
-    }
-
-    /// Bring the atlas in line with the parameters, the followed branch and whether its view is
-    /// shown: start, resume, restart or stop its job ([`AtlasView::plan`]).
-    fn sync_atlas(&mut self) -> Vec<Command> {
-        let running = matches!(self.jobs[JobKind::Atlas], JobState::Running { .. });
-        match self.atlas_view.plan(
-            &mut self.results.atlas,
-            &mut self.results.atlas_kept,
-            &self.preset,
-            self.follow,
-            running,
-        ) {
-            Plan::Keep => Vec::new(),
-            Plan::Complete => {
-                // The atlas shown was computed before: done, and a job on another one stops.
-                self.jobs[JobKind::Atlas] = JobState::Done;
-                if running {
-                    self.generations[JobKind::Atlas] += 1;
-                    vec![Command::Worker(Request::cancel(JobKind::Atlas))]
-                } else {
-                    Vec::new()
-                }
-            }
-            Plan::Stop => {
-                self.generations[JobKind::Atlas] += 1;
-                self.jobs[JobKind::Atlas] = JobState::Idle;
-                vec![Command::Worker(Request::cancel(JobKind::Atlas))]
-            }
-            Plan::Start { atlas, rows } => {
-                let generation = self.next_generation(JobKind::Atlas);
-                vec![Command::Worker(Request {
-                    generation,
-                    job: Job::Atlas {
-                        atlas,
-                        rows,
-                        threads: self.threads,
-                    },
-                })]
-            }
+        if self.atlas_placed.as_ref() != Some(data.atlas()) {
+            self.atlas_cursor.place(data.grid(), &self.session.preset);
+            self.atlas_placed = Some(data.atlas().clone());
         }
     }
 
     /// `a`: show the atlas (fitted to its panel on the terminal, when its size is known) or go
     /// back to the bifurcation diagram.
     fn toggle_atlas(&mut self) -> Vec<Command> {
-        if self.atlas_view.shown {
-            self.atlas_view.shown = false;
-            return self.sync_atlas();
+        if self.session.atlas.shown {
+            self.session.atlas.shown = false;
+            return send(self.session.sync_atlas());
         }
         self.show_atlas(self.atlas_panel())
     }
@@ -974,11 +302,12 @@ impl App {
     /// computed again at the new size; the same size keeps them).
     pub fn resize(&mut self, w: u16, h: u16) -> Vec<Command> {
         self.screen = Some((w, h));
-        let Some(panel) = self.atlas_panel().filter(|_| self.atlas_view.shown) else {
+        let Some(panel) = self.atlas_panel().filter(|_| self.session.atlas.shown) else {
             return Vec::new();
         };
-        let grid = self.atlas_view.wanted(&self.preset, self.follow).grid;
-        if super::view::atlas::fit_panel(&grid, panel, self.theme.color) == self.atlas_view.size {
+        let s = &self.session;
+        let grid = s.atlas.wanted(&s.preset, s.follow).grid;
+        if super::view::atlas::fit_panel(&grid, panel, self.theme.color) == s.atlas.size {
             return Vec::new();
         }
         self.show_atlas(Some(panel))
@@ -987,35 +316,43 @@ impl App {
     /// Show the atlas in a panel of `area` (its grid fitted to it; `None` keeps the last size),
     /// its cursor on the cell of the current parameters, and start or resume it.
     pub fn show_atlas(&mut self, area: Option<ratatui::layout::Rect>) -> Vec<Command> {
-        let view = &mut self.atlas_view;
-        view.shown = true;
+        let s = &mut self.session;
+        s.atlas.shown = true;
         if let Some(area) = area {
-            let grid = view.wanted(&self.preset, self.follow).grid;
-            view.size = super::view::atlas::fit_panel(&grid, area, self.theme.color);
+            let grid = s.atlas.wanted(&s.preset, s.follow).grid;
+            s.atlas.size = super::view::atlas::fit_panel(&grid, area, self.theme.color);
         }
-        if let Some(data) = &self.results.atlas {
-            let grid = data.grid().clone();
-            view.place_cursor(&grid, &self.preset);
+        if let Some(data) = &s.results.atlas {
+            self.atlas_cursor.place(data.grid(), &s.preset);
         }
-        self.sync_atlas()
+        let cmds = send(self.session.sync_atlas());
+        self.place_atlas_cursor();
+        cmds
     }
 
     /// The atlas action `action` (the atlas is shown).
     fn atlas_action(&mut self, action: Action) -> Vec<Command> {
-        let Some(grid) = self.results.atlas.as_ref().map(|d| d.grid().clone()) else {
+        let Some(grid) = self
+            .session
+            .results
+            .atlas
+            .as_ref()
+            .map(|d| d.grid().clone())
+        else {
             return Vec::new();
         };
+        let s = &mut self.session;
         match action {
             Action::AtlasMove(dx, dy) => {
-                self.atlas_view.move_cursor(&grid, dx.into(), dy.into());
+                self.atlas_cursor.move_by(&grid, dx.into(), dy.into());
                 Vec::new()
             }
-            Action::AtlasApply => match self.atlas_view.apply(&grid, &self.preset) {
+            Action::AtlasApply => match self.atlas_cursor.apply(&grid, &s.preset) {
                 Ok(p) => {
-                    let (x, y) = self.atlas_view.at_cursor(&grid);
+                    let (x, y) = self.atlas_cursor.at(&grid);
                     let sym = super::view::atlas::symbol(&grid.y.name);
-                    let cmds = self.set_preset(p);
-                    self.say(
+                    let cmds = send(s.set_preset(p));
+                    s.say(
                         format!(
                             "ω = {x:.3}, {sym} = {y:.3} from the atlas: the diagram (a) and the analysis follow"
                         ),
@@ -1024,49 +361,38 @@ impl App {
                     cmds
                 }
                 Err(e) => {
-                    self.say(e, true);
+                    s.say(e, true);
                     Vec::new()
                 }
             },
             Action::AtlasNextY => {
-                self.atlas_view.next_y();
-                self.sync_atlas()
+                s.atlas.next_y();
+                send(s.sync_atlas())
             }
             Action::AtlasLyapunov => {
-                self.atlas_view.lyapunov = !self.atlas_view.lyapunov;
-                let text = if self.atlas_view.lyapunov {
+                s.atlas.lyapunov = !s.atlas.lyapunov;
+                let text = if s.atlas.lyapunov {
                     "atlas with λ in every cell: chaotic and quasi-periodic told apart (some 15× slower)"
                 } else {
                     "atlas without λ: periods only, the rest aperiodic"
                 };
-                self.say(text, false);
-                self.sync_atlas()
+                s.say(text, false);
+                send(s.sync_atlas())
             }
             _ => Vec::new(),
         }
     }
 
-    /// Move the cursor by `n` grid steps of the shown level, snapping to the grid.
-    fn move_cursor(&mut self, n: i64) -> Vec<Command> {
-        let l = self.results.level();
-        let i = l.nearest_index(self.cursor()) as i64 + n;
-        let i = i.clamp(0, l.grid.steps as i64 - 1) as usize;
-        let omega = l.grid.omega_at(i);
-        let mut p = self.preset.clone();
-        p.model.omega = omega;
-        self.set_preset(p)
-    }
-
     fn step_param(&mut self, n: i32) -> Vec<Command> {
         let spec = PARAMS[self.selected];
         if self.selected == OMEGA {
-            return self.move_cursor(n as i64);
+            return send(self.session.move_cursor(n as i64));
         }
-        let v = spec.stepped(spec.get(&self.preset), n);
-        match spec.set(&self.preset, v) {
-            Ok(p) => self.set_preset(p),
+        let v = spec.stepped(spec.get(&self.session.preset), n);
+        match spec.set(&self.session.preset, v) {
+            Ok(p) => send(self.session.set_preset(p)),
             Err(e) => {
-                self.say(e, true);
+                self.session.say(e, true);
                 Vec::new()
             }
         }
@@ -1079,15 +405,21 @@ impl App {
             && !matches!(input.target, InputTarget::Overwrite(_))
             && let Err(why) = input.paste(text)
         {
-            self.say(why, true);
+            self.session.say(why, true);
         }
     }
 
     /// Handle one user action.
     pub fn update(&mut self, action: Action) -> Vec<Command> {
         if !matches!(action, Action::InputChar(_) | Action::InputBackspace) {
-            self.message = None;
+            self.session.message = None;
         }
+        let cmds = self.act(action);
+        self.place_atlas_cursor();
+        cmds
+    }
+
+    fn act(&mut self, action: Action) -> Vec<Command> {
         match action {
             Action::Quit => {
                 self.quit = true;
@@ -1113,35 +445,13 @@ impl App {
             Action::Increase => self.step_param(1),
             Action::DecreaseMore => self.step_param(-10),
             Action::IncreaseMore => self.step_param(10),
-            Action::StartEdit => {
-                let spec = PARAMS[self.selected];
-                self.input = Some(Input::prefilled(
-                    InputTarget::Param(self.selected),
-                    spec.format(spec.get(&self.preset)),
-                ));
-                Vec::new()
-            }
-            Action::InputChar(c) => {
-                if let Some(input) = &mut self.input
-                    && !input.push(c)
-                {
-                    self.say(format!("a value is at most {MAX_INPUT} characters"), true);
-                }
-                Vec::new()
-            }
-            Action::InputBackspace => {
-                if let Some(input) = &mut self.input {
-                    input.backspace();
-                }
-                Vec::new()
-            }
-            Action::InputCancel => {
-                self.input = None;
-                Vec::new()
-            }
-            Action::InputConfirm => self.confirm_input(),
-            Action::CursorLeft => self.move_cursor(-1),
-            Action::CursorRight => self.move_cursor(1),
+            Action::StartEdit
+            | Action::InputChar(_)
+            | Action::InputBackspace
+            | Action::InputCancel
+            | Action::InputConfirm => self.edit(action),
+            Action::CursorLeft => send(self.session.move_cursor(-1)),
+            Action::CursorRight => send(self.session.move_cursor(1)),
             Action::NextView => {
                 self.view = self.view.cycle(1);
                 Vec::new()
@@ -1157,27 +467,74 @@ impl App {
                     ShownBranches::Up => "the diagram shows the up branch only",
                     ShownBranches::Down => "the diagram shows the down branch only",
                 };
-                self.say(text, false);
+                self.session.say(text, false);
                 Vec::new()
             }
-            Action::ToggleBranch => {
-                self.follow = match self.follow {
-                    Direction::Up => Direction::Down,
-                    Direction::Down => Direction::Up,
-                };
-                self.results.clear_k_omega();
-                let mut cmds = self.restart_analysis();
-                cmds.push(self.cancel_k_omega());
-                cmds.extend(self.start_k_omega());
-                cmds.extend(self.sync_atlas());
-                cmds
+            Action::ToggleBranch => send(self.session.toggle_follow()),
+            Action::OpenPresets
+            | Action::ListUp
+            | Action::ListDown
+            | Action::ListConfirm
+            | Action::SavePreset => self.presets(action),
+            Action::Export => vec![Command::Export],
+            Action::NextBifurcation => send(self.session.jump_to_bifurcation(true)),
+            Action::PrevBifurcation => send(self.session.jump_to_bifurcation(false)),
+            Action::ExportFigures => vec![Command::ExportFigures],
+            Action::ToggleAtlas => self.toggle_atlas(),
+            Action::AtlasMove(..)
+            | Action::AtlasApply
+            | Action::AtlasNextY
+            | Action::AtlasLyapunov => self.atlas_action(action),
+            Action::ZoomIn => send(self.session.zoom_in()),
+            Action::ZoomOut => send(self.session.zoom_out()),
+            Action::Recompute => send(self.session.recompute()),
+        }
+    }
+
+    /// The value editor's actions.
+    fn edit(&mut self, action: Action) -> Vec<Command> {
+        match action {
+            Action::StartEdit => {
+                let spec = PARAMS[self.selected];
+                self.input = Some(Input::prefilled(
+                    InputTarget::Param(self.selected),
+                    spec.format(spec.get(&self.session.preset)),
+                ));
+                Vec::new()
             }
+            Action::InputChar(c) => {
+                if let Some(input) = &mut self.input
+                    && !input.push(c)
+                {
+                    self.session
+                        .say(format!("a value is at most {MAX_INPUT} characters"), true);
+                }
+                Vec::new()
+            }
+            Action::InputBackspace => {
+                if let Some(input) = &mut self.input {
+                    input.backspace();
+                }
+                Vec::new()
+            }
+            Action::InputCancel => {
+                self.input = None;
+                Vec::new()
+            }
+            Action::InputConfirm => self.confirm_input(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The preset picker's and the save's actions.
+    fn presets(&mut self, action: Action) -> Vec<Command> {
+        match action {
             Action::OpenPresets => {
                 let entries = picker_entries();
                 // Open on the preset the parameters came from, not on the first one.
                 let selected = entries
                     .iter()
-                    .position(|e| e.name == self.baseline.name)
+                    .position(|e| e.name == self.session.baseline.name)
                     .unwrap_or(0);
                 self.overlay = Overlay::Picker { entries, selected };
                 Vec::new()
@@ -1204,7 +561,7 @@ impl App {
                 match entry.preset {
                     Some(p) => self.load_preset(*p),
                     None => {
-                        self.say(
+                        self.session.say(
                             format!(
                                 "cannot load {}: {}",
                                 entry.name,
@@ -1217,82 +574,23 @@ impl App {
                 }
             }
             Action::SavePreset => {
-                let base = if self.preset.name.is_empty() || is_builtin(&self.preset.name) {
-                    format!("{}-custom", self.preset.name)
+                let name = &self.session.preset.name;
+                let base = if name.is_empty() || is_builtin(name) {
+                    format!("{name}-custom")
                 } else {
-                    self.preset.name.clone()
+                    name.clone()
                 };
                 self.input = Some(Input::prefilled(InputTarget::PresetName, base));
                 Vec::new()
             }
-            Action::Export => vec![Command::Export],
-            Action::NextBifurcation => self.jump_to_bifurcation(true),
-            Action::PrevBifurcation => self.jump_to_bifurcation(false),
-            Action::ExportFigures => vec![Command::ExportFigures],
-            Action::ToggleAtlas => self.toggle_atlas(),
-            Action::AtlasMove(..)
-            | Action::AtlasApply
-            | Action::AtlasNextY
-            | Action::AtlasLyapunov => self.atlas_action(action),
-            Action::ZoomIn => self.zoom_in(),
-            Action::ZoomOut => self.zoom_out(),
-            Action::Recompute => {
-                // The computation is deterministic: with every job done and nothing changed, a
-                // recomputation would draw the same pixels after a minute of work.
-                // (The atlas counts only while shown: it is not computed otherwise.)
-                let current = |(kind, j): (JobKind, &JobState)| {
-                    *j == JobState::Done
-                        || (kind == JobKind::Atlas
-                            && !self.atlas_view.shown
-                            && *j == JobState::Idle)
-                };
-                if JobKind::ALL.into_iter().zip(&self.jobs).all(current) {
-                    self.say(
-                        "nothing changed: the results on screen are current (change a parameter to recompute)",
-                        false,
-                    );
-                    return Vec::new();
-                }
-                // The atlas's rows are kept (they are as deterministic as the rest); a failed
-                // or paused atlas resumes its missing rows if it is shown.
-                self.results.clear();
-                let mut cmds = self.start();
-                cmds.extend(self.sync_atlas());
-                cmds
-            }
+            _ => Vec::new(),
         }
     }
 
-    /// Replace everything with a preset (the cursor goes to its ω). A preset that computes the
-    /// same diagram as the one on screen (the paper's ω = 3.6 / 4.5 / 5.5 cases differ only in
-    /// ω) keeps the sweeps, zoom levels and K–ω curve and only moves the cursor.
+    /// Replace everything with a preset ([`Session::load_preset`]).
     pub fn load_preset(&mut self, preset: Preset) -> Vec<Command> {
-        let name = preset.name.clone();
-        let same_diagram = {
-            let mut a = preset.clone();
-            a.model.omega = self.preset.model.omega;
-            a.name.clone_from(&self.preset.name);
-            a.description.clone_from(&self.preset.description);
-            a == self.preset
-        };
-        self.baseline = preset.clone();
-        if same_diagram {
-            self.preset = preset;
-            let omega = self.cursor();
-            let cmds = self.restart_analysis();
-            self.say(
-                format!(
-                    "loaded preset {name}: same parameters, so the diagrams are kept and the cursor moved to ω = {omega:.3}"
-                ),
-                false,
-            );
-            return cmds;
-        }
-        self.results.reset(preset.sweep);
-        self.preset = preset;
-        let mut cmds = self.start();
-        cmds.extend(self.sync_atlas());
-        self.say(format!("loaded preset {name}"), false);
+        let cmds = send(self.session.load_preset(preset));
+        self.place_atlas_cursor();
         cmds
     }
 
@@ -1308,11 +606,12 @@ impl App {
                         .chars()
                         .all(|c| c.is_alphanumeric() || matches!(c, '-' | '_' | '.'))
                 {
-                    self.say("a preset name is letters, digits, - _ and . only", true);
+                    self.session
+                        .say("a preset name is letters, digits, - _ and . only", true);
                     return Vec::new();
                 }
                 if is_builtin(&name) {
-                    self.say(
+                    self.session.say(
                         format!("{name} is a built-in preset; choose another name"),
                         true,
                     );
@@ -1330,16 +629,16 @@ impl App {
             InputTarget::Param(i) => {
                 let spec = PARAMS[i];
                 let Ok(v) = input.text.trim().parse::<f64>() else {
-                    self.say(
+                    self.session.say(
                         format!("{}: `{}` is not a number", spec.label, input.text),
                         true,
                     );
                     return Vec::new();
                 };
-                match spec.set(&self.preset, v) {
-                    Ok(p) => self.set_preset(p),
+                match spec.set(&self.session.preset, v) {
+                    Ok(p) => send(self.session.set_preset(p)),
                     Err(e) => {
-                        self.say(e, true);
+                        self.session.say(e, true);
                         Vec::new()
                     }
                 }
@@ -1347,195 +646,11 @@ impl App {
         }
     }
 
-    /// Move the cursor to the next (`forward`) or previous marked bifurcation point of the shown
-    /// level's orbit family, exactly where it was located (off the sweep grid).
-    fn jump_to_bifurcation(&mut self, forward: bool) -> Vec<Command> {
-        let Some(family) = self.results.level().family.as_ref() else {
-            let text = match &self.jobs[JobKind::Orbits] {
-                JobState::Failed(m) => format!("no orbit family: {m}"),
-                _ => "the periodic orbits are not computed yet (they follow the sweeps)".into(),
-            };
-            self.say(text, true);
-            return Vec::new();
-        };
-        let marks: Vec<Mark> = family.bifurcations.iter().map(Mark::from).collect();
-        let target = next_mark(
-            &marks,
-            self.results.level().range(),
-            self.cursor(),
-            forward,
-            1e-6,
-        );
-        let Some(omega) = target else {
-            let side = if forward { "right" } else { "left" };
-            self.say(
-                format!("no bifurcation point to the {side} of the cursor"),
-                true,
-            );
-            return Vec::new();
-        };
-        let what: Vec<String> = family
-            .bifurcations
-            .iter()
-            .filter(|b| (b.param - omega).abs() <= 1e-6 && orbits::glyph(b.kind).is_some())
-            .map(|b| {
-                format!(
-                    "{} ({}) of the period-{} orbit, ±{:.0e}",
-                    b.kind.name(),
-                    b.kind.mark(),
-                    b.period,
-                    b.accuracy
-                )
-            })
-            .collect();
-        let text = format!(
-            "ω = {omega:.6}: {}",
-            what.first().cloned().unwrap_or_default()
-        );
-        let mut p = self.preset.clone();
-        p.model.omega = omega;
-        let cmds = self.set_preset(p);
-        self.say(text, false);
-        cmds
-    }
-
-    fn zoom_in(&mut self) -> Vec<Command> {
-        let l = self.results.level();
-        let (lo, hi) = l.range();
-        let width = (hi - lo) / 4.0;
-        if width < 1e-3 {
-            self.say("zoomed in as far as is useful", true);
-            return Vec::new();
-        }
-        let c = self.cursor().clamp(lo, hi);
-        let (mut a, mut b) = (c - width / 2.0, c + width / 2.0);
-        if a < lo {
-            (a, b) = (lo, lo + width);
-        }
-        if b > hi {
-            (a, b) = (hi - width, hi);
-        }
-        let mut grid = l.grid;
-        grid.from = a;
-        grid.to = b;
-        self.results.zoom_in(grid);
-        self.restart_sweep()
-    }
-
-    fn zoom_out(&mut self) -> Vec<Command> {
-        if !self.results.zoom_out() {
-            self.say("not zoomed in", true);
-            return Vec::new();
-        }
-        let mut cmds = vec![self.cancel_k_omega()];
-        let complete = self.results.level().branches.iter().all(Branch::complete);
-        if complete {
-            // The cached level is whole: only the K–ω curve may need finishing.
-            let generation = self.next_generation(JobKind::Sweep);
-            self.jobs[JobKind::Sweep] = JobState::Done;
-            let _ = generation;
-            cmds.push(Command::Worker(Request::cancel(JobKind::Sweep)));
-            // The outer level's K–ω points are kept: only the missing ones are computed, and
-            // a whole curve is simply done again.
-            cmds.extend(self.start_k_omega());
-            if self.results.level().k_omega.iter().all(Option::is_some) {
-                self.jobs[JobKind::KOmega] = JobState::Done;
-            }
-            cmds.push(self.cancel_orbits());
-            cmds.extend(self.start_orbits());
-            if self.results.level().family.is_some() {
-                self.jobs[JobKind::Orbits] = JobState::Done;
-            }
-        } else {
-            self.results.clear_shown();
-            cmds.extend(self.restart_sweep());
-        }
-        cmds
-    }
-
-    /// Handle one result from the worker. Results of stale generations are dropped; the data
-    /// of current ones goes into [`App::results`], and the job states and follow-up jobs are
-    /// decided here.
+    /// Handle one result from the worker ([`Session::apply`]).
     pub fn apply(&mut self, update: Update) -> Vec<Command> {
-        let Ticket { kind, generation } = update.ticket;
-        if generation != self.generations[kind] {
-            return Vec::new();
-        }
-        match update.report {
-            Report::SweepStep(step) => {
-                let (direction, index) = (step.direction, step.index);
-                let cursor_index = self.results.level().nearest_index(self.cursor());
-                self.results.eat(Report::SweepStep(step));
-                let level = self.results.level();
-                self.jobs[kind] = JobState::Running {
-                    label: "sweep".into(),
-                    done: level.branches.iter().map(|b| b.done).sum(),
-                    total: 2 * level.grid.steps,
-                };
-                // The analysis ran from rest because the branch had not reached the cursor yet:
-                // run it again on the branch.
-                if direction == self.follow
-                    && index == cursor_index
-                    && !self.results.analysis.from_branch
-                {
-                    return self.restart_analysis();
-                }
-                Vec::new()
-            }
-            Report::SweepFinished { direction, .. } => {
-                let mut cmds = self.start_orbits();
-                if direction == self.follow {
-                    cmds.extend(self.start_k_omega());
-                }
-                cmds
-            }
-            Report::Progress { label, done, total } => {
-                if kind != JobKind::Sweep {
-                    self.jobs[kind] = JobState::Running {
-                        label: label.to_string(),
-                        done,
-                        total,
-                    };
-                }
-                Vec::new()
-            }
-            Report::Finished => {
-                self.jobs[kind] = JobState::Done;
-                Vec::new()
-            }
-            Report::Failed { message } => {
-                self.say(message.clone(), true);
-                self.jobs[kind] = JobState::Failed(message);
-                Vec::new()
-            }
-            data => {
-                self.results.eat(data);
-                Vec::new()
-            }
-        }
-    }
-}
-
-/// The class of the motion as the explorer says it: "period-k", "quasi-periodic" (not periodic,
-/// λ ≈ 0, or K small while λ is not known, and the section on invariant closed curves),
-/// "chaotic" (λ > 0, or K ≈ 1), "converging slowly to period-k" (the section's |P_{n+k} − P_n|
-/// decays geometrically), else "not periodic" (the rules of [`classify`], shared with the chaos
-/// atlas; `shape` is `None` while the section's points are not known).
-pub fn motion(
-    p: Periodicity,
-    shape: Option<SectionShape>,
-    lambda: Option<f64>,
-    k: Option<f64>,
-) -> String {
-    match classify(p, shape, lambda, k) {
-        CellClass::Periodic(k) => format!("period-{k}"),
-        CellClass::QuasiPeriodic => "quasi-periodic".into(),
-        CellClass::Chaotic => "chaotic".into(),
-        _ => match (p, shape) {
-            (Periodicity::Unknown, _) => "unknown".into(),
-            (_, Some(converging @ SectionShape::Converging(_))) => converging.to_string(),
-            _ => "not periodic".into(),
-        },
+        let cmds = send(self.session.apply(update));
+        self.place_atlas_cursor();
+        cmds
     }
 }
 
@@ -1572,10 +687,10 @@ mod tests {
     use super::*;
     use rubscope::analysis::atlas::AtlasRow;
     use rubscope::analysis::k_sweep::KPoint;
-    use rubscope::analysis::poincare::PoincareSection;
-    use rubscope::analysis::sweep::SweepStep;
-    use rubscope::worker::OrbitData;
-    use rubscope::worker::Request;
+    use rubscope::analysis::poincare::{Periodicity, PoincareSection, SectionShape};
+    use rubscope::analysis::sweep::{Direction, SweepStep};
+    use rubscope::session::motion;
+    use rubscope::worker::{FloquetAtPoint, Job, JobKind, OrbitData, Report, Ticket};
 
     fn app() -> App {
         let mut a = App::new(
@@ -1626,14 +741,14 @@ mod tests {
         Update {
             ticket: Ticket {
                 kind,
-                generation: a.generations[kind],
+                generation: a.session.generations[kind],
             },
             report,
         }
     }
 
     fn step(a: &App, direction: Direction, index: usize) -> Update {
-        let omega = a.results.level().grid.omega_at(index);
+        let omega = a.session.results.level().grid.omega_at(index);
         update(
             a,
             JobKind::Sweep,
@@ -1666,47 +781,47 @@ mod tests {
     #[test]
     fn changing_a_model_parameter_restarts_the_sweep_and_drops_stale_results() {
         let mut a = app();
-        let old = a.generations;
+        let old = a.session.generations;
         let stale = step(&a, Direction::Up, 0);
         select(&mut a, "model.mu");
         let cmds = a.update(Action::Increase);
-        assert!((a.preset.model.mu - 0.21).abs() < 1e-12);
+        assert!((a.session.preset.model.mu - 0.21).abs() < 1e-12);
         assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
         assert!(
-            a.generations[JobKind::Sweep] > old[JobKind::Sweep]
-                && a.generations[JobKind::Analysis] > old[JobKind::Analysis]
+            a.session.generations[JobKind::Sweep] > old[JobKind::Sweep]
+                && a.session.generations[JobKind::Analysis] > old[JobKind::Analysis]
         );
         a.apply(stale);
         assert_eq!(
-            a.results.level().branches[Direction::Up].done,
+            a.session.results.level().branches[Direction::Up].done,
             0,
             "a cancelled generation's step is dropped"
         );
         a.apply(step(&a, Direction::Up, 0));
-        assert_eq!(a.results.level().branches[Direction::Up].done, 1);
+        assert_eq!(a.session.results.level().branches[Direction::Up].done, 1);
         // Ten steps at once, and back.
         select(&mut a, "model.zeta");
         a.update(Action::DecreaseMore);
-        assert!((a.preset.model.zeta - 0.5).abs() < 1e-12);
+        assert!((a.session.preset.model.zeta - 0.5).abs() < 1e-12);
         a.update(Action::IncreaseMore);
-        assert!((a.preset.model.zeta - 0.6).abs() < 1e-12);
+        assert!((a.session.preset.model.zeta - 0.6).abs() < 1e-12);
     }
 
     #[test]
     fn the_cursor_moves_on_the_grid_without_restarting_the_sweep() {
         let mut a = app();
-        let sweep_gen = a.generations[JobKind::Sweep];
+        let sweep_gen = a.session.generations[JobKind::Sweep];
         let cmds = a.update(Action::CursorRight);
-        assert!((a.cursor() - 3.61).abs() < 1e-9);
+        assert!((a.session.cursor() - 3.61).abs() < 1e-9);
         assert_eq!(requests(&cmds), vec!["analysis"]);
         a.update(Action::CursorLeft);
         a.update(Action::CursorLeft);
-        assert!((a.cursor() - 3.59).abs() < 1e-9);
+        assert!((a.session.cursor() - 3.59).abs() < 1e-9);
         // ω selected: ←/→ move the cursor too.
         a.selected = OMEGA;
         a.update(Action::IncreaseMore);
-        assert!((a.cursor() - 3.69).abs() < 1e-9);
-        assert_eq!(a.generations[JobKind::Sweep], sweep_gen);
+        assert!((a.session.cursor() - 3.69).abs() < 1e-9);
+        assert_eq!(a.session.generations[JobKind::Sweep], sweep_gen);
     }
 
     #[test]
@@ -1724,7 +839,11 @@ mod tests {
         }
         assert_eq!(a.input.as_ref().map(|i| i.text.as_str()), Some("4.5"));
         a.update(Action::InputConfirm);
-        assert!((a.cursor() - 4.5).abs() < 1e-9, "cursor at {}", a.cursor());
+        assert!(
+            (a.session.cursor() - 4.5).abs() < 1e-9,
+            "cursor at {}",
+            a.session.cursor()
+        );
         // Backspace on a selected pre-fill clears it; after that it deletes one character.
         select(&mut a, "model.mu");
         a.update(Action::StartEdit);
@@ -1755,7 +874,7 @@ mod tests {
             a.update(Action::InputChar(c));
         }
         let cmds = a.update(Action::InputConfirm);
-        assert_eq!(a.preset.model.gamma, 0.6);
+        assert_eq!(a.session.preset.model.gamma, 0.6);
         assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
         assert_eq!(a.mode(), Mode::Normal);
         // Not a number; out of range; cancelled.
@@ -1763,13 +882,13 @@ mod tests {
             a.update(Action::StartEdit);
             a.input.as_mut().unwrap().text = text.into();
             assert!(a.update(Action::InputConfirm).is_empty());
-            assert!(a.message.as_ref().unwrap().error, "{text}");
-            assert_eq!(a.preset.model.gamma, 0.6);
+            assert!(a.session.message.as_ref().unwrap().error, "{text}");
+            assert_eq!(a.session.preset.model.gamma, 0.6);
         }
         a.update(Action::StartEdit);
         a.update(Action::InputChar('9'));
         a.update(Action::InputCancel);
-        assert_eq!(a.preset.model.gamma, 0.6);
+        assert_eq!(a.session.preset.model.gamma, 0.6);
         assert!(a.input.is_none());
     }
 
@@ -1809,8 +928,11 @@ mod tests {
         let mut a = app();
         select(&mut a, "integrator.rtol");
         a.update(Action::Decrease);
-        assert!((a.preset.integrator.rtol / 1e-9 - 1.0).abs() < 1e-9);
-        assert_eq!(a.preset.integrator.atol, a.preset.integrator.rtol);
+        assert!((a.session.preset.integrator.rtol / 1e-9 - 1.0).abs() < 1e-9);
+        assert_eq!(
+            a.session.preset.integrator.atol,
+            a.session.preset.integrator.rtol
+        );
     }
 
     #[test]
@@ -1838,8 +960,8 @@ mod tests {
             a.apply(step(&a, Direction::Down, i));
         }
         let cmds = a.update(Action::ZoomIn);
-        assert_eq!(a.results.depth() + 1, 2);
-        let (lo, hi) = a.results.level().range();
+        assert_eq!(a.session.results.depth() + 1, 2);
+        let (lo, hi) = a.session.results.level().range();
         assert!((hi - lo - 4.5 / 4.0).abs() < 1e-9 && lo <= 3.6 && 3.6 <= hi);
         let seeded = cmds.iter().any(|c| {
             matches!(c, Command::Worker(Request { job: Job::Sweep { starts: Some(_), preset, .. }, .. })
@@ -1847,14 +969,14 @@ mod tests {
         });
         assert!(seeded, "the fine sweep starts from the outer branch states");
         a.update(Action::ZoomOut);
-        assert_eq!(a.results.depth() + 1, 1);
+        assert_eq!(a.session.results.depth() + 1, 1);
         assert_eq!(
-            a.results.level().branches[Direction::Up].done,
+            a.session.results.level().branches[Direction::Up].done,
             451,
             "the outer level was kept"
         );
         a.update(Action::ZoomOut);
-        assert!(a.message.as_ref().unwrap().error);
+        assert!(a.session.message.as_ref().unwrap().error);
     }
 
     #[test]
@@ -1878,7 +1000,7 @@ mod tests {
         else {
             panic!("expected a K–ω request, got {cmds:?}");
         };
-        assert_eq!(points.len(), crate::tui::store::K_POINTS);
+        assert_eq!(points.len(), rubscope::session::store::K_POINTS);
         assert!(points[..12].iter().all(|p| p.0 % 8 == 0), "coarse first");
         let (pos, omega, _) = points[3];
         a.apply(update(
@@ -1898,7 +1020,7 @@ mod tests {
             },
         ));
         assert_eq!(
-            a.results.level().k_omega[pos].as_ref().map(|p| p.k),
+            a.session.results.level().k_omega[pos].as_ref().map(|p| p.k),
             Some(0.9)
         );
     }
@@ -1934,14 +1056,14 @@ mod tests {
         a.update(Action::ZoomOut);
         a.apply(inner);
         assert_eq!(
-            a.results.level().k_omega[0].as_ref().map(|p| p.k),
+            a.session.results.level().k_omega[0].as_ref().map(|p| p.k),
             Some(0.0)
         );
         let up = k_point(&a, 0.5);
         a.update(Action::ToggleBranch);
         a.apply(up);
         assert_eq!(
-            a.results.level().k_omega[0],
+            a.session.results.level().k_omega[0],
             None,
             "the up branch's late point is dropped"
         );
@@ -1955,11 +1077,12 @@ mod tests {
             a.update(Action::InputChar('1'));
         }
         assert_eq!(a.input.as_ref().map(|i| i.text.len()), Some(MAX_INPUT));
-        assert!(a.message.is_none());
+        assert!(a.session.message.is_none());
         a.update(Action::InputChar('1'));
         assert_eq!(a.input.as_ref().map(|i| i.text.len()), Some(MAX_INPUT));
         assert!(
-            a.message
+            a.session
+                .message
                 .as_ref()
                 .is_some_and(|m| m.error && m.text.contains("64"))
         );
@@ -1971,14 +1094,14 @@ mod tests {
         assert_eq!(b.input.as_ref().map(|i| i.text.as_str()), Some("4.25"));
         b.paste(&"9".repeat(1 << 20));
         assert_eq!(b.input.as_ref().map(|i| i.text.as_str()), Some("4.25"));
-        assert!(b.message.as_ref().is_some_and(|m| m.error));
+        assert!(b.session.message.as_ref().is_some_and(|m| m.error));
         b.paste(&"0".repeat(MAX_INPUT - 4));
         assert_eq!(b.input.as_ref().map(|i| i.text.len()), Some(MAX_INPUT));
         // Not editing: a paste does nothing.
         let mut c = app();
-        let before = c.preset.clone();
+        let before = c.session.preset.clone();
         c.paste("q");
-        assert!(!c.quit && c.preset == before && c.input.is_none());
+        assert!(!c.quit && c.session.preset == before && c.input.is_none());
     }
 
     #[test]
@@ -1988,13 +1111,14 @@ mod tests {
             a.apply(step(&a, Direction::Up, i));
             a.apply(step(&a, Direction::Down, i));
         }
-        let n = a.results.level().k_omega.len();
+        let n = a.session.results.level().k_omega.len();
         for pos in 0..n {
             let omega = a
+                .session
                 .results
                 .level()
                 .grid
-                .omega_at(a.results.level().k_grid()[pos]);
+                .omega_at(a.session.results.level().k_grid()[pos]);
             a.apply(update(
                 &a,
                 JobKind::KOmega,
@@ -2027,8 +1151,15 @@ mod tests {
             })
             .count();
         assert_eq!(k_jobs, 0, "no K–ω job after zooming back out: {cmds:?}");
-        assert_eq!(a.jobs[JobKind::KOmega], JobState::Done);
-        assert!(a.results.level().k_omega.iter().all(Option::is_some));
+        assert_eq!(a.session.jobs[JobKind::KOmega], JobState::Done);
+        assert!(
+            a.session
+                .results
+                .level()
+                .k_omega
+                .iter()
+                .all(Option::is_some)
+        );
     }
 
     #[test]
@@ -2048,13 +1179,13 @@ mod tests {
         let Overlay::Picker { entries, selected } = &b.overlay else {
             panic!("no picker");
         };
-        assert_eq!(entries[*selected].name, b.baseline.name);
+        assert_eq!(entries[*selected].name, b.session.baseline.name);
         // μ and ω changed together: the saved preset has both, and its description says both.
-        let mut p = a.preset.clone();
+        let mut p = a.session.preset.clone();
         p.model.mu = 0.3;
         p.model.omega = 4.5;
-        a.set_preset(p);
-        let saved = a.preset_to_save("mine");
+        a.session.set_preset(p);
+        let saved = a.session.preset_to_save("mine");
         assert_eq!((saved.model.mu, saved.model.omega), (0.3, 4.5));
         assert!(
             saved.description.contains("ω 3.600 → 4.500") && saved.description.contains("μ"),
@@ -2066,12 +1197,12 @@ mod tests {
     #[test]
     fn analysis_reruns_on_the_branch_once_the_sweep_reaches_the_cursor() {
         let mut a = app();
-        assert!(!a.results.analysis.from_branch);
-        let i = a.results.level().nearest_index(a.cursor());
+        assert!(!a.session.results.analysis.from_branch);
+        let i = a.session.results.level().nearest_index(a.session.cursor());
         assert!(requests(&a.apply(step(&a, Direction::Up, i - 1))).is_empty());
         let cmds = a.apply(step(&a, Direction::Up, i));
         assert_eq!(requests(&cmds), vec!["analysis"]);
-        assert!(a.results.analysis.from_branch);
+        assert!(a.session.results.analysis.from_branch);
     }
 
     #[test]
@@ -2110,20 +1241,23 @@ mod tests {
         let cmds = a.apply(finished(&a, Direction::Down));
         let Some(Command::Worker(Request {
             job: Job::Orbits {
-                from, to, start, ..
+                settings, start, ..
             },
             ..
         })) = cmds.iter().find(is_orbits)
         else {
             panic!("expected an orbit family request, got {cmds:?}");
         };
-        assert_eq!((*from, *to), (2.0, 6.5));
+        assert_eq!((settings.from, settings.to), (2.0, 6.5));
         assert_eq!(
             *start,
             [0.6, -0.5, 0.0, 0.0],
             "the up sweep's settled state at ω = 2"
         );
-        assert!(matches!(a.jobs[JobKind::Orbits], JobState::Running { .. }));
+        assert!(matches!(
+            a.session.jobs[JobKind::Orbits],
+            JobState::Running { .. }
+        ));
         // The result lands in the level; after a parameter change a late one is dropped.
         let family = crate::tui::view::orbits::first_doubling_family().clone();
         a.apply(update(
@@ -2131,7 +1265,7 @@ mod tests {
             JobKind::Orbits,
             Report::Orbits(Box::new(family.clone())),
         ));
-        assert!(a.results.level().family.as_ref().is_some());
+        assert!(a.session.results.level().family.as_ref().is_some());
         let stale = update(&a, JobKind::Orbits, Report::Orbits(Box::new(family)));
         select(&mut a, "model.mu");
         let cmds = a.update(Action::Increase);
@@ -2144,7 +1278,7 @@ mod tests {
         )));
         a.apply(stale);
         assert!(
-            a.results.level().family.as_ref().is_none(),
+            a.session.results.level().family.as_ref().is_none(),
             "a cancelled family never lands"
         );
     }
@@ -2154,7 +1288,8 @@ mod tests {
         let mut a = app();
         assert!(a.update(Action::NextBifurcation).is_empty());
         assert!(
-            a.message
+            a.session
+                .message
                 .as_ref()
                 .unwrap()
                 .text
@@ -2167,41 +1302,46 @@ mod tests {
             .find(|b| b.kind == rubscope::orbit::BifurcationKind::PeriodDoubling)
             .map(|b| b.param)
             .unwrap();
-        a.results.root.family = Some(family);
+        a.session.results.root.family = Some(family);
         // From ω = 3.6 the next point is the doubling, at its located ω (off the grid).
         let cmds = a.update(Action::NextBifurcation);
         assert_eq!(requests(&cmds), vec!["analysis"]);
-        assert_eq!(a.cursor(), pd);
+        assert_eq!(a.session.cursor(), pd);
         assert!(
-            a.message
+            a.session
+                .message
                 .as_ref()
                 .unwrap()
                 .text
                 .contains("period-doubling (PD)")
         );
-        let o = a.orbit_at_cursor().unwrap();
+        let o = a.session.orbit_at_cursor().unwrap();
         let p = o.point;
         assert!(!o.solved && o.period == 1 && (p.param - pd).abs() < 0.05 && p.mu_max > 0.9);
         // Past it nothing to the right (within the family's range), back to it from the right.
         a.update(Action::CursorRight);
         a.update(Action::CursorRight);
         a.update(Action::NextBifurcation);
-        assert!(a.message.as_ref().unwrap().error);
+        assert!(a.session.message.as_ref().unwrap().error);
         a.update(Action::PrevBifurcation);
-        assert_eq!(a.cursor(), pd);
+        assert_eq!(a.session.cursor(), pd);
     }
 
     #[test]
     fn the_orbit_at_the_cursor_is_the_one_solved_there_once_the_analysis_has_it() {
         let mut a = app();
-        a.results.root.family = Some(crate::tui::view::orbits::first_doubling_family().clone());
+        a.session.results.root.family =
+            Some(crate::tui::view::orbits::first_doubling_family().clone());
         // A cursor inside the family's range, analysed there.
-        a.preset.model.omega = 4.55;
-        a.results.analysis.omega = 4.55;
-        let continued = a.orbit_at_cursor().expect("the family spans the cursor");
+        a.session.preset.model.omega = 4.55;
+        a.session.results.analysis.omega = 4.55;
+        let continued = a
+            .session
+            .orbit_at_cursor()
+            .expect("the family spans the cursor");
         assert!(!continued.solved);
         let mut solved = continued.point.clone();
-        solved.param = a.cursor();
+        solved.param = a.session.cursor();
         solved.mu_max = 0.25;
         let floquet = |f: FloquetAtPoint| Report::Floquet(Box::new(f));
         let orbit = FloquetAtPoint::Orbit {
@@ -2209,7 +1349,7 @@ mod tests {
             point: solved.clone(),
         };
         a.apply(update(&a, JobKind::Analysis, floquet(orbit.clone())));
-        let o = a.orbit_at_cursor().unwrap();
+        let o = a.session.orbit_at_cursor().unwrap();
         assert!(o.solved && o.period == 1 && *o.point == solved);
         // Not periodic at the cursor: the nearest continued orbit again.
         a.apply(update(
@@ -2217,11 +1357,11 @@ mod tests {
             JobKind::Analysis,
             floquet(FloquetAtPoint::NotPeriodic),
         ));
-        assert!(!a.orbit_at_cursor().unwrap().solved);
+        assert!(!a.session.orbit_at_cursor().unwrap().solved);
         // A solve for another ω (the analysis of a cursor since moved) is not the cursor's.
-        a.results.analysis.floquet = Some(orbit);
-        a.results.analysis.omega = a.cursor() + 0.1;
-        assert!(!a.orbit_at_cursor().unwrap().solved);
+        a.session.results.analysis.floquet = Some(orbit);
+        a.session.results.analysis.omega = a.session.cursor() + 0.1;
+        assert!(!a.session.orbit_at_cursor().unwrap().solved);
     }
 
     #[test]
@@ -2248,7 +1388,7 @@ mod tests {
         assert_eq!(motion(np, torus, None, None), "not periodic");
         assert_eq!(motion(np, torus, Some(-0.2), None), "not periodic");
         let mut a = app();
-        a.results.analysis.orbit = Some(OrbitData {
+        a.session.results.analysis.orbit = Some(OrbitData {
             omega: 3.6,
             phase: vec![],
             poincare: vec![],
@@ -2257,21 +1397,22 @@ mod tests {
             trajectory: vec![],
             periodicity: np,
         });
-        a.results.analysis.lambda = Some(0.5);
-        assert_eq!(a.motion_at_cursor().as_deref(), Some("chaotic"));
+        a.session.results.analysis.lambda = Some(0.5);
+        assert_eq!(a.session.motion_at_cursor().as_deref(), Some("chaotic"));
     }
 
     #[test]
     fn at_a_located_period_doubling_the_motion_says_so() {
         let mut a = app();
-        a.results.root.family = Some(crate::tui::view::orbits::first_doubling_family().clone());
+        a.session.results.root.family =
+            Some(crate::tui::view::orbits::first_doubling_family().clone());
         a.update(Action::NextBifurcation);
         // The section there converges slowly (multiplier ≈ −1) and λ ≈ 0.
         let poincare: Vec<(f64, f64)> = (0..200)
             .map(|n| (1.02 + 0.01 * (-0.995f64).powi(n), -0.3))
             .collect();
-        a.results.analysis.orbit = Some(OrbitData {
-            omega: a.cursor(),
+        a.session.results.analysis.orbit = Some(OrbitData {
+            omega: a.session.cursor(),
             phase: vec![],
             poincare,
             poincare_xy: vec![],
@@ -2279,15 +1420,15 @@ mod tests {
             trajectory: vec![],
             periodicity: Periodicity::NotPeriodic,
         });
-        a.results.analysis.lambda = Some(-0.001);
+        a.session.results.analysis.lambda = Some(-0.001);
         assert_eq!(
-            a.motion_at_cursor().as_deref(),
+            a.session.motion_at_cursor().as_deref(),
             Some("at a period doubling (period-1)")
         );
         // Away from it, the section's own evidence.
-        a.preset.model.omega += 0.01;
+        a.session.preset.model.omega += 0.01;
         assert_eq!(
-            a.motion_at_cursor().as_deref(),
+            a.session.motion_at_cursor().as_deref(),
             Some("converging slowly to period-1")
         );
     }
@@ -2302,8 +1443,18 @@ mod tests {
                 message: "simulation failed at ω = 2.0000: the state diverged".into(),
             },
         ));
-        assert!(matches!(a.jobs[JobKind::Sweep], JobState::Failed(_)));
-        assert!(a.message.as_ref().unwrap().text.contains("diverged"));
+        assert!(matches!(
+            a.session.jobs[JobKind::Sweep],
+            JobState::Failed(_)
+        ));
+        assert!(
+            a.session
+                .message
+                .as_ref()
+                .unwrap()
+                .text
+                .contains("diverged")
+        );
     }
 
     #[test]
@@ -2313,20 +1464,23 @@ mod tests {
         other.model.mu = 0.3;
         let cmds = a.load_preset(other);
         assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
-        assert!(!a.modified(), "a freshly loaded preset is not modified");
+        assert!(
+            !a.session.modified(),
+            "a freshly loaded preset is not modified"
+        );
     }
 
     #[test]
     fn changed_parameters_are_listed_marked_and_described_on_save() {
         let mut a = app();
-        assert!(!a.modified() && a.changes().is_empty());
+        assert!(!a.session.modified() && a.session.changes().is_empty());
         a.update(Action::CursorRight);
-        assert!(!a.modified(), "moving the cursor is not a change");
+        assert!(!a.session.modified(), "moving the cursor is not a change");
         select(&mut a, "model.mu");
         a.update(Action::Increase);
-        assert!(a.modified());
-        assert_eq!(a.changes(), vec!["μ 0.200 → 0.210".to_string()]);
-        let saved = a.preset_to_save("mine");
+        assert!(a.session.modified());
+        assert_eq!(a.session.changes(), vec!["μ 0.200 → 0.210".to_string()]);
+        let saved = a.session.preset_to_save("mine");
         assert_eq!(saved.name, "mine");
         assert!(
             // The cursor's move is saved too (it is the preset's ω), so it is named.
@@ -2336,8 +1490,8 @@ mod tests {
             "{}",
             saved.description
         );
-        a.saved_as("mine");
-        assert!(!a.modified() && a.preset.name == "mine");
+        a.session.saved_as("mine");
+        assert!(!a.session.modified() && a.session.preset.name == "mine");
         // An existing file: the runtime asks, and Enter on the question overwrites.
         a.input = Some(Input::prefilled(
             InputTarget::Overwrite("mine".into()),
@@ -2357,12 +1511,19 @@ mod tests {
     #[test]
     fn recompute_with_nothing_changed_says_so_instead_of_working() {
         let mut a = app();
-        a.jobs = PerJob(std::array::from_fn(|_| JobState::Done));
-        a.jobs[JobKind::Atlas] = JobState::Idle; // never opened
+        a.session.jobs = PerJob(std::array::from_fn(|_| JobState::Done));
+        a.session.jobs[JobKind::Atlas] = JobState::Idle; // never opened
         assert!(a.update(Action::Recompute).is_empty());
-        assert!(a.message.as_ref().unwrap().text.contains("nothing changed"));
-        a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
-        a.jobs[JobKind::Orbits] = JobState::Done;
+        assert!(
+            a.session
+                .message
+                .as_ref()
+                .unwrap()
+                .text
+                .contains("nothing changed")
+        );
+        a.session.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
+        a.session.jobs[JobKind::Orbits] = JobState::Done;
         assert!(
             !a.update(Action::Recompute).is_empty(),
             "a failed job is rerun"
@@ -2381,14 +1542,21 @@ mod tests {
         a.update(Action::ListDown); // paper → omega-3.6
         a.update(Action::ListDown); // → omega-4.5
         let cmds = a.update(Action::ListConfirm);
-        assert_eq!(a.preset.name, "omega-4.5");
-        assert_eq!(a.cursor(), 4.5);
+        assert_eq!(a.session.preset.name, "omega-4.5");
+        assert_eq!(a.session.cursor(), 4.5);
         assert_eq!(
             requests(&cmds),
             vec!["analysis"],
             "omega-4.5 differs from paper only in ω: the sweeps are kept"
         );
-        assert!(a.message.as_ref().unwrap().text.contains("cursor moved"));
+        assert!(
+            a.session
+                .message
+                .as_ref()
+                .unwrap()
+                .text
+                .contains("cursor moved")
+        );
         a.update(Action::SavePreset);
         assert_eq!(a.input.as_ref().unwrap().text, "omega-4.5-custom");
         let cmds = a.update(Action::InputConfirm);
@@ -2468,12 +1636,12 @@ mod tests {
         let stale = Update {
             ticket: Ticket {
                 kind: JobKind::Atlas,
-                generation: a.generations[JobKind::Atlas] - 1,
+                generation: a.session.generations[JobKind::Atlas] - 1,
             },
             report: Report::AtlasRow(Box::new(atlas_row(&atlas, 0))),
         };
         a.apply(stale);
-        let data = a.results.atlas.as_ref().unwrap();
+        let data = a.session.results.atlas.as_ref().unwrap();
         assert_eq!(data.rows_done(), 1);
         assert!(data.cell(0, 8).is_some() && data.cell(0, 0).is_none());
         // Closing stops it (idle: no CPU); reopening asks only for the missing rows.
@@ -2511,7 +1679,7 @@ mod tests {
         let (gamma, rows) = atlas_request(&cmds).unwrap();
         let gamma = gamma.clone();
         assert_eq!((gamma.grid.y.name.as_str(), rows.len()), ("gamma", ny));
-        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        assert_eq!(a.session.results.atlas.as_ref().unwrap().rows_done(), 0);
         a.apply(update(
             &a,
             JobKind::Atlas,
@@ -2519,10 +1687,10 @@ mod tests {
         ));
         // Round the other y parameters back to μ: its rows at once, only the missing asked for.
         let mut cmds = Vec::new();
-        for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+        for _ in 1..rubscope::session::atlas::Y_CHOICES.len() {
             cmds = a.update(Action::AtlasNextY);
         }
-        let data = a.results.atlas.as_ref().unwrap();
+        let data = a.session.results.atlas.as_ref().unwrap();
         assert_eq!((data.atlas(), data.rows_done()), (&mu, 2));
         let (atlas, rows) = atlas_request(&cmds).expect("the missing rows of μ");
         assert_eq!(atlas, &mu);
@@ -2530,16 +1698,16 @@ mod tests {
         assert!(!rows.contains(&0) && !rows.contains(&8));
         // `c` twice: λ per cell and back, the same.
         a.update(Action::AtlasLyapunov);
-        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        assert_eq!(a.session.results.atlas.as_ref().unwrap().rows_done(), 0);
         let cmds = a.update(Action::AtlasLyapunov);
-        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 2);
+        assert_eq!(a.session.results.atlas.as_ref().unwrap().rows_done(), 2);
         assert_eq!(atlas_request(&cmds).unwrap().1.len(), ny - 2);
         // γ kept its row too.
         a.update(Action::AtlasNextY);
-        assert_eq!(a.results.atlas.as_ref().unwrap().atlas(), &gamma);
-        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 1);
+        assert_eq!(a.session.results.atlas.as_ref().unwrap().atlas(), &gamma);
+        assert_eq!(a.session.results.atlas.as_ref().unwrap().rows_done(), 1);
         // A complete atlas switched back to: shown whole, its job done, the running one stopped.
-        for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+        for _ in 1..rubscope::session::atlas::Y_CHOICES.len() {
             a.update(Action::AtlasNextY);
         }
         for j in 0..ny {
@@ -2549,14 +1717,17 @@ mod tests {
                 Report::AtlasRow(Box::new(atlas_row(&mu, j))),
             ));
         }
-        assert!(a.results.atlas.as_ref().unwrap().complete());
+        assert!(a.session.results.atlas.as_ref().unwrap().complete());
         a.update(Action::AtlasNextY);
-        assert!(matches!(a.jobs[JobKind::Atlas], JobState::Running { .. }));
+        assert!(matches!(
+            a.session.jobs[JobKind::Atlas],
+            JobState::Running { .. }
+        ));
         let mut cmds = Vec::new();
-        for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+        for _ in 1..rubscope::session::atlas::Y_CHOICES.len() {
             cmds = a.update(Action::AtlasNextY);
         }
-        assert!(a.results.atlas.as_ref().unwrap().complete());
+        assert!(a.session.results.atlas.as_ref().unwrap().complete());
         assert!(atlas_request(&cmds).is_none(), "nothing to compute");
         assert!(cmds.iter().any(|c| matches!(
             c,
@@ -2565,7 +1736,7 @@ mod tests {
                 ..
             })
         )));
-        assert_eq!(a.jobs[JobKind::Atlas], JobState::Done);
+        assert_eq!(a.session.jobs[JobKind::Atlas], JobState::Done);
     }
 
     #[test]
@@ -2574,7 +1745,7 @@ mod tests {
         // Opened while the terminal is below the minimum: no 1-column atlas.
         a.screen = Some((20, 8));
         a.update(Action::ToggleAtlas);
-        let tiny = a.results.atlas.as_ref().unwrap().grid().clone();
+        let tiny = a.session.results.atlas.as_ref().unwrap().grid().clone();
         assert!(tiny.x.count > 10 && tiny.y.count > 4, "{tiny:?}");
         // Back at 80 × 24: fitted to the panel, and a new atlas job at that size.
         let cmds = a.resize(80, 24);
@@ -2597,9 +1768,9 @@ mod tests {
         let mut a = app();
         a.screen = Some((80, 24));
         a.update(Action::ToggleAtlas);
-        let grid = a.results.atlas.as_ref().unwrap().grid().clone();
+        let grid = a.session.results.atlas.as_ref().unwrap().grid().clone();
         // It opens on the cell of the current parameters (ω = 3.6, μ = 0.2).
-        let (i, j) = a.atlas_view.cursor;
+        let (i, j) = a.atlas_cursor.cell;
         assert!(
             (grid.x.value_at(i) - 3.6).abs()
                 <= (grid.x.to - grid.x.from) / (grid.x.count - 1) as f64
@@ -2607,19 +1778,30 @@ mod tests {
         assert!((grid.y.value_at(j) - 0.2).abs() <= 0.4 / (grid.y.count - 1) as f64);
         a.update(Action::AtlasMove(3, 0));
         a.update(Action::AtlasMove(0, -2));
-        assert_eq!(a.atlas_view.cursor, (i + 3, j - 2));
+        assert_eq!(a.atlas_cursor.cell, (i + 3, j - 2));
         let (x, y) = (grid.x.value_at(i + 3), grid.y.value_at(j - 2));
         let cmds = a.update(Action::AtlasApply);
-        assert_eq!((a.preset.model.omega, a.preset.model.mu), (x, y));
+        assert_eq!(
+            (a.session.preset.model.omega, a.session.preset.model.mu),
+            (x, y)
+        );
         // μ changed: new sweeps and analysis on the cell's row; the atlas keeps running.
         assert_eq!(requests(&cmds), vec!["sweep", "analysis"]);
-        assert!(a.message.as_ref().unwrap().text.contains("from the atlas"));
+        assert!(
+            a.session
+                .message
+                .as_ref()
+                .unwrap()
+                .text
+                .contains("from the atlas")
+        );
         // Another y parameter: γ, a new atlas.
         let cmds = a.update(Action::AtlasNextY);
         let (atlas, _) = atlas_request(&cmds).expect("a new atlas over γ");
         assert_eq!(atlas.grid.y.name, "gamma");
         assert!(
-            atlas.grid.y.from <= a.preset.model.gamma && a.preset.model.gamma <= atlas.grid.y.to
+            atlas.grid.y.from <= a.session.preset.model.gamma
+                && a.session.preset.model.gamma <= atlas.grid.y.to
         );
         // λ per cell: another atlas again.
         let cmds = a.update(Action::AtlasLyapunov);
@@ -2628,10 +1810,17 @@ mod tests {
         a.update(Action::ToggleAtlas);
         select(&mut a, "model.zeta");
         a.update(Action::Increase);
-        assert_eq!(a.results.atlas.as_ref().unwrap().rows_done(), 0);
+        assert_eq!(a.session.results.atlas.as_ref().unwrap().rows_done(), 0);
         assert_eq!(
-            a.results.atlas.as_ref().unwrap().atlas().params.zeta,
-            a.preset.model.zeta
+            a.session
+                .results
+                .atlas
+                .as_ref()
+                .unwrap()
+                .atlas()
+                .params
+                .zeta,
+            a.session.preset.model.zeta
         );
     }
 }

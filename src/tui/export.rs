@@ -39,8 +39,8 @@ pub struct Completeness {
 impl Completeness {
     /// What `app` holds now.
     pub fn of(app: &App) -> Completeness {
-        let level = app.results.level();
-        let a = &app.results.analysis;
+        let level = app.session.results.level();
+        let a = &app.session.results.analysis;
         Completeness {
             sweeps: level
                 .branches
@@ -57,12 +57,13 @@ impl Completeness {
                 && a.lambda.is_some()
                 && a.zero_one.is_some(),
             orbits: level.family.is_some()
-                || matches!(app.jobs[JobKind::Orbits], JobState::Failed(_)),
+                || matches!(app.session.jobs[JobKind::Orbits], JobState::Failed(_)),
             atlas: app
+                .session
                 .results
                 .atlas
                 .as_ref()
-                .filter(|d| app.atlas_view.shown || d.rows_done() > 0)
+                .filter(|d| app.session.atlas.shown || d.rows_done() > 0)
                 .map(|d| (d.rows_done(), d.grid().y.count)),
         }
     }
@@ -112,8 +113,8 @@ pub fn default_dir(app: &App, completeness: &Completeness) -> PathBuf {
     let mut base = format!(
         "rubscope-export-{}-w{:.3}-{}",
         utc_stamp(secs),
-        app.cursor(),
-        app.follow
+        app.session.cursor(),
+        app.session.follow
     );
     if !completeness.complete() {
         base.push_str("-partial");
@@ -131,11 +132,12 @@ pub fn default_dir(app: &App, completeness: &Completeness) -> PathBuf {
 /// aside), else, as `s` would save it, `<name>-modified` with the changes in its description,
 /// so loading the file gives these parameters under a name that says they are not the original.
 pub fn preset_of(app: &App) -> rubscope::preset::Preset {
-    if app.modified() {
-        app.preset_to_save(&format!("{}-modified", app.baseline.name))
+    if app.session.modified() {
+        app.session
+            .preset_to_save(&format!("{}-modified", app.session.baseline.name))
     } else {
-        let mut p = app.preset.clone();
-        p.name = app.baseline.name.clone();
+        let mut p = app.session.preset.clone();
+        p.name = app.session.baseline.name.clone();
         p
     }
 }
@@ -180,7 +182,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         files.push(name.to_string());
         Ok(())
     };
-    let level = app.results.level();
+    let level = app.session.results.level();
     let mut csv = String::from("direction,omega,r,rdot\n");
     for branch in &level.branches {
         for step in branch.steps.iter().flatten() {
@@ -200,7 +202,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         );
     }
     write("k_omega.csv", csv)?;
-    let a = &app.results.analysis;
+    let a = &app.session.results.analysis;
     // The same columns as `rubscope orbit` and `rubscope spectrum` (one writer for both).
     if let Some(o) = &a.orbit {
         let mut csv = String::from(point::ORBIT_CSV_HEADER);
@@ -256,7 +258,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
             from,
             to,
             OrbitSettings::default().rtol,
-            &app.preset,
+            &app.session.preset,
         );
         write("orbits.json", json.to_string() + "\n")?;
     }
@@ -265,7 +267,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     write("preset.toml", preset.to_toml())?;
     let c = completeness;
     if c.atlas.is_some()
-        && let Some(data) = &app.results.atlas
+        && let Some(data) = &app.session.results.atlas
     {
         // The command line's atlas file and sidecar, by its writer: `rubscope atlas` with the
         // same grid and preset would resume a partial one.
@@ -273,7 +275,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         crate::cli::atlas::write_csv_with_sidecar(
             &dir.join("atlas.csv"),
             data.atlas(),
-            &app.preset,
+            &app.session.preset,
             &rows,
         )
         .map_err(|e| std::io::Error::other(e.message))?;
@@ -286,8 +288,8 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         "rubscope_version": env!("CARGO_PKG_VERSION"),
         "complete": c.complete(),
         "missing": c.missing(),
-        "cursor_omega": app.cursor(),
-        "branch": app.follow.to_string(),
+        "cursor_omega": app.session.cursor(),
+        "branch": app.session.follow.to_string(),
         "analysis_omega": a.omega,
         "sweeps": c.sweeps.iter().map(|&(d, done, total)| serde_json::json!({
             "direction": d.to_string(), "done": done, "total": total,
@@ -339,8 +341,8 @@ mod tests {
     fn the_exported_preset_names_a_change_and_loads_back_to_the_same_parameters() {
         let mut app = App::new(Preset::default(), THEME);
         assert_eq!(preset_of(&app).name, "paper", "unchanged: the loaded name");
-        app.preset.model.mu = 0.3;
-        app.preset.model.omega = 4.5;
+        app.session.preset.model.mu = 0.3;
+        app.session.preset.model.omega = 4.5;
         let p = preset_of(&app);
         assert_eq!(p.name, "paper-modified");
         assert!(
@@ -419,7 +421,7 @@ mod tests {
         use rubscope::worker::{OrbitData, SpectrumData};
         let mut app = App::new(Preset::default(), THEME);
         let s = [0.6, 0.8, -0.1, 0.2];
-        app.results.analysis.orbit = Some(OrbitData {
+        app.session.results.analysis.orbit = Some(OrbitData {
             omega: 3.6,
             phase: vec![(1.0, 0.0); 2],
             poincare: vec![(1.0, 0.0)],
@@ -428,7 +430,7 @@ mod tests {
             trajectory: vec![(10.0, s), (10.5, s)],
             periodicity: Periodicity::Period(1),
         });
-        app.results.analysis.spectrum = Some(SpectrumData {
+        app.session.results.analysis.spectrum = Some(SpectrumData {
             omega: std::f64::consts::TAU,
             points: vec![(1.0, 0.5), (2.0, 0.25)],
             peaks: Vec::new(),
@@ -464,7 +466,7 @@ mod tests {
         assert_eq!(Completeness::of(&app).atlas, None);
         app.screen = Some((80, 24));
         app.update(Action::ToggleAtlas);
-        let data = app.results.atlas.as_mut().unwrap();
+        let data = app.session.results.atlas.as_mut().unwrap();
         let grid = data.grid().clone();
         let row = |j: usize| AtlasRow {
             index: j,
@@ -528,8 +530,8 @@ mod tests {
         assert!(!c.orbits && c.missing().contains("orbits running"), "{c:?}");
         let family = crate::tui::view::orbits::first_doubling_family().clone();
         let point = family.branches[0].points[0].clone();
-        app.results.root.family = Some(family.clone());
-        app.results.analysis.floquet = Some(FloquetAtPoint::Orbit {
+        app.session.results.root.family = Some(family.clone());
+        app.session.results.analysis.floquet = Some(FloquetAtPoint::Orbit {
             period: 1,
             point: point.clone(),
         });

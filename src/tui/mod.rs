@@ -7,10 +7,8 @@
 //! and at once after a key press.
 
 pub mod app;
-pub mod atlas;
 pub mod export;
 pub mod keys;
-pub mod store;
 pub mod view;
 
 use std::io::IsTerminal;
@@ -22,10 +20,13 @@ use std::time::{Duration, Instant};
 use ratatui::crossterm::event::{self as ct, KeyEventKind};
 
 use rubscope::preset::{Preset, user_preset_dir};
-use rubscope::simulate::CancelToken;
-use rubscope::worker::{Job, Report, Update, Worker, run_job};
+use rubscope::session::drive::{Needs, compute, drive};
+use rubscope::session::figures::screen_figures;
+use rubscope::worker::{Update, Worker};
 
+pub use app::PlotMarker;
 use app::{App, Command, Theme};
+pub use view::Panel;
 
 /// Everything the UI thread reacts to.
 #[derive(Debug)]
@@ -96,13 +97,18 @@ impl From<Update> for Event {
 static PANICKED: AtomicBool = AtomicBool::new(false);
 
 /// Run the explorer on `preset` (the `loaded` one with the command line's `--set`) until the
-/// user quits. Errors are one line for stderr.
+/// user quits, drawing plots with `marker`, in colour unless NO_COLOR is set
+/// (https://no-color.org). Errors are one line for stderr.
 pub fn run(
     preset: Preset,
     loaded: Preset,
-    theme: Theme,
+    marker: PlotMarker,
     export_dir: Option<PathBuf>,
 ) -> Result<(), String> {
+    let theme = Theme {
+        color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+        marker,
+    };
     let export_dir = export_dir.unwrap_or_else(|| PathBuf::from("."));
     if !export_dir.is_dir() {
         return Err(format!(
@@ -149,7 +155,7 @@ pub fn run(
 
     let mut app = App::new(preset, theme);
     // Parameters set on the command line (--set) are changes from the named preset.
-    app.baseline = loaded;
+    app.session.baseline = loaded;
     app.export_dir = export_dir;
     app.screen = terminal.size().ok().map(|s| (s.width, s.height));
     let cmds = app.start();
@@ -248,7 +254,7 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
         match cmd {
             Command::Worker(request) => {
                 if !worker.send(request) {
-                    app.message = Some(app::Message {
+                    app.session.message = Some(app::Message {
                         text: "the simulation worker has stopped".into(),
                         error: true,
                     });
@@ -256,7 +262,7 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
             }
             Command::SavePreset { name, overwrite } => {
                 let Some(dir) = user_preset_dir() else {
-                    app.message = Some(app::Message {
+                    app.session.message = Some(app::Message {
                         text: "no preset folder: set XDG_CONFIG_HOME or HOME".into(),
                         error: true,
                     });
@@ -271,10 +277,10 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
                     ));
                     continue;
                 }
-                let preset = app.preset_to_save(&name);
-                app.message = Some(match preset.save_to(&dir) {
+                let preset = app.session.preset_to_save(&name);
+                app.session.message = Some(match preset.save_to(&dir) {
                     Ok(path) => {
-                        app.saved_as(&name);
+                        app.session.saved_as(&name);
                         app::Message {
                             text: format!("saved {}", path.display()),
                             error: false,
@@ -287,12 +293,12 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
                 });
             }
             Command::ExportFigures => {
-                app.message = Some(export_figures(app));
+                app.session.message = Some(export_figures(app));
             }
             Command::Export => {
                 let completeness = export::Completeness::of(app);
                 let dir = export::default_dir(app, &completeness);
-                app.message = Some(match export::export(app, &dir, &completeness) {
+                app.session.message = Some(match export::export(app, &dir, &completeness) {
                     Ok(files) => app::Message {
                         text: export::message(files.len(), &dir, &completeness),
                         error: false,
@@ -307,174 +313,23 @@ fn execute(app: &mut App, worker: &Worker, cmds: Vec<Command>) {
     }
 }
 
-/// What a headless run computes (see [`compute`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Needs {
-    /// Both continuation sweeps over the whole grid.
-    pub sweeps: bool,
-    /// The analysis at the cursor (orbit, spectrum, λ, 0-1 test).
-    pub analysis: bool,
-    /// K against ω along the followed branch.
-    pub k_omega: bool,
-    /// The periodic-orbit family over the range (after both sweeps; the slowest job): the
-    /// continued branches and bifurcation marks of the diagram, the Floquet view's nearest orbit.
-    pub orbits: bool,
-    /// The chaos atlas (on its own: it needs no sweep).
-    pub atlas: bool,
-}
-
-impl Needs {
-    /// What `panel` draws: everything the explorer shows in it (the bifurcation diagram with the
-    /// continued orbits and their marks, as on screen once both sweeps are done).
-    pub fn of(panel: view::Panel) -> Needs {
-        use view::Panel;
-        Needs {
-            sweeps: matches!(
-                panel,
-                Panel::Bifurcation | Panel::KOmega | Panel::Params | Panel::Floquet
-            ),
-            analysis: matches!(
-                panel,
-                Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
-            ),
-            k_omega: panel == Panel::KOmega,
-            orbits: matches!(panel, Panel::Bifurcation | Panel::Floquet),
-            atlas: panel == Panel::Atlas,
-        }
+/// What `panel` draws: everything the explorer shows in it (the bifurcation diagram with the
+/// continued orbits and their marks, as on screen once both sweeps are done).
+pub fn needs_of(panel: view::Panel) -> Needs {
+    use view::Panel;
+    Needs {
+        sweeps: matches!(
+            panel,
+            Panel::Bifurcation | Panel::KOmega | Panel::Params | Panel::Floquet
+        ),
+        analysis: matches!(
+            panel,
+            Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
+        ),
+        k_omega: panel == Panel::KOmega,
+        orbits: matches!(panel, Panel::Bifurcation | Panel::Floquet),
+        atlas: panel == Panel::Atlas,
     }
-}
-
-/// Compute what `needs` asks for without threads or a terminal, by the explorer's own state
-/// machine: the same jobs, the same order of results, so the data is what the explorer shows.
-/// `branch` is the branch the analysis and K–ω follow (the explorer's default is up); `None`
-/// starts the analysis at the cursor from rest instead (without the sweeps).
-///
-/// When only the analysis is needed, only the followed sweep runs, and only until it has
-/// reached the cursor (the analysis starts from its state there, as in the explorer).
-pub fn compute(
-    preset: Preset,
-    theme: Theme,
-    branch: Option<rubscope::analysis::sweep::Direction>,
-    needs: Needs,
-) -> Result<App, String> {
-    if branch.is_none() && (needs.sweeps || needs.k_omega) && needs.analysis {
-        return Err(
-            "--branch rest applies to the analysis views (phase, spectrum, pq, orbit) only".into(),
-        );
-    }
-    if branch.is_none() && needs.k_omega {
-        return Err("K–ω follows a continuation branch: use --branch up or down".into());
-    }
-    let mut app = App::new(preset, theme);
-    if let Some(d) = branch {
-        app.follow = d;
-    }
-    let cmds = app.start();
-    drive(&mut app, cmds, branch, needs)?;
-    Ok(app)
-}
-
-/// The analysis of `app` moved to `omega` on its followed branch, reusing its sweeps (which
-/// must have passed ω): what the explorer shows after moving the cursor there.
-pub fn compute_analysis_at(app: &App, omega: f64) -> Result<App, String> {
-    let mut moved = app.clone();
-    moved.preset.model.omega = omega;
-    if moved.step_at_cursor().is_none() {
-        return Err(format!(
-            "the {} sweep has not reached ω = {omega}",
-            app.follow
-        ));
-    }
-    let cmds = moved.start();
-    let needs = Needs {
-        analysis: true,
-        ..Needs::default()
-    };
-    drive(&mut moved, cmds, Some(app.follow), needs)?;
-    Ok(moved)
-}
-
-/// Run the commands (and those their results lead to) that `needs` asks for, sweeps first.
-fn drive(
-    app: &mut App,
-    cmds: Vec<Command>,
-    branch: Option<rubscope::analysis::sweep::Direction>,
-    needs: Needs,
-) -> Result<(), String> {
-    use std::collections::VecDeque;
-    let mut queue: VecDeque<Command> = cmds.into();
-    while let Some(pos) = queue
-        .iter()
-        .position(|c| {
-            matches!(
-                c,
-                Command::Worker(rubscope::worker::Request {
-                    job: Job::Sweep { .. },
-                    ..
-                })
-            )
-        })
-        .or(if queue.is_empty() { None } else { Some(0) })
-    {
-        let Some(Command::Worker(mut request)) = queue.remove(pos) else {
-            continue;
-        };
-        // Only the newest request of each kind counts (the worker drops the others too).
-        if matches!(request.job, Job::Cancel(_)) {
-            continue;
-        }
-        let ticket = request.ticket();
-        if ticket.generation != app.generations[ticket.kind] {
-            continue;
-        }
-        // With only the analysis wanted: the followed sweep up to the cursor, unless it is there.
-        let mut stop_at = None;
-        let wanted = match &mut request.job {
-            Job::Sweep { directions, .. } => {
-                if needs.sweeps {
-                    true
-                } else if let (true, Some(d), None) = (needs.analysis, branch, app.step_at_cursor())
-                {
-                    *directions = vec![d];
-                    stop_at = Some((d, app.results.level().nearest_index(app.cursor())));
-                    true
-                } else {
-                    false
-                }
-            }
-            Job::Analysis { .. } => needs.analysis,
-            Job::KOmega { .. } => needs.k_omega,
-            Job::Orbits { .. } => needs.orbits,
-            Job::Atlas { .. } => needs.atlas,
-            Job::Cancel(_) => false,
-        };
-        if !wanted {
-            // Never run here: its gauge says so ("–"), not "starting 0%".
-            app.jobs[ticket.kind] = app::JobState::Idle;
-            continue;
-        }
-        let cancel = CancelToken::new();
-        let updates = std::sync::Mutex::new(Vec::new());
-        run_job(request, &cancel, &|u| {
-            let reached = matches!((&u.report, stop_at), (Report::SweepStep(step), Some((d, i)))
-                if step.direction == d && step.index == i);
-            if let Ok(mut v) = updates.lock() {
-                v.push(u);
-            }
-            !reached
-        });
-        for u in updates.into_inner().unwrap_or_default() {
-            // The orbit family is drawn over the sweeps: its failure is shown (as the explorer
-            // shows it), the rest stands; any other job's failure ends the run.
-            if let Report::Failed { message } = &u.report
-                && u.ticket.kind != rubscope::worker::JobKind::Orbits
-            {
-                return Err(message.clone());
-            }
-            queue.extend(app.apply(u));
-        }
-    }
-    Ok(())
 }
 
 /// `E`: the panels on screen as SVG files in the export folder (`--export-dir`, else the
@@ -483,7 +338,7 @@ fn drive(
 fn export_figures(app: &App) -> app::Message {
     let mut written = Vec::new();
     let mut skipped = Vec::new();
-    for (name, figure) in crate::cli::figure::screen_figures(app) {
+    for (name, figure) in screen_figures(&app.session, app.shown, app.analysis_figures()) {
         let fig = match figure {
             Ok(f) => f,
             Err(why) => {
@@ -491,7 +346,11 @@ fn export_figures(app: &App) -> app::Message {
                 continue;
             }
         };
-        let base = format!("rubscope-{name}-w{:.3}-{}", app.cursor(), app.follow);
+        let base = format!(
+            "rubscope-{name}-w{:.3}-{}",
+            app.session.cursor(),
+            app.session.follow
+        );
         let mut path = app.export_dir.join(format!("{base}.svg"));
         let mut n = 2;
         while path.exists() {
@@ -522,12 +381,13 @@ fn export_figures(app: &App) -> app::Message {
     }
 }
 
-/// Compute what `panel` needs without threads or a terminal (see [`compute`]) and render it as
-/// text: the same view code as the explorer, drawn into a buffer of `width`×`height`.
+/// Compute what `panel` needs without threads or a terminal (the session's headless
+/// [`drive`]) and render it as text: the same view code as the explorer, drawn into a buffer of
+/// `width`×`height`, with `marker` for the plots.
 pub fn render(
     panel: view::Panel,
     preset: Preset,
-    theme: Theme,
+    marker: PlotMarker,
     branch: Option<rubscope::analysis::sweep::Direction>,
     width: u16,
     height: u16,
@@ -538,23 +398,29 @@ pub fn render(
     // sweeps and orbits in their own glyphs), so the printed screen tells them apart.
     let theme = Theme {
         color: false,
-        ..theme
+        marker,
     };
-    let mut app = if panel == Panel::Atlas {
+    let mut app = App::new(preset, theme);
+    if panel == Panel::Atlas {
         // The atlas alone, fitted to the area, on the branch (its rows are continuations).
         let Some(direction) = branch else {
             return Err(
                 "the atlas's rows follow a continuation branch: use --branch up or down".into(),
             );
         };
-        let mut app = App::new(preset, theme);
-        app.follow = direction;
-        let cmds = app.show_atlas(Some(area));
-        drive(&mut app, cmds, branch, Needs::of(panel))?;
-        app
+        app.session.follow = direction;
+        let requests = app
+            .show_atlas(Some(area))
+            .into_iter()
+            .filter_map(|c| match c {
+                Command::Worker(r) => Some(r),
+                _ => None,
+            })
+            .collect();
+        drive(&mut app.session, requests, branch, needs_of(panel))?;
     } else {
-        compute(preset, theme, branch, Needs::of(panel))?
-    };
+        app.session = compute(app.session.preset.clone(), branch, needs_of(panel))?;
+    }
     app.view = match panel {
         Panel::Spectrum => app::AnalysisView::Spectrum,
         Panel::ZeroOne => app::AnalysisView::ZeroOne,
@@ -565,4 +431,28 @@ pub fn render(
     let mut buf = ratatui::buffer::Buffer::empty(area);
     view::render_panel(panel, &app, area, &mut buf);
     Ok(view::buffer_to_text(&buf))
+}
+
+/// The atlas map of `grid` with `cells` (row-major classes, `None` not computed) as text of
+/// `width`×`height`: the explorer's atlas view without colour or cursor, as `rubscope atlas
+/// show` prints a file.
+pub fn render_atlas_map(
+    grid: &rubscope::analysis::atlas::AtlasGrid,
+    cells: &[Option<rubscope::analysis::atlas::CellClass>],
+    width: u16,
+    height: u16,
+) -> String {
+    let map = view::atlas::AtlasMap {
+        grid,
+        cells,
+        cursor: None,
+        color: false,
+        symbols: false,
+    };
+    let area = ratatui::layout::Rect::new(0, 0, width, height);
+    let mut buf = ratatui::buffer::Buffer::empty(area);
+    map.render(area, &mut buf);
+    let mut text = view::buffer_to_text(&buf).trim_end().to_string();
+    text.push('\n');
+    text
 }

@@ -1,133 +1,10 @@
-//! The explorer's chaos atlas job: the cells of an ω × y atlas ([`Atlas`], the computation of
-//! `rubscope atlas`) for the explorer's parameters, at a resolution fitted to the panel, rows
-//! streamed as they finish.
-//!
-//! x is ω over the preset's sweep range; y is one of [`Y_CHOICES`] (μ by default) over a range
-//! around the paper's value that always contains the current one ([`y_range`]). The atlas is
-//! built by [`Atlas::of_preset`], as the command line builds it, so the explorer's rows are the
-//! command line's rows for the same grid. Rows are handed to the pool coarse to fine
-//! ([`row_order`]: every 8th row first, as the K–ω curve), so the map's shape appears early;
-//! rows already computed are not asked for again.
+//! The chaos atlas job: the rows of an [`Atlas`] (the computation of `rubscope atlas`), on a
+//! pool of threads, each streamed as it finishes. Which atlas and which rows — the explorer's
+//! grid fitted to its panel, coarse to fine — is the session's policy
+//! ([`crate::session::atlas`]).
 
-use crate::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis};
-use crate::analysis::k_sweep::coarse_to_fine;
-use crate::analysis::lyapunov::LyapunovSettings;
-use crate::analysis::sweep::Direction;
-use crate::preset::Preset;
+use crate::analysis::atlas::{Atlas, AtlasRow};
 use crate::simulate::{CancelToken, SimError};
-
-/// A parameter the explorer's atlas can put on its y axis, with its default range.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct YChoice {
-    /// The atlas's name for it (a `[model]` key).
-    pub name: &'static str,
-    /// How the explorer writes it.
-    pub symbol: &'static str,
-    /// Default range: around the paper's value (μ = 0.2, γ = 0.75, u = 0.125, ζ = 0.6,
-    /// g′ = 1.962), inside the admissible range.
-    pub from: f64,
-    pub to: f64,
-}
-
-/// The y parameters `y` cycles through, μ first.
-pub const Y_CHOICES: [YChoice; 5] = [
-    YChoice {
-        name: "mu",
-        symbol: "μ",
-        from: 0.0,
-        to: 0.4,
-    },
-    YChoice {
-        name: "gamma",
-        symbol: "γ",
-        from: 0.5,
-        to: 1.5,
-    },
-    YChoice {
-        name: "u",
-        symbol: "u",
-        from: 0.05,
-        to: 0.25,
-    },
-    YChoice {
-        name: "zeta",
-        symbol: "ζ",
-        from: 0.1,
-        to: 1.0,
-    },
-    YChoice {
-        name: "g",
-        symbol: "g′",
-        from: 0.0,
-        to: 4.0,
-    },
-];
-
-/// At most this many ω values per row (wider panels sample the grid).
-pub const MAX_COLUMNS: usize = 400;
-/// At most this many rows.
-pub const MAX_ROWS: usize = 200;
-
-/// The range of `choice` on the y axis: its default range, widened to contain `value` (the
-/// explorer's current value), so that the row of the current parameters is on the map.
-pub fn y_range(choice: &YChoice, value: f64) -> (f64, f64) {
-    (choice.from.min(value), choice.to.max(value))
-}
-
-/// The grid of the explorer's atlas: ω over the preset's sweep range in `columns` values, the
-/// y parameter over [`y_range`] in `rows` values (both clamped to 2..=[`MAX_COLUMNS`] and
-/// 2..=[`MAX_ROWS`]).
-pub fn grid(preset: &Preset, y: &YChoice, columns: usize, rows: usize) -> AtlasGrid {
-    let value = crate::analysis::atlas::parameter(&preset.model, y.name);
-    let (from, to) = y_range(y, value);
-    AtlasGrid {
-        x: Axis {
-            name: "omega".into(),
-            from: preset.sweep.from,
-            to: preset.sweep.to,
-            count: columns.clamp(2, MAX_COLUMNS),
-        },
-        y: Axis {
-            name: y.name.into(),
-            from,
-            to,
-            count: rows.clamp(2, MAX_ROWS),
-        },
-    }
-}
-
-/// The atlas the explorer computes over `grid` for `preset` (continued in `direction`, with λ
-/// per cell when `lyapunov`): [`Atlas::of_preset`] with the default Lyapunov settings of
-/// `rubscope atlas --lyapunov`. The grid's two parameters are set to the axes' starts in the
-/// model (every cell overrides them), so two atlases compare equal exactly when they compute
-/// the same cells: moving the cursor or applying an atlas cell does not make the atlas stale.
-pub fn explorer_atlas(
-    preset: &Preset,
-    grid: AtlasGrid,
-    direction: Direction,
-    lyapunov: bool,
-) -> Atlas {
-    let mut atlas = Atlas::of_preset(
-        preset,
-        grid,
-        direction,
-        lyapunov.then(LyapunovSettings::default),
-        false,
-    );
-    for axis in [&atlas.grid.x, &atlas.grid.y] {
-        atlas.params = crate::analysis::atlas::set_parameter(&atlas.params, &axis.name, axis.from);
-    }
-    atlas
-}
-
-/// The rows still to compute, coarse to fine (every 8th row first, then the rows halfway
-/// between, …), leaving out those `done`.
-pub fn row_order(done: &[bool]) -> Vec<usize> {
-    coarse_to_fine(done.len())
-        .into_iter()
-        .filter(|&j| !done[j])
-        .collect()
-}
 
 /// Compute `rows` of `atlas` on `threads` threads (0: all cores), in the order given, calling
 /// `on_row` with each finished row and the number of rows finished so far. Cancellation is
@@ -149,6 +26,9 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::sweep::Direction;
+    use crate::preset::Preset;
+    use crate::session::atlas::{MAX_ROWS, Y_CHOICES, explorer_atlas, grid, row_order, y_range};
 
     #[test]
     fn the_y_range_contains_the_current_value_and_every_choice_is_admissible() {

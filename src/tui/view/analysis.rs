@@ -11,7 +11,7 @@ use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
 use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
 use crate::tui::app::{AnalysisView, JobState, Theme};
-use crate::tui::store::Analysis;
+use rubscope::session::store::Analysis;
 use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
 
 /// The spectrum's frequency axis, in multiples of the forcing frequency.

@@ -14,7 +14,7 @@ use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Branch as OrbitBranch;
 
 use crate::tui::app::{JobState, ShownBranches, Theme};
-use crate::tui::store::Level;
+use rubscope::session::store::Level;
 
 /// y range of an empty diagram.
 const EMPTY_R: (f64, f64) = (0.0, 1.2);

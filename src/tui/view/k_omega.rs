@@ -10,9 +10,9 @@ use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Axis, FAINT, Palette, Plot, SERIES};
 use crate::tui::app::{JobState, Theme};
-use crate::tui::store::Level;
 use rubscope::analysis::k_sweep::KPoint;
 use rubscope::analysis::sweep::Direction;
+use rubscope::session::store::Level;
 
 /// What the K–ω panel draws.
 pub struct KOmegaPanel<'a> {

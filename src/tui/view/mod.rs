@@ -33,8 +33,6 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Span;
 
-pub(crate) use plot::fixed;
-
 use super::app::{AnalysisView, App, Overlay};
 use super::keys;
 use rubscope::worker::JobKind;
@@ -132,7 +130,7 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         render_panel(Panel::Params, app, s.params, buf);
     }
-    let top = if app.atlas_view.shown {
+    let top = if app.session.atlas.shown {
         Panel::Atlas
     } else {
         Panel::Bifurcation
@@ -152,7 +150,7 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     match &app.overlay {
         Overlay::None => {}
-        Overlay::Help => overlay::help(app.theme, app.atlas_view.shown, s.body, buf),
+        Overlay::Help => overlay::help(app.theme, app.session.atlas.shown, s.body, buf),
         Overlay::Picker { entries, selected } => {
             overlay::picker(app.theme, entries, *selected, s.body, buf);
         }
@@ -169,24 +167,23 @@ pub fn atlas_area(area: Rect) -> Rect {
 fn render_atlas(app: &App, area: Rect, buf: &mut Buffer) {
     use crate::tui::app::JobState;
     use rubscope::worker::JobKind;
-    let Some(data) = &app.results.atlas else {
+    let Some(data) = &app.session.results.atlas else {
         return;
     };
-    let view = &app.atlas_view;
-    let (i, j) = view.cursor;
+    let (i, j) = app.atlas_cursor.cell;
     let direction = data.atlas().direction.to_string();
     let panel = atlas::AtlasPanel {
         map: atlas::AtlasMap {
             grid: data.grid(),
             cells: data.classes(),
-            cursor: Some(view.cursor),
+            cursor: Some((i, j)),
             color: app.theme.color,
             symbols: true,
         },
         rows_done: data.rows_done(),
         direction: &direction,
         lyapunov: data.atlas().lyapunov.is_some(),
-        progress: match &app.jobs[JobKind::Atlas] {
+        progress: match &app.session.jobs[JobKind::Atlas] {
             JobState::Running { .. } => atlas::Progress::Running,
             JobState::Done => atlas::Progress::Done,
             JobState::Failed(m) => atlas::Progress::Failed(m),
@@ -253,25 +250,28 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
     if area.is_empty() {
         return;
     }
-    let level = app.results.level();
+    let level = app.session.results.level();
     match panel {
         Panel::Params => {
             let data = params::ParamsPanel {
-                preset: &app.preset,
-                modified: app.modified(),
+                preset: &app.session.preset,
+                modified: app.session.modified(),
                 selected: app.selected,
                 input: app.input.as_ref(),
-                message: app.message.as_ref(),
-                jobs: &app.jobs,
-                follow: app.follow,
+                message: app.session.message.as_ref(),
+                jobs: &app.session.jobs,
+                follow: app.session.follow,
                 level,
-                analysis: &app.results.analysis,
-                cursor: app.cursor(),
-                motion: app.motion_at_cursor(),
-                orbit: app.orbit_at_cursor(),
-                bifurcation: app.bifurcation_at_cursor(),
-                step: app.step_at_cursor(),
-                loaded: (&app.baseline.name, app.preset == app.baseline),
+                analysis: &app.session.results.analysis,
+                cursor: app.session.cursor(),
+                motion: app.session.motion_at_cursor(),
+                orbit: app.session.orbit_at_cursor(),
+                bifurcation: app.session.bifurcation_at_cursor(),
+                step: app.session.step_at_cursor(),
+                loaded: (
+                    &app.session.baseline.name,
+                    app.session.preset == app.session.baseline,
+                ),
                 theme: app.theme,
             };
             params::render(&data, area, buf);
@@ -279,10 +279,10 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
         Panel::Bifurcation => {
             let data = bifurcation::BifurcationPanel {
                 level,
-                depth: app.results.depth(),
+                depth: app.session.results.depth(),
                 shown: app.shown,
-                job: &app.jobs[JobKind::Sweep],
-                cursor: app.cursor(),
+                job: &app.session.jobs[JobKind::Sweep],
+                cursor: app.session.cursor(),
                 theme: app.theme,
             };
             bifurcation::render(&data, area, buf);
@@ -291,9 +291,9 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
         Panel::KOmega => {
             let data = k_omega::KOmegaPanel {
                 level,
-                follow: app.follow,
-                job: &app.jobs[JobKind::KOmega],
-                cursor: app.cursor(),
+                follow: app.session.follow,
+                job: &app.session.jobs[JobKind::KOmega],
+                cursor: app.session.cursor(),
                 theme: app.theme,
             };
             k_omega::render(&data, area, buf);
@@ -301,14 +301,14 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
         _ => {
             if let Some(view) = panel.analysis_view() {
                 let data = analysis::AnalysisPanel {
-                    analysis: &app.results.analysis,
-                    motion: app.motion_at_cursor(),
-                    orbit: app.orbit_at_cursor(),
+                    analysis: &app.session.results.analysis,
+                    motion: app.session.motion_at_cursor(),
+                    orbit: app.session.orbit_at_cursor(),
                     family_computed: level.family.is_some(),
-                    job: &app.jobs[JobKind::Analysis],
-                    orbits_job: &app.jobs[JobKind::Orbits],
-                    c_count: app.preset.zero_one.c_count,
-                    cursor: app.cursor(),
+                    job: &app.session.jobs[JobKind::Analysis],
+                    orbits_job: &app.session.jobs[JobKind::Orbits],
+                    c_count: app.session.preset.zero_one.c_count,
+                    cursor: app.session.cursor(),
                     theme: app.theme,
                 };
                 analysis::render(&data, view, area, buf);

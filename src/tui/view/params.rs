@@ -9,10 +9,10 @@ use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Palette, put, width};
 use crate::tui::app::{Input, InputTarget, JobState, Message, PARAMS, PerJob, Theme};
-use crate::tui::store::{Analysis, Level, StepInfo};
 use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Bifurcation;
 use rubscope::preset::Preset;
+use rubscope::session::store::{Analysis, Level, StepInfo};
 
 /// The job kinds in `jobs` order, as the status area names them.
 const JOB_NAMES: [&str; 5] = ["sweep", "analysis", "K–ω", "orbits", "atlas"];

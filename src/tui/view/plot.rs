@@ -382,14 +382,7 @@ pub(super) fn pack(fields: &[&str], sep: &str, w: u16) -> Vec<String> {
     lines
 }
 
-/// `v` with `decimals` decimals, never "-0.000": a value that rounds to zero prints unsigned.
-pub fn fixed(v: f64, decimals: usize) -> String {
-    let s = format!("{v:.decimals$}");
-    match s.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
-        _ => s,
-    }
-}
+pub use rubscope::session::params::fixed;
 
 /// Text centred in `area` (one line, truncated), on its middle row.
 pub(super) fn centred(buf: &mut Buffer, area: Rect, text: &str, style: Style) {

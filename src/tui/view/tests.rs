@@ -26,9 +26,9 @@ const CURSOR: f64 = 5.5;
 
 fn app_with(color: bool, marker: PlotMarker) -> App {
     let mut app = App::new(Preset::default(), Theme { color, marker });
-    app.preset.model.omega = CURSOR;
-    app.results.analysis.omega = CURSOR;
-    let level = &mut app.results.root;
+    app.session.preset.model.omega = CURSOR;
+    app.session.results.analysis.omega = CURSOR;
+    let level = &mut app.session.results.root;
     level.branches[Direction::Up].points = (0..=200)
         .map(|i| {
             let w = 2.0 + f64::from(i) * 0.01;
@@ -64,7 +64,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
     let loop_ = |k: usize, f: &dyn Fn(f64) -> (f64, f64)| -> Vec<(f64, f64)> {
         (0..k).map(|i| f(tau * i as f64 / k as f64)).collect()
     };
-    app.results.analysis.orbit = Some(OrbitData {
+    app.session.results.analysis.orbit = Some(OrbitData {
         omega: CURSOR,
         phase: loop_(400, &|t| (0.5 + 0.1 * t.cos(), 0.2 * t.sin())),
         poincare: vec![(0.6, 0.0)],
@@ -73,7 +73,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         trajectory: Vec::new(),
         periodicity: Periodicity::Period(1),
     });
-    app.results.analysis.spectrum = Some(SpectrumData {
+    app.session.results.analysis.spectrum = Some(SpectrumData {
         omega: CURSOR,
         points: (0..=500)
             .map(|i| {
@@ -91,7 +91,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         peaks: vec![(1.0, 0.3), (2.0, 1e-2)],
         broadband: 0.01,
     });
-    app.results.analysis.zero_one = Some(ZeroOneData {
+    app.session.results.analysis.zero_one = Some(ZeroOneData {
         omega: CURSOR,
         k: 0.998,
         summary: [0.9, 0.95, 0.998, 0.999, 1.0],
@@ -109,9 +109,9 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         warnings: vec!["short series".into()],
         from_cycle: None,
     });
-    app.results.analysis.lambda = Some(-0.366);
-    app.results.analysis.from_branch = true;
-    app.jobs = PerJob([
+    app.session.results.analysis.lambda = Some(-0.366);
+    app.session.results.analysis.from_branch = true;
+    app.session.jobs = PerJob([
         JobState::Running {
             label: "sweep".into(),
             done: 300,
@@ -126,7 +126,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         JobState::Idle,
         JobState::Idle,
     ]);
-    app.message = Some(Message {
+    app.session.message = Some(Message {
         text: "loaded preset paper".into(),
         error: false,
     });
@@ -251,14 +251,14 @@ fn nothing_panics_at_any_size() {
         selected: 1,
     };
     let mut failed = app();
-    failed.jobs = PerJob([
+    failed.session.jobs = PerJob([
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Idle,
     ]);
-    failed.results.analysis.orbit = None;
+    failed.session.results.analysis.orbit = None;
     apps.extend([
         help,
         picker,
@@ -344,7 +344,7 @@ fn the_analysis_panel_follows_the_view() {
 fn a_changed_preset_is_marked_in_the_title_and_an_overwrite_asks() {
     let mut a = app();
     assert!(!text(&panel(Panel::Params, &a, 28, 23)).contains("paper*"));
-    a.preset.model.mu = 0.3;
+    a.session.preset.model.mu = 0.3;
     let t = text(&panel(Panel::Params, &a, 28, 23));
     assert!(t.contains("Parameters · paper*"), "{t}");
     a.input = Some(Input::prefilled(
@@ -365,7 +365,7 @@ fn params_lists_every_parameter_and_the_status() {
     for spec in PARAMS {
         assert!(t.contains(spec.label), "{}:\n{t}", spec.label);
         assert!(
-            t.contains(&spec.format(spec.get(&a.preset))),
+            t.contains(&spec.format(spec.get(&a.session.preset))),
             "{}:\n{t}",
             spec.label
         );
@@ -409,8 +409,8 @@ fn params_fit_at_the_minimum_size() {
 #[test]
 fn a_failed_job_is_red_with_its_message() {
     let mut a = app();
-    a.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
-    a.message = Some(Message {
+    a.session.jobs[JobKind::KOmega] = JobState::Failed("diverged".into());
+    a.session.message = Some(Message {
         text: "the simulation diverged".into(),
         error: true,
     });
@@ -456,9 +456,9 @@ fn editing_shows_the_typed_text_with_a_cursor() {
 fn without_colour_the_down_branch_has_its_own_marker_where_the_branches_differ() {
     let mut a = app_with(false, PlotMarker::Braille);
     // The test branches differ below ω = 3 only.
-    let steps = a.results.root.grid.steps;
-    a.results.root.differ = (0..steps)
-        .map(|i| Some(a.results.root.grid.omega_at(i) < 3.0))
+    let steps = a.session.results.root.grid.steps;
+    a.session.results.root.differ = (0..steps)
+        .map(|i| Some(a.session.results.root.grid.omega_at(i) < 3.0))
         .collect();
     let buf = panel(Panel::Bifurcation, &a, 60, 16);
     let t = text(&buf);
@@ -557,7 +557,7 @@ fn the_zero_one_title_says_when_the_series_is_a_repeated_cycle() {
         t.lines().next().unwrap_or("").to_string()
     };
     assert!(!title(&a).contains("cycle repeated"), "{}", title(&a));
-    if let Some(z) = a.results.analysis.zero_one.as_mut() {
+    if let Some(z) = a.session.results.analysis.zero_one.as_mut() {
         z.from_cycle = Some(2);
     }
     assert!(
@@ -576,7 +576,7 @@ fn k_omega_progress_reads_whole_before_the_first_point() {
             marker: PlotMarker::Braille,
         },
     );
-    a.jobs[rubscope::worker::JobKind::KOmega] = JobState::Running {
+    a.session.jobs[rubscope::worker::JobKind::KOmega] = JobState::Running {
         label: "points".into(),
         done: 0,
         total: 91,
@@ -603,16 +603,18 @@ fn bifurcation_progress_zoom_and_failure() {
     );
 
     a = app();
-    a.results.root.branches[Direction::Down].points.clear();
+    a.session.results.root.branches[Direction::Down]
+        .points
+        .clear();
     let t = text(&panel(Panel::Bifurcation, &a, 60, 16));
     assert!(t.contains("down: computing…"), "{t}");
 
     a = app();
-    let mut zoomed = a.results.root.clone();
+    let mut zoomed = a.session.results.root.clone();
     zoomed.grid.from = 3.0;
     zoomed.grid.to = 4.0;
-    a.results.zoomed.push(zoomed);
-    a.preset.model.omega = 3.5;
+    a.session.results.zoomed.push(zoomed);
+    a.session.preset.model.omega = 3.5;
     let buf = panel(Panel::Bifurcation, &a, 70, 16);
     let t = text(&buf);
     assert!(t.contains("zoom 1: ω 3.000–4.000"), "{t}");
@@ -620,7 +622,7 @@ fn bifurcation_progress_zoom_and_failure() {
     assert_eq!(sym(&buf, column(c, 3.5, [3.0, 4.0]), c.bottom()), "▲");
 
     a = app();
-    a.jobs[JobKind::Sweep] = JobState::Failed("the sweep diverged at ω = 3.1".into());
+    a.session.jobs[JobKind::Sweep] = JobState::Failed("the sweep diverged at ω = 3.1".into());
     let buf = panel(Panel::Bifurcation, &a, 60, 16);
     let t = text(&buf);
     assert!(
@@ -810,15 +812,15 @@ fn orbit_has_a_round_clearance_circle() {
 #[test]
 fn missing_analysis_says_computing_or_why_not() {
     let mut a = app();
-    a.results.analysis.orbit = None;
-    a.jobs[JobKind::Analysis] = JobState::Running {
+    a.session.results.analysis.orbit = None;
+    a.session.jobs[JobKind::Analysis] = JobState::Running {
         label: "orbit".into(),
         done: 1,
         total: 4,
     };
     let t = text(&panel(Panel::Phase, &a, 50, 14));
     assert!(t.contains("computing… orbit 25%"), "{t}");
-    a.jobs[JobKind::Analysis] = JobState::Failed("the simulation diverged".into());
+    a.session.jobs[JobKind::Analysis] = JobState::Failed("the simulation diverged".into());
     let buf = panel(Panel::Orbit, &a, 50, 14);
     let t = text(&buf);
     assert!(
@@ -847,7 +849,7 @@ fn help_lists_every_binding() {
         }
         // Opened on the atlas: the atlas's keys.
         let mut on_atlas = a.clone();
-        on_atlas.atlas_view.shown = true;
+        on_atlas.session.atlas.shown = true;
         let ta = text(&screen(&on_atlas, w, h));
         for b in keys::ATLAS.iter().chain(others) {
             assert!(ta.contains(b.label), "{} at {w}×{h}:\n{ta}", b.label);
@@ -942,8 +944,8 @@ fn picker_lists_presets_and_highlights_the_selected_one() {
 #[test]
 fn no_color_means_no_colour_at_all() {
     let mut a = app_with(false, PlotMarker::Braille);
-    a.jobs[JobKind::Sweep] = JobState::Failed("diverged".into());
-    a.message = Some(Message {
+    a.session.jobs[JobKind::Sweep] = JobState::Failed("diverged".into());
+    a.session.message = Some(Message {
         text: "diverged".into(),
         error: true,
     });
@@ -1093,7 +1095,7 @@ fn a_tall_screen_shows_a_second_analysis_view_under_the_parameters() {
 /// The paper's family over ω ∈ [4.5, 4.6] on a level of that range, the cursor at `cursor`.
 fn app_with_family(color: bool, cursor: f64) -> App {
     let mut a = app_with(color, PlotMarker::Braille);
-    let level = &mut a.results.root;
+    let level = &mut a.session.results.root;
     level.grid.from = 4.5;
     level.grid.to = 4.6;
     // The sweep's points apart from the branches (so what is measured is the overlay).
@@ -1104,9 +1106,9 @@ fn app_with_family(color: bool, cursor: f64) -> App {
         .points
         .clear();
     level.family = Some(orbits::first_doubling_family().clone());
-    a.preset.model.omega = cursor;
-    a.results.analysis.omega = cursor;
-    a.jobs[rubscope::worker::JobKind::Orbits] = JobState::Done;
+    a.session.preset.model.omega = cursor;
+    a.session.results.analysis.omega = cursor;
+    a.session.jobs[rubscope::worker::JobKind::Orbits] = JobState::Done;
     a
 }
 
@@ -1284,7 +1286,7 @@ fn the_floquet_view_shows_the_multipliers_of_the_orbit_at_the_cursor() {
         }
         // Beyond the doubling the orbit the cursor sits near may be the unstable period-1 one
         // or the stable period-2 one; either way the title says which and whether it is stable.
-        a.preset.model.omega = 4.59;
+        a.session.preset.model.omega = 4.59;
         let t = text(&panel(Panel::Floquet, &a, 100, 27));
         let title = t.lines().next().unwrap_or("");
         assert!(
@@ -1292,8 +1294,8 @@ fn the_floquet_view_shows_the_multipliers_of_the_orbit_at_the_cursor() {
             "{t}"
         );
         // No family: says why.
-        a.results.root.family = None;
-        a.jobs[rubscope::worker::JobKind::Orbits] = JobState::Running {
+        a.session.results.root.family = None;
+        a.session.jobs[rubscope::worker::JobKind::Orbits] = JobState::Running {
             label: "branches".into(),
             done: 3,
             total: 24,
@@ -1320,22 +1322,22 @@ fn the_parameter_panel_names_the_orbit_and_the_class_at_the_cursor() {
     }
     // Not periodic with λ > 0: chaotic, in the status and in the phase portrait's title.
     let mut a = app_with_family(true, 4.55);
-    if let Some(o) = a.results.analysis.orbit.as_mut() {
+    if let Some(o) = a.session.results.analysis.orbit.as_mut() {
         o.periodicity = Periodicity::NotPeriodic;
     }
-    a.results.analysis.lambda = Some(0.48);
+    a.session.results.analysis.lambda = Some(0.48);
     let t = text(&screen(&a, 120, 40));
     assert!(t.contains("ω = 4.550  chaotic"), "{t}");
     assert!(t.contains("Phase portrait · ω = 4.550 · chaotic"), "{t}");
-    a.results.analysis.lambda = Some(0.003);
-    if let Some(z) = a.results.analysis.zero_one.as_mut() {
+    a.session.results.analysis.lambda = Some(0.003);
+    if let Some(z) = a.session.results.analysis.zero_one.as_mut() {
         z.k = 0.01;
     }
     // λ ≈ 0 alone is no torus: quasi-periodic also needs the section on a closed curve that the
     // map rotates (here by the golden angle).
     let t = text(&screen(&a, 120, 40));
     assert!(t.contains("ω = 4.550  not periodic"), "{t}");
-    if let Some(o) = a.results.analysis.orbit.as_mut() {
+    if let Some(o) = a.session.results.analysis.orbit.as_mut() {
         o.poincare = (0..200)
             .map(|i| {
                 let th = 2.399963 * i as f64;
@@ -1355,7 +1357,7 @@ fn app_with_atlas(color: bool, w: u16, h: u16) -> App {
     let mut a = app_with(color, PlotMarker::Braille);
     a.screen = Some((w, h));
     a.update(Action::ToggleAtlas);
-    let data = a.results.atlas.as_mut().unwrap();
+    let data = a.session.results.atlas.as_mut().unwrap();
     let grid = data.grid().clone();
     for j in 0..grid.y.count / 2 {
         data.insert(AtlasRow {
@@ -1385,7 +1387,7 @@ fn the_atlas_view_shows_classes_where_rows_are_done_and_not_computed_elsewhere()
     for (w, h) in [(80, 24), (120, 40), (200, 60)] {
         // NO_COLOR: letters, as `atlas show` prints them.
         let a = app_with_atlas(false, w, h);
-        let ny = a.results.atlas.as_ref().unwrap().grid().y.count;
+        let ny = a.session.results.atlas.as_ref().unwrap().grid().y.count;
         let t = text(&screen(&a, w, h));
         let lines: Vec<&str> = t.lines().collect();
         assert!(
@@ -1436,14 +1438,14 @@ fn switching_the_atlas_y_and_back_draws_the_rows_computed_before_at_once() {
     use crate::tui::keys::Action;
     let (w, h) = (80, 24);
     let mut a = app_with_atlas(false, w, h);
-    let ny = a.results.atlas.as_ref().unwrap().grid().y.count;
+    let ny = a.session.results.atlas.as_ref().unwrap().grid().y.count;
     a.update(Action::AtlasNextY);
     let t = text(&screen(&a, w, h));
     assert!(
         t.contains("Chaos atlas ω × γ") && t.contains("rows 0/"),
         "{t}"
     );
-    for _ in 1..rubscope::worker::atlas::Y_CHOICES.len() {
+    for _ in 1..rubscope::session::atlas::Y_CHOICES.len() {
         a.update(Action::AtlasNextY);
     }
     let t = text(&screen(&a, w, h));
@@ -1463,8 +1465,8 @@ fn switching_the_atlas_y_and_back_draws_the_rows_computed_before_at_once() {
 #[test]
 fn the_atlas_panel_names_the_cell_under_the_cursor() {
     let a = app_with_atlas(false, 120, 40);
-    let data = a.results.atlas.as_ref().unwrap();
-    let (i, j) = a.atlas_view.cursor;
+    let data = a.session.results.atlas.as_ref().unwrap();
+    let (i, j) = a.atlas_cursor.cell;
     let t = text(&screen(&a, 120, 40));
     let (x, y) = (data.grid().x.value_at(i), data.grid().y.value_at(j));
     let at = format!("ω {x:.3}  μ {y:.3}: ");
@@ -1504,16 +1506,16 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
     // parameters that reaches it must end in "%" (a gauge) or in a whole word of the text the
     // panel wraps (the note, the description) or a whole step count.
     let mut a = app();
-    let level = &mut a.results.root;
+    let level = &mut a.session.results.root;
     for d in [Direction::Up, Direction::Down] {
         level.branches[d].done = 4510;
         level.branches[d].steps.resize(4510, None);
     }
-    a.message = Some(Message {
+    a.session.message = Some(Message {
         text: "ω = 4.813800: period doubling (PD) of the period-4 orbit, ±1e-7".into(),
         error: false,
     });
-    a.jobs = PerJob([
+    a.session.jobs = PerJob([
         JobState::Running {
             label: "branches".into(),
             done: 3,
@@ -1536,10 +1538,11 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
         let buf = screen(&a, w, h);
         let t = text(&buf);
         let whole: Vec<&str> = a
+            .session
             .message
             .iter()
             .map(|m| m.text.as_str())
-            .chain([a.preset.description.as_str()])
+            .chain([a.session.preset.description.as_str()])
             .flat_map(str::split_whitespace)
             .chain(["4510/4510"])
             .collect();
@@ -1572,7 +1575,7 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
 fn a_long_message_is_shown_whole_at_80_by_24() {
     // An export's status line names the full path: it takes the rows under the class.
     let mut a = app();
-    a.message = Some(Message {
+    a.session.message = Some(Message {
         text: "exported 11 files to /tmp/exp-out/rubscope-export-20261222-055128-w4.773-up-partial — partial: K–ω 79/91 points (the end)".into(),
         error: false,
     });
@@ -1604,11 +1607,11 @@ fn on_a_located_bifurcation_the_panel_shows_its_own_multipliers() {
 #[test]
 fn the_preset_description_shows_only_while_the_parameters_are_the_preset_s() {
     let mut a = app();
-    a.message = None;
-    a.preset.model.omega = a.baseline.model.omega;
+    a.session.message = None;
+    a.session.preset.model.omega = a.session.baseline.model.omega;
     let t = text(&screen(&a, 120, 40));
     assert!(t.contains("Litak & Sawicki"), "{t}");
-    a.preset.model.mu = 0.3;
+    a.session.preset.model.mu = 0.3;
     let t = text(&screen(&a, 120, 40));
     assert!(
         !t.contains("Litak & Sawicki") && t.contains("modified from paper"),
@@ -1622,11 +1625,11 @@ fn no_negative_zero_and_no_degenerate_range_is_printed() {
     assert_eq!(plot::fixed(-0.0, 2), "0.00");
     assert_eq!(plot::fixed(-0.0006, 3), "-0.001");
     let mut a = app();
-    if let Some(z) = a.results.analysis.zero_one.as_mut() {
+    if let Some(z) = a.session.results.analysis.zero_one.as_mut() {
         z.k = -0.0002;
         z.summary[0] = -0.0004;
     }
-    a.results.analysis.lambda = Some(-0.0001);
+    a.session.results.analysis.lambda = Some(-0.0001);
     for (w, h) in [(80, 24), (120, 40)] {
         let t = text(&screen(&a, w, h));
         assert!(!t.contains("-0.000") && !t.contains("−0.000"), "{t}");

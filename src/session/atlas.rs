@@ -1,9 +1,10 @@
-//! The explorer's chaos atlas: the rows computed so far ([`AtlasData`], results) and what the
-//! atlas view shows ([`AtlasView`]: whether it is open, the y parameter, λ per cell, the 2-D
-//! cursor, the grid size fitted to the panel).
+//! The session's chaos atlas: the rows computed so far ([`AtlasData`], results), which atlas is
+//! asked for ([`AtlasSettings`]: whether it is shown, the y parameter, λ per cell, the grid size
+//! fitted to the panel), what its job must do after a change ([`AtlasSettings::plan`]) and the
+//! 2-D cursor on its cells ([`AtlasCursor`], held by whoever shows the map).
 //!
 //! The atlas is x = ω over the preset's sweep range × y = one of
-//! [`Y_CHOICES`](rubscope::worker::atlas::Y_CHOICES) (μ first), each row a continuation in ω on
+//! [`Y_CHOICES`] (μ first), each row a continuation in ω on
 //! the followed branch, computed by the worker's atlas job only while the view is open (it is
 //! the costliest job, and nobody should pay for a map they are not looking at). Its rows are
 //! kept when the view closes, and reopening it computes only the missing ones. Moving the cursor
@@ -13,11 +14,12 @@
 //! asks for are shown instead: none for a new one, those computed before for one seen earlier
 //! ([`AtlasCache`] keeps the last few), of which only the missing rows are computed.
 
-use rubscope::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, Cell, CellClass};
-use rubscope::analysis::atlas::{parameter, set_parameter};
-use rubscope::analysis::sweep::Direction;
-use rubscope::preset::Preset;
-use rubscope::worker::atlas::{Y_CHOICES, YChoice, explorer_atlas, grid, row_order};
+use crate::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, Cell, CellClass};
+use crate::analysis::atlas::{parameter, set_parameter};
+use crate::analysis::k_sweep::coarse_to_fine;
+use crate::analysis::lyapunov::LyapunovSettings;
+use crate::analysis::sweep::Direction;
+use crate::preset::Preset;
 
 /// The rows of one atlas as they arrive.
 #[derive(Clone, Debug, PartialEq)]
@@ -135,9 +137,9 @@ impl AtlasCache {
     }
 }
 
-/// What the atlas view shows.
+/// Which atlas the session computes, and whether it is shown (its job runs only then).
 #[derive(Clone, Debug, PartialEq)]
-pub struct AtlasView {
+pub struct AtlasSettings {
     /// Whether the atlas replaces the bifurcation diagram (and its job runs).
     pub shown: bool,
     /// Index of the y parameter in [`Y_CHOICES`].
@@ -145,25 +147,28 @@ pub struct AtlasView {
     /// Estimate λ in every cell, so chaotic and quasi-periodic cells are told apart (1000
     /// periods of two trajectories per cell: some fifteen times the work of the classes alone).
     pub lyapunov: bool,
-    /// (x index, y index) of the cursor.
-    pub cursor: (usize, usize),
     /// (x count, y count): the grid that fills the panel, fitted when the view opens.
     pub size: (usize, usize),
 }
 
-impl Default for AtlasView {
+impl Default for AtlasSettings {
     fn default() -> Self {
-        AtlasView {
+        AtlasSettings {
             shown: false,
             y: 0,
             lyapunov: false,
-            cursor: (0, 0),
             size: (48, 16),
         }
     }
 }
 
-/// What the atlas job should do after a change (see [`AtlasView::plan`]).
+/// The cursor on the atlas's cells: (x index, y index).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AtlasCursor {
+    pub cell: (usize, usize),
+}
+
+/// What the atlas job should do after a change (see [`AtlasSettings::plan`]).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Plan {
     /// Leave it as it is (running on current data, or idle with nothing to do).
@@ -186,7 +191,7 @@ fn nearest(axis: &Axis, v: f64) -> usize {
     t.round().clamp(0.0, (axis.count - 1) as f64) as usize
 }
 
-impl AtlasView {
+impl AtlasSettings {
     /// The y parameter.
     pub fn choice(&self) -> &'static YChoice {
         &Y_CHOICES[self.y % Y_CHOICES.len()]
@@ -203,12 +208,13 @@ impl AtlasView {
         )
     }
 
-    /// Bring `data` in line with what the view asks for on `preset` and `direction` (the rows
-    /// of another atlas go into `kept`, and those kept of the wanted one come out of it; the
-    /// cursor then goes to the cell of the current parameters), and say what the job must do,
-    /// `running` telling whether it runs now. The atlas runs only while the view is shown.
+    /// Bring `data` in line with what the settings ask for on `preset` and `direction` (the
+    /// rows of another atlas go into `kept`, and those kept of the wanted one come out of it;
+    /// whoever shows the map then puts its [`AtlasCursor`] on the cell of the current
+    /// parameters), and say what the job must do, `running` telling whether it runs now. The
+    /// atlas runs only while it is shown.
     pub fn plan(
-        &mut self,
+        &self,
         data: &mut Option<AtlasData>,
         kept: &mut AtlasCache,
         preset: &Preset,
@@ -218,7 +224,6 @@ impl AtlasView {
         let wanted = self.wanted(preset, direction);
         let stale = data.as_ref().is_none_or(|d| d.atlas() != &wanted);
         if stale {
-            self.place_cursor(&wanted.grid, preset);
             let now = kept.take(&wanted).unwrap_or_else(|| AtlasData::new(wanted));
             if let Some(before) = data.replace(now) {
                 kept.keep(before);
@@ -240,53 +245,165 @@ impl AtlasView {
         }
     }
 
-    /// Put the cursor on the cell nearest `preset`'s ω and y parameter.
-    pub fn place_cursor(&mut self, grid: &AtlasGrid, preset: &Preset) {
-        self.cursor = (
-            nearest(&grid.x, preset.model.omega),
-            nearest(&grid.y, parameter(&preset.model, &grid.y.name)),
-        );
-    }
-
-    /// Move the cursor by `dx` columns and `dy` rows (up is +), staying on the grid.
-    pub fn move_cursor(&mut self, grid: &AtlasGrid, dx: i64, dy: i64) {
-        let step = |at: usize, d: i64, n: usize| {
-            (at as i64 + d).clamp(0, n.saturating_sub(1) as i64) as usize
-        };
-        self.cursor = (
-            step(self.cursor.0, dx, grid.x.count),
-            step(self.cursor.1, dy, grid.y.count),
-        );
-    }
-
-    /// (ω, y value) at the cursor.
-    pub fn at_cursor(&self, grid: &AtlasGrid) -> (f64, f64) {
-        (
-            grid.x.value_at(self.cursor.0),
-            grid.y.value_at(self.cursor.1),
-        )
-    }
-
-    /// `preset` with ω and the y parameter of the cell under the cursor, or why not.
-    pub fn apply(&self, grid: &AtlasGrid, preset: &Preset) -> Result<Preset, String> {
-        let (x, y) = self.at_cursor(grid);
-        let mut p = preset.clone();
-        p.model = set_parameter(&p.model, &grid.x.name, x);
-        p.model = set_parameter(&p.model, &grid.y.name, y);
-        p.validate().map_err(|e| e.to_string())?;
-        Ok(p)
-    }
-
     /// The next y parameter of [`Y_CHOICES`].
     pub fn next_y(&mut self) {
         self.y = (self.y + 1) % Y_CHOICES.len();
     }
 }
 
+impl AtlasCursor {
+    /// Put the cursor on the cell nearest `preset`'s ω and y parameter.
+    pub fn place(&mut self, grid: &AtlasGrid, preset: &Preset) {
+        self.cell = (
+            nearest(&grid.x, preset.model.omega),
+            nearest(&grid.y, parameter(&preset.model, &grid.y.name)),
+        );
+    }
+
+    /// Move the cursor by `dx` columns and `dy` rows (up is +), staying on the grid.
+    pub fn move_by(&mut self, grid: &AtlasGrid, dx: i64, dy: i64) {
+        let step = |at: usize, d: i64, n: usize| {
+            (at as i64 + d).clamp(0, n.saturating_sub(1) as i64) as usize
+        };
+        self.cell = (
+            step(self.cell.0, dx, grid.x.count),
+            step(self.cell.1, dy, grid.y.count),
+        );
+    }
+
+    /// (ω, y value) at the cursor.
+    pub fn at(&self, grid: &AtlasGrid) -> (f64, f64) {
+        (grid.x.value_at(self.cell.0), grid.y.value_at(self.cell.1))
+    }
+
+    /// `preset` with ω and the y parameter of the cell under the cursor, or why not.
+    pub fn apply(&self, grid: &AtlasGrid, preset: &Preset) -> Result<Preset, String> {
+        let (x, y) = self.at(grid);
+        let mut p = preset.clone();
+        p.model = set_parameter(&p.model, &grid.x.name, x);
+        p.model = set_parameter(&p.model, &grid.y.name, y);
+        p.validate().map_err(|e| e.to_string())?;
+        Ok(p)
+    }
+}
+
+/// A parameter the explorer's atlas can put on its y axis, with its default range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YChoice {
+    /// The atlas's name for it (a `[model]` key).
+    pub name: &'static str,
+    /// How the explorer writes it.
+    pub symbol: &'static str,
+    /// Default range: around the paper's value (μ = 0.2, γ = 0.75, u = 0.125, ζ = 0.6,
+    /// g′ = 1.962), inside the admissible range.
+    pub from: f64,
+    pub to: f64,
+}
+
+/// The y parameters `y` cycles through, μ first.
+pub const Y_CHOICES: [YChoice; 5] = [
+    YChoice {
+        name: "mu",
+        symbol: "μ",
+        from: 0.0,
+        to: 0.4,
+    },
+    YChoice {
+        name: "gamma",
+        symbol: "γ",
+        from: 0.5,
+        to: 1.5,
+    },
+    YChoice {
+        name: "u",
+        symbol: "u",
+        from: 0.05,
+        to: 0.25,
+    },
+    YChoice {
+        name: "zeta",
+        symbol: "ζ",
+        from: 0.1,
+        to: 1.0,
+    },
+    YChoice {
+        name: "g",
+        symbol: "g′",
+        from: 0.0,
+        to: 4.0,
+    },
+];
+
+/// At most this many ω values per row (wider panels sample the grid).
+pub const MAX_COLUMNS: usize = 400;
+/// At most this many rows.
+pub const MAX_ROWS: usize = 200;
+
+/// The range of `choice` on the y axis: its default range, widened to contain `value` (the
+/// explorer's current value), so that the row of the current parameters is on the map.
+pub fn y_range(choice: &YChoice, value: f64) -> (f64, f64) {
+    (choice.from.min(value), choice.to.max(value))
+}
+
+/// The grid of the explorer's atlas: ω over the preset's sweep range in `columns` values, the
+/// y parameter over [`y_range`] in `rows` values (both clamped to 2..=[`MAX_COLUMNS`] and
+/// 2..=[`MAX_ROWS`]).
+pub fn grid(preset: &Preset, y: &YChoice, columns: usize, rows: usize) -> AtlasGrid {
+    let value = crate::analysis::atlas::parameter(&preset.model, y.name);
+    let (from, to) = y_range(y, value);
+    AtlasGrid {
+        x: Axis {
+            name: "omega".into(),
+            from: preset.sweep.from,
+            to: preset.sweep.to,
+            count: columns.clamp(2, MAX_COLUMNS),
+        },
+        y: Axis {
+            name: y.name.into(),
+            from,
+            to,
+            count: rows.clamp(2, MAX_ROWS),
+        },
+    }
+}
+
+/// The atlas the explorer computes over `grid` for `preset` (continued in `direction`, with λ
+/// per cell when `lyapunov`): [`Atlas::of_preset`] with the default Lyapunov settings of
+/// `rubscope atlas --lyapunov`. The grid's two parameters are set to the axes' starts in the
+/// model (every cell overrides them), so two atlases compare equal exactly when they compute
+/// the same cells: moving the cursor or applying an atlas cell does not make the atlas stale.
+pub fn explorer_atlas(
+    preset: &Preset,
+    grid: AtlasGrid,
+    direction: Direction,
+    lyapunov: bool,
+) -> Atlas {
+    let mut atlas = Atlas::of_preset(
+        preset,
+        grid,
+        direction,
+        lyapunov.then(LyapunovSettings::default),
+        false,
+    );
+    for axis in [&atlas.grid.x, &atlas.grid.y] {
+        atlas.params = crate::analysis::atlas::set_parameter(&atlas.params, &axis.name, axis.from);
+    }
+    atlas
+}
+
+/// The rows still to compute, coarse to fine (every 8th row first, then the rows halfway
+/// between, …), leaving out those `done`.
+pub fn row_order(done: &[bool]) -> Vec<usize> {
+    coarse_to_fine(done.len())
+        .into_iter()
+        .filter(|&j| !done[j])
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rubscope::analysis::atlas::CellClass;
+    use crate::analysis::atlas::CellClass;
 
     fn row(atlas: &Atlas, j: usize, class: CellClass) -> AtlasRow {
         AtlasRow {
@@ -305,8 +422,8 @@ mod tests {
         }
     }
 
-    fn view(nx: usize, ny: usize) -> AtlasView {
-        AtlasView {
+    fn view(nx: usize, ny: usize) -> AtlasSettings {
+        AtlasSettings {
             size: (nx, ny),
             ..Default::default()
         }
@@ -348,17 +465,20 @@ mod tests {
     fn the_cursor_maps_to_the_cells_omega_and_y_and_applies_both() {
         let preset = Preset::default(); // ω = 3.6, μ = 0.2, sweep 2 … 6.5
         let mut v = view(10, 5); // ω 2, 2.5, …, 6.5; μ 0, 0.1, …, 0.4
+        let mut c = AtlasCursor::default();
         let g = v.wanted(&preset, Direction::Up).grid;
-        v.place_cursor(&g, &preset);
+        c.place(&g, &preset);
         // ω = 3.6 is nearest 3.5 (index 3); μ = 0.2 is index 2.
-        assert_eq!(v.cursor, (3, 2));
-        assert_eq!(v.at_cursor(&g), (3.5, 0.2));
-        v.move_cursor(&g, 2, 1);
-        assert_eq!(v.at_cursor(&g), (4.5, 0.30000000000000004));
-        v.move_cursor(&g, 100, -100);
-        assert_eq!(v.cursor, (9, 0));
-        assert_eq!(v.at_cursor(&g), (6.5, 0.0));
-        let p = v.apply(&g, &preset).unwrap();
+        assert_eq!(c.cell, (3, 2));
+        assert_eq!(c.at(&g), (3.5, 0.2));
+        c.move_by(&g, 2, 1);
+        // μ of row 3 as the grid computes it (0 + 3 · 0.1, one rounding above 0.3).
+        assert_eq!(c.at(&g), (4.5, g.y.value_at(3)));
+        assert!((g.y.value_at(3) - 0.3).abs() < 1e-15);
+        c.move_by(&g, 100, -100);
+        assert_eq!(c.cell, (9, 0));
+        assert_eq!(c.at(&g), (6.5, 0.0));
+        let p = c.apply(&g, &preset).unwrap();
         assert_eq!((p.model.omega, p.model.mu), (6.5, 0.0));
         assert_eq!(p.model.gamma, preset.model.gamma);
         // Applying a cell does not change the atlas: its rows stay valid.
@@ -371,10 +491,10 @@ mod tests {
         assert_eq!(v.choice().name, "gamma");
         let g = v.wanted(&preset, Direction::Up).grid;
         assert_eq!(g.y.name, "gamma");
-        v.place_cursor(&g, &preset);
-        v.move_cursor(&g, 0, 1);
-        let p = v.apply(&g, &preset).unwrap();
-        assert_eq!(p.model.gamma, g.y.value_at(v.cursor.1));
+        c.place(&g, &preset);
+        c.move_by(&g, 0, 1);
+        let p = c.apply(&g, &preset).unwrap();
+        assert_eq!(p.model.gamma, g.y.value_at(c.cell.1));
         assert_eq!(p.model.mu, preset.model.mu);
     }
 
@@ -390,7 +510,9 @@ mod tests {
             Plan::Keep
         );
         assert_eq!(data.as_ref().unwrap().rows_done(), 0);
-        assert_eq!(v.cursor, (2, 6)); // ω 3.6 → 3.8 of 2, 2.9, 3.8, …; μ 0.2 → 0.218
+        let mut c = AtlasCursor::default();
+        c.place(data.as_ref().unwrap().grid(), &p);
+        assert_eq!(c.cell, (2, 6)); // ω 3.6 → 3.8 of 2, 2.9, 3.8, …; μ 0.2 → 0.218
         v.shown = true;
         let Plan::Start { atlas, rows } = v.plan(&mut data, &mut kept, &p, Direction::Up, false)
         else {
@@ -554,7 +676,7 @@ mod tests {
         q.model.gamma = 1.0;
         assert_ne!(v.wanted(&q, Direction::Up), base);
         assert_ne!(v.wanted(&p, Direction::Down), base);
-        let with_lambda = AtlasView {
+        let with_lambda = AtlasSettings {
             lyapunov: true,
             ..v.clone()
         };

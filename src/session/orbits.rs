@@ -1,6 +1,6 @@
-//! The explorer's periodic-orbit job: the family of branches over the shown ω range, by the same
+//! The explorer's periodic-orbit family: the branches over the shown ω range, by the same
 //! library call as `rubscope continue` ([`run_family`]), with settings sized for an interactive
-//! screen.
+//! screen (the session's policy; the worker runs the job as specified).
 //!
 //! The first orbit is found at the range start from the state the up sweep settled in there (the
 //! attractor the diagram shows at its left edge); the branches of the periodic attractors that

@@ -3,14 +3,14 @@
 //! cursor. [`Results::eat`] stores what the worker reports; deciding which reports are current
 //! (generations) and what to start next stays with [`App`](super::app::App).
 
-use rubscope::analysis::k_sweep::KPoint;
-use rubscope::analysis::poincare::{Periodicity, PoincareSection};
-use rubscope::analysis::sweep::{
+use crate::analysis::k_sweep::KPoint;
+use crate::analysis::poincare::{Periodicity, PoincareSection};
+use crate::analysis::sweep::{
     Direction, SweepSettings, SweepStep, hysteresis_ranges, sections_differ,
 };
-use rubscope::model::State;
-use rubscope::orbit::Family;
-use rubscope::worker::{FloquetAtPoint, OrbitData, Report, SpectrumData, ZeroOneData};
+use crate::model::State;
+use crate::orbit::Family;
+use crate::worker::{FloquetAtPoint, OrbitData, Report, SpectrumData, ZeroOneData};
 
 use super::atlas::{AtlasCache, AtlasData};
 
@@ -371,7 +371,7 @@ impl Results {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rubscope::preset::Preset;
+    use crate::preset::Preset;
 
     #[test]
     fn the_root_is_shown_until_zoomed_and_cannot_be_zoomed_out_of() {
