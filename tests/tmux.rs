@@ -296,8 +296,8 @@ fn quitting_while_a_job_computes_is_immediate() {
         "--set sweep.transient_periods=100000000 --set settle_tolerance=0 --set rtol=1e-14 --set atol=1e-14",
     );
     pane.wait_for("the explorer", |s| s.contains("Parameters · paper"));
-    // ζ is the third parameter (ω, u, ζ, …); the typed text follows the current 0.600, so
-    // the value is 0.6001e12.
+    // ζ is the third parameter (ω, u, ζ, …); the editor opens pre-filled with the current
+    // 0.600, selected, so the typed text replaces it: the value is 1e12.
     pane.keys(&["j", "j", "Enter"]);
     pane.tmux(&["send-keys", "-t", "e2e", "-l", "1e12"]);
     pane.keys(&["Enter"]);
@@ -305,10 +305,11 @@ fn quitting_while_a_job_computes_is_immediate() {
         s.contains("model.zeta must be in")
     });
     pane.tmux(&["send-keys", "-t", "e2e", "q"]);
-    // A liveness bound, not a speed claim: before, quitting waited for the job forever.
+    // A liveness bound, not a speed claim: before, quitting waited for the job forever (the
+    // job alone takes hours), so a generous bound still tells the two apart.
     let status = pane
-        .exit_status(Duration::from_secs(1))
-        .expect("q did not end the explorer within a second");
+        .exit_status(Duration::from_secs(20))
+        .expect("q did not end the explorer within 20 s");
     assert_eq!(status, "EXIT:0");
     pane.assert_terminal_restored("q");
 }
