@@ -191,6 +191,7 @@ impl<const N: usize> Dopri5<N> {
 
     /// dy/dρ and dt/dρ at the clock's current point into k[0] and kt[0] (the first stage of the
     /// next step on the clock); false when the system cannot give them there.
+    #[inline(always)]
     fn clock_first_stage<S: System<N>>(&mut self, sys: &S, l: &mut Layer) -> bool {
         match sys.layer_rhs(self.t, &self.y, l.rho, &mut self.k[0]) {
             Some(tau) if tau.is_finite() => {
@@ -205,6 +206,7 @@ impl<const N: usize> Dopri5<N> {
 
     /// Keep the accepted trial step on the clock, ending at time `t_end` (`t_new`, or t_limit
     /// when it ends there), and return the time it took.
+    #[inline(always)]
     fn keep_clock_step(&mut self, t_end: f64) -> f64 {
         self.t_old = self.t;
         self.t = t_end;
@@ -219,6 +221,7 @@ impl<const N: usize> Dopri5<N> {
 
     /// On the surface, coming out: free flight from here, with the next step in t of size `h_t`
     /// (the dense output ends where the state is moved to).
+    #[inline(always)]
     fn land_from_clock<S: System<N>>(&mut self, sys: &S, h_t: f64) {
         let before = self.y;
         sys.to_free_side(&mut self.y);
