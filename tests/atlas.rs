@@ -7,59 +7,36 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-/// Short transients so each atlas takes a fraction of a second.
-const QUICK: &[&str] = &[
-    "--set",
-    "sweep.transient_periods=40",
-    "--set",
-    "sweep.record_periods=16",
-];
+use common::{GRID, QUICK_SWEEP};
 
+/// The binary with the short sweep transients ([`QUICK_SWEEP`]) and then `args`.
 fn rubscope_command(args: &[&str]) -> Command {
-    let mut c = common::binary();
-    c.args(QUICK).args(args);
-    c
+    common::command(QUICK_SWEEP, args)
 }
 
+/// A run with the short sweep transients.
 fn rubscope(args: &[&str]) -> Output {
-    rubscope_command(args).output().expect("the binary runs")
+    common::run(QUICK_SWEEP, args)
 }
 
+/// The output of a successful run with the short sweep transients.
 fn ok(args: &[&str]) -> String {
-    let out = rubscope(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("UTF-8")
+    common::ok(QUICK_SWEEP, args)
 }
 
+/// A run with the short sweep transients that fails with exit `code` and a one-line `message`.
 fn fails(args: &[&str], code: i32, message: &str) {
-    let out = rubscope(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
-    assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr:?}");
-    assert!(
-        stderr.contains(message),
-        "{args:?}: {stderr:?} lacks {message:?}"
-    );
-    assert!(!stderr.contains("panicked"));
+    common::failed_in_one_line(&rubscope(args), args, code, message);
 }
 
 /// A fresh, empty directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rubscope-atlas-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("atlas", name)
 }
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
-
-const GRID: &[&str] = &["--x", "omega=3.5:5.5:6", "--y", "mu=0:0.35:8"];
 
 fn atlas_args<'a>(extra: &[&'a str], out: &'a str) -> Vec<&'a str> {
     let mut a = vec!["atlas"];
@@ -559,7 +536,7 @@ fn first_stderr_line_then_kill(args: &[&str]) -> String {
 #[test]
 fn a_long_atlas_says_what_it_will_cost_before_it_starts() {
     let dir = scratch("estimate");
-    // 1000 × 1000 cells of 40 + 16 periods (QUICK) on 2 threads: 5.6e7 periods, some 47 min
+    // 1000 × 1000 cells of 40 + 16 periods (QUICK_SWEEP) on 2 threads: 5.6e7 periods, some 47 min
     // CPU at the estimate's rate; a tenth of the rows for shard 3/10.
     let whole = dir.join("whole.csv");
     let line = first_stderr_line_then_kill(&[
@@ -775,7 +752,7 @@ fn the_explorers_atlas_job_computes_the_command_lines_rows() {
     let dir = scratch("explorer");
     let out = dir.join("cli.csv");
     ok(&atlas_args(&[], s(&out)));
-    // The explorer's parameters: the paper's, with the QUICK transients; its cursor elsewhere
+    // The explorer's parameters: the paper's, with the QUICK_SWEEP transients; its cursor elsewhere
     // (the atlas does not depend on it).
     let mut preset = rubscope::preset::Preset::default();
     preset.sweep.transient_periods = 40;

@@ -7,39 +7,16 @@ use std::process::Output;
 
 mod common;
 
-/// Small sizes so each run takes about a second.
-const QUICK: &[&str] = &[
-    "--set",
-    "sweep.transient_periods=30",
-    "--set",
-    "sweep.record_periods=8",
-    "--set",
-    "zero_one.samples=4000",
-    "--set",
-    "n_cut=400",
-    "--set",
-    "c_count=12",
-    "--set",
-    "zero_one.transient_periods=20",
-];
+use common::QUICK;
 
+/// A run with the preset's sizes.
 fn rubscope(args: &[&str]) -> Output {
-    common::binary()
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    common::run(&[], args)
 }
 
+/// The output of a successful run with the small sizes ([`QUICK`]).
 fn ok(args: &[&str]) -> String {
-    let mut all = QUICK.to_vec();
-    all.extend_from_slice(args);
-    let out = rubscope(&all);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("UTF-8 output")
+    common::ok(QUICK, args)
 }
 
 fn json(args: &[&str]) -> serde_json::Value {

@@ -5,56 +5,25 @@ use std::process::{Command, Output};
 
 mod common;
 
-/// Small sizes so each run takes a fraction of a second.
-const QUICK: &[&str] = &[
-    "--set",
-    "sweep.transient_periods=30",
-    "--set",
-    "sweep.record_periods=8",
-    "--set",
-    "zero_one.samples=4000",
-    "--set",
-    "n_cut=400",
-    "--set",
-    "c_count=12",
-    "--set",
-    "zero_one.transient_periods=20",
-];
+use common::QUICK;
 
+/// A run with the preset's sizes, with `NO_COLOR` unset.
 fn rubscope(args: &[&str]) -> Output {
-    common::binary()
+    common::command(&[], args)
         .env_remove("NO_COLOR")
-        .args(args)
         .output()
         .expect("the binary runs")
 }
 
+/// The output of a successful run with the small sizes ([`QUICK`]), with `NO_COLOR` unset.
 fn ok(args: &[&str]) -> String {
-    let mut all = QUICK.to_vec();
-    all.extend_from_slice(args);
-    let out = rubscope(&all);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("UTF-8 output")
+    common::succeeded(rubscope(&[QUICK, args].concat()), args)
 }
 
+/// A run with the preset's sizes, with `NO_COLOR` unset, that fails with exit `code` and a
+/// one-line `message`.
 fn fails(args: &[&str], code: i32, message: &str) {
-    let out = rubscope(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
-    assert_eq!(
-        stderr.trim().lines().count(),
-        1,
-        "{args:?}: one line, got {stderr:?}"
-    );
-    assert!(
-        stderr.contains(message),
-        "{args:?}: {stderr:?} should contain {message:?}"
-    );
-    assert!(!stderr.contains("panicked"));
+    common::failed_in_one_line(&rubscope(args), args, code, message);
 }
 
 /// The fields of one CSV line (RFC 4180: a field in double quotes may hold commas, and `""` is

@@ -13,6 +13,8 @@ use rubscope::figure::{Axis, Figure, FileFormat, LegendAt, Mark, Marker, Panel, 
 
 mod common;
 
+use common::QUICK;
+
 fn hex(c: Rgb) -> String {
     format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
 }
@@ -495,45 +497,19 @@ fn the_floquet_figure_marks_each_multiplier_against_the_unit_circle() {
     }
 }
 
+/// A fresh, empty directory for one test.
 fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rubscope-figure-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::fresh_dir("figure", tag)
 }
 
-/// Small sizes so each run takes a second or two.
-const QUICK: &[&str] = &[
-    "--set",
-    "sweep.transient_periods=30",
-    "--set",
-    "sweep.record_periods=8",
-    "--set",
-    "zero_one.samples=4000",
-    "--set",
-    "n_cut=400",
-    "--set",
-    "c_count=12",
-    "--set",
-    "zero_one.transient_periods=20",
-];
-
+/// A run with the small sizes ([`QUICK`]).
 fn rubscope(args: &[&str]) -> Output {
-    common::binary()
-        .args(QUICK)
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    common::run(QUICK, args)
 }
 
+/// The output of a successful run with the small sizes.
 fn ok(args: &[&str]) -> String {
-    let out = rubscope(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    common::ok(QUICK, args)
 }
 
 #[test]

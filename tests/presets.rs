@@ -7,10 +7,6 @@ use std::process::Command;
 
 mod common;
 
-fn rubscope() -> Command {
-    common::binary()
-}
-
 fn files(dir: &str) -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/presets")
@@ -29,7 +25,7 @@ fn valid_presets_parse_and_show_every_key() {
     let valid = files("valid");
     assert!(valid.len() >= 2);
     for path in valid {
-        let out = rubscope()
+        let out = common::binary()
             .args(["presets", "show"])
             .arg(&path)
             .output()
@@ -74,7 +70,7 @@ fn invalid_presets_give_one_line_errors_naming_file_line_and_key() {
             .split_once(": ")
             .unwrap_or((expect.trim_end_matches(':'), ""));
         // Through the option every command shares, on the cheapest command.
-        let out = rubscope()
+        let out = common::binary()
             .arg("--preset")
             .arg(&path)
             .args(["orbit", "--transient", "0", "--periods", "1"])
@@ -98,7 +94,7 @@ fn invalid_presets_give_one_line_errors_naming_file_line_and_key() {
 
 #[test]
 fn unknown_preset_names_the_choices() {
-    let out = rubscope()
+    let out = common::binary()
         .args(["--preset", "omega-9", "sweep"])
         .output()
         .unwrap();

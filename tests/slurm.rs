@@ -12,27 +12,11 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-/// Short transients.
-const QUICK: &[&str] = &[
-    "--set",
-    "sweep.transient_periods=40",
-    "--set",
-    "sweep.record_periods=16",
-];
-const GRID: &[&str] = &["--x", "omega=3.5:5.5:6", "--y", "mu=0:0.35:8"];
+use common::{GRID, QUICK_SWEEP};
 
+/// The output of a successful run with the short sweep transients ([`QUICK_SWEEP`]).
 fn rubscope(args: &[&str]) -> String {
-    let out = common::binary()
-        .args(QUICK)
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    common::ok(QUICK_SWEEP, args)
 }
 
 fn job_state(id: &str) -> String {
