@@ -1087,13 +1087,15 @@ fn corrupted_atlas_files_and_sidecars_are_one_line_errors() {
 fn colliding_values_failing_streams_and_hostile_paths_are_handled() {
     let dir = scratch("small");
     let out = dir.join("a.csv");
+    // μ from 0.3 to the next f64 above it: 5 values within one ulp, so two of them print alike.
+    let one_ulp = format!("mu=0.3:{}:5", 0.3f64.next_up());
     fails(
         &[
             "atlas",
             "--x",
             "omega=3.5:5.5:6",
             "--y",
-            "mu=0.3:0.30000000000000004:5",
+            &one_ulp,
             "-o",
             s(&out),
         ],
