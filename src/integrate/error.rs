@@ -56,6 +56,8 @@ impl IntegrationError {
 /// up (in t, with [`IntegrationError::TrialBudget`]; on the layer clock, by going on in t). Each
 /// rejection shrinks the step by at least 10 %, so about 300 trials take a step from a period
 /// down to the resolution of t; the budget only bounds what a fault in that rule would spin.
+///
+/// [`Dopri5::step`]: super::Dopri5::step
 pub const MAX_TRIALS_PER_STEP: u32 = 1024;
 
 /// A state component beyond this magnitude counts as divergence.

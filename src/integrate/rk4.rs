@@ -7,7 +7,7 @@ use crate::model::System;
 
 /// Classical Runge–Kutta 4 with a fixed step h (the last step before `t_limit` is shortened), with
 /// cubic Hermite dense output from (y, f) at both ends of the step. No event handling: this is the
-/// method whose erratic convergence on the contact model motivates [`Dopri5`].
+/// method whose erratic convergence on the contact model motivates [`Dopri5`](super::Dopri5).
 #[derive(Clone, Debug)]
 pub struct Rk4<const N: usize> {
     h: f64,

@@ -2,7 +2,8 @@
 //! table 5.2): the nodes cᵢ and weights aᵢⱼ of a step
 //!
 //! ```text
-//!     kᵢ = f(t + cᵢh, y + h Σⱼ aᵢⱼkⱼ),   y_new = y + h Σⱼ a₇ⱼkⱼ   (first same as last: k₇ = f(t + h, y_new)),
+//!     kᵢ = f(t + cᵢh, y + h Σⱼ aᵢⱼkⱼ),   y_new = y + h Σⱼ a₇ⱼkⱼ,
+//!     k₇ = f(t + h, y_new)   (first same as last: the next step's k₁),
 //! ```
 //!
 //! the weights eⱼ of the error estimate e = h Σⱼ eⱼkⱼ (the 5th- minus the embedded 4th-order
