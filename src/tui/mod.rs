@@ -124,8 +124,30 @@ pub fn run(
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let mut worker = Worker::spawn(tx.clone());
+    let mut terminal = set_up_terminal(tx)?;
+    let mut app = App::new(preset, theme);
+    // Parameters set on the command line (--set) are changes from the named preset.
+    app.session.baseline = loaded;
+    app.export_dir = export_dir;
+    app.screen = terminal.size().ok().map(|s| (s.width, s.height));
+    let cmds = app.start();
+    execute(&mut app, &worker, cmds);
+    let (result, signal) = event_loop(&mut terminal, &mut app, &worker, &rx);
+    // Never waits on a job (see Worker::shutdown): the terminal is back within milliseconds.
+    worker.shutdown();
+    let restored = restore_terminal();
+    if let Some(s) = signal {
+        std::process::exit(128 + s);
+    }
+    result?;
+    restored.map_err(|e| format!("cannot restore the terminal: {e}"))
+}
+
+/// Take over the terminal (raw mode, alternate screen, bracketed paste), make a panic and the
+/// ending signals restore it, and start the input thread that sends key presses into `tx`.
+fn set_up_terminal(tx: mpsc::Sender<Event>) -> Result<ratatui::DefaultTerminal, String> {
     forward_signals(tx.clone())?;
-    let mut terminal = ratatui::try_init().map_err(|e| {
+    let terminal = ratatui::try_init().map_err(|e| {
         let _ = restore_terminal();
         format!("cannot set up the terminal: {e}")
     })?;
@@ -153,17 +175,22 @@ pub fn run(
         })
         .map_err(|e| format!("cannot start the input thread: {e}"))?;
 
-    let mut app = App::new(preset, theme);
-    // Parameters set on the command line (--set) are changes from the named preset.
-    app.session.baseline = loaded;
-    app.export_dir = export_dir;
-    app.screen = terminal.size().ok().map(|s| (s.width, s.height));
-    let cmds = app.start();
-    execute(&mut app, &worker, cmds);
+    Ok(terminal)
+}
+
+/// Draw, wait for events, handle them, until the user quits, a signal arrives or a panic was
+/// caught: the result and the signal, if one ended it. While only results stream in, redraws
+/// come at most every frame interval; after a key press at once.
+fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    app: &mut App,
+    worker: &Worker,
+    rx: &mpsc::Receiver<Event>,
+) -> (Result<(), String>, Option<i32>) {
     let frame_interval = Duration::from_millis(33);
     let mut signal = None;
     let result = loop {
-        if let Err(e) = terminal.draw(|f| view::draw(f, &app)) {
+        if let Err(e) = terminal.draw(|f| view::draw(f, app)) {
             break Err(format!("cannot draw: {e}"));
         }
         let last_draw = Instant::now();
@@ -174,7 +201,7 @@ pub fn run(
             signal = Some(s);
             break Ok(());
         }
-        let mut urgent = handle(&mut app, &worker, first);
+        let mut urgent = handle(app, worker, first);
         // Drain what is queued; while only results stream in, keep collecting until the frame
         // interval has passed so a fast sweep does not redraw hundreds of times a second.
         loop {
@@ -188,7 +215,7 @@ pub fn run(
                     signal = Some(s);
                     break;
                 }
-                Ok(ev) => urgent |= handle(&mut app, &worker, ev),
+                Ok(ev) => urgent |= handle(app, worker, ev),
                 Err(RecvTimeoutError::Timeout) => break,
                 Err(RecvTimeoutError::Disconnected) => break,
             }
@@ -203,14 +230,7 @@ pub fn run(
             break Ok(());
         }
     };
-    // Never waits on a job (see Worker::shutdown): the terminal is back within milliseconds.
-    worker.shutdown();
-    let restored = restore_terminal();
-    if let Some(s) = signal {
-        std::process::exit(128 + s);
-    }
-    result?;
-    restored.map_err(|e| format!("cannot restore the terminal: {e}"))
+    (result, signal)
 }
 
 /// Handle one event; true if it came from the user (redraw at once).
