@@ -106,21 +106,17 @@ pub(super) fn continue_branch_beside(
         let p_next = next.u[4] * scale;
         if p_next < lo - 1e-9 * scale || p_next > hi + 1e-9 * scale {
             // Overshot the range end after all: aim more carefully.
-            ds = (ds * 0.5).max(cs.ds_min);
-            if ds <= cs.ds_min {
-                break BranchEnd::RangeEnd { param: p_cur };
+            match shrink_after_overshoot(&mut ds, cs, p_cur) {
+                Some(end) => break end,
+                None => continue,
             }
-            continue;
         }
         let ntests = tests_of(&next.fp, &ntau);
         let located = bifs.len();
         locate_all(
             &ctx, &cur, &tau, step, &tests, &next, &ntests, index, &mut bifs,
         );
-        let segment = points.len() - 1;
-        for b in &mut bifs[located..] {
-            b.segment = segment;
-        }
+        number_segment(&mut bifs[located..], points.len() - 1);
         let point = BranchPoint::new(p_next, &next.fp);
         on_point(&point);
         let shorter = shorter_period(&point.points, same_orbit_tolerance(os));
@@ -131,21 +127,8 @@ pub(super) fn continue_branch_beside(
         if let Some(end) = end_at_point(&ctx, &next, p_next, shorter, joins, &bifs[located..]) {
             break end;
         }
-        // Creeping at the smallest steps through a run of non-smooth points (contact changes
-        // one after another) costs without end: stop after 20 such points in a row.
-        creeping = if step <= 10.0 * cs.ds_min {
-            creeping + 1
-        } else {
-            0
-        };
-        if creeping >= 20 {
-            break BranchEnd::NewtonFailed {
-                param: p_next,
-                detail: format!(
-                    "20 points in a row at steps ≤ {:.0e}: the map is not smooth enough here",
-                    10.0 * cs.ds_min
-                ),
-            };
+        if let Some(end) = creeping_end(&mut creeping, step, cs, p_next) {
+            break end;
         }
         ds = next_step(ds, next.iterations, cs);
         u = next.u;
@@ -310,6 +293,53 @@ fn shrink_after_failure(
             detail: format!(
                 "the corrector did not converge down to the smallest step {:.1e}",
                 cs.ds_min
+            ),
+        });
+    }
+    None
+}
+
+/// After a step whose solution overshot the range end: halve the step (not below the smallest);
+/// at the smallest step the branch ends at the range end, at `p_cur`.
+fn shrink_after_overshoot(
+    ds: &mut f64,
+    cs: &ContinuationSettings,
+    p_cur: f64,
+) -> Option<BranchEnd> {
+    *ds = (*ds * 0.5).max(cs.ds_min);
+    if *ds <= cs.ds_min {
+        return Some(BranchEnd::RangeEnd { param: p_cur });
+    }
+    None
+}
+
+/// Mark the events just located as lying after branch point `segment`.
+fn number_segment(new: &mut [Bifurcation], segment: usize) {
+    for b in new {
+        b.segment = segment;
+    }
+}
+
+/// Creeping at the smallest steps through a run of non-smooth points (contact changes one after
+/// another) costs without end: the branch ends (at `p_next`) after 20 points in a row at steps
+/// ≤ 10·ds_min. `creeping` counts them.
+fn creeping_end(
+    creeping: &mut usize,
+    step: f64,
+    cs: &ContinuationSettings,
+    p_next: f64,
+) -> Option<BranchEnd> {
+    *creeping = if step <= 10.0 * cs.ds_min {
+        *creeping + 1
+    } else {
+        0
+    };
+    if *creeping >= 20 {
+        return Some(BranchEnd::NewtonFailed {
+            param: p_next,
+            detail: format!(
+                "20 points in a row at steps ≤ {:.0e}: the map is not smooth enough here",
+                10.0 * cs.ds_min
             ),
         });
     }

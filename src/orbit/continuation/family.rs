@@ -206,8 +206,8 @@ pub(super) fn run_family_counting(
     cancel: &CancelToken,
     progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<(Family, usize), OrbitError> {
+    use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::{Arc, Mutex};
 
     cs.validate(base)?;
     os.validate()?;
@@ -263,52 +263,75 @@ pub(super) fn run_family_counting(
         for _ in 0..exec.threads {
             scope.spawn(|| exec.work(&run, &polish, &known, cs));
         }
-        loop {
-            if family.branches.len() >= cs.max_branches || cancel.is_cancelled() {
-                break;
-            }
-            admit_next_seed(
-                &mut seeds, &mut queue, &family, &overlap, base, cs, &seed_os, cancel,
-            );
-            if queue.is_empty() {
-                break;
-            }
-            let room = cs.max_branches - family.branches.len();
-            let wave;
-            (wave, queue) = next_wave(std::mem::take(&mut queue), seeds.len(), room, cs);
-            if wave.is_empty() {
-                break;
-            }
-            let wave_start = family.branches.len();
-            branches_done.store(wave_start, Ordering::Relaxed);
-            let existing = Arc::new(family.branches.clone());
-            let (results, lengths) = run_wave(
-                &exec,
-                &wave,
-                wave_start,
-                &existing,
-                &seeds,
-                &overlap,
-                &mut used_ahead,
-            );
-            add_wave(
-                &mut family,
-                &mut queue,
-                &wave,
-                results,
-                &lengths,
-                wave_start,
-                &overlap,
-                cs,
-            )?;
-        }
-        Ok(())
+        let waves = Waves {
+            base,
+            cs,
+            seed_os: &seed_os,
+            cancel,
+            overlap: &overlap,
+            exec: &exec,
+            branches_done: &branches_done,
+        };
+        run_waves(&waves, &mut family, &mut queue, &mut seeds, &mut used_ahead)
     });
     outcome?;
     family
         .bifurcations
         .sort_by(|x, y| x.branch.cmp(&y.branch).then(x.param.total_cmp(&y.param)));
     Ok((family, used_ahead))
+}
+
+/// What the waves of a family share: the settings, the comparison of orbits with the family's
+/// branches, the threads, and the count of branches finished (for the progress).
+struct Waves<'a> {
+    base: &'a Params,
+    cs: &'a ContinuationSettings,
+    seed_os: &'a OrbitSettings,
+    cancel: &'a CancelToken,
+    overlap: &'a Overlap<'a>,
+    exec: &'a Exec,
+    branches_done: &'a std::sync::atomic::AtomicUsize,
+}
+
+/// The family's waves, until the branch budget is spent, the job is cancelled, or nothing is
+/// left to continue: each admits the next seed ([`admit_next_seed`]), takes the branches the
+/// budget goes to first ([`next_wave`]), runs them ([`run_wave`]) and adds them to the family
+/// ([`add_wave`]).
+fn run_waves(
+    w: &Waves,
+    family: &mut Family,
+    queue: &mut Vec<Pending>,
+    seeds: &mut Vec<Seed>,
+    used_ahead: &mut usize,
+) -> Result<(), OrbitError> {
+    loop {
+        if family.branches.len() >= w.cs.max_branches || w.cancel.is_cancelled() {
+            break;
+        }
+        admit_next_seed(
+            seeds, queue, family, w.overlap, w.base, w.cs, w.seed_os, w.cancel,
+        );
+        if queue.is_empty() {
+            break;
+        }
+        let room = w.cs.max_branches - family.branches.len();
+        let wave;
+        (wave, *queue) = next_wave(std::mem::take(queue), seeds.len(), room, w.cs);
+        if wave.is_empty() {
+            break;
+        }
+        let wave_start = family.branches.len();
+        w.branches_done
+            .store(wave_start, std::sync::atomic::Ordering::Relaxed);
+        let existing = std::sync::Arc::new(family.branches.clone());
+        let (results, lengths) = run_wave(
+            w.exec, &wave, wave_start, &existing, seeds, w.overlap, used_ahead,
+        );
+        add_wave(
+            family, queue, &wave, results, &lengths, wave_start, w.overlap, w.cs,
+        )?;
+    }
+    Ok(())
 }
 
 /// The first job of a family: the orbit reached from `start` at `cs.from` (after a transient of
