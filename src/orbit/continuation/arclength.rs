@@ -1,5 +1,5 @@
 //! The arclength step along one branch of period-k orbits: from a point u = (x, q) with unit
-//! tangent τ, the predictor u + Δs·τ, the corrector ([`Ctx::correct`]), the acceptance of its
+//! tangent τ, the predictor u + Δs·τ, the corrector (`Ctx::correct`), the acceptance of its
 //! solution, the step control (Δs × 1.3 after ≤ 5 iterations, × 0.7 after more than 7, halved
 //! after a failure), the location of the events between consecutive points, and the reasons a
 //! branch ends ([`BranchEnd`]).

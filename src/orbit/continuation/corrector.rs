@@ -5,7 +5,7 @@
 //!     P^k(x; p) − x = 0,    τ·(u − u_pred) = 0
 //! ```
 //!
-//! with the bordered Jacobian [[DP^k − I, ∂P^k/∂q], [τᵀ]]: Broyden's method from a nearby point's
+//! with the bordered Jacobian `[[DP^k − I, ∂P^k/∂q], [τᵀ]]`: Broyden's method from a nearby point's
 //! Jacobian first (each step needs only P^k), then Newton's with the monodromy and ∂P^k/∂q at every
 //! iterate ([`Ctx::correct`]); and the unit tangent, the null vector of [DP^k − I, ∂P^k/∂q]
 //! ([`tangent_of`]).

@@ -23,7 +23,7 @@ impl<F: FnMut()> Drop for StopOnDrop<F> {
 /// the next seed that lies on no branch known then, then the orbits switched onto in the other
 /// cascades (a later wave runs them anyway, unless the budget or a join drops them). A result computed
 /// ahead saw only the branches before the wave it was started in, and is settled against those
-/// of its own wave ([`settle_ahead`](super::family::settle_ahead)), so the family is the same on any number of threads. On one
+/// of its own wave (`settle_ahead` in the family), so the family is the same on any number of threads. On one
 /// thread nothing runs ahead.
 pub(super) struct Exec {
     pub(super) threads: usize,

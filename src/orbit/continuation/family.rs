@@ -1,10 +1,10 @@
 //! The whole family of branches over a range: the first orbit's branch, the period-doubling
 //! cascades switched onto from it, and the branches through the seeds of a coarse sweep,
-//! continued wave by wave ([`run_family`]). A job ([`Pending`]) continues one branch and
-//! switches at its doublings ([`continue_pending`]); a wave's results are added to the family in
-//! queue order ([`add_wave`]), so the family is the same on any number of threads; results
+//! continued wave by wave ([`run_family`]). A job (`Pending`) continues one branch and
+//! switches at its doublings (`continue_pending`); a wave's results are added to the family in
+//! queue order (`add_wave`), so the family is the same on any number of threads; results
 //! computed ahead of their wave are settled as the wave would have computed them
-//! ([`settle_ahead`]).
+//! (`settle_ahead`).
 
 use super::arclength::continue_branch_beside;
 use super::branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Family};
@@ -183,7 +183,7 @@ fn continue_pending(
 /// after the wave, in queue order, with those earlier in the same wave (cut short where it
 /// joins one), so the family does not depend on the number of threads. The wave waits for its
 /// last branch only; meanwhile the threads with nothing left of it continue, ahead of their
-/// wave, the orbits switched onto in the cascades and the next seed (see [`Exec`]).
+/// wave, the orbits switched onto in the cascades and the next seed (see `Exec`).
 pub fn run_family(
     base: &Params,
     start: &State,
@@ -296,7 +296,7 @@ struct Waves<'a> {
 /// The family's waves, until the branch budget is spent, the job is cancelled, or nothing is
 /// left to continue: each admits the next seed ([`admit_next_seed`]), takes the branches the
 /// budget goes to first ([`next_wave`]), runs them ([`run_wave`]) and adds them to the family
-/// ([`add_wave`]).
+/// (`add_wave`).
 fn run_waves(
     w: &Waves,
     family: &mut Family,

@@ -10,11 +10,11 @@
 //!     P^k(x; p) − x = 0,    τ·(u − u_pred) = 0
 //! ```
 //!
-//! whose bordered Jacobian is [[DP^k − I, ∂P^k/∂q], [τᵀ]], DP^k and ∂P^k/∂q from one integration
-//! of the variational equations with the parameter sensitivity ([`ParamVariational`]). The
+//! whose bordered Jacobian is `[[DP^k − I, ∂P^k/∂q], [τᵀ]]`, DP^k and ∂P^k/∂q from one integration
+//! of the variational equations with the parameter sensitivity ([`ParamVariational`](crate::orbit::shoot::ParamVariational)). The
 //! corrector takes up to 8 Broyden steps from the previous point's Jacobian (each needs only
 //! P^k), then up to `max_corrector_iterations` Newton steps with that integration at every
-//! iterate ([`Ctx::correct`]). Because the extended system stays regular at a fold, the branch
+//! iterate (`Ctx::correct`). Because the extended system stays regular at a fold, the branch
 //! passes folds and turns back. The step Δs grows by 1.3 after a corrector that converged in ≤ 5
 //! iterations (Broyden's and Newton's together), shrinks by 0.7 after one that took more than 7,
 //! and halves after one that failed (or turned the tangent by more than ~37°, or moved the state
@@ -46,11 +46,11 @@
 //! eigenvector of the multiplier −1 with the parameter free ([`switch_at_period_doubling`]).
 //!
 //! One idea per file: [`settings`] (the run's settings), [`branch`] (branches, bifurcations, the
-//! family, and the queries on them), [`corrector`] (the predictor–corrector, Broyden then
-//! Newton), [`arclength`] (the arclength step along one branch), [`events`] (the test functions
-//! and the location of their zeros), [`overlap`] (whether an orbit lies on a branch), [`switch`]
+//! family, and the queries on them), `corrector` (the predictor–corrector, Broyden then
+//! Newton), [`arclength`] (the arclength step along one branch), `events` (the test functions
+//! and the location of their zeros), `overlap` (whether an orbit lies on a branch), [`switch`]
 //! (branch switching at a period doubling), [`family`] (the whole family: its jobs and seeds),
-//! [`budget`] (which branches the budget goes to, wave by wave) and [`exec`] (the threads that
+//! `budget` (which branches the budget goes to, wave by wave) and `exec` (the threads that
 //! run the waves). Every public item keeps its path `crate::orbit::continuation::X` through the
 //! re-exports below.
 

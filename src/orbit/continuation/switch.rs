@@ -31,7 +31,7 @@ use crate::simulate::CancelToken;
 ///
 /// Newton's basin there is only of the size of the branch's curvature (the Jacobian is
 /// singular at u*, and the predictor is O(ε²) off), so where this fails the switch falls back
-/// to [`switch_at_fixed_parameter`] at `offset` beyond the doubling on the side `dir`.
+/// to `switch_at_fixed_parameter` at `offset` beyond the doubling on the side `dir`.
 #[allow(clippy::too_many_arguments)]
 pub fn switch_at_period_doubling(
     base: &Params,

@@ -173,7 +173,7 @@ pub fn newton_fixed_point(
 /// A periodic orbit reached from `start`: up to `transient` forcing periods of the plain rotor
 /// (ending early once the motion repeats with some period ≤ 16, see [`Simulation::settle`]), then
 /// Newton on P^k, with k the settled period or `period` if given; where Newton from the settled
-/// state fails, from other starts the settled motion offers ([`other_starts`]).
+/// state fails, from other starts the settled motion offers (`other_starts`).
 pub fn find_orbit(
     params: &Params,
     start: &State,
