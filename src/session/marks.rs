@@ -1,8 +1,8 @@
 //! What the bifurcation diagram marks and draws of an orbit family, as plain data: the glyph
 //! of each bifurcation kind, the located bifurcations as marks ([`Mark`]), the strands of a
-//! branch (one per stroboscopic point, split by stability), the next mark from the cursor and
-//! the continued orbit at a parameter ([`orbit_at`]). The explorer's diagram, its `n`/`N` jumps
-//! and the figures all read these.
+//! branch (one per stroboscopic point, split by stability). The explorer's diagram and the
+//! figures read these; the queries on the family itself (the orbit nearest the cursor, the next
+//! bifurcation) are [`Family`](crate::orbit::Family)'s.
 
 use crate::orbit::{Bifurcation, BifurcationKind, Branch, BranchPoint};
 
@@ -89,29 +89,9 @@ pub fn strands(branch: &Branch) -> Vec<(bool, Vec<(f64, f64)>)> {
     out
 }
 
-/// The index of the next (`forward`) or previous marked bifurcation from `omega` in `range`:
-/// strictly beyond `omega` by more than `eps`, by parameter order.
-pub fn next_mark(
-    bifurcations: &[Mark],
-    range: (f64, f64),
-    omega: f64,
-    forward: bool,
-    eps: f64,
-) -> Option<f64> {
-    let cands = marked(bifurcations, range).map(|b| b.param);
-    if forward {
-        cands
-            .filter(|&p| p > omega + eps)
-            .min_by(|a, b| a.total_cmp(b))
-    } else {
-        cands
-            .filter(|&p| p < omega - eps)
-            .max_by(|a, b| a.total_cmp(b))
-    }
-}
-
 /// The periodic orbit shown at the cursor: solved at the cursor's ω from the analysed motion
-/// (`solved`), else the nearest point of a continued branch ([`orbit_at`]).
+/// (`solved`), else the nearest point of a continued branch
+/// ([`Family::nearest_point`](crate::orbit::Family::nearest_point)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CursorOrbit<'a> {
     /// The period k.
@@ -122,40 +102,15 @@ pub struct CursorOrbit<'a> {
     pub solved: bool,
 }
 
-/// The continued orbit at parameter `omega`: on each branch whose points bracket `omega`, the
-/// point nearest in the parameter; of those, the one nearest `state` (the followed sweep's
-/// state there, when known: the orbit the motion is on or near), else the stable one with the
-/// lowest period. Returns the branch and the point.
-pub fn orbit_at<'a>(
-    branches: &'a [Branch],
-    omega: f64,
-    state: Option<&[f64; 4]>,
-) -> Option<(&'a Branch, &'a BranchPoint)> {
-    let candidates = branches.iter().filter_map(|b| {
-        let (lo, hi) = b
-            .points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |m, p| {
-                (m.0.min(p.param), m.1.max(p.param))
-            });
-        // Half a typical step beyond the ends still counts (the range ends are rounded).
-        let slack = 1e-9 * (1.0 + omega.abs());
-        if !(lo - slack <= omega && omega <= hi + slack) {
-            return None;
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_kinds_with_a_glyph_are_the_marked_kinds() {
+        use BifurcationKind::*;
+        for kind in [PeriodDoubling, Fold, NeimarkSacker, Grazing, ContactChange] {
+            assert_eq!(glyph(kind).is_some(), kind.is_marked(), "{kind:?}");
         }
-        b.points
-            .iter()
-            .min_by(|p, q| (p.param - omega).abs().total_cmp(&(q.param - omega).abs()))
-            .map(|p| (b, p))
-    });
-    let distance = |p: &BranchPoint, s: &[f64; 4]| {
-        p.points
-            .iter()
-            .map(|x| (0..4).fold(0.0f64, |m, i| m.max((x[i] - s[i]).abs())))
-            .fold(f64::INFINITY, f64::min)
-    };
-    match state {
-        Some(s) => candidates.min_by(|a, b| distance(a.1, s).total_cmp(&distance(b.1, s))),
-        None => candidates.min_by_key(|(b, p)| (!p.stable, b.period)),
     }
 }

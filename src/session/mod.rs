@@ -35,7 +35,7 @@ use crate::preset::Preset;
 use crate::worker::{FloquetAtPoint, Job, JobKind, Report, Request, Ticket, Update};
 
 use atlas::{AtlasSettings, Plan};
-use marks::{CursorOrbit, Mark, next_mark, orbit_at};
+use marks::CursorOrbit;
 use params::{OMEGA, PARAMS};
 use store::{Branch, Results, StepInfo};
 
@@ -370,7 +370,9 @@ impl Session {
     /// The periodic orbit at the cursor: the one the analysis solved at the cursor's ω (the
     /// settled motion's orbit, by Newton there), else, while that is not known or the motion is
     /// not periodic, the continued orbit nearest it: of the branch points nearest the cursor's
-    /// ω, the one nearest the followed sweep's state there (see [`orbit_at`]).
+    /// ω, the one nearest the followed sweep's state there ([`Family::nearest_point`]).
+    ///
+    /// [`Family::nearest_point`]: crate::orbit::Family::nearest_point
     pub fn orbit_at_cursor(&self) -> Option<CursorOrbit<'_>> {
         let analysis = &self.results.analysis;
         if analysis.omega == self.cursor()
@@ -384,11 +386,13 @@ impl Session {
         }
         let state = self.step_at_cursor().map(|s| &s.end);
         let family = self.results.level().family.as_ref()?;
-        orbit_at(&family.branches, self.cursor(), state).map(|(b, point)| CursorOrbit {
-            period: b.period,
-            point,
-            solved: false,
-        })
+        family
+            .nearest_point(self.cursor(), state)
+            .map(|(b, point)| CursorOrbit {
+                period: b.period,
+                point,
+                solved: false,
+            })
     }
 
     /// The located bifurcation the cursor sits on (where [`Session::jump_to_bifurcation`] puts
@@ -397,9 +401,9 @@ impl Session {
     pub fn bifurcation_at_cursor(&self) -> Option<&Bifurcation> {
         let omega = self.cursor();
         let family = self.results.level().family.as_ref()?;
-        family.bifurcations.iter().find(|b| {
-            marks::glyph(b.kind).is_some() && (b.param - omega).abs() <= 1e-9 * omega.abs().max(1.0)
-        })
+        family
+            .bifurcations_at(omega, 1e-9 * omega.abs().max(1.0))
+            .next()
     }
 
     /// What the motion at the cursor is ([`motion`] from the section, its shape, λ and K), or
@@ -638,15 +642,9 @@ impl Session {
             self.say(text, true);
             return Vec::new();
         };
-        let marks: Vec<Mark> = family.bifurcations.iter().map(Mark::from).collect();
-        let target = next_mark(
-            &marks,
-            self.results.level().range(),
-            self.cursor(),
-            forward,
-            1e-6,
-        );
-        let Some(omega) = target else {
+        let target =
+            family.next_bifurcation(self.cursor(), forward, self.results.level().range(), 1e-6);
+        let Some(omega) = target.map(|b| b.param) else {
             let side = if forward { "right" } else { "left" };
             self.say(
                 format!("no bifurcation point to the {side} of the cursor"),
@@ -655,9 +653,7 @@ impl Session {
             return Vec::new();
         };
         let what: Vec<String> = family
-            .bifurcations
-            .iter()
-            .filter(|b| (b.param - omega).abs() <= 1e-6 && marks::glyph(b.kind).is_some())
+            .bifurcations_at(omega, 1e-6)
             .map(|b| {
                 format!(
                     "{} ({}) of the period-{} orbit, ±{:.0e}",

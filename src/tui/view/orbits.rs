@@ -322,7 +322,6 @@ pub(super) mod tests {
     use crate::tui::view::plot::Axis;
     use rubscope::orbit::BranchPoint;
     use rubscope::orbit::{BranchEnd, Param};
-    use rubscope::session::marks::{next_mark, orbit_at};
 
     fn point(param: f64, r: &[f64], stable: bool) -> BranchPoint {
         let points: Vec<[f64; 4]> = r.iter().map(|&r| [r, 0.0, 0.0, 0.0]).collect();
@@ -481,17 +480,6 @@ pub(super) mod tests {
     }
 
     #[test]
-    fn the_next_mark_is_strictly_beyond_the_cursor() {
-        let (_, mut bifs) = family();
-        bifs.push(bifurcation(5.0, 0.4));
-        assert_eq!(next_mark(&bifs, (2.0, 6.0), 3.0, true, 1e-9), Some(4.0));
-        assert_eq!(next_mark(&bifs, (2.0, 6.0), 4.0, true, 1e-9), Some(5.0));
-        assert_eq!(next_mark(&bifs, (2.0, 6.0), 5.0, true, 1e-9), None);
-        assert_eq!(next_mark(&bifs, (2.0, 6.0), 5.0, false, 1e-9), Some(4.0));
-        assert_eq!(next_mark(&bifs, (2.0, 4.5), 4.0, true, 1e-9), None);
-    }
-
-    #[test]
     fn the_paper_s_first_doubling_is_found_and_marked() {
         let f = first_doubling_family();
         let pd: Vec<f64> = f
@@ -505,20 +493,5 @@ pub(super) mod tests {
             "the doubling near ω ≈ 4.556: {pd:?}"
         );
         assert!(f.branches.iter().any(|b| b.period == 2));
-    }
-
-    #[test]
-    fn the_orbit_at_the_cursor_is_the_one_nearest_the_sweep_state() {
-        let (branches, _) = family();
-        // Past the doubling: the stable period-2 orbit without a state, the unstable period-1
-        // when the state sits on it.
-        let (b, p) = orbit_at(&branches, 5.0, None).unwrap();
-        assert_eq!((b.period, p.stable), (2, true));
-        let (b, p) = orbit_at(&branches, 5.0, Some(&[0.5, 0.0, 0.0, 0.0])).unwrap();
-        assert_eq!((b.period, p.stable), (1, false));
-        let (b, _) = orbit_at(&branches, 5.0, Some(&[0.3, 0.0, 0.0, 0.0])).unwrap();
-        assert_eq!(b.period, 2);
-        assert!((orbit_at(&branches, 3.04, None).unwrap().1.param - 3.0).abs() < 1e-9);
-        assert!(orbit_at(&branches, 7.0, None).is_none());
     }
 }
