@@ -18,129 +18,13 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::sweep::SweepSettings;
-use crate::analysis::zero_one::{CRange, ZeroOneConfig};
+use crate::analysis::atlas::{Atlas, AtlasGrid};
+use crate::analysis::lyapunov::LyapunovSettings;
+use crate::analysis::point::PointSettings;
+use crate::analysis::sweep::{Direction, SweepSettings};
+pub use crate::analysis::zero_one::settings::{MAX_SAMPLES, MAX_SEED, RemovedKey, ZeroOneSettings};
 use crate::model::{Params, SettingError};
 use crate::simulate::IntegratorSettings;
-
-/// The `[zero_one]` section: the 0-1 test's sizes and randomness.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ZeroOneSettings {
-    /// Series length L (samples of r every T/4).
-    pub samples: usize,
-    /// Largest lag n_cut of M_c(n).
-    pub n_cut: usize,
-    /// Number of random frequencies c.
-    pub c_count: usize,
-    /// Where c is drawn from: `paper` (0, π) or `gm2009` (π/5, 4π/5).
-    #[serde(with = "by_name")]
-    pub c_range: CRange,
-    /// Seed of the random c values.
-    pub seed: u64,
-    /// Forcing periods run before sampling.
-    pub transient_periods: usize,
-    /// The removed key `statistic`: always absent (setting it is an error that says why).
-    #[serde(
-        default,
-        skip_serializing,
-        rename = "statistic",
-        deserialize_with = "removed_statistic"
-    )]
-    pub removed_statistic: RemovedKey,
-}
-
-/// A key that rubscope no longer reads. A preset that sets it is refused with the reason, rather
-/// than silently ignored or reported as unknown.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct RemovedKey;
-
-/// `zero_one.statistic` chose between M_c and Gottwald–Melbourne's D_c(n) = M_c(n) −
-/// (mean φ)² (1 − cos nc)/(1 − cos c); the test standardises the series, so mean φ = 0 and
-/// the two were bit-identical.
-fn removed_statistic<'de, D: serde::Deserializer<'de>>(_: D) -> Result<RemovedKey, D::Error> {
-    Err(serde::de::Error::custom(
-        "this key was removed: the 0-1 test centres the series, so the modified D_c equals M_c \
-         and the choice changed nothing; delete the line",
-    ))
-}
-
-impl Default for ZeroOneSettings {
-    fn default() -> Self {
-        ZeroOneSettings {
-            samples: 50_000,
-            n_cut: 4_000,
-            c_count: 100,
-            c_range: CRange::Paper,
-            seed: 1,
-            transient_periods: 300,
-            removed_statistic: RemovedKey,
-        }
-    }
-}
-
-impl ZeroOneSettings {
-    /// The test's configuration, computing on `threads` threads.
-    pub fn config(&self, threads: usize) -> ZeroOneConfig {
-        ZeroOneConfig {
-            n_cut: self.n_cut,
-            c_count: self.c_count,
-            c_range: self.c_range,
-            seed: self.seed,
-            threads,
-        }
-    }
-
-    /// Check the settings; the error names the key.
-    pub fn validate(&self) -> Result<(), SettingError> {
-        let fail = |key, value: &dyn fmt::Display, rule: String| {
-            Err(SettingError::new("zero_one", key, value, rule))
-        };
-        if self.n_cut < 2 {
-            return fail("n_cut", &self.n_cut, "be at least 2".into());
-        }
-        if self.c_count == 0 || self.c_count > 100_000 {
-            return fail("c_count", &self.c_count, "be in 1..=100000".into());
-        }
-        if self.samples > MAX_SAMPLES {
-            return fail(
-                "samples",
-                &self.samples,
-                format!("be at most {MAX_SAMPLES}"),
-            );
-        }
-        if self.samples / 2 <= self.n_cut {
-            return fail(
-                "samples",
-                &format!("samples = {}, n_cut = {}", self.samples, self.n_cut),
-                "exceed 2·n_cut".into(),
-            );
-        }
-        if self.seed > MAX_SEED {
-            return Err(SettingError::new(
-                "zero_one",
-                "seed",
-                self.seed,
-                format!("be in 0..={MAX_SEED}"),
-            )
-            .because("a TOML integer is a signed 64-bit number"));
-        }
-        if self.transient_periods > 100_000_000 {
-            return fail(
-                "transient_periods",
-                &self.transient_periods,
-                "be at most 100000000".into(),
-            );
-        }
-        Ok(())
-    }
-}
-
-/// The longest series the 0-1 test takes (`zero_one.samples`, or a file's length).
-pub const MAX_SAMPLES: usize = 100_000_000;
-
-/// The largest seed: a preset is TOML, whose integers are signed 64-bit numbers.
-pub const MAX_SEED: u64 = i64::MAX as u64;
 
 /// The largest preset file read.
 pub const MAX_PRESET_BYTES: u64 = 1 << 20;
@@ -196,26 +80,6 @@ pub fn read_regular_file(path: &Path, max_bytes: u64) -> std::io::Result<String>
     Ok(text)
 }
 
-/// Serde through `Display`/`FromStr`, for the enums named by a word in the TOML.
-mod by_name {
-    use serde::{Deserialize, Deserializer, Serializer, de::Error};
-    use std::{fmt::Display, str::FromStr};
-
-    pub fn serialize<T: Display, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(v)
-    }
-
-    pub fn deserialize<'de, T, D>(d: D) -> Result<T, D::Error>
-    where
-        T: FromStr,
-        T::Err: Display,
-        D: Deserializer<'de>,
-    {
-        let s = String::deserialize(d)?;
-        s.parse().map_err(D::Error::custom)
-    }
-}
-
 /// Everything a run needs: the model, the sweep, the integrator and the 0-1 test settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -239,6 +103,43 @@ impl Default for Preset {
             sweep: SweepSettings::default(),
             integrator: IntegratorSettings::default(),
             zero_one: ZeroOneSettings::default(),
+        }
+    }
+}
+
+/// The atlas built from a preset (the core's [`Atlas`] takes its parts; this adapter sits on top).
+impl Atlas {
+    /// The atlas of `grid` with `preset`'s model, integrator, sweep settings (transient, record
+    /// periods, settle tolerance) and 0-1 settings — what `rubscope atlas` and the explorer's
+    /// atlas both compute, so the same grid gives the same cells.
+    pub fn of_preset(
+        preset: &Preset,
+        grid: AtlasGrid,
+        direction: Direction,
+        lyapunov: Option<LyapunovSettings>,
+        zero_one: bool,
+    ) -> Atlas {
+        Atlas {
+            params: preset.model,
+            integrator: preset.integrator,
+            sweep: preset.sweep,
+            grid,
+            direction,
+            lyapunov,
+            zero_one: zero_one.then_some(preset.zero_one),
+            analysis_transient: preset.zero_one.transient_periods,
+        }
+    }
+}
+
+/// A preset's sections as the one-ω analysis takes them.
+impl From<&Preset> for PointSettings {
+    fn from(preset: &Preset) -> PointSettings {
+        PointSettings {
+            model: preset.model,
+            integrator: preset.integrator,
+            sweep: preset.sweep,
+            zero_one: preset.zero_one,
         }
     }
 }
@@ -585,6 +486,7 @@ fn parse_value(value: &str) -> toml::Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::zero_one::CRange;
 
     #[test]
     fn every_builtin_parses_and_round_trips() {

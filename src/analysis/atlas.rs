@@ -42,9 +42,9 @@ use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection,
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
 use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::analysis::zero_one::ZeroOneError;
+use crate::analysis::zero_one::ZeroOneSettings;
 use crate::integrate::IntegrationError;
 use crate::model::{Params, Rotor, State};
-use crate::preset::{Preset, ZeroOneSettings};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// The model parameters an atlas axis can vary (the `[model]` keys).
@@ -390,28 +390,6 @@ pub struct Atlas {
 }
 
 impl Atlas {
-    /// The atlas of `grid` with `preset`'s model, integrator, sweep settings (transient, record
-    /// periods, settle tolerance) and 0-1 settings — what `rubscope atlas` and the explorer's
-    /// atlas both compute, so the same grid gives the same cells.
-    pub fn of_preset(
-        preset: &Preset,
-        grid: AtlasGrid,
-        direction: Direction,
-        lyapunov: Option<LyapunovSettings>,
-        zero_one: bool,
-    ) -> Atlas {
-        Atlas {
-            params: preset.model,
-            integrator: preset.integrator,
-            sweep: preset.sweep,
-            grid,
-            direction,
-            lyapunov,
-            zero_one: zero_one.then_some(preset.zero_one),
-            analysis_transient: preset.zero_one.transient_periods,
-        }
-    }
-
     /// Forcing periods one cell integrates at most, the measure of its cost:
     ///
     /// ```text

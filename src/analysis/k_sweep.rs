@@ -15,8 +15,8 @@ use rayon::prelude::*;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel;
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r_repeating};
+use crate::analysis::zero_one::ZeroOneSettings;
 use crate::model::{Params, State};
-use crate::preset::ZeroOneSettings;
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// One point of the K–ω curve.

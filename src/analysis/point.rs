@@ -13,11 +13,11 @@ use crate::analysis::rotor::{
     AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r_repeating,
 };
 use crate::analysis::spectrum::Spectrum;
-use crate::analysis::zero_one::{self, ZeroOneResult};
+use crate::analysis::sweep::SweepSettings;
+use crate::analysis::zero_one::{self, ZeroOneResult, ZeroOneSettings};
 use crate::model::{Params, Polar, State};
 use crate::orbit::{BranchPoint, OrbitError, OrbitSettings, newton_fixed_point};
-use crate::preset::Preset;
-use crate::simulate::{CancelToken, SimError, Simulation};
+use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// Samples per period taken from the integrator's dense output for the drawn orbit (the phase
 /// portrait and the (x, y) path); of them, [`sample_orbit`] keeps only those the path's turning
@@ -229,8 +229,19 @@ pub struct PointAnalysis {
     pub zero_one: ZeroOneData,
 }
 
+/// What [`analyse_at`] computes with: the model (its ω is replaced), the integrator, the sweep's
+/// transient and record (`transient_periods`, `settle_tolerance`, `record_periods`) and the 0-1
+/// test's settings — a preset's sections (`&Preset` converts into it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointSettings {
+    pub model: Params,
+    pub integrator: IntegratorSettings,
+    pub sweep: SweepSettings,
+    pub zero_one: ZeroOneSettings,
+}
+
 /// The orbit, spectrum, Lyapunov exponent and 0-1 test at `omega` from `start`, with the
-/// preset's other parameters. `starting(stage)` is called before each [`Stage`] and `found`
+/// settings' other parameters. `starting(stage)` is called before each [`Stage`] and `found`
 /// with each result as soon as it is known (so a caller can show the orbit before the 0-1 test
 /// is done).
 ///
@@ -246,26 +257,27 @@ pub struct PointAnalysis {
 ///    period-k motion is sampled for one cycle and repeated to the series' length
 ///    ([`zero_one_of_r_repeating`], [`ZeroOneData::from_cycle`]).
 pub fn analyse_at(
-    preset: &Preset,
+    settings: impl Into<PointSettings>,
     omega: f64,
     start: State,
     cancel: &CancelToken,
     mut starting: impl FnMut(Stage),
     mut found: impl FnMut(Found<'_>),
 ) -> Result<PointAnalysis, AnalysisError> {
-    let params = preset.model.with_omega(omega);
+    let settings = settings.into();
+    let params = settings.model.with_omega(omega);
 
     starting(Stage::Orbit);
     // The same trajectory as the sweep's step at ω: transient, then the recorded periods.
-    let mut sim = Simulation::new(&params, &preset.integrator, start);
+    let mut sim = Simulation::new(&params, &settings.integrator, start);
     sim.settle(
-        preset.sweep.transient_periods,
-        preset.sweep.settle_tolerance,
+        settings.sweep.transient_periods,
+        settings.sweep.settle_tolerance,
         cancel,
     )?;
     let (section, drawn) = sample_orbit(
         &mut sim,
-        preset.sweep.record_periods.max(1),
+        settings.sweep.record_periods.max(1),
         ORBIT_PERIODS,
         ORBIT_TOLERANCE,
         cancel,
@@ -304,7 +316,7 @@ pub fn analyse_at(
     starting(Stage::Lyapunov);
     let lambda = lyapunov_of_rotor(
         &params,
-        &preset.integrator,
+        &settings.integrator,
         on_attractor,
         0,
         &LyapunovSettings::AT_CURSOR,
@@ -315,12 +327,12 @@ pub fn analyse_at(
     found(Found::Lyapunov(lambda));
 
     starting(Stage::ZeroOne);
-    let mut zero_one_sim = Simulation::new(&params, &preset.integrator, on_attractor);
-    let zo = &preset.zero_one;
+    let mut zero_one_sim = Simulation::new(&params, &settings.integrator, on_attractor);
+    let zo = &settings.zero_one;
     let (result, series, from_cycle) = zero_one_of_r_repeating(
         &mut zero_one_sim,
         zo,
-        &preset.integrator,
+        &settings.integrator,
         default_threads(),
         cancel,
     )?;
@@ -469,7 +481,7 @@ mod tests {
     /// ln|μ|max / T = λ (within 2 %). At ω = 5.5 (chaotic) there is no orbit to solve.
     #[test]
     fn the_floquet_stage_solves_the_settled_orbit_and_skips_a_chaotic_one() {
-        let preset = Preset::default();
+        let preset = PointSettings::default();
         let cancel = CancelToken::new();
         let params = preset.model.with_omega(3.6);
         let mut sim = Simulation::new(&params, &preset.integrator, Rotor::initial_state());
@@ -515,7 +527,7 @@ mod tests {
 
     #[test]
     fn analyse_at_hands_out_each_result_as_it_returns_them_in_stage_order() {
-        let mut preset = Preset::default();
+        let mut preset = PointSettings::default();
         preset.sweep.transient_periods = 20;
         preset.sweep.record_periods = 5;
         preset.zero_one.samples = 3000;
@@ -525,7 +537,7 @@ mod tests {
         let mut stages = Vec::new();
         let mut seen = Vec::new();
         let all = analyse_at(
-            &preset,
+            preset,
             3.6,
             Rotor::initial_state(),
             &CancelToken::new(),
@@ -604,7 +616,7 @@ mod tests {
         // ω = 3.6, the settled period-1 orbit in contact: the chord between two of 48 uniform
         // samples cuts the corner of the contact; the adaptive samples follow it.
         let cancel = CancelToken::new();
-        let preset = Preset::default();
+        let preset = PointSettings::default();
         let params = preset.model.with_omega(3.6);
         let mut sim = Simulation::new(&params, &preset.integrator, Rotor::initial_state());
         sim.settle(300, 1e-9, &cancel).unwrap();
@@ -639,7 +651,7 @@ mod tests {
         cancel.cancel();
         let mut found_any = false;
         let r = analyse_at(
-            &Preset::default(),
+            PointSettings::default(),
             5.5,
             Rotor::initial_state(),
             &cancel,

@@ -4,9 +4,9 @@
 
 use crate::analysis::lyapunov::{LyapunovResult, LyapunovSettings, largest_lyapunov};
 use crate::analysis::spectrum::{Spectrum, SpectrumError, Window, amplitude_spectrum};
+use crate::analysis::zero_one::ZeroOneSettings;
 use crate::analysis::zero_one::{ZeroOneError, ZeroOneResult, regular_if_constant, zero_one_test};
 use crate::model::{Params, State};
-use crate::preset::ZeroOneSettings;
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// Why an analysis failed.

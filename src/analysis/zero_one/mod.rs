@@ -25,12 +25,14 @@ use std::fmt;
 use std::str::FromStr;
 
 pub mod msd;
+pub mod settings;
 pub mod test;
 pub mod walk;
 pub mod warnings;
 
 pub use crate::analysis::parallel::default_threads;
 pub use msd::{MsdWorkspace, mean_square_displacement, mean_square_displacement_direct};
+pub use settings::ZeroOneSettings;
 pub use test::{
     CONSTANT_REL_TOL, correlation_k, draw_c_values, growth_rate_loglog, standardize, zero_one_test,
 };
