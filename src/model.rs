@@ -124,16 +124,7 @@ impl Params {
     /// Check the physical admissibility of every parameter; the error names the key, the
     /// admissible range and why (see [`Params::RANGES`]).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let values = [
-            self.u,
-            self.zeta,
-            self.g,
-            self.mu,
-            self.omega_s,
-            self.gamma,
-            self.omega,
-        ];
-        for (range, value) in Params::RANGES.iter().zip(values) {
+        for (range, value) in Param::ALL.map(|p| (p.range(), p.get(self))) {
             if !value.is_finite() || !(range.min..=range.max).contains(&value) {
                 return Err(ParamError {
                     key: range.key,
@@ -145,48 +136,49 @@ impl Params {
         Ok(())
     }
 
-    /// The admissible range of each parameter, in the order u, ζ, g′, μ, ω_s, γ, ω. They bound
+    /// The admissible range of each parameter, in the order u, ζ, g′, μ, ω_s, γ, ω (that of
+    /// [`Param::ALL`]; [`Param::range`] picks one; the keys are [`Param::name`]). They bound
     /// the cost of a forcing period (the explicit integrator's steps shrink like 1/ζ and like
     /// the period's length 2π/ω) and keep the values physical for a non-dimensional rotor.
     pub const RANGES: [Range; 7] = [
         Range {
-            key: "u",
+            key: Param::U.name(),
             min: 0.0,
             max: 10.0,
             why: "u is the unbalance over the clearance (the paper's: 0.125)",
         },
         Range {
-            key: "zeta",
+            key: Param::Zeta.name(),
             min: 0.0,
             max: 10.0,
             why: "ζ is a damping ratio: 1 is critical damping, and past 10 the integrator's steps shrink like 1/ζ for nothing new",
         },
         Range {
-            key: "g",
+            key: Param::G.name(),
             min: -100.0,
             max: 100.0,
             why: "g′ is gravity over shaft stiffness × clearance (the paper's: 1.962)",
         },
         Range {
-            key: "mu",
+            key: Param::Mu.name(),
             min: 0.0,
             max: 2.0,
             why: "μ is a dry-friction coefficient: real material pairs stay below about 1.5",
         },
         Range {
-            key: "omega_s",
+            key: Param::OmegaS.name(),
             min: 1e-3,
             max: 1e8,
             why: "ω_s is the stator's stiffness over the shaft's (the paper's: 240): below 1e-3 there is no stator, above 1e8 the contact is rigid to rounding",
         },
         Range {
-            key: "gamma",
+            key: Param::Gamma.name(),
             min: 0.1,
             max: 10.0,
             why: "γ is the contact law's exponent (Hertz: 1.5, the paper's: 0.75)",
         },
         Range {
-            key: "omega",
+            key: Param::Omega.name(),
             min: OMEGA_MIN,
             max: OMEGA_MAX,
             why: "ω is the rotation speed over the natural frequency: outside, the forcing period 2π/ω is longer than 630 or shorter than 0.063",
@@ -793,7 +785,7 @@ impl Param {
     ];
 
     /// The `[model]` key.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Param::Omega => "omega",
             Param::Mu => "mu",
@@ -803,6 +795,24 @@ impl Param {
             Param::OmegaS => "omega_s",
             Param::G => "g",
         }
+    }
+
+    /// Its position in [`Param::ALL`] (and [`Params::RANGES`]).
+    pub const fn index(self) -> usize {
+        match self {
+            Param::U => 0,
+            Param::Zeta => 1,
+            Param::G => 2,
+            Param::Mu => 3,
+            Param::OmegaS => 4,
+            Param::Gamma => 5,
+            Param::Omega => 6,
+        }
+    }
+
+    /// Its admissible range, with why ([`Params::RANGES`]).
+    pub fn range(self) -> &'static Range {
+        &Params::RANGES[self.index()]
     }
 
     /// The parameter's value in `p`.
@@ -1121,6 +1131,12 @@ mod tests {
                 "{e}"
             );
             assert!(e.contains(why), "{e}");
+        }
+        // One vocabulary: the ranges are the parameters', in the order of `Param::ALL`.
+        for (i, param) in Param::ALL.into_iter().enumerate() {
+            assert_eq!(param.index(), i);
+            assert_eq!(param.range().key, param.name());
+            assert_eq!(param.name().parse::<Param>(), Ok(param));
         }
         // The ends of every range are admissible.
         for (i, r) in Params::RANGES.iter().enumerate() {

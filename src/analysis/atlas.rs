@@ -14,7 +14,8 @@
 //! `k-sweep` does). The class is decided as follows ([`classify`]):
 //!
 //! - **periodic** (period k ≤ 16): the stroboscopic section repeats with period k within
-//!   [`DEFAULT_TOLERANCE`] ([`PoincareSection::classify`]);
+//!   [`DEFAULT_TOLERANCE`](crate::analysis::poincare::DEFAULT_TOLERANCE)
+//!   ([`PoincareSection::classify`](crate::analysis::poincare::PoincareSection::classify));
 //! - otherwise, with λ computed: **chaotic** when λ > [`LAMBDA_ZERO`]; **quasi-periodic** when
 //!   |λ| ≤ [`LAMBDA_ZERO`] and the section shows a torus — its points on invariant closed curves
 //!   that the map rotates ([`SectionShape::InvariantCurve`]); else **aperiodic** (λ ≈ 0 alone is
@@ -37,18 +38,29 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::continuation::{
+    Carry, Continuation, ContinuationStep, OnFailure, Visit, record::Recording,
+};
 use crate::analysis::lyapunov::LyapunovSettings;
-use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection, SectionShape};
+use crate::analysis::poincare::{Periodicity, SectionShape};
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
 use crate::analysis::sweep::{Direction, SweepSettings};
-use crate::analysis::zero_one::ZeroOneError;
-use crate::analysis::zero_one::ZeroOneSettings;
+use crate::analysis::zero_one::{ZeroOneError, ZeroOneSettings};
 use crate::integrate::IntegrationError;
-use crate::model::{Params, Rotor, State};
+use crate::model::{Param, Params, Rotor};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
-/// The model parameters an atlas axis can vary (the `[model]` keys).
-pub const PARAMETERS: [&str; 7] = ["u", "zeta", "g", "mu", "omega_s", "gamma", "omega"];
+/// The model parameters an atlas axis can vary: the names of [`Param::ALL`] (the `[model]`
+/// keys), in that order.
+pub const PARAMETERS: [&str; 7] = {
+    let mut names = [""; 7];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = Param::ALL[i].name();
+        i += 1;
+    }
+    names
+};
 
 /// At most this many points per axis.
 pub const MAX_COUNT: usize = 100_000;
@@ -102,7 +114,7 @@ impl Axis {
 
     /// Check the name, the range and the count; `flag` names the option in the error.
     pub fn validate(&self, flag: &str) -> Result<(), String> {
-        if !PARAMETERS.contains(&self.name.as_str()) {
+        if self.param().is_none() {
             return Err(format!(
                 "{flag}: unknown parameter `{}` (expected one of {})",
                 self.name,
@@ -129,6 +141,11 @@ impl Axis {
         Ok(())
     }
 
+    /// The parameter the axis varies (`None` for a name not in [`PARAMETERS`]).
+    pub fn param(&self) -> Option<Param> {
+        self.name.parse().ok()
+    }
+
     /// The i-th value.
     pub fn value_at(&self, i: usize) -> f64 {
         if self.count < 2 {
@@ -143,36 +160,18 @@ impl Axis {
     }
 }
 
-/// `params` with the model parameter `name` set to `value` (names from [`PARAMETERS`]; any
-/// other name leaves `params` unchanged — axes are validated first).
+/// `params` with the model parameter `name` set to `value` ([`Param::with`] by its name, from
+/// [`PARAMETERS`]; any other name leaves `params` unchanged — axes are validated first).
 pub fn set_parameter(params: &Params, name: &str, value: f64) -> Params {
-    let mut p = *params;
-    match name {
-        "u" => p.u = value,
-        "zeta" => p.zeta = value,
-        "g" => p.g = value,
-        "mu" => p.mu = value,
-        "omega_s" => p.omega_s = value,
-        "gamma" => p.gamma = value,
-        "omega" => p.omega = value,
-        _ => {}
-    }
-    p
+    name.parse::<Param>()
+        .map_or(*params, |param| param.with(params, value))
 }
 
-/// The value of the model parameter `name` in `params` (names from [`PARAMETERS`]; NaN for any
-/// other name).
+/// The value of the model parameter `name` in `params` ([`Param::get`] by its name, from
+/// [`PARAMETERS`]; NaN for any other name).
 pub fn parameter(params: &Params, name: &str) -> f64 {
-    match name {
-        "u" => params.u,
-        "zeta" => params.zeta,
-        "g" => params.g,
-        "mu" => params.mu,
-        "omega_s" => params.omega_s,
-        "gamma" => params.gamma,
-        "omega" => params.omega,
-        _ => f64::NAN,
-    }
+    name.parse::<Param>()
+        .map_or(f64::NAN, |param| param.get(params))
 }
 
 /// The two axes of an atlas.
@@ -426,60 +425,52 @@ impl Atlas {
         Ok(())
     }
 
-    /// The x indices in the order the continuation visits them.
-    fn x_order(&self) -> impl Iterator<Item = usize> + '_ {
-        let n = self.grid.x.count;
-        (0..n).map(move |k| match self.direction {
-            Direction::Up => k,
-            Direction::Down => n - 1 - k,
+    /// The continuation in x of row `j` (at y_j): the sweep's engine over the x axis, every
+    /// recorded period integrated, restarting from rest after a failed cell.
+    /// `None` when an axis names no parameter (the grid is not valid, [`AtlasGrid::validate`]).
+    pub fn row_continuation(&self, j: usize) -> Option<Continuation> {
+        let (gx, gy) = (&self.grid.x, &self.grid.y);
+        Some(Continuation {
+            params: gy.param()?.with(&self.params, gy.value_at(j)),
+            integrator: self.integrator,
+            param: gx.param()?,
+            settings: SweepSettings {
+                from: gx.from,
+                to: gx.to,
+                steps: gx.count,
+                recording: Recording::EveryPeriod,
+                ..self.sweep
+            },
+            direction: self.direction,
+            start: Rotor::initial_state(),
+            recording: Recording::EveryPeriod,
+            carry: Carry::InPlace,
+            on_failure: OnFailure::RestartFromRest,
+            until: None,
         })
     }
 
-    /// Row `j`: the continuation in x at y_j. Only cancellation is an error; failures are cells.
+    /// Row `j`: the continuation in x at y_j ([`Atlas::row_continuation`]). Only cancellation
+    /// is an error; failures are cells.
     pub fn row(&self, j: usize, cancel: &CancelToken) -> Result<AtlasRow, SimError> {
-        let (gx, gy) = (&self.grid.x, &self.grid.y);
-        let y = gy.value_at(j);
-        let row_params = set_parameter(&self.params, &gy.name, y);
-        let x_is_omega = gx.name == "omega";
-        let s = &self.sweep;
-        let mut cells: Vec<Option<Cell>> = vec![None; gx.count];
-        let mut sim: Option<Simulation> = None;
-        for i in self.x_order() {
-            let x = gx.value_at(i);
-            let params = set_parameter(&row_params, &gx.name, x);
-            let sim_ref = match &mut sim {
-                Some(sim) if x_is_omega => {
-                    sim.set_omega(x);
-                    sim
+        let continuation = self.row_continuation(j).ok_or_else(|| {
+            SimError::Internal(format!("an atlas grid without a parameter: {:?}", self.grid))
+        })?;
+        let mut cells: Vec<Option<Cell>> = vec![None; self.grid.x.count];
+        continuation.run(cancel, |visit| {
+            let (i, cell) = match visit {
+                Visit::Step(step) => {
+                    let params = continuation.param.with(&continuation.params, step.value);
+                    (step.index, self.cell(&params, &step, cancel)?)
                 }
-                Some(sim) => {
-                    let state = *sim.state();
-                    *sim = Simulation::new(&params, &self.integrator, state);
-                    sim
-                }
-                None => sim.insert(Simulation::new(
-                    &params,
-                    &self.integrator,
-                    Rotor::initial_state(),
-                )),
-            };
-            let start = *sim_ref.state();
-            let step = sim_ref
-                .settle(s.transient_periods, s.settle_tolerance, cancel)
-                .and_then(|_| PoincareSection::record(sim_ref, 0, s.record_periods, cancel));
-            let cell = match step {
-                Ok(section) => self.cell(x, &params, start, &section, cancel)?,
-                Err(SimError::Cancelled) => return Err(SimError::Cancelled),
-                Err(e) => {
-                    sim = None; // restart from rest at the next x
-                    failed_cell(x, &e)
-                }
+                Visit::Failed(failed) => (failed.index, failed_cell(failed.value, &failed.error)),
             };
             cells[i] = Some(cell);
-        }
+            Ok(())
+        })?;
         Ok(AtlasRow {
             index: j,
-            y,
+            y: self.grid.y.value_at(j),
             cells: cells.into_iter().flatten().collect(),
         })
     }
@@ -487,13 +478,12 @@ impl Atlas {
     /// A cell from its recorded section, with λ and K when requested.
     fn cell(
         &self,
-        x: f64,
         params: &Params,
-        start: State,
-        section: &PoincareSection,
+        step: &ContinuationStep,
         cancel: &CancelToken,
     ) -> Result<Cell, SimError> {
-        let periodicity = section.classify(DEFAULT_TOLERANCE);
+        let (x, start, section) = (step.value, step.start, &step.section);
+        let periodicity = step.periodicity;
         let r_range = section
             .points
             .iter()

@@ -2,6 +2,7 @@
 //! Lyapunov exponents. Pure functions and structs; no terminal code.
 
 pub mod atlas;
+pub mod continuation;
 pub mod k_sweep;
 pub mod lyapunov;
 pub mod parallel;

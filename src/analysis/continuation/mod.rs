@@ -1,0 +1,401 @@
+//! The quasistatic continuation: the one loop over a parameter grid that the bifurcation sweep
+//! ([`crate::analysis::sweep::Sweep`]) and every row of the chaos atlas
+//! ([`crate::analysis::atlas::Atlas::row`]) run, so an atlas row in ω is the sweep by
+//! construction.
+//!
+//! One model parameter p ([`Param`]) is stepped over the grid p_i = from + i (to − from)/(steps −
+//! 1), visited up or down ([`Direction`]). At each p_i the rotor runs its transient (at most
+//! `transient_periods` forcing periods, ending early once settled, [`Simulation::settle`]),
+//! records `record_periods` stroboscopic points ([`Recording`]), and hands its final state to
+//! p_{i+1}, so the continuation follows one branch of attractors as a slowly changing parameter
+//! would. The state is carried at the period boundary, where the forcing phase ωt is 0: ω is
+//! changed in the running simulation ([`Simulation::set_omega`]); any other parameter starts a
+//! new simulation from the carried state ([`Carry`]). After a failed grid point the run either
+//! ends ([`OnFailure::Stop`], the sweep) or restarts from rest at the next one
+//! ([`OnFailure::RestartFromRest`], the atlas).
+
+pub mod record;
+
+use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
+use crate::analysis::sweep::{Direction, SweepSettings};
+use crate::model::{Param, Params, Rotor, State};
+use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
+use record::{QUICK_SETTLE_PERIODS, Recorded, Recording, StepEnding, record_section, run_transient};
+
+/// What a continuation does after a grid point's integration failed (cancellation always ends
+/// the run with [`SimError::Cancelled`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnFailure {
+    /// The run ends with the error.
+    Stop,
+    /// The failure is handed on ([`Visit::Failed`]) and the continuation restarts from rest
+    /// ([`Rotor::initial_state`]) at the next grid point. Needs a recording that decides each
+    /// point at once (not [`Recording::Speculative`]).
+    RestartFromRest,
+}
+
+/// How the state is carried from one grid point to the next.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Carry {
+    /// ω is changed in the running simulation ([`Simulation::set_omega`], which keeps the
+    /// integrator's step size); any other parameter starts a new simulation from the state.
+    InPlace,
+    /// Every grid point starts a new simulation from the carried state, whatever the parameter.
+    Rebuild,
+}
+
+/// Work done by a continuation (a sweep).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SweepSummary {
+    /// Steps completed.
+    pub steps: usize,
+    /// Forcing periods integrated.
+    pub periods: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Steps whose section was recorded from one settled cycle ([`StepEnding::Settled`]).
+    pub from_cycle: usize,
+    /// Speculations undone: one-cycle steps recorded again with every period because the next
+    /// grid point's transient did not settle quickly ([`Recording::Speculative`]).
+    pub undone: usize,
+}
+
+/// One quasistatic continuation: everything its loop needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Continuation {
+    /// The model; `param` is replaced by each grid value.
+    pub params: Params,
+    pub integrator: IntegratorSettings,
+    /// The parameter stepped.
+    pub param: Param,
+    /// The grid (`from`, `to`, `steps`, here values of `param`) and what runs at each grid point
+    /// (`transient_periods`, `settle_tolerance`, `record_periods`). Its `recording` is not read:
+    /// [`Continuation::recording`] says how sections are recorded.
+    pub settings: SweepSettings,
+    pub direction: Direction,
+    /// The state the first grid point starts from.
+    pub start: State,
+    pub recording: Recording,
+    pub carry: Carry,
+    pub on_failure: OnFailure,
+    /// Stop at the first grid point at or beyond this value (within 1e-9·max(1, |value|)), after
+    /// the speculation on the point before it has been decided, returning the state that point
+    /// starts from; `None` runs the whole grid.
+    pub until: Option<f64>,
+}
+
+/// One grid point the continuation recorded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContinuationStep {
+    /// Index of the value in the grid (0 = `from`), independent of the direction.
+    pub index: usize,
+    /// How many grid points this continuation has visited before this one.
+    pub order: usize,
+    /// The parameter's value.
+    pub value: f64,
+    /// The state this point started from (the previous point's end).
+    pub start: State,
+    /// The state after the recorded periods (the next point's start).
+    pub end: State,
+    /// The recorded stroboscopic points.
+    pub section: PoincareSection,
+    /// The section's classification ([`PoincareSection::classify`] at [`DEFAULT_TOLERANCE`]).
+    pub periodicity: Periodicity,
+    /// How the point ended.
+    pub ending: StepEnding,
+}
+
+/// A grid point whose integration failed ([`OnFailure::RestartFromRest`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FailedStep {
+    pub index: usize,
+    pub order: usize,
+    pub value: f64,
+    /// The state the point started from.
+    pub start: State,
+    pub error: SimError,
+}
+
+/// What a continuation hands its caller at each grid point, in the order the points are decided.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Visit {
+    Step(ContinuationStep),
+    Failed(FailedStep),
+}
+
+/// What one grid point's run left to do.
+enum Outcome {
+    /// The point is `until`: stop, handing on the state it starts from.
+    Reached(State),
+    /// Recorded and decided: report it.
+    Recorded {
+        start: State,
+        end: State,
+        recorded: Recorded,
+    },
+    /// Recorded from one cycle, waiting for the next point's transient.
+    Pending,
+}
+
+/// A step recorded from one cycle, waiting for the next grid point's transient.
+struct Pending {
+    index: usize,
+    order: usize,
+    value: f64,
+    start: State,
+    recorded: Recorded,
+}
+
+/// The loop's state besides the simulation.
+struct Run<'c, F> {
+    c: &'c Continuation,
+    cancel: &'c CancelToken,
+    on_visit: F,
+    summary: SweepSummary,
+    /// Right-hand-side evaluations of simulations no longer running (replaced, restarted or
+    /// dropped with an undone speculation).
+    finished_evals: u64,
+    /// The state a new simulation starts from: `start`, or rest after a failure.
+    from: State,
+    pending: Option<Pending>,
+}
+
+impl Continuation {
+    /// Run the continuation, calling `on_visit` as each grid point is decided (an error from it
+    /// ends the run with that error). Returns the work done and the state the continuation ends
+    /// in: the last grid point's end, or with `until` the state the point reached starts from.
+    /// Cancellation is checked every forcing period.
+    pub fn run(
+        &self,
+        cancel: &CancelToken,
+        on_visit: impl FnMut(Visit) -> Result<(), SimError>,
+    ) -> Result<(SweepSummary, State), SimError> {
+        if self.on_failure == OnFailure::RestartFromRest && self.recording == Recording::Speculative
+        {
+            return Err(SimError::Internal(
+                "a continuation that restarts after a failure cannot record speculatively".into(),
+            ));
+        }
+        let mut run = Run {
+            c: self,
+            cancel,
+            on_visit,
+            summary: SweepSummary::default(),
+            finished_evals: 0,
+            from: self.start,
+            pending: None,
+        };
+        let mut sim: Option<Simulation> = None;
+        for (order, (index, value)) in self.settings.grid(self.direction).enumerate() {
+            if let Some(start) = run.point(&mut sim, order, index, value)? {
+                run.summary.rhs_evals = run.evals(&sim);
+                return Ok((run.summary, start));
+            }
+        }
+        run.finish(sim)
+    }
+
+    /// Whether the grid value `w` is at or beyond `until`.
+    fn reached(&self, w: f64) -> bool {
+        let eps = self.until.map_or(0.0, |w| 1e-9 * w.abs().max(1.0));
+        match (self.until, self.direction) {
+            (None, _) => false,
+            (Some(u), Direction::Up) => w >= u - eps,
+            (Some(u), Direction::Down) => w <= u + eps,
+        }
+    }
+}
+
+impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
+    /// Grid point `index` (value `value`, the `order`-th visited): run, record and report it, or
+    /// its failure. `Some(start)` when it is `until`.
+    fn point(
+        &mut self,
+        slot: &mut Option<Simulation>,
+        order: usize,
+        index: usize,
+        value: f64,
+    ) -> Result<Option<State>, SimError> {
+        let params = self.c.param.with(&self.c.params, value);
+        let sim = self.enter(slot, &params, value);
+        let start = *sim.state();
+        match self.advance(sim, &params, order, index, value, start) {
+            Ok(Outcome::Reached(start)) => Ok(Some(start)),
+            Ok(Outcome::Recorded {
+                start,
+                end,
+                recorded,
+            }) => {
+                self.emit(index, order, value, start, end, recorded)?;
+                Ok(None)
+            }
+            Ok(Outcome::Pending) => Ok(None),
+            Err(SimError::Cancelled) => Err(SimError::Cancelled),
+            Err(error) if self.c.on_failure == OnFailure::Stop => Err(error),
+            Err(error) => {
+                // Restart from rest at the next grid point.
+                self.finished_evals += sim.stats().rhs_evals;
+                *slot = None;
+                self.from = Rotor::initial_state();
+                (self.on_visit)(Visit::Failed(FailedStep {
+                    index,
+                    order,
+                    value,
+                    start,
+                    error,
+                }))?;
+                Ok(None)
+            }
+        }
+    }
+
+    /// The simulation at `value`: the running one with the parameter moved, or a new one from
+    /// [`Run::from`].
+    fn enter<'s>(
+        &mut self,
+        slot: &'s mut Option<Simulation>,
+        params: &Params,
+        value: f64,
+    ) -> &'s mut Simulation {
+        match slot {
+            Some(sim) => {
+                self.move_to(sim, params, value);
+                sim
+            }
+            None => slot.insert(Simulation::new(params, &self.c.integrator, self.from)),
+        }
+    }
+
+    /// Carry `sim`'s state to the parameter value `value` (`params`), as [`Carry`] says.
+    fn move_to(&mut self, sim: &mut Simulation, params: &Params, value: f64) {
+        match (self.c.carry, self.c.param) {
+            (Carry::InPlace, Param::Omega) => sim.set_omega(value),
+            _ => {
+                self.finished_evals += sim.stats().rhs_evals;
+                *sim = Simulation::new(params, &self.c.integrator, *sim.state());
+            }
+        }
+    }
+
+    /// The transient and the record at one grid point, deciding the speculation on the point
+    /// before (reported here, before this point).
+    fn advance(
+        &mut self,
+        sim: &mut Simulation,
+        params: &Params,
+        order: usize,
+        index: usize,
+        value: f64,
+        start: State,
+    ) -> Result<Outcome, SimError> {
+        let (c, cancel) = (self.c, self.cancel);
+        let s = &c.settings;
+        let mut start = start;
+        let mut transient = run_transient(sim, s, cancel)?;
+        if let Some(p) = self.pending.take() {
+            let quick = transient.1 && transient.0 <= QUICK_SETTLE_PERIODS;
+            if quick {
+                self.emit(p.index, p.order, p.value, p.start, start, p.recorded)?;
+            } else {
+                *sim = self.undo(sim, p, transient.0)?;
+                self.move_to(sim, params, value);
+                start = *sim.state();
+                transient = run_transient(sim, s, cancel)?;
+            }
+        }
+        if c.reached(value) {
+            return Ok(Outcome::Reached(start));
+        }
+        let one_cycle = match c.recording {
+            Recording::EveryPeriod => false,
+            Recording::OneCycle | Recording::Speculative => true,
+        };
+        let recorded = record_section(sim, s, &c.integrator, transient, one_cycle, cancel)?;
+        if c.recording == Recording::Speculative && recorded.settle_point.is_some() {
+            self.pending = Some(Pending {
+                index,
+                order,
+                value,
+                start,
+                recorded,
+            });
+            return Ok(Outcome::Pending);
+        }
+        Ok(Outcome::Recorded {
+            start,
+            end: *sim.state(),
+            recorded,
+        })
+    }
+
+    /// Undo the speculation `p` after the next point's transient of `transient` periods (run on
+    /// `sim`) did not settle quickly: record `p` with every period from its settle point, report
+    /// it, and return the simulation at its end (the hand-off the next point starts again from).
+    fn undo(
+        &mut self,
+        sim: &Simulation,
+        p: Pending,
+        transient: usize,
+    ) -> Result<Simulation, SimError> {
+        let (c, cancel) = (self.c, self.cancel);
+        // Wasted: the one cycle recorded and this point's transient.
+        let cycle_periods = p.recorded.periods - p.recorded.ending.transient();
+        self.summary.periods += (transient + cycle_periods) as u64;
+        self.summary.undone += 1;
+        let Recorded {
+            ending,
+            settle_point,
+            ..
+        } = p.recorded;
+        let mut back = settle_point.ok_or_else(|| {
+            SimError::Internal("a speculative step without its settle point".into())
+        })?;
+        self.finished_evals = self.finished_evals + sim.stats().rhs_evals - back.stats().rhs_evals;
+        let settled = (ending.transient(), true);
+        let full = record_section(&mut back, &c.settings, &c.integrator, settled, false, cancel)?;
+        let end = *back.state();
+        self.emit(p.index, p.order, p.value, p.start, end, full)?;
+        Ok(back)
+    }
+
+    /// Count a recorded grid point in the summary and report it.
+    fn emit(
+        &mut self,
+        index: usize,
+        order: usize,
+        value: f64,
+        start: State,
+        end: State,
+        r: Recorded,
+    ) -> Result<(), SimError> {
+        self.summary.steps += 1;
+        self.summary.periods += r.periods as u64;
+        self.summary.from_cycle += matches!(r.ending, StepEnding::Settled { .. }) as usize;
+        (self.on_visit)(Visit::Step(ContinuationStep {
+            index,
+            order,
+            value,
+            start,
+            end,
+            periodicity: r.section.classify(DEFAULT_TOLERANCE),
+            section: r.section,
+            ending: r.ending,
+        }))
+    }
+
+    /// Right-hand-side evaluations so far, with those of the running simulation.
+    fn evals(&self, sim: &Option<Simulation>) -> u64 {
+        self.finished_evals + sim.as_ref().map_or(0, |s| s.stats().rhs_evals)
+    }
+
+    /// After the last grid point: report a pending speculation (no point follows that its
+    /// hand-off could change) and return the summary and the end state.
+    fn finish(mut self, sim: Option<Simulation>) -> Result<(SweepSummary, State), SimError> {
+        let end = sim.as_ref().map_or(self.from, |sim| *sim.state());
+        if let Some(p) = self.pending.take() {
+            self.emit(p.index, p.order, p.value, p.start, end, p.recorded)?;
+        }
+        self.summary.rhs_evals = self.evals(&sim);
+        Ok((self.summary, end))
+    }
+}
