@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel;
 use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r_repeating};
+use crate::analysis::sweep::SweepSettings;
 use crate::analysis::zero_one::ZeroOneSettings;
 use crate::model::{Params, State};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
@@ -35,6 +36,31 @@ pub struct KPoint {
     /// The period k of the settled orbit whose one sampled cycle was repeated to the series
     /// length ([`zero_one_of_r_repeating`]); `None` when every sample was integrated.
     pub from_cycle: Option<usize>,
+}
+
+/// At most this many K–ω points over a sweep grid (the paper's Δω = 0.05 over [2, 6.5]).
+pub const K_POINTS: usize = 91;
+
+/// The stride of the K grid over a sweep grid of `steps` points: s = ⌈(steps − 1)/(K_POINTS −
+/// 1)⌉, at least 1 (every 5th point for the paper's 451 steps).
+pub fn k_stride(steps: usize) -> usize {
+    (steps.saturating_sub(1)).div_ceil(K_POINTS - 1).max(1)
+}
+
+/// The sweep-grid indices of the K–ω curve: 0, s, 2s, … below `grid.steps` (s = [`k_stride`]),
+/// at most [`K_POINTS`] of them. On the grid, so each K starts from exactly the branch state the
+/// sweep reached there.
+pub fn k_grid_indices(grid: &SweepSettings) -> Vec<usize> {
+    (0..grid.steps).step_by(k_stride(grid.steps)).collect()
+}
+
+/// The ω of the K–ω curve over the sweep grid `grid`: ω_i = [`SweepSettings::omega_at`] at each
+/// of [`k_grid_indices`] (Δω = 0.05 over [2, 6.5] for the paper's 451 steps).
+pub fn k_grid(grid: &SweepSettings) -> Vec<f64> {
+    k_grid_indices(grid)
+        .into_iter()
+        .map(|i| grid.omega_at(i))
+        .collect()
 }
 
 /// The order in which to compute n points so that the curve's shape appears early: every 8th
@@ -160,6 +186,35 @@ impl KOmega {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The explorer's K grid (`Level::k_grid`) and `k-sweep`'s default ω, bit for bit: every 5th
+    /// point of the paper's 451, so Δω = 0.05 and 91 points from 2 to 6.5; a grid of at most
+    /// K_POINTS points is taken whole, and a longer one strided to at most K_POINTS.
+    #[test]
+    fn the_k_grid_is_every_stride_th_point_of_the_sweep_grid() {
+        let paper = SweepSettings::default();
+        assert_eq!(k_stride(paper.steps), 5);
+        let omegas = k_grid(&paper);
+        assert_eq!(omegas.len(), K_POINTS);
+        for (n, w) in omegas.iter().enumerate() {
+            assert_eq!(w.to_bits(), paper.omega_at(5 * n).to_bits());
+        }
+        assert_eq!((omegas[0], omegas[90]), (2.0, 6.5));
+        // (steps, stride, points): whole up to K_POINTS, then strided.
+        for (steps, stride, points) in [
+            (0, 1, 0),
+            (1, 1, 1),
+            (91, 1, 91),
+            (92, 2, 46),
+            (181, 2, 91),
+            (1000, 12, 84),
+        ] {
+            let grid = SweepSettings { steps, ..paper };
+            let idx = k_grid_indices(&grid);
+            assert_eq!((k_stride(steps), idx.len()), (stride, points), "{steps}");
+            assert!(idx.iter().enumerate().all(|(n, &i)| i == n * stride), "{steps}");
+        }
+    }
 
     #[test]
     fn coarse_to_fine_visits_every_point_once_coarse_first() {

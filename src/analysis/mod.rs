@@ -5,6 +5,7 @@ pub mod atlas;
 pub mod continuation;
 pub mod k_sweep;
 pub mod lyapunov;
+pub mod motion;
 pub mod parallel;
 pub mod poincare;
 pub mod point;
