@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::analysis::atlas::{Atlas, AtlasGrid};
 use crate::analysis::lyapunov::LyapunovSettings;
-use crate::analysis::point::PointSettings;
+use crate::analysis::point_analysis::PointSettings;
 use crate::analysis::sweep::{Direction, SweepSettings};
 pub use crate::analysis::zero_one::settings::{MAX_SAMPLES, MAX_SEED, RemovedKey, ZeroOneSettings};
 use crate::model::{Params, SettingError};

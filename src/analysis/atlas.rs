@@ -43,7 +43,7 @@ use crate::analysis::continuation::{
 };
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::poincare::{Periodicity, SectionShape};
-use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
+use crate::analysis::run_analyses::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
 use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::analysis::zero_one::{ZeroOneError, ZeroOneSettings};
 use crate::integrate::IntegrationError;
@@ -405,7 +405,7 @@ impl Atlas {
         let k = self.zero_one.as_ref().map_or(0, |z| {
             z.transient_periods
                 + z.samples
-                    .div_ceil(crate::analysis::rotor::ZERO_ONE_SAMPLES_PER_PERIOD)
+                    .div_ceil(crate::analysis::run_analyses::ZERO_ONE_SAMPLES_PER_PERIOD)
         });
         class + lambda + k
     }

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel;
-use crate::analysis::rotor::{AnalysisError, lyapunov_of_rotor, zero_one_of_r_repeating};
+use crate::analysis::run_analyses::{AnalysisError, lyapunov_of_rotor, zero_one_of_r_repeating};
 use crate::analysis::sweep::SweepSettings;
 use crate::analysis::zero_one::ZeroOneSettings;
 use crate::model::{Params, State};
@@ -247,7 +247,7 @@ mod tests {
         let start = crate::model::Rotor::initial_state();
         let full_k = |omega: f64| {
             let mut sim = Simulation::new(&Params::PAPER.with_omega(omega), &job.integrator, start);
-            crate::analysis::rotor::zero_one_of_r(&mut sim, &job.zero_one, 1, &cancel)
+            crate::analysis::run_analyses::zero_one_of_r(&mut sim, &job.zero_one, 1, &cancel)
                 .unwrap()
                 .0
                 .k
@@ -303,7 +303,7 @@ mod tests {
             .map(|&(omega, start)| {
                 let mut sim =
                     Simulation::new(&Params::PAPER.with_omega(omega), &job.integrator, start);
-                crate::analysis::rotor::zero_one_of_r(&mut sim, &job.zero_one, 1, &cancel)
+                crate::analysis::run_analyses::zero_one_of_r(&mut sim, &job.zero_one, 1, &cancel)
                     .unwrap()
                     .0
                     .k

@@ -8,8 +8,12 @@ pub mod lyapunov;
 pub mod motion;
 pub mod parallel;
 pub mod poincare;
-pub mod point;
-pub mod rotor;
+pub mod point_analysis;
+pub mod run_analyses;
 pub mod spectrum;
 pub mod sweep;
 pub mod zero_one;
+
+/// The old paths of [`point_analysis`] and [`run_analyses`], for callers outside analysis.
+pub use point_analysis as point;
+pub use run_analyses as rotor;

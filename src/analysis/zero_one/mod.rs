@@ -9,7 +9,7 @@
 //!    M_c(n) = (1/(L−n)) Σ_{j=1}^{L−n} [(p(j+n)−p(j))² + (q(j+n)−q(j))²] ([`msd`]);
 //! 4. measures its linear growth by the correlation coefficient
 //!    K_c = cov(X, M)/sqrt(var X · var M), X = (1, 2, …, n_cut) (paper Eqs. 6–7);
-//! 5. reports the median of K_c over many random c ([`test`]), with warnings when the answer
+//! 5. reports the median of K_c over many random c ([`statistic`]), with warnings when the answer
 //!    is not to be trusted ([`warnings`]).
 //!
 //! K ≈ 0 indicates regular (periodic / quasi-periodic) dynamics, K ≈ 1 chaos.
@@ -26,14 +26,14 @@ use std::str::FromStr;
 
 pub mod msd;
 pub mod settings;
-pub mod test;
+pub mod statistic;
 pub mod walk;
 pub mod warnings;
 
 pub use crate::analysis::parallel::default_threads;
 pub use msd::{MsdWorkspace, mean_square_displacement, mean_square_displacement_direct};
 pub use settings::ZeroOneSettings;
-pub use test::{
+pub use statistic::{
     CONSTANT_REL_TOL, correlation_k, draw_c_values, growth_rate_loglog, standardize, zero_one_test,
 };
 pub use walk::pq_walk;

@@ -2,7 +2,7 @@
 //! ambiguous K, with the thresholds that decide it.
 
 use super::ZeroOneConfig;
-use super::test::median;
+use super::statistic::median;
 
 /// Oversampling warning threshold for (max φ − min φ) / mean|φ_{j+1} − φ_j|.
 ///

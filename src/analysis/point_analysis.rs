@@ -9,7 +9,7 @@
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel::default_threads;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
-use crate::analysis::rotor::{
+use crate::analysis::run_analyses::{
     AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r_repeating,
 };
 use crate::analysis::spectrum::Spectrum;
