@@ -454,7 +454,10 @@ impl Atlas {
     /// is an error; failures are cells.
     pub fn row(&self, j: usize, cancel: &CancelToken) -> Result<AtlasRow, SimError> {
         let continuation = self.row_continuation(j).ok_or_else(|| {
-            SimError::Internal(format!("an atlas grid without a parameter: {:?}", self.grid))
+            SimError::Internal(format!(
+                "an atlas grid without a parameter: {:?}",
+                self.grid
+            ))
         })?;
         let mut cells: Vec<Option<Cell>> = vec![None; self.grid.x.count];
         continuation.run(cancel, |visit| {

@@ -212,7 +212,10 @@ mod tests {
             let grid = SweepSettings { steps, ..paper };
             let idx = k_grid_indices(&grid);
             assert_eq!((k_stride(steps), idx.len()), (stride, points), "{steps}");
-            assert!(idx.iter().enumerate().all(|(n, &i)| i == n * stride), "{steps}");
+            assert!(
+                idx.iter().enumerate().all(|(n, &i)| i == n * stride),
+                "{steps}"
+            );
         }
     }
 

@@ -20,7 +20,9 @@ use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection}
 use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::model::{Param, Params, Rotor, State};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
-use record::{QUICK_SETTLE_PERIODS, Recorded, Recording, StepEnding, record_section, run_transient};
+use record::{
+    QUICK_SETTLE_PERIODS, Recorded, Recording, StepEnding, record_section, run_transient,
+};
 
 /// What a continuation does after a grid point's integration failed (cancellation always ends
 /// the run with [`SimError::Cancelled`]).
@@ -352,7 +354,14 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
         })?;
         self.finished_evals = self.finished_evals + sim.stats().rhs_evals - back.stats().rhs_evals;
         let settled = (ending.transient(), true);
-        let full = record_section(&mut back, &c.settings, &c.integrator, settled, false, cancel)?;
+        let full = record_section(
+            &mut back,
+            &c.settings,
+            &c.integrator,
+            settled,
+            false,
+            cancel,
+        )?;
         let end = *back.state();
         self.emit(p.index, p.order, p.value, p.start, end, full)?;
         Ok(back)
@@ -397,5 +406,111 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
         }
         self.summary.rhs_evals = self.evals(&sim);
         Ok((self.summary, end))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A continuation in ζ from 0 at u = 0.1 (the rotor without damping diverges at the first
+    /// points, as in the atlas ζ × u), with a short transient and record.
+    fn in_zeta(on_failure: OnFailure) -> Continuation {
+        Continuation {
+            params: Params {
+                u: 0.1,
+                ..Params::PAPER
+            },
+            integrator: IntegratorSettings::default(),
+            param: Param::Zeta,
+            settings: SweepSettings {
+                from: 0.0,
+                to: 0.3,
+                steps: 8,
+                transient_periods: 100,
+                record_periods: 10,
+                ..Default::default()
+            },
+            direction: Direction::Up,
+            start: Rotor::initial_state(),
+            recording: Recording::EveryPeriod,
+            carry: Carry::InPlace,
+            on_failure,
+            until: None,
+        }
+    }
+
+    fn visits(c: &Continuation) -> (Result<(SweepSummary, State), SimError>, Vec<Visit>) {
+        let mut visits = Vec::new();
+        let r = c.run(&CancelToken::new(), |v| {
+            visits.push(v);
+            Ok(())
+        });
+        (r, visits)
+    }
+
+    #[test]
+    fn a_failed_point_ends_the_run_or_restarts_from_rest_as_asked() {
+        let (restarted, all) = visits(&in_zeta(OnFailure::RestartFromRest));
+        let (summary, _) = restarted.unwrap();
+        assert_eq!(all.len(), 8);
+        let first_failure = all
+            .iter()
+            .position(|v| matches!(v, Visit::Failed(_)))
+            .expect("ζ = 0 diverges");
+        let steps = all.iter().filter(|v| matches!(v, Visit::Step(_))).count();
+        assert!(steps > 0 && summary.steps == steps, "{summary:?}");
+        for (n, pair) in all.windows(2).enumerate() {
+            let start = match &pair[1] {
+                Visit::Step(s) => s.start,
+                Visit::Failed(f) => f.start,
+            };
+            match &pair[0] {
+                Visit::Failed(_) => assert_eq!(start, Rotor::initial_state(), "after {n}"),
+                Visit::Step(s) => assert_eq!(start, s.end, "after {n}"),
+            }
+        }
+        let Visit::Failed(failed) = &all[first_failure] else {
+            unreachable!()
+        };
+        let (stopped, before) = visits(&in_zeta(OnFailure::Stop));
+        assert_eq!(stopped, Err(failed.error.clone()));
+        assert_eq!(before[..], all[..first_failure]);
+    }
+
+    #[test]
+    fn a_restarting_continuation_refuses_to_speculate() {
+        let mut c = in_zeta(OnFailure::RestartFromRest);
+        c.recording = Recording::Speculative;
+        let (r, all) = visits(&c);
+        assert!(matches!(r, Err(SimError::Internal(_))), "{r:?}");
+        assert!(all.is_empty());
+    }
+
+    /// Rebuilding the simulation at every point is what carrying a parameter other than ω does:
+    /// the two give the same steps bit for bit.
+    #[test]
+    fn carrying_a_parameter_other_than_omega_rebuilds_the_simulation() {
+        let mut c = in_zeta(OnFailure::RestartFromRest);
+        c.settings.from = 0.2;
+        c.settings.steps = 3;
+        let (a, in_place) = visits(&c);
+        c.carry = Carry::Rebuild;
+        let (b, rebuilt) = visits(&c);
+        assert_eq!(a.unwrap(), b.unwrap());
+        assert_eq!(in_place, rebuilt);
+        assert_eq!(in_place.len(), 3);
+    }
+
+    #[test]
+    fn an_error_from_the_caller_ends_the_run_with_it() {
+        let mut c = in_zeta(OnFailure::Stop);
+        c.settings.from = 0.2;
+        let mut n = 0;
+        let r = c.run(&CancelToken::new(), |_| {
+            n += 1;
+            Err(SimError::Cancelled)
+        });
+        assert_eq!((r, n), (Err(SimError::Cancelled), 1));
     }
 }

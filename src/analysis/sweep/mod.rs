@@ -13,19 +13,17 @@ pub mod settings;
 #[cfg(test)]
 mod tests;
 
+pub use crate::analysis::continuation::SweepSummary;
 pub(crate) use crate::analysis::continuation::record::stable_cycle_within;
 pub use crate::analysis::continuation::record::{
     DEFAULT_RECORDING, QUICK_SETTLE_PERIODS, Recording, StepEnding,
 };
-pub use crate::analysis::continuation::SweepSummary;
 pub use hysteresis::{hysteresis_ranges, sections_differ};
 pub use settings::{
     Direction, MAX_RECORD_PERIODS, MAX_STEPS, MAX_TRANSIENT_PERIODS, SweepSettings,
 };
 
-use crate::analysis::continuation::{
-    Carry, Continuation, ContinuationStep, OnFailure, Visit,
-};
+use crate::analysis::continuation::{Carry, Continuation, ContinuationStep, OnFailure, Visit};
 use crate::analysis::poincare::{Periodicity, PoincareSection};
 use crate::model::{Param, Params, Rotor, State};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError};
@@ -240,7 +238,9 @@ impl Sweep {
         std::thread::scope(|scope| {
             let handles: Vec<_> = runs
                 .iter()
-                .map(|&(d, options)| scope.spawn(move || self.run_with(d, options, cancel, on_step)))
+                .map(|&(d, options)| {
+                    scope.spawn(move || self.run_with(d, options, cancel, on_step))
+                })
                 .collect();
             handles
                 .into_iter()
@@ -256,7 +256,10 @@ impl Sweep {
         cancel: &CancelToken,
         on_step: &(dyn Fn(SweepStep) + Sync),
     ) -> Vec<Result<SweepSummary, SimError>> {
-        let runs: Vec<_> = directions.iter().map(|&d| (d, RunOptions::default())).collect();
+        let runs: Vec<_> = directions
+            .iter()
+            .map(|&d| (d, RunOptions::default()))
+            .collect();
         self.run_concurrently_with(&runs, cancel, &|step, _| on_step(step))
     }
 

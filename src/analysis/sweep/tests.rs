@@ -176,10 +176,15 @@ fn one_cycle_recording_keeps_the_classification_where_the_steps_start_alike() {
         let mut settled = 0;
         let t1 = std::time::Instant::now();
         let b = sweep
-            .run_with(d, RunOptions::recording(Recording::OneCycle), &cancel, |s, e| {
-                after.push((s.periodicity, s.start));
-                settled += matches!(e, StepEnding::Settled { .. }) as usize;
-            })
+            .run_with(
+                d,
+                RunOptions::recording(Recording::OneCycle),
+                &cancel,
+                |s, e| {
+                    after.push((s.periodicity, s.start));
+                    settled += matches!(e, StepEnding::Settled { .. }) as usize;
+                },
+            )
             .unwrap();
         let t_after = t1.elapsed();
         println!(
@@ -213,9 +218,15 @@ fn classes(
 ) -> (Vec<SweepStep>, SweepSummary) {
     let mut steps = Vec::new();
     let summary = sweep
-        .run_with(d, RunOptions { start, recording: Some(recording) }, &CancelToken::new(), |s, _| {
-            steps.push(s)
-        })
+        .run_with(
+            d,
+            RunOptions {
+                start,
+                recording: Some(recording),
+            },
+            &CancelToken::new(),
+            |s, _| steps.push(s),
+        )
         .unwrap();
     (steps, summary)
 }
