@@ -125,7 +125,9 @@ pub enum Visit {
     Failed(FailedStep),
 }
 
-/// What one grid point's run left to do.
+/// What one grid point's run left to do. Returned once per grid point and taken apart at once, so
+/// the large variant costs a move, not memory.
+#[allow(clippy::large_enum_variant)]
 enum Outcome {
     /// The point is `until`: stop, handing on the state it starts from.
     Reached(State),
