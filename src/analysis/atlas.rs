@@ -1,8 +1,8 @@
 //! A chaos atlas: the character of the motion over a grid of two model parameters (x, y).
 //!
-//! Each y row is a quasistatic continuation in x, exactly as the bifurcation sweep
-//! ([`crate::analysis::sweep::Sweep`]) does it: at x_i the rotor settles for at most
-//! `transient_periods` forcing periods ([`Simulation::settle`]), records `record_periods`
+//! Each y row is a quasistatic continuation in x, run by the bifurcation sweep's own engine
+//! ([`crate::analysis::continuation::Continuation`], [`Atlas::row_continuation`]): at x_i the
+//! rotor settles for at most `transient_periods` forcing periods ([`Simulation::settle`]), records `record_periods`
 //! stroboscopic points, and hands its final state to x_{i+1}. So a cell follows the branch of
 //! attractors the bifurcation diagram follows (`direction` up or down in x). When x is ω the
 //! continuation is the sweep's own (`Simulation::set_omega` between points); for any other

@@ -28,7 +28,8 @@ pub struct SweepSettings {
     /// Stroboscopic points recorded at each ω.
     pub record_periods: usize,
     /// The transient ends early once the stroboscopic state repeats with a period ≤ 16 to within
-    /// this (see [`Simulation::settle`]); 0 runs every transient period.
+    /// this (see [`Simulation::settle`](crate::simulate::Simulation::settle)); 0 runs every
+    /// transient period.
     pub settle_tolerance: f64,
     /// How each ω's section is recorded once its transient has settled ([`Recording`]).
     pub recording: Recording,
