@@ -9,6 +9,7 @@
 //! over channels).
 
 pub mod analysis;
+pub mod bench;
 pub mod fastmath;
 pub mod figure;
 pub mod integrate;

@@ -1,10 +1,7 @@
 //! The analysis subcommands: zero-one, k-sweep, spectrum, lyapunov.
 
-use std::fmt::Write as _;
 use std::io::Read as _;
 use std::path::Path;
-
-use serde_json::json;
 
 use rubscope::analysis::k_sweep::{KOmega, KPoint};
 use rubscope::analysis::lyapunov::LyapunovSettings;
@@ -21,8 +18,8 @@ use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     Branch, CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
-    Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, preset_json, run_transient, say,
-    setting_error, start_state, transient_periods, usage,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, run_transient, say, setting_error,
+    start_state, transient_periods, usage,
 };
 
 /// The model parameters at the requested ω, validated.
@@ -46,13 +43,7 @@ pub fn branch_name(branch: Branch) -> &'static str {
     }
 }
 
-/// The preset that was computed: the run's parameters (its ω, not the preset's cursor) in
-/// place of the preset's, for the JSON record.
-pub fn computed_preset(preset: &Preset, params: &Params) -> Preset {
-    let mut p = preset.clone();
-    p.model = *params;
-    p
-}
+pub use rubscope::io::computed_preset;
 
 /// A simulation at the requested ω, started at rest or on a branch.
 fn point_simulation(
@@ -161,34 +152,7 @@ pub fn read_series(path: &Path, column: usize, max_values: usize) -> CliResult<V
     Ok(out)
 }
 
-/// The columns of `zero-one --format csv`: one row per random c with K_c, and on every row the
-/// result K (the median of K_c), its [`zero_one::verdict`] and the warnings (joined by " | ", as
-/// one quoted field; empty when there are none), so a script reads K from any row. A constant
-/// series, tested with no c, is one row with c and kc empty.
-pub const ZERO_ONE_CSV_HEADER: &str = "c,kc,k,verdict,warnings\n";
-
-/// The result as `zero-one --format csv` writes it ([`ZERO_ONE_CSV_HEADER`]).
-pub fn zero_one_csv(result: &zero_one::ZeroOneResult) -> String {
-    let warnings = result.warnings.join(" | ");
-    let summary = format!(
-        "{},{},{}",
-        result.k,
-        zero_one::verdict(result.k),
-        if warnings.is_empty() {
-            String::new()
-        } else {
-            format!("\"{}\"", warnings.replace('"', "\"\""))
-        }
-    );
-    let mut buf = String::from(ZERO_ONE_CSV_HEADER);
-    for (c, k) in result.c.iter().zip(&result.kc) {
-        let _ = writeln!(buf, "{c},{k},{summary}");
-    }
-    if result.c.is_empty() {
-        let _ = writeln!(buf, ",,{summary}");
-    }
-    buf
-}
+use rubscope::io::zero_one::zero_one_csv;
 
 pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let mut zo = preset.zero_one;
@@ -276,29 +240,14 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             }
         }
         Format::Json => {
-            let finite = |v: f64| if v.is_finite() { json!(v) } else { json!(null) };
-            out.write_json(&json!({
-                "omega": omega,
-                "k": result.k,
-                "verdict": zero_one::verdict(result.k),
-                "kc": result.kc,
-                "c": result.c,
-                "summary": {
-                    "min": result.summary[0], "q1": result.summary[1], "median": result.summary[2],
-                    "q3": result.summary[3], "max": result.summary[4],
-                },
-                "k_loglog": finite(result.k_loglog),
-                "warnings": result.warnings,
-                "samples": zo.samples,
-                "n_cut": zo.n_cut,
-                "seed": zo.seed,
-                "c_range": zo.c_range.to_string(),
-                "preset": match omega {
-                    Some(w) => preset_json(&computed_preset(preset, &preset.model.with_omega(w)), None),
-                    None => json!(null),
-                },
-                "branch": if args.input.is_none() { json!(branch_name(args.point.branch)) } else { json!(null) },
-            }))?;
+            let computed = omega.map(|w| computed_preset(preset, &preset.model.with_omega(w)));
+            out.write_json(&rubscope::io::zero_one::zero_one_json(
+                &result,
+                &zo,
+                omega,
+                computed.as_ref(),
+                args.input.is_none().then(|| branch_name(args.point.branch)),
+            ))?;
         }
     }
     out.finish()
@@ -427,49 +376,21 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     progress.done();
     let both = directions.len() == 2;
     match args.out.format {
-        Format::Csv => {
-            // `from_cycle`: the period k whose settled cycle was repeated to the series length,
-            // empty where every sample was integrated.
-            let mut buf = String::from(match (both, args.lyapunov) {
-                (false, false) => "omega,k,from_cycle\n",
-                (false, true) => "omega,k,lambda,from_cycle\n",
-                (true, false) => "direction,omega,k,from_cycle\n",
-                (true, true) => "direction,omega,k,lambda,from_cycle\n",
-            });
-            for (direction, results) in &curves {
-                for p in results {
-                    if both {
-                        let _ = write!(buf, "{direction},");
-                    }
-                    let _ = write!(buf, "{},{}", p.omega, p.k);
-                    if let Some(l) = p.lambda {
-                        let _ = write!(buf, ",{l}");
-                    }
-                    let cycle = p.from_cycle.map(|k| k.to_string()).unwrap_or_default();
-                    let _ = writeln!(buf, ",{cycle}");
-                }
-            }
-            out.write_str(&buf)?;
-        }
-        Format::Json => {
-            let points: Vec<serde_json::Value> = curves
-                .iter()
-                .flat_map(|(direction, results)| {
-                    results.iter().map(move |p| {
-                        let mut v = serde_json::to_value(p).unwrap_or(json!({}));
-                        if let Some(o) = v.as_object_mut() {
-                            o.insert("direction".into(), json!(direction.to_string()));
-                        }
-                        v
-                    })
-                })
-                .collect();
-            out.write_json(&json!({
-                "preset": preset_json(preset, Some(&grid)),
-                "direction": if both { "both".to_string() } else { directions[0].to_string() },
-                "points": points,
-            }))?
-        }
+        Format::Csv => out.write_str(&rubscope::io::zero_one::k_omega_csv(
+            &curves,
+            both,
+            args.lyapunov,
+        ))?,
+        Format::Json => out.write_json(&rubscope::io::zero_one::k_omega_json(
+            &curves,
+            preset,
+            &grid,
+            &if both {
+                "both".to_string()
+            } else {
+                directions[0].to_string()
+            },
+        ))?,
     }
     out.finish()
 }
@@ -514,30 +435,16 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
         .collect();
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from(rubscope::analysis::point::SPECTRUM_CSV_HEADER);
-            for ((f, over), a) in s.freq.iter().zip(&freq_over_omega).zip(&s.amplitude) {
-                rubscope::analysis::point::spectrum_csv_row(&mut buf, *f, *over, *a);
-            }
-            out.write_str(&buf)?;
+            out.write_str(&rubscope::io::spectrum::spectrum_csv(&s, &freq_over_omega))?
         }
-        Format::Json => {
-            let peaks: Vec<_> = s
-                .peaks(10)
-                .iter()
-                .map(|p| json!({"freq": p.freq, "freq_over_omega": p.freq / f_omega, "amplitude": p.amplitude}))
-                .collect();
-            out.write_json(&json!({
-                "omega": sim.params().omega,
-                "window": window.to_string(),
-                "freq": s.freq,
-                "freq_over_omega": freq_over_omega,
-                "amplitude": s.amplitude,
-                "peaks": peaks,
-                "broadband_fraction": s.broadband_fraction(),
-                "preset": preset_json(&computed_preset(preset, sim.params()), None),
-                "branch": branch_name(args.point.branch),
-            }))?;
-        }
+        Format::Json => out.write_json(&rubscope::io::spectrum::spectrum_json(
+            &s,
+            &freq_over_omega,
+            sim.params().omega,
+            window,
+            &computed_preset(preset, sim.params()),
+            branch_name(args.point.branch),
+        ))?,
     }
     out.finish()
 }
@@ -605,22 +512,15 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     )?;
     progress.done();
     match args.out.format {
-        Format::Csv => {
-            let mut buf = String::from("t,lambda\n");
-            for (t, l) in &r.history {
-                let _ = writeln!(buf, "{t},{l}");
-            }
-            out.write_str(&buf)?;
-        }
-        Format::Json => out.write_json(&json!({
-            "omega": params.omega,
-            "lambda": r.lambda,
-            "history": r.history,
-            "separation": args.separation,
-            "intervals": args.intervals,
-            "preset": preset_json(&computed_preset(preset, &params), None),
-            "branch": branch_name(args.point.branch),
-        }))?,
+        Format::Csv => out.write_str(&rubscope::io::spectrum::lyapunov_csv(&r))?,
+        Format::Json => out.write_json(&rubscope::io::spectrum::lyapunov_json(
+            &r,
+            params.omega,
+            args.separation,
+            args.intervals,
+            &computed_preset(preset, &params),
+            branch_name(args.point.branch),
+        ))?,
     }
     out.finish()
 }

@@ -15,9 +15,7 @@ pub mod atlas;
 mod bench;
 pub mod continuation;
 pub mod figure;
-use serde_json::json;
 
-use rubscope::analysis::poincare::PoincareSection;
 use rubscope::analysis::sweep::{Direction, Sweep, SweepStep};
 use rubscope::model::SettingError;
 use rubscope::model::{Polar, Rotor, State};
@@ -925,29 +923,7 @@ impl Progress {
     }
 }
 
-/// `text` with every control character (and the bidirectional overrides that reorder what a
-/// terminal shows) written as a `\u{..}` escape, so that text from a file or the command line
-/// cannot move the cursor, retitle or clear the terminal.
-pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
-    let unsafe_char = |c: char| {
-        c.is_control()
-            || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
-    };
-    if !text.chars().any(unsafe_char) {
-        return std::borrow::Cow::Borrowed(text);
-    }
-    std::borrow::Cow::Owned(
-        text.chars()
-            .map(|c| {
-                if unsafe_char(c) {
-                    format!("\\u{{{:x}}}", c as u32)
-                } else {
-                    c.to_string()
-                }
-            })
-            .collect(),
-    )
-}
+pub use rubscope::io::printable;
 
 /// Write one line to stderr, made [`printable`]; a failure to write (stderr closed or full) is
 /// ignored, never a panic.
@@ -1134,19 +1110,12 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
             }
         ));
     }
+    let endings = endings.into_inner().unwrap_or_default();
     match args.out.format {
         Format::Csv => {
-            // `ending`: how the step ended (settled, settled-early, full-transient; the JSON's
-            // `ending.ended`).
-            let mut buf = String::from("direction,omega,r,rdot,ending\n");
-            let endings = endings.lock().map(|e| e.clone()).unwrap_or_default();
+            let mut buf = String::from(rubscope::io::sweep::SWEEP_CSV_HEADER);
             for s in &steps {
-                let ending = endings
-                    .get(&(s.direction, s.index))
-                    .map_or("", |e: &rubscope::analysis::sweep::StepEnding| e.name());
-                for (r, rdot) in &s.section.points {
-                    let _ = writeln!(buf, "{},{},{},{},{ending}", s.direction, s.omega, r, rdot);
-                }
+                rubscope::io::sweep::sweep_csv_rows(&mut buf, s, &endings);
                 if buf.len() > 1 << 16 {
                     out.write_str(&buf)?;
                     buf.clear();
@@ -1155,39 +1124,16 @@ fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
             out.write_str(&buf)?;
         }
         Format::Json => {
-            let rows: Vec<_> = steps
-                .iter()
-                .map(|s| {
-                    json!({
-                        "direction": s.direction.to_string(),
-                        "omega": s.omega,
-                        "periodicity": s.periodicity.to_string(),
-                        "ending": endings.lock().ok().and_then(|e| e.get(&(s.direction, s.index)).copied()),
-                        "r": s.section.points.iter().map(|p| p.0).collect::<Vec<_>>(),
-                        "rdot": s.section.points.iter().map(|p| p.1).collect::<Vec<_>>(),
-                    })
-                })
-                .collect();
-            out.write_json(&json!({
-                "preset": preset_json(preset, Some(&settings)),
-                "steps": rows,
-                "hysteresis": if directions.len() == 2 { json!(hysteresis) } else { json!(null) },
-            }))?;
+            out.write_json(&rubscope::io::sweep::sweep_json(
+                preset,
+                &settings,
+                &steps,
+                &endings,
+                (directions.len() == 2).then_some(hysteresis.as_slice()),
+            ))?;
         }
     }
     out.finish()
-}
-
-/// The preset as JSON (for the record in every JSON output).
-pub fn preset_json(
-    preset: &Preset,
-    sweep: Option<&rubscope::analysis::sweep::SweepSettings>,
-) -> serde_json::Value {
-    let mut p = preset.clone();
-    if let Some(s) = sweep {
-        p.sweep = *s;
-    }
-    serde_json::to_value(&p).unwrap_or(serde_json::Value::Null)
 }
 
 /// The state a single-ω run starts from: rest, or the continuation branch at ω.
@@ -1277,10 +1223,10 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
     match args.out.format {
         Format::Csv => {
             // Streamed: rows are written as they are computed.
-            let mut buf = String::from(rubscope::analysis::point::ORBIT_CSV_HEADER);
+            let mut buf = String::from(rubscope::io::orbit::ORBIT_CSV_HEADER);
             for k in 0..periods {
                 sim.run_period_cancellable(m, &cancel, |t, s| {
-                    rubscope::analysis::point::orbit_csv_row(&mut buf, t, s);
+                    rubscope::io::orbit::orbit_csv_row(&mut buf, t, s);
                 })?;
                 if buf.len() > 1 << 16 {
                     out.write_str(&buf)?;
@@ -1295,23 +1241,14 @@ fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
         }
         Format::Json => {
             let rows = sim.sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))?;
-            let col =
-                |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
-            out.write_json(&json!({
-                "preset": preset_json(&analysis::computed_preset(preset, &params), None),
-                "branch": analysis::branch_name(args.branch),
-                "omega": params.omega,
-                "transient_periods": transient,
-                "t": col(&|r| r.0),
-                "x": col(&|r| r.1[0]),
-                "y": col(&|r| r.1[1]),
-                "r": col(&|r| r.2.r),
-                "rdot": col(&|r| r.2.rdot),
-                "theta": col(&|r| r.2.theta),
-                "periodicity": PoincareSection {
-                    points: rows.iter().skip(m - 1).step_by(m).map(|r| (r.2.r, r.2.rdot)).collect()
-                }.classify(rubscope::analysis::poincare::DEFAULT_TOLERANCE).to_string(),
-            }))?;
+            out.write_json(&rubscope::io::orbit::orbit_json(
+                &analysis::computed_preset(preset, &params),
+                analysis::branch_name(args.branch),
+                params.omega,
+                transient,
+                &rows,
+                m,
+            ))?;
         }
     }
     progress.done();

@@ -12,6 +12,24 @@
 //! written directly by [`Sink`] and never replaced; a folder, a socket, a block device or a
 //! symbolic link to nothing is refused. [`AtomicFile`] (for files that must be regular, such as
 //! an atlas and its sidecar) refuses character devices and FIFOs too.
+//!
+//! Every file format rubscope writes has its writer here, one module per family: [`sweep`]
+//! (the bifurcation diagram), [`orbit`] (one orbit and its section), [`spectrum`] (the spectrum
+//! and the Lyapunov estimate), [`zero_one`] (the 0-1 test and K–ω), [`family`] (periodic orbits,
+//! Floquet multipliers, bifurcations), [`atlas`] (the atlas file, its sidecar, resume and
+//! merge); [`record`] is the preset record every JSON output carries.
+
+pub mod atlas;
+pub mod family;
+pub mod orbit;
+mod record;
+pub mod spectrum;
+pub mod sweep;
+mod text;
+pub mod zero_one;
+
+pub use record::{computed_preset, preset_json};
+pub use text::printable;
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};

@@ -1,0 +1,187 @@
+//! `rubscope atlas --slurm N`: the Slurm submission script for one atlas (an array of N shard
+//! tasks and a merge job that runs when all have succeeded).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use rubscope::analysis::atlas::Atlas;
+use rubscope::preset::Preset;
+
+use super::{
+    AtlasArgs, CostEstimate, MAX_SLURM_TASKS, atlas_format, io_error, print, usage,
+    write_atomically,
+};
+use crate::cli::{CliError, CliResult};
+
+/// `'…'` for the shell: the text between single quotes, each `'` written `'\''`, so the shell
+/// takes every other character (`$`, `` ` ``, `"`, `\`) literally.
+fn shell_quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+/// The absolute form of a path the Slurm script names (its folder resolved), as UTF-8 text
+/// without control characters, so it can be quoted for the shell and printed in a comment:
+/// anything else is a one-line error naming `flag`.
+fn script_path(flag: &str, path: &Path) -> CliResult<String> {
+    let text = path.to_str().ok_or_else(|| {
+        usage(format!(
+            "{flag} {}: the path is not UTF-8, which the Slurm script cannot name",
+            path.display()
+        ))
+    })?;
+    if text.chars().any(char::is_control) {
+        return Err(usage(format!(
+            "{flag} {}: the path holds a control character (a newline, a tab, an escape), which \
+             the Slurm script cannot name",
+            crate::cli::printable(text)
+        )));
+    }
+    Ok(text.to_string())
+}
+
+/// The merged atlas of `--slurm -o OUT`: a file name (not `/`, `.`, `..` nor a path ending in
+/// `/`), not a folder, made absolute. Refused up front, not by the merge after the whole array.
+fn slurm_output(output: &Path) -> CliResult<PathBuf> {
+    let text = script_path("-o", output)?;
+    let last = text.rsplit('/').next().unwrap_or_default();
+    if last.is_empty() || last == "." || last == ".." {
+        return Err(usage(format!(
+            "-o {text}: --slurm needs a file name for the merged atlas, not a folder"
+        )));
+    }
+    let out =
+        rubscope::io::resolved(output).map_err(|e| io_error("find the folder of", output, e))?;
+    if out.is_dir() {
+        return Err(usage(format!(
+            "-o {text} is a folder: --slurm needs a file name for the merged atlas"
+        )));
+    }
+    script_path("-o", &out)?;
+    Ok(out)
+}
+
+/// The submission script for `n` array tasks (see the README's Slurm section). The preset and
+/// the list of shard files are written beside the output, into `OUT.shards/`, and the script
+/// names them: it carries no user text but paths and grid specs, each quoted by [`shell_quote`].
+pub fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> CliResult {
+    let rows = atlas.grid.y.count;
+    if n == 0 || n > MAX_SLURM_TASKS.min(rows) {
+        return Err(usage(format!(
+            "--slurm N must be in 1..={} (at most one task per row: the grid has {rows} rows)",
+            MAX_SLURM_TASKS.min(rows)
+        )));
+    }
+    if args.shard.is_some() {
+        return Err(usage(
+            "--slurm and --shard exclude each other (each task gets its shard)",
+        ));
+    }
+    let output = args
+        .output
+        .as_deref()
+        .ok_or_else(|| usage("--slurm needs -o FILE: where the merge job writes the atlas"))?;
+    let out = slurm_output(output)?;
+    let exe = std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .map_err(|e| CliError {
+            message: format!("cannot find the rubscope executable: {e}"),
+            code: 1,
+        })?;
+    let exe = script_path("the rubscope executable", &exe)?;
+    let out = out.display().to_string();
+    let shards = format!("{out}.shards");
+    let ext = atlas_format(args.format).name();
+    let preset_file = format!("{shards}/preset.toml");
+    let list_file = format!("{shards}/shards.list");
+    std::fs::create_dir_all(&shards).map_err(|e| io_error("create", Path::new(&shards), e))?;
+    let mut preset_toml = preset.to_toml();
+    if !preset_toml.ends_with('\n') {
+        preset_toml.push('\n');
+    }
+    write_atomically(Path::new(&preset_file), preset_toml.as_bytes())?;
+    let list: String = (0..n)
+        .map(|i| format!("{shards}/shard-{i}.{ext}\n"))
+        .collect();
+    write_atomically(Path::new(&list_file), list.as_bytes())?;
+
+    let mut flags = format!(
+        "--x {} --y {} --direction {} --format {ext}",
+        shell_quote(&atlas.grid.x.spec()),
+        shell_quote(&atlas.grid.y.spec()),
+        atlas.direction
+    );
+    if args.lyapunov {
+        let _ = write!(
+            flags,
+            " --lyapunov --lyapunov-intervals {}",
+            args.lyapunov_intervals
+        );
+    }
+    if args.zero_one {
+        flags.push_str(" --zero-one");
+    }
+    // The largest task: ⌈rows / n⌉ rows on its one CPU.
+    let per_task = CostEstimate::new(
+        rows.div_ceil(n),
+        atlas.grid.x.count,
+        atlas.periods_per_cell(),
+        1,
+    );
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        r#"#!/usr/bin/env bash
+# rubscope atlas on Slurm, generated by `rubscope atlas --slurm {n}` (rubscope {version}).
+# Grid: x {x}, y {y} ({cells} cells), direction {direction}; {n} array tasks.
+# Estimate for the largest task: {estimate}.
+#
+# Run it where you submit jobs (it calls sbatch itself):   bash THIS_FILE
+# Extra sbatch options for both jobs (partition, account, time limit), e.g.
+#   SBATCH_OPTS="--partition=long --time=04:00:00" bash THIS_FILE
+# Task I computes rows I, I+{n}, … into $shards/shard-I.{ext} with the preset $shards/preset.toml
+# (written by `--slurm`, with every --set applied); a pre-empted or requeued task resumes where it
+# stopped. The merge job starts when every task has succeeded (afterok), reads the shards listed
+# in $shards/shards.list and writes $out (atomically), checking that every row is there once.
+set -euo pipefail
+rubscope={exe_q}
+shards={shards_q}
+out={out_q}
+mkdir -p "$shards"
+
+array=$(sbatch --parsable --array=0-{last} --job-name=rubscope-atlas --cpus-per-task=1 --requeue \
+  --chdir="$shards" --output="$shards/slurm-%A_%a.out" ${{SBATCH_OPTS:-}} <<'RUBSCOPE_TASK'
+#!/usr/bin/env bash
+exec {exe_q} --preset {preset_q} atlas {flags} \
+  --shard "$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT" --threads "${{SLURM_CPUS_PER_TASK:-1}}" \
+  -o {shards_q}/shard-"$SLURM_ARRAY_TASK_ID".{ext}
+RUBSCOPE_TASK
+)
+array=${{array%%;*}}
+
+merge=$(sbatch --parsable --dependency=afterok:"$array" --kill-on-invalid-dep=yes \
+  --job-name=rubscope-atlas-merge --chdir="$shards" --output="$shards/slurm-merge-%j.out" \
+  ${{SBATCH_OPTS:-}} <<'RUBSCOPE_MERGE'
+#!/usr/bin/env bash
+exec {exe_q} atlas merge --list {list_q} -o {out_q}
+RUBSCOPE_MERGE
+)
+merge=${{merge%%;*}}
+printf 'submitted array job %s ({n} tasks) and merge job %s (runs after all succeed): %s\n' \
+  "$array" "$merge" "$out"
+printf '%s %s\n' "$array" "$merge" >"$shards/jobs"
+"#,
+        version = env!("CARGO_PKG_VERSION"),
+        x = atlas.grid.x.spec(),
+        y = atlas.grid.y.spec(),
+        cells = atlas.grid.cells(),
+        estimate = per_task.line(),
+        direction = atlas.direction,
+        exe_q = shell_quote(&exe),
+        out_q = shell_quote(&out),
+        shards_q = shell_quote(&shards),
+        last = n - 1,
+        preset_q = shell_quote(&preset_file),
+        list_q = shell_quote(&list_file),
+    );
+    print(&s)
+}

@@ -1,0 +1,42 @@
+//! One orbit after a transient (`rubscope orbit`): the CSV of samples (or of the stroboscopic
+//! section with `--poincare`) and the JSON document.
+
+use serde_json::json;
+
+use crate::analysis::poincare::{DEFAULT_TOLERANCE, PoincareSection};
+use crate::model::{Polar, State};
+use crate::preset::Preset;
+
+/// The CSV of `rubscope orbit`: columns `t,x,y,r,rdot,theta`, one row per sample (streamed).
+pub use crate::analysis::point::{ORBIT_CSV_HEADER, orbit_csv_row};
+
+/// `rubscope orbit --format json`: `preset` (as computed, `model.omega` the run's ω), `branch`
+/// (rest, up or down), `omega`, `transient_periods`, the sample arrays `t`, `x`, `y`, `r`,
+/// `rdot`, `theta`, and `periodicity`, the class of the section formed by every
+/// `samples_per_period`-th sample (the stroboscopic points).
+pub fn orbit_json(
+    computed: &Preset,
+    branch: &str,
+    omega: f64,
+    transient_periods: usize,
+    rows: &[(f64, State, Polar)],
+    samples_per_period: usize,
+) -> serde_json::Value {
+    let m = samples_per_period;
+    let col = |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
+    json!({
+        "preset": super::preset_json(computed, None),
+        "branch": branch,
+        "omega": omega,
+        "transient_periods": transient_periods,
+        "t": col(&|r| r.0),
+        "x": col(&|r| r.1[0]),
+        "y": col(&|r| r.1[1]),
+        "r": col(&|r| r.2.r),
+        "rdot": col(&|r| r.2.rdot),
+        "theta": col(&|r| r.2.theta),
+        "periodicity": PoincareSection {
+            points: rows.iter().skip(m - 1).step_by(m).map(|r| (r.2.r, r.2.rdot)).collect()
+        }.classify(DEFAULT_TOLERANCE).to_string(),
+    })
+}

@@ -1,0 +1,86 @@
+//! The amplitude spectrum of r(t) (`rubscope spectrum`) and the running Lyapunov estimate
+//! (`rubscope lyapunov`): their CSV and JSON files.
+
+use std::fmt::Write as _;
+
+use serde_json::json;
+
+use crate::analysis::lyapunov::LyapunovResult;
+use crate::analysis::spectrum::{Spectrum, Window};
+use crate::preset::Preset;
+
+pub use crate::analysis::point::{SPECTRUM_CSV_HEADER, spectrum_csv_row};
+
+/// `rubscope spectrum --format csv`: columns `freq,freq_over_omega,amplitude`, one row per
+/// frequency bin (`freq_over_omega` is f / f_ω).
+pub fn spectrum_csv(s: &Spectrum, freq_over_omega: &[f64]) -> String {
+    let mut buf = String::from(SPECTRUM_CSV_HEADER);
+    for ((f, over), a) in s.freq.iter().zip(freq_over_omega).zip(&s.amplitude) {
+        spectrum_csv_row(&mut buf, *f, *over, *a);
+    }
+    buf
+}
+
+/// `rubscope spectrum --format json`: `omega`, `window`, the arrays `freq`, `freq_over_omega`,
+/// `amplitude`, the ten largest `peaks` (each `freq`, `freq_over_omega`, `amplitude`),
+/// `broadband_fraction`, `preset` (as computed) and `branch`.
+pub fn spectrum_json(
+    s: &Spectrum,
+    freq_over_omega: &[f64],
+    omega: f64,
+    window: Window,
+    computed: &Preset,
+    branch: &str,
+) -> serde_json::Value {
+    let f_omega = omega / std::f64::consts::TAU;
+    let peaks: Vec<_> = s
+        .peaks(10)
+        .iter()
+        .map(|p| json!({"freq": p.freq, "freq_over_omega": p.freq / f_omega, "amplitude": p.amplitude}))
+        .collect();
+    json!({
+        "omega": omega,
+        "window": window.to_string(),
+        "freq": s.freq,
+        "freq_over_omega": freq_over_omega,
+        "amplitude": s.amplitude,
+        "peaks": peaks,
+        "broadband_fraction": s.broadband_fraction(),
+        "preset": super::preset_json(computed, None),
+        "branch": branch,
+    })
+}
+
+/// The columns of `rubscope lyapunov --format csv`: the time t at the end of each
+/// renormalisation interval and the running estimate λ(t).
+pub const LYAPUNOV_CSV_HEADER: &str = "t,lambda\n";
+
+/// `rubscope lyapunov --format csv` ([`LYAPUNOV_CSV_HEADER`]).
+pub fn lyapunov_csv(r: &LyapunovResult) -> String {
+    let mut buf = String::from(LYAPUNOV_CSV_HEADER);
+    for (t, l) in &r.history {
+        let _ = writeln!(buf, "{t},{l}");
+    }
+    buf
+}
+
+/// `rubscope lyapunov --format json`: `omega`, `lambda`, `history` ([t, λ] pairs),
+/// `separation`, `intervals`, `preset` (as computed) and `branch`.
+pub fn lyapunov_json(
+    r: &LyapunovResult,
+    omega: f64,
+    separation: f64,
+    intervals: usize,
+    computed: &Preset,
+    branch: &str,
+) -> serde_json::Value {
+    json!({
+        "omega": omega,
+        "lambda": r.lambda,
+        "history": r.history,
+        "separation": separation,
+        "intervals": intervals,
+        "preset": super::preset_json(computed, None),
+        "branch": branch,
+    })
+}

@@ -1,0 +1,63 @@
+//! The bifurcation diagram's files (`rubscope sweep`): one CSV row per Poincaré point, or one
+//! JSON document with every step.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use serde_json::json;
+
+use crate::analysis::sweep::{Direction, StepEnding, SweepSettings, SweepStep};
+use crate::preset::Preset;
+
+/// How each step ended, by (direction, grid index).
+pub type Endings = HashMap<(Direction, usize), StepEnding>;
+
+/// The columns of `rubscope sweep --format csv`: the direction (`up`/`down`), ω, the section
+/// point (r, ṙ), and `ending`, how the step ended (settled, settled-early, full-transient; the
+/// JSON's `ending.ended`), on every point of the step.
+pub const SWEEP_CSV_HEADER: &str = "direction,omega,r,rdot,ending\n";
+
+/// The rows of one step ([`SWEEP_CSV_HEADER`]), one per point of its section, appended to `buf`.
+pub fn sweep_csv_rows(buf: &mut String, step: &SweepStep, endings: &Endings) {
+    let ending = endings
+        .get(&(step.direction, step.index))
+        .map_or("", |e: &StepEnding| e.name());
+    for (r, rdot) in &step.section.points {
+        let _ = writeln!(
+            buf,
+            "{},{},{},{},{ending}",
+            step.direction, step.omega, r, rdot
+        );
+    }
+}
+
+/// `rubscope sweep --format json`: `preset` (with the run's `sweep` settings), `steps` (each with
+/// `direction`, `omega`, `periodicity`, `ending` (null if unknown), and the section's `r` and
+/// `rdot` arrays) and `hysteresis` (the ω ranges where the up and down branches differ, as
+/// [from, to] pairs; null unless both directions ran).
+pub fn sweep_json(
+    preset: &Preset,
+    settings: &SweepSettings,
+    steps: &[SweepStep],
+    endings: &Endings,
+    hysteresis: Option<&[(f64, f64)]>,
+) -> serde_json::Value {
+    let rows: Vec<_> = steps
+        .iter()
+        .map(|s| {
+            json!({
+                "direction": s.direction.to_string(),
+                "omega": s.omega,
+                "periodicity": s.periodicity.to_string(),
+                "ending": endings.get(&(s.direction, s.index)).copied(),
+                "r": s.section.points.iter().map(|p| p.0).collect::<Vec<_>>(),
+                "rdot": s.section.points.iter().map(|p| p.1).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({
+        "preset": super::preset_json(preset, Some(settings)),
+        "steps": rows,
+        "hysteresis": match hysteresis { Some(h) => json!(h), None => json!(null) },
+    })
+}
