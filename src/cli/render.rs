@@ -1,0 +1,62 @@
+//! `rubscope render VIEW`: one panel computed and printed as text, exactly as the explorer draws
+//! it; and the explorer's theme (colours, plot marker) from the global flags.
+
+use rubscope::analysis::sweep::Direction;
+
+use super::{
+    Branch, Cli, CliError, CliResult, Format, MarkerArg, Output, OutputArgs, RenderArgs,
+    load_preset, setting_error,
+};
+
+impl Cli {
+    /// Colours (off under NO_COLOR, https://no-color.org) and the plot marker.
+    pub fn theme(&self) -> crate::tui::app::Theme {
+        use crate::tui::app::{PlotMarker, Theme};
+        Theme {
+            color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+            marker: match self.marker.unwrap_or(MarkerArg::Braille) {
+                MarkerArg::Braille => PlotMarker::Braille,
+                MarkerArg::Dot => PlotMarker::Dot,
+                MarkerArg::Block => PlotMarker::Block,
+            },
+        }
+    }
+}
+pub(super) fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
+    let panel: crate::tui::view::Panel = args.view.parse().map_err(|_| CliError {
+        message: format!(
+            "unknown view `{}` (expected bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params or atlas)",
+            args.view
+        ),
+        code: 2,
+    })?;
+    if args.width < 20 || args.height < 8 || args.width > 1000 || args.height > 500 {
+        return Err(CliError {
+            message: "--width must be in 20..=1000 and --height in 8..=500".into(),
+            code: 2,
+        });
+    }
+    let (mut preset, _) = load_preset(&cli.preset.then(&args.preset))?;
+    if let Some(w) = args.omega {
+        preset.model.omega = w;
+        preset
+            .model
+            .validate()
+            .map_err(|e| setting_error(&e.into(), &[("model.omega", true)]))?;
+    }
+    let branch = match args.branch {
+        Branch::Up => Some(Direction::Up),
+        Branch::Down => Some(Direction::Down),
+        Branch::Rest => None,
+    };
+    let out = Output::open(&OutputArgs {
+        format: Format::Csv,
+        output: args.output.clone(),
+    })?;
+    let text = crate::tui::render(panel, preset, cli.theme(), branch, args.width, args.height)
+        .map_err(|message| CliError { message, code: 1 })?;
+    let mut out = out;
+    out.write_str(&text)?;
+    out.write_str("\n")?;
+    out.finish()
+}
