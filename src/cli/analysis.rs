@@ -273,41 +273,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         DirectionArg::Down => &[Direction::Down],
         DirectionArg::Both => &Direction::BOTH,
     };
-    let s = &preset.sweep;
-    let mut k_grid = preset.sweep;
-    k_grid.from = args.from.unwrap_or(s.from);
-    k_grid.to = args.to.unwrap_or(s.to);
-    k_grid.steps = args.steps.unwrap_or(crate::tui::store::K_POINTS);
-    k_grid.validate().map_err(|e| {
-        setting_error(
-            &e,
-            &[
-                ("sweep.from", args.from.is_some()),
-                ("sweep.to", args.to.is_some()),
-                ("sweep.steps", args.steps.is_some()),
-            ],
-        )
-    })?;
-    let omegas: Vec<f64> = if args.from.is_none() && args.to.is_none() && args.steps.is_none() {
-        explorer_k_grid(s)
-    } else {
-        (0..k_grid.steps).map(|i| k_grid.omega_at(i)).collect()
-    };
-    // The continuation sweep keeps the preset's ω spacing over the K range (with the defaults:
-    // the preset's grid, the explorer's branches); its size is checked before anything is
-    // allocated.
-    let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
-    let needed = ((k_grid.to - k_grid.from) / d_omega).round() + 1.0;
-    if !needed.is_finite() || needed > MAX_STEPS as f64 {
-        return Err(usage(format!(
-            "k-sweep follows the continuation branch at the preset's spacing Δω = {d_omega:.3e} (sweep.from, sweep.to, sweep.steps): --from {} --to {} would need {needed:.0} continuation steps, at most {MAX_STEPS}; narrow the range or lower sweep.steps",
-            k_grid.from, k_grid.to
-        )));
-    }
-    let mut grid = preset.sweep;
-    grid.from = k_grid.from;
-    grid.to = k_grid.to;
-    grid.steps = (needed as usize).max(2);
+    let (omegas, grid) = k_grids(args, preset)?;
     let mut out = Output::open(&args.out)?;
     let sweep = Sweep {
         params: preset.model,
@@ -316,26 +282,7 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     };
     let cancel = CancelToken::new();
     let progress = Progress::new();
-    // Branch states by direction: (ω, the state the sweep's step at ω started from).
-    let states: std::sync::Mutex<[Vec<(f64, rubscope::model::State)>; 2]> =
-        std::sync::Mutex::new([Vec::new(), Vec::new()]);
-    let outcome = sweep.run_concurrently(directions, &cancel, &|step| {
-        progress.update(|| {
-            format!(
-                "continuation sweep {}: {}/{}",
-                step.direction,
-                step.order + 1,
-                grid.steps
-            )
-        });
-        if let Ok(mut st) = states.lock() {
-            st[step.direction as usize].push((step.omega, step.start));
-        }
-    });
-    for r in outcome {
-        r?;
-    }
-    let states = states.into_inner().unwrap_or_default();
+    let states = branch_states(&sweep, directions, &cancel, &progress)?;
     let job = KOmega {
         params: preset.model,
         integrator: preset.integrator,
@@ -344,33 +291,14 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     };
     let mut curves: Vec<(Direction, Vec<KPoint>)> = Vec::new();
     for &direction in directions {
-        let branch = &states[direction as usize];
-        let points: Vec<(f64, rubscope::model::State)> = omegas
-            .iter()
-            .map(|&w| {
-                let nearest = branch
-                    .iter()
-                    .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
-                    .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
-                (w, nearest)
-            })
-            .collect();
-        let results = std::sync::Mutex::new(Vec::<KPoint>::new());
-        let done = std::sync::atomic::AtomicUsize::new(0);
-        job.run(&points, zero_one::default_threads(), &cancel, &|p| {
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress.update(|| {
-                format!(
-                    "K on the {direction} branch at {n}/{} values of ω",
-                    points.len()
-                )
-            });
-            if let Ok(mut r) = results.lock() {
-                r.push(p);
-            }
-        })?;
-        let mut results = results.into_inner().unwrap_or_default();
-        results.sort_by_key(|p| p.index);
+        let results = k_curve(
+            &job,
+            direction,
+            &states[direction as usize],
+            &omegas,
+            &cancel,
+            &progress,
+        )?;
         curves.push((direction, results));
     }
     progress.done();
@@ -393,6 +321,118 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         ))?,
     }
     out.finish()
+}
+
+/// The ω of the K–ω curve (`--from`, `--to`, `--steps`, or the explorer's K grid) and the
+/// continuation grid that gives each its start: the preset's ω spacing over the K range (with
+/// the defaults: the preset's grid, the explorer's branches), its size checked before anything
+/// is allocated.
+fn k_grids(
+    args: &KSweepArgs,
+    preset: &Preset,
+) -> CliResult<(Vec<f64>, rubscope::analysis::sweep::SweepSettings)> {
+    let s = &preset.sweep;
+    let mut k_grid = preset.sweep;
+    k_grid.from = args.from.unwrap_or(s.from);
+    k_grid.to = args.to.unwrap_or(s.to);
+    k_grid.steps = args.steps.unwrap_or(crate::tui::store::K_POINTS);
+    k_grid.validate().map_err(|e| {
+        setting_error(
+            &e,
+            &[
+                ("sweep.from", args.from.is_some()),
+                ("sweep.to", args.to.is_some()),
+                ("sweep.steps", args.steps.is_some()),
+            ],
+        )
+    })?;
+    let omegas: Vec<f64> = if args.from.is_none() && args.to.is_none() && args.steps.is_none() {
+        explorer_k_grid(s)
+    } else {
+        (0..k_grid.steps).map(|i| k_grid.omega_at(i)).collect()
+    };
+    let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
+    let needed = ((k_grid.to - k_grid.from) / d_omega).round() + 1.0;
+    if !needed.is_finite() || needed > MAX_STEPS as f64 {
+        return Err(usage(format!(
+            "k-sweep follows the continuation branch at the preset's spacing Δω = {d_omega:.3e} (sweep.from, sweep.to, sweep.steps): --from {} --to {} would need {needed:.0} continuation steps, at most {MAX_STEPS}; narrow the range or lower sweep.steps",
+            k_grid.from, k_grid.to
+        )));
+    }
+    let mut grid = preset.sweep;
+    grid.from = k_grid.from;
+    grid.to = k_grid.to;
+    grid.steps = (needed as usize).max(2);
+    Ok((omegas, grid))
+}
+
+/// Branch states by direction: (ω, the state the sweep's step at ω started from).
+type BranchStates = [Vec<(f64, rubscope::model::State)>; 2];
+
+/// Run the continuation sweep in `directions` and keep each step's start.
+fn branch_states(
+    sweep: &Sweep,
+    directions: &[Direction],
+    cancel: &CancelToken,
+    progress: &Progress,
+) -> CliResult<BranchStates> {
+    let grid = sweep.settings;
+    let states: std::sync::Mutex<BranchStates> = std::sync::Mutex::new([Vec::new(), Vec::new()]);
+    let outcome = sweep.run_concurrently(directions, cancel, &|step| {
+        progress.update(|| {
+            format!(
+                "continuation sweep {}: {}/{}",
+                step.direction,
+                step.order + 1,
+                grid.steps
+            )
+        });
+        if let Ok(mut st) = states.lock() {
+            st[step.direction as usize].push((step.omega, step.start));
+        }
+    });
+    for r in outcome {
+        r?;
+    }
+    Ok(states.into_inner().unwrap_or_default())
+}
+
+/// K at every ω of `omegas`, each started from the nearest state of `branch`, in ω order.
+fn k_curve(
+    job: &KOmega,
+    direction: Direction,
+    branch: &[(f64, rubscope::model::State)],
+    omegas: &[f64],
+    cancel: &CancelToken,
+    progress: &Progress,
+) -> CliResult<Vec<KPoint>> {
+    let points: Vec<(f64, rubscope::model::State)> = omegas
+        .iter()
+        .map(|&w| {
+            let nearest = branch
+                .iter()
+                .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+                .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
+            (w, nearest)
+        })
+        .collect();
+    let results = std::sync::Mutex::new(Vec::<KPoint>::new());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    job.run(&points, zero_one::default_threads(), cancel, &|p| {
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress.update(|| {
+            format!(
+                "K on the {direction} branch at {n}/{} values of ω",
+                points.len()
+            )
+        });
+        if let Ok(mut r) = results.lock() {
+            r.push(p);
+        }
+    })?;
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|p| p.index);
+    Ok(results)
 }
 
 pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {

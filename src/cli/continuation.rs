@@ -173,14 +173,9 @@ fn write_output(mut out: Output, text: &str) -> CliResult {
     out.finish()
 }
 
-/// `rubscope continue`.
-pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
-    if args.bench {
-        let out = Output::open(&args.out)?;
-        let mut text = bench(preset)?.to_string();
-        text.push('\n');
-        return write_output(out, &text);
-    }
+/// The continuation `continue`'s flags ask for (`--param` over `--from`/`--to`, the caps),
+/// checked: every error is a usage error naming the flag.
+fn continuation_settings(args: &ContinueArgs, preset: &Preset) -> CliResult<ContinuationSettings> {
     let param: Param = args
         .param
         .parse()
@@ -224,8 +219,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         max_branches: args.max_branches,
         ..Default::default()
     };
-    let base: Params = preset.model;
-    cs.validate(&base).map_err(|e| {
+    cs.validate(&preset.model).map_err(|e| {
         usage(
             e.to_string()
                 .replace("max_points", "--max-points")
@@ -233,6 +227,31 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
                 .replace("the range", "--from/--to: the range"),
         )
     })?;
+    Ok(cs)
+}
+
+/// Without `--seeds`: say which part of [from, to] no branch reached ([`unsearched_note`]).
+fn note_unsearched(family: &rubscope::orbit::Family, param: Param, from: f64, to: f64) {
+    let spans = family.branches.iter().filter_map(|b| {
+        let params = b.points.iter().map(|p| p.param);
+        Some((params.clone().reduce(f64::min)?, params.reduce(f64::max)?))
+    });
+    if let Some(gap) = uncovered(spans.collect(), from, to) {
+        super::say(&unsearched_note(param, gap, from, to));
+    }
+}
+
+/// `rubscope continue`.
+pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
+    if args.bench {
+        let out = Output::open(&args.out)?;
+        let mut text = bench(preset)?.to_string();
+        text.push('\n');
+        return write_output(out, &text);
+    }
+    let cs = continuation_settings(args, preset)?;
+    let (param, from, to) = (cs.param, cs.from, cs.to);
+    let base: Params = preset.model;
     let out = Output::open(&args.out)?;
     let os = OrbitSettings::with_tolerance(args.tolerance);
     let cancel = CancelToken::new();
@@ -260,13 +279,7 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         super::say(&w);
     }
     if args.seeds == 0 {
-        let spans = family.branches.iter().filter_map(|b| {
-            let params = b.points.iter().map(|p| p.param);
-            Some((params.clone().reduce(f64::min)?, params.reduce(f64::max)?))
-        });
-        if let Some(gap) = uncovered(spans.collect(), from, to) {
-            super::say(&unsearched_note(param, gap, from, to));
-        }
+        note_unsearched(&family, param, from, to);
     }
     let text = match args.out.format {
         Format::Csv => family_csv(&family),

@@ -60,11 +60,8 @@ fn slurm_output(output: &Path) -> CliResult<PathBuf> {
     Ok(out)
 }
 
-/// The submission script for `n` array tasks (see the README's Slurm section). The preset and
-/// the list of shard files are written beside the output, into `OUT.shards/`, and the script
-/// names them: it carries no user text but paths and grid specs, each quoted by [`shell_quote`].
-pub fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> CliResult {
-    let rows = atlas.grid.y.count;
+/// `--slurm N`: at most one task per row (and [`MAX_SLURM_TASKS`]), and no `--shard`.
+fn check_tasks(args: &AtlasArgs, rows: usize, n: usize) -> CliResult {
     if n == 0 || n > MAX_SLURM_TASKS.min(rows) {
         return Err(usage(format!(
             "--slurm N must be in 1..={} (at most one task per row: the grid has {rows} rows)",
@@ -76,24 +73,20 @@ pub fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) 
             "--slurm and --shard exclude each other (each task gets its shard)",
         ));
     }
-    let output = args
-        .output
-        .as_deref()
-        .ok_or_else(|| usage("--slurm needs -o FILE: where the merge job writes the atlas"))?;
-    let out = slurm_output(output)?;
-    let exe = std::env::current_exe()
-        .and_then(|p| p.canonicalize())
-        .map_err(|e| CliError {
-            message: format!("cannot find the rubscope executable: {e}"),
-            code: 1,
-        })?;
-    let exe = script_path("the rubscope executable", &exe)?;
-    let out = out.display().to_string();
-    let shards = format!("{out}.shards");
-    let ext = atlas_format(args.format).name();
+    Ok(())
+}
+
+/// Write the tasks' inputs into `shards/`: the preset (every --set applied) and the list of
+/// shard files the merge job reads. Returns their paths.
+fn write_task_inputs(
+    preset: &Preset,
+    shards: &str,
+    ext: &str,
+    n: usize,
+) -> CliResult<(String, String)> {
     let preset_file = format!("{shards}/preset.toml");
     let list_file = format!("{shards}/shards.list");
-    std::fs::create_dir_all(&shards).map_err(|e| io_error("create", Path::new(&shards), e))?;
+    std::fs::create_dir_all(shards).map_err(|e| io_error("create", Path::new(shards), e))?;
     let mut preset_toml = preset.to_toml();
     if !preset_toml.ends_with('\n') {
         preset_toml.push('\n');
@@ -103,7 +96,11 @@ pub fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) 
         .map(|i| format!("{shards}/shard-{i}.{ext}\n"))
         .collect();
     write_atomically(Path::new(&list_file), list.as_bytes())?;
+    Ok((preset_file, list_file))
+}
 
+/// The atlas flags every task repeats (grid, direction, format, λ and K).
+fn task_flags(args: &AtlasArgs, atlas: &Atlas, ext: &str) -> String {
     let mut flags = format!(
         "--x {} --y {} --direction {} --format {ext}",
         shell_quote(&atlas.grid.x.spec()),
@@ -120,6 +117,32 @@ pub fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) 
     if args.zero_one {
         flags.push_str(" --zero-one");
     }
+    flags
+}
+
+/// The submission script for `n` array tasks (see the README's Slurm section). The preset and
+/// the list of shard files are written beside the output, into `OUT.shards/`, and the script
+/// names them: it carries no user text but paths and grid specs, each quoted by [`shell_quote`].
+pub fn slurm_script(args: &AtlasArgs, atlas: &Atlas, preset: &Preset, n: usize) -> CliResult {
+    let rows = atlas.grid.y.count;
+    check_tasks(args, rows, n)?;
+    let output = args
+        .output
+        .as_deref()
+        .ok_or_else(|| usage("--slurm needs -o FILE: where the merge job writes the atlas"))?;
+    let out = slurm_output(output)?;
+    let exe = std::env::current_exe()
+        .and_then(|p| p.canonicalize())
+        .map_err(|e| CliError {
+            message: format!("cannot find the rubscope executable: {e}"),
+            code: 1,
+        })?;
+    let exe = script_path("the rubscope executable", &exe)?;
+    let out = out.display().to_string();
+    let shards = format!("{out}.shards");
+    let ext = atlas_format(args.format).name();
+    let (preset_file, list_file) = write_task_inputs(preset, &shards, ext, n)?;
+    let flags = task_flags(args, atlas, ext);
     // The largest task: ⌈rows / n⌉ rows on its one CPU.
     let per_task = CostEstimate::new(
         rows.div_ceil(n),

@@ -212,8 +212,6 @@ pub fn lock_output(output: &Path) -> Result<std::fs::File, String> {
     }
 }
 
-/// The shard files named in `atlas merge --list FILE`: one path a line, blank lines skipped,
-
 /// `atlas merge FILES -o OUT`: the shards of one atlas (their sidecars equal but for the shard and
 /// the progress; every row in exactly one of them) rewritten in row order into `output`, with a
 /// complete sidecar (shard null). The caller has checked that `output` and its sidecar are none
@@ -270,9 +268,6 @@ pub fn merge(files: &[PathBuf], output: &Path) -> Result<(), String> {
             .as_bytes(),
     )
 }
-
-/// `'…'` for the shell: the text between single quotes, each `'` written `'\''`, so the shell
-/// takes every other character (`$`, `` ` ``, `"`, `\`) literally.
 
 /// The file `atlas merge` would write (`output` or its sidecar) that is one of the shards being
 /// merged or a shard's sidecar: writing over it would lose the rows it holds if anything failed.

@@ -104,89 +104,111 @@ pub fn scan(path: &Path, grid: &AtlasGrid, format: AtlasFormat) -> Result<Scan, 
         };
         match format {
             AtlasFormat::Csv => {
-                let fields: Vec<&str> = text.split(',').collect();
-                if fields.len() != 8 {
-                    return Err(foreign(line_no, "not 8 columns"));
-                }
-                let &j = ys
-                    .get(fields[1])
-                    .ok_or_else(|| foreign(line_no, "y is not on the grid"))?;
-                let (bj, bstart, k) = match block {
-                    Some((bj, bstart, k)) => (bj, bstart, k),
-                    None => (j, start, 0),
-                };
-                if bj != j {
-                    return Err(foreign(line_no, "a row is interrupted by another"));
-                }
-                if fields[0] != xs[k] {
-                    return Err(foreign(line_no, "x is not the grid's next value"));
-                }
-                let number = |f: &str| match f {
-                    "" => Ok(None),
-                    f => f.parse::<f64>().map(Some).map_err(|_| ()),
-                };
-                let period = match fields[3] {
-                    "" => Ok(None),
-                    f => f.parse::<u64>().map(Some).map_err(|_| ()),
-                };
-                check_cell(
-                    fields[2],
-                    period,
-                    [fields[4], fields[5], fields[6], fields[7]].map(number),
-                )
-                .map_err(|why| foreign(line_no, &why))?;
-                if k + 1 == nx {
-                    block = None;
+                let complete = csv_line(text, &xs, &ys, &mut block, start)
+                    .map_err(|why| foreign(line_no, &why))?;
+                if let Some((j, bstart)) = complete {
                     finish(j, bstart, offset, &mut scan)?;
-                } else {
-                    block = Some((j, bstart, k + 1));
                 }
             }
             AtlasFormat::Json => {
-                let v: Value =
-                    serde_json::from_str(text).map_err(|_| foreign(line_no, "not JSON"))?;
-                let j = v["row"]
-                    .as_u64()
-                    .map(|j| j as usize)
-                    .filter(|&j| j < grid.y.count)
-                    .ok_or_else(|| foreign(line_no, "no row index on the grid"))?;
-                // serde_json's float parser may be off by an ulp: compare within rounding.
-                let y = grid.y.value_at(j);
-                if v["y"]
-                    .as_f64()
-                    .is_none_or(|v| (v - y).abs() > 1e-12 * y.abs().max(1.0))
-                    || v["cells"].as_array().map(Vec::len) != Some(nx)
-                {
-                    return Err(foreign(line_no, "y or the number of cells differ"));
-                }
-                let number = |v: &Value| match v {
-                    Value::Null => Ok(None),
-                    v => v.as_f64().map(Some).ok_or(()),
-                };
-                for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate() {
-                    let x = grid.x.value_at(i);
-                    if c["x"]
-                        .as_f64()
-                        .is_none_or(|v| (v - x).abs() > 1e-12 * x.abs().max(1.0))
-                    {
-                        return Err(foreign(line_no, "x is not the grid's next value"));
-                    }
-                    let period = match &c["period"] {
-                        Value::Null => Ok(None),
-                        p => p.as_u64().map(Some).ok_or(()),
-                    };
-                    check_cell(
-                        c["class"].as_str().unwrap_or(""),
-                        period,
-                        ["r_min", "r_max", "lambda", "k"].map(|key| number(&c[key])),
-                    )
-                    .map_err(|why| foreign(line_no, &why))?;
-                }
+                let j = json_line(text, grid).map_err(|why| foreign(line_no, &why))?;
                 finish(j, start, offset, &mut scan)?;
             }
         }
     }
     Ok(scan)
+}
+
+/// One CSV line of an atlas file (starting at byte `start`), checked: the next cell of the row
+/// being read (`block`: its index, start offset and lines so far), or the first of a new row.
+/// Returns the row's index and start when this line completes it. `Err`: why the line is not a
+/// cell of this grid.
+fn csv_line(
+    text: &str,
+    xs: &[String],
+    ys: &HashMap<String, usize>,
+    block: &mut Option<(usize, u64, usize)>,
+    start: u64,
+) -> Result<Option<(usize, u64)>, String> {
+    let fields: Vec<&str> = text.split(',').collect();
+    if fields.len() != 8 {
+        return Err("not 8 columns".into());
+    }
+    let &j = ys.get(fields[1]).ok_or("y is not on the grid")?;
+    let (bj, bstart, k) = match *block {
+        Some((bj, bstart, k)) => (bj, bstart, k),
+        None => (j, start, 0),
+    };
+    if bj != j {
+        return Err("a row is interrupted by another".into());
+    }
+    if fields[0] != xs[k] {
+        return Err("x is not the grid's next value".into());
+    }
+    let number = |f: &str| match f {
+        "" => Ok(None),
+        f => f.parse::<f64>().map(Some).map_err(|_| ()),
+    };
+    let period = match fields[3] {
+        "" => Ok(None),
+        f => f.parse::<u64>().map(Some).map_err(|_| ()),
+    };
+    check_cell(
+        fields[2],
+        period,
+        [fields[4], fields[5], fields[6], fields[7]].map(number),
+    )?;
+    if k + 1 == xs.len() {
+        *block = None;
+        Ok(Some((j, bstart)))
+    } else {
+        *block = Some((j, bstart, k + 1));
+        Ok(None)
+    }
+}
+
+/// One JSON line of an atlas file (one whole row), checked against the grid: its row index.
+/// `Err`: why the line is not a row of this grid.
+fn json_line(text: &str, grid: &AtlasGrid) -> Result<usize, String> {
+    let nx = grid.x.count;
+    let v: Value = serde_json::from_str(text).map_err(|_| "not JSON")?;
+    let j = v["row"]
+        .as_u64()
+        .map(|j| j as usize)
+        .filter(|&j| j < grid.y.count)
+        .ok_or("no row index on the grid")?;
+    // serde_json's float parser may be off by an ulp: compare within rounding.
+    let y = grid.y.value_at(j);
+    if v["y"]
+        .as_f64()
+        .is_none_or(|v| (v - y).abs() > 1e-12 * y.abs().max(1.0))
+        || v["cells"].as_array().map(Vec::len) != Some(nx)
+    {
+        return Err("y or the number of cells differ".into());
+    }
+    let number = |v: &Value| match v {
+        Value::Null => Ok(None),
+        v => v.as_f64().map(Some).ok_or(()),
+    };
+    for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate() {
+        let x = grid.x.value_at(i);
+        if c["x"]
+            .as_f64()
+            .is_none_or(|v| (v - x).abs() > 1e-12 * x.abs().max(1.0))
+        {
+            return Err("x is not the grid's next value".into());
+        }
+        let period = match &c["period"] {
+            Value::Null => Ok(None),
+            p => p.as_u64().map(Some).ok_or(()),
+        };
+        check_cell(
+            c["class"].as_str().unwrap_or(""),
+            period,
+            ["r_min", "r_max", "lambda", "k"].map(|key| number(&c[key])),
+        )?;
+    }
+    Ok(j)
 }
 
 /// The longest CSV line of an atlas file: x, y, class, period and four numbers in Rust's
