@@ -1,10 +1,7 @@
 //! The analysis subcommands: zero-one, k-sweep, spectrum, lyapunov.
 
-use std::fmt::Write as _;
 use std::io::Read as _;
 use std::path::Path;
-
-use serde_json::json;
 
 use rubscope::analysis::k_sweep::{KOmega, KPoint};
 use rubscope::analysis::lyapunov::LyapunovSettings;
@@ -21,8 +18,8 @@ use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{
     Branch, CliError, CliResult, DirectionArg, Format, KSweepArgs, LyapunovArgs, Output, PointArgs,
-    Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, preset_json, run_transient, say,
-    setting_error, start_state, transient_periods, usage,
+    Progress, SpectrumArgs, ZeroOneArgs, fail, note_input, run_transient, say, setting_error,
+    start_state, transient_periods, usage,
 };
 
 /// The model parameters at the requested ω, validated.
@@ -46,13 +43,7 @@ pub fn branch_name(branch: Branch) -> &'static str {
     }
 }
 
-/// The preset that was computed: the run's parameters (its ω, not the preset's cursor) in
-/// place of the preset's, for the JSON record.
-pub fn computed_preset(preset: &Preset, params: &Params) -> Preset {
-    let mut p = preset.clone();
-    p.model = *params;
-    p
-}
+pub use rubscope::io::computed_preset;
 
 /// A simulation at the requested ω, started at rest or on a branch.
 fn point_simulation(
@@ -161,34 +152,7 @@ pub fn read_series(path: &Path, column: usize, max_values: usize) -> CliResult<V
     Ok(out)
 }
 
-/// The columns of `zero-one --format csv`: one row per random c with K_c, and on every row the
-/// result K (the median of K_c), its [`zero_one::verdict`] and the warnings (joined by " | ", as
-/// one quoted field; empty when there are none), so a script reads K from any row. A constant
-/// series, tested with no c, is one row with c and kc empty.
-pub const ZERO_ONE_CSV_HEADER: &str = "c,kc,k,verdict,warnings\n";
-
-/// The result as `zero-one --format csv` writes it ([`ZERO_ONE_CSV_HEADER`]).
-pub fn zero_one_csv(result: &zero_one::ZeroOneResult) -> String {
-    let warnings = result.warnings.join(" | ");
-    let summary = format!(
-        "{},{},{}",
-        result.k,
-        zero_one::verdict(result.k),
-        if warnings.is_empty() {
-            String::new()
-        } else {
-            format!("\"{}\"", warnings.replace('"', "\"\""))
-        }
-    );
-    let mut buf = String::from(ZERO_ONE_CSV_HEADER);
-    for (c, k) in result.c.iter().zip(&result.kc) {
-        let _ = writeln!(buf, "{c},{k},{summary}");
-    }
-    if result.c.is_empty() {
-        let _ = writeln!(buf, ",,{summary}");
-    }
-    buf
-}
+use rubscope::io::zero_one::zero_one_csv;
 
 pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
     let mut zo = preset.zero_one;
@@ -276,46 +240,17 @@ pub fn zero_one(args: &ZeroOneArgs, preset: &Preset) -> CliResult {
             }
         }
         Format::Json => {
-            let finite = |v: f64| if v.is_finite() { json!(v) } else { json!(null) };
-            out.write_json(&json!({
-                "omega": omega,
-                "k": result.k,
-                "verdict": zero_one::verdict(result.k),
-                "kc": result.kc,
-                "c": result.c,
-                "summary": {
-                    "min": result.summary[0], "q1": result.summary[1], "median": result.summary[2],
-                    "q3": result.summary[3], "max": result.summary[4],
-                },
-                "k_loglog": finite(result.k_loglog),
-                "warnings": result.warnings,
-                "samples": zo.samples,
-                "n_cut": zo.n_cut,
-                "seed": zo.seed,
-                "c_range": zo.c_range.to_string(),
-                "preset": match omega {
-                    Some(w) => preset_json(&computed_preset(preset, &preset.model.with_omega(w)), None),
-                    None => json!(null),
-                },
-                "branch": if args.input.is_none() { json!(branch_name(args.point.branch)) } else { json!(null) },
-            }))?;
+            let computed = omega.map(|w| computed_preset(preset, &preset.model.with_omega(w)));
+            out.write_json(&rubscope::io::zero_one::zero_one_json(
+                &result,
+                &zo,
+                omega,
+                computed.as_ref(),
+                args.input.is_none().then(|| branch_name(args.point.branch)),
+            ))?;
         }
     }
     out.finish()
-}
-
-/// The ω of the K–ω curve when none of --from, --to, --steps is given: the explorer's K grid,
-/// every ⌈(steps − 1)/(K_POINTS − 1)⌉-th point of the preset's sweep grid (every 5th, Δω = 0.05,
-/// for the paper's 451 steps), so each K starts from exactly the branch state the sweep reached.
-fn explorer_k_grid(sweep: &rubscope::analysis::sweep::SweepSettings) -> Vec<f64> {
-    let k_points = rubscope::session::store::K_POINTS;
-    let stride = (sweep.steps.saturating_sub(1))
-        .div_ceil(k_points - 1)
-        .max(1);
-    (0..sweep.steps)
-        .step_by(stride)
-        .map(|i| sweep.omega_at(i))
-        .collect()
 }
 
 pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
@@ -324,11 +259,69 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         DirectionArg::Down => &[Direction::Down],
         DirectionArg::Both => &Direction::BOTH,
     };
+    let (omegas, grid) = k_grids(args, preset)?;
+    let mut out = Output::open(&args.out)?;
+    let sweep = Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: grid,
+    };
+    let cancel = CancelToken::new();
+    let progress = Progress::new();
+    let states = branch_states(&sweep, directions, &cancel, &progress)?;
+    let job = KOmega {
+        params: preset.model,
+        integrator: preset.integrator,
+        zero_one: preset.zero_one,
+        lyapunov: args.lyapunov.then(LyapunovSettings::default),
+    };
+    let mut curves: Vec<(Direction, Vec<KPoint>)> = Vec::new();
+    for &direction in directions {
+        let results = k_curve(
+            &job,
+            direction,
+            &states[direction as usize],
+            &omegas,
+            &cancel,
+            &progress,
+        )?;
+        curves.push((direction, results));
+    }
+    progress.done();
+    let both = directions.len() == 2;
+    match args.out.format {
+        Format::Csv => out.write_str(&rubscope::io::zero_one::k_omega_csv(
+            &curves,
+            both,
+            args.lyapunov,
+        ))?,
+        Format::Json => out.write_json(&rubscope::io::zero_one::k_omega_json(
+            &curves,
+            preset,
+            &grid,
+            &if both {
+                "both".to_string()
+            } else {
+                directions[0].to_string()
+            },
+        ))?,
+    }
+    out.finish()
+}
+
+/// The ω of the K–ω curve (`--from`, `--to`, `--steps`, or the explorer's K grid) and the
+/// continuation grid that gives each its start: the preset's ω spacing over the K range (with
+/// the defaults: the preset's grid, the explorer's branches), its size checked before anything
+/// is allocated.
+fn k_grids(
+    args: &KSweepArgs,
+    preset: &Preset,
+) -> CliResult<(Vec<f64>, rubscope::analysis::sweep::SweepSettings)> {
     let s = &preset.sweep;
     let mut k_grid = preset.sweep;
     k_grid.from = args.from.unwrap_or(s.from);
     k_grid.to = args.to.unwrap_or(s.to);
-    k_grid.steps = args.steps.unwrap_or(rubscope::session::store::K_POINTS);
+    k_grid.steps = args.steps.unwrap_or(rubscope::analysis::k_sweep::K_POINTS);
     k_grid.validate().map_err(|e| {
         setting_error(
             &e,
@@ -340,13 +333,10 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
         )
     })?;
     let omegas: Vec<f64> = if args.from.is_none() && args.to.is_none() && args.steps.is_none() {
-        explorer_k_grid(s)
+        rubscope::analysis::k_sweep::k_grid(s)
     } else {
         (0..k_grid.steps).map(|i| k_grid.omega_at(i)).collect()
     };
-    // The continuation sweep keeps the preset's ω spacing over the K range (with the defaults:
-    // the preset's grid, the explorer's branches); its size is checked before anything is
-    // allocated.
     let d_omega = (s.to - s.from) / (s.steps - 1) as f64;
     let needed = ((k_grid.to - k_grid.from) / d_omega).round() + 1.0;
     if !needed.is_finite() || needed > MAX_STEPS as f64 {
@@ -359,18 +349,22 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     grid.from = k_grid.from;
     grid.to = k_grid.to;
     grid.steps = (needed as usize).max(2);
-    let mut out = Output::open(&args.out)?;
-    let sweep = Sweep {
-        params: preset.model,
-        integrator: preset.integrator,
-        settings: grid,
-    };
-    let cancel = CancelToken::new();
-    let progress = Progress::new();
-    // Branch states by direction: (ω, the state the sweep's step at ω started from).
-    let states: std::sync::Mutex<[Vec<(f64, rubscope::model::State)>; 2]> =
-        std::sync::Mutex::new([Vec::new(), Vec::new()]);
-    let outcome = sweep.run_concurrently(directions, &cancel, &|step| {
+    Ok((omegas, grid))
+}
+
+/// Branch states by direction: (ω, the state the sweep's step at ω started from).
+type BranchStates = [Vec<(f64, rubscope::model::State)>; 2];
+
+/// Run the continuation sweep in `directions` and keep each step's start.
+fn branch_states(
+    sweep: &Sweep,
+    directions: &[Direction],
+    cancel: &CancelToken,
+    progress: &Progress,
+) -> CliResult<BranchStates> {
+    let grid = sweep.settings;
+    let states: std::sync::Mutex<BranchStates> = std::sync::Mutex::new([Vec::new(), Vec::new()]);
+    let outcome = sweep.run_concurrently(directions, cancel, &|step| {
         progress.update(|| {
             format!(
                 "continuation sweep {}: {}/{}",
@@ -386,92 +380,45 @@ pub fn k_sweep(args: &KSweepArgs, preset: &Preset) -> CliResult {
     for r in outcome {
         r?;
     }
-    let states = states.into_inner().unwrap_or_default();
-    let job = KOmega {
-        params: preset.model,
-        integrator: preset.integrator,
-        zero_one: preset.zero_one,
-        lyapunov: args.lyapunov.then(LyapunovSettings::default),
-    };
-    let mut curves: Vec<(Direction, Vec<KPoint>)> = Vec::new();
-    for &direction in directions {
-        let branch = &states[direction as usize];
-        let points: Vec<(f64, rubscope::model::State)> = omegas
-            .iter()
-            .map(|&w| {
-                let nearest = branch
-                    .iter()
-                    .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
-                    .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
-                (w, nearest)
-            })
-            .collect();
-        let results = std::sync::Mutex::new(Vec::<KPoint>::new());
-        let done = std::sync::atomic::AtomicUsize::new(0);
-        job.run(&points, zero_one::default_threads(), &cancel, &|p| {
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress.update(|| {
-                format!(
-                    "K on the {direction} branch at {n}/{} values of ω",
-                    points.len()
-                )
-            });
-            if let Ok(mut r) = results.lock() {
-                r.push(p);
-            }
-        })?;
-        let mut results = results.into_inner().unwrap_or_default();
-        results.sort_by_key(|p| p.index);
-        curves.push((direction, results));
-    }
-    progress.done();
-    let both = directions.len() == 2;
-    match args.out.format {
-        Format::Csv => {
-            // `from_cycle`: the period k whose settled cycle was repeated to the series length,
-            // empty where every sample was integrated.
-            let mut buf = String::from(match (both, args.lyapunov) {
-                (false, false) => "omega,k,from_cycle\n",
-                (false, true) => "omega,k,lambda,from_cycle\n",
-                (true, false) => "direction,omega,k,from_cycle\n",
-                (true, true) => "direction,omega,k,lambda,from_cycle\n",
-            });
-            for (direction, results) in &curves {
-                for p in results {
-                    if both {
-                        let _ = write!(buf, "{direction},");
-                    }
-                    let _ = write!(buf, "{},{}", p.omega, p.k);
-                    if let Some(l) = p.lambda {
-                        let _ = write!(buf, ",{l}");
-                    }
-                    let cycle = p.from_cycle.map(|k| k.to_string()).unwrap_or_default();
-                    let _ = writeln!(buf, ",{cycle}");
-                }
-            }
-            out.write_str(&buf)?;
-        }
-        Format::Json => {
-            let points: Vec<serde_json::Value> = curves
+    Ok(states.into_inner().unwrap_or_default())
+}
+
+/// K at every ω of `omegas`, each started from the nearest state of `branch`, in ω order.
+fn k_curve(
+    job: &KOmega,
+    direction: Direction,
+    branch: &[(f64, rubscope::model::State)],
+    omegas: &[f64],
+    cancel: &CancelToken,
+    progress: &Progress,
+) -> CliResult<Vec<KPoint>> {
+    let points: Vec<(f64, rubscope::model::State)> = omegas
+        .iter()
+        .map(|&w| {
+            let nearest = branch
                 .iter()
-                .flat_map(|(direction, results)| {
-                    results.iter().map(move |p| {
-                        let mut v = serde_json::to_value(p).unwrap_or(json!({}));
-                        if let Some(o) = v.as_object_mut() {
-                            o.insert("direction".into(), json!(direction.to_string()));
-                        }
-                        v
-                    })
-                })
-                .collect();
-            out.write_json(&json!({
-                "preset": preset_json(preset, Some(&grid)),
-                "direction": if both { "both".to_string() } else { directions[0].to_string() },
-                "points": points,
-            }))?
+                .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+                .map_or(rubscope::model::Rotor::initial_state(), |s| s.1);
+            (w, nearest)
+        })
+        .collect();
+    let results = std::sync::Mutex::new(Vec::<KPoint>::new());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    job.run(&points, zero_one::default_threads(), cancel, &|p| {
+        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress.update(|| {
+            format!(
+                "K on the {direction} branch at {n}/{} values of ω",
+                points.len()
+            )
+        });
+        if let Ok(mut r) = results.lock() {
+            r.push(p);
         }
-    }
-    out.finish()
+    })?;
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|p| p.index);
+    Ok(results)
 }
 
 pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
@@ -514,30 +461,16 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
         .collect();
     match args.out.format {
         Format::Csv => {
-            let mut buf = String::from(rubscope::analysis::point::SPECTRUM_CSV_HEADER);
-            for ((f, over), a) in s.freq.iter().zip(&freq_over_omega).zip(&s.amplitude) {
-                rubscope::analysis::point::spectrum_csv_row(&mut buf, *f, *over, *a);
-            }
-            out.write_str(&buf)?;
+            out.write_str(&rubscope::io::spectrum::spectrum_csv(&s, &freq_over_omega))?
         }
-        Format::Json => {
-            let peaks: Vec<_> = s
-                .peaks(10)
-                .iter()
-                .map(|p| json!({"freq": p.freq, "freq_over_omega": p.freq / f_omega, "amplitude": p.amplitude}))
-                .collect();
-            out.write_json(&json!({
-                "omega": sim.params().omega,
-                "window": window.to_string(),
-                "freq": s.freq,
-                "freq_over_omega": freq_over_omega,
-                "amplitude": s.amplitude,
-                "peaks": peaks,
-                "broadband_fraction": s.broadband_fraction(),
-                "preset": preset_json(&computed_preset(preset, sim.params()), None),
-                "branch": branch_name(args.point.branch),
-            }))?;
-        }
+        Format::Json => out.write_json(&rubscope::io::spectrum::spectrum_json(
+            &s,
+            &freq_over_omega,
+            sim.params().omega,
+            window,
+            &computed_preset(preset, sim.params()),
+            branch_name(args.point.branch),
+        ))?,
     }
     out.finish()
 }
@@ -605,22 +538,15 @@ pub fn lyapunov(args: &LyapunovArgs, preset: &Preset) -> CliResult {
     )?;
     progress.done();
     match args.out.format {
-        Format::Csv => {
-            let mut buf = String::from("t,lambda\n");
-            for (t, l) in &r.history {
-                let _ = writeln!(buf, "{t},{l}");
-            }
-            out.write_str(&buf)?;
-        }
-        Format::Json => out.write_json(&json!({
-            "omega": params.omega,
-            "lambda": r.lambda,
-            "history": r.history,
-            "separation": args.separation,
-            "intervals": args.intervals,
-            "preset": preset_json(&computed_preset(preset, &params), None),
-            "branch": branch_name(args.point.branch),
-        }))?,
+        Format::Csv => out.write_str(&rubscope::io::spectrum::lyapunov_csv(&r))?,
+        Format::Json => out.write_json(&rubscope::io::spectrum::lyapunov_json(
+            &r,
+            params.omega,
+            args.separation,
+            args.intervals,
+            &computed_preset(preset, &params),
+            branch_name(args.point.branch),
+        ))?,
     }
     out.finish()
 }

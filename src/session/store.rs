@@ -3,7 +3,7 @@
 //! cursor. [`Results::eat`] stores what the worker reports; deciding which reports are current
 //! (generations) and what to start next stays with [`App`](super::app::App).
 
-use crate::analysis::k_sweep::KPoint;
+use crate::analysis::k_sweep::{KPoint, k_grid_indices, k_stride};
 use crate::analysis::poincare::{Periodicity, PoincareSection};
 use crate::analysis::sweep::{
     Direction, SweepSettings, SweepStep, hysteresis_ranges, sections_differ,
@@ -103,13 +103,10 @@ pub struct Level {
     pub family: Option<Family>,
 }
 
-/// At most this many K–ω points per level (the paper's Δω = 0.05 over [2, 6.5]).
-pub const K_POINTS: usize = 91;
-
 impl Level {
     /// An empty level over `grid`.
     pub fn new(grid: SweepSettings, seeded: bool) -> Self {
-        let k = Self::k_stride(&grid);
+        let k = k_stride(grid.steps);
         Level {
             grid,
             branches: PerDirection([
@@ -123,14 +120,9 @@ impl Level {
         }
     }
 
-    fn k_stride(grid: &SweepSettings) -> usize {
-        (grid.steps.saturating_sub(1)).div_ceil(K_POINTS - 1).max(1)
-    }
-
-    /// The sweep-grid indices where K is computed.
+    /// The sweep-grid indices where K is computed ([`k_grid_indices`]).
     pub fn k_grid(&self) -> Vec<usize> {
-        let s = Self::k_stride(&self.grid);
-        (0..self.grid.steps).step_by(s).collect()
+        k_grid_indices(&self.grid)
     }
 
     pub fn range(&self) -> (f64, f64) {

@@ -316,7 +316,7 @@ fn finished_up_sweep_starts_k_omega_coarse_to_fine_and_points_land_in_place() {
     else {
         panic!("expected a K–ω request, got {cmds:?}");
     };
-    assert_eq!(points.len(), rubscope::session::store::K_POINTS);
+    assert_eq!(points.len(), rubscope::analysis::k_sweep::K_POINTS);
     assert!(points[..12].iter().all(|p| p.0 % 8 == 0), "coarse first");
     let (pos, omega, _) = points[3];
     a.apply(update(

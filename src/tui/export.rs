@@ -7,17 +7,14 @@
 //! temporary name and renamed when every file is in it, so an error never leaves a half export
 //! under the final name.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use rubscope::analysis::point;
 use rubscope::analysis::sweep::Direction;
-
+use rubscope::io;
 use rubscope::orbit::{OrbitSettings, Param};
 use rubscope::worker::{FloquetAtPoint, JobKind};
 
 use super::app::{App, JobState};
-use crate::cli::continuation;
 
 /// How much of what the explorer computes for the screen had arrived when it was exported.
 #[derive(Clone, Debug, PartialEq)]
@@ -183,63 +180,38 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         Ok(())
     };
     let level = app.session.results.level();
-    let mut csv = String::from("direction,omega,r,rdot\n");
-    for branch in &level.branches {
-        for step in branch.steps.iter().flatten() {
-            for (r, rdot) in &step.points {
-                let _ = writeln!(csv, "{},{},{r},{rdot}", branch.direction, step.omega);
-            }
-        }
-    }
-    write("bifurcation.csv", csv)?;
-    let mut csv = String::from("omega,k,k_min,k_q1,k_q3,k_max\n");
-    for p in level.k_omega.iter().flatten() {
-        let s = p.summary;
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{}",
-            p.omega, p.k, s[0], s[1], s[3], s[4]
-        );
-    }
-    write("k_omega.csv", csv)?;
+    let steps = level.branches.iter().flat_map(|branch| {
+        branch
+            .steps
+            .iter()
+            .flatten()
+            .map(|step| (branch.direction, step.omega, step.points.as_slice()))
+    });
+    write("bifurcation.csv", io::sweep::points_csv(steps))?;
+    write(
+        "k_omega.csv",
+        io::zero_one::k_summary_csv(level.k_omega.iter().flatten()),
+    )?;
     let a = &app.session.results.analysis;
     // The same columns as `rubscope orbit` and `rubscope spectrum` (one writer for both).
     if let Some(o) = &a.orbit {
-        let mut csv = String::from(point::ORBIT_CSV_HEADER);
-        for (t, s) in &o.trajectory {
-            point::orbit_csv_row(&mut csv, *t, s);
-        }
-        write("orbit.csv", csv)?;
-        let mut csv = String::from("r,rdot\n");
-        for (r, rdot) in &o.poincare {
-            let _ = writeln!(csv, "{r},{rdot}");
-        }
-        write("poincare.csv", csv)?;
+        write("orbit.csv", io::orbit::trajectory_csv(&o.trajectory))?;
+        write("poincare.csv", io::orbit::section_csv(&o.poincare))?;
     }
     if let Some(s) = &a.spectrum {
-        let f_omega = s.omega / std::f64::consts::TAU;
-        let mut csv = String::from(point::SPECTRUM_CSV_HEADER);
-        for (over, amp) in &s.points {
-            point::spectrum_csv_row(&mut csv, over * f_omega, *over, *amp);
-        }
-        write("spectrum.csv", csv)?;
+        write(
+            "spectrum.csv",
+            io::spectrum::spectrum_points_csv(s.omega, &s.points),
+        )?;
     }
     if let Some(z) = &a.zero_one {
-        let mut csv = String::from("p,q\n");
-        for (p, q) in &z.pq {
-            let _ = writeln!(csv, "{p},{q}");
-        }
-        write("zero_one_pq.csv", csv)?;
-        let mut csv = String::from("n,mc\n");
-        for (n, m) in &z.mc {
-            let _ = writeln!(csv, "{n},{m}");
-        }
-        write("zero_one_mc.csv", csv)?;
+        write("zero_one_pq.csv", io::zero_one::pq_csv(&z.pq))?;
+        write("zero_one_mc.csv", io::zero_one::mc_csv(&z.mc))?;
     }
     // The periodic orbits in the command line's formats: the cursor's solved orbit as
     // `rubscope orbit --floquet --format csv`, the family as `rubscope continue`.
     if let Some(FloquetAtPoint::Orbit { period, point }) = &a.floquet {
-        let csv = continuation::floquet_csv(
+        let csv = io::family::floquet_csv(
             point.param,
             *period,
             point.stable,
@@ -250,9 +222,9 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         write("floquet.csv", csv)?;
     }
     if let Some(family) = &level.family {
-        write("orbits.csv", continuation::family_csv(family))?;
+        write("orbits.csv", io::family::family_csv(family))?;
         let (from, to) = level.range();
-        let json = continuation::family_json(
+        let json = io::family::family_json(
             family,
             Param::Omega,
             from,
@@ -272,13 +244,13 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         // The command line's atlas file and sidecar, by its writer: `rubscope atlas` with the
         // same grid and preset would resume a partial one.
         let rows: Vec<_> = data.rows().collect();
-        crate::cli::atlas::write_csv_with_sidecar(
+        io::atlas::write_csv_with_sidecar(
             &dir.join("atlas.csv"),
             data.atlas(),
             &app.session.preset,
             &rows,
         )
-        .map_err(|e| std::io::Error::other(e.message))?;
+        .map_err(std::io::Error::other)?;
         files.push("atlas.csv".into());
         files.push("atlas.csv.meta.json".into());
     }
@@ -440,9 +412,9 @@ mod tests {
         let dir = root.join("out");
         export(&app, &dir, &Completeness::of(&app)).unwrap();
         let orbit = std::fs::read_to_string(dir.join("orbit.csv")).unwrap();
-        let mut want = String::from(point::ORBIT_CSV_HEADER);
-        point::orbit_csv_row(&mut want, 10.0, &s);
-        point::orbit_csv_row(&mut want, 10.5, &s);
+        let mut want = String::from(io::orbit::ORBIT_CSV_HEADER);
+        io::orbit::orbit_csv_row(&mut want, 10.0, &s);
+        io::orbit::orbit_csv_row(&mut want, 10.5, &s);
         assert_eq!(orbit, want);
         assert!(
             orbit.starts_with("t,x,y,r,rdot,theta\n10,0.6,0.8,1,"),
@@ -539,7 +511,7 @@ mod tests {
         assert!(c.orbits, "{c:?}");
         export(&app, &dir, &c).unwrap();
         let csv = std::fs::read_to_string(dir.join("orbits.csv")).unwrap();
-        assert_eq!(csv, continuation::family_csv(&family));
+        assert_eq!(csv, io::family::family_csv(&family));
         let rows: usize = family
             .branches
             .iter()
@@ -562,7 +534,7 @@ mod tests {
         // `floquet.csv` is what `rubscope orbit --floquet --format csv` writes for this orbit
         // (the CLI's writer), and every row carries the orbit's four multipliers.
         let floquet = std::fs::read_to_string(dir.join("floquet.csv")).unwrap();
-        let want = continuation::floquet_csv(
+        let want = io::family::floquet_csv(
             point.param,
             1,
             point.stable,
