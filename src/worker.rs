@@ -846,7 +846,12 @@ mod tests {
             generation: 5,
             job: Job::Orbits {
                 params: Preset::default().model,
-                settings: Box::new(crate::session::orbits::family_settings(3.55, 3.65)),
+                settings: Box::new(ContinuationSettings {
+                    param: crate::orbit::Param::Omega,
+                    from: 3.55,
+                    to: 3.65,
+                    ..Default::default()
+                }),
                 start,
             },
         };

@@ -683,4 +683,51 @@ mod tests {
         assert!(with_lambda.wanted(&p, Direction::Up).lyapunov.is_some());
         assert_ne!(view(12, 5).wanted(&p, Direction::Up), base);
     }
+
+    #[test]
+    fn the_y_range_contains_the_current_value_and_every_choice_is_admissible() {
+        let mu = &Y_CHOICES[0];
+        assert_eq!(y_range(mu, 0.2), (0.0, 0.4));
+        assert_eq!(y_range(mu, 0.7), (0.0, 0.7));
+        let p = Preset::default();
+        for c in &Y_CHOICES {
+            let g = grid(&p, c, 50, 30);
+            g.validate().unwrap();
+            let v = crate::analysis::atlas::parameter(&p.model, c.name);
+            assert!(g.y.from <= v && v <= g.y.to, "{}: {v}", c.name);
+        }
+        let g = grid(&p, mu, 1, 10_000);
+        assert_eq!((g.x.count, g.y.count), (2, MAX_ROWS));
+        assert_eq!((g.x.from, g.x.to), (p.sweep.from, p.sweep.to));
+    }
+
+    #[test]
+    fn rows_go_coarse_to_fine_without_those_done() {
+        let mut done = vec![false; 20];
+        assert_eq!(&row_order(&done)[..3], &[0, 8, 16]);
+        done[8] = true;
+        done[3] = true;
+        let order = row_order(&done);
+        assert_eq!(order.len(), 18);
+        assert_eq!(&order[..3], &[0, 16, 4]);
+        assert!(!order.contains(&8) && !order.contains(&3));
+    }
+
+    #[test]
+    fn the_atlas_does_not_depend_on_the_cursor_or_the_y_value() {
+        let p = Preset::default();
+        let g = grid(&p, &Y_CHOICES[0], 10, 10);
+        let mut q = p.clone();
+        q.model.omega = 5.1;
+        q.model.mu = 0.3;
+        assert_eq!(
+            explorer_atlas(&p, g.clone(), Direction::Up, false),
+            explorer_atlas(&q, g.clone(), Direction::Up, false)
+        );
+        q.model.gamma = 1.0;
+        assert_ne!(
+            explorer_atlas(&p, g.clone(), Direction::Up, false),
+            explorer_atlas(&q, g, Direction::Up, false)
+        );
+    }
 }

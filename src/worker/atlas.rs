@@ -26,37 +26,23 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::atlas::{AtlasGrid, Axis};
     use crate::analysis::sweep::Direction;
     use crate::preset::Preset;
-    use crate::session::atlas::{MAX_ROWS, Y_CHOICES, explorer_atlas, grid, row_order, y_range};
 
-    #[test]
-    fn the_y_range_contains_the_current_value_and_every_choice_is_admissible() {
-        let mu = &Y_CHOICES[0];
-        assert_eq!(y_range(mu, 0.2), (0.0, 0.4));
-        assert_eq!(y_range(mu, 0.7), (0.0, 0.7));
-        let p = Preset::default();
-        for c in &Y_CHOICES {
-            let g = grid(&p, c, 50, 30);
-            g.validate().unwrap();
-            let v = crate::analysis::atlas::parameter(&p.model, c.name);
-            assert!(g.y.from <= v && v <= g.y.to, "{}: {v}", c.name);
-        }
-        let g = grid(&p, mu, 1, 10_000);
-        assert_eq!((g.x.count, g.y.count), (2, MAX_ROWS));
-        assert_eq!((g.x.from, g.x.to), (p.sweep.from, p.sweep.to));
-    }
-
-    #[test]
-    fn rows_go_coarse_to_fine_without_those_done() {
-        let mut done = vec![false; 20];
-        assert_eq!(&row_order(&done)[..3], &[0, 8, 16]);
-        done[8] = true;
-        done[3] = true;
-        let order = row_order(&done);
-        assert_eq!(order.len(), 18);
-        assert_eq!(&order[..3], &[0, 16, 4]);
-        assert!(!order.contains(&8) && !order.contains(&3));
+    /// An atlas of 4 ω × `rows` μ values over a short range, continued upwards.
+    fn quick_atlas(rows: usize) -> Atlas {
+        let axis = |name: &str, from, to, count| Axis {
+            name: name.into(),
+            from,
+            to,
+            count,
+        };
+        let grid = AtlasGrid {
+            x: axis("omega", 3.4, 6.0, 4),
+            y: axis("mu", 0.0, 0.4, rows),
+        };
+        Atlas::of_preset(&quick_preset(), grid, Direction::Up, None, false)
     }
 
     fn quick_preset() -> Preset {
@@ -82,9 +68,8 @@ mod tests {
     #[test]
     fn the_job_streams_the_rows_of_the_library_atlas_under_its_ticket() {
         use crate::worker::{JobKind, Report, Ticket, run_job};
-        let p = quick_preset();
-        let atlas = explorer_atlas(&p, grid(&p, &Y_CHOICES[0], 4, 5), Direction::Up, false);
-        let order = row_order(&[false; 5]);
+        let atlas = quick_atlas(5);
+        let order = vec![0, 4, 2, 1, 3];
         let updates = std::sync::Mutex::new(Vec::new());
         run_job(
             request(atlas.clone(), order, 2),
@@ -123,12 +108,11 @@ mod tests {
     #[test]
     fn a_cancelled_job_starts_no_more_rows_and_does_not_finish() {
         use crate::worker::{Report, run_job};
-        let p = quick_preset();
-        let atlas = explorer_atlas(&p, grid(&p, &Y_CHOICES[0], 4, 6), Direction::Up, false);
+        let atlas = quick_atlas(6);
         let cancel = CancelToken::new();
         let updates = std::sync::Mutex::new(Vec::new());
         // One thread: the first finished row cancels; the other five rows never start.
-        run_job(request(atlas, row_order(&[false; 6]), 1), &cancel, &|u| {
+        run_job(request(atlas, (0..6).collect(), 1), &cancel, &|u| {
             if matches!(u.report, Report::AtlasRow(_)) {
                 cancel.cancel();
             }
@@ -150,8 +134,7 @@ mod tests {
         // Cancelled before it starts: no row at all.
         let cancel = CancelToken::new();
         cancel.cancel();
-        let p = quick_preset();
-        let atlas = explorer_atlas(&p, grid(&p, &Y_CHOICES[0], 4, 6), Direction::Up, false);
+        let atlas = quick_atlas(6);
         let rows = std::sync::atomic::AtomicUsize::new(0);
         run_job(request(atlas, vec![0, 1, 2], 2), &cancel, &|u| {
             if matches!(u.report, Report::AtlasRow(_)) {
@@ -160,23 +143,5 @@ mod tests {
             true
         });
         assert_eq!(rows.into_inner(), 0);
-    }
-
-    #[test]
-    fn the_atlas_does_not_depend_on_the_cursor_or_the_y_value() {
-        let p = Preset::default();
-        let g = grid(&p, &Y_CHOICES[0], 10, 10);
-        let mut q = p.clone();
-        q.model.omega = 5.1;
-        q.model.mu = 0.3;
-        assert_eq!(
-            explorer_atlas(&p, g.clone(), Direction::Up, false),
-            explorer_atlas(&q, g.clone(), Direction::Up, false)
-        );
-        q.model.gamma = 1.0;
-        assert_ne!(
-            explorer_atlas(&p, g.clone(), Direction::Up, false),
-            explorer_atlas(&q, g, Direction::Up, false)
-        );
     }
 }
