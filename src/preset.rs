@@ -22,7 +22,7 @@ use crate::analysis::atlas::{Atlas, AtlasGrid};
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::point_analysis::PointSettings;
 use crate::analysis::sweep::{Direction, SweepSettings};
-pub use crate::analysis::zero_one::settings::{MAX_SAMPLES, MAX_SEED, RemovedKey, ZeroOneSettings};
+use crate::analysis::zero_one::settings::ZeroOneSettings;
 use crate::model::{Params, SettingError};
 use crate::simulate::IntegratorSettings;
 

@@ -26,11 +26,11 @@ use std::time::{Duration, Instant};
 
 use crate::analysis::atlas::{Atlas, AtlasRow};
 use crate::analysis::k_sweep::{KOmega, KPoint};
-pub use crate::analysis::point::{
+pub use crate::analysis::point_analysis::{
     FloquetAtPoint, ORBIT_PERIODS, ORBIT_SAMPLES_PER_PERIOD, OrbitData, SpectrumData, ZeroOneData,
 };
-use crate::analysis::point::{Found, Stage, analyse_at};
-use crate::analysis::rotor::AnalysisError;
+use crate::analysis::point_analysis::{Found, Stage, analyse_at};
+use crate::analysis::run_analyses::AnalysisError;
 use crate::analysis::sweep::{Direction, Sweep, SweepStep, SweepSummary};
 use crate::model::{Params, Rotor, State};
 use crate::orbit::continuation::FamilyProgress;

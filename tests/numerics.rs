@@ -3,7 +3,7 @@
 
 use rubscope::analysis::lyapunov::LyapunovSettings;
 use rubscope::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
-use rubscope::analysis::rotor::{
+use rubscope::analysis::run_analyses::{
     SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
 };
 use rubscope::model::{Params, Rotor, State, radius_and_rate};

@@ -13,7 +13,3 @@ pub mod run_analyses;
 pub mod spectrum;
 pub mod sweep;
 pub mod zero_one;
-
-/// The old paths of [`point_analysis`] and [`run_analyses`], for callers outside analysis.
-pub use point_analysis as point;
-pub use run_analyses as rotor;

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use crate::analysis::k_sweep::KOmega;
-use crate::analysis::rotor::{ZERO_ONE_SAMPLES_PER_PERIOD, sample_r};
+use crate::analysis::run_analyses::{ZERO_ONE_SAMPLES_PER_PERIOD, sample_r};
 use crate::analysis::sweep::{Direction, Recording, Sweep, SweepSettings, SweepSummary};
 use crate::analysis::zero_one::{self, MsdWorkspace};
 use crate::integrate::Method;

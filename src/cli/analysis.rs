@@ -5,15 +5,16 @@ use std::path::Path;
 
 use rubscope::analysis::k_sweep::{KOmega, KPoint};
 use rubscope::analysis::lyapunov::LyapunovSettings;
-use rubscope::analysis::rotor::{
+use rubscope::analysis::run_analyses::{
     AnalysisError, SpectrumSettings, ZERO_ONE_SAMPLES_PER_PERIOD, lyapunov_of_rotor, spectrum_of_r,
     zero_one_of_r,
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, MAX_STEPS, Sweep};
+use rubscope::analysis::zero_one::settings::MAX_SAMPLES;
 use rubscope::analysis::zero_one::{self, CRange, RECOMMENDED_LEN_PER_NCUT};
 use rubscope::model::Params;
-use rubscope::preset::{MAX_SAMPLES, Preset};
+use rubscope::preset::Preset;
 use rubscope::simulate::{CancelToken, Simulation};
 
 use super::{

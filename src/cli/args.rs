@@ -220,7 +220,7 @@ pub struct ZeroOneArgs {
     #[arg(long)]
     pub cs: Option<usize>,
     /// Seed of the random c, in 0..=9223372036854775807 (2^63 − 1; default zero_one.seed).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=rubscope::preset::MAX_SEED))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=rubscope::analysis::zero_one::settings::MAX_SEED))]
     pub seed: Option<u64>,
     /// Range of c: paper (0, π) or gm2009 (π/5, 4π/5).
     #[arg(long, value_name = "paper|gm2009")]

@@ -8,7 +8,7 @@ use crate::model::{Polar, State};
 use crate::preset::Preset;
 
 /// The CSV of `rubscope orbit`: columns `t,x,y,r,rdot,theta`, one row per sample (streamed).
-pub use crate::analysis::point::{ORBIT_CSV_HEADER, orbit_csv_row};
+pub use crate::analysis::point_analysis::{ORBIT_CSV_HEADER, orbit_csv_row};
 
 /// `rubscope orbit --format json`: `preset` (as computed, `model.omega` the run's ω), `branch`
 /// (rest, up or down), `omega`, `transient_periods`, the sample arrays `t`, `x`, `y`, `r`,

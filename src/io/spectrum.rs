@@ -9,7 +9,7 @@ use crate::analysis::lyapunov::LyapunovResult;
 use crate::analysis::spectrum::{Spectrum, Window};
 use crate::preset::Preset;
 
-pub use crate::analysis::point::{SPECTRUM_CSV_HEADER, spectrum_csv_row};
+pub use crate::analysis::point_analysis::{SPECTRUM_CSV_HEADER, spectrum_csv_row};
 
 /// `rubscope spectrum --format csv`: columns `freq,freq_over_omega,amplitude`, one row per
 /// frequency bin (`freq_over_omega` is f / f_ω).

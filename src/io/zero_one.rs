@@ -7,9 +7,9 @@ use serde_json::json;
 
 use crate::analysis::k_sweep::KPoint;
 use crate::analysis::sweep::{Direction, SweepSettings};
+use crate::analysis::zero_one::ZeroOneSettings;
 use crate::analysis::zero_one::{self, ZeroOneResult};
 use crate::preset::Preset;
-use crate::preset::ZeroOneSettings;
 
 /// The columns of `zero-one --format csv`: one row per random c with K_c, and on every row the
 /// result K (the median of K_c), its [`zero_one::verdict`] and the warnings (joined by " | ", as

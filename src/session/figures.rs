@@ -5,14 +5,15 @@
 //! at the cursor, K–ω) and the caption says where they come from.
 
 use crate::analysis::poincare::section_shape;
-use crate::analysis::point::{FloquetAtPoint, OrbitData};
+use crate::analysis::point_analysis::{FloquetAtPoint, OrbitData};
 use crate::analysis::sweep::{Direction, Recording};
 use crate::figure::{Figure, paper};
 use crate::preset::Preset;
 use crate::worker::{JobKind, ORBIT_PERIODS};
 
 use super::marks::{Mark, marked, strands};
-use super::{JobState, Session, ShownBranches, motion};
+use super::{JobState, Session, ShownBranches};
+use crate::analysis::motion::motion;
 
 /// A figure of the session's data (the names `rubscope figure` takes and `E` writes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -27,7 +27,8 @@ pub mod params;
 pub mod store;
 
 use crate::analysis::atlas::{CellClass, classify};
-use crate::analysis::poincare::{Periodicity, SectionShape, section_shape};
+use crate::analysis::motion::motion;
+use crate::analysis::poincare::{Periodicity, section_shape};
 use crate::analysis::sweep::Direction;
 use crate::model::Rotor;
 use crate::orbit::{Bifurcation, BifurcationKind};
@@ -791,28 +792,5 @@ impl Session {
                 Vec::new()
             }
         }
-    }
-}
-
-/// The class of the motion as the explorer says it: "period-k", "quasi-periodic" (not periodic,
-/// λ ≈ 0, or K small while λ is not known, and the section on invariant closed curves),
-/// "chaotic" (λ > 0, or K ≈ 1), "converging slowly to period-k" (the section's |P_{n+k} − P_n|
-/// decays geometrically), else "not periodic" (the rules of [`classify`], shared with the chaos
-/// atlas; `shape` is `None` while the section's points are not known).
-pub fn motion(
-    p: Periodicity,
-    shape: Option<SectionShape>,
-    lambda: Option<f64>,
-    k: Option<f64>,
-) -> String {
-    match classify(p, shape, lambda, k) {
-        CellClass::Periodic(k) => format!("period-{k}"),
-        CellClass::QuasiPeriodic => "quasi-periodic".into(),
-        CellClass::Chaotic => "chaotic".into(),
-        _ => match (p, shape) {
-            (Periodicity::Unknown, _) => "unknown".into(),
-            (_, Some(converging @ SectionShape::Converging(_))) => converging.to_string(),
-            _ => "not periodic".into(),
-        },
     }
 }

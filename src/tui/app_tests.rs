@@ -3,9 +3,8 @@
 use super::*;
 use rubscope::analysis::atlas::AtlasRow;
 use rubscope::analysis::k_sweep::KPoint;
-use rubscope::analysis::poincare::{Periodicity, PoincareSection, SectionShape};
+use rubscope::analysis::poincare::{Periodicity, PoincareSection};
 use rubscope::analysis::sweep::{Direction, SweepStep};
-use rubscope::session::motion;
 use rubscope::worker::{FloquetAtPoint, Job, JobKind, OrbitData, Report, Ticket};
 
 fn app() -> App {
@@ -680,28 +679,10 @@ fn the_orbit_at_the_cursor_is_the_one_solved_there_once_the_analysis_has_it() {
 }
 
 #[test]
-fn the_class_tells_periodic_quasi_periodic_and_chaotic_apart() {
+fn the_cursor_names_the_motion_as_the_analysis_classes_it() {
+    // The words themselves are analysis::motion's (tested there); here: λ > 0 on a section
+    // that is not periodic is "chaotic" at the cursor.
     let np = Periodicity::NotPeriodic;
-    let torus = Some(SectionShape::InvariantCurve(1));
-    assert_eq!(
-        motion(Periodicity::Period(2), torus, Some(0.3), Some(1.0)),
-        "period-2"
-    );
-    assert_eq!(motion(np, torus, Some(0.45), Some(0.99)), "chaotic");
-    assert_eq!(motion(np, torus, Some(0.001), Some(0.02)), "quasi-periodic");
-    // λ ≈ 0 is no torus by itself.
-    assert_eq!(motion(np, None, Some(0.001), Some(0.02)), "not periodic");
-    assert_eq!(
-        motion(np, Some(SectionShape::Converging(2)), Some(-0.001), None),
-        "converging slowly to period-2"
-    );
-    assert_eq!(
-        motion(np, None, None, Some(0.97)),
-        "chaotic",
-        "K alone while λ is computing"
-    );
-    assert_eq!(motion(np, torus, None, None), "not periodic");
-    assert_eq!(motion(np, torus, Some(-0.2), None), "not periodic");
     let mut a = app();
     a.session.results.analysis.orbit = Some(OrbitData {
         omega: 3.6,
