@@ -256,7 +256,18 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     }
     let mut listed = files.clone();
     listed.push("manifest.json".into());
-    let manifest = serde_json::json!({
+    let manifest = manifest(app, completeness, &listed);
+    let text = serde_json::to_string_pretty(&manifest).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("manifest.json"), text + "\n")?;
+    files.push("manifest.json".into());
+    Ok(files)
+}
+
+/// The export's `manifest.json`: the version, whether the export is complete and what is
+/// missing, the cursor and branch, the progress of each dataset, and the `files` written.
+fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value {
+    let a = &app.session.results.analysis;
+    serde_json::json!({
         "rubscope_version": env!("CARGO_PKG_VERSION"),
         "complete": c.complete(),
         "missing": c.missing(),
@@ -270,12 +281,8 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         "analysis_complete": c.analysis,
         "orbits_complete": c.orbits,
         "atlas": c.atlas.map(|(done, total)| serde_json::json!({"rows_done": done, "rows": total})),
-        "files": listed,
-    });
-    let text = serde_json::to_string_pretty(&manifest).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join("manifest.json"), text + "\n")?;
-    files.push("manifest.json".into());
-    Ok(files)
+        "files": files,
+    })
 }
 
 /// The status line after an export.
