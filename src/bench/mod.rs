@@ -1,9 +1,10 @@
 //! Benchmarks of this machine: throughput and speed ratios, measured and returned as plain
 //! numbers ([`MachineBench`], [`atlas::AtlasBench`], the orbit solvers'
-//! [`crate::orbit::continuation::OrbitBench`]); the command line formats and prints them
+//! [`orbits::OrbitBench`]); the command line formats and prints them
 //! (`rubscope bench`, `atlas --bench`, `continue --bench`). Never a timed test.
 
 pub mod atlas;
+pub mod orbits;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -14,9 +15,9 @@ use crate::analysis::sweep::{Direction, Recording, Sweep, SweepSettings, SweepSu
 use crate::analysis::zero_one::{self, MsdWorkspace};
 use crate::integrate::Method;
 use crate::model::{Params, Rotor, System};
-use crate::orbit::continuation::OrbitBench;
 use crate::preset::Preset;
 use crate::simulate::{CancelToken, IntegratorSettings, Simulation};
+use orbits::OrbitBench;
 
 pub use atlas::AtlasBench;
 
@@ -27,7 +28,7 @@ pub struct BenchOptions {
     pub quick: bool,
     /// Also the paper's K–ω sweep (91 points).
     pub k_sweep: bool,
-    /// Also the periodic orbits ([`crate::orbit::continuation::bench_orbit`]).
+    /// Also the periodic orbits ([`crate::bench::orbits::bench_orbit`]).
     pub orbits: bool,
     /// Also the atlas ([`atlas::bench_atlas`] on one thread, then on all).
     pub atlas: bool,
@@ -342,7 +343,7 @@ pub fn run(
         step("periodic orbits (the period-1 branch, the family)");
         // The single branch runs on one thread; the family on the global pool (all cores).
         Some(
-            crate::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new())
+            crate::bench::orbits::bench_orbit(&preset.model, &CancelToken::new())
                 .map_err(|e| BenchError::Orbits(e.to_string()))?,
         )
     } else {

@@ -160,7 +160,7 @@ fn bench_text(b: &MachineBench, preset: &Preset) -> String {
 }
 
 /// The text lines of the orbit timings.
-fn orbit_lines(o: &rubscope::orbit::continuation::OrbitBench) -> Vec<String> {
+fn orbit_lines(o: &rubscope::bench::orbits::OrbitBench) -> Vec<String> {
     let events = o
         .family_bifurcations
         .iter()

@@ -355,7 +355,7 @@ pub fn floquet(args: &OrbitArgs, format: FloquetFormat, preset: &Preset) -> CliR
 /// The orbit benchmark (`rubscope continue --bench`): seconds for the period-1
 /// branch over ω ∈ [3.5, 4.6] and for the whole family over [2, 6.5].
 pub fn bench(preset: &Preset) -> CliResult<serde_json::Value> {
-    let r = rubscope::orbit::continuation::bench_orbit(&preset.model, &CancelToken::new())
+    let r = rubscope::bench::orbits::bench_orbit(&preset.model, &CancelToken::new())
         .map_err(orbit_error)?;
     Ok(serde_json::to_value(r).unwrap_or(serde_json::Value::Null))
 }

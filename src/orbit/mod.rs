@@ -20,7 +20,6 @@
 //! Every integration takes a [`CancelToken`](crate::simulate::CancelToken) and every loop has a
 //! budget ([`OrbitSettings`]), so nothing runs unbounded. No terminal code.
 
-pub mod bench;
 pub mod continuation;
 mod seeds;
 pub mod shoot;

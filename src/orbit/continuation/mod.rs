@@ -65,7 +65,6 @@ mod overlap;
 pub mod settings;
 pub mod switch;
 
-pub use super::bench::{OrbitBench, bench_orbit};
 pub use arclength::continue_branch;
 pub use branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Family};
 pub use family::{FamilyProgress, run_family};

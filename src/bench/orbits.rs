@@ -1,11 +1,13 @@
 //! The orbit benchmark: wall time of the period-1 branch over ω ∈ [3.5, 4.6] and of the whole
-//! family over [2, 6.5] (its public path `crate::orbit::continuation::bench_orbit` stays).
+//! family over [2, 6.5] (`rubscope bench --orbits`, `rubscope continue --bench`).
 
 use serde::Serialize;
 
-use super::continuation::{BifurcationKind, ContinuationSettings, continue_branch, run_family};
-use super::{OrbitError, OrbitSettings, find_orbit};
 use crate::model::Params;
+use crate::orbit::continuation::{
+    BifurcationKind, ContinuationSettings, continue_branch, run_family,
+};
+use crate::orbit::{OrbitError, OrbitSettings, find_orbit};
 use crate::simulate::CancelToken;
 
 /// Timings of the orbit solvers (seconds, wall time): the period-1 branch over ω ∈ [3.5, 4.6]
