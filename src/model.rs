@@ -797,6 +797,19 @@ impl Param {
         }
     }
 
+    /// How the explorer and the figures write it (ω, μ, γ, u, ζ, ω_s, g′).
+    pub const fn symbol(self) -> &'static str {
+        match self {
+            Param::Omega => "ω",
+            Param::Mu => "μ",
+            Param::Gamma => "γ",
+            Param::U => "u",
+            Param::Zeta => "ζ",
+            Param::OmegaS => "ω_s",
+            Param::G => "g′",
+        }
+    }
+
     /// Its position in [`Param::ALL`] (and [`Params::RANGES`]).
     pub const fn index(self) -> usize {
         match self {

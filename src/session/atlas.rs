@@ -19,6 +19,7 @@ use crate::analysis::atlas::{parameter, set_parameter};
 use crate::analysis::k_sweep::coarse_to_fine;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::sweep::Direction;
+use crate::model::Param;
 use crate::preset::Preset;
 
 /// The rows of one atlas as they arrive.
@@ -290,10 +291,8 @@ impl AtlasCursor {
 /// A parameter the explorer's atlas can put on its y axis, with its default range.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct YChoice {
-    /// The atlas's name for it (a `[model]` key).
-    pub name: &'static str,
-    /// How the explorer writes it.
-    pub symbol: &'static str,
+    /// The parameter (its name is the atlas axis's, its symbol how the explorer writes it).
+    pub param: Param,
     /// Default range: around the paper's value (μ = 0.2, γ = 0.75, u = 0.125, ζ = 0.6,
     /// g′ = 1.962), inside the admissible range.
     pub from: f64,
@@ -303,32 +302,27 @@ pub struct YChoice {
 /// The y parameters `y` cycles through, μ first.
 pub const Y_CHOICES: [YChoice; 5] = [
     YChoice {
-        name: "mu",
-        symbol: "μ",
+        param: Param::Mu,
         from: 0.0,
         to: 0.4,
     },
     YChoice {
-        name: "gamma",
-        symbol: "γ",
+        param: Param::Gamma,
         from: 0.5,
         to: 1.5,
     },
     YChoice {
-        name: "u",
-        symbol: "u",
+        param: Param::U,
         from: 0.05,
         to: 0.25,
     },
     YChoice {
-        name: "zeta",
-        symbol: "ζ",
+        param: Param::Zeta,
         from: 0.1,
         to: 1.0,
     },
     YChoice {
-        name: "g",
-        symbol: "g′",
+        param: Param::G,
         from: 0.0,
         to: 4.0,
     },
@@ -349,7 +343,7 @@ pub fn y_range(choice: &YChoice, value: f64) -> (f64, f64) {
 /// y parameter over [`y_range`] in `rows` values (both clamped to 2..=[`MAX_COLUMNS`] and
 /// 2..=[`MAX_ROWS`]).
 pub fn grid(preset: &Preset, y: &YChoice, columns: usize, rows: usize) -> AtlasGrid {
-    let value = crate::analysis::atlas::parameter(&preset.model, y.name);
+    let value = y.param.get(&preset.model);
     let (from, to) = y_range(y, value);
     AtlasGrid {
         x: Axis {
@@ -359,7 +353,7 @@ pub fn grid(preset: &Preset, y: &YChoice, columns: usize, rows: usize) -> AtlasG
             count: columns.clamp(2, MAX_COLUMNS),
         },
         y: Axis {
-            name: y.name.into(),
+            name: y.param.name().into(),
             from,
             to,
             count: rows.clamp(2, MAX_ROWS),

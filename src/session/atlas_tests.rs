@@ -86,7 +86,7 @@ fn the_cursor_maps_to_the_cells_omega_and_y_and_applies_both() {
     );
     // Another y parameter: γ, the cursor's row is γ's.
     v.next_y();
-    assert_eq!(v.choice().name, "gamma");
+    assert_eq!(v.choice().param.name(), "gamma");
     let g = v.wanted(&preset, Direction::Up).grid;
     assert_eq!(g.y.name, "gamma");
     c.place(&g, &preset);
@@ -220,7 +220,7 @@ fn switching_back_to_an_atlas_shows_its_rows_and_computes_only_the_missing() {
     };
     assert_eq!((gamma.grid.y.name.as_str(), rows.len()), ("gamma", 12));
     // Back to μ: its two rows at once, the ten others to compute.
-    while v.choice().name != "mu" {
+    while v.choice().param.name() != "mu" {
         v.next_y();
     }
     let Plan::Start { atlas, rows } = v.plan(&mut data, &mut kept, &p, Direction::Up, true) else {
@@ -286,8 +286,8 @@ fn the_y_range_contains_the_current_value_and_every_choice_is_admissible() {
     for c in &Y_CHOICES {
         let g = grid(&p, c, 50, 30);
         g.validate().unwrap();
-        let v = crate::analysis::atlas::parameter(&p.model, c.name);
-        assert!(g.y.from <= v && v <= g.y.to, "{}: {v}", c.name);
+        let v = c.param.get(&p.model);
+        assert!(g.y.from <= v && v <= g.y.to, "{}: {v}", c.param);
     }
     let g = grid(&p, mu, 1, 10_000);
     assert_eq!((g.x.count, g.y.count), (2, MAX_ROWS));
