@@ -14,6 +14,7 @@ use plotters::style::{
     Color, FontDesc, FontFamily, FontStyle, FontTransform, RGBColor, ShapeStyle, TextStyle, WHITE,
 };
 
+use super::scale;
 use super::thin::{thin_path, thin_scatter};
 use super::{Axis, Drawn, Figure, FigureError, LegendAt, Mark, Marker, Panel, Rgb, Scale};
 
@@ -124,8 +125,8 @@ pub(super) fn ticks(axis: &Axis, target: usize) -> (Vec<Tick>, Vec<f64>) {
             if mantissa == 2.5 && step < 10.0 {
                 decimals += 1;
             }
-            let first = (lo / step - 1e-9).ceil() as i64;
-            let last = (hi / step + 1e-9).floor() as i64;
+            let (first, last) = scale::multiples(lo, hi, step);
+            let (first, last) = (first as i64, last as i64);
             let major: Vec<Tick> = (first..=last)
                 .map(|k| {
                     let at = k as f64 * step;
@@ -136,8 +137,8 @@ pub(super) fn ticks(axis: &Axis, target: usize) -> (Vec<Tick>, Vec<f64>) {
                 })
                 .collect();
             let minor_step = step / f64::from(minors);
-            let mfirst = (lo / minor_step - 1e-9).ceil() as i64;
-            let mlast = (hi / minor_step + 1e-9).floor() as i64;
+            let (mfirst, mlast) = scale::multiples(lo, hi, minor_step);
+            let (mfirst, mlast) = (mfirst as i64, mlast as i64);
             let minor = (mfirst..=mlast)
                 .filter(|k| k.rem_euclid(i64::from(minors)) != 0)
                 .map(|k| k as f64 * minor_step)
@@ -620,17 +621,9 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         }
         None => (fit(root, panel, cell)?, None),
     };
-    let PanelLayout {
-        xt,
-        xminor,
-        yt,
-        yminor,
-        plot,
-        tick_h,
-    } = lay;
     let (xa, ya) = (&xa, &ya);
     let map = Map {
-        plot,
+        plot: lay.plot,
         x: xa.draw_range(),
         y: ya.draw_range(),
     };
@@ -638,49 +631,76 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
     // The data first, under the frame and ticks.
     let mut counts = Vec::with_capacity(panel.series.len());
     for s in &panel.series {
-        let colour = rgb(s.colour);
-        let canvas: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .filter_map(|&(x, y)| {
-                let (x, y) = (xa.to_draw(x)?, ya.to_draw(y)?);
-                Some((map.x(x), map.y(y)))
-            })
-            .collect();
-        let mut count = 0;
-        let (line, marker) = parts(s.mark);
-        if let Some((width, dashed)) = line {
-            let clamped: Vec<(f64, f64)> = canvas.iter().map(|&p| map.clamp(p)).collect();
-            let kept: Vec<(i32, i32)> = thin_path(&clamped, 0.5)
-                .into_iter()
-                .map(|i| px(clamped[i]))
-                .collect();
-            let style = colour.stroke_width(width);
-            if kept.len() >= 2 {
-                count = kept.len();
-                if dashed {
-                    root.draw(&DashedPathElement::new(kept, 14, 9, style))
-                        .map_err(err)?;
-                } else {
-                    root.draw(&PathElement::new(kept, style)).map_err(err)?;
-                }
-            }
-        }
-        if let Some((marker, radius)) = marker {
-            let inside: Vec<(f64, f64)> =
-                canvas.iter().copied().filter(|&p| map.inside(p)).collect();
-            let kept = thin_scatter(&inside, 1.0);
-            count = kept.len();
-            for i in kept {
-                draw_marker(root, px(inside[i]), marker, radius, colour)?;
-            }
-        }
-        counts.push(count);
+        counts.push(draw_series(root, s, xa, ya, &map)?);
     }
 
     // Frame, ticks on all four sides, tick labels left and below.
-    let black = RGBColor(0, 0, 0);
-    let frame = black.stroke_width(FRAME_WIDTH);
+    draw_frame(root, lay.plot)?;
+    draw_x_ticks(root, &lay, &map)?;
+    draw_y_ticks(root, &lay, &map)?;
+
+    // Axis labels and the title.
+    draw_axis_labels(root, panel, cell, &lay)?;
+
+    if let (Some(at), Some(size)) = (legend_at, legend_size) {
+        legend(root, panel, at, size)?;
+    }
+    Ok(counts)
+}
+
+/// Draw one series on `map` (its line clamped to the plot and thinned, its markers inside the
+/// plot thinned); how many vertices or markers were drawn.
+fn draw_series(
+    root: &Area,
+    s: &super::Series,
+    xa: &Axis,
+    ya: &Axis,
+    map: &Map,
+) -> Result<usize, FigureError> {
+    let colour = rgb(s.colour);
+    let canvas: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .filter_map(|&(x, y)| {
+            let (x, y) = (xa.to_draw(x)?, ya.to_draw(y)?);
+            Some((map.x(x), map.y(y)))
+        })
+        .collect();
+    let mut count = 0;
+    let (line, marker) = parts(s.mark);
+    if let Some((width, dashed)) = line {
+        let clamped: Vec<(f64, f64)> = canvas.iter().map(|&p| map.clamp(p)).collect();
+        let kept: Vec<(i32, i32)> = thin_path(&clamped, 0.5)
+            .into_iter()
+            .map(|i| px(clamped[i]))
+            .collect();
+        let style = colour.stroke_width(width);
+        if kept.len() >= 2 {
+            count = kept.len();
+            if dashed {
+                root.draw(&DashedPathElement::new(kept, 14, 9, style))
+                    .map_err(err)?;
+            } else {
+                root.draw(&PathElement::new(kept, style)).map_err(err)?;
+            }
+        }
+    }
+    if let Some((marker, radius)) = marker {
+        let inside: Vec<(f64, f64)> = canvas.iter().copied().filter(|&p| map.inside(p)).collect();
+        let kept = thin_scatter(&inside, 1.0);
+        count = kept.len();
+        for i in kept {
+            draw_marker(root, px(inside[i]), marker, radius, colour)?;
+        }
+    }
+    Ok(count)
+}
+
+const BLACK: RGBColor = RGBColor(0, 0, 0);
+
+/// The box around the plot.
+fn draw_frame(root: &Area, plot: Rect) -> Result<(), FigureError> {
+    let frame = BLACK.stroke_width(FRAME_WIDTH);
     root.draw(&PathElement::new(
         vec![
             (plot.x0, plot.y0),
@@ -691,13 +711,19 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         ],
         frame,
     ))
-    .map_err(err)?;
-    let tick_style = black.stroke_width(FRAME_WIDTH);
+    .map_err(err)
+}
+
+/// The x ticks, inward from the bottom and the top (majors then minors), then their labels below.
+fn draw_x_ticks(root: &Area, lay: &PanelLayout, map: &Map) -> Result<(), FigureError> {
+    let plot = lay.plot;
+    let tick_style = BLACK.stroke_width(FRAME_WIDTH);
     let xlabel = text_style(TICK_FONT, HPos::Center, VPos::Top);
-    for (at, len) in xt
+    for (at, len) in lay
+        .xt
         .iter()
         .map(|t| (t.at, MAJOR_TICK))
-        .chain(xminor.iter().map(|&m| (m, MINOR_TICK)))
+        .chain(lay.xminor.iter().map(|&m| (m, MINOR_TICK)))
     {
         let x = map.x(at).round() as i32;
         root.draw(&PathElement::new(
@@ -711,7 +737,7 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         ))
         .map_err(err)?;
     }
-    for t in &xt {
+    for t in &lay.xt {
         let x = map.x(t.at).round() as i32;
         root.draw(&Text::new(
             t.label.clone(),
@@ -720,11 +746,19 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         ))
         .map_err(err)?;
     }
+    Ok(())
+}
+
+/// The y ticks, inward from the left and the right (majors then minors), then their labels left.
+fn draw_y_ticks(root: &Area, lay: &PanelLayout, map: &Map) -> Result<(), FigureError> {
+    let plot = lay.plot;
+    let tick_style = BLACK.stroke_width(FRAME_WIDTH);
     let ylabel = text_style(TICK_FONT, HPos::Right, VPos::Center);
-    for (at, len) in yt
+    for (at, len) in lay
+        .yt
         .iter()
         .map(|t| (t.at, MAJOR_TICK))
-        .chain(yminor.iter().map(|&m| (m, MINOR_TICK)))
+        .chain(lay.yminor.iter().map(|&m| (m, MINOR_TICK)))
     {
         let y = map.y(at).round() as i32;
         root.draw(&PathElement::new(
@@ -738,7 +772,7 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         ))
         .map_err(err)?;
     }
-    for t in &yt {
+    for t in &lay.yt {
         let y = map.y(t.at).round() as i32;
         root.draw(&Text::new(
             t.label.clone(),
@@ -747,8 +781,17 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         ))
         .map_err(err)?;
     }
+    Ok(())
+}
 
-    // Axis labels and the title.
+/// The x label below the tick labels, the y label rotated at the cell's left, the title above.
+fn draw_axis_labels(
+    root: &Area,
+    panel: &Panel,
+    cell: Rect,
+    lay: &PanelLayout,
+) -> Result<(), FigureError> {
+    let (plot, tick_h) = (lay.plot, lay.tick_h);
     root.draw(&Text::new(
         panel.x.label.clone(),
         ((plot.x0 + plot.x1) / 2, plot.y1 + GAP + tick_h + GAP),
@@ -756,7 +799,7 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
     ))
     .map_err(err)?;
     let rotated = TextStyle::from(font(LABEL_FONT).transform(FontTransform::Rotate270))
-        .color(&black)
+        .color(&BLACK)
         .pos(Pos::new(HPos::Center, VPos::Top));
     root.draw(&Text::new(
         panel.y.label.clone(),
@@ -769,12 +812,7 @@ fn draw_panel(root: &Area, panel: &Panel, cell: Rect) -> Result<Vec<usize>, Figu
         (plot.x0, cell.y0 + PAD),
         text_style(TITLE_FONT, HPos::Left, VPos::Top),
     ))
-    .map_err(err)?;
-
-    if let (Some(at), Some(size)) = (legend_at, legend_size) {
-        legend(root, panel, at, size)?;
-    }
-    Ok(counts)
+    .map_err(err)
 }
 
 fn draw_marker(

@@ -17,6 +17,7 @@
 mod draw;
 pub mod paper;
 mod raster;
+pub mod scale;
 mod thin;
 
 use std::path::Path;

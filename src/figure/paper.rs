@@ -101,18 +101,10 @@ const CASES: [Rgb; 3] = [BLUE, ORANGE, VERMILION];
 /// The spectrum's frequency axis ends here (multiples of ω/2π), as in the explorer.
 pub const SPECTRUM_F_MAX: f64 = 4.0;
 
-/// (lo, hi) of `values` widened by `pad` of the span on each side; None if there are none.
+/// (lo, hi) of `values` widened by `pad` of the span on each side (a flat range by `pad` of
+/// |lo|, at least 10⁻⁹); None if there are none.
 pub fn extent(values: impl Iterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if lo > hi {
-        return None;
-    }
-    let span = if hi > lo { hi - lo } else { lo.abs().max(1e-9) };
-    Some((lo - pad * span, hi + pad * span))
+    super::scale::padded_range(values, pad, |lo| pad * lo.abs().max(1e-9))
 }
 
 /// The least-squares line M ≈ a·n + b through (n, M_c(n)), as (a, b) — the paper's Fig. 4c
@@ -235,8 +227,25 @@ pub fn bifurcation_panel(
         0.04,
     )
     .unwrap_or((0.0, 1.2));
-    let mut series = vec![
-        // Down under up: where both agree a dot sits in a ring.
+    let mut series = sweep_series(up, down);
+    series.extend(strand_series(overlay.strands));
+    if let Some(w) = overlay.cursor {
+        series.push(cursor_series(w, (r0, r1)));
+    }
+    series.extend(mark_series(overlay.marks, omega_range));
+    Panel {
+        title: "Bifurcation diagram".into(),
+        x: Axis::linear("ω", omega_range.0, omega_range.1),
+        y: Axis::linear("r at t₀ + kT", r0, r1),
+        series,
+        legend: LegendAt::LowerLeft,
+        equal_scale: false,
+    }
+}
+
+/// The two sweeps: down (rings) under up (dots), so that where both agree a dot sits in a ring.
+fn sweep_series(up: &[(f64, f64)], down: &[(f64, f64)]) -> Vec<Series> {
+    vec![
         Series {
             label: Some("down sweep (ω decreasing)".into()),
             points: down.to_vec(),
@@ -255,10 +264,15 @@ pub fn bifurcation_panel(
             },
             colour: BLUE,
         },
-    ];
-    // One legend entry per stability, on its first run.
+    ]
+}
+
+/// The continued orbits' strands, stable solid and unstable dashed, with one legend entry per
+/// stability, on its first run.
+fn strand_series(strands: &[(bool, Vec<(f64, f64)>)]) -> Vec<Series> {
     let mut labelled = [false; 2];
-    for (stable, points) in overlay.strands {
+    let mut series = Vec::with_capacity(strands.len());
+    for (stable, points) in strands {
         let first = !std::mem::replace(&mut labelled[usize::from(*stable)], true);
         series.push(Series {
             label: first.then(|| {
@@ -276,23 +290,31 @@ pub fn bifurcation_panel(
             colour: BLACK,
         });
     }
-    if let Some(w) = overlay.cursor {
-        series.push(Series {
-            label: Some(format!("cursor ω = {}", short(w, 4))),
-            points: vec![(w, r0 - (r1 - r0)), (w, r1 + (r1 - r0))],
-            mark: Mark::Line {
-                width: 2,
-                dashed: true,
-            },
-            colour: GREY,
-        });
+    series
+}
+
+/// The cursor at ω = `w`: a grey dashed vertical line reaching past `(r0, r1)` on both sides.
+fn cursor_series(w: f64, (r0, r1): (f64, f64)) -> Series {
+    Series {
+        label: Some(format!("cursor ω = {}", short(w, 4))),
+        points: vec![(w, r0 - (r1 - r0)), (w, r1 + (r1 - r0))],
+        mark: Mark::Line {
+            width: 2,
+            dashed: true,
+        },
+        colour: GREY,
     }
+}
+
+/// The located bifurcations inside `omega_range`: one series per marked kind that has any, in
+/// [`MARKED_KINDS`] order.
+fn mark_series(marks: &[(BifurcationKind, f64, f64)], omega_range: (f64, f64)) -> Vec<Series> {
+    let mut series = Vec::new();
     for kind in MARKED_KINDS {
         let Some((marker, colour, label)) = bifurcation_mark(kind) else {
             continue;
         };
-        let points: Vec<(f64, f64)> = overlay
-            .marks
+        let points: Vec<(f64, f64)> = marks
             .iter()
             .filter(|m| m.0 == kind && m.1 >= omega_range.0 && m.1 <= omega_range.1)
             .map(|m| (m.1, m.2))
@@ -306,14 +328,7 @@ pub fn bifurcation_panel(
             });
         }
     }
-    Panel {
-        title: "Bifurcation diagram".into(),
-        x: Axis::linear("ω", omega_range.0, omega_range.1),
-        y: Axis::linear("r at t₀ + kT", r0, r1),
-        series,
-        legend: LegendAt::LowerLeft,
-        equal_scale: false,
-    }
+    series
 }
 
 /// The bifurcation kinds that get a mark, in legend order.

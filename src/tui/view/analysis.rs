@@ -277,6 +277,18 @@ fn spectrum(s: &SpectrumData, pal: Palette, area: Rect, buf: &mut Buffer) {
 
 /// The p–q walk beside M_c(n), the first warning underneath.
 fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
+    let Some(area) = put_warning(z, pal, area, buf) else {
+        return;
+    };
+    let [left, right] =
+        Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(area);
+    walk(z, pal, left, buf);
+    msd(z, pal, right, buf);
+}
+
+/// The first warning: centred in `area` when there is nothing to plot (None: nothing more to
+/// draw), else on the bottom row when there is room; the area left for the plots.
+fn put_warning(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) -> Option<Rect> {
     let mut area = area;
     if let Some(w) = z.warnings.first() {
         if z.pq.is_empty() && z.mc.is_empty() {
@@ -291,7 +303,7 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
                     },
                     buf,
                 );
-            return;
+            return None;
         }
         if area.height > 6 {
             area.height -= 1;
@@ -305,8 +317,11 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
             );
         }
     }
-    let [left, right] =
-        Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(area);
+    Some(area)
+}
+
+/// The p–q walk.
+fn walk(z: &ZeroOneData, pal: Palette, left: Rect, buf: &mut Buffer) {
     let (px0, px1) = plot::extent(z.pq.iter().map(|p| p.0), 0.05).unwrap_or((-1.0, 1.0));
     let (py0, py1) = plot::extent(z.pq.iter().map(|p| p.1), 0.05).unwrap_or((-1.0, 1.0));
     let walk = Plot {
@@ -323,8 +338,11 @@ fn zero_one(z: &ZeroOneData, pal: Palette, area: Rect, buf: &mut Buffer) {
             color: ink,
         });
     });
-    // Right: M_c(n) with its least-squares line (the paper's Fig. 4c) and, when there is room,
-    // K′_c(n) = ln M_c(n) / ln n below it (Fig. 4d).
+}
+
+/// M_c(n) with its least-squares line (the paper's Fig. 4c) and, when there is room,
+/// K′_c(n) = ln M_c(n) / ln n below it (Fig. 4d).
+fn msd(z: &ZeroOneData, pal: Palette, right: Rect, buf: &mut Buffer) {
     let (msd_area, kc_area) = if right.height >= 14 {
         let [a, b] =
             Layout::vertical([Constraint::Percentage(60), Constraint::Percentage(40)]).areas(right);

@@ -336,6 +336,36 @@ impl AtlasMap<'_> {
         let cols = usize::from(map.width).min(gx.count);
         let rows = (usize::from(map.height) * per_char).min(gy.count);
         let text_rows = rows.div_ceil(per_char);
+        self.put_cells(map, (cols, rows, per_char), buf);
+        let plain = Style::default();
+        let y_name = self.name(gy);
+        let label_x = area.x + text_width(y_name) + 1;
+        let label_w = usize::from(left.saturating_sub(text_width(y_name) + 1));
+        buf.set_string(area.x, map.y, y_name, plain);
+        buf.set_stringn(label_x, map.y, label(gy.to), label_w, plain);
+        let bottom_row = map.y + text_rows.saturating_sub(1) as u16;
+        buf.set_stringn(label_x, bottom_row, label(gy.from), label_w, plain);
+        if let Some((t, text)) = middle {
+            buf.set_stringn(label_x, map.y + t, text, label_w, plain);
+        }
+        let axis_y = map.y + text_rows as u16;
+        self.x_labels(map.x, axis_y, cols, map.width, buf);
+        for (k, line) in legend.iter().enumerate() {
+            buf.set_line(area.x, axis_y + 1 + k as u16, line, area.width);
+        }
+    }
+
+    /// The map's cells: `cols` screen columns and `rows` grid rows (`per_char` a character row)
+    /// from the top-left of `map`, each a class's colour (two, with half blocks), `·` pending,
+    /// or its letter without colour; the cursor a reversed `+`.
+    fn put_cells(
+        &self,
+        map: Rect,
+        (cols, rows, per_char): (usize, usize, usize),
+        buf: &mut Buffer,
+    ) {
+        let (gx, gy) = (&self.grid.x, &self.grid.y);
+        let text_rows = rows.div_ceil(per_char);
         let cursor_at = self.cursor.map(|(ci, cj)| {
             // The screen slot that shows the cursor's cell (the nearest one).
             let col = (0..cols)
@@ -396,22 +426,6 @@ impl AtlasMap<'_> {
                         .set_style(Style::default());
                 }
             }
-        }
-        let plain = Style::default();
-        let y_name = self.name(gy);
-        let label_x = area.x + text_width(y_name) + 1;
-        let label_w = usize::from(left.saturating_sub(text_width(y_name) + 1));
-        buf.set_string(area.x, map.y, y_name, plain);
-        buf.set_stringn(label_x, map.y, label(gy.to), label_w, plain);
-        let bottom_row = map.y + text_rows.saturating_sub(1) as u16;
-        buf.set_stringn(label_x, bottom_row, label(gy.from), label_w, plain);
-        if let Some((t, text)) = middle {
-            buf.set_stringn(label_x, map.y + t, text, label_w, plain);
-        }
-        let axis_y = map.y + text_rows as u16;
-        self.x_labels(map.x, axis_y, cols, map.width, buf);
-        for (k, line) in legend.iter().enumerate() {
-            buf.set_line(area.x, axis_y + 1 + k as u16, line, area.width);
         }
     }
 

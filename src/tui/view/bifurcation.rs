@@ -35,7 +35,6 @@ pub struct BifurcationPanel<'a> {
 pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(panel.theme);
     let level = panel.level;
-    let (lo, hi) = level.range();
     let empty = Vec::new();
     let shown = |d: Direction| {
         if panel.shown.shows(d) {
@@ -48,6 +47,55 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
     // Without colour the branches are told apart by marker: up in the plot's marker, down in the
     // bold one, drawn only where it differs from up (elsewhere the two coincide).
     let mono_both = !panel.theme.color && panel.shown == ShownBranches::Both;
+    // The continued periodic orbits, once computed, and their located bifurcations.
+    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match level.family.as_ref() {
+        Some(f) => (&f.branches, f.bifurcations.iter().map(Mark::from).collect()),
+        None => (&[], Vec::new()),
+    };
+    let titles = titles(panel, pal, (up, down), mono_both, branches, &marks);
+    let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
+    let mut inner = block.inner(area);
+    block.render(area, buf);
+    if inner.is_empty() {
+        return;
+    }
+    if let JobState::Failed(msg) = panel.job {
+        plot::put(
+            buf,
+            inner.x,
+            inner.y,
+            &format!("sweep failed: {msg}"),
+            inner.width,
+            pal.error(),
+        );
+        inner.y += 1;
+        inner.height -= 1;
+    }
+    let canvas = draw_diagram(
+        panel,
+        pal,
+        (up, down),
+        mono_both,
+        (branches, &marks),
+        inner,
+        buf,
+    );
+    put_progress(panel, pal, (up, down), canvas, buf);
+}
+
+/// The title candidates, widest first: (name, zoom shown, orbit legend: (without "orbits",
+/// [line styles, marks])); the first that fits wins, so a narrow panel drops whole items (the
+/// zoom, the line styles, the marks), never the word of a glyph it keeps (the help names them
+/// all).
+fn titles(
+    panel: &BifurcationPanel,
+    pal: Palette,
+    (up, down): (&Vec<(f64, f64)>, &Vec<(f64, f64)>),
+    mono_both: bool,
+    branches: &[OrbitBranch],
+    marks: &[Mark],
+) -> [Line<'static>; 8] {
+    let (lo, hi) = panel.level.range();
     let legend = |d: Direction, color, pts: &Vec<(f64, f64)>| -> Vec<Span<'static>> {
         if !panel.shown.shows(d) {
             return Vec::new();
@@ -74,15 +122,7 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
             Style::default().add_modifier(Modifier::BOLD),
         )
     });
-    // The continued periodic orbits, once computed, and their located bifurcations.
-    let (branches, marks): (&[OrbitBranch], Vec<Mark>) = match level.family.as_ref() {
-        Some(f) => (&f.branches, f.bifurcations.iter().map(Mark::from).collect()),
-        None => (&[], Vec::new()),
-    };
-    let orbit_legend = |short, parts| orbits::legend(branches, &marks, (lo, hi), pal, short, parts);
-    // (name, zoom shown, orbit legend: (without "orbits", [line styles, marks])); the first that
-    // fits wins, so a narrow panel drops whole items (the zoom, the line styles, the marks),
-    // never the word of a glyph it keeps (the help names them all).
+    let orbit_legend = |short, parts| orbits::legend(branches, marks, (lo, hi), pal, short, parts);
     let title = |name: &'static str, with_zoom: bool, orbit: Option<(bool, [bool; 2])>| {
         let mut spans = vec![Span::raw(name)];
         spans.extend(legend(Direction::Up, UP, up));
@@ -96,7 +136,7 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
         Line::from(spans)
     };
     let all = [true, true];
-    let titles = [
+    [
         title("Bifurcation diagram r(ω)", true, Some((false, all))),
         title("Bifurcation diagram", true, Some((false, all))),
         title("Bifurcation", true, Some((false, all))),
@@ -105,26 +145,22 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
         title("Bifurcation", false, Some((true, [false, true]))),
         title("Bifurcation", false, Some((true, [true, false]))),
         title("Bifurcation", false, None),
-    ];
-    let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
-    let mut inner = block.inner(area);
-    block.render(area, buf);
-    if inner.is_empty() {
-        return;
-    }
-    if let JobState::Failed(msg) = panel.job {
-        plot::put(
-            buf,
-            inner.x,
-            inner.y,
-            &format!("sweep failed: {msg}"),
-            inner.width,
-            pal.error(),
-        );
-        inner.y += 1;
-        inner.height -= 1;
-    }
+    ]
+}
 
+/// The sweeps (down, without colour, only where it differs from up), the continued orbits and
+/// their marks on a plot in `inner`; the canvas's area.
+fn draw_diagram(
+    panel: &BifurcationPanel,
+    pal: Palette,
+    (up, down): (&Vec<(f64, f64)>, &Vec<(f64, f64)>),
+    mono_both: bool,
+    (branches, marks): (&[OrbitBranch], &[Mark]),
+    inner: Rect,
+    buf: &mut Buffer,
+) -> Rect {
+    let level = panel.level;
+    let (lo, hi) = level.range();
     let inside = |p: &&(f64, f64)| p.0 >= lo && p.0 <= hi;
     let (y_lo, y_hi) = plot::extent(
         up.iter()
@@ -168,8 +204,19 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
     if !panel.theme.color {
         orbits::put_strands(buf, canvas, &plot, branches);
     }
-    orbits::put_marks(buf, canvas, &plot, &marks);
+    orbits::put_marks(buf, canvas, &plot, marks);
+    canvas
+}
 
+/// While the sweeps are computing: the progress in the middle of an empty diagram, or which
+/// one is still computing in the top-right corner.
+fn put_progress(
+    panel: &BifurcationPanel,
+    pal: Palette,
+    (up, down): (&Vec<(f64, f64)>, &Vec<(f64, f64)>),
+    canvas: Rect,
+    buf: &mut Buffer,
+) {
     if up.is_empty() && down.is_empty() {
         let progress = match panel.job {
             JobState::Running { done, total, .. } if *total > 0 => {

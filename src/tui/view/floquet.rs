@@ -81,49 +81,9 @@ pub(super) fn render(
         (area, None)
     };
     let mu = &point.multipliers;
-    let biggest = mu
-        .iter()
-        .map(|m| m[0].hypot(m[1]))
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
-    let reach = (1.1 * biggest).clamp(MIN_REACH, MAX_REACH);
-    let mut plot = Plot {
-        x: Axis::new("Re", -reach, reach),
-        y: Axis::new("Im", -reach, reach),
-        palette: pal,
-        cursor: None,
-    };
-    // Twice: the label widths depend on the bounds, the bounds on the canvas size.
-    for _ in 0..2 {
-        let (xb, yb) = square(plot.canvas_area(plot_area), pal.marker, reach);
-        plot.x = Axis::new("Re", xb[0], xb[1]);
-        plot.y = Axis::new("Im", yb[0], yb[1]);
-    }
-    // Inside the drawn box (a multiplier beyond it sits on the edge, in its direction).
+    let plot = square_plot(mu, pal, plot_area);
     let (xb, yb) = (plot.x.bounds, plot.y.bounds);
-    let shown: Vec<(f64, f64)> = mu
-        .iter()
-        .filter(|m| m[0].is_finite() && m[1].is_finite())
-        .map(|m| {
-            let (x, y) = (m[0], m[1]);
-            let s = [
-                1.0,
-                if x != 0.0 {
-                    xb[1] / x.abs()
-                } else {
-                    f64::INFINITY
-                },
-                if y != 0.0 {
-                    yb[1] / y.abs()
-                } else {
-                    f64::INFINITY
-                },
-            ]
-            .into_iter()
-            .fold(f64::INFINITY, f64::min);
-            (x * s, y * s)
-        })
-        .collect();
+    let shown = on_edge(mu, (xb, yb));
     let (circle, faint, dots) = (
         pal.ink(super::orbits::ORBIT),
         pal.ink(plot::FAINT),
@@ -147,9 +107,72 @@ pub(super) fn render(
         ctx.marker(pal.bold_marker());
         ctx.draw(&Points::new(&shown, dots));
     });
-    let Some(list) = list_area else {
-        return;
+    if let Some(list) = list_area {
+        put_list(point, solved, cursor, pal, list, buf);
+    }
+}
+
+/// The plot of the complex plane around the multipliers `mu`, Re and Im to one scale on the
+/// canvas in `plot_area`, reaching [`MIN_REACH`] to [`MAX_REACH`] from 0.
+fn square_plot(mu: &[[f64; 2]], pal: Palette, plot_area: Rect) -> Plot<'static> {
+    let biggest = mu
+        .iter()
+        .map(|m| m[0].hypot(m[1]))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let reach = (1.1 * biggest).clamp(MIN_REACH, MAX_REACH);
+    let mut plot = Plot {
+        x: Axis::new("Re", -reach, reach),
+        y: Axis::new("Im", -reach, reach),
+        palette: pal,
+        cursor: None,
     };
+    // Twice: the label widths depend on the bounds, the bounds on the canvas size.
+    for _ in 0..2 {
+        let (xb, yb) = square(plot.canvas_area(plot_area), pal.marker, reach);
+        plot.x = Axis::new("Re", xb[0], xb[1]);
+        plot.y = Axis::new("Im", yb[0], yb[1]);
+    }
+    plot
+}
+
+/// The finite multipliers inside the drawn box `(xb, yb)` (symmetric about 0): a multiplier
+/// beyond it is pulled onto the edge, in its direction.
+fn on_edge(mu: &[[f64; 2]], (xb, yb): ([f64; 2], [f64; 2])) -> Vec<(f64, f64)> {
+    mu.iter()
+        .filter(|m| m[0].is_finite() && m[1].is_finite())
+        .map(|m| {
+            let (x, y) = (m[0], m[1]);
+            let s = [
+                1.0,
+                if x != 0.0 {
+                    xb[1] / x.abs()
+                } else {
+                    f64::INFINITY
+                },
+                if y != 0.0 {
+                    yb[1] / y.abs()
+                } else {
+                    f64::INFINITY
+                },
+            ]
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+            (x * s, y * s)
+        })
+        .collect()
+}
+
+/// The multipliers as numbers, the verdict, and where the orbit comes from, in `list`.
+fn put_list(
+    point: &BranchPoint,
+    solved: bool,
+    cursor: f64,
+    pal: Palette,
+    list: Rect,
+    buf: &mut Buffer,
+) {
+    let mu = &point.multipliers;
     let bold = ratatui::style::Style::default().add_modifier(Modifier::BOLD);
     let mut y = list.y;
     let mut line = |text: &str, style| {

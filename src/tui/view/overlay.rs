@@ -75,18 +75,7 @@ pub(super) const MARKS: [(&str, &str); 6] = [
 /// the typing section go first: their keys are in the footer while they are open.
 pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(theme);
-    // The keys of the screen the help was opened on: the main screen's or the atlas's.
-    let screen = if atlas {
-        ("Chaos atlas", keys::ATLAS)
-    } else {
-        ("Main screen", keys::NORMAL)
-    };
-    let all: [(&'static str, Vec<(&'static str, &'static str)>); 4] = [
-        (screen.0, entries(screen.1)),
-        ("Marks", MARKS.to_vec()),
-        ("Typing a value", entries(keys::EDITING)),
-        ("Preset list", entries(keys::PICKER)),
-    ];
+    let all = help_sections(atlas);
     let label_w = all
         .iter()
         .flat_map(|(_, t)| t.iter())
@@ -94,78 +83,14 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
         .max()
         .unwrap_or(0)
         + 1;
-    let items = |sections: usize, blanks: bool| -> Vec<Item> {
-        let mut v = Vec::new();
-        for (i, (name, table)) in all.iter().take(sections).enumerate() {
-            if i > 0 && blanks {
-                v.push(Item::Blank);
-            }
-            v.push(Item::Header(name));
-            v.extend(table.iter().map(|&(l, h)| Item::Entry(l, h)));
-        }
-        v
-    };
-    let height_of = |item: &Item, col_w: u16| -> u16 {
-        match item {
-            Item::Entry(_, help) => {
-                let n = wrap(help, col_w.saturating_sub(label_w).max(8)).len();
-                u16::try_from(n.max(1)).unwrap_or(u16::MAX)
-            }
-            _ => 1,
-        }
-    };
-    // Columns: the fewest (each at least 34 wide) that fit in the box, with blank lines between
-    // sections if they fit too.
-    let inner_w = area.width.saturating_sub(2);
-    let inner_h = area.height.saturating_sub(2);
-    let mut choice = None;
-    'search: for (sections, blanks) in [(4, true), (4, false), (3, false), (2, false)] {
-        for n in 1..=3u16 {
-            let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
-            if col_w < 34 && n > 1 {
-                break;
-            }
-            let its = items(sections, blanks);
-            let cols = flow(&its, col_w, inner_h, n, &height_of);
-            if let Some(cols) = cols {
-                choice = Some((its, cols, n, col_w));
-                break 'search;
-            }
-        }
-    }
-    let (its, cols, n, col_w) = match choice {
-        Some(c) => c,
-        None => {
-            // Does not fit: as many columns as the width allows, cut at the bottom.
-            let n = (inner_w / 36).clamp(1, 3);
-            let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
-            let its = items(2, false);
-            let cols = flow(&its, col_w, u16::MAX, n, &height_of).unwrap_or_default();
-            (its, cols, n, col_w)
-        }
-    };
+    let height_of = |item: &Item, col_w: u16| -> u16 { item_height(item, col_w, label_w) };
+    let (its, cols, n, col_w) = columns(&all, area, &height_of);
     let used_h = cols
         .iter()
         .map(|c| c.iter().map(|&i| height_of(&its[i], col_w)).sum::<u16>())
         .max()
         .unwrap_or(0);
-    // As wide as the longest line needs (per column; a line that wraps takes the column), so
-    // the box covers no more of the screen than its text.
-    let longest = its
-        .iter()
-        .map(|it| match it {
-            Item::Entry(_, help) => label_w + width(help),
-            Item::Header(h) => width(h),
-            Item::Blank => 0,
-        })
-        .max()
-        .unwrap_or(0);
-    let (box_w, col_w) = if n == 1 {
-        (longest.min(inner_w) + 2, col_w)
-    } else {
-        let line_w = longest.min(col_w);
-        ((line_w * n + 2 * (n - 1) + 2).min(area.width), line_w)
-    };
+    let (box_w, col_w) = box_width(&its, label_w, area, n, col_w);
     let r = boxed(area, box_w, used_h + 2, buf);
     let block = Block::bordered()
         .title(Line::from(" Keys ").style(Style::default().add_modifier(Modifier::BOLD)))
@@ -186,47 +111,162 @@ pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
             if y >= inner.bottom() {
                 break;
             }
-            match &its[i] {
-                Item::Blank => y += 1,
-                Item::Header(h) => {
-                    put(
-                        buf,
-                        x,
-                        y,
-                        h,
-                        w,
-                        Style::default().add_modifier(Modifier::BOLD | Modifier::UNDERLINED),
-                    );
-                    y += 1;
-                }
-                Item::Entry(label, help) => {
-                    put(
-                        buf,
-                        x,
-                        y,
-                        label,
-                        w,
-                        pal.fg(plot::UP).add_modifier(Modifier::BOLD),
-                    );
-                    let help_x = x + label_w.min(w);
-                    for line in wrap(help, w.saturating_sub(label_w).max(8)) {
-                        if y >= inner.bottom() {
-                            break;
-                        }
-                        put(
-                            buf,
-                            help_x,
-                            y,
-                            &line,
-                            (x + w).saturating_sub(help_x),
-                            Style::default(),
-                        );
-                        y += 1;
-                    }
-                }
+            y = put_item(buf, &its[i], (x, y), w, label_w, inner.bottom(), pal);
+        }
+    }
+}
+
+/// A section of the help: its name and its (label, help) rows.
+type Section = (&'static str, Vec<(&'static str, &'static str)>);
+
+/// The help's sections, in order: the keys of the screen the help was opened on (the main
+/// screen's or the atlas's), the marks, typing a value, the preset list.
+fn help_sections(atlas: bool) -> [Section; 4] {
+    let screen = if atlas {
+        ("Chaos atlas", keys::ATLAS)
+    } else {
+        ("Main screen", keys::NORMAL)
+    };
+    [
+        (screen.0, entries(screen.1)),
+        ("Marks", MARKS.to_vec()),
+        ("Typing a value", entries(keys::EDITING)),
+        ("Preset list", entries(keys::PICKER)),
+    ]
+}
+
+/// The help flow of the first `sections` sections, with a blank line between them if `blanks`.
+fn items(all: &[Section], sections: usize, blanks: bool) -> Vec<Item> {
+    let mut v = Vec::new();
+    for (i, (name, table)) in all.iter().take(sections).enumerate() {
+        if i > 0 && blanks {
+            v.push(Item::Blank);
+        }
+        v.push(Item::Header(name));
+        v.extend(table.iter().map(|&(l, h)| Item::Entry(l, h)));
+    }
+    v
+}
+
+/// How many rows `item` takes in a column `col_w` wide whose labels take `label_w`.
+fn item_height(item: &Item, col_w: u16, label_w: u16) -> u16 {
+    match item {
+        Item::Entry(_, help) => {
+            let n = wrap(help, col_w.saturating_sub(label_w).max(8)).len();
+            u16::try_from(n.max(1)).unwrap_or(u16::MAX)
+        }
+        _ => 1,
+    }
+}
+
+/// The help flows tried in turn, (sections, blank lines between them): all with blanks, all
+/// without, then dropping the preset list's and the typing section (their keys are in the
+/// footer while they are open).
+const FLOWS: [(usize, bool); 4] = [(4, true), (4, false), (3, false), (2, false)];
+
+/// The items shown, their columns (indices into the items), the number of columns and their
+/// width: the first flow of [`FLOWS`] that fits in the fewest columns (each at least 34 wide,
+/// up to three), else the first two sections in as many columns as the width allows, cut at
+/// the bottom.
+fn columns(
+    all: &[Section],
+    area: Rect,
+    height_of: &impl Fn(&Item, u16) -> u16,
+) -> (Vec<Item>, Vec<Vec<usize>>, u16, u16) {
+    let inner_w = area.width.saturating_sub(2);
+    let inner_h = area.height.saturating_sub(2);
+    for (sections, blanks) in FLOWS {
+        for n in 1..=3u16 {
+            let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
+            if col_w < 34 && n > 1 {
+                break;
+            }
+            let its = items(all, sections, blanks);
+            let cols = flow(&its, col_w, inner_h, n, height_of);
+            if let Some(cols) = cols {
+                return (its, cols, n, col_w);
             }
         }
     }
+    // Does not fit: as many columns as the width allows, cut at the bottom.
+    let n = (inner_w / 36).clamp(1, 3);
+    let col_w = (inner_w.saturating_sub(2 * (n - 1))) / n;
+    let its = items(all, 2, false);
+    let cols = flow(&its, col_w, u16::MAX, n, height_of).unwrap_or_default();
+    (its, cols, n, col_w)
+}
+
+/// The box's width and the columns' width: as wide as the longest line needs (per column; a
+/// line that wraps takes the column), so the box covers no more of the screen than its text.
+fn box_width(its: &[Item], label_w: u16, area: Rect, n: u16, col_w: u16) -> (u16, u16) {
+    let inner_w = area.width.saturating_sub(2);
+    let longest = its
+        .iter()
+        .map(|it| match it {
+            Item::Entry(_, help) => label_w + width(help),
+            Item::Header(h) => width(h),
+            Item::Blank => 0,
+        })
+        .max()
+        .unwrap_or(0);
+    if n == 1 {
+        (longest.min(inner_w) + 2, col_w)
+    } else {
+        let line_w = longest.min(col_w);
+        ((line_w * n + 2 * (n - 1) + 2).min(area.width), line_w)
+    }
+}
+
+/// Write one item at (x, y) in a column `w` wide, not below `bottom`; the row after it.
+fn put_item(
+    buf: &mut Buffer,
+    item: &Item,
+    (x, mut y): (u16, u16),
+    w: u16,
+    label_w: u16,
+    bottom: u16,
+    pal: Palette,
+) -> u16 {
+    match item {
+        Item::Blank => y += 1,
+        Item::Header(h) => {
+            put(
+                buf,
+                x,
+                y,
+                h,
+                w,
+                Style::default().add_modifier(Modifier::BOLD | Modifier::UNDERLINED),
+            );
+            y += 1;
+        }
+        Item::Entry(label, help) => {
+            put(
+                buf,
+                x,
+                y,
+                label,
+                w,
+                pal.fg(plot::UP).add_modifier(Modifier::BOLD),
+            );
+            let help_x = x + label_w.min(w);
+            for line in wrap(help, w.saturating_sub(label_w).max(8)) {
+                if y >= bottom {
+                    break;
+                }
+                put(
+                    buf,
+                    help_x,
+                    y,
+                    &line,
+                    (x + w).saturating_sub(help_x),
+                    Style::default(),
+                );
+                y += 1;
+            }
+        }
+    }
+    y
 }
 
 /// The (label, help) of each binding of a key table.

@@ -68,10 +68,28 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
         return;
     }
     let w = inner.width;
+    let Some(mut y) = put_param_rows(panel, inner, buf) else {
+        return;
+    };
+    let room = usize::from(inner.bottom().saturating_sub(y));
+    let lines = status_block(panel, w, pal, room);
+    for line in &lines {
+        if y >= inner.bottom() {
+            return;
+        }
+        plot::put_line(buf, inner.x, y, line, w);
+        y += 1;
+    }
+}
+
+/// One row per parameter from the top of `inner` (the selected one reversed, the one being
+/// edited as its editor); the row under them, or None when they filled `inner`.
+fn put_param_rows(panel: &ParamsPanel, inner: Rect, buf: &mut Buffer) -> Option<u16> {
+    let w = inner.width;
     let mut y = inner.y;
     for (i, spec) in PARAMS.iter().enumerate() {
         if y >= inner.bottom() {
-            return;
+            return None;
         }
         let editing = match panel.input {
             Some(Input {
@@ -95,29 +113,18 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
         }
         y += 1;
     }
+    Some(y)
+}
+
+/// The lines under the parameters in `room` rows `w` wide: a blank row, the status and the
+/// message (a bifurcation note, an error) in a fixed place under it, then, after a blank row,
+/// as many whole extras as fit in the rows left, in their order (a group that does not fit is
+/// left out whole).
+fn status_block(panel: &ParamsPanel, w: u16, pal: Palette, room: usize) -> Vec<Line<'static>> {
     let mut status = status_lines(panel, w, pal);
     let extras = extra_lines(panel, w, pal);
     let message = message_lines(panel, w, pal);
-    let room = usize::from(inner.bottom().saturating_sub(y));
-    // Short of room (80×24): the gauges of idle jobs go first, then those of finished ones (the
-    // last first), then the branch line, then the gauges of running jobs, so the cursor's
-    // class, orbit, K and λ and the whole message stay; only a message longer than all that
-    // (a long export path) takes the lines under the cursor's class too, last first, while it
-    // is shown (the next key clears it).
-    for drop in [
-        Keep::Idle,
-        Keep::Done,
-        Keep::Follow,
-        Keep::Running,
-        Keep::AtCursor,
-    ] {
-        while status.len() + message.len() > room {
-            let Some(i) = status.iter().rposition(|(_, k)| *k == drop) else {
-                break;
-            };
-            status.remove(i);
-        }
-    }
+    drop_for_room(&mut status, message.len(), room);
     // The r of the section at the cursor, after the "ω = … period-k" line, when it fits beside
     // the status and the message.
     if let Some(r) = section_radii(panel) {
@@ -134,9 +141,6 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
         }
     }
     let status: Vec<Line> = status.into_iter().map(|(l, _)| l).collect();
-    // A blank row before the status, then the status and the message (a bifurcation note, an
-    // error) in a fixed place under it, then, after a blank row, as many whole extras as fit in
-    // the rows left, in their order (a group that does not fit is left out whole).
     let blank = room > status.len() + message.len();
     let mut lines: Vec<Line> = Vec::with_capacity(room);
     if blank {
@@ -156,12 +160,28 @@ pub(super) fn render(panel: &ParamsPanel, area: Rect, buf: &mut Buffer) {
         lines.push(Line::default());
         lines.extend(shown_extras);
     }
-    for line in &lines {
-        if y >= inner.bottom() {
-            return;
+    lines
+}
+
+/// Short of room (80×24): the gauges of idle jobs go first, then those of finished ones (the
+/// last first), then the branch line, then the gauges of running jobs, so the cursor's class,
+/// orbit, K and λ and the whole message (`message` lines) stay; only a message longer than all
+/// that (a long export path) takes the lines under the cursor's class too, last first, while
+/// it is shown (the next key clears it).
+fn drop_for_room(status: &mut Vec<(Line<'static>, Keep)>, message: usize, room: usize) {
+    for drop in [
+        Keep::Idle,
+        Keep::Done,
+        Keep::Follow,
+        Keep::Running,
+        Keep::AtCursor,
+    ] {
+        while status.len() + message > room {
+            let Some(i) = status.iter().rposition(|(_, k)| *k == drop) else {
+                break;
+            };
+            status.remove(i);
         }
-        plot::put_line(buf, inner.x, y, line, w);
-        y += 1;
     }
 }
 

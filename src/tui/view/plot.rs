@@ -21,6 +21,7 @@ use ratatui::widgets::Widget;
 use ratatui::widgets::canvas::{self, Canvas, Context, Painter, Shape};
 
 use crate::tui::app::{PlotMarker, Theme};
+use rubscope::figure::scale;
 
 /// The colours of the explorer: the 16 ANSI colours only, and none at all under NO_COLOR.
 #[derive(Clone, Copy, Debug)]
@@ -147,21 +148,9 @@ fn sane_bounds(lo: f64, hi: f64) -> [f64; 2] {
 }
 
 /// The range of finite values with a margin of `margin` of the span on each side, if any.
+/// A flat range (all values equal) is widened by a tenth of its value, at least 0.05.
 pub(super) fn extent(values: impl Iterator<Item = f64>, margin: f64) -> Option<(f64, f64)> {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if lo > hi {
-        return None;
-    }
-    let pad = if hi > lo {
-        (hi - lo) * margin
-    } else {
-        (lo.abs() * 0.1).max(0.05)
-    };
-    Some((lo - pad, hi + pad))
+    scale::padded_range(values, margin, |lo| (lo.abs() * 0.1).max(0.05))
 }
 
 /// Axes around a canvas.
@@ -237,8 +226,7 @@ fn steps(span: f64, log: bool) -> Vec<f64> {
 
 /// The multiples of `step` inside `[lo, hi]`, if there are 1 to 6 of them.
 fn ticks(lo: f64, hi: f64, step: f64) -> Option<Vec<f64>> {
-    let first = (lo / step - 1e-9).ceil();
-    let last = (hi / step + 1e-9).floor();
+    let (first, last) = scale::multiples(lo, hi, step);
     let n = last - first + 1.0;
     if !(1.0..=6.0).contains(&n) {
         return None;
