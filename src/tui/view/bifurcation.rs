@@ -19,6 +19,9 @@ use rubscope::session::store::Level;
 /// y range of an empty diagram.
 const EMPTY_R: (f64, f64) = (0.0, 1.2);
 
+/// The shown points (ω, r) of the up and the down sweep.
+type Sweeps<'a> = (&'a [(f64, f64)], &'a [(f64, f64)]);
+
 /// What the bifurcation diagram draws.
 pub struct BifurcationPanel<'a> {
     /// The shown level: its sweeps, its orbit family and its ω range.
@@ -43,7 +46,7 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
             &empty
         }
     };
-    let (up, down) = (shown(Direction::Up), shown(Direction::Down));
+    let (up, down): Sweeps = (shown(Direction::Up), shown(Direction::Down));
     // Without colour the branches are told apart by marker: up in the plot's marker, down in the
     // bold one, drawn only where it differs from up (elsewhere the two coincide).
     let mono_both = !panel.theme.color && panel.shown == ShownBranches::Both;
@@ -90,13 +93,13 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
 fn titles(
     panel: &BifurcationPanel,
     pal: Palette,
-    (up, down): (&Vec<(f64, f64)>, &Vec<(f64, f64)>),
+    (up, down): Sweeps,
     mono_both: bool,
     branches: &[OrbitBranch],
     marks: &[Mark],
 ) -> [Line<'static>; 8] {
     let (lo, hi) = panel.level.range();
-    let legend = |d: Direction, color, pts: &Vec<(f64, f64)>| -> Vec<Span<'static>> {
+    let legend = |d: Direction, color, pts: &[(f64, f64)]| -> Vec<Span<'static>> {
         if !panel.shown.shows(d) {
             return Vec::new();
         }
@@ -153,7 +156,7 @@ fn titles(
 fn draw_diagram(
     panel: &BifurcationPanel,
     pal: Palette,
-    (up, down): (&Vec<(f64, f64)>, &Vec<(f64, f64)>),
+    (up, down): Sweeps,
     mono_both: bool,
     (branches, marks): (&[OrbitBranch], &[Mark]),
     inner: Rect,
@@ -213,7 +216,7 @@ fn draw_diagram(
 fn put_progress(
     panel: &BifurcationPanel,
     pal: Palette,
-    (up, down): (&Vec<(f64, f64)>, &Vec<(f64, f64)>),
+    (up, down): Sweeps,
     canvas: Rect,
     buf: &mut Buffer,
 ) {
