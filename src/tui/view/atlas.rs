@@ -22,6 +22,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
 
 use rubscope::analysis::atlas::{AtlasGrid, Axis, Cell, CellClass};
+use rubscope::model::Param;
 
 /// An atlas to draw.
 pub struct AtlasMap<'a> {
@@ -170,16 +171,12 @@ pub fn legend_lines(color: bool, width: u16) -> Vec<Line<'static>> {
     }
 }
 
-/// How the explorer writes the atlas parameter `name` (ω, μ, γ, …).
+/// How the explorer writes the atlas parameter `name` (ω, μ, γ, …: [`Param::symbol`]); a name
+/// that is no model parameter as it is.
 pub fn symbol(name: &str) -> &str {
-    match name {
-        "omega" => "ω",
-        "mu" => "μ",
-        "gamma" => "γ",
-        "zeta" => "ζ",
-        "g" => "g′",
-        "omega_s" => "ω_s",
-        other => other,
+    match name.parse::<Param>() {
+        Ok(p) => p.symbol(),
+        Err(_) => name,
     }
 }
 
