@@ -33,6 +33,17 @@ fn sources(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// Whether `code` holds `word` not as part of a longer name (`App` is not in `Apply`; a
+/// pattern ending in `::` matches any path below it).
+fn contains_word(code: &str, word: &str) -> bool {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    code.match_indices(word).any(|(i, _)| {
+        let before = code[..i].chars().next_back();
+        let after = code[i + word.len()..].chars().next();
+        !before.is_some_and(ident) && (word.ends_with("::") || !after.is_some_and(ident))
+    })
+}
+
 /// The lines of the files under `parts` (relative to `src/`) that contain any of `forbidden`,
 /// as "path:line: text". Comments are skipped (a doc comment may name a layer above).
 fn offending(parts: &[&str], forbidden: &[&str]) -> Vec<String> {
@@ -46,7 +57,7 @@ fn offending(parts: &[&str], forbidden: &[&str]) -> Vec<String> {
                 if code.starts_with("//") {
                     continue;
                 }
-                if forbidden.iter().any(|f| code.contains(f)) {
+                if forbidden.iter().any(|f| contains_word(code, f)) {
                     let shown = file.strip_prefix(&src).unwrap_or(&file).display();
                     found.push(format!("src/{shown}:{}: {}", n + 1, code));
                 }
@@ -76,7 +87,15 @@ const ABOVE_CORE: &[&str] = &[
     "crate::bench",
     "crate::preset",
     "crate::figure",
-    "crate::io::",
+    "crate::io::atlas",
+    "crate::io::family",
+    "crate::io::orbit",
+    "crate::io::record",
+    "crate::io::spectrum",
+    "crate::io::sweep",
+    "crate::io::zero_one",
+    "crate::io::preset_json",
+    "crate::io::computed_preset",
 ];
 
 #[test]
@@ -91,17 +110,14 @@ fn the_core_imports_nothing_above_it() {
 
 #[test]
 fn presets_sit_on_the_core_and_formats_on_presets() {
-    let up = offending(
-        &["preset.rs"],
-        &[
-            "crate::tui",
-            "crate::cli",
-            "crate::worker",
-            "crate::session",
-            "crate::bench",
-            "crate::figure",
-        ],
-    );
+    // Everything above the core but the presets themselves: faces, session, worker, bench, and
+    // the file formats and figures (which record a preset).
+    let above_preset: Vec<&str> = ABOVE_CORE
+        .iter()
+        .copied()
+        .filter(|f| *f != "crate::preset")
+        .collect();
+    let up = offending(&["preset.rs"], &above_preset);
     assert!(
         up.is_empty(),
         "preset.rs imports upwards:\n{}",
@@ -127,8 +143,13 @@ fn presets_sit_on_the_core_and_formats_on_presets() {
 #[test]
 fn the_worker_imports_only_the_core() {
     let up = offending(
-        &["worker.rs", "worker"],
-        &["crate::tui", "crate::cli", "crate::session"],
+        &["worker.rs", "worker", "bench"],
+        &[
+            "crate::tui",
+            "crate::cli",
+            "crate::session",
+            "crate::figure",
+        ],
     );
     assert!(
         up.is_empty(),

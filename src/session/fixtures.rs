@@ -10,7 +10,7 @@ pub fn first_doubling_family() -> &'static Family {
     static FAMILY: std::sync::OnceLock<Family> = std::sync::OnceLock::new();
     FAMILY.get_or_init(|| {
         crate::session::orbits::orbit_family(
-            &crate::preset::Preset::default(),
+            &crate::preset::Preset::default().model,
             4.5,
             4.6,
             &crate::model::Rotor::initial_state(),

@@ -1,10 +1,10 @@
 //! The headless session: the one engine behind every face. It holds the parameters, decides the
 //! jobs they need (kinds, generations, cancellation, the follow-up jobs a result leads to, the
 //! atlas's plan) and keeps what the worker reports in a results store. It has no terminal: the
-//! explorer ([`App`](../../rubscope/index.html) in the binary) keeps only what a screen needs
-//! (selection, editor, overlays, view, theme) and reads the session; `rubscope render`,
-//! `rubscope figure` and `atlas show` compute through the same session with [`drive`], so what
-//! a file shows is what the explorer shows, by construction.
+//! explorer (the binary's `App`) keeps only what a screen needs (selection, editor, overlays,
+//! view, theme) and reads the session; `rubscope render` and `rubscope figure` compute through
+//! the same session with [`drive`], so what a file shows is what the explorer shows, by
+//! construction.
 //!
 //! Every mutation returns the worker [`Request`]s it implies, for the caller to send (the
 //! explorer's runtime sends them to the worker thread; [`drive`] runs them in place), so the

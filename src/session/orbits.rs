@@ -8,10 +8,9 @@
 //! 0.1 in ω, at least [`MIN_SEEDS`] and at most [`MAX_SEEDS`]). Period doublings are followed
 //! up to period [`MAX_PERIOD`] and every branch to [`MAX_POINTS`] points, which bounds the job.
 
-use crate::model::State;
+use crate::model::{Params, State};
 use crate::orbit::continuation::FamilyProgress;
 use crate::orbit::{ContinuationSettings, Family, OrbitError, OrbitSettings, Param, run_family};
-use crate::preset::Preset;
 use crate::simulate::CancelToken;
 
 /// Fewest seeds of the coarse sweep (a zoomed range still gets some).
@@ -45,12 +44,13 @@ pub fn family_settings(from: f64, to: f64) -> ContinuationSettings {
     }
 }
 
-/// The family of periodic orbits over [from, to] with the preset's model parameters (ω ranges
-/// over the interval), starting from `start` at `from` (the up sweep's settled state, or rest),
-/// with the default orbit tolerances (those of `rubscope orbit --floquet`). `progress` is called
-/// for every computed point.
+/// The family the session's orbit job computes ([`crate::worker::Job::Orbits`] with
+/// [`family_settings`]): the periodic orbits of `params` over [from, to] in ω, starting from
+/// `start` at `from` (the up sweep's settled state, or rest), with the default orbit
+/// tolerances (those of `rubscope orbit --floquet`). `progress` is called for every computed
+/// point. The tests and their fixtures compute the explorer's family with it.
 pub fn orbit_family(
-    preset: &Preset,
+    params: &Params,
     from: f64,
     to: f64,
     start: &State,
@@ -58,7 +58,7 @@ pub fn orbit_family(
     progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<Family, OrbitError> {
     run_family(
-        &preset.model,
+        params,
         start,
         None,
         &family_settings(from, to),
@@ -72,6 +72,7 @@ pub fn orbit_family(
 mod tests {
     use super::*;
     use crate::model::Rotor;
+    use crate::preset::Preset;
 
     #[test]
     fn seeds_scale_with_the_range_within_bounds() {
@@ -89,10 +90,10 @@ mod tests {
     fn the_family_over_a_short_regular_range_is_one_stable_period_1_branch_spanning_it() {
         // ω ∈ [3.55, 3.65] on the paper's parameters: the period-1 orbit of the paper's Fig. 3a,
         // stable, no bifurcation (the first period doubling is near ω ≈ 4.56).
-        let preset = Preset::default();
+        let params = Params::PAPER;
         let mut calls = 0;
         let family = orbit_family(
-            &preset,
+            &params,
             3.55,
             3.65,
             &Rotor::initial_state(),
@@ -124,7 +125,7 @@ mod tests {
         let cancel = CancelToken::new();
         cancel.cancel();
         let r = orbit_family(
-            &Preset::default(),
+            &Params::PAPER,
             2.0,
             6.5,
             &Rotor::initial_state(),

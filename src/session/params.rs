@@ -2,6 +2,7 @@
 //! the explorer's parameter panel, the value editor, and the list of changes a saved preset
 //! and a figure's caption give ("μ 0.200 → 0.300"). A parameter is added in one place.
 
+use crate::model::Param;
 use crate::preset::Preset;
 
 /// `v` with `decimals` decimals, never "-0.000" (a value stepped down to zero can land a
@@ -68,7 +69,7 @@ pub struct ParamSpec {
 /// The parameter panel, top to bottom.
 pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
-        label: "ω",
+        label: Param::Omega.symbol(),
         key: "model.omega",
         step: Step::Add(0.01),
         format: Format::Fixed(3),
@@ -78,7 +79,7 @@ pub const PARAMS: &[ParamSpec] = &[
         },
     },
     ParamSpec {
-        label: "u",
+        label: Param::U.symbol(),
         key: "model.u",
         step: Step::Add(0.005),
         format: Format::Fixed(3),
@@ -88,7 +89,7 @@ pub const PARAMS: &[ParamSpec] = &[
         },
     },
     ParamSpec {
-        label: "ζ",
+        label: Param::Zeta.symbol(),
         key: "model.zeta",
         step: Step::Add(0.01),
         format: Format::Fixed(3),
@@ -98,7 +99,7 @@ pub const PARAMS: &[ParamSpec] = &[
         },
     },
     ParamSpec {
-        label: "g′",
+        label: Param::G.symbol(),
         key: "model.g",
         step: Step::Add(0.02),
         format: Format::Fixed(3),
@@ -108,7 +109,7 @@ pub const PARAMS: &[ParamSpec] = &[
         },
     },
     ParamSpec {
-        label: "μ",
+        label: Param::Mu.symbol(),
         key: "model.mu",
         step: Step::Add(0.01),
         format: Format::Fixed(3),
@@ -118,7 +119,7 @@ pub const PARAMS: &[ParamSpec] = &[
         },
     },
     ParamSpec {
-        label: "ω_s",
+        label: Param::OmegaS.symbol(),
         key: "model.omega_s",
         step: Step::Add(5.0),
         format: Format::Fixed(1),
@@ -128,7 +129,7 @@ pub const PARAMS: &[ParamSpec] = &[
         },
     },
     ParamSpec {
-        label: "γ",
+        label: Param::Gamma.symbol(),
         key: "model.gamma",
         step: Step::Add(0.05),
         format: Format::Fixed(3),

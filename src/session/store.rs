@@ -1,7 +1,7 @@
-//! The explorer's computed data, apart from its UI state (as bottom's `DataStore`): the zoom
+//! The session's computed data, apart from any screen state (as bottom's `DataStore`): the zoom
 //! levels with their sweeps per direction, K–ω points and orbit family, and the analysis at the
 //! cursor. [`Results::eat`] stores what the worker reports; deciding which reports are current
-//! (generations) and what to start next stays with [`App`](super::app::App).
+//! (generations) and what to start next stays with the [`Session`](super::Session).
 
 use crate::analysis::k_sweep::{KPoint, k_grid_indices, k_stride};
 use crate::analysis::poincare::{Periodicity, PoincareSection};

@@ -26,7 +26,7 @@ pub struct AnalysisPanel<'a> {
     /// What the motion at the cursor is ("period-2", "chaotic"), once known.
     pub motion: Option<String>,
     /// The continued periodic orbit at the cursor (the Floquet face).
-    pub orbit: Option<super::orbits::CursorOrbit<'a>>,
+    pub orbit: Option<rubscope::session::marks::CursorOrbit<'a>>,
     /// Whether the shown level's orbit family is computed (else it is pending or failed).
     pub family_computed: bool,
     /// The analysis job.

@@ -8,10 +8,11 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::Points;
 use ratatui::widgets::{Block, Widget};
 
-use super::orbits::{self, Mark};
+use super::orbits;
 use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
 use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Branch as OrbitBranch;
+use rubscope::session::marks::Mark;
 
 use crate::tui::app::{JobState, ShownBranches, Theme};
 use rubscope::session::store::Level;

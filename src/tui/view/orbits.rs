@@ -21,7 +21,7 @@ use ratatui::widgets::canvas::{self, Context, Painter, Shape};
 
 use super::plot::{self, Palette, Plot};
 use rubscope::orbit::{BifurcationKind, Branch};
-pub use rubscope::session::marks::{CursorOrbit, Mark, glyph, inside, marked, radius, strands};
+use rubscope::session::marks::{Mark, glyph, inside, marked, radius, strands};
 
 /// The orbit branches: the terminal's own foreground, so they stand apart from the coloured sweep
 /// points on dark and light backgrounds alike.

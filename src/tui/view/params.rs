@@ -39,7 +39,7 @@ pub struct ParamsPanel<'a> {
     /// What the motion at the cursor is, once known.
     pub motion: Option<String>,
     /// The continued periodic orbit at the cursor.
-    pub orbit: Option<super::orbits::CursorOrbit<'a>>,
+    pub orbit: Option<rubscope::session::marks::CursorOrbit<'a>>,
     /// The located bifurcation the cursor sits on (after `n` / `N`), if any.
     pub bifurcation: Option<&'a Bifurcation>,
     /// The sweep step at the cursor on the followed branch.
