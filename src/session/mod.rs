@@ -794,3 +794,6 @@ impl Session {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;

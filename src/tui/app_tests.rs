@@ -1088,6 +1088,8 @@ fn the_atlas_cursor_moves_in_omega_and_y_and_enter_sets_both() {
             .contains("from the atlas")
     );
     // Another y parameter: γ, a new atlas.
+    let (i, _) = a.atlas_cursor.cell;
+    a.update(Action::AtlasMove(0, 3)); // off the current parameters' row
     let cmds = a.update(Action::AtlasNextY);
     let (atlas, _) = atlas_request(&cmds).expect("a new atlas over γ");
     assert_eq!(atlas.grid.y.name, "gamma");
@@ -1095,6 +1097,18 @@ fn the_atlas_cursor_moves_in_omega_and_y_and_enter_sets_both() {
         atlas.grid.y.from <= a.session.preset.model.gamma
             && a.session.preset.model.gamma <= atlas.grid.y.to
     );
+    // The cursor goes to the new atlas's cell of the current parameters: the same ω column,
+    // the row nearest γ = 0.75.
+    let g = &atlas.grid;
+    let (ci, cj) = a.atlas_cursor.cell;
+    assert_eq!(ci, i);
+    let nearest = (0..g.y.count)
+        .min_by(|&p, &q| {
+            let d = |j: usize| (g.y.value_at(j) - a.session.preset.model.gamma).abs();
+            d(p).total_cmp(&d(q))
+        })
+        .unwrap();
+    assert_eq!(cj, nearest, "γ rows: {} … {}", g.y.from, g.y.to);
     // λ per cell: another atlas again.
     let cmds = a.update(Action::AtlasLyapunov);
     assert!(atlas_request(&cmds).unwrap().0.lyapunov.is_some());
