@@ -447,6 +447,7 @@ impl Atlas {
             carry: Carry::InPlace,
             on_failure: OnFailure::RestartFromRest,
             until: None,
+            keep_states: false,
         })
     }
 

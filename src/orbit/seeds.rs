@@ -1,52 +1,71 @@
-//! The seeds of an orbit family: the settled periodic states of a coarse sweep up and down the
-//! continuation range (a stand-in for the analysis sweep engine, which is to replace it).
+//! The seeds of an orbit family: the settled periodic states of a coarse quasistatic sweep up
+//! and down the continuation range, run by the one continuation engine the bifurcation sweep and
+//! the atlas rows run ([`Continuation`]).
 
 use super::continuation::ContinuationSettings;
 use super::shoot::max_norm_diff;
 use super::{OrbitError, OrbitSettings};
-use crate::model::{Params, State};
-use crate::simulate::{CancelToken, Simulation};
+use crate::analysis::continuation::{Carry, Continuation, OnFailure, Visit};
+use crate::analysis::sweep::{Direction, Recording, SweepSettings};
+use crate::model::{Params, Rotor, State};
+use crate::simulate::CancelToken;
 
-/// Settled periodic states of a coarse sweep up and down the range: (p, state, period).
+/// Settled periodic states of a coarse sweep up and down the range: (p, state, period). At each
+/// of `cs.seed_steps` values of the parameter (a new simulation from the previous value's end,
+/// rest at the first) a transient of at most 100 periods (ended once settled to 1e-6), then
+/// `min(max_period, 16)` periods recorded: a seed where the state after k of them is within
+/// 1e-4 (max norm) of the state the record started from, with the smallest such k.
 pub(super) fn sweep_seeds(
     base: &Params,
     cs: &ContinuationSettings,
     os: &OrbitSettings,
     cancel: &CancelToken,
 ) -> Result<Vec<(f64, State, usize)>, OrbitError> {
-    let n = cs.seed_steps;
     let (lo, hi) = cs.range();
     // Seeds only need to be near an orbit (Newton polishes them): a looser tolerance and a
     // short transient from the previous point's state.
-    let integ = crate::simulate::IntegratorSettings {
+    let integrator = crate::simulate::IntegratorSettings {
         rtol: os.rtol.max(1e-8),
         atol: os.atol.max(1e-8),
         ..Default::default()
     };
-    let sweep = |up: bool| -> Result<Vec<(f64, State, usize)>, OrbitError> {
+    let settings = SweepSettings {
+        from: lo,
+        to: hi,
+        steps: cs.seed_steps,
+        transient_periods: 100,
+        settle_tolerance: 1e-6,
+        record_periods: cs.max_period.min(16),
+        recording: Recording::EveryPeriod,
+    };
+    let sweep = |direction: Direction| -> Result<Vec<(f64, State, usize)>, OrbitError> {
+        let continuation = Continuation {
+            params: *base,
+            integrator,
+            param: cs.param,
+            settings,
+            direction,
+            start: Rotor::initial_state(),
+            recording: Recording::EveryPeriod,
+            carry: Carry::Rebuild,
+            on_failure: OnFailure::Stop,
+            until: None,
+            keep_states: true,
+        };
         let mut out = Vec::new();
-        let mut state = crate::model::Rotor::initial_state();
-        for i in 0..n {
-            let j = if up { i } else { n - 1 - i };
-            let p = lo + (hi - lo) * j as f64 / (n - 1) as f64;
-            let params = cs.param.with(base, p);
-            let mut sim = Simulation::new(&params, &integ, state);
-            sim.settle(100, 1e-6, cancel)?;
-            let x0 = *sim.state();
-            let mut ring = vec![x0];
-            for _ in 0..cs.max_period.min(16) {
-                sim.run_period(0, |_, _| {})?;
-                ring.push(*sim.state());
+        continuation.run(cancel, |visit| {
+            if let Visit::Step(step) = visit
+                && let Some((x0, later)) = step.states.split_first()
+                && let Some(k) = later.iter().position(|y| max_norm_diff(y, x0) < 1e-4)
+            {
+                out.push((step.value, *x0, k + 1));
             }
-            state = *sim.state();
-            if let Some(k) = (1..ring.len()).find(|&k| max_norm_diff(&ring[k], &x0) < 1e-4) {
-                out.push((p, x0, k));
-            }
-        }
+            Ok(())
+        })?;
         Ok(out)
     };
     // The two directions are independent: one thread each.
-    let (up, down) = rayon::join(|| sweep(true), || sweep(false));
+    let (up, down) = rayon::join(|| sweep(Direction::Up), || sweep(Direction::Down));
     let mut out = up?;
     out.extend(down?);
     Ok(out)

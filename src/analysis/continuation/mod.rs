@@ -84,6 +84,9 @@ pub struct Continuation {
     /// the speculation on the point before it has been decided, returning the state that point
     /// starts from; `None` runs the whole grid.
     pub until: Option<f64>,
+    /// Keep the recorded full states ([`ContinuationStep::states`]), not only their (r, ṙ):
+    /// the orbit family's seeds compare whole states to find a period.
+    pub keep_states: bool,
 }
 
 /// One grid point the continuation recorded.
@@ -101,6 +104,10 @@ pub struct ContinuationStep {
     pub end: State,
     /// The recorded stroboscopic points.
     pub section: PoincareSection,
+    /// With [`Continuation::keep_states`]: the state where the record started, then after each
+    /// recorded period (`record_periods + 1` states; on a cycle recorded once, its states
+    /// repeated as the section's points are); else empty.
+    pub states: Vec<State>,
     /// The section's classification ([`PoincareSection::classify`] at [`DEFAULT_TOLERANCE`]).
     pub periodicity: Periodicity,
     /// How the point ended.
@@ -314,7 +321,15 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
             Recording::EveryPeriod => false,
             Recording::OneCycle | Recording::Speculative => true,
         };
-        let recorded = record_section(sim, s, &c.integrator, transient, one_cycle, cancel)?;
+        let recorded = record_section(
+            sim,
+            s,
+            &c.integrator,
+            transient,
+            one_cycle,
+            c.keep_states,
+            cancel,
+        )?;
         if c.recording == Recording::Speculative && recorded.settle_point.is_some() {
             self.pending = Some(Pending {
                 index,
@@ -362,6 +377,7 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
             &c.integrator,
             settled,
             false,
+            c.keep_states,
             cancel,
         )?;
         let end = *back.state();
@@ -390,6 +406,7 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
             end,
             periodicity: r.section.classify(DEFAULT_TOLERANCE),
             section: r.section,
+            states: r.states,
             ending: r.ending,
         }))
     }
@@ -439,6 +456,7 @@ mod tests {
             carry: Carry::InPlace,
             on_failure,
             until: None,
+            keep_states: false,
         }
     }
 
@@ -514,5 +532,40 @@ mod tests {
             Err(SimError::Cancelled)
         });
         assert_eq!((r, n), (Err(SimError::Cancelled), 1));
+    }
+
+    #[test]
+    fn kept_states_are_the_record_s_start_and_each_period_s_end_and_match_the_section() {
+        use crate::model::radius_and_rate;
+        let mut c = in_zeta(OnFailure::RestartFromRest);
+        c.params.zeta = 0.6;
+        c.settings.from = 0.5;
+        c.settings.to = 0.7;
+        c.keep_states = true;
+        let (result, seen) = visits(&c);
+        result.unwrap();
+        let steps: Vec<&ContinuationStep> = seen
+            .iter()
+            .filter_map(|v| match v {
+                Visit::Step(s) => Some(s),
+                Visit::Failed(_) => None,
+            })
+            .collect();
+        assert_eq!(steps.len(), c.settings.steps);
+        for s in steps {
+            assert_eq!(s.states.len(), c.settings.record_periods + 1);
+            // After each recorded period: the section's point, and the last is the hand-off.
+            for (y, p) in s.states[1..].iter().zip(&s.section.points) {
+                assert_eq!(radius_and_rate(y), *p);
+            }
+            assert_eq!(s.states.last(), Some(&s.end));
+        }
+        // Not asked for: nothing kept.
+        c.keep_states = false;
+        let (_, seen) = visits(&c);
+        assert!(seen.iter().all(|v| match v {
+            Visit::Step(s) => s.states.is_empty(),
+            Visit::Failed(_) => true,
+        }));
     }
 }

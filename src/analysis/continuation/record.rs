@@ -98,6 +98,8 @@ pub const QUICK_SETTLE_PERIODS: usize = 80;
 /// One grid point's recorded section.
 pub(crate) struct Recorded {
     pub(crate) section: PoincareSection,
+    /// The full states of the record, when asked for (see [`super::ContinuationStep::states`]).
+    pub(crate) states: Vec<State>,
     pub(crate) ending: StepEnding,
     /// Periods integrated for it, transient included.
     pub(crate) periods: usize,
@@ -126,13 +128,15 @@ pub(crate) fn run_transient(
 /// is y_{i mod k} — what integrating every period would give to within the settling tolerance,
 /// since the cycle repeats to it. The state then handed on is the cycle's point where the full
 /// record would have ended (y_{R mod k}, R = record_periods). Otherwise every recorded period
-/// is integrated.
+/// is integrated. With `keep_states`, the full states are kept too: where the record starts,
+/// then after each recorded period.
 pub(crate) fn record_section(
     sim: &mut Simulation,
     s: &SweepSettings,
     integrator: &IntegratorSettings,
     (transient, settled): (usize, bool),
     one_cycle: bool,
+    keep_states: bool,
     cancel: &CancelToken,
 ) -> Result<Recorded, SimError> {
     if one_cycle
@@ -142,10 +146,16 @@ pub(crate) fn record_section(
         let k = cycle.len();
         let r = s.record_periods;
         let points = (1..=r).map(|i| radius_and_rate(&cycle[i % k])).collect();
+        let states = if keep_states {
+            (0..=r).map(|i| cycle[i % k]).collect()
+        } else {
+            Vec::new()
+        };
         let settle_point = std::mem::replace(sim, trial);
         sim.run_periods(r % k, cancel)?;
         return Ok(Recorded {
             section: PoincareSection { points },
+            states,
             ending: StepEnding::Settled {
                 period: k,
                 after: transient,
@@ -155,13 +165,22 @@ pub(crate) fn record_section(
         });
     }
     let mut points = Vec::with_capacity(s.record_periods);
+    let mut states = Vec::new();
+    if keep_states {
+        states.reserve(s.record_periods + 1);
+        states.push(*sim.state());
+    }
     for _ in 0..s.record_periods {
         cancel.check()?;
         sim.run_period_cancellable(0, cancel, |_, _| {})?;
         points.push(radius_and_rate(sim.state()));
+        if keep_states {
+            states.push(*sim.state());
+        }
     }
     Ok(Recorded {
         section: PoincareSection { points },
+        states,
         ending: if settled {
             StepEnding::SettledEarly { after: transient }
         } else {

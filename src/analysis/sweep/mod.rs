@@ -61,6 +61,7 @@ impl SweepStep {
             section,
             periodicity,
             ending,
+            states: _,
         } = step;
         let step = SweepStep {
             direction,
@@ -145,6 +146,7 @@ impl Sweep {
             carry: Carry::InPlace,
             on_failure: OnFailure::Stop,
             until,
+            keep_states: false,
         }
     }
 
