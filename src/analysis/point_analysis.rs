@@ -53,25 +53,6 @@ pub struct OrbitData {
     pub periodicity: Periodicity,
 }
 
-/// The CSV header of an orbit's samples, shared by `rubscope orbit` and the explorer's export.
-pub const ORBIT_CSV_HEADER: &str = "t,x,y,r,rdot,theta\n";
-
-/// One row of [`ORBIT_CSV_HEADER`] for the state `s` at time `t`.
-pub fn orbit_csv_row(out: &mut String, t: f64, s: &State) {
-    use std::fmt::Write as _;
-    let p = Polar::from_state(s);
-    let _ = writeln!(out, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
-}
-
-/// The CSV header of a spectrum, shared by `rubscope spectrum` and the explorer's export.
-pub const SPECTRUM_CSV_HEADER: &str = "freq,freq_over_omega,amplitude\n";
-
-/// One row of [`SPECTRUM_CSV_HEADER`]: the frequency f, f/f_ω and the amplitude.
-pub fn spectrum_csv_row(out: &mut String, freq: f64, freq_over_omega: f64, amplitude: f64) {
-    use std::fmt::Write as _;
-    let _ = writeln!(out, "{freq},{freq_over_omega},{amplitude}");
-}
-
 /// The spectrum of r(t) at one ω.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpectrumData {

@@ -7,8 +7,17 @@ use crate::analysis::poincare::{DEFAULT_TOLERANCE, PoincareSection};
 use crate::model::{Polar, State};
 use crate::preset::Preset;
 
-/// The CSV of `rubscope orbit`: columns `t,x,y,r,rdot,theta`, one row per sample (streamed).
-pub use crate::analysis::point_analysis::{ORBIT_CSV_HEADER, orbit_csv_row};
+/// The CSV header of an orbit's samples (`rubscope orbit`, the explorer's `orbit.csv`): columns
+/// `t,x,y,r,rdot,theta`, one row per sample (streamed).
+pub const ORBIT_CSV_HEADER: &str = "t,x,y,r,rdot,theta
+";
+
+/// One row of [`ORBIT_CSV_HEADER`] for the state `s` at time `t`.
+pub fn orbit_csv_row(out: &mut String, t: f64, s: &State) {
+    use std::fmt::Write as _;
+    let p = Polar::from_state(s);
+    let _ = writeln!(out, "{t},{},{},{},{},{}", s[0], s[1], p.r, p.rdot, p.theta);
+}
 
 /// `rubscope orbit --format json`: `preset` (as computed, `model.omega` the run's ω), `branch`
 /// (rest, up or down), `omega`, `transient_periods`, the sample arrays `t`, `x`, `y`, `r`,

@@ -9,7 +9,13 @@ use crate::analysis::lyapunov::LyapunovResult;
 use crate::analysis::spectrum::{Spectrum, Window};
 use crate::preset::Preset;
 
-pub use crate::analysis::point_analysis::{SPECTRUM_CSV_HEADER, spectrum_csv_row};
+/// The CSV header of a spectrum (`rubscope spectrum`, the explorer's `spectrum.csv`).
+pub const SPECTRUM_CSV_HEADER: &str = "freq,freq_over_omega,amplitude\n";
+
+/// One row of [`SPECTRUM_CSV_HEADER`]: the frequency f, f/f_ω and the amplitude.
+pub fn spectrum_csv_row(out: &mut String, freq: f64, freq_over_omega: f64, amplitude: f64) {
+    let _ = writeln!(out, "{freq},{freq_over_omega},{amplitude}");
+}
 
 /// `rubscope spectrum --format csv`: columns `freq,freq_over_omega,amplitude`, one row per
 /// frequency bin (`freq_over_omega` is f / f_ω).
