@@ -133,10 +133,13 @@ impl Axis {
                 self.from, self.to
             ));
         }
-        for v in [self.from, self.to] {
-            set_parameter(&Params::PAPER, &self.name, v)
-                .validate()
-                .map_err(|e| format!("{flag}: {e}"))?;
+        if let Some(param) = self.param() {
+            for v in [self.from, self.to] {
+                param
+                    .with(&Params::PAPER, v)
+                    .validate()
+                    .map_err(|e| format!("{flag}: {e}"))?;
+            }
         }
         Ok(())
     }
@@ -158,20 +161,6 @@ impl Axis {
     pub fn spec(&self) -> String {
         format!("{}={}:{}:{}", self.name, self.from, self.to, self.count)
     }
-}
-
-/// `params` with the model parameter `name` set to `value` ([`Param::with`] by its name, from
-/// [`PARAMETERS`]; any other name leaves `params` unchanged — axes are validated first).
-pub fn set_parameter(params: &Params, name: &str, value: f64) -> Params {
-    name.parse::<Param>()
-        .map_or(*params, |param| param.with(params, value))
-}
-
-/// The value of the model parameter `name` in `params` ([`Param::get`] by its name, from
-/// [`PARAMETERS`]; NaN for any other name).
-pub fn parameter(params: &Params, name: &str) -> f64 {
-    name.parse::<Param>()
-        .map_or(f64::NAN, |param| param.get(params))
 }
 
 /// The two axes of an atlas.
@@ -666,14 +655,15 @@ mod tests {
     }
 
     #[test]
-    fn parameter_reads_what_set_parameter_writes() {
+    fn every_axis_name_is_a_parameter_and_reads_what_it_writes() {
         for (i, name) in PARAMETERS.iter().enumerate() {
+            let axis = Axis::parse("--x", &format!("{name}=0.5:1.5:3")).unwrap();
+            let param = axis.param().unwrap();
             let v = 0.5 + i as f64;
-            let p = set_parameter(&Params::PAPER, name, v);
-            assert_eq!(parameter(&p, name), v, "{name}");
+            let p = param.with(&Params::PAPER, v);
+            assert_eq!(param.get(&p), v, "{name}");
             assert_ne!(p, Params::PAPER, "{name}");
         }
-        assert!(parameter(&Params::PAPER, "nope").is_nan());
     }
 
     #[test]

@@ -15,7 +15,6 @@
 //! ([`AtlasCache`] keeps the last few), of which only the missing rows are computed.
 
 use crate::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, Cell, CellClass};
-use crate::analysis::atlas::{parameter, set_parameter};
 use crate::analysis::k_sweep::coarse_to_fine;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::sweep::Direction;
@@ -257,7 +256,10 @@ impl AtlasCursor {
     pub fn place(&mut self, grid: &AtlasGrid, preset: &Preset) {
         self.cell = (
             nearest(&grid.x, preset.model.omega),
-            nearest(&grid.y, parameter(&preset.model, &grid.y.name)),
+            nearest(
+                &grid.y,
+                grid.y.param().map_or(f64::NAN, |p| p.get(&preset.model)),
+            ),
         );
     }
 
@@ -281,8 +283,11 @@ impl AtlasCursor {
     pub fn apply(&self, grid: &AtlasGrid, preset: &Preset) -> Result<Preset, String> {
         let (x, y) = self.at(grid);
         let mut p = preset.clone();
-        p.model = set_parameter(&p.model, &grid.x.name, x);
-        p.model = set_parameter(&p.model, &grid.y.name, y);
+        for (axis, v) in [(&grid.x, x), (&grid.y, y)] {
+            if let Some(param) = axis.param() {
+                p.model = param.with(&p.model, v);
+            }
+        }
         p.validate().map_err(|e| e.to_string())?;
         Ok(p)
     }
@@ -380,7 +385,9 @@ pub fn explorer_atlas(
         false,
     );
     for axis in [&atlas.grid.x, &atlas.grid.y] {
-        atlas.params = crate::analysis::atlas::set_parameter(&atlas.params, &axis.name, axis.from);
+        if let Some(param) = axis.param() {
+            atlas.params = param.with(&atlas.params, axis.from);
+        }
     }
     atlas
 }
