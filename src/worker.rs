@@ -20,6 +20,7 @@
 
 pub mod atlas;
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -218,6 +219,8 @@ pub type Sink<T> = Sender<T>;
 pub struct Worker {
     requests: Option<Sender<Request>>,
     manager: Option<JoinHandle<()>>,
+    /// Requests the manager has received and holds back ([`Worker::held_back`]).
+    held: std::sync::Arc<AtomicUsize>,
 }
 
 /// How long [`Worker::shutdown`] waits for the manager to cancel the jobs. The manager never
@@ -238,14 +241,23 @@ impl Worker {
     /// [`Worker::spawn`] with another job runner (tests use runners that ignore cancellation).
     pub fn spawn_with<T: From<Update> + Send + 'static>(sink: Sink<T>, runner: Runner) -> Worker {
         let (tx, rx) = mpsc::channel();
+        let held = std::sync::Arc::new(AtomicUsize::new(0));
+        let counter = held.clone();
         let manager = std::thread::Builder::new()
             .name("rubscope-worker".into())
-            .spawn(move || manage(rx, sink, runner))
+            .spawn(move || manage(rx, sink, runner, &counter))
             .ok();
         Worker {
             requests: Some(tx),
             manager,
+            held,
         }
+    }
+
+    /// How many requests the manager has received and holds back, not started, while
+    /// [`MAX_CANCELLED_RUNNING`] cancelled jobs are still running (one per job kind at most).
+    pub fn held_back(&self) -> usize {
+        self.held.load(Ordering::SeqCst)
     }
 
     /// Queue a request. Returns false if the worker has stopped.
@@ -286,7 +298,14 @@ struct Running {
     handle: JoinHandle<()>,
 }
 
-fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>, runner: Runner) {
+/// The manager loop: start, replace and cancel jobs as requests arrive, keeping `held` at the
+/// number of requests held back.
+fn manage<T: From<Update> + Send + 'static>(
+    rx: Receiver<Request>,
+    sink: Sink<T>,
+    runner: Runner,
+    held: &AtomicUsize,
+) {
     let mut running: [Option<Running>; JobKind::ALL.len()] = Default::default();
     // Jobs that were cancelled and have not ended yet; their late updates carry old generations
     // and are dropped by the receiver.
@@ -356,6 +375,7 @@ fn manage<T: From<Update> + Send + 'static>(rx: Receiver<Request>, sink: Sink<T>
                 running[k] = Some(Running { cancel, handle });
             }
         }
+        held.store(pending.iter().flatten().count(), Ordering::SeqCst);
     }
     // Cancel, do not join: the caller is quitting.
     for job in running.into_iter().flatten() {

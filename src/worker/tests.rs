@@ -166,8 +166,18 @@ fn stuck_jobs_never_block_the_next_job_nor_quitting() {
         wait_for(&rx, started(g));
     }
     let before = STARTED.load(std::sync::atomic::Ordering::SeqCst);
+    assert_eq!(worker.held_back(), 0);
     worker.send(analysis(300));
-    std::thread::sleep(Duration::from_millis(200));
+    // Wait until the manager has taken the request and decided (a generous bound), then: it is
+    // held back, not started.
+    let t0 = std::time::Instant::now();
+    while worker.held_back() == 0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the manager never held the request back"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
     assert_eq!(
         STARTED.load(std::sync::atomic::Ordering::SeqCst),
         before,
@@ -198,7 +208,7 @@ fn bursts_of_requests_are_coalesced() {
         })
         .unwrap();
     }
-    let manager = std::thread::spawn(move || manage(rrx, tx, run_job));
+    let manager = std::thread::spawn(move || manage(rrx, tx, run_job, &AtomicUsize::new(0)));
     let mut generations = std::collections::BTreeSet::new();
     while let Ok(u) = rx.recv_timeout(Duration::from_secs(30)) {
         generations.insert(u.ticket.generation);
