@@ -318,6 +318,35 @@ fn k_sweep_spectrum_lyapunov() {
         (num(&top[1]) - 1.0).abs() < 1e-9,
         "the forcing frequency dominates: {top:?}"
     );
+    // The full spectrum of z = x + iy: the frequencies strictly between 0 and Nyquist, with the
+    // forward and backward amplitudes; the same run as JSON names the orbit's centre and the
+    // 1× directivity, which lies in [−1, 1] and agrees with the two 1× amplitudes.
+    let full = [
+        "spectrum",
+        "--omega",
+        "3.6",
+        "--periods",
+        "16",
+        "--samples-per-period",
+        "16",
+        "--full",
+    ];
+    let rows = csv(&ok(&full), "freq,freq_over_omega,forward,backward");
+    assert_eq!(rows.len(), 16 * 16 / 2 - 1);
+    let one = rows
+        .iter()
+        .find(|r| (num(&r[1]) - 1.0).abs() < 1e-9)
+        .expect("a 1× row");
+    let (fw, bw) = (num(&one[2]), num(&one[3]));
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&[&full[..], &["--format", "json"]].concat())).unwrap();
+    let d = v["directivity_1x"].as_f64().unwrap();
+    assert!(
+        (d - (fw - bw) / (fw + bw)).abs() < 1e-12 && d.abs() <= 1.0,
+        "{d}"
+    );
+    assert_eq!(v["centre"].as_array().map(Vec::len), Some(2));
+    assert_eq!(v["forward"].as_array().map(Vec::len), Some(rows.len()));
     let out = ok(&[
         "lyapunov",
         "--omega",

@@ -3,6 +3,7 @@
 
 pub mod atlas;
 pub mod continuation;
+pub mod full_spectrum;
 pub mod k_sweep;
 pub mod lyapunov;
 pub mod motion;

@@ -169,6 +169,23 @@ pub fn spectrum_of_r(
         .map_err(AnalysisError::Spectrum)
 }
 
+/// The full spectrum of z = x + iy at the simulation's ω after `transient` periods: the
+/// orbit sampled `settings.samples_per_period` times a period over `settings.periods` periods
+/// ([`full_spectrum`](crate::analysis::full_spectrum::full_spectrum): forward whirl at positive
+/// frequencies, backward at negative).
+pub fn full_spectrum_of_z(
+    sim: &mut Simulation,
+    transient: usize,
+    settings: &SpectrumSettings,
+    cancel: &CancelToken,
+) -> Result<crate::analysis::full_spectrum::FullSpectrum, AnalysisError> {
+    sim.run_periods(transient, cancel)?;
+    let m = settings.samples_per_period.max(2);
+    let xy = sim.sample(settings.periods, m, cancel, |_, s| (s[0], s[1]))?;
+    crate::analysis::full_spectrum::full_spectrum(&xy, sim.period() / m as f64, settings.window)
+        .map_err(AnalysisError::Spectrum)
+}
+
 /// The largest Lyapunov exponent at `params` from `start`, renormalising every forcing period.
 /// The integration tolerance is tightened to at most 1e-10 so that the integration error stays far
 /// below the separation δ₀.

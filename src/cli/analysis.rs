@@ -6,8 +6,8 @@ use std::path::Path;
 use rubscope::analysis::k_sweep::{KOmega, KPoint};
 use rubscope::analysis::lyapunov::LyapunovSettings;
 use rubscope::analysis::run_analyses::{
-    AnalysisError, SpectrumSettings, ZERO_ONE_SAMPLES_PER_PERIOD, lyapunov_of_rotor, spectrum_of_r,
-    zero_one_of_r,
+    AnalysisError, SpectrumSettings, ZERO_ONE_SAMPLES_PER_PERIOD, full_spectrum_of_z,
+    lyapunov_of_rotor, spectrum_of_r, zero_one_of_r,
 };
 use rubscope::analysis::spectrum::Window;
 use rubscope::analysis::sweep::{Direction, MAX_STEPS, Sweep};
@@ -453,6 +453,27 @@ pub fn spectrum(args: &SpectrumArgs, preset: &Preset) -> CliResult {
     let progress = Progress::new();
     run_transient(&mut sim, transient, &cancel, &progress, "transient")?;
     progress.update(|| format!("sampling {} periods", settings.periods));
+    if args.full {
+        let s = full_spectrum_of_z(&mut sim, 0, &settings, &cancel)?;
+        progress.done();
+        let omega = sim.params().omega;
+        return match args.out.format {
+            Format::Csv => {
+                out.write_str(&rubscope::io::spectrum::full_spectrum_csv(&s, omega))?;
+                out.finish()
+            }
+            Format::Json => {
+                out.write_json(&rubscope::io::spectrum::full_spectrum_json(
+                    &s,
+                    omega,
+                    window,
+                    &computed_preset(preset, sim.params()),
+                    branch_name(args.point.branch),
+                ))?;
+                out.finish()
+            }
+        };
+    }
     let s = spectrum_of_r(&mut sim, 0, &settings, &cancel)?;
     progress.done();
     let f_omega = sim.params().omega / std::f64::consts::TAU;

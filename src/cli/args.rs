@@ -278,6 +278,10 @@ pub struct SpectrumArgs {
     /// Window: hann or rect.
     #[arg(long, default_value = "hann")]
     pub window: String,
+    /// The full spectrum of z = x + iy instead of the half spectrum of r: the forward and
+    /// backward whirl amplitudes at each frequency (CSV freq,freq_over_omega,forward,backward).
+    #[arg(long)]
+    pub full: bool,
     #[command(flatten)]
     pub out: OutputArgs,
 }

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 
 use serde_json::json;
 
+use crate::analysis::full_spectrum::FullSpectrum;
 use crate::analysis::lyapunov::LyapunovResult;
 use crate::analysis::spectrum::{Spectrum, Window};
 use crate::preset::Preset;
@@ -52,6 +53,46 @@ pub fn spectrum_json(
         "amplitude": s.amplitude,
         "peaks": peaks,
         "broadband_fraction": s.broadband_fraction(),
+        "preset": super::preset_json(computed, None),
+        "branch": branch,
+    })
+}
+
+/// `rubscope spectrum --full --format csv`: columns `freq,freq_over_omega,forward,backward`,
+/// one row per frequency f between 0 and the Nyquist frequency (`freq_over_omega` is f / f_ω,
+/// f_ω = ω/2π): the amplitudes of the forward (co-rotating) and backward whirl components of
+/// z = x + iy there.
+pub fn full_spectrum_csv(s: &FullSpectrum, omega: f64) -> String {
+    let f_omega = omega / std::f64::consts::TAU;
+    let mut buf = String::from("freq,freq_over_omega,forward,backward\n");
+    for ((f, fw), bw) in s.freq.iter().zip(&s.forward).zip(&s.backward) {
+        let _ = writeln!(buf, "{f},{},{fw},{bw}", f / f_omega);
+    }
+    buf
+}
+
+/// `rubscope spectrum --full --format json`: `omega`, `window`, the arrays `freq`,
+/// `freq_over_omega`, `forward`, `backward`, the orbit's `centre` [x̄, ȳ] (removed before the
+/// transform), `directivity_1x` ((F − B)/(F + B) at 1×: +1 forward circular, −1 backward
+/// circular, 0 a straight line; null where 1× is out of range or zero), `preset` and `branch`.
+pub fn full_spectrum_json(
+    s: &FullSpectrum,
+    omega: f64,
+    window: Window,
+    computed: &Preset,
+    branch: &str,
+) -> serde_json::Value {
+    let f_omega = omega / std::f64::consts::TAU;
+    let over: Vec<f64> = s.freq.iter().map(|f| f / f_omega).collect();
+    json!({
+        "omega": omega,
+        "window": window.to_string(),
+        "freq": s.freq,
+        "freq_over_omega": over,
+        "forward": s.forward,
+        "backward": s.backward,
+        "centre": [s.centre.0, s.centre.1],
+        "directivity_1x": s.directivity_at(f_omega),
         "preset": super::preset_json(computed, None),
         "branch": branch,
     })
