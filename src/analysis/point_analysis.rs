@@ -6,11 +6,13 @@
 //! ω, or rest) it repeats the sweep's transient and recorded periods, and the spectrum, Lyapunov
 //! exponent and 0-1 test start from the state reached there, on the attractor.
 
+use crate::analysis::full_spectrum::FullSpectrum;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel::default_threads;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
 use crate::analysis::run_analyses::{
-    AnalysisError, SpectrumSettings, lyapunov_of_rotor, spectrum_of_r, zero_one_of_r_repeating,
+    AnalysisError, SpectrumSettings, full_spectrum_of_z, lyapunov_of_rotor, spectrum_of_r,
+    zero_one_of_r_repeating,
 };
 use crate::analysis::spectrum::Spectrum;
 use crate::analysis::sweep::SweepSettings;
@@ -63,12 +65,22 @@ pub struct SpectrumData {
     pub peaks: Vec<(f64, f64)>,
     /// Fraction of power outside the largest peaks (≈0 discrete, large broadband).
     pub broadband: f64,
+    /// The full spectrum of z = x + iy from the same sampling: (f/f_ω, forward, backward) for
+    /// 0 < f < Nyquist ([`FullSpectrum`]).
+    pub full: Vec<(f64, f64, f64)>,
+    /// (F − B)/(F + B) at 1× ([`FullSpectrum::directivity_at`]).
+    pub directivity_1x: Option<f64>,
 }
 
 impl SpectrumData {
-    /// The spectrum with frequencies in multiples of the forcing frequency f_ω = ω/2π, and its
-    /// `peaks` largest peaks.
-    pub fn new(spectrum: &Spectrum, omega: f64, peaks: usize) -> Result<Self, AnalysisError> {
+    /// The spectrum of r with frequencies in multiples of the forcing frequency f_ω = ω/2π, its
+    /// `peaks` largest peaks, and the full spectrum `full` of z in the same units.
+    pub fn new(
+        spectrum: &Spectrum,
+        full: &FullSpectrum,
+        omega: f64,
+        peaks: usize,
+    ) -> Result<Self, AnalysisError> {
         let f_omega = omega / std::f64::consts::TAU;
         let over = spectrum
             .freq_over(f_omega)
@@ -82,6 +94,14 @@ impl SpectrumData {
                 .map(|p| (p.freq / f_omega, p.amplitude))
                 .collect(),
             broadband: spectrum.broadband_fraction(),
+            full: full
+                .freq
+                .iter()
+                .zip(&full.forward)
+                .zip(&full.backward)
+                .map(|((f, fw), bw)| (f / f_omega, *fw, *bw))
+                .collect(),
+            directivity_1x: full.directivity_at(f_omega),
         })
     }
 }
@@ -291,7 +311,10 @@ pub fn analyse_at(
     starting(Stage::Spectrum);
     let mut spectrum_sim = sim.clone();
     let spectrum = spectrum_of_r(&mut spectrum_sim, 0, &SpectrumSettings::default(), cancel)?;
-    let spectrum = SpectrumData::new(&spectrum, omega, SPECTRUM_PEAKS)?;
+    // The full spectrum from its own copy, so the spectrum of r is integrated exactly as before.
+    let mut full_sim = sim.clone();
+    let full = full_spectrum_of_z(&mut full_sim, 0, &SpectrumSettings::default(), cancel)?;
+    let spectrum = SpectrumData::new(&spectrum, &full, omega, SPECTRUM_PEAKS)?;
     found(Found::Spectrum(&spectrum));
 
     starting(Stage::Lyapunov);

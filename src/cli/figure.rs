@@ -54,6 +54,8 @@ pub enum FigureName {
     Bifurcation,
     Phase,
     Spectrum,
+    #[value(name = "full-spectrum")]
+    FullSpectrum,
     Pq,
     Msd,
     #[value(name = "orbit-xy")]
@@ -99,6 +101,7 @@ impl FigureName {
             FigureName::Bifurcation => Drawn::Bifurcation,
             FigureName::Phase => Drawn::Phase,
             FigureName::Spectrum => Drawn::Spectrum,
+            FigureName::FullSpectrum => Drawn::FullSpectrum,
             FigureName::Pq => Drawn::Pq,
             FigureName::Msd => Drawn::Msd,
             FigureName::OrbitXy => Drawn::OrbitXy,

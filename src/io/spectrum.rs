@@ -71,6 +71,18 @@ pub fn full_spectrum_csv(s: &FullSpectrum, omega: f64) -> String {
     buf
 }
 
+/// A full spectrum at ω given as (f / f_ω, forward, backward) triples, in the columns of
+/// `rubscope spectrum --full` ([`full_spectrum_csv`], f = (f / f_ω) · ω/2π): the explorer's
+/// `full_spectrum.csv`.
+pub fn full_points_csv(omega: f64, points: &[(f64, f64, f64)]) -> String {
+    let f_omega = omega / std::f64::consts::TAU;
+    let mut buf = String::from("freq,freq_over_omega,forward,backward\n");
+    for (over, fw, bw) in points {
+        let _ = writeln!(buf, "{},{over},{fw},{bw}", over * f_omega);
+    }
+    buf
+}
+
 /// `rubscope spectrum --full --format json`: `omega`, `window`, the arrays `freq`,
 /// `freq_over_omega`, `forward`, `backward`, the orbit's `centre` [x̄, ȳ] (removed before the
 /// transform), `directivity_1x` ((F − B)/(F + B) at 1×: +1 forward circular, −1 backward

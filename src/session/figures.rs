@@ -24,6 +24,8 @@ pub enum FigureName {
     Phase,
     /// The spectrum of r (Fig. 3d–f).
     Spectrum,
+    /// The full spectrum of z = x + iy (forward and backward whirl).
+    FullSpectrum,
     /// The 0-1 test's p–q walk (Fig. 4a–b).
     Pq,
     /// The 0-1 test's M_c(n) (Fig. 4c–d).
@@ -45,6 +47,7 @@ impl FigureName {
             FigureName::Bifurcation => "bifurcation",
             FigureName::Phase => "phase",
             FigureName::Spectrum => "spectrum",
+            FigureName::FullSpectrum => "full-spectrum",
             FigureName::Pq => "pq",
             FigureName::Msd => "msd",
             FigureName::OrbitXy => "orbit-xy",
@@ -90,6 +93,7 @@ pub fn analysis_figure(
     Ok(match name {
         FigureName::Phase => paper::phase(&orbit(session)?, provenance),
         FigureName::Spectrum => paper::spectrum(&spectrum(session)?, provenance),
+        FigureName::FullSpectrum => paper::full_spectrum(&full_spectrum(session)?, provenance),
         FigureName::Pq => paper::pq(&[zero_one(session)?], provenance),
         FigureName::Msd => paper::msd(&[zero_one(session)?], provenance),
         FigureName::OrbitXy => paper::orbit_xy(&orbit_xy(session)?, provenance),
@@ -264,6 +268,21 @@ pub fn spectrum(session: &Session) -> Result<paper::SpectrumData<'_>, String> {
         omega: s.omega,
         points: &s.points,
         broadband: s.broadband,
+    })
+}
+
+/// The full spectrum's data at the cursor (from the same analysis as the spectrum of r).
+pub fn full_spectrum(session: &Session) -> Result<paper::FullSpectrumData<'_>, String> {
+    let s = session
+        .results
+        .analysis
+        .spectrum
+        .as_ref()
+        .ok_or_else(|| missing("spectrum", session))?;
+    Ok(paper::FullSpectrumData {
+        omega: s.omega,
+        points: &s.full,
+        directivity_1x: s.directivity_1x,
     })
 }
 
@@ -543,6 +562,38 @@ mod tests {
             fig.caption[0].contains("solved by Newton"),
             "{:?}",
             fig.caption
+        );
+    }
+
+    #[test]
+    fn the_full_spectrum_figure_puts_forward_right_and_backward_left() {
+        let mut session = Session::new(Preset::default());
+        session.results.analysis.spectrum = Some(crate::analysis::point_analysis::SpectrumData {
+            omega: 3.6,
+            points: vec![(1.0, 0.2)],
+            peaks: Vec::new(),
+            broadband: 0.0,
+            full: vec![(1.0, 0.25, 0.05), (2.0, 1e-6, 1e-2), (5.0, 1.0, 1.0)],
+            directivity_1x: Some(2.0 / 3.0),
+        });
+        let fig = analysis_figure(&session, FigureName::FullSpectrum, &[]).unwrap();
+        let panel = &fig.panels[0];
+        assert!(panel.title.contains("+0.67"), "{}", panel.title);
+        let series = |label: &str| {
+            panel
+                .series
+                .iter()
+                .find(|s| s.label.as_deref() == Some(label))
+                .map(|s| s.points.clone())
+                .unwrap()
+        };
+        // Beyond 4 f_ω (the 5× bin) is off the plot; backward at −f, in increasing f.
+        assert_eq!(series("forward whirl"), vec![(1.0, 0.25), (2.0, 1e-6)]);
+        assert_eq!(series("backward whirl"), vec![(-2.0, 1e-2), (-1.0, 0.05)]);
+        assert!(
+            screen_figures(&session, ShownBranches::Both, &[FigureName::FullSpectrum])[1]
+                .1
+                .is_ok()
         );
     }
 }

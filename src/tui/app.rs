@@ -39,6 +39,9 @@ pub enum AnalysisView {
     /// Amplitude spectrum of r(t) (Fig. 3d–f).
     #[strum(serialize = "Spectrum of r")]
     Spectrum,
+    /// Full spectrum of z = x + iy: forward whirl at positive, backward at negative frequencies.
+    #[strum(serialize = "Full spectrum of z")]
+    FullSpectrum,
     /// The 0-1 test: p–q walk and M_c(n) (Fig. 4).
     #[strum(serialize = "0-1 test")]
     ZeroOne,
@@ -262,6 +265,7 @@ impl App {
         match self.view {
             AnalysisView::Phase => &[FigureName::Phase],
             AnalysisView::Spectrum => &[FigureName::Spectrum],
+            AnalysisView::FullSpectrum => &[FigureName::FullSpectrum],
             AnalysisView::ZeroOne => &[FigureName::Pq, FigureName::Msd],
             AnalysisView::Orbit => &[FigureName::OrbitXy],
             AnalysisView::Floquet => &[FigureName::Floquet],

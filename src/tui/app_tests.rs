@@ -254,13 +254,14 @@ fn tolerance_steps_by_decades() {
 fn views_cycle_with_tab() {
     let mut a = app();
     let mut seen = vec![a.view];
-    for _ in 0..5 {
+    let n = <AnalysisView as strum::VariantArray>::VARIANTS.len();
+    for _ in 0..n {
         a.update(Action::NextView);
         seen.push(a.view);
     }
-    assert_eq!(seen[0], seen[5]);
+    assert_eq!(seen[0], seen[n]);
     assert_eq!(
-        seen[..5].to_vec(),
+        seen[..n].to_vec(),
         <AnalysisView as strum::VariantArray>::VARIANTS.to_vec()
     );
     a.update(Action::PrevView);

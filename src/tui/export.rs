@@ -203,6 +203,10 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
             "spectrum.csv",
             io::spectrum::spectrum_points_csv(s.omega, &s.points),
         )?;
+        write(
+            "full_spectrum.csv",
+            io::spectrum::full_points_csv(s.omega, &s.full),
+        )?;
     }
     if let Some(z) = &a.zero_one {
         write("zero_one_pq.csv", io::zero_one::pq_csv(&z.pq))?;

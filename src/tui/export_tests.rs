@@ -106,6 +106,8 @@ fn the_orbit_and_spectrum_files_have_the_command_lines_columns() {
         points: vec![(1.0, 0.5), (2.0, 0.25)],
         peaks: Vec::new(),
         broadband: 0.0,
+        full: vec![(1.0, 0.4, 0.1), (2.0, 0.0, 0.25)],
+        directivity_1x: Some(0.6),
     });
     let root = scratch("columns");
     let dir = root.join("out");
@@ -124,6 +126,12 @@ fn the_orbit_and_spectrum_files_have_the_command_lines_columns() {
     assert_eq!(
         spectrum,
         "freq,freq_over_omega,amplitude\n1,1,0.5\n2,2,0.25\n"
+    );
+    // The full spectrum in the columns of `spectrum --full`.
+    let full = std::fs::read_to_string(dir.join("full_spectrum.csv")).unwrap();
+    assert_eq!(
+        full,
+        "freq,freq_over_omega,forward,backward\n1,1,0.4,0.1\n2,2,0,0.25\n"
     );
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -344,7 +344,12 @@ pub fn needs_of(panel: view::Panel) -> Needs {
         ),
         analysis: matches!(
             panel,
-            Panel::Phase | Panel::Spectrum | Panel::ZeroOne | Panel::Orbit | Panel::Params
+            Panel::Phase
+                | Panel::Spectrum
+                | Panel::FullSpectrum
+                | Panel::ZeroOne
+                | Panel::Orbit
+                | Panel::Params
         ),
         k_omega: panel == Panel::KOmega,
         orbits: matches!(panel, Panel::Bifurcation | Panel::Floquet),
@@ -443,6 +448,7 @@ pub fn render(
     }
     app.view = match panel {
         Panel::Spectrum => app::AnalysisView::Spectrum,
+        Panel::FullSpectrum => app::AnalysisView::FullSpectrum,
         Panel::ZeroOne => app::AnalysisView::ZeroOne,
         Panel::Orbit => app::AnalysisView::Orbit,
         Panel::Floquet => app::AnalysisView::Floquet,

@@ -36,6 +36,16 @@ pub struct SpectrumData<'a> {
     pub broadband: f64,
 }
 
+/// The full spectrum of z = x + iy at one ω.
+#[derive(Clone, Copy, Debug)]
+pub struct FullSpectrumData<'a> {
+    pub omega: f64,
+    /// (f in multiples of ω/2π, forward amplitude, backward amplitude), 0 < f < Nyquist.
+    pub points: &'a [(f64, f64, f64)],
+    /// (F − B)/(F + B) at 1×.
+    pub directivity_1x: Option<f64>,
+}
+
 /// The 0-1 test at one ω at the plotted c (Fig. 4).
 #[derive(Clone, Copy, Debug)]
 pub struct ZeroOneData<'a> {
@@ -459,6 +469,93 @@ pub fn spectrum(s: &SpectrumData, provenance: &[String]) -> Figure {
                 "Amplitude spectrum of r(t) at ω = {} (Hann window) against frequency in multiples \
                  of the forcing frequency ω/2π; the title gives the fraction of the power outside \
                  the largest peaks (0 for a discrete spectrum).",
+                short(s.omega, 4)
+            ),
+            provenance,
+        ),
+    }
+}
+
+/// The full spectrum as one panel: the forward amplitudes at +f, the backward ones at −f, on a
+/// log axis of whole decades (at most nine below the highest), over |f| ≤ 4 f_ω.
+pub fn full_spectrum_panel(s: &FullSpectrumData) -> Panel {
+    let inside = |f: f64| f > 0.0 && f <= SPECTRUM_F_MAX;
+    let forward: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .filter(|p| inside(p.0))
+        .map(|p| (p.0, p.1))
+        .collect();
+    let backward: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .filter(|p| inside(p.0))
+        .map(|p| (-p.0, p.2))
+        .rev()
+        .collect();
+    let (lo, hi) = forward
+        .iter()
+        .chain(&backward)
+        .filter(|p| p.1 > 0.0 && p.1.is_finite())
+        .map(|p| p.1.log10())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    let (lo, hi) = if lo <= hi {
+        let top = hi.ceil();
+        let bottom = lo.floor().max(top - 9.0);
+        (bottom, if top > bottom { top } else { bottom + 1.0 })
+    } else {
+        (-7.0, 0.0)
+    };
+    let line = Mark::Line {
+        width: 2,
+        dashed: false,
+    };
+    let directivity = s
+        .directivity_1x
+        .map_or_else(|| "–".to_string(), |d| format!("{d:+.2}"));
+    Panel {
+        title: format!(
+            "ω = {} · directivity at 1× {directivity} (+1 forward circular, −1 backward)",
+            short(s.omega, 3)
+        ),
+        x: Axis::linear(
+            "f / (ω/2π): backward < 0 < forward",
+            -SPECTRUM_F_MAX,
+            SPECTRUM_F_MAX,
+        ),
+        y: Axis::log10("amplitude of z = x + iy", 10f64.powf(lo), 10f64.powf(hi)),
+        series: vec![
+            Series {
+                label: Some("backward whirl".into()),
+                points: backward,
+                mark: line,
+                colour: VERMILION,
+            },
+            Series {
+                label: Some("forward whirl".into()),
+                points: forward,
+                mark: line,
+                colour: BLUE,
+            },
+        ],
+        legend: LegendAt::UpperRight,
+        equal_scale: false,
+    }
+}
+
+/// The full spectrum of z = x + iy (forward and backward whirl) at one ω.
+pub fn full_spectrum(s: &FullSpectrumData, provenance: &[String]) -> Figure {
+    Figure {
+        panels: vec![full_spectrum_panel(s)],
+        columns: 1,
+        size: (1400, 1000),
+        caption: caption(
+            format!(
+                "Full spectrum of z = x + iy at ω = {} (Hann window, the orbit's centre removed): \
+                 the amplitude of the forward whirl (with the rotation) at positive and of the \
+                 backward whirl at negative frequencies, in multiples of ω/2π.",
                 short(s.omega, 4)
             ),
             provenance,

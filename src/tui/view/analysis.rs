@@ -70,6 +70,10 @@ pub(super) fn render(panel: &AnalysisPanel, view: AnalysisView, area: Rect, buf:
             Some(s) => spectrum(s, pal, inner, buf),
             None => missing(panel, inner, buf),
         },
+        AnalysisView::FullSpectrum => match &a.spectrum {
+            Some(s) => full_spectrum(s, pal, inner, buf),
+            None => missing(panel, inner, buf),
+        },
         AnalysisView::ZeroOne => match &a.zero_one {
             Some(z) => zero_one(z, pal, inner, buf),
             None => missing(panel, inner, buf),
@@ -90,6 +94,20 @@ fn summaries(panel: &AnalysisPanel, view: AnalysisView) -> Vec<String> {
     let a = panel.analysis;
     match view {
         AnalysisView::Phase | AnalysisView::Orbit => panel.motion.iter().cloned().collect(),
+        AnalysisView::FullSpectrum => a
+            .spectrum
+            .iter()
+            .flat_map(|s| {
+                s.directivity_1x.map(|d| {
+                    let whirl = match d {
+                        d if d > 0.2 => "forward",
+                        d if d < -0.2 => "backward",
+                        _ => "nearly a line",
+                    };
+                    format!("1× directivity {d:+.2} ({whirl})")
+                })
+            })
+            .collect(),
         AnalysisView::Floquet => panel
             .orbit
             .into_iter()
@@ -272,6 +290,55 @@ fn spectrum(s: &SpectrumData, pal: Palette, area: Rect, buf: &mut Buffer) {
             map: |(f, a): (f64, f64)| (a > 0.0).then(|| (f, a.log10().max(lo))),
             color: ink,
         });
+    });
+}
+
+/// The full spectrum of z = x + iy: forward amplitudes at +f (the series colour), backward at −f
+/// (the down sweep's colour), on a log axis of whole decades over |f| ≤ F_MAX.
+fn full_spectrum(s: &SpectrumData, pal: Palette, area: Rect, buf: &mut Buffer) {
+    let inside = |f: f64| f > 0.0 && f <= F_MAX;
+    let forward: Vec<(f64, f64)> = s
+        .full
+        .iter()
+        .filter(|p| inside(p.0))
+        .map(|p| (p.0, p.1))
+        .collect();
+    let backward: Vec<(f64, f64)> = s
+        .full
+        .iter()
+        .filter(|p| inside(p.0))
+        .map(|p| (-p.0, p.2))
+        .collect();
+    let (lo, hi) = forward
+        .iter()
+        .chain(&backward)
+        .filter(|p| p.1 > 0.0 && p.1.is_finite())
+        .map(|p| p.1.log10())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    let (lo, hi) = if lo <= hi {
+        let top = hi.ceil();
+        let bottom = lo.floor().max(top - 9.0);
+        (bottom, if top > bottom { top } else { bottom + 1.0 })
+    } else {
+        (-7.0, 0.0)
+    };
+    let plot = Plot {
+        x: Axis::new("f/fω", -F_MAX, F_MAX),
+        y: Axis::log("A", lo, hi),
+        palette: pal,
+        cursor: None,
+    };
+    let (fw_ink, bw_ink) = (pal.ink(SERIES), pal.ink(DOWN));
+    plot.render(area, buf, |ctx| {
+        for (points, color) in [(&forward, fw_ink), (&backward, bw_ink)] {
+            ctx.draw(&Polyline {
+                coords: points,
+                map: |(f, a): (f64, f64)| (a > 0.0).then(|| (f, a.log10().max(lo))),
+                color,
+            });
+        }
     });
 }
 

@@ -52,6 +52,8 @@ pub enum Panel {
     Bifurcation,
     Phase,
     Spectrum,
+    #[strum(serialize = "full-spectrum")]
+    FullSpectrum,
     #[strum(serialize = "pq")]
     ZeroOne,
     Orbit,
@@ -87,6 +89,7 @@ impl Panel {
         match self {
             Panel::Phase => Some(AnalysisView::Phase),
             Panel::Spectrum => Some(AnalysisView::Spectrum),
+            Panel::FullSpectrum => Some(AnalysisView::FullSpectrum),
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
             Panel::Floquet => Some(AnalysisView::Floquet),
@@ -98,6 +101,7 @@ impl Panel {
         match view {
             AnalysisView::Phase => Panel::Phase,
             AnalysisView::Spectrum => Panel::Spectrum,
+            AnalysisView::FullSpectrum => Panel::FullSpectrum,
             AnalysisView::ZeroOne => Panel::ZeroOne,
             AnalysisView::Orbit => Panel::Orbit,
             AnalysisView::Floquet => Panel::Floquet,

@@ -90,6 +90,18 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
             .collect(),
         peaks: vec![(1.0, 0.3), (2.0, 1e-2)],
         broadband: 0.01,
+        // A forward whirl at 1× (0.25 forward, 0.05 backward) and a backward one at 2×.
+        full: (1..500)
+            .map(|i| {
+                let f = f64::from(i) * 0.01;
+                match ((f - 1.0).abs() < 0.005, (f - 2.0).abs() < 0.005) {
+                    (true, _) => (f, 0.25, 0.05),
+                    (_, true) => (f, 1e-6, 1e-2),
+                    _ => (f, 1e-6, 1e-6),
+                }
+            })
+            .collect(),
+        directivity_1x: Some(2.0 / 3.0),
     });
     app.session.results.analysis.zero_one = Some(ZeroOneData {
         omega: CURSOR,
@@ -209,6 +221,7 @@ fn panel_names_parse() {
         ("bifurcation", Panel::Bifurcation),
         ("phase", Panel::Phase),
         ("spectrum", Panel::Spectrum),
+        ("full-spectrum", Panel::FullSpectrum),
         ("pq", Panel::ZeroOne),
         ("orbit", Panel::Orbit),
         ("floquet", Panel::Floquet),
@@ -221,7 +234,7 @@ fn panel_names_parse() {
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, atlas)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, pq, orbit, floquet, k-omega, atlas)"
     );
 }
 
@@ -331,6 +344,7 @@ fn the_analysis_panel_follows_the_view() {
     for (view, title) in [
         (AnalysisView::Phase, "Phase portrait"),
         (AnalysisView::Spectrum, "Spectrum of r"),
+        (AnalysisView::FullSpectrum, "Full spectrum of z"),
         (AnalysisView::ZeroOne, "0-1 test"),
         (AnalysisView::Orbit, "Orbit x–y"),
     ] {
@@ -699,6 +713,26 @@ fn phase_portrait_shows_the_orbit_and_the_section() {
     // The loop is a ring: its centre is empty.
     let (cx, cy) = (c.x + c.width / 2, c.y + c.height / 2);
     assert_eq!(braille_in(&buf, cx - 2..cx + 2, cy - 1..cy + 1), 0, "\n{t}");
+}
+
+#[test]
+fn the_full_spectrum_draws_forward_right_and_backward_left_of_zero() {
+    let a = app();
+    let buf = panel(Panel::FullSpectrum, &a, 60, 16);
+    let t = text(&buf);
+    let first = t.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("Full spectrum of z") && first.contains("1× directivity +0.67 (forward)"),
+        "{first}"
+    );
+    // The fixture: at 1× 0.25 forward and 0.05 backward, at 2× 1e-2 backward only, 1e-6
+    // elsewhere. In the upper half of the canvas (above the floor): ink near +1, −1 and −2 only.
+    let c = canvas(&buf);
+    let col = |f: f64| c.x + ((f + 4.0) / 8.0 * f64::from(c.width - 1)).round() as u16;
+    let top = c.y..c.y + c.height / 2;
+    let near = |f: f64| braille_in(&buf, col(f) - 1..col(f) + 2, top.clone());
+    assert!(near(1.0) > 0 && near(-1.0) > 0 && near(-2.0) > 0, "\n{t}");
+    assert_eq!(near(2.0) + near(3.0) + near(-3.0), 0, "\n{t}");
 }
 
 #[test]
