@@ -13,6 +13,25 @@ pub fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     if lo > hi { None } else { Some((lo, hi)) }
 }
 
+/// The log₁₀ range of a spectrum's plot: whole decades from the largest positive amplitude's
+/// decade down to the smallest's, at most nine decades (lo = max(⌊log₁₀ min⌋, ⌈log₁₀ max⌉ − 9),
+/// hi = ⌈log₁₀ max⌉, at least one decade); (−7, 0) when no amplitude is positive and finite.
+pub fn decade_range(amplitudes: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = amplitudes
+        .filter(|a| *a > 0.0 && a.is_finite())
+        .map(f64::log10)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo <= hi {
+        let top = hi.ceil();
+        let bottom = lo.floor().max(top - 9.0);
+        (bottom, if top > bottom { top } else { bottom + 1.0 })
+    } else {
+        (-7.0, 0.0)
+    }
+}
+
 /// The range [lo, hi] of the finite `values` widened on each side by d = (hi − lo)·`pad`, or,
 /// when all of them are equal (hi = lo), by d = `flat(lo)`: (lo − d, hi + d). None if no value
 /// is finite.
@@ -64,5 +83,14 @@ mod tests {
         assert_eq!(multiples(-0.25, 0.25, 0.5), (-0.0, 0.0));
         let (first, last) = multiples(0.1, 0.2, 0.5);
         assert!(last < first);
+    }
+
+    #[test]
+    fn spectra_span_whole_decades_at_most_nine() {
+        assert_eq!(decade_range([0.3, 2e-3].into_iter()), (-3.0, 0.0));
+        assert_eq!(decade_range([5.0, 1e-20].into_iter()), (-8.0, 1.0));
+        // One value on a decade: one decade, not none.
+        assert_eq!(decade_range([1.0].into_iter()), (0.0, 1.0));
+        assert_eq!(decade_range([0.0, -1.0, f64::NAN].into_iter()), (-7.0, 0.0));
     }
 }

@@ -7,6 +7,7 @@
 //! branch the data was computed on; the builder adds a first line saying what is drawn.
 
 use super::colour::{BLACK, BLUE, GREY, ORANGE, VERMILION};
+use super::scale::decade_range;
 use super::{Axis, Figure, LegendAt, Mark, Marker, Panel, Rgb, Series};
 
 mod diagram;
@@ -413,23 +414,13 @@ pub fn floquet(f: &FloquetData, provenance: &[String]) -> Figure {
 
 /// The amplitude spectrum of r (Fig. 3d–f), log amplitude over f ∈ [0, 4] ω/2π.
 pub fn spectrum_panel(tag: &str, s: &SpectrumData) -> Panel {
-    let shown = s
-        .points
-        .iter()
-        .filter(|p| (0.0..=SPECTRUM_F_MAX).contains(&p.0) && p.1 > 0.0 && p.1.is_finite());
-    let (lo, hi) = shown
-        .map(|p| p.1.log10())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
     // Whole decades, at most nine of them below the highest peak.
-    let (lo, hi) = if lo <= hi {
-        let top = hi.ceil();
-        let bottom = lo.floor().max(top - 9.0);
-        (bottom, if top > bottom { top } else { bottom + 1.0 })
-    } else {
-        (-7.0, 0.0)
-    };
+    let (lo, hi) = decade_range(
+        s.points
+            .iter()
+            .filter(|p| (0.0..=SPECTRUM_F_MAX).contains(&p.0))
+            .map(|p| p.1),
+    );
     let points: Vec<(f64, f64)> = s
         .points
         .iter()
@@ -493,21 +484,7 @@ pub fn full_spectrum_panel(s: &FullSpectrumData) -> Panel {
         .map(|p| (-p.0, p.2))
         .rev()
         .collect();
-    let (lo, hi) = forward
-        .iter()
-        .chain(&backward)
-        .filter(|p| p.1 > 0.0 && p.1.is_finite())
-        .map(|p| p.1.log10())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    let (lo, hi) = if lo <= hi {
-        let top = hi.ceil();
-        let bottom = lo.floor().max(top - 9.0);
-        (bottom, if top > bottom { top } else { bottom + 1.0 })
-    } else {
-        (-7.0, 0.0)
-    };
+    let (lo, hi) = decade_range(forward.iter().chain(&backward).map(|p| p.1));
     let line = Mark::Line {
         width: 2,
         dashed: false,

@@ -11,6 +11,7 @@ use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
 use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
 use crate::tui::app::{AnalysisView, JobState, Theme};
+use rubscope::figure::scale::decade_range;
 use rubscope::session::store::Analysis;
 use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
 
@@ -261,22 +262,12 @@ fn phase(o: &OrbitData, pal: Palette, area: Rect, buf: &mut Buffer) {
 
 /// log10 of the amplitude over f/f_ω ∈ [0, 4].
 fn spectrum(s: &SpectrumData, pal: Palette, area: Rect, buf: &mut Buffer) {
-    let shown = || {
+    let (lo, hi) = decade_range(
         s.points
             .iter()
-            .filter(|p| (0.0..=F_MAX).contains(&p.0) && p.1 > 0.0 && p.1.is_finite())
-            .map(|p| p.1.log10())
-    };
-    let (lo, hi) = shown().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    let (lo, hi) = if lo <= hi {
-        let top = hi.ceil();
-        let bottom = lo.floor().max(top - 9.0);
-        (bottom, if top > bottom { top } else { bottom + 1.0 })
-    } else {
-        (-7.0, 0.0)
-    };
+            .filter(|p| (0.0..=F_MAX).contains(&p.0))
+            .map(|p| p.1),
+    );
     let plot = Plot {
         x: Axis::new("f/fω", 0.0, F_MAX),
         y: Axis::log("A", lo, hi),
@@ -309,21 +300,7 @@ fn full_spectrum(s: &SpectrumData, pal: Palette, area: Rect, buf: &mut Buffer) {
         .filter(|p| inside(p.0))
         .map(|p| (-p.0, p.2))
         .collect();
-    let (lo, hi) = forward
-        .iter()
-        .chain(&backward)
-        .filter(|p| p.1 > 0.0 && p.1.is_finite())
-        .map(|p| p.1.log10())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    let (lo, hi) = if lo <= hi {
-        let top = hi.ceil();
-        let bottom = lo.floor().max(top - 9.0);
-        (bottom, if top > bottom { top } else { bottom + 1.0 })
-    } else {
-        (-7.0, 0.0)
-    };
+    let (lo, hi) = decade_range(forward.iter().chain(&backward).map(|p| p.1));
     let plot = Plot {
         x: Axis::new("f/fω", -F_MAX, F_MAX),
         y: Axis::log("A", lo, hi),
