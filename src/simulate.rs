@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::{Deserialize, Serialize};
 
-use crate::integrate::{Dopri5, IntegrationError, Integrator, Method, Rk4, Stats};
+use crate::integrate::{Dopri5, IntegrationError, Integrator, Method, Rk4, Stats, StepOutcome};
 use crate::model::{Params, Rotor, SettingError, State, short_number};
 
 /// The longest cycle [`Simulation::settle`] recognises.
@@ -226,6 +226,46 @@ impl IntegratorSettings {
     }
 }
 
+/// One accepted step as a [`StepObserver`] sees it: its interval in the period's local time t
+/// (the forcing phase is ωt; 0 at the period's start) and its dense output.
+pub struct StepView<'a> {
+    integrator: &'a Integrator<4>,
+    /// Start of the step, local time.
+    pub t_start: f64,
+    /// End of the step, local time.
+    pub t_end: f64,
+    /// The absolute time at which the period started (absolute = `period_start` + local).
+    pub period_start: f64,
+    /// Where the step ended: with [`Method::Dopri5`] every step lies on one side of the contact
+    /// surface r = 1 and ends on it ([`StepOutcome::OnSurface`]) where the motion reaches it.
+    pub outcome: StepOutcome,
+}
+
+impl StepView<'_> {
+    /// The state at local time t ∈ [`t_start`, `t_end`] (the stepper's dense output).
+    ///
+    /// [`t_start`]: StepView::t_start
+    /// [`t_end`]: StepView::t_end
+    #[inline]
+    pub fn state_at(&self, t: f64) -> State {
+        let mut s = [0.0; 4];
+        self.integrator.dense(t, &mut s);
+        s
+    }
+
+    /// The state at the step's end.
+    #[inline]
+    pub fn end_state(&self) -> State {
+        *self.integrator.y()
+    }
+}
+
+/// Something that watches every accepted step of a run ([`Simulation::run_period_observed`]),
+/// e.g. the contact statistics ([`crate::analysis::contact::ContactMeter`]).
+pub trait StepObserver {
+    fn observe(&mut self, step: &StepView<'_>);
+}
+
 /// One rotor run, integrated forcing period by forcing period.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -321,7 +361,7 @@ impl Simulation {
         samples_per_period: usize,
         on_sample: impl FnMut(f64, &State),
     ) -> Result<(), SimError> {
-        self.advance_period(samples_per_period, None, on_sample)
+        self.advance_period(samples_per_period, None, None, on_sample)
     }
 
     /// [`Simulation::run_period`], polling `cancel` every [`POLL_STEPS`] steps inside the period.
@@ -331,13 +371,26 @@ impl Simulation {
         cancel: &CancelToken,
         on_sample: impl FnMut(f64, &State),
     ) -> Result<(), SimError> {
-        self.advance_period(samples_per_period, Some(cancel), on_sample)
+        self.advance_period(samples_per_period, Some(cancel), None, on_sample)
+    }
+
+    /// [`Simulation::run_period_cancellable`], showing every accepted step to `observer` (after
+    /// the step, before the samples inside it are taken).
+    pub fn run_period_observed(
+        &mut self,
+        samples_per_period: usize,
+        cancel: &CancelToken,
+        observer: &mut dyn StepObserver,
+        on_sample: impl FnMut(f64, &State),
+    ) -> Result<(), SimError> {
+        self.advance_period(samples_per_period, Some(cancel), Some(observer), on_sample)
     }
 
     fn advance_period(
         &mut self,
         samples_per_period: usize,
         cancel: Option<&CancelToken>,
+        mut observer: Option<&mut dyn StepObserver>,
         mut on_sample: impl FnMut(f64, &State),
     ) -> Result<(), SimError> {
         let period = self.period();
@@ -353,13 +406,22 @@ impl Simulation {
         let mut meter = WorkMeter::new(self.integrator.stats());
         while self.integrator.t() < period {
             let omega = self.rotor.params().omega;
-            self.integrator
-                .step(&self.rotor, period)
-                .map_err(|error| SimError::Integration {
+            let outcome = self.integrator.step(&self.rotor, period).map_err(|error| {
+                SimError::Integration {
                     omega,
                     error: error.shifted(base),
-                })?;
+                }
+            })?;
             let t = self.integrator.t();
+            if let Some(observer) = observer.as_deref_mut() {
+                observer.observe(&StepView {
+                    integrator: &self.integrator,
+                    t_start: self.integrator.t_prev(),
+                    t_end: t,
+                    period_start: base,
+                    outcome,
+                });
+            }
             let steps = meter.trials(self.integrator.stats());
             if meter.poll_due(steps) {
                 if let Some(cancel) = cancel {

@@ -2,6 +2,7 @@
 //! Lyapunov exponents. Pure functions and structs; no terminal code.
 
 pub mod atlas;
+pub mod contact;
 pub mod continuation;
 pub mod full_spectrum;
 pub mod k_sweep;
@@ -10,6 +11,7 @@ pub mod motion;
 pub mod parallel;
 pub mod poincare;
 pub mod point_analysis;
+pub mod rub;
 pub mod run_analyses;
 pub mod spectrum;
 pub mod sweep;

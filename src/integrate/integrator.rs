@@ -50,6 +50,14 @@ impl<const N: usize> Integrator<N> {
         }
     }
 
+    /// Start of the last accepted step (its dense output is valid on [t_prev, t]).
+    pub fn t_prev(&self) -> f64 {
+        match self {
+            Integrator::Dopri5(s) => s.t_prev(),
+            Integrator::Rk4(s) => s.t_old,
+        }
+    }
+
     /// Current state.
     pub fn y(&self) -> &[f64; N] {
         match self {
