@@ -67,7 +67,7 @@ fn num(s: &str) -> f64 {
 #[test]
 fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
     let out = ok(&["sweep", "--from", "3.6", "--to", "3.8", "--steps", "3"]);
-    let rows = csv(&out, "direction,omega,r,rdot,ending");
+    let rows = csv(&out, SWEEP_HEADER);
     assert_eq!(rows.len(), 2 * 3 * 8);
     // How each step ended (the JSON's `ended`), the same value on every row of a step; with
     // settling switched off every transient runs in full.
@@ -87,7 +87,7 @@ fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
         "settle_tolerance=0",
     ]);
     assert!(
-        csv(&full, "direction,omega,r,rdot,ending")
+        csv(&full, SWEEP_HEADER)
             .iter()
             .all(|r| r[4] == "full-transient")
     );
@@ -105,8 +105,29 @@ fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
     for r in &rows {
         assert!((0.0..2.0).contains(&num(&r[2])));
         num(&r[3]);
+        // The step's contact: at 3.6–3.8 the rotor strikes the stator once a period and flies
+        // free between (partial rub), whirling forward.
+        assert!((0.0..=1.0).contains(&num(&r[5])));
+        assert!(num(&r[6]) >= 0.0 && num(&r[7]) >= 0.0);
+        assert!(
+            [
+                "no-contact",
+                "partial-rub",
+                "full-annular-rub",
+                "resting-contact"
+            ]
+            .contains(&r[8].as_str())
+        );
+        assert!(["forward", "backward", "mixed"].contains(&r[9].as_str()));
     }
+    assert!(
+        rows.iter()
+            .all(|r| r[8] == "partial-rub" && r[9] == "forward")
+    );
 }
+
+/// The header of `rubscope sweep --format csv`.
+const SWEEP_HEADER: &str = "direction,omega,r,rdot,ending,contact_fraction,impacts_per_period,max_penetration,regime,whirl";
 
 #[test]
 fn sweep_json_carries_the_preset_and_a_classification_per_step() {

@@ -14,7 +14,14 @@
 //!     friction energy    = (T/𝒯) ∫ μ f_r (x ẏ − y ẋ)/r dt    per forcing period
 //!     whirl revolutions  = (T/𝒯) ∫ θ̇ dt / 2π,   θ̇ = (x ẏ − y ẋ)/r²
 //!     1× components      F = (1/𝒯) ∫ z e^{−iωt} dt,  B = (1/𝒯) ∫ z e^{+iωt} dt,  z = x + iy
+//!     orbit directivity  ⟨Im(w̄ ż)⟩ / √(⟨|w|²⟩ ⟨|ż|²⟩),   w = z − z̄,  z̄ = ⟨z⟩
 //! ```
+//!
+//! The orbit directivity is the whole orbit's precession about its centre: its angular momentum
+//! there, normalised by its Cauchy–Schwarz bound — +1 a forward circle, −1 a backward one, 0 a
+//! straight line, 2ab/(a² + b²) an ellipse of half-axes a, b run forward (every frequency counts,
+//! where the 1× directivity sees one). ⟨Im(w̄ ż)⟩ = ⟨x ẏ − y ẋ⟩ − x̄ Δy/𝒯 + ȳ Δx/𝒯 and
+//! ⟨|w|²⟩ = ⟨|z|²⟩ − |z̄|², so both come from running sums.
 //!
 //! The friction force −μ f_r e_θ does the work −μ f_r r θ̇ on the rotor, so μ f_r r θ̇ is the power
 //! it dissipates (negative where the rotor whirls backward: the model's friction keeps its sign,
@@ -42,6 +49,13 @@ const GAUSS_NODES: [f64; 3] = [
 ];
 const GAUSS_WEIGHTS: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
 
+/// How many of a sweep's recorded periods (the last ones) its contact statistics are measured
+/// over, where every recorded period is integrated: metering a step costs about half a step, so
+/// all 200 would slow a sweep by a quarter. 24 is a whole number of cycles of every period k
+/// dividing it (1, 2, 3, 4, 6, 8, 12); for other periods the per-period figures are off by at
+/// most one interval in 24 periods. A cycle recorded once is metered over its k periods.
+pub const CONTACT_PERIODS: usize = 24;
+
 /// The largest number of contact intervals a meter keeps for drawing ([`ContactMeter::intervals`]).
 pub const MAX_KEPT_INTERVALS: usize = 10_000;
 
@@ -51,6 +65,9 @@ pub const MAX_KEPT_INTERVALS: usize = 10_000;
 pub struct ContactMeter {
     rotor: Rotor,
     omega: f64,
+    mu: f64,
+    /// ω_s > 0: there is a stator to touch.
+    stiff: bool,
     total_time: f64,
     contact_time: f64,
     entries: u64,
@@ -64,6 +81,11 @@ pub struct ContactMeter {
     /// ∫ z e^{−iωt} dt and ∫ z e^{+iωt} dt as (re, im).
     forward_1x: (f64, f64),
     backward_1x: (f64, f64),
+    /// ∫ x dt, ∫ y dt, ∫ |z|² dt, ∫ |ż|² dt, ∫ (x ẏ − y ẋ) dt.
+    moments: [f64; 5],
+    /// The first state seen, and the last step's end.
+    first: Option<State>,
+    last: State,
     /// Contact intervals (absolute times) when kept.
     intervals: Option<Vec<(f64, f64)>>,
 }
@@ -74,6 +96,8 @@ impl ContactMeter {
         ContactMeter {
             rotor: Rotor::new(params),
             omega: params.omega,
+            mu: params.mu,
+            stiff: params.omega_s > 0.0,
             total_time: 0.0,
             contact_time: 0.0,
             entries: 0,
@@ -85,6 +109,9 @@ impl ContactMeter {
             forward_time: 0.0,
             forward_1x: (0.0, 0.0),
             backward_1x: (0.0, 0.0),
+            moments: [0.0; 5],
+            first: None,
+            last: [0.0; 4],
             intervals: None,
         }
     }
@@ -120,7 +147,8 @@ impl ContactMeter {
             revolutions,
             self.last_side == Some(true),
         );
-        let whirl = classify_whirl(regime, revolutions, directivity_1x);
+        let orbit_directivity = self.orbit_directivity();
+        let whirl = classify_whirl(regime, revolutions, directivity_1x, orbit_directivity);
         ContactStats {
             periods,
             contact_fraction,
@@ -141,14 +169,31 @@ impl ContactMeter {
             forward_1x: f1,
             backward_1x: b1,
             directivity_1x,
+            orbit_directivity,
             regime,
             whirl,
         }
     }
 
+    /// ⟨Im(w̄ ż)⟩ / √(⟨|w|²⟩ ⟨|ż|²⟩) (see the module's formulas); `None` for a window without
+    /// motion.
+    fn orbit_directivity(&self) -> Option<f64> {
+        let span = self.total_time;
+        let first = self.first?;
+        if span.is_nan() || span <= 0.0 {
+            return None;
+        }
+        let [sx, sy, sz2, sv2, cross] = self.moments.map(|m| m / span);
+        let (dx, dy) = (self.last[0] - first[0], self.last[1] - first[1]);
+        let momentum = cross - sx * dy / span + sy * dx / span;
+        let spread = (sz2 - sx * sx - sy * sy).max(0.0);
+        let bound = (spread * sv2).sqrt();
+        (bound > 0.0).then(|| (momentum / bound).clamp(-1.0, 1.0))
+    }
+
     /// Count the penetration at a state in contact.
     fn penetration(&mut self, s: &State) {
-        let r = s[0].hypot(s[1]);
+        let r = (s[0] * s[0] + s[1] * s[1]).sqrt();
         self.max_penetration = self.max_penetration.max(r - 1.0);
     }
 
@@ -174,64 +219,90 @@ impl StepObserver for ContactMeter {
         if h.is_nan() || h <= 0.0 {
             return;
         }
-        let p = *self.rotor.params();
         let nodes = GAUSS_NODES.map(|c| t0 + c * h);
         let states = nodes.map(|t| step.state_at(t));
+        let mid = &states[1];
         // Without a stator stiffness there is no contact, wherever the rotor is.
-        let in_contact = p.omega_s > 0.0 && states[1][0].hypot(states[1][1]) > 1.0;
+        let in_contact = self.stiff && mid[0] * mid[0] + mid[1] * mid[1] > 1.0;
         self.total_time += h;
+        if self.first.is_none() {
+            self.first = Some(step.state_at(t0));
+        }
+        self.last = step.end_state();
         for ((&t, s), w) in nodes.iter().zip(&states).zip(GAUSS_WEIGHTS) {
-            let w = w * h;
-            let [x, y, vx, vy] = *s;
-            let r2 = x * x + y * y;
-            let cross = x * vy - y * vx;
-            if r2 > 0.0 {
-                let thetadot = cross / r2;
-                self.theta_advance += w * thetadot;
-                if thetadot > 0.0 {
-                    self.forward_time += w;
-                }
-            }
-            let (sin, cos) = (self.omega * t).sin_cos();
-            self.forward_1x.0 += w * (x * cos + y * sin);
-            self.forward_1x.1 += w * (y * cos - x * sin);
-            self.backward_1x.0 += w * (x * cos - y * sin);
-            self.backward_1x.1 += w * (y * cos + x * sin);
-            if in_contact && r2 > 1.0 {
-                let r = r2.sqrt();
-                let fr = self.rotor.radial_force(r);
-                self.force_integral += w * fr;
-                self.friction_work += w * p.mu * fr * cross / r;
-            }
+            self.integrate_node(t, s, w * h, in_contact);
         }
         if in_contact {
             self.contact_time += h;
-            let (start, end) = (step.state_at(t0), step.end_state());
-            for s in states.iter().chain([&start, &end]) {
-                self.penetration(s);
-            }
-            self.interior_maximum(step, &start, &end);
-            let entered = self.last_side == Some(false);
-            if entered {
-                self.entries += 1;
-            }
-            if let Some(list) = &mut self.intervals {
-                let (a, b) = (step.period_start + t0, step.period_start + t1);
-                let len = list.len();
-                match list.last_mut() {
-                    Some(last) if !entered && last.1 == a => last.1 = b,
-                    _ if len < MAX_KEPT_INTERVALS => list.push((a, b)),
-                    _ => {}
-                }
-            }
+            self.contact_step(step, &states);
         }
         self.last_side = Some(in_contact);
     }
 }
 
+impl ContactMeter {
+    /// Add one quadrature node (local time t, state s, weight w) to the integrals.
+    #[inline(always)]
+    fn integrate_node(&mut self, t: f64, s: &State, w: f64, in_contact: bool) {
+        let [x, y, vx, vy] = *s;
+        let r2 = x * x + y * y;
+        let cross = x * vy - y * vx;
+        let m = &mut self.moments;
+        m[0] += w * x;
+        m[1] += w * y;
+        m[2] += w * r2;
+        m[3] += w * (vx * vx + vy * vy);
+        m[4] += w * cross;
+        if r2 > 0.0 {
+            let thetadot = cross / r2;
+            self.theta_advance += w * thetadot;
+            if thetadot > 0.0 {
+                self.forward_time += w;
+            }
+        }
+        let (sin, cos) = crate::fastmath::sin_cos(self.omega * t);
+        let (xc, ys, yc, xs) = (x * cos, y * sin, y * cos, x * sin);
+        self.forward_1x.0 += w * (xc + ys);
+        self.forward_1x.1 += w * (yc - xs);
+        self.backward_1x.0 += w * (xc - ys);
+        self.backward_1x.1 += w * (yc + xs);
+        if in_contact && r2 > 1.0 {
+            let r = r2.sqrt();
+            let fr = self.rotor.radial_force(r);
+            self.force_integral += w * fr;
+            self.friction_work += w * self.mu * fr * cross / r;
+        }
+    }
+
+    /// The penetration, entries and intervals of a step in contact (`nodes`: its Gauss nodes).
+    fn contact_step(&mut self, step: &StepView<'_>, nodes: &[State; 3]) {
+        let (start, end) = (step.state_at(step.t_start), step.end_state());
+        for s in nodes.iter().chain([&start, &end]) {
+            self.penetration(s);
+        }
+        self.interior_maximum(step, &start, &end);
+        let entered = self.last_side == Some(false);
+        if entered {
+            self.entries += 1;
+        }
+        if let Some(list) = &mut self.intervals {
+            let (a, b) = (
+                step.period_start + step.t_start,
+                step.period_start + step.t_end,
+            );
+            let len = list.len();
+            match list.last_mut() {
+                Some(last) if !entered && last.1 == a => last.1 = b,
+                _ if len < MAX_KEPT_INTERVALS => list.push((a, b)),
+                _ => {}
+            }
+        }
+    }
+}
+
 /// The contact statistics of a motion over a window of forcing periods (see the module's
-/// formulas), with its rub regime and whirl direction.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// formulas), with its rub regime and whirl direction. The default is a window without steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct ContactStats {
     /// The window's length in forcing periods.
     pub periods: f64,
@@ -263,6 +334,8 @@ pub struct ContactStats {
     pub backward_1x: f64,
     /// (F − B)/(F + B) at 1×: +1 a forward circle, −1 a backward circle, 0 a straight line.
     pub directivity_1x: Option<f64>,
+    /// The whole orbit's precession about its centre, in [−1, 1] (see the module's formulas).
+    pub orbit_directivity: Option<f64>,
     pub regime: RubRegime,
     pub whirl: Whirl,
 }

@@ -41,6 +41,9 @@ fn the_linear_rotor_has_no_contact_and_a_forward_circle_of_the_analytic_radius()
         );
         assert!(stats.backward_1x < 1e-8, "{}", stats.backward_1x);
         assert!((stats.directivity_1x.unwrap() - 1.0).abs() < 1e-7);
+        // A circle about its centre: the whole orbit's directivity is 1 too.
+        let d = stats.orbit_directivity.unwrap();
+        assert!((d - 1.0).abs() < 1e-6, "ω = {omega}: orbit directivity {d}");
         assert_eq!(stats.whirl, Whirl::Forward);
     }
 }

@@ -6,6 +6,7 @@
 //! ω, or rest) it repeats the sweep's transient and recorded periods, and the spectrum, Lyapunov
 //! exponent and 0-1 test start from the state reached there, on the attractor.
 
+use crate::analysis::contact::{ContactMeter, ContactStats};
 use crate::analysis::full_spectrum::FullSpectrum;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel::default_threads;
@@ -53,6 +54,10 @@ pub struct OrbitData {
     /// (absolute time, state) of the samples of `phase` and `xy`, for export.
     pub trajectory: Vec<(f64, State)>,
     pub periodicity: Periodicity,
+    /// The contact statistics, rub regime and whirl over all the recorded periods.
+    pub contact: ContactStats,
+    /// The contact intervals (absolute start and end times) that reach into the drawn periods.
+    pub contact_intervals: Vec<(f64, f64)>,
 }
 
 /// The spectrum of r(t) at one ω.
@@ -276,13 +281,22 @@ pub fn analyse_at(
         settings.sweep.settle_tolerance,
         cancel,
     )?;
+    let mut meter = ContactMeter::new(&params).keeping_intervals();
     let (section, drawn) = sample_orbit(
         &mut sim,
         settings.sweep.record_periods.max(1),
         ORBIT_PERIODS,
         ORBIT_TOLERANCE,
+        &mut meter,
         cancel,
     )?;
+    let drawn_from = drawn.first().map_or(f64::INFINITY, |(t, _)| *t);
+    let contact_intervals = meter
+        .intervals()
+        .iter()
+        .filter(|w| w.1 > drawn_from)
+        .copied()
+        .collect();
     let phase_of = |s: &State| {
         let p = Polar::from_state(s);
         (p.r, p.rdot)
@@ -300,6 +314,8 @@ pub fn analyse_at(
         xy: drawn.iter().map(|(_, s)| (s[0], s[1])).collect(),
         trajectory: drawn,
         periodicity,
+        contact: meter.finish(),
+        contact_intervals,
     };
     found(Found::Orbit(&orbit));
     let on_attractor = *sim.state();
@@ -360,7 +376,7 @@ pub type TimedState = (f64, State);
 
 /// The orbit from `sim`'s state over `periods` forcing periods: the stroboscopic state at the
 /// end of each period (the section), and (absolute time, state) of the orbit drawn over the last
-/// `drawn` of them. The drawn orbit is sampled [`ORBIT_SAMPLES_PER_PERIOD`] times a period from
+/// `drawn` of them; every step is shown to `meter` (the contact statistics of the periods). The drawn orbit is sampled [`ORBIT_SAMPLES_PER_PERIOD`] times a period from
 /// the dense output and thinned to where the path turns ([`keep_turns`] with `tolerance`); the
 /// periods before are integrated with only their section point taken.
 pub fn sample_orbit(
@@ -368,12 +384,21 @@ pub fn sample_orbit(
     periods: usize,
     drawn: usize,
     tolerance: f64,
+    meter: &mut ContactMeter,
     cancel: &CancelToken,
 ) -> Result<(Vec<State>, Vec<TimedState>), SimError> {
     let m = ORBIT_SAMPLES_PER_PERIOD;
     let early = periods.saturating_sub(drawn);
-    let mut section = sim.sample(early, 1, cancel, |_, s| *s)?;
-    let dense = sim.sample(periods - early, m, cancel, |t, s| (t, *s))?;
+    let mut section = Vec::with_capacity(periods);
+    for _ in 0..early {
+        cancel.check()?;
+        sim.run_period_observed(1, cancel, meter, |_, s| section.push(*s))?;
+    }
+    let mut dense = Vec::with_capacity((periods - early) * m);
+    for _ in early..periods {
+        cancel.check()?;
+        sim.run_period_observed(m, cancel, meter, |t, s| dense.push((t, *s)))?;
+    }
     section.extend(dense.iter().skip(m - 1).step_by(m).map(|(_, s)| *s));
     let planes: Vec<[f64; 4]> = dense
         .iter()
@@ -629,7 +654,9 @@ mod tests {
             .sample(1, 20 * ORBIT_SAMPLES_PER_PERIOD, &cancel, |t, s| (t, *s))
             .unwrap();
         let uniform = sim.clone().sample(1, 48, &cancel, |t, s| (t, *s)).unwrap();
-        let (section, drawn) = sample_orbit(&mut sim, 1, 1, ORBIT_TOLERANCE, &cancel).unwrap();
+        let mut meter = ContactMeter::new(sim.params());
+        let (section, drawn) =
+            sample_orbit(&mut sim, 1, 1, ORBIT_TOLERANCE, &mut meter, &cancel).unwrap();
         assert_eq!(section.len(), 1);
         // The tolerance holds at the dense samples; between them (960 a period) the orbit
         // bends a little more.

@@ -12,20 +12,27 @@
 //!   where gravity (g′ > 1) presses the rotor into the stator and it rocks on one patch of it.
 //!
 //! Whirl: where the centre goes round (full annular rub), the sense of its net rotation θ; else the
-//! precession of the orbit about its own centre, by the directivity index of its 1× component,
-//! d = (|F| − |B|)/(|F| + |B|): `forward` for d ≥ [`DIRECTIVITY_THRESHOLD`], `backward` for
-//! d ≤ −[`DIRECTIVITY_THRESHOLD`], `mixed` between (a nearly straight-line orbit, or forward and
-//! backward components of similar size) and where the rotation and the 1× precession disagree.
+//! precession of the orbit about its own centre, from two directivity indices in [−1, 1]: its 1×
+//! component's d₁ = (|F| − |B|)/(|F| + |B|) (COMSOL's index; an ellipse of half-axes a ≥ b run
+//! forward has b/a) and the whole orbit's d_o (its angular momentum about its centre, normalised;
+//! every frequency counts). `forward` where d₁ ≥ [`DIRECTIVITY_THRESHOLD`] and d_o > 0 (the
+//! orbit as a whole turns the same way), `backward` the mirror image, `mixed` otherwise: a
+//! nearly straight-line orbit (an ellipse flatter than 1 : 5), broadband motion whose 1× part is
+//! a near line, or the two indices disagreeing — and, going round, where the rotation and the
+//! precession disagree.
 
 use serde::Serialize;
 
-/// |d| below which the 1× precession counts as neither forward nor backward.
-pub const DIRECTIVITY_THRESHOLD: f64 = 0.1;
+/// |d₁| below which the 1× precession counts as neither forward nor backward: an ellipse flatter
+/// than 1 : 5 is nearly a line. On the paper's sweeps the forward orbits above ω = 3.5 have
+/// d₁ = 0.25–0.67, the low-speed and chaotic motions |d₁| < 0.1.
+pub const DIRECTIVITY_THRESHOLD: f64 = 0.2;
 
 /// How the rotor touches the stator over a window (see the module's definitions).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RubRegime {
+    #[default]
     NoContact,
     PartialRub,
     FullAnnularRub,
@@ -77,11 +84,12 @@ impl RubRegime {
 }
 
 /// The sense of the whirl (see the module's definitions).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Whirl {
     Forward,
     Backward,
+    #[default]
     Mixed,
 }
 
@@ -135,11 +143,17 @@ pub fn classify_regime(
 }
 
 /// The whirl of a window in `regime` whose centre turns `revolutions` times about the stator's,
-/// with 1× directivity `directivity_1x` (see the module's rules).
-pub fn classify_whirl(regime: RubRegime, revolutions: f64, directivity_1x: Option<f64>) -> Whirl {
-    let precession = match directivity_1x {
-        Some(d) if d >= DIRECTIVITY_THRESHOLD => Whirl::Forward,
-        Some(d) if d <= -DIRECTIVITY_THRESHOLD => Whirl::Backward,
+/// with 1× directivity `directivity_1x` and orbit directivity `orbit` (see the module's rules).
+pub fn classify_whirl(
+    regime: RubRegime,
+    revolutions: f64,
+    directivity_1x: Option<f64>,
+    orbit: Option<f64>,
+) -> Whirl {
+    let t = DIRECTIVITY_THRESHOLD;
+    let precession = match (directivity_1x, orbit) {
+        (Some(d1), Some(d)) if d1 >= t && d > 0.0 => Whirl::Forward,
+        (Some(d1), Some(d)) if d1 <= -t && d < 0.0 => Whirl::Backward,
         _ => Whirl::Mixed,
     };
     if regime != RubRegime::FullAnnularRub {
@@ -185,13 +199,45 @@ mod tests {
     #[test]
     fn whirl_is_the_rotation_when_going_round_else_the_precession() {
         let full = RubRegime::FullAnnularRub;
-        assert_eq!(classify_whirl(full, -3.0, Some(-0.9)), Whirl::Backward);
-        assert_eq!(classify_whirl(full, -3.0, Some(0.02)), Whirl::Backward);
-        assert_eq!(classify_whirl(full, 1.0, Some(-0.8)), Whirl::Mixed);
+        assert_eq!(
+            classify_whirl(full, -3.0, Some(-0.9), Some(-1.0)),
+            Whirl::Backward
+        );
+        assert_eq!(
+            classify_whirl(full, -3.0, Some(0.02), None),
+            Whirl::Backward
+        );
+        assert_eq!(
+            classify_whirl(full, 1.0, Some(-0.8), Some(-0.9)),
+            Whirl::Mixed
+        );
         let partial = RubRegime::PartialRub;
-        assert_eq!(classify_whirl(partial, 0.0, Some(0.27)), Whirl::Forward);
-        assert_eq!(classify_whirl(partial, 0.0, Some(-0.5)), Whirl::Backward);
-        assert_eq!(classify_whirl(partial, 0.0, Some(0.05)), Whirl::Mixed);
-        assert_eq!(classify_whirl(partial, 0.0, None), Whirl::Mixed);
+        assert_eq!(
+            classify_whirl(partial, 0.0, Some(0.27), Some(0.5)),
+            Whirl::Forward
+        );
+        assert_eq!(
+            classify_whirl(partial, 0.0, Some(0.52), Some(0.09)),
+            Whirl::Forward
+        );
+        assert_eq!(
+            classify_whirl(partial, 0.0, Some(-0.5), Some(-0.6)),
+            Whirl::Backward
+        );
+        // A near line, or the two indices disagreeing.
+        assert_eq!(
+            classify_whirl(partial, 0.0, Some(0.15), Some(0.3)),
+            Whirl::Mixed
+        );
+        assert_eq!(
+            classify_whirl(partial, 0.0, Some(-0.06), Some(-0.12)),
+            Whirl::Mixed
+        );
+        assert_eq!(
+            classify_whirl(partial, 0.0, Some(-0.3), Some(0.4)),
+            Whirl::Mixed
+        );
+        assert_eq!(classify_whirl(partial, 0.0, Some(0.3), None), Whirl::Mixed);
+        assert_eq!(classify_whirl(partial, 0.0, None, None), Whirl::Mixed);
     }
 }

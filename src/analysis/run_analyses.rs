@@ -112,7 +112,7 @@ pub fn zero_one_of_r_repeating(
         cancel,
     )?;
     let (series, repeated) = match cycle {
-        Some((cycle, _)) => {
+        Some((cycle, _, _)) => {
             let k = cycle.len();
             let one = sample_r(
                 sim,

@@ -137,7 +137,8 @@ pub enum Branch {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Bifurcation diagram by quasistatic continuation: CSV direction,omega,r,rdot,ending.
+    /// Bifurcation diagram by quasistatic continuation: CSV direction,omega,r,rdot,ending and the
+    /// step's contact_fraction,impacts_per_period,max_penetration,regime,whirl.
     Sweep(SweepArgs),
     /// One orbit after a transient: CSV t,x,y,r,rdot,theta (or only the stroboscopic points).
     Orbit(OrbitArgs),

@@ -1,6 +1,7 @@
 //! `rubscope orbit`: one orbit after a transient (samples or the stroboscopic section), written
 //! by [`rubscope::io::orbit`]; `--floquet` hands over to [`super::continuation::floquet`].
 
+use rubscope::analysis::contact::ContactMeter;
 use rubscope::model::Polar;
 use rubscope::preset::Preset;
 use rubscope::simulate::{CancelToken, Simulation};
@@ -70,7 +71,13 @@ pub(super) fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
             out.write_str(&buf)?;
         }
         Format::Json => {
-            let rows = sim.sample(periods, m, &cancel, |t, s| (t, *s, Polar::from_state(s)))?;
+            let mut meter = ContactMeter::new(&params).keeping_intervals();
+            let mut rows = Vec::with_capacity(periods * m);
+            for _ in 0..periods {
+                sim.run_period_observed(m, &cancel, &mut meter, |t, s| {
+                    rows.push((t, *s, Polar::from_state(s)));
+                })?;
+            }
             out.write_json(&rubscope::io::orbit::orbit_json(
                 &analysis::computed_preset(preset, &params),
                 analysis::branch_name(args.branch),
@@ -78,6 +85,7 @@ pub(super) fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
                 transient,
                 &rows,
                 m,
+                (&meter.finish(), meter.intervals()),
             ))?;
         }
     }

@@ -3,6 +3,7 @@
 
 use serde_json::json;
 
+use crate::analysis::contact::ContactStats;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, PoincareSection};
 use crate::model::{Polar, State};
 use crate::preset::Preset;
@@ -21,8 +22,11 @@ pub fn orbit_csv_row(out: &mut String, t: f64, s: &State) {
 
 /// `rubscope orbit --format json`: `preset` (as computed, `model.omega` the run's ω), `branch`
 /// (rest, up or down), `omega`, `transient_periods`, the sample arrays `t`, `x`, `y`, `r`,
-/// `rdot`, `theta`, and `periodicity`, the class of the section formed by every
-/// `samples_per_period`-th sample (the stroboscopic points).
+/// `rdot`, `theta`, `periodicity`, the class of the section formed by every
+/// `samples_per_period`-th sample (the stroboscopic points), the contact keys of the sampled
+/// periods ([`super::contact::add_contact_keys`]: `contact_fraction`, `impacts_per_period`,
+/// `max_penetration`, `peak_force`, `friction_energy`, `regime`, `whirl`, …) and
+/// `contact_intervals`, the [start, end] times of each contact.
 pub fn orbit_json(
     computed: &Preset,
     branch: &str,
@@ -30,10 +34,11 @@ pub fn orbit_json(
     transient_periods: usize,
     rows: &[(f64, State, Polar)],
     samples_per_period: usize,
+    contact: (&ContactStats, &[(f64, f64)]),
 ) -> serde_json::Value {
     let m = samples_per_period;
     let col = |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
-    json!({
+    let mut doc = json!({
         "preset": super::preset_json(computed, None),
         "branch": branch,
         "omega": omega,
@@ -47,7 +52,10 @@ pub fn orbit_json(
         "periodicity": PoincareSection {
             points: rows.iter().skip(m - 1).step_by(m).map(|r| (r.2.r, r.2.rdot)).collect()
         }.classify(DEFAULT_TOLERANCE).to_string(),
-    })
+        "contact_intervals": contact.1,
+    });
+    super::contact::add_contact_keys(&mut doc, contact.0);
+    doc
 }
 
 /// The samples of an orbit as `rubscope orbit` writes them ([`ORBIT_CSV_HEADER`]): the

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 
 use serde_json::json;
 
+use super::contact::{add_contact_keys, contact_csv_values};
 use crate::analysis::sweep::{Direction, StepEnding, SweepSettings, SweepStep};
 use crate::preset::Preset;
 
@@ -13,27 +14,33 @@ use crate::preset::Preset;
 pub type Endings = HashMap<(Direction, usize), StepEnding>;
 
 /// The columns of `rubscope sweep --format csv`: the direction (`up`/`down`), ω, the section
-/// point (r, ṙ), and `ending`, how the step ended (settled, settled-early, full-transient; the
-/// JSON's `ending.ended`), on every point of the step.
-pub const SWEEP_CSV_HEADER: &str = "direction,omega,r,rdot,ending\n";
+/// point (r, ṙ), `ending`, how the step ended (settled, settled-early, full-transient; the
+/// JSON's `ending.ended`), and the step's contact statistics, rub regime and whirl
+/// ([`super::contact::CONTACT_CSV_COLUMNS`]), on every point of the step.
+pub const SWEEP_CSV_HEADER: &str = concat!(
+    "direction,omega,r,rdot,ending,",
+    "contact_fraction,impacts_per_period,max_penetration,regime,whirl",
+    "\n"
+);
 
 /// The rows of one step ([`SWEEP_CSV_HEADER`]), one per point of its section, appended to `buf`.
 pub fn sweep_csv_rows(buf: &mut String, step: &SweepStep, endings: &Endings) {
     let ending = endings
         .get(&(step.direction, step.index))
         .map_or("", |e: &StepEnding| e.name());
+    let contact = contact_csv_values(&step.contact);
     for (r, rdot) in &step.section.points {
         let _ = writeln!(
             buf,
-            "{},{},{},{},{ending}",
+            "{},{},{},{},{ending},{contact}",
             step.direction, step.omega, r, rdot
         );
     }
 }
 
 /// `rubscope sweep --format json`: `preset` (with the run's `sweep` settings), `steps` (each with
-/// `direction`, `omega`, `periodicity`, `ending` (null if unknown), and the section's `r` and
-/// `rdot` arrays) and `hysteresis` (the ω ranges where the up and down branches differ, as
+/// `direction`, `omega`, `periodicity`, `ending` (null if unknown), the section's `r` and
+/// `rdot` arrays, and the contact keys of [`add_contact_keys`]) and `hysteresis` (the ω ranges where the up and down branches differ, as
 /// [from, to] pairs; null unless both directions ran).
 pub fn sweep_json(
     preset: &Preset,
@@ -45,14 +52,16 @@ pub fn sweep_json(
     let rows: Vec<_> = steps
         .iter()
         .map(|s| {
-            json!({
+            let mut row = json!({
                 "direction": s.direction.to_string(),
                 "omega": s.omega,
                 "periodicity": s.periodicity.to_string(),
                 "ending": endings.get(&(s.direction, s.index)).copied(),
                 "r": s.section.points.iter().map(|p| p.0).collect::<Vec<_>>(),
                 "rdot": s.section.points.iter().map(|p| p.1).collect::<Vec<_>>(),
-            })
+            });
+            add_contact_keys(&mut row, &s.contact);
+            row
         })
         .collect();
     json!({

@@ -508,6 +508,8 @@ mod tests {
             xy: vec![(0.6, -0.8), (0.0, 1.0), (-0.6, -0.8)],
             trajectory: Vec::new(),
             periodicity: Periodicity::Period(1),
+            contact: Default::default(),
+            contact_intervals: Vec::new(),
         });
         let screen = |s: &Session, view| {
             screen_figures(s, ShownBranches::Both, &[view])

@@ -43,6 +43,7 @@ fn step(s: &Session, direction: Direction, index: usize) -> Update {
                 points: vec![(0.9, 0.1); 10],
             },
             periodicity: Periodicity::Period(1),
+            contact: Default::default(),
         })),
     )
 }

@@ -78,6 +78,7 @@ fn step(a: &App, direction: Direction, index: usize) -> Update {
                 points: vec![(0.9, 0.1); 10],
             },
             periodicity: Periodicity::Period(1),
+            contact: Default::default(),
         })),
     )
 }
@@ -693,6 +694,8 @@ fn the_cursor_names_the_motion_as_the_analysis_classes_it() {
         xy: vec![],
         trajectory: vec![],
         periodicity: np,
+        contact: Default::default(),
+        contact_intervals: Vec::new(),
     });
     a.session.results.analysis.lambda = Some(0.5);
     assert_eq!(a.session.motion_at_cursor().as_deref(), Some("chaotic"));
@@ -715,6 +718,8 @@ fn at_a_located_period_doubling_the_motion_says_so() {
         xy: vec![],
         trajectory: vec![],
         periodicity: Periodicity::NotPeriodic,
+        contact: Default::default(),
+        contact_intervals: Vec::new(),
     });
     a.session.results.analysis.lambda = Some(-0.001);
     assert_eq!(

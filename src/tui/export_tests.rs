@@ -100,6 +100,8 @@ fn the_orbit_and_spectrum_files_have_the_command_lines_columns() {
         xy: vec![(0.6, 0.8); 2],
         trajectory: vec![(10.0, s), (10.5, s)],
         periodicity: Periodicity::Period(1),
+        contact: Default::default(),
+        contact_intervals: Vec::new(),
     });
     app.session.results.analysis.spectrum = Some(SpectrumData {
         omega: std::f64::consts::TAU,

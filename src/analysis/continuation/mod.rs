@@ -16,6 +16,7 @@
 
 pub mod record;
 
+use crate::analysis::contact::ContactStats;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
 use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::model::{Param, Params, Rotor, State};
@@ -112,6 +113,9 @@ pub struct ContinuationStep {
     pub periodicity: Periodicity,
     /// How the point ended.
     pub ending: StepEnding,
+    /// The contact statistics, rub regime and whirl of the recorded periods (the last
+    /// [`crate::analysis::contact::CONTACT_PERIODS`] of them, or the cycle recorded once).
+    pub contact: ContactStats,
 }
 
 /// A grid point whose integration failed ([`OnFailure::RestartFromRest`]).
@@ -127,6 +131,8 @@ pub struct FailedStep {
 
 /// What a continuation hands its caller at each grid point, in the order the points are decided.
 #[derive(Clone, Debug, PartialEq)]
+// Handed to the caller once per grid point and taken apart at once: the size costs a move.
+#[allow(clippy::large_enum_variant)]
 pub enum Visit {
     Step(ContinuationStep),
     Failed(FailedStep),
@@ -408,6 +414,7 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
             section: r.section,
             states: r.states,
             ending: r.ending,
+            contact: r.contact,
         }))
     }
 

@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::contact::{CONTACT_PERIODS, ContactMeter, ContactStats};
 use crate::analysis::poincare::PoincareSection;
 use crate::analysis::sweep::SweepSettings;
 use crate::model::{State, radius_and_rate};
@@ -98,6 +99,9 @@ pub const QUICK_SETTLE_PERIODS: usize = 80;
 /// One grid point's recorded section.
 pub(crate) struct Recorded {
     pub(crate) section: PoincareSection,
+    /// The contact statistics of the last [`CONTACT_PERIODS`] recorded periods (of the one
+    /// cycle, on a cycle recorded once: the same motion).
+    pub(crate) contact: ContactStats,
     /// The full states of the record, when asked for (see [`super::ContinuationStep::states`]).
     pub(crate) states: Vec<State>,
     pub(crate) ending: StepEnding,
@@ -141,7 +145,7 @@ pub(crate) fn record_section(
 ) -> Result<Recorded, SimError> {
     if one_cycle
         && settled
-        && let Some((cycle, trial)) = stable_cycle(sim, s, integrator, cancel)?
+        && let Some((cycle, trial, contact)) = stable_cycle(sim, s, integrator, cancel)?
     {
         let k = cycle.len();
         let r = s.record_periods;
@@ -155,6 +159,7 @@ pub(crate) fn record_section(
         sim.run_periods(r % k, cancel)?;
         return Ok(Recorded {
             section: PoincareSection { points },
+            contact,
             states,
             ending: StepEnding::Settled {
                 period: k,
@@ -170,9 +175,15 @@ pub(crate) fn record_section(
         states.reserve(s.record_periods + 1);
         states.push(*sim.state());
     }
-    for _ in 0..s.record_periods {
+    let mut meter = ContactMeter::new(sim.params());
+    let metered_from = s.record_periods.saturating_sub(CONTACT_PERIODS);
+    for i in 0..s.record_periods {
         cancel.check()?;
-        sim.run_period_cancellable(0, cancel, |_, _| {})?;
+        if i >= metered_from {
+            sim.run_period_observed(0, cancel, &mut meter, |_, _| {})?;
+        } else {
+            sim.run_period_cancellable(0, cancel, |_, _| {})?;
+        }
         points.push(radius_and_rate(sim.state()));
         if keep_states {
             states.push(*sim.state());
@@ -180,6 +191,7 @@ pub(crate) fn record_section(
     }
     Ok(Recorded {
         section: PoincareSection { points },
+        contact: meter.finish(),
         states,
         ending: if settled {
             StepEnding::SettledEarly { after: transient }
@@ -196,32 +208,35 @@ pub(crate) fn record_section(
 /// 16 periods and is stable with a margin: its largest Floquet multiplier (from the variational
 /// equations at the integrator's tolerance) below 0.999. A transient can "settle" next to an
 /// unstable orbit it is about to leave; then `None`, and the sweep records every period as before.
+/// With the cycle, the contact statistics of its periods.
 fn stable_cycle(
     sim: &Simulation,
     s: &SweepSettings,
     integrator: &IntegratorSettings,
     cancel: &CancelToken,
-) -> Result<Option<(Vec<State>, Simulation)>, SimError> {
+) -> Result<Option<(Vec<State>, Simulation, ContactStats)>, SimError> {
     let max_period = SETTLE_MAX_PERIOD.min(s.record_periods);
     stable_cycle_within(sim, s.settle_tolerance, max_period, integrator, cancel)
 }
 
 /// The stable cycle `sim` stands on, as [`stable_cycle`] finds it, closing within
-/// 10·`tolerance`·(1 + |y₀|) (max-norm) in at most `max_period` periods.
+/// 10·`tolerance`·(1 + |y₀|) (max-norm) in at most `max_period` periods, with the contact
+/// statistics of the cycle's periods.
 pub(crate) fn stable_cycle_within(
     sim: &Simulation,
     tolerance: f64,
     max_period: usize,
     integrator: &IntegratorSettings,
     cancel: &CancelToken,
-) -> Result<Option<(Vec<State>, Simulation)>, SimError> {
+) -> Result<Option<(Vec<State>, Simulation, ContactStats)>, SimError> {
     let mut trial = sim.clone();
+    let mut meter = ContactMeter::new(sim.params());
     let y0 = *trial.state();
     let scale = 10.0 * tolerance * (1.0 + y0.iter().fold(0.0f64, |m, v| m.max(v.abs())));
     let mut cycle = vec![y0];
     for j in 1..=max_period {
         cancel.check()?;
-        trial.run_period(0, |_, _| {})?;
+        trial.run_period_observed(0, cancel, &mut meter, |_, _| {})?;
         let y = *trial.state();
         if y.iter().zip(&y0).all(|(a, b)| (a - b).abs() <= scale) {
             let os = crate::orbit::OrbitSettings {
@@ -237,7 +252,7 @@ pub(crate) fn stable_cycle_within(
                         &m,
                     )) < 0.999
                 });
-            return Ok(stable.then_some((cycle, trial)));
+            return Ok(stable.then(|| (cycle, trial, meter.finish())));
         }
         cycle.push(y);
     }

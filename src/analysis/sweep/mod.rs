@@ -23,6 +23,7 @@ pub use settings::{
     Direction, MAX_RECORD_PERIODS, MAX_STEPS, MAX_TRANSIENT_PERIODS, SweepSettings,
 };
 
+use crate::analysis::contact::ContactStats;
 use crate::analysis::continuation::{Carry, Continuation, ContinuationStep, OnFailure, Visit};
 use crate::analysis::poincare::{Periodicity, PoincareSection};
 use crate::model::{Param, Params, Rotor, State};
@@ -47,6 +48,8 @@ pub struct SweepStep {
     pub section: PoincareSection,
     /// The section's classification.
     pub periodicity: Periodicity,
+    /// The contact statistics, rub regime and whirl of the recorded periods.
+    pub contact: ContactStats,
 }
 
 impl SweepStep {
@@ -62,6 +65,7 @@ impl SweepStep {
             periodicity,
             ending,
             states: _,
+            contact,
         } = step;
         let step = SweepStep {
             direction,
@@ -72,6 +76,7 @@ impl SweepStep {
             end,
             section,
             periodicity,
+            contact,
         };
         (step, ending)
     }

@@ -72,6 +72,8 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         xy: loop_(400, &|t| (0.5 * t.cos(), 0.5 * t.sin())),
         trajectory: Vec::new(),
         periodicity: Periodicity::Period(1),
+        contact: Default::default(),
+        contact_intervals: Vec::new(),
     });
     app.session.results.analysis.spectrum = Some(SpectrumData {
         omega: CURSOR,
