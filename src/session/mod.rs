@@ -27,6 +27,7 @@ pub mod params;
 pub mod store;
 
 use crate::analysis::atlas::{CellClass, classify};
+use crate::analysis::contact::ContactStats;
 use crate::analysis::motion::motion;
 use crate::analysis::poincare::{Periodicity, section_shape};
 use crate::analysis::sweep::Direction;
@@ -258,6 +259,18 @@ impl Session {
     /// The sweep step at the cursor on the followed branch, if computed.
     pub fn step_at_cursor(&self) -> Option<&StepInfo> {
         self.results.step_at(self.follow, self.cursor())
+    }
+
+    /// The contact statistics, rub regime and whirl at the cursor: from the analysis orbit (its
+    /// recorded periods), else from the sweep step; `None` before either has measured a period.
+    pub fn contact_at_cursor(&self) -> Option<ContactStats> {
+        self.results
+            .analysis
+            .orbit
+            .as_ref()
+            .map(|o| o.contact)
+            .or_else(|| self.step_at_cursor().map(|s| s.contact))
+            .filter(|c| c.periods > 0.0)
     }
 
     /// The periodicity at the cursor: from the analysis orbit, else from the sweep.

@@ -3,6 +3,7 @@
 //! cursor. [`Results::eat`] stores what the worker reports; deciding which reports are current
 //! (generations) and what to start next stays with the [`Session`](super::Session).
 
+use crate::analysis::contact::ContactStats;
 use crate::analysis::k_sweep::{KPoint, k_grid_indices, k_stride};
 use crate::analysis::poincare::{Periodicity, PoincareSection};
 use crate::analysis::sweep::{
@@ -25,6 +26,8 @@ pub struct StepInfo {
     pub end: State,
     /// The recorded (r, ṙ) points, for export.
     pub points: Vec<(f64, f64)>,
+    /// The contact statistics, rub regime and whirl of the recorded periods.
+    pub contact: ContactStats,
 }
 
 /// One direction of a continuation sweep at one zoom level.
@@ -168,6 +171,7 @@ impl Level {
                 start: step.start,
                 end: step.end,
                 points: step.section.points,
+                contact: step.contact,
             });
         }
         if let (Some(Some(u)), Some(Some(d))) = (

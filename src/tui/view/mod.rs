@@ -272,6 +272,7 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
                 orbit: app.session.orbit_at_cursor(),
                 bifurcation: app.session.bifurcation_at_cursor(),
                 step: app.session.step_at_cursor(),
+                contact: app.session.contact_at_cursor(),
                 loaded: (
                     &app.session.baseline.name,
                     app.session.preset == app.session.baseline,

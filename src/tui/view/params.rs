@@ -9,6 +9,8 @@ use ratatui::widgets::{Block, Widget};
 
 use super::plot::{self, Palette, put, width};
 use crate::tui::app::{Input, InputTarget, JobState, Message, PARAMS, PerJob, Theme};
+use rubscope::analysis::contact::ContactStats;
+use rubscope::analysis::rub::Whirl;
 use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Bifurcation;
 use rubscope::preset::Preset;
@@ -44,6 +46,8 @@ pub struct ParamsPanel<'a> {
     pub bifurcation: Option<&'a Bifurcation>,
     /// The sweep step at the cursor on the followed branch.
     pub step: Option<&'a StepInfo>,
+    /// The contact statistics, rub regime and whirl at the cursor, once known.
+    pub contact: Option<ContactStats>,
     /// The name of the preset the parameters were loaded from (or saved as), and whether they
     /// are still exactly its parameters (ω included): only then is its description true.
     pub loaded: (&'a str, bool),
@@ -132,7 +136,7 @@ fn status_block(panel: &ParamsPanel, w: u16, pal: Palette, room: usize) -> Vec<L
         if room >= status.len() + message.len() + r.len() {
             let at = status
                 .iter()
-                .position(|(_, k)| *k == Keep::Cursor)
+                .rposition(|(_, k)| *k == Keep::Cursor)
                 .map_or(status.len(), |i| i + 1);
             status.splice(
                 at..at,
@@ -390,9 +394,34 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
         .collect();
     let motion = panel.motion.clone().unwrap_or_else(|| "…".to_string());
     let at = format!("ω = {}", plot::fixed(panel.cursor, 3));
-    for (i, l) in plot::pack(&[&at, &motion], "  ", w).into_iter().enumerate() {
-        let keep = if i == 0 { Keep::Cursor } else { Keep::AtCursor };
-        lines.push((Line::from(l), keep));
+    // "period-1 · partial rub · forward": the class, the rub regime and the whirl together.
+    let motion = match panel.contact {
+        Some(c) => format!("{motion} · {}", rub_words(&c)),
+        None => motion,
+    };
+    let fields = [at.as_str(), motion.as_str()];
+    let backward = panel.contact.is_some_and(|c| c.whirl == Whirl::Backward);
+    for (i, l) in plot::pack(&fields, "  ", w).into_iter().enumerate() {
+        // The class, regime and whirl are the cursor's line even where they wrap.
+        let keep = if i == 0 || l.starts_with(motion.as_str()) {
+            Keep::Cursor
+        } else {
+            Keep::AtCursor
+        };
+        // A backward whirl (dry whip is the destructive one) is flagged in the warning style.
+        let line = if backward && l.contains("BACKWARD") {
+            Line::styled(l, pal.warning())
+        } else {
+            Line::from(l)
+        };
+        lines.push((line, keep));
+    }
+    if let Some(c) = panel.contact.filter(|c| c.contact_fraction > 0.0) {
+        let fields = contact_fields(&c);
+        let fields: Vec<&str> = fields.iter().map(String::as_str).collect();
+        for l in plot::pack(&fields, " · ", w) {
+            lines.push((Line::from(l), Keep::AtCursor));
+        }
     }
     // On a located bifurcation: that orbit's own multipliers there (|μ|max 1 at a doubling),
     // not those of the nearest discretised branch point. As (period, what, what in short, |μ|).
@@ -454,6 +483,39 @@ fn status_lines(panel: &ParamsPanel, w: u16, pal: Palette) -> Vec<(Line<'static>
         Keep::Follow,
     ));
     lines
+}
+
+/// "partial rub · forward" (a backward whirl in capitals: it is flagged wherever it appears).
+fn rub_words(c: &ContactStats) -> String {
+    let whirl = match c.whirl {
+        Whirl::Backward => "BACKWARD whirl".to_string(),
+        w => w.name().to_string(),
+    };
+    format!("{} · {whirl}", c.regime.words())
+}
+
+/// The contact at the cursor in short: the share of time in contact, impacts a revolution of
+/// the shaft (where the rotor leaves the stator), the deepest penetration and the peak force.
+fn contact_fields(c: &ContactStats) -> Vec<String> {
+    let mut fields = vec![format!("contact {:.1}%", 100.0 * c.contact_fraction)];
+    if c.impacts > 0 {
+        fields.push(format!("{:.2} impacts/rev", c.impacts_per_period));
+    }
+    fields.push(format!("r−1 ≤ {}", three_digits(c.max_penetration)));
+    fields.push(format!("f_r ≤ {}", three_digits(c.peak_force)));
+    fields
+}
+
+/// `v` to three significant digits (0.0446, 23.3, 1.55e-5).
+fn three_digits(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if v.abs() < 1e-4 || v.abs() >= 1e6 {
+        return format!("{v:.2e}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
 }
 
 /// The r of the stroboscopic points at the cursor: each distinct value of a short cycle

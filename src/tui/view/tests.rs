@@ -371,6 +371,50 @@ fn a_changed_preset_is_marked_in_the_title_and_an_overwrite_asks() {
     assert!(t.contains("mine exists") && t.contains("Enter"), "{t}");
 }
 
+/// The cursor's line names the class, the rub regime and the whirl; the contact line gives the
+/// share of time in contact, the impacts a revolution and the depth; a backward whirl is in
+/// capitals and in the warning style.
+#[test]
+fn params_name_the_rub_regime_and_flag_a_backward_whirl() {
+    use rubscope::analysis::contact::ContactStats;
+    use rubscope::analysis::rub::{RubRegime, Whirl};
+    for color in [true, false] {
+        let mut a = app_with(color, PlotMarker::Braille);
+        let orbit = a.session.results.analysis.orbit.as_mut().unwrap();
+        orbit.contact = ContactStats {
+            periods: 3.0,
+            contact_fraction: 0.078,
+            impacts: 3,
+            impacts_per_period: 1.0,
+            max_penetration: 0.04457,
+            peak_force: 23.28,
+            regime: RubRegime::PartialRub,
+            whirl: Whirl::Forward,
+            ..Default::default()
+        };
+        let t = text(&panel(Panel::Params, &a, 60, 30));
+        assert!(
+            t.contains("ω = 5.500  period-1 · partial rub · forward"),
+            "{t}"
+        );
+        assert!(
+            t.contains("contact 7.8% · 1.00 impacts/rev · r−1 ≤ 0.0446"),
+            "{t}"
+        );
+        let orbit = a.session.results.analysis.orbit.as_mut().unwrap();
+        orbit.contact.regime = RubRegime::FullAnnularRub;
+        orbit.contact.whirl = Whirl::Backward;
+        let buf = panel(Panel::Params, &a, 60, 30);
+        let t = text(&buf);
+        let row = t
+            .lines()
+            .position(|l| l.contains("full annular rub · BACKWARD whirl"))
+            .unwrap_or_else(|| panic!("{t}"));
+        let fg = buf.cell((12, row as u16)).map(|c| c.fg).unwrap();
+        assert_eq!(fg != ratatui::style::Color::Reset, color, "{fg:?}");
+    }
+}
+
 #[test]
 fn params_lists_every_parameter_and_the_status() {
     let mut a = app();
