@@ -2,6 +2,7 @@
 //! Lyapunov exponents. Pure functions and structs; no terminal code.
 
 pub mod atlas;
+pub mod cascade;
 pub mod continuation;
 pub mod full_spectrum;
 pub mod k_sweep;
