@@ -20,6 +20,7 @@
 //! merge); [`record`] is the preset record every JSON output carries.
 
 pub mod atlas;
+pub mod cascade;
 pub mod family;
 pub mod orbit;
 mod record;
