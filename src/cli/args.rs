@@ -139,6 +139,8 @@ pub enum Branch {
 pub enum Command {
     /// Bifurcation diagram by quasistatic continuation: CSV direction,omega,r,rdot,ending.
     Sweep(SweepArgs),
+    /// Full-spectrum cascade over speed (waterfall): CSV omega,freq_over_omega,amplitude.
+    Cascade(CascadeArgs),
     /// One orbit after a transient: CSV t,x,y,r,rdot,theta (or only the stroboscopic points).
     Orbit(OrbitArgs),
     /// List the built-in and user presets, or print one as TOML.
@@ -354,6 +356,29 @@ pub struct SweepArgs {
     pub steps: Option<usize>,
     /// Sweep up, down, or both at once (two threads; where they differ there is hysteresis).
     #[arg(long, value_enum, default_value_t = DirectionArg::Both)]
+    pub direction: DirectionArg,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+/// `rubscope cascade`: the sweep's grid flags (checked as `sweep` checks them) and the output.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct CascadeArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+    /// Lowest ω (default: the preset's sweep.from).
+    #[arg(long, allow_hyphen_values = true)]
+    pub from: Option<f64>,
+    /// Highest ω (default: the preset's sweep.to).
+    #[arg(long, allow_hyphen_values = true)]
+    pub to: Option<f64>,
+    /// Number of ω values (default: the preset's sweep.steps).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// The continuation branch whose end states are analysed: up, down, or both (two sweeps at
+    /// once; the CSV then leads with a direction column).
+    #[arg(long, value_enum, default_value_t = DirectionArg::Up)]
     pub direction: DirectionArg,
     #[command(flatten)]
     pub out: OutputArgs,

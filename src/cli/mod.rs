@@ -14,6 +14,7 @@ mod analysis;
 mod args;
 pub mod atlas;
 mod bench;
+mod cascade;
 pub mod continuation;
 mod error;
 pub mod figure;
@@ -44,6 +45,7 @@ pub fn explore(cli: &Cli) -> CliResult {
 fn command_name(command: &Command) -> &'static str {
     match command {
         Command::Sweep(_) => "sweep",
+        Command::Cascade(_) => "cascade",
         Command::Orbit(_) => "orbit",
         Command::Presets(_) => "presets",
         Command::ZeroOne(_) => "zero-one",
@@ -108,6 +110,7 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
     match command {
         Command::Render(_) => fail("render needs the whole command line"),
         Command::Sweep(a) => sweep::sweep(a, &load(&a.preset)?),
+        Command::Cascade(a) => cascade::cascade(a, &load(&a.preset)?),
         Command::Orbit(a) => orbit::orbit(a, &load(&a.preset)?),
         Command::Presets(a) => presets::presets(a, top),
         Command::ZeroOne(a) => analysis::zero_one(a, &load(&a.preset)?),
