@@ -5,7 +5,7 @@
 //!   UI ◀────────────────── Update{ticket, report} ───────────────────┘
 //! ```
 //!
-//! There are five kinds of job — the continuation sweep, the analysis at the cursor's ω, the
+//! There are six kinds of job — the continuation sweep, the analysis at the cursor’s ω, the
 //! K–ω sweep, the periodic-orbit family ([`run_family`]) and the chaos atlas ([`atlas`]) — and at
 //! most one current job of each kind. A new request of a kind cancels the running job of that kind (cooperatively: the
 //! integrator polls the [`CancelToken`] every few dozen steps) and starts the new one at once,
@@ -26,6 +26,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::analysis::atlas::{Atlas, AtlasRow};
+use crate::analysis::cascade::{Cascade, CascadePoint};
 use crate::analysis::k_sweep::{KOmega, KPoint};
 pub use crate::analysis::point_analysis::{
     FloquetAtPoint, ORBIT_PERIODS, ORBIT_SAMPLES_PER_PERIOD, OrbitData, SpectrumData, ZeroOneData,
@@ -52,15 +53,18 @@ pub enum JobKind {
     Orbits,
     /// The chaos atlas over ω × a second parameter (while the atlas view is shown).
     Atlas,
+    /// The full-spectrum cascade over the sweeps' ω (after the sweeps, while it is shown).
+    Cascade,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 5] = [
+    pub const ALL: [JobKind; 6] = [
         JobKind::Sweep,
         JobKind::Analysis,
         JobKind::KOmega,
         JobKind::Orbits,
         JobKind::Atlas,
+        JobKind::Cascade,
     ];
 
     /// Position in [`JobKind::ALL`] (for per-kind arrays).
@@ -71,6 +75,7 @@ impl JobKind {
             JobKind::KOmega => 2,
             JobKind::Orbits => 3,
             JobKind::Atlas => 4,
+            JobKind::Cascade => 5,
         }
     }
 }
@@ -125,6 +130,14 @@ pub enum Job {
         rows: Vec<usize>,
         threads: usize,
     },
+    /// The full-spectrum cascade at `points` (each from its sweep end state) on `threads`
+    /// threads ([`cascade`](crate::analysis::cascade::cascade) at
+    /// [`CASCADE_SPECTRUM`](crate::analysis::cascade::CASCADE_SPECTRUM)).
+    Cascade {
+        preset: Box<Preset>,
+        points: Vec<CascadePoint>,
+        threads: usize,
+    },
     /// Stop the job of this kind.
     Cancel(JobKind),
 }
@@ -138,6 +151,7 @@ impl Job {
             Job::KOmega { .. } => JobKind::KOmega,
             Job::Orbits { .. } => JobKind::Orbits,
             Job::Atlas { .. } => JobKind::Atlas,
+            Job::Cascade { .. } => JobKind::Cascade,
             Job::Cancel(k) => *k,
         }
     }
@@ -198,6 +212,8 @@ pub enum Report {
     Orbits(Box<Family>),
     /// One finished row of a [`Job::Atlas`].
     AtlasRow(Box<AtlasRow>),
+    /// The whole cascade of a [`Job::Cascade`].
+    Cascade(Box<Cascade>),
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
         label: &'static str,
@@ -441,6 +457,11 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
             rows,
             threads,
         } => atlas_job(&atlas, &rows, threads, cancel, &report).map_err(AnalysisError::from),
+        Job::Cascade {
+            preset,
+            points,
+            threads,
+        } => cascade_job(&preset, &points, threads, cancel, &report),
         Job::Cancel(_) => return,
     };
     match outcome {
@@ -534,6 +555,34 @@ fn k_omega_job(
             total,
         });
     })
+}
+
+fn cascade_job(
+    preset: &Preset,
+    points: &[CascadePoint],
+    threads: usize,
+    cancel: &CancelToken,
+    report: &(dyn Fn(Report) + Sync),
+) -> Result<(), AnalysisError> {
+    let progress = |done, total| {
+        report(Report::Progress {
+            label: "cascade",
+            done,
+            total,
+        })
+    };
+    progress(0, points.len());
+    let c = crate::analysis::cascade::cascade(
+        &preset.model,
+        &preset.integrator,
+        points,
+        &crate::analysis::cascade::CASCADE_SPECTRUM,
+        threads,
+        cancel,
+        &progress,
+    )?;
+    report(Report::Cascade(Box::new(c)));
+    Ok(())
 }
 
 fn atlas_job(

@@ -80,7 +80,10 @@ fn bad_grids_get_the_sweeps_one_line_errors() {
             &["--from", "5", "--to", "3"],
             "--from must be below --to (got --from = 5, --to = 3)",
         ),
-        (&["--direction", "sideways"], "invalid value 'sideways' for '--direction"),
+        (
+            &["--direction", "sideways"],
+            "invalid value 'sideways' for '--direction",
+        ),
     ];
     for (extra, message) in shared {
         for command in ["cascade", "sweep"] {

@@ -114,10 +114,7 @@ pub fn bins_per_side(settings: &SpectrumSettings) -> usize {
 pub fn freq_over_omega_grid(settings: &SpectrumSettings) -> Vec<f64> {
     let k = bins_per_side(settings) as isize;
     let p = settings.periods as f64;
-    (-k..=k)
-        .filter(|&i| i != 0)
-        .map(|i| i as f64 / p)
-        .collect()
+    (-k..=k).filter(|&i| i != 0).map(|i| i as f64 / p).collect()
 }
 
 /// One row from a full spectrum: the backward amplitudes reversed (−K/P first), then the forward.

@@ -172,7 +172,7 @@ pub enum Command {
 pub struct RenderArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
-    /// bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params or atlas.
+    /// bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params, atlas or cascade.
     pub view: String,
     /// Width in terminal columns, in 20..=1000.
     #[arg(long, default_value_t = 100)]

@@ -76,7 +76,11 @@ fn check_size(settings: &SweepSettings, directions: usize, by_flag: bool) -> Cli
     let most = MAX_CASCADE_CELLS / (bins * directions);
     if settings.steps > most {
         let name = if by_flag { "--steps" } else { "sweep.steps" };
-        let per = if directions == 2 { " per direction" } else { "" };
+        let per = if directions == 2 {
+            " per direction"
+        } else {
+            ""
+        };
         return Err(usage(format!(
             "{name} must be at most {most} for a cascade{per} (got {}): each ω holds {bins} \
              amplitudes",

@@ -29,7 +29,8 @@ pub struct FigureArgs {
     pub preset: PresetArgs,
     /// bifurcation, phase, spectrum, pq, msd (M_c(n) with its least-squares line, and K′c(n)),
     /// orbit-xy (the orbit in the x–y plane with the clearance circle), floquet (the Floquet
-    /// multipliers with the unit circle), k-omega, or paper (Figs. 2–5 into the folder -o names).
+    /// multipliers with the unit circle), k-omega, cascade (the full-spectrum cascade over the
+    /// followed sweep), or paper (Figs. 2–5 into the folder -o names).
     #[arg(value_enum)]
     pub name: FigureName,
     /// The file to write, .svg or .png (for paper: a folder, created if missing).
@@ -63,6 +64,8 @@ pub enum FigureName {
     Floquet,
     #[value(name = "k-omega")]
     KOmega,
+    // The full-spectrum cascade over the followed sweep (ω against f/ω, amplitude as shade).
+    Cascade,
     Paper,
 }
 
@@ -107,6 +110,7 @@ impl FigureName {
             FigureName::OrbitXy => Drawn::OrbitXy,
             FigureName::Floquet => Drawn::Floquet,
             FigureName::KOmega => Drawn::KOmega,
+            FigureName::Cascade => Drawn::Cascade,
             FigureName::Paper => Drawn::Paper,
         }
     }
@@ -119,6 +123,7 @@ const DIAGRAM: Needs = Needs {
     k_omega: false,
     orbits: true,
     atlas: false,
+    cascade: false,
 };
 
 pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
@@ -177,11 +182,21 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             k_omega: true,
             ..Needs::default()
         },
+        FigureName::Cascade => Needs {
+            sweeps: true,
+            cascade: true,
+            ..Needs::default()
+        },
         _ => Needs {
             analysis: true,
             ..Needs::default()
         },
     };
+    if args.name == FigureName::Cascade && branch == Branch::Rest {
+        return Err(usage(
+            "--branch rest: the cascade follows a continuation branch (use up or down)",
+        ));
+    }
     if args.name == FigureName::KOmega && branch == Branch::Rest {
         return Err(usage(
             "--branch rest: K–ω follows a continuation branch (use up or down)",

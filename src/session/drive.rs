@@ -24,6 +24,8 @@ pub struct Needs {
     pub orbits: bool,
     /// The chaos atlas (on its own: it needs no sweep).
     pub atlas: bool,
+    /// The full-spectrum cascade over both sweeps (after them; needs `sweeps`).
+    pub cascade: bool,
 }
 
 /// Compute what `needs` asks for without threads or a terminal, by the explorer's own state
@@ -46,6 +48,7 @@ pub fn compute(preset: Preset, branch: Option<Direction>, needs: Needs) -> Resul
     if let Some(d) = branch {
         session.follow = d;
     }
+    session.cascade_shown = needs.cascade;
     let requests = session.start();
     drive(&mut session, requests, branch, needs)?;
     Ok(session)
@@ -124,6 +127,7 @@ pub fn drive(
             Job::KOmega { .. } => needs.k_omega,
             Job::Orbits { .. } => needs.orbits,
             Job::Atlas { .. } => needs.atlas,
+            Job::Cascade { .. } => needs.cascade,
             Job::Cancel(_) => false,
         };
         if !wanted {

@@ -36,6 +36,8 @@ pub enum FigureName {
     Floquet,
     /// K against ω (Fig. 5).
     KOmega,
+    /// The full-spectrum cascade over the followed sweep.
+    Cascade,
     /// Figs. 2–5 at once.
     Paper,
 }
@@ -53,6 +55,7 @@ impl FigureName {
             FigureName::OrbitXy => "orbit-xy",
             FigureName::Floquet => "floquet",
             FigureName::KOmega => "k-omega",
+            FigureName::Cascade => "cascade",
             FigureName::Paper => "paper",
         }
     }
@@ -80,6 +83,10 @@ pub fn screen_figures(
         FigureName::KOmega.name(),
         Ok(k_omega(session, &prov(FigureName::KOmega))),
     ));
+    if session.cascade_shown {
+        let name = FigureName::Cascade;
+        out.push((name.name(), cascade(session, &prov(name))));
+    }
     out
 }
 
@@ -100,6 +107,7 @@ pub fn analysis_figure(
         FigureName::Floquet => paper::floquet(&floquet(session)?, provenance),
         FigureName::Bifurcation => bifurcation(session, ShownBranches::Both, provenance),
         FigureName::KOmega => k_omega(session, provenance),
+        FigureName::Cascade => cascade(session, provenance)?,
         FigureName::Paper => return Err("figure paper is several figures".into()),
     })
 }
@@ -144,6 +152,33 @@ pub fn bifurcation(session: &Session, shown: ShownBranches, provenance: &[String
         },
         provenance,
     )
+}
+
+/// The full-spectrum cascade of the shown level over the followed sweep, with the cursor, or
+/// why it is not there.
+pub fn cascade(session: &Session, provenance: &[String]) -> Result<Figure, String> {
+    let Some(c) = session.results.level().cascade.as_ref() else {
+        let why = match &session.jobs[JobKind::Cascade] {
+            JobState::Failed(m) => format!("it failed: {m}"),
+            _ => "it follows the sweeps".into(),
+        };
+        return Err(format!("the full-spectrum cascade is not computed ({why})"));
+    };
+    let branch = session.follow.to_string();
+    let data = crate::figure::cascade::CascadeData {
+        freq_over_omega: &c.freq_over_omega,
+        rows: c
+            .rows_of(session.follow)
+            .map(|r| (r.omega, r.amplitude.as_slice()))
+            .collect(),
+        branch: &branch,
+        cursor: Some(session.cursor()),
+    };
+    Ok(crate::figure::cascade::cascade(
+        &data,
+        c.settings.periods,
+        provenance,
+    ))
 }
 
 /// K against ω on the followed branch (Fig. 5).

@@ -143,6 +143,8 @@ pub struct Session {
     pub threads: usize,
     /// Which chaos atlas is asked for, and whether it is shown (it is computed only then).
     pub atlas: AtlasSettings,
+    /// Whether the full-spectrum cascade is shown (it is computed only then, after the sweeps).
+    pub cascade_shown: bool,
 }
 
 impl Session {
@@ -159,6 +161,7 @@ impl Session {
             message: None,
             threads: crate::analysis::zero_one::default_threads(),
             atlas: AtlasSettings::default(),
+            cascade_shown: false,
         }
     }
 
@@ -276,6 +279,7 @@ impl Session {
         JobKind::ALL.into_iter().zip(&self.jobs).all(|(kind, j)| {
             *j == JobState::Done
                 || (kind == JobKind::Atlas && !self.atlas.shown && *j == JobState::Idle)
+                || (kind == JobKind::Cascade && !self.cascade_shown && *j == JobState::Idle)
         })
     }
 
@@ -301,12 +305,14 @@ impl Session {
         // The K–ω curve depends on the sweep's states: it restarts when the sweep is done.
         let cancel_k = self.cancel_k_omega();
         let cancel_orbits = self.cancel_orbits();
+        let cancel_cascade = self.cancel_cascade();
         let mut preset = self.preset.clone();
         preset.sweep = self.results.level().grid;
         let starts = self.results.seed_states();
         vec![
             cancel_k,
             cancel_orbits,
+            cancel_cascade,
             Request {
                 generation,
                 job: Job::Sweep {
@@ -334,6 +340,63 @@ impl Session {
                 start,
             },
         }]
+    }
+
+    /// Stop the cascade job: its cascade belongs to the sweeps being replaced.
+    fn cancel_cascade(&mut self) -> Request {
+        self.generations[JobKind::Cascade] += 1;
+        self.jobs[JobKind::Cascade] = JobState::Idle;
+        Request::cancel(JobKind::Cascade)
+    }
+
+    /// Once both sweeps of the shown level are complete and the cascade is shown: the
+    /// full-spectrum cascade at every ω of both, from each step's end state (up, then down, in
+    /// the order each sweep visits its grid). A level that has its cascade is done.
+    fn start_cascade(&mut self) -> Vec<Request> {
+        let level = self.results.level();
+        if level.cascade.is_some() {
+            self.jobs[JobKind::Cascade] = JobState::Done;
+            return Vec::new();
+        }
+        if !self.cascade_shown || !level.branches.iter().all(Branch::complete) {
+            return Vec::new();
+        }
+        let points = Direction::BOTH
+            .iter()
+            .flat_map(|&d| {
+                level.grid.grid(d).filter_map(move |(i, _)| {
+                    let s = level.branch(d).steps[i].as_ref()?;
+                    Some(crate::analysis::cascade::CascadePoint {
+                        direction: d,
+                        index: i,
+                        omega: s.omega,
+                        start: s.end,
+                    })
+                })
+            })
+            .collect();
+        let generation = self.next_generation(JobKind::Cascade);
+        vec![Request {
+            generation,
+            job: Job::Cascade {
+                preset: Box::new(self.preset.clone()),
+                points,
+                threads: self.threads,
+            },
+        }]
+    }
+
+    /// Show or hide the full-spectrum cascade: shown, it is computed once the sweeps are done
+    /// (at once if they are); hidden, a running cascade job stops.
+    pub fn show_cascade(&mut self, shown: bool) -> Vec<Request> {
+        self.cascade_shown = shown;
+        if shown {
+            return self.start_cascade();
+        }
+        if matches!(self.jobs[JobKind::Cascade], JobState::Running { .. }) {
+            return vec![self.cancel_cascade()];
+        }
+        Vec::new()
     }
 
     /// Stop the orbit family job: its family belongs to the sweeps being replaced.
@@ -722,6 +785,8 @@ impl Session {
             }
             requests.push(self.cancel_orbits());
             requests.extend(self.start_orbits());
+            requests.push(self.cancel_cascade());
+            requests.extend(self.start_cascade());
             if self.results.level().family.is_some() {
                 self.jobs[JobKind::Orbits] = JobState::Done;
             }
@@ -763,6 +828,7 @@ impl Session {
             }
             Report::SweepFinished { direction, .. } => {
                 let mut requests = self.start_orbits();
+                requests.extend(self.start_cascade());
                 if direction == self.follow {
                     requests.extend(self.start_k_omega());
                 }

@@ -3,6 +3,7 @@
 //! cursor. [`Results::eat`] stores what the worker reports; deciding which reports are current
 //! (generations) and what to start next stays with the [`Session`](super::Session).
 
+use crate::analysis::cascade::Cascade;
 use crate::analysis::k_sweep::{KPoint, k_grid_indices, k_stride};
 use crate::analysis::poincare::{Periodicity, PoincareSection};
 use crate::analysis::sweep::{
@@ -101,6 +102,8 @@ pub struct Level {
     pub differ: Vec<Option<bool>>,
     /// The periodic-orbit branches over this level's range, once computed (after the sweeps).
     pub family: Option<Family>,
+    /// The full-spectrum cascade over both sweeps, once computed (after them, while shown).
+    pub cascade: Option<Cascade>,
 }
 
 impl Level {
@@ -117,6 +120,7 @@ impl Level {
             seeded,
             differ: vec![None; grid.steps],
             family: None,
+            cascade: None,
         }
     }
 
@@ -336,6 +340,7 @@ impl Results {
         match report {
             Report::SweepStep(step) => self.level_mut().eat_sweep_step(*step),
             Report::Orbits(family) => self.level_mut().family = Some(*family),
+            Report::Cascade(c) => self.level_mut().cascade = Some(*c),
             Report::Orbit(data) => self.analysis.orbit = Some(*data),
             Report::Floquet(data) => self.analysis.floquet = Some(*data),
             Report::Spectrum(data) => self.analysis.spectrum = Some(*data),

@@ -148,3 +148,96 @@ fn the_headless_driver_computes_the_analysis_at_the_cursor_from_rest() {
     };
     assert!(drive::compute(Preset::default(), None, both).is_err());
 }
+
+/// A small grid (7 ω in [3, 4.5], short transients) for the cascade's plumbing.
+fn small_preset() -> Preset {
+    let mut p = Preset::default();
+    p.sweep.from = 3.0;
+    p.sweep.to = 4.5;
+    p.sweep.steps = 7;
+    p.sweep.transient_periods = 30;
+    p.sweep.record_periods = 8;
+    p
+}
+
+#[test]
+fn the_cascade_follows_both_sweeps_when_shown_and_goes_with_them() {
+    let needs = drive::Needs {
+        sweeps: true,
+        cascade: true,
+        ..Default::default()
+    };
+    let mut s = drive::compute(small_preset(), Some(Direction::Up), needs).unwrap();
+    assert_eq!(s.jobs[JobKind::Cascade], JobState::Done);
+    let level = s.results.level();
+    let c = level.cascade.as_ref().expect("computed after the sweeps");
+    // Both sweeps, each in the order it visits the grid.
+    let order: Vec<(Direction, usize)> = c.rows.iter().map(|r| (r.direction, r.index)).collect();
+    let want: Vec<(Direction, usize)> = Direction::BOTH
+        .iter()
+        .flat_map(|&d| level.grid.grid(d).map(move |(i, _)| (d, i)))
+        .collect();
+    assert_eq!(order, want);
+    // One data path: a row is the core's spectrum from the stored step's end state.
+    let step = level.branch(Direction::Down).steps[2].as_ref().unwrap();
+    let point = crate::analysis::cascade::CascadePoint {
+        direction: Direction::Down,
+        index: 2,
+        omega: step.omega,
+        start: step.end,
+    };
+    let direct = crate::analysis::cascade::cascade_row(
+        &s.preset.model,
+        &s.preset.integrator,
+        &point,
+        &crate::analysis::cascade::CASCADE_SPECTRUM,
+        &crate::simulate::CancelToken::new(),
+    )
+    .unwrap();
+    let row = c.rows_of(Direction::Down).find(|r| r.index == 2).unwrap();
+    assert_eq!(row, &direct);
+    // New parameters: the sweeps start again and the cascade with them (cancelled, cleared).
+    let before = s.generations[JobKind::Cascade];
+    let mut p = s.preset.clone();
+    p.model.mu = 0.25;
+    let requests = s.set_preset(p);
+    assert!(
+        requests
+            .iter()
+            .any(|r| matches!(r.job, Job::Cancel(JobKind::Cascade)))
+    );
+    assert!(s.generations[JobKind::Cascade] > before);
+    assert_eq!(s.jobs[JobKind::Cascade], JobState::Idle);
+    assert!(s.results.level().cascade.is_none());
+}
+
+#[test]
+fn a_hidden_cascade_is_not_computed_and_does_not_keep_the_session_busy() {
+    let needs = drive::Needs {
+        sweeps: true,
+        ..Default::default()
+    };
+    let mut s = drive::compute(small_preset(), Some(Direction::Up), needs).unwrap();
+    assert!(s.results.level().cascade.is_none());
+    assert_eq!(s.jobs[JobKind::Cascade], JobState::Idle);
+    // Shown once the sweeps are complete: it starts at once, on both sweeps' steps.
+    let requests = s.show_cascade(true);
+    let Some(Request {
+        job: Job::Cascade { points, .. },
+        ..
+    }) = requests.first()
+    else {
+        panic!("no cascade request: {requests:?}");
+    };
+    assert_eq!(points.len(), 2 * 7);
+    // Hidden while running: its job stops.
+    let requests = s.show_cascade(false);
+    assert!(matches!(
+        requests.as_slice(),
+        [Request {
+            job: Job::Cancel(JobKind::Cascade),
+            ..
+        }]
+    ));
+    assert_eq!(s.jobs[JobKind::Cascade], JobState::Idle);
+}

@@ -485,6 +485,10 @@ impl App {
             Action::PrevBifurcation => send(self.session.jump_to_bifurcation(false)),
             Action::ExportFigures => vec![Command::ExportFigures],
             Action::ToggleAtlas => self.toggle_atlas(),
+            Action::ToggleCascade => {
+                let shown = !self.session.cascade_shown;
+                send(self.session.show_cascade(shown))
+            }
             Action::AtlasMove(..)
             | Action::AtlasApply
             | Action::AtlasNextY

@@ -238,6 +238,11 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         );
         write("orbits.json", json.to_string() + "\n")?;
     }
+    // The cascade (once computed, while shown) of both sweeps, as `rubscope cascade
+    // --direction both` writes it.
+    if let Some(c) = &level.cascade {
+        write("cascade.csv", io::cascade::cascade_csv(c, true))?;
+    }
     let mut preset = preset_of(app);
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
@@ -312,3 +317,48 @@ pub fn full_path(path: &Path) -> PathBuf {
 #[cfg(test)]
 #[path = "export_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+mod cascade_tests {
+    use super::*;
+    use crate::tui::app::{PlotMarker, Theme};
+    use rubscope::analysis::cascade::{CASCADE_SPECTRUM, Cascade, CascadeRow};
+    use rubscope::preset::Preset;
+
+    #[test]
+    fn a_computed_cascade_is_exported_with_its_direction_column() {
+        let theme = Theme {
+            color: false,
+            marker: PlotMarker::Braille,
+        };
+        let mut app = App::new(Preset::default(), theme);
+        let dir =
+            std::env::temp_dir().join(format!("rubscope-export-cascade-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let c = Completeness::of(&app);
+        let files = export(&app, &dir, &c).unwrap();
+        assert!(
+            !files.iter().any(|f| f.ends_with("cascade.csv")),
+            "not computed"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+        app.session.results.level_mut().cascade = Some(Cascade {
+            settings: CASCADE_SPECTRUM,
+            freq_over_omega: vec![-1.0, 1.0],
+            rows: vec![CascadeRow {
+                direction: Direction::Down,
+                index: 3,
+                omega: 2.5,
+                centre: (0.0, -1.0),
+                amplitude: vec![0.01, 0.2],
+            }],
+        });
+        export(&app, &dir, &c).unwrap();
+        let text = std::fs::read_to_string(dir.join("cascade.csv")).unwrap();
+        assert_eq!(
+            text,
+            "direction,omega,freq_over_omega,amplitude\ndown,2.5,-1,0.01\ndown,2.5,1,0.2\n"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -32,6 +32,8 @@ pub enum Action {
     PrevBifurcation,
     /// Show the chaos atlas instead of the bifurcation diagram, or back.
     ToggleAtlas,
+    /// Show the full-spectrum cascade instead of the bifurcation diagram, or back.
+    ToggleCascade,
     /// Move the atlas cursor by (columns in ω, rows in y; up is +).
     AtlasMove(i8, i8),
     /// Set ω and the y parameter to the cell under the atlas cursor.
@@ -238,6 +240,13 @@ pub const NORMAL: &[Binding] = &[
         Action::ToggleAtlas,
         "chaos atlas ω × μ (and back)",
         Some("atlas"),
+    ),
+    b(
+        &[c('w')],
+        "w",
+        Action::ToggleCascade,
+        "full-spectrum cascade (and back)",
+        None,
     ),
     b(
         &[c('p')],

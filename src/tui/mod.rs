@@ -340,7 +340,7 @@ pub fn needs_of(panel: view::Panel) -> Needs {
     Needs {
         sweeps: matches!(
             panel,
-            Panel::Bifurcation | Panel::KOmega | Panel::Params | Panel::Floquet
+            Panel::Bifurcation | Panel::KOmega | Panel::Params | Panel::Floquet | Panel::Cascade
         ),
         analysis: matches!(
             panel,
@@ -354,6 +354,7 @@ pub fn needs_of(panel: view::Panel) -> Needs {
         k_omega: panel == Panel::KOmega,
         orbits: matches!(panel, Panel::Bifurcation | Panel::Floquet),
         atlas: panel == Panel::Atlas,
+        cascade: panel == Panel::Cascade,
     }
 }
 

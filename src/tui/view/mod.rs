@@ -19,6 +19,7 @@
 mod analysis;
 pub mod atlas;
 mod bifurcation;
+mod cascade;
 mod floquet;
 mod k_omega;
 pub mod orbits;
@@ -62,6 +63,8 @@ pub enum Panel {
     KOmega,
     /// The chaos atlas (in the bifurcation diagram's place, `a`).
     Atlas,
+    /// The full-spectrum cascade (in the bifurcation diagram's place, `w`).
+    Cascade,
 }
 
 /// Hand-written rather than derived: the error lists the names (strum's `ParseError` does not).
@@ -93,7 +96,9 @@ impl Panel {
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
             Panel::Floquet => Some(AnalysisView::Floquet),
-            Panel::Params | Panel::Bifurcation | Panel::KOmega | Panel::Atlas => None,
+            Panel::Params | Panel::Bifurcation | Panel::KOmega | Panel::Atlas | Panel::Cascade => {
+                None
+            }
         }
     }
 
@@ -136,6 +141,8 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     let top = if app.session.atlas.shown {
         Panel::Atlas
+    } else if app.session.cascade_shown {
+        Panel::Cascade
     } else {
         Panel::Bifurcation
     };
@@ -292,6 +299,17 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
             bifurcation::render(&data, area, buf);
         }
         Panel::Atlas => render_atlas(app, area, buf),
+        Panel::Cascade => {
+            let data = cascade::CascadePanel {
+                cascade: level.cascade.as_ref(),
+                follow: app.session.follow,
+                job: &app.session.jobs[JobKind::Cascade],
+                cursor: app.session.cursor(),
+                range: level.range(),
+                theme: app.theme,
+            };
+            cascade::render(&data, area, buf);
+        }
         Panel::KOmega => {
             let data = k_omega::KOmegaPanel {
                 level,

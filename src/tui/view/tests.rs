@@ -137,6 +137,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         },
         JobState::Idle,
         JobState::Idle,
+        JobState::Idle,
     ]);
     app.session.message = Some(Message {
         text: "loaded preset paper".into(),
@@ -269,6 +270,7 @@ fn nothing_panics_at_any_size() {
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
+        JobState::Idle,
         JobState::Idle,
     ]);
     failed.session.results.analysis.orbit = None;
@@ -1566,6 +1568,7 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
             done: 10,
             total: 24,
         },
+        JobState::Idle,
         JobState::Idle,
     ]);
     for (w, h) in [(80, 24), (100, 30), (120, 40), (160, 48), (200, 60)] {
