@@ -229,13 +229,14 @@ fn panel_names_parse() {
         ("k-omega", Panel::KOmega),
         (" K-Omega ", Panel::KOmega),
         ("atlas", Panel::Atlas),
+        ("cascade", Panel::Cascade),
     ] {
         assert_eq!(s.parse::<Panel>(), Ok(p));
     }
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, pq, orbit, floquet, k-omega, atlas)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, pq, orbit, floquet, k-omega, atlas, cascade)"
     );
 }
 
