@@ -233,6 +233,12 @@ mod tests {
         steps
     }
 
+    /// The cascade of `steps` on two threads, uncancelled.
+    fn cascade_on_two_threads(sweep: &Sweep, steps: &[SweepStep]) -> Cascade {
+        let (p, i) = (&sweep.params, &sweep.integrator);
+        cascade_of_sweep(p, i, steps, 2, &CancelToken::new(), &|_, _| {}).unwrap()
+    }
+
     #[test]
     fn the_grid_is_signed_multiples_of_one_over_the_periods_without_zero() {
         let s = CASCADE_SPECTRUM;
@@ -251,15 +257,7 @@ mod tests {
     fn a_linear_rotor_shows_one_forward_line_at_1x_of_the_analytic_amplitude() {
         let sweep = linear_sweep(7);
         let steps = swept(&sweep, Direction::Up);
-        let c = cascade_of_sweep(
-            &sweep.params,
-            &sweep.integrator,
-            &steps,
-            2,
-            &CancelToken::new(),
-            &|_, _| {},
-        )
-        .unwrap();
+        let c = cascade_on_two_threads(&sweep, &steps);
         assert_eq!(c.rows.len(), 7);
         let g = &c.freq_over_omega;
         let at = |f: f64| g.iter().position(|&x| (x - f).abs() < 1e-12).unwrap();
@@ -302,15 +300,7 @@ mod tests {
         let sweep = linear_sweep(5);
         let mut steps = swept(&sweep, Direction::Up);
         steps.extend(swept(&sweep, Direction::Down));
-        let c = cascade_of_sweep(
-            &sweep.params,
-            &sweep.integrator,
-            &steps,
-            2,
-            &CancelToken::new(),
-            &|_, _| {},
-        )
-        .unwrap();
+        let c = cascade_on_two_threads(&sweep, &steps);
         let up: Vec<_> = c.rows_of(Direction::Up).collect();
         let down: Vec<_> = c.rows_of(Direction::Down).collect();
         let grid: Vec<f64> = (0..5).map(|i| 2.0 + 0.75 * i as f64).collect();

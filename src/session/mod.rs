@@ -353,6 +353,7 @@ impl Session {
     /// full-spectrum cascade at every ω of both, from each step's end state (up, then down, in
     /// the order each sweep visits its grid). A level that has its cascade is done.
     fn start_cascade(&mut self) -> Vec<Request> {
+        use crate::analysis::cascade::CASCADE_SPECTRUM;
         let level = self.results.level();
         if level.cascade.is_some() {
             self.jobs[JobKind::Cascade] = JobState::Done;
@@ -374,7 +375,17 @@ impl Session {
                     })
                 })
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let bins = 2 * crate::analysis::cascade::bins_per_side(&CASCADE_SPECTRUM);
+        if points.len() * bins > crate::analysis::cascade::MAX_CASCADE_CELLS {
+            // Its memory bound (as `rubscope cascade` refuses the grid).
+            let most = crate::analysis::cascade::MAX_CASCADE_CELLS / (2 * bins);
+            self.jobs[JobKind::Cascade] = JobState::Failed(format!(
+                "a cascade of {} ω per sweep is too large (at most {most})",
+                level.grid.steps
+            ));
+            return Vec::new();
+        }
         let generation = self.next_generation(JobKind::Cascade);
         vec![Request {
             generation,
