@@ -324,6 +324,55 @@ mod tests {
     }
 
     #[test]
+    fn a_period_k_motion_has_lines_only_at_multiples_of_one_kth_and_shows_half_x() {
+        // The paper's rotor over ω ∈ [4.4, 4.8] (the up branch doubles into period 2 near 4.56):
+        // where the sweep's stroboscopic section is period k (an independent classification,
+        // from the section alone) with k dividing 32, the orbit repeats every kT, so its spectrum
+        // holds lines at multiples of 1/k × only; with Hann's leakage one bin either side.
+        let sweep = Sweep {
+            params: Params::PAPER,
+            integrator: IntegratorSettings::default(),
+            settings: SweepSettings {
+                from: 4.4,
+                to: 4.8,
+                steps: 5,
+                ..SweepSettings::default()
+            },
+        };
+        let steps = swept(&sweep, Direction::Up);
+        let c = cascade_on_two_threads(&sweep, &steps);
+        let periods = c.settings.periods as isize;
+        let mut seen = Vec::new();
+        for (step, row) in steps.iter().zip(&c.rows) {
+            let crate::analysis::poincare::Periodicity::Period(k) = step.periodicity else {
+                continue;
+            };
+            if 32 % k != 0 {
+                continue;
+            }
+            seen.push(k);
+            let spacing = periods / k as isize;
+            let max = row.amplitude.iter().copied().fold(0.0, f64::max);
+            for (&f, &a) in c.freq_over_omega.iter().zip(&row.amplitude) {
+                let bin = (f * periods as f64).round() as isize;
+                let off = bin
+                    .rem_euclid(spacing)
+                    .min(spacing - bin.rem_euclid(spacing));
+                if off > 1 {
+                    assert!(a < 1e-5 * max, "ω = {}, period {k}: {a} at {f}×", row.omega);
+                }
+            }
+            // Period 2: the ½× line stands out (forward or backward).
+            if k == 2 {
+                let at = |x: f64| c.freq_over_omega.iter().position(|&g| g == x).unwrap();
+                let half = row.amplitude[at(0.5)].max(row.amplitude[at(-0.5)]);
+                assert!(half > 1e-3 * max, "ω = {}: ½× {half} of {max}", row.omega);
+            }
+        }
+        assert!(seen.contains(&1) && seen.contains(&2), "{seen:?}");
+    }
+
+    #[test]
     fn progress_counts_every_row_and_a_cancelled_cascade_says_so() {
         let sweep = linear_sweep(4);
         let steps = swept(&sweep, Direction::Up);
