@@ -52,17 +52,26 @@ pub(super) fn sweep(args: &SweepArgs, preset: &Preset) -> CliResult {
 
 /// The preset's sweep grid with `--from`, `--to`, `--steps` applied, checked.
 fn sweep_settings(args: &SweepArgs, preset: &Preset) -> CliResult<SweepSettings> {
+    grid_settings((args.from, args.to, args.steps), preset)
+}
+
+/// The preset's sweep grid with the flags `--from`, `--to`, `--steps` (`grid`) applied, checked
+/// — for every command that takes the sweep's grid (`sweep`, `cascade`), with the same errors.
+pub(super) fn grid_settings(
+    (from, to, steps): (Option<f64>, Option<f64>, Option<usize>),
+    preset: &Preset,
+) -> CliResult<SweepSettings> {
     let mut settings = preset.sweep;
-    settings.from = args.from.unwrap_or(settings.from);
-    settings.to = args.to.unwrap_or(settings.to);
-    settings.steps = args.steps.unwrap_or(settings.steps);
+    settings.from = from.unwrap_or(settings.from);
+    settings.to = to.unwrap_or(settings.to);
+    settings.steps = steps.unwrap_or(settings.steps);
     settings.validate().map_err(|e| {
         setting_error(
             &e,
             &[
-                ("sweep.from", args.from.is_some()),
-                ("sweep.to", args.to.is_some()),
-                ("sweep.steps", args.steps.is_some()),
+                ("sweep.from", from.is_some()),
+                ("sweep.to", to.is_some()),
+                ("sweep.steps", steps.is_some()),
             ],
         )
     })?;

@@ -17,7 +17,7 @@ use rubscope::preset::Preset;
 use rubscope::session::store::{Analysis, Level, StepInfo};
 
 /// The job kinds in `jobs` order, as the status area names them.
-const JOB_NAMES: [&str; 5] = ["sweep", "analysis", "K–ω", "orbits", "atlas"];
+const JOB_NAMES: [&str; 6] = ["sweep", "analysis", "K–ω", "orbits", "atlas", "cascade"];
 /// Width of the job name column.
 const NAME_W: u16 = 9;
 

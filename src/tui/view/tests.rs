@@ -139,6 +139,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         },
         JobState::Idle,
         JobState::Idle,
+        JobState::Idle,
     ]);
     app.session.message = Some(Message {
         text: "loaded preset paper".into(),
@@ -230,13 +231,14 @@ fn panel_names_parse() {
         ("k-omega", Panel::KOmega),
         (" K-Omega ", Panel::KOmega),
         ("atlas", Panel::Atlas),
+        ("cascade", Panel::Cascade),
     ] {
         assert_eq!(s.parse::<Panel>(), Ok(p));
     }
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, pq, orbit, floquet, k-omega, atlas)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, pq, orbit, floquet, k-omega, atlas, cascade)"
     );
 }
 
@@ -271,6 +273,7 @@ fn nothing_panics_at_any_size() {
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
+        JobState::Idle,
         JobState::Idle,
     ]);
     failed.session.results.analysis.orbit = None;
@@ -1612,6 +1615,7 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
             done: 10,
             total: 24,
         },
+        JobState::Idle,
         JobState::Idle,
     ]);
     for (w, h) in [(80, 24), (100, 30), (120, 40), (160, 48), (200, 60)] {
