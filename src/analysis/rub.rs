@@ -77,6 +77,16 @@ impl RubRegime {
         }
     }
 
+    /// [`RubRegime::letter`] as a string.
+    pub const fn letter_str(self) -> &'static str {
+        match self {
+            RubRegime::NoContact => "N",
+            RubRegime::PartialRub => "P",
+            RubRegime::FullAnnularRub => "F",
+            RubRegime::RestingContact => "R",
+        }
+    }
+
     /// A small integer code (atlas fields).
     pub const fn code(self) -> u8 {
         self as u8

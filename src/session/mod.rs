@@ -24,6 +24,7 @@ pub mod fixtures;
 pub mod marks;
 pub mod orbits;
 pub mod params;
+pub mod regime_band;
 pub mod store;
 
 use crate::analysis::atlas::{CellClass, classify};

@@ -3,16 +3,18 @@
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::style::{Modifier, Style};
+use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::Points;
 use ratatui::widgets::{Block, Widget};
 
 use super::orbits;
 use super::plot::{self, Axis, DOWN, Palette, Plot, UP};
+use rubscope::analysis::rub::{RubRegime, Whirl};
 use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Branch as OrbitBranch;
 use rubscope::session::marks::Mark;
+use rubscope::session::regime_band::{RegimeRun, regime_runs, run_at};
 
 use crate::tui::app::{JobState, ShownBranches, Theme};
 use rubscope::session::store::Level;
@@ -75,16 +77,94 @@ pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
         inner.y += 1;
         inner.height -= 1;
     }
+    // The rub regime of each shown sweep along the ω axis, a row each under the diagram, where
+    // the panel is tall enough to keep the diagram readable.
+    let bands: Vec<(Direction, Vec<RegimeRun>)> = [Direction::Up, Direction::Down]
+        .into_iter()
+        .filter(|&d| panel.shown.shows(d))
+        .map(|d| (d, regime_runs(level.branch(d))))
+        .filter(|(_, runs)| !runs.is_empty())
+        .collect();
+    let band_rows = if inner.height >= MIN_HEIGHT_FOR_BAND {
+        bands.len() as u16
+    } else {
+        0
+    };
+    let plot_area = Rect {
+        height: inner.height - band_rows,
+        ..inner
+    };
     let canvas = draw_diagram(
         panel,
         pal,
         (up, down),
         mono_both,
         (branches, &marks),
-        inner,
+        plot_area,
         buf,
     );
+    for (i, (direction, runs)) in bands.iter().take(band_rows.into()).enumerate() {
+        let y = plot_area.bottom() + i as u16;
+        put_band(buf, (inner.x, canvas), y, *direction, runs, panel, pal);
+    }
     put_progress(panel, pal, (up, down), canvas, buf);
+}
+
+/// The smallest inner height at which the regime bands are drawn.
+const MIN_HEIGHT_FOR_BAND: u16 = 12;
+
+/// The colour of a rub regime in the band.
+fn regime_colour(regime: RubRegime) -> Color {
+    match regime {
+        RubRegime::NoContact => Color::Green,
+        RubRegime::PartialRub => Color::Yellow,
+        RubRegime::FullAnnularRub => Color::Red,
+        RubRegime::RestingContact => Color::Blue,
+    }
+}
+
+/// One sweep's regime band on row `y` under the canvas (columns as the canvas's ω): the
+/// direction in the gutter, the regime's letter (N, P, F, R: `RubRegime::letter`) where it
+/// starts, then a line in its colour whose style is the whirl: solid forward, dotted mixed, ◂
+/// backward (in the warning style: it is flagged wherever it appears).
+fn put_band(
+    buf: &mut Buffer,
+    (gutter_x, canvas): (u16, Rect),
+    y: u16,
+    direction: Direction,
+    runs: &[RegimeRun],
+    panel: &BifurcationPanel,
+    pal: Palette,
+) {
+    let label = match direction {
+        Direction::Up => "up",
+        Direction::Down => "dn",
+    };
+    let gutter = canvas.x.saturating_sub(gutter_x);
+    if gutter >= 3 {
+        plot::put(buf, gutter_x, y, label, gutter, pal.dim());
+    }
+    let (lo, hi) = panel.level.range();
+    let forward = if panel.theme.color { "━" } else { "─" };
+    let mut previous: Option<RubRegime> = None;
+    for c in 0..canvas.width {
+        let omega = lo + (f64::from(c) + 0.5) / f64::from(canvas.width) * (hi - lo);
+        let run = run_at(runs, omega);
+        let (text, style) = match run {
+            None => (" ", Style::default()),
+            Some(r) if previous != Some(r.regime) => (
+                r.regime.letter_str(),
+                pal.fg(regime_colour(r.regime)).add_modifier(Modifier::BOLD),
+            ),
+            Some(r) => match r.whirl {
+                Whirl::Backward => ("◂", pal.warning()),
+                Whirl::Mixed => ("┄", pal.fg(regime_colour(r.regime))),
+                Whirl::Forward => (forward, pal.fg(regime_colour(r.regime))),
+            },
+        };
+        plot::put(buf, canvas.x + c, y, text, 1, style);
+        previous = run.map(|r| r.regime);
+    }
 }
 
 /// The title candidates, widest first: (name, zoom shown, orbit legend: (without "orbits",

@@ -1720,3 +1720,60 @@ fn no_negative_zero_and_no_degenerate_range_is_printed() {
         assert!(t.contains("K = 0.000  λ = 0.000"), "{t}");
     }
 }
+
+/// The rub band under the diagram: a row per shown sweep, the regime's letter where it starts,
+/// the whirl as the line's style, a backward whirl as ◂ (warning style with colour).
+#[test]
+fn the_bifurcation_diagram_has_a_rub_band_per_sweep() {
+    use rubscope::analysis::contact::ContactStats;
+    use rubscope::analysis::rub::{RubRegime, Whirl};
+    use rubscope::session::store::StepInfo;
+    for color in [false, true] {
+        let mut a = app_with(color, PlotMarker::Braille);
+        let level = &mut a.session.results.root;
+        let (lo, hi) = level.range();
+        let n = level.branches[Direction::Up].steps.len();
+        for (i, slot) in level.branches[Direction::Up].steps.iter_mut().enumerate() {
+            let omega = lo + (hi - lo) * i as f64 / (n - 1) as f64;
+            let (regime, whirl) = if omega < 3.0 {
+                (RubRegime::RestingContact, Whirl::Mixed)
+            } else if omega < 5.0 {
+                (RubRegime::PartialRub, Whirl::Forward)
+            } else {
+                (RubRegime::PartialRub, Whirl::Backward)
+            };
+            *slot = Some(StepInfo {
+                omega,
+                periodicity: Periodicity::Period(1),
+                start: [0.0; 4],
+                end: [0.0; 4],
+                points: Vec::new(),
+                contact: ContactStats {
+                    periods: 1.0,
+                    regime,
+                    whirl,
+                    ..Default::default()
+                },
+            });
+        }
+        let buf = panel(Panel::Bifurcation, &a, 80, 24);
+        let t = text(&buf);
+        let (row, line) = t
+            .lines()
+            .enumerate()
+            .find(|(_, l)| l.starts_with("│up"))
+            .unwrap_or_else(|| panic!("no band:\n{t}"));
+        // Only the up sweep has steps: one band.
+        assert!(!t.lines().any(|l| l.starts_with("│dn")), "{t}");
+        let band: String = line.chars().skip(4).collect();
+        let r = band.find('R').unwrap_or_else(|| panic!("{line}"));
+        let p = band.find('P').unwrap_or_else(|| panic!("{line}"));
+        let b = band.find('◂').unwrap_or_else(|| panic!("{line}"));
+        assert!(r < p && p < b, "{line}");
+        assert!(band.contains('┄'), "mixed whirl before 3: {line}");
+        assert_eq!(band.matches('P').count(), 1, "{line}");
+        let x = line.chars().position(|c| c == '◂').unwrap() as u16;
+        let fg = buf.cell((x, row as u16)).map(|c| c.fg).unwrap();
+        assert_eq!(fg != ratatui::style::Color::Reset, color, "{fg:?}");
+    }
+}
