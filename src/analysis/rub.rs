@@ -130,6 +130,26 @@ impl Whirl {
     }
 }
 
+/// Consecutive sweep steps with the same regime and whirl, covering ω ∈ [`from`, `to`]: from
+/// half a grid step before the first to half a step after the last.
+///
+/// [`from`]: RegimeRun::from
+/// [`to`]: RegimeRun::to
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RegimeRun {
+    pub from: f64,
+    pub to: f64,
+    pub regime: RubRegime,
+    pub whirl: Whirl,
+}
+
+impl RegimeRun {
+    /// Whether the run whirls backward (flagged wherever it is drawn).
+    pub fn backward(&self) -> bool {
+        self.whirl == Whirl::Backward
+    }
+}
+
 /// The regime of a window with `contact_fraction` of its time in contact, `entries` entries
 /// into contact, `revolutions` net turns of the centre about the stator's, and whether it ended
 /// in contact.

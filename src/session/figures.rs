@@ -9,6 +9,7 @@ use crate::analysis::point_analysis::{FloquetAtPoint, OrbitData};
 use crate::analysis::sweep::{Direction, Recording};
 use crate::figure::{Figure, paper};
 use crate::preset::Preset;
+use crate::session::regime_band::regime_runs;
 use crate::worker::{JobKind, ORBIT_PERIODS};
 
 use super::marks::{Mark, marked, strands};
@@ -140,6 +141,21 @@ pub fn bifurcation(session: &Session, shown: ShownBranches, provenance: &[String
         JobState::Failed(why) => Some(format!("their continuation failed ({why})")),
         _ => None,
     };
+    // The rub band of each shown sweep, as the explorer draws it under its diagram.
+    let bands: Vec<(&'static str, Vec<_>)> = [Direction::Up, Direction::Down]
+        .into_iter()
+        .filter(|&d| shown.shows(d))
+        .map(|d| {
+            (
+                match d {
+                    Direction::Up => "up",
+                    Direction::Down => "down",
+                },
+                regime_runs(&level.branches[d]),
+            )
+        })
+        .filter(|(_, runs)| !runs.is_empty())
+        .collect();
     paper::bifurcation(
         sweep(Direction::Up),
         sweep(Direction::Down),
@@ -149,6 +165,7 @@ pub fn bifurcation(session: &Session, shown: ShownBranches, provenance: &[String
             marks: &marks,
             cursor: Some(session.cursor()),
             orbits_missing,
+            bands: &bands,
         },
         provenance,
     )
@@ -444,6 +461,67 @@ mod tests {
         assert_eq!(names(&[Floquet]), vec!["bifurcation", "floquet", "k-omega"]);
         let why = screen(&[Floquet])[1].1.as_ref().err().cloned();
         assert!(why.is_some_and(|w| w.contains("no periodic orbit")));
+    }
+
+    /// The figure's rub strips are the explorer's band runs: one thick line per run of the
+    /// shown sweep, over the run's ω span, and a dashed one over a backward whirl.
+    #[test]
+    fn the_figure_draws_the_rub_band_the_explorer_draws() {
+        use crate::analysis::contact::ContactStats;
+        use crate::analysis::rub::{RubRegime, Whirl};
+        use crate::figure::Mark as Drawn;
+        use crate::session::store::StepInfo;
+        let mut session = Session::new(Preset::default());
+        let level = &mut session.results.root;
+        let n = level.branches[Direction::Up].steps.len();
+        for (i, slot) in level.branches[Direction::Up].steps.iter_mut().enumerate() {
+            let omega = 2.0 + 4.5 * i as f64 / (n - 1) as f64;
+            let (regime, whirl) = if omega < 3.0 {
+                (RubRegime::RestingContact, Whirl::Mixed)
+            } else {
+                (RubRegime::PartialRub, Whirl::Backward)
+            };
+            *slot = Some(StepInfo {
+                omega,
+                periodicity: crate::analysis::poincare::Periodicity::Period(1),
+                start: [0.0; 4],
+                end: [0.0; 4],
+                points: vec![(1.0, 0.0)],
+                contact: ContactStats {
+                    periods: 1.0,
+                    regime,
+                    whirl,
+                    ..Default::default()
+                },
+            });
+        }
+        let runs = regime_runs(&session.results.root.branches[Direction::Up]);
+        assert_eq!(runs.len(), 2);
+        let fig = bifurcation(&session, ShownBranches::Up, &[]);
+        let strips: Vec<_> = fig.panels[0]
+            .series
+            .iter()
+            .filter(|s| matches!(s.mark, Drawn::Line { width: 9, .. }))
+            .collect();
+        assert_eq!(strips.len(), runs.len());
+        for (strip, run) in strips.iter().zip(&runs) {
+            assert_eq!((strip.points[0].0, strip.points[1].0), (run.from, run.to));
+        }
+        assert_eq!(strips[0].label.as_deref(), Some("rub: resting contact"));
+        let backward = fig.panels[0]
+            .series
+            .iter()
+            .find(|s| s.label.as_deref() == Some("BACKWARD whirl"))
+            .expect("the backward run is flagged");
+        assert_eq!(backward.points[0].0, runs[1].from);
+        // Under the data (r = 1 here), inside the axis.
+        let y = strips[0].points[0].1;
+        assert!(y < 1.0 && y > fig.panels[0].y.range.0, "{y}");
+        assert!(
+            fig.caption
+                .join(" ")
+                .contains("rub regime along ω of the up sweep")
+        );
     }
 
     #[test]

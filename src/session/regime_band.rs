@@ -2,28 +2,9 @@
 //! one sense of whirl, for the band under the bifurcation diagram. The explorer's band rows and
 //! the figure's strips draw the same runs.
 
+pub use crate::analysis::rub::RegimeRun;
 use crate::analysis::rub::{RubRegime, Whirl};
 use crate::session::store::Branch;
-
-/// Consecutive sweep steps with the same regime and whirl, covering ω ∈ [`from`, `to`]: from
-/// half a grid step before the first to half a step after the last.
-///
-/// [`from`]: RegimeRun::from
-/// [`to`]: RegimeRun::to
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RegimeRun {
-    pub from: f64,
-    pub to: f64,
-    pub regime: RubRegime,
-    pub whirl: Whirl,
-}
-
-impl RegimeRun {
-    /// Whether the run whirls backward (flagged wherever it is drawn).
-    pub fn backward(&self) -> bool {
-        self.whirl == Whirl::Backward
-    }
-}
 
 /// The runs of `branch`'s computed steps, in ω order. Steps not yet computed break a run.
 pub fn regime_runs(branch: &Branch) -> Vec<RegimeRun> {

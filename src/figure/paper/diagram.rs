@@ -5,6 +5,7 @@
 use super::super::colour::{BLACK, BLUE, GREEN, GREY, ORANGE, VERMILION};
 use super::super::{Axis, Figure, LegendAt, Mark, Marker, Panel, Rgb, Series};
 use super::{caption, extent, short};
+use crate::analysis::rub::{RegimeRun, RubRegime, Whirl};
 use crate::orbit::BifurcationKind;
 
 /// What the explorer draws over the sweeps in its bifurcation diagram, as plain data.
@@ -19,6 +20,66 @@ pub struct DiagramOverlay<'a> {
     pub cursor: Option<f64>,
     /// Why no continued orbits are drawn (their job failed), for the caption.
     pub orbits_missing: Option<String>,
+    /// The rub regime along ω of each sweep drawn ("up", "down"), as strips under the diagram
+    /// (the explorer's band rows).
+    pub bands: &'a [(&'static str, Vec<RegimeRun>)],
+}
+
+/// How much of the r range each rub strip takes under the diagram.
+const BAND_FRACTION: f64 = 0.035;
+
+/// The colour of a rub regime's strip.
+fn regime_colour(regime: RubRegime) -> Rgb {
+    match regime {
+        RubRegime::NoContact => GREEN,
+        RubRegime::PartialRub => ORANGE,
+        RubRegime::FullAnnularRub => VERMILION,
+        RubRegime::RestingContact => BLUE,
+    }
+}
+
+/// The rub strips under the data, which spans r ∈ [r0, r1]: strip i (0 = the first band) at
+/// r0 − (i + 1)·BAND_FRACTION·(r1 − r0), a thick line per run in its regime's colour (one legend
+/// entry per regime), a dashed black line over a backward whirl; and the r the axis must reach.
+fn band_series(
+    bands: &[(&'static str, Vec<RegimeRun>)],
+    (r0, r1): (f64, f64),
+) -> (Vec<Series>, f64) {
+    let step = BAND_FRACTION * (r1 - r0).max(1e-9);
+    let mut series = Vec::new();
+    let mut named: Vec<RubRegime> = Vec::new();
+    let mut backward_named = false;
+    for (i, (_, runs)) in bands.iter().enumerate() {
+        let y = r0 - (i as f64 + 1.0) * step;
+        for run in runs {
+            let label = (!named.contains(&run.regime)).then(|| {
+                named.push(run.regime);
+                format!("rub: {}", run.regime.words())
+            });
+            series.push(Series {
+                label,
+                points: vec![(run.from, y), (run.to, y)],
+                mark: Mark::Line {
+                    width: 9,
+                    dashed: false,
+                },
+                colour: regime_colour(run.regime),
+            });
+            if run.whirl == Whirl::Backward {
+                series.push(Series {
+                    label: (!backward_named).then(|| "BACKWARD whirl".to_string()),
+                    points: vec![(run.from, y), (run.to, y)],
+                    mark: Mark::Line {
+                        width: 3,
+                        dashed: true,
+                    },
+                    colour: BLACK,
+                });
+                backward_named = true;
+            }
+        }
+    }
+    (series, r0 - (bands.len() as f64 + 0.8) * step)
 }
 
 /// How a located bifurcation is marked (the explorer's ◆ ■ ○ × as shapes), and its legend. NS
@@ -59,16 +120,18 @@ pub fn bifurcation_panel(
         0.04,
     )
     .unwrap_or((0.0, 1.2));
+    let (bands, r_bottom) = band_series(overlay.bands, (r0, r1));
     let mut series = sweep_series(up, down);
     series.extend(strand_series(overlay.strands));
     if let Some(w) = overlay.cursor {
         series.push(cursor_series(w, (r0, r1)));
     }
     series.extend(mark_series(overlay.marks, omega_range));
+    series.extend(bands);
     Panel {
         title: "Bifurcation diagram".into(),
         x: Axis::linear("ω", omega_range.0, omega_range.1),
-        y: Axis::linear("r at t₀ + kT", r0, r1),
+        y: Axis::linear("r at t₀ + kT", r_bottom, r1),
         series,
         legend: LegendAt::LowerLeft,
         equal_scale: false,
@@ -198,6 +261,15 @@ pub fn bifurcation(
     }
     if let Some(w) = overlay.cursor {
         what.push_str(&format!(" Grey dashed: the cursor, ω = {}.", short(w, 6)));
+    }
+    if !overlay.bands.is_empty() {
+        let names: Vec<&str> = overlay.bands.iter().map(|b| b.0).collect();
+        what.push_str(&format!(
+            " The strips under the diagram: the rub regime along ω of the {} sweep{} (top to \
+             bottom), over the last recorded periods; a dashed black line marks a backward whirl.",
+            names.join(" and "),
+            if names.len() > 1 { "s" } else { "" }
+        ));
     }
     Figure {
         panels: vec![bifurcation_panel(up, down, omega_range, overlay)],
