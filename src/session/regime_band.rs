@@ -42,6 +42,12 @@ pub fn run_at(runs: &[RegimeRun], omega: f64) -> Option<&RegimeRun> {
     runs.iter().find(|r| omega >= r.from && omega < r.to)
 }
 
+/// Whether a run over ω ∈ [a, b) whirls backward (a band column shows it however narrow the
+/// run: a backward whirl is flagged wherever it appears).
+pub fn backward_within(runs: &[RegimeRun], (a, b): (f64, f64)) -> bool {
+    runs.iter().any(|r| r.backward() && r.from < b && r.to > a)
+}
+
 /// The grid step of `branch` (the smallest gap between its computed steps' ω), or 0 with fewer
 /// than two.
 fn grid_spacing(branch: &Branch) -> f64 {
@@ -109,5 +115,7 @@ mod tests {
         assert!(close(spans[3].0, 2.45) && close(spans[3].1, 2.55) && spans[3].3);
         assert_eq!(run_at(&runs, 2.0).map(|r| r.regime), Some(RestingContact));
         assert!(run_at(&runs, 2.4).is_none());
+        assert!(backward_within(&runs, (2.3, 2.31)) && backward_within(&runs, (2.5, 2.6)));
+        assert!(!backward_within(&runs, (2.0, 2.2)));
     }
 }

@@ -14,7 +14,7 @@ use rubscope::analysis::rub::{RubRegime, Whirl};
 use rubscope::analysis::sweep::Direction;
 use rubscope::orbit::Branch as OrbitBranch;
 use rubscope::session::marks::Mark;
-use rubscope::session::regime_band::{RegimeRun, regime_runs, run_at};
+use rubscope::session::regime_band::{RegimeRun, backward_within, regime_runs, run_at};
 
 use crate::tui::app::{JobState, ShownBranches, Theme};
 use rubscope::session::store::Level;
@@ -147,11 +147,17 @@ fn put_band(
     let (lo, hi) = panel.level.range();
     let forward = if panel.theme.color { "━" } else { "─" };
     let mut previous: Option<RubRegime> = None;
+    let at = |x: f64| lo + x / f64::from(canvas.width) * (hi - lo);
     for c in 0..canvas.width {
-        let omega = lo + (f64::from(c) + 0.5) / f64::from(canvas.width) * (hi - lo);
-        let run = run_at(runs, omega);
+        let x = f64::from(c);
+        let run = run_at(runs, at(x + 0.5));
         let (text, style) = match run {
             None => (" ", Style::default()),
+            Some(r)
+                if previous == Some(r.regime) && backward_within(runs, (at(x), at(x + 1.0))) =>
+            {
+                ("◂", pal.warning())
+            }
             Some(r) if previous != Some(r.regime) => (
                 r.regime.letter_str(),
                 pal.fg(regime_colour(r.regime)).add_modifier(Modifier::BOLD),
