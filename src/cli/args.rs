@@ -173,7 +173,8 @@ pub enum Command {
 pub struct RenderArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
-    /// bifurcation, phase, spectrum, pq, orbit, floquet, k-omega, params, atlas or cascade.
+    /// bifurcation, phase, spectrum, full-spectrum, time (x, y, r, θ̇ over the last periods with
+    /// the contact intervals), pq, orbit, floquet, k-omega, params, atlas or cascade.
     pub view: String,
     /// Width in terminal columns, in 20..=1000.
     #[arg(long, default_value_t = 100)]

@@ -27,7 +27,8 @@ pub const PAPER_OMEGAS: [f64; 3] = [3.6, 4.5, 5.5];
 pub struct FigureArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
-    /// bifurcation, phase, spectrum, pq, msd (M_c(n) with its least-squares line, and K′c(n)),
+    /// bifurcation, phase, spectrum, full-spectrum, time (x, y, r and θ̇ over the last periods,
+    /// the contact intervals shaded), pq, msd (M_c(n) with its least-squares line, and K′c(n)),
     /// orbit-xy (the orbit in the x–y plane with the clearance circle), floquet (the Floquet
     /// multipliers with the unit circle), k-omega, cascade (the full-spectrum cascade over the
     /// followed sweep), or paper (Figs. 2–5 into the folder -o names).
@@ -57,6 +58,7 @@ pub enum FigureName {
     Spectrum,
     #[value(name = "full-spectrum")]
     FullSpectrum,
+    Time,
     Pq,
     Msd,
     #[value(name = "orbit-xy")]
@@ -105,6 +107,7 @@ impl FigureName {
             FigureName::Phase => Drawn::Phase,
             FigureName::Spectrum => Drawn::Spectrum,
             FigureName::FullSpectrum => Drawn::FullSpectrum,
+            FigureName::Time => Drawn::Time,
             FigureName::Pq => Drawn::Pq,
             FigureName::Msd => Drawn::Msd,
             FigureName::OrbitXy => Drawn::OrbitXy,

@@ -20,6 +20,7 @@ pub mod paper;
 mod raster;
 pub mod scale;
 mod thin;
+pub mod time_series;
 
 use std::path::Path;
 

@@ -7,7 +7,7 @@
 use crate::analysis::poincare::section_shape;
 use crate::analysis::point_analysis::{FloquetAtPoint, OrbitData};
 use crate::analysis::sweep::{Direction, Recording};
-use crate::figure::{Figure, paper};
+use crate::figure::{Figure, paper, time_series as time};
 use crate::preset::Preset;
 use crate::worker::{JobKind, ORBIT_PERIODS};
 
@@ -26,6 +26,8 @@ pub enum FigureName {
     Spectrum,
     /// The full spectrum of z = x + iy (forward and backward whirl).
     FullSpectrum,
+    /// x, y, r and θ̇ over the last periods with the contact intervals.
+    Time,
     /// The 0-1 test's p–q walk (Fig. 4a–b).
     Pq,
     /// The 0-1 test's M_c(n) (Fig. 4c–d).
@@ -50,6 +52,7 @@ impl FigureName {
             FigureName::Phase => "phase",
             FigureName::Spectrum => "spectrum",
             FigureName::FullSpectrum => "full-spectrum",
+            FigureName::Time => "time",
             FigureName::Pq => "pq",
             FigureName::Msd => "msd",
             FigureName::OrbitXy => "orbit-xy",
@@ -101,6 +104,7 @@ pub fn analysis_figure(
         FigureName::Phase => paper::phase(&orbit(session)?, provenance),
         FigureName::Spectrum => paper::spectrum(&spectrum(session)?, provenance),
         FigureName::FullSpectrum => paper::full_spectrum(&full_spectrum(session)?, provenance),
+        FigureName::Time => time::time_figure(&time_series(session)?, provenance),
         FigureName::Pq => paper::pq(&[zero_one(session)?], provenance),
         FigureName::Msd => paper::msd(&[zero_one(session)?], provenance),
         FigureName::OrbitXy => paper::orbit_xy(&orbit_xy(session)?, provenance),
@@ -319,6 +323,21 @@ pub fn full_spectrum(session: &Session) -> Result<paper::FullSpectrumData<'_>, S
         points: &s.full,
         directivity_1x: s.directivity_1x,
     })
+}
+
+/// The time series at the cursor: the last [`time::TIME_PERIODS`] periods of the analysis's
+/// orbit (the explorer's Time series view draws the same window of the same orbit).
+pub fn time_series(session: &Session) -> Result<time::TimeSeries, String> {
+    let o = session
+        .results
+        .analysis
+        .orbit
+        .as_ref()
+        .ok_or_else(|| missing("orbit", session))?;
+    if o.trajectory.is_empty() {
+        return Err("the orbit at the cursor has no samples".into());
+    }
+    Ok(time::time_series(o, time::TIME_PERIODS))
 }
 
 /// The 0-1 test's data at the cursor (its walk must exist: a constant r has none).

@@ -42,6 +42,9 @@ pub enum AnalysisView {
     /// Full spectrum of z = x + iy: forward whirl at positive, backward at negative frequencies.
     #[strum(serialize = "Full spectrum of z")]
     FullSpectrum,
+    /// x(t), y(t), r(t) and θ̇(t) over the last periods, the contact intervals shaded.
+    #[strum(serialize = "Time series")]
+    Time,
     /// The 0-1 test: p–q walk and M_c(n) (Fig. 4).
     #[strum(serialize = "0-1 test")]
     ZeroOne,
@@ -266,6 +269,7 @@ impl App {
             AnalysisView::Phase => &[FigureName::Phase],
             AnalysisView::Spectrum => &[FigureName::Spectrum],
             AnalysisView::FullSpectrum => &[FigureName::FullSpectrum],
+            AnalysisView::Time => &[FigureName::Time],
             AnalysisView::ZeroOne => &[FigureName::Pq, FigureName::Msd],
             AnalysisView::Orbit => &[FigureName::OrbitXy],
             AnalysisView::Floquet => &[FigureName::Floquet],

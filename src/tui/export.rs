@@ -172,6 +172,16 @@ pub fn export(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Re
     Ok(names.iter().map(|n| dir.join(n)).collect())
 }
 
+/// The contact intervals of the drawn periods as `start,end` (absolute times, as orbit.csv's
+/// `t`): what the Time series view shades.
+fn contact_intervals_csv(intervals: &[(f64, f64)]) -> String {
+    let mut csv = String::from("start,end\n");
+    for (a, b) in intervals {
+        csv.push_str(&format!("{a},{b}\n"));
+    }
+    csv
+}
+
 fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Result<Vec<String>> {
     let mut files = Vec::new();
     let mut write = |name: &str, text: String| -> std::io::Result<()> {
@@ -197,6 +207,10 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     if let Some(o) = &a.orbit {
         write("orbit.csv", io::orbit::trajectory_csv(&o.trajectory))?;
         write("poincare.csv", io::orbit::section_csv(&o.poincare))?;
+        write(
+            "contact_intervals.csv",
+            contact_intervals_csv(&o.contact_intervals),
+        )?;
     }
     if let Some(s) = &a.spectrum {
         write(

@@ -321,3 +321,29 @@ fn utc_stamps_are_calendar_dates() {
     assert_eq!(utc_stamp(951_782_400), "20000229-000000"); // a leap day
     assert_eq!(utc_stamp(1_797_171_845), "20261213-142405");
 }
+
+#[test]
+fn the_contact_intervals_are_exported_beside_the_orbit_in_its_times() {
+    use rubscope::analysis::poincare::Periodicity;
+    use rubscope::worker::OrbitData;
+    let mut app = App::new(Preset::default(), THEME);
+    let s = [1.1, 0.0, 0.0, 1.0];
+    app.session.results.analysis.orbit = Some(OrbitData {
+        omega: 3.6,
+        phase: vec![(1.1, 0.0); 2],
+        poincare: vec![(1.1, 0.0)],
+        poincare_xy: vec![(1.1, 0.0)],
+        xy: vec![(1.1, 0.0); 2],
+        trajectory: vec![(10.0, s), (10.5, s)],
+        periodicity: Periodicity::Period(1),
+        contact: Default::default(),
+        contact_intervals: vec![(10.125, 10.25), (10.375, 10.5)],
+    });
+    let root = scratch("contact");
+    let dir = root.join("out");
+    let files = export(&app, &dir, &Completeness::of(&app)).unwrap();
+    assert!(files.contains(&dir.join("contact_intervals.csv")), "{files:?}");
+    let csv = std::fs::read_to_string(dir.join("contact_intervals.csv")).unwrap();
+    assert_eq!(csv, "start,end\n10.125,10.25\n10.375,10.5\n");
+    let _ = std::fs::remove_dir_all(&root);
+}

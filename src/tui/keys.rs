@@ -196,7 +196,7 @@ pub const NORMAL: &[Binding] = &[
         &[k(KeyCode::Tab)],
         "Tab",
         Action::NextView,
-        "next analysis view (5 in all)",
+        "next analysis view (7 in all)",
         Some("view"),
     ),
     b(

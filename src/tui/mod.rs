@@ -347,6 +347,7 @@ pub fn needs_of(panel: view::Panel) -> Needs {
             Panel::Phase
                 | Panel::Spectrum
                 | Panel::FullSpectrum
+                | Panel::Time
                 | Panel::ZeroOne
                 | Panel::Orbit
                 | Panel::Params
@@ -450,6 +451,7 @@ pub fn render(
     app.view = match panel {
         Panel::Spectrum => app::AnalysisView::Spectrum,
         Panel::FullSpectrum => app::AnalysisView::FullSpectrum,
+        Panel::Time => app::AnalysisView::Time,
         Panel::ZeroOne => app::AnalysisView::ZeroOne,
         Panel::Orbit => app::AnalysisView::Orbit,
         Panel::Floquet => app::AnalysisView::Floquet,

@@ -12,6 +12,7 @@ use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 use super::plot::{self, ACCENT, Axis, DOWN, Palette, Plot, Polyline, SERIES, UP, same};
 use crate::tui::app::{AnalysisView, JobState, Theme};
 use rubscope::figure::scale::decade_range;
+use rubscope::figure::time_series::{TIME_PERIODS, TimeSeries, time_series};
 use rubscope::session::store::Analysis;
 use rubscope::worker::{OrbitData, SpectrumData, ZeroOneData};
 
@@ -75,6 +76,10 @@ pub(super) fn render(panel: &AnalysisPanel, view: AnalysisView, area: Rect, buf:
             Some(s) => full_spectrum(s, pal, inner, buf),
             None => missing(panel, inner, buf),
         },
+        AnalysisView::Time => match &a.orbit {
+            Some(o) => super::time_series::render(&window(o), pal, inner, buf),
+            None => missing(panel, inner, buf),
+        },
         AnalysisView::ZeroOne => match &a.zero_one {
             Some(z) => zero_one(z, pal, inner, buf),
             None => missing(panel, inner, buf),
@@ -109,6 +114,7 @@ fn summaries(panel: &AnalysisPanel, view: AnalysisView) -> Vec<String> {
                 })
             })
             .collect(),
+        AnalysisView::Time => a.orbit.iter().flat_map(time_summaries).collect(),
         AnalysisView::Floquet => panel
             .orbit
             .into_iter()
@@ -171,6 +177,19 @@ fn summaries(panel: &AnalysisPanel, view: AnalysisView) -> Vec<String> {
             })
             .collect(),
     }
+}
+
+/// The time series' window of the cursor's orbit: the one `figure time` draws.
+fn window(o: &OrbitData) -> TimeSeries {
+    time_series(o, TIME_PERIODS)
+}
+
+/// "last 4 of 25 periods · contact 7.8% · partial rub · forward", then shorter.
+fn time_summaries(o: &OrbitData) -> Vec<String> {
+    let ts = window(o);
+    let periods = format!("last {} of {} periods", short(ts.periods), short(ts.drawn_periods));
+    let contact = ts.contact_words();
+    vec![format!("{periods} · {contact}"), contact, periods]
 }
 
 /// A number with at most two decimals and no trailing zeros: 1, 0.5, 1.33.

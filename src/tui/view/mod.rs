@@ -26,6 +26,7 @@ pub mod orbits;
 mod overlay;
 mod params;
 mod plot;
+mod time_series;
 #[cfg(test)]
 mod tests;
 
@@ -55,6 +56,7 @@ pub enum Panel {
     Spectrum,
     #[strum(serialize = "full-spectrum")]
     FullSpectrum,
+    Time,
     #[strum(serialize = "pq")]
     ZeroOne,
     Orbit,
@@ -93,6 +95,7 @@ impl Panel {
             Panel::Phase => Some(AnalysisView::Phase),
             Panel::Spectrum => Some(AnalysisView::Spectrum),
             Panel::FullSpectrum => Some(AnalysisView::FullSpectrum),
+            Panel::Time => Some(AnalysisView::Time),
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
             Panel::Floquet => Some(AnalysisView::Floquet),
@@ -107,6 +110,7 @@ impl Panel {
             AnalysisView::Phase => Panel::Phase,
             AnalysisView::Spectrum => Panel::Spectrum,
             AnalysisView::FullSpectrum => Panel::FullSpectrum,
+            AnalysisView::Time => Panel::Time,
             AnalysisView::ZeroOne => Panel::ZeroOne,
             AnalysisView::Orbit => Panel::Orbit,
             AnalysisView::Floquet => Panel::Floquet,
