@@ -159,17 +159,17 @@ impl TimeSeries {
 pub const CONTACT_BAND: Rgb = Rgb(253, 219, 178);
 
 /// Horizontal strokes a contact band is filled with (each [`BAND_STROKE`] units wide: more than
-/// the spacing on any plot under ~380 units tall, so they overlap into a solid band).
-const BAND_ROWS: usize = 48;
+/// the spacing on any plot under ~510 units tall, so they overlap into a solid band).
+const BAND_ROWS: usize = 64;
 const BAND_STROKE: u32 = 8;
 
 /// A contact interval [a, b] over the y range as a band: [`BAND_ROWS`] horizontal strokes.
-fn band(a: f64, b: f64, (lo, hi): (f64, f64), label: Option<String>) -> Vec<Series> {
+fn band(a: f64, b: f64, (lo, hi): (f64, f64)) -> Vec<Series> {
     (0..BAND_ROWS)
         .map(|k| {
             let y = lo + (k as f64 + 0.5) / BAND_ROWS as f64 * (hi - lo);
             Series {
-                label: if k == 0 { label.clone() } else { None },
+                label: None,
                 points: vec![(a, y), (b, y)],
                 mark: Mark::Line {
                     width: BAND_STROKE,
@@ -191,25 +191,18 @@ fn colour(trace: Trace) -> Rgb {
     }
 }
 
-/// One trace's panel: the contact bands, the reference line, the trace.
-pub fn trace_panel(ts: &TimeSeries, trace: Trace, title: String) -> Panel {
+/// One trace's panel: the contact bands, the reference line, the trace. No legend (the stacked
+/// plots keep one width, so their t axes line up); the titles name the reference lines.
+pub fn trace_panel(ts: &TimeSeries, trace: Trace, title: String, t_label: &str) -> Panel {
     let range = ts.range(trace);
     let mut series: Vec<Series> = ts
         .contact
         .iter()
-        .enumerate()
-        .flat_map(|(i, &(a, b))| {
-            let label = (i == 0).then(|| "contact (r > 1)".to_string());
-            band(a, b, range, label)
-        })
+        .flat_map(|&(a, b)| band(a, b, range))
         .collect();
     if let Some(v) = trace.reference() {
-        let label = match trace {
-            Trace::R => "clearance r = 1",
-            _ => "θ̇ = 0 (forward above)",
-        };
         series.push(Series {
-            label: Some(label.into()),
+            label: None,
             points: vec![(0.0, v), (ts.periods, v)],
             mark: Mark::Line {
                 width: 2,
@@ -227,14 +220,10 @@ pub fn trace_panel(ts: &TimeSeries, trace: Trace, title: String) -> Panel {
         },
         colour: colour(trace),
     });
-    let y_label = match trace {
-        Trace::ThetaDot => "θ̇ = (x ẏ − y ẋ)/r²".to_string(),
-        t => t.name().to_string(),
-    };
     Panel {
         title,
-        x: Axis::linear("t / T (forcing periods)", 0.0, ts.periods.max(1e-9)),
-        y: Axis::linear(y_label, range.0, range.1),
+        x: Axis::linear(t_label, 0.0, ts.periods.max(1e-9)),
+        y: Axis::linear(trace.name(), range.0, range.1),
         series,
         legend: LegendAt::UpperRight,
         equal_scale: false,
@@ -244,7 +233,7 @@ pub fn trace_panel(ts: &TimeSeries, trace: Trace, title: String) -> Panel {
 /// `rubscope figure time`: x, y, r and θ̇ stacked over the shared t, the contact as bands.
 pub fn time_figure(ts: &TimeSeries, provenance: &[String]) -> Figure {
     let head = format!(
-        "ω = {} · last {} of {} periods · {}",
+        "ω = {} · last {} of {} periods · shaded: {}",
         short(ts.omega, 3),
         short(ts.periods, 2),
         short(ts.drawn_periods, 2),
@@ -253,7 +242,17 @@ pub fn time_figure(ts: &TimeSeries, provenance: &[String]) -> Figure {
     let panels = Trace::ALL
         .iter()
         .enumerate()
-        .map(|(i, &t)| trace_panel(ts, t, if i == 0 { head.clone() } else { String::new() }))
+        .map(|(i, &t)| {
+            let title = match t {
+                _ if i == 0 => head.clone(),
+                Trace::R => "r = √(x² + y²) · dashed: the clearance r = 1".into(),
+                Trace::ThetaDot => "θ̇ = (x ẏ − y ẋ)/r² · dashed: 0 (forward whirl above)".into(),
+                _ => String::new(),
+            };
+            let last = i + 1 == Trace::ALL.len();
+            let t_label = if last { "t / T (forcing periods)" } else { "" };
+            trace_panel(ts, t, title, t_label)
+        })
         .collect();
     let what = format!(
         "Time series at ω = {}: the displacements x, y, the radius r and the whirl rate \
@@ -266,7 +265,7 @@ pub fn time_figure(ts: &TimeSeries, provenance: &[String]) -> Figure {
     Figure {
         panels,
         columns: 1,
-        size: (1500, 1900),
+        size: (1500, 2300),
         caption: std::iter::once(what)
             .chain(provenance.iter().cloned())
             .collect(),

@@ -184,10 +184,11 @@ fn window(o: &OrbitData) -> TimeSeries {
     time_series(o, TIME_PERIODS)
 }
 
-/// "last 4 of 25 periods · contact 7.8% · partial rub · forward", then shorter.
+/// "4 periods · contact 7.8% · partial rub · forward", then shorter (short enough that the
+/// title keeps its ω on an 80-column panel).
 fn time_summaries(o: &OrbitData) -> Vec<String> {
     let ts = window(o);
-    let periods = format!("last {} of {} periods", short(ts.periods), short(ts.drawn_periods));
+    let periods = format!("{} periods", short(ts.periods));
     let contact = ts.contact_words();
     vec![format!("{periods} · {contact}"), contact, periods]
 }

@@ -1782,7 +1782,7 @@ fn the_time_series_marks_the_figures_contact_intervals_without_colour() {
     let first = t.lines().next().unwrap_or_default();
     assert!(
         first.contains("Time series")
-            && first.contains("last 4 of 25 periods")
+            && first.contains("ω = 5.500 · 4 periods")
             && first.contains("contact 12.5% · partial rub · forward"),
         "{first}"
     );
