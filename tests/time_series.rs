@@ -14,9 +14,17 @@ use rubscope::session::figures;
 #[test]
 fn at_the_papers_low_speed_every_column_is_in_contact() {
     // ω = 2.5: gravity presses the rotor into the stator, r > 1 all period (issue 22).
-    let out = ok(&[], &["render", "time", "--omega", "2.5", "--width", "80", "--height", "24"]);
+    let out = ok(
+        &[],
+        &[
+            "render", "time", "--omega", "2.5", "--width", "80", "--height", "24",
+        ],
+    );
     let first = out.lines().next().unwrap_or_default();
-    assert!(first.contains("Time series") && first.contains("contact 100.0%"), "{out}");
+    assert!(
+        first.contains("Time series") && first.contains("contact 100.0%"),
+        "{out}"
+    );
     let row = out
         .lines()
         .find(|l| l.contains("contact│"))
@@ -43,17 +51,31 @@ fn the_shaded_intervals_agree_with_the_samples_and_the_contact_fraction() {
     // Samples well inside an interval touch the stator, samples well outside do not (a margin
     // of 10⁻⁴ period at the ends: the samples are the dense output, the ends the events').
     let margin = 1e-4;
-    let inside = |t: f64| ts.contact.iter().any(|&(a, b)| t > a + margin && t < b - margin);
-    let outside = |t: f64| ts.contact.iter().all(|&(a, b)| t < a - margin || t > b + margin);
+    let inside = |t: f64| {
+        ts.contact
+            .iter()
+            .any(|&(a, b)| t > a + margin && t < b - margin)
+    };
+    let outside = |t: f64| {
+        ts.contact
+            .iter()
+            .all(|&(a, b)| t < a - margin || t > b + margin)
+    };
     let (mut n_in, mut n_out) = (0, 0);
     for s in &ts.samples {
         let (t, r) = (s[0], s[3]);
         if inside(t) {
             n_in += 1;
-            assert!(r >= 1.0 - 1e-9, "r = {r} at t/T = {t}, inside a contact interval");
+            assert!(
+                r >= 1.0 - 1e-9,
+                "r = {r} at t/T = {t}, inside a contact interval"
+            );
         } else if outside(t) {
             n_out += 1;
-            assert!(r <= 1.0 + 1e-9, "r = {r} at t/T = {t}, outside every contact interval");
+            assert!(
+                r <= 1.0 + 1e-9,
+                "r = {r} at t/T = {t}, outside every contact interval"
+            );
         }
     }
     assert!(n_in > 0 && n_out > 0, "{n_in} inside, {n_out} outside");
@@ -74,9 +96,17 @@ fn figure_time_writes_four_stacked_axes() {
         .arg(&path)
         .output()
         .expect("the binary runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let svg = std::fs::read_to_string(&path).unwrap();
-    assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{}", &svg[..80]);
+    assert!(
+        svg.starts_with("<svg") || svg.starts_with("<?xml"),
+        "{}",
+        &svg[..80]
+    );
     assert!(svg.contains("Time series at ω = 3.6"));
     assert_eq!(svg.matches("t / T (forcing periods)").count(), 1);
     let _ = std::fs::remove_dir_all(&dir);

@@ -105,7 +105,11 @@ pub fn time_series(o: &OrbitData, periods: usize) -> TimeSeries {
         .map(|(t, s)| {
             let (x, y, xd, yd) = (s[0], s[1], s[2], s[3]);
             let r2 = x * x + y * y;
-            let thetadot = if r2 > 0.0 { (x * yd - y * xd) / r2 } else { 0.0 };
+            let thetadot = if r2 > 0.0 {
+                (x * yd - y * xd) / r2
+            } else {
+                0.0
+            };
             [tau(*t).max(0.0), x, y, r2.sqrt(), thetadot]
         })
         .collect();
@@ -285,7 +289,10 @@ mod tests {
         let trajectory = (0..=m)
             .map(|i| {
                 let t = 100.0 + tau * n as f64 * i as f64 / m as f64;
-                (t, [rho * t.cos(), rho * t.sin(), -rho * t.sin(), rho * t.cos()])
+                (
+                    t,
+                    [rho * t.cos(), rho * t.sin(), -rho * t.sin(), rho * t.cos()],
+                )
             })
             .collect();
         OrbitData {
@@ -311,7 +318,10 @@ mod tests {
         assert_eq!(ts.samples.len(), 4 * 64 + 1);
         assert!(ts.samples[0][0].abs() < 1e-12);
         for s in &ts.samples {
-            assert!((s[3] - 0.7).abs() < 1e-12 && (s[4] - 1.0).abs() < 1e-12, "{s:?}");
+            assert!(
+                (s[3] - 0.7).abs() < 1e-12 && (s[4] - 1.0).abs() < 1e-12,
+                "{s:?}"
+            );
         }
         // The reference r = 1 is inside r's range, 0 inside θ̇'s.
         let (lo, hi) = ts.range(Trace::R);
@@ -345,7 +355,11 @@ mod tests {
         assert_eq!(fig.panels.len(), 4);
         for p in &fig.panels {
             assert_eq!(p.x.range, (0.0, 4.0));
-            let bands: Vec<_> = p.series.iter().filter(|s| s.colour == CONTACT_BAND).collect();
+            let bands: Vec<_> = p
+                .series
+                .iter()
+                .filter(|s| s.colour == CONTACT_BAND)
+                .collect();
             assert_eq!(bands.len(), 4 * BAND_ROWS);
             // Drawn first: the last series is the trace.
             assert_ne!(p.series.last().map(|s| s.colour), Some(CONTACT_BAND));

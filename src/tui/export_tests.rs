@@ -342,7 +342,10 @@ fn the_contact_intervals_are_exported_beside_the_orbit_in_its_times() {
     let root = scratch("contact");
     let dir = root.join("out");
     let files = export(&app, &dir, &Completeness::of(&app)).unwrap();
-    assert!(files.contains(&dir.join("contact_intervals.csv")), "{files:?}");
+    assert!(
+        files.contains(&dir.join("contact_intervals.csv")),
+        "{files:?}"
+    );
     let csv = std::fs::read_to_string(dir.join("contact_intervals.csv")).unwrap();
     assert_eq!(csv, "start,end\n10.125,10.25\n10.375,10.5\n");
     let _ = std::fs::remove_dir_all(&root);

@@ -26,9 +26,9 @@ pub mod orbits;
 mod overlay;
 mod params;
 mod plot;
-mod time_series;
 #[cfg(test)]
 mod tests;
+mod time_series;
 
 use ratatui::Frame;
 use ratatui::buffer::Buffer;

@@ -1792,6 +1792,10 @@ fn the_time_series_marks_the_figures_contact_intervals_without_colour() {
         assert!(labels.iter().any(|l| l.starts_with(name)), "{name}:\n{t}");
     }
     assert!(t.contains("t/T"), "{t}");
+    // Ticks at the whole periods 0…4, the last on the right edge.
+    let axis_labels = t.lines().find(|l| l.contains("t/T")).unwrap_or_default();
+    let nums: Vec<&str> = axis_labels.split_whitespace().skip(1).collect();
+    assert_eq!(nums, ["0", "1", "2", "3", "4│"], "{axis_labels}");
     // One data path: the figure's bands are the view's marks. The figure's intervals (one per
     // period, each [k + 1/4, k + 3/8]: the fixture's) mapped to the view's columns.
     let fig = analysis_figure(&a.session, FigureName::Time, &[]).unwrap();
@@ -1854,5 +1858,31 @@ fn the_time_series_fits_the_explorers_smallest_panel() {
     }
     // r is kept when the rows run short.
     let t = text(&panel(Panel::Time, &a, 50, 7));
-    assert!(t.lines().any(|l| l.get(3..).is_some_and(|l| l.starts_with('r'))), "\n{t}");
+    assert!(
+        t.lines()
+            .any(|l| l.get(3..).is_some_and(|l| l.starts_with('r'))),
+        "\n{t}"
+    );
+}
+
+#[test]
+fn the_time_series_view_on_the_whole_screen_with_and_without_colour() {
+    for color in [false, true] {
+        let a = time_app(color);
+        let buf = screen(&a, 120, 40);
+        let t = text(&buf);
+        assert!(
+            t.contains("Time series ·") && t.contains("partial rub · forward"),
+            "\n{t}"
+        );
+        let marks = t.matches(super::time_series::CONTACT_MARK).count();
+        assert!(marks > 0, "\n{t}");
+        let area = buf.area;
+        let banded = (area.left()..area.right())
+            .flat_map(|x| (area.top()..area.bottom()).map(move |y| (x, y)))
+            .filter(|&p| buf[p].bg == super::time_series::BAND)
+            .count();
+        // With colour the band is a background under the strips; under NO_COLOR no colour at all.
+        assert_eq!(banded > 0, color, "\n{t}");
+    }
 }

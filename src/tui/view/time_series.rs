@@ -69,7 +69,11 @@ fn shown(rows: u16) -> Vec<Trace> {
 }
 
 /// The canvas columns (from the canvas's left) that a contact interval overlaps.
-pub(super) fn contact_columns(ts: &TimeSeries, width: u16, marker: ratatui::symbols::Marker) -> Vec<u16> {
+pub(super) fn contact_columns(
+    ts: &TimeSeries,
+    width: u16,
+    marker: ratatui::symbols::Marker,
+) -> Vec<u16> {
     let bounds = [0.0, ts.periods.max(1e-9)];
     let (dx, _) = plot::dots(marker);
     let col = |t: f64| plot::cell_of(t.clamp(bounds[0], bounds[1]), bounds, width, dx, false);
@@ -209,8 +213,10 @@ fn time_axis(
     let bold = plain.add_modifier(Modifier::BOLD);
     plot::put(buf, area.x, label_y, "t/T", canvas_x - area.x, bold);
     let mut end = canvas_x.saturating_sub(1);
-    for k in 0..=ts.periods.floor() as u32 {
-        let Some(col) = plot::cell_of(f64::from(k), bounds, canvas_w, dx, false) else {
+    // Whole periods (the window's length is a whole number up to rounding).
+    for k in 0..=(ts.periods + 1e-6).floor() as u32 {
+        let Some(col) = plot::cell_of(f64::from(k).min(bounds[1]), bounds, canvas_w, dx, false)
+        else {
             continue;
         };
         plot::put(buf, canvas_x + col, y, "┴", 1, plain);
