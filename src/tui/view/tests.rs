@@ -19,6 +19,10 @@ use rubscope::analysis::sweep::Direction;
 use rubscope::preset::Preset;
 use rubscope::worker::{JobKind, OrbitData, SpectrumData, ZeroOneData};
 
+/// The Time series view's tests (in their own file, beside the view's).
+#[path = "time_series_tests.rs"]
+mod time_series_tests;
+
 const SIZES: [(u16, u16); 6] = [(1, 1), (20, 5), (79, 23), (80, 24), (120, 40), (200, 60)];
 
 /// The sweep range [2, 6.5]: data on ω ∈ [2, 4], nothing on (4, 6.5], the cursor at 5.5.
@@ -225,6 +229,7 @@ fn panel_names_parse() {
         ("phase", Panel::Phase),
         ("spectrum", Panel::Spectrum),
         ("full-spectrum", Panel::FullSpectrum),
+        ("time", Panel::Time),
         ("pq", Panel::ZeroOne),
         ("orbit", Panel::Orbit),
         ("floquet", Panel::Floquet),
@@ -238,7 +243,7 @@ fn panel_names_parse() {
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, pq, orbit, floquet, k-omega, atlas, cascade)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, atlas, cascade)"
     );
 }
 
@@ -350,6 +355,7 @@ fn the_analysis_panel_follows_the_view() {
         (AnalysisView::Phase, "Phase portrait"),
         (AnalysisView::Spectrum, "Spectrum of r"),
         (AnalysisView::FullSpectrum, "Full spectrum of z"),
+        (AnalysisView::Time, "Time series"),
         (AnalysisView::ZeroOne, "0-1 test"),
         (AnalysisView::Orbit, "Orbit x–y"),
     ] {
