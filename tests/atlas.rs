@@ -64,7 +64,12 @@ fn the_mu_0_2_row_is_the_sweeps_branch() {
         ]);
         let text = std::fs::read_to_string(&out).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next(), Some("x,y,class,period,r_min,r_max,lambda,k"));
+        assert_eq!(
+            lines.next(),
+            Some(
+                "x,y,class,period,r_min,r_max,lambda,k,contact_fraction,max_penetration,regime,whirl"
+            )
+        );
         let row: Vec<Vec<&str>> = lines
             .map(|l| l.split(',').collect::<Vec<_>>())
             .filter(|f| f[1] == "0.2")
@@ -91,6 +96,7 @@ fn the_mu_0_2_row_is_the_sweeps_branch() {
         let steps = sweep["steps"].as_array().unwrap();
         assert_eq!(steps.len(), 14);
         let mut periodic = 0;
+        let mut regimes = std::collections::BTreeSet::new();
         for step in steps {
             let omega = step["omega"].as_f64().unwrap();
             let cell = row
@@ -124,12 +130,28 @@ fn the_mu_0_2_row_is_the_sweeps_branch() {
                 "ω = {omega}"
             );
             assert_eq!((cell[6], cell[7]), ("", ""), "λ and K were not asked for");
+            // The contact figures are the sweep's at the same ω: the regime and the whirl by
+            // name, the fraction and the penetration to JSON's float parsing.
+            assert_eq!(
+                (cell[10], cell[11]),
+                (
+                    step["regime"].as_str().unwrap(),
+                    step["whirl"].as_str().unwrap()
+                ),
+                "{direction} ω = {omega}"
+            );
+            for (col, key) in [(8, "contact_fraction"), (9, "max_penetration")] {
+                let (a, b): (f64, f64) = (cell[col].parse().unwrap(), step[key].as_f64().unwrap());
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{key} at ω = {omega}");
+            }
+            regimes.insert(cell[10].to_string());
         }
         // The row crosses the paper's regimes: both periodic and non-periodic cells.
         assert!(
             periodic > 0 && periodic < 14,
             "{direction}: {periodic} periodic cells"
         );
+        println!("{direction}: regimes on the μ = 0.2 row {regimes:?}");
     }
 }
 
@@ -1141,4 +1163,139 @@ fn colliding_values_failing_streams_and_hostile_paths_are_handled() {
     assert!(o.status.success(), "{err}");
     assert!(err.contains("dropped a half-written row"), "{err}");
     assert!(!err.contains('\u{1b}'), "{err:?}");
+}
+
+/// The letter a contact column's value gets in `atlas show --field` (written from the legend's
+/// rules, independently of the map's code): the regime's N P F R, the whirl's f b m, the
+/// contact fraction's tenth (`-` none, `#` all the time), the penetration's decade k with
+/// 10^−k ≤ r − 1 < 10^−(k−1) (1 for ≥ 0.1, 6 below 1e-5; `-` none).
+fn field_letter(column: usize, v: &str) -> char {
+    match (column, v) {
+        (_, "") => '?',
+        (10, "no-contact") => 'N',
+        (10, "partial-rub") => 'P',
+        (10, "full-annular-rub") => 'F',
+        (10, "resting-contact") => 'R',
+        (11, "forward") => 'f',
+        (11, "backward") => 'b',
+        (11, "mixed") => 'm',
+        (8, f) => {
+            let f: f64 = f.parse().unwrap();
+            if f == 0.0 {
+                '-'
+            } else if f == 1.0 {
+                '#'
+            } else {
+                char::from(b'0' + (10.0 * f) as u8)
+            }
+        }
+        (9, p) => {
+            let p: f64 = p.parse().unwrap();
+            if p == 0.0 {
+                return '-';
+            }
+            // The decade by comparison, not by a logarithm.
+            let k = (1..6u8).find(|&k| p >= 10f64.powi(-i32::from(k))).unwrap_or(6);
+            char::from(b'0' + k)
+        }
+        _ => panic!("column {column}: {v}"),
+    }
+}
+
+/// `atlas show --field`: each contact field of a file drawn as the letters its columns say,
+/// with its legend; a file written before the contact columns is shown by class (the same map)
+/// but refused as a contact field, resumed or merged, in one line; an unknown `--field` is a
+/// one-line error naming the flag and its values, and `render atlas --field` titles the field.
+#[test]
+fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
+    let dir = scratch("fields");
+    let (path, text, side) = finished_atlas(&dir);
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert!(rows.iter().all(|f| f.len() == 12), "{text}");
+    let shown = |field: &str| ok(&["atlas", "show", s(&path), "--field", field]);
+    let mut seen = String::new();
+    for (field, column, legend) in [
+        ("regime", 10, "F full annular rub"),
+        ("whirl", 11, "b BACKWARD whirl"),
+        ("contact-fraction", 8, "0-9 tenths of the time in contact"),
+        ("penetration", 9, "1 ≥ 0.1"),
+    ] {
+        let map = shown(field);
+        println!("{map}");
+        let lines: Vec<&str> = map.lines().collect();
+        // 8 rows of y, top (μ = 0.35) first; each ends with the row's 6 letters.
+        for (t, y) in ["0.35", "0.3", "0.25", "0.2", "0.15", "0.1", "0.05", "0"]
+            .iter()
+            .enumerate()
+        {
+            let want: String = rows
+                .iter()
+                .filter(|f| f[1] == *y)
+                .map(|f| field_letter(column, f[column]))
+                .collect();
+            assert!(lines[t].ends_with(&want), "{field} μ = {y}: want {want}\n{map}");
+            seen.push_str(&want);
+        }
+        assert!(map.contains(legend), "{field}: {map}");
+        assert!(map.contains("· not computed"), "{field}: {map}");
+    }
+    // The grid crosses more than one regime and more than one tenth of contact.
+    let regimes: std::collections::BTreeSet<&str> = rows.iter().map(|f| f[10]).collect();
+    println!("regimes {regimes:?}, letters {seen}");
+    assert!(regimes.len() >= 2, "{regimes:?}");
+
+    // The same atlas as a file written before the contact columns.
+    let old = dir.join("old.csv");
+    let legacy: String = text
+        .lines()
+        .map(|l| l.split(',').take(8).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    assert!(legacy.starts_with("x,y,class,period,r_min,r_max,lambda,k\n"));
+    std::fs::write(&old, &legacy).unwrap();
+    std::fs::write(dir.join("old.csv.meta.json"), &side).unwrap();
+    assert_eq!(
+        ok(&["atlas", "show", s(&old)]),
+        ok(&["atlas", "show", s(&path)]),
+        "the class map of an old file is the new file's"
+    );
+    let merged = dir.join("m.csv");
+    for args in [
+        vec!["atlas", "show", s(&old), "--field", "regime"],
+        vec!["atlas", "merge", s(&old), "-o", s(&merged)],
+        atlas_args(&[], s(&old)),
+    ] {
+        fails(&args, 1, "predates the contact columns");
+    }
+    assert!(!merged.exists());
+    assert_eq!(std::fs::read_to_string(&old).unwrap(), legacy, "left as it was");
+
+    // Bad flags.
+    fails(
+        &["atlas", "show", s(&path), "--field", "regimes"],
+        2,
+        "--field",
+    );
+    let out = rubscope(&["atlas", "show", s(&path), "--field", "regimes"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        ["class", "regime", "whirl", "contact-fraction", "penetration"]
+            .iter()
+            .all(|v| err.contains(v)),
+        "{err}"
+    );
+    fails(
+        &["render", "params", "--field", "regime"],
+        2,
+        "--field is the atlas map's",
+    );
+    let map = ok(&[
+        "render", "atlas", "--field", "whirl", "--width", "40", "--height", "10",
+    ]);
+    println!("{map}");
+    assert!(map.lines().next().unwrap().contains("whirl"), "{map}");
+    assert!(map.contains("b BACKWARD whirl"), "{map}");
 }

@@ -11,7 +11,11 @@
 //!
 //! Per cell: the class, the stroboscopic r range, and on request the largest Lyapunov exponent λ
 //! and the 0-1 test's K, both computed from the state the continuation reached at the cell (as
-//! `k-sweep` does). The class is decided as follows ([`classify`]):
+//! `k-sweep` does), and the contact figures of the recorded periods ([`CellContact`]: the
+//! fraction of the time in contact, the deepest penetration r − 1, the rub regime and the whirl,
+//! the continuation step's own [`ContactStats`], so they cost no integration). A map shows one
+//! [`AtlasField`] of every cell: the class, or one of the contact figures. The class is decided
+//! as follows ([`classify`]):
 //!
 //! - **periodic** (period k ≤ 16): the stroboscopic section repeats with period k within
 //!   [`DEFAULT_TOLERANCE`](crate::analysis::poincare::DEFAULT_TOLERANCE)
@@ -38,11 +42,13 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::contact::ContactStats;
 use crate::analysis::continuation::{
     Carry, Continuation, ContinuationStep, OnFailure, Visit, record::Recording,
 };
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::poincare::{Periodicity, SectionShape};
+use crate::analysis::rub::{RubRegime, Whirl};
 use crate::analysis::run_analyses::{AnalysisError, lyapunov_of_rotor, zero_one_of_r};
 use crate::analysis::sweep::{Direction, SweepSettings};
 use crate::analysis::zero_one::{ZeroOneError, ZeroOneSettings};
@@ -289,6 +295,141 @@ pub struct Cell {
     pub k: Option<f64>,
     /// Why the cell failed (diverged or failed cells).
     pub failure: Option<String>,
+    /// The contact statistics of the recorded periods (`None` when the continuation failed at
+    /// the cell: diverged or failed before anything was recorded).
+    pub contact: Option<CellContact>,
+}
+
+/// What an atlas cell records of its motion's contact with the stator
+/// ([`ContactStats`] of the continuation step, over the periods it meters): the fraction of
+/// the time in contact, the deepest penetration r − 1, the rub regime and the whirl.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellContact {
+    pub contact_fraction: f64,
+    pub max_penetration: f64,
+    pub regime: RubRegime,
+    pub whirl: Whirl,
+}
+
+impl CellContact {
+    /// The four figures of a step's contact statistics.
+    pub fn of(stats: &ContactStats) -> CellContact {
+        CellContact {
+            contact_fraction: stats.contact_fraction,
+            max_penetration: stats.max_penetration,
+            regime: stats.regime,
+            whirl: stats.whirl,
+        }
+    }
+}
+
+/// The rub regime written `name` ([`RubRegime::name`]).
+pub fn regime_from_name(name: &str) -> Option<RubRegime> {
+    RubRegime::ALL.into_iter().find(|r| r.name() == name)
+}
+
+/// The whirl written `name` ([`Whirl::name`]).
+pub fn whirl_from_name(name: &str) -> Option<Whirl> {
+    Whirl::ALL.into_iter().find(|w| w.name() == name)
+}
+
+/// What a map of any field needs of a cell: its class and its contact figures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellSummary {
+    pub class: CellClass,
+    pub contact: Option<CellContact>,
+}
+
+impl Cell {
+    /// The cell's class and contact figures.
+    pub fn summary(&self) -> CellSummary {
+        CellSummary {
+            class: self.class,
+            contact: self.contact,
+        }
+    }
+}
+
+/// What an atlas map shows of each cell: its class (the chaos atlas), or one of the contact
+/// figures of its motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum AtlasField {
+    /// The class of the motion ([`CellClass`]).
+    #[default]
+    Class,
+    /// The rub regime ([`RubRegime`], categorical).
+    Regime,
+    /// The whirl direction ([`Whirl`], categorical).
+    Whirl,
+    /// The fraction of the time in contact, 0 … 1.
+    ContactFraction,
+    /// The deepest penetration r − 1 (on a log scale when drawn).
+    Penetration,
+}
+
+impl AtlasField {
+    pub const ALL: [AtlasField; 5] = [
+        AtlasField::Class,
+        AtlasField::Regime,
+        AtlasField::Whirl,
+        AtlasField::ContactFraction,
+        AtlasField::Penetration,
+    ];
+
+    /// The name `--field` takes.
+    pub const fn name(self) -> &'static str {
+        match self {
+            AtlasField::Class => "class",
+            AtlasField::Regime => "regime",
+            AtlasField::Whirl => "whirl",
+            AtlasField::ContactFraction => "contact-fraction",
+            AtlasField::Penetration => "penetration",
+        }
+    }
+
+    /// Words for a title: "rub regime".
+    pub const fn words(self) -> &'static str {
+        match self {
+            AtlasField::Class => "class",
+            AtlasField::Regime => "rub regime",
+            AtlasField::Whirl => "whirl",
+            AtlasField::ContactFraction => "contact fraction",
+            AtlasField::Penetration => "penetration",
+        }
+    }
+
+    /// The field after this one, in [`AtlasField::ALL`]'s order (round).
+    pub fn next(self) -> AtlasField {
+        let i = Self::ALL.iter().position(|&f| f == self).unwrap_or(0);
+        Self::ALL[(i + 1) % Self::ALL.len()]
+    }
+
+    /// Whether the field is one of the contact figures (absent from files written before them).
+    pub fn is_contact(self) -> bool {
+        self != AtlasField::Class
+    }
+
+    /// The value of the field in a cell: its class for [`AtlasField::Class`], and for a cell
+    /// without contact figures (the continuation failed there) whatever the field.
+    pub fn value(self, cell: &CellSummary) -> FieldValue {
+        match (self, cell.contact) {
+            (AtlasField::Class, _) | (_, None) => FieldValue::Class(cell.class),
+            (AtlasField::Regime, Some(c)) => FieldValue::Regime(c.regime),
+            (AtlasField::Whirl, Some(c)) => FieldValue::Whirl(c.whirl),
+            (AtlasField::ContactFraction, Some(c)) => FieldValue::ContactFraction(c.contact_fraction),
+            (AtlasField::Penetration, Some(c)) => FieldValue::Penetration(c.max_penetration),
+        }
+    }
+}
+
+/// The value of a field in one cell ([`AtlasField::value`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FieldValue {
+    Class(CellClass),
+    Regime(RubRegime),
+    Whirl(Whirl),
+    ContactFraction(f64),
+    Penetration(f64),
 }
 
 /// One finished row: every x of the grid in grid order (index 0 = x.from), whatever the
@@ -301,8 +442,17 @@ pub struct AtlasRow {
     pub cells: Vec<Cell>,
 }
 
+/// The contact columns of the atlas CSV, after the others ([`CellContact`]; empty where the
+/// continuation failed).
+pub const CONTACT_COLUMNS: &str = "contact_fraction,max_penetration,regime,whirl";
+
 /// The columns of the atlas CSV.
-pub const CSV_HEADER: &str = "x,y,class,period,r_min,r_max,lambda,k";
+pub const CSV_HEADER: &str =
+    "x,y,class,period,r_min,r_max,lambda,k,contact_fraction,max_penetration,regime,whirl";
+
+/// The header of atlas files written before the contact columns (rubscope 0.x up to issue 22):
+/// recognised, to say so, never resumed or merged.
+pub const LEGACY_CSV_HEADER: &str = "x,y,class,period,r_min,r_max,lambda,k";
 
 fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map_or(String::new(), |v| v.to_string())
@@ -315,7 +465,7 @@ impl AtlasRow {
         let mut s = String::with_capacity(self.cells.len() * 64);
         for c in &self.cells {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 c.x,
                 self.y,
                 c.class.name(),
@@ -324,13 +474,18 @@ impl AtlasRow {
                 opt(c.r_range.map(|r| r.1)),
                 opt(c.lambda),
                 opt(c.k),
+                opt(c.contact.map(|c| c.contact_fraction)),
+                opt(c.contact.map(|c| c.max_penetration)),
+                opt(c.contact.map(|c| c.regime.name())),
+                opt(c.contact.map(|c| c.whirl.name())),
             ));
         }
         s
     }
 
     /// The row as one JSON line `{"row", "y", "cells": [{x, class, period, r_min, r_max, lambda,
-    /// k, failure}]}` (null where not computed), newline-terminated.
+    /// k, failure, contact_fraction, max_penetration, regime, whirl}]}` (null where not
+    /// computed), newline-terminated.
     pub fn to_json_line(&self) -> String {
         let finite = |v: Option<f64>| v.filter(|v| v.is_finite());
         let cells: Vec<serde_json::Value> = self
@@ -346,6 +501,10 @@ impl AtlasRow {
                     "lambda": finite(c.lambda),
                     "k": finite(c.k),
                     "failure": c.failure,
+                    "contact_fraction": finite(c.contact.map(|c| c.contact_fraction)),
+                    "max_penetration": finite(c.contact.map(|c| c.max_penetration)),
+                    "regime": c.contact.map(|c| c.regime.name()),
+                    "whirl": c.contact.map(|c| c.whirl.name()),
                 })
             })
             .collect();
@@ -531,6 +690,7 @@ impl Atlas {
             lambda,
             k,
             failure,
+            contact: Some(CellContact::of(&step.contact)),
         })
     }
 
@@ -581,6 +741,7 @@ fn failed_cell(x: f64, e: &SimError) -> Cell {
         lambda: None,
         k: None,
         failure: Some(e.to_string()),
+        contact: None,
     }
 }
 
@@ -752,6 +913,13 @@ mod tests {
                 assert_eq!(cell.r_range, Some((lo, hi)), "{direction} ω = {}", s.omega);
                 let expected = classify(s.periodicity, None, None, None);
                 assert_eq!(cell.class, expected, "{direction} ω = {}", s.omega);
+                // The contact figures are the sweep step's, bit for bit.
+                assert_eq!(
+                    cell.contact,
+                    Some(CellContact::of(&s.contact)),
+                    "{direction} ω = {}",
+                    s.omega
+                );
             }
         }
     }
@@ -854,7 +1022,7 @@ mod tests {
                 .contains("diverged")
         );
         assert!(
-            row.to_csv().starts_with("1,0,diverged,,,,,\n"),
+            row.to_csv().starts_with("1,0,diverged,,,,,,,,,\n"),
             "{}",
             row.to_csv()
         );

@@ -191,6 +191,9 @@ pub struct RenderArgs {
     /// model.omega).
     #[arg(long, allow_hyphen_values = true)]
     pub omega: Option<f64>,
+    /// What the atlas view's map shows of every cell (render atlas only; default class).
+    #[arg(long, value_enum)]
+    pub field: Option<atlas::FieldArg>,
 }
 
 /// Where a single-ω run starts and at which ω.

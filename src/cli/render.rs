@@ -34,6 +34,19 @@ pub(super) fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
             code: 2,
         });
     }
+    let field = match (args.field, panel) {
+        (None, _) => rubscope::analysis::atlas::AtlasField::Class,
+        (Some(f), crate::tui::Panel::Atlas) => f.field(),
+        (Some(_), _) => {
+            return Err(CliError {
+                message: format!(
+                    "--field is the atlas map's: use it with render atlas (not {})",
+                    crate::cli::printable(&args.view)
+                ),
+                code: 2,
+            });
+        }
+    };
     let (mut preset, _) = load_preset(&cli.preset.then(&args.preset))?;
     if let Some(w) = args.omega {
         preset.model.omega = w;
@@ -51,13 +64,13 @@ pub(super) fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
         format: Format::Csv,
         output: args.output.clone(),
     })?;
-    let text = crate::tui::render(
+    let text = crate::tui::render_with_field(
         panel,
         preset,
         cli.plot_marker(),
         branch,
-        args.width,
-        args.height,
+        (args.width, args.height),
+        field,
     )
     .map_err(|message| CliError { message, code: 1 })?;
     let mut out = out;

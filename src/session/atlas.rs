@@ -1,6 +1,7 @@
 //! The session's chaos atlas: the rows computed so far ([`AtlasData`], results), which atlas is
 //! asked for ([`AtlasSettings`]: whether it is shown, the y parameter, λ per cell, the grid size
-//! fitted to the panel), what its job must do after a change ([`AtlasSettings::plan`]) and the
+//! fitted to the panel, and the field its map shows — which changes nothing computed), what its
+//! job must do after a change ([`AtlasSettings::plan`]) and the
 //! 2-D cursor on its cells ([`AtlasCursor`], held by whoever shows the map).
 //!
 //! The atlas is x = ω over the preset's sweep range × y = one of
@@ -14,7 +15,7 @@
 //! asks for are shown instead: none for a new one, those computed before for one seen earlier
 //! ([`AtlasCache`] keeps the last few), of which only the missing rows are computed.
 
-use crate::analysis::atlas::{Atlas, AtlasGrid, AtlasRow, Axis, Cell, CellClass};
+use crate::analysis::atlas::{Atlas, AtlasField, AtlasGrid, AtlasRow, Axis, Cell, CellSummary};
 use crate::analysis::k_sweep::coarse_to_fine;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::sweep::Direction;
@@ -27,9 +28,10 @@ pub struct AtlasData {
     atlas: Atlas,
     /// By y index.
     rows: Vec<Option<AtlasRow>>,
-    /// The class of every cell, row-major (`classes[j * x.count + i]`), `None` where the row is
-    /// not in yet: what the map draws, kept ready so a frame allocates nothing.
-    classes: Vec<Option<CellClass>>,
+    /// The class and contact figures of every cell, row-major (`cells[j * x.count + i]`),
+    /// `None` where the row is not in yet: what the map draws of any field, kept ready so a
+    /// frame allocates nothing.
+    cells: Vec<Option<CellSummary>>,
     done: usize,
 }
 
@@ -40,7 +42,7 @@ impl AtlasData {
         AtlasData {
             atlas,
             rows: vec![None; ny],
-            classes: vec![None; nx * ny],
+            cells: vec![None; nx * ny],
             done: 0,
         }
     }
@@ -62,11 +64,11 @@ impl AtlasData {
         if row.cells.len() != nx || self.rows.get(j).is_none_or(Option::is_some) {
             return false;
         }
-        for (slot, cell) in self.classes[j * nx..(j + 1) * nx]
+        for (slot, cell) in self.cells[j * nx..(j + 1) * nx]
             .iter_mut()
             .zip(&row.cells)
         {
-            *slot = Some(cell.class);
+            *slot = Some(cell.summary());
         }
         self.rows[j] = Some(row);
         self.done += 1;
@@ -82,9 +84,9 @@ impl AtlasData {
         self.done == self.rows.len()
     }
 
-    /// The cell classes, row-major, `None` where not computed.
-    pub fn classes(&self) -> &[Option<CellClass>] {
-        &self.classes
+    /// The cells' classes and contact figures, row-major, `None` where not computed.
+    pub fn cells(&self) -> &[Option<CellSummary>] {
+        &self.cells
     }
 
     /// Cell (i, j), once its row is in.
@@ -149,6 +151,9 @@ pub struct AtlasSettings {
     pub lyapunov: bool,
     /// (x count, y count): the grid that fills the panel, fitted when the view opens.
     pub size: (usize, usize),
+    /// What the map shows of every cell (`f` cycles it): the class, the rub regime, the whirl,
+    /// the contact fraction or the penetration. Only drawn: the atlas computes them all.
+    pub field: AtlasField,
 }
 
 impl Default for AtlasSettings {
@@ -158,6 +163,7 @@ impl Default for AtlasSettings {
             y: 0,
             lyapunov: false,
             size: (48, 16),
+            field: AtlasField::Class,
         }
     }
 }
@@ -243,6 +249,11 @@ impl AtlasSettings {
                 rows: d.missing_rows(),
             },
         }
+    }
+
+    /// The next field of the map ([`AtlasField::next`]); nothing to compute.
+    pub fn next_field(&mut self) {
+        self.field = self.field.next();
     }
 
     /// The next y parameter of [`Y_CHOICES`].

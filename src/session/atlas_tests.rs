@@ -15,6 +15,7 @@ fn row(atlas: &Atlas, j: usize, class: CellClass) -> AtlasRow {
                 lambda: None,
                 k: None,
                 failure: None,
+                contact: None,
             })
             .collect(),
     }
@@ -46,8 +47,9 @@ fn rows_land_in_place_once_and_foreign_rows_are_ignored() {
     assert!(!data.insert(short), "too few cells");
     assert_eq!(data.rows_done(), 1);
     assert!(!data.complete());
-    assert_eq!(data.classes()[8 * 4..9 * 4], [Some(CellClass::Chaotic); 4]);
-    assert!(data.classes()[..8 * 4].iter().all(Option::is_none));
+    let classes: Vec<_> = data.cells().iter().map(|c| c.map(|c| c.class)).collect();
+    assert_eq!(classes[8 * 4..9 * 4], [Some(CellClass::Chaotic); 4]);
+    assert!(classes[..8 * 4].iter().all(Option::is_none));
     assert_eq!(data.cell(3, 8).unwrap().class, CellClass::Chaotic);
     assert!(data.cell(3, 7).is_none());
     assert!(!data.missing_rows().contains(&8));

@@ -373,6 +373,18 @@ impl App {
                 s.atlas.next_y();
                 send(s.sync_atlas())
             }
+            Action::AtlasNextField => {
+                s.atlas.next_field();
+                let f = s.atlas.field;
+                s.say(
+                    format!(
+                        "the atlas shows the {} of every cell (f: the next field)",
+                        f.words()
+                    ),
+                    false,
+                );
+                Vec::new()
+            }
             Action::AtlasLyapunov => {
                 s.atlas.lyapunov = !s.atlas.lyapunov;
                 let text = if s.atlas.lyapunov {
@@ -492,6 +504,7 @@ impl App {
             Action::AtlasMove(..)
             | Action::AtlasApply
             | Action::AtlasNextY
+            | Action::AtlasNextField
             | Action::AtlasLyapunov => self.atlas_action(action),
             Action::ZoomIn => send(self.session.zoom_in()),
             Action::ZoomOut => send(self.session.zoom_out()),

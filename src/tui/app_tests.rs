@@ -897,6 +897,7 @@ fn atlas_row(atlas: &rubscope::analysis::atlas::Atlas, j: usize) -> AtlasRow {
                 lambda: None,
                 k: None,
                 failure: None,
+                contact: None,
             })
             .collect(),
     }

@@ -289,7 +289,9 @@ fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value 
         "k_omega": {"done": c.k_omega.0, "total": c.k_omega.1},
         "analysis_complete": c.analysis,
         "orbits_complete": c.orbits,
-        "atlas": c.atlas.map(|(done, total)| serde_json::json!({"rows_done": done, "rows": total})),
+        "atlas": c.atlas.map(|(done, total)| serde_json::json!({
+            "rows_done": done, "rows": total, "field": app.session.atlas.field.name(),
+        })),
         "files": files,
     })
 }

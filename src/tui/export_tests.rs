@@ -160,6 +160,7 @@ fn the_atlas_is_exported_in_the_command_lines_format_and_partial_when_rows_are_m
                 lambda: None,
                 k: None,
                 failure: None,
+                contact: None,
             })
             .collect(),
     };

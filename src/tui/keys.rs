@@ -42,6 +42,8 @@ pub enum Action {
     AtlasNextY,
     /// λ in every atlas cell, or not.
     AtlasLyapunov,
+    /// The next field of the atlas map (class, regime, whirl, contact fraction, penetration).
+    AtlasNextField,
     // Text entry (exact value).
     InputChar(char),
     InputBackspace,
@@ -391,6 +393,13 @@ pub const ATLAS: &[Binding] = &[
         Action::AtlasLyapunov,
         "λ per cell: chaos vs quasi-periodic",
         Some("λ"),
+    ),
+    b(
+        &[c('f')],
+        "f",
+        Action::AtlasNextField,
+        "map: class regime whirl contact r−1",
+        Some("field"),
     ),
     b(
         &[k(KeyCode::Tab)],

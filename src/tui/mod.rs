@@ -409,14 +409,15 @@ fn export_figures(app: &App) -> app::Message {
 
 /// Compute what `panel` needs without threads or a terminal (the session's headless
 /// [`drive`]) and render it as text: the same view code as the explorer, drawn into a buffer of
-/// `width`×`height`, with `marker` for the plots.
-pub fn render(
+/// `width`×`height`, with `marker` for the plots and the atlas's map showing `field`
+/// (`render atlas --field`; the class by default).
+pub fn render_with_field(
     panel: view::Panel,
     preset: Preset,
     marker: PlotMarker,
     branch: Option<rubscope::analysis::sweep::Direction>,
-    width: u16,
-    height: u16,
+    (width, height): (u16, u16),
+    field: rubscope::analysis::atlas::AtlasField,
 ) -> Result<String, String> {
     use view::Panel;
     let area = ratatui::layout::Rect::new(0, 0, width, height);
@@ -427,6 +428,7 @@ pub fn render(
         marker,
     };
     let mut app = App::new(preset, theme);
+    app.session.atlas.field = field;
     if panel == Panel::Atlas {
         // The atlas alone, fitted to the area, on the branch (its rows are continuations).
         let Some(direction) = branch else {
@@ -460,18 +462,20 @@ pub fn render(
     Ok(view::buffer_to_text(&buf))
 }
 
-/// The atlas map of `grid` with `cells` (row-major classes, `None` not computed) as text of
-/// `width`×`height`: the explorer's atlas view without colour or cursor, as `rubscope atlas
+/// The atlas map of `grid` showing `field` of `cells` (row-major, `None` not computed) as text
+/// of `width`×`height`: the explorer's atlas view without colour or cursor, as `rubscope atlas
 /// show` prints a file.
 pub fn render_atlas_map(
     grid: &rubscope::analysis::atlas::AtlasGrid,
-    cells: &[Option<rubscope::analysis::atlas::CellClass>],
+    cells: &[Option<rubscope::analysis::atlas::CellSummary>],
+    field: rubscope::analysis::atlas::AtlasField,
     width: u16,
     height: u16,
 ) -> String {
     let map = view::atlas::AtlasMap {
         grid,
         cells,
+        field,
         cursor: None,
         color: false,
         symbols: false,

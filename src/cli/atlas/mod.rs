@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 
-use rubscope::analysis::atlas::{Atlas, AtlasGrid, Axis};
+use rubscope::analysis::atlas::{Atlas, AtlasField, AtlasGrid, Axis};
 use rubscope::analysis::lyapunov::LyapunovSettings;
 use rubscope::analysis::sweep::Direction;
 use rubscope::io::atlas::{AtlasFormat, check_grid};
@@ -26,6 +26,34 @@ mod show;
 mod slurm;
 #[cfg(test)]
 mod tests;
+
+/// `--field`: what an atlas map shows of every cell ([`AtlasField`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FieldArg {
+    /// The class of the motion (periodic with its period, quasi-periodic, chaotic, …).
+    Class,
+    /// The rub regime: no contact, partial rub, full annular rub, resting contact.
+    Regime,
+    /// The whirl: forward, backward (flagged), mixed.
+    Whirl,
+    /// The fraction of the time in contact, in tenths.
+    ContactFraction,
+    /// The deepest penetration r − 1, by decade.
+    Penetration,
+}
+
+impl FieldArg {
+    /// The field it names.
+    pub fn field(self) -> AtlasField {
+        match self {
+            FieldArg::Class => AtlasField::Class,
+            FieldArg::Regime => AtlasField::Regime,
+            FieldArg::Whirl => AtlasField::Whirl,
+            FieldArg::ContactFraction => AtlasField::ContactFraction,
+            FieldArg::Penetration => AtlasField::Penetration,
+        }
+    }
+}
 
 /// At most this many Slurm array tasks.
 pub const MAX_SLURM_TASKS: usize = 10_000;
@@ -134,7 +162,8 @@ pub struct AtlasArgs {
     /// Also compute K of the 0-1 test in every cell (column k; costly).
     #[arg(long)]
     pub zero_one: bool,
-    /// csv (columns x,y,class,period,r_min,r_max,lambda,k) or json (one JSON object per row).
+    /// csv (columns x,y,class,period,r_min,r_max,lambda,k,contact_fraction,max_penetration,
+    /// regime,whirl) or json (one JSON object per row).
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     pub format: Format,
     /// The atlas file (also the progress log: a rerun resumes it). Sidecar: FILE.meta.json.
@@ -176,7 +205,8 @@ pub enum AtlasAction {
         #[command(flatten)]
         preset: PresetArgs,
     },
-    /// Print an atlas file (finished or still running) as a map of letters, one per cell.
+    /// Print an atlas file (finished or still running) as a map of letters, one per cell, of
+    /// its classes or of one of its contact fields.
     #[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
     Show {
         /// The atlas file (with its FILE.meta.json).
@@ -187,6 +217,9 @@ pub enum AtlasAction {
         /// Height in terminal rows.
         #[arg(long, default_value_t = 30)]
         height: u16,
+        /// What the map shows of every cell.
+        #[arg(long, value_enum, default_value_t = FieldArg::Class)]
+        field: FieldArg,
         // Refused (hidden): the sidecar records the preset.
         #[command(flatten)]
         preset: PresetArgs,
@@ -302,8 +335,9 @@ pub fn run(args: &AtlasArgs, preset_args: &PresetArgs) -> CliResult {
             file,
             width,
             height,
+            field,
             ..
-        }) => return show::show(file, *width, *height),
+        }) => return show::show(file, *width, *height, field.field()),
         None => {}
     }
     if args.threads > MAX_THREADS {

@@ -9,10 +9,16 @@
 //! then renamed), so a finished file does not depend on the thread count or on interruptions,
 //! and [`merge`] of the shards of one grid gives the same bytes as one unsharded run.
 //!
-//! The CSV file: the header [`CSV_HEADER`] (`x,y,class,period,r_min,r_max,lambda,k`), then one
-//! line per cell, row by row ([`AtlasRow::to_csv`]); the JSON file: one JSON object per row and
-//! line ([`AtlasRow::to_json_line`]: `row`, `y`, `cells`, each cell with `x`, `class`, `period`,
-//! `r_min`, `r_max`, `lambda`, `k`, `failure`).
+//! The CSV file: the header [`CSV_HEADER`] (`x,y,class,period,r_min,r_max,lambda,k,
+//! contact_fraction,max_penetration,regime,whirl`), then one line per cell, row by row
+//! ([`AtlasRow::to_csv`]); the JSON file: one JSON object per row and line
+//! ([`AtlasRow::to_json_line`]: `row`, `y`, `cells`, each cell with `x`, `class`, `period`,
+//! `r_min`, `r_max`, `lambda`, `k`, `failure`, `contact_fraction`, `max_penetration`, `regime`,
+//! `whirl`). The contact figures are empty (null) where the continuation failed.
+//!
+//! A file written before the contact columns (header `x,y,class,period,r_min,r_max,lambda,k`)
+//! is read for its classes (`atlas show`), but resuming or merging it is refused with a one-line
+//! error ([`predates_contact`]): its rows would be mixed with rows of the new columns.
 //!
 //! Errors are one line of text (the command line's exit code 1).
 
@@ -29,7 +35,10 @@ mod sidecar;
 #[cfg(test)]
 mod tests;
 
-pub use scan::{MAX_CSV_LINE, MAX_JSON_CELL, Scan, check_cell, read_classes, scan};
+pub use scan::{
+    MAX_CSV_LINE, MAX_JSON_CELL, Scan, check_cell, check_contact, predates_contact, read_cells,
+    read_classes, scan,
+};
 pub use sidecar::{
     MAX_CELLS, MAX_SIDECAR_BYTES, check_grid, comparable, identity, read_sidecar, sidecar_grid,
     sidecar_path, sidecar_value,
@@ -233,6 +242,9 @@ pub fn merge(files: &[PathBuf], output: &Path) -> Result<(), String> {
             ));
         }
         let scan = scan(path, &grid, format)?;
+        if scan.legacy {
+            return Err(predates_contact(path, "merged"));
+        }
         for &(j, _, _) in &scan.rows {
             if let Some(g) = owner[j].replace(f) {
                 return Err(format!(
@@ -333,6 +345,9 @@ pub fn resume(
         ));
     }
     let scan = scan(output, grid, format)?;
+    if scan.legacy {
+        return Err(predates_contact(output, "resumed"));
+    }
     if let Some(&(j, _, _)) = scan.rows.iter().find(|(j, _, _)| j % count != index) {
         return Err(format!(
             "{}: row {j} does not belong to shard {index}/{count}",

@@ -1,5 +1,12 @@
 //! Reading an atlas file back: where each complete row lies ([`Scan`]), every field of every
-//! cell checked against the grid, and the class of every cell (for `atlas show`).
+//! cell checked against the grid, and the class and contact figures of every cell (for `atlas
+//! show`, [`read_cells`]).
+//!
+//! A file written before the contact columns (CSV header [`LEGACY_CSV_HEADER`], JSON cells
+//! without the `regime` key) is read too, its contact figures unknown, and marked
+//! [`Scan::legacy`]: its class map can be shown, but it is never resumed or merged (its rows
+//! would be mixed with rows of the new columns), and no contact field is drawn from it
+//! ([`predates_contact`] says so).
 
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
@@ -7,7 +14,10 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::analysis::atlas::{AtlasGrid, CSV_HEADER, CellClass};
+use crate::analysis::atlas::{
+    AtlasGrid, CONTACT_COLUMNS, CSV_HEADER, CellClass, CellContact, CellSummary,
+    LEGACY_CSV_HEADER, regime_from_name, whirl_from_name,
+};
 
 use super::{AtlasFormat, io_error};
 
@@ -21,6 +31,19 @@ pub struct Scan {
     pub len: u64,
     /// Whether the CSV header is complete.
     pub has_header: bool,
+    /// Written before the contact columns (the old CSV header, or JSON cells without them).
+    pub legacy: bool,
+}
+
+/// The one-line error for an atlas file written before the contact columns, where `doing`
+/// (resumed, merged, shown as a contact field) needs them.
+pub fn predates_contact(path: &Path, doing: &str) -> String {
+    format!(
+        "{} predates the contact columns ({CONTACT_COLUMNS}): it was written by an earlier \
+         rubscope and cannot be {doing}; compute the atlas again into a new -o (or remove it \
+         and its .meta.json), or show its classes with --field class",
+        path.display()
+    )
 }
 
 /// Read an atlas file back: every complete row, checked against the grid; a half-written last
@@ -52,7 +75,10 @@ pub fn scan(path: &Path, grid: &AtlasGrid, format: AtlasFormat) -> Result<Scan, 
         valid_len: 0,
         len,
         has_header: format == AtlasFormat::Json,
+        legacy: false,
     };
+    // JSON: whether the rows read so far carry the contact keys (the first row decides).
+    let mut json_contact: Option<bool> = None;
     let mut seen = vec![false; grid.y.count];
     let mut line = Vec::new();
     let mut offset = 0u64;
@@ -83,7 +109,9 @@ pub fn scan(path: &Path, grid: &AtlasGrid, format: AtlasFormat) -> Result<Scan, 
         let start = offset;
         offset += n;
         if !scan.has_header {
-            if text != CSV_HEADER {
+            if text == LEGACY_CSV_HEADER {
+                scan.legacy = true;
+            } else if text != CSV_HEADER {
                 return Err(foreign(line_no, "the header is not the atlas's"));
             }
             scan.has_header = true;
@@ -104,14 +132,21 @@ pub fn scan(path: &Path, grid: &AtlasGrid, format: AtlasFormat) -> Result<Scan, 
         };
         match format {
             AtlasFormat::Csv => {
-                let complete = csv_line(text, &xs, &ys, &mut block, start)
+                let complete = csv_line(text, &xs, &ys, &mut block, start, scan.legacy)
                     .map_err(|why| foreign(line_no, &why))?;
                 if let Some((j, bstart)) = complete {
                     finish(j, bstart, offset, &mut scan)?;
                 }
             }
             AtlasFormat::Json => {
-                let j = json_line(text, grid).map_err(|why| foreign(line_no, &why))?;
+                let (j, contact) = json_line(text, grid).map_err(|why| foreign(line_no, &why))?;
+                if *json_contact.get_or_insert(contact) != contact {
+                    return Err(foreign(
+                        line_no,
+                        "rows with and without the contact keys in one file",
+                    ));
+                }
+                scan.legacy = !contact;
                 finish(j, start, offset, &mut scan)?;
             }
         }
@@ -122,18 +157,17 @@ pub fn scan(path: &Path, grid: &AtlasGrid, format: AtlasFormat) -> Result<Scan, 
 /// One CSV line of an atlas file (starting at byte `start`), checked: the next cell of the row
 /// being read (`block`: its index, start offset and lines so far), or the first of a new row.
 /// Returns the row's index and start when this line completes it. `Err`: why the line is not a
-/// cell of this grid.
+/// cell of this grid. `legacy`: the file has the columns before the contact ones.
 fn csv_line(
     text: &str,
     xs: &[String],
     ys: &HashMap<String, usize>,
     block: &mut Option<(usize, u64, usize)>,
     start: u64,
+    legacy: bool,
 ) -> Result<Option<(usize, u64)>, String> {
     let fields: Vec<&str> = text.split(',').collect();
-    if fields.len() != 8 {
-        return Err("not 8 columns".into());
-    }
+    csv_cell(&fields, legacy)?;
     let &j = ys.get(fields[1]).ok_or("y is not on the grid")?;
     let (bj, bstart, k) = match *block {
         Some((bj, bstart, k)) => (bj, bstart, k),
@@ -145,19 +179,6 @@ fn csv_line(
     if fields[0] != xs[k] {
         return Err("x is not the grid's next value".into());
     }
-    let number = |f: &str| match f {
-        "" => Ok(None),
-        f => f.parse::<f64>().map(Some).map_err(|_| ()),
-    };
-    let period = match fields[3] {
-        "" => Ok(None),
-        f => f.parse::<u64>().map(Some).map_err(|_| ()),
-    };
-    check_cell(
-        fields[2],
-        period,
-        [fields[4], fields[5], fields[6], fields[7]].map(number),
-    )?;
     if k + 1 == xs.len() {
         *block = None;
         Ok(Some((j, bstart)))
@@ -167,9 +188,84 @@ fn csv_line(
     }
 }
 
-/// One JSON line of an atlas file (one whole row), checked against the grid: its row index.
-/// `Err`: why the line is not a row of this grid.
-fn json_line(text: &str, grid: &AtlasGrid) -> Result<usize, String> {
+/// A CSV field that is empty or a number (`Err(())`: neither).
+fn csv_number(f: &str) -> Result<Option<f64>, ()> {
+    match f {
+        "" => Ok(None),
+        f => f.parse::<f64>().map(Some).map_err(|_| ()),
+    }
+}
+
+/// The columns of one CSV line (12, or the 8 before the contact columns when `legacy`),
+/// checked ([`check_cell`], [`check_contact`]): the cell's class and contact figures.
+fn csv_cell(fields: &[&str], legacy: bool) -> Result<CellSummary, String> {
+    let columns = if legacy { 8 } else { 12 };
+    if fields.len() != columns {
+        return Err(format!("not {columns} columns"));
+    }
+    let period = match fields[3] {
+        "" => Ok(None),
+        f => f.parse::<u64>().map(Some).map_err(|_| ()),
+    };
+    let class = check_cell(
+        fields[2],
+        period,
+        [fields[4], fields[5], fields[6], fields[7]].map(csv_number),
+    )?;
+    let contact = if legacy {
+        None
+    } else {
+        let text = |f: &str| (!f.is_empty()).then(|| f.to_string());
+        check_contact(
+            [fields[8], fields[9]].map(csv_number),
+            [text(fields[10]), text(fields[11])],
+            !fields[4].is_empty(),
+        )?
+    };
+    Ok(CellSummary { class, contact })
+}
+
+/// One JSON cell of an atlas file, checked ([`check_cell`], [`check_contact`]): its class and
+/// contact figures (`None` without the contact keys, `legacy`).
+fn json_cell(c: &Value, legacy: bool) -> Result<CellSummary, String> {
+    let number = |v: &Value| match v {
+        Value::Null => Ok(None),
+        v => v.as_f64().map(Some).ok_or(()),
+    };
+    let period = match &c["period"] {
+        Value::Null => Ok(None),
+        p => p.as_u64().map(Some).ok_or(()),
+    };
+    let class = check_cell(
+        c["class"].as_str().unwrap_or(""),
+        period,
+        ["r_min", "r_max", "lambda", "k"].map(|key| number(&c[key])),
+    )?;
+    let contact = if legacy {
+        None
+    } else {
+        let text = |key: &str| match &c[key] {
+            Value::Null => Ok(None),
+            Value::String(s) => Ok(Some(s.clone())),
+            _ => Err(format!("{key} is not a name")),
+        };
+        check_contact(
+            ["contact_fraction", "max_penetration"].map(|key| number(&c[key])),
+            [text("regime")?, text("whirl")?],
+            !c["r_min"].is_null(),
+        )?
+    };
+    Ok(CellSummary { class, contact })
+}
+
+/// Whether a JSON cell carries the contact keys (files written before them do not).
+fn has_contact_keys(c: &Value) -> bool {
+    c.get("regime").is_some()
+}
+
+/// One JSON line of an atlas file (one whole row), checked against the grid: its row index,
+/// and whether its cells carry the contact keys. `Err`: why the line is not a row of this grid.
+fn json_line(text: &str, grid: &AtlasGrid) -> Result<(usize, bool), String> {
     let nx = grid.x.count;
     let v: Value = serde_json::from_str(text).map_err(|_| "not JSON")?;
     let j = v["row"]
@@ -186,11 +282,9 @@ fn json_line(text: &str, grid: &AtlasGrid) -> Result<usize, String> {
     {
         return Err("y or the number of cells differ".into());
     }
-    let number = |v: &Value| match v {
-        Value::Null => Ok(None),
-        v => v.as_f64().map(Some).ok_or(()),
-    };
-    for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate() {
+    let cells = v["cells"].as_array().map_or(&[][..], Vec::as_slice);
+    let contact = cells.first().is_some_and(has_contact_keys);
+    for (i, c) in cells.iter().enumerate() {
         let x = grid.x.value_at(i);
         if c["x"]
             .as_f64()
@@ -198,21 +292,16 @@ fn json_line(text: &str, grid: &AtlasGrid) -> Result<usize, String> {
         {
             return Err("x is not the grid's next value".into());
         }
-        let period = match &c["period"] {
-            Value::Null => Ok(None),
-            p => p.as_u64().map(Some).ok_or(()),
-        };
-        check_cell(
-            c["class"].as_str().unwrap_or(""),
-            period,
-            ["r_min", "r_max", "lambda", "k"].map(|key| number(&c[key])),
-        )?;
+        if has_contact_keys(c) != contact {
+            return Err("cells with and without the contact keys in one row".into());
+        }
+        json_cell(c, !contact)?;
     }
-    Ok(j)
+    Ok((j, contact))
 }
 
-/// The longest CSV line of an atlas file: x, y, class, period and four numbers in Rust's
-/// shortest round-trip form take under 200 bytes.
+/// The longest CSV line of an atlas file: x, y, class, period, six numbers in Rust's shortest
+/// round-trip form, a regime and a whirl take under 300 bytes.
 pub const MAX_CSV_LINE: u64 = 1024;
 
 /// The most one cell adds to a JSON row line, with its `failure` message.
@@ -221,23 +310,23 @@ pub const MAX_JSON_CELL: u64 = 4096;
 /// Check one cell read back from an atlas file: `class` a known class name with a period k in
 /// 1..=16 exactly when periodic ([`CellClass::from_name`]); `numbers` = [r_min, r_max, λ, K],
 /// each absent (`None`) or finite, with r_min ≤ r_max. `Err(())` marks a field that is not a
-/// number at all. Returns why the cell is not one the atlas writes.
+/// number at all. Returns the class, or why the cell is not one the atlas writes.
 pub fn check_cell(
     class: &str,
     period: Result<Option<u64>, ()>,
     numbers: [Result<Option<f64>, ()>; 4],
-) -> Result<(), String> {
+) -> Result<CellClass, String> {
     let period = period.map_err(|()| "the period is not a whole number".to_string())?;
     let period = period
         .map(|k| usize::try_from(k).map_err(|_| "the period is too large".to_string()))
         .transpose()?;
-    if CellClass::from_name(class, period).is_none() {
+    let Some(class_read) = CellClass::from_name(class, period) else {
         return Err(format!(
             "a cell of no known class and period ({}, {})",
             crate::io::printable(class),
             period.map_or("none".into(), |k| k.to_string())
         ));
-    }
+    };
     let mut values = [None; 4];
     for (i, (name, v)) in ["r_min", "r_max", "lambda", "k"]
         .iter()
@@ -255,23 +344,68 @@ pub fn check_cell(
     {
         return Err("r_min is above r_max".into());
     }
-    Ok(())
+    Ok(class_read)
 }
 
-/// The class of every cell of an atlas file (`None` where the row is not there yet).
-pub fn read_classes(
+/// Check the contact figures of one cell read back: [contact fraction, max penetration] and
+/// [regime, whirl], all four present or all absent, present exactly where the r range is
+/// (`recorded`: the continuation recorded the cell); the fraction in [0, 1], the penetration
+/// finite and ≥ 0, the names known ([`regime_from_name`], [`whirl_from_name`]).
+pub fn check_contact(
+    numbers: [Result<Option<f64>, ()>; 2],
+    names: [Option<String>; 2],
+    recorded: bool,
+) -> Result<Option<CellContact>, String> {
+    let [fraction, penetration] = numbers;
+    let fraction = fraction.map_err(|()| "contact_fraction is not a number".to_string())?;
+    let penetration = penetration.map_err(|()| "max_penetration is not a number".to_string())?;
+    let [regime, whirl] = names;
+    let (Some(f), Some(p), Some(regime), Some(whirl)) = (fraction, penetration, &regime, &whirl)
+    else {
+        if fraction.is_some() || penetration.is_some() || regime.is_some() || whirl.is_some() {
+            return Err("the contact columns are partly empty".into());
+        }
+        if recorded {
+            return Err("a recorded cell without its contact figures".into());
+        }
+        return Ok(None);
+    };
+    if !recorded {
+        return Err("contact figures in a cell that recorded nothing".into());
+    }
+    if !(0.0..=1.0).contains(&f) {
+        return Err("contact_fraction is not in [0, 1]".into());
+    }
+    if !(p.is_finite() && p >= 0.0) {
+        return Err("max_penetration is not a finite number ≥ 0".into());
+    }
+    let known = |what: &str, name: &str| {
+        format!("{what} {} is no known name", crate::io::printable(name))
+    };
+    Ok(Some(CellContact {
+        contact_fraction: f,
+        max_penetration: p,
+        regime: regime_from_name(regime).ok_or_else(|| known("regime", regime))?,
+        whirl: whirl_from_name(whirl).ok_or_else(|| known("whirl", whirl))?,
+    }))
+}
+
+/// The cells of an atlas file: the class and contact figures of every cell (`None` where the
+/// row is not there yet), and whether the file predates the contact columns ([`Scan::legacy`]:
+/// then every cell's contact figures are `None`).
+pub fn read_cells(
     path: &Path,
     grid: &AtlasGrid,
     format: AtlasFormat,
-) -> Result<Vec<Option<CellClass>>, String> {
+) -> Result<(Vec<Option<CellSummary>>, bool), String> {
     let scan = scan(path, grid, format)?;
     let mut file = std::fs::File::open(path).map_err(|e| io_error("read", path, e))?;
     let nx = grid.x.count;
     let mut cells = vec![None; nx * grid.y.count];
     let mut buf = Vec::new();
-    let bad = |j: usize| {
+    let bad = |j: usize, why: String| {
         format!(
-            "{}: row y = {} has a cell of no known class",
+            "{}: row y = {} has a cell the atlas does not write ({why})",
             path.display(),
             grid.y.value_at(j)
         )
@@ -287,25 +421,29 @@ pub fn read_classes(
         let row = &mut cells[j * nx..(j + 1) * nx];
         match format {
             AtlasFormat::Csv => {
-                for (i, line) in text.lines().enumerate() {
+                for (i, line) in text.lines().enumerate().take(nx) {
                     let f: Vec<&str> = line.split(',').collect();
-                    let class =
-                        CellClass::from_name(f[2], f[3].parse().ok()).ok_or_else(|| bad(j))?;
-                    row[i] = Some(class);
+                    row[i] = Some(csv_cell(&f, scan.legacy).map_err(|e| bad(j, e))?);
                 }
             }
             AtlasFormat::Json => {
-                let v: Value = serde_json::from_str(&text).map_err(|_| bad(j))?;
-                for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate() {
-                    let class = CellClass::from_name(
-                        c["class"].as_str().unwrap_or(""),
-                        c["period"].as_u64().map(|k| k as usize),
-                    )
-                    .ok_or_else(|| bad(j))?;
-                    row[i] = Some(class);
+                let v: Value =
+                    serde_json::from_str(&text).map_err(|_| bad(j, "not JSON".into()))?;
+                for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate().take(nx) {
+                    row[i] = Some(json_cell(c, scan.legacy).map_err(|e| bad(j, e))?);
                 }
             }
         }
     }
-    Ok(cells)
+    Ok((cells, scan.legacy))
+}
+
+/// The class of every cell of an atlas file (`None` where the row is not there yet).
+pub fn read_classes(
+    path: &Path,
+    grid: &AtlasGrid,
+    format: AtlasFormat,
+) -> Result<Vec<Option<CellClass>>, String> {
+    let (cells, _) = read_cells(path, grid, format)?;
+    Ok(cells.into_iter().map(|c| c.map(|c| c.class)).collect())
 }

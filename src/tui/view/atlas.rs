@@ -1,4 +1,5 @@
-//! The atlas map: the class of every cell of a two-parameter atlas, x to the right, y upward.
+//! The atlas map: one field of every cell of a two-parameter atlas ([`AtlasField`]: the class,
+//! the rub regime, the whirl, the contact fraction or the penetration), x to the right, y upward.
 //!
 //! ```text
 //!  mu 0.4 ▀▀▀▀▀▀▀▀▀▀▀▀      colour: half blocks, two grid rows per character row
@@ -7,6 +8,13 @@
 //!         omega 2 3 4 6.5
 //!  period 1-9, p ≥ 10  q quasi-periodic  c chaotic  a aperiodic  …  · not computed
 //! ```
+//!
+//! The contact fields: the regime and the whirl are categories, one colour each and without
+//! colour their letters ([`RubRegime::letter`], [`Whirl::letter`]; a backward whirl is flagged
+//! in the legend, in capitals and the warning style); the contact fraction is a shade per tenth
+//! of the time in contact (letters `0`–`9`, `-` no contact, `#` all the time) and the
+//! penetration r − 1 a shade per decade (log scale, letters: the decade's exponent `1` ≥ 0.1 …
+//! `6` below 1e-5). A cell whose continuation failed shows its class (`x`, `!`) in every field.
 //!
 //! When the grid has more cells than the area, each character shows the cell nearest to its
 //! centre (nothing is averaged: a class is a category). Rows not computed yet are drawn as `·`
@@ -21,14 +29,19 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Widget};
 
-use rubscope::analysis::atlas::{AtlasGrid, Axis, Cell, CellClass};
+use rubscope::analysis::atlas::{
+    AtlasField, AtlasGrid, Axis, Cell, CellClass, CellSummary, FieldValue,
+};
+use rubscope::analysis::rub::{RubRegime, Whirl};
 use rubscope::model::Param;
 
 /// An atlas to draw.
 pub struct AtlasMap<'a> {
     pub grid: &'a AtlasGrid,
     /// Row-major, `cells[j * x.count + i]`; `None` while not computed.
-    pub cells: &'a [Option<CellClass>],
+    pub cells: &'a [Option<CellSummary>],
+    /// What the map shows of each cell.
+    pub field: AtlasField,
     /// (x index, y index) of the cursor.
     pub cursor: Option<(usize, usize)>,
     /// False under NO_COLOR: letters instead of coloured half blocks.
@@ -65,6 +78,119 @@ pub fn colour(class: CellClass) -> Color {
         CellClass::Failed => Color::DarkGray,
     }
 }
+
+/// The shades of the continuous fields, low to high (256-colour palette, dark violet to
+/// yellow-green): one per tenth of the contact fraction.
+pub const RAMP: [Color; 10] = [
+    Color::Indexed(54),
+    Color::Indexed(55),
+    Color::Indexed(61),
+    Color::Indexed(67),
+    Color::Indexed(31),
+    Color::Indexed(37),
+    Color::Indexed(36),
+    Color::Indexed(72),
+    Color::Indexed(113),
+    Color::Indexed(149),
+];
+
+/// The top shade: contact all the time, the deepest decade of penetration.
+pub const RAMP_TOP: Color = Color::Indexed(226);
+
+/// The shade of a cell without contact (contact fraction and penetration 0).
+pub const NO_CONTACT: Color = Color::Indexed(236);
+
+/// The decades of penetration r − 1 the map tells apart: 10^−k for k = 1 … this (the last
+/// shade is everything below 10^−(k−1)).
+pub const DECADES: u8 = 6;
+
+/// The level of a contact fraction: `None` no contact (0), `Some(0..=9)` its tenth
+/// (⌊10 f⌋ for 0 < f < 1), `Some(10)` all the time (f = 1).
+pub fn fraction_level(f: f64) -> Option<u8> {
+    if f.is_nan() || f <= 0.0 {
+        None
+    } else if f >= 1.0 {
+        Some(10)
+    } else {
+        Some(((10.0 * f).floor() as u8).min(9))
+    }
+}
+
+/// The decade of a penetration p = r − 1: `None` no contact (p ≤ 0), else k in 1..=[`DECADES`]
+/// with 10^−k ≤ p < 10^−(k−1) (1 for p ≥ 0.1, [`DECADES`] for anything below 10^−(DECADES−1)).
+pub fn decade(p: f64) -> Option<u8> {
+    if p.is_nan() || p <= 0.0 {
+        return None;
+    }
+    // By comparison with the decades' ends (exact literals), not a logarithm's rounding.
+    const ENDS: [f64; DECADES as usize - 1] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5];
+    Some(
+        ENDS.iter()
+            .position(|&end| p >= end)
+            .map_or(DECADES, |i| i as u8 + 1),
+    )
+}
+
+/// The colour of a regime.
+pub fn regime_colour(r: RubRegime) -> Color {
+    match r {
+        RubRegime::NoContact => Color::Green,
+        RubRegime::PartialRub => Color::Yellow,
+        RubRegime::FullAnnularRub => Color::Red,
+        RubRegime::RestingContact => Color::Cyan,
+    }
+}
+
+/// The colour of a whirl: a backward one in the warning colour.
+pub fn whirl_colour(w: Whirl) -> Color {
+    match w {
+        Whirl::Forward => Color::Blue,
+        Whirl::Backward => Color::LightRed,
+        Whirl::Mixed => Color::Gray,
+    }
+}
+
+/// The shade of a penetration decade (the deepest decade, k = 1, brightest).
+fn decade_colour(k: u8) -> Color {
+    match k {
+        1 => RAMP_TOP,
+        k => RAMP[usize::from(DECADES - k) * (RAMP.len() - 1) / usize::from(DECADES - 1)],
+    }
+}
+
+/// The colour of a field's value.
+pub fn value_colour(v: FieldValue) -> Color {
+    match v {
+        FieldValue::Class(c) => colour(c),
+        FieldValue::Regime(r) => regime_colour(r),
+        FieldValue::Whirl(w) => whirl_colour(w),
+        FieldValue::ContactFraction(f) => match fraction_level(f) {
+            None => NO_CONTACT,
+            Some(10) => RAMP_TOP,
+            Some(d) => RAMP[usize::from(d)],
+        },
+        FieldValue::Penetration(p) => decade(p).map_or(NO_CONTACT, decade_colour),
+    }
+}
+
+/// The letter of a field's value (NO_COLOR and text output).
+pub fn value_letter(v: Option<FieldValue>) -> char {
+    match v {
+        None => '·',
+        Some(FieldValue::Class(c)) => letter(Some(c)),
+        Some(FieldValue::Regime(r)) => r.letter(),
+        Some(FieldValue::Whirl(w)) => w.letter(),
+        Some(FieldValue::ContactFraction(f)) => match fraction_level(f) {
+            None => '-',
+            Some(10) => '#',
+            Some(d) => char::from(b'0' + d),
+        },
+        Some(FieldValue::Penetration(p)) => decade(p).map_or('-', |k| char::from(b'0' + k)),
+    }
+}
+
+/// The words of a backward whirl wherever it appears (the explorer's status line's).
+pub const BACKWARD_WORDS: &str = "BACKWARD whirl (dry whip)";
 
 /// The legend without colour, in the order it is shown (wrapped at the two-space gaps).
 pub const LEGEND: &str = "period 1-9, p ≥ 10  q quasi-periodic  c chaotic  a aperiodic  x diverged  ! failed  · not computed";
@@ -104,6 +230,119 @@ fn pending_style(color: bool) -> Style {
     } else {
         Style::default()
     }
+}
+
+/// The legend's end in every contact field: the classes of failed cells and pending rows, as
+/// (letter, swatch colour or pending, label).
+const FAILED_ITEMS: [(char, Option<CellClass>, &str); 3] = [
+    ('x', Some(CellClass::Diverged), "diverged"),
+    ('!', Some(CellClass::Failed), "failed"),
+    ('·', None, "not computed"),
+];
+
+/// A swatch of `colour`.
+fn swatch(colour: Color) -> Span<'static> {
+    Span::styled("█", Style::default().fg(colour))
+}
+
+/// The legend's items of a contact field (each a few spans): its values, then the failed cells
+/// and the pending rows.
+fn field_items(field: AtlasField, color: bool) -> Vec<Vec<Span<'static>>> {
+    let warning = if color {
+        Style::default().fg(Color::LightRed).add_modifier(Modifier::BOLD)
+    } else {
+        Style::default().add_modifier(Modifier::BOLD)
+    };
+    // (letters, swatches, label, label style)
+    let mut items: Vec<(String, Vec<Span<'static>>, String, Style)> = Vec::new();
+    let plain = Style::default();
+    match field {
+        AtlasField::Class => return legend_items(color, false),
+        AtlasField::Regime => {
+            for r in RubRegime::ALL {
+                items.push((
+                    r.letter().into(),
+                    vec![swatch(regime_colour(r))],
+                    r.words().into(),
+                    plain,
+                ));
+            }
+        }
+        AtlasField::Whirl => {
+            for w in Whirl::ALL {
+                let (label, style) = match w {
+                    Whirl::Backward => (BACKWARD_WORDS.to_string(), warning),
+                    w => (w.name().to_string(), plain),
+                };
+                items.push((w.letter().into(), vec![swatch(whirl_colour(w))], label, style));
+            }
+        }
+        AtlasField::ContactFraction => {
+            items.push(("-".into(), vec![swatch(NO_CONTACT)], "no contact".into(), plain));
+            let mut ramp = vec![Span::raw("0 ")];
+            ramp.extend(RAMP.iter().map(|&c| swatch(c)));
+            let label = if color {
+                "1 time in contact"
+            } else {
+                "tenths of the time in contact"
+            };
+            items.push(("0-9".into(), ramp, label.into(), plain));
+            items.push(("#".into(), vec![swatch(RAMP_TOP)], "all the time".into(), plain));
+        }
+        AtlasField::Penetration => {
+            items.push(("-".into(), vec![swatch(NO_CONTACT)], "no contact".into(), plain));
+            if color {
+                let mut ramp = vec![Span::raw(format!("<1e-{} ", DECADES - 1))];
+                ramp.extend((1..=DECADES).rev().map(|k| swatch(decade_colour(k))));
+                items.push((
+                    String::new(),
+                    ramp,
+                    "≥0.1 penetration r − 1, a shade a decade (log)".into(),
+                    plain,
+                ));
+            } else {
+                items.push((
+                    String::new(),
+                    Vec::new(),
+                    "penetration r − 1 by decade (log):".into(),
+                    plain,
+                ));
+                for k in 1..=DECADES {
+                    let label = match k {
+                        1 => "≥ 0.1".to_string(),
+                        2 => "0.01".to_string(),
+                        k if k == DECADES => format!("< 1e-{}", k - 1),
+                        k => format!("1e-{k}"),
+                    };
+                    items.push((k.to_string(), Vec::new(), label, plain));
+                }
+            }
+        }
+    }
+    for (letter, class, label) in FAILED_ITEMS {
+        let sw = match class {
+            Some(c) => swatch(colour(c)),
+            None => Span::styled("·", pending_style(true)),
+        };
+        items.push((letter.into(), vec![sw], label.into(), plain));
+    }
+    items
+        .into_iter()
+        .map(|(letters, swatches, label, style)| {
+            let mut spans = if color { swatches } else { Vec::new() };
+            let head = if color || letters.is_empty() {
+                String::new()
+            } else {
+                letters
+            };
+            let gap = if head.is_empty() && spans.is_empty() { "" } else { " " };
+            if !head.is_empty() {
+                spans.push(Span::raw(head));
+            }
+            spans.push(Span::styled(format!("{gap}{label}"), style));
+            spans
+        })
+        .collect()
 }
 
 /// The legend's items, each a few spans; `compact` puts each colour swatch against its label.
@@ -156,8 +395,17 @@ fn wrap_items(items: Vec<Vec<Span<'static>>>, sep: &'static str, width: u16) -> 
     lines
 }
 
-/// The legend wrapped to lines of at most `width` cells, items two spaces apart; with colour,
-/// in its compact form (one space apart) when that saves a line.
+/// The legend of `field` wrapped to lines of at most `width` cells, items two spaces apart;
+/// the class's with colour in its compact form (one space apart) when that saves a line.
+pub fn field_legend_lines(field: AtlasField, color: bool, width: u16) -> Vec<Line<'static>> {
+    if field == AtlasField::Class {
+        return legend_lines(color, width);
+    }
+    wrap_items(field_items(field, color), "  ", width)
+}
+
+/// The class legend wrapped to lines of at most `width` cells, items two spaces apart; with
+/// colour, in its compact form (one space apart) when that saves a line.
 pub fn legend_lines(color: bool, width: u16) -> Vec<Line<'static>> {
     let full = wrap_items(legend_items(color, false), "  ", width);
     if !color {
@@ -209,8 +457,10 @@ struct Geometry {
 }
 
 impl AtlasMap<'_> {
-    fn class(&self, i: usize, j: usize) -> Option<CellClass> {
-        self.cells.get(j * self.grid.x.count + i).copied().flatten()
+    /// The value of the map's field in cell (i, j), once computed.
+    fn value(&self, i: usize, j: usize) -> Option<FieldValue> {
+        let cell = self.cells.get(j * self.grid.x.count + i).copied().flatten()?;
+        Some(self.field.value(&cell))
     }
 
     /// The grid index nearest to the centre of screen slot `k` of `slots` over `n` values.
@@ -231,10 +481,20 @@ impl AtlasMap<'_> {
         if area.height < 4 {
             return None;
         }
-        let mut legend = legend_lines(self.color, area.width);
+        let mut legend = field_legend_lines(self.field, self.color, area.width);
         // The map keeps at least two rows; the legend gives up lines before it does.
-        legend.truncate(usize::from(area.height - 3));
-        let height = area.height - 1 - legend.len() as u16;
+        let most = usize::from(area.height - 3);
+        legend.truncate(most);
+        // Every field's map is as tall as the class map's (the grid is fitted to that one, so a
+        // field shows every cell once): a shorter legend leaves its lines blank.
+        let reserved = if self.field == AtlasField::Class {
+            legend.len()
+        } else {
+            legend
+                .len()
+                .max(legend_lines(self.color, area.width).len().min(most))
+        };
+        let height = area.height - 1 - reserved as u16;
         let per_char = if self.color { 2 } else { 1 };
         let middle = Self::middle_label(gy, usize::from(height) * per_char, per_char);
         let label_w = [label(gy.from), label(gy.to)]
@@ -292,6 +552,7 @@ impl AtlasMap<'_> {
             let probe = AtlasMap {
                 grid: &grid,
                 cells: &[],
+                field: self.field,
                 cursor: None,
                 color: self.color,
                 symbols: self.symbols,
@@ -383,7 +644,7 @@ impl AtlasMap<'_> {
                 // bottom row of an odd count has no lower slot).
                 let upper = rows - 1 - t * per_char;
                 let lower = (per_char == 2 && upper > 0).then(|| upper - 1);
-                let class_at = |slot: usize| self.class(i, Self::index(slot, rows, gy.count));
+                let class_at = |slot: usize| self.value(i, Self::index(slot, rows, gy.count));
                 let Some(cell) = buf.cell_mut((map.x + c as u16, sy)) else {
                     continue;
                 };
@@ -393,7 +654,7 @@ impl AtlasMap<'_> {
                 if let Some(slot) = cursor_slot {
                     // The cursor: a `+` on its cell's colour (reversed: it stands out on any).
                     let style = match (self.color, class_at(slot)) {
-                        (true, Some(class)) => Style::default().fg(colour(class)),
+                        (true, Some(v)) => Style::default().fg(value_colour(v)),
                         _ => Style::default(),
                     };
                     cell.set_char('+')
@@ -403,24 +664,31 @@ impl AtlasMap<'_> {
                     let bottom = lower.and_then(class_at);
                     match (top, bottom) {
                         (Some(t), Some(b)) => {
-                            cell.set_symbol("▀")
-                                .set_style(Style::default().fg(colour(t)).bg(colour(b)));
+                            cell.set_symbol("▀").set_style(
+                                Style::default().fg(value_colour(t)).bg(value_colour(b)),
+                            );
                         }
                         (Some(t), None) => {
                             cell.set_symbol("▀")
-                                .set_style(Style::default().fg(colour(t)));
+                                .set_style(Style::default().fg(value_colour(t)));
                         }
                         (None, Some(b)) => {
                             cell.set_symbol("▄")
-                                .set_style(Style::default().fg(colour(b)));
+                                .set_style(Style::default().fg(value_colour(b)));
                         }
                         (None, None) => {
                             cell.set_char('·').set_style(pending);
                         }
                     }
                 } else {
-                    cell.set_char(letter(class_at(upper)))
-                        .set_style(Style::default());
+                    let v = class_at(upper);
+                    // Without colour a backward whirl is bold (the legend flags it too).
+                    let style = if v == Some(FieldValue::Whirl(Whirl::Backward)) {
+                        Style::default().add_modifier(Modifier::BOLD)
+                    } else {
+                        Style::default()
+                    };
+                    cell.set_char(value_letter(v)).set_style(style);
                 }
             }
         }
@@ -491,6 +759,7 @@ pub fn fit_panel(grid: &AtlasGrid, area: Rect, color: bool) -> (usize, usize) {
     let probe = AtlasMap {
         grid,
         cells: &[],
+        field: AtlasField::Class,
         cursor: None,
         color,
         symbols: true,
@@ -506,6 +775,33 @@ pub enum Progress<'a> {
     Running,
     Done,
     Failed(&'a str),
+}
+
+/// "period-3", "chaotic", …
+fn class_words(class: CellClass) -> String {
+    match class {
+        CellClass::Periodic(k) => format!("period-{k}"),
+        other => other.name().to_string(),
+    }
+}
+
+/// The cell under the cursor of a contact field: "period-1 · partial rub · forward  contact
+/// 0.250  r − 1 1.2e-3" (a backward whirl in capitals, as the status line writes it).
+fn contact_words(c: &Cell) -> String {
+    let class = class_words(c.class);
+    let Some(k) = c.contact else {
+        return class;
+    };
+    let whirl = match k.whirl {
+        Whirl::Backward => "BACKWARD whirl".to_string(),
+        w => w.name().to_string(),
+    };
+    format!(
+        "{class} · {} · {whirl}  contact {:.3}  r − 1 {:.1e}",
+        k.regime.words(),
+        k.contact_fraction,
+        k.max_penetration
+    )
 }
 
 /// The explorer's atlas panel: a bordered map whose title says what it is and how far it is,
@@ -544,11 +840,9 @@ impl AtlasPanel<'_> {
         let at = format!("{} {x:.3}  {} {y:.3}", symbol(&g.x.name), symbol(&g.y.name));
         let what = match self.cursor_cell {
             None => "not computed yet".to_string(),
+            Some(c) if self.map.field.is_contact() => contact_words(c),
             Some(c) => {
-                let class = match c.class {
-                    CellClass::Periodic(k) => format!("period-{k}"),
-                    other => other.name().to_string(),
-                };
+                let class = class_words(c.class);
                 let lambda = c.lambda.map_or(String::new(), |l| format!("  λ {l:.3}"));
                 match c.r_range {
                     Some((lo, hi)) => format!("{class}  r {lo:.4}–{hi:.4}{lambda}"),
@@ -572,7 +866,37 @@ impl AtlasPanel<'_> {
             Progress::Failed(_) => format!(" · {rows} failed"),
         };
         let lambda = if self.lyapunov { " · λ" } else { "" };
-        let titles = [
+        let field = self.map.field;
+        let titles = if field.is_contact() {
+            let words = field.words();
+            let mut head = words.chars();
+            let capital: String = head
+                .next()
+                .map(|c| c.to_uppercase().chain(head).collect())
+                .unwrap_or_default();
+            [
+                format!(
+                    "{capital} atlas {x} × {y} · {} branch{lambda}{state}",
+                    self.direction
+                ),
+                format!("Atlas {x} × {y} · {words} · {}{lambda}{state}", self.direction),
+                format!("Atlas {x}×{y} · {}{state}", field.name()),
+                format!("Atlas · {}", field.name()),
+            ]
+        } else {
+            self.class_titles(x, y, lambda, &state)
+        };
+        let w = usize::from(area.width.saturating_sub(2));
+        let title = titles
+            .iter()
+            .find(|t| Span::raw(t.as_str()).width() <= w)
+            .unwrap_or(&titles[3]);
+        self.render_in(title, area, buf);
+    }
+
+    /// The titles of the class map, longest first.
+    fn class_titles(&self, x: &str, y: &str, lambda: &str, state: &str) -> [String; 4] {
+        [
             format!(
                 "Chaos atlas {x} × {y} · {} branch{lambda}{state}",
                 self.direction
@@ -580,13 +904,12 @@ impl AtlasPanel<'_> {
             format!("Atlas {x} × {y} · {}{lambda}{state}", self.direction),
             format!("Atlas {x}×{y}{state}"),
             "Atlas".to_string(),
-        ];
-        let w = usize::from(area.width.saturating_sub(2));
-        let title = titles
-            .iter()
-            .find(|t| Span::raw(t.as_str()).width() <= w)
-            .unwrap_or(&titles[3]);
-        let block = Block::bordered().title(title.as_str());
+        ]
+    }
+
+    /// Draw the panel titled `title` into `area`.
+    fn render_in(&self, title: &str, area: Rect, buf: &mut Buffer) {
+        let block = Block::bordered().title(title);
         let inner = block.inner(area);
         block.render(area, buf);
         if inner.is_empty() {
@@ -630,6 +953,17 @@ mod tests {
         }
     }
 
+    /// Cells of these classes without contact figures.
+    fn summaries(cells: &[Option<CellClass>]) -> Vec<Option<CellSummary>> {
+        cells
+            .iter()
+            .map(|c| c.map(|class| CellSummary {
+                class,
+                contact: None,
+            }))
+            .collect()
+    }
+
     fn text(buf: &Buffer) -> String {
         crate::tui::view::buffer_to_text(buf)
     }
@@ -643,7 +977,8 @@ mod tests {
         cells.extend([None, Some(CellClass::QuasiPeriodic), None, None]);
         let map = AtlasMap {
             grid: &g,
-            cells: &cells,
+            cells: &summaries(&cells),
+            field: AtlasField::Class,
             cursor: Some((2, 0)),
             color: false,
             symbols: false,
@@ -688,7 +1023,8 @@ mod tests {
         ];
         let map = AtlasMap {
             grid: &g,
-            cells: &cells,
+            cells: &summaries(&cells),
+            field: AtlasField::Class,
             cursor: None,
             color: true,
             symbols: false,
@@ -732,7 +1068,8 @@ mod tests {
             .collect();
         let map = AtlasMap {
             grid: &g,
-            cells: &cells,
+            cells: &summaries(&cells),
+            field: AtlasField::Class,
             cursor: None,
             color: false,
             symbols: false,
@@ -772,6 +1109,7 @@ mod tests {
             let probe = AtlasMap {
                 grid: &g,
                 cells: &[],
+                field: AtlasField::Class,
                 cursor: None,
                 color,
                 symbols: true,
@@ -784,7 +1122,8 @@ mod tests {
                 .collect();
             let map = AtlasMap {
                 grid: &fitted,
-                cells: &cells,
+                cells: &summaries(&cells),
+            field: AtlasField::Class,
                 cursor: None,
                 color: false,
                 symbols: true,
@@ -809,7 +1148,8 @@ mod tests {
         let cells = vec![None; 480];
         let map = AtlasMap {
             grid: &g,
-            cells: &cells,
+            cells: &summaries(&cells),
+            field: AtlasField::Class,
             cursor: None,
             color: false,
             symbols: true,
@@ -839,12 +1179,14 @@ mod tests {
             lambda: Some(0.41),
             k: None,
             failure: None,
+            contact: None,
         };
         for color in [false, true] {
             let panel = AtlasPanel {
                 map: AtlasMap {
                     grid: &g,
-                    cells: &cells,
+                    cells: &summaries(&cells),
+            field: AtlasField::Class,
                     cursor: Some((2, 3)),
                     color,
                     symbols: true,
@@ -868,4 +1210,243 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn contact_fractions_go_by_tenths_and_penetrations_by_decades() {
+        for (f, level) in [
+            (0.0, None),
+            (1e-9, Some(0)),
+            (0.0999, Some(0)),
+            (0.1, Some(1)),
+            (0.25, Some(2)),
+            (0.9999, Some(9)),
+            (1.0, Some(10)),
+        ] {
+            assert_eq!(fraction_level(f), level, "f = {f}");
+        }
+        for (p, k) in [
+            (0.0, None),
+            (2.0, Some(1)),
+            (0.1, Some(1)),
+            (0.0999, Some(2)),
+            (0.01, Some(2)),
+            (3e-4, Some(4)),
+            (1e-5, Some(5)),
+            (9.99e-6, Some(6)),
+            (1e-300, Some(6)),
+        ] {
+            assert_eq!(decade(p), k, "p = {p}");
+        }
+        let letters: String = [0.0, 0.05, 0.5, 1.0]
+            .map(|f| value_letter(Some(FieldValue::ContactFraction(f))))
+            .iter()
+            .collect();
+        assert_eq!(letters, "-05#");
+        // Ten shades in order and distinct, none of them the no-contact or top shade.
+        let mut all = RAMP.to_vec();
+        all.extend([RAMP_TOP, NO_CONTACT]);
+        all.sort_by_key(|c| format!("{c:?}"));
+        all.dedup();
+        assert_eq!(all.len(), RAMP.len() + 2);
+    }
+
+    /// Cells of one period-1 class with the given contact figures (f, r − 1, regime, whirl).
+    fn contact_cell(f: f64, p: f64, regime: RubRegime, whirl: Whirl) -> Option<CellSummary> {
+        Some(CellSummary {
+            class: CellClass::Periodic(1),
+            contact: Some(rubscope::analysis::atlas::CellContact {
+                contact_fraction: f,
+                max_penetration: p,
+                regime,
+                whirl,
+            }),
+        })
+    }
+
+    /// Bottom row (μ = 0): no contact forward; partial rub a quarter of the time 3e-3 deep,
+    /// forward; full annular rub all the time 0.2 deep, backward; a diverged cell (no contact
+    /// figures). Top row: resting contact 0.04 deep, mixed; then pending.
+    fn contact_cells() -> Vec<Option<CellSummary>> {
+        use RubRegime::*;
+        use Whirl::*;
+        vec![
+            contact_cell(0.0, 0.0, NoContact, Forward),
+            contact_cell(0.25, 3e-3, PartialRub, Forward),
+            contact_cell(1.0, 0.2, FullAnnularRub, Backward),
+            Some(CellSummary {
+                class: CellClass::Diverged,
+                contact: None,
+            }),
+            contact_cell(1.0, 0.04, RestingContact, Mixed),
+            None,
+            None,
+            None,
+        ]
+    }
+
+    /// Draw `map` on a test terminal of `w` × `h`.
+    fn drawn(map: &AtlasMap, w: u16, h: u16) -> Buffer {
+        let mut term = ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).unwrap();
+        term.draw(|f| map.render(f.area(), f.buffer_mut())).unwrap();
+        term.backend().buffer().clone()
+    }
+
+    #[test]
+    fn contact_fields_draw_their_letters_without_colour_and_flag_a_backward_whirl() {
+        let g = grid(4, 2);
+        let cells = contact_cells();
+        for (field, bottom, top, legend) in [
+            (AtlasField::Class, "111x", "1···", LEGEND),
+            (AtlasField::Regime, "NPFx", "R···", "N no contact  P partial rub"),
+            (AtlasField::Whirl, "ffbx", "m···", "b BACKWARD whirl (dry whip)"),
+            (AtlasField::ContactFraction, "-2#x", "#···", "- no contact"),
+            (AtlasField::Penetration, "-31x", "2···", "3 1e-3"),
+        ] {
+            let map = AtlasMap {
+                grid: &g,
+                cells: &cells,
+                field,
+                cursor: None,
+                color: false,
+                symbols: false,
+            };
+            let buf = drawn(&map, 140, 7);
+            let t = text(&buf);
+            println!("{t}");
+            let lines: Vec<&str> = t.lines().collect();
+            assert!(lines[0].ends_with(top), "{field:?}: {t}");
+            assert!(lines[1].ends_with(bottom), "{field:?}: {t}");
+            assert!(t.contains(legend), "{field:?}: {t}");
+            assert!(t.contains("x diverged  ! failed  · not computed"), "{field:?}: {t}");
+            // The backward cell is bold (and the legend's words in capitals).
+            let b = buf.cell((7 + 2, 1)).unwrap();
+            assert_eq!(
+                b.modifier.contains(Modifier::BOLD),
+                field == AtlasField::Whirl,
+                "{field:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn contact_fields_draw_their_colours_with_swatches_in_the_legend() {
+        let g = grid(4, 2);
+        let cells = contact_cells();
+        // (field, colours of the columns as (top, bottom) in one half-block row)
+        let cases = [
+            (
+                AtlasField::Regime,
+                [(Color::Cyan, Color::Green), (Color::Reset, Color::Yellow), (Color::Reset, Color::Red)],
+            ),
+            (
+                AtlasField::Whirl,
+                [(Color::Gray, Color::Blue), (Color::Reset, Color::Blue), (Color::Reset, Color::LightRed)],
+            ),
+            (
+                AtlasField::ContactFraction,
+                [(RAMP_TOP, NO_CONTACT), (Color::Reset, RAMP[2]), (Color::Reset, RAMP_TOP)],
+            ),
+            (
+                AtlasField::Penetration,
+                [(decade_colour(2), NO_CONTACT), (Color::Reset, decade_colour(3)), (Color::Reset, RAMP_TOP)],
+            ),
+        ];
+        for (field, columns) in cases {
+            let map = AtlasMap {
+                grid: &g,
+                cells: &cells,
+                field,
+                cursor: None,
+                color: true,
+                symbols: false,
+            };
+            let buf = drawn(&map, 120, 6);
+            for (c, &(top, bottom)) in columns.iter().enumerate() {
+                let cell = buf.cell((7 + c as u16, 0)).unwrap();
+                // A pending top half: the lower half block alone, in the bottom's colour.
+                let got = if cell.symbol() == "▄" {
+                    (Color::Reset, cell.fg)
+                } else {
+                    (cell.fg, cell.bg)
+                };
+                assert_eq!(got, (top, bottom), "{field:?} column {c}");
+            }
+            // The diverged cell keeps its class's colour in every field.
+            let x = buf.cell((7 + 3, 0)).unwrap();
+            assert_eq!(x.fg, colour(CellClass::Diverged), "{field:?}");
+            let t = text(&buf);
+            println!("{t}");
+            // Each colour of the map has its swatch in the legend.
+            for &(top, bottom) in &columns {
+                for want in [top, bottom].into_iter().filter(|&c| c != Color::Reset) {
+                    let found = (0..120u16)
+                        .flat_map(|x| (2..6u16).map(move |y| (x, y)))
+                        .any(|p| buf.cell(p).is_some_and(|c| c.symbol() == "█" && c.fg == want));
+                    assert!(found, "{field:?}: no swatch of {want:?}\n{t}");
+                }
+            }
+        }
+        // The backward whirl's words in the legend: capitals, bold, the warning colour.
+        let map = AtlasMap {
+            grid: &g,
+            cells: &cells,
+            field: AtlasField::Whirl,
+            cursor: None,
+            color: true,
+            symbols: false,
+        };
+        let buf = drawn(&map, 120, 6);
+        let t = text(&buf);
+        let (row, line) = t
+            .lines()
+            .enumerate()
+            .find(|(_, l)| l.contains("BACKWARD whirl"))
+            .unwrap();
+        let col = line.chars().take_while(|&c| c != 'B').count() as u16;
+        let b = buf.cell((col, row as u16)).unwrap();
+        assert!(b.modifier.contains(Modifier::BOLD) && b.fg == Color::LightRed);
+    }
+
+    #[test]
+    fn the_panel_titles_a_contact_field_and_names_the_cursors_contact() {
+        let g = grid(4, 2);
+        let cells = contact_cells();
+        let cell = Cell {
+            x: g.x.value_at(2),
+            class: CellClass::Periodic(1),
+            r_range: Some((1.1, 1.2)),
+            lambda: None,
+            k: None,
+            failure: None,
+            contact: cells[2].unwrap().contact,
+        };
+        let panel = AtlasPanel {
+            map: AtlasMap {
+                grid: &g,
+                cells: &cells,
+                field: AtlasField::Regime,
+                cursor: Some((2, 0)),
+                color: false,
+                symbols: true,
+            },
+            rows_done: 1,
+            direction: "up",
+            lyapunov: false,
+            progress: Progress::Running,
+            cursor_cell: Some(&cell),
+        };
+        let mut buf = Buffer::empty(Rect::new(0, 0, 110, 8));
+        panel.render(*buf.area(), &mut buf);
+        let t = text(&buf);
+        println!("{t}");
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[0].contains("Rub regime atlas ω × μ · up branch · rows 1/2"), "{t}");
+        assert!(
+            lines[1].contains(
+                "period-1 · full annular rub · BACKWARD whirl  contact 1.000  r − 1 2.0e-1"
+            ),
+            "{t}"
+        );
+    }
 }
+

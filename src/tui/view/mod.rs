@@ -186,7 +186,8 @@ fn render_atlas(app: &App, area: Rect, buf: &mut Buffer) {
     let panel = atlas::AtlasPanel {
         map: atlas::AtlasMap {
             grid: data.grid(),
-            cells: data.classes(),
+            cells: data.cells(),
+            field: app.session.atlas.field,
             cursor: Some((i, j)),
             color: app.theme.color,
             symbols: true,

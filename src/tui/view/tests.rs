@@ -1458,6 +1458,7 @@ fn app_with_atlas(color: bool, w: u16, h: u16) -> App {
                     lambda: None,
                     k: None,
                     failure: None,
+                    contact: None,
                 })
                 .collect(),
         });
