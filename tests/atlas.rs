@@ -1219,10 +1219,10 @@ fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
     let shown = |field: &str| ok(&["atlas", "show", s(&path), "--field", field]);
     let mut seen = String::new();
     for (field, column, legend) in [
-        ("regime", 10, "F full annular rub"),
+        ("regime", 10, "F full annular"),
         ("whirl", 11, "b BACKWARD whirl"),
-        ("contact-fraction", 8, "0-9 tenths of the time in contact"),
-        ("penetration", 9, "1 ≥ 0.1"),
+        ("contact-fraction", 8, "0-9 tenths in contact"),
+        ("penetration", 9, "1-6 decade of r − 1: 1 ≥ 0.1"),
     ] {
         let map = shown(field);
         println!("{map}");
@@ -1243,10 +1243,15 @@ fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
         assert!(map.contains(legend), "{field}: {map}");
         assert!(map.contains("· not computed"), "{field}: {map}");
     }
-    // The grid crosses more than one regime and more than one tenth of contact.
-    let regimes: std::collections::BTreeSet<&str> = rows.iter().map(|f| f[10]).collect();
-    println!("regimes {regimes:?}, letters {seen}");
-    assert!(regimes.len() >= 2, "{regimes:?}");
+    // The grid (partial rub throughout) crosses whirls and tenths of contact: the letters
+    // checked are not all one.
+    let distinct = |col: usize| {
+        let v: std::collections::BTreeSet<char> =
+            rows.iter().map(|f| field_letter(col, f[col])).collect();
+        v.len()
+    };
+    println!("letters {seen}");
+    assert!(distinct(11) >= 2 && distinct(8) >= 2, "{seen}");
 
     // The same atlas as a file written before the contact columns.
     let old = dir.join("old.csv");
@@ -1296,6 +1301,7 @@ fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
         "render", "atlas", "--field", "whirl", "--width", "40", "--height", "10",
     ]);
     println!("{map}");
-    assert!(map.lines().next().unwrap().contains("whirl"), "{map}");
+    let title = map.lines().next().unwrap().to_lowercase();
+    assert!(title.contains("whirl atlas"), "{map}");
     assert!(map.contains("b BACKWARD whirl"), "{map}");
 }

@@ -160,7 +160,12 @@ fn the_atlas_is_exported_in_the_command_lines_format_and_partial_when_rows_are_m
                 lambda: None,
                 k: None,
                 failure: None,
-                contact: None,
+                contact: Some(rubscope::analysis::atlas::CellContact {
+                    contact_fraction: 0.25,
+                    max_penetration: 0.003,
+                    regime: rubscope::analysis::rub::RubRegime::PartialRub,
+                    whirl: rubscope::analysis::rub::Whirl::Backward,
+                }),
             })
             .collect(),
     };
@@ -183,7 +188,11 @@ fn the_atlas_is_exported_in_the_command_lines_format_and_partial_when_rows_are_m
     // The rows in row order under the CLI's header, by the CLI's row writer.
     let csv = std::fs::read_to_string(dir.join("atlas.csv")).unwrap();
     assert_eq!(csv, format!("{CSV_HEADER}\n{}{}", r0.to_csv(), r3.to_csv()));
-    assert!(csv.starts_with("x,y,class,period,r_min,r_max,lambda,k\n2,0,periodic,2,0.9,1.1,,\n"));
+    // With the contact figures of every cell (the map's fields) after the class's columns.
+    assert!(csv.starts_with(
+        "x,y,class,period,r_min,r_max,lambda,k,contact_fraction,max_penetration,regime,whirl\n\
+         2,0,periodic,2,0.9,1.1,,,0.25,0.003,partial-rub,backward\n"
+    ));
     let side: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("atlas.csv.meta.json")).unwrap())
             .unwrap();
@@ -194,6 +203,7 @@ fn the_atlas_is_exported_in_the_command_lines_format_and_partial_when_rows_are_m
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["atlas"]["rows_done"], 2);
+    assert_eq!(manifest["atlas"]["field"], "class");
     assert_eq!(manifest["complete"], false);
     let _ = std::fs::remove_dir_all(&root);
 }

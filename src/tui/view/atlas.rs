@@ -246,76 +246,65 @@ fn swatch(colour: Color) -> Span<'static> {
 }
 
 /// The legend's items of a contact field (each a few spans): its values, then the failed cells
-/// and the pending rows.
-fn field_items(field: AtlasField, color: bool) -> Vec<Vec<Span<'static>>> {
+/// and the pending rows; `compact` puts each colour swatch against its label. The labels are
+/// short: a legend no longer than the class's keeps the map as tall as the class map's.
+fn field_items(field: AtlasField, color: bool, compact: bool) -> Vec<Vec<Span<'static>>> {
     let warning = if color {
         Style::default().fg(Color::LightRed).add_modifier(Modifier::BOLD)
     } else {
         Style::default().add_modifier(Modifier::BOLD)
     };
+    let plain = Style::default();
     // (letters, swatches, label, label style)
     let mut items: Vec<(String, Vec<Span<'static>>, String, Style)> = Vec::new();
-    let plain = Style::default();
+    let mut push = |letters: &str, swatches: Vec<Span<'static>>, label: &str, style: Style| {
+        items.push((letters.into(), swatches, label.into(), style));
+    };
     match field {
-        AtlasField::Class => return legend_items(color, false),
+        AtlasField::Class => return legend_items(color, compact),
         AtlasField::Regime => {
             for r in RubRegime::ALL {
-                items.push((
-                    r.letter().into(),
-                    vec![swatch(regime_colour(r))],
-                    r.words().into(),
-                    plain,
-                ));
+                // Short words: the cursor's line and the status line give the full ones.
+                let label = match r {
+                    RubRegime::FullAnnularRub => "full annular",
+                    RubRegime::RestingContact => "resting",
+                    r => r.words(),
+                };
+                push(&r.letter().to_string(), vec![swatch(regime_colour(r))], label, plain);
             }
         }
         AtlasField::Whirl => {
             for w in Whirl::ALL {
                 let (label, style) = match w {
-                    Whirl::Backward => (BACKWARD_WORDS.to_string(), warning),
-                    w => (w.name().to_string(), plain),
+                    Whirl::Backward => (BACKWARD_WORDS, warning),
+                    w => (w.name(), plain),
                 };
-                items.push((w.letter().into(), vec![swatch(whirl_colour(w))], label, style));
+                push(&w.letter().to_string(), vec![swatch(whirl_colour(w))], label, style);
             }
         }
         AtlasField::ContactFraction => {
-            items.push(("-".into(), vec![swatch(NO_CONTACT)], "no contact".into(), plain));
+            push("-", vec![swatch(NO_CONTACT)], "no contact", plain);
             let mut ramp = vec![Span::raw("0 ")];
             ramp.extend(RAMP.iter().map(|&c| swatch(c)));
             let label = if color {
                 "1 time in contact"
             } else {
-                "tenths of the time in contact"
+                "tenths in contact"
             };
-            items.push(("0-9".into(), ramp, label.into(), plain));
-            items.push(("#".into(), vec![swatch(RAMP_TOP)], "all the time".into(), plain));
+            push("0-9", ramp, label, plain);
+            push("#", vec![swatch(RAMP_TOP)], "always", plain);
         }
         AtlasField::Penetration => {
-            items.push(("-".into(), vec![swatch(NO_CONTACT)], "no contact".into(), plain));
+            push("-", vec![swatch(NO_CONTACT)], "none", plain);
             if color {
                 let mut ramp = vec![Span::raw(format!("<1e-{} ", DECADES - 1))];
                 ramp.extend((1..=DECADES).rev().map(|k| swatch(decade_colour(k))));
-                items.push((
-                    String::new(),
-                    ramp,
-                    "≥0.1 penetration r − 1, a shade a decade (log)".into(),
-                    plain,
-                ));
+                push("", ramp, "≥0.1 r − 1 by decade", plain);
             } else {
-                items.push((
-                    String::new(),
-                    Vec::new(),
-                    "penetration r − 1 by decade (log):".into(),
-                    plain,
-                ));
-                for k in 1..=DECADES {
-                    let label = match k {
-                        1 => "≥ 0.1".to_string(),
-                        2 => "0.01".to_string(),
-                        k if k == DECADES => format!("< 1e-{}", k - 1),
-                        k => format!("1e-{k}"),
-                    };
-                    items.push((k.to_string(), Vec::new(), label, plain));
-                }
+                let last = DECADES - 1;
+                push("1-6", Vec::new(), "decade of r − 1: 1 ≥ 0.1", plain);
+                push(&last.to_string(), Vec::new(), &format!("≥ 1e-{last}"), plain);
+                push(&DECADES.to_string(), Vec::new(), "less", plain);
             }
         }
     }
@@ -329,18 +318,14 @@ fn field_items(field: AtlasField, color: bool) -> Vec<Vec<Span<'static>>> {
     items
         .into_iter()
         .map(|(letters, swatches, label, style)| {
-            let mut spans = if color { swatches } else { Vec::new() };
-            let head = if color || letters.is_empty() {
-                String::new()
+            if color {
+                let mut spans = swatches;
+                let gap = if compact { "" } else { " " };
+                spans.push(Span::styled(format!("{gap}{label}"), style));
+                spans
             } else {
-                letters
-            };
-            let gap = if head.is_empty() && spans.is_empty() { "" } else { " " };
-            if !head.is_empty() {
-                spans.push(Span::raw(head));
+                vec![Span::styled(format!("{letters} {label}"), style)]
             }
-            spans.push(Span::styled(format!("{gap}{label}"), style));
-            spans
         })
         .collect()
 }
@@ -401,7 +386,16 @@ pub fn field_legend_lines(field: AtlasField, color: bool, width: u16) -> Vec<Lin
     if field == AtlasField::Class {
         return legend_lines(color, width);
     }
-    wrap_items(field_items(field, color), "  ", width)
+    let full = wrap_items(field_items(field, color, false), "  ", width);
+    if !color {
+        return full;
+    }
+    let compact = wrap_items(field_items(field, color, true), " ", width);
+    if compact.len() < full.len() {
+        compact
+    } else {
+        full
+    }
 }
 
 /// The class legend wrapped to lines of at most `width` cells, items two spaces apart; with
@@ -1300,7 +1294,7 @@ mod tests {
             (AtlasField::Regime, "NPFx", "R···", "N no contact  P partial rub"),
             (AtlasField::Whirl, "ffbx", "m···", "b BACKWARD whirl (dry whip)"),
             (AtlasField::ContactFraction, "-2#x", "#···", "- no contact"),
-            (AtlasField::Penetration, "-31x", "2···", "3 1e-3"),
+            (AtlasField::Penetration, "-31x", "2···", "1-6 decade of r − 1: 1 ≥ 0.1  5 ≥ 1e-5  6 less"),
         ] {
             let map = AtlasMap {
                 grid: &g,
@@ -1448,5 +1442,24 @@ mod tests {
             "{t}"
         );
     }
-}
 
+    /// Every field's legend takes no more lines than the class's at the widths of a panel, so
+    /// the map of any field shows every row of the grid fitted to the class map.
+    #[test]
+    fn no_field_legend_is_taller_than_the_class_legend() {
+        for color in [false, true] {
+            for width in (40..=200).step_by(4) {
+                let class = legend_lines(color, width).len();
+                for field in AtlasField::ALL {
+                    let lines = field_legend_lines(field, color, width);
+                    assert!(
+                        lines.len() <= class,
+                        "{field:?} colour {color} width {width}: {} lines, class {class}: {lines:?}",
+                        lines.len()
+                    );
+                    assert!(lines.iter().all(|l| l.width() <= usize::from(width)));
+                }
+            }
+        }
+    }
+}
