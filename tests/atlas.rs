@@ -142,7 +142,10 @@ fn the_mu_0_2_row_is_the_sweeps_branch() {
             );
             for (col, key) in [(8, "contact_fraction"), (9, "max_penetration")] {
                 let (a, b): (f64, f64) = (cell[col].parse().unwrap(), step[key].as_f64().unwrap());
-                assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{key} at ω = {omega}");
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "{key} at ω = {omega}"
+                );
             }
             regimes.insert(cell[10].to_string());
         }
@@ -1195,7 +1198,9 @@ fn field_letter(column: usize, v: &str) -> char {
                 return '-';
             }
             // The decade by comparison, not by a logarithm.
-            let k = (1..6u8).find(|&k| p >= 10f64.powi(-i32::from(k))).unwrap_or(6);
+            let k = (1..6u8)
+                .find(|&k| p >= 10f64.powi(-i32::from(k)))
+                .unwrap_or(6);
             char::from(b'0' + k)
         }
         _ => panic!("column {column}: {v}"),
@@ -1237,7 +1242,10 @@ fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
                 .filter(|f| f[1] == *y)
                 .map(|f| field_letter(column, f[column]))
                 .collect();
-            assert!(lines[t].ends_with(&want), "{field} μ = {y}: want {want}\n{map}");
+            assert!(
+                lines[t].ends_with(&want),
+                "{field} μ = {y}: want {want}\n{map}"
+            );
             seen.push_str(&want);
         }
         assert!(map.contains(legend), "{field}: {map}");
@@ -1276,7 +1284,11 @@ fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
         fails(&args, 1, "predates the contact columns");
     }
     assert!(!merged.exists());
-    assert_eq!(std::fs::read_to_string(&old).unwrap(), legacy, "left as it was");
+    assert_eq!(
+        std::fs::read_to_string(&old).unwrap(),
+        legacy,
+        "left as it was"
+    );
 
     // Bad flags.
     fails(
@@ -1287,9 +1299,15 @@ fn show_draws_the_contact_fields_and_old_files_are_refused_in_one_line() {
     let out = rubscope(&["atlas", "show", s(&path), "--field", "regimes"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        ["class", "regime", "whirl", "contact-fraction", "penetration"]
-            .iter()
-            .all(|v| err.contains(v)),
+        [
+            "class",
+            "regime",
+            "whirl",
+            "contact-fraction",
+            "penetration"
+        ]
+        .iter()
+        .all(|v| err.contains(v)),
         "{err}"
     );
     fails(

@@ -416,7 +416,9 @@ impl AtlasField {
             (AtlasField::Class, _) | (_, None) => FieldValue::Class(cell.class),
             (AtlasField::Regime, Some(c)) => FieldValue::Regime(c.regime),
             (AtlasField::Whirl, Some(c)) => FieldValue::Whirl(c.whirl),
-            (AtlasField::ContactFraction, Some(c)) => FieldValue::ContactFraction(c.contact_fraction),
+            (AtlasField::ContactFraction, Some(c)) => {
+                FieldValue::ContactFraction(c.contact_fraction)
+            }
             (AtlasField::Penetration, Some(c)) => FieldValue::Penetration(c.max_penetration),
         }
     }

@@ -64,10 +64,7 @@ impl AtlasData {
         if row.cells.len() != nx || self.rows.get(j).is_none_or(Option::is_some) {
             return false;
         }
-        for (slot, cell) in self.cells[j * nx..(j + 1) * nx]
-            .iter_mut()
-            .zip(&row.cells)
-        {
+        for (slot, cell) in self.cells[j * nx..(j + 1) * nx].iter_mut().zip(&row.cells) {
             *slot = Some(cell.summary());
         }
         self.rows[j] = Some(row);

@@ -325,3 +325,35 @@ fn the_atlas_does_not_depend_on_the_cursor_or_the_y_value() {
         explorer_atlas(&q, g, Direction::Up, false)
     );
 }
+
+#[test]
+fn the_field_cycles_through_all_and_changes_nothing_computed() {
+    use crate::analysis::atlas::AtlasField;
+    let p = Preset::default();
+    let mut v = view(6, 12);
+    v.shown = true;
+    let mut data = None;
+    let mut kept = AtlasCache::default();
+    let Plan::Start { .. } = v.plan(&mut data, &mut kept, &p, Direction::Up, false) else {
+        panic!("opening starts the atlas");
+    };
+    let mut seen = vec![v.field];
+    for _ in 0..AtlasField::ALL.len() {
+        v.next_field();
+        // Running on the same atlas: nothing to start or stop, the rows stay.
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &p, Direction::Up, true),
+            Plan::Keep,
+            "{:?}",
+            v.field
+        );
+        seen.push(v.field);
+    }
+    assert_eq!(seen[0], AtlasField::Class);
+    assert_eq!(seen.last(), Some(&AtlasField::Class), "round");
+    assert_eq!(seen[..5], AtlasField::ALL);
+    assert_eq!(
+        v.wanted(&p, Direction::Up),
+        view(6, 12).wanted(&p, Direction::Up)
+    );
+}

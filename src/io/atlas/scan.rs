@@ -15,8 +15,8 @@ use std::path::Path;
 use serde_json::Value;
 
 use crate::analysis::atlas::{
-    AtlasGrid, CONTACT_COLUMNS, CSV_HEADER, CellClass, CellContact, CellSummary,
-    LEGACY_CSV_HEADER, regime_from_name, whirl_from_name,
+    AtlasGrid, CONTACT_COLUMNS, CSV_HEADER, CellClass, CellContact, CellSummary, LEGACY_CSV_HEADER,
+    regime_from_name, whirl_from_name,
 };
 
 use super::{AtlasFormat, io_error};
@@ -379,9 +379,8 @@ pub fn check_contact(
     if !(p.is_finite() && p >= 0.0) {
         return Err("max_penetration is not a finite number ≥ 0".into());
     }
-    let known = |what: &str, name: &str| {
-        format!("{what} {} is no known name", crate::io::printable(name))
-    };
+    let known =
+        |what: &str, name: &str| format!("{what} {} is no known name", crate::io::printable(name));
     Ok(Some(CellContact {
         contact_fraction: f,
         max_penetration: p,
@@ -429,7 +428,13 @@ pub fn read_cells(
             AtlasFormat::Json => {
                 let v: Value =
                     serde_json::from_str(&text).map_err(|_| bad(j, "not JSON".into()))?;
-                for (i, c) in v["cells"].as_array().into_iter().flatten().enumerate().take(nx) {
+                for (i, c) in v["cells"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .enumerate()
+                    .take(nx)
+                {
                     row[i] = Some(json_cell(c, scan.legacy).map_err(|e| bad(j, e))?);
                 }
             }

@@ -76,6 +76,23 @@ fn the_contact_columns_round_trip_and_an_old_file_is_refused() {
         .flat_map(|r| r.cells.iter().map(|c| Some(c.summary())))
         .collect();
     assert!(want.iter().all(|c| c.unwrap().contact.is_some()));
+    // The paper's low speed ω = 2.5: the rotor stays pressed into the stator (every
+    // stroboscopic r above 1), so in contact all the time, without going round: resting contact.
+    // Everywhere the deepest penetration is at least the deepest stroboscopic point's.
+    for row in &rows {
+        for c in &row.cells {
+            let k = c.contact.unwrap();
+            let (lo, hi) = c.r_range.unwrap();
+            assert!(k.max_penetration >= hi - 1.0 - 1e-12, "{c:?}");
+            if c.x == 2.5 {
+                assert!(lo > 1.0, "{c:?}");
+                assert_eq!(k.contact_fraction, 1.0, "{c:?}");
+                assert_eq!(k.regime, crate::analysis::rub::RubRegime::RestingContact);
+            } else {
+                assert!(k.contact_fraction < 1.0, "{c:?}");
+            }
+        }
+    }
     let grid = &atlas.grid;
     let csv = dir.join("atlas.csv");
     write_csv_with_sidecar(&csv, &atlas, &preset, &rows.iter().collect::<Vec<_>>()).unwrap();
@@ -90,11 +107,17 @@ fn the_contact_columns_round_trip_and_an_old_file_is_refused() {
     // A rerun of the same command resumes the CSV: every row is done.
     let id = identity(&atlas, &preset, AtlasFormat::Csv, None);
     let resume_it = |path: &std::path::Path| {
-        let mut file = std::fs::OpenOptions::new()
-            .append(true)
-            .open(path)
-            .unwrap();
-        resume(&mut file, path, &id, grid, AtlasFormat::Csv, (0, 1), 3, &|_| {})
+        let mut file = std::fs::OpenOptions::new().append(true).open(path).unwrap();
+        resume(
+            &mut file,
+            path,
+            &id,
+            grid,
+            AtlasFormat::Csv,
+            (0, 1),
+            3,
+            &|_| {},
+        )
     };
     assert_eq!(resume_it(&csv).unwrap().done, [0, 1, 2]);
 
@@ -114,9 +137,15 @@ fn the_contact_columns_round_trip_and_an_old_file_is_refused() {
     assert_eq!(classes(&cells), classes(&want));
     assert!(cells.iter().all(|c| c.unwrap().contact.is_none()));
     let e = resume_it(&csv).err().unwrap();
-    assert!(e.contains("predates the contact columns") && !e.contains('\n'), "{e}");
+    assert!(
+        e.contains("predates the contact columns") && !e.contains('\n'),
+        "{e}"
+    );
     let e = merge(&[csv.clone()], &dir.join("merged.csv")).unwrap_err();
-    assert!(e.contains("predates the contact columns") && !e.contains('\n'), "{e}");
+    assert!(
+        e.contains("predates the contact columns") && !e.contains('\n'),
+        "{e}"
+    );
     assert_eq!(std::fs::read_to_string(&csv).unwrap(), old);
     assert!(!dir.join("merged.csv").exists());
     // JSON rows without the contact keys: read by class, marked as old.
@@ -161,19 +190,42 @@ fn edited_contact_columns_are_not_cells_of_the_atlas() {
         let t = |v: &str| (!v.is_empty()).then(|| v.to_string());
         check_contact([n(f), n(p)], [t(r), t(w)], recorded)
     };
-    let c = ok("0.25", "0.003", "partial-rub", "backward", true).unwrap().unwrap();
+    let c = ok("0.25", "0.003", "partial-rub", "backward", true)
+        .unwrap()
+        .unwrap();
     assert_eq!(c.regime, crate::analysis::rub::RubRegime::PartialRub);
     assert_eq!(c.whirl, crate::analysis::rub::Whirl::Backward);
     assert_eq!(ok("", "", "", "", false).unwrap(), None);
     for (f, p, r, w, recorded, why) in [
         ("1.5", "0", "partial-rub", "forward", true, "not in [0, 1]"),
-        ("0.5", "-1", "partial-rub", "forward", true, "max_penetration"),
-        ("0.5", "inf", "partial-rub", "forward", true, "max_penetration"),
+        (
+            "0.5",
+            "-1",
+            "partial-rub",
+            "forward",
+            true,
+            "max_penetration",
+        ),
+        (
+            "0.5",
+            "inf",
+            "partial-rub",
+            "forward",
+            true,
+            "max_penetration",
+        ),
         ("0.5", "0", "rubbing", "forward", true, "regime"),
         ("0.5", "0", "partial-rub", "sideways", true, "whirl"),
         ("0.5", "", "partial-rub", "forward", true, "partly empty"),
         ("x", "0", "partial-rub", "forward", true, "not a number"),
-        ("0.5", "0", "partial-rub", "forward", false, "recorded nothing"),
+        (
+            "0.5",
+            "0",
+            "partial-rub",
+            "forward",
+            false,
+            "recorded nothing",
+        ),
         ("", "", "", "", true, "without its contact figures"),
     ] {
         let e = ok(f, p, r, w, recorded).unwrap_err();

@@ -250,7 +250,9 @@ fn swatch(colour: Color) -> Span<'static> {
 /// short: a legend no longer than the class's keeps the map as tall as the class map's.
 fn field_items(field: AtlasField, color: bool, compact: bool) -> Vec<Vec<Span<'static>>> {
     let warning = if color {
-        Style::default().fg(Color::LightRed).add_modifier(Modifier::BOLD)
+        Style::default()
+            .fg(Color::LightRed)
+            .add_modifier(Modifier::BOLD)
     } else {
         Style::default().add_modifier(Modifier::BOLD)
     };
@@ -270,7 +272,12 @@ fn field_items(field: AtlasField, color: bool, compact: bool) -> Vec<Vec<Span<'s
                     RubRegime::RestingContact => "resting",
                     r => r.words(),
                 };
-                push(&r.letter().to_string(), vec![swatch(regime_colour(r))], label, plain);
+                push(
+                    &r.letter().to_string(),
+                    vec![swatch(regime_colour(r))],
+                    label,
+                    plain,
+                );
             }
         }
         AtlasField::Whirl => {
@@ -279,7 +286,12 @@ fn field_items(field: AtlasField, color: bool, compact: bool) -> Vec<Vec<Span<'s
                     Whirl::Backward => (BACKWARD_WORDS, warning),
                     w => (w.name(), plain),
                 };
-                push(&w.letter().to_string(), vec![swatch(whirl_colour(w))], label, style);
+                push(
+                    &w.letter().to_string(),
+                    vec![swatch(whirl_colour(w))],
+                    label,
+                    style,
+                );
             }
         }
         AtlasField::ContactFraction => {
@@ -303,7 +315,12 @@ fn field_items(field: AtlasField, color: bool, compact: bool) -> Vec<Vec<Span<'s
             } else {
                 let last = DECADES - 1;
                 push("1-6", Vec::new(), "decade of r − 1: 1 ≥ 0.1", plain);
-                push(&last.to_string(), Vec::new(), &format!("≥ 1e-{last}"), plain);
+                push(
+                    &last.to_string(),
+                    Vec::new(),
+                    &format!("≥ 1e-{last}"),
+                    plain,
+                );
                 push(&DECADES.to_string(), Vec::new(), "less", plain);
             }
         }
@@ -453,7 +470,11 @@ struct Geometry {
 impl AtlasMap<'_> {
     /// The value of the map's field in cell (i, j), once computed.
     fn value(&self, i: usize, j: usize) -> Option<FieldValue> {
-        let cell = self.cells.get(j * self.grid.x.count + i).copied().flatten()?;
+        let cell = self
+            .cells
+            .get(j * self.grid.x.count + i)
+            .copied()
+            .flatten()?;
         Some(self.field.value(&cell))
     }
 
@@ -873,7 +894,10 @@ impl AtlasPanel<'_> {
                     "{capital} atlas {x} × {y} · {} branch{lambda}{state}",
                     self.direction
                 ),
-                format!("Atlas {x} × {y} · {words} · {}{lambda}{state}", self.direction),
+                format!(
+                    "Atlas {x} × {y} · {words} · {}{lambda}{state}",
+                    self.direction
+                ),
                 format!("Atlas {x}×{y} · {}{state}", field.name()),
                 format!("Atlas · {}", field.name()),
             ]
@@ -951,10 +975,12 @@ mod tests {
     fn summaries(cells: &[Option<CellClass>]) -> Vec<Option<CellSummary>> {
         cells
             .iter()
-            .map(|c| c.map(|class| CellSummary {
-                class,
-                contact: None,
-            }))
+            .map(|c| {
+                c.map(|class| CellSummary {
+                    class,
+                    contact: None,
+                })
+            })
             .collect()
     }
 
@@ -1117,7 +1143,7 @@ mod tests {
             let map = AtlasMap {
                 grid: &fitted,
                 cells: &summaries(&cells),
-            field: AtlasField::Class,
+                field: AtlasField::Class,
                 cursor: None,
                 color: false,
                 symbols: true,
@@ -1180,7 +1206,7 @@ mod tests {
                 map: AtlasMap {
                     grid: &g,
                     cells: &summaries(&cells),
-            field: AtlasField::Class,
+                    field: AtlasField::Class,
                     cursor: Some((2, 3)),
                     color,
                     symbols: true,
@@ -1291,10 +1317,25 @@ mod tests {
         let cells = contact_cells();
         for (field, bottom, top, legend) in [
             (AtlasField::Class, "111x", "1···", LEGEND),
-            (AtlasField::Regime, "NPFx", "R···", "N no contact  P partial rub"),
-            (AtlasField::Whirl, "ffbx", "m···", "b BACKWARD whirl (dry whip)"),
+            (
+                AtlasField::Regime,
+                "NPFx",
+                "R···",
+                "N no contact  P partial rub",
+            ),
+            (
+                AtlasField::Whirl,
+                "ffbx",
+                "m···",
+                "b BACKWARD whirl (dry whip)",
+            ),
             (AtlasField::ContactFraction, "-2#x", "#···", "- no contact"),
-            (AtlasField::Penetration, "-31x", "2···", "1-6 decade of r − 1: 1 ≥ 0.1  5 ≥ 1e-5  6 less"),
+            (
+                AtlasField::Penetration,
+                "-31x",
+                "2···",
+                "1-6 decade of r − 1: 1 ≥ 0.1  5 ≥ 1e-5  6 less",
+            ),
         ] {
             let map = AtlasMap {
                 grid: &g,
@@ -1311,7 +1352,10 @@ mod tests {
             assert!(lines[0].ends_with(top), "{field:?}: {t}");
             assert!(lines[1].ends_with(bottom), "{field:?}: {t}");
             assert!(t.contains(legend), "{field:?}: {t}");
-            assert!(t.contains("x diverged  ! failed  · not computed"), "{field:?}: {t}");
+            assert!(
+                t.contains("x diverged  ! failed  · not computed"),
+                "{field:?}: {t}"
+            );
             // The backward cell is bold (and the legend's words in capitals).
             let b = buf.cell((7 + 2, 1)).unwrap();
             assert_eq!(
@@ -1330,19 +1374,35 @@ mod tests {
         let cases = [
             (
                 AtlasField::Regime,
-                [(Color::Cyan, Color::Green), (Color::Reset, Color::Yellow), (Color::Reset, Color::Red)],
+                [
+                    (Color::Cyan, Color::Green),
+                    (Color::Reset, Color::Yellow),
+                    (Color::Reset, Color::Red),
+                ],
             ),
             (
                 AtlasField::Whirl,
-                [(Color::Gray, Color::Blue), (Color::Reset, Color::Blue), (Color::Reset, Color::LightRed)],
+                [
+                    (Color::Gray, Color::Blue),
+                    (Color::Reset, Color::Blue),
+                    (Color::Reset, Color::LightRed),
+                ],
             ),
             (
                 AtlasField::ContactFraction,
-                [(RAMP_TOP, NO_CONTACT), (Color::Reset, RAMP[2]), (Color::Reset, RAMP_TOP)],
+                [
+                    (RAMP_TOP, NO_CONTACT),
+                    (Color::Reset, RAMP[2]),
+                    (Color::Reset, RAMP_TOP),
+                ],
             ),
             (
                 AtlasField::Penetration,
-                [(decade_colour(2), NO_CONTACT), (Color::Reset, decade_colour(3)), (Color::Reset, RAMP_TOP)],
+                [
+                    (decade_colour(2), NO_CONTACT),
+                    (Color::Reset, decade_colour(3)),
+                    (Color::Reset, RAMP_TOP),
+                ],
             ),
         ];
         for (field, columns) in cases {
@@ -1375,7 +1435,10 @@ mod tests {
                 for want in [top, bottom].into_iter().filter(|&c| c != Color::Reset) {
                     let found = (0..120u16)
                         .flat_map(|x| (2..6u16).map(move |y| (x, y)))
-                        .any(|p| buf.cell(p).is_some_and(|c| c.symbol() == "█" && c.fg == want));
+                        .any(|p| {
+                            buf.cell(p)
+                                .is_some_and(|c| c.symbol() == "█" && c.fg == want)
+                        });
                     assert!(found, "{field:?}: no swatch of {want:?}\n{t}");
                 }
             }
@@ -1434,7 +1497,10 @@ mod tests {
         let t = text(&buf);
         println!("{t}");
         let lines: Vec<&str> = t.lines().collect();
-        assert!(lines[0].contains("Rub regime atlas ω × μ · up branch · rows 1/2"), "{t}");
+        assert!(
+            lines[0].contains("Rub regime atlas ω × μ · up branch · rows 1/2"),
+            "{t}"
+        );
         assert!(
             lines[1].contains(
                 "period-1 · full annular rub · BACKWARD whirl  contact 1.000  r − 1 2.0e-1"
