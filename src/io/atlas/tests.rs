@@ -141,7 +141,7 @@ fn the_contact_columns_round_trip_and_an_old_file_is_refused() {
         e.contains("predates the contact columns") && !e.contains('\n'),
         "{e}"
     );
-    let e = merge(&[csv.clone()], &dir.join("merged.csv")).unwrap_err();
+    let e = merge(std::slice::from_ref(&csv), &dir.join("merged.csv")).unwrap_err();
     assert!(
         e.contains("predates the contact columns") && !e.contains('\n'),
         "{e}"
