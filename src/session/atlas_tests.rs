@@ -15,6 +15,7 @@ fn row(atlas: &Atlas, j: usize, class: CellClass) -> AtlasRow {
                 lambda: None,
                 k: None,
                 failure: None,
+                contact: None,
             })
             .collect(),
     }
@@ -46,8 +47,9 @@ fn rows_land_in_place_once_and_foreign_rows_are_ignored() {
     assert!(!data.insert(short), "too few cells");
     assert_eq!(data.rows_done(), 1);
     assert!(!data.complete());
-    assert_eq!(data.classes()[8 * 4..9 * 4], [Some(CellClass::Chaotic); 4]);
-    assert!(data.classes()[..8 * 4].iter().all(Option::is_none));
+    let classes: Vec<_> = data.cells().iter().map(|c| c.map(|c| c.class)).collect();
+    assert_eq!(classes[8 * 4..9 * 4], [Some(CellClass::Chaotic); 4]);
+    assert!(classes[..8 * 4].iter().all(Option::is_none));
     assert_eq!(data.cell(3, 8).unwrap().class, CellClass::Chaotic);
     assert!(data.cell(3, 7).is_none());
     assert!(!data.missing_rows().contains(&8));
@@ -321,5 +323,37 @@ fn the_atlas_does_not_depend_on_the_cursor_or_the_y_value() {
     assert_ne!(
         explorer_atlas(&p, g.clone(), Direction::Up, false),
         explorer_atlas(&q, g, Direction::Up, false)
+    );
+}
+
+#[test]
+fn the_field_cycles_through_all_and_changes_nothing_computed() {
+    use crate::analysis::atlas::AtlasField;
+    let p = Preset::default();
+    let mut v = view(6, 12);
+    v.shown = true;
+    let mut data = None;
+    let mut kept = AtlasCache::default();
+    let Plan::Start { .. } = v.plan(&mut data, &mut kept, &p, Direction::Up, false) else {
+        panic!("opening starts the atlas");
+    };
+    let mut seen = vec![v.field];
+    for _ in 0..AtlasField::ALL.len() {
+        v.next_field();
+        // Running on the same atlas: nothing to start or stop, the rows stay.
+        assert_eq!(
+            v.plan(&mut data, &mut kept, &p, Direction::Up, true),
+            Plan::Keep,
+            "{:?}",
+            v.field
+        );
+        seen.push(v.field);
+    }
+    assert_eq!(seen[0], AtlasField::Class);
+    assert_eq!(seen.last(), Some(&AtlasField::Class), "round");
+    assert_eq!(seen[..5], AtlasField::ALL);
+    assert_eq!(
+        v.wanted(&p, Direction::Up),
+        view(6, 12).wanted(&p, Direction::Up)
     );
 }
