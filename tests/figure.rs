@@ -789,6 +789,11 @@ fn figure_refuses_bad_names_formats_and_branches_in_one_line() {
             2,
             "--omega must be in",
         ),
+        (
+            vec!["figure", "phase", "--full", "-o", "x.svg"],
+            2,
+            "--full: only figure spectrum has a full spectrum (got figure phase)",
+        ),
     ] {
         let out = rubscope(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -817,4 +822,30 @@ fn an_output_into_a_missing_folder_is_refused_before_computing() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("does not exist"), "{err}");
     assert!(!missing.exists());
+}
+
+/// `figure spectrum --full` is `figure full-spectrum`, byte for byte.
+#[test]
+fn figure_spectrum_full_is_the_full_spectrum_figure() {
+    let dir = temp_dir("full");
+    let (a, b) = (dir.join("a.svg"), dir.join("b.svg"));
+    for (name, extra, file) in [
+        ("spectrum", Some("--full"), &a),
+        ("full-spectrum", None, &b),
+    ] {
+        let mut args = vec![
+            "figure",
+            name,
+            "--branch",
+            "rest",
+            "-o",
+            file.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let out = rubscope(&args);
+        assert!(out.status.success(), "{args:?}: {out:?}");
+    }
+    let (a, b) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert!(String::from_utf8_lossy(&a).contains("<svg"));
+    assert_eq!(a, b);
 }

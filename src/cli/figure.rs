@@ -49,6 +49,10 @@ pub struct FigureArgs {
     /// For paper: the format of the four files.
     #[arg(long, value_enum, default_value_t = FormatArg::Svg)]
     pub format: FormatArg,
+    /// With spectrum: the full spectrum of z = x + iy (forward and backward whirl), as figure
+    /// full-spectrum.
+    #[arg(long)]
+    pub full: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -129,10 +133,24 @@ const DIAGRAM: Needs = Needs {
     cascade: false,
 };
 
+/// The figure asked for: `spectrum --full` is the full spectrum; `--full` elsewhere is refused.
+fn figure_name(args: &FigureArgs) -> CliResult<FigureName> {
+    match (args.full, args.name) {
+        (false, name) => Ok(name),
+        (true, FigureName::Spectrum | FigureName::FullSpectrum) => Ok(FigureName::FullSpectrum),
+        (true, name) => Err(usage(format!(
+            "--full: only figure spectrum has a full spectrum (got figure {})",
+            name.to_possible_value()
+                .map_or_else(String::new, |v| v.get_name().to_string())
+        ))),
+    }
+}
+
 pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
+    let name = figure_name(args)?;
     let (mut preset, _) = load_preset(preset_args)?;
     if let Some(w) = args.omega {
-        match args.name {
+        match name {
             FigureName::KOmega => {
                 return Err(usage(
                     "--omega: figure k-omega draws K over the sweep range, at no single ω (set sweep.from and sweep.to)",
@@ -151,7 +169,7 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             .map_err(|e| setting_error(&e, &[("model.omega", true)]))?;
     }
     let branch = args.branch;
-    if args.name == FigureName::Paper {
+    if name == FigureName::Paper {
         return paper_figures(args, &preset, preset_args);
     }
     let format = FileFormat::of_path(&args.output).ok_or_else(|| {
@@ -178,7 +196,7 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             args.output.display()
         )));
     }
-    let needs = match args.name {
+    let needs = match name {
         FigureName::Bifurcation => DIAGRAM,
         FigureName::KOmega => Needs {
             sweeps: true,
@@ -195,18 +213,18 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             ..Needs::default()
         },
     };
-    if args.name == FigureName::Cascade && branch == Branch::Rest {
+    if name == FigureName::Cascade && branch == Branch::Rest {
         return Err(usage(
             "--branch rest: the cascade follows a continuation branch (use up or down)",
         ));
     }
-    if args.name == FigureName::KOmega && branch == Branch::Rest {
+    if name == FigureName::KOmega && branch == Branch::Rest {
         return Err(usage(
             "--branch rest: K–ω follows a continuation branch (use up or down)",
         ));
     }
     let mut session = compute(preset.clone(), direction(branch), needs).map_err(failed)?;
-    if args.name == FigureName::Floquet && !session.orbit_at_cursor().is_some_and(|o| o.solved) {
+    if name == FigureName::Floquet && !session.orbit_at_cursor().is_some_and(|o| o.solved) {
         // The motion at ω is not periodic (or Newton failed there): the explorer then shows
         // the nearest continued orbit, from the family over the sweep range (the slowest job).
         if branch == Branch::Rest {
@@ -229,9 +247,9 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
         &preset,
         &from_command_line(&preset, preset_args),
         direction(branch),
-        args.name.drawn(),
+        name.drawn(),
     );
-    let fig = figures::analysis_figure(&session, args.name.drawn(), &provenance).map_err(failed)?;
+    let fig = figures::analysis_figure(&session, name.drawn(), &provenance).map_err(failed)?;
     write(&fig, &args.output, format)
 }
 
