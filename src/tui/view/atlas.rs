@@ -801,8 +801,9 @@ fn class_words(class: CellClass) -> String {
 }
 
 /// The cell under the cursor of a contact field: "period-1 · partial rub · forward  contact
-/// 0.250  r − 1 1.2e-3" (a backward whirl in capitals, as the status line writes it).
-fn contact_words(c: &Cell) -> String {
+/// 0.250  r − 1 1.2e-3" (a backward whirl in capitals, as the status line writes it). Where
+/// that is wider than `room`, the figures go first, whole: a number is never cut.
+fn contact_words(c: &Cell, room: usize) -> String {
     let class = class_words(c.class);
     let Some(k) = c.contact else {
         return class;
@@ -811,12 +812,17 @@ fn contact_words(c: &Cell) -> String {
         Whirl::Backward => "BACKWARD whirl".to_string(),
         w => w.name().to_string(),
     };
-    format!(
-        "{class} · {} · {whirl}  contact {:.3}  r − 1 {:.1e}",
-        k.regime.words(),
-        k.contact_fraction,
-        k.max_penetration
-    )
+    let words = format!("{class} · {} · {whirl}", k.regime.words());
+    let contact = format!("  contact {:.3}", k.contact_fraction);
+    let depth = format!("  r − 1 {:.1e}", k.max_penetration);
+    [
+        format!("{words}{contact}{depth}"),
+        format!("{words}{contact}"),
+        words.clone(),
+    ]
+    .into_iter()
+    .find(|w| w.chars().count() <= room)
+    .unwrap_or(words)
 }
 
 /// The explorer's atlas panel: a bordered map whose title says what it is and how far it is,
@@ -845,8 +851,9 @@ impl AtlasPanel<'_> {
         }
     }
 
-    /// The line about the cursor's cell (`+` in the map): its parameters and class.
-    fn cursor_line(&self) -> String {
+    /// The line about the cursor's cell (`+` in the map): its parameters and class, fitted to
+    /// `width` columns.
+    fn cursor_line(&self, width: u16) -> String {
         let g = self.map.grid;
         let Some((i, j)) = self.map.cursor else {
             return String::new();
@@ -855,7 +862,11 @@ impl AtlasPanel<'_> {
         let at = format!("{} {x:.3}  {} {y:.3}", symbol(&g.x.name), symbol(&g.y.name));
         let what = match self.cursor_cell {
             None => "not computed yet".to_string(),
-            Some(c) if self.map.field.is_contact() => contact_words(c),
+            Some(c) if self.map.field.is_contact() => {
+                // "+ " and ": " around the parameters.
+                let room = usize::from(width).saturating_sub(at.chars().count() + 4);
+                contact_words(c, room)
+            }
             Some(c) => {
                 let class = class_words(c.class);
                 let lambda = c.lambda.map_or(String::new(), |l| format!("  λ {l:.3}"));
@@ -942,7 +953,7 @@ impl AtlasPanel<'_> {
                     Style::default().add_modifier(Modifier::BOLD)
                 },
             ),
-            _ => Line::raw(self.cursor_line()),
+            _ => Line::raw(self.cursor_line(inner.width)),
         };
         buf.set_line(inner.x, inner.y, &line, inner.width);
         self.map.render(Self::map_area(area), buf);
@@ -1507,6 +1518,17 @@ mod tests {
             ),
             "{t}"
         );
+        // Narrower, the figures go whole, the depth first: no number is cut.
+        for (width, ends) in [
+            (84, "BACKWARD whirl  contact 1.000"),
+            (64, "BACKWARD whirl"),
+        ] {
+            let mut buf = Buffer::empty(Rect::new(0, 0, width, 8));
+            panel.render(*buf.area(), &mut buf);
+            let t = text(&buf);
+            let line = t.lines().nth(1).unwrap().trim_end_matches(['│', ' ']);
+            assert!(line.ends_with(ends), "{width}: {line}");
+        }
     }
 
     /// Every field's legend takes no more lines than the class's at the widths of a panel, so
