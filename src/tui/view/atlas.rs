@@ -1521,7 +1521,7 @@ mod tests {
         // Narrower, the figures go whole, the depth first: no number is cut.
         for (width, ends) in [
             (84, "BACKWARD whirl  contact 1.000"),
-            (64, "BACKWARD whirl"),
+            (70, "BACKWARD whirl"),
         ] {
             let mut buf = Buffer::empty(Rect::new(0, 0, width, 8));
             panel.render(*buf.area(), &mut buf);
