@@ -24,7 +24,7 @@
 //! μ — dry-friction coefficient, ω_s — stator stiffness, γ — contact exponent (the paper uses 3/4 and
 //! notes that the real value depends on the materials), ω — rotation speed over the natural frequency.
 //! Because g′ > 1 in the paper, gravity alone presses the rotor into the stator: at low speed contact is
-//! the normal state and r − 1 is of order 1e-4.
+//! the normal state and r − 1 is of order 1e-3.
 
 use serde::{Deserialize, Serialize};
 

@@ -790,6 +790,11 @@ fn figure_refuses_bad_names_formats_and_branches_in_one_line() {
             "--omega must be in",
         ),
         (
+            vec!["figure", "cascade", "--omega", "3", "-o", "x.svg"],
+            2,
+            "--omega: figure cascade draws the full spectrum over the sweep range",
+        ),
+        (
             vec!["figure", "phase", "--full", "-o", "x.svg"],
             2,
             "--full: only figure spectrum has a full spectrum (got figure phase)",

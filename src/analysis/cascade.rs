@@ -34,7 +34,7 @@ pub const CASCADE_SPECTRUM: SpectrumSettings = SpectrumSettings {
     window: Window::Hann,
 };
 
-/// Most amplitudes a cascade holds (rows × bins), about 80 MB: 9 785 ω at
+/// Most amplitudes a cascade holds (rows × bins), about 80 MB: 9 784 ω at
 /// [`CASCADE_SPECTRUM`].
 pub const MAX_CASCADE_CELLS: usize = 10_000_000;
 

@@ -88,6 +88,10 @@ pub struct ContactMeter {
     last: State,
     /// Contact intervals (absolute times) when kept.
     intervals: Option<Vec<(f64, f64)>>,
+    /// Whether the contact interval under way is in `intervals`.
+    keeping: bool,
+    /// Contact intervals not kept (beyond [`MAX_KEPT_INTERVALS`]).
+    dropped: u64,
 }
 
 impl ContactMeter {
@@ -113,6 +117,8 @@ impl ContactMeter {
             first: None,
             last: [0.0; 4],
             intervals: None,
+            keeping: false,
+            dropped: 0,
         }
     }
 
@@ -128,19 +134,33 @@ impl ContactMeter {
         self.intervals.as_deref().unwrap_or(&[])
     }
 
+    /// How many contact intervals were seen but not kept (beyond [`MAX_KEPT_INTERVALS`]).
+    pub fn intervals_dropped(&self) -> u64 {
+        self.dropped
+    }
+
     /// The statistics of the steps seen (a window of whole forcing periods: the 1× components
     /// and the per-period figures assume it).
     pub fn finish(&self) -> ContactStats {
         let period = std::f64::consts::TAU / self.omega;
         let span = self.total_time.max(f64::MIN_POSITIVE);
-        let periods = self.total_time / period;
+        // A window of whole periods: its count, not the sum of its steps' rounding.
+        let periods = {
+            let p = self.total_time / period;
+            if (p - p.round()).abs() < 1e-6 * p.max(1.0) {
+                p.round()
+            } else {
+                p
+            }
+        };
         let per_period = |v: f64| v / periods.max(f64::MIN_POSITIVE);
         let revolutions = self.theta_advance / std::f64::consts::TAU;
         let abs = |(re, im): (f64, f64)| re.hypot(im) / span;
         let (f1, b1) = (abs(self.forward_1x), abs(self.backward_1x));
         let contact_fraction = (self.contact_time / span).clamp(0.0, 1.0);
         let whirl_revolutions_per_period = per_period(revolutions);
-        let directivity_1x = (f1 + b1 > 0.0).then(|| (f1 - b1) / (f1 + b1));
+        let floor = self.first.map_or(f64::INFINITY, |f| self.noise_floor(f));
+        let directivity_1x = (f1 + b1 > floor).then(|| (f1 - b1) / (f1 + b1));
         let regime = classify_regime(
             contact_fraction,
             self.entries,
@@ -188,7 +208,14 @@ impl ContactMeter {
         let momentum = cross - sx * dy / span + sy * dx / span;
         let spread = (sz2 - sx * sx - sy * sy).max(0.0);
         let bound = (spread * sv2).sqrt();
-        (bound > 0.0).then(|| (momentum / bound).clamp(-1.0, 1.0))
+        // An orbit smaller than the rounding of its position has no direction.
+        (spread.sqrt() > self.noise_floor(first)).then(|| (momentum / bound).clamp(-1.0, 1.0))
+    }
+
+    /// The smallest orbit size that has a direction: 1e-9 of the distance from the stator's
+    /// centre (the integration's relative accuracy and more), measured at the window's start.
+    fn noise_floor(&self, first: State) -> f64 {
+        1e-9 * (1.0 + first[0].hypot(first[1]))
     }
 
     /// Count the penetration at a state in contact.
@@ -247,12 +274,18 @@ impl ContactMeter {
         let [x, y, vx, vy] = *s;
         let r2 = x * x + y * y;
         let cross = x * vy - y * vx;
+        // The orbit's moments and 1× components about the window's first point, not the
+        // stator's centre: a small orbit far from it keeps its digits (a constant offset adds
+        // nothing to either over whole periods, but rounds away a small orbit measured from
+        // afar).
+        let origin = self.first.unwrap_or_default();
+        let (px, py) = (x - origin[0], y - origin[1]);
         let m = &mut self.moments;
-        m[0] += w * x;
-        m[1] += w * y;
-        m[2] += w * r2;
+        m[0] += w * px;
+        m[1] += w * py;
+        m[2] += w * (px * px + py * py);
         m[3] += w * (vx * vx + vy * vy);
-        m[4] += w * cross;
+        m[4] += w * (px * vy - py * vx);
         if r2 > 0.0 {
             let thetadot = cross / r2;
             self.theta_advance += w * thetadot;
@@ -261,7 +294,7 @@ impl ContactMeter {
             }
         }
         let (sin, cos) = crate::fastmath::sin_cos(self.omega * t);
-        let (xc, ys, yc, xs) = (x * cos, y * sin, y * cos, x * sin);
+        let (xc, ys, yc, xs) = (px * cos, py * sin, py * cos, px * sin);
         self.forward_1x.0 += w * (xc + ys);
         self.forward_1x.1 += w * (yc - xs);
         self.backward_1x.0 += w * (xc - ys);
@@ -290,11 +323,21 @@ impl ContactMeter {
                 step.period_start + step.t_start,
                 step.period_start + step.t_end,
             );
-            let len = list.len();
-            match list.last_mut() {
-                Some(last) if !entered && last.1 == a => last.1 = b,
-                _ if len < MAX_KEPT_INTERVALS => list.push((a, b)),
-                _ => {}
+            // A step that did not enter contact continues the interval before it (in contact
+            // across a period boundary too, whose time is recomputed there), if that one is
+            // kept; one that entered starts a new one while there is room.
+            if !entered && !list.is_empty() {
+                if self.keeping
+                    && let Some(last) = list.last_mut()
+                {
+                    last.1 = b;
+                }
+            } else if list.len() < MAX_KEPT_INTERVALS {
+                list.push((a, b));
+                self.keeping = true;
+            } else {
+                self.keeping = false;
+                self.dropped += 1;
             }
         }
     }

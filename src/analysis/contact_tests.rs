@@ -164,7 +164,7 @@ fn the_friction_energy_closes_the_energy_balance() {
 /// starts in contact).
 #[test]
 fn the_kept_intervals_add_up_to_the_contact_time() {
-    for omega in [4.5, 5.5] {
+    for omega in [2.5, 3.6, 4.5, 5.5] {
         let params = Params::PAPER.with_omega(omega);
         let mut sim = settled(&params, 300);
         let mut meter = ContactMeter::new(&params).keeping_intervals();
@@ -206,4 +206,58 @@ fn a_deep_start_at_low_speed_ends_in_backward_full_annular_rub() {
     assert!(stats.whirl_revolutions_per_period < -1.0, "{stats:?}");
     assert!(stats.friction_energy < 0.0, "{stats:?}");
     assert!(stats.max_penetration > 10.0, "{stats:?}");
+}
+
+/// The whole orbit's directivity of a tiny orbit far from the stator's centre equals a dense
+/// resampling's ⟨Im(w̄ ż)⟩ / √(⟨|w|²⟩⟨|ż|²⟩) (w = z − z̄): it is measured about the orbit, not
+/// rounded away from afar. A rotor that does not move has no direction at all.
+#[test]
+fn a_tiny_orbit_keeps_its_directivity_and_a_still_rotor_has_none() {
+    let m = 4_000;
+    for u in [1e-6, 1e-3] {
+        let params = Params {
+            u,
+            ..Params::PAPER.with_omega(3.6)
+        };
+        let sim = settled(&params, 300);
+        let stats = contact_over(&mut sim.clone(), 4, &CancelToken::new()).unwrap();
+        let samples = dense_samples(&mut sim.clone(), 4, m);
+        let s = &samples[1..];
+        let n = s.len() as f64;
+        let (cx, cy) = (
+            s.iter().map(|p| p[0]).sum::<f64>() / n,
+            s.iter().map(|p| p[1]).sum::<f64>() / n,
+        );
+        let mean = |f: &dyn Fn(&State) -> f64| s.iter().map(f).sum::<f64>() / n;
+        let momentum = mean(&|p| (p[0] - cx) * p[3] - (p[1] - cy) * p[2]);
+        let spread = mean(&|p| (p[0] - cx).powi(2) + (p[1] - cy).powi(2));
+        let speed = mean(&|p| p[2] * p[2] + p[3] * p[3]);
+        let dense = momentum / (spread * speed).sqrt();
+        let d = stats.orbit_directivity.unwrap();
+        assert!((d - dense).abs() < 2e-3, "u = {u}: {d} against {dense}");
+    }
+    let still = Params {
+        u: 0.0,
+        ..Params::PAPER.with_omega(3.6)
+    };
+    let mut sim = settled(&still, 300);
+    let stats = contact_over(&mut sim, 3, &CancelToken::new()).unwrap();
+    // Its transient's last trace (1e-10 after 300 periods) has no sense: no 1× direction, and
+    // no ±1 from rounding either.
+    assert_eq!(stats.directivity_1x, None, "{stats:?}");
+    assert!(
+        stats.orbit_directivity.is_none_or(|d| d.abs() < 1e-3),
+        "{stats:?}"
+    );
+    assert_eq!(stats.whirl, Whirl::Mixed);
+}
+
+/// A window of whole periods counts them exactly (not the sum of its steps' rounding).
+#[test]
+fn the_window_is_a_whole_number_of_periods() {
+    let params = Params::PAPER.with_omega(3.6);
+    let mut sim = settled(&params, 100);
+    let stats = contact_over(&mut sim, 24, &CancelToken::new()).unwrap();
+    assert_eq!(stats.periods, 24.0);
+    assert_eq!(stats.impacts_per_period, stats.impacts as f64 / 24.0);
 }

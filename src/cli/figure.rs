@@ -43,7 +43,7 @@ pub struct FigureArgs {
     pub branch: Branch,
     /// Rotation speed, as for `orbit`: the ω of the analysis figures (phase, spectrum, pq, msd,
     /// orbit-xy, floquet) and of the bifurcation diagram's cursor (default: the preset's
-    /// model.omega). Refused for k-omega and paper, which draw no single ω.
+    /// model.omega). Refused for k-omega, cascade and paper, which draw no single ω.
     #[arg(long, allow_hyphen_values = true)]
     pub omega: Option<f64>,
     /// For paper: the format of the four files.
@@ -159,6 +159,11 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             FigureName::Paper => {
                 return Err(usage(
                     "--omega: figure paper draws ω = 3.6, 4.5 and 5.5 (use figure phase, spectrum, pq or msd --omega W for another ω)",
+                ));
+            }
+            FigureName::Cascade => {
+                return Err(usage(
+                    "--omega: figure cascade draws the full spectrum over the sweep range, at no single ω (set sweep.from and sweep.to)",
                 ));
             }
             _ => {}

@@ -85,7 +85,11 @@ pub(super) fn orbit(args: &OrbitArgs, preset: &Preset) -> CliResult {
                 transient,
                 &rows,
                 m,
-                (&meter.finish(), meter.intervals()),
+                (
+                    &meter.finish(),
+                    meter.intervals(),
+                    meter.intervals_dropped(),
+                ),
             ))?;
         }
     }

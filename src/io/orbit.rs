@@ -26,7 +26,8 @@ pub fn orbit_csv_row(out: &mut String, t: f64, s: &State) {
 /// `samples_per_period`-th sample (the stroboscopic points), the contact keys of the sampled
 /// periods ([`super::contact::add_contact_keys`]: `contact_fraction`, `impacts_per_period`,
 /// `max_penetration`, `peak_force`, `friction_energy`, `regime`, `whirl`, …) and
-/// `contact_intervals`, the [start, end] times of each contact.
+/// `contact_intervals`, the [start, end] times of each contact (the first 10 000;
+/// `contact_intervals_dropped` says how many more there were).
 pub fn orbit_json(
     computed: &Preset,
     branch: &str,
@@ -34,7 +35,7 @@ pub fn orbit_json(
     transient_periods: usize,
     rows: &[(f64, State, Polar)],
     samples_per_period: usize,
-    contact: (&ContactStats, &[(f64, f64)]),
+    contact: (&ContactStats, &[(f64, f64)], u64),
 ) -> serde_json::Value {
     let m = samples_per_period;
     let col = |f: &dyn Fn(&(f64, State, Polar)) -> f64| rows.iter().map(f).collect::<Vec<_>>();
@@ -53,6 +54,7 @@ pub fn orbit_json(
             points: rows.iter().skip(m - 1).step_by(m).map(|r| (r.2.r, r.2.rdot)).collect()
         }.classify(DEFAULT_TOLERANCE).to_string(),
         "contact_intervals": contact.1,
+        "contact_intervals_dropped": contact.2,
     });
     super::contact::add_contact_keys(&mut doc, contact.0);
     doc

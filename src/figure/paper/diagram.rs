@@ -28,13 +28,15 @@ pub struct DiagramOverlay<'a> {
 /// How much of the r range each rub strip takes under the diagram.
 const BAND_FRACTION: f64 = 0.035;
 
-/// The colour of a rub regime's strip.
+/// The colour of a rub regime's strip: none of the sweeps' (blue up, orange down), so a strip
+/// is not read as data.
 fn regime_colour(regime: RubRegime) -> Rgb {
     match regime {
-        RubRegime::NoContact => GREEN,
-        RubRegime::PartialRub => ORANGE,
+        // Okabe–Ito's reddish purple.
+        RubRegime::NoContact => Rgb(204, 121, 167),
+        RubRegime::PartialRub => GREEN,
         RubRegime::FullAnnularRub => VERMILION,
-        RubRegime::RestingContact => BLUE,
+        RubRegime::RestingContact => GREY,
     }
 }
 

@@ -494,12 +494,13 @@ fn rub_words(c: &ContactStats) -> String {
     format!("{} · {whirl}", c.regime.words())
 }
 
-/// The contact at the cursor in short: the share of time in contact, impacts a revolution of
-/// the shaft (where the rotor leaves the stator), the deepest penetration and the peak force.
+/// The contact at the cursor in short: the share of time in contact, impacts a forcing period
+/// (a revolution of the shaft; where the rotor leaves the stator), the deepest penetration and
+/// the peak force.
 fn contact_fields(c: &ContactStats) -> Vec<String> {
     let mut fields = vec![format!("contact {:.1}%", 100.0 * c.contact_fraction)];
     if c.impacts > 0 {
-        fields.push(format!("{:.2} impacts/rev", c.impacts_per_period));
+        fields.push(format!("{:.2} impacts/period", c.impacts_per_period));
     }
     fields.push(format!("r−1 ≤ {}", three_digits(c.max_penetration)));
     fields.push(format!("f_r ≤ {}", three_digits(c.peak_force)));

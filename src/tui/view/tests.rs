@@ -407,7 +407,7 @@ fn params_name_the_rub_regime_and_flag_a_backward_whirl() {
             "{t}"
         );
         assert!(
-            t.contains("contact 7.8% · 1.00 impacts/rev · r−1 ≤ 0.0446"),
+            t.contains("contact 7.8% · 1.00 impacts/period · r−1 ≤ 0.0446"),
             "{t}"
         );
         let orbit = a.session.results.analysis.orbit.as_mut().unwrap();
