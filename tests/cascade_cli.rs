@@ -116,3 +116,28 @@ fn preset_and_set_are_taken_before_and_after_the_subcommand() {
     let a = ["cascade", "--preset", "no-such"];
     failed_in_one_line(&run(&[], &a), &a, 1, "unknown preset `no-such`");
 }
+
+/// `render cascade` and `figure cascade` hold both sweeps' cascades, as the explorer does: an
+/// oversized grid is refused before anything is computed (it once failed after both sweeps, in
+/// the panel, with exit 0), and so is a cascade at rest.
+#[test]
+fn render_and_figure_refuse_an_oversized_or_restful_cascade_up_front() {
+    let big = ["--set", "sweep.steps=10000"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            [&big[..], &["render", "cascade"]].concat(),
+            "sweep.steps must be at most 4892 for a cascade per direction (got 10000)",
+        ),
+        (
+            [&big[..], &["figure", "cascade", "-o", "x.svg"]].concat(),
+            "sweep.steps must be at most 4892 for a cascade per direction (got 10000)",
+        ),
+        (
+            vec!["render", "cascade", "--branch", "rest"],
+            "--branch rest: the cascade follows a continuation branch",
+        ),
+    ];
+    for (a, message) in &cases {
+        failed_in_one_line(&run(QUICK, a), a, 2, message);
+    }
+}

@@ -50,8 +50,10 @@ pub(super) fn cascade(args: &CascadeArgs, preset: &Preset) -> CliResult {
     out.finish()
 }
 
-/// Refuse a cascade of more than [`MAX_CASCADE_CELLS`] amplitudes (its memory bound).
-fn check_size(settings: &SweepSettings, directions: usize, by_flag: bool) -> CliResult {
+/// Refuse a cascade of more than [`MAX_CASCADE_CELLS`] amplitudes (its memory bound): for
+/// `rubscope cascade`, and before `render cascade` and `figure cascade` compute anything (they
+/// hold both sweeps' cascades, as the explorer does).
+pub(super) fn check_size(settings: &SweepSettings, directions: usize, by_flag: bool) -> CliResult {
     let bins = 2 * bins_per_side(&CASCADE_SPECTRUM);
     let most = MAX_CASCADE_CELLS / (bins * directions);
     if settings.steps > most {

@@ -218,6 +218,9 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             ..Needs::default()
         },
     };
+    if name == FigureName::Cascade {
+        super::cascade::check_size(&preset.sweep, 2, false)?;
+    }
     if name == FigureName::Cascade && branch == Branch::Rest {
         return Err(usage(
             "--branch rest: the cascade follows a continuation branch (use up or down)",

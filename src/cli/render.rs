@@ -55,6 +55,17 @@ pub(super) fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
             .validate()
             .map_err(|e| setting_error(&e.into(), &[("model.omega", true)]))?;
     }
+    if panel == crate::tui::Panel::Cascade {
+        super::cascade::check_size(&preset.sweep, 2, false)?;
+        if args.branch == Branch::Rest {
+            return Err(CliError {
+                message:
+                    "--branch rest: the cascade follows a continuation branch (use up or down)"
+                        .into(),
+                code: 2,
+            });
+        }
+    }
     let branch = match args.branch {
         Branch::Up => Some(Direction::Up),
         Branch::Down => Some(Direction::Down),
