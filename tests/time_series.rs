@@ -84,6 +84,12 @@ fn the_shaded_intervals_agree_with_the_samples_and_the_contact_fraction() {
     let share: f64 = ts.contact.iter().map(|(a, b)| b - a).sum::<f64>() / ts.periods;
     let fraction = ts.stats.contact_fraction;
     assert!((share - fraction).abs() < 5e-3, "{share} vs {fraction}");
+    // The title's share is the window's.
+    assert_eq!(ts.window_contact_share(), share);
+    assert!(
+        ts.contact_words()
+            .starts_with(&format!("contact {:.1}%", 100.0 * share))
+    );
 }
 
 #[test]

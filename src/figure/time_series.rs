@@ -143,8 +143,19 @@ impl TimeSeries {
         padded_range(values, 0.05, |v| (v.abs() * 0.1).max(0.05)).unwrap_or((-1.0, 1.0))
     }
 
-    /// "contact 7.8% · partial rub · forward" (a backward whirl in capitals: it is flagged
-    /// wherever it appears).
+    /// The share of the shown window in contact: the clipped intervals' length over the
+    /// window's (the motion's own share over all its recorded periods is `stats`').
+    pub fn window_contact_share(&self) -> f64 {
+        if self.periods <= 0.0 {
+            return 0.0;
+        }
+        let inside: f64 = self.contact.iter().map(|(a, b)| (b - a).max(0.0)).sum();
+        (inside / self.periods).clamp(0.0, 1.0)
+    }
+
+    /// "contact 7.8% · partial rub · forward": the share of the shown periods in contact, and
+    /// the motion's regime and whirl (a backward whirl in capitals: it is flagged wherever it
+    /// appears).
     pub fn contact_words(&self) -> String {
         let c = &self.stats;
         let whirl = match c.whirl {
@@ -153,7 +164,7 @@ impl TimeSeries {
         };
         format!(
             "contact {:.1}% · {} · {whirl}",
-            100.0 * c.contact_fraction,
+            100.0 * self.window_contact_share(),
             c.regime.words()
         )
     }
@@ -262,7 +273,8 @@ pub fn time_figure(ts: &TimeSeries, provenance: &[String]) -> Figure {
         "Time series at ω = {}: the displacements x, y, the radius r and the whirl rate \
          θ̇ = (x ẏ − y ẋ)/r² over the last {} forcing periods T = 2π/ω of the analysis's orbit; \
          the shaded bands are the contact intervals (r > 1) from the integrator's contact events. \
-         Contact statistics over all recorded periods.",
+         The contact share in the title is the shown periods'; the regime and whirl are the \
+         motion's over all its recorded periods.",
         short(ts.omega, 4),
         short(ts.periods, 2)
     );
