@@ -86,11 +86,6 @@ impl RubRegime {
             RubRegime::RestingContact => "R",
         }
     }
-
-    /// A small integer code (atlas fields).
-    pub const fn code(self) -> u8 {
-        self as u8
-    }
 }
 
 /// The sense of the whirl (see the module's definitions).
@@ -122,11 +117,6 @@ impl Whirl {
             Whirl::Backward => 'b',
             Whirl::Mixed => 'm',
         }
-    }
-
-    /// A small integer code (atlas fields).
-    pub const fn code(self) -> u8 {
-        self as u8
     }
 }
 
