@@ -2,6 +2,7 @@
 //! Lyapunov exponents. Pure functions and structs; no terminal code.
 
 pub mod atlas;
+pub mod basins;
 pub mod cascade;
 pub mod contact;
 pub mod continuation;

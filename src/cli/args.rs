@@ -167,6 +167,9 @@ pub enum Command {
     Figure(figure::FigureArgs),
     /// Branches of periodic orbits with Floquet multipliers and located bifurcations.
     Continue(continuation::ContinueArgs),
+    /// Every attractor at ω and its basin on a slice of the section (CSV x,y,attractor), or the
+    /// basin fractions across ω (--omega A:B:N --samples M).
+    Basins(super::basins::BasinsArgs),
 }
 
 #[derive(Debug, Args)]

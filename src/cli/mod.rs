@@ -13,6 +13,7 @@ use rubscope::preset::Preset;
 mod analysis;
 mod args;
 pub mod atlas;
+mod basins;
 mod bench;
 mod cascade;
 pub mod continuation;
@@ -61,6 +62,7 @@ fn command_name(command: &Command) -> &'static str {
         },
         Command::Figure(_) => "figure",
         Command::Continue(_) => "continue",
+        Command::Basins(_) => "basins",
     }
 }
 
@@ -119,6 +121,7 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
         Command::Lyapunov(a) => analysis::lyapunov(a, &load(&a.preset)?),
         Command::Bench(a) => bench::run(a, &load(&a.preset)?),
         Command::Continue(a) => continuation::run(a, &load(&a.preset)?),
+        Command::Basins(a) => basins::basins(a, &load(&a.preset)?),
         Command::Atlas(a) => {
             let (what, preset) = match &a.action {
                 None => return atlas::run(a, &top.then(&a.preset)),

@@ -20,6 +20,7 @@
 //! merge); [`record`] is the preset record every JSON output carries.
 
 pub mod atlas;
+pub mod basins;
 pub mod cascade;
 pub mod contact;
 pub mod family;

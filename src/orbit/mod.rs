@@ -20,6 +20,7 @@
 //! Every integration takes a [`CancelToken`](crate::simulate::CancelToken) and every loop has a
 //! budget ([`OrbitSettings`]), so nothing runs unbounded. No terminal code.
 
+mod confirm;
 pub mod continuation;
 mod seeds;
 pub mod shoot;
@@ -28,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::integrate::IntegrationError;
 
+pub use confirm::confirm_orbit;
 pub use continuation::{
     Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, ContinuationSettings, Family,
     continue_branch, run_family,

@@ -1,0 +1,189 @@
+//! Basin fractions across ω (Attractors.jl's global continuation, by sampling): at each ω of a
+//! grid, M seeded starts drawn uniformly over a slice's window are mapped, their attractors
+//! described, and the attractors of consecutive ω matched into one numbering.
+//!
+//! The samples of ω index w come from a generator seeded with (seed, w), so every ω is
+//! reproducible by itself and the ω are mapped in parallel. Before the samples, the mapper runs
+//! from `extra` starts (the states the up and down sweeps settled on at that ω): they put the
+//! attractors the sweeps follow in the table even where their basin is small, and say which
+//! attractor each sweep is on. They do not count in the fractions (f_a = samples on a / M).
+//!
+//! **Matching across ω.** Attractor a at ω_w and b at ω_{w−1} are the same when the
+//! Hausdorff distance of their section points, relative to 1 + their magnitude, is below
+//! [`MATCH_ACROSS`]; pairs are taken greedily from the closest, each attractor at most once.
+//! A period doubling continues its attractor (period 1 and period 2 points are close); labels
+//! (diverged, unresolved) continue their own kind. An attractor that matches nothing gets the
+//! next free id.
+
+use rand::{RngExt, SeedableRng, rngs::StdRng};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::assemble::{Attractor, describe};
+use super::attractor::hausdorff;
+use super::mapper::{BasinSettings, Mapper};
+use super::slice::Slice;
+use crate::model::{Params, State};
+use crate::simulate::{CancelToken, IntegratorSettings, SimError};
+
+/// The largest relative Hausdorff distance between an attractor and its continuation at the
+/// next ω.
+pub const MATCH_ACROSS: f64 = 0.15;
+
+/// The largest number of samples per ω.
+pub const MAX_SAMPLES: usize = 100_000;
+
+/// Fractions across ω: the rotor, the mapper, the window sampled and the ω grid.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FractionProblem {
+    pub params: Params,
+    pub integrator: IntegratorSettings,
+    pub settings: BasinSettings,
+    /// The window the samples are drawn from (its counts are not used).
+    pub slice: Slice,
+    pub omegas: Vec<f64>,
+    pub samples: usize,
+    pub seed: u64,
+}
+
+/// The attractors at one ω.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FractionsAt {
+    pub omega: f64,
+    /// Its attractors (ids across ω after [`match_across`]), fraction of the samples each.
+    pub attractors: Vec<Attractor>,
+    /// For each extra start, (its name, the id of the attractor it went to).
+    pub followed: Vec<(String, u32)>,
+}
+
+impl FractionProblem {
+    /// Sample `s` of ω index `w`.
+    pub fn sample(&self, w: usize, rng: &mut StdRng) -> State {
+        let (x, y) = (&self.slice.x, &self.slice.y);
+        let _ = w;
+        self.slice.state_at(
+            x.from + (x.to - x.from) * rng.random::<f64>(),
+            y.from + (y.to - y.from) * rng.random::<f64>(),
+        )
+    }
+
+    /// The attractors at ω index `w`, after the `extra` starts (named), numbered as found.
+    pub fn at(
+        &self,
+        w: usize,
+        extra: &[(String, State)],
+        cancel: &CancelToken,
+    ) -> Result<FractionsAt, SimError> {
+        let params = self.params.with_omega(self.omegas[w]);
+        let mut mapper = Mapper::new(&params, &self.integrator, &self.settings);
+        let mut followed = Vec::with_capacity(extra.len());
+        for (name, z) in extra {
+            let o = mapper.map(z, cancel)?;
+            followed.push((name.clone(), o.attractor as u32));
+        }
+        let mut rng =
+            StdRng::seed_from_u64(self.seed ^ (w as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let mut counts = Vec::new();
+        for _ in 0..self.samples {
+            let z = self.sample(w, &mut rng);
+            let a = mapper.map(&z, cancel)?.attractor;
+            if counts.len() <= a {
+                counts.resize(a + 1, 0usize);
+            }
+            counts[a] += 1;
+        }
+        let table = mapper.found();
+        counts.resize(table.len(), 0);
+        let mut attractors = Vec::with_capacity(table.len());
+        for (id, found) in table.iter().enumerate() {
+            let mut a = describe(&params, &self.integrator, found, id as u32, cancel)?;
+            a.fraction = counts[id] as f64 / self.samples.max(1) as f64;
+            attractors.push(a);
+        }
+        Ok(FractionsAt {
+            omega: self.omegas[w],
+            attractors,
+            followed,
+        })
+    }
+
+    /// Every ω (in parallel on `threads`, 0: all cores), `extra(w)` giving each ω's extra
+    /// starts, matched across ω. `progress(done)` after each ω.
+    pub fn run(
+        &self,
+        extra: &(dyn Fn(usize) -> Vec<(String, State)> + Sync),
+        threads: usize,
+        cancel: &CancelToken,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<FractionsAt>, SimError> {
+        let threads = if threads == 0 {
+            crate::analysis::parallel::default_threads()
+        } else {
+            threads
+        };
+        let pool = crate::analysis::parallel::pool(threads)
+            .map_err(|e| SimError::Internal(format!("cannot start the basin threads: {e}")))?;
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let mut all = pool.install(|| {
+            (0..self.omegas.len())
+                .into_par_iter()
+                .with_max_len(1)
+                .map(|w| {
+                    let r = self.at(w, &extra(w), cancel);
+                    progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                    r
+                })
+                .collect::<Result<Vec<_>, _>>()
+        })?;
+        match_across(&mut all);
+        Ok(all)
+    }
+}
+
+/// Renumber the attractors of consecutive ω so that an attractor keeps its id along ω (the
+/// rules of the module documentation). The attractors at each ω are left sorted by id.
+pub fn match_across(list: &mut [FractionsAt]) {
+    let mut next = 0u32;
+    let mut previous: Vec<Attractor> = Vec::new();
+    for at in list.iter_mut() {
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (c, a) in at.attractors.iter().enumerate() {
+            for (p, b) in previous.iter().enumerate() {
+                let d = if a.kind.has_points() && b.kind.has_points() {
+                    hausdorff(&a.points, &b.points)
+                } else if a.kind == b.kind {
+                    0.0
+                } else {
+                    f64::INFINITY
+                };
+                if d < MATCH_ACROSS {
+                    pairs.push((d, c, p));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut ids: Vec<Option<u32>> = vec![None; at.attractors.len()];
+        let mut taken = vec![false; previous.len()];
+        for (_, c, p) in pairs {
+            if ids[c].is_none() && !taken[p] {
+                ids[c] = Some(previous[p].id);
+                taken[p] = true;
+            }
+        }
+        let local: Vec<u32> = at.attractors.iter().map(|a| a.id).collect();
+        for (a, id) in at.attractors.iter_mut().zip(ids) {
+            a.id = id.unwrap_or_else(|| {
+                next += 1;
+                next - 1
+            });
+            next = next.max(a.id + 1);
+        }
+        for f in &mut at.followed {
+            if let Some(c) = local.iter().position(|&l| l == f.1) {
+                f.1 = at.attractors[c].id;
+            }
+        }
+        at.attractors.sort_by_key(|a| a.id);
+        previous = at.attractors.clone();
+    }
+}

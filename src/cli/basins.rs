@@ -1,0 +1,239 @@
+//! `rubscope basins`: every attractor at ω and its basin on a slice of the stroboscopic section
+//! (`--omega W`), or the basin fractions across ω by sampling (`--omega A:B:N --samples M`)
+//! ([`rubscope::analysis::basins`], written by [`rubscope::io::basins`]).
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use clap::Args;
+use rubscope::analysis::basins::fractions::{FractionProblem, MAX_SAMPLES};
+use rubscope::analysis::basins::{
+    BasinMap, BasinProblem, BasinRow, BasinSettings, Slice, SliceAxis, assemble,
+};
+use rubscope::analysis::sweep::{Direction, Sweep, SweepStep};
+use rubscope::preset::Preset;
+use rubscope::simulate::CancelToken;
+
+use super::{CliResult, Format, Output, OutputArgs, PresetArgs, Progress, usage};
+
+/// The largest ω grid of a fractions run.
+pub const MAX_FRACTION_OMEGAS: usize = 10_000;
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct BasinsArgs {
+    #[command(flatten)]
+    pub preset: PresetArgs,
+    /// The rotation speed: W for a basin map, or A:B:N for the basin fractions at N speeds from
+    /// A to B (with --samples).
+    #[arg(long, allow_hyphen_values = true, value_name = "W|A:B:N")]
+    pub omega: String,
+    /// The slice's first axis, COORD=FROM:TO:COUNT (COORD: x, y, xdot, ydot).
+    #[arg(long, allow_hyphen_values = true, default_value = "x=-1.3:1.3:101")]
+    pub x: String,
+    /// The slice's second axis.
+    #[arg(long, allow_hyphen_values = true, default_value = "y=-1.3:1.3:101")]
+    pub y: String,
+    /// The other coordinates of every start, COORD=VALUE,… (default 0).
+    #[arg(long, allow_hyphen_values = true, default_value = "xdot=0,ydot=0")]
+    pub at: String,
+    /// Starts per ω of a fractions run, drawn uniformly over the window of --x and --y.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// The seed of the samples.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+/// What `--omega` asks for.
+enum OmegaSpec {
+    One(f64),
+    Grid(f64, f64, usize),
+}
+
+fn parse_omega(spec: &str, preset: &Preset) -> CliResult<OmegaSpec> {
+    let number = |s: &str| -> CliResult<f64> {
+        let v = s
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| usage(format!("--omega: `{}` is not a finite number", s.trim())))?;
+        preset
+            .model
+            .with_omega(v)
+            .validate()
+            .map_err(|e| usage(format!("--omega: {e}")))?;
+        Ok(v)
+    };
+    let parts: Vec<&str> = spec.split(':').collect();
+    match parts[..] {
+        [w] => Ok(OmegaSpec::One(number(w)?)),
+        [a, b, n] => {
+            let (a, b) = (number(a)?, number(b)?);
+            let n = n
+                .trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|n| (2..=MAX_FRACTION_OMEGAS).contains(n))
+                .ok_or_else(|| usage(format!("--omega A:B:N: N must be a whole number in 2..={MAX_FRACTION_OMEGAS} (got `{}`)", n.trim())))?;
+            if a >= b {
+                return Err(usage(format!(
+                    "--omega A:B:N: A must be below B (got {a}:{b})"
+                )));
+            }
+            Ok(OmegaSpec::Grid(a, b, n))
+        }
+        _ => Err(usage(format!(
+            "--omega must be W or A:B:N, e.g. 3.35 or 2:6.5:91 (got `{spec}`)"
+        ))),
+    }
+}
+
+/// The slice of `--x --y --at`.
+pub fn parse_slice(x: &str, y: &str, at: &str) -> CliResult<Slice> {
+    let slice = Slice {
+        x: SliceAxis::parse("--x", x).map_err(usage)?,
+        y: SliceAxis::parse("--y", y).map_err(usage)?,
+        at: Slice::parse_at(at).map_err(usage)?,
+    };
+    slice.validate().map_err(usage)?;
+    Ok(slice)
+}
+
+pub(super) fn basins(args: &BasinsArgs, preset: &Preset) -> CliResult {
+    let slice = parse_slice(&args.x, &args.y, &args.at)?;
+    if args.threads > super::atlas::MAX_THREADS {
+        return Err(usage(format!(
+            "--threads must be at most {}",
+            super::atlas::MAX_THREADS
+        )));
+    }
+    match (parse_omega(&args.omega, preset)?, args.samples) {
+        (OmegaSpec::One(w), None) => {
+            let problem = BasinProblem {
+                params: preset.model.with_omega(w),
+                integrator: preset.integrator,
+                settings: BasinSettings::default(),
+                slice,
+            };
+            let mut out = Output::open(&args.out)?;
+            let map = compute_map(&problem, args.threads)?;
+            match args.out.format {
+                Format::Csv => out.write_str(&rubscope::io::basins::basins_csv(&map))?,
+                Format::Json => out.write_json(&rubscope::io::basins::basins_json(
+                    &map,
+                    &rubscope::io::computed_preset(preset, &problem.params),
+                ))?,
+            }
+            out.finish()
+        }
+        (OmegaSpec::One(_), Some(_)) => Err(usage(
+            "--samples needs --omega A:B:N (the fractions across ω); at one ω the basin map counts every cell",
+        )),
+        (OmegaSpec::Grid(..), None) => Err(usage(
+            "--omega A:B:N needs --samples M (the starts per ω), e.g. --samples 200",
+        )),
+        (OmegaSpec::Grid(a, b, n), Some(m)) => {
+            if !(1..=MAX_SAMPLES).contains(&m) {
+                return Err(usage(format!(
+                    "--samples must be in 1..={MAX_SAMPLES} (got {m})"
+                )));
+            }
+            let omegas: Vec<f64> = (0..n)
+                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                .collect();
+            let problem = FractionProblem {
+                params: preset.model,
+                integrator: preset.integrator,
+                settings: BasinSettings::default(),
+                slice,
+                omegas,
+                samples: m,
+                seed: args.seed,
+            };
+            let mut out = Output::open(&args.out)?;
+            let all = compute_fractions(&problem, preset, (a, b, n), args.threads)?;
+            match args.out.format {
+                Format::Csv => out.write_str(&rubscope::io::basins::fractions_csv(&all))?,
+                Format::Json => out.write_json(&rubscope::io::basins::fractions_json(
+                    &problem, &all, preset,
+                ))?,
+            }
+            out.finish()
+        }
+    }
+}
+
+/// The whole map on `threads` threads, with progress.
+pub fn compute_map(problem: &BasinProblem, threads: usize) -> CliResult<BasinMap> {
+    let cancel = CancelToken::new();
+    let progress = Progress::new();
+    progress.update(|| "basins: probing the slice".to_string());
+    let seeds = problem.seeds(&cancel)?;
+    let total = problem.slice.y.count;
+    let rows: Mutex<Vec<BasinRow>> = Mutex::new(Vec::with_capacity(total));
+    let done = AtomicUsize::new(0);
+    let all: Vec<usize> = (0..total).collect();
+    problem.run_rows(&all, &seeds, threads, &cancel, &|row| {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Ok(mut r) = rows.lock() {
+            r.push(row);
+        }
+        progress.update(|| format!("basins: row {n}/{total}"));
+    })?;
+    progress.update(|| "basins: describing the attractors".to_string());
+    let rows = rows.into_inner().unwrap_or_default();
+    let refs: Vec<&BasinRow> = rows.iter().collect();
+    let map = assemble(problem, &refs, &cancel)?;
+    progress.done();
+    Ok(map)
+}
+
+/// The sweeps' states at each ω of the grid (up and down), then the fractions, with progress.
+fn compute_fractions(
+    problem: &FractionProblem,
+    preset: &Preset,
+    (from, to, steps): (f64, f64, usize),
+    threads: usize,
+) -> CliResult<Vec<rubscope::analysis::basins::fractions::FractionsAt>> {
+    let sweep = Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: super::sweep::grid_settings((Some(from), Some(to), Some(steps)), preset)?,
+    };
+    let progress = Progress::new();
+    let cancel = CancelToken::new();
+    let collected: Mutex<Vec<SweepStep>> = Mutex::new(Vec::new());
+    progress.update(|| "basins: the up and down sweeps".to_string());
+    for r in sweep.run_concurrently(&[Direction::Up, Direction::Down], &cancel, &|s| {
+        if let Ok(mut c) = collected.lock() {
+            c.push(s);
+        }
+    }) {
+        r?;
+    }
+    let steps = collected.into_inner().unwrap_or_default();
+    let extra = |w: usize| -> Vec<(String, rubscope::model::State)> {
+        let mut v: Vec<(String, rubscope::model::State)> = steps
+            .iter()
+            .filter(|s| s.index == w)
+            .map(|s| (s.direction.to_string(), s.end))
+            .collect();
+        v.sort_by(|a, b| b.0.cmp(&a.0));
+        v
+    };
+    let done = AtomicUsize::new(0);
+    let total = problem.omegas.len();
+    let all = problem.run(&extra, threads, &cancel, &|_| {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress.update(|| format!("basins: ω {n}/{total}"));
+    })?;
+    progress.done();
+    Ok(all)
+}

@@ -1,0 +1,68 @@
+//! A class confirmed by shooting: where a transient ends without repeating, Newton on P^k from
+//! its last state tells a slowly converging periodic orbit from an aperiodic motion.
+//!
+//! Near |μ| = 1 a finite transient cannot tell a period from a slowly decaying one: a period-2
+//! orbit with a multiplier −0.988 leaves an alternation that decays by 1.2 % a period, so the
+//! record repeats best with period 4. From the record z_0 … z_n the candidate period is the k ≤
+//! `max_period` with the smallest cycle residual ρ_k = max_{n−k<m≤n} |z_m − z_{m−k}|∞, taken
+//! only where ρ_k ≤ 0.05·(the record's extent): a chaotic record has ρ_k of its own size. Newton
+//! on P^d is tried from z_n for the divisors d of k in increasing order; the first orbit that is
+//! stable (every |μ| < 1) and near the record (z_n within max(0.01·extent, 10 ρ_k) of one of its
+//! points) is the answer: the least period the motion converges to, with its multipliers.
+
+use super::shoot::newton::max_norm_diff;
+use super::{FixedPoint, OrbitError, OrbitSettings, newton_fixed_point};
+use crate::model::{Params, State};
+use crate::simulate::{CancelToken, SimError};
+
+/// The periodic orbit the record `record` (consecutive stroboscopic points) converges to, by
+/// shooting (the rules of the module documentation); `None` when there is none. Only
+/// cancellation is an error.
+pub fn confirm_orbit(
+    params: &Params,
+    record: &[State],
+    max_period: usize,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<Option<FixedPoint>, SimError> {
+    let Some(&z) = record.last() else {
+        return Ok(None);
+    };
+    let n = record.len() - 1;
+    let extent = (0..4)
+        .map(|d| {
+            let v = record.iter().map(|p| p[d]);
+            v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    let residual = |k: usize| {
+        (n + 1 - k..=n)
+            .map(|m| max_norm_diff(&record[m], &record[m - k]))
+            .fold(0.0, f64::max)
+    };
+    let Some((k, rho)) = (1..=max_period.min(super::MAX_ORBIT_PERIOD))
+        .take_while(|&k| n >= 2 * k)
+        .map(|k| (k, residual(k)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+    else {
+        return Ok(None);
+    };
+    if rho > 0.05 * extent {
+        return Ok(None);
+    }
+    let near = (0.01 * extent).max(10.0 * rho)
+        + 1e-9 * (1.0 + z.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    for d in (1..=k).filter(|d| k % d == 0) {
+        match newton_fixed_point(params, &z, d, settings, cancel) {
+            Ok(fp) => {
+                let close = fp.points.iter().any(|p| max_norm_diff(p, &z) <= near);
+                if fp.stable() && close {
+                    return Ok(Some(fp));
+                }
+            }
+            Err(OrbitError::Cancelled) => return Err(SimError::Cancelled),
+            Err(_) => {}
+        }
+    }
+    Ok(None)
+}
