@@ -50,12 +50,29 @@ pub fn confirm_orbit(
     if rho > 0.05 * extent {
         return Ok(None);
     }
-    let near = (0.01 * extent).max(10.0 * rho)
-        + 1e-9 * (1.0 + z.iter().fold(0.0f64, |m, v| m.max(v.abs())));
-    for d in (1..=k).filter(|d| k % d == 0) {
-        match newton_fixed_point(params, &z, d, settings, cancel) {
+    let near = (0.01 * extent).max(10.0 * rho);
+    least_period_orbit(params, &z, k, near, settings, cancel)
+}
+
+/// The stable periodic orbit of least period d | k near z: Newton on P^d from z for the divisors
+/// d of k in increasing order, the first converged orbit that is stable and has a point within
+/// `near` + 1e-9·(1 + |z|∞) of z. A motion converging with a multiplier near −1 repeats with
+/// period 2k before it does with k (|z_n − z_{n−2}| shrinks by 1 − μ², |z_n − z_{n−1}| by
+/// (1 − μ)|μ|): the counted period is then a multiple of the orbit's. Only cancellation is an
+/// error.
+pub fn least_period_orbit(
+    params: &Params,
+    z: &State,
+    k: usize,
+    near: f64,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<Option<FixedPoint>, SimError> {
+    let near = near + 1e-9 * (1.0 + z.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    for d in (1..=k.min(super::MAX_ORBIT_PERIOD)).filter(|&d| k.is_multiple_of(d)) {
+        match newton_fixed_point(params, z, d, settings, cancel) {
             Ok(fp) => {
-                let close = fp.points.iter().any(|p| max_norm_diff(p, &z) <= near);
+                let close = fp.points.iter().any(|p| max_norm_diff(p, z) <= near);
                 if fp.stable() && close {
                     return Ok(Some(fp));
                 }

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::integrate::IntegrationError;
 
-pub use confirm::confirm_orbit;
+pub use confirm::{confirm_orbit, least_period_orbit};
 pub use continuation::{
     Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, ContinuationSettings, Family,
     continue_branch, run_family,

@@ -14,7 +14,9 @@
 //!    this mapper passed through on its way to its attractor, edges `basin_box` in x, y and
 //!    `basin_box`·ω in ẋ, ẏ) of one attractor for `basin_hits` periods in a row;
 //! 4. **a new periodic attractor**: |z_n − z_{n−k}| and |z_{n−k} − z_{n−2k}| both at most
-//!    `settle_tol`·(1 + |z_n|∞) for some k ≤ `max_period` (the least such k is its period);
+//!    `settle_tol`·(1 + |z_n|∞) for some k ≤ `max_period`, its least period and points then
+//!    found by Newton on P^d for the divisors d of k ([`least_period_orbit`]: a multiplier near
+//!    −1 makes the motion repeat with 2k first);
 //! 5. **a record of the motion**, every `record` periods from `aperiodic_after` on: the last
 //!    `record` points, stationary when ≥ 90 % of the second half lies in the box set of the first
 //!    half. A stationary record is first offered to shooting ([`crate::orbit::confirm_orbit`]:
@@ -32,7 +34,7 @@ use std::collections::{HashMap, HashSet};
 
 use super::attractor::{AttractorKind, Found, KEPT_POINTS, distance, magnitude, nearest};
 use crate::model::{Params, State};
-use crate::orbit::{OrbitSettings, confirm_orbit};
+use crate::orbit::{OrbitSettings, confirm_orbit, least_period_orbit};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError, Simulation};
 
 /// The mapper's budgets and tolerances (see the module documentation).
@@ -70,6 +72,11 @@ impl Default for BasinSettings {
     }
 }
 
+/// The boxes per coordinate over an aperiodic set's extent: coarse enough that a few hundred
+/// points of a chaotic set cover it (the second half of a 600-point record then lies ≥ 90 % in
+/// the first half's widened boxes), fine enough to keep coexisting sets apart.
+const BOXES_PER_EXTENT: f64 = 12.0;
+
 /// Boxes of edge `edge[d]` in coordinate d, keyed by ⌊z_d / edge_d⌋.
 #[derive(Clone, Debug)]
 struct Boxes {
@@ -93,7 +100,7 @@ struct BoxSet {
 }
 
 impl BoxSet {
-    /// The box set of `points` with edges of 1/24 of their extent in each coordinate (at least
+    /// The box set of `points` with edges of 1/[`BOXES_PER_EXTENT`] of their extent in each coordinate (at least
     /// 1e-9·(1 + |z|∞)).
     fn of(points: &[State]) -> BoxSet {
         let scale = points.iter().map(magnitude).fold(0.0, f64::max);
@@ -101,7 +108,7 @@ impl BoxSet {
             let v = points.iter().map(|p| p[d]);
             let extent =
                 v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min);
-            (extent / 24.0).max(1e-9 * (1.0 + scale))
+            (extent / BOXES_PER_EXTENT).max(1e-9 * (1.0 + scale))
         });
         let boxes = Boxes { edge };
         let own: HashSet<[i64; 4]> = points.iter().map(|p| boxes.key(p)).collect();
@@ -280,7 +287,7 @@ impl Mapper {
                 return Ok(Decided::Known(a));
             }
             if let Some(found) = self.repeats(trajectory) {
-                return Ok(Decided::New(found, None));
+                return Ok(Decided::New(self.least_period(found, cancel)?, None));
             }
             if n == next_record {
                 next_record += s.record;
@@ -378,6 +385,25 @@ impl Mapper {
             shooting_mu: None,
             why: None,
         })
+    }
+
+    /// A counted period-k orbit reduced to its least period by Newton
+    /// ([`least_period_orbit`]; the counted points where Newton finds no stable orbit near).
+    fn least_period(&self, found: Found, cancel: &CancelToken) -> Result<Found, SimError> {
+        let (Some(k), Some(z)) = (found.period, found.points.last()) else {
+            return Ok(found);
+        };
+        let near = self.settings.match_tol * (1.0 + magnitude(z));
+        Ok(
+            match least_period_orbit(&self.params, z, k, near, &self.orbit, cancel)? {
+                Some(fp) => Found {
+                    period: Some(fp.period),
+                    points: fp.points,
+                    ..found
+                },
+                None => found,
+            },
+        )
     }
 
     /// Rule 5: a stationary record is a periodic orbit by shooting, or an aperiodic set.
