@@ -23,6 +23,9 @@ use super::assemble::{Attractor, describe};
 use super::attractor::hausdorff;
 use super::mapper::{BasinSettings, Mapper};
 use super::slice::Slice;
+use std::sync::Mutex;
+
+use crate::analysis::sweep::{Direction, Sweep, SweepStep};
 use crate::model::{Params, State};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError};
 
@@ -138,6 +141,35 @@ impl FractionProblem {
         match_across(&mut all);
         Ok(all)
     }
+}
+
+/// The states the up and the down sweep of `sweep` settled on at each ω of its grid (its grid is
+/// the fractions' ω grid), named `up` and `down`: the extra starts of [`FractionProblem::run`].
+/// `on_step` is called as each sweep step finishes.
+pub fn sweep_states(
+    sweep: &Sweep,
+    cancel: &CancelToken,
+    on_step: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<(String, State)>>, SimError> {
+    let collected: Mutex<Vec<SweepStep>> = Mutex::new(Vec::new());
+    for r in sweep.run_concurrently(&Direction::BOTH, cancel, &|s| {
+        if let Ok(mut c) = collected.lock() {
+            c.push(s);
+        }
+        on_step();
+    }) {
+        r?;
+    }
+    let steps = collected.into_inner().unwrap_or_default();
+    let mut per_omega = vec![Vec::new(); sweep.settings.steps];
+    for d in Direction::BOTH {
+        for s in steps.iter().filter(|s| s.direction == d) {
+            if let Some(v) = per_omega.get_mut(s.index) {
+                v.push((d.to_string(), s.end));
+            }
+        }
+    }
+    Ok(per_omega)
 }
 
 /// Renumber the attractors of consecutive ω so that an attractor keeps its id along ω (the
