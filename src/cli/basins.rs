@@ -6,11 +6,13 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::Args;
-use rubscope::analysis::basins::fractions::{FractionProblem, MAX_SAMPLES};
+use rubscope::analysis::basins::fractions::{
+    FractionProblem, FractionsAt, MAX_SAMPLES, sweep_states,
+};
 use rubscope::analysis::basins::{
     BasinMap, BasinProblem, BasinRow, BasinSettings, Slice, SliceAxis, assemble,
 };
-use rubscope::analysis::sweep::{Direction, Sweep, SweepStep};
+use rubscope::analysis::sweep::Sweep;
 use rubscope::preset::Preset;
 use rubscope::simulate::CancelToken;
 
@@ -171,7 +173,7 @@ pub(super) fn basins(args: &BasinsArgs, preset: &Preset) -> CliResult {
 }
 
 /// The whole map on `threads` threads, with progress.
-pub fn compute_map(problem: &BasinProblem, threads: usize) -> CliResult<BasinMap> {
+pub(super) fn compute_map(problem: &BasinProblem, threads: usize) -> CliResult<BasinMap> {
     let cancel = CancelToken::new();
     let progress = Progress::new();
     progress.update(|| "basins: probing the slice".to_string());
@@ -196,12 +198,12 @@ pub fn compute_map(problem: &BasinProblem, threads: usize) -> CliResult<BasinMap
 }
 
 /// The sweeps' states at each ω of the grid (up and down), then the fractions, with progress.
-fn compute_fractions(
+pub(super) fn compute_fractions(
     problem: &FractionProblem,
     preset: &Preset,
     (from, to, steps): (f64, f64, usize),
     threads: usize,
-) -> CliResult<Vec<rubscope::analysis::basins::fractions::FractionsAt>> {
+) -> CliResult<Vec<FractionsAt>> {
     let sweep = Sweep {
         params: preset.model,
         integrator: preset.integrator,
@@ -209,28 +211,14 @@ fn compute_fractions(
     };
     let progress = Progress::new();
     let cancel = CancelToken::new();
-    let collected: Mutex<Vec<SweepStep>> = Mutex::new(Vec::new());
-    progress.update(|| "basins: the up and down sweeps".to_string());
-    for r in sweep.run_concurrently(&[Direction::Up, Direction::Down], &cancel, &|s| {
-        if let Ok(mut c) = collected.lock() {
-            c.push(s);
-        }
-    }) {
-        r?;
-    }
-    let steps = collected.into_inner().unwrap_or_default();
-    let extra = |w: usize| -> Vec<(String, rubscope::model::State)> {
-        let mut v: Vec<(String, rubscope::model::State)> = steps
-            .iter()
-            .filter(|s| s.index == w)
-            .map(|s| (s.direction.to_string(), s.end))
-            .collect();
-        v.sort_by(|a, b| b.0.cmp(&a.0));
-        v
-    };
+    let swept = AtomicUsize::new(0);
+    let states = sweep_states(&sweep, &cancel, &|| {
+        let n = swept.fetch_add(1, Ordering::Relaxed) + 1;
+        progress.update(|| format!("basins: the up and down sweeps, {n}/{}", 2 * steps));
+    })?;
     let done = AtomicUsize::new(0);
     let total = problem.omegas.len();
-    let all = problem.run(&extra, threads, &cancel, &|_| {
+    let all = problem.run(&|w| states[w].clone(), threads, &cancel, &|_| {
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
         progress.update(|| format!("basins: ω {n}/{total}"));
     })?;
