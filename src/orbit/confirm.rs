@@ -7,8 +7,11 @@
 //! `max_period` with the smallest cycle residual ρ_k = max_{n−k<m≤n} |z_m − z_{m−k}|∞, taken
 //! only where ρ_k ≤ 0.05·(the record's extent): a chaotic record has ρ_k of its own size. Newton
 //! on P^d is tried from z_n for the divisors d of k in increasing order; the first orbit that is
-//! stable (every |μ| < 1) and near the record (z_n within max(0.01·extent, 10 ρ_k) of one of its
-//! points) is the answer: the least period the motion converges to, with its multipliers.
+//! stable (every |μ| < 1) and within the record's extent of z_n is the answer — if the record is
+//! coming closer to it (the mean distance of its last quarter below 0.9 × that of its first, or
+//! within 10 ρ_k): the least period the motion converges to, with its multipliers. A slowly
+//! decaying free oscillation may repeat best with a k that is not its period (ζ = 0.001 at
+//! ω = 2.5 turns by ≈ 2.51 rad a period, so ρ_5 is the smallest); the divisors find period 1.
 
 use super::shoot::newton::max_norm_diff;
 use super::{FixedPoint, OrbitError, OrbitSettings, newton_fixed_point};
@@ -50,8 +53,29 @@ pub fn confirm_orbit(
     if rho > 0.05 * extent {
         return Ok(None);
     }
-    let near = (0.01 * extent).max(10.0 * rho);
-    least_period_orbit(params, &z, k, near, settings, cancel)
+    let Some(fp) = least_period_orbit(params, &z, k, extent, settings, cancel)? else {
+        return Ok(None);
+    };
+    // The record must be coming closer to the orbit (an invariant circle or a set around a
+    // stable orbit keeps its distance): the mean distance of its last quarter below 0.9 × that
+    // of its first, or already within the counted repetition.
+    let quarter = (record.len() / 4).max(1);
+    let mean_distance = |part: &[State]| {
+        part.iter()
+            .map(|p| {
+                fp.points
+                    .iter()
+                    .map(|q| max_norm_diff(p, q))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum::<f64>()
+            / part.len() as f64
+    };
+    let (early, late) = (
+        mean_distance(&record[..quarter]),
+        mean_distance(&record[record.len() - quarter..]),
+    );
+    Ok((late < 0.9 * early || late <= 10.0 * rho).then_some(fp))
 }
 
 /// The stable periodic orbit of least period d | k near z: Newton on P^d from z for the divisors

@@ -20,6 +20,8 @@ pub mod map;
 pub mod mapper;
 pub mod measures;
 pub mod slice;
+#[cfg(test)]
+mod tests;
 
 pub use assemble::{Attractor, BasinMap, assemble, describe};
 pub use attractor::{AttractorKind, Found};
