@@ -4,6 +4,7 @@
 //! (`rubscope bench`, `atlas --bench`, `continue --bench`). Never a timed test.
 
 pub mod atlas;
+pub mod basins;
 pub mod orbits;
 
 use std::hint::black_box;
@@ -32,6 +33,8 @@ pub struct BenchOptions {
     pub orbits: bool,
     /// Also the atlas ([`atlas::bench_atlas`] on one thread, then on all).
     pub atlas: bool,
+    /// Also the basins ([`basins::bench_basins`]).
+    pub basins: bool,
 }
 
 /// Why a benchmark did not finish.
@@ -92,6 +95,7 @@ pub struct MachineBench {
     pub k_sweep: Option<KSweepBench>,
     pub orbits: Option<OrbitBench>,
     pub atlas: Option<AtlasBench>,
+    pub basins: Option<basins::BasinBench>,
 }
 
 /// Best of `n` timings of `f`, in seconds.
@@ -356,6 +360,12 @@ pub fn run(
     } else {
         None
     };
+    let basins = if options.basins {
+        step("basins (101 × 101 at ω = 3.35, one thread then all; fractions over 91 ω)");
+        Some(basins::bench_basins(preset, threads, options.quick).map_err(BenchError::Run)?)
+    } else {
+        None
+    };
     Ok(MachineBench {
         threads,
         quick: options.quick,
@@ -377,5 +387,6 @@ pub fn run(
         k_sweep,
         orbits,
         atlas,
+        basins,
     })
 }

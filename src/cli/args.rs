@@ -337,6 +337,10 @@ pub struct BenchArgs {
     /// all cores (cells per second per core and the speed-up; tens of seconds).
     #[arg(long)]
     pub atlas: bool,
+    /// Also time the basins: a 101 × 101 map at ω = 3.35 on one thread, then on all cores, and
+    /// the fractions over the paper's 91 ω with 200 samples each (tens of seconds).
+    #[arg(long)]
+    pub basins: bool,
     /// Output format: human-readable text or JSON.
     #[arg(long, value_enum, default_value_t = BenchFormat::Text)]
     pub format: BenchFormat,

@@ -28,6 +28,7 @@ pub fn run(args: &BenchArgs, preset: &Preset) -> CliResult {
         k_sweep: args.k_sweep,
         orbits: args.orbits,
         atlas: args.atlas,
+        basins: args.basins,
     };
     let b = rubscope::bench::run(preset, &options, &|m| {
         progress.update(|| format!("bench: {m}"))
@@ -77,6 +78,7 @@ fn bench_json(b: &MachineBench) -> serde_json::Value {
         "quick": b.quick,
         "orbits": b.orbits,
         "atlas": b.atlas,
+        "basins": b.basins,
     })
 }
 
@@ -156,7 +158,34 @@ fn bench_text(b: &MachineBench, preset: &Preset) -> String {
             .into_iter()
             .for_each(|l| line(format!("  {l}")));
     }
+    if let Some(bb) = &b.basins {
+        basin_lines(bb).into_iter().for_each(&mut line);
+    }
     t
+}
+
+/// The text lines of the basin timings.
+fn basin_lines(b: &rubscope::bench::basins::BasinBench) -> Vec<String> {
+    let side = (b.cells as f64).sqrt().round();
+    vec![
+        format!(
+            "  basins {side}×{side} at ω = {}    {:>7.2} s on 1 thread ({:.2} s CPU): {:.0} cells/s/core, {:.0} periods/cell, {} attractors",
+            b.omega,
+            b.one_thread_s,
+            b.one_thread_cpu_s,
+            b.cells_per_s_per_core,
+            b.periods_per_cell,
+            b.attractors
+        ),
+        format!(
+            "  basins on {} threads          {:>7.2} s ({:.2} s CPU), speed-up {:.2}×",
+            b.threads, b.threads_s, b.threads_cpu_s, b.speedup
+        ),
+        format!(
+            "  basin fractions               {:>7.2} s for {} ω × {} samples with both sweeps ({:.2} s CPU); peak memory {:.0} MiB",
+            b.fractions_s, b.fraction_omegas, b.fraction_samples, b.fractions_cpu_s, b.peak_rss_mib
+        ),
+    ]
 }
 
 /// The text lines of the orbit timings.
