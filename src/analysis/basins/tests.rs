@@ -340,3 +340,64 @@ fn fractions_across_omega_follow_an_attractor_and_say_which_sweep_is_on_it() {
     // Reproducible: the same seed gives the same samples and fractions.
     assert_eq!(fp.run(&extra, 1, &cancel, &|_| {}).unwrap(), all);
 }
+
+/// The share of cells on which the map with the row's basin grid (rule 3, a shortcut) and the
+/// map that follows every start until it is near its attractor agree (the same kind and period),
+/// and the periods each integrated.
+fn shortcut_agreement(w: f64, n: usize) -> (f64, u64, u64, BasinMap) {
+    let p = problem(w, square(-1.3, 1.3, n));
+    let direct = BasinProblem {
+        settings: BasinSettings {
+            basin_hits: usize::MAX,
+            ..BasinSettings::default()
+        },
+        ..p.clone()
+    };
+    let (a, b) = (map_of(&p), map_of(&direct));
+    let agree = a
+        .labels
+        .iter()
+        .zip(&b.labels)
+        .filter(|&(x, y)| {
+            let (x, y) = (&a.attractors[*x as usize], &b.attractors[*y as usize]);
+            x.kind == y.kind
+                && x.period == y.period
+                && attractor::hausdorff(&x.points, &y.points) < 0.05
+        })
+        .count();
+    let periods = |p: &BasinProblem| rows_of(p, 0).iter().map(|r| r.periods).sum::<u64>();
+    (
+        agree as f64 / a.labels.len() as f64,
+        periods(&p),
+        periods(&direct),
+        a,
+    )
+}
+
+/// The basin grid's shortcut against following every start, at ω = 3.35 (a chaotic set and a
+/// period-1 orbit with an intertwined boundary).
+#[test]
+fn the_basin_grid_shortcut_agrees_with_following_every_start() {
+    let (agree, with, without, _) = shortcut_agreement(3.35, 21);
+    assert!(agree >= 0.98, "agreement {agree}");
+    assert!(
+        with < without,
+        "the shortcut saves periods: {with} vs {without}"
+    );
+}
+
+/// The same at five ω on 41 × 41 (measured: agreement 1.0000 at each, 20–57 % fewer periods).
+#[test]
+#[ignore = "slow (a minute): the basin grid's shortcut at five ω on 41 × 41"]
+fn the_basin_grid_shortcut_agrees_at_five_omegas() {
+    for w in [2.5, 3.35, 4.5, 5.05, 5.55] {
+        let (agree, with, without, map) = shortcut_agreement(w, 41);
+        let found: Vec<(String, f64)> = map
+            .attractors
+            .iter()
+            .map(|a| (a.label.clone(), a.fraction))
+            .collect();
+        eprintln!("ω {w}: agreement {agree:.4}, periods {with} vs {without}; {found:?}");
+        assert!(agree >= 0.98, "ω {w}: agreement {agree}");
+    }
+}
