@@ -8,12 +8,15 @@
 //! attractors the sweeps follow in the table even where their basin is small, and say which
 //! attractor each sweep is on. They do not count in the fractions (f_a = samples on a / M).
 //!
-//! **Matching across ω.** Attractor a at ω_w and b at ω_{w−1} are the same when the
+//! **Matching across ω.** Attractor a at ω_w and b at an earlier ω are the same when the
 //! Hausdorff distance of their section points, relative to 1 + their magnitude, is below
-//! [`MATCH_ACROSS`]; pairs are taken greedily from the closest, each attractor at most once.
-//! A period doubling continues its attractor (period 1 and period 2 points are close); labels
-//! (diverged, unresolved) continue their own kind. An attractor that matches nothing gets the
-//! next free id.
+//! [`MATCH_ACROSS`] (for two aperiodic sets, of their shadows (r, ṙ) on the paper's section
+//! plane: a record covers its set only in part, and a rotation about the stator covers
+//! different arcs at different ω); pairs are taken greedily from the closest, each attractor at most once.
+//! The candidates are every id's latest appearance at any earlier ω, so an attractor that no
+//! sample found at one ω keeps its id when found again. A period doubling continues its
+//! attractor (period 1 and period 2 points are close); labels (diverged, unresolved) continue
+//! their own kind. An attractor that matches nothing gets the next free id.
 
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 use rayon::prelude::*;
@@ -172,6 +175,19 @@ pub fn sweep_states(
     Ok(per_omega)
 }
 
+/// The points' shadows on the paper's section plane, (r, ṙ, 0, 0): rotation-invariant, so two
+/// records of a rotation about the stator that cover different arcs of it (a near-resonant
+/// dry-whip runaway at r ≈ 1 772) still match.
+fn section_shadow(points: &[State]) -> Vec<State> {
+    points
+        .iter()
+        .map(|p| {
+            let (r, rdot) = crate::model::radius_and_rate(p);
+            [r, rdot, 0.0, 0.0]
+        })
+        .collect()
+}
+
 /// Renumber the attractors of consecutive ω so that an attractor keeps its id along ω (the
 /// rules of the module documentation). The attractors at each ω are left sorted by id.
 pub fn match_across(list: &mut [FractionsAt]) {
@@ -181,7 +197,9 @@ pub fn match_across(list: &mut [FractionsAt]) {
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         for (c, a) in at.attractors.iter().enumerate() {
             for (p, b) in previous.iter().enumerate() {
-                let d = if a.kind.has_points() && b.kind.has_points() {
+                let d = if a.kind.is_aperiodic() && b.kind.is_aperiodic() {
+                    hausdorff(&section_shadow(&a.points), &section_shadow(&b.points))
+                } else if a.kind.has_points() && b.kind.has_points() {
                     hausdorff(&a.points, &b.points)
                 } else if a.kind == b.kind {
                     0.0
@@ -216,6 +234,105 @@ pub fn match_across(list: &mut [FractionsAt]) {
             }
         }
         at.attractors.sort_by_key(|a| a.id);
-        previous = at.attractors.clone();
+        // Every id's latest appearance: an attractor no sample landed on at one ω (a basin of
+        // 1 % and 200 samples) keeps its id when it is found again.
+        previous.retain(|b| at.attractors.iter().all(|a| a.id != b.id));
+        previous.extend(at.attractors.iter().cloned());
+        previous.sort_by_key(|a| a.id);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::basins::AttractorKind;
+
+    fn attractor(id: u32, kind: AttractorKind, points: Vec<State>) -> Attractor {
+        Attractor {
+            id,
+            kind,
+            period: (kind == AttractorKind::Periodic).then_some(points.len()),
+            fraction: 0.5,
+            r_min: None,
+            r_max: None,
+            points,
+            multipliers: None,
+            lambda: None,
+            slowly_converging: false,
+            regime: None,
+            whirl: None,
+            label: String::new(),
+            why: None,
+        }
+    }
+
+    /// Points on a circle of radius r about the stator's centre, covering the arc
+    /// [a, a + span) (a rotation about the stator, seen over one record).
+    fn arc(r: f64, a: f64, span: f64) -> Vec<State> {
+        (0..64)
+            .map(|i| {
+                let t = a + span * i as f64 / 64.0;
+                [
+                    r * t.cos(),
+                    r * t.sin(),
+                    -6.0 * r * t.sin(),
+                    6.0 * r * t.cos(),
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn an_attractor_keeps_its_id_across_an_omega_without_samples_and_across_arcs() {
+        let orbit = |x: f64| vec![[x, 0.5, 0.0, 1.0]];
+        let at = |omega: f64, attractors: Vec<Attractor>| FractionsAt {
+            omega,
+            followed: vec![("up".into(), attractors[0].id)],
+            attractors,
+        };
+        let mut list = vec![
+            at(
+                1.0,
+                vec![
+                    attractor(0, AttractorKind::Periodic, orbit(0.9)),
+                    attractor(1, AttractorKind::QuasiPeriodic, arc(1772.0, 0.0, 2.0)),
+                ],
+            ),
+            // The runaway missed by every sample here.
+            at(
+                1.1,
+                vec![attractor(0, AttractorKind::Periodic, orbit(0.91))],
+            ),
+            // Found again on another arc, and a new orbit far from the first.
+            at(
+                1.2,
+                vec![
+                    attractor(0, AttractorKind::QuasiPeriodic, arc(1772.3, 3.5, 2.0)),
+                    attractor(1, AttractorKind::Periodic, orbit(0.92)),
+                    attractor(2, AttractorKind::Periodic, orbit(-3.0)),
+                ],
+            ),
+        ];
+        match_across(&mut list);
+        let ids = |w: usize| -> Vec<(u32, f64)> {
+            list[w]
+                .attractors
+                .iter()
+                .map(|a| (a.id, a.points[0][0]))
+                .collect()
+        };
+        assert_eq!(ids(1), vec![(0, 0.91)]);
+        let last = ids(2);
+        assert!(last.contains(&(0, 0.92)), "the orbit continues: {last:?}");
+        assert!(
+            last.iter().any(|&(id, x)| id == 1 && x.abs() > 1000.0),
+            "the runaway keeps id 1: {last:?}"
+        );
+        assert!(
+            last.contains(&(2, -3.0)),
+            "a new attractor gets the next id: {last:?}"
+        );
+        // The sweep that followed the runaway's local index at 1.2 now names its id.
+        assert_eq!(list[2].followed, vec![("up".to_string(), 1)]);
     }
 }
