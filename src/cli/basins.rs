@@ -1,11 +1,14 @@
 //! `rubscope basins`: every attractor at ω and its basin on a slice of the stroboscopic section
 //! (`--omega W`), or the basin fractions across ω by sampling (`--omega A:B:N --samples M`)
 //! ([`rubscope::analysis::basins`], written by [`rubscope::io::basins`]).
+//!
+//! A map written to `-o FILE` is resumable, shardable (`--shard I/N`, `basins merge`) and runs
+//! on Slurm (`--slurm N`): its rows are a grid file ([`file`]).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use clap::Args;
+use clap::{Args, Subcommand};
 use rubscope::analysis::basins::fractions::{
     FractionProblem, FractionsAt, MAX_SAMPLES, sweep_states,
 };
@@ -18,18 +21,26 @@ use rubscope::simulate::CancelToken;
 
 use super::{CliResult, Format, Output, OutputArgs, PresetArgs, Progress, usage};
 
+mod file;
+
 /// The largest ω grid of a fractions run.
 pub const MAX_FRACTION_OMEGAS: usize = 10_000;
 
 #[derive(Debug, Args)]
-#[command(allow_negative_numbers = true)]
+#[command(
+    allow_negative_numbers = true,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 pub struct BasinsArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
+    #[command(subcommand)]
+    pub action: Option<BasinsAction>,
     /// The rotation speed: W for a basin map, or A:B:N for the basin fractions at N speeds from
     /// A to B (with --samples).
-    #[arg(long, allow_hyphen_values = true, value_name = "W|A:B:N")]
-    pub omega: String,
+    #[arg(long, required = true, allow_hyphen_values = true, value_name = "W|A:B:N")]
+    pub omega: Option<String>,
     /// The slice's first axis, COORD=FROM:TO:COUNT (COORD: x, y, xdot, ydot).
     #[arg(long, allow_hyphen_values = true, default_value = "x=-1.3:1.3:101")]
     pub x: String,
@@ -48,8 +59,43 @@ pub struct BasinsArgs {
     /// Threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Map only shard I of N (rows I, I+N, I+2N, …; 0 ≤ I < N) into -o FILE, the shard's rows
+    /// file; make the map with `basins merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Print a Slurm submission script for this exact map: an array of N shard tasks and a
+    /// merge job that runs when all have succeeded. -o names the map.
+    #[arg(long, value_name = "N")]
+    pub slurm: Option<usize>,
+    /// With -o FILE, a map's rows are logged in FILE.rows (sidecar FILE.rows.meta.json) as they
+    /// finish, so a rerun resumes; FILE is written when all are in.
     #[command(flatten)]
     pub out: OutputArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BasinsAction {
+    /// Make the map from the rows files of its shards (`basins --shard I/N -o FILE`; every row
+    /// exactly once).
+    #[command(mut_arg("preset", |a| a.hide(true)), mut_arg("sets", |a| a.hide(true)))]
+    Merge {
+        /// The shards' rows files (each with its FILE.meta.json).
+        #[arg(required_unless_present = "list")]
+        files: Vec<std::path::PathBuf>,
+        /// Also merge the rows files listed in FILE, one path a line (relative paths from
+        /// FILE's folder).
+        #[arg(long, value_name = "FILE")]
+        list: Option<std::path::PathBuf>,
+        /// csv (x,y,attractor) or json (with the attractors, entropy and integrity).
+        #[arg(long, value_enum, default_value_t = Format::Csv)]
+        format: Format,
+        /// The map (written beside and renamed); its merged rows go to FILE.rows.
+        #[arg(short, long, value_name = "FILE")]
+        output: std::path::PathBuf,
+        // Refused (hidden): the shards' sidecars record the preset.
+        #[command(flatten)]
+        preset: PresetArgs,
+    },
 }
 
 /// What `--omega` asks for.
@@ -109,6 +155,17 @@ pub fn parse_slice(x: &str, y: &str, at: &str) -> CliResult<Slice> {
 }
 
 pub(super) fn basins(args: &BasinsArgs, preset: &Preset) -> CliResult {
+    if let Some(BasinsAction::Merge {
+        files,
+        list,
+        format,
+        output,
+        ..
+    }) = &args.action
+    {
+        return file::merge(files, list.as_deref(), *format, output);
+    }
+    let omega = args.omega.as_deref().unwrap_or_default();
     let slice = parse_slice(&args.x, &args.y, &args.at)?;
     if args.threads > super::atlas::MAX_THREADS {
         return Err(usage(format!(
@@ -116,7 +173,13 @@ pub(super) fn basins(args: &BasinsArgs, preset: &Preset) -> CliResult {
             super::atlas::MAX_THREADS
         )));
     }
-    match (parse_omega(&args.omega, preset)?, args.samples) {
+    let omega = parse_omega(omega, preset)?;
+    if matches!(omega, OmegaSpec::Grid(..)) && (args.shard.is_some() || args.slurm.is_some()) {
+        return Err(usage(
+            "--shard and --slurm are for a basin map (--omega W): the fractions across ω are one run",
+        ));
+    }
+    match (omega, args.samples) {
         (OmegaSpec::One(w), None) => {
             let problem = BasinProblem {
                 params: preset.model.with_omega(w),
@@ -124,6 +187,12 @@ pub(super) fn basins(args: &BasinsArgs, preset: &Preset) -> CliResult {
                 settings: BasinSettings::default(),
                 slice,
             };
+            if let Some(n) = args.slurm {
+                return file::slurm(args, &problem, preset, n);
+            }
+            if args.out.output.is_some() || args.shard.is_some() {
+                return file::compute(args, &problem, preset);
+            }
             let mut out = Output::open(&args.out)?;
             let map = compute_map(&problem, args.threads)?;
             match args.out.format {

@@ -62,7 +62,10 @@ fn command_name(command: &Command) -> &'static str {
         },
         Command::Figure(_) => "figure",
         Command::Continue(_) => "continue",
-        Command::Basins(_) => "basins",
+        Command::Basins(a) => match a.action {
+            None => "basins",
+            Some(basins::BasinsAction::Merge { .. }) => "basins merge",
+        },
     }
 }
 
@@ -121,7 +124,14 @@ pub fn run(command: &Command, top: &PresetArgs) -> CliResult {
         Command::Lyapunov(a) => analysis::lyapunov(a, &load(&a.preset)?),
         Command::Bench(a) => bench::run(a, &load(&a.preset)?),
         Command::Continue(a) => continuation::run(a, &load(&a.preset)?),
-        Command::Basins(a) => basins::basins(a, &load(&a.preset)?),
+        Command::Basins(a) => match &a.action {
+            Some(basins::BasinsAction::Merge { preset, .. }) => {
+                let what = "basins merge takes the preset the shards' sidecars record";
+                check_unused_preset_args(top, &a.preset.then(preset), what, "")?;
+                basins::basins(a, &Preset::default())
+            }
+            None => basins::basins(a, &load(&a.preset)?),
+        },
         Command::Atlas(a) => {
             let (what, preset) = match &a.action {
                 None => return atlas::run(a, &top.then(&a.preset)),

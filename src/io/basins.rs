@@ -12,6 +12,7 @@
 //!   it).
 //! * Fractions JSON: `omegas` (each `omega`, `attractors` as above, `followed` {sweep: id}),
 //!   `samples`, `seed`, `window`, `preset`.
+//! * The rows file of a map being computed, resumed, sharded and merged: [`rows`].
 
 use std::fmt::Write as _;
 
@@ -20,6 +21,8 @@ use serde_json::{Value, json};
 use crate::analysis::basins::fractions::{FractionProblem, FractionsAt};
 use crate::analysis::basins::{Attractor, BasinMap, Slice};
 use crate::preset::Preset;
+
+pub mod rows;
 
 /// The map's CSV header.
 pub const BASINS_CSV_HEADER: &str = "x,y,attractor\n";
@@ -61,6 +64,12 @@ pub fn attractor_json(a: &Attractor) -> Value {
 
 /// The map as JSON.
 pub fn basins_json(map: &BasinMap, preset: &Preset) -> Value {
+    basins_json_with_preset(map, crate::io::preset_json(preset, None))
+}
+
+/// The map as JSON, with `preset` the preset's JSON as [`crate::io::preset_json`] gives it (a
+/// merged map takes it from its shards' sidecars).
+pub fn basins_json_with_preset(map: &BasinMap, preset: Value) -> Value {
     let s = &map.problem.slice;
     let labels: Vec<&[u32]> = map.labels.chunks(s.x.count).collect();
     let integrity: serde_json::Map<String, Value> = map
@@ -76,7 +85,7 @@ pub fn basins_json(map: &BasinMap, preset: &Preset) -> Value {
         "integrity": integrity,
         "labels": labels,
         "settings": map.problem.settings,
-        "preset": crate::io::preset_json(preset, None),
+        "preset": preset,
     })
 }
 

@@ -24,6 +24,7 @@ pub mod basins;
 pub mod cascade;
 pub mod contact;
 pub mod family;
+pub mod grid_file;
 pub mod orbit;
 mod record;
 pub mod spectrum;

@@ -3,7 +3,8 @@
 //! The file formats (the atlas file, its sidecar, resuming, rewriting in row order, merging)
 //! are [`rubscope::io::atlas`]'s; here are the command's flags and its steps: [`run`] (compute
 //! into a file), [`slurm`] (the submission script), [`merge`], [`show`] (the map as text) and
-//! [`bench`] (cells per second).
+//! [`bench`] (cells per second). The run loop ([`rows`]), the shard parser, the merge's list file
+//! and the Slurm script are shared with `rubscope basins -o` (a grid file too).
 
 use std::path::{Path, PathBuf};
 
@@ -20,10 +21,11 @@ use super::{
 };
 
 mod bench;
-mod merge;
-mod run;
+pub(crate) mod merge;
+pub(crate) mod rows;
+pub(crate) mod run;
 mod show;
-mod slurm;
+pub(crate) mod slurm;
 #[cfg(test)]
 mod tests;
 
@@ -129,7 +131,7 @@ pub fn duration(seconds: f64) -> String {
 }
 
 /// The threads `--threads N` means (0: all cores).
-fn thread_count(threads: usize) -> usize {
+pub(crate) fn thread_count(threads: usize) -> usize {
     if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
@@ -241,7 +243,7 @@ fn io_error(what: &str, path: &Path, e: std::io::Error) -> CliError {
 }
 
 /// An atlas file's error (exit code 1).
-fn file_error(message: String) -> CliError {
+pub(crate) fn file_error(message: String) -> CliError {
     CliError { message, code: 1 }
 }
 
@@ -259,7 +261,7 @@ pub fn atlas_format(format: Format) -> AtlasFormat {
 }
 
 /// `I/N` with 0 ≤ I < N.
-fn parse_shard(spec: &str) -> CliResult<(usize, usize)> {
+pub(crate) fn parse_shard(spec: &str) -> CliResult<(usize, usize)> {
     let bad = || usage(format!("--shard must be I/N with 0 ≤ I < N (got `{spec}`)"));
     let (i, n) = spec.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) = (

@@ -9,7 +9,7 @@
 //! ([`predates_contact`] says so).
 
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use serde_json::Value;
@@ -19,21 +19,10 @@ use crate::analysis::atlas::{
     regime_from_name, whirl_from_name,
 };
 
-use super::{AtlasFormat, io_error};
+use super::{AtlasFile, AtlasFormat, io_error};
+use crate::io::grid_file::RowReader;
 
-/// Where each complete row of an atlas file lies.
-pub struct Scan {
-    /// (row index, byte offset, byte length) of every complete row, in file order.
-    pub rows: Vec<(usize, u64, u64)>,
-    /// Bytes up to the end of the last complete row (the rest is a half-written row).
-    pub valid_len: u64,
-    /// The file's length.
-    pub len: u64,
-    /// Whether the CSV header is complete.
-    pub has_header: bool,
-    /// Written before the contact columns (the old CSV header, or JSON cells without them).
-    pub legacy: bool,
-}
+pub use crate::io::grid_file::Scan;
 
 /// The one-line error for an atlas file written before the contact columns, where `doing`
 /// (resumed, merged, shown as a contact field) needs them.
@@ -50,129 +39,103 @@ pub fn predates_contact(path: &Path, doing: &str) -> String {
 /// row (no final newline, or fewer lines than the grid has x values) is left out. Anything else
 /// that is not a row of this grid is an error naming the line.
 ///
-/// The file is read as any input: a regular file (a FIFO or a device is refused, not waited on),
-/// read up to the length it had when opened, line by line with each line bounded by the longest a
-/// row of this grid can have; every field of every cell is checked ([`check_cell`]).
+/// The file is read as any input ([`crate::io::grid_file::scan`]): a regular file, line by line
+/// with each line bounded by the longest a row of this grid can have; every field of every cell
+/// is checked ([`check_cell`]).
 pub fn scan(path: &Path, grid: &AtlasGrid, format: AtlasFormat) -> Result<Scan, String> {
-    let file =
-        crate::preset::open_regular_file(path, u64::MAX).map_err(|e| io_error("read", path, e))?;
-    let len = file
-        .metadata()
-        .map_err(|e| io_error("read", path, e))?
-        .len();
-    let max_line = match format {
-        AtlasFormat::Csv => MAX_CSV_LINE,
-        AtlasFormat::Json => MAX_JSON_CELL * grid.x.count as u64 + MAX_CSV_LINE,
-    };
-    let mut reader = BufReader::new(file.take(len));
-    let nx = grid.x.count;
-    let xs: Vec<String> = (0..nx).map(|i| grid.x.value_at(i).to_string()).collect();
-    let ys: HashMap<String, usize> = (0..grid.y.count)
-        .map(|j| (grid.y.value_at(j).to_string(), j))
-        .collect();
-    let mut scan = Scan {
-        rows: Vec::new(),
-        valid_len: 0,
-        len,
-        has_header: format == AtlasFormat::Json,
-        legacy: false,
-    };
-    // JSON: whether the rows read so far carry the contact keys (the first row decides).
-    let mut json_contact: Option<bool> = None;
-    let mut seen = vec![false; grid.y.count];
-    let mut line = Vec::new();
-    let mut offset = 0u64;
-    let mut line_no = 0usize;
-    // CSV: the row being read (index, start offset, lines so far).
-    let mut block: Option<(usize, u64, usize)> = None;
-    let foreign = |line_no: usize, why: &str| {
-        format!(
-            "{}:{line_no}: not a row of this atlas ({why}); is it the output of another grid?",
-            path.display()
-        )
-    };
-    loop {
-        line.clear();
-        let n = (&mut reader)
-            .take(max_line + 1)
-            .read_until(b'\n', &mut line)
-            .map_err(|e| io_error("read", path, e))? as u64;
-        if n > max_line {
-            return Err(foreign(line_no + 1, "a line longer than any row's"));
+    crate::io::grid_file::scan(
+        path,
+        &AtlasFile {
+            grid: grid.clone(),
+            format,
+        },
+    )
+}
+
+/// The lines of one atlas file, read in order ([`AtlasFile`]'s [`RowReader`]).
+pub struct AtlasReader {
+    grid: AtlasGrid,
+    format: AtlasFormat,
+    /// The x values as the file writes them.
+    xs: Vec<String>,
+    /// The row of each y value as the file writes it.
+    ys: HashMap<String, usize>,
+    /// CSV: the row being read (index, lines so far).
+    block: Option<(usize, usize)>,
+    /// CSV: the header is the one before the contact columns.
+    legacy_header: bool,
+    /// JSON: whether the rows read so far carry the contact keys (the first row decides).
+    json_contact: Option<bool>,
+}
+
+impl AtlasReader {
+    /// A reader of the atlas file of `grid` in `format`.
+    pub fn new(grid: &AtlasGrid, format: AtlasFormat) -> AtlasReader {
+        AtlasReader {
+            grid: grid.clone(),
+            format,
+            xs: (0..grid.x.count)
+                .map(|i| grid.x.value_at(i).to_string())
+                .collect(),
+            ys: (0..grid.y.count)
+                .map(|j| (grid.y.value_at(j).to_string(), j))
+                .collect(),
+            block: None,
+            legacy_header: false,
+            json_contact: None,
         }
-        if n == 0 || line.last() != Some(&b'\n') {
-            break; // the end, or a half-written last line
+    }
+}
+
+impl RowReader for AtlasReader {
+    fn header(&mut self, text: &str) -> Result<bool, String> {
+        if text == LEGACY_CSV_HEADER {
+            self.legacy_header = true;
+        } else if text != CSV_HEADER {
+            return Err("the header is not the atlas's".into());
         }
-        line_no += 1;
-        let text = std::str::from_utf8(&line[..line.len() - 1])
-            .map_err(|_| foreign(line_no, "not UTF-8"))?;
-        let start = offset;
-        offset += n;
-        if !scan.has_header {
-            if text == LEGACY_CSV_HEADER {
-                scan.legacy = true;
-            } else if text != CSV_HEADER {
-                return Err(foreign(line_no, "the header is not the atlas's"));
-            }
-            scan.has_header = true;
-            scan.valid_len = offset;
-            continue;
-        }
-        let mut finish = |j: usize, from: u64, to: u64, scan: &mut Scan| -> Result<(), String> {
-            if std::mem::replace(&mut seen[j], true) {
-                return Err(format!(
-                    "{}:{line_no}: row y = {} appears twice",
-                    path.display(),
-                    grid.y.value_at(j)
-                ));
-            }
-            scan.rows.push((j, from, to - from));
-            scan.valid_len = to;
-            Ok(())
-        };
-        match format {
-            AtlasFormat::Csv => {
-                let complete = csv_line(text, &xs, &ys, &mut block, start, scan.legacy)
-                    .map_err(|why| foreign(line_no, &why))?;
-                if let Some((j, bstart)) = complete {
-                    finish(j, bstart, offset, &mut scan)?;
-                }
-            }
+        Ok(self.legacy_header)
+    }
+
+    fn line(&mut self, text: &str) -> Result<Option<usize>, String> {
+        match self.format {
+            AtlasFormat::Csv => csv_line(
+                text,
+                &self.xs,
+                &self.ys,
+                &mut self.block,
+                self.legacy_header,
+            ),
             AtlasFormat::Json => {
-                let (j, contact) = json_line(text, grid).map_err(|why| foreign(line_no, &why))?;
-                if *json_contact.get_or_insert(contact) != contact {
-                    return Err(foreign(
-                        line_no,
-                        "rows with and without the contact keys in one file",
-                    ));
+                let (j, contact) = json_line(text, &self.grid)?;
+                if *self.json_contact.get_or_insert(contact) != contact {
+                    return Err("rows with and without the contact keys in one file".into());
                 }
-                scan.legacy = !contact;
-                finish(j, start, offset, &mut scan)?;
+                Ok(Some(j))
             }
         }
     }
-    Ok(scan)
+
+    fn legacy(&self) -> bool {
+        self.legacy_header || self.json_contact == Some(false)
+    }
 }
 
-/// One CSV line of an atlas file (starting at byte `start`), checked: the next cell of the row
-/// being read (`block`: its index, start offset and lines so far), or the first of a new row.
-/// Returns the row's index and start when this line completes it. `Err`: why the line is not a
-/// cell of this grid. `legacy`: the file has the columns before the contact ones.
+/// One CSV line of an atlas file, checked: the next cell of the row being read (`block`: its
+/// index and lines so far), or the first of a new row. Returns the row's index when this line
+/// completes it. `Err`: why the line is not a cell of this grid. `legacy`: the file has the
+/// columns before the contact ones.
 fn csv_line(
     text: &str,
     xs: &[String],
     ys: &HashMap<String, usize>,
-    block: &mut Option<(usize, u64, usize)>,
-    start: u64,
+    block: &mut Option<(usize, usize)>,
     legacy: bool,
-) -> Result<Option<(usize, u64)>, String> {
+) -> Result<Option<usize>, String> {
     let fields: Vec<&str> = text.split(',').collect();
     csv_cell(&fields, legacy)?;
     let &j = ys.get(fields[1]).ok_or("y is not on the grid")?;
-    let (bj, bstart, k) = match *block {
-        Some((bj, bstart, k)) => (bj, bstart, k),
-        None => (j, start, 0),
-    };
+    let (bj, k) = block.unwrap_or((j, 0));
     if bj != j {
         return Err("a row is interrupted by another".into());
     }
@@ -181,9 +144,9 @@ fn csv_line(
     }
     if k + 1 == xs.len() {
         *block = None;
-        Ok(Some((j, bstart)))
+        Ok(Some(j))
     } else {
-        *block = Some((j, bstart, k + 1));
+        *block = Some((j, k + 1));
         Ok(None)
     }
 }

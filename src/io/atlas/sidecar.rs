@@ -2,9 +2,13 @@
 //! identity: preset, grid, direction, λ and K settings, format, shard, version) and the progress
 //! (`rows_done`, `rows_total`, `complete`); reading it back, with the grid it records checked.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::{Value, json};
+
+pub use crate::io::grid_file::{
+    MAX_SIDECAR_BYTES, comparable, sidecar_path, sidecar_value, through_text,
+};
 
 use crate::analysis::atlas::{Atlas, AtlasGrid};
 use crate::preset::Preset;
@@ -15,13 +19,6 @@ use super::AtlasFormat;
 /// paper's 500 periods a cell, 5·10¹⁰ forcing periods, about a CPU month at 20 000
 /// periods per core second.
 pub const MAX_CELLS: usize = 100_000_000;
-
-/// `FILE.meta.json`.
-pub fn sidecar_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".meta.json");
-    PathBuf::from(s)
-}
 
 /// What makes two atlas files the same atlas (and, with the shard, the same command).
 pub fn identity(
@@ -54,63 +51,12 @@ pub fn identity(
     });
     // Through text and back, so that it compares equal to a sidecar read from disk whatever the
     // float parser does.
-    serde_json::from_str(&v.to_string()).unwrap_or(v)
+    through_text(v)
 }
 
-/// The sidecar's fields without the progress (rows done) and, for merging, without the shard.
-pub fn comparable(sidecar: &Value, with_shard: bool) -> Value {
-    let mut v = sidecar.clone();
-    if let Some(m) = v.as_object_mut() {
-        m.remove("rows_done");
-        m.remove("rows_total");
-        m.remove("complete");
-        if !with_shard {
-            m.remove("shard");
-        }
-    }
-    v
-}
-
-/// The sidecar: the identity, the rows done, and `complete` = `verified` and every row done.
-/// Only a file read back and checked (every row once) is `verified`: a sidecar written while
-/// rows are still being appended never says complete.
-pub fn sidecar_value(identity: &Value, done: &[usize], total: usize, verified: bool) -> Value {
-    let mut v = identity.clone();
-    if let Some(m) = v.as_object_mut() {
-        let mut done = done.to_vec();
-        done.sort_unstable();
-        m.insert("rows_total".into(), json!(total));
-        m.insert("complete".into(), json!(verified && done.len() == total));
-        m.insert("rows_done".into(), json!(done));
-    }
-    v
-}
-
-/// The largest sidecar read: the preset, the grid and up to 10⁵ row indices (`rows_done`) take
-/// well under a megabyte.
-pub const MAX_SIDECAR_BYTES: u64 = 4 << 20;
-
-/// The sidecar of the atlas file `path`, read as any input: a regular file of at most
-/// [`MAX_SIDECAR_BYTES`] (a FIFO or a device is refused, never waited on), holding a JSON object.
+/// The sidecar of the atlas file `path` ([`crate::io::grid_file::read_sidecar`]).
 pub fn read_sidecar(path: &Path) -> Result<Value, String> {
-    let side = sidecar_path(path);
-    let text = crate::preset::read_regular_file(&side, MAX_SIDECAR_BYTES).map_err(|e| {
-        format!(
-            "{}: cannot read its sidecar {}: {e} (not an atlas file, or the sidecar was removed)",
-            path.display(),
-            side.display()
-        )
-    })?;
-    serde_json::from_str::<Value>(&text)
-        .map_err(|e| e.to_string())
-        .and_then(|v| {
-            if v.is_object() {
-                Ok(v)
-            } else {
-                Err("not a JSON object".into())
-            }
-        })
-        .map_err(|e| format!("{}: not an atlas sidecar: {e}", side.display()))
+    crate::io::grid_file::read_sidecar::<super::AtlasFile>(path)
 }
 
 /// The rules every atlas grid meets, from the command line or from a sidecar: each axis valid
