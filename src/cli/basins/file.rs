@@ -46,6 +46,12 @@ pub fn compute(args: &BasinsArgs, problem: &BasinProblem, preset: &Preset) -> Cl
     let output = args.out.output.as_deref().ok_or_else(|| {
         usage("--shard needs -o FILE: the shard's rows file, which `basins merge` reads")
     })?;
+    if shard.is_none() && output.is_dir() {
+        return Err(usage(format!(
+            "-o {} is a folder: basins writes the map to a file (its rows beside, FILE.rows)",
+            output.display()
+        )));
+    }
     let log_path = match shard {
         Some(_) => output.to_path_buf(),
         None => rows_path(output),
