@@ -75,7 +75,12 @@ fn shards(dir: &Path, n: usize) -> Vec<PathBuf> {
             let spec = format!("{i}/{n}");
             let threads = if i % 2 == 0 { "1" } else { "2" };
             ok(&map_args(&[
-                "--shard", &spec, "--threads", threads, "-o", s(&shard),
+                "--shard",
+                &spec,
+                "--threads",
+                threads,
+                "-o",
+                s(&shard),
             ]));
             shard
         })
@@ -90,7 +95,11 @@ fn sharded_and_merged_equals_unsharded_byte_for_byte() {
     let json = ok(&map_args(&["--format", "json"]));
     assert!(String::from_utf8_lossy(&csv).starts_with("x,y,attractor\n"));
     let text = String::from_utf8(csv.clone()).unwrap();
-    let mut ids: Vec<&str> = text.lines().skip(1).map(|l| l.rsplit(',').next().unwrap()).collect();
+    let mut ids: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap())
+        .collect();
     assert_eq!(ids.len(), 9 * 8);
     ids.sort_unstable();
     ids.dedup();
@@ -102,7 +111,11 @@ fn sharded_and_merged_equals_unsharded_byte_for_byte() {
     let rows = String::from_utf8(read(&with(&whole, ".rows"))).unwrap();
     let order: Vec<u64> = rows
         .lines()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["row"].as_u64().unwrap())
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["row"]
+                .as_u64()
+                .unwrap()
+        })
         .collect();
     assert_eq!(order, (0..8).collect::<Vec<_>>());
     let side: serde_json::Value =
@@ -125,8 +138,7 @@ fn sharded_and_merged_equals_unsharded_byte_for_byte() {
             // The merged rows file and its sidecar are the unsharded run's.
             assert!(read(&with(&merged, ".rows")) == read(&with(&whole, ".rows")));
             assert!(
-                read(&with(&merged, ".rows.meta.json"))
-                    == read(&with(&whole, ".rows.meta.json"))
+                read(&with(&merged, ".rows.meta.json")) == read(&with(&whole, ".rows.meta.json"))
             );
         }
         // The same shards named in a list file, relative to its folder.
@@ -185,7 +197,15 @@ fn a_killed_run_resumed_ends_with_the_uninterrupted_file() {
 
     // A real kill: a run on one thread of a taller slice, killed once two rows are in.
     let tall = |out: &Path| -> Vec<String> {
-        let args = ["basins", "--omega", "2.5", "--x", "x=-1:1:9", "--y", "y=-1:1:24"];
+        let args = [
+            "basins",
+            "--omega",
+            "2.5",
+            "--x",
+            "x=-1:1:9",
+            "--y",
+            "y=-1:1:24",
+        ];
         let mut v: Vec<String> = args.iter().map(|a| a.to_string()).collect();
         v.extend(["--threads", "1", "-o", s(out)].map(String::from));
         v
@@ -216,7 +236,10 @@ fn a_killed_run_resumed_ends_with_the_uninterrupted_file() {
         "the run ended before it was killed"
     );
     ok(&args);
-    assert!(read(&killed) == read(&whole_tall), "the resumed map differs");
+    assert!(
+        read(&killed) == read(&whole_tall),
+        "the resumed map differs"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -228,10 +251,18 @@ fn wrong_shards_foreign_duplicate_and_missing_rows_are_one_line_errors() {
     let m = s(&merged);
     let (a, b) = (s(&parts[0]), s(&parts[1]));
     fails(&map_args(&["--shard", "2/2", "-o", a]), 2, "--shard 2/2");
-    fails(&map_args(&["--shard", "1-2", "-o", a]), 2, "--shard must be I/N");
+    fails(
+        &map_args(&["--shard", "1-2", "-o", a]),
+        2,
+        "--shard must be I/N",
+    );
     fails(&map_args(&["--shard", "0/2"]), 2, "--shard needs -o FILE");
     // A shard's file resumed as another shard, or as another map.
-    fails(&map_args(&["--shard", "1/2", "-o", a]), 1, "holds another basin map");
+    fails(
+        &map_args(&["--shard", "1/2", "-o", a]),
+        1,
+        "holds another basin map",
+    );
     let mut args = map_args(&["--shard", "0/2", "-o", a]);
     args[2] = "2.6";
     fails(&args, 1, "holds another basin map");
@@ -248,7 +279,11 @@ fn wrong_shards_foreign_duplicate_and_missing_rows_are_one_line_errors() {
         "is a shard of another basin map",
     );
     fails(&["basins", "merge", a, b, "-o", a], 2, "would overwrite");
-    fails(&["basins", "merge", "--preset", "paper", a, b, "-o", m], 2, "--preset");
+    fails(
+        &["basins", "merge", "--preset", "paper", a, b, "-o", m],
+        2,
+        "--preset",
+    );
     assert!(!merged.exists(), "no map from a failed merge");
     // An edited row: not a row of this map, naming the line.
     let text = std::fs::read_to_string(&parts[1]).unwrap();
@@ -283,17 +318,31 @@ fn wrong_shards_foreign_duplicate_and_missing_rows_are_one_line_errors() {
     );
     fails(&map_args(&["-o", s(&dir)]), 2, "is a folder");
     fails(
-        &["basins", "--omega", "2.5", "--x", "x=1:-1:9", "--shard", "0/2", "-o", m],
+        &[
+            "basins", "--omega", "2.5", "--x", "x=1:-1:9", "--shard", "0/2", "-o", m,
+        ],
         2,
         "--x",
     );
     fails(
-        &["basins", "--omega", "2.5", "--y", "x=-1:1:8", "--slurm", "2", "-o", m],
+        &[
+            "basins", "--omega", "2.5", "--y", "x=-1:1:8", "--slurm", "2", "-o", m,
+        ],
         2,
         "--x and --y are both",
     );
     fails(
-        &["basins", "--omega", "2:3:3", "--samples", "4", "--shard", "0/2", "-o", m],
+        &[
+            "basins",
+            "--omega",
+            "2:3:3",
+            "--samples",
+            "4",
+            "--shard",
+            "0/2",
+            "-o",
+            m,
+        ],
         2,
         "--shard and --slurm are for a basin map",
     );
@@ -337,7 +386,14 @@ fn the_slurm_script_runs_the_shards_then_the_merge_and_gives_the_unsharded_map()
     let json = ok(&map_args(&["--format", "json", "--at", "xdot=0.01"]));
     let out = dir.join("map.json");
     let script = ok(&map_args(&[
-        "--format", "json", "--at", "xdot=0.01", "--slurm", "3", "-o", s(&out),
+        "--format",
+        "json",
+        "--at",
+        "xdot=0.01",
+        "--slurm",
+        "3",
+        "-o",
+        s(&out),
     ]));
     let script = String::from_utf8(script).unwrap();
     for needle in [
@@ -348,7 +404,10 @@ fn the_slurm_script_runs_the_shards_then_the_merge_and_gives_the_unsharded_map()
         "/shard-\"$SLURM_ARRAY_TASK_ID\".rows",
         " basins merge --format json --list ",
     ] {
-        assert!(script.contains(needle), "the script lacks {needle:?}:\n{script}");
+        assert!(
+            script.contains(needle),
+            "the script lacks {needle:?}:\n{script}"
+        );
     }
     let shards = dir.join("map.json.shards");
     let list = std::fs::read_to_string(shards.join("shards.list")).unwrap();
@@ -363,7 +422,11 @@ fn the_slurm_script_runs_the_shards_then_the_merge_and_gives_the_unsharded_map()
         .arg(&path)
         .env(
             "PATH",
-            format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default()),
+            format!(
+                "{}:{}",
+                bin.display(),
+                std::env::var("PATH").unwrap_or_default()
+            ),
         )
         .output()
         .unwrap();
@@ -372,9 +435,16 @@ fn the_slurm_script_runs_the_shards_then_the_merge_and_gives_the_unsharded_map()
         "{}",
         String::from_utf8_lossy(&submit.stderr)
     );
-    assert!(read(&out) == json, "the map merged from the script's shards differs");
+    assert!(
+        read(&out) == json,
+        "the map merged from the script's shards differs"
+    );
     // More tasks than rows, and no -o: refused in one line.
-    fails(&map_args(&["--slurm", "9", "-o", s(&out)]), 2, "--slurm N must be in 1..=8");
+    fails(
+        &map_args(&["--slurm", "9", "-o", s(&out)]),
+        2,
+        "--slurm N must be in 1..=8",
+    );
     fails(&map_args(&["--slurm", "2"]), 2, "--slurm needs -o FILE");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -39,7 +39,12 @@ pub struct BasinsArgs {
     pub action: Option<BasinsAction>,
     /// The rotation speed: W for a basin map, or A:B:N for the basin fractions at N speeds from
     /// A to B (with --samples).
-    #[arg(long, required = true, allow_hyphen_values = true, value_name = "W|A:B:N")]
+    #[arg(
+        long,
+        required = true,
+        allow_hyphen_values = true,
+        value_name = "W|A:B:N"
+    )]
     pub omega: Option<String>,
     /// The slice's first axis, COORD=FROM:TO:COUNT (COORD: x, y, xdot, ydot).
     #[arg(long, allow_hyphen_values = true, default_value = "x=-1.3:1.3:101")]

@@ -13,8 +13,8 @@ use rubscope::simulate::CancelToken;
 
 use super::rows::{RowLog, RowSink, compute_rows};
 use super::{
-    ANNOUNCE_ABOVE_S, AtlasArgs, CostEstimate, atlas_format, file_error, parse_shard,
-    thread_count, usage,
+    ANNOUNCE_ABOVE_S, AtlasArgs, CostEstimate, atlas_format, file_error, parse_shard, thread_count,
+    usage,
 };
 use crate::cli::{CliError, CliResult, Progress};
 

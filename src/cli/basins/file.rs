@@ -21,8 +21,8 @@
 
 use std::path::{Path, PathBuf};
 
-use rubscope::analysis::basins::{BasinProblem, BasinRow, assemble};
 use rubscope::analysis::atlas::shard_rows;
+use rubscope::analysis::basins::{BasinProblem, BasinRow, assemble};
 use rubscope::io::basins::rows::{
     BasinRowsFile, read_basin_rows, row_line, rows_identity, rows_path,
 };
@@ -56,8 +56,10 @@ pub fn compute(args: &BasinsArgs, problem: &BasinProblem, preset: &Preset) -> Cl
         Some(_) => output.to_path_buf(),
         None => rows_path(output),
     };
-    let preset_json =
-        rubscope::io::preset_json(&rubscope::io::computed_preset(preset, &problem.params), None);
+    let preset_json = rubscope::io::preset_json(
+        &rubscope::io::computed_preset(preset, &problem.params),
+        None,
+    );
     let kind = BasinRowsFile {
         problem: problem.clone(),
         preset: preset_json,
@@ -222,4 +224,3 @@ pub fn slurm(args: &BasinsArgs, problem: &BasinProblem, preset: &Preset, n: usiz
         n,
     )
 }
-

@@ -38,7 +38,11 @@ pub struct BasinRowsFile {
 }
 
 /// What makes two rows files rows of the same map (and, with the shard, the same command).
-pub fn rows_identity(problem: &BasinProblem, preset: &Value, shard: Option<(usize, usize)>) -> Value {
+pub fn rows_identity(
+    problem: &BasinProblem,
+    preset: &Value,
+    shard: Option<(usize, usize)>,
+) -> Value {
     grid_file::through_text(json!({
         "rubscope": "basins",
         "version": env!("CARGO_PKG_VERSION"),
@@ -70,7 +74,10 @@ pub fn check_row(problem: &BasinProblem, row: &BasinRow) -> Result<(), String> {
         return Err(format!("{} cells, not {}", row.cells.len(), s.x.count));
     }
     if row.attractors.len() > s.x.count
-        || row.cells.iter().any(|&c| c as usize >= row.attractors.len())
+        || row
+            .cells
+            .iter()
+            .any(|&c| c as usize >= row.attractors.len())
     {
         return Err("a cell's attractor is not one of the row's".into());
     }
@@ -83,7 +90,10 @@ fn check_found(f: &Found) -> Result<(), String> {
         return Err("an attractor's point is not finite".into());
     }
     if f.kind.has_points() == f.points.is_empty() {
-        return Err(format!("a {} attractor with the wrong points", f.kind.name()));
+        return Err(format!(
+            "a {} attractor with the wrong points",
+            f.kind.name()
+        ));
     }
     if (f.kind == AttractorKind::Periodic) != f.period.is_some_and(|k| k >= 1) {
         return Err("a period where there is none, or none where there is one".into());
@@ -147,7 +157,12 @@ impl RowFile for BasinRowsFile {
     }
 
     fn from_sidecar(path: &Path, sidecar: &Value) -> Result<BasinRowsFile, String> {
-        let invalid = |e: String| format!("{}: the sidecar has no valid basin problem: {e}", path.display());
+        let invalid = |e: String| {
+            format!(
+                "{}: the sidecar has no valid basin problem: {e}",
+                path.display()
+            )
+        };
         let problem: BasinProblem = serde_json::from_value(sidecar["problem"].clone())
             .map_err(|e| invalid(e.to_string()))?;
         check_problem(&problem).map_err(invalid)?;
@@ -165,7 +180,10 @@ pub fn check_problem(problem: &BasinProblem) -> Result<(), String> {
     let s = &problem.slice;
     for (flag, axis) in [("--x", &s.x), ("--y", &s.y)] {
         if SliceAxis::parse(flag, &axis.spec())? != *axis {
-            return Err(format!("{flag} {}: not an axis the command line gives", axis.spec()));
+            return Err(format!(
+                "{flag} {}: not an axis the command line gives",
+                axis.spec()
+            ));
         }
     }
     s.validate()?;
@@ -181,9 +199,8 @@ pub fn read_basin_rows(path: &Path, kind: &BasinRowsFile) -> Result<Vec<BasinRow
     let texts = grid_file::read_rows(path, &scan, total)?;
     let mut rows = Vec::with_capacity(total);
     for (j, text) in texts.into_iter().enumerate() {
-        let text = text.ok_or_else(|| {
-            format!("{}: row {} is missing", path.display(), kind.row_name(j))
-        })?;
+        let text =
+            text.ok_or_else(|| format!("{}: row {} is missing", path.display(), kind.row_name(j)))?;
         let row: BasinRow = serde_json::from_str(text.trim_end())
             .map_err(|e| format!("{}: row {}: {e}", path.display(), kind.row_name(j)))?;
         rows.push(row);

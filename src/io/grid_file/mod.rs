@@ -141,7 +141,11 @@ pub fn write_in_row_order(
 }
 
 /// The text of every complete row of `path` in row order (`None` where a row is missing).
-pub fn read_rows(path: &Path, scan: &Scan, total_rows: usize) -> Result<Vec<Option<String>>, String> {
+pub fn read_rows(
+    path: &Path,
+    scan: &Scan,
+    total_rows: usize,
+) -> Result<Vec<Option<String>>, String> {
     let mut file = std::fs::File::open(path).map_err(|e| io_error("read", path, e))?;
     let mut rows = vec![None; total_rows];
     for &(j, off, len) in &scan.rows {
