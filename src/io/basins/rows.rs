@@ -61,7 +61,7 @@ pub fn row_line(row: &BasinRow) -> String {
 
 /// Check a row read back against `problem`'s slice: its index and y, a cell per x value, each
 /// cell's attractor one of the row's, and each attractor a description the core writes (finite
-/// section points, present exactly for the kinds that have them, a period ≥ 1 where periodic).
+/// section points, none for the labels diverged and unresolved, a period ≥ 1 where periodic).
 pub fn check_row(problem: &BasinProblem, row: &BasinRow) -> Result<(), String> {
     let s = &problem.slice;
     if row.row >= s.y.count {
@@ -89,11 +89,8 @@ fn check_found(f: &Found) -> Result<(), String> {
     if !f.points.iter().flatten().all(|v| v.is_finite()) {
         return Err("an attractor's point is not finite".into());
     }
-    if f.kind.has_points() == f.points.is_empty() {
-        return Err(format!(
-            "a {} attractor with the wrong points",
-            f.kind.name()
-        ));
+    if !f.kind.has_points() && !f.points.is_empty() {
+        return Err(format!("a {} label with section points", f.kind.name()));
     }
     if (f.kind == AttractorKind::Periodic) != f.period.is_some_and(|k| k >= 1) {
         return Err("a period where there is none, or none where there is one".into());
