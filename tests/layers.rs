@@ -88,6 +88,8 @@ const ABOVE_CORE: &[&str] = &[
     "crate::preset",
     "crate::figure",
     "crate::io::atlas",
+    "crate::io::basins",
+    "crate::io::grid_file",
     "crate::io::family",
     "crate::io::orbit",
     "crate::io::record",
