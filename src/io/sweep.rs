@@ -14,8 +14,10 @@ use crate::preset::Preset;
 pub type Endings = HashMap<(Direction, usize), StepEnding>;
 
 /// The columns of `rubscope sweep --format csv`: the direction (`up`/`down`), ω, the section
-/// point (r, ṙ), `ending`, how the step ended (settled, settled-early, full-transient; the
-/// JSON's `ending.ended`), and the step's contact statistics, rub regime and whirl
+/// point (r, ṙ), `ending`, how the step ended (settled, settled-early, full-transient, or
+/// shooting: the transient ran in full without settling and its class is the stable orbit
+/// Newton found from the record, whose points are the section's; the JSON's `ending.ended`),
+/// and the step's contact statistics, rub regime and whirl
 /// ([`super::contact::CONTACT_CSV_COLUMNS`]), on every point of the step.
 pub const SWEEP_CSV_HEADER: &str = concat!(
     "direction,omega,r,rdot,ending,",
@@ -39,7 +41,10 @@ pub fn sweep_csv_rows(buf: &mut String, step: &SweepStep, endings: &Endings) {
 }
 
 /// `rubscope sweep --format json`: `preset` (with the run's `sweep` settings), `steps` (each with
-/// `direction`, `omega`, `periodicity`, `ending` (null if unknown), the section's `r` and
+/// `direction`, `omega`, `periodicity`, `ending` (null if unknown; for a step decided by
+/// shooting `{"ended": "shooting", "period", "after", "mu_max", "multipliers"}`, the orbit's
+/// least period, the transient's length, its largest |μ| and its Floquet multipliers as
+/// [re, im] pairs, largest modulus first), the section's `r` and
 /// `rdot` arrays, and the contact keys of [`add_contact_keys`]) and `hysteresis` (the ω ranges where the up and down branches differ, as
 /// [from, to] pairs; null unless both directions ran).
 pub fn sweep_json(

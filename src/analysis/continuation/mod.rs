@@ -15,6 +15,7 @@
 //! ([`OnFailure::RestartFromRest`], the atlas).
 
 pub mod record;
+mod shooting;
 
 use crate::analysis::contact::ContactStats;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
@@ -61,6 +62,8 @@ pub struct SweepSummary {
     /// Speculations undone: one-cycle steps recorded again with every period because the next
     /// grid point's transient did not settle quickly ([`Recording::Speculative`]).
     pub undone: usize,
+    /// Steps whose class shooting decided ([`StepEnding::Shooting`]).
+    pub from_shooting: usize,
 }
 
 /// One quasistatic continuation: everything its loop needs.
@@ -109,7 +112,9 @@ pub struct ContinuationStep {
     /// recorded period (`record_periods + 1` states; on a cycle recorded once, its states
     /// repeated as the section's points are); else empty.
     pub states: Vec<State>,
-    /// The section's classification ([`PoincareSection::classify`] at [`DEFAULT_TOLERANCE`]).
+    /// The section's classification ([`PoincareSection::classify`] at [`DEFAULT_TOLERANCE`]),
+    /// or for a point decided by shooting ([`StepEnding::Shooting`]) the orbit's least period
+    /// (its points can lie closer than the tolerance just past a period doubling).
     pub periodicity: Periodicity,
     /// How the point ended.
     pub ending: StepEnding,
@@ -404,13 +409,17 @@ impl<F: FnMut(Visit) -> Result<(), SimError>> Run<'_, F> {
         self.summary.steps += 1;
         self.summary.periods += r.periods as u64;
         self.summary.from_cycle += matches!(r.ending, StepEnding::Settled { .. }) as usize;
+        self.summary.from_shooting += r.ending.shot_period().is_some() as usize;
         (self.on_visit)(Visit::Step(ContinuationStep {
             index,
             order,
             value,
             start,
             end,
-            periodicity: r.section.classify(DEFAULT_TOLERANCE),
+            periodicity: match r.ending.shot_period() {
+                Some(k) => Periodicity::Period(k),
+                None => r.section.classify(DEFAULT_TOLERANCE),
+            },
             section: r.section,
             states: r.states,
             ending: r.ending,

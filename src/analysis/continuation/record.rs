@@ -1,10 +1,13 @@
 //! How one grid point of a quasistatic continuation is run and recorded: the transient (ending
 //! early once settled, [`Simulation::settle`]), then the stroboscopic section — every recorded
 //! period integrated, or, on a settled stable period-k orbit, one cycle y_0 … y_{k−1}
-//! integrated and repeated (y_i = y_{i mod k}), see [`Recording`].
+//! integrated and repeated (y_i = y_{i mod k}), see [`Recording`]; where the transient ran in
+//! full without settling, the orbit the record converges to found by shooting
+//! ([`super::shooting`]).
 
 use serde::{Deserialize, Serialize};
 
+use super::shooting::{self, Shot};
 use crate::analysis::contact::{CONTACT_PERIODS, ContactMeter, ContactStats};
 use crate::analysis::poincare::PoincareSection;
 use crate::analysis::sweep::SweepSettings;
@@ -12,7 +15,7 @@ use crate::model::{State, radius_and_rate};
 use crate::simulate::{CancelToken, IntegratorSettings, SETTLE_MAX_PERIOD, SimError, Simulation};
 
 /// How one ω of a sweep ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(tag = "ended", rename_all = "kebab-case")]
 pub enum StepEnding {
     /// The transient settled on a stable period-k orbit after `after` periods; the recorded
@@ -23,6 +26,20 @@ pub enum StepEnding {
     SettledEarly { after: usize },
     /// The whole transient ran and every recorded period was integrated.
     FullTransient { periods: usize },
+    /// The whole transient ran (`after` periods) without settling, every recorded period was
+    /// integrated, and Newton on P^d from the record's last state found the stable orbit of
+    /// least period `period` that the record converges to, slowly ([`super::shooting`]): the
+    /// recorded points are that orbit's points in phase with the record (the state handed on
+    /// stays the one the rotor reached). `mu_max` is the largest |μ| of its Floquet
+    /// `multipliers` ((re, im), largest modulus first). Only where settling is on
+    /// (`settle_tolerance` > 0): a sweep that runs every transient period in full is decided by
+    /// the count alone.
+    Shooting {
+        period: usize,
+        after: usize,
+        mu_max: f64,
+        multipliers: [[f64; 2]; 4],
+    },
 }
 
 impl StepEnding {
@@ -32,13 +49,25 @@ impl StepEnding {
             StepEnding::Settled { .. } => "settled",
             StepEnding::SettledEarly { .. } => "settled-early",
             StepEnding::FullTransient { .. } => "full-transient",
+            StepEnding::Shooting { .. } => "shooting",
+        }
+    }
+
+    /// The least period of the orbit shooting decided the point's class by
+    /// ([`StepEnding::Shooting`]); `None` for a class counted on the record.
+    pub fn shot_period(&self) -> Option<usize> {
+        match *self {
+            StepEnding::Shooting { period, .. } => Some(period),
+            _ => None,
         }
     }
 
     /// The transient's length in forcing periods.
     pub fn transient(&self) -> usize {
         match *self {
-            StepEnding::Settled { after, .. } | StepEnding::SettledEarly { after } => after,
+            StepEnding::Settled { after, .. }
+            | StepEnding::SettledEarly { after }
+            | StepEnding::Shooting { after, .. } => after,
             StepEnding::FullTransient { periods } => periods,
         }
     }
@@ -169,9 +198,11 @@ pub(crate) fn record_section(
             settle_point: Some(settle_point),
         });
     }
+    // Shooting needs the record's full states; they are kept for it, and dropped unless asked.
+    let shoot = !settled && s.settle_tolerance > 0.0;
     let mut points = Vec::with_capacity(s.record_periods);
     let mut states = Vec::new();
-    if keep_states {
+    if keep_states || shoot {
         states.reserve(s.record_periods + 1);
         states.push(*sim.state());
     }
@@ -185,9 +216,15 @@ pub(crate) fn record_section(
             sim.run_period_cancellable(0, cancel, |_, _| {})?;
         }
         points.push(radius_and_rate(sim.state()));
-        if keep_states {
+        if keep_states || shoot {
             states.push(*sim.state());
         }
+    }
+    if shoot && let Some(shot) = shooting::shoot(sim.params(), integrator, &states, cancel)? {
+        return record_from_orbit(sim, s, &shot, transient, keep_states, cancel);
+    }
+    if !keep_states {
+        states = Vec::new();
     }
     Ok(Recorded {
         section: PoincareSection { points },
@@ -199,6 +236,51 @@ pub(crate) fn record_section(
             StepEnding::FullTransient { periods: transient }
         },
         periods: transient + s.record_periods,
+        settle_point: None,
+    })
+}
+
+/// The record of a grid point whose transient of `transient` periods did not settle and whose
+/// `record_periods` recorded periods (integrated on `sim`) converge to the orbit `shot`: the
+/// section is the orbit's points in phase with the record ([`Shot::point`]) and the contact
+/// statistics those of one cycle of the orbit (integrated on a copy of `sim` from its point where
+/// the record ended). `sim` is left where the record ended: the state handed on is the one the
+/// rotor reached, so the next grid point starts as it would without shooting. With
+/// `keep_states`, the orbit's states in phase with the record's.
+fn record_from_orbit(
+    sim: &Simulation,
+    s: &SweepSettings,
+    shot: &Shot,
+    transient: usize,
+    keep_states: bool,
+    cancel: &CancelToken,
+) -> Result<Recorded, SimError> {
+    let r = s.record_periods;
+    let k = shot.orbit.period;
+    let points = (1..=r).map(|i| radius_and_rate(&shot.point(i))).collect();
+    let states = if keep_states {
+        (0..=r).map(|i| shot.point(i)).collect()
+    } else {
+        Vec::new()
+    };
+    let mut cycle = sim.clone();
+    cycle.replace_state(shot.point(r));
+    let mut meter = ContactMeter::new(sim.params());
+    for _ in 0..k {
+        cancel.check()?;
+        cycle.run_period_observed(0, cancel, &mut meter, |_, _| {})?;
+    }
+    Ok(Recorded {
+        section: PoincareSection { points },
+        contact: meter.finish(),
+        states,
+        ending: StepEnding::Shooting {
+            period: k,
+            after: transient,
+            mu_max: shot.orbit.mu_max(),
+            multipliers: shot.orbit.multipliers,
+        },
+        periods: transient + r + k,
         settle_point: None,
     })
 }
