@@ -19,7 +19,11 @@
 //!
 //! - **periodic** (period k ≤ 16): the stroboscopic section repeats with period k within
 //!   [`DEFAULT_TOLERANCE`](crate::analysis::poincare::DEFAULT_TOLERANCE)
-//!   ([`PoincareSection::classify`](crate::analysis::poincare::PoincareSection::classify));
+//!   ([`PoincareSection::classify`](crate::analysis::poincare::PoincareSection::classify)),
+//!   or, where the cell's transient ran in full without settling, the least period of the
+//!   stable orbit Newton finds the record converging to (the continuation's
+//!   [`StepEnding::Shooting`](crate::analysis::sweep::StepEnding::Shooting): a slowly converging
+//!   period-2 orbit is period 2, not the period 4 its decaying alternation counts);
 //! - otherwise, with λ computed: **chaotic** when λ > [`LAMBDA_ZERO`]; **quasi-periodic** when
 //!   |λ| ≤ [`LAMBDA_ZERO`] and the section shows a torus — its points on invariant closed curves
 //!   that the map rotates ([`SectionShape::InvariantCurve`]); else **aperiodic** (λ ≈ 0 alone is

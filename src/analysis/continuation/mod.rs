@@ -6,9 +6,10 @@
 //! One model parameter p ([`Param`]) is stepped over the grid p_i = from + i (to − from)/(steps −
 //! 1), visited up or down ([`Direction`]). At each p_i the rotor runs its transient (at most
 //! `transient_periods` forcing periods, ending early once settled, [`Simulation::settle`]),
-//! records `record_periods` stroboscopic points ([`Recording`]), and hands its final state to
-//! p_{i+1}, so the continuation follows one branch of attractors as a slowly changing parameter
-//! would. The state is carried at the period boundary, where the forcing phase ωt is 0: ω is
+//! records `record_periods` stroboscopic points ([`Recording`]; where the transient ran in full
+//! without settling, the orbit the record converges to by shooting, [`StepEnding::Shooting`]),
+//! and hands its final state (the rotor's, also there) to p_{i+1}, so the continuation follows
+//! one branch of attractors as a slowly changing parameter would. The state is carried at the period boundary, where the forcing phase ωt is 0: ω is
 //! changed in the running simulation ([`Simulation::set_omega`]); any other parameter starts a
 //! new simulation from the carried state ([`Carry`]). After a failed grid point the run either
 //! ends ([`OnFailure::Stop`], the sweep) or restarts from rest at the next one

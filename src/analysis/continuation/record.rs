@@ -3,7 +3,7 @@
 //! period integrated, or, on a settled stable period-k orbit, one cycle y_0 … y_{k−1}
 //! integrated and repeated (y_i = y_{i mod k}), see [`Recording`]; where the transient ran in
 //! full without settling, the orbit the record converges to found by shooting
-//! ([`super::shooting`]).
+//! (`continuation::shooting`).
 
 use serde::{Deserialize, Serialize};
 
@@ -28,9 +28,10 @@ pub enum StepEnding {
     FullTransient { periods: usize },
     /// The whole transient ran (`after` periods) without settling, every recorded period was
     /// integrated, and Newton on P^d from the record's last state found the stable orbit of
-    /// least period `period` that the record converges to, slowly ([`super::shooting`]): the
-    /// recorded points are that orbit's points in phase with the record (the state handed on
-    /// stays the one the rotor reached). `mu_max` is the largest |μ| of its Floquet
+    /// least period `period` that the record converges to (`continuation::shooting`) — slowly,
+    /// with |μ| near 1 (ω = 5.65: period 2, μ = −0.990, counted as period 4), or after a long
+    /// chaotic transient (ω = 4.88: period 10, |μ| 0.43). The recorded points are that orbit's
+    /// points in phase with the record; the state handed on stays the one the rotor reached. `mu_max` is the largest |μ| of its Floquet
     /// `multipliers` ((re, im), largest modulus first). Only where settling is on
     /// (`settle_tolerance` > 0): a sweep that runs every transient period in full is decided by
     /// the count alone.

@@ -5,7 +5,9 @@
 //! next, so the sweep follows one branch of attractors as a slowly changing speed would. Sweeping up
 //! and down follows possibly different branches: where they differ the system is multistable
 //! (hysteresis). The two directions are independent and run on two threads at once. The loop is
-//! the one continuation engine ([`Continuation`]) in ω.
+//! the one continuation engine ([`Continuation`]) in ω. Where an ω's transient runs in full
+//! without settling, its class is decided by shooting from the record
+//! ([`StepEnding::Shooting`]).
 
 pub mod hysteresis;
 pub mod settings;
