@@ -16,7 +16,7 @@
 //! ([`OnFailure::RestartFromRest`], the atlas).
 
 pub mod record;
-mod shooting;
+pub(crate) mod shooting;
 
 use crate::analysis::contact::ContactStats;
 use crate::analysis::poincare::{DEFAULT_TOLERANCE, Periodicity, PoincareSection};
