@@ -69,12 +69,12 @@ fn sweep_csv_has_a_row_per_stroboscopic_point_in_both_directions() {
     let out = ok(&["sweep", "--from", "3.6", "--to", "3.8", "--steps", "3"]);
     let rows = csv(&out, SWEEP_HEADER);
     assert_eq!(rows.len(), 2 * 3 * 8);
-    // How each step ended (the JSON's `ended`), the same value on every row of a step; with
-    // settling switched off every transient runs in full.
-    assert!(
-        rows.iter()
-            .all(|r| ["settled", "settled-early", "full-transient"].contains(&r[4].as_str()))
-    );
+    // How each step ended (the JSON's `ended`), the same value on every row of a step (a
+    // transient that ran in full without settling may be decided by shooting); with settling
+    // switched off every transient runs in full.
+    assert!(rows.iter().all(|r| {
+        ["settled", "settled-early", "full-transient", "shooting"].contains(&r[4].as_str())
+    }));
     let full = ok(&[
         "sweep",
         "--from",

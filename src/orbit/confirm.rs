@@ -5,7 +5,9 @@
 //! orbit with a multiplier −0.988 leaves an alternation that decays by 1.2 % a period, so the
 //! record repeats best with period 4. From the record z_0 … z_n the candidate period is the k ≤
 //! `max_period` with the smallest cycle residual ρ_k = max_{n−k<m≤n} |z_m − z_{m−k}|∞, taken
-//! only where ρ_k ≤ 0.05·(the record's extent): a chaotic record has ρ_k of its own size. Newton
+//! only where ρ_k ≤ 0.05·(the record's extent) — a chaotic record has ρ_k of its own size — and
+//! where ρ_k is below 0.95 × the same residual over the record's first cycles (a converging
+//! record's residual shrinks; a torus's or a wandering transient's keeps its size). Newton
 //! on P^d is tried from z_n for the divisors d of k in increasing order; the first orbit that is
 //! stable (every |μ| < 1) and within the record's extent of z_n is the answer — if the record is
 //! coming closer to it (the mean distance of its last quarter below 0.9 × that of its first, or
@@ -50,7 +52,12 @@ pub fn confirm_orbit(
     else {
         return Ok(None);
     };
-    if rho > 0.05 * extent {
+    // A converging record's cycle residual shrinks along it; one that keeps its size (a torus,
+    // chaos, a transient wandering near a saddle) is not worth a Newton run.
+    let early = (k..2 * k)
+        .map(|m| max_norm_diff(&record[m], &record[m - k]))
+        .fold(0.0, f64::max);
+    if rho > 0.05 * extent || rho >= 0.95 * early {
         return Ok(None);
     }
     let Some(fp) = least_period_orbit(params, &z, k, extent, settings, cancel)? else {

@@ -15,15 +15,16 @@
 //! different arcs at different ω); pairs are taken greedily from the closest, each attractor at most once.
 //! The candidates are every id's latest appearance at any earlier ω, so an attractor that no
 //! sample found at one ω keeps its id when found again. A period doubling continues its
-//! attractor (period 1 and period 2 points are close); labels (diverged, unresolved) continue
-//! their own kind. An attractor that matches nothing gets the next free id.
+//! attractor (period 1 and period 2 points are close), but a periodic attractor and an
+//! aperiodic one are never the same (chaos born of an orbit is an attractor of its own, named
+//! by what it is); labels (diverged, unresolved) continue their own kind. An attractor that matches nothing gets the next free id.
 
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::assemble::{Attractor, describe};
-use super::attractor::hausdorff;
+use super::attractor::{AttractorKind, hausdorff};
 use super::mapper::{BasinSettings, Mapper};
 use super::slice::Slice;
 use std::sync::Mutex;
@@ -199,7 +200,7 @@ pub fn match_across(list: &mut [FractionsAt]) {
             for (p, b) in previous.iter().enumerate() {
                 let d = if a.kind.is_aperiodic() && b.kind.is_aperiodic() {
                     hausdorff(&section_shadow(&a.points), &section_shadow(&b.points))
-                } else if a.kind.has_points() && b.kind.has_points() {
+                } else if a.kind == AttractorKind::Periodic && b.kind == AttractorKind::Periodic {
                     hausdorff(&a.points, &b.points)
                 } else if a.kind == b.kind {
                     0.0
@@ -245,7 +246,6 @@ pub fn match_across(list: &mut [FractionsAt]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::basins::AttractorKind;
 
     fn attractor(id: u32, kind: AttractorKind, points: Vec<State>) -> Attractor {
         Attractor {
