@@ -31,7 +31,8 @@ pub struct FigureArgs {
     /// the contact intervals shaded), pq, msd (M_c(n) with its least-squares line, and K′c(n)),
     /// orbit-xy (the orbit in the x–y plane with the clearance circle), floquet (the Floquet
     /// multipliers with the unit circle), k-omega, cascade (the full-spectrum cascade over the
-    /// followed sweep), or paper (Figs. 2–5 into the folder -o names).
+    /// followed sweep), basins (the basin map at ω), basin-fractions (the basin fractions
+    /// stacked against ω), or paper (Figs. 2–5 into the folder -o names).
     #[arg(value_enum)]
     pub name: FigureName,
     /// The file to write, .svg or .png (for paper: a folder, created if missing).
@@ -42,10 +43,11 @@ pub struct FigureArgs {
     #[arg(long, value_enum, default_value_t = Branch::Up)]
     pub branch: Branch,
     /// Rotation speed, as for `orbit`: the ω of the analysis figures (phase, spectrum, pq, msd,
-    /// orbit-xy, floquet) and of the bifurcation diagram's cursor (default: the preset's
-    /// model.omega). Refused for k-omega, cascade and paper, which draw no single ω.
-    #[arg(long, allow_hyphen_values = true)]
-    pub omega: Option<f64>,
+    /// orbit-xy, floquet), of the basin map and of the bifurcation diagram's cursor (default:
+    /// the preset's model.omega). Refused for k-omega, cascade and paper, which draw no single
+    /// ω. For basin-fractions: the grid A:B:N, N speeds from A to B.
+    #[arg(long, allow_hyphen_values = true, value_parser = omega_arg)]
+    pub omega: Option<OmegaArg>,
     /// For paper: the format of the four files.
     #[arg(long, value_enum, default_value_t = FormatArg::Svg)]
     pub format: FormatArg,
@@ -53,6 +55,60 @@ pub struct FigureArgs {
     /// full-spectrum.
     #[arg(long)]
     pub full: bool,
+    #[command(flatten)]
+    pub basins: BasinFigureArgs,
+}
+
+/// The flags of `figure basins` and `figure basin-fractions`, as for `rubscope basins`.
+#[derive(Debug, Args)]
+pub struct BasinFigureArgs {
+    /// For basins (basin-fractions): the slice's first axis (the window's), COORD=FROM:TO:COUNT
+    /// (COORD: x, y, xdot, ydot; default x=-1.3:1.3:101).
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: Option<String>,
+    /// For basins (basin-fractions): the slice's second axis (default y=-1.3:1.3:101).
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: Option<String>,
+    /// For basins and basin-fractions: the other coordinates of every start, COORD=VALUE,…
+    /// (default xdot=0,ydot=0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub at: Option<String>,
+    /// For basin-fractions: the starts per ω.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// For basin-fractions: the seed of the starts (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// For basins and basin-fractions: threads (0: all cores, the default).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `--omega`: one speed, or the grid A:B:N of basin-fractions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OmegaArg {
+    One(f64),
+    Grid(f64, f64, usize),
+}
+
+/// A number as clap reads an f64 (the same message), or A:B:N.
+fn omega_arg(s: &str) -> Result<OmegaArg, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let number = |p: &str| p.trim().parse::<f64>().map_err(|e| e.to_string());
+    match parts[..] {
+        [w] => w
+            .parse::<f64>()
+            .map(OmegaArg::One)
+            .map_err(|e| e.to_string()),
+        [a, b, n] => {
+            let n = n
+                .trim()
+                .parse::<usize>()
+                .map_err(|_| format!("A:B:N: N must be a whole number (got `{}`)", n.trim()))?;
+            Ok(OmegaArg::Grid(number(a)?, number(b)?, n))
+        }
+        _ => Err("expected W or A:B:N, e.g. 3.35 or 2:6.5:91".into()),
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -73,6 +129,11 @@ pub enum FigureName {
     // The full-spectrum cascade over the followed sweep (ω against f/ω, amplitude as shade).
     Cascade,
     Paper,
+    /// The basin map at ω (`rubscope basins --omega W` as a figure).
+    Basins,
+    /// The basin fractions stacked against ω (`rubscope basins --omega A:B:N --samples M`).
+    #[value(name = "basin-fractions")]
+    BasinFractions,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -119,6 +180,8 @@ impl FigureName {
             FigureName::KOmega => Drawn::KOmega,
             FigureName::Cascade => Drawn::Cascade,
             FigureName::Paper => Drawn::Paper,
+            // Their captions say where their starts come from: see basin_figure.
+            FigureName::Basins | FigureName::BasinFractions => Drawn::Bifurcation,
         }
     }
 }
@@ -149,7 +212,7 @@ fn figure_name(args: &FigureArgs) -> CliResult<FigureName> {
 pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
     let name = figure_name(args)?;
     let (mut preset, _) = load_preset(preset_args)?;
-    if let Some(w) = args.omega {
+    if let Some(w) = single_omega(args, name)? {
         match name {
             FigureName::KOmega => {
                 return Err(usage(
@@ -200,6 +263,9 @@ pub fn run(args: &FigureArgs, preset_args: &PresetArgs) -> CliResult {
             "-o {}: is a folder; give a file name ending in .svg or .png",
             args.output.display()
         )));
+    }
+    if matches!(name, FigureName::Basins | FigureName::BasinFractions) {
+        return basin_figure(args, name, &preset, preset_args, format);
     }
     let needs = match name {
         FigureName::Bifurcation => DIAGRAM,
@@ -355,4 +421,156 @@ fn from_command_line(preset: &Preset, args: &PresetArgs) -> String {
             args.sets.join(" --set ")
         )
     }
+}
+
+/// The single ω of `--omega` for the figure `name` (None for basin-fractions, whose grid
+/// [`basin_figure`] reads), refusing a grid elsewhere and the basin flags on other figures.
+fn single_omega(args: &FigureArgs, name: FigureName) -> CliResult<Option<f64>> {
+    let basins = matches!(name, FigureName::Basins | FigureName::BasinFractions);
+    let b = &args.basins;
+    let given = [
+        ("--x", b.x.is_some()),
+        ("--y", b.y.is_some()),
+        ("--at", b.at.is_some()),
+        ("--samples", b.samples.is_some()),
+        ("--seed", b.seed.is_some()),
+        ("--threads", b.threads.is_some()),
+    ];
+    let fractions_only = [
+        ("--samples", b.samples.is_some()),
+        ("--seed", b.seed.is_some()),
+    ];
+    let refused = if basins {
+        (name == FigureName::Basins)
+            .then_some(fractions_only.iter().find(|f| f.1))
+            .flatten()
+    } else {
+        given.iter().find(|f| f.1)
+    };
+    if let Some((flag, _)) = refused {
+        let which = if fractions_only.iter().any(|f| f.0 == *flag) {
+            "basin-fractions"
+        } else {
+            "basins and basin-fractions"
+        };
+        return Err(usage(format!("{flag}: only figure {which} takes it")));
+    }
+    match (args.omega, name) {
+        (None, _) | (Some(OmegaArg::Grid(..)), FigureName::BasinFractions) => Ok(None),
+        (Some(OmegaArg::One(_)), FigureName::BasinFractions) => Err(usage(
+            "--omega: figure basin-fractions draws an ω grid: give A:B:N, e.g. --omega 2:6.5:91",
+        )),
+        (Some(OmegaArg::Grid(..)), _) => Err(usage(
+            "--omega A:B:N: only figure basin-fractions draws an ω grid (give one ω W)",
+        )),
+        (Some(OmegaArg::One(w)), _) => Ok(Some(w)),
+    }
+}
+
+/// `figure basins` and `figure basin-fractions`: computed by `rubscope basins`'s own functions
+/// ([`super::basins::compute_map`], [`super::basins::compute_fractions`]), drawn by
+/// [`rubscope::figure::basins`].
+fn basin_figure(
+    args: &FigureArgs,
+    name: FigureName,
+    preset: &Preset,
+    preset_args: &PresetArgs,
+    format: FileFormat,
+) -> CliResult {
+    use rubscope::analysis::basins::fractions::FractionProblem;
+    use rubscope::analysis::basins::{BasinProblem, BasinSettings};
+    use rubscope::figure::basins as drawn;
+
+    let b = &args.basins;
+    let slice = super::basins::parse_slice(
+        b.x.as_deref().unwrap_or("x=-1.3:1.3:101"),
+        b.y.as_deref().unwrap_or("y=-1.3:1.3:101"),
+        b.at.as_deref().unwrap_or("xdot=0,ydot=0"),
+    )?;
+    let threads = b.threads.unwrap_or(0);
+    if threads > super::atlas::MAX_THREADS {
+        return Err(usage(format!(
+            "--threads must be at most {}",
+            super::atlas::MAX_THREADS
+        )));
+    }
+    let origin = from_command_line(preset, preset_args);
+    if name == FigureName::Basins {
+        let problem = BasinProblem {
+            params: preset.model,
+            integrator: preset.integrator,
+            settings: BasinSettings::default(),
+            slice,
+        };
+        let map = super::basins::compute_map(&problem, threads)?;
+        let fig = drawn::basin_map(&map, &[drawn::map_provenance(&map, &origin)]);
+        return write(&fig, &args.output, format);
+    }
+    let Some(OmegaArg::Grid(from, to, steps)) = args.omega else {
+        return Err(usage(
+            "figure basin-fractions needs --omega A:B:N (the ω grid), e.g. --omega 2:6.5:91",
+        ));
+    };
+    let Some(samples) = b.samples else {
+        return Err(usage(
+            "figure basin-fractions needs --samples M (the starts per ω), e.g. --samples 100",
+        ));
+    };
+    grid_check((from, to, steps), samples, preset)?;
+    let omegas: Vec<f64> = (0..steps)
+        .map(|i| from + (to - from) * i as f64 / (steps - 1) as f64)
+        .collect();
+    let problem = FractionProblem {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: BasinSettings::default(),
+        slice,
+        omegas,
+        samples,
+        seed: b.seed.unwrap_or(1),
+    };
+    // The caption's sweep is the one that seeds the fractions: both directions over the grid.
+    let mut swept = preset.clone();
+    swept.sweep = super::sweep::grid_settings((Some(from), Some(to), Some(steps)), preset)?;
+    let all = super::basins::compute_fractions(&problem, preset, (from, to, steps), threads)?;
+    let mut caption = provenance(&swept, &origin, None, Drawn::Bifurcation);
+    caption.push(format!(
+        "Starts seeded with {}; sampled as `rubscope basins --omega {from}:{to}:{steps} --samples \
+         {samples}` does.",
+        problem.seed
+    ));
+    let fig = drawn::basin_fractions(&all, samples, &drawn::window_text(&slice), &caption);
+    write(&fig, &args.output, format)
+}
+
+/// The ω grid and the samples of basin-fractions, as `rubscope basins` checks them.
+fn grid_check((from, to, steps): (f64, f64, usize), samples: usize, preset: &Preset) -> CliResult {
+    use super::basins::MAX_FRACTION_OMEGAS;
+    use rubscope::analysis::basins::fractions::MAX_SAMPLES;
+    for w in [from, to] {
+        if !w.is_finite() {
+            return Err(usage(format!("--omega: `{w}` is not a finite number")));
+        }
+        preset
+            .model
+            .with_omega(w)
+            .validate()
+            .map_err(|e| usage(format!("--omega: {e}")))?;
+    }
+    if !(2..=MAX_FRACTION_OMEGAS).contains(&steps) {
+        return Err(usage(format!(
+            "--omega A:B:N: N must be a whole number in 2..={MAX_FRACTION_OMEGAS} (got `{steps}`)"
+        )));
+    }
+    if from >= to {
+        return Err(usage(format!(
+            "--omega A:B:N: A must be below B (got {from}:{to})"
+        )));
+    }
+    if !(1..=MAX_SAMPLES).contains(&samples) {
+        return Err(usage(format!(
+            "--samples must be in 1..={MAX_SAMPLES} (got {samples})"
+        )));
+    }
+    Ok(())
 }

@@ -14,6 +14,7 @@
 //! the quantisation is below what print shows. The PNG is the canvas at one pixel a unit
 //! (254 dpi at that size).
 
+pub mod basins;
 pub mod cascade;
 mod draw;
 pub mod paper;
