@@ -478,6 +478,34 @@ fn bad_flags_get_one_line_errors_with_exit_2() {
             ".svg or .png",
         ),
         (
+            &[
+                "figure",
+                "basin-fractions",
+                "--from-file",
+                "f.json",
+                "--omega",
+                "2:3:3",
+                "-o",
+                "x.png",
+            ],
+            "--omega: with --from-file the file says what was computed",
+        ),
+        (
+            &[
+                "figure",
+                "basin-fractions",
+                "--from-file",
+                "/no/such/f.json",
+                "-o",
+                "x.png",
+            ],
+            "--from-file /no/such/f.json: cannot read it",
+        ),
+        (
+            &["figure", "basins", "--from-file", "f.json", "-o", "x.png"],
+            "--from-file: only figure basin-fractions takes it",
+        ),
+        (
             &["figure", "phase", "--at", "xdot=1", "-o", "x.svg"],
             "--at: only figure basins and basin-fractions takes it",
         ),
@@ -525,6 +553,28 @@ fn the_figures_draw_what_rubscope_basins_computes() {
         );
     }
     assert!(text.contains("the up sweep") && text.contains("the down sweep"));
+    // Drawn again from the file: the same drawing (only the caption says where it came from).
+    let again = dir.join("g.svg");
+    common::ok(
+        &[],
+        &[
+            "figure",
+            "basin-fractions",
+            "--from-file",
+            json.to_str().unwrap(),
+            "-o",
+            again.to_str().unwrap(),
+        ],
+    );
+    let drawing = |svg: &str| -> Vec<String> {
+        svg.split('<')
+            .filter(|e| e.starts_with("polyline") || e.starts_with("polygon"))
+            .map(str::to_string)
+            .collect()
+    };
+    let from_file = std::fs::read_to_string(&again).unwrap();
+    assert!(!drawing(&text).is_empty());
+    assert_eq!(drawing(&text), drawing(&from_file));
     // The map: its caption carries S_b and S_bb, its PNG decodes at its size.
     let png = dir.join("b.png");
     common::ok(

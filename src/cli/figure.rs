@@ -11,12 +11,15 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
+use rubscope::analysis::basins::fractions::FractionsAt;
+use rubscope::analysis::basins::{Attractor, Slice};
 use rubscope::analysis::sweep::Direction;
 use rubscope::figure::{Figure, FileFormat, paper};
 use rubscope::preset::Preset;
 use rubscope::session::Session;
 use rubscope::session::drive::{Needs, compute, compute_analysis_at};
 use rubscope::session::figures::{self, FigureName as Drawn, provenance};
+use serde_json::Value;
 
 use super::{Branch, CliError, CliResult, PresetArgs, load_preset, setting_error};
 
@@ -82,6 +85,10 @@ pub struct BasinFigureArgs {
     /// For basins and basin-fractions: threads (0: all cores, the default).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// For basin-fractions: draw the run of `rubscope basins --omega A:B:N --samples M
+    /// --format json -o F` from its file F instead of computing one.
+    #[arg(long, value_name = "F")]
+    pub from_file: Option<PathBuf>,
 }
 
 /// `--omega`: one speed, or the grid A:B:N of basin-fractions.
@@ -435,10 +442,12 @@ fn single_omega(args: &FigureArgs, name: FigureName) -> CliResult<Option<f64>> {
         ("--samples", b.samples.is_some()),
         ("--seed", b.seed.is_some()),
         ("--threads", b.threads.is_some()),
+        ("--from-file", b.from_file.is_some()),
     ];
     let fractions_only = [
         ("--samples", b.samples.is_some()),
         ("--seed", b.seed.is_some()),
+        ("--from-file", b.from_file.is_some()),
     ];
     let refused = if basins {
         (name == FigureName::Basins)
@@ -506,6 +515,26 @@ fn basin_figure(
         let fig = drawn::basin_map(&map, &[drawn::map_provenance(&map, &origin)]);
         return write(&fig, &args.output, format);
     }
+    if let Some(file) = &b.from_file {
+        let clash = [
+            ("--omega", args.omega.is_some()),
+            ("--x", b.x.is_some()),
+            ("--y", b.y.is_some()),
+            ("--at", b.at.is_some()),
+            ("--samples", b.samples.is_some()),
+            ("--seed", b.seed.is_some()),
+            ("--threads", b.threads.is_some()),
+        ];
+        if let Some((flag, _)) = clash.iter().find(|c| c.1) {
+            return Err(usage(format!(
+                "{flag}: with --from-file the file says what was computed (drop {flag})"
+            )));
+        }
+        let (all, samples, seed, slice, preset) = fractions_from_file(file)?;
+        let origin = format!("preset {} (from {})", preset.name, file.display());
+        let fig = fractions_figure(&all, (samples, seed), &slice, &preset, &origin)?;
+        return write(&fig, &args.output, format);
+    }
     let Some(OmegaArg::Grid(from, to, steps)) = args.omega else {
         return Err(usage(
             "figure basin-fractions needs --omega A:B:N (the ω grid), e.g. --omega 2:6.5:91",
@@ -529,18 +558,114 @@ fn basin_figure(
         samples,
         seed: b.seed.unwrap_or(1),
     };
-    // The caption's sweep is the one that seeds the fractions: both directions over the grid.
+    let all = super::basins::compute_fractions(&problem, preset, (from, to, steps), threads)?;
+    let fig = fractions_figure(&all, (samples, problem.seed), &slice, preset, &origin)?;
+    write(&fig, &args.output, format)
+}
+
+/// The fractions figure of `all` (drawn from `samples` starts seeded with `seed` over `slice`'s
+/// window) with its caption: the sweep that seeded them runs both ways over their ω grid.
+fn fractions_figure(
+    all: &[FractionsAt],
+    (samples, seed): (usize, u64),
+    slice: &Slice,
+    preset: &Preset,
+    origin: &str,
+) -> CliResult<Figure> {
+    let (Some(first), Some(last)) = (all.first(), all.last()) else {
+        return Err(failed("the fractions hold no ω"));
+    };
+    let (from, to, steps) = (first.omega, last.omega, all.len());
     let mut swept = preset.clone();
     swept.sweep = super::sweep::grid_settings((Some(from), Some(to), Some(steps)), preset)?;
-    let all = super::basins::compute_fractions(&problem, preset, (from, to, steps), threads)?;
-    let mut caption = provenance(&swept, &origin, None, Drawn::Bifurcation);
+    let mut caption = provenance(&swept, origin, None, Drawn::Bifurcation);
+    let g = |w| paper::short(w, 6).replace('−', "-");
     caption.push(format!(
-        "Starts seeded with {}; sampled as `rubscope basins --omega {from}:{to}:{steps} --samples \
+        "Starts seeded with {seed}; sampled as `rubscope basins --omega {}:{}:{steps} --samples \
          {samples}` does.",
-        problem.seed
+        g(from),
+        g(to)
     ));
-    let fig = drawn::basin_fractions(&all, samples, &drawn::window_text(&slice), &caption);
-    write(&fig, &args.output, format)
+    let window = rubscope::figure::basins::window_text(slice);
+    Ok(rubscope::figure::basins::basin_fractions(
+        all, samples, &window, &caption,
+    ))
+}
+
+/// The largest fractions file read by `--from-file`.
+const MAX_FRACTIONS_FILE_BYTES: u64 = 1 << 30;
+
+/// A fractions run read back.
+type FractionsRun = (Vec<FractionsAt>, usize, u64, Slice, Preset);
+
+/// A fractions run from the JSON of `rubscope basins --omega A:B:N --format json`: its ω with
+/// their attractors (as the figure reads them: no section points or multipliers) and followers
+/// (up first, then down), the samples, the seed, the window and the preset.
+fn fractions_from_file(path: &Path) -> CliResult<FractionsRun> {
+    let bad = |why: &str| usage(format!("--from-file {}: {why}", path.display()));
+    let text = rubscope::preset::read_regular_file(path, MAX_FRACTIONS_FILE_BYTES)
+        .map_err(|e| bad(&format!("cannot read it: {e}")))?;
+    let v: Value = serde_json::from_str(&text).map_err(|e| bad(&format!("not JSON: {e}")))?;
+    let not_fractions = || bad("not the JSON of `rubscope basins --omega A:B:N --format json`");
+    let mut all = Vec::new();
+    for at in v["omegas"].as_array().ok_or_else(not_fractions)? {
+        let attractors = at["attractors"]
+            .as_array()
+            .ok_or_else(not_fractions)?
+            .iter()
+            .map(attractor_of)
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(not_fractions)?;
+        let mut followed: Vec<(String, u32)> = at["followed"]
+            .as_object()
+            .ok_or_else(not_fractions)?
+            .iter()
+            .filter_map(|(n, id)| Some((n.clone(), u32::try_from(id.as_u64()?).ok()?)))
+            .collect();
+        followed.sort_by_key(|(n, _)| (n != "up", n != "down", n.clone()));
+        all.push(FractionsAt {
+            omega: at["omega"].as_f64().ok_or_else(not_fractions)?,
+            attractors,
+            followed,
+        });
+    }
+    let samples = v["samples"].as_u64().ok_or_else(not_fractions)? as usize;
+    let seed = v["seed"].as_u64().ok_or_else(not_fractions)?;
+    let w = &v["window"];
+    let at: Vec<String> = ["x", "y", "xdot", "ydot"]
+        .iter()
+        .map(|c| format!("{c}={}", w["at"][c].as_f64().unwrap_or(0.0)))
+        .collect();
+    let slice = super::basins::parse_slice(
+        w["x"].as_str().ok_or_else(not_fractions)?,
+        w["y"].as_str().ok_or_else(not_fractions)?,
+        &at.join(","),
+    )
+    .map_err(|e| bad(&format!("its window: {}", e.message)))?;
+    let preset: Preset = serde_json::from_value(v["preset"].clone())
+        .map_err(|e| bad(&format!("its preset: {e}")))?;
+    Ok((all, samples, seed, slice, preset))
+}
+
+/// One attractor of a fractions file.
+fn attractor_of(v: &Value) -> Option<Attractor> {
+    let text = |k: &str| v[k].as_str().map(str::to_string);
+    Some(Attractor {
+        id: u32::try_from(v["id"].as_u64()?).ok()?,
+        kind: serde_json::from_value(v["kind"].clone()).ok()?,
+        period: v["period"].as_u64().map(|k| k as usize),
+        fraction: v["fraction"].as_f64()?,
+        r_min: v["r_min"].as_f64(),
+        r_max: v["r_max"].as_f64(),
+        points: Vec::new(),
+        multipliers: None,
+        lambda: v["lambda"].as_f64(),
+        slowly_converging: v["slowly_converging"].as_bool().unwrap_or(false),
+        regime: text("regime"),
+        whirl: text("whirl"),
+        label: text("label")?,
+        why: text("why"),
+    })
 }
 
 /// The ω grid and the samples of basin-fractions, as `rubscope basins` checks them.
