@@ -576,10 +576,9 @@ fn the_figures_draw_what_rubscope_basins_computes() {
     assert!(!drawing(&text).is_empty());
     assert_eq!(drawing(&text), drawing(&from_file));
     // The map: its caption carries S_b and S_bb, its PNG decodes at its size.
-    let png = dir.join("b.png");
-    common::ok(
-        &[],
-        &[
+    let (png, svg) = (dir.join("b.png"), dir.join("b.svg"));
+    for file in [&png, &svg] {
+        let map = [
             "figure",
             "basins",
             "--omega",
@@ -587,29 +586,13 @@ fn the_figures_draw_what_rubscope_basins_computes() {
             "--x",
             "x=-1:1:11",
             "--y",
-            "y=-1:1:11",
-            "-o",
-            png.to_str().unwrap(),
-        ],
-    );
+        ];
+        let mut args = map.to_vec();
+        args.extend(["y=-1:1:11", "-o", file.to_str().unwrap()]);
+        common::ok(&[], &args);
+    }
     let (w, h, _) = decode_png(&std::fs::read(&png).unwrap());
     assert!(w > 1000 && h > 1000);
-    let svg = dir.join("b.svg");
-    common::ok(
-        &[],
-        &[
-            "figure",
-            "basins",
-            "--omega",
-            "2.5",
-            "--x",
-            "x=-1:1:11",
-            "--y",
-            "y=-1:1:11",
-            "-o",
-            svg.to_str().unwrap(),
-        ],
-    );
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(
         text.contains("S_b = 0.000") && text.contains("S_bb = 0.000"),

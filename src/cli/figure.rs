@@ -91,6 +91,21 @@ pub struct BasinFigureArgs {
     pub from_file: Option<PathBuf>,
 }
 
+impl BasinFigureArgs {
+    /// Each flag and whether it was given.
+    fn given(&self) -> [(&'static str, bool); 7] {
+        [
+            ("--x", self.x.is_some()),
+            ("--y", self.y.is_some()),
+            ("--at", self.at.is_some()),
+            ("--samples", self.samples.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--threads", self.threads.is_some()),
+            ("--from-file", self.from_file.is_some()),
+        ]
+    }
+}
+
 /// `--omega`: one speed, or the grid A:B:N of basin-fractions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OmegaArg {
@@ -435,15 +450,7 @@ fn from_command_line(preset: &Preset, args: &PresetArgs) -> String {
 fn single_omega(args: &FigureArgs, name: FigureName) -> CliResult<Option<f64>> {
     let basins = matches!(name, FigureName::Basins | FigureName::BasinFractions);
     let b = &args.basins;
-    let given = [
-        ("--x", b.x.is_some()),
-        ("--y", b.y.is_some()),
-        ("--at", b.at.is_some()),
-        ("--samples", b.samples.is_some()),
-        ("--seed", b.seed.is_some()),
-        ("--threads", b.threads.is_some()),
-        ("--from-file", b.from_file.is_some()),
-    ];
+    let given = b.given();
     let fractions_only = [
         ("--samples", b.samples.is_some()),
         ("--seed", b.seed.is_some()),
@@ -516,16 +523,11 @@ fn basin_figure(
         return write(&fig, &args.output, format);
     }
     if let Some(file) = &b.from_file {
-        let clash = [
-            ("--omega", args.omega.is_some()),
-            ("--x", b.x.is_some()),
-            ("--y", b.y.is_some()),
-            ("--at", b.at.is_some()),
-            ("--samples", b.samples.is_some()),
-            ("--seed", b.seed.is_some()),
-            ("--threads", b.threads.is_some()),
-        ];
-        if let Some((flag, _)) = clash.iter().find(|c| c.1) {
+        let omega = ("--omega", args.omega.is_some());
+        let mut clash = std::iter::once(omega)
+            .chain(b.given())
+            .filter(|c| c.0 != "--from-file");
+        if let Some((flag, _)) = clash.find(|c| c.1) {
             return Err(usage(format!(
                 "{flag}: with --from-file the file says what was computed (drop {flag})"
             )));
