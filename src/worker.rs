@@ -19,6 +19,7 @@
 //! at one ω is [`analyse_at`]); this module only runs it and forwards its results.
 
 pub mod atlas;
+pub mod basins;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
@@ -26,6 +27,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::analysis::atlas::{Atlas, AtlasRow};
+use crate::analysis::basins::{BasinMap, BasinProblem, BasinRow};
 use crate::analysis::cascade::{Cascade, CascadePoint};
 use crate::analysis::k_sweep::{KOmega, KPoint};
 pub use crate::analysis::point_analysis::{
@@ -55,16 +57,19 @@ pub enum JobKind {
     Atlas,
     /// The full-spectrum cascade over the sweeps' ω (after the sweeps, while it is shown).
     Cascade,
+    /// The basin maps at the cursor's ω, coarse then fine (while the basins view is shown).
+    Basins,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 6] = [
+    pub const ALL: [JobKind; 7] = [
         JobKind::Sweep,
         JobKind::Analysis,
         JobKind::KOmega,
         JobKind::Orbits,
         JobKind::Atlas,
         JobKind::Cascade,
+        JobKind::Basins,
     ];
 
     /// Position in [`JobKind::ALL`] (for per-kind arrays).
@@ -76,6 +81,7 @@ impl JobKind {
             JobKind::Orbits => 3,
             JobKind::Atlas => 4,
             JobKind::Cascade => 5,
+            JobKind::Basins => 6,
         }
     }
 }
@@ -138,6 +144,12 @@ pub enum Job {
         points: Vec<CascadePoint>,
         threads: usize,
     },
+    /// The basin maps of `problems`, one after the other (coarse, then fine), on `threads`
+    /// threads, each row streamed as it finishes and each map once assembled ([`basins::run`]).
+    Basins {
+        problems: Vec<BasinProblem>,
+        threads: usize,
+    },
     /// Stop the job of this kind.
     Cancel(JobKind),
 }
@@ -152,6 +164,7 @@ impl Job {
             Job::Orbits { .. } => JobKind::Orbits,
             Job::Atlas { .. } => JobKind::Atlas,
             Job::Cascade { .. } => JobKind::Cascade,
+            Job::Basins { .. } => JobKind::Basins,
             Job::Cancel(k) => *k,
         }
     }
@@ -214,6 +227,10 @@ pub enum Report {
     AtlasRow(Box<AtlasRow>),
     /// The whole cascade of a [`Job::Cascade`].
     Cascade(Box<Cascade>),
+    /// One finished row of stage `stage` (the index of its problem) of a [`Job::Basins`].
+    BasinRow { stage: usize, row: Box<BasinRow> },
+    /// The assembled map of stage `stage` of a [`Job::Basins`].
+    BasinMap { stage: usize, map: Box<BasinMap> },
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
         label: &'static str,
@@ -462,6 +479,9 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
             points,
             threads,
         } => cascade_job(&preset, &points, threads, cancel, &report),
+        Job::Basins { problems, threads } => {
+            basins_job(&problems, threads, cancel, &report).map_err(AnalysisError::from)
+        }
         Job::Cancel(_) => return,
     };
     match outcome {
@@ -606,6 +626,47 @@ fn atlas_job(
             total,
         });
     })
+}
+
+/// [`basins::run`], its rows, maps and progress (rows of the stage) forwarded.
+fn basins_job(
+    problems: &[BasinProblem],
+    threads: usize,
+    cancel: &CancelToken,
+    report: &(dyn Fn(Report) + Sync),
+) -> Result<(), crate::simulate::SimError> {
+    struct Forward<'a> {
+        report: &'a (dyn Fn(Report) + Sync),
+        totals: Vec<usize>,
+    }
+    impl basins::BasinSink for Forward<'_> {
+        fn row(&self, stage: usize, row: BasinRow, done: usize) {
+            (self.report)(Report::BasinRow {
+                stage,
+                row: Box::new(row),
+            });
+            (self.report)(Report::Progress {
+                label: if stage + 1 < self.totals.len() {
+                    "coarse rows"
+                } else {
+                    "rows"
+                },
+                done,
+                total: self.totals[stage],
+            });
+        }
+        fn map(&self, stage: usize, map: BasinMap) {
+            (self.report)(Report::BasinMap {
+                stage,
+                map: Box::new(map),
+            });
+        }
+    }
+    let sink = Forward {
+        report,
+        totals: problems.iter().map(|p| p.slice.y.count).collect(),
+    };
+    basins::run(problems, threads, cancel, &sink)
 }
 
 fn orbits_job(

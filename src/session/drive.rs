@@ -128,6 +128,8 @@ pub fn drive(
             Job::Orbits { .. } => needs.orbits,
             Job::Atlas { .. } => needs.atlas,
             Job::Cascade { .. } => needs.cascade,
+            // The basins view is driven by `basins::compute` (`render basins`).
+            Job::Basins { .. } => false,
             Job::Cancel(_) => false,
         };
         if !wanted {

@@ -17,6 +17,7 @@
 //! ```
 
 pub mod atlas;
+pub mod basins;
 pub mod drive;
 pub mod figures;
 #[doc(hidden)]
@@ -147,6 +148,8 @@ pub struct Session {
     pub atlas: AtlasSettings,
     /// Whether the full-spectrum cascade is shown (it is computed only then, after the sweeps).
     pub cascade_shown: bool,
+    /// The basin map at the cursor's ω, whether it is shown (it is computed only then).
+    pub basins: basins::BasinsState,
 }
 
 impl Session {
@@ -164,6 +167,7 @@ impl Session {
             threads: crate::analysis::zero_one::default_threads(),
             atlas: AtlasSettings::default(),
             cascade_shown: false,
+            basins: basins::BasinsState::default(),
         }
     }
 
@@ -294,6 +298,7 @@ impl Session {
             *j == JobState::Done
                 || (kind == JobKind::Atlas && !self.atlas.shown && *j == JobState::Idle)
                 || (kind == JobKind::Cascade && !self.cascade_shown && *j == JobState::Idle)
+                || (kind == JobKind::Basins && !self.basins.shown && *j == JobState::Idle)
         })
     }
 
@@ -577,10 +582,13 @@ impl Session {
                 return Vec::new();
             }
             self.preset = new;
-            return self.restart_analysis();
+            let mut requests = self.restart_analysis();
+            requests.extend(self.sync_basins());
+            return requests;
         }
         let mut requests = self.restart_all(new);
         requests.extend(self.sync_atlas());
+        requests.extend(self.sync_basins());
         requests
     }
 
@@ -684,6 +692,7 @@ impl Session {
         self.results.clear();
         let mut requests = self.start();
         requests.extend(self.sync_atlas());
+        requests.extend(self.sync_basins());
         requests
     }
 
@@ -703,7 +712,8 @@ impl Session {
         if same_diagram {
             self.preset = preset;
             let omega = self.cursor();
-            let requests = self.restart_analysis();
+            let mut requests = self.restart_analysis();
+            requests.extend(self.sync_basins());
             self.say(
                 format!(
                     "loaded preset {name}: same parameters, so the diagrams are kept and the cursor moved to ω = {omega:.3}"
@@ -716,6 +726,7 @@ impl Session {
         self.preset = preset;
         let mut requests = self.start();
         requests.extend(self.sync_atlas());
+        requests.extend(self.sync_basins());
         self.say(format!("loaded preset {name}"), false);
         requests
     }
@@ -876,6 +887,10 @@ impl Session {
             Report::Failed { message } => {
                 self.say(message.clone(), true);
                 self.jobs[kind] = JobState::Failed(message);
+                Vec::new()
+            }
+            report @ (Report::BasinRow { .. } | Report::BasinMap { .. }) => {
+                self.eat_basins(report);
                 Vec::new()
             }
             data => {

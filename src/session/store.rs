@@ -362,6 +362,8 @@ impl Results {
                 }
             }
             Report::SweepFinished { .. }
+            | Report::BasinRow { .. }
+            | Report::BasinMap { .. }
             | Report::Progress { .. }
             | Report::Finished
             | Report::Failed { .. } => {}

@@ -1,0 +1,487 @@
+//! The session's basins: the basin map of the default slice (x, y ∈ [−1.3, 1.3], ẋ = ẏ = 0 at
+//! forcing phase 0) at the cursor's ω, computed coarse ([`COARSE`]², shown at once) then fine
+//! (the slice of `rubscope basins --omega W`, [`Slice::default`]: its map and files are the
+//! command line's), only while the basins view is shown, and what the view draws of it.
+//!
+//! Cell (i, j) of the fine grid starts at z = (x_i, y_j, 0, 0) with x_i = −1.3 + 2.6 i/(n − 1);
+//! it shows its fine row's attractor once that row is in, else the attractor of the coarse cell
+//! nearest it, else nothing yet. Each attractor gets a *slot* (its colour and letter) the first
+//! time it is seen, and keeps it from the coarse map to the fine rows and the fine map: two
+//! descriptions are one attractor when [`Found::same_as`] says so (the rule `assemble` matches
+//! rows by). A moved ω or any changed parameter asks for another map: the stale job is cancelled
+//! and the new one starts; complete maps are kept ([`KEPT`]) so going back shows one at once,
+//! and the ω of every kept map with more than one attractor is marked on the diagram.
+
+use crate::analysis::basins::{
+    Attractor, AttractorKind, BasinMap, BasinProblem, BasinRow, BasinSettings, Found, Slice,
+    SliceAxis,
+};
+use crate::preset::Preset;
+use crate::simulate::CancelToken;
+use crate::worker::{Job, JobKind, Report, Request, run_job};
+
+use super::{JobState, Session};
+
+/// Cells per axis of the coarse map (shown while the fine one computes).
+pub const COARSE: usize = 26;
+
+/// Complete maps kept for going back to an ω (each some 10⁴ cells and its attractors).
+pub const KEPT: usize = 12;
+
+/// The fine map of `preset` at its ω: `rubscope basins --omega W` with its defaults.
+pub fn fine_problem(preset: &Preset) -> BasinProblem {
+    BasinProblem {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: BasinSettings::default(),
+        slice: Slice::default(),
+    }
+}
+
+/// The coarse map over the same window as `fine`, [`COARSE`] cells per axis.
+pub fn coarse_problem(fine: &BasinProblem) -> BasinProblem {
+    let axis = |a: SliceAxis| SliceAxis { count: COARSE, ..a };
+    BasinProblem {
+        slice: Slice {
+            x: axis(fine.slice.x),
+            y: axis(fine.slice.y),
+            at: fine.slice.at,
+        },
+        ..fine.clone()
+    }
+}
+
+/// The description of a described attractor that [`Found::same_as`] compares.
+fn found_of(a: &Attractor) -> Found {
+    Found {
+        kind: a.kind,
+        period: a.period,
+        points: a.points.clone(),
+        shooting_mu: None,
+        why: a.why.clone(),
+    }
+}
+
+/// One map's data as it arrives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BasinsData {
+    fine_problem: BasinProblem,
+    coarse: Option<BasinMap>,
+    /// The coarse map's cells as slots, row-major.
+    coarse_cells: Vec<u32>,
+    /// By fine row index.
+    rows: Vec<Option<BasinRow>>,
+    rows_done: usize,
+    fine: Option<BasinMap>,
+    /// The fine grid's cells as slots, row-major, `None` where the row is not in.
+    cells: Vec<Option<u32>>,
+    /// One description per slot, in order of first sight.
+    slots: Vec<Found>,
+    /// The index of the fine problem in the job's list (0 when the coarse map was in before).
+    fine_stage: usize,
+}
+
+/// One line of the legend: a slot and what is known of its attractor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegendEntry<'a> {
+    pub slot: u32,
+    pub kind: AttractorKind,
+    pub period: Option<usize>,
+    /// The described attractor (of the fine map once assembled, else of the coarse one).
+    pub attractor: Option<&'a Attractor>,
+    /// Its share of the cells of the map it is described in.
+    pub fraction: Option<f64>,
+    pub integrity: Option<f64>,
+}
+
+impl BasinsData {
+    /// Nothing computed yet of the map `fine`.
+    pub fn new(fine: BasinProblem) -> BasinsData {
+        let (nx, ny) = (fine.slice.x.count, fine.slice.y.count);
+        BasinsData {
+            fine_problem: fine,
+            coarse: None,
+            coarse_cells: Vec::new(),
+            rows: vec![None; ny],
+            rows_done: 0,
+            fine: None,
+            cells: vec![None; nx * ny],
+            slots: Vec::new(),
+            fine_stage: 1,
+        }
+    }
+
+    /// What the map is of (its fine problem).
+    pub fn problem(&self) -> &BasinProblem {
+        &self.fine_problem
+    }
+
+    /// The ω of the map.
+    pub fn omega(&self) -> f64 {
+        self.fine_problem.params.omega
+    }
+
+    /// The fine map, once assembled.
+    pub fn fine(&self) -> Option<&BasinMap> {
+        self.fine.as_ref()
+    }
+
+    /// The coarse map, once assembled.
+    pub fn coarse(&self) -> Option<&BasinMap> {
+        self.coarse.as_ref()
+    }
+
+    /// The best assembled map: the fine one, else the coarse one.
+    pub fn best(&self) -> Option<&BasinMap> {
+        self.fine.as_ref().or(self.coarse.as_ref())
+    }
+
+    /// Fine rows in so far (of the fine grid's).
+    pub fn rows_done(&self) -> (usize, usize) {
+        (self.rows_done, self.rows.len())
+    }
+
+    /// Whether the fine map is assembled.
+    pub fn complete(&self) -> bool {
+        self.fine.is_some()
+    }
+
+    /// The slot of `found`, a new one if no slot's attractor is the same.
+    fn slot_of(&mut self, found: &Found) -> u32 {
+        let at = self
+            .slots
+            .iter()
+            .position(|s| s.same_as(found))
+            .unwrap_or_else(|| {
+                self.slots.push(found.clone());
+                self.slots.len() - 1
+            });
+        at as u32
+    }
+
+    /// The slots of a map's attractors, by id.
+    fn slots_of_map(&mut self, map: &BasinMap) -> Vec<u32> {
+        map.attractors
+            .iter()
+            .map(|a| self.slot_of(&found_of(a)))
+            .collect()
+    }
+
+    /// Take a report of stage `stage` of the job; rows of the coarse stage are not kept (its
+    /// map is), a row or map not of this data's grids is ignored.
+    pub fn insert(&mut self, stage: usize, report: Report) {
+        match report {
+            Report::BasinRow { row, .. } if stage == self.fine_stage => self.insert_row(*row),
+            Report::BasinMap { map, .. } => self.insert_map(*map),
+            _ => {}
+        }
+    }
+
+    fn insert_row(&mut self, row: BasinRow) {
+        let nx = self.fine_problem.slice.x.count;
+        let j = row.row;
+        if row.cells.len() != nx || self.rows.get(j).is_none_or(Option::is_some) {
+            return;
+        }
+        let slots: Vec<u32> = row.attractors.iter().map(|f| self.slot_of(f)).collect();
+        if self.fine.is_none() {
+            for (cell, &c) in self.cells[j * nx..(j + 1) * nx].iter_mut().zip(&row.cells) {
+                *cell = slots.get(c as usize).copied();
+            }
+        }
+        self.rows[j] = Some(row);
+        self.rows_done += 1;
+    }
+
+    fn insert_map(&mut self, map: BasinMap) {
+        let slots = self.slots_of_map(&map);
+        let of = |labels: &[u32]| -> Vec<u32> {
+            labels
+                .iter()
+                .map(|&l| slots.get(l as usize).copied().unwrap_or(0))
+                .collect()
+        };
+        if map.problem == self.fine_problem {
+            self.cells = of(&map.labels).into_iter().map(Some).collect();
+            self.rows_done = self.rows.len();
+            self.fine = Some(map);
+        } else if map.problem == coarse_problem(&self.fine_problem) {
+            self.coarse_cells = of(&map.labels);
+            self.coarse = Some(map);
+        }
+    }
+
+    /// The fine grid's size (nx, ny).
+    pub fn size(&self) -> (usize, usize) {
+        let s = &self.fine_problem.slice;
+        (s.x.count, s.y.count)
+    }
+
+    /// The slot shown at fine cell (i, j): its fine row's, else the nearest coarse cell's.
+    pub fn cell(&self, i: usize, j: usize) -> Option<u32> {
+        let (nx, ny) = self.size();
+        if i >= nx || j >= ny {
+            return None;
+        }
+        if let Some(s) = self.cells[j * nx + i] {
+            return Some(s);
+        }
+        let coarse = self.coarse.as_ref()?;
+        let (cx, cy) = (coarse.problem.slice.x.count, coarse.problem.slice.y.count);
+        let near = |k: usize, n: usize, m: usize| {
+            ((k as f64) * (m - 1) as f64 / (n - 1).max(1) as f64).round() as usize
+        };
+        self.coarse_cells
+            .get(near(j, ny, cy) * cx + near(i, nx, cx))
+            .copied()
+    }
+
+    /// The slot of a described attractor of the best map.
+    fn described(&self, slot: u32) -> Option<(&BasinMap, &Attractor)> {
+        let map = self.best()?;
+        map.attractors
+            .iter()
+            .find(|a| self.slots[slot as usize].same_as(&found_of(a)))
+            .map(|a| (map, a))
+    }
+
+    /// The attractor of slot `slot`, described, if a map describing it is in.
+    pub fn attractor(&self, slot: u32) -> Option<&Attractor> {
+        self.described(slot).map(|(_, a)| a)
+    }
+
+    /// The legend: every slot shown in the map, in slot order.
+    pub fn legend(&self) -> Vec<LegendEntry<'_>> {
+        let (nx, ny) = self.size();
+        let mut shown = vec![false; self.slots.len()];
+        for j in 0..ny {
+            for i in 0..nx {
+                if let Some(s) = self.cell(i, j) {
+                    shown[s as usize] = true;
+                }
+            }
+        }
+        (0..self.slots.len() as u32)
+            .filter(|&s| shown[s as usize])
+            .map(|slot| {
+                let found = &self.slots[slot as usize];
+                let described = self.described(slot);
+                let attractor = described.map(|(_, a)| a);
+                LegendEntry {
+                    slot,
+                    kind: attractor.map_or(found.kind, |a| a.kind),
+                    period: found.period,
+                    attractor,
+                    fraction: attractor.map(|a| a.fraction),
+                    integrity: described.and_then(|(m, a)| {
+                        m.integrity.iter().find(|(id, _)| *id == a.id).map(|p| p.1)
+                    }),
+                }
+            })
+            .collect()
+    }
+
+    /// How many attractors the best map holds (labels without points, diverged and
+    /// unresolved, do not count).
+    pub fn attractor_count(&self) -> Option<usize> {
+        self.best().map(|m| {
+            m.attractors
+                .iter()
+                .filter(|a| a.kind.has_points() && a.fraction > 0.0)
+                .count()
+        })
+    }
+}
+
+/// What the basins job should do after a change (see [`BasinsState::plan`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Plan {
+    Keep,
+    /// Start a new generation computing these problems (the fine one at `fine_stage`).
+    Start(Vec<BasinProblem>),
+    /// Stop the running job (the view closed or its map is complete).
+    Stop,
+}
+
+/// The basins the session holds: whether the view is shown, the map at the cursor's ω, the
+/// complete maps kept, and the view's cursor on the fine grid's cells.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BasinsState {
+    pub shown: bool,
+    pub data: Option<BasinsData>,
+    kept: Vec<BasinsData>,
+    /// (i, j) on the fine grid: the initial condition the view follows.
+    pub cursor: (usize, usize),
+}
+
+impl Default for BasinsState {
+    fn default() -> Self {
+        let s = Slice::default();
+        BasinsState {
+            shown: false,
+            data: None,
+            kept: Vec::new(),
+            cursor: (s.x.count / 2, s.y.count / 2),
+        }
+    }
+}
+
+impl BasinsState {
+    /// Bring the data in line with `preset` (the map at its ω) and say what the job must do,
+    /// `running` telling whether it runs now. The map is computed only while shown.
+    pub fn plan(&mut self, preset: &Preset, running: bool) -> Plan {
+        let wanted = fine_problem(preset);
+        let stale = self.data.as_ref().is_none_or(|d| d.problem() != &wanted);
+        if stale {
+            let i = self.kept.iter().position(|d| d.problem() == &wanted);
+            let now = i.map_or_else(|| BasinsData::new(wanted), |i| self.kept.remove(i));
+            if let Some(before) = self.data.replace(now) {
+                self.keep(before);
+            }
+        }
+        let Some(d) = self.data.as_mut() else {
+            return Plan::Keep;
+        };
+        match (self.shown, running, d.complete()) {
+            (_, true, true) | (false, true, _) => Plan::Stop,
+            (true, true, false) if !stale => Plan::Keep,
+            (true, _, false) => {
+                let fine = d.problem().clone();
+                if d.coarse.is_some() {
+                    d.fine_stage = 0;
+                    Plan::Start(vec![fine])
+                } else {
+                    d.fine_stage = 1;
+                    Plan::Start(vec![coarse_problem(&fine), fine])
+                }
+            }
+            _ => Plan::Keep,
+        }
+    }
+
+    /// Keep a map with at least its coarse stage for later, the oldest going beyond [`KEPT`].
+    fn keep(&mut self, data: BasinsData) {
+        if data.best().is_none() {
+            return;
+        }
+        self.kept.retain(|d| d.problem() != data.problem());
+        self.kept.push(data);
+        if self.kept.len() > KEPT {
+            self.kept.remove(0);
+        }
+    }
+
+    /// The ω of every map computed for `preset`'s parameters (any ω) that holds more than one
+    /// attractor, with their count, in ω order.
+    pub fn coexisting(&self, preset: &Preset) -> Vec<(f64, usize)> {
+        let mut out: Vec<(f64, usize)> = self
+            .kept
+            .iter()
+            .chain(self.data.as_ref())
+            .filter(|d| {
+                let mut p = preset.clone();
+                p.model.omega = d.omega();
+                d.problem() == &fine_problem(&p)
+            })
+            .filter_map(|d| d.attractor_count().map(|n| (d.omega(), n)))
+            .filter(|&(_, n)| n > 1)
+            .collect();
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.dedup_by(|a, b| a.0 == b.0);
+        out
+    }
+
+    /// Move the cursor by (dx, dy) cells (y upward), staying on the grid.
+    pub fn move_cursor(&mut self, dx: i64, dy: i64) {
+        let s = Slice::default();
+        let (nx, ny) = self
+            .data
+            .as_ref()
+            .map_or((s.x.count, s.y.count), BasinsData::size);
+        let step = |at: usize, d: i64, n: usize| {
+            (at as i64 + d).clamp(0, n.saturating_sub(1) as i64) as usize
+        };
+        self.cursor = (step(self.cursor.0, dx, nx), step(self.cursor.1, dy, ny));
+    }
+}
+
+impl Session {
+    /// Bring the basins in line with the parameters and whether the view is shown: start,
+    /// restart (a moved ω, a changed parameter: the stale job is cancelled by the new one) or
+    /// stop their job ([`BasinsState::plan`]).
+    pub fn sync_basins(&mut self) -> Vec<Request> {
+        let running = matches!(self.jobs[JobKind::Basins], JobState::Running { .. });
+        match self.basins.plan(&self.preset, running) {
+            Plan::Keep => {
+                if self.basins.data.as_ref().is_some_and(BasinsData::complete) {
+                    self.jobs[JobKind::Basins] = JobState::Done;
+                }
+                Vec::new()
+            }
+            Plan::Stop => {
+                self.generations[JobKind::Basins] += 1;
+                let done = self.basins.data.as_ref().is_some_and(BasinsData::complete);
+                self.jobs[JobKind::Basins] = if done {
+                    JobState::Done
+                } else {
+                    JobState::Idle
+                };
+                vec![Request::cancel(JobKind::Basins)]
+            }
+            Plan::Start(problems) => {
+                let generation = self.next_generation(JobKind::Basins);
+                vec![Request {
+                    generation,
+                    job: Job::Basins {
+                        problems,
+                        threads: self.threads,
+                    },
+                }]
+            }
+        }
+    }
+
+    /// Show or hide the basins view (their job runs only while shown).
+    pub fn show_basins(&mut self, shown: bool) -> Vec<Request> {
+        self.basins.shown = shown;
+        self.sync_basins()
+    }
+
+    /// Take a report of the current basins job (the generation is checked by the caller).
+    pub(super) fn eat_basins(&mut self, report: Report) {
+        let stage = match &report {
+            Report::BasinRow { stage, .. } | Report::BasinMap { stage, .. } => *stage,
+            _ => return,
+        };
+        if let Some(d) = &mut self.basins.data {
+            d.insert(stage, report);
+        }
+    }
+}
+
+/// A session on `preset` with the basins at its ω computed on the calling thread (what
+/// `rubscope render basins` draws): the explorer's own requests, run in place.
+pub fn compute(preset: Preset) -> Result<Session, String> {
+    let mut session = Session::new(preset);
+    let mut queue = session.show_basins(true);
+    while let Some(request) = queue.pop() {
+        if matches!(request.job, Job::Cancel(_)) {
+            continue;
+        }
+        let updates = std::sync::Mutex::new(Vec::new());
+        run_job(request, &CancelToken::new(), &|u| {
+            if let Ok(mut v) = updates.lock() {
+                v.push(u);
+            }
+            true
+        });
+        for u in updates.into_inner().unwrap_or_default() {
+            if let Report::Failed { message } = &u.report {
+                return Err(message.clone());
+            }
+            queue.extend(session.apply(u));
+        }
+    }
+    Ok(session)
+}
+
