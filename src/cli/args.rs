@@ -177,7 +177,8 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
     /// bifurcation, phase, spectrum, full-spectrum, time (x, y, r, θ̇ over the last periods with
-    /// the contact intervals), pq, orbit, floquet, k-omega, params, atlas or cascade.
+    /// the contact intervals), pq, orbit, floquet, k-omega, params, atlas, cascade or basins
+    /// (the basins of attraction at the preset's ω or --omega).
     pub view: String,
     /// Width in terminal columns, in 20..=1000.
     #[arg(long, default_value_t = 100)]

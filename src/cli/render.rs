@@ -23,7 +23,7 @@ impl Cli {
 pub(super) fn render(args: &RenderArgs, cli: &Cli) -> CliResult {
     let panel: crate::tui::Panel = args.view.parse().map_err(|_| CliError {
         message: format!(
-            "unknown view `{}` (expected bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, params, atlas or cascade)",
+            "unknown view `{}` (expected bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, params, atlas, cascade or basins)",
             args.view
         ),
         code: 2,

@@ -217,6 +217,17 @@ impl BasinsData {
         (s.x.count, s.y.count)
     }
 
+    /// Every slot's description, in order of first sight (the view's colours and letters).
+    pub fn slots(&self) -> &[Found] {
+        &self.slots
+    }
+
+    /// The slot of fine cell (i, j), once its row is in.
+    pub fn fine_cell(&self, i: usize, j: usize) -> Option<u32> {
+        let (nx, _) = self.size();
+        self.cells.get(j * nx + i).copied().flatten().filter(|_| i < nx)
+    }
+
     /// The slot shown at fine cell (i, j): its fine row's, else the nearest coarse cell's.
     pub fn cell(&self, i: usize, j: usize) -> Option<u32> {
         let (nx, ny) = self.size();

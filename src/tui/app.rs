@@ -258,6 +258,7 @@ impl App {
             (Overlay::Help, _) => Mode::Help,
             (Overlay::Picker { .. }, _) => Mode::Picker,
             (Overlay::None, Some(_)) => Mode::Editing,
+            (Overlay::None, None) if self.session.basins.shown => Mode::Basins,
             (Overlay::None, None) if self.session.atlas.shown => Mode::Atlas,
             (Overlay::None, None) => Mode::Normal,
         }
@@ -403,6 +404,19 @@ impl App {
         }
     }
 
+    /// `m`: show the basins of attraction at the cursor's ω in the diagram's place (the atlas
+    /// closes: one map at a time), or go back to the diagram.
+    fn toggle_basins(&mut self) -> Vec<Command> {
+        let shown = !self.session.basins.shown;
+        let mut requests = Vec::new();
+        if shown && self.session.atlas.shown {
+            self.session.atlas.shown = false;
+            requests.extend(self.session.sync_atlas());
+        }
+        requests.extend(self.session.show_basins(shown));
+        send(requests)
+    }
+
     fn step_param(&mut self, n: i32) -> Vec<Command> {
         let spec = PARAMS[self.selected];
         if self.selected == OMEGA {
@@ -510,6 +524,11 @@ impl App {
             | Action::AtlasNextY
             | Action::AtlasNextField
             | Action::AtlasLyapunov => self.atlas_action(action),
+            Action::ToggleBasins => self.toggle_basins(),
+            Action::BasinsMove(dx, dy) => {
+                self.session.basins.move_cursor(dx.into(), dy.into());
+                Vec::new()
+            }
             Action::ZoomIn => send(self.session.zoom_in()),
             Action::ZoomOut => send(self.session.zoom_out()),
             Action::Recompute => send(self.session.recompute()),

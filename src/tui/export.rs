@@ -257,6 +257,14 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     if let Some(c) = &level.cascade {
         write("cascade.csv", io::cascade::cascade_csv(c, true))?;
     }
+    // The basin map at the cursor's ω (the fine one once assembled, else the coarse one), as
+    // `rubscope basins --omega W` and `--format json` write it.
+    if let Some(map) = app.session.basins.data.as_ref().and_then(|d| d.best()) {
+        write("basins.csv", io::basins::basins_csv(map))?;
+        let recorded = io::computed_preset(&preset_of(app), &map.problem.params);
+        let json = io::basins::basins_json(map, &recorded);
+        write("basins.json", json.to_string() + "\n")?;
+    }
     let mut preset = preset_of(app);
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
@@ -290,7 +298,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
 /// missing, the cursor and branch, the progress of each dataset, and the `files` written.
 fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value {
     let a = &app.session.results.analysis;
-    serde_json::json!({
+    let mut m = serde_json::json!({
         "rubscope_version": env!("CARGO_PKG_VERSION"),
         "complete": c.complete(),
         "missing": c.missing(),
@@ -306,8 +314,19 @@ fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value 
         "atlas": c.atlas.map(|(done, total)| serde_json::json!({
             "rows_done": done, "rows": total, "field": app.session.atlas.field.name(),
         })),
+
         "files": files,
-    })
+    });
+    // Only with a basin map: the manifests without one stay as they were.
+    if let Some(d) = app.session.basins.data.as_ref().filter(|d| d.best().is_some()) {
+        m["basins"] = serde_json::json!({
+            "omega": d.omega(),
+            "complete": d.complete(),
+            "rows_done": d.rows_done().0,
+            "rows": d.rows_done().1,
+        });
+    }
+    m
 }
 
 /// The status line after an export.

@@ -44,6 +44,10 @@ pub enum Action {
     AtlasLyapunov,
     /// The next field of the atlas map (class, regime, whirl, contact fraction, penetration).
     AtlasNextField,
+    /// Show the basins of attraction at the cursor's ω instead of the diagram, or back.
+    ToggleBasins,
+    /// Move the basins' start cursor by (cells in x, cells in y; up is +).
+    BasinsMove(i8, i8),
     // Text entry (exact value).
     InputChar(char),
     InputBackspace,
@@ -62,6 +66,8 @@ pub enum Mode {
     Normal,
     /// The atlas is shown: the arrows move its cursor.
     Atlas,
+    /// The basins are shown: the arrows move the start cursor.
+    Basins,
     Editing,
     Picker,
     Help,
@@ -249,6 +255,13 @@ pub const NORMAL: &[Binding] = &[
         Action::ToggleCascade,
         "full-spectrum cascade (and back)",
         None,
+    ),
+    b(
+        &[c('m')],
+        "m",
+        Action::ToggleBasins,
+        "basins of attraction at ω (and back)",
+        Some("basins"),
     ),
     b(
         &[c('p')],
@@ -459,6 +472,129 @@ pub const ATLAS: &[Binding] = &[
     ),
 ];
 
+/// Keys with the basins of attraction shown (instead of the bifurcation diagram).
+pub const BASINS: &[Binding] = &[
+    b(
+        &[k(KeyCode::Left), c('h')],
+        "← h",
+        Action::BasinsMove(-2, 0),
+        "start cursor left in x",
+        Some("x"),
+    ),
+    b(
+        &[k(KeyCode::Right), c('l')],
+        "→ l",
+        Action::BasinsMove(2, 0),
+        "start cursor right in x",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Up), c('k')],
+        "↑ k",
+        Action::BasinsMove(0, 2),
+        "start cursor up in y",
+        Some("y"),
+    ),
+    b(
+        &[k(KeyCode::Down), c('j')],
+        "↓ j",
+        Action::BasinsMove(0, -2),
+        "start cursor down in y",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Left), c('H')],
+        "⇧← H",
+        Action::BasinsMove(-10, 0),
+        "ten cells left",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Right), c('L')],
+        "⇧→ L",
+        Action::BasinsMove(10, 0),
+        "ten cells right",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Up), c('K')],
+        "⇧↑ K",
+        Action::BasinsMove(0, 10),
+        "ten cells up",
+        None,
+    ),
+    b(
+        &[shift(KeyCode::Down), c('J')],
+        "⇧↓ J",
+        Action::BasinsMove(0, -10),
+        "ten cells down",
+        None,
+    ),
+    b(
+        &[c('['), c(',')],
+        "[ ,",
+        Action::CursorLeft,
+        "ω cursor left: the basins there",
+        Some("ω"),
+    ),
+    b(
+        &[c(']'), c('.')],
+        "] .",
+        Action::CursorRight,
+        "ω cursor right",
+        None,
+    ),
+    b(
+        &[k(KeyCode::Tab)],
+        "Tab",
+        Action::NextView,
+        "next analysis view",
+        None,
+    ),
+    b(
+        &[k(KeyCode::BackTab)],
+        "⇧Tab",
+        Action::PrevView,
+        "previous analysis view",
+        None,
+    ),
+    b(
+        &[c('e')],
+        "e",
+        Action::Export,
+        "export the data (with the basins)",
+        Some("export"),
+    ),
+    b(
+        &[c('E')],
+        "E",
+        Action::ExportFigures,
+        "diagrams on screen as SVG files",
+        None,
+    ),
+    b(
+        &[c('m'), k(KeyCode::Esc)],
+        "m Esc",
+        Action::ToggleBasins,
+        "back to the bifurcation diagram",
+        Some("back"),
+    ),
+    b(
+        &[c('?')],
+        "?",
+        Action::ToggleHelp,
+        "show or hide this help",
+        Some("help"),
+    ),
+    b(
+        &[c('q'), ctrl('c')],
+        "q ^C",
+        Action::Quit,
+        "quit",
+        Some("quit"),
+    ),
+];
+
 /// Keys while typing a value.
 pub const EDITING: &[Binding] = &[
     b(
@@ -535,6 +671,7 @@ pub fn table(mode: Mode) -> &'static [Binding] {
     match mode {
         Mode::Normal => NORMAL,
         Mode::Atlas => ATLAS,
+        Mode::Basins => BASINS,
         Mode::Editing => EDITING,
         Mode::Picker => PICKER,
         Mode::Help => HELP,
@@ -599,6 +736,8 @@ fn short_label(bind: &Binding, mode: Mode) -> String {
         Action::ListUp => paired(Action::ListDown),
         Action::AtlasMove(-1, 0) => paired(Action::AtlasMove(1, 0)),
         Action::AtlasMove(0, 1) => paired(Action::AtlasMove(0, -1)),
+        Action::BasinsMove(-2, 0) => paired(Action::BasinsMove(2, 0)),
+        Action::BasinsMove(0, 2) => paired(Action::BasinsMove(0, -2)),
         _ => None,
     };
     match partner {
@@ -686,6 +825,7 @@ mod tests {
         for mode in [
             Mode::Normal,
             Mode::Atlas,
+            Mode::Basins,
             Mode::Editing,
             Mode::Picker,
             Mode::Help,
@@ -713,6 +853,7 @@ mod tests {
         for mode in [
             Mode::Normal,
             Mode::Atlas,
+            Mode::Basins,
             Mode::Editing,
             Mode::Picker,
             Mode::Help,

@@ -447,6 +447,9 @@ pub fn render_with_field(
             })
             .collect();
         drive(&mut app.session, requests, branch, needs_of(panel))?;
+    } else if panel == Panel::Basins {
+        // The basins at the preset's ω (coarse, then fine), as the explorer computes them.
+        app.session = rubscope::session::basins::compute(app.session.preset.clone())?;
     } else {
         app.session = compute(app.session.preset.clone(), branch, needs_of(panel))?;
     }

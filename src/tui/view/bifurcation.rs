@@ -36,6 +36,8 @@ pub struct BifurcationPanel<'a> {
     pub job: &'a JobState,
     pub cursor: f64,
     pub theme: Theme,
+    /// (ω, attractors) where a basin map found more than one attractor: a `▾` on the top row.
+    pub coexisting: Vec<(f64, usize)>,
 }
 
 pub(super) fn render(panel: &BifurcationPanel, area: Rect, buf: &mut Buffer) {
@@ -295,7 +297,19 @@ fn draw_diagram(
         orbits::put_strands(buf, canvas, &plot, branches);
     }
     orbits::put_marks(buf, canvas, &plot, marks);
+    put_coexisting(buf, canvas, &plot, &panel.coexisting);
     canvas
+}
+
+/// `▾` on the canvas's top row at every ω where a basin map found several attractors.
+fn put_coexisting(buf: &mut Buffer, canvas: Rect, plot: &Plot, at: &[(f64, usize)]) {
+    let (dx, _) = plot::dots(plot.palette.marker);
+    let style = orbits::mark_style(plot.palette);
+    for &(omega, _) in at {
+        if let Some(col) = plot::cell_of(omega, plot.x.bounds, canvas.width, dx, false) {
+            plot::put(buf, canvas.x + col, canvas.y, "▾", 1, style);
+        }
+    }
 }
 
 /// While the sweeps are computing: the progress in the middle of an empty diagram, or which

@@ -18,6 +18,7 @@
 
 mod analysis;
 pub mod atlas;
+pub mod basins;
 mod bifurcation;
 mod cascade;
 mod floquet;
@@ -67,6 +68,8 @@ pub enum Panel {
     Atlas,
     /// The full-spectrum cascade (in the bifurcation diagram's place, `w`).
     Cascade,
+    /// The basins of attraction at the cursor's ω (in the bifurcation diagram's place, `m`).
+    Basins,
 }
 
 /// Hand-written rather than derived: the error lists the names (strum's `ParseError` does not).
@@ -99,9 +102,12 @@ impl Panel {
             Panel::ZeroOne => Some(AnalysisView::ZeroOne),
             Panel::Orbit => Some(AnalysisView::Orbit),
             Panel::Floquet => Some(AnalysisView::Floquet),
-            Panel::Params | Panel::Bifurcation | Panel::KOmega | Panel::Atlas | Panel::Cascade => {
-                None
-            }
+            Panel::Params
+            | Panel::Bifurcation
+            | Panel::KOmega
+            | Panel::Atlas
+            | Panel::Cascade
+            | Panel::Basins => None,
         }
     }
 
@@ -143,7 +149,9 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         render_panel(Panel::Params, app, s.params, buf);
     }
-    let top = if app.session.atlas.shown {
+    let top = if app.session.basins.shown {
+        Panel::Basins
+    } else if app.session.atlas.shown {
         Panel::Atlas
     } else if app.session.cascade_shown {
         Panel::Cascade
@@ -165,7 +173,16 @@ fn render_screen(app: &App, area: Rect, buf: &mut Buffer) {
     }
     match &app.overlay {
         Overlay::None => {}
-        Overlay::Help => overlay::help(app.theme, app.session.atlas.shown, s.body, buf),
+        Overlay::Help => {
+            let screen = if app.session.basins.shown {
+                keys::Mode::Basins
+            } else if app.session.atlas.shown {
+                keys::Mode::Atlas
+            } else {
+                keys::Mode::Normal
+            };
+            overlay::help(app.theme, screen, s.body, buf);
+        }
         Overlay::Picker { entries, selected } => {
             overlay::picker(app.theme, entries, *selected, s.body, buf);
         }
@@ -301,10 +318,22 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
                 job: &app.session.jobs[JobKind::Sweep],
                 cursor: app.session.cursor(),
                 theme: app.theme,
+                coexisting: app.session.basins.coexisting(&app.session.preset),
             };
             bifurcation::render(&data, area, buf);
         }
         Panel::Atlas => render_atlas(app, area, buf),
+        Panel::Basins => {
+            let s = &app.session;
+            basins::BasinsPanel {
+                data: s.basins.data.as_ref(),
+                cursor: s.basins.cursor,
+                job: &s.jobs[JobKind::Basins],
+                omega: s.cursor(),
+                color: app.theme.color,
+            }
+            .render(area, buf);
+        }
         Panel::Cascade => {
             let data = cascade::CascadePanel {
                 cascade: level.cascade.as_ref(),

@@ -60,13 +60,14 @@ enum Item {
 
 /// What the marks in the plots mean (the help's "Marks" section): every mark is a glyph, a line
 /// style or a dot density, so they are told apart without colour too.
-pub(super) const MARKS: [(&str, &str); 7] = [
+pub(super) const MARKS: [(&str, &str); 8] = [
     ("▲ │", "the ω cursor on the ω axes, its line"),
     ("━ ┄", "continued orbits: stable, unstable"),
     ("◆■○×", "period doubling, fold, Neimark–Sacker, grazing"),
     ("•", "section points; down sweep where ≠ up (no colour)"),
     ("⣿", "sweep points (braille)"),
     ("+", "the atlas cursor"),
+    ("▾", "ω where attractors coexist (m)"),
     (
         "NPFR ◂",
         "rub band: none, partial, full, resting; ◂ backward",
@@ -77,9 +78,9 @@ pub(super) const MARKS: [(&str, &str); 7] = [
 /// marks mean, then typing a value and the preset list, in newspaper columns (as many as it
 /// takes to fit, up to three). Where even three do not fit (80×24), the preset list's and then
 /// the typing section go first: their keys are in the footer while they are open.
-pub(super) fn help(theme: Theme, atlas: bool, area: Rect, buf: &mut Buffer) {
+pub(super) fn help(theme: Theme, screen: keys::Mode, area: Rect, buf: &mut Buffer) {
     let pal = Palette::new(theme);
-    let all = help_sections(atlas);
+    let all = help_sections(screen);
     let label_w = all
         .iter()
         .flat_map(|(_, t)| t.iter())
@@ -125,11 +126,11 @@ type Section = (&'static str, Vec<(&'static str, &'static str)>);
 
 /// The help's sections, in order: the keys of the screen the help was opened on (the main
 /// screen's or the atlas's), the marks, typing a value, the preset list.
-fn help_sections(atlas: bool) -> [Section; 4] {
-    let screen = if atlas {
-        ("Chaos atlas", keys::ATLAS)
-    } else {
-        ("Main screen", keys::NORMAL)
+fn help_sections(screen: keys::Mode) -> [Section; 4] {
+    let screen = match screen {
+        keys::Mode::Atlas => ("Chaos atlas", keys::ATLAS),
+        keys::Mode::Basins => ("Basins of attraction", keys::BASINS),
+        _ => ("Main screen", keys::NORMAL),
     };
     [
         (screen.0, entries(screen.1)),
