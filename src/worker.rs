@@ -228,9 +228,15 @@ pub enum Report {
     /// The whole cascade of a [`Job::Cascade`].
     Cascade(Box<Cascade>),
     /// One finished row of stage `stage` (the index of its problem) of a [`Job::Basins`].
-    BasinRow { stage: usize, row: Box<BasinRow> },
+    BasinRow {
+        stage: usize,
+        row: Box<BasinRow>,
+    },
     /// The assembled map of stage `stage` of a [`Job::Basins`].
-    BasinMap { stage: usize, map: Box<BasinMap> },
+    BasinMap {
+        stage: usize,
+        map: Box<BasinMap>,
+    },
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
         label: &'static str,

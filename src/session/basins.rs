@@ -225,7 +225,11 @@ impl BasinsData {
     /// The slot of fine cell (i, j), once its row is in.
     pub fn fine_cell(&self, i: usize, j: usize) -> Option<u32> {
         let (nx, _) = self.size();
-        self.cells.get(j * nx + i).copied().flatten().filter(|_| i < nx)
+        self.cells
+            .get(j * nx + i)
+            .copied()
+            .flatten()
+            .filter(|_| i < nx)
     }
 
     /// The slot shown at fine cell (i, j): its fine row's, else the nearest coarse cell's.
@@ -432,11 +436,7 @@ impl Session {
             Plan::Stop => {
                 self.generations[JobKind::Basins] += 1;
                 let done = self.basins.data.as_ref().is_some_and(BasinsData::complete);
-                self.jobs[JobKind::Basins] = if done {
-                    JobState::Done
-                } else {
-                    JobState::Idle
-                };
+                self.jobs[JobKind::Basins] = if done { JobState::Done } else { JobState::Idle };
                 vec![Request::cancel(JobKind::Basins)]
             }
             Plan::Start(problems) => {
@@ -496,3 +496,293 @@ pub fn compute(preset: Preset) -> Result<Session, String> {
     Ok(session)
 }
 
+/// A synthetic map for the faces' tests (not used by the program): attractor 0 a period-1
+/// orbit on the left half (its point at (x, y) = (−0.9, −0.9)), 1 a chaotic set on the right
+/// half, and
+/// cell (nx − 1, 0) diverged (id 2).
+#[doc(hidden)]
+pub mod fixture {
+    use super::*;
+    use crate::analysis::basins::Entropy;
+
+    /// An attractor with only what the faces draw.
+    pub fn attractor(
+        id: u32,
+        kind: AttractorKind,
+        period: Option<usize>,
+        points: Vec<crate::model::State>,
+        label: &str,
+    ) -> Attractor {
+        Attractor {
+            id,
+            kind,
+            period,
+            fraction: 0.0,
+            r_min: None,
+            r_max: None,
+            points,
+            multipliers: None,
+            lambda: None,
+            slowly_converging: false,
+            regime: None,
+            whirl: None,
+            label: label.into(),
+            why: None,
+        }
+    }
+
+    /// The map of the module documentation over `problem`'s slice.
+    pub fn two_halves(problem: &BasinProblem) -> BasinMap {
+        let s = &problem.slice;
+        let (nx, ny) = (s.x.count, s.y.count);
+        let mut labels: Vec<u32> = (0..nx * ny).map(|c| u32::from(c % nx >= nx / 2)).collect();
+        labels[nx - 1] = 2;
+        let period_1 = attractor(
+            0,
+            AttractorKind::Periodic,
+            Some(1),
+            vec![[-0.9, -0.9, 0.1, 0.2]],
+            "period-1 · partial rub · forward whirl",
+        );
+        let chaotic = attractor(
+            1,
+            AttractorKind::Chaotic,
+            None,
+            vec![[0.9, 0.0, 0.0, 0.0], [0.0, 0.9, 0.0, 0.0]],
+            "chaotic · full annular rub · mixed whirl",
+        );
+        let diverged = attractor(2, AttractorKind::Diverged, None, Vec::new(), "diverged");
+        let mut attractors = vec![period_1, chaotic, diverged];
+        for a in &mut attractors {
+            let n = labels.iter().filter(|&&l| l == a.id).count();
+            a.fraction = n as f64 / labels.len() as f64;
+        }
+        BasinMap {
+            problem: problem.clone(),
+            labels,
+            attractors,
+            entropy: Entropy {
+                s_b: 0.1,
+                s_bb: 0.8,
+                box_cells: 5,
+            },
+            integrity: vec![(0, 0.25), (1, 0.1)],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::worker::{Ticket, Update};
+
+    /// The fine problem of the default preset at ω on a small 8 × 6 slice.
+    fn small(omega: f64) -> BasinProblem {
+        let mut p = Preset::default();
+        p.model.omega = omega;
+        let mut fine = fine_problem(&p);
+        fine.slice.x.count = 8;
+        fine.slice.y.count = 6;
+        fine
+    }
+
+    fn found(a: &Attractor) -> Found {
+        found_of(a)
+    }
+
+    #[test]
+    fn the_coarse_map_shows_until_fine_rows_replace_it_and_an_attractor_keeps_its_slot() {
+        let fine = small(3.35);
+        let mut d = BasinsData::new(fine.clone());
+        assert_eq!(d.cell(0, 0), None, "nothing computed yet");
+        // The coarse map numbers the attractors the other way round: chaotic first.
+        let mut coarse = fixture::two_halves(&coarse_problem(&fine));
+        coarse.attractors.swap(0, 1);
+        for (id, a) in coarse.attractors.iter_mut().enumerate() {
+            a.id = id as u32;
+        }
+        for l in &mut coarse.labels {
+            *l = match *l {
+                0 => 1,
+                1 => 0,
+                other => other,
+            };
+        }
+        d.insert(
+            1,
+            Report::BasinMap {
+                stage: 0,
+                map: Box::new(coarse.clone()),
+            },
+        );
+        let (chaotic, periodic) = (0, 1);
+        assert_eq!(d.slots()[chaotic as usize].kind, AttractorKind::Chaotic);
+        // Fine (0, 2) shows coarse (0, 10): the left half, the period-1 orbit.
+        assert_eq!(d.cell(0, 2), Some(periodic));
+        assert_eq!(d.cell(7, 2), Some(chaotic));
+        assert_eq!(d.fine_cell(0, 2), None);
+        // A fine row of the chaotic set only replaces the coarse cells of its row.
+        let row = BasinRow {
+            row: 3,
+            y: fine.slice.y.value_at(3),
+            attractors: vec![found(&coarse.attractors[0])],
+            cells: vec![0; 8],
+            periods: 0,
+        };
+        d.insert(
+            1,
+            Report::BasinRow {
+                stage: 1,
+                row: Box::new(row.clone()),
+            },
+        );
+        assert_eq!(
+            (d.cell(0, 3), d.cell(0, 2)),
+            (Some(chaotic), Some(periodic))
+        );
+        assert_eq!(d.rows_done(), (1, 6));
+        // A row of the coarse stage, or of another grid, is not the fine map's.
+        d.insert(
+            0,
+            Report::BasinRow {
+                stage: 0,
+                row: Box::new(BasinRow {
+                    row: 4,
+                    ..row.clone()
+                }),
+            },
+        );
+        assert_eq!(d.fine_cell(0, 4), None);
+        // The fine map (period-1 as id 0) keeps the coarse map's slots.
+        let map = fixture::two_halves(&fine);
+        d.insert(
+            1,
+            Report::BasinMap {
+                stage: 1,
+                map: Box::new(map.clone()),
+            },
+        );
+        assert!(d.complete());
+        assert_eq!(
+            (d.cell(0, 3), d.cell(7, 3)),
+            (Some(periodic), Some(chaotic))
+        );
+        assert_eq!(
+            d.slots()[d.cell(7, 0).unwrap() as usize].kind,
+            AttractorKind::Diverged
+        );
+        let legend = d.legend();
+        assert_eq!(
+            legend.iter().map(|e| e.slot).collect::<Vec<_>>(),
+            vec![0, 1, 2],
+            "every slot shown, in slot order"
+        );
+        let p1 = &legend[1];
+        assert_eq!(
+            p1.attractor.map(|a| a.label.as_str()),
+            Some("period-1 · partial rub · forward whirl")
+        );
+        assert_eq!(p1.fraction, Some(24.0 / 48.0));
+        assert_eq!(p1.integrity, Some(0.25));
+        assert_eq!(legend[2].integrity, None, "a label has no integrity");
+        assert_eq!(d.attractor_count(), Some(2), "diverged is no attractor");
+    }
+
+    fn update(s: &Session, generation: u64, report: Report) -> Update {
+        let _ = s;
+        Update {
+            ticket: Ticket {
+                kind: JobKind::Basins,
+                generation,
+            },
+            report,
+        }
+    }
+
+    fn basins_job(requests: &[Request]) -> Option<(u64, Vec<BasinProblem>)> {
+        requests.iter().find_map(|r| match &r.job {
+            Job::Basins { problems, .. } => Some((r.generation, problems.clone())),
+            _ => None,
+        })
+    }
+
+    #[test]
+    fn a_moved_omega_or_parameter_cancels_the_stale_job_and_its_late_reports_are_dropped() {
+        let mut s = Session::new(Preset::default());
+        let w0 = s.cursor();
+        assert!(s.sync_basins().is_empty(), "not shown: nothing computed");
+        let (g1, problems) = basins_job(&s.show_basins(true)).expect("shown: a job");
+        assert_eq!(problems.len(), 2, "coarse, then fine");
+        assert_eq!(problems[1], fine_problem(&s.preset));
+        assert_eq!(problems[0].slice.x.count, COARSE);
+        // The cursor moves: a new generation for the new ω (the worker cancels the old job).
+        let (g2, moved) = basins_job(&s.move_cursor(1)).expect("a job at the new ω");
+        assert!(g2 > g1);
+        assert_ne!(moved[1].params.omega, w0);
+        assert_eq!(moved[1], fine_problem(&s.preset));
+        // The stale job's late map changes nothing; the current one's is taken.
+        let stale = fixture::two_halves(&coarse_problem(&problems[1]));
+        s.apply(update(
+            &s,
+            g1,
+            Report::BasinMap {
+                stage: 0,
+                map: Box::new(stale),
+            },
+        ));
+        assert!(s.basins.data.as_ref().unwrap().best().is_none());
+        let current = fixture::two_halves(&moved[1]);
+        s.apply(update(
+            &s,
+            g2,
+            Report::BasinMap {
+                stage: 1,
+                map: Box::new(current),
+            },
+        ));
+        s.apply(update(&s, g2, Report::Finished));
+        assert!(s.basins.data.as_ref().unwrap().complete());
+        assert_eq!(s.jobs[JobKind::Basins], JobState::Done);
+        assert_eq!(s.basins.coexisting(&s.preset), vec![(s.cursor(), 2)]);
+        // A parameter: a new job; back to the complete map: kept, nothing to compute.
+        let mut p = s.preset.clone();
+        p.model.mu += 0.01;
+        let (g3, changed) = basins_job(&s.set_preset(p)).expect("a job for the new μ");
+        assert!(g3 > g2 && changed[1].params.mu != moved[1].params.mu);
+        assert!(
+            s.basins.coexisting(&s.preset).is_empty(),
+            "marks are of these parameters"
+        );
+        let mut back = s.preset.clone();
+        back.model = moved[1].params;
+        let requests = s.set_preset(back);
+        assert!(basins_job(&requests).is_none());
+        assert!(
+            requests
+                .iter()
+                .any(|r| matches!(r.job, Job::Cancel(JobKind::Basins))),
+            "the job on the other map stops"
+        );
+        assert!(s.basins.data.as_ref().unwrap().complete());
+        // Hidden while running: the job stops.
+        s.move_cursor(1);
+        let hidden = s.show_basins(false);
+        assert!(
+            hidden
+                .iter()
+                .any(|r| matches!(r.job, Job::Cancel(JobKind::Basins)))
+        );
+        assert_eq!(s.jobs[JobKind::Basins], JobState::Idle);
+        assert!(s.all_done() || s.jobs[JobKind::Sweep] != JobState::Done);
+    }
+
+    #[test]
+    fn the_cursor_stays_on_the_grid() {
+        let mut b = BasinsState::default();
+        assert_eq!(b.cursor, (50, 50), "the middle of 101 × 101: at rest");
+        b.move_cursor(-1000, 7);
+        assert_eq!(b.cursor, (0, 57));
+        b.move_cursor(2000, 2000);
+        assert_eq!(b.cursor, (100, 100));
+    }
+}

@@ -318,7 +318,13 @@ fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value 
         "files": files,
     });
     // Only with a basin map: the manifests without one stay as they were.
-    if let Some(d) = app.session.basins.data.as_ref().filter(|d| d.best().is_some()) {
+    if let Some(d) = app
+        .session
+        .basins
+        .data
+        .as_ref()
+        .filter(|d| d.best().is_some())
+    {
         m["basins"] = serde_json::json!({
             "omega": d.omega(),
             "complete": d.complete(),

@@ -116,38 +116,38 @@ const GUTTER: u16 = 6;
 const MIN_TEXT: u16 = 44;
 
 impl Layout {
-    fn of(inner: Rect, color: bool) -> Option<Layout> {
-        let per_char = if color { 2 } else { 1 };
-        // A square window: columns = 2 × text rows (a character is about twice as tall as wide).
-        let rows_room = inner.height.saturating_sub(1);
+    /// The parts for a grid of `nx` × `ny` cells: a square window, columns = 2 × text rows
+    /// (a character is about twice as tall as wide), no larger than the grid.
+    fn of(inner: Rect, color: bool, (nx, ny): (usize, usize)) -> Option<Layout> {
+        let per_char: u16 = if color { 2 } else { 1 };
+        let fit = |rows: u16| {
+            let h = rows.min(u16::try_from(ny).unwrap_or(u16::MAX).div_ceil(per_char));
+            (h, (2 * rows).min(u16::try_from(nx).unwrap_or(u16::MAX)))
+        };
         let side = inner.width.saturating_sub(GUTTER + 1 + MIN_TEXT) / 2;
-        let rows = rows_room.min(side);
+        let rows = inner.height.saturating_sub(1).min(side);
         if rows >= 4 {
-            let w = 2 * rows;
+            let (h, w) = fit(rows);
             return Some(Layout {
-                gutter: Rect::new(inner.x, inner.y, GUTTER, rows + 1),
-                map: Rect::new(inner.x + GUTTER, inner.y, w, rows),
+                gutter: Rect::new(inner.x, inner.y, GUTTER, h + 1),
+                map: Rect::new(inner.x + GUTTER, inner.y, w, h),
                 text: Rect::new(
                     inner.x + GUTTER + w + 2,
                     inner.y,
                     inner.width - GUTTER - w - 2,
                     inner.height,
                 ),
-                per_char,
+                per_char: per_char.into(),
             });
         }
         // Narrow: the map on top, the text under it.
         let rows = (inner.height / 2).min(inner.width.saturating_sub(GUTTER) / 2);
+        let (h, w) = fit(rows);
         (rows >= 3).then(|| Layout {
-            gutter: Rect::new(inner.x, inner.y, GUTTER, rows + 1),
-            map: Rect::new(inner.x + GUTTER, inner.y, 2 * rows, rows),
-            text: Rect::new(
-                inner.x,
-                inner.y + rows + 1,
-                inner.width,
-                inner.height - rows - 1,
-            ),
-            per_char,
+            gutter: Rect::new(inner.x, inner.y, GUTTER, h + 1),
+            map: Rect::new(inner.x + GUTTER, inner.y, w, h),
+            text: Rect::new(inner.x, inner.y + h + 1, inner.width, inner.height - h - 1),
+            per_char: per_char.into(),
         })
     }
 }
@@ -178,7 +178,8 @@ impl BasinsPanel<'_> {
         let block = Block::bordered().title(plot::fit(&titles, area.width.saturating_sub(2)));
         let inner = block.inner(area);
         block.render(area, buf);
-        let Some(layout) = Layout::of(inner, self.color) else {
+        let size = self.data.map_or((101, 101), BasinsData::size);
+        let Some(layout) = Layout::of(inner, self.color, size) else {
             plot::put(
                 buf,
                 inner.x,
@@ -193,7 +194,11 @@ impl BasinsPanel<'_> {
         self.put_map(&layout, &glyphs, buf);
         self.put_axes(&layout, buf);
         let lines = self.text_lines(&glyphs, layout.text.width);
-        for (k, line) in lines.iter().take(usize::from(layout.text.height)).enumerate() {
+        for (k, line) in lines
+            .iter()
+            .take(usize::from(layout.text.height))
+            .enumerate()
+        {
             buf.set_line(
                 layout.text.x,
                 layout.text.y + k as u16,
@@ -255,7 +260,12 @@ impl BasinsPanel<'_> {
                 let fi = ((u - s.x.from) / s.x.step()).round();
                 let fj = ((v - s.y.from) / s.y.step()).round();
                 let inside = (0.0..nx as f64).contains(&fi) && (0.0..ny as f64).contains(&fj);
-                inside.then(|| (slot_of(fi as usize, cols, nx), slot_of(fj as usize, rows, ny)))
+                inside.then(|| {
+                    (
+                        slot_of(fi as usize, cols, nx),
+                        slot_of(fj as usize, rows, ny),
+                    )
+                })
             })
             .collect()
     }
@@ -295,7 +305,8 @@ impl BasinsPanel<'_> {
                         Some(bg) if self.color => Style::default().fg(Color::Black).bg(bg),
                         _ => Style::default(),
                     };
-                    cell.set_char('•').set_style(style.add_modifier(Modifier::BOLD));
+                    cell.set_char('•')
+                        .set_style(style.add_modifier(Modifier::BOLD));
                 } else if self.color {
                     match (top, bottom) {
                         (Some(t), Some(b)) => {
@@ -324,14 +335,29 @@ impl BasinsPanel<'_> {
 
     /// The y labels left of the map and the x axis under it.
     fn put_axes(&self, l: &Layout, buf: &mut Buffer) {
-        let s = self.data.map_or_else(
-            rubscope::analysis::basins::Slice::default,
-            |d| d.problem().slice,
-        );
+        let s = self
+            .data
+            .map_or_else(rubscope::analysis::basins::Slice::default, |d| {
+                d.problem().slice
+            });
         let plain = Style::default();
         let (x, y) = (s.x.coord.name(), s.y.coord.name());
-        plot::put(buf, l.gutter.x, l.map.y, &format!("{y} {}", short(s.y.to)), GUTTER - 1, plain);
-        plot::put(buf, l.gutter.x, l.map.bottom() - 1, &short(s.y.from), GUTTER - 1, plain);
+        plot::put(
+            buf,
+            l.gutter.x,
+            l.map.y,
+            &format!("{y} {}", short(s.y.to)),
+            GUTTER - 1,
+            plain,
+        );
+        plot::put(
+            buf,
+            l.gutter.x,
+            l.map.bottom() - 1,
+            &short(s.y.from),
+            GUTTER - 1,
+            plain,
+        );
         let axis = l.map.bottom();
         let from = format!("{x} {}", short(s.x.from));
         let to = short(s.x.to);
@@ -352,7 +378,9 @@ impl BasinsPanel<'_> {
             ));
         }
         let Some(d) = self.data else {
-            lines.push(Line::raw("the basins are computed while this view is shown"));
+            lines.push(Line::raw(
+                "the basins are computed while this view is shown",
+            ));
             return lines;
         };
         let legend = d.legend();
