@@ -11,9 +11,10 @@
 //! ```
 //!
 //! With colour the map is drawn in half blocks (two grid rows per character row, so a cell is
-//! about square), one colour per attractor; under NO_COLOR one letter per cell, `A`, `B`, … per
-//! attractor, `x` diverged and `!` unresolved (the atlas's letters for a failed run), `·` not
-//! computed. A grid larger than the map shows the cell nearest each character's centre. The
+//! about square), one colour per attractor (its class's colour in the atlas where free:
+//! period-1 blue, chaotic red, quasi-periodic magenta, …); under NO_COLOR one letter per cell,
+//! `A`, `B`, … per attractor, `x` diverged and `!` unresolved (the atlas's letters for a failed
+//! run), `·` not computed. A grid larger than the map shows the cell nearest each character's centre. The
 //! cursor is a reversed `+`; the section points of the attractor under it, projected on the
 //! slice, are `•`. Pure drawing: the session owns the data.
 
@@ -31,18 +32,21 @@ use super::atlas;
 use super::plot;
 use crate::tui::app::JobState;
 
-/// The colours of the attractors with section points, by slot (cycled beyond).
-pub const PALETTE: [Color; 10] = [
-    Color::Blue,
-    Color::Red,
-    Color::Green,
-    Color::Yellow,
-    Color::Magenta,
-    Color::Cyan,
+/// The colours an attractor gets when its class's colour is taken (first the ones no class of
+/// the atlas uses).
+pub const FALLBACK: [Color; 12] = [
     Color::LightRed,
     Color::LightGreen,
     Color::LightBlue,
     Color::LightMagenta,
+    Color::LightCyan,
+    Color::LightYellow,
+    Color::Blue,
+    Color::Cyan,
+    Color::Green,
+    Color::Yellow,
+    Color::Magenta,
+    Color::Red,
 ];
 
 /// How a slot is drawn: its letter (NO_COLOR) and its colour.
@@ -52,34 +56,50 @@ pub struct Glyph {
     pub colour: Color,
 }
 
-/// The glyph of every slot: attractors `A`, `B`, … in the [`PALETTE`]'s colours in order of
-/// first sight; diverged and unresolved runs in the atlas's letters and colours of a diverged
-/// and a failed cell.
+/// The atlas's class of an attractor's kind (and period).
+fn class_of(f: &Found) -> CellClass {
+    match f.kind {
+        AttractorKind::Periodic => CellClass::Periodic(f.period.unwrap_or(0)),
+        AttractorKind::Chaotic => CellClass::Chaotic,
+        AttractorKind::QuasiPeriodic => CellClass::QuasiPeriodic,
+        AttractorKind::Aperiodic => CellClass::Aperiodic,
+        AttractorKind::Diverged => CellClass::Diverged,
+        AttractorKind::Unresolved => CellClass::Failed,
+    }
+}
+
+/// The glyph of every slot, in order of first sight. An attractor's colour is its class's in
+/// the atlas (period-1 blue, chaotic red, …) unless an earlier attractor has it, then the first
+/// free one of [`FALLBACK`]; its letter is `A`, `B`, … Diverged and unresolved runs take the
+/// atlas's letters and colours of a diverged and a failed cell. A slot's glyph depends only on
+/// the slots before it, so it never changes as more attractors are found.
 pub fn glyphs(slots: &[Found]) -> Vec<Glyph> {
     let mut next = 0usize;
+    let mut used: Vec<Color> = Vec::new();
     slots
         .iter()
         .map(|f| {
-            let class = match f.kind {
-                AttractorKind::Diverged => Some(CellClass::Diverged),
-                AttractorKind::Unresolved => Some(CellClass::Failed),
-                _ => None,
-            };
-            match class {
-                Some(c) => Glyph {
-                    letter: atlas::letter(Some(c)),
-                    colour: atlas::colour(c),
-                },
-                None => {
-                    let k = next;
-                    next += 1;
-                    let letters = b"ABCDEFGHIJKLMNOPQRSTUVWYZ";
-                    Glyph {
-                        letter: char::from(letters[k % letters.len()]),
-                        colour: PALETTE[k % PALETTE.len()],
-                    }
-                }
+            let class = class_of(f);
+            if !f.kind.has_points() {
+                return Glyph {
+                    letter: atlas::letter(Some(class)),
+                    colour: atlas::colour(class),
+                };
             }
+            let letters = b"ABCDEFGHIJKLMNOPQRSTUVWYZ";
+            let letter = char::from(letters[next % letters.len()]);
+            next += 1;
+            let preferred = atlas::colour(class);
+            let colour = if used.contains(&preferred) {
+                FALLBACK
+                    .into_iter()
+                    .find(|c| !used.contains(c))
+                    .unwrap_or(FALLBACK[next % FALLBACK.len()])
+            } else {
+                preferred
+            };
+            used.push(colour);
+            Glyph { letter, colour }
         })
         .collect()
 }
@@ -436,7 +456,7 @@ impl BasinsPanel<'_> {
             out.push(Line::raw("  (so far from the coarse map)"));
         }
         if d.slots()[slot as usize].kind.has_points() {
-            out.push(Line::raw("  • its section points (x, y)"));
+            out.push(Line::raw("  • its section points, (x, y) projected"));
         }
         out
     }
@@ -447,7 +467,7 @@ fn marker(g: Option<Glyph>, color: bool) -> Vec<Span<'static>> {
     match (g, color) {
         (Some(g), true) => vec![
             Span::styled("█", Style::default().fg(g.colour)),
-            Span::raw(g.letter.to_string()),
+            Span::raw(format!(" {}", g.letter)),
         ],
         (Some(g), false) => vec![Span::raw(g.letter.to_string())],
         (None, _) => vec![Span::raw("?")],

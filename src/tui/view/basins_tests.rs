@@ -68,7 +68,10 @@ fn no_color_draws_one_letter_per_cell_y_upward_with_the_cursor_and_the_points() 
         "AAAABBBx",
         "the diverged corner in the atlas's letter"
     );
-    assert!(row(&buf, 7).starts_with("│      x -1.3 "), "the x axis under the map");
+    assert!(
+        row(&buf, 7).starts_with("│      x -1.3 "),
+        "the x axis under the map"
+    );
     let mut text = String::new();
     for y in 0..buf.area.height {
         text.push_str(&row(&buf, y));
@@ -146,6 +149,43 @@ fn colour_packs_two_rows_into_half_blocks_one_colour_per_attractor() {
     for c in [Color::Blue, Color::Red] {
         assert!(swatch.contains(&c), "{swatch:?}");
     }
+}
+
+#[test]
+fn an_attractor_takes_its_class_colour_in_the_atlas_unless_an_earlier_one_has_it() {
+    use rubscope::analysis::basins::Found;
+    let f = |kind, period| Found {
+        kind,
+        period,
+        points: vec![[0.0; 4]],
+        shooting_mu: None,
+        why: None,
+    };
+    let slots = [
+        f(AttractorKind::QuasiPeriodic, None),
+        f(AttractorKind::Periodic, Some(1)),
+        f(AttractorKind::Periodic, Some(1)),
+        Found::label(AttractorKind::Unresolved, "budget".into()),
+        f(AttractorKind::Chaotic, None),
+        f(AttractorKind::Periodic, Some(1)),
+    ];
+    let g = glyphs(&slots);
+    let colours: Vec<Color> = g.iter().map(|g| g.colour).collect();
+    assert_eq!(
+        colours,
+        vec![
+            Color::Magenta,
+            Color::Blue,
+            Color::LightRed,
+            atlas::colour(CellClass::Failed),
+            Color::Red,
+            Color::LightGreen,
+        ]
+    );
+    let letters: String = g.iter().map(|g| g.letter).collect();
+    assert_eq!(letters, "ABC!DE", "letters count the attractors only");
+    // A slot's glyph depends only on those before it.
+    assert_eq!(glyphs(&slots[..3]), g[..3].to_vec());
 }
 
 #[test]
