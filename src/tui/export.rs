@@ -403,3 +403,64 @@ mod cascade_tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[cfg(test)]
+mod basins_tests {
+    use super::*;
+    use crate::tui::app::{PlotMarker, Theme};
+    use rubscope::io::basins::{BASINS_CSV_HEADER, basins_csv};
+    use rubscope::preset::Preset;
+    use rubscope::session::basins::{BasinsData, fine_problem, fixture};
+    use rubscope::worker::Report;
+
+    #[test]
+    fn the_basin_map_is_exported_as_the_command_line_writes_it() {
+        let theme = Theme {
+            color: false,
+            marker: PlotMarker::Braille,
+        };
+        let mut app = App::new(Preset::default(), theme);
+        let dir =
+            std::env::temp_dir().join(format!("rubscope-export-basins-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let c = Completeness::of(&app);
+        let files = export(&app, &dir, &c).unwrap();
+        assert!(!files.iter().any(|f| {
+            f.file_name()
+                .is_some_and(|n| n.to_string_lossy().contains("basins"))
+        }));
+        let manifest = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+        assert!(!manifest.contains("basins"), "no map, no entry: {manifest}");
+        let _ = std::fs::remove_dir_all(&dir);
+        let fine = fine_problem(&app.session.preset);
+        let map = fixture::two_halves(&fine);
+        let mut data = BasinsData::new(fine);
+        data.insert(
+            1,
+            Report::BasinMap {
+                stage: 1,
+                map: Box::new(map.clone()),
+            },
+        );
+        app.session.basins.data = Some(data);
+        export(&app, &dir, &c).unwrap();
+        let csv = std::fs::read_to_string(dir.join("basins.csv")).unwrap();
+        assert!(csv.starts_with(BASINS_CSV_HEADER));
+        assert_eq!(csv.lines().count(), 1 + 101 * 101, "a line per cell");
+        assert_eq!(csv, basins_csv(&map));
+        // The first line is cell (0, 0): x = y = −1.3, the period-1 orbit's basin (id 0).
+        assert_eq!(csv.lines().nth(1), Some("-1.3,-1.3,0"));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("basins.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["omega"], serde_json::json!(app.session.cursor()));
+        assert_eq!(json["attractors"].as_array().map(Vec::len), Some(3));
+        assert_eq!(json["attractors"][1]["kind"], "chaotic");
+        assert_eq!(json["integrity"]["0"], serde_json::json!(0.25));
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["basins"]["complete"], serde_json::json!(true));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -260,8 +260,8 @@ pub const NORMAL: &[Binding] = &[
         &[c('m')],
         "m",
         Action::ToggleBasins,
-        "basins of attraction at ω (and back)",
-        Some("basins"),
+        "basins at ω (▾: ≥ 2 attractors)",
+        None,
     ),
     b(
         &[c('p')],

@@ -204,3 +204,47 @@ fn before_any_map_the_view_says_what_it_waits_for_and_tiny_areas_say_so() {
     let buf = drawn(Some(&pending), (50, 50), false, 12, 5);
     assert!(row(&buf, 1).contains("basins"), "{}", row(&buf, 1));
 }
+
+#[test]
+fn m_opens_the_basins_where_the_arrows_move_the_start_and_the_brackets_move_omega() {
+    use crate::tui::app::{App, Command, PlotMarker, Theme};
+    use crate::tui::keys::{Action, Mode};
+    use rubscope::worker::{Job, JobKind};
+    let theme = Theme {
+        color: true,
+        marker: PlotMarker::Braille,
+    };
+    let mut a = App::new(Preset::default(), theme);
+    a.start();
+    let jobs = |cmds: &[Command]| -> Vec<(u64, f64)> {
+        cmds.iter()
+            .filter_map(|c| match c {
+                Command::Worker(r) => match &r.job {
+                    Job::Basins { problems, .. } => {
+                        Some((r.generation, problems.last()?.params.omega))
+                    }
+                    _ => None,
+                },
+                _ => None,
+            })
+            .collect()
+    };
+    let opened = a.update(Action::ToggleBasins);
+    assert_eq!(a.mode(), Mode::Basins);
+    assert_eq!(jobs(&opened), vec![(1, a.session.cursor())]);
+    a.update(Action::BasinsMove(2, -10));
+    assert_eq!(a.session.basins.cursor, (52, 40));
+    let moved = a.update(Action::CursorRight);
+    let w = a.session.cursor();
+    assert_eq!(jobs(&moved), vec![(2, w)], "the map at the new ω");
+    let closed = a.update(Action::ToggleBasins);
+    assert_eq!(a.mode(), Mode::Normal);
+    assert!(closed.iter().any(|c| matches!(
+        c,
+        Command::Worker(r) if matches!(r.job, Job::Cancel(JobKind::Basins))
+    )));
+    // The atlas and the basins take the same place: opening one closes the other.
+    a.update(Action::ToggleAtlas);
+    a.update(Action::ToggleBasins);
+    assert!(a.session.basins.shown && !a.session.atlas.shown);
+}

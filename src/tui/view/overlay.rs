@@ -60,14 +60,13 @@ enum Item {
 
 /// What the marks in the plots mean (the help's "Marks" section): every mark is a glyph, a line
 /// style or a dot density, so they are told apart without colour too.
-pub(super) const MARKS: [(&str, &str); 8] = [
+pub(super) const MARKS: [(&str, &str); 7] = [
     ("▲ │", "the ω cursor on the ω axes, its line"),
     ("━ ┄", "continued orbits: stable, unstable"),
     ("◆■○×", "period doubling, fold, Neimark–Sacker, grazing"),
     ("•", "section points; down sweep where ≠ up (no colour)"),
     ("⣿", "sweep points (braille)"),
     ("+", "the atlas cursor"),
-    ("▾", "ω where attractors coexist (m)"),
     (
         "NPFR ◂",
         "rub band: none, partial, full, resting; ◂ backward",

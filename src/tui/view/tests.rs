@@ -238,13 +238,14 @@ fn panel_names_parse() {
         (" K-Omega ", Panel::KOmega),
         ("atlas", Panel::Atlas),
         ("cascade", Panel::Cascade),
+        ("basins", Panel::Basins),
     ] {
         assert_eq!(s.parse::<Panel>(), Ok(p));
     }
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, atlas, cascade)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, atlas, cascade, basins)"
     );
 }
 
