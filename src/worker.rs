@@ -27,6 +27,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::analysis::atlas::{Atlas, AtlasRow};
+use crate::analysis::basins::fractions::{FractionProblem, FractionsAt};
 use crate::analysis::basins::{BasinMap, BasinProblem, BasinRow};
 use crate::analysis::cascade::{Cascade, CascadePoint};
 use crate::analysis::k_sweep::{KOmega, KPoint};
@@ -59,10 +60,12 @@ pub enum JobKind {
     Cascade,
     /// The basin maps at the cursor's ω, coarse then fine (while the basins view is shown).
     Basins,
+    /// The basin fractions across the sweep's ω (on request, after the sweeps).
+    Fractions,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 7] = [
+    pub const ALL: [JobKind; 8] = [
         JobKind::Sweep,
         JobKind::Analysis,
         JobKind::KOmega,
@@ -70,6 +73,7 @@ impl JobKind {
         JobKind::Atlas,
         JobKind::Cascade,
         JobKind::Basins,
+        JobKind::Fractions,
     ];
 
     /// Position in [`JobKind::ALL`] (for per-kind arrays).
@@ -82,6 +86,7 @@ impl JobKind {
             JobKind::Atlas => 4,
             JobKind::Cascade => 5,
             JobKind::Basins => 6,
+            JobKind::Fractions => 7,
         }
     }
 }
@@ -150,6 +155,13 @@ pub enum Job {
         problems: Vec<BasinProblem>,
         threads: usize,
     },
+    /// The basin fractions of `problem`, each ω's mapper first given `extra[w]` (the sweeps'
+    /// states there), on `threads` threads ([`FractionProblem::run`]).
+    Fractions {
+        problem: Box<FractionProblem>,
+        extra: Vec<Vec<(String, State)>>,
+        threads: usize,
+    },
     /// Stop the job of this kind.
     Cancel(JobKind),
 }
@@ -165,6 +177,7 @@ impl Job {
             Job::Atlas { .. } => JobKind::Atlas,
             Job::Cascade { .. } => JobKind::Cascade,
             Job::Basins { .. } => JobKind::Basins,
+            Job::Fractions { .. } => JobKind::Fractions,
             Job::Cancel(k) => *k,
         }
     }
@@ -237,6 +250,8 @@ pub enum Report {
         stage: usize,
         map: Box<BasinMap>,
     },
+    /// The fractions of a [`Job::Fractions`], matched across ω.
+    Fractions(Vec<FractionsAt>),
     /// Progress of a long job: `done` of `total` units of what `label` names.
     Progress {
         label: &'static str,
@@ -488,6 +503,11 @@ pub fn run_job(request: Request, cancel: &CancelToken, send: &(dyn Fn(Update) ->
         Job::Basins { problems, threads } => {
             basins_job(&problems, threads, cancel, &report).map_err(AnalysisError::from)
         }
+        Job::Fractions {
+            problem,
+            extra,
+            threads,
+        } => fractions_job(&problem, &extra, threads, cancel, &report),
         Job::Cancel(_) => return,
     };
     match outcome {
@@ -673,6 +693,26 @@ fn basins_job(
         totals: problems.iter().map(|p| p.slice.y.count).collect(),
     };
     basins::run(problems, threads, cancel, &sink)
+}
+
+fn fractions_job(
+    problem: &FractionProblem,
+    extra: &[Vec<(String, State)>],
+    threads: usize,
+    cancel: &CancelToken,
+    report: &(dyn Fn(Report) + Sync),
+) -> Result<(), AnalysisError> {
+    let total = problem.omegas.len();
+    let extra = |w: usize| extra.get(w).cloned().unwrap_or_default();
+    let all = problem.run(&extra, threads, cancel, &|done| {
+        report(Report::Progress {
+            label: "ω",
+            done,
+            total,
+        })
+    })?;
+    report(Report::Fractions(all));
+    Ok(())
 }
 
 fn orbits_job(

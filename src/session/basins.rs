@@ -11,13 +11,20 @@
 //! rows by). A moved ω or any changed parameter asks for another map: the stale job is cancelled
 //! and the new one starts; complete maps are kept ([`KEPT`]) so going back shows one at once,
 //! and the ω of every kept map with more than one attractor is marked on the diagram.
+//!
+//! On request (`f` in the view), once both sweeps are complete, the basin fractions across the
+//! K–ω grid of the shown level ([`FRACTION_SAMPLES`] seeded starts per ω, each ω's mapper first
+//! given the up and down sweeps' states there: `rubscope basins --omega A:B:N --samples M`) mark
+//! every ω where more than one attractor is found (sampled or followed by a sweep).
 
+use crate::analysis::basins::fractions::{FractionProblem, FractionsAt};
 use crate::analysis::basins::{
     Attractor, AttractorKind, BasinMap, BasinProblem, BasinRow, BasinSettings, Found, Slice,
     SliceAxis,
 };
+use crate::model::Params;
 use crate::preset::Preset;
-use crate::simulate::CancelToken;
+use crate::simulate::{CancelToken, IntegratorSettings};
 use crate::worker::{Job, JobKind, Report, Request, run_job};
 
 use super::{JobState, Session};
@@ -27,6 +34,30 @@ pub const COARSE: usize = 26;
 
 /// Complete maps kept for going back to an ω (each some 10⁴ cells and its attractors).
 pub const KEPT: usize = 12;
+
+/// Samples per ω of the explorer's fractions: a cheap look, a few seconds a dozen ω on two
+/// cores (`rubscope basins --samples` for the converged fractions).
+pub const FRACTION_SAMPLES: usize = 24;
+
+/// What fractions are of: the parameters (ω aside, the grid is the level's) and the integrator.
+pub type FractionKey = (Params, IntegratorSettings);
+
+/// The [`FractionKey`] of `preset`.
+pub fn fraction_key(preset: &Preset) -> FractionKey {
+    (preset.model.with_omega(0.0), preset.integrator)
+}
+
+/// The attractors at one ω of a fractions run that have section points and were sampled or
+/// followed by a sweep.
+pub fn present(at: &FractionsAt) -> usize {
+    at.attractors
+        .iter()
+        .filter(|a| {
+            a.kind.has_points()
+                && (a.fraction > 0.0 || at.followed.iter().any(|(_, id)| *id == a.id))
+        })
+        .count()
+}
 
 /// The fine map of `preset` at its ω: `rubscope basins --omega W` with its defaults.
 pub fn fine_problem(preset: &Preset) -> BasinProblem {
@@ -327,6 +358,10 @@ pub struct BasinsState {
     kept: Vec<BasinsData>,
     /// (i, j) on the fine grid: the initial condition the view follows.
     pub cursor: (usize, usize),
+    /// The last fractions run, and what it is of.
+    pub fractions: Option<(FractionKey, Vec<FractionsAt>)>,
+    /// What the running fractions job is of.
+    fractions_asked: Option<FractionKey>,
 }
 
 impl Default for BasinsState {
@@ -337,6 +372,8 @@ impl Default for BasinsState {
             data: None,
             kept: Vec::new(),
             cursor: (s.x.count / 2, s.y.count / 2),
+            fractions: None,
+            fractions_asked: None,
         }
     }
 }
@@ -401,6 +438,15 @@ impl BasinsState {
             .filter_map(|d| d.attractor_count().map(|n| (d.omega(), n)))
             .filter(|&(_, n)| n > 1)
             .collect();
+        if let Some((key, all)) = &self.fractions
+            && *key == fraction_key(preset)
+        {
+            out.extend(
+                all.iter()
+                    .map(|at| (at.omega, present(at)))
+                    .filter(|&(_, n)| n > 1),
+            );
+        }
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out.dedup_by(|a, b| a.0 == b.0);
         out
@@ -425,6 +471,21 @@ impl Session {
     /// restart (a moved ω, a changed parameter: the stale job is cancelled by the new one) or
     /// stop their job ([`BasinsState::plan`]).
     pub fn sync_basins(&mut self) -> Vec<Request> {
+        let mut requests = Vec::new();
+        if matches!(self.jobs[JobKind::Fractions], JobState::Running { .. })
+            && self.basins.fractions_asked != Some(fraction_key(&self.preset))
+        {
+            // The fractions of other parameters: stopped.
+            self.generations[JobKind::Fractions] += 1;
+            self.jobs[JobKind::Fractions] = JobState::Idle;
+            requests.push(Request::cancel(JobKind::Fractions));
+        }
+        requests.extend(self.sync_basin_map());
+        requests
+    }
+
+    /// [`Session::sync_basins`] for the map.
+    fn sync_basin_map(&mut self) -> Vec<Request> {
         let running = matches!(self.jobs[JobKind::Basins], JobState::Running { .. });
         match self.basins.plan(&self.preset, running) {
             Plan::Keep => {
@@ -452,6 +513,59 @@ impl Session {
         }
     }
 
+    /// The basin fractions across the K–ω grid of the shown level (once both sweeps are
+    /// complete), or why not.
+    pub fn start_fractions(&mut self) -> Vec<Request> {
+        let level = self.results.level();
+        let [up, down] = [&level.branches.0[0], &level.branches.0[1]];
+        if !(up.complete() && down.complete()) {
+            self.say(
+                "the basin fractions start from the sweeps' states: wait for both sweeps",
+                true,
+            );
+            return Vec::new();
+        }
+        let indices = crate::analysis::k_sweep::k_grid_indices(&level.grid);
+        let extra: Vec<Vec<(String, crate::model::State)>> = indices
+            .iter()
+            .map(|&i| {
+                [up, down]
+                    .iter()
+                    .filter_map(|b| {
+                        let s = b.steps.get(i)?.as_ref()?;
+                        Some((b.direction.to_string(), s.end))
+                    })
+                    .collect()
+            })
+            .collect();
+        let problem = FractionProblem {
+            params: self.preset.model,
+            integrator: self.preset.integrator,
+            settings: BasinSettings::default(),
+            slice: Slice::default(),
+            omegas: indices.iter().map(|&i| level.grid.omega_at(i)).collect(),
+            samples: FRACTION_SAMPLES,
+            seed: 1,
+        };
+        let n = problem.omegas.len();
+        self.basins.fractions_asked = Some(fraction_key(&self.preset));
+        let generation = self.next_generation(JobKind::Fractions);
+        self.say(
+            format!(
+                "basin fractions at {n} ω, {FRACTION_SAMPLES} starts each: ▾ on the diagram where attractors coexist"
+            ),
+            false,
+        );
+        vec![Request {
+            generation,
+            job: Job::Fractions {
+                problem: Box::new(problem),
+                extra,
+                threads: self.threads,
+            },
+        }]
+    }
+
     /// Show or hide the basins view (their job runs only while shown).
     pub fn show_basins(&mut self, shown: bool) -> Vec<Request> {
         self.basins.shown = shown;
@@ -460,8 +574,14 @@ impl Session {
 
     /// Take a report of the current basins job (the generation is checked by the caller).
     pub(super) fn eat_basins(&mut self, report: Report) {
-        let stage = match &report {
-            Report::BasinRow { stage, .. } | Report::BasinMap { stage, .. } => *stage,
+        let stage = match report {
+            Report::BasinRow { stage, .. } | Report::BasinMap { stage, .. } => stage,
+            Report::Fractions(all) => {
+                if let Some(key) = self.basins.fractions_asked.take() {
+                    self.basins.fractions = Some((key, all));
+                }
+                return;
+            }
             _ => return,
         };
         if let Some(d) = &mut self.basins.data {
@@ -774,6 +894,116 @@ mod tests {
         );
         assert_eq!(s.jobs[JobKind::Basins], JobState::Idle);
         assert!(s.all_done() || s.jobs[JobKind::Sweep] != JobState::Done);
+    }
+
+    #[test]
+    fn fractions_mark_where_attractors_coexist_for_their_parameters_only() {
+        use crate::analysis::basins::fractions::FractionsAt;
+        let mut s = Session::new(Preset::default());
+        assert!(s.start_fractions().is_empty(), "not before the sweeps");
+        assert!(s.message.as_ref().is_some_and(|m| m.error));
+        let fine = small(3.35);
+        let map = fixture::two_halves(&fine);
+        let mut only_followed = map.attractors.clone();
+        only_followed[1].fraction = 0.0; // the chaotic set: no sample, but the down sweep on it
+        let all = vec![
+            FractionsAt {
+                omega: 3.3,
+                attractors: map.attractors.clone(),
+                followed: vec![("up".into(), 0)],
+            },
+            FractionsAt {
+                omega: 3.4,
+                attractors: only_followed.clone(),
+                followed: vec![("up".into(), 0), ("down".into(), 1)],
+            },
+            FractionsAt {
+                omega: 3.5,
+                attractors: only_followed,
+                followed: vec![("up".into(), 0), ("down".into(), 0)],
+            },
+        ];
+        assert_eq!(all.iter().map(present).collect::<Vec<_>>(), vec![2, 2, 1]);
+        s.basins.fractions_asked = Some(fraction_key(&s.preset));
+        s.jobs[JobKind::Fractions] = JobState::Running {
+            label: "ω".into(),
+            done: 0,
+            total: 3,
+        };
+        let g = s.generations[JobKind::Fractions];
+        s.apply(Update {
+            ticket: Ticket {
+                kind: JobKind::Fractions,
+                generation: g,
+            },
+            report: Report::Fractions(all),
+        });
+        assert_eq!(s.basins.coexisting(&s.preset), vec![(3.3, 2), (3.4, 2)]);
+        // Another μ: not its marks, and a running fractions job stops.
+        s.jobs[JobKind::Fractions] = JobState::Running {
+            label: "ω".into(),
+            done: 0,
+            total: 3,
+        };
+        s.basins.fractions_asked = Some(fraction_key(&s.preset));
+        let mut p = s.preset.clone();
+        p.model.mu += 0.01;
+        let requests = s.set_preset(p);
+        assert!(s.basins.coexisting(&s.preset).is_empty());
+        assert!(
+            requests
+                .iter()
+                .any(|r| matches!(r.job, Job::Cancel(JobKind::Fractions)))
+        );
+    }
+
+    #[test]
+    fn the_fractions_job_reports_every_omega_matched() {
+        use crate::analysis::basins::fractions::FractionProblem;
+        let p = Preset::default();
+        let problem = FractionProblem {
+            params: p.model,
+            integrator: p.integrator,
+            settings: BasinSettings::default(),
+            slice: small(2.5).slice,
+            omegas: vec![2.5, 2.52],
+            samples: 3,
+            seed: 1,
+        };
+        let updates = std::sync::Mutex::new(Vec::new());
+        let request = Request {
+            generation: 4,
+            job: Job::Fractions {
+                problem: Box::new(problem.clone()),
+                extra: vec![vec![("up".into(), [0.0; 4])]; 2],
+                threads: 2,
+            },
+        };
+        run_job(request, &CancelToken::new(), &|u| {
+            updates.lock().unwrap().push(u);
+            true
+        });
+        let updates = updates.into_inner().unwrap();
+        let all = updates
+            .iter()
+            .find_map(|u| match &u.report {
+                Report::Fractions(all) => Some(all.clone()),
+                _ => None,
+            })
+            .expect("the fractions");
+        assert_eq!(
+            all.iter().map(|a| a.omega).collect::<Vec<_>>(),
+            vec![2.5, 2.52]
+        );
+        for at in &all {
+            let total: f64 = at.attractors.iter().map(|a| a.fraction).sum();
+            assert!(
+                (total - 1.0).abs() < 1e-12,
+                "the samples' shares add up: {total}"
+            );
+            assert_eq!(at.followed.len(), 1, "the up start is followed");
+        }
+        assert!(matches!(updates.last().unwrap().report, Report::Finished));
     }
 
     #[test]

@@ -129,7 +129,7 @@ pub fn drive(
             Job::Atlas { .. } => needs.atlas,
             Job::Cascade { .. } => needs.cascade,
             // The basins view is driven by `basins::compute` (`render basins`).
-            Job::Basins { .. } => false,
+            Job::Basins { .. } | Job::Fractions { .. } => false,
             Job::Cancel(_) => false,
         };
         if !wanted {

@@ -299,6 +299,7 @@ impl Session {
                 || (kind == JobKind::Atlas && !self.atlas.shown && *j == JobState::Idle)
                 || (kind == JobKind::Cascade && !self.cascade_shown && *j == JobState::Idle)
                 || (kind == JobKind::Basins && !self.basins.shown && *j == JobState::Idle)
+                || (kind == JobKind::Fractions && *j == JobState::Idle)
         })
     }
 
@@ -889,7 +890,7 @@ impl Session {
                 self.jobs[kind] = JobState::Failed(message);
                 Vec::new()
             }
-            report @ (Report::BasinRow { .. } | Report::BasinMap { .. }) => {
+            report @ (Report::BasinRow { .. } | Report::BasinMap { .. } | Report::Fractions(_)) => {
                 self.eat_basins(report);
                 Vec::new()
             }

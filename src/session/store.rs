@@ -364,6 +364,7 @@ impl Results {
             Report::SweepFinished { .. }
             | Report::BasinRow { .. }
             | Report::BasinMap { .. }
+            | Report::Fractions(_)
             | Report::Progress { .. }
             | Report::Finished
             | Report::Failed { .. } => {}

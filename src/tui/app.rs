@@ -525,6 +525,7 @@ impl App {
             | Action::AtlasNextField
             | Action::AtlasLyapunov => self.atlas_action(action),
             Action::ToggleBasins => self.toggle_basins(),
+            Action::BasinsFractions => send(self.session.start_fractions()),
             Action::BasinsMove(dx, dy) => {
                 self.session.basins.move_cursor(dx.into(), dy.into());
                 Vec::new()

@@ -48,6 +48,8 @@ pub enum Action {
     ToggleBasins,
     /// Move the basins' start cursor by (cells in x, cells in y; up is +).
     BasinsMove(i8, i8),
+    /// The basin fractions across the sweep's ω (few samples), to mark where attractors coexist.
+    BasinsFractions,
     // Text entry (exact value).
     InputChar(char),
     InputBackspace,
@@ -543,6 +545,13 @@ pub const BASINS: &[Binding] = &[
         Action::CursorRight,
         "ω cursor right",
         None,
+    ),
+    b(
+        &[c('f')],
+        "f",
+        Action::BasinsFractions,
+        "fractions across ω: ▾ where ≥ 2",
+        Some("fractions"),
     ),
     b(
         &[k(KeyCode::Tab)],

@@ -112,6 +112,8 @@ pub struct BasinsPanel<'a> {
     pub cursor: (usize, usize),
     /// The basins job.
     pub job: &'a JobState,
+    /// The fractions job (`f`).
+    pub fractions: &'a JobState,
     /// The cursor's ω (the map's, once it is computed).
     pub omega: f64,
     /// False under NO_COLOR.
@@ -423,6 +425,19 @@ impl BasinsPanel<'_> {
         }
         lines.push(Line::raw(""));
         lines.extend(self.cursor_lines(glyphs, width));
+        let fractions = match self.fractions {
+            JobState::Running { done, total, .. } if *total > 0 => {
+                format!("fractions across ω: {done}/{total}")
+            }
+            JobState::Running { .. } => "fractions across ω: starting".into(),
+            JobState::Done => "fractions across ω: done (▾ on the diagram)".into(),
+            JobState::Failed(m) => format!("fractions failed: {m}"),
+            JobState::Idle => String::new(),
+        };
+        if !fractions.is_empty() {
+            lines.push(Line::raw(""));
+            lines.push(Line::raw(fractions));
+        }
         lines
     }
 

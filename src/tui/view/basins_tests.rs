@@ -29,6 +29,7 @@ fn drawn(d: Option<&BasinsData>, cursor: (usize, usize), color: bool, w: u16, h:
         data: d,
         cursor,
         job: &JobState::Done,
+        fractions: &JobState::Idle,
         omega: 3.35,
         color,
     };

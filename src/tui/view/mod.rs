@@ -329,6 +329,7 @@ pub fn render_panel(panel: Panel, app: &App, area: Rect, buf: &mut Buffer) {
                 data: s.basins.data.as_ref(),
                 cursor: s.basins.cursor,
                 job: &s.jobs[JobKind::Basins],
+                fractions: &s.jobs[JobKind::Fractions],
                 omega: s.cursor(),
                 color: app.theme.color,
             }

@@ -145,6 +145,7 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         JobState::Idle,
         JobState::Idle,
         JobState::Idle,
+        JobState::Idle,
     ]);
     app.session.message = Some(Message {
         text: "loaded preset paper".into(),
@@ -280,6 +281,7 @@ fn nothing_panics_at_any_size() {
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
+        JobState::Idle,
         JobState::Idle,
         JobState::Idle,
         JobState::Idle,
@@ -1625,6 +1627,7 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
             done: 10,
             total: 24,
         },
+        JobState::Idle,
         JobState::Idle,
         JobState::Idle,
         JobState::Idle,
