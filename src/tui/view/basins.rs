@@ -134,8 +134,10 @@ struct Layout {
 
 /// The widths the y labels need.
 const GUTTER: u16 = 6;
-/// The narrowest legend beside the map; narrower panels put it under the map.
+/// The legend's width beside the map where the panel has room for it.
 const MIN_TEXT: u16 = 44;
+/// The narrowest legend beside the map; narrower panels put it under the map.
+const NARROW_TEXT: u16 = 24;
 
 impl Layout {
     /// The parts for a grid of `nx` × `ny` cells: a square window, columns = 2 × text rows
@@ -146,9 +148,15 @@ impl Layout {
             let h = rows.min(u16::try_from(ny).unwrap_or(u16::MAX).div_ceil(per_char));
             (h, (2 * rows).min(u16::try_from(nx).unwrap_or(u16::MAX)))
         };
-        let side = inner.width.saturating_sub(GUTTER + 1 + MIN_TEXT) / 2;
-        let rows = inner.height.saturating_sub(1).min(side);
-        if rows >= 4 {
+        // Beside the map: a roomy legend, else a narrow one beside a map of some size.
+        let beside = |text: u16| {
+            let side = inner.width.saturating_sub(GUTTER + 1 + text) / 2;
+            inner.height.saturating_sub(1).min(side)
+        };
+        let rows = Some(beside(MIN_TEXT))
+            .filter(|&r| r >= 8 || r == inner.height.saturating_sub(1))
+            .unwrap_or_else(|| beside(NARROW_TEXT));
+        if rows >= 6 {
             let (h, w) = fit(rows);
             return Some(Layout {
                 gutter: Rect::new(inner.x, inner.y, GUTTER, h + 1),
