@@ -265,6 +265,13 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
         let json = io::basins::basins_json(map, &recorded);
         write("basins.json", json.to_string() + "\n")?;
     }
+    // The fractions across ω (`f` in the basins view) of these parameters, as `rubscope basins
+    // --omega A:B:N --samples M` writes its CSV.
+    if let Some((key, all)) = &app.session.basins.fractions
+        && *key == rubscope::session::basins::fraction_key(&app.session.preset)
+    {
+        write("basin_fractions.csv", io::basins::fractions_csv(all))?;
+    }
     let mut preset = preset_of(app);
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
@@ -461,6 +468,22 @@ mod basins_tests {
             serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
                 .unwrap();
         assert_eq!(manifest["basins"]["complete"], serde_json::json!(true));
+        assert!(
+            !dir.join("basin_fractions.csv").exists(),
+            "no fractions asked for"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+        let at = rubscope::analysis::basins::fractions::FractionsAt {
+            omega: 3.35,
+            attractors: map.attractors.clone(),
+            followed: vec![("up".into(), 1)],
+        };
+        let key = rubscope::session::basins::fraction_key(&app.session.preset);
+        app.session.basins.fractions = Some((key, vec![at.clone()]));
+        export(&app, &dir, &c).unwrap();
+        let csv = std::fs::read_to_string(dir.join("basin_fractions.csv")).unwrap();
+        assert_eq!(csv, rubscope::io::basins::fractions_csv(&[at]));
+        assert!(csv.contains("\n3.35,1,chaotic,,"), "{csv}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
