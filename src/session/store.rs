@@ -362,6 +362,9 @@ impl Results {
                 }
             }
             Report::SweepFinished { .. }
+            | Report::BasinRow { .. }
+            | Report::BasinMap { .. }
+            | Report::Fractions(_)
             | Report::Progress { .. }
             | Report::Finished
             | Report::Failed { .. } => {}

@@ -257,6 +257,21 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
     if let Some(c) = &level.cascade {
         write("cascade.csv", io::cascade::cascade_csv(c, true))?;
     }
+    // The basin map at the cursor's ω (the fine one once assembled, else the coarse one), as
+    // `rubscope basins --omega W` and `--format json` write it.
+    if let Some(map) = app.session.basins.data.as_ref().and_then(|d| d.best()) {
+        write("basins.csv", io::basins::basins_csv(map))?;
+        let recorded = io::computed_preset(&preset_of(app), &map.problem.params);
+        let json = io::basins::basins_json(map, &recorded);
+        write("basins.json", json.to_string() + "\n")?;
+    }
+    // The fractions across ω (`f` in the basins view) of these parameters, as `rubscope basins
+    // --omega A:B:N --samples M` writes its CSV.
+    if let Some((key, all)) = &app.session.basins.fractions
+        && *key == rubscope::session::basins::fraction_key(&app.session.preset)
+    {
+        write("basin_fractions.csv", io::basins::fractions_csv(all))?;
+    }
     let mut preset = preset_of(app);
     preset.sweep = level.grid;
     write("preset.toml", preset.to_toml())?;
@@ -290,7 +305,7 @@ fn write_all(app: &App, dir: &Path, completeness: &Completeness) -> std::io::Res
 /// missing, the cursor and branch, the progress of each dataset, and the `files` written.
 fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value {
     let a = &app.session.results.analysis;
-    serde_json::json!({
+    let mut m = serde_json::json!({
         "rubscope_version": env!("CARGO_PKG_VERSION"),
         "complete": c.complete(),
         "missing": c.missing(),
@@ -306,8 +321,25 @@ fn manifest(app: &App, c: &Completeness, files: &[String]) -> serde_json::Value 
         "atlas": c.atlas.map(|(done, total)| serde_json::json!({
             "rows_done": done, "rows": total, "field": app.session.atlas.field.name(),
         })),
+
         "files": files,
-    })
+    });
+    // Only with a basin map: the manifests without one stay as they were.
+    if let Some(d) = app
+        .session
+        .basins
+        .data
+        .as_ref()
+        .filter(|d| d.best().is_some())
+    {
+        m["basins"] = serde_json::json!({
+            "omega": d.omega(),
+            "complete": d.complete(),
+            "rows_done": d.rows_done().0,
+            "rows": d.rows_done().1,
+        });
+    }
+    m
 }
 
 /// The status line after an export.
@@ -375,6 +407,83 @@ mod cascade_tests {
             text,
             "direction,omega,freq_over_omega,amplitude\ndown,2.5,-1,0.01\ndown,2.5,1,0.2\n"
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[cfg(test)]
+mod basins_tests {
+    use super::*;
+    use crate::tui::app::{PlotMarker, Theme};
+    use rubscope::io::basins::{BASINS_CSV_HEADER, basins_csv};
+    use rubscope::preset::Preset;
+    use rubscope::session::basins::{BasinsData, fine_problem, fixture};
+    use rubscope::worker::Report;
+
+    #[test]
+    fn the_basin_map_is_exported_as_the_command_line_writes_it() {
+        let theme = Theme {
+            color: false,
+            marker: PlotMarker::Braille,
+        };
+        let mut app = App::new(Preset::default(), theme);
+        let dir =
+            std::env::temp_dir().join(format!("rubscope-export-basins-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let c = Completeness::of(&app);
+        let files = export(&app, &dir, &c).unwrap();
+        assert!(!files.iter().any(|f| {
+            f.file_name()
+                .is_some_and(|n| n.to_string_lossy().contains("basins"))
+        }));
+        let manifest = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+        assert!(!manifest.contains("basins"), "no map, no entry: {manifest}");
+        let _ = std::fs::remove_dir_all(&dir);
+        let fine = fine_problem(&app.session.preset);
+        let map = fixture::two_halves(&fine);
+        let mut data = BasinsData::new(fine);
+        data.insert(
+            1,
+            Report::BasinMap {
+                stage: 1,
+                map: Box::new(map.clone()),
+            },
+        );
+        app.session.basins.data = Some(data);
+        export(&app, &dir, &c).unwrap();
+        let csv = std::fs::read_to_string(dir.join("basins.csv")).unwrap();
+        assert!(csv.starts_with(BASINS_CSV_HEADER));
+        assert_eq!(csv.lines().count(), 1 + 101 * 101, "a line per cell");
+        assert_eq!(csv, basins_csv(&map));
+        // The first line is cell (0, 0): x = y = −1.3, the period-1 orbit's basin (id 0).
+        assert_eq!(csv.lines().nth(1), Some("-1.3,-1.3,0"));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("basins.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["omega"], serde_json::json!(app.session.cursor()));
+        assert_eq!(json["attractors"].as_array().map(Vec::len), Some(3));
+        assert_eq!(json["attractors"][1]["kind"], "chaotic");
+        assert_eq!(json["integrity"]["0"], serde_json::json!(0.25));
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(manifest["basins"]["complete"], serde_json::json!(true));
+        assert!(
+            !dir.join("basin_fractions.csv").exists(),
+            "no fractions asked for"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+        let at = rubscope::analysis::basins::fractions::FractionsAt {
+            omega: 3.35,
+            attractors: map.attractors.clone(),
+            followed: vec![("up".into(), 1)],
+        };
+        let key = rubscope::session::basins::fraction_key(&app.session.preset);
+        app.session.basins.fractions = Some((key, vec![at.clone()]));
+        export(&app, &dir, &c).unwrap();
+        let csv = std::fs::read_to_string(dir.join("basin_fractions.csv")).unwrap();
+        assert_eq!(csv, rubscope::io::basins::fractions_csv(&[at]));
+        assert!(csv.contains("\n3.35,1,chaotic,,"), "{csv}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -144,6 +144,8 @@ fn app_with(color: bool, marker: PlotMarker) -> App {
         JobState::Idle,
         JobState::Idle,
         JobState::Idle,
+        JobState::Idle,
+        JobState::Idle,
     ]);
     app.session.message = Some(Message {
         text: "loaded preset paper".into(),
@@ -237,13 +239,14 @@ fn panel_names_parse() {
         (" K-Omega ", Panel::KOmega),
         ("atlas", Panel::Atlas),
         ("cascade", Panel::Cascade),
+        ("basins", Panel::Basins),
     ] {
         assert_eq!(s.parse::<Panel>(), Ok(p));
     }
     let err = "fig2".parse::<Panel>().err().unwrap_or_default();
     assert_eq!(
         err,
-        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, atlas, cascade)"
+        "unknown view `fig2` (one of params, bifurcation, phase, spectrum, full-spectrum, time, pq, orbit, floquet, k-omega, atlas, cascade, basins)"
     );
 }
 
@@ -278,6 +281,8 @@ fn nothing_panics_at_any_size() {
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
         JobState::Failed("diverged".into()),
+        JobState::Idle,
+        JobState::Idle,
         JobState::Idle,
         JobState::Idle,
     ]);
@@ -1622,6 +1627,8 @@ fn no_line_of_the_parameter_panel_is_cut_and_the_extras_survive_a_note() {
             done: 10,
             total: 24,
         },
+        JobState::Idle,
+        JobState::Idle,
         JobState::Idle,
         JobState::Idle,
     ]);
