@@ -7,6 +7,7 @@
 //! exponent and 0-1 test start from the state reached there, on the attractor.
 
 use crate::analysis::contact::{ContactMeter, ContactStats};
+use crate::analysis::continuation::shooting::shoot;
 use crate::analysis::full_spectrum::FullSpectrum;
 use crate::analysis::lyapunov::LyapunovSettings;
 use crate::analysis::parallel::default_threads;
@@ -276,11 +277,13 @@ pub fn analyse_at(
     starting(Stage::Orbit);
     // The same trajectory as the sweep's step at ω: transient, then the recorded periods.
     let mut sim = Simulation::new(&params, &settings.integrator, start);
-    sim.settle(
+    let ran = sim.settle(
         settings.sweep.transient_periods,
         settings.sweep.settle_tolerance,
         cancel,
     )?;
+    let unsettled =
+        settings.sweep.settle_tolerance > 0.0 && ran >= settings.sweep.transient_periods;
     let mut meter = ContactMeter::new(&params).keeping_intervals();
     let (section, drawn) = sample_orbit(
         &mut sim,
@@ -301,11 +304,25 @@ pub fn analyse_at(
         let p = Polar::from_state(s);
         (p.r, p.rdot)
     };
+    // As the sweep's step: a transient that ran in full without settling is decided by shooting
+    // (a slowly converging orbit is its period, its points the orbit's, in phase).
+    let shot = if unsettled {
+        shoot(&params, &settings.integrator, &section, cancel)?
+    } else {
+        None
+    };
+    let section: Vec<State> = match &shot {
+        Some(shot) => (0..section.len()).map(|i| shot.point(i)).collect(),
+        None => section,
+    };
     let poincare: Vec<(f64, f64)> = section.iter().map(phase_of).collect();
-    let periodicity = PoincareSection {
-        points: poincare.clone(),
-    }
-    .classify(DEFAULT_TOLERANCE);
+    let periodicity = match &shot {
+        Some(shot) => Periodicity::Period(shot.orbit.period),
+        None => PoincareSection {
+            points: poincare.clone(),
+        }
+        .classify(DEFAULT_TOLERANCE),
+    };
     let orbit = OrbitData {
         omega,
         phase: drawn.iter().map(|(_, s)| phase_of(s)).collect(),
