@@ -6,6 +6,7 @@
 
 use super::branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint};
 use super::corrector::{Ctx, Solved, U};
+use super::ending::{diagnose, named};
 use super::events::{locate_all, merge_repeated_events, tests_of};
 use super::overlap::{Overlap, same_orbit_tolerance};
 use super::settings::ContinuationSettings;
@@ -96,11 +97,13 @@ pub(super) fn continue_branch_beside(
             Ok(accepted) => accepted,
             Err(end) => break end,
         };
-        let Some((next, ntau)) = accepted else {
-            match shrink_after_failure(&mut ds, &mut failed_in_a_row, cs, p_cur) {
-                Some(end) => break end,
+        let (next, ntau) = match accepted {
+            Ok(accepted) => accepted,
+            // Given up at the smallest step: named by what the orbit does towards `pred`.
+            Err(turned) => match shrink_after_failure(&mut ds, &mut failed_in_a_row, cs, p_cur) {
+                Some(end) => break diagnose(&ctx, &cur, Some(&pred), turned, p_cur, end),
                 None => continue,
-            }
+            },
         };
         failed_in_a_row = 0;
         let p_next = next.u[4] * scale;
@@ -128,7 +131,7 @@ pub(super) fn continue_branch_beside(
             break end;
         }
         if let Some(end) = creeping_end(&mut creeping, step, cs, p_next) {
-            break end;
+            break creeping_cause(&cur, &next, p_next, end);
         }
         ds = next_step(ds, next.iterations, cs);
         u = next.u;
@@ -242,8 +245,9 @@ fn step_within_range(
 }
 
 /// The corrector from the predictor `pred` (a step `step` from u, tangent τ, the solved point
-/// `cur`), and whether its solution is accepted, with its tangent. The branch ends (`Err`)
-/// where the job was cancelled or the parameters left the admissible ones (at `p_cur`).
+/// `cur`), and whether its solution is accepted, with its tangent (`Ok(Err(turned))` where it is
+/// not: `turned` when the corrector converged but the tangent turned too far). The branch ends
+/// (`Err`) where the job was cancelled or the parameters left the admissible ones (at `p_cur`).
 fn correct_step(
     ctx: &Ctx,
     pred: &U,
@@ -252,7 +256,7 @@ fn correct_step(
     u: &U,
     step: f64,
     p_cur: f64,
-) -> Result<Option<(Solved, U)>, BranchEnd> {
+) -> Result<Result<(Solved, U), bool>, BranchEnd> {
     match ctx.correct(pred, tau, cur) {
         Ok(s) => {
             let ntau = ctx.tangent(&s.fp, &s.dpdq, tau);
@@ -263,8 +267,9 @@ fn correct_step(
             // is nearly vertical the hyperplane is nearly parallel to the parameter axis).
             let slid = (s.u - pred).norm() > step.max(10.0 * ctx.cs.ds_min);
             Ok(match ntau {
-                Some(nt) if nt.dot(tau) > 0.8 && dx < 0.2 && !slid => Some((s, nt)),
-                _ => None,
+                Some(nt) if nt.dot(tau) > 0.8 && dx < 0.2 && !slid => Ok((s, nt)),
+                Some(nt) => Err(nt.dot(tau) <= 0.8),
+                None => Err(false),
             })
         }
         Err(OrbitError::Cancelled) => Err(BranchEnd::Cancelled),
@@ -272,7 +277,7 @@ fn correct_step(
             param: p_cur,
             detail: m,
         }),
-        Err(_) => Ok(None),
+        Err(_) => Ok(Err(false)),
     }
 }
 
@@ -344,6 +349,27 @@ fn creeping_end(
         });
     }
     None
+}
+
+/// The end of a branch that crept at the smallest steps (`end`), named by what the orbit did
+/// between its last two points `cur` and `next` (see `ending`); a non-smooth boundary where
+/// they show nothing more specific, as creeping is itself the sign of a map that is not smooth.
+fn creeping_cause(cur: &Solved, next: &Solved, p_next: f64, end: BranchEnd) -> BranchEnd {
+    use super::ending::{Cause, Evidence, classify, side_of};
+    let evidence = Evidence {
+        at: side_of(cur),
+        multipliers: cur.fp.multipliers,
+        beyond: Some(side_of(next)),
+        turned: false,
+    };
+    let cause = match classify(&evidence) {
+        Cause::Unknown => Cause::NonSmooth(match &end {
+            BranchEnd::NewtonFailed { detail, .. } => detail.clone(),
+            other => other.to_string(),
+        }),
+        cause => cause,
+    };
+    named(cause, p_next, end)
 }
 
 /// The end of the branch at its new point `next` (at `p_next`): the orbit became a

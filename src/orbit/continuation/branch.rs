@@ -64,6 +64,19 @@ pub enum BranchEnd {
     /// The corrector failed at the smallest step (a chaotic region, an orbit that vanished, a
     /// non-smooth point the step cannot pass).
     NewtonFailed { param: f64, detail: String },
+    /// The corrector failed at the smallest step where the orbit grazes the stator: max r (or
+    /// min r) passes 1 between the last point and the last predictor, or is within 10⁻³ of 1
+    /// there (see `ending`).
+    Grazing { param: f64, detail: String },
+    /// The corrector failed at the smallest step where the number of contact intervals per
+    /// orbit changes.
+    ContactChange { param: f64, detail: String },
+    /// The corrector failed at the smallest step next to a fold: a real multiplier within 0.05
+    /// of +1.
+    Fold { param: f64, detail: String },
+    /// The corrector failed at the smallest step (or crept along at it) where the map is not
+    /// smooth: its monodromy jumps across the last step, or the tangent turns at a corner.
+    NonSmooth { param: f64, detail: String },
     /// The branch ran onto branch `branch` of the family (the same orbits, up to a cyclic shift
     /// of their k points): continuing would compute that branch again.
     Joins { param: f64, branch: usize },
@@ -87,6 +100,10 @@ impl BranchEnd {
             BranchEnd::RangeEnd { .. } => "range-end",
             BranchEnd::PointBudget { .. } => "point-budget",
             BranchEnd::NewtonFailed { .. } => "newton-failed",
+            BranchEnd::Grazing { .. } => "grazing",
+            BranchEnd::ContactChange { .. } => "contact-count-change",
+            BranchEnd::Fold { .. } => "fold",
+            BranchEnd::NonSmooth { .. } => "non-smooth-boundary",
             BranchEnd::Joins { .. } => "joins-branch",
             BranchEnd::ShorterPeriod { .. } => "shorter-period",
             BranchEnd::CascadeEnd { .. } => "cascade-end",
@@ -102,6 +119,14 @@ impl std::fmt::Display for BranchEnd {
             BranchEnd::PointBudget { points } => write!(f, "point budget ({points}) spent"),
             BranchEnd::NewtonFailed { param, detail } => {
                 write!(f, "Newton failed beyond {param}: {detail}")
+            }
+            BranchEnd::Grazing { param, detail } => write!(f, "grazing beyond {param}: {detail}"),
+            BranchEnd::ContactChange { param, detail } => {
+                write!(f, "contact-count change beyond {param}: {detail}")
+            }
+            BranchEnd::Fold { param, detail } => write!(f, "fold beyond {param}: {detail}"),
+            BranchEnd::NonSmooth { param, detail } => {
+                write!(f, "non-smooth boundary beyond {param}: {detail}")
             }
             BranchEnd::Joins { param, branch } => write!(f, "joins branch {branch} at {param}"),
             BranchEnd::ShorterPeriod { param, period } => write!(

@@ -19,9 +19,10 @@
 //! iterations (Broyden's and Newton's together), shrinks by 0.7 after one that took more than 7,
 //! and halves after one that failed (or turned the tangent by more than ~37°, or moved the state
 //! by more than 0.2): near contact changes the map is only piecewise smooth and the corrector
-//! struggles, and the step shrinks there. A
-//! branch ends with a stated reason: the range end, the point budget, Newton failing at the
-//! smallest step, or cancellation; a point that did not converge is never recorded.
+//! struggles, and the step shrinks there. A branch ends with a stated reason: the range end, the
+//! point budget, Newton failing at the smallest step (named where the last point and the map
+//! just beyond it show why: a grazing, a contact-count change, a fold or a non-smooth boundary,
+//! `ending`), or cancellation; a point that did not converge is never recorded.
 //!
 //! Between consecutive points, sign changes of test functions detect
 //!
@@ -58,6 +59,7 @@ pub mod arclength;
 pub mod branch;
 mod budget;
 mod corrector;
+mod ending;
 mod events;
 mod exec;
 pub mod family;
