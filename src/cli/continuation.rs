@@ -4,9 +4,10 @@
 use clap::{Args, ValueEnum};
 use rubscope::io::family::{family_csv, family_json, floquet_csv};
 use rubscope::model::Params;
+use rubscope::orbit::continuation::{run_family_seeded, sweep_attractors};
 use rubscope::orbit::{
     ContinuationSettings, FixedPoint, MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param,
-    find_orbit, run_family,
+    find_orbit,
 };
 use rubscope::preset::Preset;
 use rubscope::simulate::CancelToken;
@@ -61,6 +62,12 @@ pub struct ContinueArgs {
     /// in 2..=10000; the explorer uses one per 0.1 in ω, 12 to 46).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seeds: usize,
+    /// Also continue every periodic attractor of the preset's up and down sweeps (as `rubscope
+    /// sweep --direction both` computes them, ω only): a seed at each ω whose section is
+    /// periodic, continued both ways unless it lies on a branch already continued. Seeds the
+    /// branch cap leaves out are listed (a warning, and `dropped` in the JSON).
+    #[arg(long)]
+    pub sweep_seeds: bool,
     /// Points per branch, in 1..=1000000.
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
@@ -265,21 +272,34 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     if !start.iter().all(|v| v.is_finite()) {
         return Err(usage("the start state is not finite"));
     }
+    let attractors = attractor_seeds(args, preset, param, &cancel)?;
     let progress = Progress::new();
-    let family = run_family(&base, &start, args.period, &cs, &os, &cancel, &mut |p| {
-        progress.update(|| {
-            format!(
-                "continue: {} branches, {} points, {param} = {:.6}",
-                p.branches, p.points, p.param
-            )
-        })
-    })
+    let family = run_family_seeded(
+        &base,
+        &start,
+        args.period,
+        &cs,
+        &os,
+        &attractors,
+        &cancel,
+        &mut |p| {
+            progress.update(|| {
+                format!(
+                    "continue: {} branches, {} points, {param} = {:.6}",
+                    p.branches, p.points, p.param
+                )
+            })
+        },
+    )
     .map_err(orbit_error)?;
     progress.done();
     if let Some(w) = branch_cap_warning(family.branches.len(), cs.max_branches) {
         super::say(&w);
     }
-    if args.seeds == 0 {
+    if let Some(w) = dropped_warning(&family.dropped, param) {
+        super::say(&w);
+    }
+    if args.seeds == 0 && !args.sweep_seeds {
         note_unsearched(&family, param, from, to);
     }
     let text = match args.out.format {
@@ -295,6 +315,63 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         }
     };
     write_output(out, &text)
+}
+
+/// With `--sweep-seeds`: the periodic attractors of the preset's up and down sweeps
+/// ([`sweep_attractors`]); none without.
+fn attractor_seeds(
+    args: &ContinueArgs,
+    preset: &Preset,
+    param: Param,
+    cancel: &CancelToken,
+) -> CliResult<Vec<(f64, rubscope::model::State, usize)>> {
+    if !args.sweep_seeds {
+        return Ok(Vec::new());
+    }
+    if param != Param::Omega {
+        return Err(usage(format!(
+            "--sweep-seeds needs --param omega (the sweeps are in ω; got --param {param})"
+        )));
+    }
+    let sweep = rubscope::analysis::sweep::Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: preset.sweep,
+    };
+    let progress = Progress::new();
+    progress.update(|| "continue: the up and down sweeps for --sweep-seeds".into());
+    let seeds = sweep_attractors(&sweep, cancel).map_err(orbit_error)?;
+    progress.done();
+    Ok(seeds)
+}
+
+/// The warning for the orbits the branch cap left out ([`rubscope::orbit::Family::dropped`]):
+/// how many, and each one's period, parameter value and source.
+fn dropped_warning(dropped: &[rubscope::orbit::continuation::Dropped], param: Param) -> Option<String> {
+    if dropped.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = dropped
+        .iter()
+        .map(|d| {
+            format!(
+                "period {} at {param} = {:.4} ({}{})",
+                d.period,
+                d.param,
+                d.source,
+                match d.stable {
+                    Some(true) => ", stable",
+                    Some(false) => ", unstable",
+                    None => ", not converged",
+                }
+            )
+        })
+        .collect();
+    Some(format!(
+        "rubscope: warning: the branch cap left out {} orbit(s) that lie on no branch: {}",
+        dropped.len(),
+        list.join("; ")
+    ))
 }
 
 /// `rubscope orbit --floquet`: the periodic orbit reached from the start (rest or a sweep branch)

@@ -96,7 +96,8 @@ fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
 /// `preset`; `branches` (each `period`, `parent`, `points` — every point's `param`, `state`,
 /// `points`, `r`, `stable`, `mu_max`, `multipliers`, `min_r`, `max_r`, `contact_intervals` —
 /// and why it ended, `end` and `end_detail`); `bifurcations` (each `type`, `param`, `accuracy`,
-/// `period`, `branch`, `state`, `multipliers`, `angle`, `detail`). The settings: `param` over
+/// `period`, `branch`, `state`, `multipliers`, `angle`, `detail`); `dropped` (the orbits the
+/// branch cap left out, each `param`, `period`, `state`, `stable`, `source`). The settings: `param` over
 /// [`from`, `to`] at `tolerance`, the preset.
 pub fn family_json(
     family: &Family,
@@ -144,6 +145,7 @@ pub fn family_json(
             "angle": b.angle,
             "detail": b.detail,
         })).collect::<Vec<_>>(),
+        "dropped": family.dropped,
     })
 }
 

@@ -1,12 +1,15 @@
 //! The seeds of an orbit family: the settled periodic states of a coarse quasistatic sweep up
 //! and down the continuation range, run by the one continuation engine the bifurcation sweep and
-//! the atlas rows run ([`Continuation`]).
+//! the atlas rows run ([`Continuation`]); and the periodic attractors of a full sweep (every ω
+//! whose section is periodic, both directions: [`sweep_attractors`]), the seeds of a complete
+//! family.
 
 use super::continuation::ContinuationSettings;
 use super::shoot::max_norm_diff;
 use super::{OrbitError, OrbitSettings};
 use crate::analysis::continuation::{Carry, Continuation, OnFailure, Visit};
-use crate::analysis::sweep::{Direction, Recording, SweepSettings};
+use crate::analysis::poincare::Periodicity;
+use crate::analysis::sweep::{Direction, Recording, Sweep, SweepSettings, SweepStep};
 use crate::model::{Params, Rotor, State};
 use crate::simulate::CancelToken;
 
@@ -69,4 +72,32 @@ pub(super) fn sweep_seeds(
     let mut out = up?;
     out.extend(down?);
     Ok(out)
+}
+
+/// The periodic attractors of `sweep` run up and down (as `rubscope sweep --direction both`):
+/// (ω, state, k) for every ω whose section is periodic with period k, the state being the one
+/// the step ended in (on the attractor, at forcing phase 0), up sweep first, each in ω order.
+/// The period is the section's count: where a transient ended without settling it may be a
+/// multiple of the orbit's least period, which Newton finds when the seed is polished.
+pub fn sweep_attractors(
+    sweep: &Sweep,
+    cancel: &CancelToken,
+) -> Result<Vec<(f64, State, usize)>, OrbitError> {
+    let steps: std::sync::Mutex<Vec<SweepStep>> = std::sync::Mutex::new(Vec::new());
+    for r in sweep.run_concurrently(&Direction::BOTH, cancel, &|s| {
+        if let Ok(mut v) = steps.lock() {
+            v.push(s);
+        }
+    }) {
+        r?;
+    }
+    let mut steps = steps.into_inner().unwrap_or_default();
+    steps.sort_by_key(|s| (s.direction != Direction::Up, s.index));
+    Ok(steps
+        .into_iter()
+        .filter_map(|s| match s.periodicity {
+            Periodicity::Period(k) => Some((s.omega, s.end, k)),
+            _ => None,
+        })
+        .collect())
 }

@@ -242,6 +242,26 @@ pub struct Family {
     pub branches: Vec<Branch>,
     /// The located bifurcations, by branch then parameter order along it.
     pub bifurcations: Vec<Bifurcation>,
+    /// The orbits the branch cap left out: seeds and switched orbits still waiting when the
+    /// family reached `max_branches`, that lie on none of its branches (empty when the cap was
+    /// not reached).
+    pub dropped: Vec<Dropped>,
+}
+
+/// An orbit the family did not continue because its branch cap was reached.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Dropped {
+    /// The parameter value it was found at.
+    pub param: f64,
+    /// Its period (after Newton: the least period of the polished orbit).
+    pub period: usize,
+    /// Its first stroboscopic point (the seed's state where Newton did not converge).
+    pub state: State,
+    /// All |μ| < 1 (`None` where Newton did not converge).
+    pub stable: Option<bool>,
+    /// Where it came from: `attractor` (a periodic attractor given to the family, e.g. of the
+    /// sweeps), `seed` (the coarse sweep) or `switched` (at a period doubling).
+    pub source: &'static str,
 }
 
 impl Family {

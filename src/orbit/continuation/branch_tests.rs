@@ -74,6 +74,7 @@ fn family() -> Family {
             bifurcation(BifurcationKind::Grazing, 5.0, 0),
             bifurcation(BifurcationKind::Fold, 5.0 + 1e-7, 1),
         ],
+        dropped: Vec::new(),
     }
 }
 

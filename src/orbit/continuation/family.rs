@@ -7,7 +7,9 @@
 //! (`settle_ahead`).
 
 use super::arclength::continue_branch_beside;
-use super::branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Family};
+use super::branch::{
+    Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Dropped, Family,
+};
 use super::budget::{in_cascade_of, next_wave};
 use super::exec::{Exec, StopOnDrop};
 use super::overlap::Overlap;
@@ -193,16 +195,38 @@ pub fn run_family(
     cancel: &CancelToken,
     progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<Family, OrbitError> {
-    run_family_counting(base, start, period, cs, os, cancel, progress).map(|(f, _)| f)
+    run_family_counting(base, start, period, cs, os, &[], cancel, progress).map(|(f, _)| f)
 }
 
-/// [`run_family`], with how many of its jobs ran ahead of their wave and were used.
+/// [`run_family`], with further seeds: `attractors`, periodic states (p, state, period) found
+/// elsewhere (every periodic ω of the up and down sweeps, [`sweep_attractors`](super::sweep_attractors); the
+/// attractors of a basin map), each polished by Newton and continued both ways unless it lies
+/// on a branch already computed (so the family has a branch through every one of them, the
+/// branch cap permitting: those it leaves out are listed in [`Family::dropped`]). They come after
+/// the coarse sweep's seeds, in the order given; those outside the range are ignored.
+#[allow(clippy::too_many_arguments)]
+pub fn run_family_seeded(
+    base: &Params,
+    start: &State,
+    period: Option<usize>,
+    cs: &ContinuationSettings,
+    os: &OrbitSettings,
+    attractors: &[(f64, State, usize)],
+    cancel: &CancelToken,
+    progress: &mut (dyn FnMut(FamilyProgress) + Send),
+) -> Result<Family, OrbitError> {
+    run_family_counting(base, start, period, cs, os, attractors, cancel, progress).map(|(f, _)| f)
+}
+
+/// [`run_family_seeded`], with how many of its jobs ran ahead of their wave and were used.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn run_family_counting(
     base: &Params,
     start: &State,
     period: Option<usize>,
     cs: &ContinuationSettings,
     os: &OrbitSettings,
+    attractors: &[(f64, State, usize)],
     cancel: &CancelToken,
     progress: &mut (dyn FnMut(FamilyProgress) + Send),
 ) -> Result<(Family, usize), OrbitError> {
@@ -222,7 +246,8 @@ pub(super) fn run_family_counting(
     let progress = Mutex::new(progress);
     let mut queue: Vec<Pending> = vec![first_job(base, start, period, cs, os, cancel)?];
     let mut used_ahead = 0usize;
-    let mut seeds = family_seeds(base, cs, os, cancel)?;
+    let mut seeds = family_seeds(base, cs, os, attractors, cancel)?;
+    let coarse = seeds.len() - attractors_in_range(attractors, cs).count();
     let seed_os = seed_settings(os);
     let exec = Exec::new(rayon::current_num_threads().max(1));
     let branches_done = AtomicUsize::new(0);
@@ -275,6 +300,9 @@ pub(super) fn run_family_counting(
         run_waves(&waves, &mut family, &mut queue, &mut seeds, &mut used_ahead)
     });
     outcome?;
+    if family.branches.len() >= cs.max_branches && !cancel.is_cancelled() {
+        family.dropped = dropped_by_cap(&family, &queue, &seeds, coarse, &overlap, base, cs, &seed_os);
+    }
     family
         .bifurcations
         .sort_by(|x, y| x.branch.cmp(&y.branch).then(x.param.total_cmp(&y.param)));
@@ -364,23 +392,108 @@ fn first_job(
     })
 }
 
-/// The seeds of a family, numbered in sweep order: the periodic states of the coarse sweep
-/// ([`sweep_seeds`]), none without `cs.seed_steps`.
+/// The seeds of a family, numbered in order: the periodic states of the coarse sweep
+/// ([`sweep_seeds`], none without `cs.seed_steps`), then the `attractors` within the range.
 fn family_seeds(
     base: &Params,
     cs: &ContinuationSettings,
     os: &OrbitSettings,
+    attractors: &[(f64, State, usize)],
     cancel: &CancelToken,
 ) -> Result<Vec<Seed>, OrbitError> {
-    Ok(if cs.seed_steps > 0 {
+    let coarse = if cs.seed_steps > 0 {
         sweep_seeds(base, cs, os, cancel)?
-            .into_iter()
-            .enumerate()
-            .map(|(n, (p, x, k))| (n as u32, p, x, k))
-            .collect()
     } else {
         Vec::new()
+    };
+    Ok(coarse
+        .into_iter()
+        .chain(attractors_in_range(attractors, cs).copied())
+        .enumerate()
+        .map(|(n, (p, x, k))| (n as u32, p, x, k))
+        .collect())
+}
+
+/// The attractors given to a family that lie in its range with a period it can follow.
+fn attractors_in_range<'a>(
+    attractors: &'a [(f64, State, usize)],
+    cs: &ContinuationSettings,
+) -> impl Iterator<Item = &'a (f64, State, usize)> {
+    let (lo, hi) = cs.range();
+    let slack = 1e-9 * cs.scale();
+    attractors.iter().filter(move |(p, x, k)| {
+        (lo - slack..=hi + slack).contains(p)
+            && x.iter().all(|v| v.is_finite())
+            && (1..=crate::orbit::MAX_ORBIT_PERIOD).contains(k)
     })
+}
+
+/// The orbits the branch cap left out ([`Family::dropped`]): the seeds not yet admitted (the
+/// first `coarse` of the numbering are the coarse sweep's, the rest the attractors given) and
+/// the branches still waiting, each polished (seeds) and kept where it lies on no branch of the
+/// family; one entry per orbit (a seed's two halves, two seeds of one orbit are one).
+#[allow(clippy::too_many_arguments)]
+fn dropped_by_cap(
+    family: &Family,
+    queue: &[Pending],
+    seeds: &[Seed],
+    coarse: usize,
+    overlap: &Overlap,
+    base: &Params,
+    cs: &ContinuationSettings,
+    seed_os: &OrbitSettings,
+) -> Vec<Dropped> {
+    let mut out: Vec<(Dropped, Option<BranchPoint>)> = Vec::new();
+    let mut keep = |param: f64, fp: Option<&FixedPoint>, fallback: (&State, usize), source| {
+        let point = fp.map(|fp| BranchPoint::new(param, fp));
+        if let Some(point) = &point {
+            let known = |q: &Option<BranchPoint>| {
+                q.as_ref().is_some_and(|q| {
+                    q.param == point.param
+                        && super::overlap::orbit_distance(&q.points, &point.points, false)
+                            <= super::overlap::same_orbit_tolerance(overlap.os)
+                })
+            };
+            if overlap.lies_on(&family.branches, 0, point).is_some()
+                || out.iter().any(|(_, q)| known(q))
+            {
+                return;
+            }
+        }
+        out.push((
+            Dropped {
+                param,
+                period: fp.map_or(fallback.1, |fp| fp.period),
+                state: fp.map_or(*fallback.0, |fp| fp.state()),
+                stable: fp.map(|fp| fp.stable()),
+                source,
+            },
+            point,
+        ));
+    };
+    for job in queue {
+        if job.seed == SeedHalf::Second {
+            continue;
+        }
+        let source = match job.seed {
+            SeedHalf::No if job.doubled => "switched",
+            SeedHalf::No => "first",
+            _ if job.key.get(1).is_some_and(|&n| (n as usize) >= coarse) => "attractor",
+            _ => "seed",
+        };
+        let p = cs.param.get(&job.start.params);
+        keep(p, Some(&job.start), (&job.start.state(), job.start.period), source);
+    }
+    for seed in seeds {
+        let fp = polish_seed(base, cs, seed, seed_os, overlap.cancel);
+        let source = if (seed.0 as usize) >= coarse {
+            "attractor"
+        } else {
+            "seed"
+        };
+        keep(seed.1, fp.as_ref(), (&seed.2, seed.3), source);
+    }
+    out.into_iter().map(|(d, _)| d).collect()
 }
 
 /// The settings seeds are polished with. A seed is within 1e-4 of periodic: Newton polishes a

@@ -68,8 +68,12 @@ pub mod settings;
 pub mod switch;
 
 pub use arclength::continue_branch;
-pub use branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Family};
-pub use family::{FamilyProgress, run_family};
+pub use branch::{
+    Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Dropped, Family,
+};
+pub use family::{FamilyProgress, run_family, run_family_seeded};
+/// The periodic attractors of a full sweep, the seeds of a complete family.
+pub use crate::orbit::seeds::sweep_attractors;
 pub use settings::ContinuationSettings;
 pub use switch::switch_at_period_doubling;
 

@@ -78,6 +78,7 @@ fn cascade_family_counting(threads: usize) -> (Family, usize) {
                 None,
                 &cs,
                 &OrbitSettings::default(),
+                &[],
                 &CancelToken::new(),
                 &mut |_| {},
             )
