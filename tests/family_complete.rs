@@ -155,3 +155,36 @@ fn every_periodic_omega_of_the_papers_two_sweeps_lies_on_a_stable_branch_of_its_
     assert!(periodic > 600, "{periodic} periodic points");
     assert!(missing.is_empty(), "{missing:?} of {periodic}");
 }
+
+#[test]
+fn the_period_1_branch_from_omega_2_ends_grazing_where_permanent_contact_ends() {
+    // From rest at ω = 2 the rotor rolls on the stator in permanent contact (min r > 1 over
+    // the orbit); the branch ends near ω ≈ 2.99 where the corrector gives up. What the orbit does
+    // there, from the branch's own points: min r has come down to 1 (contact about to lift off),
+    // so the end is a grazing, not a bare Newton failure.
+    let cs = ContinuationSettings {
+        param: Param::Omega,
+        from: 2.0,
+        to: 3.2,
+        ..Default::default()
+    };
+    let family = rubscope::orbit::run_family(
+        &Params::PAPER,
+        &Rotor::initial_state(),
+        None,
+        &cs,
+        &OrbitSettings::default(),
+        &CancelToken::new(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let b = &family.branches[0];
+    let last = b.points.last().unwrap();
+    assert!(last.param < 3.1, "{}", b.end);
+    assert!(
+        b.points[..b.points.len() / 2].iter().all(|p| p.min_r > 1.0),
+        "permanent contact before the end"
+    );
+    assert!((last.min_r - 1.0).abs() < 1e-3, "min r {}", last.min_r);
+    assert_eq!(b.end.reason(), "grazing", "{}", b.end);
+}

@@ -72,11 +72,12 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
     // Branches in the family at most.
-    #[arg(long, default_value_t = DEFAULT_MAX_BRANCHES, help = format!(
+    #[arg(long, help = format!(
         "Branches in the family at most, in 1..={MAX_BRANCHES_LIMIT} (each seed takes two, one \
-         per direction)"
+         per direction; default {DEFAULT_MAX_BRANCHES}, or {SWEEP_SEEDS_MAX_BRANCHES} with \
+         --sweep-seeds)"
     ))]
-    pub max_branches: usize,
+    pub max_branches: Option<usize>,
     /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
     /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds; the same as
     /// `rubscope bench --orbits`.
@@ -96,6 +97,9 @@ pub enum FloquetFormat {
 
 /// The family's branch cap unless `--max-branches` says otherwise (the explorer's too).
 const DEFAULT_MAX_BRANCHES: usize = 24;
+/// The branch cap with `--sweep-seeds` unless `--max-branches` says otherwise: room for every
+/// attractor of the paper's sweeps (their complete family has 40 branches at --max-period 8).
+const SWEEP_SEEDS_MAX_BRANCHES: usize = 200;
 /// The range of `--tolerance`.
 const MIN_TOLERANCE: f64 = 1e-13;
 const MAX_TOLERANCE: f64 = 1e-4;
@@ -210,10 +214,14 @@ fn continuation_settings(args: &ContinueArgs, preset: &Preset) -> CliResult<Cont
             args.max_period
         )));
     }
-    if args.max_branches == 0 || args.max_branches > MAX_BRANCHES_LIMIT {
+    let max_branches = args.max_branches.unwrap_or(if args.sweep_seeds {
+        SWEEP_SEEDS_MAX_BRANCHES
+    } else {
+        DEFAULT_MAX_BRANCHES
+    });
+    if max_branches == 0 || max_branches > MAX_BRANCHES_LIMIT {
         return Err(usage(format!(
-            "--max-branches must be in 1..={MAX_BRANCHES_LIMIT} (got {})",
-            args.max_branches
+            "--max-branches must be in 1..={MAX_BRANCHES_LIMIT} (got {max_branches})"
         )));
     }
     let cs = ContinuationSettings {
@@ -224,7 +232,7 @@ fn continuation_settings(args: &ContinueArgs, preset: &Preset) -> CliResult<Cont
         max_period: args.max_period,
         switch_branches: !args.no_switch,
         seed_steps: args.seeds,
-        max_branches: args.max_branches,
+        max_branches,
         ..Default::default()
     };
     cs.validate(&preset.model).map_err(|e| {

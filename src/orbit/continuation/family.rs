@@ -531,6 +531,9 @@ fn admit_next_seed(
             continue;
         }
         seeds.remove(next);
+        if near_a_branch(&family.branches, &seed) {
+            continue;
+        }
         let Some(fp) = polish_seed(base, cs, &seed, seed_os, cancel) else {
             continue;
         };
@@ -541,6 +544,37 @@ fn admit_next_seed(
         queue.extend(seed_halves(fp, seed.0, cs));
         break;
     }
+}
+
+/// A seed's state this close (max norm) to a point of a branch's orbit, interpolated at its
+/// parameter, lies on that branch: the sweep that found it settled to far less, and distinct
+/// orbits are much farther apart.
+const SEED_ON_BRANCH: f64 = 1e-4;
+
+/// Whether the seed (p, x, k) lies on one of `branches` without polishing it: x within
+/// [`SEED_ON_BRANCH`] of one of the points of the linear interpolation at p of a segment of a
+/// branch whose period d divides k (a count of k may be a multiple of the least period, see
+/// [`polish_seed`]). Where interpolation is too coarse to tell, the seed is polished and
+/// compared as before ([`Overlap::lies_on`]); this only spares a Newton solve per seed on a
+/// branch (most of a full sweep's periodic points).
+fn near_a_branch(branches: &[Branch], seed: &Seed) -> bool {
+    let &(_, p, x, k) = seed;
+    branches
+        .iter()
+        .filter(|b| b.period > 0 && k.is_multiple_of(b.period))
+        .any(|b| {
+            b.points.windows(2).any(|w| {
+                let (a, c) = (&w[0], &w[1]);
+                if (p - a.param) * (p - c.param) > 0.0 || a.param == c.param {
+                    return false;
+                }
+                let t = (p - a.param) / (c.param - a.param);
+                a.points.iter().zip(&c.points).any(|(pa, pc)| {
+                    let y: State = std::array::from_fn(|i| pa[i] + t * (pc[i] - pa[i]));
+                    crate::orbit::shoot::max_norm_diff(&x, &y) < SEED_ON_BRANCH
+                })
+            })
+        })
 }
 
 /// Run a wave whose first branch is `wave_start` on `exec`, against the branches before it
