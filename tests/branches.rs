@@ -290,7 +290,11 @@ fn the_branch_cap_says_which_attractors_of_the_sweeps_it_left_out() {
     // With room for one branch, the period-2 attractors of the sweeps over [5.5, 5.8] (and the
     // slowly converging "period 4" that is period 2) are left out, and said to be.
     let out = sweep_seeded(&["--max-branches", "1"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("left out"), "{stderr}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -300,13 +304,20 @@ fn the_branch_cap_says_which_attractors_of_the_sweeps_it_left_out() {
     for d in dropped {
         let p = d["param"].as_f64().unwrap();
         assert!((5.5..=5.8).contains(&p), "{d}");
-        assert!(["attractor", "seed", "switched", "first"].contains(&d["source"].as_str().unwrap()));
+        assert!(
+            ["attractor", "seed", "switched", "first"].contains(&d["source"].as_str().unwrap())
+        );
     }
     // With the default cap nothing is left out.
     let out = sweep_seeded(&[]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["dropped"].as_array().unwrap().len(), 0, "{}", v["dropped"]);
+    assert_eq!(
+        v["dropped"].as_array().unwrap().len(),
+        0,
+        "{}",
+        v["dropped"]
+    );
     // The period-1 orbit and two period-2 orbits (the second the slowly converging "period 4"
     // from ω = 5.59), each across the window.
     let periods: Vec<u64> = v["branches"]
@@ -315,12 +326,24 @@ fn the_branch_cap_says_which_attractors_of_the_sweeps_it_left_out() {
         .iter()
         .map(|b| b["period"].as_u64().unwrap())
         .collect();
-    assert!(periods.contains(&1) && periods.iter().filter(|&&k| k == 2).count() >= 2, "{periods:?}");
+    assert!(
+        periods.contains(&1) && periods.iter().filter(|&&k| k == 2).count() >= 2,
+        "{periods:?}"
+    );
 }
 
 #[test]
 fn sweep_seeds_need_omega() {
-    let out = rubscope(&["continue", "--param", "mu", "--from", "0.1", "--to", "0.2", "--sweep-seeds"]);
+    let out = rubscope(&[
+        "continue",
+        "--param",
+        "mu",
+        "--from",
+        "0.1",
+        "--to",
+        "0.2",
+        "--sweep-seeds",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");

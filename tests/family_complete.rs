@@ -41,35 +41,31 @@ fn orbit_distance(a: &[State], b: &[State]) -> f64 {
 /// documentation's rule).
 fn on_a_stable_branch(family: &Family, omega: f64, fp: &FixedPoint, os: &OrbitSettings) -> bool {
     let d = fp.period;
-    family
-        .branches
-        .iter()
-        .filter(|b| b.period == d)
-        .any(|b| {
-            b.points.windows(2).any(|w| {
-                let (a, c) = (&w[0], &w[1]);
-                if (omega - a.param) * (omega - c.param) > 0.0 || !(a.stable || c.stable) {
-                    return false;
-                }
-                let t = if c.param != a.param {
-                    (omega - a.param) / (c.param - a.param)
-                } else {
-                    0.0
-                };
-                let interp: Vec<State> = a
-                    .points
-                    .iter()
-                    .zip(&c.points)
-                    .map(|(p, q)| std::array::from_fn(|i| p[i] + t * (q[i] - p[i])))
-                    .collect();
-                if orbit_distance(&interp, &fp.points) > 0.05 {
-                    return false;
-                }
-                let params = Params { omega, ..fp.params };
-                newton_fixed_point(&params, &interp[0], d, os, &CancelToken::new())
-                    .is_ok_and(|g| orbit_distance(&g.points, &fp.points) < 1e-6)
-            })
+    family.branches.iter().filter(|b| b.period == d).any(|b| {
+        b.points.windows(2).any(|w| {
+            let (a, c) = (&w[0], &w[1]);
+            if (omega - a.param) * (omega - c.param) > 0.0 || !(a.stable || c.stable) {
+                return false;
+            }
+            let t = if c.param != a.param {
+                (omega - a.param) / (c.param - a.param)
+            } else {
+                0.0
+            };
+            let interp: Vec<State> = a
+                .points
+                .iter()
+                .zip(&c.points)
+                .map(|(p, q)| std::array::from_fn(|i| p[i] + t * (q[i] - p[i])))
+                .collect();
+            if orbit_distance(&interp, &fp.points) > 0.05 {
+                return false;
+            }
+            let params = Params { omega, ..fp.params };
+            newton_fixed_point(&params, &interp[0], d, os, &CancelToken::new())
+                .is_ok_and(|g| orbit_distance(&g.points, &fp.points) < 1e-6)
         })
+    })
 }
 
 /// The sweeps' periodic points that lie on no stable branch of their period, as

@@ -355,7 +355,10 @@ fn attractor_seeds(
 
 /// The warning for the orbits the branch cap left out ([`rubscope::orbit::Family::dropped`]):
 /// how many, and each one's period, parameter value and source.
-fn dropped_warning(dropped: &[rubscope::orbit::continuation::Dropped], param: Param) -> Option<String> {
+fn dropped_warning(
+    dropped: &[rubscope::orbit::continuation::Dropped],
+    param: Param,
+) -> Option<String> {
     if dropped.is_empty() {
         return None;
     }

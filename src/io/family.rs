@@ -97,8 +97,8 @@ fn multipliers_json(mu: &[[f64; 2]; 4]) -> serde_json::Value {
 /// `points`, `r`, `stable`, `mu_max`, `multipliers`, `min_r`, `max_r`, `contact_intervals` —
 /// and why it ended, `end` and `end_detail`); `bifurcations` (each `type`, `param`, `accuracy`,
 /// `period`, `branch`, `state`, `multipliers`, `angle`, `detail`); `dropped` (the orbits the
-/// branch cap left out, each `param`, `period`, `state`, `stable`, `source`). The settings: `param` over
-/// [`from`, `to`] at `tolerance`, the preset.
+/// branch cap left out, each `param`, `period`, `state`, `stable`, `source`). The settings:
+/// `param` over [`from`, `to`] at `tolerance`, the preset.
 pub fn family_json(
     family: &Family,
     param: Param,

@@ -1,6 +1,8 @@
 //! The whole family of branches over a range: the first orbit's branch, the period-doubling
-//! cascades switched onto from it, and the branches through the seeds of a coarse sweep,
-//! continued wave by wave ([`run_family`]). A job (`Pending`) continues one branch and
+//! cascades switched onto from it, and the branches through the seeds of a coarse sweep and
+//! through the periodic attractors given (those of the full sweeps: [`run_family_seeded`]),
+//! continued wave by wave ([`run_family`]); the orbits the branch cap leaves out are listed
+//! ([`Family::dropped`]). A job (`Pending`) continues one branch and
 //! switches at its doublings (`continue_pending`); a wave's results are added to the family in
 //! queue order (`add_wave`), so the family is the same on any number of threads; results
 //! computed ahead of their wave are settled as the wave would have computed them
@@ -301,7 +303,9 @@ pub(super) fn run_family_counting(
     });
     outcome?;
     if family.branches.len() >= cs.max_branches && !cancel.is_cancelled() {
-        family.dropped = dropped_by_cap(&family, &queue, &seeds, coarse, &overlap, base, cs, &seed_os);
+        family.dropped = dropped_by_cap(
+            &family, &queue, &seeds, coarse, &overlap, base, cs, &seed_os,
+        );
     }
     family
         .bifurcations
@@ -482,7 +486,12 @@ fn dropped_by_cap(
             _ => "seed",
         };
         let p = cs.param.get(&job.start.params);
-        keep(p, Some(&job.start), (&job.start.state(), job.start.period), source);
+        keep(
+            p,
+            Some(&job.start),
+            (&job.start.state(), job.start.period),
+            source,
+        );
     }
     for seed in seeds {
         let fp = polish_seed(base, cs, seed, seed_os, overlap.cancel);

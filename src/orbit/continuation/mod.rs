@@ -48,7 +48,8 @@
 //!
 //! One idea per file: [`settings`] (the run's settings), [`branch`] (branches, bifurcations, the
 //! family, and the queries on them), `corrector` (the predictor–corrector, Broyden then
-//! Newton), [`arclength`] (the arclength step along one branch), `events` (the test functions
+//! Newton), [`arclength`] (the arclength step along one branch), `ending` (why a branch whose
+//! corrector gave up ended, in terms of the dynamics), `events` (the test functions
 //! and the location of their zeros), `overlap` (whether an orbit lies on a branch), [`switch`]
 //! (branch switching at a period doubling), [`family`] (the whole family: its jobs and seeds),
 //! `budget` (which branches the budget goes to, wave by wave) and `exec` (the threads that
@@ -67,13 +68,11 @@ mod overlap;
 pub mod settings;
 pub mod switch;
 
-pub use arclength::continue_branch;
-pub use branch::{
-    Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Dropped, Family,
-};
-pub use family::{FamilyProgress, run_family, run_family_seeded};
 /// The periodic attractors of a full sweep, the seeds of a complete family.
 pub use crate::orbit::seeds::sweep_attractors;
+pub use arclength::continue_branch;
+pub use branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Dropped, Family};
+pub use family::{FamilyProgress, run_family, run_family_seeded};
 pub use settings::ContinuationSettings;
 pub use switch::switch_at_period_doubling;
 
