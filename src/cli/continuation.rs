@@ -301,11 +301,13 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     )
     .map_err(orbit_error)?;
     progress.done();
-    if let Some(w) = branch_cap_warning(family.branches.len(), cs.max_branches) {
-        super::say(&w);
-    }
-    if let Some(w) = dropped_warning(&family.dropped, param) {
-        super::say(&w);
+    // One line: the cap, and the orbits it left out.
+    let cap = branch_cap_warning(family.branches.len(), cs.max_branches);
+    match (cap, dropped_warning(&family.dropped, param)) {
+        (Some(w), Some(d)) => super::say(&format!("{w}; {d}")),
+        (Some(w), None) => super::say(&w),
+        (None, Some(d)) => super::say(&format!("rubscope: warning: {d}")),
+        (None, None) => {}
     }
     if args.seeds == 0 && !args.sweep_seeds {
         note_unsearched(&family, param, from, to);
@@ -353,8 +355,8 @@ fn attractor_seeds(
     Ok(seeds)
 }
 
-/// The warning for the orbits the branch cap left out ([`rubscope::orbit::Family::dropped`]):
-/// how many, and each one's period, parameter value and source.
+/// What the branch cap left out ([`rubscope::orbit::Family::dropped`]), for the end of the cap's
+/// warning: how many orbits, and each one's period, parameter value, source and stability.
 fn dropped_warning(
     dropped: &[rubscope::orbit::continuation::Dropped],
     param: Param,
@@ -379,9 +381,9 @@ fn dropped_warning(
         })
         .collect();
     Some(format!(
-        "rubscope: warning: the branch cap left out {} orbit(s) that lie on no branch: {}",
+        "the cap left out {} orbit(s) that lie on no branch: {}",
         dropped.len(),
-        list.join("; ")
+        list.join(", ")
     ))
 }
 

@@ -243,8 +243,8 @@ pub struct Family {
     /// The located bifurcations, by branch then parameter order along it.
     pub bifurcations: Vec<Bifurcation>,
     /// The orbits the branch cap left out: seeds and switched orbits still waiting when the
-    /// family reached `max_branches`, that lie on none of its branches (empty when the cap was
-    /// not reached).
+    /// family reached `max_branches` (or one short of it, a seed taking two), that lie on none
+    /// of its branches (empty when the cap was not reached).
     pub dropped: Vec<Dropped>,
 }
 

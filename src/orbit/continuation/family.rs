@@ -302,7 +302,9 @@ pub(super) fn run_family_counting(
         run_waves(&waves, &mut family, &mut queue, &mut seeds, &mut used_ahead)
     });
     outcome?;
-    if family.branches.len() >= cs.max_branches && !cancel.is_cancelled() {
+    // Work left over means the cap stopped the family (at it, or one short of a seed's two
+    // halves): nothing else leaves any.
+    if (!queue.is_empty() || !seeds.is_empty()) && !cancel.is_cancelled() {
         family.dropped = dropped_by_cap(
             &family, &queue, &seeds, coarse, &overlap, base, cs, &seed_os,
         );
