@@ -4,9 +4,10 @@
 use clap::{Args, ValueEnum};
 use rubscope::io::family::{family_csv, family_json, floquet_csv};
 use rubscope::model::Params;
+use rubscope::orbit::continuation::{run_family_seeded, sweep_attractors};
 use rubscope::orbit::{
     ContinuationSettings, FixedPoint, MAX_ORBIT_PERIOD, OrbitError, OrbitSettings, Param,
-    find_orbit, run_family,
+    find_orbit,
 };
 use rubscope::preset::Preset;
 use rubscope::simulate::CancelToken;
@@ -61,15 +62,22 @@ pub struct ContinueArgs {
     /// in 2..=10000; the explorer uses one per 0.1 in ω, 12 to 46).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seeds: usize,
+    /// Also continue every periodic attractor of the preset's up and down sweeps (as `rubscope
+    /// sweep --direction both` computes them, ω only): a seed at each ω whose section is
+    /// periodic, continued both ways unless it lies on a branch already continued. Seeds the
+    /// branch cap leaves out are listed (a warning, and `dropped` in the JSON).
+    #[arg(long)]
+    pub sweep_seeds: bool,
     /// Points per branch, in 1..=1000000.
     #[arg(long, default_value_t = 2000)]
     pub max_points: usize,
     // Branches in the family at most.
-    #[arg(long, default_value_t = DEFAULT_MAX_BRANCHES, help = format!(
+    #[arg(long, help = format!(
         "Branches in the family at most, in 1..={MAX_BRANCHES_LIMIT} (each seed takes two, one \
-         per direction)"
+         per direction; default {DEFAULT_MAX_BRANCHES}, or {SWEEP_SEEDS_MAX_BRANCHES} with \
+         --sweep-seeds)"
     ))]
-    pub max_branches: usize,
+    pub max_branches: Option<usize>,
     /// Time the orbit solvers instead (the period-1 branch over ω ∈ [3.5, 4.6] with its
     /// multipliers, and the whole family over [2, 6.5]) and print JSON seconds; the same as
     /// `rubscope bench --orbits`.
@@ -89,6 +97,9 @@ pub enum FloquetFormat {
 
 /// The family's branch cap unless `--max-branches` says otherwise (the explorer's too).
 const DEFAULT_MAX_BRANCHES: usize = 24;
+/// The branch cap with `--sweep-seeds` unless `--max-branches` says otherwise: room for every
+/// attractor of the paper's sweeps (their complete family has 40 branches at --max-period 8).
+const SWEEP_SEEDS_MAX_BRANCHES: usize = 200;
 /// The range of `--tolerance`.
 const MIN_TOLERANCE: f64 = 1e-13;
 const MAX_TOLERANCE: f64 = 1e-4;
@@ -203,10 +214,14 @@ fn continuation_settings(args: &ContinueArgs, preset: &Preset) -> CliResult<Cont
             args.max_period
         )));
     }
-    if args.max_branches == 0 || args.max_branches > MAX_BRANCHES_LIMIT {
+    let max_branches = args.max_branches.unwrap_or(if args.sweep_seeds {
+        SWEEP_SEEDS_MAX_BRANCHES
+    } else {
+        DEFAULT_MAX_BRANCHES
+    });
+    if max_branches == 0 || max_branches > MAX_BRANCHES_LIMIT {
         return Err(usage(format!(
-            "--max-branches must be in 1..={MAX_BRANCHES_LIMIT} (got {})",
-            args.max_branches
+            "--max-branches must be in 1..={MAX_BRANCHES_LIMIT} (got {max_branches})"
         )));
     }
     let cs = ContinuationSettings {
@@ -217,7 +232,7 @@ fn continuation_settings(args: &ContinueArgs, preset: &Preset) -> CliResult<Cont
         max_period: args.max_period,
         switch_branches: !args.no_switch,
         seed_steps: args.seeds,
-        max_branches: args.max_branches,
+        max_branches,
         ..Default::default()
     };
     cs.validate(&preset.model).map_err(|e| {
@@ -265,21 +280,36 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
     if !start.iter().all(|v| v.is_finite()) {
         return Err(usage("the start state is not finite"));
     }
+    let attractors = attractor_seeds(args, preset, param, &cancel)?;
     let progress = Progress::new();
-    let family = run_family(&base, &start, args.period, &cs, &os, &cancel, &mut |p| {
-        progress.update(|| {
-            format!(
-                "continue: {} branches, {} points, {param} = {:.6}",
-                p.branches, p.points, p.param
-            )
-        })
-    })
+    let family = run_family_seeded(
+        &base,
+        &start,
+        args.period,
+        &cs,
+        &os,
+        &attractors,
+        &cancel,
+        &mut |p| {
+            progress.update(|| {
+                format!(
+                    "continue: {} branches, {} points, {param} = {:.6}",
+                    p.branches, p.points, p.param
+                )
+            })
+        },
+    )
     .map_err(orbit_error)?;
     progress.done();
-    if let Some(w) = branch_cap_warning(family.branches.len(), cs.max_branches) {
-        super::say(&w);
+    // One line: the cap, and the orbits it left out.
+    let cap = branch_cap_warning(family.branches.len(), cs.max_branches);
+    match (cap, dropped_warning(&family.dropped, param)) {
+        (Some(w), Some(d)) => super::say(&format!("{w}; {d}")),
+        (Some(w), None) => super::say(&w),
+        (None, Some(d)) => super::say(&format!("rubscope: warning: {d}")),
+        (None, None) => {}
     }
-    if args.seeds == 0 {
+    if args.seeds == 0 && !args.sweep_seeds {
         note_unsearched(&family, param, from, to);
     }
     let text = match args.out.format {
@@ -295,6 +325,66 @@ pub fn run(args: &ContinueArgs, preset: &Preset) -> CliResult {
         }
     };
     write_output(out, &text)
+}
+
+/// With `--sweep-seeds`: the periodic attractors of the preset's up and down sweeps
+/// ([`sweep_attractors`]); none without.
+fn attractor_seeds(
+    args: &ContinueArgs,
+    preset: &Preset,
+    param: Param,
+    cancel: &CancelToken,
+) -> CliResult<Vec<(f64, rubscope::model::State, usize)>> {
+    if !args.sweep_seeds {
+        return Ok(Vec::new());
+    }
+    if param != Param::Omega {
+        return Err(usage(format!(
+            "--sweep-seeds needs --param omega (the sweeps are in ω; got --param {param})"
+        )));
+    }
+    let sweep = rubscope::analysis::sweep::Sweep {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: preset.sweep,
+    };
+    let progress = Progress::new();
+    progress.update(|| "continue: the up and down sweeps for --sweep-seeds".into());
+    let seeds = sweep_attractors(&sweep, cancel).map_err(orbit_error)?;
+    progress.done();
+    Ok(seeds)
+}
+
+/// What the branch cap left out ([`rubscope::orbit::Family::dropped`]), for the end of the cap's
+/// warning: how many orbits, and each one's period, parameter value, source and stability.
+fn dropped_warning(
+    dropped: &[rubscope::orbit::continuation::Dropped],
+    param: Param,
+) -> Option<String> {
+    if dropped.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = dropped
+        .iter()
+        .map(|d| {
+            format!(
+                "period {} at {param} = {:.4} ({}{})",
+                d.period,
+                d.param,
+                d.source,
+                match d.stable {
+                    Some(true) => ", stable",
+                    Some(false) => ", unstable",
+                    None => ", not converged",
+                }
+            )
+        })
+        .collect();
+    Some(format!(
+        "the cap left out {} orbit(s) that lie on no branch: {}",
+        dropped.len(),
+        list.join(", ")
+    ))
 }
 
 /// `rubscope orbit --floquet`: the periodic orbit reached from the start (rest or a sweep branch)

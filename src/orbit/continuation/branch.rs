@@ -64,6 +64,19 @@ pub enum BranchEnd {
     /// The corrector failed at the smallest step (a chaotic region, an orbit that vanished, a
     /// non-smooth point the step cannot pass).
     NewtonFailed { param: f64, detail: String },
+    /// The corrector failed at the smallest step where the orbit grazes the stator: max r (or
+    /// min r) passes 1 between the last point and the last predictor, or is within 10⁻³ of 1
+    /// there (see `ending`).
+    Grazing { param: f64, detail: String },
+    /// The corrector failed at the smallest step where the number of contact intervals per
+    /// orbit changes.
+    ContactChange { param: f64, detail: String },
+    /// The corrector failed at the smallest step next to a fold: a real multiplier within 0.05
+    /// of +1.
+    Fold { param: f64, detail: String },
+    /// The corrector failed at the smallest step (or crept along at it) where the map is not
+    /// smooth: its monodromy jumps across the last step, or the tangent turns at a corner.
+    NonSmooth { param: f64, detail: String },
     /// The branch ran onto branch `branch` of the family (the same orbits, up to a cyclic shift
     /// of their k points): continuing would compute that branch again.
     Joins { param: f64, branch: usize },
@@ -87,6 +100,10 @@ impl BranchEnd {
             BranchEnd::RangeEnd { .. } => "range-end",
             BranchEnd::PointBudget { .. } => "point-budget",
             BranchEnd::NewtonFailed { .. } => "newton-failed",
+            BranchEnd::Grazing { .. } => "grazing",
+            BranchEnd::ContactChange { .. } => "contact-count-change",
+            BranchEnd::Fold { .. } => "fold",
+            BranchEnd::NonSmooth { .. } => "non-smooth-boundary",
             BranchEnd::Joins { .. } => "joins-branch",
             BranchEnd::ShorterPeriod { .. } => "shorter-period",
             BranchEnd::CascadeEnd { .. } => "cascade-end",
@@ -102,6 +119,14 @@ impl std::fmt::Display for BranchEnd {
             BranchEnd::PointBudget { points } => write!(f, "point budget ({points}) spent"),
             BranchEnd::NewtonFailed { param, detail } => {
                 write!(f, "Newton failed beyond {param}: {detail}")
+            }
+            BranchEnd::Grazing { param, detail } => write!(f, "grazing beyond {param}: {detail}"),
+            BranchEnd::ContactChange { param, detail } => {
+                write!(f, "contact-count change beyond {param}: {detail}")
+            }
+            BranchEnd::Fold { param, detail } => write!(f, "fold beyond {param}: {detail}"),
+            BranchEnd::NonSmooth { param, detail } => {
+                write!(f, "non-smooth boundary beyond {param}: {detail}")
             }
             BranchEnd::Joins { param, branch } => write!(f, "joins branch {branch} at {param}"),
             BranchEnd::ShorterPeriod { param, period } => write!(
@@ -217,6 +242,26 @@ pub struct Family {
     pub branches: Vec<Branch>,
     /// The located bifurcations, by branch then parameter order along it.
     pub bifurcations: Vec<Bifurcation>,
+    /// The orbits the branch cap left out: seeds and switched orbits still waiting when the
+    /// family reached `max_branches` (or one short of it, a seed taking two), that lie on none
+    /// of its branches (empty when the cap was not reached).
+    pub dropped: Vec<Dropped>,
+}
+
+/// An orbit the family did not continue because its branch cap was reached.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Dropped {
+    /// The parameter value it was found at.
+    pub param: f64,
+    /// Its period (after Newton: the least period of the polished orbit).
+    pub period: usize,
+    /// Its first stroboscopic point (the seed's state where Newton did not converge).
+    pub state: State,
+    /// All |μ| < 1 (`None` where Newton did not converge).
+    pub stable: Option<bool>,
+    /// Where it came from: `attractor` (a periodic attractor given to the family, e.g. of the
+    /// sweeps), `seed` (the coarse sweep) or `switched` (at a period doubling).
+    pub source: &'static str,
 }
 
 impl Family {

@@ -19,9 +19,10 @@
 //! iterations (Broyden's and Newton's together), shrinks by 0.7 after one that took more than 7,
 //! and halves after one that failed (or turned the tangent by more than ~37°, or moved the state
 //! by more than 0.2): near contact changes the map is only piecewise smooth and the corrector
-//! struggles, and the step shrinks there. A
-//! branch ends with a stated reason: the range end, the point budget, Newton failing at the
-//! smallest step, or cancellation; a point that did not converge is never recorded.
+//! struggles, and the step shrinks there. A branch ends with a stated reason: the range end, the
+//! point budget, Newton failing at the smallest step (named where the last point and the map
+//! just beyond it show why: a grazing, a contact-count change, a fold or a non-smooth boundary,
+//! `ending`), or cancellation; a point that did not converge is never recorded.
 //!
 //! Between consecutive points, sign changes of test functions detect
 //!
@@ -47,7 +48,8 @@
 //!
 //! One idea per file: [`settings`] (the run's settings), [`branch`] (branches, bifurcations, the
 //! family, and the queries on them), `corrector` (the predictor–corrector, Broyden then
-//! Newton), [`arclength`] (the arclength step along one branch), `events` (the test functions
+//! Newton), [`arclength`] (the arclength step along one branch), `ending` (why a branch whose
+//! corrector gave up ended, in terms of the dynamics), `events` (the test functions
 //! and the location of their zeros), `overlap` (whether an orbit lies on a branch), [`switch`]
 //! (branch switching at a period doubling), [`family`] (the whole family: its jobs and seeds),
 //! `budget` (which branches the budget goes to, wave by wave) and `exec` (the threads that
@@ -58,6 +60,7 @@ pub mod arclength;
 pub mod branch;
 mod budget;
 mod corrector;
+mod ending;
 mod events;
 mod exec;
 pub mod family;
@@ -65,9 +68,11 @@ mod overlap;
 pub mod settings;
 pub mod switch;
 
+/// The periodic attractors of a full sweep, the seeds of a complete family.
+pub use crate::orbit::seeds::sweep_attractors;
 pub use arclength::continue_branch;
-pub use branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Family};
-pub use family::{FamilyProgress, run_family};
+pub use branch::{Bifurcation, BifurcationKind, Branch, BranchEnd, BranchPoint, Dropped, Family};
+pub use family::{FamilyProgress, run_family, run_family_seeded};
 pub use settings::ContinuationSettings;
 pub use switch::switch_at_period_doubling;
 
