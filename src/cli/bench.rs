@@ -169,11 +169,12 @@ fn basin_lines(b: &rubscope::bench::basins::BasinBench) -> Vec<String> {
     let side = (b.cells as f64).sqrt().round();
     vec![
         format!(
-            "  basins {side}×{side} at ω = {}    {:>7.2} s on 1 thread ({:.2} s CPU): {:.0} cells/s/core, {:.0} periods/cell, {} attractors",
+            "  basins {side}×{side} at ω = {}    {:>7.2} s on 1 thread ({:.2} s CPU): {:.0} cells/s/core ({:.0} per CPU second), {:.0} periods/cell, {} attractors",
             b.omega,
             b.one_thread_s,
             b.one_thread_cpu_s,
             b.cells_per_s_per_core,
+            b.cells as f64 / b.one_thread_cpu_s,
             b.periods_per_cell,
             b.attractors
         ),
