@@ -108,8 +108,10 @@ fn gaps(sweep: &Sweep, max_period: usize) -> (Vec<(String, f64, usize, usize)>, 
             omega,
             ..sweep.params
         };
-        // The least period the record converges to (the sweep's state within 1e-3 of the orbit).
-        let fp = least_period_orbit(&params, &z, k, 1e-3, &os, &cancel).unwrap();
+        // The least period the record converges to. A settled state is within 1e-3 of its
+        // orbit; where the sweep decided the class by shooting (a slowly converging orbit, e.g.
+        // up 5.57–5.58 with |μ| near 1) its own state is still up to a few 1e-2 away.
+        let fp = least_period_orbit(&params, &z, k, 0.05, &os, &cancel).unwrap();
         match fp {
             Some(fp) if on_a_stable_branch(&family, omega, &fp, &os) => {}
             Some(fp) => missing.push((direction.into(), omega, k, fp.period)),
