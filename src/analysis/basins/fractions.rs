@@ -10,7 +10,8 @@
 //!
 //! **Matching across ω.** Attractor a at ω_w and b at an earlier ω are the same when the
 //! Hausdorff distance of their section points, relative to 1 + their magnitude, is below
-//! [`MATCH_ACROSS`] (for two aperiodic sets, of their shadows (r, ṙ) on the paper's section
+//! [`MATCH_NEXT`] for b at ω_{w−1}, or [`MATCH_ACROSS`] with the same kind and period for b
+//! seen further back (for two aperiodic sets, of their shadows (r, ṙ) on the paper's section
 //! plane: a record covers its set only in part, and a rotation about the stator covers
 //! different arcs at different ω); pairs are taken greedily from the closest, each attractor at most once.
 //! The candidates are every id's latest appearance at any earlier ω, so an attractor that no
@@ -34,7 +35,12 @@ use crate::model::{Params, State};
 use crate::simulate::{CancelToken, IntegratorSettings, SimError};
 
 /// The largest relative Hausdorff distance between an attractor and its continuation at the
-/// next ω.
+/// next ω of the grid (a period-1 orbit's ẏ moves by 0.4–0.6 per Δω = 0.05 on the paper's
+/// down branch: 0.15 relative).
+pub const MATCH_NEXT: f64 = 0.3;
+
+/// The same for an attractor last seen further back (missed by the samples in between): it must
+/// also be of the same kind and period.
 pub const MATCH_ACROSS: f64 = 0.15;
 
 /// The largest number of samples per ω.
@@ -193,22 +199,32 @@ fn section_shadow(points: &[State]) -> Vec<State> {
 /// rules of the module documentation). The attractors at each ω are left sorted by id.
 pub fn match_across(list: &mut [FractionsAt]) {
     let mut next = 0u32;
-    let mut previous: Vec<Attractor> = Vec::new();
-    for at in list.iter_mut() {
+    // Every id's latest appearance, with the index of the ω it was seen at.
+    let mut previous: Vec<(usize, Attractor)> = Vec::new();
+    for (w, at) in list.iter_mut().enumerate() {
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         for (c, a) in at.attractors.iter().enumerate() {
-            for (p, b) in previous.iter().enumerate() {
+            for (p, (seen, b)) in previous.iter().enumerate() {
+                let adjacent = *seen + 1 == w;
                 let d = if a.kind.is_aperiodic() && b.kind.is_aperiodic() {
                     hausdorff(&section_shadow(&a.points), &section_shadow(&b.points))
                 } else if a.kind == AttractorKind::Periodic && b.kind == AttractorKind::Periodic {
-                    hausdorff(&a.points, &b.points)
+                    if adjacent || a.period == b.period {
+                        hausdorff(&a.points, &b.points)
+                    } else {
+                        f64::INFINITY
+                    }
                 } else if a.kind == b.kind {
                     0.0
                 } else {
                     f64::INFINITY
                 };
-                if d < MATCH_ACROSS {
-                    pairs.push((d, c, p));
+                let bound = if adjacent { MATCH_NEXT } else { MATCH_ACROSS };
+                if d < bound {
+                    // The same period first: a period doubling continues an attractor only
+                    // where no orbit of its own period does.
+                    let rank = d + if a.period == b.period { 0.0 } else { 1.0 };
+                    pairs.push((rank, c, p));
                 }
             }
         }
@@ -217,7 +233,7 @@ pub fn match_across(list: &mut [FractionsAt]) {
         let mut taken = vec![false; previous.len()];
         for (_, c, p) in pairs {
             if ids[c].is_none() && !taken[p] {
-                ids[c] = Some(previous[p].id);
+                ids[c] = Some(previous[p].1.id);
                 taken[p] = true;
             }
         }
@@ -235,11 +251,11 @@ pub fn match_across(list: &mut [FractionsAt]) {
             }
         }
         at.attractors.sort_by_key(|a| a.id);
-        // Every id's latest appearance: an attractor no sample landed on at one ω (a basin of
-        // 1 % and 200 samples) keeps its id when it is found again.
-        previous.retain(|b| at.attractors.iter().all(|a| a.id != b.id));
-        previous.extend(at.attractors.iter().cloned());
-        previous.sort_by_key(|a| a.id);
+        // An attractor no sample landed on at one ω (a basin of 1 % and 200 samples) keeps its
+        // id when it is found again.
+        previous.retain(|(_, b)| at.attractors.iter().all(|a| a.id != b.id));
+        previous.extend(at.attractors.iter().map(|a| (w, a.clone())));
+        previous.sort_by_key(|(_, a)| a.id);
     }
 }
 

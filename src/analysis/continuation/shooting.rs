@@ -64,6 +64,21 @@ pub(crate) fn shoot(
     let Some(orbit) = least_period(params, found, &settings, cancel)? else {
         return Ok(None);
     };
+    // The multipliers at the orbit solver's own tolerances (a monodromy at the sweep's 1e-8 is
+    // good to ~1e-3 on a period-16 orbit: 0.6949 against 0.6960): one more Newton run from the
+    // converged point, which takes one or two iterations.
+    let orbit = match newton_fixed_point(
+        params,
+        &orbit.points[0],
+        orbit.period,
+        &OrbitSettings::default(),
+        cancel,
+    ) {
+        Ok(tight) if tight.stable() && distance(&tight.points[0], &orbit.points[0]) < 1e-5 => tight,
+        Ok(_) => orbit,
+        Err(crate::orbit::OrbitError::Cancelled) => return Err(SimError::Cancelled),
+        Err(_) => orbit,
+    };
     let Some(z) = record.last() else {
         return Ok(None);
     };

@@ -172,7 +172,7 @@ pub fn newton_fixed_point(
 
 /// A periodic orbit reached from `start`: up to `transient` forcing periods of the plain rotor
 /// (ending early once the motion repeats with some period ≤ 16, see [`Simulation::settle`]), then
-/// Newton on P^k, with k the settled period or `period` if given; where Newton from the settled
+/// Newton on P^k, with k the settled period (then reduced to the orbit's least period) or `period` if given; where Newton from the settled
 /// state fails, from other starts the settled motion offers (`other_starts`).
 pub fn find_orbit(
     params: &Params,
@@ -224,6 +224,7 @@ pub fn find_orbit(
     };
     let (first_error, shorter) = match newton_fixed_point(params, &guess, k, settings, cancel) {
         Ok(fp) => match least(&fp) {
+            None if period.is_none() => return least_period_of(params, fp, settings, cancel),
             None => return Ok(fp),
             Some(_) => (None, Some(fp)),
         },
@@ -245,6 +246,27 @@ pub fn find_orbit(
     }
     // Every start failed: the first attempt's error says how.
     Err(first_error.unwrap_or(OrbitError::Singular))
+}
+
+/// `fp` at its least period: a motion converging slowly with a multiplier near −1 repeats best
+/// with 2k (|z_n − z_{n−2}| shrinks by 1 − μ², |z_n − z_{n−1}| by (1 − μ)|μ|), so the counted k
+/// can be a multiple of the orbit's. Newton on P^d from its first point gives the orbit and its
+/// own multipliers (ω = 5.65: period 2, μ = −0.990, not period 4 with μ² = 0.981).
+fn least_period_of(
+    params: &Params,
+    fp: FixedPoint,
+    settings: &OrbitSettings,
+    cancel: &CancelToken,
+) -> Result<FixedPoint, OrbitError> {
+    let scale = 1e-6 * (1.0 + fp.state().iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    match shorter_period(&fp.points, scale) {
+        Some(d) => match newton_fixed_point(params, &fp.state(), d, settings, cancel) {
+            Ok(g) => Ok(g),
+            Err(OrbitError::Cancelled) => Err(OrbitError::Cancelled),
+            Err(_) => Ok(fp),
+        },
+        None => Ok(fp),
+    }
 }
 
 /// Newton for a period-k orbit from other starts taken from the settled motion through x, when
