@@ -236,6 +236,8 @@ fn synthetic_map(
             s_b: 0.0,
             s_bb: 0.0,
             box_cells: 5,
+            boxes: 0,
+            boundary_boxes: 0,
         },
         integrity: Vec::new(),
     }

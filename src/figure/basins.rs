@@ -559,7 +559,12 @@ pub fn map_panel(map: &BasinMap) -> Panel {
         (s.x.coord, s.y.coord),
         (Coord::X, Coord::Y) | (Coord::Y, Coord::X)
     );
-    if positions {
+    // The clearance circle where it crosses the window (a window far inside the stator has
+    // none: drawn clipped, it would run along the frame).
+    let circle_seen = circle(1.0, 240).iter().any(|&(u, v)| {
+        (x.range.0..=x.range.1).contains(&u) && (y.range.0..=y.range.1).contains(&v)
+    });
+    if positions && circle_seen {
         series.push(Series {
             label: Some("clearance r = 1".into()),
             points: circle(1.0, 240),
@@ -626,7 +631,7 @@ pub fn basin_map(map: &BasinMap, provenance: &[String]) -> Figure {
          forcing phase 0 ({}): each of the {} × {} starts coloured by the attractor it goes to \
          (diverged: dark grey, unresolved: light grey), the attractors' section points projected \
          on the slice. Basin entropy S_b = {}, boundary basin entropy S_bb = {} (boxes of {} × {} \
-         cells, natural logarithm; S_bb > ln 2 ≈ 0.693 proves a fractal boundary). Integrity \
+         cells, natural logarithm; S_bb > ln 2 ≈ 0.693 over many boundary boxes where two basins meet proves a fractal boundary). Integrity \
          factor: the radius of the largest disc about an attractor's point inside its basin, the \
          window scaled to a unit square, over ½.",
         short(map.problem.params.omega, 4),

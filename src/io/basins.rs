@@ -1,7 +1,8 @@
 //! The basin map's and the basin fractions' files (`rubscope basins`, the explorer's export).
 //!
-//! * Map CSV: `x,y,attractor`, a line per cell, row by row (y outer, x inner), the attractor's
-//!   id of [`BasinMap::attractors`].
+//! * Map CSV: `X,Y,attractor` with X, Y the slice's axes (`x,y,attractor` on the default
+//!   slice, `x,ydot,attractor` on `--y ydot=…`), a line per cell, row by row (y outer, x inner),
+//!   the attractor's id of [`BasinMap::attractors`].
 //! * Map JSON: `omega`, `slice` (`x`, `y` as COORD=FROM:TO:COUNT, `at`), `attractors` (each `id`,
 //!   `kind`, `period`, `fraction`, `r_min`, `r_max`, `points` [[x, y, ẋ, ẏ]…], `multipliers`
 //!   [[re, im]…], `lambda`, `slowly_converging`, `regime`, `whirl`, `label`, `why`), `entropy`
@@ -24,7 +25,7 @@ use crate::preset::Preset;
 
 pub mod rows;
 
-/// The map's CSV header.
+/// The map's CSV header on the default slice (x, y).
 pub const BASINS_CSV_HEADER: &str = "x,y,attractor\n";
 
 /// The fractions' CSV header.
@@ -33,7 +34,8 @@ pub const FRACTIONS_CSV_HEADER: &str = "omega,attractor,kind,period,fraction,fol
 /// The map as CSV.
 pub fn basins_csv(map: &BasinMap) -> String {
     let s = &map.problem.slice;
-    let mut out = String::from(BASINS_CSV_HEADER);
+    // The columns name the slice's axes (`x,y,attractor` on the default slice).
+    let mut out = format!("{},{},attractor\n", s.x.coord.name(), s.y.coord.name());
     for j in 0..s.y.count {
         for i in 0..s.x.count {
             let _ = writeln!(

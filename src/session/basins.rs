@@ -48,12 +48,14 @@ pub fn fraction_key(preset: &Preset) -> FractionKey {
 }
 
 /// The attractors at one ω of a fractions run that have section points and were sampled or
-/// followed by a sweep.
+/// followed by a sweep, the dry-whip runaway aside (it holds the window's corners at nearly every
+/// ω: counted, it would mark coexistence everywhere).
 pub fn present(at: &FractionsAt) -> usize {
     at.attractors
         .iter()
         .filter(|a| {
             a.kind.has_points()
+                && !a.is_dry_whip()
                 && (a.fraction > 0.0 || at.followed.iter().any(|(_, id)| *id == a.id))
         })
         .count()
@@ -328,12 +330,12 @@ impl BasinsData {
     }
 
     /// How many attractors the best map holds (labels without points, diverged and
-    /// unresolved, do not count).
+    /// unresolved, and the dry-whip runaway do not count).
     pub fn attractor_count(&self) -> Option<usize> {
         self.best().map(|m| {
             m.attractors
                 .iter()
-                .filter(|a| a.kind.has_points() && a.fraction > 0.0)
+                .filter(|a| a.kind.has_points() && !a.is_dry_whip() && a.fraction > 0.0)
                 .count()
         })
     }
@@ -685,6 +687,8 @@ pub mod fixture {
                 s_b: 0.1,
                 s_bb: 0.8,
                 box_cells: 5,
+                boxes: 400,
+                boundary_boxes: 40,
             },
             integrity: vec![(0, 0.25), (1, 0.1)],
         }

@@ -48,6 +48,15 @@ pub struct Attractor {
     pub why: Option<String>,
 }
 
+impl Attractor {
+    /// A full annular rub in backward whirl: the dry-whip runaway (on the paper's parameters far
+    /// inside the stator, r ≈ 1 772, reached from the window's corners at nearly every ω).
+    pub fn is_dry_whip(&self) -> bool {
+        self.regime.as_deref() == Some("full-annular-rub")
+            && self.whirl.as_deref() == Some("backward")
+    }
+}
+
 /// The rows' attractors as one table: for each row, its attractors' global index.
 pub fn match_rows(rows: &[&BasinRow]) -> (Vec<Found>, Vec<Vec<u32>>) {
     let mut table: Vec<Found> = Vec::new();
@@ -176,7 +185,7 @@ fn label(a: &Attractor) -> String {
         words.push(format!("{w} whirl"));
     }
     let text = words.join(" · ");
-    if a.regime.as_deref() == Some("full-annular-rub") && a.whirl.as_deref() == Some("backward") {
+    if a.is_dry_whip() {
         format!("dry whip: {text}")
     } else {
         text

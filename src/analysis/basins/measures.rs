@@ -29,6 +29,21 @@ pub struct Entropy {
     /// The box edge in cells.
     #[serde(rename = "box")]
     pub box_cells: usize,
+    /// The whole boxes the map holds, and those on a boundary: S_bb > ln 2 says "fractal" only
+    /// over many boundary boxes and where two basins meet (three meeting at a smooth triple
+    /// point give up to ln 3) — [`Entropy::fractal`].
+    pub boxes: usize,
+    pub boundary_boxes: usize,
+}
+
+/// The fewest boundary boxes over which S_bb > ln 2 is taken to mean a fractal boundary.
+pub const FRACTAL_MIN_BOXES: usize = 16;
+
+impl Entropy {
+    /// S_bb > ln 2 over at least [`FRACTAL_MIN_BOXES`] boundary boxes.
+    pub fn fractal(&self) -> bool {
+        self.s_bb > std::f64::consts::LN_2 && self.boundary_boxes >= FRACTAL_MIN_BOXES
+    }
 }
 
 /// The basin entropy of the labels `labels` (row-major, `nx` per row, `ny` rows).
@@ -72,6 +87,8 @@ pub fn basin_entropy(labels: &[u32], nx: usize, ny: usize) -> Entropy {
             0.0
         },
         box_cells: b,
+        boxes,
+        boundary_boxes,
     }
 }
 
@@ -122,7 +139,14 @@ mod tests {
     #[test]
     fn one_colour_has_no_entropy() {
         let e = basin_entropy(&vec![3; 50 * 50], 50, 50);
-        assert_eq!((e.s_b, e.s_bb, e.box_cells), (0.0, 0.0, 5));
+        assert_eq!((e.s_b, e.s_bb, e.box_cells, e.boxes), (0.0, 0.0, 5, 100));
+        assert!(!e.fractal());
+        let tiny = basin_entropy(&[0, 1, 2, 0], 2, 2);
+        assert_eq!(
+            (tiny.boxes, tiny.s_bb),
+            (0, 0.0),
+            "no whole box: nothing measured"
+        );
     }
 
     /// Two colours at random: each box holds c ~ Binomial(25, ½) of one colour, so
@@ -151,6 +175,7 @@ mod tests {
         assert!((e.s_b - expected).abs() < 0.005, "{} vs {expected}", e.s_b);
         assert!(expected < std::f64::consts::LN_2 && expected > 0.67);
         assert!(e.s_bb >= e.s_b);
+        assert!(!e.fractal(), "below ln 2");
     }
 
     #[test]

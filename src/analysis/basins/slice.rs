@@ -174,13 +174,22 @@ impl Default for Slice {
 }
 
 impl Slice {
-    /// Check that the axes are two different coordinates.
+    /// Check that the axes are two different coordinates and that `at` gives no value (other
+    /// than 0) to an axis's coordinate: it would be ignored.
     pub fn validate(&self) -> Result<(), String> {
         if self.x.coord == self.y.coord {
             return Err(format!(
                 "--x and --y are both `{}`: a slice needs two different coordinates",
                 self.x.coord.name()
             ));
+        }
+        for (axis, flag) in [(&self.x, "--x"), (&self.y, "--y")] {
+            if self.at[axis.coord.index()] != 0.0 {
+                return Err(format!(
+                    "--at: `{}` is the slice's {flag} axis, whose values come from {flag}; leave it out of --at",
+                    axis.coord.name()
+                ));
+            }
         }
         if !self
             .at
@@ -285,5 +294,15 @@ mod tests {
             ..slice
         };
         assert!(same.validate().unwrap_err().contains("both `ydot`"));
+        let on_axis = Slice {
+            at: Slice::parse_at("x=0.5").unwrap(),
+            ..slice
+        };
+        assert!(
+            on_axis
+                .validate()
+                .unwrap_err()
+                .contains("`x` is the slice's --y axis")
+        );
     }
 }

@@ -421,7 +421,7 @@ impl BasinsPanel<'_> {
             lines.extend(entry_lines(e, glyphs, self.color, width));
         }
         if let Some(m) = d.best() {
-            let fractal = if m.entropy.s_bb > std::f64::consts::LN_2 {
+            let fractal = if m.entropy.fractal() {
                 " > ln 2: fractal boundary"
             } else {
                 ""
