@@ -329,6 +329,15 @@ impl BasinsData {
             .collect()
     }
 
+    /// Whether the best map holds the dry-whip runaway (with a share of its cells).
+    pub fn has_dry_whip(&self) -> bool {
+        self.best().is_some_and(|m| {
+            m.attractors
+                .iter()
+                .any(|a| a.is_dry_whip() && a.fraction > 0.0)
+        })
+    }
+
     /// How many attractors the best map holds (labels without points, diverged and
     /// unresolved, and the dry-whip runaway do not count).
     pub fn attractor_count(&self) -> Option<usize> {

@@ -243,11 +243,14 @@ impl BasinsPanel<'_> {
         let omega = self.data.map_or(self.omega, BasinsData::omega);
         let state = match (self.job, self.data) {
             (JobState::Failed(_), _) => " · failed".to_string(),
-            (_, Some(d)) if d.complete() => match d.attractor_count() {
-                Some(n) if n > 1 => format!(" · {n} attractors coexist"),
-                Some(n) => format!(" · {n} attractor"),
-                None => String::new(),
-            },
+            (_, Some(d)) if d.complete() => {
+                let whip = if d.has_dry_whip() { " + dry whip" } else { "" };
+                match d.attractor_count() {
+                    Some(n) if n > 1 => format!(" · {n} attractors coexist{whip}"),
+                    Some(n) => format!(" · {n} attractor{whip}"),
+                    None => String::new(),
+                }
+            }
             (JobState::Running { .. }, Some(d)) if d.coarse().is_none() => " · coarse…".into(),
             (JobState::Running { .. }, Some(d)) => {
                 let (done, total) = d.rows_done();
