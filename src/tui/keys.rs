@@ -479,28 +479,28 @@ pub const BASINS: &[Binding] = &[
     b(
         &[k(KeyCode::Left), c('h')],
         "← h",
-        Action::BasinsMove(-2, 0),
+        Action::BasinsMove(-1, 0),
         "start cursor left in x",
         Some("x"),
     ),
     b(
         &[k(KeyCode::Right), c('l')],
         "→ l",
-        Action::BasinsMove(2, 0),
+        Action::BasinsMove(1, 0),
         "start cursor right in x",
         None,
     ),
     b(
         &[k(KeyCode::Up), c('k')],
         "↑ k",
-        Action::BasinsMove(0, 2),
+        Action::BasinsMove(0, 1),
         "start cursor up in y",
         Some("y"),
     ),
     b(
         &[k(KeyCode::Down), c('j')],
         "↓ j",
-        Action::BasinsMove(0, -2),
+        Action::BasinsMove(0, -1),
         "start cursor down in y",
         None,
     ),
@@ -745,8 +745,8 @@ fn short_label(bind: &Binding, mode: Mode) -> String {
         Action::ListUp => paired(Action::ListDown),
         Action::AtlasMove(-1, 0) => paired(Action::AtlasMove(1, 0)),
         Action::AtlasMove(0, 1) => paired(Action::AtlasMove(0, -1)),
-        Action::BasinsMove(-2, 0) => paired(Action::BasinsMove(2, 0)),
-        Action::BasinsMove(0, 2) => paired(Action::BasinsMove(0, -2)),
+        Action::BasinsMove(-1, 0) => paired(Action::BasinsMove(1, 0)),
+        Action::BasinsMove(0, 1) => paired(Action::BasinsMove(0, -1)),
         _ => None,
     };
     match partner {
