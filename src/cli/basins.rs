@@ -221,18 +221,7 @@ pub(super) fn basins(args: &BasinsArgs, preset: &Preset) -> CliResult {
                     "--samples must be in 1..={MAX_SAMPLES} (got {m})"
                 )));
             }
-            let omegas: Vec<f64> = (0..n)
-                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-                .collect();
-            let problem = FractionProblem {
-                params: preset.model,
-                integrator: preset.integrator,
-                settings: BasinSettings::default(),
-                slice,
-                omegas,
-                samples: m,
-                seed: args.seed,
-            };
+            let problem = fraction_problem(preset, slice, (a, b, n), m, args.seed);
             let mut out = Output::open(&args.out)?;
             let all = compute_fractions(&problem, preset, (a, b, n), args.threads)?;
             match args.out.format {
@@ -269,6 +258,28 @@ pub(super) fn compute_map(problem: &BasinProblem, threads: usize) -> CliResult<B
     let map = assemble(problem, &refs, &cancel)?;
     progress.done();
     Ok(map)
+}
+
+/// The fractions of `preset` over the ω grid A:B:N (the sweep's grid formula), `samples` starts
+/// per ω over `slice`'s window: for `basins` and `figure basin-fractions` alike.
+pub(super) fn fraction_problem(
+    preset: &Preset,
+    slice: Slice,
+    (a, b, n): (f64, f64, usize),
+    samples: usize,
+    seed: u64,
+) -> FractionProblem {
+    FractionProblem {
+        params: preset.model,
+        integrator: preset.integrator,
+        settings: BasinSettings::default(),
+        slice,
+        omegas: (0..n)
+            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+            .collect(),
+        samples,
+        seed,
+    }
 }
 
 /// The sweeps' states at each ω of the grid (up and down), then the fractions, with progress.

@@ -493,7 +493,6 @@ fn basin_figure(
     preset_args: &PresetArgs,
     format: FileFormat,
 ) -> CliResult {
-    use rubscope::analysis::basins::fractions::FractionProblem;
     use rubscope::analysis::basins::{BasinProblem, BasinSettings};
     use rubscope::figure::basins as drawn;
 
@@ -548,18 +547,13 @@ fn basin_figure(
         ));
     };
     grid_check((from, to, steps), samples, preset)?;
-    let omegas: Vec<f64> = (0..steps)
-        .map(|i| from + (to - from) * i as f64 / (steps - 1) as f64)
-        .collect();
-    let problem = FractionProblem {
-        params: preset.model,
-        integrator: preset.integrator,
-        settings: BasinSettings::default(),
+    let problem = super::basins::fraction_problem(
+        preset,
         slice,
-        omegas,
+        (from, to, steps),
         samples,
-        seed: b.seed.unwrap_or(1),
-    };
+        b.seed.unwrap_or(1),
+    );
     let all = super::basins::compute_fractions(&problem, preset, (from, to, steps), threads)?;
     let fig = fractions_figure(&all, (samples, problem.seed), &slice, preset, &origin)?;
     write(&fig, &args.output, format)
